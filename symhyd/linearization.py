@@ -109,7 +109,7 @@ def _special_substitution() -> dict:
     for name, expr in zip(names, sc.theta_special, strict=True):
         if expr == 1:
             inv[m.params[name]] = 1
-    for gname, g in sc.groups.items():
+    for gname in sc.groups:
         own = {"D*": "D", "A*": "A-", "P*": "P"}[gname]
         inv[m.params[own]] = to_groups[gname]
     return inv

@@ -270,7 +270,7 @@ class NominalModel:
         R_psd = R_sym and all(sp.simplify(e).is_nonnegative is True for e in eig)
         details["eig(R)"] = eig
 
-        M, D = self.theta[0], self.theta[1]
+        D = self.theta[1]
         v = self.velocity()
         pb_ok = True
         for br in BRANCHES:

@@ -157,9 +157,7 @@ def validate_theta(values: Sequence[float] | Mapping[str, float]) -> tuple[float
         try:
             f = float(v)
         except (TypeError, ValueError):
-            raise ParameterError(
-                f"parameter {name} must be a number, got {v!r}"
-            ) from None
+            raise ParameterError(f"parameter {name} must be a number, got {v!r}") from None
         if not math.isfinite(f) or f <= 0.0:
             raise ParameterError(
                 f"parameter {name} = {v!r} is out of range: it must be finite and > 0 "

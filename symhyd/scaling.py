@@ -388,7 +388,6 @@ def check_structure_preservation(T, X, U) -> StructureCheck:
     E = scale_symbols()[-1]
     logs = _log_symbols()
     unknown_syms = list(th_p) + [E]
-    unknowns = [sp.Symbol(f"z_{i}") for i in range(len(unknown_syms))]
     index = {s: i for i, s in enumerate(unknown_syms)}
     A_rows, b_rows = [], []
 
@@ -854,7 +853,7 @@ def _inverse_group_functions():
     pidx = {n: i for i, n in enumerate(PARAMETER_NAMES)}
     gsyms = sp.symbols("Dstar Astar Pstar", positive=True)
     sols = []
-    for (gname, g), own, gs in zip(sc.groups.items(), ("D", "A-", "P"), gsyms, strict=True):
+    for g, own, gs in zip(sc.groups.values(), ("D", "A-", "P"), gsyms, strict=True):
         sol = sp.solve(sp.Eq(g, gs), th[pidx[own]], dict=True)
         sols.append(sol[0][th[pidx[own]]])
     return sp.lambdify((gsyms, th), sols, modules="math")
