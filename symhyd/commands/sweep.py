@@ -1,0 +1,176 @@
+"""``symhyd sweep``: the experiment over a D*A*P* grid and test frequencies (Section IV)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DESCRIPTION = """\
+Run the paper's experiment (test initial state X_s^-1 x(0), input A_u* sin(2 pi f* t*),
+test period 5/f*) at every point of a D*A*P* grid and every test frequency f*, and
+write the numerical existence, escape times and FIT of the linearized model to NetCDF.
+
+The default grid is the paper's: D* = 0.0006 + 1.12k, A* = 0.5 + 0.05k,
+P* = 1.4e-5 + 0.007k (k = 0..10) at f* in {0.001, 0.002, 0.003, 0.02, 0.1, 0.3, 0.5, 10}
+(10,648 simulations). Axes take START:STOP:NUM (NUM values, ends included), a comma list
+or one value.
+
+Finished chunks are checkpointed next to --out (in <out>.partial/); the sweep is safe
+to kill, and rerunning the same command computes only what is missing.
+
+examples:
+  symhyd sweep --grid small --out s.nc
+  symhyd sweep --astar 0.9:1:3 --freq 0.02 0.3 --out a.nc
+  symhyd sweep --representation both --out results.nc      # + Table I
+  symhyd sweep --scheduler tcp://host:8786 --dstar 0.0006:11.2006:41 --astar 0.5:1:41 \\
+               --pstar 1.4e-5:0.070014:41 --out dense.nc
+"""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "sweep",
+        help="run the experiment over a D*A*P* grid (Figure 3 data, Table I)",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    g = p.add_argument_group("grid")
+    g.add_argument(
+        "--grid",
+        choices=("paper", "small"),
+        default="paper",
+        help="base grid: the paper's 11x11x11, or 3x3x3 over the same ranges (default: paper)",
+    )
+    g.add_argument("--dstar", metavar="SPEC", help="D* axis (D* > 0), e.g. 0.0006:11.2006:11")
+    g.add_argument("--astar", metavar="SPEC", help="A* axis (0 < A* <= 1), e.g. 0.5:1:11")
+    g.add_argument("--pstar", metavar="SPEC", help="P* axis (P* > 0), e.g. 1.4e-5:0.070014:11")
+    g.add_argument(
+        "--freq",
+        nargs="+",
+        metavar="F",
+        help="test frequencies f* > 0 (numbers, comma lists or ranges); default the paper's 8",
+    )
+    e = p.add_argument_group("experiment")
+    e.add_argument(
+        "--representation",
+        choices=("nondimensional", "original", "both"),
+        default="nondimensional",
+        help="simulate (3)(4) at theta_special, (1)(2) at a physical theta with Figure 2's "
+        "(M, A+, L, b, C), or both and write Table I (default: nondimensional)",
+    )
+    e.add_argument(
+        "--amplitude", type=float, default=0.01, help="input amplitude A_u* (default 0.01)"
+    )
+    e.add_argument(
+        "--periods",
+        type=float,
+        default=5.0,
+        help="test period in input periods, T_u* = N/f* (default 5)",
+    )
+    e.add_argument(
+        "--rtol", type=float, help="integrator relative tolerance (default: the experiment's)"
+    )
+    e.add_argument(
+        "--atol", type=float, help="integrator absolute tolerance (default: the experiment's)"
+    )
+    e.add_argument(
+        "--boundary",
+        help="boundary convention of Omega (READING-NOTES section 3; default: the experiment's)",
+    )
+    r = p.add_argument_group("execution")
+    r.add_argument(
+        "--out", type=Path, default=Path("results.nc"), help="NetCDF output (default results.nc)"
+    )
+    r.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    r.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="Dask distributed scheduler to send the work to, e.g. tcp://host:8786",
+    )
+    r.add_argument("--chunk-size", type=int, help="simulations per task (default: automatic)")
+    r.add_argument(
+        "--resume",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="reuse finished points of --out and its checkpoint (default: --resume)",
+    )
+    r.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def original_path(out: Path) -> Path:
+    """Where ``--representation both`` writes the original-representation results."""
+    return out.with_name(f"{out.stem}-original{out.suffix or '.nc'}")
+
+
+def table_one_stem(out: Path) -> Path:
+    """Stem (without suffix) of the Table I files written next to ``out``."""
+    return out.with_name(f"{out.stem}-table1")
+
+
+def run(args) -> int:
+    from ..grid import make_grid
+    from ..sweep import (
+        SweepSettings,
+        compare_representations,
+        format_table_one,
+        run_sweep,
+        table_one,
+        write_table_one,
+    )
+
+    grid = make_grid(
+        args.grid, Dstar=args.dstar, Astar=args.astar, Pstar=args.pstar, freq=args.freq
+    )
+    reps = (
+        ("nondimensional", "original") if args.representation == "both" else (args.representation,)
+    )
+    print(grid.describe())
+    results = {}
+    for rep in reps:
+        settings = SweepSettings(
+            representation=rep,
+            amplitude=args.amplitude,
+            periods=args.periods,
+            rtol=args.rtol,
+            atol=args.atol,
+            boundary=args.boundary,
+        )
+        out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
+        ds = run_sweep(
+            grid,
+            settings,
+            out=out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            chunk_size=args.chunk_size,
+            progress=not args.no_progress,
+        )
+        results[rep] = ds
+        n_exist = int(ds["exists"].sum())
+        print(
+            f"{rep}: computed {ds.attrs['computed']}, reused {ds.attrs['reused']}, "
+            f"{ds.attrs['elapsed_s']:.1f} s wall ({ds.attrs['executor']}); "
+            f"existence at {n_exist}/{grid.size}; wrote {out}"
+        )
+        for f in ds["freq"].values:
+            frac = float(ds["exists"].sel(freq=f).mean())
+            print(f"  f* = {f:<6g} existence {100 * frac:5.1f} %")
+    if len(reps) == 2:
+        cmp = compare_representations(results["nondimensional"], results["original"])
+        rows = table_one(results["nondimensional"], results["original"])
+        js, md = write_table_one(rows, table_one_stem(args.out), extra={"comparison": cmp})
+        print("\nTable I (sum of per-point wall times):")
+        print(format_table_one(rows))
+        verdict = "equal" if cmp["ok"] else "DIFFERENT"
+        print(
+            f"\noriginal vs nondimensional: {verdict} (existence mismatches "
+            f"{cmp['exists_mismatches']}, max |dFIT| "
+            + ", ".join(f"{k} {v:.2e}" for k, v in cmp["max_fit_diff"].items())
+            + f"); wrote {js} and {md}"
+        )
+        if not cmp["ok"]:
+            return 1
+    return 0

@@ -1,0 +1,347 @@
+"""The sweep engine: schema, checkpoints, resume, kill & resume, pool and Dask equality.
+
+Most tests use ``fake_point``, a deterministic stand-in for the one-point experiment
+(milliseconds of nothing), so that they test the engine and not the numerics. The tests
+at the end run the real experiment on tiny grids.
+"""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symhyd.grid import SweepGrid, make_grid, small_grid
+from symhyd.parameters import ParameterError
+from symhyd.sweep import (
+    DATA_VARS,
+    SweepSettings,
+    checkpoint_dir,
+    compare_representations,
+    format_table_one,
+    open_results,
+    run_sweep,
+    table_one,
+    write_table_one,
+)
+
+TESTS_DIR = Path(__file__).resolve().parent
+
+
+def fake_expected(D, A, P, f):
+    """What fake_point returns, computed independently of the engine."""
+    exists = A > 0.6 and not (f < 0.0015 and P > 0.06)
+    return {
+        "exists": exists,
+        "escape_time": None if exists else 1.0 / f + D,
+        "escape_reason": None if exists else ("s_upper" if A <= 0.6 else "p_minus_high"),
+        "fit": {"p_plus": 100 - D, "p_minus": 90 - A, "force": 80 + P, "s": -1000.0 * f},
+    }
+
+
+def fake_point(
+    Dstar,
+    Astar,
+    Pstar,
+    freq,
+    *,
+    amplitude=0.01,
+    periods=5,
+    representation="nondimensional",
+    base_theta=None,
+    rtol=1e-9,
+    atol=1e-11,
+    boundary="closed",
+):
+    log = os.environ.get("SYMHYD_FAKE_LOG")
+    if log:
+        with open(log, "a") as fh:
+            fh.write(json.dumps([Dstar, Astar, Pstar, freq]) + "\n")
+    time.sleep(float(os.environ.get("SYMHYD_FAKE_DELAY", "0")))
+    out = fake_expected(Dstar, Astar, Pstar, freq)
+    out.update(steps=7, rhs_evals=11, wall_time=0.002 if representation == "original" else 0.001)
+    return out
+
+
+def _read_log(path):
+    if not Path(path).exists():
+        return []
+    return [tuple(json.loads(line)) for line in Path(path).read_text().splitlines() if line]
+
+
+def _check_against_fake(ds):
+    for _flat, D, A, P, f in SweepGrid(
+        ds.Dstar.values, ds.Astar.values, ds.Pstar.values, ds.freq.values
+    ).tasks():
+        pt = ds.sel(Dstar=D, Astar=A, Pstar=P, freq=f)
+        exp = fake_expected(D, A, P, f)
+        assert bool(pt.exists) == exp["exists"]
+        if exp["exists"]:
+            assert math.isnan(float(pt.escape_time)) and str(pt.escape_reason.values) == ""
+        else:
+            assert float(pt.escape_time) == pytest.approx(exp["escape_time"])
+            assert str(pt.escape_reason.values) == exp["escape_reason"]
+        assert float(pt.fit_p_plus) == pytest.approx(exp["fit"]["p_plus"])
+        assert float(pt.fit_s) == pytest.approx(exp["fit"]["s"])
+
+
+@pytest.fixture
+def fake_log(tmp_path, monkeypatch):
+    log = tmp_path / "calls.log"
+    monkeypatch.setenv("SYMHYD_FAKE_LOG", str(log))
+    return log
+
+
+TINY = make_grid("small", freq=["0.001", "0.02", "10"])  # 81 simulations
+
+
+def test_schema_and_roundtrip(tmp_path, fake_log):
+    out = tmp_path / "s.nc"
+    ds = run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
+    assert tuple(ds.sizes) == ("Dstar", "Astar", "Pstar", "freq")
+    assert dict(ds.sizes) == {"Dstar": 3, "Astar": 3, "Pstar": 3, "freq": 3}
+    assert set(DATA_VARS) <= set(ds.data_vars)
+    assert ds.exists.dtype == bool
+    for key in (
+        "toolkit_version",
+        "rtol",
+        "atol",
+        "boundary_convention",
+        "initial_state_convention",
+    ):
+        assert key in ds.attrs
+    # Defaults of the point function are resolved into the attributes.
+    assert ds.attrs["rtol"] == 1e-9 and ds.attrs["boundary_convention"] == "closed"
+    assert "P*/(2 A*)" in ds.attrs["initial_state_convention"]
+    _check_against_fake(ds)
+    assert out.exists() and not checkpoint_dir(out).exists()
+    back = open_results(out)
+    assert back.exists.dtype == bool and back.escape_reason.dtype.kind in "UO"
+    for name in DATA_VARS:
+        a, b = ds[name].values, back[name].values
+        if a.dtype.kind == "f":
+            np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+            np.testing.assert_allclose(a[~np.isnan(a)], b[~np.isnan(b)])
+        else:
+            assert (a == b).all(), name
+    assert len(_read_log(fake_log)) == TINY.size
+
+
+def test_rerun_computes_nothing_and_grid_extension_reuses(tmp_path, fake_log):
+    out = tmp_path / "s.nc"
+    run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
+    n = len(_read_log(fake_log))
+    again = run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
+    assert len(_read_log(fake_log)) == n and again.attrs["computed"] == 0
+    _check_against_fake(again)
+    # One more frequency: only its 27 points are new.
+    bigger = make_grid("small", freq=["0.001", "0.02", "0.3", "10"])
+    ds = run_sweep(bigger, out=out, workers=1, progress=False, point_function=fake_point)
+    new = _read_log(fake_log)[n:]
+    assert len(new) == 27 and {c[3] for c in new} == {0.3}
+    _check_against_fake(ds)
+
+
+def test_interrupt_keeps_finished_chunks(tmp_path, fake_log):
+    out = tmp_path / "s.nc"
+    calls = []
+
+    def stop_after_three(done, total):
+        calls.append(done)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(
+            TINY,
+            out=out,
+            workers=1,
+            chunk_size=5,
+            progress=False,
+            point_function=fake_point,
+            on_chunk=stop_after_three,
+        )
+    assert not out.exists() and len(list(checkpoint_dir(out).glob("chunk-*.json"))) == 3
+    first = _read_log(fake_log)
+    assert len(first) == 15
+    ds = run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
+    second = _read_log(fake_log)[15:]
+    assert len(second) == TINY.size - 15 and not set(first) & set(second)
+    assert ds.attrs["reused"] == 15
+    _check_against_fake(ds)
+
+
+KILL_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    sys.path.insert(0, {tests!r})
+    from test_sweep import fake_point
+    from symhyd.grid import make_grid
+    from symhyd.sweep import run_sweep
+    grid = make_grid("small", freq=["0.001", "0.02", "10"])
+    run_sweep(grid, out={out!r}, workers=2, chunk_size=3, progress=False, point_function=fake_point)
+    """
+)
+
+
+def test_kill_and_resume(tmp_path, fake_log, monkeypatch):
+    """SIGKILL a sweep (parent and pool) mid-way: nothing finished is lost or recomputed."""
+    out = tmp_path / "k.nc"
+    monkeypatch.setenv("SYMHYD_FAKE_DELAY", "0.02")
+    script = KILL_SCRIPT.format(tests=str(TESTS_DIR), out=str(out))
+    proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True)
+    ck = checkpoint_dir(out)
+    deadline = time.time() + 60
+    try:
+        while time.time() < deadline and len(list(ck.glob("chunk-*.json"))) < 4:
+            time.sleep(0.02)
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert not out.exists()
+    saved = set()
+    for path in ck.glob("chunk-*.json"):
+        saved |= {
+            (r["Dstar"], r["Astar"], r["Pstar"], r["freq"])
+            for r in json.loads(path.read_text())["records"]
+        }
+    assert 12 <= len(saved) < TINY.size
+    n_before = len(_read_log(fake_log))
+    monkeypatch.setenv("SYMHYD_FAKE_DELAY", "0")
+    ds = run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
+    recomputed = set(_read_log(fake_log)[n_before:])
+    assert not saved & recomputed
+    assert saved | recomputed == {t[1:] for t in TINY.tasks()}
+    _check_against_fake(ds)
+
+
+def test_process_pool_equals_serial(fake_log):
+    a = run_sweep(TINY, workers=1, progress=False, point_function=fake_point)
+    b = run_sweep(TINY, workers=2, chunk_size=4, progress=False, point_function=fake_point)
+    assert b.attrs["executor"].startswith("process pool")
+    for name in ("exists", "escape_reason", "fit_p_plus", "fit_s", "escape_time"):
+        np.testing.assert_array_equal(a[name].values, b[name].values)
+
+
+def test_dask_local_cluster_equals_local():
+    distributed = pytest.importorskip("distributed")
+    grid = make_grid("small", freq=["0.02", "10"])
+    local = run_sweep(grid, workers=1, progress=False, point_function=fake_point)
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        scheduler_port=0,
+        dashboard_address=None,
+    ) as cluster:
+        ds = run_sweep(
+            grid, scheduler=cluster.scheduler_address, progress=False, point_function=fake_point
+        )
+    assert ds.attrs["executor"].startswith("dask tcp://127.0.0.1")
+    for name in ("exists", "escape_reason", "fit_p_plus", "fit_force", "escape_time"):
+        np.testing.assert_array_equal(local[name].values, ds[name].values)
+
+
+def test_other_settings_refuse_to_resume(tmp_path):
+    out = tmp_path / "s.nc"
+    grid = make_grid("small", freq=["10"])
+    run_sweep(grid, out=out, workers=1, progress=False, point_function=fake_point)
+    other = SweepSettings(amplitude=0.02)
+    with pytest.raises(ParameterError, match="other settings.*--no-resume"):
+        run_sweep(grid, other, out=out, workers=1, progress=False, point_function=fake_point)
+    ds = run_sweep(
+        grid, other, out=out, resume=False, workers=1, progress=False, point_function=fake_point
+    )
+    assert (
+        ds.attrs["amplitude_Au_star"] == 0.02
+        and open_results(out).attrs["amplitude_Au_star"] == 0.02
+    )
+
+
+def test_bad_settings():
+    with pytest.raises(ParameterError, match="representation 'physical'"):
+        SweepSettings(representation="physical")
+    with pytest.raises(ParameterError, match="amplitude"):
+        SweepSettings(amplitude=-1)
+    with pytest.raises(ParameterError, match="workers"):
+        run_sweep(small_grid(), workers=0, point_function=fake_point)
+
+
+def test_table_one_and_comparison(tmp_path):
+    grid = make_grid("small", freq=["0.001", "10"])
+    nd = run_sweep(grid, workers=1, progress=False, point_function=fake_point)
+    orig = run_sweep(
+        grid,
+        SweepSettings(representation="original"),
+        workers=1,
+        progress=False,
+        point_function=fake_point,
+    )
+    rows = table_one(nd, orig)
+    assert [r["freq"] for r in rows] == [0.001, 10.0, "total"]
+    # fake: 1 ms per point nondimensional, 2 ms original, 27 points per frequency.
+    assert rows[0]["proposed_s"] == pytest.approx(0.027) and rows[0]["ratio"] == pytest.approx(2.0)
+    assert rows[0]["paper_original_s"] == 6942 and rows[-1]["paper_proposed_s"] == 3131 + 272
+    md = format_table_one(rows)
+    assert "| 0.001 |" in md and "| total |" in md
+    js, mdp = write_table_one(rows, tmp_path / "table1")
+    assert json.loads(js.read_text())["rows"][0]["freq"] == 0.001 and mdp.read_text().startswith(
+        "# Table I"
+    )
+    cmp = compare_representations(nd, orig)
+    assert cmp["ok"] and cmp["exists_mismatches"] == 0
+    bad = orig.copy(deep=True)
+    bad["fit_force"][0, 2, 0, 0] += 0.01
+    bad["exists"][0, 0, 0, 0] = ~bad["exists"][0, 0, 0, 0]
+    cmp = compare_representations(nd, bad)
+    assert not cmp["ok"] and cmp["exists_mismatches"] == 1
+    assert cmp["max_fit_diff"]["force"] == pytest.approx(0.01)
+
+
+# ---- the real experiment ------------------------------------------------------------------
+
+
+def test_original_equals_nondimensional_on_tiny_grid():
+    pytest.importorskip("symhyd.experiment")
+    grid = SweepGrid((0.0006, 6.0), (0.5, 0.9), (0.035, 0.07), (0.02, 0.3))
+    nd = run_sweep(grid, workers=1, progress=False)
+    orig = run_sweep(grid, SweepSettings(representation="original"), workers=1, progress=False)
+    cmp = compare_representations(nd, orig, fit_tol=1e-3)
+    assert cmp["exists_mismatches"] == 0, cmp
+    assert cmp["ok"], cmp
+
+
+def test_cli_sweep_small_grid_and_resume(tmp_path, capsys):
+    pytest.importorskip("symhyd.experiment")
+    from symhyd.cli import main
+
+    out = tmp_path / "s.nc"
+    args = [
+        "sweep",
+        "--grid",
+        "small",
+        "--freq",
+        "0.02",
+        "10",
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--no-progress",
+    ]
+    assert main(args) == 0
+    ds = open_results(out)
+    assert dict(ds.sizes) == {"Dstar": 3, "Astar": 3, "Pstar": 3, "freq": 2}
+    assert set(DATA_VARS) <= set(ds.data_vars)
+    assert main(args) == 0
+    assert "computed 0" in capsys.readouterr().out
