@@ -87,6 +87,23 @@ def solve_consistent(A: sp.Matrix, b: sp.Matrix):
     """
     if A.rows == 0:
         return True, sp.zeros(A.cols, 1), sp.eye(A.cols)
+    # Many rows repeat (the same monomial equation from several terms): drop repeats.
+    seen, keep = set(), []
+    for i in range(A.rows):
+        key = (tuple(A.row(i)), b[i])
+        if key not in seen:
+            seen.add(key)
+            keep.append(i)
+    A = A.extract(keep, list(range(A.cols)))
+    b = b.extract(keep, [0])
+    if all(e.is_Number for e in b):
+        try:
+            sol, params = A.gauss_jordan_solve(b)
+        except ValueError:
+            return False, None, sp.zeros(A.cols, 0)
+        null = A.nullspace()
+        free = sp.Matrix.hstack(*null) if null else sp.zeros(A.cols, 0)
+        return True, sol.subs(dict.fromkeys(params, 0)), free
     left = A.T.nullspace()
     for n in left:
         if sp.expand((n.T * b)[0]) != 0:

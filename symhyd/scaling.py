@@ -56,6 +56,7 @@ __all__ = [
     "example2",
     "enumerate_unity_sets",
     "minimum_group_count",
+    "invariant_groups",
     "perturbation_map",
     "numeric_scales",
     "physical_from_groups",
@@ -575,7 +576,6 @@ def _derive_scaling(unity: tuple, name) -> Scaling:
     pidx = {n: i for i, n in enumerate(PARAMETER_NAMES)}
     scales = scale_symbols()
     th_p = primed_symbols()
-    target = tuple(1 if n in unity else th_p[i] for i, n in enumerate(PARAMETER_NAMES))
     nonunity = [n for n in PARAMETER_NAMES if n not in unity]
     # Unknown exponents: e[σ][i] for scale σ over unity params i; g[j][i] for groups j.
     ecols = [(s, n) for s in scales for n in unity]
@@ -610,9 +610,11 @@ def _derive_scaling(unity: tuple, name) -> Scaling:
             b_rows.append(rhs_k[n])
 
     try:
-        for _label, rows in _comparison_rows(*_scale_placeholders(), target):
+        # θ'_j = 1 for j in unity simply drops θ'_j from the general rows (computed once).
+        unity_syms = {th_p[PARAMETER_NAMES.index(n)] for n in unity}
+        for _label, rows in _general_rows():
             for row in rows:
-                add_identity(row)
+                add_identity(_drop(row, unity_syms))
     except _StructureBreak as br:
         raise ScalingNotFound(f"unity set {list(unity)}: {br.reason} at {br.term}") from None
 
@@ -666,6 +668,18 @@ def _derive_scaling(unity: tuple, name) -> Scaling:
         energy_scale=vals[scales[6]],
         free_directions=nfree,
     )
+
+
+@cache
+def _general_rows():
+    """Rows of the comparison with unknown scales and a fully primed target θ'."""
+    return list(_comparison_rows(*_scale_placeholders(), primed_symbols()))
+
+
+def _drop(row: _Row, syms) -> _Row:
+    rhs = row.rhs
+    kept = tuple((s, e) for s, e in rhs.symbols if s not in syms)
+    return _Row(row.label, row.term, row.lhs, Monomial(rhs.sign, kept, rhs.primes))
 
 
 def _scale_placeholders():
@@ -732,8 +746,46 @@ def enumerate_unity_sets(size: int = 5) -> list[UnitySetResult]:
             s = derive_scaling(unity)
             out.append(UnitySetResult(unity, True, tuple(s.groups)))
         except ScalingNotFound as exc:
-            out.append(UnitySetResult(unity, False, (), str(exc)))
+            inv = _blocking_invariant(unity)
+            reason = (
+                (
+                    f"{inv} is invariant under every structure-preserving scaling, so its "
+                    "factors cannot all be made 1"
+                )
+                if inv is not None
+                else str(exc)
+            )
+            out.append(UnitySetResult(unity, False, (), reason))
     return out
+
+
+def invariant_groups() -> list[sp.Expr]:
+    """A basis of monomials in θ left unchanged by every structure-preserving scaling."""
+    th = nominal_model().theta
+    W = minimum_group_count().basis.T.nullspace()
+    out = []
+    for w in W:
+        w = w / sp.gcd(list(w)) if all(e.is_Integer for e in w) else w
+        out.append(sp.Mul(*[s**e for s, e in zip(th, w, strict=True)]))
+    return out
+
+
+def _blocking_invariant(unity):
+    """An invariant monomial whose parameters all lie in ``unity`` (why it fails), or None."""
+    th = nominal_model().theta
+    W = minimum_group_count().basis.T.nullspace()
+    if not W:
+        return None
+    Wm = sp.Matrix.hstack(*W)
+    outside = [i for i, n in enumerate(PARAMETER_NAMES) if n not in unity]
+    sel = Wm.extract(outside, list(range(Wm.cols))) if outside else sp.zeros(0, Wm.cols)
+    for c in sel.nullspace() if sel.rows else [sp.eye(Wm.cols)[:, 0]]:
+        w = Wm * c
+        if any(e != 0 for e in w):
+            den = sp.ilcm(*[sp.Rational(e).q for e in w])
+            w = w * den
+            return sp.Mul(*[s**e for s, e in zip(th, w, strict=True)])
+    return None
 
 
 @dataclass(frozen=True)
@@ -760,7 +812,7 @@ def minimum_group_count() -> RankArgument:
     unknown = list(scales) + list(th_p)  # θ' enters as δ since ℓ' = ℓ + δ
     index = {s: i for i, s in enumerate(unknown)}
     rows = []
-    for _label, rs in _comparison_rows(*_scale_placeholders(), th_p):
+    for _label, rs in _general_rows():
         for row in rs:
             a = [0] * len(unknown)
             resid = {}
