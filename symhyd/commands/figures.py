@@ -1,0 +1,61 @@
+"""``symhyd figures``: Figures 3-5 and the interactive 3-D view from a sweep file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DESCRIPTION = """\
+Draw, from a sweep file (symhyd sweep --out results.nc):
+
+  figure3.{png,pdf}            numerical existence and FIT in D*A*P* space, all f* and outputs
+  figure3_f<f*>.{png,pdf}      the same, one frequency per file, every P* plane
+  figure4.{png,pdf}            time responses of the nominal model, CASE-a..d
+  figure5.{png,pdf}            time responses of the linearized model (12), CASE-a..d
+  figure3_interactive.html     rotatable 3-D view (needs plotly: symhyd[interactive])
+
+Points without numerical existence are colorless; FIT is clipped at -100 % on one shared
+color scale. Figures 4 and 5 simulate the four cases at the file's frequencies.
+"""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "figures",
+        help="draw Figures 3-5 (PNG, PDF) and an interactive 3-D view from a sweep",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--results",
+        type=Path,
+        default=Path("results.nc"),
+        help="sweep NetCDF file (default results.nc)",
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("figures"), help="output directory (default ./figures)"
+    )
+    p.add_argument(
+        "--no-time-responses", action="store_true", help="skip Figures 4 and 5 (no simulations)"
+    )
+    p.add_argument("--no-interactive", action="store_true", help="skip the HTML view")
+    p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from ..figures import write_figures
+    from ..sweep import open_results
+
+    ds = open_results(args.results)
+    written = write_figures(
+        ds,
+        args.out,
+        time_responses=not args.no_time_responses,
+        interactive=not args.no_interactive,
+        dpi=args.dpi,
+    )
+    for name, paths in written.items():
+        print(f"{name}: " + ", ".join(str(p) for p in paths))
+    return 0

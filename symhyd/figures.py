@@ -1,0 +1,570 @@
+"""Figures 3-5 of the paper and an interactive 3-D view of a sweep.
+
+* **Figure 3** (:func:`figure3`): numerical existence and FIT in D*A*P* space. Each panel
+  is one output (p+*, p-*, f*, s*) at one test frequency f*; the P* = const planes of the
+  grid are stacked in 3-D, one colored cell per grid point. Points without numerical
+  existence are left colorless (as in the paper); the plane outlines stay visible so an
+  empty plane reads "no existence". All panels share one FIT color scale on
+  [:data:`FIT_LOWER_BOUND`, 100] %: FIT goes far negative (the linearized model can be
+  much worse than the mean), so lower values are clipped to the bound and drawn in the
+  bottom color (the color bar's "extend" arrow).
+* **Figures 4 and 5** (:func:`figure_time_responses`): nondimensional time responses of the
+  nominal model (Figure 4) and of the linearized model (Figure 5) for CASE-a..d at the
+  paper's panel frequencies; the escape point, where the nominal state leaves Ω, is
+  marked with a cross.
+* :func:`interactive_figure3`: the same data as a self-contained, rotatable HTML file
+  (plotly, the optional extra ``symhyd[interactive]``).
+
+Rendering uses matplotlib's Agg backend (no display needed).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .parameters import ParameterError
+from .sweep import FIT_OUTPUTS
+
+__all__ = [
+    "CASES",
+    "FIT_LOWER_BOUND",
+    "FIT_UPPER_BOUND",
+    "OUTPUT_LABELS",
+    "fit_cells",
+    "figure3",
+    "figure_time_responses",
+    "interactive_figure3",
+    "save_figure",
+    "write_figures",
+    "PlotlyMissing",
+]
+
+#: Lower end of the shared FIT color scale [%]. FIT below it is clipped to it: at -100 %
+#: the linearized model's error is already twice the output's own spread about its mean.
+FIT_LOWER_BOUND = -100.0
+#: Upper end of the FIT color scale [%] (a perfect fit).
+FIT_UPPER_BOUND = 100.0
+#: Colormap of FIT (perceptually uniform; low = dark).
+FIT_CMAP = "viridis"
+
+#: Output key -> label with the paper's symbols.
+OUTPUT_LABELS: dict[str, str] = {
+    "p_plus": r"$p_+^*$",
+    "p_minus": r"$p_-^*$",
+    "force": r"$f^*$",
+    "s": r"$s^*$",
+}
+_PLAIN = {"p_plus": "p+*", "p_minus": "p-*", "force": "f*", "s": "s*"}
+
+#: The four cases of Section IV-C: name -> (D*, A*, P*).
+CASES: dict[str, tuple[float, float, float]] = {
+    "CASE-a": (0.0006, 0.5, 0.07),
+    "CASE-b": (0.0006, 0.9, 0.07),
+    "CASE-c": (6.0, 0.5, 0.07),
+    "CASE-d": (6.0, 0.9, 0.07),
+}
+_CASE_COLORS = {
+    "CASE-a": "tab:blue",
+    "CASE-b": "tab:orange",
+    "CASE-c": "tab:green",
+    "CASE-d": "tab:red",
+}
+
+
+def _agg():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _check_output(output: str) -> str:
+    if output not in FIT_OUTPUTS:
+        raise ParameterError(f"output {output!r} is unknown: allowed {list(FIT_OUTPUTS)}")
+    return output
+
+
+def fit_cells(ds, output: str, freq: float, lower: float = FIT_LOWER_BOUND) -> np.ndarray:
+    """FIT values to color, on the (D*, A*, P*) grid at one frequency.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep dataset.
+    output : {"p_plus", "p_minus", "force", "s"}
+        Output y0 whose FIT is shown.
+    freq : float
+        Test frequency f* (nearest grid frequency is used).
+    lower : float
+        Clip FIT below this value [%] (default :data:`FIT_LOWER_BOUND`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_D*, n_A*, n_P*)
+        FIT in [lower, 100] %, and NaN (colorless) wherever the numerical existence is not
+        achieved or FIT is undefined.
+    """
+    var = FIT_OUTPUTS[_check_output(output)]
+    sel = ds.sel(freq=freq, method="nearest")
+    sel = sel.transpose("Dstar", "Astar", "Pstar")
+    fit = np.asarray(sel[var].values, dtype=float)
+    exists = np.asarray(sel["exists"].values, dtype=bool)
+    out = np.where(exists & np.isfinite(fit), np.clip(fit, lower, FIT_UPPER_BOUND), np.nan)
+    # -inf (a flat nominal output) is finite-clipped above; NaN stays colorless.
+    return out
+
+
+def _edges(v: np.ndarray) -> np.ndarray:
+    # Cell edges half-way between grid values, so each grid point owns one cell.
+    v = np.asarray(v, dtype=float)
+    if v.size == 1:
+        half = 0.5 * (abs(v[0]) or 1.0) * 0.2
+        return np.array([v[0] - half, v[0] + half])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+def _pstar_slices(pstar: np.ndarray, max_slices: int) -> list[int]:
+    n = len(pstar)
+    if n <= max_slices:
+        return list(range(n))
+    return sorted({int(round(i)) for i in np.linspace(0, n - 1, max_slices)})
+
+
+def _draw_slices(ax, ds, output, freq, norm, cmap, slices):
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+    D, A, P = (ds[a].values for a in ("Dstar", "Astar", "Pstar"))
+    fit = fit_cells(ds, output, freq)
+    eD, eA = _edges(D), _edges(A)
+    polys, colors, outlines = [], [], []
+    for k in slices:
+        z = P[k]
+        outlines += [
+            [(eD[0], eA[0], z), (eD[-1], eA[0], z)],
+            [(eD[-1], eA[0], z), (eD[-1], eA[-1], z)],
+            [(eD[-1], eA[-1], z), (eD[0], eA[-1], z)],
+            [(eD[0], eA[-1], z), (eD[0], eA[0], z)],
+        ]
+        for i in range(len(D)):
+            for j in range(len(A)):
+                if np.isnan(fit[i, j, k]):
+                    continue  # no existence: colorless
+                polys.append(
+                    [
+                        (eD[i], eA[j], z),
+                        (eD[i + 1], eA[j], z),
+                        (eD[i + 1], eA[j + 1], z),
+                        (eD[i], eA[j + 1], z),
+                    ]
+                )
+                colors.append(cmap(norm(fit[i, j, k])))
+    if polys:
+        pc = Poly3DCollection(polys, facecolors=colors, edgecolors=(1, 1, 1, 0.25), linewidths=0.2)
+        ax.add_collection3d(pc)
+    ax.add_collection3d(Line3DCollection(outlines, colors="0.45", linewidths=0.6))
+    ax.set_xlim(eD[0], eD[-1])
+    ax.set_ylim(eA[0], eA[-1])
+    zpad = 0.05 * (P[-1] - P[0] or 1.0)
+    ax.set_zlim(P[0] - zpad, P[-1] + zpad)
+
+
+def figure3(
+    ds,
+    *,
+    freqs: Sequence[float] | None = None,
+    outputs: Sequence[str] = tuple(FIT_OUTPUTS),
+    max_slices: int = 6,
+    panel_size: float = 3.6,
+):
+    """Figure 3: numerical existence and FIT in D*A*P* space.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep dataset (:func:`symhyd.sweep.run_sweep`).
+    freqs : sequence of float, optional
+        Rows of panels, one per test frequency f* (default: all of ``ds``).
+    outputs : sequence of str
+        Columns of panels, among ``"p_plus", "p_minus", "force", "s"``.
+    max_slices : int
+        At most this many P* = const planes per panel, evenly spread over the P* axis
+        (the paper grid has 11; drawing every one hides the inner planes).
+    panel_size : float
+        Panel edge [inch].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Panels titled by f* and output, axes D*, A*, P*, and one shared FIT color bar
+        clipped at :data:`FIT_LOWER_BOUND`.
+    """
+    plt = _agg()
+    from matplotlib.colors import Normalize
+
+    freqs = list(ds["freq"].values if freqs is None else freqs)
+    outputs = [_check_output(o) for o in outputs]
+    if not freqs or not outputs:
+        raise ParameterError("figure3 needs at least one frequency and one output")
+    slices = _pstar_slices(ds["Pstar"].values, max_slices)
+    norm = Normalize(FIT_LOWER_BOUND, FIT_UPPER_BOUND)
+    cmap = plt.get_cmap(FIT_CMAP)
+    # One frequency: a 2 x 2 block of larger panels; several: one row per frequency.
+    nc = len(outputs) if len(freqs) > 1 or len(outputs) < 4 else 2
+    per_row = len(outputs) // nc if len(freqs) == 1 else 1
+    nr = len(freqs) * per_row
+    n_points = ds.sizes["Dstar"] * ds.sizes["Astar"] * ds.sizes["Pstar"]
+    fig = plt.figure(figsize=(panel_size * nc + 1.4, panel_size * nr + 0.9))
+    panel = 0
+    for f in freqs:
+        n_exist = int(ds["exists"].sel(freq=f, method="nearest").sum())
+        for out in outputs:
+            panel += 1
+            ax = fig.add_subplot(nr, nc, panel, projection="3d")
+            _draw_slices(ax, ds, out, f, norm, cmap, slices)
+            ax.set_title(
+                f"FIT({OUTPUT_LABELS[out]}) at $f^*$ = {f:g}\n"
+                f"existence at {n_exist}/{n_points} points",
+                fontsize=9,
+            )
+            ax.set_xlabel(r"$D^*$", labelpad=-2)
+            ax.set_ylabel(r"$A^*$", labelpad=-2)
+            ax.set_zlabel(r"$P^*$", labelpad=-1)
+            ax.tick_params(labelsize=7, pad=0)
+            ax.view_init(elev=22, azim=-58)
+    fig.subplots_adjust(
+        left=0.0,
+        right=0.86,
+        bottom=0.02,
+        top=1 - 0.95 / fig.get_figheight(),
+        wspace=0.12,
+        hspace=0.18,
+    )
+    cax = fig.add_axes((0.91, 0.25, 0.015, 0.5))
+    sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
+    cb = fig.colorbar(sm, cax=cax, extend="min")
+    cb.set_label(f"FIT [%] (clipped at {FIT_LOWER_BOUND:g}; colorless: no existence)")
+    rep = ds.attrs.get("representation", "nondimensional")
+    bnd = ds.attrs.get("boundary_convention", "?")
+    fig.suptitle(
+        "Fig. 3: numerical existence and FIT in $D^*A^*P^*$ space"
+        + (f" at $f^*$ = {freqs[0]:g}" if len(freqs) == 1 else "")
+        + f"\n{rep} representation, boundary convention: {bnd}; "
+        f"P* planes shown: {len(slices)} of {ds.sizes['Pstar']}",
+        fontsize=11,
+        y=1 - 0.1 / fig.get_figheight(),
+    )
+    return fig
+
+
+@dataclass
+class CaseResponse:
+    """Time responses of one case at one frequency, nondimensional.
+
+    Attributes
+    ----------
+    t : ndarray
+        t* of the nominal model, up to the escape time T_e.
+    y : ndarray, shape (n, 4)
+        Nominal outputs (p+*, p-*, f*, s*).
+    t_lin, y_lin : ndarray
+        The same for the linearized model (12), on [0, T_u*].
+    escape_time : float or None
+        t*_e, where the nominal state leaves Ω.
+    escape_reason : str or None
+        Face of Ω crossed.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    t_lin: np.ndarray
+    y_lin: np.ndarray
+    escape_time: float | None
+    escape_reason: str | None
+
+
+def case_responses(freqs: Sequence[float], cases: dict = CASES, **kwargs) -> dict:
+    """Simulate CASE-a..d at each frequency: {(case, f*): CaseResponse}.
+
+    Uses :func:`symhyd.experiment.time_responses` (nominal model, stopped at the escape,
+    and the exact solution of the linearized model). ``kwargs`` go to it (amplitude,
+    periods, rtol, atol, boundary).
+    """
+    from .experiment import time_responses
+
+    out = {}
+    for name, (D, A, P) in cases.items():
+        for f in freqs:
+            r = time_responses(D, A, P, f, **kwargs)
+            out[(name, float(f))] = CaseResponse(**r)
+    return out
+
+
+def figure_time_responses(
+    responses: dict,
+    *,
+    linearized: bool = False,
+    cases: Sequence[str] = tuple(CASES),
+):
+    """Figures 4 and 5: nondimensional time responses of CASE-a..d.
+
+    Parameters
+    ----------
+    responses : dict
+        ``{(case, f*): CaseResponse}``, e.g. from :func:`case_responses`.
+    linearized : bool
+        ``False``: the nominal model (Figure 4); ``True``: the linearized model (12)
+        (Figure 5). Both mark the nominal escape point t*_e.
+    cases : sequence of str
+        Cases to draw (colors as in the legend).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per frequency (panels (a), (b), ...), one column per output.
+    """
+    plt = _agg()
+    freqs = sorted({f for (_, f) in responses})
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    keys = list(FIT_OUTPUTS)
+    fig, axes = plt.subplots(len(freqs), 4, figsize=(15, 2.3 * len(freqs) + 0.8), squeeze=False)
+    for r, f in enumerate(freqs):
+        for c, key in enumerate(keys):
+            ax = axes[r, c]
+            for case in cases:
+                resp = responses.get((case, f))
+                if resp is None:
+                    continue
+                t, y = (resp.t_lin, resp.y_lin) if linearized else (resp.t, resp.y)
+                color = _CASE_COLORS.get(case)
+                ax.plot(t, y[:, c], color=color, lw=0.9, label=case)
+                te = resp.escape_time
+                if te is not None and np.isfinite(te):
+                    if linearized:
+                        ax.axvline(te, color=color, lw=0.7, ls=":")
+                    else:
+                        ax.plot(
+                            resp.t[-1],
+                            resp.y[-1, c],
+                            marker="x",
+                            color=color,
+                            ms=7,
+                            mew=1.8,
+                            zorder=5,
+                        )
+            ax.set_title(
+                f"({letters[r % 26]}) $f^*$ = {f:g}: {OUTPUT_LABELS[key]}"
+                + (" (linearized)" if linearized else ""),
+                fontsize=9,
+            )
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+            if r == len(freqs) - 1:
+                ax.set_xlabel(r"$t^*$")
+            if c == 0:
+                ax.set_ylabel("output")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    from matplotlib.lines import Line2D
+
+    handles.append(Line2D([], [], color="k", marker="x", ls="" if not linearized else ":"))
+    labels.append("escape from Ω (t*_e)" if not linearized else "nominal escape time t*_e")
+    fig.legend(
+        handles,
+        labels,
+        loc="upper center",
+        ncol=len(handles),
+        fontsize=9,
+        bbox_to_anchor=(0.5, 0.985),
+    )
+    title = (
+        "Fig. 5: nondimensional time response (linearized model (12))"
+        if linearized
+        else "Fig. 4: nondimensional time response (nominal model (3)(4))"
+    )
+    fig.suptitle(title, fontsize=12, y=0.998)
+    fig.tight_layout(rect=(0, 0, 1, 0.965))
+    return fig
+
+
+def save_figure(fig, out_dir: str | os.PathLike, stem: str, dpi: int = 110) -> list[Path]:
+    """Save ``fig`` as ``<stem>.png`` and ``<stem>.pdf`` in ``out_dir``; close it."""
+    plt = _agg()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        path = out_dir / f"{stem}.{ext}"
+        fig.savefig(path, dpi=dpi)
+        paths.append(path)
+    plt.close(fig)
+    return paths
+
+
+class PlotlyMissing(ImportError):
+    """The interactive view needs plotly: ``pip install 'symhyd[interactive]'``."""
+
+
+def interactive_figure3(ds, path: str | os.PathLike) -> Path:
+    """Write Figure 3 as a self-contained, rotatable HTML file (plotly inlined).
+
+    One 3-D scatter of the grid per (f*, output); a drop-down menu picks it. Points with
+    numerical existence are colored by FIT on the same clipped scale as :func:`figure3`;
+    the others are drawn as small hollow grey markers.
+
+    Raises
+    ------
+    PlotlyMissing
+        If plotly is not installed (the optional extra ``symhyd[interactive]``).
+    """
+    try:
+        import plotly.graph_objects as go
+    except ImportError:
+        raise PlotlyMissing(
+            "the interactive 3-D view needs plotly: pip install 'symhyd[interactive]'"
+        ) from None
+    D, A, P = np.meshgrid(ds["Dstar"].values, ds["Astar"].values, ds["Pstar"].values, indexing="ij")
+    traces, labels = [], []
+    for f in ds["freq"].values:
+        for out in FIT_OUTPUTS:
+            fit = fit_cells(ds, out, f)
+            ok = np.isfinite(fit)
+            raw = ds[FIT_OUTPUTS[out]].sel(freq=f).transpose("Dstar", "Astar", "Pstar").values
+            text = [
+                f"D*={d:g}<br>A*={a:g}<br>P*={p:g}<br>FIT={v:.1f} %"
+                for d, a, p, v in zip(D[ok], A[ok], P[ok], raw[ok], strict=True)
+            ]
+            traces.append(
+                go.Scatter3d(
+                    x=D[ok],
+                    y=A[ok],
+                    z=P[ok],
+                    mode="markers",
+                    marker=dict(
+                        size=5,
+                        symbol="square",
+                        color=fit[ok],
+                        colorscale="Viridis",
+                        cmin=FIT_LOWER_BOUND,
+                        cmax=FIT_UPPER_BOUND,
+                        colorbar=dict(title=f"FIT [%]<br>(clipped at {FIT_LOWER_BOUND:g})"),
+                    ),
+                    text=text,
+                    hoverinfo="text",
+                    name="existence",
+                    visible=False,
+                )
+            )
+            traces.append(
+                go.Scatter3d(
+                    x=D[~ok],
+                    y=A[~ok],
+                    z=P[~ok],
+                    mode="markers",
+                    marker=dict(size=2, color="rgba(150,150,150,0.35)", symbol="circle-open"),
+                    hoverinfo="skip",
+                    name="no existence",
+                    visible=False,
+                )
+            )
+            labels.append(f"f* = {f:g}, FIT({_PLAIN[out]})")
+    n = len(labels)
+    buttons = []
+    for i, label in enumerate(labels):
+        vis = [False] * (2 * n)
+        vis[2 * i] = vis[2 * i + 1] = True
+        buttons.append(
+            dict(
+                label=label, method="update", args=[{"visible": vis}, {"title": _html_title(label)}]
+            )
+        )
+    traces[0].visible = traces[1].visible = True
+    fig = go.Figure(traces)
+    fig.update_layout(
+        title=_html_title(labels[0]),
+        updatemenus=[
+            dict(buttons=buttons, direction="down", x=0.0, xanchor="left", y=1.08, yanchor="top")
+        ],
+        scene=dict(xaxis_title="D*", yaxis_title="A*", zaxis_title="P*"),
+        legend=dict(x=0.8, y=0.95),
+        margin=dict(l=0, r=0, t=70, b=0),
+    )
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.write_html(path, include_plotlyjs=True, full_html=True)
+    return path
+
+
+def _html_title(label: str) -> str:
+    return (
+        f"Numerical existence and {label.split(', ')[1]} in D*A*P* space at {label.split(', ')[0]}"
+    )
+
+
+def write_figures(
+    ds,
+    out_dir: str | os.PathLike,
+    *,
+    responses: dict | None = None,
+    time_responses: bool = True,
+    interactive: bool = True,
+    dpi: int = 110,
+    log=print,
+) -> dict[str, list[Path]]:
+    """Write Figures 3 (overview and one file per frequency), 4, 5 and the HTML view.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep dataset.
+    out_dir : path
+        Directory for ``figure3.{png,pdf}``, ``figure3_f<f*>.{png,pdf}``,
+        ``figure4.{png,pdf}``, ``figure5.{png,pdf}`` and ``figure3_interactive.html``.
+    responses : dict, optional
+        Precomputed :func:`case_responses`; computed at the dataset's frequencies if
+        ``None`` and ``time_responses`` is true.
+    time_responses : bool
+        Draw Figures 4 and 5 (they simulate CASE-a..d).
+    interactive : bool
+        Write the HTML view (skipped with a message if plotly is missing).
+    log : callable
+        Where progress messages go.
+
+    Returns
+    -------
+    dict
+        Figure name -> written paths.
+    """
+    out_dir = Path(out_dir)
+    written: dict[str, list[Path]] = {}
+    written["figure3"] = save_figure(figure3(ds), out_dir, "figure3", dpi=min(dpi, 90))
+    for f in ds["freq"].values:
+        fig = figure3(ds, freqs=[f], max_slices=11, panel_size=4.2)
+        written[f"figure3_f{f:g}"] = save_figure(fig, out_dir, f"figure3_f{f:g}", dpi=dpi)
+    if time_responses:
+        if responses is None:
+            kw = {}
+            for name, attr in (("amplitude", "amplitude_Au_star"), ("periods", "test_periods")):
+                if attr in ds.attrs:
+                    kw[name] = float(ds.attrs[attr])
+            responses = case_responses([float(f) for f in ds["freq"].values], **kw)
+        written["figure4"] = save_figure(
+            figure_time_responses(responses), out_dir, "figure4", dpi=dpi
+        )
+        written["figure5"] = save_figure(
+            figure_time_responses(responses, linearized=True), out_dir, "figure5", dpi=dpi
+        )
+    if interactive:
+        try:
+            written["figure3_interactive"] = [
+                interactive_figure3(ds, out_dir / "figure3_interactive.html")
+            ]
+        except PlotlyMissing as exc:
+            log(f"skipped the interactive view: {exc}")
+    return written
