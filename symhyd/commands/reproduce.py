@@ -1,0 +1,71 @@
+"""``symhyd reproduce``: the paper's Sections III-IV end to end, with a report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DESCRIPTION = """\
+Reproduce the paper end to end and write a report:
+
+  1. derive and check the scalings (Proposition 1, Examples 1 and 2, fewest groups);
+  2. verify Theorem 1 numerically (original vs nondimensional simulation);
+  3. run the sweep of Section IV in the proposed and the original representation;
+  4. draw Figures 3-5 (PNG, PDF) and an interactive 3-D view (HTML);
+  5. set the statements of Section IV-C beside what was measured, and write Table I.
+
+Output (in --out): report.md, figures/, results.nc, results-original.nc, table1.{json,md},
+findings.json, summary.json. Rerunning reuses the sweep results already there.
+"""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "reproduce",
+        help="reproduce Sections III-IV (scalings, Theorem 1, sweep, Figures 3-5, Table I) with a report",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("symhyd-output"),
+        help="output directory (default ./symhyd-output)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="small 3x3x3 grid instead of the paper's 11x11x11 (a first look)",
+    )
+    p.add_argument(
+        "--workers", type=int, help="local worker processes for the sweep (default: all cores)"
+    )
+    p.add_argument(
+        "--resume",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="reuse sweep results already in --out (default: --resume)",
+    )
+    p.add_argument(
+        "--no-original",
+        action="store_true",
+        help="skip the original-representation sweep (no Table I)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from ..report import reproduce
+
+    path = reproduce(
+        args.out,
+        quick=args.quick,
+        workers=args.workers,
+        progress=not args.no_progress,
+        resume=args.resume,
+        original=not args.no_original,
+    )
+    print(f"report: {path}")
+    return 0
