@@ -726,17 +726,41 @@ def run_sweep(
     return ds
 
 
-def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
+_POOLS: dict[int, ProcessPoolExecutor] = {}
+
+
+def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
+    # One pool per worker count, kept for the life of the process: the workers' caches
+    # (compiled casadi functions) then serve every later sweep (e.g. both representations).
+    pool = _POOLS.get(n_workers)
+    if pool is not None:
+        return pool
+    import atexit
     import multiprocessing as mp
 
     # forkserver: workers fork from a clean server that already imported the numerics,
     # not from this process (which may hold threads: tqdm, dask, a GUI).
     try:
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload([fn.__module__, "symhyd.sweep"])
+        ctx.set_forkserver_preload([module, "symhyd.sweep"])
     except ValueError:  # pragma: no cover - platforms without forkserver
         ctx = mp.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_ignore_sigint)
+    if not _POOLS:
+        atexit.register(_close_pools)
+    _POOLS[n_workers] = pool
+    return pool
+
+
+def _close_pools(wait_for_workers: bool = True) -> None:
+    """Shut down the cached worker pools (also registered with atexit)."""
+    while _POOLS:
+        _, pool = _POOLS.popitem()
+        pool.shutdown(wait=wait_for_workers, cancel_futures=True)
+
+
+def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
+    pool = _pool(n_workers, fn.__module__)
     # Keep at most ~2 chunks queued per worker: an interrupt then loses little work in flight.
     todo = list(reversed(chunks))
     running = set()
@@ -748,11 +772,12 @@ def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
             for fut in finished:
                 finish(fut.result())
     except BaseException:
+        # Interrupted or a worker died: drop this pool, the next sweep starts a fresh one.
         for fut in running:
             fut.cancel()
+        _POOLS.pop(n_workers, None)
         pool.shutdown(wait=False, cancel_futures=True)
         raise
-    pool.shutdown(wait=True)
 
 
 def _run_dask(address, fn, kwargs, chunks, finish) -> None:
