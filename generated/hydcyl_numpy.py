@@ -7,15 +7,21 @@
 # Regenerate with `symhyd codegen`; `symhyd codegen --check` fails when stale.
 """The nominal hydraulic cylinder as pure numpy functions (generated).
 
-Functions: rhs, rhs_jacobian, outputs, port_output, linearized_A, linearized_B, linearized_C, linearized_D, tf_gain.
+Functions: rhs, rhs_jacobian, outputs, port_output, linearized_A, linearized_B,
+linearized_C, linearized_D, tf_gain.
 Arguments: x = (s, p_m, p+, p-), u = spool displacement, theta = (M, D, L, A+, A-,
 b, C, P), omega [rad/s]; all SI. Trailing array dimensions broadcast. No input
 validation happens here: use symhyd.parameters.validate_theta upstream.
+Piecewise valve branches are numpy.where, which evaluates both branches; warnings
+from the branch not taken are silenced.
 """
 
 import numpy
 
-__all__ = ['rhs', 'rhs_jacobian', 'outputs', 'port_output', 'linearized_A', 'linearized_B', 'linearized_C', 'linearized_D', 'tf_gain']
+__all__ = [
+    'rhs', 'rhs_jacobian', 'outputs', 'port_output', 'linearized_A', 'linearized_B',
+    'linearized_C', 'linearized_D', 'tf_gain',
+]
 
 SOURCE_HASH = '27d12e38a3ac44685e4e11111acfb26a05ec1bde22f4b2b77ebf3471cde97cf3'
 THETA_NAMES = ('M', 'D', 'L', 'A+', 'A-', 'b', 'C', 'P')

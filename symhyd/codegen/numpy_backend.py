@@ -14,6 +14,8 @@ unaffected, and a NaN in the result still shows a branch taken outside its domai
 
 from __future__ import annotations
 
+import textwrap
+
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
@@ -145,17 +147,21 @@ def numpy_module_source(specs: tuple[FunctionSpec, ...], source_hash: str) -> st
         "Pure-numpy model functions; importable without sympy or casadi.",
     )
     names = [s.name for s in specs]
+    listing = textwrap.fill("Functions: " + ", ".join(names) + ".", width=88)
     doc = (
         '"""The nominal hydraulic cylinder as pure numpy functions (generated).\n\n'
-        "Functions: " + ", ".join(names) + ".\n"
+        f"{listing}\n"
         "Arguments: x = (s, p_m, p+, p-), u = spool displacement, theta = (M, D, L, A+, A-,\n"
         "b, C, P), omega [rad/s]; all SI. Trailing array dimensions broadcast. No input\n"
         "validation happens here: use symhyd.parameters.validate_theta upstream.\n"
+        "Piecewise valve branches are numpy.where, which evaluates both branches; warnings\n"
+        "from the branch not taken are silenced.\n"
         '"""\n'
     )
+    all_list = textwrap.indent(textwrap.fill(", ".join(repr(n) for n in names), width=84), "    ")
     consts = (
         "\nimport numpy\n\n"
-        f"__all__ = {names!r}\n\n"
+        f"__all__ = [\n{all_list},\n]\n\n"
         f"SOURCE_HASH = {source_hash!r}\n"
         f"THETA_NAMES = {tuple(PARAMETER_NAMES)!r}\n"
         f"STATE_NAMES = {tuple(STATE_NAMES)!r}\n"
