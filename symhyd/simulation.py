@@ -1,0 +1,684 @@
+"""One simulator for the nominal model, with numerical existence (escape from Ω).
+
+:func:`simulate` integrates the original representation (1)(2) with casadi's CVODES
+(variable-step, variable-order BDF with Newton iterations and the exact Jacobian from
+casadi's algorithmic differentiation). The nondimensional model (3)(4) is *the same call*
+with θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*), the scaled initial state X_s⁻¹x(0) and
+the scaled input (Theorem 1): there is no second code path.
+
+How a call works
+----------------
+1. The integrator is built once per (output-grid shape, signal kind, tolerances,
+   backend) and reused: θ, the signal's numbers, the time span and the boundary
+   convention are integrator *parameters*. Time is normalized, τ = (t − t0)/(t_N − t0),
+   so every uniform grid with the same number of points shares one integrator.
+2. The state is integrated in units of a per-state scale ``x_scale`` (the error weights).
+   The default scales (L, sqrt(M L A+ P), P, P) transform like the state under
+   Proposition 1, so the error control is invariant under the scaling: the original and
+   the nondimensional run take the same steps.
+3. Inside Ω the dynamics are exactly the model's. Outside, the right-hand side is
+   *frozen* (zero): the integrator steps across the boundary once, reduces its step at
+   the discontinuity and then coasts to the end for free, so an escape never costs the
+   step-size collapse of integrating into s → ±L/2. A clock state (dc/dτ = 1 inside,
+   0 outside) records where the freeze happened. The right-hand side is evaluated at the
+   state projected onto the closed box (s clamped to ±L/2 (1 − 1e-12), pressures to
+   [0, P]) and with guarded square roots, so nothing outside Ω is NaN.
+4. The escape time is then root-found: from the last grid point inside, the *unfrozen*
+   (continuously continued) dynamics are re-integrated to trial times and the first
+   crossing of the smallest normalized face margin is located by the Illinois method to
+   a relative accuracy of ``escape_rtol`` (default 1e-10) in t_e − t0, within a bracket
+   started around the clock's estimate.
+
+Region and boundary conventions (READING-NOTES §3)
+--------------------------------------------------
+Ω = (−L/2, L/2) × R × [0, P]²: open in s, closed in the pressures. Escape reasons are
+the faces ``s_upper`` (s ≥ L/2), ``s_lower`` (s ≤ −L/2), ``p_plus_low``, ``p_plus_high``,
+``p_minus_low``, ``p_minus_high``.
+
+``boundary="closed"`` (default)
+    A pressure in [−tol P, (1 + tol) P] is inside (tol = ``boundary_tol``, default 1e-9,
+    covers rounding such as (A+/A−)·P/2 = P(1 + 1 ulp)). Leaving means going strictly
+    beyond. A start *on* the boundary whose pressure moves inward stays inside: on the
+    slice A* = 0.5 the test start has p−*(0) = P*, and CASE-a at f* = 0.001 then escapes
+    through ``s_upper`` at t* ≈ 288, as the paper's narrative (Figure 4(a)) says.
+``boundary="open"`` (alias ``"paper"``)
+    Only the interior counts: a pressure within tol·P of 0 or P has left. A start on
+    the boundary is an escape at t = t0. This reproduces the paper's "no numerical
+    existence for A* ≤ 0.5 at every frequency" (Figure 3); it is not the reading of the
+    closed Ω the paper defines.
+
+Tolerances
+----------
+``rtol = 1e-8`` and ``atol = 1e-10`` (in units of ``x_scale``, i.e. 1e-10 L for s, 1e-10 P
+for the pressures). The experiment needs four significant digits of FIT and a 1e-6
+relative escape time; the escape time is the most demanding (an error δs in s moves t_e
+by δs/v), and rtol = 1e-8 keeps it below 1e-7 on the paper's grid at ~1.3x the cost of
+rtol = 1e-6 (measured in ``benchmarks/bench_point.py``). ``max_steps`` caps the
+CVODES steps between two output times (CVODES' own semantics).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .parameters import ParameterError, as_theta
+from .signals import FunctionSignal, Signal, as_signal
+
+__all__ = [
+    "ESCAPE_REASONS",
+    "BOUNDARY_CONVENTIONS",
+    "BACKENDS",
+    "DEFAULT_RTOL",
+    "DEFAULT_ATOL",
+    "DEFAULT_BOUNDARY_TOL",
+    "DEFAULT_MAX_STEPS",
+    "SimulationResult",
+    "simulate",
+    "natural_state_scale",
+    "region_margins",
+]
+
+#: Faces of Ω, in the order of :func:`region_margins`.
+ESCAPE_REASONS: tuple[str, ...] = (
+    "s_upper",
+    "s_lower",
+    "p_plus_low",
+    "p_plus_high",
+    "p_minus_low",
+    "p_minus_high",
+)
+#: Boundary conventions; "paper" is an alias of "open".
+BOUNDARY_CONVENTIONS: tuple[str, ...] = ("closed", "open", "paper")
+#: Right-hand-side backends.
+BACKENDS: tuple[str, ...] = ("casadi", "generated")
+
+DEFAULT_RTOL = 1e-8
+DEFAULT_ATOL = 1e-10
+DEFAULT_BOUNDARY_TOL = 1e-9
+DEFAULT_MAX_STEPS = 100_000
+DEFAULT_ESCAPE_RTOL = 1e-10
+
+#: s is clamped to ±L/2 (1 − S_CLAMP) inside the right-hand side (finite volumes).
+S_CLAMP = 1e-12
+
+# Parameter vector layout of the integrators.
+_N_FIXED = 16  # theta(8), x_scale(4), t0, T, eps, freeze
+
+
+@dataclass
+class SimulationResult:
+    """Result of :func:`simulate`.
+
+    Attributes
+    ----------
+    t : ndarray (N,)
+        Output times reached inside Ω (the grid up to the escape) [s or t*].
+    x : ndarray (N, 4)
+        State (s, p_m, p+, p-) at ``t`` [m, kg m/s, Pa, Pa]; never NaN.
+    y : ndarray (N, 4)
+        Measured outputs y0 = (p+, p-, f, s) at ``t`` [Pa, Pa, N, m].
+    status : str
+        ``"inside"`` (no escape on the grid's span), ``"escaped"`` or
+        ``"integrator_failure"``.
+    escape_time : float or None
+        First time the state leaves Ω (root-found), else None.
+    escape_reason : str or None
+        One of :data:`ESCAPE_REASONS`, else None.
+    x_escape : ndarray (4,) or None
+        State at ``escape_time`` (on the outer side of the crossing, within
+        ``escape_rtol``).
+    message : str
+        Human-readable summary; the integrator's own message on a failure.
+    steps, rhs_evals : int
+        CVODES steps and right-hand-side evaluations, over all integrator calls.
+    boundary : str
+        The boundary convention used.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    status: str
+    escape_time: float | None = None
+    escape_reason: str | None = None
+    x_escape: np.ndarray | None = None
+    message: str = ""
+    steps: int = 0
+    rhs_evals: int = 0
+    boundary: str = "closed"
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def exists(self) -> bool:
+        """Numerical existence: the state stayed in Ω over the whole grid."""
+        return self.status == "inside"
+
+
+# ---------------------------------------------------------------------------------------
+# The region
+# ---------------------------------------------------------------------------------------
+
+
+def region_margins(s, p_plus, p_minus, L, P, eps):
+    """Normalized distances to the six faces of Ω (positive inside).
+
+    Works on numpy arrays and on casadi expressions alike (plain arithmetic).
+
+    Parameters
+    ----------
+    s, p_plus, p_minus : array or casadi expression
+        Displacement [m] and pressures [Pa].
+    L, P : float or casadi expression
+        Stroke [m] and source pressure [Pa].
+    eps : float or casadi expression
+        Signed boundary tolerance: +tol for the closed convention, −tol for the open one.
+
+    Returns
+    -------
+    list of 6
+        In the order of :data:`ESCAPE_REASONS`. The s margins must be > 0 and the
+        pressure margins >= 0 to be inside.
+    """
+    return [
+        0.5 - s / L,
+        0.5 + s / L,
+        p_plus / P + eps,
+        1.0 + eps - p_plus / P,
+        p_minus / P + eps,
+        1.0 + eps - p_minus / P,
+    ]
+
+
+def _inside_np(m) -> np.ndarray:
+    return (m[0] > 0) & (m[1] > 0) & (m[2] >= 0) & (m[3] >= 0) & (m[4] >= 0) & (m[5] >= 0)
+
+
+def _min_margin_np(m) -> np.ndarray:
+    # Continuous in the state; <= 0 exactly when outside (ties at 0 on s faces aside).
+    return np.min(np.vstack([np.atleast_1d(v) for v in m]), axis=0)
+
+
+def natural_state_scale(theta) -> np.ndarray:
+    """Per-state error scales (L, sqrt(M L A+ P), P, P) [m, kg m/s, Pa, Pa].
+
+    They transform like the state under Proposition 1 (X_s), so CVODES' error control is
+    the same in the original and the nondimensional representation. sqrt(M L A+ P) is the
+    momentum reached when the force A+ P acts over the stroke L.
+    """
+    M, D, L, Ap, Am, b, C, P = as_theta(theta)
+    return np.array([L, math.sqrt(M * L * Ap * P), P, P])
+
+
+# ---------------------------------------------------------------------------------------
+# Integrator construction (cached)
+# ---------------------------------------------------------------------------------------
+
+
+def _backend_function(backend: str):
+    if backend == "casadi":
+        from .numeric_model import guarded_rhs_function
+
+        return guarded_rhs_function(), ca.SX
+    if backend == "generated":
+        try:
+            from .codegen import load_generated_rhs
+        except ImportError as exc:  # pragma: no cover - depends on the codegen package
+            raise ParameterError(
+                f"backend 'generated' needs symhyd.codegen.load_generated_rhs ({exc})"
+            ) from None
+        F = load_generated_rhs()
+        if (
+            F.n_in() != 3
+            or F.n_out() != 1
+            or [F.numel_in(i) for i in range(3)] != [4, 1, 8]
+            or F.numel_out(0) != 4
+        ):
+            raise ParameterError(
+                "backend 'generated': load_generated_rhs() must return a Function "
+                f"(x[4], u, theta[8]) -> (xdot[4]), got {F}"
+            )
+        return F, ca.MX
+    raise ParameterError(f"backend = {backend!r} is not known: allowed {list(BACKENDS)}")
+
+
+def _dae(backend: str, signal_cls: type):
+    F, sym = _backend_function(backend)
+    n_sig = signal_cls.n_params
+    z = sym.sym("z", 5)
+    tau = sym.sym("tau")
+    p = sym.sym("p", _N_FIXED + n_sig)
+    th, xs = p[0:8], p[8:12]
+    t0, T, eps, freeze = p[12], p[13], p[14], p[15]
+    L, P = th[2], th[7]
+    x = z[0:4] * xs
+    m = region_margins(x[0], x[2], x[3], L, P, eps)
+    inside = ca.logic_and(m[0] > 0, m[1] > 0)
+    for k in range(2, 6):
+        inside = ca.logic_and(inside, m[k] >= 0)
+    alive = ca.logic_or(inside, freeze == 0)
+    half = 0.5 * L * (1.0 - S_CLAMP)
+    x_c = ca.vertcat(
+        ca.fmin(ca.fmax(x[0], -half), half),
+        x[1],
+        ca.fmin(ca.fmax(x[2], 0.0), P),
+        ca.fmin(ca.fmax(x[3], 0.0), P),
+    )
+    t = t0 + tau * T
+    dae = {"x": z, "t": tau, "p": p}
+    if signal_cls is FunctionSignal:
+        # Piecewise-linear input: control column k holds (u at interval start, slope in τ,
+        # interval start τ) for the output interval ending at τ_k.
+        uc = sym.sym("uc", 3)
+        u = uc[0] + uc[1] * (tau - uc[2])
+        dae["u"] = uc
+    else:
+        u = signal_cls.casadi_expr(t, p[_N_FIXED:])
+    f = F(x_c, u, th)
+    rate = ca.vertcat(T * f / xs, 1.0)
+    dae["ode"] = ca.if_else(alive, rate, ca.DM.zeros(5))
+    return dae
+
+
+class _Runner:
+    """A cached CVODES integrator with preallocated buffers (casadi FunctionBuffer)."""
+
+    def __init__(self, dae, grid: np.ndarray, rtol: float, atol: float, max_steps: int, nu):
+        opts = {
+            "reltol": rtol,
+            "abstol": atol,
+            "max_num_steps": int(max_steps),
+            "disable_internal_warnings": True,
+        }
+        self.n_out = len(grid)
+        self.integrator = ca.integrator("nominal", "cvodes", dae, 0.0, list(grid), opts)
+        self.x0 = np.zeros(5)
+        self.p = np.zeros(self.integrator.numel_in(2))
+        self.out = np.zeros((self.n_out, 5))
+        self.buf, self._eval = self.integrator.buffer()
+        self.buf.set_arg(0, memoryview(self.x0))
+        self.buf.set_arg(2, memoryview(self.p))
+        self.buf.set_res(0, memoryview(self.out))
+        self.u = None
+        if nu:
+            self.u = np.zeros((self.n_out, nu))
+            self.buf.set_arg(3, memoryview(self.u))
+
+    def run(self) -> tuple[str | None, int, int]:
+        """Integrate; returns (error message or None, steps, rhs evaluations)."""
+        self.out.fill(np.nan)
+        err = None
+        try:
+            self._eval()
+        except RuntimeError as exc:
+            err = _clean_message(str(exc))
+        try:
+            st = self.buf.stats()
+            steps, evals = int(st.get("nsteps", 0)), int(st.get("nfevals", 0))
+            if err is not None and "tcur" in st:
+                err += f" at normalized time tau = {float(st['tcur']):.9g}"
+        except Exception:  # pragma: no cover - stats are best effort
+            steps, evals = 0, 0
+        return err, steps, evals
+
+
+def _clean_message(text: str) -> str:
+    m = re.search(r'CVode returned "([A-Z_]+)"', text)
+    if m:
+        return f"CVODES failed with {m.group(1)}"
+    return text.strip().splitlines()[-1] if text.strip() else "integrator failed"
+
+
+_RUNNERS: OrderedDict = OrderedDict()
+_MAX_RUNNERS = 48
+
+
+def _runner(backend, signal: Signal, grid_key, grid, rtol, atol, max_steps) -> _Runner:
+    key = (backend, type(signal), grid_key, rtol, atol, max_steps)
+    r = _RUNNERS.get(key)
+    if r is None:
+        dae = _dae(backend, type(signal))
+        r = _Runner(
+            dae, grid, rtol, atol, max_steps, 3 if isinstance(signal, FunctionSignal) else 0
+        )
+        _RUNNERS[key] = r
+        if len(_RUNNERS) > _MAX_RUNNERS:
+            _RUNNERS.popitem(last=False)
+    else:
+        _RUNNERS.move_to_end(key)
+    return r
+
+
+# ---------------------------------------------------------------------------------------
+# Validation
+# ---------------------------------------------------------------------------------------
+
+
+def _check_positive(name, value, upper=None) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v <= 0 or (upper is not None and v >= upper):
+        rng = f"0 < {name} < {upper}" if upper is not None else f"{name} > 0"
+        raise ParameterError(f"{name} = {value!r} is out of range: allowed {rng}")
+    return v
+
+
+def _boundary_eps(boundary: str, tol: float) -> float:
+    if boundary not in BOUNDARY_CONVENTIONS:
+        raise ParameterError(
+            f"boundary = {boundary!r} is not known: allowed {list(BOUNDARY_CONVENTIONS)}"
+        )
+    return tol if boundary == "closed" else -tol
+
+
+def _check_grid(t_grid) -> np.ndarray:
+    try:
+        t = np.asarray(t_grid, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ParameterError("t_grid must be a 1-D array of times") from None
+    if t.size < 2:
+        raise ParameterError(f"t_grid needs at least 2 times, got {t.size}")
+    if not np.all(np.isfinite(t)):
+        raise ParameterError("t_grid must be finite")
+    if not np.all(np.diff(t) > 0):
+        raise ParameterError("t_grid must be strictly increasing")
+    return t
+
+
+def _grid_key(t: np.ndarray) -> tuple[tuple, np.ndarray]:
+    n = len(t) - 1
+    tau = (t - t[0]) / (t[-1] - t[0])
+    uniform = np.arange(n + 1) / n
+    if np.max(np.abs(tau - uniform)) <= 1e-12:
+        return ("uniform", n), uniform
+    return ("grid", n, hash(tau.tobytes())), tau
+
+
+# ---------------------------------------------------------------------------------------
+# simulate
+# ---------------------------------------------------------------------------------------
+
+
+def simulate(
+    theta,
+    x0,
+    u,
+    t_grid,
+    *,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    x_scale=None,
+    boundary: str = "closed",
+    boundary_tol: float = DEFAULT_BOUNDARY_TOL,
+    backend: str = "casadi",
+    max_steps: int = DEFAULT_MAX_STEPS,
+    escape_rtol: float = DEFAULT_ESCAPE_RTOL,
+) -> SimulationResult:
+    """Simulate the nominal model (1)(2) on a time grid and detect the escape from Ω.
+
+    Parameters
+    ----------
+    theta : sequence of 8 floats
+        (M, D, L, A+, A-, b, C, P) in SI units; θ_special(D*, A*, P*) for the
+        nondimensional model (3)(4).
+    x0 : sequence of 4 floats
+        Initial state (s, p_m, p+, p-) [m, kg m/s, Pa, Pa] at ``t_grid[0]``.
+    u : Signal, float or callable
+        Spool displacement u(t) [m]: a named signal (:func:`symhyd.signals.sine`,
+        :func:`~symhyd.signals.constant`, evaluated inside the integrator), a number
+        (constant), or a callable u(t) (sampled on the grid, linear in between).
+    t_grid : 1-D array
+        Strictly increasing output times [s] (t* for the nondimensional model).
+    rtol, atol : float
+        CVODES relative tolerance and absolute tolerance in units of ``x_scale``
+        (defaults 1e-8 and 1e-10; see the module docstring).
+    x_scale : sequence of 4 floats, optional
+        Per-state error scales; default :func:`natural_state_scale` (θ).
+    boundary : {"closed", "open", "paper"}
+        Boundary convention of Ω (module docstring); "paper" = "open".
+    boundary_tol : float
+        Relative tolerance of the pressure faces (default 1e-9).
+    backend : {"casadi", "generated"}
+        Right-hand side: the in-process casadi Function translated from the sympy model,
+        or the compiled generated code (``symhyd.codegen.load_generated_rhs()``).
+    max_steps : int
+        Maximum CVODES steps between two output times.
+    escape_rtol : float
+        Relative accuracy of the root-found escape time (in t_e − t_grid[0]).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ParameterError
+        Bad θ, x0, grid, tolerance, boundary or backend (the message names it).
+    """
+    th = np.asarray(as_theta(theta), dtype=float)
+    t = _check_grid(t_grid)
+    try:
+        x0v = np.asarray(x0, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ParameterError("x0 must be 4 numbers (s, p_m, p+, p-)") from None
+    if x0v.size != 4 or not np.all(np.isfinite(x0v)):
+        raise ParameterError(f"x0 must be 4 finite numbers (s, p_m, p+, p-), got {x0!r}")
+    rtol = _check_positive("rtol", rtol, 1.0)
+    atol = _check_positive("atol", atol)
+    boundary_tol = _check_positive("boundary_tol", boundary_tol, 0.5)
+    escape_rtol = _check_positive("escape_rtol", escape_rtol, 1.0)
+    if not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise ParameterError(f"max_steps = {max_steps!r} is out of range: an integer >= 1")
+    eps = _boundary_eps(boundary, boundary_tol)
+    if backend not in BACKENDS:
+        raise ParameterError(f"backend = {backend!r} is not known: allowed {list(BACKENDS)}")
+    xs = natural_state_scale(th) if x_scale is None else np.asarray(x_scale, dtype=float)
+    if xs.shape != (4,) or not np.all(np.isfinite(xs)) or np.any(xs <= 0):
+        raise ParameterError(f"x_scale must be 4 positive numbers, got {x_scale!r}")
+    sig = as_signal(u)
+    L, P = th[2], th[7]
+
+    def result(n_in, status, **kw):
+        x = X[:n_in]
+        from .numeric_model import outputs
+
+        return SimulationResult(
+            t=t[:n_in].copy(), x=x, y=outputs(x, th), status=status, boundary=boundary, **kw
+        )
+
+    # A start outside Ω (or on its boundary, for the open convention) escapes at t0.
+    m0 = region_margins(x0v[0], x0v[2], x0v[3], L, P, eps)
+    if not bool(_inside_np(m0)):
+        X = x0v[None, :]
+        reason = ESCAPE_REASONS[int(np.argmin(m0))]
+        return result(
+            1,
+            "escaped",
+            escape_time=float(t[0]),
+            escape_reason=reason,
+            x_escape=x0v.copy(),
+            message=f"initial state is not inside Omega ({boundary} boundary): {reason}",
+        )
+
+    grid_key, tau = _grid_key(t)
+    T = float(t[-1] - t[0])
+    runner = _runner(backend, sig, grid_key, tau, rtol, atol, max_steps)
+    runner.x0[:4] = x0v / xs
+    runner.x0[4] = 0.0
+    p = runner.p
+    p[0:8], p[8:12] = th, xs
+    p[12], p[13], p[14], p[15] = t[0], T, eps, 1.0
+    p[_N_FIXED:] = sig.parameters()
+    if runner.u is not None:
+        uu = sig(t)
+        runner.u[1:, 0] = uu[:-1]
+        runner.u[1:, 1] = np.diff(uu) / np.diff(tau)
+        runner.u[1:, 2] = tau[:-1]
+        runner.u[0] = (uu[0], 0.0, 0.0)
+    err, steps, evals = runner.run()
+    Z = runner.out
+    X = Z[:, :4] * xs
+    ok = np.isfinite(X).all(axis=1)
+    n_ok = int(np.argmin(ok)) if not ok.all() else len(t)
+    margins = region_margins(X[:n_ok, 0], X[:n_ok, 2], X[:n_ok, 3], L, P, eps)
+    inside = _inside_np(margins)
+    if inside.all():
+        if err is not None:
+            return result(
+                n_ok,
+                "integrator_failure",
+                message=f"{err} (last output time reached: t = {t[n_ok - 1]:.9g})",
+                steps=steps,
+                rhs_evals=evals,
+            )
+        return result(len(t), "inside", message="stayed inside Omega", steps=steps, rhs_evals=evals)
+
+    k = int(np.argmin(inside))  # first grid index outside (k >= 1: x0 is inside)
+    clock = float(Z[k, 4]) if np.isfinite(Z[k, 4]) else float(tau[k])
+    te_tau, x_e, reason, s2, e2, note = _locate_escape(
+        backend,
+        sig,
+        rtol,
+        atol,
+        max_steps,
+        th,
+        xs,
+        float(t[0]),
+        T,
+        eps,
+        tau,
+        k,
+        Z,
+        clock,
+        escape_rtol,
+    )
+    msg = f"left Omega through {reason} at t = {t[0] + te_tau * T:.12g}"
+    if note:
+        msg += f" ({note})"
+    if err is not None:
+        msg += f"; the integrator later reported: {err}"
+    return result(
+        k,
+        "escaped",
+        escape_time=float(t[0] + te_tau * T),
+        escape_reason=reason,
+        x_escape=x_e,
+        message=msg,
+        steps=steps + s2,
+        rhs_evals=evals + e2,
+    )
+
+
+def _locate_escape(
+    backend, sig, rtol, atol, max_steps, th, xs, t0, T, eps, tau, k, Z, clock, escape_rtol
+):
+    """Root-find the first crossing of the smallest face margin in (tau[k-1], tau[k]]."""
+    if isinstance(sig, FunctionSignal):
+        # The grid-linear input of the main run, continued as a constant-slope segment.
+        a_u = float(sig(t0 + tau[k - 1] * T))
+        slope = (float(sig(t0 + tau[k] * T)) - a_u) / (tau[k] - tau[k - 1])
+    short = _runner(backend, sig, ("short",), np.array([0.0, 1.0]), rtol, atol, max_steps)
+    tau_a0 = float(tau[k - 1])
+    z_a = Z[k - 1, :4].copy()
+    L, P = th[2], th[7]
+    counts = [0, 0]
+
+    def phi(tau_b: float):
+        d = tau_b - tau_a0
+        if d <= 0:
+            x = z_a * xs
+        else:
+            short.x0[:4], short.x0[4] = z_a, 0.0
+            p = short.p
+            p[0:8], p[8:12] = th, xs
+            p[12], p[13], p[14], p[15] = t0 + tau_a0 * T, d * T, eps, 0.0
+            p[_N_FIXED:] = sig.parameters()
+            if short.u is not None:
+                short.u[:, 0] = a_u
+                short.u[:, 1] = slope * d
+                short.u[:, 2] = 0.0
+            err, s, e = short.run()
+            counts[0] += s
+            counts[1] += e
+            x = short.out[-1, :4] * xs
+            if err is not None or not np.all(np.isfinite(x)):
+                return None, None
+        mm = np.array(region_margins(x[0], x[2], x[3], L, P, eps), dtype=float)
+        # Continuous in the state, > 0 inside (a tie at exactly 0 counts as outside).
+        return float(np.min(mm)), (x, mm)
+
+    tau_b0 = float(tau[k])
+    width = max(tau_b0 - tau_a0, 1e-300)
+    # Start from a tight bracket around the clock's estimate of the crossing.
+    c = min(max(clock, tau_a0), tau_b0)
+    delta = max(1e-7 * (c - tau_a0 + width), 1e-13)
+    a, fa = tau_a0, None
+    b, (fb, info_b) = None, (None, None)
+    cand_b = min(c + delta, tau_b0)
+    fcb, info_cb = phi(cand_b)
+    note = ""
+    if fcb is not None and fcb <= 0:
+        b, fb, info_b = cand_b, fcb, info_cb
+        cand_a = max(c - delta, tau_a0)
+        fca, _ = phi(cand_a)
+        if fca is not None and fca > 0:
+            a, fa = cand_a, fca
+    else:
+        fkb, info_kb = phi(tau_b0)
+        if fkb is not None and fkb <= 0:
+            b, fb, info_b = tau_b0, fkb, info_kb
+            if fcb is not None and fcb > 0:
+                a, fa = cand_b, fcb
+    if b is None:
+        # The unfrozen re-integration did not leave where the main run did (a tolerance
+        # effect at a tangential crossing): report the main run's discontinuity location.
+        x = Z[k, :4] * xs
+        mm = np.array(region_margins(x[0], x[2], x[3], L, P, eps))
+        return (
+            c,
+            x,
+            ESCAPE_REASONS[int(np.argmin(mm))],
+            counts[0],
+            counts[1],
+            "escape time from the integrator's discontinuity location; "
+            "root refinement did not bracket",
+        )
+    if fa is None:
+        fa, _ = phi(a)
+        if fa is None or fa <= 0:
+            fa = 1.0
+    # Illinois iteration on the bracket [a, b]: fa > 0 >= fb.
+    xtol = escape_rtol * max(b, 1e-300)
+    last = 0  # +1: the previous step moved a, -1: it moved b
+    for _ in range(200):
+        if b - a <= xtol:
+            break
+        m_ = b - fb * (b - a) / (fb - fa) if fa != fb else 0.5 * (a + b)
+        if not (a < m_ < b):
+            m_ = 0.5 * (a + b)
+        fm, info_m = phi(m_)
+        if fm is None:
+            m_ = 0.5 * (a + b)
+            fm, info_m = phi(m_)
+            if fm is None:
+                note = "root refinement stopped: integrator failure"
+                break
+        if fm > 0:
+            a, fa = m_, fm
+            if last == 1:
+                fb *= 0.5
+            last = 1
+        else:
+            b, fb, info_b = m_, fm, info_m
+            if last == -1:
+                fa *= 0.5
+            last = -1
+    x_e, mm = info_b
+    return b, x_e, ESCAPE_REASONS[int(np.argmin(mm))], counts[0], counts[1], note
