@@ -26,7 +26,7 @@ How a call works
 4. The escape time is then root-found: from the last grid point inside, the *unfrozen*
    (continuously continued) dynamics are re-integrated to trial times and the first
    crossing of the smallest normalized face margin is located by the Illinois method to
-   a relative accuracy of ``escape_rtol`` (default 1e-10) in t_e − t0, within a bracket
+   a relative accuracy of ``escape_rtol`` (default 1e-9) in t_e − t0, within a bracket
    started around the clock's estimate.
 
 Region and boundary conventions (READING-NOTES §3)
@@ -102,7 +102,7 @@ DEFAULT_RTOL = 1e-8
 DEFAULT_ATOL = 1e-10
 DEFAULT_BOUNDARY_TOL = 1e-9
 DEFAULT_MAX_STEPS = 100_000
-DEFAULT_ESCAPE_RTOL = 1e-10
+DEFAULT_ESCAPE_RTOL = 1e-9
 
 #: s is clamped to ±L/2 (1 − S_CLAMP) inside the right-hand side (finite volumes).
 S_CLAMP = 1e-12
@@ -579,82 +579,84 @@ def simulate(
 def _locate_escape(
     backend, sig, rtol, atol, max_steps, th, xs, t0, T, eps, tau, k, Z, clock, escape_rtol
 ):
-    """Root-find the first crossing of the smallest face margin in (tau[k-1], tau[k]]."""
+    """Root-find the first crossing of the smallest face margin in (tau[k-1], tau[k]].
+
+    Each trial integrates the unfrozen dynamics from the latest point known to be inside
+    (so trials get shorter and cheaper as the bracket shrinks).
+    """
     if isinstance(sig, FunctionSignal):
-        # The grid-linear input of the main run, continued as a constant-slope segment.
-        a_u = float(sig(t0 + tau[k - 1] * T))
-        slope = (float(sig(t0 + tau[k] * T)) - a_u) / (tau[k] - tau[k - 1])
+        # The grid-linear input of the main run on this interval.
+        u_a = float(sig(t0 + tau[k - 1] * T))
+        slope = (float(sig(t0 + tau[k] * T)) - u_a) / (tau[k] - tau[k - 1])
     short = _runner(backend, sig, ("short",), np.array([0.0, 1.0]), rtol, atol, max_steps)
-    tau_a0 = float(tau[k - 1])
-    z_a = Z[k - 1, :4].copy()
     L, P = th[2], th[7]
     counts = [0, 0]
+    start = {"tau": float(tau[k - 1]), "z": Z[k - 1, :4].copy()}
 
     def phi(tau_b: float):
-        d = tau_b - tau_a0
+        """(min margin at tau_b, scaled state) integrated from the current start."""
+        d = tau_b - start["tau"]
         if d <= 0:
-            x = z_a * xs
+            z = start["z"]
         else:
-            short.x0[:4], short.x0[4] = z_a, 0.0
+            short.x0[:4], short.x0[4] = start["z"], 0.0
             p = short.p
             p[0:8], p[8:12] = th, xs
-            p[12], p[13], p[14], p[15] = t0 + tau_a0 * T, d * T, eps, 0.0
+            p[12], p[13], p[14], p[15] = t0 + start["tau"] * T, d * T, eps, 0.0
             p[_N_FIXED:] = sig.parameters()
             if short.u is not None:
-                short.u[:, 0] = a_u
+                short.u[:, 0] = u_a + slope * (start["tau"] - tau[k - 1])
                 short.u[:, 1] = slope * d
                 short.u[:, 2] = 0.0
             err, s, e = short.run()
             counts[0] += s
             counts[1] += e
-            x = short.out[-1, :4] * xs
-            if err is not None or not np.all(np.isfinite(x)):
+            z = short.out[-1, :4].copy()
+            if err is not None or not np.all(np.isfinite(z)):
                 return None, None
-        mm = np.array(region_margins(x[0], x[2], x[3], L, P, eps), dtype=float)
+        x = z * xs
         # Continuous in the state, > 0 inside (a tie at exactly 0 counts as outside).
-        return float(np.min(mm)), (x, mm)
+        return float(min(region_margins(x[0], x[2], x[3], L, P, eps))), z
 
-    tau_b0 = float(tau[k])
-    width = max(tau_b0 - tau_a0, 1e-300)
-    # Start from a tight bracket around the clock's estimate of the crossing.
-    c = min(max(clock, tau_a0), tau_b0)
-    delta = max(1e-7 * (c - tau_a0 + width), 1e-13)
-    a, fa = tau_a0, None
-    b, (fb, info_b) = None, (None, None)
-    cand_b = min(c + delta, tau_b0)
-    fcb, info_cb = phi(cand_b)
-    note = ""
-    if fcb is not None and fcb <= 0:
-        b, fb, info_b = cand_b, fcb, info_cb
-        cand_a = max(c - delta, tau_a0)
-        fca, _ = phi(cand_a)
-        if fca is not None and fca > 0:
-            a, fa = cand_a, fca
-    else:
-        fkb, info_kb = phi(tau_b0)
-        if fkb is not None and fkb <= 0:
-            b, fb, info_b = tau_b0, fkb, info_kb
-            if fcb is not None and fcb > 0:
-                a, fa = cand_b, fcb
+    def margins_of(z):
+        x = z * xs
+        return x, np.array(region_margins(x[0], x[2], x[3], L, P, eps), dtype=float)
+
+    a, b_max = float(tau[k - 1]), float(tau[k])
+    width = b_max - a
+    # Bracket around the clock's estimate c of the crossing (the freeze of the main run).
+    c = min(max(clock, a), b_max)
+    delta = 1e-3 * width
+    fa = phi(a)[0]
+    cand_a = max(c - delta, a)
+    if cand_a > a:
+        f_ca, z_ca = phi(cand_a)
+        if f_ca is not None and f_ca > 0:
+            a, fa = cand_a, f_ca
+            start["tau"], start["z"] = a, z_ca
+    b = fb = z_b = None
+    for cand_b in (min(c + delta, b_max), b_max):
+        if cand_b <= a:
+            continue
+        f_cb, z_cb = phi(cand_b)
+        if f_cb is None:
+            continue
+        if f_cb <= 0:
+            b, fb, z_b = cand_b, f_cb, z_cb
+            break
+        a, fa = cand_b, f_cb
+        start["tau"], start["z"] = a, z_cb
     if b is None:
         # The unfrozen re-integration did not leave where the main run did (a tolerance
         # effect at a tangential crossing): report the main run's discontinuity location.
-        x = Z[k, :4] * xs
-        mm = np.array(region_margins(x[0], x[2], x[3], L, P, eps))
-        return (
-            c,
-            x,
-            ESCAPE_REASONS[int(np.argmin(mm))],
-            counts[0],
-            counts[1],
+        x, mm = margins_of(Z[k, :4])
+        note = (
             "escape time from the integrator's discontinuity location; "
-            "root refinement did not bracket",
+            "root refinement did not bracket"
         )
-    if fa is None:
-        fa, _ = phi(a)
-        if fa is None or fa <= 0:
-            fa = 1.0
-    # Illinois iteration on the bracket [a, b]: fa > 0 >= fb.
+        return c, x, ESCAPE_REASONS[int(np.argmin(mm))], counts[0], counts[1], note
+    # Illinois iteration on [a, b] with fa > 0 >= fb.
+    note = ""
     xtol = escape_rtol * max(b, 1e-300)
     last = 0  # +1: the previous step moved a, -1: it moved b
     for _ in range(200):
@@ -663,22 +665,20 @@ def _locate_escape(
         m_ = b - fb * (b - a) / (fb - fa) if fa != fb else 0.5 * (a + b)
         if not (a < m_ < b):
             m_ = 0.5 * (a + b)
-        fm, info_m = phi(m_)
+        fm, z_m = phi(m_)
         if fm is None:
-            m_ = 0.5 * (a + b)
-            fm, info_m = phi(m_)
-            if fm is None:
-                note = "root refinement stopped: integrator failure"
-                break
+            note = "root refinement stopped: integrator failure"
+            break
         if fm > 0:
             a, fa = m_, fm
+            start["tau"], start["z"] = a, z_m
             if last == 1:
                 fb *= 0.5
             last = 1
         else:
-            b, fb, info_b = m_, fm, info_m
+            b, fb, z_b = m_, fm, z_m
             if last == -1:
                 fa *= 0.5
             last = -1
-    x_e, mm = info_b
+    x_e, mm = margins_of(z_b)
     return b, x_e, ESCAPE_REASONS[int(np.argmin(mm))], counts[0], counts[1], note

@@ -1,0 +1,441 @@
+"""The paper's experiment at one point of D*A*P* space (Section IV-A/B).
+
+At (D*, A*, P*) and an input frequency f*:
+
+* test initial state x*(0) = X_s⁻¹ x(0) (READING-NOTES §1), derived symbolically from
+  Proposition 1's scaling by :func:`symhyd.linearization.test_initial_state_nondimensional`
+  (= (0, 0, P*/2, P*/(2A*))), not typed in;
+* test signal u*(t*) = A_u* sin(2π f* t*), A_u* = 0.01, test period [0, 5/f*];
+* the nominal model by :func:`symhyd.simulation.simulate` (numerical existence: the
+  root-found escape time t*_e and the face crossed), the linearized model (12) solved
+  exactly (:mod:`symhyd.linear_response`) from x̂(0) = x(0);
+* FIT of each output (p+, p-, f, s) on the uniform grid of step ≈ h* (:func:`symhyd.fit.fit_step`)
+  over [0, T_e], T_e = t_e or 5/f*.
+
+``representation="nondimensional"`` simulates at θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*).
+``representation="original"`` maps θ* to a physical θ with
+:func:`symhyd.scaling.physical_from_groups` (``base_theta``'s M, L, A+, b, C; D, A-, P
+solved), simulates in SI units with *the same* :func:`~symhyd.simulation.simulate`
+(time grid T_s t*, input U_s u*(t/T_s), state x(0)), and reports in nondimensional units
+(t*_e = t_e/T_s, outputs of X_s⁻¹x): both representations must agree (Theorem 1).
+
+:func:`run_point` does no sympy work after the first call (everything it needs is built
+once and cached), so a sweep can call it thousands of times per process.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from functools import cache
+
+import numpy as np
+
+from .fit import FIT_KEYS, fit_outputs, fit_step
+from .parameters import FIGURE2_THETA, ParameterError, theta_special, validate_groups
+from .signals import sine
+from .simulation import (
+    DEFAULT_ATOL,
+    DEFAULT_BOUNDARY_TOL,
+    DEFAULT_RTOL,
+    SimulationResult,
+    simulate,
+)
+
+__all__ = [
+    "REPRESENTATIONS",
+    "PointResult",
+    "run_point",
+    "time_responses",
+    "test_setup",
+    "DEFAULT_AMPLITUDE",
+    "DEFAULT_PERIODS",
+]
+
+REPRESENTATIONS = ("nondimensional", "original")
+DEFAULT_AMPLITUDE = 0.01
+DEFAULT_PERIODS = 5.0
+
+
+@dataclass
+class PointResult:
+    """Result of the experiment at one point (all times nondimensional, t*).
+
+    Attributes
+    ----------
+    Dstar, Astar, Pstar, freq : float
+        The point and the input frequency f*.
+    exists : bool
+        Numerical existence on [0, 5/f*].
+    escape_time : float or None
+        t*_e, root-found; None if the state stays in Ω.
+    escape_reason : str or None
+        Face crossed (``s_upper``, ``s_lower``, ``p_plus_low``, ...), None if none.
+    fit : dict
+        FIT [%] of ``p_plus``, ``p_minus``, ``force``, ``s`` over [0, T_e] (None if
+        undefined: a constant nominal output).
+    steps, rhs_evals : int
+        Integrator steps and right-hand-side evaluations of the nominal model.
+    wall_time : float
+        Wall-clock time of the experiment [s].
+    status, message : str
+        The simulator's status and message.
+    representation, boundary : str
+        How it was computed.
+    n_fit : int
+        Grid points in the FIT sums; ``fit_step`` is the grid step [t*].
+    """
+
+    Dstar: float
+    Astar: float
+    Pstar: float
+    freq: float
+    exists: bool
+    escape_time: float | None
+    escape_reason: str | None
+    fit: dict
+    steps: int
+    rhs_evals: int
+    wall_time: float
+    status: str = ""
+    message: str = ""
+    representation: str = "nondimensional"
+    boundary: str = "closed"
+    n_fit: int = 0
+    fit_step: float = 0.0
+    timings: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        """Plain-Python dict (JSON-ready: NaN FITs become None)."""
+        d = asdict(self)
+        d["fit"] = {k: _none_if_nan(v) for k, v in self.fit.items()}
+        return d
+
+    def to_json(self, **kwargs) -> str:
+        """One JSON object with at least exists, escape_time, escape_reason, fit, steps,
+        rhs_evals."""
+        return json.dumps(self.as_dict(), allow_nan=False, **kwargs)
+
+
+def _none_if_nan(v):
+    if v is None:
+        return None
+    v = float(v)
+    return None if math.isnan(v) else v
+
+
+@cache
+def _initial_state_functions():
+    import sympy as sp
+
+    from .linearization import (
+        group_symbols,
+        test_initial_state,
+        test_initial_state_nondimensional,
+    )
+    from .model import nominal_model
+
+    nd = sp.lambdify(list(group_symbols()), list(test_initial_state_nondimensional()), "math")
+    orig = sp.lambdify(list(nominal_model().theta), list(test_initial_state()), "math")
+    return nd, orig
+
+
+def _check_representation(representation):
+    if representation not in REPRESENTATIONS:
+        raise ParameterError(
+            f"representation = {representation!r} is not known: allowed {list(REPRESENTATIONS)}"
+        )
+
+
+def _check_positive(name, value):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise ParameterError(f"{name} = {value!r} is out of range: allowed {name} > 0")
+    return v
+
+
+def test_setup(
+    Dstar,
+    Astar,
+    Pstar,
+    freq,
+    *,
+    amplitude=DEFAULT_AMPLITUDE,
+    periods=DEFAULT_PERIODS,
+    representation="nondimensional",
+    base_theta=FIGURE2_THETA,
+    step=None,
+) -> dict:
+    """The inputs of the experiment in the chosen representation.
+
+    Returns
+    -------
+    dict
+        ``theta``, ``x0``, ``u`` (Signal), ``t`` (grid), ``t_star`` (the same grid in t*),
+        ``T_s``, ``X_s`` (array of 4; ones for the nondimensional representation),
+        ``theta_special``, ``fit_step``.
+    """
+    D, A, P = validate_groups(Dstar, Astar, Pstar)
+    f = _check_positive("freq", freq)
+    amp = _check_positive("amplitude", amplitude)
+    per = _check_positive("periods", periods)
+    _check_representation(representation)
+    h = fit_step(f) if step is None else _check_positive("fit_step", step)
+    T_u = per / f
+    n = max(1, int(round(T_u / h)))
+    t_star = np.linspace(0.0, T_u, n + 1)
+    th_sp = theta_special(D, A, P)
+    nd_x0, orig_x0 = _initial_state_functions()
+    u_star = sine(amp, f)
+    if representation == "nondimensional":
+        return {
+            "theta": th_sp,
+            "x0": np.array(nd_x0(D, A, P), dtype=float),
+            "u": u_star,
+            "t": t_star,
+            "t_star": t_star,
+            "T_s": 1.0,
+            "X_s": np.ones(4),
+            "theta_special": th_sp,
+            "fit_step": T_u / n,
+        }
+    from .scaling import numeric_scales, physical_from_groups
+
+    th = physical_from_groups(D, A, P, base_theta=base_theta)
+    sc = numeric_scales(th)
+    return {
+        "theta": th,
+        "x0": np.array(orig_x0(*th), dtype=float),
+        # u(t) = U_s u*(t / T_s): the inverse of Theorem 1's input scaling.
+        "u": u_star.scaled(1.0 / sc["T_s"], 1.0 / sc["U_s"]),
+        "t": sc["T_s"] * t_star,
+        "t_star": t_star,
+        "T_s": sc["T_s"],
+        "X_s": sc["X_s"],
+        "theta_special": th_sp,
+        "fit_step": T_u / n,
+    }
+
+
+def _run(
+    Dstar,
+    Astar,
+    Pstar,
+    freq,
+    *,
+    amplitude,
+    periods,
+    representation,
+    base_theta,
+    rtol,
+    atol,
+    boundary,
+    boundary_tol,
+    fit_step,
+    backend,
+):
+    from .linear_response import linear_response
+    from .numeric_model import linear_matrices, outputs
+
+    t_start = time.perf_counter()
+    setup = test_setup(
+        Dstar,
+        Astar,
+        Pstar,
+        freq,
+        amplitude=amplitude,
+        periods=periods,
+        representation=representation,
+        base_theta=base_theta,
+        step=fit_step,
+    )
+    t_setup = time.perf_counter()
+    sim: SimulationResult = simulate(
+        setup["theta"],
+        setup["x0"],
+        setup["u"],
+        setup["t"],
+        rtol=DEFAULT_RTOL if rtol is None else rtol,
+        atol=DEFAULT_ATOL if atol is None else atol,
+        boundary="closed" if boundary is None else boundary,
+        boundary_tol=DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol,
+        backend=backend,
+    )
+    t_sim = time.perf_counter()
+    n = len(sim.t)  # grid points on [0, T_e] (all inside Ω)
+    Xs, th_sp = setup["X_s"], setup["theta_special"]
+    y = outputs(sim.x / Xs, th_sp)
+    if n >= 2:
+        lin = linear_response(
+            setup["theta"],
+            setup["x0"],
+            setup["u"],
+            setup["t"][:n],
+            matrices=linear_matrices(setup["theta"]),
+        )
+        y_hat = outputs(lin.x / Xs, th_sp)
+        t_lin = time.perf_counter()
+        fits = fit_outputs(y, y_hat)
+    else:
+        lin, y_hat = None, y
+        t_lin = time.perf_counter()
+        fits = {k: math.nan for k in FIT_KEYS}
+    t_end = time.perf_counter()
+    te = None if sim.escape_time is None else sim.escape_time / setup["T_s"]
+    timings = {
+        "setup": t_setup - t_start,
+        "integration": t_sim - t_setup,
+        "linear": t_lin - t_sim,
+        "fit": t_end - t_lin,
+    }
+    return setup, sim, y, lin, y_hat, fits, te, timings, t_end - t_start
+
+
+def run_point(
+    Dstar,
+    Astar,
+    Pstar,
+    freq,
+    *,
+    amplitude=DEFAULT_AMPLITUDE,
+    periods=DEFAULT_PERIODS,
+    representation="nondimensional",
+    base_theta=FIGURE2_THETA,
+    rtol=None,
+    atol=None,
+    boundary=None,
+    boundary_tol=None,
+    fit_step=None,
+    backend="casadi",
+) -> PointResult:
+    """Run the paper's experiment at one point (D*, A*, P*) and frequency f*.
+
+    Parameters
+    ----------
+    Dstar, Astar, Pstar : float
+        D* > 0, 0 < A* <= 1, P* > 0.
+    freq : float
+        f* > 0 [1/t*].
+    amplitude : float
+        A_u* (default 0.01).
+    periods : float
+        Test period in input periods, T_u* = periods/f* (default 5).
+    representation : {"nondimensional", "original"}
+        See the module docstring.
+    base_theta : sequence of 8 floats
+        For ``"original"``: the θ whose (M, L, A+, b, C) are kept (default Figure 2's).
+    rtol, atol, boundary, boundary_tol : optional
+        Passed to :func:`symhyd.simulation.simulate` (None: its defaults, ``"closed"``).
+    fit_step : float, optional
+        FIT grid step [t*]; default :func:`symhyd.fit.fit_step` (f*) (rounded so that the
+        grid ends at 5/f*).
+    backend : {"casadi", "generated"}
+        Right-hand-side backend of the simulator.
+
+    Returns
+    -------
+    PointResult
+    """
+    setup, sim, _, _, _, fits, te, timings, wall = _run(
+        Dstar,
+        Astar,
+        Pstar,
+        freq,
+        amplitude=amplitude,
+        periods=periods,
+        representation=representation,
+        base_theta=base_theta,
+        rtol=rtol,
+        atol=atol,
+        boundary=boundary,
+        boundary_tol=boundary_tol,
+        fit_step=fit_step,
+        backend=backend,
+    )
+    return PointResult(
+        Dstar=float(Dstar),
+        Astar=float(Astar),
+        Pstar=float(Pstar),
+        freq=float(freq),
+        exists=sim.exists,
+        escape_time=te,
+        escape_reason=sim.escape_reason,
+        fit=fits,
+        steps=sim.steps,
+        rhs_evals=sim.rhs_evals,
+        wall_time=wall,
+        status=sim.status,
+        message=sim.message,
+        representation=representation,
+        boundary=sim.boundary,
+        n_fit=len(sim.t),
+        fit_step=setup["fit_step"],
+        timings=timings,
+    )
+
+
+def time_responses(
+    Dstar,
+    Astar,
+    Pstar,
+    freq,
+    *,
+    amplitude=DEFAULT_AMPLITUDE,
+    periods=DEFAULT_PERIODS,
+    rtol=None,
+    atol=None,
+    boundary=None,
+    boundary_tol=None,
+    fit_step=None,
+    representation="nondimensional",
+    base_theta=FIGURE2_THETA,
+    backend="casadi",
+) -> dict:
+    """Nondimensional time responses for Figures 4 and 5.
+
+    Returns
+    -------
+    dict
+        ``t`` (t* up to the escape, the escape point appended), ``y`` (N, 4) nominal
+        (p+*, p-*, f*, s*); ``t_lin``, ``y_lin`` the linearized model on the same span
+        [0, T_e]; ``escape_time`` (t*_e or None) and ``escape_reason``.
+    """
+    setup, sim, y, lin, y_hat, _, te, _, _ = _run(
+        Dstar,
+        Astar,
+        Pstar,
+        freq,
+        amplitude=amplitude,
+        periods=periods,
+        representation=representation,
+        base_theta=base_theta,
+        rtol=rtol,
+        atol=atol,
+        boundary=boundary,
+        boundary_tol=boundary_tol,
+        fit_step=fit_step,
+        backend=backend,
+    )
+    from .numeric_model import outputs
+
+    t = setup["t_star"][: len(sim.t)]
+    if te is not None and sim.x_escape is not None:
+        t = np.append(t, te)
+        y = np.vstack([y, outputs((sim.x_escape / setup["X_s"])[None, :], setup["theta_special"])])
+    t_lin = setup["t_star"][: len(y_hat)]
+    return {
+        "t": t,
+        "y": y,
+        "t_lin": t_lin,
+        "y_lin": y_hat,
+        "escape_time": te,
+        "escape_reason": sim.escape_reason,
+    }
+
+
+test_setup.__test__ = False  # not a pytest test

@@ -1,0 +1,205 @@
+"""The linearized model (12), solved exactly, and its frequency response.
+
+The linearized model d x̂/dt = A x̂ + B u, ŷ0 = C x̂ + D u (matrices from
+:func:`symhyd.numeric_model.linear_matrices`, i.e. translated from the symbolic
+linearization) is linear, so on a uniform grid it needs no integrator: with a named
+input signal, which has an exact linear generator w' = S w, u = c·w, the augmented
+system z = (x̂, w) is autonomous, z' = Ā z, and z(t0 + k h) = Φᵏ z(t0) with
+Φ = expm(Ā h). Φᵏ is formed in blocks (Φʲ for j < K and (Φᴷ)ᵐ, K ≈ √N), so an N-point
+response costs O(√N) small matrix products plus one vectorized product, not an N-step
+Python loop. No eigendecomposition is used: A has a double zero eigenvalue and is
+nearly defective near critical damping, where eigenvectors are ill-conditioned.
+
+Other inputs (callables) use the exact discretization for an input that is linear
+between grid points (first-order hold), stepped in a loop.
+
+Frequency response: :func:`frequency_response` evaluates G(jω) = C (jωI − A)⁻¹B + D
+with the casadi Function ``tf_value`` (real arithmetic) at given frequencies, and
+:func:`to_statespace` returns a python-control ``StateSpace`` (optional extra
+``symhyd[control]``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from .numeric_model import linear_matrices, tf_value_function
+from .parameters import ParameterError, as_theta
+from .signals import as_signal
+
+__all__ = [
+    "LinearResponse",
+    "linear_response",
+    "frequency_response",
+    "tf_gains",
+    "to_statespace",
+]
+
+
+class LinearResponse:
+    """Response of the linearized model on a grid.
+
+    Attributes
+    ----------
+    t : ndarray (N,)
+    x : ndarray (N, 4)
+        x̂ = (ŝ, p̂_m, p̂+, p̂-).
+    y : ndarray (N, 4)
+        ŷ0 = (p̂+, p̂-, f̂, ŝ).
+    u : ndarray (N,)
+        The input on the grid.
+    """
+
+    def __init__(self, t, x, y, u):
+        self.t, self.x, self.y, self.u = t, x, y, u
+
+
+def _powers_apply(Phi: np.ndarray, z0: np.ndarray, n: int) -> np.ndarray:
+    """Rows Φᵏ z0 for k = 0..n-1, by blocks of K ≈ √n."""
+    m = Phi.shape[0]
+    K = max(1, int(math.ceil(math.sqrt(n))))
+    nb = int(math.ceil(n / K))
+    P = np.empty((K, m, m))
+    P[0] = np.eye(m)
+    for j in range(1, K):
+        P[j] = Phi @ P[j - 1]
+    PK = Phi @ P[K - 1]
+    W = np.empty((nb, m))
+    W[0] = z0
+    for i in range(1, nb):
+        W[i] = PK @ W[i - 1]
+    # Z[i*K + j] = Φʲ W[i]
+    Z = np.einsum("jab,ib->ija", P, W).reshape(nb * K, m)
+    return Z[:n]
+
+
+def _check_uniform(t) -> tuple[np.ndarray, float]:
+    t = np.asarray(t, dtype=float).ravel()
+    if t.size < 2 or not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
+        raise ParameterError("t_grid must be a strictly increasing 1-D array of >= 2 times")
+    h = (t[-1] - t[0]) / (t.size - 1)
+    if np.max(np.abs(np.diff(t) - h)) > 1e-9 * max(h, abs(t[-1])):
+        raise ParameterError("t_grid must be uniform for the exact linear response")
+    return t, h
+
+
+def linear_response(theta, x0, u, t_grid, *, matrices=None) -> LinearResponse:
+    """Exact response of the linearized model (12) on a uniform grid.
+
+    Parameters
+    ----------
+    theta : sequence of 8 floats
+        (M, D, L, A+, A-, b, C, P) (θ_special for the nondimensional version).
+    x0 : sequence of 4 floats
+        x̂(t0) (the paper uses x̂(0) = x(0)).
+    u : Signal, float or callable
+        Input; named signals are solved exactly, callables with a first-order hold.
+    t_grid : 1-D array
+        Uniform, strictly increasing times.
+    matrices : tuple (A, B, C, D), optional
+        Precomputed :func:`~symhyd.numeric_model.linear_matrices` (θ), to save the call.
+
+    Returns
+    -------
+    LinearResponse
+    """
+    A, B, C, D = linear_matrices(theta) if matrices is None else matrices
+    t, h = _check_uniform(t_grid)
+    x0 = np.asarray(x0, dtype=float).ravel()
+    if x0.size != 4 or not np.all(np.isfinite(x0)):
+        raise ParameterError(f"x0 must be 4 finite numbers, got {x0!r}")
+    sig = as_signal(u)
+    n = t.size
+    gen = sig.generator()
+    if gen is not None:
+        S, w0, c = gen
+        nw = S.shape[0]
+        Abar = np.zeros((4 + nw, 4 + nw))
+        Abar[:4, :4] = A
+        Abar[:4, 4:] = np.outer(B, c)
+        Abar[4:, 4:] = S
+        # Generator state at t0.
+        w_t0 = scipy.linalg.expm(S * t[0]) @ w0 if t[0] != 0 else w0
+        Phi = scipy.linalg.expm(Abar * h)
+        Z = _powers_apply(Phi, np.concatenate([x0, w_t0]), n)
+        X = Z[:, :4]
+        uu = Z[:, 4:] @ c
+    else:
+        # First-order hold: exact for u linear between grid points.
+        m = np.zeros((6, 6))
+        m[:4, :4], m[:4, 4] = A * h, B * h
+        m[4, 5] = 1.0
+        E = scipy.linalg.expm(m)
+        Phi, G0, G1 = E[:4, :4], E[:4, 4], E[:4, 5]
+        uu = np.asarray(sig(t), dtype=float)
+        X = np.empty((n, 4))
+        X[0] = x0
+        du = np.diff(uu)
+        for k in range(n - 1):
+            X[k + 1] = Phi @ X[k] + G0 * uu[k] + G1 * du[k]
+    Y = X @ C.T + np.outer(uu, D)
+    return LinearResponse(t, X, Y, uu)
+
+
+def frequency_response(theta, frequencies) -> np.ndarray:
+    """G(jω) of the linearized model at ω = 2π f, from casadi (real arithmetic).
+
+    Parameters
+    ----------
+    theta : sequence of 8 floats
+    frequencies : float or array
+        f [Hz] (or [1/t*] at θ_special); must be > 0 (G has a pole at 0).
+
+    Returns
+    -------
+    ndarray (n_freq, 4) complex
+        Columns (p+, p-, f, s) per unit input [Pa/m, Pa/m, N/m, m/m].
+    """
+    th = np.asarray(as_theta(theta))
+    f = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise ParameterError("frequencies must be finite and > 0 [Hz or 1/t*]")
+    fn = tf_value_function()
+    out = np.empty((f.size, 4), dtype=complex)
+    for i, fi in enumerate(f):
+        re, im = fn(th, 2.0 * math.pi * fi)
+        out[i] = np.array(re).ravel() + 1j * np.array(im).ravel()
+    return out
+
+
+def tf_gains(theta, frequencies) -> np.ndarray:
+    """|G(jω)| at ω = 2π f: the gains of (p+, p-, f, s) per unit input, shape (n_freq, 4)."""
+    return np.abs(frequency_response(theta, frequencies))
+
+
+def to_statespace(theta):
+    """The linearized model (12) as a python-control ``StateSpace``.
+
+    States (s, p_m, p+, p-), input u, outputs (p+, p-, f, s). Needs the optional extra
+    ``symhyd[control]`` (``pip install control``).
+
+    Raises
+    ------
+    ImportError
+        With the install hint, if python-control is missing.
+    """
+    try:
+        import control
+    except ImportError:
+        raise ImportError(
+            "to_statespace needs python-control: pip install 'symhyd[control]' "
+            "(or pip install control)"
+        ) from None
+    A, B, C, D = linear_matrices(theta)
+    return control.ss(
+        A,
+        B.reshape(4, 1),
+        C,
+        D.reshape(4, 1),
+        states=["s", "p_m", "p+", "p-"],
+        inputs=["u"],
+        outputs=["p+", "p-", "f", "s"],
+    )
