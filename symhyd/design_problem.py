@@ -1,0 +1,526 @@
+"""The scaling-design problem of Remark 3: given parameters, unknowns, constraints.
+
+Remark 3 designs a cylinder from a few given parameters. Only (D, A+, b) are given; the
+unknowns are (M, L, A-, C, P) and the gain F of u = -F s. The working constraints are
+bounds on the unknowns (the paper's: L/2 >= 2.5 m, A- <= 0.0016 m^2, P <= 21e6 Pa).
+
+Proposition 1 turns the 5-dimensional search into a 3-dimensional one over
+(D*, A*, P*). :func:`map_constraints` maps the physical bounds into bounds on the
+groups. Each group is a monomial in θ, so its range over a box of unknowns has its ends
+at corners of the box. A lower bound on a positive exponent gives the group's lower end,
+a lower bound on a negative exponent gives its upper end, and so on. The groups come
+from :func:`symhyd.scaling.proposition1`; nothing is typed.
+
+With the paper's data
+---------------------
+* D* = D sqrt(L/(M b A+)) depends on the unknowns only through L/M. M is free, so
+  L >= 5 m bounds neither end of D*: any L/M is reached with L >= 5 m by choosing
+  M = L/(L/M). **D* is unbounded (0, inf)**. It gets bounded only if M is bounded too, or
+  L from above. The search range of D* is therefore an option, by default the paper's
+  [0.0006, 11.2006].
+* A* = A-/A+. A- <= 0.0016 m^2 gives A* <= 0.0016/0.0021 = 0.762. The model's A- <= A+
+  gives A* <= 1. The test initial state (0, 0, P/2, (A+/A-)P/2) lies in Ω only if
+  (A+/A-)P/2 <= P, which gives **A* >= 1/2**. This bound is derived from the state, and
+  it is an option (``require_operating_point_in_omega``).
+* P* = P/b. P <= 21e6 Pa gives **P* <= 0.0396**. There is no lower bound, so the
+  search range starts at the paper's 1.4e-5.
+* C enters no group. It is free and only sets the gain conversion F <-> F*.
+  M enters D* only through L/M. A design θ* therefore fixes (L/M, A-, P) and leaves
+  (M, C) free. The remaining constraints then restrict M, here M >= L_min / (L/M).
+
+:class:`InfeasibleDesign` names the constraint that makes a problem infeasible.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from functools import cache
+
+import sympy as sp
+
+from .linearization import group_symbols, test_initial_state
+from .model import nominal_model
+from .parameters import PARAMETER_UNITS, ParameterError
+from .scaling import proposition1
+
+__all__ = [
+    "GIVEN",
+    "UNKNOWNS",
+    "GROUPS",
+    "DesignProblem",
+    "GroupBound",
+    "MappedBounds",
+    "PhysicalDesign",
+    "InfeasibleDesign",
+    "map_constraints",
+    "physical_design",
+    "mass_range",
+    "operating_point_Astar_bound",
+    "length_to_mass_ratio",
+]
+
+#: Parameters given in Remark 3.
+GIVEN: tuple[str, ...] = ("D", "A+", "b")
+#: Unknown parameters of Remark 3 (the gain F is handled in Step 2).
+UNKNOWNS: tuple[str, ...] = ("M", "L", "A-", "C", "P")
+#: Nondimensional groups (the search space).
+GROUPS: tuple[str, ...] = ("D*", "A*", "P*")
+
+_FIELD = {"M": "M", "L": "L", "A-": "A_minus", "C": "C", "P": "P"}
+
+
+class InfeasibleDesign(ParameterError):
+    """The constraints admit no design. The message names the binding constraint(s)."""
+
+
+@dataclass(frozen=True)
+class DesignProblem:
+    """Remark 3's design problem; every number is an option (paper's values by default).
+
+    Parameters
+    ----------
+    D : float
+        Given damping constant [N s/m].
+    A_plus : float
+        Given cap-side area A+ [m^2].
+    b : float
+        Given bulk modulus [Pa].
+    M_min, M_max, L_min, L_max, A_minus_min, A_minus_max, C_min, C_max, P_min, P_max :
+        float or None
+        Working constraints on the unknowns [kg, m, m^2, sqrt(m^5/kg), Pa]. None means
+        no bound. Paper: L_min = 5 m (L/2 >= 2.5 m), A_minus_max = 0.0016 m^2,
+        P_max = 21e6 Pa.
+    require_operating_point_in_omega : bool
+        Require the test initial state (0, 0, P/2, (A+/A-)P/2) to lie in Ω, which gives
+        A* >= 1/2 (derived in :func:`operating_point_Astar_bound`).
+    search_Dstar, search_Astar, search_Pstar : (float, float)
+        Search range used where the mapped bounds leave a side open; it is intersected
+        with the mapped bounds. Default: the paper's Section IV-B ranges.
+    """
+
+    D: float = 11000.0
+    A_plus: float = 0.0021
+    b: float = 5.3e8
+    M_min: float | None = None
+    M_max: float | None = None
+    L_min: float | None = 5.0
+    L_max: float | None = None
+    A_minus_min: float | None = None
+    A_minus_max: float | None = 0.0016
+    C_min: float | None = None
+    C_max: float | None = None
+    P_min: float | None = None
+    P_max: float | None = 21e6
+    require_operating_point_in_omega: bool = True
+    search_Dstar: tuple[float, float] = (0.0006, 11.2006)
+    search_Astar: tuple[float, float] = (0.5, 1.0)
+    search_Pstar: tuple[float, float] = (1.4e-5, 0.070014)
+
+    def __post_init__(self) -> None:
+        for name, v in (("D", self.D), ("A+", self.A_plus), ("b", self.b)):
+            _positive(name, v, PARAMETER_UNITS[name])
+        for name in UNKNOWNS:
+            lo, hi = self.bound(name)
+            unit = PARAMETER_UNITS[name]
+            if lo is not None:
+                _positive(f"{name} lower bound", lo, unit)
+            if hi is not None:
+                _positive(f"{name} upper bound", hi, unit)
+            if lo is not None and hi is not None and lo > hi:
+                raise InfeasibleDesign(
+                    f"infeasible design problem: the constraints {name} >= {lo:g} and "
+                    f"{name} <= {hi:g} [{unit}] contradict each other"
+                )
+        for gname, rng in zip(
+            GROUPS, (self.search_Dstar, self.search_Astar, self.search_Pstar), strict=True
+        ):
+            lo, hi = (float(v) for v in rng)
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+                raise ParameterError(
+                    f"search range of {gname} = {rng!r} is out of range: need 0 < lo < hi"
+                )
+
+    def bound(self, name: str) -> tuple[float | None, float | None]:
+        """(lower, upper) constraint on an unknown ("M", "L", "A-", "C", "P")."""
+        f = _FIELD[name]
+        return getattr(self, f"{f}_min"), getattr(self, f"{f}_max")
+
+    def given(self) -> dict[str, float]:
+        """The given parameters {"D": ..., "A+": ..., "b": ...} [SI]."""
+        return {"D": float(self.D), "A+": float(self.A_plus), "b": float(self.b)}
+
+    def search_range(self, group: str) -> tuple[float, float]:
+        return {"D*": self.search_Dstar, "A*": self.search_Astar, "P*": self.search_Pstar}[group]
+
+    def constraint_labels(self) -> list[str]:
+        """The working constraints as readable strings, e.g. ``'L >= 5 m'``."""
+        out = []
+        for name in UNKNOWNS:
+            lo, hi = self.bound(name)
+            unit = PARAMETER_UNITS[name]
+            if lo is not None:
+                out.append(_label(name, ">=", lo, unit))
+            if hi is not None:
+                out.append(_label(name, "<=", hi, unit))
+        return out
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["constraints"] = self.constraint_labels()
+        return d
+
+
+def _label(name, op, value, unit) -> str:
+    if name == "L" and op == ">=":
+        return f"L/2 >= {value / 2:g} m (L >= {value:g} m)"
+    return f"{name} {op} {value:g} {unit}"
+
+
+def _positive(name, v, unit) -> None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {v!r}") from None
+    if not math.isfinite(f) or f <= 0:
+        raise ParameterError(f"{name} = {v!r} is out of range: it must be finite and > 0 [{unit}]")
+
+
+# --------------------------------------------------------------------------------------
+# Symbolic pieces
+# --------------------------------------------------------------------------------------
+@cache
+def _group_exponents() -> dict[str, dict[str, sp.Rational]]:
+    """Exponent of each parameter in each group, read off Proposition 1's monomials."""
+    params = nominal_model().params
+    by_symbol = {s: n for n, s in params.items()}
+    out = {}
+    for g, expr in proposition1().groups.items():
+        powers = sp.powsimp(sp.expand_power_base(expr, force=True)).as_powers_dict()
+        exps = {}
+        for base, e in powers.items():
+            if base not in by_symbol:
+                raise AssertionError(f"group {g} = {expr} is not a monomial in θ")
+            exps[by_symbol[base]] = sp.Rational(e)
+        out[g] = exps
+    return out
+
+
+@cache
+def operating_point_Astar_bound() -> sp.Expr:
+    """Smallest A* for which the test initial state lies in Ω (p-(0) <= P): 1/2.
+
+    Derived from :func:`symhyd.linearization.test_initial_state`: its rod pressure
+    divided by P, written in A* = A-/A+, must not exceed 1.
+    """
+    m = nominal_model()
+    P, Ap, Am = m.params["P"], m.params["A+"], m.params["A-"]
+    As = group_symbols()[1]
+    ratio = sp.simplify((test_initial_state()[3] / P).subs(Am, As * Ap))
+    (sol,) = sp.solve(sp.Eq(ratio, 1), As)
+    # ratio decreases in A*, so ratio <= 1  <=>  A* >= sol.
+    if sp.diff(ratio, As).subs(As, sol) >= 0:
+        raise AssertionError("expected p-(0)/P to decrease with A*")
+    return sol
+
+
+@cache
+def _inverse_groups():
+    """Solve the groups for (L/M, A-, P) in terms of (D*, A*, P*) and the givens."""
+    m = nominal_model()
+    p = m.params
+    Ds, As, Ps = group_symbols()
+    r = sp.Symbol("r", positive=True)  # L/M
+    g = proposition1().groups
+    sol_r = sp.solve(sp.Eq(g["D*"].subs(p["L"], r * p["M"]), Ds), r)
+    sol_A = sp.solve(sp.Eq(g["A*"], As), p["A-"])
+    sol_P = sp.solve(sp.Eq(g["P*"], Ps), p["P"])
+    if len(sol_r) != 1 or sol_r[0].has(p["M"]):
+        raise AssertionError("D* should fix L/M (and only L/M)")
+    return sol_r[0], sol_A[0], sol_P[0]
+
+
+@cache
+def _inverse_functions():
+    m = nominal_model()
+    p = m.params
+    gs = group_symbols()
+    args = (*gs, p["D"], p["A+"], p["b"])
+    return tuple(sp.lambdify(args, e, modules="math") for e in _inverse_groups())
+
+
+def length_to_mass_ratio(Dstar: float, problem: DesignProblem | None = None) -> float:
+    """L/M [m/kg] implied by D* for the given (D, A+, b): L/M = D*² b A+ / D²."""
+    pr = problem or DesignProblem()
+    f = _inverse_functions()[0]
+    return float(f(Dstar, 0.5, 0.01, pr.D, pr.A_plus, pr.b))
+
+
+# --------------------------------------------------------------------------------------
+# Mapping the constraints
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GroupBound:
+    """Range of one group: mapped from the constraints, then intersected with the search range.
+
+    Attributes
+    ----------
+    name : str
+        "D*", "A*" or "P*".
+    mapped_lower, mapped_upper : float
+        Bounds implied by the constraints (0 / inf where a side is unbounded).
+    lower_source, upper_source : str
+        The constraint behind each mapped side, or why it is unbounded.
+    search_lower, search_upper : float
+        The box actually searched: mapped ∩ search range.
+    """
+
+    name: str
+    mapped_lower: float
+    mapped_upper: float
+    lower_source: str
+    upper_source: str
+    search_lower: float
+    search_upper: float
+
+    @property
+    def bounded(self) -> tuple[bool, bool]:
+        return (self.mapped_lower > 0, math.isfinite(self.mapped_upper))
+
+    def contains(self, value: float, rtol: float = 1e-9) -> bool:
+        """True if ``value`` lies in the searched box (with a relative tolerance)."""
+        tol = rtol * max(abs(self.search_upper), 1.0)
+        return self.search_lower - tol <= value <= self.search_upper + tol
+
+    def as_dict(self) -> dict:
+        return {
+            "mapped": [self.mapped_lower, _json_float(self.mapped_upper)],
+            "lower_source": self.lower_source,
+            "upper_source": self.upper_source,
+            "search": [self.search_lower, self.search_upper],
+        }
+
+
+def _json_float(v: float):
+    return v if math.isfinite(v) else "inf"
+
+
+@dataclass(frozen=True)
+class MappedBounds:
+    """Bounds on (D*, A*, P*) implied by a :class:`DesignProblem`."""
+
+    Dstar: GroupBound
+    Astar: GroupBound
+    Pstar: GroupBound
+    symbolic: dict = field(default_factory=dict)
+
+    def __iter__(self):
+        return iter((self.Dstar, self.Astar, self.Pstar))
+
+    def lower(self) -> tuple[float, float, float]:
+        return tuple(b.search_lower for b in self)  # type: ignore[return-value]
+
+    def upper(self) -> tuple[float, float, float]:
+        return tuple(b.search_upper for b in self)  # type: ignore[return-value]
+
+    def contains(self, theta_star, rtol: float = 1e-9) -> bool:
+        return all(b.contains(v, rtol) for b, v in zip(self, theta_star, strict=True))
+
+    def as_dict(self) -> dict:
+        return {
+            **{b.name: b.as_dict() for b in self},
+            "symbolic": {k: str(v) for k, v in self.symbolic.items()},
+        }
+
+
+def map_constraints(problem: DesignProblem | None = None) -> MappedBounds:
+    """Map the physical constraints into bounds on (D*, A*, P*).
+
+    Each group g = Π θ_i^e_i is monotone in every unknown. Its smallest value over the
+    box of unknowns takes the lower bound of unknowns with e_i > 0 and the upper bound
+    of those with e_i < 0; its largest value does the opposite. An open side (no bound,
+    so 0 or inf) makes that end of g unbounded. The source strings say which
+    constraint, or which missing bound, sets each end.
+
+    Parameters
+    ----------
+    problem : DesignProblem, optional
+        Defaults to the paper's problem.
+
+    Returns
+    -------
+    MappedBounds
+
+    Raises
+    ------
+    InfeasibleDesign
+        If the mapped range of a group, intersected with the model's own range
+        (0 < A* <= 1) and the operating-point requirement, is empty. The message names
+        the binding constraints.
+    """
+    pr = problem or DesignProblem()
+    given = pr.given()
+    exps = _group_exponents()
+    groups = proposition1().groups
+    out = {}
+    symbolic = {}
+    for g in GROUPS:
+        ends = {}
+        for end in ("lower", "upper"):
+            val = 1.0
+            sources = []
+            open_by = []
+            for name, e in exps[g].items():
+                ef = float(e)
+                if name in given:
+                    val *= given[name] ** ef
+                    continue
+                lo, hi = pr.bound(name)
+                # The end of g that needs this unknown's lower (or upper) bound.
+                use_lower = (ef > 0) == (end == "lower")
+                bnd = lo if use_lower else hi
+                if bnd is None:
+                    open_by.append(f"{name} has no {'lower' if use_lower else 'upper'} bound")
+                    continue
+                val *= bnd**ef
+                sources.append(
+                    _label(name, ">=" if use_lower else "<=", bnd, PARAMETER_UNITS[name])
+                )
+            if open_by:
+                val = 0.0 if end == "lower" else math.inf
+                src = f"unbounded: {'; '.join(open_by)}"
+            else:
+                src = " and ".join(sources) if sources else "given parameters only"
+            ends[end] = (val, src)
+        lo, lo_src = ends["lower"]
+        hi, hi_src = ends["upper"]
+        if g == "A*":
+            # The model itself needs A- <= A+ (A* <= 1).
+            if hi > 1.0:
+                hi, hi_src = 1.0, "model requirement A- <= A+"
+            if pr.require_operating_point_in_omega:
+                a_min = float(operating_point_Astar_bound())
+                if a_min > lo:
+                    lo, lo_src = a_min, "test initial state (0, 0, P/2, (A+/A-)P/2) in Omega"
+        if lo > hi:
+            raise InfeasibleDesign(
+                f"infeasible design problem: {g} = {groups[g]} would need {g} >= {lo:.6g} "
+                f"({lo_src}) and {g} <= {hi:.6g} ({hi_src}); binding constraints: "
+                f"{lo_src} vs {hi_src}"
+            )
+        s_lo, s_hi = (float(v) for v in pr.search_range(g))
+        b_lo, b_hi = max(lo, s_lo), min(hi, s_hi)
+        if b_lo > b_hi:
+            side = f"{g} <= {hi:.6g} ({hi_src})" if hi < s_lo else f"{g} >= {lo:.6g} ({lo_src})"
+            raise InfeasibleDesign(
+                f"infeasible design problem: the search range {g} in [{s_lo:g}, {s_hi:g}] "
+                f"misses the mapped range [{lo:.6g}, {hi:.6g}]; binding constraint: {side}"
+            )
+        out[g] = GroupBound(g, lo, hi, lo_src, hi_src, b_lo, b_hi)
+        symbolic[g] = groups[g]
+    return MappedBounds(out["D*"], out["A*"], out["P*"], symbolic)
+
+
+# --------------------------------------------------------------------------------------
+# Back to physical parameters
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PhysicalDesign:
+    """Physical parameters implied by θ* (with M and C chosen).
+
+    Attributes
+    ----------
+    Dstar, Astar, Pstar : float
+    L_over_M : float
+        L/M [m/kg] fixed by D* (M free).
+    M, L, A_minus, C, P : float
+        [kg, m, m^2, sqrt(m^5/kg), Pa]; M and C are the free choices.
+    D, A_plus, b : float
+        The given parameters.
+    """
+
+    Dstar: float
+    Astar: float
+    Pstar: float
+    L_over_M: float
+    M: float
+    L: float
+    A_minus: float
+    C: float
+    P: float
+    D: float
+    A_plus: float
+    b: float
+
+    def theta(self) -> tuple[float, ...]:
+        """(M, D, L, A+, A-, b, C, P) [SI]."""
+        return (self.M, self.D, self.L, self.A_plus, self.A_minus, self.b, self.C, self.P)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def physical_design(
+    theta_star, M: float, C: float, problem: DesignProblem | None = None, *, check: bool = True
+) -> PhysicalDesign:
+    """The physical design of θ* = (D*, A*, P*) for chosen free parameters M and C.
+
+    L = (L/M) M with L/M = D*² b A+/D², A- = A* A+, P = P* b (solved symbolically from
+    Proposition 1's groups).
+
+    Raises
+    ------
+    InfeasibleDesign
+        If ``check`` and the design violates a working constraint (named).
+    """
+    pr = problem or DesignProblem()
+    Ds, As, Ps = (float(v) for v in theta_star)
+    _positive("M", M, PARAMETER_UNITS["M"])
+    _positive("C", C, PARAMETER_UNITS["C"])
+    fr, fA, fP = _inverse_functions()
+    args = (Ds, As, Ps, pr.D, pr.A_plus, pr.b)
+    r = float(fr(*args))
+    des = PhysicalDesign(
+        Ds,
+        As,
+        Ps,
+        r,
+        float(M),
+        r * float(M),
+        float(fA(*args)),
+        float(C),
+        float(fP(*args)),
+        pr.D,
+        pr.A_plus,
+        pr.b,
+    )
+    if check:
+        values = {"M": des.M, "L": des.L, "A-": des.A_minus, "C": des.C, "P": des.P}
+        for name, v in values.items():
+            lo, hi = pr.bound(name)
+            unit = PARAMETER_UNITS[name]
+            if lo is not None and v < lo * (1 - 1e-12):
+                raise InfeasibleDesign(
+                    f"design violates {_label(name, '>=', lo, unit)}: {name} = {v:.6g} {unit}"
+                    + (_mass_hint(des, pr) if name in ("L", "M") else "")
+                )
+            if hi is not None and v > hi * (1 + 1e-12):
+                raise InfeasibleDesign(
+                    f"design violates {_label(name, '<=', hi, unit)}: {name} = {v:.6g} {unit}"
+                    + (_mass_hint(des, pr) if name in ("L", "M") else "")
+                )
+    return des
+
+
+def mass_range(theta_star, problem: DesignProblem | None = None) -> tuple[float, float]:
+    """Range of the free mass M [kg] that satisfies the constraints on M and L = (L/M) M."""
+    pr = problem or DesignProblem()
+    r = length_to_mass_ratio(theta_star[0], pr)
+    lo = max(pr.M_min or 0.0, (pr.L_min or 0.0) / r)
+    hi = min(pr.M_max or math.inf, (pr.L_max or math.inf) / r)
+    return lo, hi
+
+
+def _mass_hint(des: PhysicalDesign, pr: DesignProblem) -> str:
+    lo, hi = mass_range((des.Dstar, des.Astar, des.Pstar), pr)
+    return f" (with L/M = {des.L_over_M:.6g} m/kg the mass must lie in [{lo:.6g}, {hi:.6g}] kg)"
