@@ -210,6 +210,31 @@ def test_numpy_module_broadcasts_over_points(hn):
     assert hn.tf_gain(pts[0][1], np.array([1.0, 10.0, 100.0])).shape == (4, 3)
 
 
+# ---- simulation through the generated backend -----------------------------------------
+@pytest.mark.parametrize(
+    "case",
+    [
+        (6.0, 0.9, 0.07, 0.1, "nondimensional"),  # stays inside Ω
+        (0.0006, 0.5, 0.07, 0.3, "nondimensional"),  # CASE-a, f* = 0.3: escapes via p-
+        (6.0, 0.9, 0.07, 0.02, "original"),  # Figure 2's θ family, SI units
+    ],
+)
+def test_simulation_with_generated_backend_equals_default(case, library):
+    from symhyd.experiment import test_setup
+    from symhyd.simulation import simulate
+
+    s = test_setup(*case[:4], representation=case[4])
+    ref = simulate(s["theta"], s["x0"], s["u"], s["t"])
+    gen = simulate(s["theta"], s["x0"], s["u"], s["t"], backend="generated")
+    assert gen.status == ref.status
+    assert gen.escape_reason == ref.escape_reason
+    assert gen.steps == ref.steps  # the same steps: the same right-hand side
+    np.testing.assert_array_equal(gen.t, ref.t)
+    np.testing.assert_allclose(gen.x, ref.x, rtol=1e-10, atol=0)
+    if ref.escape_time is not None:
+        assert gen.escape_time == pytest.approx(ref.escape_time, rel=1e-12)
+
+
 # ---- importable with only numpy -------------------------------------------------------
 def test_numpy_module_imports_with_only_numpy(tmp_path):
     # A python with no site-packages at all (-I -S), plus a folder holding only numpy:
