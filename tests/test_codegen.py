@@ -370,3 +370,15 @@ def test_stale_source_is_refused(tmp_path):
     (d / "hydcyl.c").write_text(text.replace(source_hash(), "0" * 64, 1))
     with pytest.raises(CodegenStaleError, match="symhyd codegen"):
         load_generated_function("rhs", generated_dir=d, build_dir=tmp_path / "b")
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make")
+def test_makefile_builds_the_same_library(tmp_path, c_funcs):
+    d = _copy_sources(tmp_path)
+    shutil.copy(GEN / "Makefile", d / "Makefile")
+    proc = subprocess.run(["make", "-C", str(d)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    f = ca.external("hydcyl_rhs", str(d / "libhydcyl.so"))
+    x, th = _random_points(1, seed=51)[0]
+    for u in U_VALUES:
+        np.testing.assert_array_equal(_dm(f(x, u, th)), _dm(c_funcs["rhs"](x, u, th)))
