@@ -161,8 +161,10 @@ class SweepSettings:
         Test period in input periods: T_u* = periods / f* (paper: 5).
     rtol, atol : float, optional
         Integrator tolerances.
-    boundary : str, optional
-        Boundary convention of Ω (READING-NOTES §3).
+    boundary : str
+        Boundary convention of Ω (READING-NOTES §3): ``"closed"`` (default; pressures in
+        [0, P*] are inside, a start on the boundary that moves inward stays inside) or
+        ``"open"``/``"paper"`` (the boundary itself counts as outside).
     base_theta : tuple of 8 float
         θ whose (M, A+, L, b, C) the original representation uses (default: Figure 2).
     """
@@ -172,7 +174,7 @@ class SweepSettings:
     periods: float = 5.0
     rtol: float | None = None
     atol: float | None = None
-    boundary: str | None = None
+    boundary: str | None = "closed"
     base_theta: tuple[float, ...] = FIGURE2_THETA
 
     def __post_init__(self) -> None:
@@ -207,10 +209,13 @@ class SweepSettings:
             params = inspect.signature(point_function).parameters
         except (TypeError, ValueError):
             params = {}
+        module = inspect.getmodule(point_function)
         for name, value in out.items():
             if value is None and name in params:
                 default = params[name].default
                 out[name] = None if default is inspect.Parameter.empty else default
+            if out[name] is None:  # e.g. rtol=None meaning "the simulator's DEFAULT_RTOL"
+                out[name] = getattr(module, f"DEFAULT_{name.upper()}", None)
         out["base_theta"] = list(self.base_theta)
         return out
 
@@ -727,6 +732,7 @@ def run_sweep(
 
 
 _POOLS: dict[int, ProcessPoolExecutor] = {}
+_SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
@@ -740,11 +746,24 @@ def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
 
     # forkserver: workers fork from a clean server that already imported the numerics,
     # not from this process (which may hold threads: tqdm, dask, a GUI).
+    # One BLAS/OpenMP thread per worker: the numerics multiply 4x4..6x6 matrices, where
+    # threads only add overhead, and n workers x n threads oversubscribe the cores
+    # (measured: a 3x3x3 sweep on 2 cores took 25 s with threaded BLAS, 6.5 s without).
+    # The variables must be set when the forkserver imports numpy; user settings win.
+    saved = {k: os.environ.get(k) for k in _SINGLE_THREAD_ENV}
+    os.environ.update({k: v for k, v in _SINGLE_THREAD_ENV.items() if saved[k] is None})
     try:
         ctx = mp.get_context("forkserver")
         ctx.set_forkserver_preload([module, "symhyd.sweep"])
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
     except ValueError:  # pragma: no cover - platforms without forkserver
         ctx = mp.get_context("spawn")
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
     pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_ignore_sigint)
     if not _POOLS:
         atexit.register(_close_pools)

@@ -312,13 +312,24 @@ def test_table_one_and_comparison(tmp_path):
 
 
 def test_original_equals_nondimensional_on_tiny_grid():
+    """Theorem 1 over a grid: same existence, FIT within 1e-3, escape times equal.
+
+    Tolerances 1e-9/1e-11: at the simulator's defaults (1e-8/1e-10) the lightly damped
+    point (D*, A*) = (0.0006, 0.9) at f* = 0.02 differs by 2.8e-3 in FIT(f*), which is
+    integration error, not a difference of the models (it shrinks with the tolerance).
+    """
     pytest.importorskip("symhyd.experiment")
     grid = SweepGrid((0.0006, 6.0), (0.5, 0.9), (0.035, 0.07), (0.02, 0.3))
-    nd = run_sweep(grid, workers=1, progress=False)
-    orig = run_sweep(grid, SweepSettings(representation="original"), workers=1, progress=False)
+    tight = {"rtol": 1e-9, "atol": 1e-11}
+    nd = run_sweep(grid, SweepSettings(**tight), workers=1, progress=False)
+    orig = run_sweep(
+        grid, SweepSettings(representation="original", **tight), workers=1, progress=False
+    )
     cmp = compare_representations(nd, orig, fit_tol=1e-3)
     assert cmp["exists_mismatches"] == 0, cmp
-    assert cmp["ok"], cmp
+    assert cmp["ok"] and cmp["max_escape_time_rel_diff"] < 1e-6, cmp
+    # Not trivially equal: the grid has both existing and escaping points.
+    assert 0 < int(nd.exists.sum()) < grid.size
 
 
 def test_cli_sweep_small_grid_and_resume(tmp_path, capsys):
