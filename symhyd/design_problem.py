@@ -28,6 +28,13 @@ With the paper's data
   M enters D* only through L/M. A design θ* therefore fixes (L/M, A-, P) and leaves
   (M, C) free. The remaining constraints then restrict M, here M >= L_min / (L/M).
 
+* **Holding the disturbance (our addition, on by default).** The Step 2 loop returns
+  to s = 0 with the valve closed, so at rest A+ p+ - A- p- + F_d = 0 must hold with
+  p± in [0, P]. For F_d = +20000 N this gives A- P >= F_d, that is
+  A* P* >= f*_d = F_d/(b A+) = 0.0180 (:func:`holding_constraints`). This is the one
+  constraint that couples two groups. It is the reason for P* >= 0.0236 at A* = 0.762,
+  and the paper's P* = 0.028 is the first value of its P* grid above that.
+
 :class:`InfeasibleDesign` names the constraint that makes a problem infeasible.
 """
 
@@ -58,6 +65,9 @@ __all__ = [
     "mass_range",
     "operating_point_Astar_bound",
     "length_to_mass_ratio",
+    "holding_constraints",
+    "holding_margins",
+    "disturbance_star",
 ]
 
 #: Parameters given in Remark 3.
@@ -94,6 +104,13 @@ class DesignProblem:
     require_operating_point_in_omega : bool
         Require the test initial state (0, 0, P/2, (A+/A-)P/2) to lie in Ω, which gives
         A* >= 1/2 (derived in :func:`operating_point_Astar_bound`).
+    disturbance : float
+        The step force on the piston of Step 2 [N] (paper: 20000 N).
+    require_disturbance_holding : bool
+        Require the cylinder to hold the disturbance at rest with both pressures in
+        [0, P] (A- P >= F_d for F_d > 0). The loop's steady state needs this, because it
+        returns to s = 0 with the valve closed. This constraint is ours, not the paper's;
+        see :func:`holding_constraints`.
     search_Dstar, search_Astar, search_Pstar : (float, float)
         Search range used where the mapped bounds leave a side open; it is intersected
         with the mapped bounds. Default: the paper's Section IV-B ranges.
@@ -113,6 +130,8 @@ class DesignProblem:
     P_min: float | None = None
     P_max: float | None = 21e6
     require_operating_point_in_omega: bool = True
+    disturbance: float = 20000.0
+    require_disturbance_holding: bool = True
     search_Dstar: tuple[float, float] = (0.0006, 11.2006)
     search_Astar: tuple[float, float] = (0.5, 1.0)
     search_Pstar: tuple[float, float] = (1.4e-5, 0.070014)
@@ -132,6 +151,10 @@ class DesignProblem:
                     f"infeasible design problem: the constraints {name} >= {lo:g} and "
                     f"{name} <= {hi:g} [{unit}] contradict each other"
                 )
+        if not (math.isfinite(float(self.disturbance)) and float(self.disturbance) != 0):
+            raise ParameterError(
+                f"disturbance = {self.disturbance!r} is out of range: a nonzero force [N]"
+            )
         for gname, rng in zip(
             GROUPS, (self.search_Dstar, self.search_Astar, self.search_Pstar), strict=True
         ):
@@ -256,6 +279,67 @@ def length_to_mass_ratio(Dstar: float, problem: DesignProblem | None = None) -> 
     return float(f(Dstar, 0.5, 0.01, pr.D, pr.A_plus, pr.b))
 
 
+@cache
+def holding_constraints() -> tuple[sp.Expr, sp.Expr]:
+    """Conditions g >= 0 for holding a step force F_d at rest inside Ω, in (A*, P*, f*_d).
+
+    At rest (v = 0, valve closed) the momentum equation with the disturbance,
+    A+ p+ - A- p- + F_d = 0, must have a solution with p± in [0, P]. The left side is
+    linear in p±, so it takes its extremes at the corners (p+, p-) = (0, P) and (P, 0),
+    and a solution exists iff the minimum is <= 0 <= the maximum. Divided by b A+ (the
+    force scale of Proposition 1) this gives
+
+        g_low = A* P* - f*_d >= 0   (the rod side holds a push toward +s),
+        g_high = P* + f*_d >= 0     (the cap side holds a push toward -s).
+
+    Both are derived from :func:`symhyd.closed_loop.disturbed_rhs`.
+    """
+    from .closed_loop import disturbance_symbol, disturbed_rhs
+
+    m = nominal_model()
+    p = m.params
+    Ds, As, Ps = group_symbols()
+    fs = sp.Symbol("f^*_d", real=True)
+    force = disturbed_rhs("nominal")[1].subs(m.x[1], 0)
+    to_groups = {
+        p["A-"]: As * p["A+"],
+        p["P"]: Ps * p["b"],
+        disturbance_symbol(): fs * p["b"] * p["A+"],
+    }
+    P = p["P"]
+    corners = [force.subs({m.x[2]: a, m.x[3]: c}) for a, c in ((0, P), (P, 0))]
+    scaled = [sp.simplify((c / (p["b"] * p["A+"])).subs(to_groups)) for c in corners]
+    low, high = scaled
+    # low is the minimum and high the maximum over the pressure box for 0 < A* <= 1.
+    if sp.simplify(high - low).subs({As: sp.Rational(1, 2), Ps: 1}) <= 0:
+        raise AssertionError("unexpected corner ordering of the rest force")
+    return sp.expand(-low), sp.expand(high)
+
+
+def disturbance_star(problem: DesignProblem) -> float:
+    """f*_d = F_d/(b A+) of the problem's disturbance (Proposition 1's force scale)."""
+    from .closed_loop import disturbance_symbol, disturbance_to_nondimensional
+
+    p = nominal_model().params
+    e = disturbance_to_nondimensional().subs(
+        {disturbance_symbol(): problem.disturbance, p["b"]: problem.b, p["A+"]: problem.A_plus}
+    )
+    return float(e)
+
+
+@cache
+def _holding_function():
+    Ds, As, Ps = group_symbols()
+    fs = sp.Symbol("f^*_d", real=True)
+    return sp.lambdify((As, Ps, fs), list(holding_constraints()), "math")
+
+
+def holding_margins(Astar: float, Pstar: float, fstar_d: float) -> tuple[float, float]:
+    """(g_low, g_high) of :func:`holding_constraints`; both >= 0 when F_d can be held."""
+    g = _holding_function()(Astar, Pstar, fstar_d)
+    return float(g[0]), float(g[1])
+
+
 # --------------------------------------------------------------------------------------
 # Mapping the constraints
 # --------------------------------------------------------------------------------------
@@ -313,6 +397,15 @@ class MappedBounds:
     Astar: GroupBound
     Pstar: GroupBound
     symbolic: dict = field(default_factory=dict)
+    fstar_d: float | None = None  # set when the disturbance-holding constraint is on
+
+    def feasible(self, theta_star, tol: float = 1e-9) -> bool:
+        """Inside the box and (if on) holding the disturbance."""
+        if not self.contains(theta_star):
+            return False
+        if self.fstar_d is None:
+            return True
+        return min(holding_margins(theta_star[1], theta_star[2], self.fstar_d)) >= -tol
 
     def __iter__(self):
         return iter((self.Dstar, self.Astar, self.Pstar))
@@ -329,6 +422,7 @@ class MappedBounds:
     def as_dict(self) -> dict:
         return {
             **{b.name: b.as_dict() for b in self},
+            "fstar_d": self.fstar_d,
             "symbolic": {k: str(v) for k, v in self.symbolic.items()},
         }
 
@@ -418,7 +512,31 @@ def map_constraints(problem: DesignProblem | None = None) -> MappedBounds:
             )
         out[g] = GroupBound(g, lo, hi, lo_src, hi_src, b_lo, b_hi)
         symbolic[g] = groups[g]
-    return MappedBounds(out["D*"], out["A*"], out["P*"], symbolic)
+    holding = None
+    if pr.require_disturbance_holding:
+        fs = disturbance_star(pr)
+        A, P = out["A*"], out["P*"]
+        corners = [
+            (a, q)
+            for a in (A.search_lower, A.search_upper)
+            for q in (P.search_lower, P.search_upper)
+        ]
+        best = [max(holding_margins(a, q, fs)[i] for a, q in corners) for i in (0, 1)]
+        # Both margins are monotone in A* and P*, so the best corner decides feasibility.
+        if best[0] < 0 or best[1] < 0:
+            side = "A- P" if best[0] < 0 else "A+ P"
+            need = abs(pr.disturbance)
+            cap = (A.search_upper * pr.A_plus if best[0] < 0 else pr.A_plus) * P.search_upper * pr.b
+            raise InfeasibleDesign(
+                f"infeasible design problem: holding the disturbance F_d = {pr.disturbance:g} N "
+                f"at rest in Omega needs {side} >= {need:g} N, but the constraints allow at "
+                f"most {side} = {cap:.6g} N (A* <= {A.search_upper:.6g} from "
+                f"{A.upper_source}; P* <= {P.search_upper:.6g} from {P.upper_source}); "
+                "binding constraint: disturbance holding"
+            )
+        holding = fs
+        symbolic["holding"] = holding_constraints()
+    return MappedBounds(out["D*"], out["A*"], out["P*"], symbolic, holding)
 
 
 # --------------------------------------------------------------------------------------
