@@ -181,7 +181,7 @@ def test_setup(
         ``theta_special``, ``fit_step``.
     """
     D, A, P = validate_groups(Dstar, Astar, Pstar)
-    f = _check_positive("freq", freq)
+    f = _check_positive("freq (f*)", freq)
     amp = _check_positive("amplitude", amplitude)
     per = _check_positive("periods", periods)
     _check_representation(representation)

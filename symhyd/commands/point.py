@@ -1,0 +1,85 @@
+"""``symhyd point``: the paper's experiment at one point of D*A*P* space."""
+
+from __future__ import annotations
+
+import argparse
+
+DESCRIPTION = """\
+Run the experiment of Section IV at one point (D*, A*, P*) and input frequency f*:
+test initial state X_s^-1 x(0), input A_u* sin(2 pi f* t*) with A_u* = 0.01, test
+period 5/f*. Reports numerical existence (the root-found escape time t*_e and the face
+of Omega crossed) and the FIT of the linearized model for p+*, p-*, f*, s*.
+
+Example (CASE-a, Figure 4(a)):
+  symhyd point --dstar 0.0006 --astar 0.5 --pstar 0.07 --freq 0.001 --json
+"""
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "point",
+        help="run the experiment at one (D*, A*, P*, f*): existence, escape time, FIT",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--dstar", type=float, required=True, help="damping D* > 0")
+    p.add_argument("--astar", type=float, required=True, help="area ratio 0 < A* <= 1")
+    p.add_argument("--pstar", type=float, required=True, help="source pressure P* > 0")
+    p.add_argument("--freq", type=float, required=True, help="input frequency f* > 0")
+    p.add_argument("--amplitude", type=float, default=0.01, help="input amplitude A_u*")
+    p.add_argument("--periods", type=float, default=5.0, help="test period in input periods")
+    p.add_argument(
+        "--representation",
+        choices=("nondimensional", "original"),
+        default="nondimensional",
+        help="simulate (3)(4) at theta_special, or (1)(2) at Figure 2's M, L, A+, b, C",
+    )
+    p.add_argument(
+        "--boundary",
+        choices=("closed", "open", "paper"),
+        default="closed",
+        help="boundary convention of Omega (README / READING-NOTES section 3)",
+    )
+    p.add_argument("--rtol", type=float, default=None, help="CVODES relative tolerance")
+    p.add_argument("--atol", type=float, default=None, help="CVODES absolute tolerance")
+    p.add_argument(
+        "--backend",
+        choices=("casadi", "generated"),
+        default="casadi",
+        help="right-hand side: in-process casadi, or the compiled generated code",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..experiment import run_point
+
+    r = run_point(
+        args.dstar,
+        args.astar,
+        args.pstar,
+        args.freq,
+        amplitude=args.amplitude,
+        periods=args.periods,
+        representation=args.representation,
+        rtol=args.rtol,
+        atol=args.atol,
+        boundary=args.boundary,
+        backend=args.backend,
+    )
+    if args.json:
+        print(r.to_json())
+        return 0
+    print(f"point (D*, A*, P*) = ({r.Dstar:g}, {r.Astar:g}, {r.Pstar:g}), f* = {r.freq:g}")
+    if r.exists:
+        print(f"numerical existence: yes (stays in Omega on [0, {args.periods:g}/f*])")
+    else:
+        print(f"numerical existence: no; t*_e = {r.escape_time:.9g} through {r.escape_reason}")
+    if r.status == "integrator_failure":
+        print(f"integrator failure: {r.message}")
+    print("FIT [%] on [0, T_e]:")
+    for k, v in r.as_dict()["fit"].items():
+        print(f"  {k:8s} {'undefined' if v is None else f'{v:9.3f}'}")
+    print(f"steps {r.steps}, rhs evaluations {r.rhs_evals}, wall time {r.wall_time * 1e3:.2f} ms")
+    return 0
