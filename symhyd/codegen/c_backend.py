@@ -22,6 +22,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..translate import sympy_function, to_casadi
 from .headers import file_header
 from .sources import FunctionSpec
 
@@ -31,6 +32,7 @@ __all__ = [
     "C_HEADER_NAME",
     "CODEGEN_OPTIONS",
     "c_functions",
+    "c_name",
     "c_sources",
 ]
 
@@ -59,15 +61,9 @@ def c_name(spec_name: str) -> str:
     return f"{C_PREFIX}_{spec_name}"
 
 
-def _import_translator():
-    from .. import translate
-
-    return translate
-
-
 def _equilibrated_solve(M: ca.SX, r: ca.SX) -> ca.SX:
-    # casadi's symbolic SX solve is a QR without pivoting: on the raw system (entries
-    # from 1e-4 to 1e10 in SI units) it loses up to 4 digits. Row and column scaling by
+    # casadi's symbolic SX solve does not pivot: on the raw system (entries from 1e-4
+    # to 1e10 in SI units) it was measured to lose up to 4 digits at Figure 2's θ. Row and column scaling by
     # the largest entry (computed at run time), then one step of iterative refinement,
     # give about 1e-15 relative over omega* = omega T_s in [1e-3, 600].
     rows = ca.vertcat(*[1 / ca.mmax(ca.fabs(M[i, :])) for i in range(M.shape[0])])
@@ -81,14 +77,11 @@ def _equilibrated_solve(M: ca.SX, r: ca.SX) -> ca.SX:
 
 
 def _tf_gain_function(name: str, by_name: dict[str, FunctionSpec]) -> ca.Function:
-    tr = _import_translator()
     ((_, theta_syms),) = by_name["linearized_A"].inputs
     theta = ca.SX.sym("theta", len(theta_syms))
     omega = ca.SX.sym("omega")
     sym_map = {s: theta[k] for k, s in enumerate(theta_syms)}
-    A, B, C, D = (
-        tr.to_casadi(by_name[f"linearized_{k}"].expr, sym_map) for k in ("A", "B", "C", "D")
-    )
+    A, B, C, D = (to_casadi(by_name[f"linearized_{k}"].expr, sym_map) for k in ("A", "B", "C", "D"))
     n = A.shape[0]
     eye = ca.SX.eye(n)
     # (jωI − A)(z_r + j z_i) = B, split into real and imaginary parts.
@@ -126,7 +119,6 @@ def c_functions(specs: tuple[FunctionSpec, ...]) -> list[ca.Function]:
     """
     from .. import numeric_model
 
-    tr = _import_translator()
     by_name = {s.name: s for s in specs}
     funcs: list[ca.Function] = []
     for spec in specs:
@@ -138,7 +130,7 @@ def c_functions(specs: tuple[FunctionSpec, ...]) -> list[ca.Function]:
             funcs += [f, f.jacobian(), f.forward(1), f.reverse(1)]
             continue
         funcs.append(
-            tr.sympy_function(
+            sympy_function(
                 c_name(spec.name),
                 [(a, list(syms)) for a, syms in spec.inputs],
                 [(spec.output, spec.expr)],
