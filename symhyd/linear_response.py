@@ -13,20 +13,23 @@ nearly defective near critical damping, where eigenvectors are ill-conditioned.
 Other inputs (callables) use the exact discretization for an input that is linear
 between grid points (first-order hold), stepped in a loop.
 
-Frequency response: :func:`frequency_response` evaluates G(jω) = C (jωI − A)⁻¹B + D
-with the casadi Function ``tf_value`` (real arithmetic) at given frequencies, and
-:func:`to_statespace` returns a python-control ``StateSpace`` (optional extra
-``symhyd[control]``).
+Frequency response: :func:`frequency_response` evaluates G(jω) = C (jωI − A)⁻¹B + D at
+given frequencies from the casadi matrices, in real arithmetic
+([[−A, −ωI], [ωI, −A]] [z_r; z_i] = [B; 0], G = C z + D) with casadi's sparse LU
+(``csparse``, pivoting): a symbolic solve without pivoting loses ~4 digits in SI units,
+where the entries of A span 13 orders of magnitude. :func:`to_statespace` returns
+a python-control ``StateSpace`` (optional extra ``symhyd[control]``).
 """
 
 from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from .numeric_model import linear_matrices, tf_value_function
+from .numeric_model import linear_matrices
 from .parameters import ParameterError, as_theta
 from .signals import as_signal
 
@@ -162,11 +165,16 @@ def frequency_response(theta, frequencies) -> np.ndarray:
     f = np.atleast_1d(np.asarray(frequencies, dtype=float))
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise ParameterError("frequencies must be finite and > 0 [Hz or 1/t*]")
-    fn = tf_value_function()
+    A, B, C, D = linear_matrices(th)
+    n = A.shape[0]
+    rhs = ca.DM(np.concatenate([B, np.zeros(n)]))
     out = np.empty((f.size, 4), dtype=complex)
+    eye = np.eye(n)
     for i, fi in enumerate(f):
-        re, im = fn(th, 2.0 * math.pi * fi)
-        out[i] = np.array(re).ravel() + 1j * np.array(im).ravel()
+        w = 2.0 * math.pi * fi
+        M = ca.DM(np.block([[-A, -w * eye], [w * eye, -A]]))
+        z = np.array(ca.solve(M, rhs, "csparse")).ravel()
+        out[i] = C @ (z[:n] + 1j * z[n:]) + D
     return out
 
 

@@ -24,8 +24,6 @@ Signatures (inputs are dense column vectors, in the paper's order)
 ``energy``         (x[4], theta[8]) -> (H): the energy H [J].
 ``linearized``     (theta[8]) -> (A[4x4], B[4], C[4x4], D[4]): the linearized model (12),
     d x̂/dt = A x̂ + B u, ŷ0 = C x̂ + D u, in absolute coordinates.
-``tf_value``       (theta[8], omega) -> (G_re[4], G_im[4]): G(jω) = C (jωI − A)⁻¹ B + D
-    in real arithmetic (ω in rad per time unit of θ).
 """
 
 from __future__ import annotations
@@ -46,7 +44,6 @@ __all__ = [
     "port_output_function",
     "energy_function",
     "linearized_function",
-    "tf_value_function",
     "linear_matrices",
     "outputs",
 ]
@@ -126,26 +123,6 @@ def linearized_function() -> ca.Function:
         [("theta", th)],
         [("A", lm.A), ("B", lm.B), ("C", lm.C), ("D", lm.D)],
     )
-
-
-@cache
-def tf_value_function() -> ca.Function:
-    """``tf_value(theta, omega) -> (G_re, G_im)``: G(jω) of (12) in real arithmetic.
-
-    (jωI − A) z = B with z = z_r + j z_i is the real system
-    [[−A, −ωI], [ωI, −A]] [z_r; z_i] = [B; 0]; then G = C z + D.
-    """
-    lin = linearized_function()
-    th = ca.SX.sym("theta", 8)
-    w = ca.SX.sym("omega")
-    A, B, C, D = lin(th)
-    n = A.shape[0]
-    eye = ca.SX.eye(n)
-    block = ca.vertcat(ca.horzcat(-A, -w * eye), ca.horzcat(w * eye, -A))
-    z = ca.solve(block, ca.vertcat(B, ca.SX.zeros(n, 1)))
-    G_re = ca.mtimes(C, z[:n]) + D
-    G_im = ca.mtimes(C, z[n:])
-    return ca.Function("tf_value", [th, w], [G_re, G_im], ["theta", "omega"], ["G_re", "G_im"])
 
 
 def linear_matrices(theta) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
