@@ -373,7 +373,10 @@ def figure_time_responses(
     handles, labels = axes[0, 0].get_legend_handles_labels()
     from matplotlib.lines import Line2D
 
-    handles.append(Line2D([], [], color="k", marker="x", ls="" if not linearized else ":"))
+    if linearized:
+        handles.append(Line2D([], [], color="k", ls=":", lw=0.9))
+    else:
+        handles.append(Line2D([], [], color="k", marker="x", ls="", mew=1.8))
     labels.append("escape from Ω (t*_e)" if not linearized else "nominal escape time t*_e")
     fig.legend(
         handles,

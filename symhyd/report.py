@@ -39,6 +39,7 @@ __all__ = [
     "register_report_hook",
     "report_hooks",
     "reproduce",
+    "verify_theorem1",
 ]
 
 #: FIT [%] at or above which the paper's "lower nonlinearity" (high linearity) is counted.
@@ -108,11 +109,11 @@ def _frac(mask) -> float:
     return float(mask.mean()) if mask.size else math.nan
 
 
-def _finding_no_existence_small_Astar(ds) -> Finding:
-    stmt = "No numerical existence for A* <= 0.5, at every frequency f*."
+def _finding_no_existence_small_Astar(ds, key="A_le_0.5", note="") -> Finding:
+    stmt = "No numerical existence for A* <= 0.5, at every frequency f*." + note
     sel = ds["exists"].where(ds["Astar"] <= 0.5 + 1e-9, drop=True)
     if sel.size == 0:
-        return Finding("A_le_0.5", stmt, "the grid has no A* <= 0.5", NOT_TESTABLE)
+        return Finding(key, stmt, "the grid has no A* <= 0.5", NOT_TESTABLE)
     per_f = {_freq_label(f): int(sel.sel(freq=f).sum()) for f in sel["freq"].values}
     n_per_f = int(sel.isel(freq=0).size)
     total = int(sum(per_f.values()))
@@ -121,12 +122,13 @@ def _finding_no_existence_small_Astar(ds) -> Finding:
         f"existence at {total} of {int(sel.size)} (point, f*) pairs with A* <= 0.5; "
         + ", ".join(f"f*={f}: {n}/{n_per_f}" for f, n in per_f.items())
     )
+    bnd = ds.attrs.get("boundary_convention")
     return Finding(
-        "A_le_0.5",
+        key,
         stmt,
-        measured,
+        measured + (f" (boundary convention: {bnd})" if bnd else ""),
         verdict,
-        {"existing_per_freq": per_f, "points_per_freq": n_per_f},
+        {"existing_per_freq": per_f, "points_per_freq": n_per_f, "boundary": bnd},
     )
 
 
@@ -309,7 +311,9 @@ def _finding_case_escape(
     )
 
 
-def evaluate_findings(ds, point_function: Callable | None = None) -> list[Finding]:
+def evaluate_findings(
+    ds, point_function: Callable | None = None, ds_open_boundary=None
+) -> list[Finding]:
     """Measure the paper's statements of Section IV-C on a sweep dataset.
 
     Parameters
@@ -319,6 +323,10 @@ def evaluate_findings(ds, point_function: Callable | None = None) -> list[Findin
     point_function : callable, optional
         ``f(D*, A*, P*, f*)`` returning a PointResult, used for CASE-a when its point is
         not on the grid (default: none, the statement is then "not testable").
+    ds_open_boundary : xarray.Dataset, optional
+        A sweep (e.g. the A* = 0.5 slice) with the open boundary convention, where a start
+        on the face p-* = P* counts as outside (READING-NOTES §3). Adds finding 1b: the
+        A* <= 0.5 statement under that convention.
 
     Returns
     -------
@@ -331,8 +339,19 @@ def evaluate_findings(ds, point_function: Callable | None = None) -> list[Findin
     from .figures import CASES
 
     case_a = CASES["CASE-a"]
+    extra = []
+    if ds_open_boundary is not None:
+        extra.append(
+            _finding_no_existence_small_Astar(
+                ds_open_boundary,
+                "A_le_0.5_open",
+                " (1b: the same, with the open boundary convention: the start p-*(0) = "
+                "P*/(2A*) = P* on the face counts as outside)",
+            )
+        )
     return [
         _finding_no_existence_small_Astar(ds),
+        *extra,
         _finding_low_freq_large_P(ds),
         _finding_force_high(ds),
         _finding_pressure_002(ds),
@@ -548,25 +567,100 @@ def _scaling_section(builder: ReportBuilder, ctx: ReproduceContext) -> None:
     sec.append("\n".join(rows))
 
 
-def _theorem1_section(builder: ReportBuilder, ctx: ReproduceContext) -> None:
-    from .theorem1 import verify_theorem1
+THEOREM1_TOLERANCE = 1e-6
 
+
+def verify_theorem1(thetas=None, freq: float = 0.02, periods: float = 2.0, seed: int = 4) -> dict:
+    """Theorem 1 in numbers: the original simulation, scaled, equals the nondimensional one.
+
+    For each θ, the one simulator (:func:`symhyd.simulation.simulate`) runs the original
+    representation (1)(2) at θ from x(0) with u(t) = U_s u*(t/T_s), and the nondimensional
+    representation at θ_special(θ*) from X_s⁻¹x(0) with u*; X_s⁻¹x(T_s t*) is compared
+    with x*(t*) on the same t* grid.
+
+    Parameters
+    ----------
+    thetas : sequence of (name, θ), optional
+        Default: Figure 2's θ and two random θ (log-uniform factors in [1/2, 2] on
+        Figure 2's values, A- <= A+), seeded.
+    freq : float
+        Test frequency f* of the input A_u* sin(2π f* t*).
+    periods : float
+        Simulated input periods.
+
+    Returns
+    -------
+    dict
+        ``cases``: per θ the groups, ``max_rel_error`` per state (max |difference| over
+        the state's max |value|) and ``ok``; ``tolerance``; ``ok``.
+    """
+    from .experiment import test_setup
+    from .parameters import FIGURE2_THETA
+    from .scaling import numeric_scales
+    from .simulation import simulate
+
+    if thetas is None:
+        rng = np.random.default_rng(seed)
+        thetas = [("Figure 2", FIGURE2_THETA)]
+        for i in range(2):
+            th = np.asarray(FIGURE2_THETA) * np.exp(rng.uniform(np.log(0.5), np.log(2.0), 8))
+            th[4] = min(th[4], th[3])
+            thetas.append((f"random θ #{i + 1}", tuple(float(v) for v in th)))
+    cases = []
+    for name, th in thetas:
+        sc = numeric_scales(th)
+        groups = (sc["Dstar"], sc["Astar"], sc["Pstar"])
+        runs = {}
+        for rep in ("original", "nondimensional"):
+            st = test_setup(*groups, freq, periods=periods, representation=rep, base_theta=th)
+            sim = simulate(st["theta"], st["x0"], st["u"], st["t"])
+            runs[rep] = (sim, st)
+        (so, sto), (sn, _) = runs["original"], runs["nondimensional"]
+        n = min(len(so.t), len(sn.t))
+        x_scaled = so.x[:n] / np.asarray(sto["X_s"])
+        x_star = sn.x[:n]
+        err = np.max(np.abs(x_scaled - x_star), axis=0) / np.maximum(
+            np.max(np.abs(x_star), axis=0), 1e-300
+        )
+        ok = bool(np.all(err <= THEOREM1_TOLERANCE)) and so.status == sn.status
+        cases.append(
+            {
+                "name": name,
+                "theta": list(th),
+                "groups": list(groups),
+                "max_rel_error": [float(e) for e in err],
+                "status": [so.status, sn.status],
+                "ok": ok,
+            }
+        )
+    return {
+        "cases": cases,
+        "tolerance": THEOREM1_TOLERANCE,
+        "freq": freq,
+        "ok": all(c["ok"] for c in cases),
+    }
+
+
+def _theorem1_section(builder: ReportBuilder, ctx: ReproduceContext) -> None:
     sec = builder.section("Theorem 1 in numbers")
     res = verify_theorem1()
     ctx.results["theorem1"] = res
     sec.append(
-        "The one simulator of the original representation (1)(2) run at Figure 2's θ, and run "
-        "at θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*) with the scaled initial state and "
-        "input; X_s x*(t/T_s) compared with x(t) on the same grid."
+        "The one simulator of the original representation (1)(2) run at θ, and run at "
+        "θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*) with the scaled initial state and input "
+        f"(f* = {res['freq']:g}); X_s⁻¹x(T_s t*) compared with x*(t*) on the same grid."
     )
     lines = [
-        "| θ | max relative error per state (s, p_m, p+, p-) | tolerance | verdict |",
-        "|---|---|---|---|",
+        "| θ | (D*, A*, P*) | max relative error per state (s, v, p+, p-) | tolerance | verdict |",
+        "|---|---|---|---|---|",
     ]
     for case in res["cases"]:
-        errs = ", ".join(f"{e:.2e}" for e in case["max_rel_error"])
+        errs = ", ".join(f"{e:.1e}" for e in case["max_rel_error"])
+        grp = ", ".join(f"{g:.4g}" for g in case["groups"])
         verdict = REPRODUCED if case["ok"] else NOT_REPRODUCED
-        lines.append(f"| {case['name']} | {errs} | {res['tolerance']:.0e} | **{verdict}** |")
+        lines.append(
+            f"| {case['name']} | ({grp}) | {errs} | {res['tolerance']:.0e} | **{verdict}** |"
+        )
     sec.append("\n".join(lines))
 
 
@@ -648,11 +742,12 @@ def reproduce(
     """
     from . import __version__
     from .figures import CASES, case_responses, write_figures
-    from .grid import paper_grid, small_grid
+    from .grid import SweepGrid, paper_grid, small_grid
     from .sweep import (
         SweepSettings,
         compare_representations,
         format_table_one,
+        recheck_mismatches,
         run_sweep,
         table_one,
         write_table_one,
@@ -681,27 +776,24 @@ def reproduce(
     log("[2/6] Theorem 1 (numerical) ...")
     _theorem1_section(builder, ctx)
 
+    def sweep(g, settings, name):
+        return run_sweep(
+            g, settings, out=out_dir / name, workers=workers, progress=progress, resume=resume
+        )
+
     log(f"[3/6] sweep: {grid.describe()}")
-    ds = run_sweep(
-        grid,
-        SweepSettings(),
-        out=out_dir / "results.nc",
-        workers=workers,
-        progress=progress,
-        resume=resume,
-    )
+    ds = sweep(grid, SweepSettings(), "results.nc")
     ctx.dataset = ds
     ds_orig = None
     if original:
         log("       the same sweep in the original representation (Table I) ...")
-        ds_orig = run_sweep(
-            grid,
-            SweepSettings(representation="original"),
-            out=out_dir / "results-original.nc",
-            workers=workers,
-            progress=progress,
-            resume=resume,
-        )
+        ds_orig = sweep(grid, SweepSettings(representation="original"), "results-original.nc")
+    # READING-NOTES §3: on A* = 0.5 the start p-*(0) = P* lies on the face of Omega; the
+    # paper's "no existence for A* <= 0.5" matches the open convention. Sweep that slice.
+    a_min = min(grid.Astar)
+    log(f"       the A* = {a_min:g} slice with the open boundary convention ...")
+    slice_grid = SweepGrid(grid.Dstar, (a_min,), grid.Pstar, grid.freq, f"{grid.name} A*={a_min:g}")
+    ds_open = sweep(slice_grid, SweepSettings(boundary="open"), "results-open-boundary.nc")
     sec = builder.section("The sweep")
     sec.append(
         f"{grid.size} simulations in the nondimensional representation: {ds.attrs['computed']} "
@@ -758,7 +850,7 @@ def reproduce(
     builder.add_table("\n".join(esc))
 
     log("[5/6] Section IV-C findings and Table I ...")
-    findings = evaluate_findings(ds)
+    findings = evaluate_findings(ds, ds_open_boundary=ds_open)
     ctx.results["findings"] = [f.as_dict() for f in findings]
     sec = builder.section("Section IV-C: the paper's statements beside the measurement")
     sec.append(
@@ -786,13 +878,37 @@ def reproduce(
             + (" On the small grid, each frequency has 27 points instead of 1331." if quick else "")
         )
         sec.append(format_table_one(rows))
-        verdict = REPRODUCED if cmp["ok"] else NOT_REPRODUCED
+        total = rows[-1]
         sec.append(
-            f"Same results in both representations: existence mismatches {cmp['exists_mismatches']}, "
-            "max |ΔFIT| "
-            + ", ".join(f"{k} {v:.1e}" for k, v in cmp["max_fit_diff"].items())
-            + f" (tolerance {cmp['fit_tol']:g}): **{verdict}**."
+            f"Measured ratio original/proposed over the grid: {total['ratio']:.2f} (paper: "
+            f"{total.get('paper_ratio', float('nan')):.2f}). Both representations run the same "
+            "compiled casadi right-hand side with θ as a runtime input, so the unity parameters "
+            "of θ_special save no arithmetic here; the paper's factor of about 2 came from its "
+            "20-sim models. Per-point work also differs slightly between the two (the physical "
+            "time grid, error scaling), which is what this ratio measures."
         )
+        text = (
+            f"Same results in both representations (Theorem 1 over the grid), at the sweep's "
+            f"tolerances: existence mismatches {cmp['exists_mismatches']}, max |ΔFIT| "
+            + ", ".join(f"{k} {v:.1e}" for k, v in cmp["max_fit_diff"].items())
+            + f" (tolerance {cmp['fit_tol']:g})"
+        )
+        if cmp["ok"]:
+            verdict = REPRODUCED
+        else:
+            log("       rechecking the points where the representations differ ...")
+            re = recheck_mismatches(ds, ds_orig, fit_tol=cmp["fit_tol"])
+            ctx.results["table1"]["recheck"] = re
+            verdict = f"{REPRODUCED} after tightening" if re["ok"] else NOT_REPRODUCED
+            text += (
+                f". {re['total_mismatched']} points differ; rerun of {re['points']} of them at "
+                f"rtol = {re['rtol']:g}, atol = {re['atol']:g} in both representations: existence "
+                f"mismatches {re['exists_mismatches']}, max |ΔFIT| "
+                + ", ".join(f"{k} {v:.1e}" for k, v in re["max_fit_diff"].items())
+            )
+            if re["ok"]:
+                text += " (the differences are integration error: they shrink with the tolerances)"
+        sec.append(text + f": **{verdict}**.")
     else:
         sec.append("Skipped (the original-representation sweep was not run).")
 

@@ -62,6 +62,8 @@ __all__ = [
     "write_results",
     "checkpoint_dir",
     "compare_representations",
+    "mismatched_points",
+    "recheck_mismatches",
     "table_one",
     "format_table_one",
     "write_table_one",
@@ -272,8 +274,25 @@ def _record(result, wall_time: float) -> dict:
     return rec
 
 
+#: A cheap point (f* = 10: t* in [0, 0.5]) run once per process and settings before any
+#: timed point, so that one-time set-up (building casadi functions, about 1 s) does not
+#: land in the first points' wall_time and skew Table I.
+WARMUP_POINT = (1.0, 0.9, 0.035, 10.0)
+_WARMED: set = set()
+
+
+def _warm_up(point_function: Callable, kwargs: dict) -> None:
+    key = (_function_name(point_function), json.dumps(_jsonable(kwargs), sort_keys=True))
+    if key in _WARMED:
+        return
+    _WARMED.add(key)
+    with contextlib.suppress(Exception):  # a failing warm-up shows again on a real point
+        point_function(*WARMUP_POINT, **kwargs)
+
+
 def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:
     """Run one chunk of (flat, D*, A*, P*, f*) tasks; return one record per task."""
+    _warm_up(point_function, kwargs)
     out = []
     for flat, D, A, P, f in tasks:
         t0 = time.perf_counter()
@@ -866,6 +885,88 @@ def compare_representations(ds_nondim, ds_original, fit_tol: float = 1e-3) -> di
         "max_fit_diff": diffs,
         "max_escape_time_rel_diff": float(rel.max()) if rel.size else 0.0,
         "fit_tol": fit_tol,
+        "ok": mism == 0 and all(v <= fit_tol for v in diffs.values()),
+    }
+
+
+def mismatched_points(ds_nondim, ds_original, fit_tol: float = 1e-3) -> list[tuple]:
+    """(D*, A*, P*, f*) where the two representations differ, the worst first.
+
+    A point differs if its existence differs or any FIT differs by more than ``fit_tol``.
+    """
+    ex_a = ds_nondim["exists"].values.astype(bool)
+    # Severity: existence mismatches first (inf), then the largest FIT difference.
+    severity = np.where(ex_a != ds_original["exists"].values.astype(bool), np.inf, 0.0)
+    for var in FIT_OUTPUTS.values():
+        d = np.abs(ds_nondim[var].values - ds_original[var].values)
+        severity = np.fmax(severity, np.where(np.isfinite(d), d, 0.0))
+    coords = [ds_nondim[a].values for a in AXES]
+    idx = np.argwhere(severity > fit_tol)
+    idx = idx[np.argsort(-severity[tuple(idx.T)], kind="stable")]
+    return [tuple(float(c[i]) for c, i in zip(coords, row, strict=True)) for row in idx]
+
+
+def recheck_mismatches(
+    ds_nondim,
+    ds_original,
+    settings: SweepSettings | None = None,
+    *,
+    fit_tol: float = 1e-3,
+    tighten: float = 0.01,
+    max_points: int = 200,
+    point_function: Callable | None = None,
+) -> dict:
+    """Rerun the points where the representations differ, at tighter tolerances.
+
+    If the difference is integration error (not a difference of the models), it shrinks
+    with the tolerances; this measures that on the mismatching points only.
+
+    Parameters
+    ----------
+    ds_nondim, ds_original : xarray.Dataset
+        The two sweeps.
+    settings : SweepSettings, optional
+        The settings of the sweeps (representation is overridden).
+    fit_tol : float
+        FIT tolerance [% points].
+    tighten : float
+        Factor applied to rtol and atol for the rerun.
+    max_points : int
+        Rerun at most this many points, the worst first.
+    point_function : callable, optional
+        Default :func:`symhyd.experiment.run_point`.
+
+    Returns
+    -------
+    dict
+        ``points`` (rerun), ``total_mismatched``, ``rtol``, ``atol``, and after the rerun
+        ``exists_mismatches``, ``max_fit_diff`` (per output) and ``ok``.
+    """
+    fn = point_function or _default_point_function()
+    settings = settings or SweepSettings()
+    resolved = settings.resolved(fn)
+    rtol = (resolved.get("rtol") or 1e-8) * tighten
+    atol = (resolved.get("atol") or 1e-10) * tighten
+    pts = mismatched_points(ds_nondim, ds_original, fit_tol)
+    todo = pts[:max_points]
+    mism, diffs = 0, dict.fromkeys(FIT_OUTPUTS, 0.0)
+    for D, A, P, f in todo:
+        res = []
+        for rep in REPRESENTATIONS:
+            kw = {**settings.point_kwargs(), "representation": rep, "rtol": rtol, "atol": atol}
+            res.append(_record(fn(D, A, P, f, **kw), math.nan))
+        mism += res[0]["exists"] != res[1]["exists"]
+        for key, var in FIT_OUTPUTS.items():
+            d = abs(res[0][var] - res[1][var])
+            if math.isfinite(d):
+                diffs[key] = max(diffs[key], d)
+    return {
+        "total_mismatched": len(pts),
+        "points": len(todo),
+        "rtol": rtol,
+        "atol": atol,
+        "exists_mismatches": int(mism),
+        "max_fit_diff": diffs,
         "ok": mism == 0 and all(v <= fit_tol for v in diffs.values()),
     }
 

@@ -109,7 +109,8 @@ def test_reproduce_quick_end_to_end(tmp_path):
     rows = json.loads((out / "table1.json").read_text())["rows"]
     assert len(rows) == 9 and all(np.isfinite(r["ratio"]) for r in rows)
     findings = json.loads((out / "findings.json").read_text())
-    assert len(findings) == 7 and all(f["verdict"] for f in findings)
+    assert len(findings) == 8 and all(f["verdict"] for f in findings)
+    assert "open boundary" in findings[1]["statement"]
 
 
 @pytest.mark.slow

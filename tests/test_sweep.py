@@ -22,6 +22,7 @@ from symhyd.grid import SweepGrid, make_grid, small_grid
 from symhyd.parameters import ParameterError
 from symhyd.sweep import (
     DATA_VARS,
+    WARMUP_POINT,
     SweepSettings,
     checkpoint_dir,
     compare_representations,
@@ -71,9 +72,11 @@ def fake_point(
 
 
 def _read_log(path):
+    # Calls of the point function, without the engine's one warm-up call per process.
     if not Path(path).exists():
         return []
-    return [tuple(json.loads(line)) for line in Path(path).read_text().splitlines() if line]
+    calls = [tuple(json.loads(line)) for line in Path(path).read_text().splitlines() if line]
+    return [c for c in calls if c != WARMUP_POINT]
 
 
 def _check_against_fake(ds):

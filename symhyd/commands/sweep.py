@@ -115,6 +115,7 @@ def run(args) -> int:
         SweepSettings,
         compare_representations,
         format_table_one,
+        recheck_mismatches,
         run_sweep,
         table_one,
         write_table_one,
@@ -160,17 +161,33 @@ def run(args) -> int:
             print(f"  f* = {f:<6g} existence {100 * frac:5.1f} %")
     if len(reps) == 2:
         cmp = compare_representations(results["nondimensional"], results["original"])
+        extra = {"comparison": cmp}
+        if not cmp["ok"]:
+            # Differences beyond 1e-3 are rerun at 100x tighter tolerances: integration
+            # error shrinks, a real difference of the models would not.
+            extra["recheck"] = recheck_mismatches(
+                results["nondimensional"], results["original"], settings, fit_tol=cmp["fit_tol"]
+            )
         rows = table_one(results["nondimensional"], results["original"])
-        js, md = write_table_one(rows, table_one_stem(args.out), extra={"comparison": cmp})
+        js, md = write_table_one(rows, table_one_stem(args.out), extra=extra)
         print("\nTable I (sum of per-point wall times):")
         print(format_table_one(rows))
-        verdict = "equal" if cmp["ok"] else "DIFFERENT"
         print(
-            f"\noriginal vs nondimensional: {verdict} (existence mismatches "
-            f"{cmp['exists_mismatches']}, max |dFIT| "
+            f"\noriginal vs nondimensional: {'equal' if cmp['ok'] else 'different'} (existence "
+            f"mismatches {cmp['exists_mismatches']}, max |dFIT| "
             + ", ".join(f"{k} {v:.2e}" for k, v in cmp["max_fit_diff"].items())
-            + f"); wrote {js} and {md}"
+            + ")"
         )
-        if not cmp["ok"]:
+        re = extra.get("recheck")
+        if re is not None:
+            print(
+                f"recheck of {re['points']} of {re['total_mismatched']} differing points at "
+                f"rtol={re['rtol']:g}, atol={re['atol']:g}: {'equal' if re['ok'] else 'DIFFERENT'} "
+                f"(existence mismatches {re['exists_mismatches']}, max |dFIT| "
+                + ", ".join(f"{k} {v:.2e}" for k, v in re["max_fit_diff"].items())
+                + ")"
+            )
+        print(f"wrote {js} and {md}")
+        if not (cmp["ok"] or extra["recheck"]["ok"]):
             return 1
     return 0
