@@ -56,8 +56,20 @@ class LinearResponse:
         The input on the grid.
     """
 
-    def __init__(self, t, x, y, u):
-        self.t, self.x, self.y, self.u = t, x, y, u
+    def __init__(self, t, x, u, C, D):
+        self.t, self.x, self.u = t, x, u
+        self._C, self._D = C, D
+        self._y = None
+
+    @property
+    def y(self) -> np.ndarray:
+        """ŷ0 = C x̂ + D u (computed on first access)."""
+        if self._y is None:
+            y = self.x @ self._C.T
+            if np.any(self._D):
+                y = y + np.outer(self.u, self._D)
+            self._y = y
+        return self._y
 
 
 def _powers_apply(Phi: np.ndarray, z0: np.ndarray, n: int) -> np.ndarray:
@@ -74,8 +86,9 @@ def _powers_apply(Phi: np.ndarray, z0: np.ndarray, n: int) -> np.ndarray:
     W[0] = z0
     for i in range(1, nb):
         W[i] = PK @ W[i - 1]
-    # Z[i*K + j] = Φʲ W[i]
-    Z = np.einsum("jab,ib->ija", P, W).reshape(nb * K, m)
+    # Z[i*K + j, a] = Σ_b Φʲ[a, b] W[i, b]: one matrix product (nb × m) @ (m × K m).
+    Pt = P.transpose(2, 0, 1).reshape(m, K * m)
+    Z = (W @ Pt).reshape(nb * K, m)
     return Z[:n]
 
 
@@ -143,8 +156,7 @@ def linear_response(theta, x0, u, t_grid, *, matrices=None) -> LinearResponse:
         du = np.diff(uu)
         for k in range(n - 1):
             X[k + 1] = Phi @ X[k] + G0 * uu[k] + G1 * du[k]
-    Y = X @ C.T + np.outer(uu, D)
-    return LinearResponse(t, X, Y, uu)
+    return LinearResponse(t, X, uu, C, D)
 
 
 def frequency_response(theta, frequencies) -> np.ndarray:
