@@ -1,0 +1,262 @@
+"""``symhyd design``: Remark 3's scaling design (Steps 1-3, Figure 6)."""
+
+from __future__ import annotations
+
+import argparse
+
+DESCRIPTION = """\
+Remark 3 as a design workflow. Given (D, A+, b), find (M, L, A-, C, P) and the gain F
+of u = -F s so that the piston does not undershoot under a step force.
+
+Step 1  maps the constraints (L/2 >= 2.5 m, A- <= 0.0016 m^2, P <= 21e6 Pa by default)
+        into bounds on (D*, A*, P*), runs a direct search on an (n+1)^3 grid of the
+        free-response norm overshoot, and refines it with IPOPT (casadi nlpsol,
+        CVODES sensitivities) from several starts.
+Step 2  computes F*_max(D*, A*, P*), converts F <-> F*, and simulates the nominal and the
+        linearized loop against the step force for each gain (undershoot, Omega check).
+Step 3  scales to a small mass keeping (D*, A*, P*), F* and f*_d, and checks that both
+        scales coincide in nondimensional coordinates (Theorem 1 in closed loop).
+
+examples:
+  symhyd design --quick
+  symhyd design --json --out design-out
+  symhyd design --A-minus-max 0.0008          # infeasible: names the binding constraint
+  symhyd design --step2-design optimum --mass 50 --gains 0.01 0.02
+"""
+
+
+def _opt_float(s: str):
+    return None if s.lower() in ("none", "inf", "") else float(s)
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "design",
+        help="Remark 3 scaling design: D*A*P* search, zero-undershoot gain, similarity, Figure 6",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    g = p.add_argument_group("problem (defaults: the paper's)")
+    g.add_argument("--D", type=float, default=11000.0, help="given damping D [N s/m]")
+    g.add_argument("--A-plus", type=float, default=0.0021, help="given cap area A+ [m^2]")
+    g.add_argument("--b", type=float, default=5.3e8, help="given bulk modulus b [Pa]")
+    for name, unit, lo, hi in (
+        ("M", "kg", None, None),
+        ("L", "m", 5.0, None),
+        ("A-minus", "m^2", None, 0.0016),
+        ("C", "sqrt(m^5/kg)", None, None),
+        ("P", "Pa", None, 21e6),
+    ):
+        g.add_argument(
+            f"--{name}-min",
+            type=_opt_float,
+            default=lo,
+            help=f"lower bound [{unit}] (default {lo})",
+        )
+        g.add_argument(
+            f"--{name}-max",
+            type=_opt_float,
+            default=hi,
+            help=f"upper bound [{unit}] (default {hi})",
+        )
+    g.add_argument(
+        "--disturbance", type=float, default=20000.0, help="step force on the piston [N]"
+    )
+    g.add_argument(
+        "--no-holding",
+        action="store_true",
+        help="drop the constraint that the cylinder holds the disturbance at rest in Omega",
+    )
+    g.add_argument(
+        "--dstar-range",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        default=(0.0006, 11.2006),
+        help="search range of D* (the constraints leave D* unbounded; default 0.0006 11.2006)",
+    )
+    o = p.add_argument_group("Step 1 objective")
+    o.add_argument("--grid-n", type=int, default=10, help="grid intervals per axis (paper: 10)")
+    o.add_argument(
+        "--starts", type=int, default=3, help="random NLP starts besides the grid optimum"
+    )
+    o.add_argument("--initial-states", type=int, default=16, help="random free-response starts K")
+    o.add_argument("--seed", type=int, default=0, help="seed of the random initial states")
+    o.add_argument(
+        "--reference",
+        choices=("equilibrium", "origin"),
+        default="equilibrium",
+        help="measure the overshoot from the free response's rest point or from 0",
+    )
+    o.add_argument(
+        "--aggregate", choices=("mean", "max"), default="mean", help="combine the starts"
+    )
+    s = p.add_argument_group("Steps 2 and 3")
+    s.add_argument(
+        "--step2-design",
+        choices=("paper", "optimum"),
+        default="paper",
+        help="physical design of Steps 2-3: the paper's choice (M=100, L=14.4, A-=0.0016, "
+        "C=1.8e-4, P=14e6) or our optimum with --mass and --flow-gain",
+    )
+    s.add_argument("--mass", type=float, default=100.0, help="free mass M for 'optimum' [kg]")
+    s.add_argument(
+        "--flow-gain", type=float, default=1.8e-4, help="free flow gain C [sqrt(m^5/kg)]"
+    )
+    s.add_argument("--gains", type=float, nargs="+", default=[0.0128, 0.0345], help="gains F [m/m]")
+    s.add_argument("--small-mass", type=float, default=25.0, help="small-scale mass [kg]")
+    r = p.add_argument_group("output")
+    r.add_argument("--quick", action="store_true", help="small grid and few starts (seconds)")
+    r.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    r.add_argument("--out", metavar="DIR", help="write design.json, design.md, figure6.png/pdf")
+    p.set_defaults(func=run)
+    return p
+
+
+def _settings(args):
+    from ..design import DesignSettings
+    from ..design_problem import DesignProblem
+    from ..free_response import ObjectiveSettings
+
+    problem = DesignProblem(
+        D=args.D,
+        A_plus=args.A_plus,
+        b=args.b,
+        M_min=args.M_min,
+        M_max=args.M_max,
+        L_min=args.L_min,
+        L_max=args.L_max,
+        A_minus_min=args.A_minus_min,
+        A_minus_max=args.A_minus_max,
+        C_min=args.C_min,
+        C_max=args.C_max,
+        P_min=args.P_min,
+        P_max=args.P_max,
+        disturbance=args.disturbance,
+        require_disturbance_holding=not args.no_holding,
+        search_Dstar=tuple(args.dstar_range),
+    )
+    common = {
+        "problem": problem,
+        "n_starts": args.starts,
+        "step2_design": args.step2_design,
+        "M": args.mass,
+        "C": args.flow_gain,
+        "gains": tuple(args.gains),
+        "small_M": args.small_mass,
+    }
+    if args.quick:
+        base = DesignSettings.quick()
+        obj = base.objective
+        grid_n = base.grid_n if args.grid_n == 10 else args.grid_n
+    else:
+        obj = ObjectiveSettings(n_initial_states=args.initial_states)
+        grid_n = args.grid_n
+        base = None
+    from dataclasses import replace
+
+    obj = replace(obj, seed=args.seed, reference=args.reference, aggregate=args.aggregate)
+    if base is not None:
+        return replace(base, objective=obj, grid_n=grid_n, **common)
+    return DesignSettings(objective=obj, grid_n=grid_n, **common)
+
+
+def run(args) -> int:
+    import json
+    import sys
+
+    from ..design import run_design, write_design_outputs
+
+    settings = _settings(args)
+    log = (lambda m: print(m, file=sys.stderr)) if args.json else print
+    result = run_design(settings, log=log)
+    files = None
+    if args.out:
+        files = write_design_outputs(result, args.out)
+    if args.json:
+        d = result.as_dict()
+        if files:
+            d["files"] = {
+                k: [str(p) for p in v] if isinstance(v, list) else str(v) for k, v in files.items()
+            }
+        print(json.dumps(d, indent=2))
+        return 0
+    print(_summary(result))
+    if files:
+        print(
+            f"\nwrote {files['json']}, {files['markdown']}, "
+            + ", ".join(str(p) for p in files["figures"])
+        )
+    return 0
+
+
+def _summary(result) -> str:
+    from ..design import PAPER_THETA_STAR
+
+    d = result.as_dict()
+    ph = d["physical"]
+    ex = d["explanation"]
+    lines = ["", "Step 1: search in D*A*P* space"]
+    for g in ("D*", "A*", "P*"):
+        b = d["bounds"][g]
+        lines.append(
+            f"  {g}: mapped [{b['mapped'][0]:.4g}, {b['mapped'][1] if isinstance(b['mapped'][1], str) else format(b['mapped'][1], '.4g')}]"
+            f"  (lower: {b['lower_source']}; upper: {b['upper_source']}); searched "
+            f"[{b['search'][0]:.4g}, {b['search'][1]:.4g}]"
+        )
+    if d["bounds"].get("fstar_d") is not None:
+        lines.append(f"  holding the disturbance: A* P* >= f*_d = {d['bounds']['fstar_d']:.4g}")
+    gr = d["grid"]
+    lines.append(
+        f"  grid ({gr['evaluations']} points): theta* = {tuple(round(v, 5) for v in gr['theta_star'])}, "
+        f"J = {gr['J_best']:.6f}"
+    )
+    nlp = d["nlp"]
+    lines.append(
+        f"  IPOPT ({len(nlp['runs'])} starts, same optimum: {nlp['same_optimum']}, spread "
+        f"{nlp['spread']:.1e}): theta* = ({d['theta_star'][0]:.5g}, {d['theta_star'][1]:.5g}, "
+        f"{d['theta_star'][2]:.5g}), J = {d['J']:.6f}; active: {nlp['active']}"
+    )
+    lines.append(
+        f"  implies L = {ph['L']}, A- = {ph['A_minus']:.4g} m^2, P = {ph['P']:.4g} Pa, "
+        f"M and C free (M >= {ph['M_range'][0]:.4g} kg for L/2 >= 2.5 m)"
+    )
+    lines.append(
+        f"  paper: theta* = {PAPER_THETA_STAR} -> (M, 0.144 M, 0.0016, C, 14e6); exact mapping "
+        f"L = {ex['exact_mapping_of_paper_point']['L_over_M']:.4g} M, "
+        f"P = {ex['exact_mapping_of_paper_point']['P']:.4g} Pa; J(paper) = {ex['J_paper_point']:.6f}"
+    )
+    lines.append(
+        f"  origin-referenced reading: overshoot plateau from D* ~ "
+        f"{ex['origin_reading']['plateau_onset_Dstar']:.3g} (critical damping "
+        f"{ex['critical_damping_at_paper_Astar']:.3g}); holding limit P* >= "
+        f"{ex['holding_Pstar_min_at_paper_Astar']:.4g} at A* = 0.75 (next paper grid value "
+        f"{ex['first_paper_grid_Pstar_above_holding']})"
+    )
+    s2 = d["step2_design"]
+    lines.append("")
+    lines.append(
+        f"Step 2 at the {s2['kind']} design (D*, A*, P*) = "
+        f"({s2['theta_star'][0]:.4g}, {s2['theta_star'][1]:.4g}, {s2['theta_star'][2]:.4g}): "
+        f"F*_max = {d['Fstar_max']:.4g} (F_max = {s2['F_max']:.4g}); at (4.1, 0.75, 0.028): "
+        f"{d['Fstar_max_by_point']['paper_theta_star']:.4g} (printed ~1.82)"
+    )
+    for c in d["cases"]:
+        o = c["opposite_direction"]
+        lines.append(
+            f"  F = {c['F']:.4g} (F* = {c['Fstar']:.4g}): undershoot nominal "
+            f"{c['undershoot_nominal_mm']:.3g} mm, linear {c['undershoot_linear_mm']:.3g} mm; "
+            f"+F_d: nominal in Omega {c['region_nominal']['stays_in_omega']} "
+            f"(max p-/P = {c['region_nominal']['p_minus_max_over_P']:.4f}), linear in Omega "
+            f"{c['region_linear']['stays_in_omega']}; -F_d: nominal in Omega "
+            f"{o['region_nominal']['stays_in_omega']}, linear {o['region_linear']['stays_in_omega']}"
+        )
+    ss = d["small_scale"]
+    lines.append("")
+    lines.append(
+        f"Step 3: (M, L, A-, C, P) = ({ss['M']:.4g}, {ss['L']:.4g}, {ss['A_minus']:.4g}, "
+        f"{ss['C']:.4g}, {ss['P']:.4g}), F = {', '.join(f'{g:.4g}' for g in ss['gains'])}; "
+        f"nondimensional responses coincide to {d['similarity_max_error']:.2e} (relative)"
+    )
+    lines.append(f"\ntime: {d['seconds']['total']:.1f} s")
+    return "\n".join(lines)
