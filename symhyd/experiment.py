@@ -269,7 +269,8 @@ def _run(
     t_sim = time.perf_counter()
     n = len(sim.t)  # grid points on [0, T_e] (all inside Ω)
     Xs, th_sp = setup["X_s"], setup["theta_special"]
-    y = outputs(sim.x / Xs, th_sp)
+    nondim = representation == "nondimensional"
+    y = sim.y if nondim else outputs(sim.x / Xs, th_sp)
     if n >= 2:
         lin = linear_response(
             setup["theta"],
@@ -278,7 +279,7 @@ def _run(
             setup["t"][:n],
             matrices=linear_matrices(setup["theta"]),
         )
-        y_hat = outputs(lin.x / Xs, th_sp)
+        y_hat = lin.y if nondim else outputs(lin.x / Xs, th_sp)
         t_lin = time.perf_counter()
         fits = fit_outputs(y, y_hat)
     else:

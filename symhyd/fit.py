@@ -53,7 +53,16 @@ def fit_outputs(y: np.ndarray, y_hat: np.ndarray) -> dict[str, float]:
     y_hat = np.asarray(y_hat, dtype=float)
     if y.ndim != 2 or y.shape[1] != 4 or y.shape != y_hat.shape:
         raise ValueError(f"y and y_hat must both have shape (N, 4), got {y.shape}, {y_hat.shape}")
-    return {k: fit(y[:, i], y_hat[:, i]) for i, k in enumerate(FIT_KEYS)}
+    if len(y) == 0:
+        return {k: math.nan for k in FIT_KEYS}
+    # Column-wise :func:`fit`, vectorized (long grids).
+    num = np.sqrt(np.einsum("ij,ij->j", y_hat - y, y_hat - y))
+    dev = y - y.mean(axis=0)
+    den = np.sqrt(np.einsum("ij,ij->j", dev, dev))
+    out = {}
+    for i, k in enumerate(FIT_KEYS):
+        out[k] = math.nan if den[i] == 0.0 else float((1.0 - num[i] / den[i]) * 100.0)
+    return out
 
 
 def fit_step(freq: float) -> float:

@@ -122,7 +122,9 @@ class SimulationResult:
     x : ndarray (N, 4)
         State (s, p_m, p+, p-) at ``t`` [m, kg m/s, Pa, Pa]; never NaN.
     y : ndarray (N, 4)
-        Measured outputs y0 = (p+, p-, f, s) at ``t`` [Pa, Pa, N, m].
+        Measured outputs y0 = (p+, p-, f, s) at ``t`` [Pa, Pa, N, m] (a property).
+    theta : tuple
+        The θ simulated.
     status : str
         ``"inside"`` (no escape on the grid's span), ``"escaped"`` or
         ``"integrator_failure"``.
@@ -143,7 +145,7 @@ class SimulationResult:
 
     t: np.ndarray
     x: np.ndarray
-    y: np.ndarray
+    theta: tuple
     status: str
     escape_time: float | None = None
     escape_reason: str | None = None
@@ -152,7 +154,16 @@ class SimulationResult:
     steps: int = 0
     rhs_evals: int = 0
     boundary: str = "closed"
-    extra: dict = field(default_factory=dict)
+    _y: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def y(self) -> np.ndarray:
+        """Measured outputs y0 = (p+, p-, f, s) at ``t`` (computed on first access)."""
+        if self._y is None:
+            from .numeric_model import outputs
+
+            self._y = outputs(self.x, self.theta)
+        return self._y
 
     @property
     def exists(self) -> bool:
@@ -199,9 +210,16 @@ def _inside_np(m) -> np.ndarray:
     return (m[0] > 0) & (m[1] > 0) & (m[2] >= 0) & (m[3] >= 0) & (m[4] >= 0) & (m[5] >= 0)
 
 
-def _min_margin_np(m) -> np.ndarray:
-    # Continuous in the state; <= 0 exactly when outside (ties at 0 on s faces aside).
-    return np.min(np.vstack([np.atleast_1d(v) for v in m]), axis=0)
+def _inside_grid(X: np.ndarray, L: float, P: float, eps: float) -> np.ndarray:
+    # The same test as region_margins/_inside_np, with fewer temporaries (long grids).
+    lo, hi = -eps * P, (1.0 + eps) * P
+    pp, pn = X[:, 2], X[:, 3]
+    ok = np.abs(X[:, 0]) < 0.5 * L
+    ok &= pp >= lo
+    ok &= pp <= hi
+    ok &= pn >= lo
+    ok &= pn <= hi
+    return ok
 
 
 def natural_state_scale(theta) -> np.ndarray:
@@ -486,11 +504,8 @@ def simulate(
     L, P = th[2], th[7]
 
     def result(n_in, status, **kw):
-        x = X[:n_in]
-        from .numeric_model import outputs
-
         return SimulationResult(
-            t=t[:n_in].copy(), x=x, y=outputs(x, th), status=status, boundary=boundary, **kw
+            t=t[:n_in], x=X[:n_in], theta=tuple(th), status=status, boundary=boundary, **kw
         )
 
     # A start outside Ω (or on its boundary, for the open convention) escapes at t0.
@@ -525,10 +540,9 @@ def simulate(
     err, steps, evals = runner.run()
     Z = runner.out
     X = Z[:, :4] * xs
-    ok = np.isfinite(X).all(axis=1)
-    n_ok = int(np.argmin(ok)) if not ok.all() else len(t)
-    margins = region_margins(X[:n_ok, 0], X[:n_ok, 2], X[:n_ok, 3], L, P, eps)
-    inside = _inside_np(margins)
+    # Outputs a failed run did not reach are NaN (the buffer is NaN-filled first).
+    n_ok = len(t) if err is None else int(np.argmax(~np.isfinite(X[:, 0]))) or len(t)
+    inside = _inside_grid(X[:n_ok], L, P, eps)
     if inside.all():
         if err is not None:
             return result(
