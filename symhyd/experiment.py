@@ -33,7 +33,7 @@ from functools import cache
 
 import numpy as np
 
-from .fit import FIT_KEYS, fit_outputs, fit_step
+from .fit import FIT_KEYS, fit_linear_outputs, fit_step
 from .parameters import FIGURE2_THETA, ParameterError, theta_special, validate_groups
 from .signals import sine
 from .simulation import (
@@ -240,7 +240,7 @@ def _run(
     backend,
 ):
     from .linear_response import linear_response
-    from .numeric_model import linear_matrices, outputs
+    from .numeric_model import linear_matrices, output_matrix
 
     t_start = time.perf_counter()
     setup = test_setup(
@@ -270,7 +270,9 @@ def _run(
     n = len(sim.t)  # grid points on [0, T_e] (all inside Ω)
     Xs, th_sp = setup["X_s"], setup["theta_special"]
     nondim = representation == "nondimensional"
-    y = sim.y if nondim else outputs(sim.x / Xs, th_sp)
+    x_star = sim.x if nondim else sim.x / Xs
+    C_star = output_matrix(th_sp)
+    lin = None
     if n >= 2:
         lin = linear_response(
             setup["theta"],
@@ -279,12 +281,13 @@ def _run(
             setup["t"][:n],
             matrices=linear_matrices(setup["theta"]),
         )
-        y_hat = lin.y if nondim else outputs(lin.x / Xs, th_sp)
         t_lin = time.perf_counter()
-        fits = fit_outputs(y, y_hat)
+        xhat_star = lin.x if nondim else lin.x / Xs
+        # The outputs are linear in the state (D = 0): FIT from Gram matrices of states.
+        fits = fit_linear_outputs(x_star, xhat_star, C_star)
     else:
-        lin, y_hat = None, y
         t_lin = time.perf_counter()
+        xhat_star = x_star
         fits = {k: math.nan for k in FIT_KEYS}
     t_end = time.perf_counter()
     te = None if sim.escape_time is None else sim.escape_time / setup["T_s"]
@@ -294,7 +297,7 @@ def _run(
         "linear": t_lin - t_sim,
         "fit": t_end - t_lin,
     }
-    return setup, sim, y, lin, y_hat, fits, te, timings, t_end - t_start
+    return setup, sim, x_star, xhat_star, C_star, fits, te, timings, t_end - t_start
 
 
 def run_point(
@@ -406,7 +409,7 @@ def time_responses(
         (p+*, p-*, f*, s*); ``t_lin``, ``y_lin`` the linearized model on the same span
         [0, T_e]; ``escape_time`` (t*_e or None) and ``escape_reason``.
     """
-    setup, sim, y, lin, y_hat, _, te, _, _ = _run(
+    setup, sim, x_star, xhat_star, C_star, _, te, _, _ = _run(
         Dstar,
         Astar,
         Pstar,
@@ -422,12 +425,12 @@ def time_responses(
         fit_step=fit_step,
         backend=backend,
     )
-    from .numeric_model import outputs
-
+    y = x_star @ C_star.T
+    y_hat = xhat_star @ C_star.T
     t = setup["t_star"][: len(sim.t)]
     if te is not None and sim.x_escape is not None:
         t = np.append(t, te)
-        y = np.vstack([y, outputs((sim.x_escape / setup["X_s"])[None, :], setup["theta_special"])])
+        y = np.vstack([y, (sim.x_escape / setup["X_s"]) @ C_star.T])
     t_lin = setup["t_star"][: len(y_hat)]
     return {
         "t": t,

@@ -24,7 +24,7 @@ import numpy as np
 
 from .parameters import ParameterError
 
-__all__ = ["fit", "fit_outputs", "fit_step", "FIT_KEYS"]
+__all__ = ["fit", "fit_outputs", "fit_linear_outputs", "fit_step", "FIT_KEYS"]
 
 #: Keys of the four outputs y0 = (p+, p-, f, s), in order.
 FIT_KEYS: tuple[str, ...] = ("p_plus", "p_minus", "force", "s")
@@ -56,13 +56,52 @@ def fit_outputs(y: np.ndarray, y_hat: np.ndarray) -> dict[str, float]:
     if len(y) == 0:
         return {k: math.nan for k in FIT_KEYS}
     # Column-wise :func:`fit`, vectorized (long grids).
-    num = np.sqrt(np.einsum("ij,ij->j", y_hat - y, y_hat - y))
+    d = y_hat - y
+    num = np.sqrt(np.einsum("ij,ij->j", d, d))
     dev = y - y.mean(axis=0)
     den = np.sqrt(np.einsum("ij,ij->j", dev, dev))
+    return _ratios(num, den)
+
+
+def _ratios(num, den) -> dict[str, float]:
     out = {}
     for i, k in enumerate(FIT_KEYS):
         out[k] = math.nan if den[i] == 0.0 else float((1.0 - num[i] / den[i]) * 100.0)
     return out
+
+
+def fit_linear_outputs(x: np.ndarray, x_hat: np.ndarray, C: np.ndarray) -> dict[str, float]:
+    """FIT of outputs that are linear in the state, y = x Cᵀ and ŷ = x̂ Cᵀ, without forming y.
+
+    Identical to ``fit_outputs(x @ C.T, x_hat @ C.T)``: with e = x̂ − x and the centered
+    states x_c, ‖ŷ_i − y_i‖² = c_iᵀ (eᵀe) c_i and ‖y_i − ȳ_i‖² = c_iᵀ (x_cᵀx_c) c_i, where
+    c_i is row i of C. Two Gram matrices (4×4) instead of four long output columns: fewer
+    passes over a 100k-point grid.
+
+    Parameters
+    ----------
+    x, x_hat : ndarray (N, n)
+        Nominal and linearized states on the grid.
+    C : ndarray (4, n)
+        Output matrix of y0 = (p+, p-, f, s).
+    """
+    x = np.asarray(x, dtype=float)
+    x_hat = np.asarray(x_hat, dtype=float)
+    if x.shape != x_hat.shape or x.ndim != 2 or C.shape != (4, x.shape[1]):
+        raise ValueError(f"shapes do not match: x {x.shape}, x_hat {x_hat.shape}, C {C.shape}")
+    if len(x) == 0:
+        return {k: math.nan for k in FIT_KEYS}
+    n = len(x)
+    e = x_hat - x
+    Ge = e.T @ e
+    # Shift by the first sample (removes the large pressure offsets), then center through
+    # the Gram matrix: Σ (x − x̄)(x − x̄)ᵀ = Σ x_s x_sᵀ − n m_s m_sᵀ with x_s = x − x[0].
+    xs = x - x[0]
+    ms = (np.ones(n) @ xs) / n
+    Gx = xs.T @ xs - n * np.outer(ms, ms)
+    num = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", C, Ge, C), 0.0))
+    den = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", C, Gx, C), 0.0))
+    return _ratios(num, den)
 
 
 def fit_step(freq: float) -> float:

@@ -45,6 +45,7 @@ __all__ = [
     "energy_function",
     "linearized_function",
     "linear_matrices",
+    "output_matrix",
     "outputs",
 ]
 
@@ -160,6 +161,20 @@ def _output_matrix_function() -> ca.Function | None:
     return ca.Function("output_matrix", [th], [J], ["theta"], ["C"])
 
 
+def output_matrix(theta) -> np.ndarray:
+    """The constant matrix C(θ) with y0 = C x (y0 is linear in x for this model).
+
+    Raises
+    ------
+    ValueError
+        If the model's output map is not linear in x.
+    """
+    cf = _output_matrix_function()
+    if cf is None:
+        raise ValueError("the output map y0(x) is not linear in x")
+    return np.array(cf(np.asarray(as_theta(theta))), dtype=float)
+
+
 @cache
 def _outputs_map(n: int) -> ca.Function:
     return output_function().map(n)
@@ -185,7 +200,6 @@ def outputs(x: np.ndarray, theta) -> np.ndarray:
     th = np.asarray(as_theta(theta))
     if len(x) == 0:
         return np.zeros((0, 4))
-    cf = _output_matrix_function()
-    if cf is not None:
-        return x @ np.array(cf(th), dtype=float).T
+    if _output_matrix_function() is not None:
+        return x @ output_matrix(th).T
     return np.array(_outputs_map(len(x))(x.T, th)).T

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from symhyd.experiment import run_point
-from symhyd.fit import FIT_KEYS, fit, fit_outputs, fit_step
+from symhyd.fit import FIT_KEYS, fit, fit_linear_outputs, fit_outputs, fit_step
 from symhyd.parameters import ParameterError
 
 
@@ -60,3 +60,24 @@ def test_fit_changes_less_than_half_a_point_when_h_is_halved(point):
     assert coarse.exists == fine.exists
     for k in FIT_KEYS:
         assert abs(coarse.fit[k] - fine.fit[k]) < 0.5, (k, coarse.fit[k], fine.fit[k])
+
+
+def test_fit_from_state_gram_matrices_equals_the_definition():
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 50, 5001)[:, None]
+    # Large offsets, small variations (as the pressures at f* = 10): no cancellation.
+    x = np.hstack(
+        [
+            1e-3 * np.sin(t),
+            1e-4 * np.cos(2 * t),
+            0.03 + 1e-7 * np.sin(3 * t),
+            0.04 + 1e-7 * np.cos(t),
+        ]
+    )
+    x_hat = x + 1e-8 * rng.normal(size=x.shape)
+    C = np.array([[0, 0, 1, 0], [0, 0, 0, 1], [0, 0, 1, -0.75], [1, 0, 0, 0]], float)
+    got = fit_linear_outputs(x, x_hat, C)
+    y, yh = x @ C.T, x_hat @ C.T
+    for i, k in enumerate(FIT_KEYS):
+        assert got[k] == pytest.approx(fit(y[:, i], yh[:, i]), abs=1e-8)
+    assert fit_outputs(y, yh) == pytest.approx(got, abs=1e-8)
