@@ -347,9 +347,8 @@ def refine_nlp(
     best = min(runs, key=lambda r: r["objective_nlp"])
     spread = max(float(np.max(np.abs(r["y"] - best["y"]))) for r in runs)
     active = {}
-    for name, yi, thi in zip(("D*", "A*", "P*"), best["y"], best["theta_star"], strict=True):
+    for name, yi in zip(("D*", "A*", "P*"), best["y"], strict=True):
         active[name] = "lower" if yi < 1e-6 else "upper" if yi > 1 - 1e-6 else "interior"
-        del thi
     if bounds.fstar_d is not None:
         gval = np.asarray(
             _holding_casadi()(best["theta_star"][1:3], bounds.fstar_d), dtype=float
@@ -915,6 +914,8 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
 
 
 def _fmt(v, digits=4) -> str:
+    if v is None:
+        return "n/a"
     if isinstance(v, str):
         return v
     return f"{v:.{digits}g}"
@@ -976,32 +977,44 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
         f"{_fmt(ex['exact_mapping_of_paper_point']['A_minus'])} | "
         f"{_fmt(ex['exact_mapping_of_paper_point']['P'])} | |"
     )
+    active = ", ".join(f"{k}: {v}" for k, v in nlp["active"].items())
     lines.append(
-        "Why they differ: under our objective (free response measured from its rest point, "
-        "normalized by its initial Q-norm, starts at rest) the overshoot decreases "
-        "monotonically with D* (more damping, less transient growth of the Q-norm), and no "
-        "constraint bounds D*, so the optimum sits on the D* search limit; it increases "
-        "with A* (lower bound A* = 1/2 from the operating point in Omega binds); and it is "
-        f"flat in P* (spread over the P* axis at the grid optimum {d['grid']['J_spread_over_Pstar']:.1e}), "
-        "because the free response contains no P*, so the tie-break toward low supply "
-        "pressure puts P* on the disturbance-holding limit. The paper's point is not a "
-        "minimizer of this objective. Its numbers fit a different reading: with x̄ measured "
-        "from the origin (the literal x̄ = φ[θ, x(0), 0]), the overshoot stops improving "
-        f"at D* ≈ {_fmt(ex['origin_reading']['plateau_onset_Dstar'], 3)} (critical damping "
-        f"D*_c = {_fmt(ex['critical_damping_at_paper_Astar'], 3)} at A* = 0.75; the paper has "
-        "4.1), it prefers the largest A* (A- <= 0.0016 gives A* <= "
-        f"{_fmt(ex['Astar_max_from_A_minus_constraint'], 3)}; the paper has 0.75), and the "
-        f"smallest P* that holds 20000 N at A* = 0.75 is {_fmt(ex['holding_Pstar_min_at_paper_Astar'], 3)}, "
-        f"whose next value on the paper's P* grid is {_fmt(ex['first_paper_grid_Pstar_above_holding'], 3)} "
-        "(the paper has 0.028). The paper's physical numbers are rounded at the 5 % level: D* = 4.1 "
-        f"implies L/M = {_fmt(ex['exact_mapping_of_paper_point']['L_over_M'], 3)} (paper 0.144), "
-        f"P* = 0.028 implies P = {_fmt(ex['exact_mapping_of_paper_point']['P'], 3)} Pa (paper 14e6)."
+        f"Where the optimum sits: {active} (spread of J over the P* axis at the grid "
+        f"optimum: {d['grid']['J_spread_over_Pstar']:.1e})."
+    )
+    if result.settings.objective.reference == "equilibrium":
+        lines.append(
+            "Why ours differs from the paper's: under our objective (free response measured "
+            "from its rest point, normalized by its initial Q-norm, starts at rest) the "
+            "overshoot falls monotonically with D* (more damping, less transient growth of "
+            "the Q-norm). No constraint bounds D*, so the optimum sits on the D* search "
+            "limit. The overshoot rises with A*, so A* sits on its lower bound. It is flat in "
+            "P*, because the free response contains no P*, and the tie-break toward low "
+            "supply pressure puts P* on the disturbance-holding limit. The paper's point is "
+            "not a minimizer of this objective."
+        )
+    op = ex["origin_reading"]
+    lines.append(
+        "The paper's numbers fit the literal reading, x̄ = φ[θ, x(0), 0] measured from the "
+        "origin. (1) Along D* at (A*, P*) = (0.75, 0.028) that overshoot stops improving "
+        f"at D* ≈ {_fmt(op['plateau_onset_Dstar'], 3)} (the paper has 4.1; the linear "
+        f"critical damping is D*_c = {_fmt(ex['critical_damping_at_paper_Astar'], 3)}), because "
+        "beyond it the maximum sits at t → ∞. (2) At that D* the best (A*, P*) on an "
+        f"11 × 11 grid is ({', '.join(_fmt(v) for v in op['best_Astar_Pstar_at_onset'] or [])}): the largest A* (A- <= 0.0016 "
+        f"gives A* <= {_fmt(ex['Astar_max_from_A_minus_constraint'], 3)}; the paper has 0.75) "
+        "and the smallest P* that holds the disturbance. (3) The holding limit at "
+        f"A* = 0.75 is P* >= {_fmt(ex['holding_Pstar_min_at_paper_Astar'], 3)}, whose next "
+        f"value on the paper's P* grid is {_fmt(ex['first_paper_grid_Pstar_above_holding'], 3)} "
+        "(the paper has 0.028). The paper's physical numbers are rounded at the 5 % level: "
+        f"D* = 4.1 implies L/M = {_fmt(ex['exact_mapping_of_paper_point']['L_over_M'], 3)} "
+        f"(paper 0.144), and P* = 0.028 implies "
+        f"P = {_fmt(ex['exact_mapping_of_paper_point']['P'], 3)} Pa (paper 14e6)."
     )
     s2d = d["step2_design"]
     lines.append(
         f"**Step 2** at the {s2d['kind']} design θ = (M, D, L, A+, A-, b, C, P) = "
-        f"{tuple(_fmt(v) for v in s2d['theta'])}, whose groups are "
-        f"{tuple(_fmt(v) for v in s2d['theta_star'])}: F*_max = {_fmt(d['Fstar_max'])} "
+        f"({', '.join(_fmt(v) for v in s2d['theta'])}), whose groups are "
+        f"({', '.join(_fmt(v) for v in s2d['theta_star'])}): F*_max = {_fmt(d['Fstar_max'])} "
         f"(at the paper's (4.1, 0.75, 0.028): {_fmt(d['Fstar_max_by_point']['paper_theta_star'])}; "
         f"printed 'about 1.82'), i.e. F_max = {_fmt(s2d['F_max'])}. "
         "Undershoot U = the largest excursion of s past its start opposite to the push."

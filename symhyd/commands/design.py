@@ -190,6 +190,12 @@ def run(args) -> int:
     return 0
 
 
+def _g(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return "(" + ", ".join(_g(x) for x in v) + ")"
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
 def _summary(result) -> str:
     from ..design import PAPER_THETA_STAR
 
@@ -229,9 +235,10 @@ def _summary(result) -> str:
     lines.append(
         f"  origin-referenced reading: overshoot plateau from D* ~ "
         f"{ex['origin_reading']['plateau_onset_Dstar']:.3g} (critical damping "
-        f"{ex['critical_damping_at_paper_Astar']:.3g}); holding limit P* >= "
-        f"{ex['holding_Pstar_min_at_paper_Astar']:.4g} at A* = 0.75 (next paper grid value "
-        f"{ex['first_paper_grid_Pstar_above_holding']})"
+        f"{ex['critical_damping_at_paper_Astar']:.3g}), best (A*, P*) there "
+        f"{_g(ex['origin_reading']['best_Astar_Pstar_at_onset'])}; holding limit P* >= "
+        f"{_g(ex['holding_Pstar_min_at_paper_Astar'])} at A* = 0.75 (next paper grid value "
+        f"{_g(ex['first_paper_grid_Pstar_above_holding'])})"
     )
     s2 = d["step2_design"]
     lines.append("")
