@@ -36,14 +36,18 @@ coordinates of Proposition 1. By Theorem 1 this is the physical model evaluated 
 
 Why the optimum sits on the box boundary (linear analysis)
 ----------------------------------------------------------
-Near s = 0 the pressures follow s (Δp± = ∓2Δs*), so eᵀQe = w_s Δs² + v² with
+The pressures follow s on the invariant curves: Δp+* = −Δs*/(1/2 + s*) and
+Δp-* = +Δs*/(1/2 − s*). Near s* = 0 this gives eᵀQe = w_s Δs² + v², with
 w_s = 1 + 0.1·(2² + 2²) = 1.8, while the stiffness is ω² = 2(1 + A*). Along the motion,
-d(eᵀQe)/dt* = 2 v Δs (w_s − ω²) − 2 D* v². Since ω² > w_s, the Q-norm grows while v
-and Δs have opposite signs, that is, while the piston moves back toward rest.
-The growth shrinks as D* increases and as A* decreases (ω² → w_s). P* enters only
-through the nonlinearity, because the starts scale with P*. So with reference
-"equilibrium" the overshoot falls monotonically with D*. The constraints leave D*
-unbounded, and the optimum lies on the D* search limit.
+d(eᵀQe)/dt* = 2 v Δs (w_s − ω²) − 2 D* v². When ω² > w_s the Q-norm grows while v and
+Δs have opposite signs, that is, while the piston moves back toward rest. From rest this
+always happens first. The growth shrinks as D* increases and as A* decreases
+(ω² → w_s). Near the end stops w_s outgrows ω², and those starts show no growth
+(overshoot exactly 1). With u ≡ 0 the nondimensional model contains no P*. P* enters
+only through Ω* (the starts scale with P*) and the nonlinearity, so J is flat in P*
+to about 1e-4. With reference "equilibrium" the optimum therefore lies on the D* search
+limit (the constraints leave D* unbounded) and on the lowest admissible A*, and a
+tie-break must fix P* (see :mod:`symhyd.design`).
 """
 
 from __future__ import annotations
