@@ -11,9 +11,11 @@ Runs, in one process:
    top functions by cumulative time;
 3. a fixed subset of 64 points (8 per frequency, seeded) through the toolkit (serial) and
    through scipy's odeint (LSODA, compiled) with a plain Python right-hand side of
-   equations (3)(4) and of the linearized model, FIT on the same uniform grid.
+   equations (3)(4) and of the linearized model, FIT on the same uniform grid (the
+   baseline of ``bench_point.py``).
 
-The last line is ``speedup_vs_scipy=<x>``: odeint time / toolkit time on the 64 points.
+The last line is ``speedup_vs_scipy=<x>``: total odeint time / total toolkit time on the
+64 points (what a sweep of them costs).
 
 Usage::
 
@@ -27,16 +29,25 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import math
 import os
 import pstats
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# One BLAS thread in this process too (the sweep's workers set it themselves): the
+# matrices are 4x4..6x6, and threads only spin on a shared 2-core machine.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+# The odeint baseline (plain Python RHS of (3)(4) and (12), FIT on the same grid) is the
+# one of the per-point benchmark, so both benchmarks compare against the same thing.
+from bench_point import baseline_odeint, grid_points  # noqa: E402
 
 from symhyd.grid import paper_grid, small_grid  # noqa: E402
 from symhyd.sweep import (  # noqa: E402
@@ -50,84 +61,6 @@ from symhyd.sweep import (  # noqa: E402
 
 PAPER_TOTAL_PROPOSED = 15710.0
 PAPER_TOTAL_ORIGINAL = 31455.0
-AMPLITUDE = 0.01
-PERIODS = 5.0
-
-
-# ---- the baseline: scipy odeint with a plain Python RHS of (3)(4) --------------------------
-def _B(r, u, P):
-    # B*(r, u) of (4); the absolute value is dropped in the paper, guarded here so that
-    # LSODA does not produce NaN after the state has left Omega.
-    if u > 0:
-        return math.sqrt(max(P - r, 0.0))
-    if u < 0:
-        return math.sqrt(max(r, 0.0))
-    return 0.0
-
-
-def _nominal_rhs(x, t, D, A, P, f):
-    s, v, pp, pm = x
-    u = AMPLITUDE * math.sin(2.0 * math.pi * f * t)
-    qp = _B(pp, u, P) * u
-    qm = _B(pm, -u, P) * u
-    sp = min(max(s, -0.499999), 0.499999)
-    return [v, -D * v + pp - A * pm, (-v + qp) / (0.5 + sp), (v - qm / A) / (0.5 - sp)]
-
-
-def _linear_rhs(x, t, D, A, P, f):
-    s, v, pp, pm = x
-    q = math.sqrt(P / 2.0) * AMPLITUDE * math.sin(2.0 * math.pi * f * t)
-    return [v, -D * v + pp - A * pm, (-v + q) / 0.5, (v - q / A) / 0.5]
-
-
-def _fit(y, yhat):
-    den = np.sqrt(np.sum((y - y.mean()) ** 2))
-    return (1.0 - np.sqrt(np.sum((yhat - y) ** 2)) / den) * 100.0 if den > 0 else -np.inf
-
-
-def _sample_step(f):
-    # The uniform FIT grid of the toolkit (issue 3): resolves the input period and resonance.
-    try:
-        from symhyd.experiment import fit_grid_step
-
-        return float(fit_grid_step(f))
-    except (ImportError, AttributeError, TypeError):
-        return min(1.0 / (200.0 * f), 0.05)
-
-
-def scipy_point(D, A, P, f, rtol, atol):
-    """The experiment at one point with odeint: existence, escape time, 4 FITs."""
-    from scipy.integrate import odeint
-
-    T = PERIODS / f
-    h = _sample_step(f)
-    t = np.linspace(0.0, T, int(round(T / h)) + 1)
-    x0 = [0.0, 0.0, P / 2.0, P / (2.0 * A)]
-    x = odeint(_nominal_rhs, x0, t, args=(D, A, P, f), rtol=rtol, atol=atol, mxstep=100000)
-    out = (
-        (np.abs(x[:, 0]) >= 0.5)
-        | (x[:, 2] < 0)
-        | (x[:, 2] > P)
-        | (x[:, 3] < 0)
-        | (x[:, 3] > P * (1 + 1e-12))
-    )
-    n = int(np.argmax(out)) if out.any() else len(t)
-    n = max(n, 2)
-    xl = odeint(_linear_rhs, x0, t[:n], args=(D, A, P, f), rtol=rtol, atol=atol)
-    y = np.column_stack([x[:n, 2], x[:n, 3], x[:n, 2] - A * x[:n, 3], x[:n, 0]])
-    yl = np.column_stack([xl[:, 2], xl[:, 3], xl[:, 2] - A * xl[:, 3], xl[:, 0]])
-    return {"exists": not out.any(), "fit": [_fit(y[:, i], yl[:, i]) for i in range(4)]}
-
-
-def subset_points(grid, n_per_freq=8, seed=20240):
-    rng = np.random.default_rng(seed)
-    pts = []
-    for f in grid.freq:
-        for _ in range(n_per_freq):
-            pts.append(
-                (rng.choice(grid.Dstar), rng.choice(grid.Astar[1:]), rng.choice(grid.Pstar), f)
-            )
-    return pts
 
 
 def main(argv=None) -> int:
@@ -213,24 +146,25 @@ def main(argv=None) -> int:
     print("\n".join(line for line in s.getvalue().splitlines() if line.strip())[:4000])
 
     # ---- 3. the same 64 points: toolkit vs scipy odeint ----------------------------------------
-    pts = subset_points(paper_grid())
-    import inspect
+    pts = grid_points(8, seed=20240)  # 8 per frequency, paper grid
+    from symhyd.simulation import DEFAULT_ATOL, DEFAULT_RTOL
 
-    sig = inspect.signature(run_point).parameters
-    rtol = sig["rtol"].default if "rtol" in sig else 1e-8
-    atol = sig["atol"].default if "atol" in sig else 1e-10
-    t0 = time.perf_counter()
-    ours = [run_point(*p) for p in pts]
-    t_ours = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    base = [scipy_point(*p, rtol, atol) for p in pts]
-    t_scipy = time.perf_counter() - t0
-    agree = sum(o.exists == b["exists"] for o, b in zip(ours, base, strict=True))
+    t_ours, t_base, agree = [], [], 0
+    for p in pts:
+        t0 = time.perf_counter()
+        r = run_point(*p)
+        t_ours.append(time.perf_counter() - t0)
+        b = baseline_odeint(p, DEFAULT_RTOL, DEFAULT_ATOL)
+        t_base.append(b["total"])
+        agree += r.exists == b["exists"]
+    total_ours, total_base = sum(t_ours), sum(t_base)
+    med = float(np.median(np.asarray(t_base) / np.asarray(t_ours)))
     print(
-        f"\n# 64 points (8 per f*), serial, rtol={rtol:g} atol={atol:g}: toolkit {t_ours:.2f} s, "
-        f"odeint {t_scipy:.2f} s; existence agrees at {agree}/64"
+        f"\n# 64 points (8 per f*), serial, rtol={DEFAULT_RTOL:g} atol={DEFAULT_ATOL:g}: "
+        f"toolkit {total_ours:.2f} s, odeint {total_base:.2f} s (median per-point ratio {med:.1f}); "
+        f"existence agrees at {agree}/64"
     )
-    print(f"speedup_vs_scipy={t_scipy / t_ours:.1f}")
+    print(f"speedup_vs_scipy={total_base / total_ours:.1f}")
     return 0
 
 

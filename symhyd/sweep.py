@@ -569,6 +569,7 @@ def _progress(total: int, initial: int, enabled: bool, desc: str):
         disable=not enabled,
         dynamic_ncols=True,
         smoothing=0.05,
+        mininterval=0.5,
     )
 
 
