@@ -43,6 +43,9 @@ from .simulation import (
     SimulationResult,
     simulate,
 )
+from .simulation import (
+    check_positive as _check_positive,
+)
 
 __all__ = [
     "REPRESENTATIONS",
@@ -147,16 +150,6 @@ def _check_representation(representation):
         raise ParameterError(
             f"representation = {representation!r} is not known: allowed {list(REPRESENTATIONS)}"
         )
-
-
-def _check_positive(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ParameterError(f"{name} = {value!r} is out of range: allowed {name} > 0")
-    return v
 
 
 def test_setup(
@@ -300,6 +293,21 @@ def _run(
     return setup, sim, x_star, xhat_star, C_star, fits, te, timings, t_end - t_start
 
 
+#: Keyword options of :func:`run_point` and their defaults.
+_RUN_DEFAULTS = {
+    "amplitude": DEFAULT_AMPLITUDE,
+    "periods": DEFAULT_PERIODS,
+    "representation": "nondimensional",
+    "base_theta": FIGURE2_THETA,
+    "rtol": None,
+    "atol": None,
+    "boundary": None,
+    "boundary_tol": None,
+    "fit_step": None,
+    "backend": "casadi",
+}
+
+
 def run_point(
     Dstar,
     Astar,
@@ -383,24 +391,16 @@ def run_point(
     )
 
 
-def time_responses(
-    Dstar,
-    Astar,
-    Pstar,
-    freq,
-    *,
-    amplitude=DEFAULT_AMPLITUDE,
-    periods=DEFAULT_PERIODS,
-    rtol=None,
-    atol=None,
-    boundary=None,
-    boundary_tol=None,
-    fit_step=None,
-    representation="nondimensional",
-    base_theta=FIGURE2_THETA,
-    backend="casadi",
-) -> dict:
+def time_responses(Dstar, Astar, Pstar, freq, **options) -> dict:
     """Nondimensional time responses for Figures 4 and 5.
+
+    Parameters
+    ----------
+    Dstar, Astar, Pstar, freq : float
+        As :func:`run_point`.
+    **options
+        Any keyword option of :func:`run_point` (amplitude, periods, rtol, atol,
+        boundary, boundary_tol, fit_step, representation, base_theta, backend).
 
     Returns
     -------
@@ -409,21 +409,11 @@ def time_responses(
         (p+*, p-*, f*, s*); ``t_lin``, ``y_lin`` the linearized model on the same span
         [0, T_e]; ``escape_time`` (t*_e or None) and ``escape_reason``.
     """
+    unknown = sorted(set(options) - set(_RUN_DEFAULTS))
+    if unknown:
+        raise ParameterError(f"unknown option(s) {unknown}: allowed {sorted(_RUN_DEFAULTS)}")
     setup, sim, x_star, xhat_star, C_star, _, te, _, _ = _run(
-        Dstar,
-        Astar,
-        Pstar,
-        freq,
-        amplitude=amplitude,
-        periods=periods,
-        representation=representation,
-        base_theta=base_theta,
-        rtol=rtol,
-        atol=atol,
-        boundary=boundary,
-        boundary_tol=boundary_tol,
-        fit_step=fit_step,
-        backend=backend,
+        Dstar, Astar, Pstar, freq, **{**_RUN_DEFAULTS, **options}
     )
     y = x_star @ C_star.T
     y_hat = xhat_star @ C_star.T

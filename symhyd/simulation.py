@@ -377,7 +377,8 @@ def _runner(backend, signal: Signal, grid_key, grid, rtol, atol, max_steps) -> _
 # ---------------------------------------------------------------------------------------
 
 
-def _check_positive(name, value, upper=None) -> float:
+def check_positive(name, value, upper=None) -> float:
+    """A finite number in (0, upper) (or > 0), else ParameterError naming ``name``."""
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -488,10 +489,10 @@ def simulate(
         raise ParameterError("x0 must be 4 numbers (s, p_m, p+, p-)") from None
     if x0v.size != 4 or not np.all(np.isfinite(x0v)):
         raise ParameterError(f"x0 must be 4 finite numbers (s, p_m, p+, p-), got {x0!r}")
-    rtol = _check_positive("rtol", rtol, 1.0)
-    atol = _check_positive("atol", atol)
-    boundary_tol = _check_positive("boundary_tol", boundary_tol, 0.5)
-    escape_rtol = _check_positive("escape_rtol", escape_rtol, 1.0)
+    rtol = check_positive("rtol", rtol, 1.0)
+    atol = check_positive("atol", atol)
+    boundary_tol = check_positive("boundary_tol", boundary_tol, 0.5)
+    escape_rtol = check_positive("escape_rtol", escape_rtol, 1.0)
     if not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
         raise ParameterError(f"max_steps = {max_steps!r} is out of range: an integer >= 1")
     eps = _boundary_eps(boundary, boundary_tol)

@@ -29,7 +29,9 @@ boundary of Ω while an event function locates the crossing.
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Mapping
+from functools import reduce
 
 import casadi as ca
 import sympy as sp
@@ -69,6 +71,17 @@ _RELATIONS = {
     sp.LessThan: lambda a, b: a <= b,
     sp.Equality: lambda a, b: a == b,
     sp.Unequality: lambda a, b: a != b,
+}
+
+
+#: n-ary sympy nodes -> binary casadi operation, folded over the arguments.
+_NARY = {
+    sp.Add: operator.add,
+    sp.Mul: operator.mul,
+    sp.And: ca.logic_and,
+    sp.Or: ca.logic_or,
+    sp.Max: ca.fmax,
+    sp.Min: ca.fmin,
 }
 
 
@@ -183,18 +196,10 @@ class _Translator:
             if e.is_real is False:
                 raise TranslationError(f"complex constant {e} has no real casadi value")
             return ca.SX(float(e))
-        if isinstance(e, sp.Add):
-            args = [self(a) for a in e.args]
-            out = args[0]
-            for a in args[1:]:
-                out = out + a
-            return out
-        if isinstance(e, sp.Mul):
-            args = [self(a) for a in e.args]
-            out = args[0]
-            for a in args[1:]:
-                out = out * a
-            return out
+        fold = _NARY.get(type(e))
+        if fold is not None:
+            # Left fold over the arguments: a + b + c -> (a + b) + c, and likewise.
+            return reduce(fold, [self(a) for a in e.args])
         if isinstance(e, sp.Pow):
             base, ex = e.args
             b = self(base)
@@ -226,27 +231,8 @@ class _Translator:
             return out
         if type(e) in _RELATIONS:
             return _RELATIONS[type(e)](self(e.lhs), self(e.rhs))
-        if isinstance(e, sp.And):
-            args = [self(a) for a in e.args]
-            out = args[0]
-            for a in args[1:]:
-                out = ca.logic_and(out, a)
-            return out
-        if isinstance(e, sp.Or):
-            args = [self(a) for a in e.args]
-            out = args[0]
-            for a in args[1:]:
-                out = ca.logic_or(out, a)
-            return out
         if isinstance(e, sp.Not):
             return ca.logic_not(self(e.args[0]))
-        if isinstance(e, (sp.Max, sp.Min)):
-            f = ca.fmax if isinstance(e, sp.Max) else ca.fmin
-            args = [self(a) for a in e.args]
-            out = args[0]
-            for a in args[1:]:
-                out = f(out, a)
-            return out
         if isinstance(e, sp.Function):
             f = FUNCTION_MAP.get(e.func)
             if f is None:

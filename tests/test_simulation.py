@@ -207,3 +207,21 @@ def test_bad_theta_grid_state_and_signal():
         sine(0.01, 0.0)
     with pytest.raises(ParameterError, match="u must"):
         simulate(th, [0, 0, 0.02, 0.02], "sine", [0, 1])
+
+
+def test_generated_backend_gives_the_same_trajectory():
+    # The compiled generated right-hand side is a drop-in (same signature as `rhs`).
+    try:
+        from symhyd.codegen import load_generated_rhs
+
+        load_generated_rhs()
+    except Exception as exc:  # no compiler / generated code not built here
+        pytest.skip(f"generated backend unavailable: {exc}")
+    th = theta_special(0.0006, 0.5, 0.07)
+    x0 = [0.0, 0.0, 0.035, 0.07]
+    t = np.linspace(0, 5 / 0.3, 1001)
+    a = simulate(th, x0, sine(0.01, 0.3), t)
+    b = simulate(th, x0, sine(0.01, 0.3), t, backend="generated")
+    assert a.escape_reason == b.escape_reason == "p_minus_high"
+    assert b.escape_time == pytest.approx(a.escape_time, rel=1e-9)
+    np.testing.assert_allclose(b.x, a.x, rtol=1e-9, atol=1e-12)
