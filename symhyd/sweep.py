@@ -649,6 +649,7 @@ def run_sweep(
     # ---- what is already done ---------------------------------------------------------
     done_by_value: dict[tuple, dict] = {}
     ckpt = None
+    previous = None
     if out is not None:
         out = Path(out)
         ckpt = _Checkpoint(out, key, {"grid": grid.as_dict(), "settings": _jsonable(resolved)})
@@ -745,10 +746,21 @@ def run_sweep(
     }
     ds = _to_dataset(grid, records, attrs)
     if out is not None:
-        write_results(ds, out)
+        # Nothing new on the same grid: leave the file (and its timestamps) as it is.
+        unchanged = stats.computed == 0 and previous is not None and _same_grid(previous, grid)
+        if not unchanged:
+            write_results(ds, out)
         if ckpt is not None:
             ckpt.discard()
     return ds
+
+
+def _same_grid(ds, grid: SweepGrid) -> bool:
+    coords = grid.coords()
+    return all(
+        ds.sizes[a] == len(coords[a]) and np.allclose(ds[a].values, coords[a], rtol=1e-12)
+        for a in AXES
+    )
 
 
 _POOLS: dict[int, ProcessPoolExecutor] = {}

@@ -141,8 +141,10 @@ def test_rerun_computes_nothing_and_grid_extension_reuses(tmp_path, fake_log):
     out = tmp_path / "s.nc"
     run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
     n = len(_read_log(fake_log))
+    mtime = out.stat().st_mtime_ns
     again = run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
     assert len(_read_log(fake_log)) == n and again.attrs["computed"] == 0
+    assert out.stat().st_mtime_ns == mtime  # nothing new: the file is left alone
     _check_against_fake(again)
     # One more frequency: only its 27 points are new.
     bigger = make_grid("small", freq=["0.001", "0.02", "0.3", "10"])
