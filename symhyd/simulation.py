@@ -49,12 +49,23 @@ the faces ``s_upper`` (s ≥ L/2), ``s_lower`` (s ≤ −L/2), ``p_plus_low``, `
 
 Tolerances
 ----------
-``rtol = 1e-8`` and ``atol = 1e-10`` (in units of ``x_scale``, i.e. 1e-10 L for s, 1e-10 P
-for the pressures). The experiment needs four significant digits of FIT and a 1e-6
-relative escape time; the escape time is the most demanding (an error δs in s moves t_e
-by δs/v), and rtol = 1e-8 keeps it below 1e-7 on the paper's grid at ~1.3x the cost of
-rtol = 1e-6 (measured in ``benchmarks/bench_point.py``). ``max_steps`` caps the
-CVODES steps between two output times (CVODES' own semantics).
+``rtol = 1e-9`` and ``atol = 1e-11`` (``atol`` in units of ``x_scale``: 1e-11 L for s,
+1e-11 P for the pressures). The escape time is the most demanding quantity (an error δx
+in the state moves t_e by δx divided by the speed at which the face is approached, which
+is small for a tangential crossing). Against a reference at rtol = 1e-11 on 27 points of
+the paper's grid (all 8 frequencies, 8 escapes; ``benchmarks/bench_point.py`` points):
+
+========  =======================  ==================  ====================
+rtol      worst rel. error of t*_e  worst FIT error     time (rtol 1e-8 = 1)
+========  =======================  ==================  ====================
+1e-6      8.6e-5                    7.0 points          0.73
+1e-8      2.2e-6                    0.07 points         1
+1e-9      3.5e-7                    0.006 points        1.2
+========  =======================  ==================  ====================
+
+The worst case is CASE-a at f* = 0.3, where p-* grazes P*. rtol = 1e-9 is the loosest
+of these that meets the 1e-6 escape-time requirement everywhere on the sample.
+``max_steps`` caps the CVODES steps between two output times (CVODES' own semantics).
 """
 
 from __future__ import annotations
@@ -98,8 +109,8 @@ BOUNDARY_CONVENTIONS: tuple[str, ...] = ("closed", "open", "paper")
 #: Right-hand-side backends.
 BACKENDS: tuple[str, ...] = ("casadi", "generated")
 
-DEFAULT_RTOL = 1e-8
-DEFAULT_ATOL = 1e-10
+DEFAULT_RTOL = 1e-9
+DEFAULT_ATOL = 1e-11
 DEFAULT_BOUNDARY_TOL = 1e-9
 DEFAULT_MAX_STEPS = 100_000
 DEFAULT_ESCAPE_RTOL = 1e-9
@@ -457,7 +468,7 @@ def simulate(
         Strictly increasing output times [s] (t* for the nondimensional model).
     rtol, atol : float
         CVODES relative tolerance and absolute tolerance in units of ``x_scale``
-        (defaults 1e-8 and 1e-10; see the module docstring).
+        (defaults 1e-9 and 1e-11; see the module docstring).
     x_scale : sequence of 4 floats, optional
         Per-state error scales; default :func:`natural_state_scale` (θ).
     boundary : {"closed", "open", "paper"}

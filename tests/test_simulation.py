@@ -60,7 +60,7 @@ def test_theorem1_in_numbers(which):
     if which == "random2":
         theta = _random_theta()
     # Both runs are accurate to ~rtol; 1e-10 leaves the agreement at 1e-6 a wide margin
-    # (at the default 1e-8 the two step sequences differ at the 1e-6 level).
+    # (at the default tolerances the two step sequences may differ near the 1e-6 level).
     orig, nd, Xs = _theorem1_pair(theta, 0.1, 40.0, rtol=1e-10, atol=1e-12)
     err = _max_rel_error(orig, nd, Xs)
     assert np.all(err <= 1e-6), err
