@@ -108,8 +108,9 @@ def main(argv=None) -> int:
                 f"original vs proposed equal: {cmp['ok']} (existence mismatches {cmp['exists_mismatches']}, "
                 f"max |dFIT| {max(cmp['max_fit_diff'].values()):.2e})"
             )
-        print("\nTable I (sum of per-point wall times over the grid):")
-        print(format_table_one(table_one(ds, ds_orig)))
+        rows = table_one(ds, ds_orig)
+        print(f"\nTable I (sum of per-point {rows[0]['time']} over the grid):")
+        print(format_table_one(rows))
         print("\nper frequency: existence, mean steps, mean RHS evals, mean ms/point")
         for f in ds.freq.values:
             sel = ds.sel(freq=f)

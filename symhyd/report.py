@@ -8,7 +8,12 @@ and a ``report.md`` with the images into the output directory.
 The verdicts on Section IV-C are computed from the sweep dataset by
 :func:`evaluate_findings`; nothing is hard-coded. "High" FIT means FIT >=
 :data:`HIGH_FIT` percent, and "uniformly" means at least :data:`UNIFORM_FRACTION` of the
-points where the numerical existence is achieved.
+points where the numerical existence is achieved. A FIT statement is *reproduced* when
+it holds in that absolute sense, *partly reproduced* when only the paper's ordering holds
+(the force FIT beats the pressure FITs at >= 3/4 of the frequencies; f* = 0.02 has the
+best median pressure FIT among f* <= 0.5; the displacement FIT is higher for A* >= 0.9 at
+every frequency), and *not reproduced* otherwise. Each measured cell also names the
+slices (P*, D*, A*) where high FIT is rarest, i.e. where a statement fails.
 
 Other parts of symhyd add sections through hooks: a function ``hook(builder, context)``
 registered with :func:`register_report_hook`, or a function ``add_report_section(builder,
@@ -196,17 +201,64 @@ def _uniform_verdict(fracs: Sequence[float]) -> str:
     return PARTLY if good >= len(fracs) / 2 else NOT_REPRODUCED
 
 
+def _lowest_slices(ds, var, mask=None) -> tuple[str, dict]:
+    """Where high FIT is rarest: per axis, the slice with the lowest share of high FIT."""
+    ex = ds["exists"]
+    if mask is not None:
+        ex = ex & ds["Astar"].isin(ds["Astar"].values[mask])
+    hi = (ds[var] >= HIGH_FIT) & ex
+    parts, details = [], {}
+    for axis, sym in (("Pstar", "P*"), ("Dstar", "D*"), ("Astar", "A*")):
+        others = [a for a in ("Dstar", "Astar", "Pstar", "freq") if a != axis]
+        n = ex.sum(others).values
+        share = np.where(n > 0, hi.sum(others).values / np.maximum(n, 1), np.nan)
+        details[axis] = {
+            f"{v:g}": (None if np.isnan(x) else float(x))
+            for v, x in zip(ds[axis].values, share, strict=True)
+        }
+        if np.all(np.isnan(share)):
+            continue
+        i = int(np.nanargmin(share))
+        j = int(np.nanargmax(share))
+        parts.append(
+            f"{sym} = {ds[axis].values[i]:g}: {100 * share[i]:.0f} % (best {sym} = {ds[axis].values[j]:g}: "
+            f"{100 * share[j]:.0f} %)"
+        )
+    return "; ".join(parts), details
+
+
+def _medians(ds, var, mask=None) -> dict:
+    return {f: d["median"] for f, d in _high_fraction_per_freq(ds, var, mask).items()}
+
+
 def _finding_force_high(ds) -> Finding:
-    stmt = "The driving-force FIT is high (lower nonlinearity) at every frequency, uniformly in D*A*P* space."
+    stmt = (
+        "The driving-force FIT is high (lower nonlinearity) at every frequency, uniformly in "
+        "D*A*P* space; the force is roughly approximated even where the pressures are not."
+    )
     per_f = _high_fraction_per_freq(ds, "fit_force")
     verdict = _uniform_verdict([d["high_fraction"] for d in per_f.values()])
+    # Trend reading (partly reproduced): at >= 3/4 of the frequencies the median force FIT
+    # beats both median pressure FITs.
+    mf = _medians(ds, "fit_force")
+    mp = {k: _medians(ds, f"fit_{k}") for k in ("p_plus", "p_minus")}
+    beats = {
+        f: bool(mf[f] > max(mp["p_plus"][f], mp["p_minus"][f])) for f in mf if np.isfinite(mf[f])
+    }
+    where, by_axis = _lowest_slices(ds, "fit_force")
+    if verdict != REPRODUCED and beats and sum(beats.values()) >= 0.75 * len(beats):
+        verdict = PARTLY
+    measured = (
+        f"share of existing points with FIT(f*) >= {HIGH_FIT:g} % (median FIT) per f*: {_fmt_pf(per_f)}. "
+        f"Lowest share by slice: {where}. Median force FIT above both pressure medians at "
+        f"{sum(beats.values())} of {len(beats)} frequencies"
+    )
     return Finding(
         "force_uniform",
         stmt,
-        f"share of existing points with FIT(f*) >= {HIGH_FIT:g} % (median FIT) per f*: "
-        + _fmt_pf(per_f),
+        measured,
         verdict,
-        per_f,
+        {"per_freq": per_f, "by_axis": by_axis, "beats_pressure": beats},
     )
 
 
@@ -218,29 +270,33 @@ def _finding_pressure_002(ds) -> Finding:
     i, ok = _near(ds["freq"].values, 0.02)
     if not ok:
         return Finding("pressure_0.02", stmt, "the grid has no f* = 0.02", NOT_TESTABLE)
-    per = {k: _high_fraction_per_freq(ds, f"fit_{k}") for k in ("p_plus", "p_minus")}
     f02 = _freq_label(ds["freq"].values[i])
+    per = {k: _high_fraction_per_freq(ds, f"fit_{k}") for k in ("p_plus", "p_minus")}
     both = [per["p_plus"][f02]["high_fraction"], per["p_minus"][f02]["high_fraction"]]
-    med = {k: {f: d["median"] for f, d in v.items()} for k, v in per.items()}
-    best = {
-        k: max(
-            (m for m in v.items() if np.isfinite(m[1])), key=lambda m: m[1], default=(None, None)
-        )[0]
-        for k, v in med.items()
-    }
+    # Trend reading: f* = 0.02 has the best median pressure FIT among f* <= 0.5 (at f* = 10
+    # the paper itself notes that the pressure changes are small).
+    best = {}
+    for k, v in per.items():
+        cand = {
+            f: d["median"] for f, d in v.items() if float(f) <= 0.5 and np.isfinite(d["median"])
+        }
+        best[k] = max(cand, key=cand.get) if cand else None
     if any(not np.isfinite(b) for b in both):
         verdict = NOT_TESTABLE
     elif all(b >= UNIFORM_FRACTION for b in both):
         verdict = REPRODUCED
-    elif all(best[k] == f02 for k in best) or min(both) >= 0.5:
+    elif all(best[k] == f02 for k in best):
         verdict = PARTLY
     else:
         verdict = NOT_REPRODUCED
+    where = "; ".join(
+        f"{k}: {_lowest_slices(ds.sel(freq=[ds['freq'].values[i]]), f'fit_{k}')[0]}" for k in per
+    )
     measured = (
         f"at f* = {f02}: FIT(p+*) high at {100 * both[0]:.0f} %, FIT(p-*) high at {100 * both[1]:.0f} % "
-        f"of existing points; frequency of the highest median FIT: p+* {best['p_plus']}, "
-        f"p-* {best['p_minus']}. Share high (median) per f*, p+*: {_fmt_pf(per['p_plus'])}. "
-        f"p-*: {_fmt_pf(per['p_minus'])}"
+        f"of existing points; best median among f* <= 0.5: p+* at f* = {best['p_plus']}, p-* at "
+        f"f* = {best['p_minus']}. Share high (median) per f*, p+*: {_fmt_pf(per['p_plus'])}. "
+        f"p-*: {_fmt_pf(per['p_minus'])}. Lowest share at f* = {f02} by slice: {where}"
     )
     return Finding("pressure_0.02", stmt, measured, verdict, {"per_freq": per, "best_freq": best})
 
@@ -248,19 +304,35 @@ def _finding_pressure_002(ds) -> Finding:
 def _finding_displacement_A09(ds) -> Finding:
     stmt = "The displacement FIT is high at every frequency when 0.9 <= A* <= 1.0 (not uniform elsewhere)."
     A = ds["Astar"].values
-    if A.max() < 0.9 - 1e-9:
-        return Finding("s_A_ge_0.9", stmt, "the grid has no A* >= 0.9", NOT_TESTABLE)
-    mask = np.broadcast_to(
-        (A >= 0.9 - 1e-9)[None, :, None], (ds.sizes["Dstar"], A.size, ds.sizes["Pstar"])
-    )
+    if A.max() < 0.9 - 1e-9 or A.min() >= 0.9 - 1e-9:
+        return Finding("s_A_ge_0.9", stmt, "the grid needs A* >= 0.9 and A* < 0.9", NOT_TESTABLE)
+    sel = A >= 0.9 - 1e-9
+    mask = np.broadcast_to(sel[None, :, None], (ds.sizes["Dstar"], A.size, ds.sizes["Pstar"]))
     per_hi = _high_fraction_per_freq(ds, "fit_s", mask)
     per_lo = _high_fraction_per_freq(ds, "fit_s", ~mask)
     verdict = _uniform_verdict([d["high_fraction"] for d in per_hi.values()])
+    # Trend reading: A* >= 0.9 has the clearly higher displacement FIT at every frequency.
+    higher = {
+        f: bool(per_hi[f]["median"] > per_lo[f]["median"])
+        for f in per_hi
+        if np.isfinite(per_hi[f]["median"]) and np.isfinite(per_lo[f]["median"])
+    }
+    if verdict != REPRODUCED and higher and all(higher.values()):
+        verdict = PARTLY
+    where, by_axis = _lowest_slices(ds, "fit_s", sel)
     measured = (
         f"share with FIT(s*) >= {HIGH_FIT:g} % (median) per f*, A* >= 0.9: {_fmt_pf(per_hi)}. "
-        f"For comparison, A* < 0.9: {_fmt_pf(per_lo)}"
+        f"For comparison, A* < 0.9: {_fmt_pf(per_lo)}. Median higher for A* >= 0.9 at "
+        f"{sum(higher.values())} of {len(higher)} frequencies. Lowest share within A* >= 0.9 "
+        f"by slice: {where}"
     )
-    return Finding("s_A_ge_0.9", stmt, measured, verdict, {"A_ge_0.9": per_hi, "A_lt_0.9": per_lo})
+    return Finding(
+        "s_A_ge_0.9",
+        stmt,
+        measured,
+        verdict,
+        {"A_ge_0.9": per_hi, "A_lt_0.9": per_lo, "by_axis": by_axis, "higher": higher},
+    )
 
 
 def _case_record(ds, case, freq, point_function):
@@ -856,7 +928,9 @@ def reproduce(
     sec.append(
         f"Each verdict is computed from `results.nc` ({grid.name} grid). "
         f"High FIT: >= {HIGH_FIT:g} %; uniformly: >= {100 * UNIFORM_FRACTION:.0f} % of the existing points. "
-        "Per-frequency cells read `f*: share of existing points with high FIT (median FIT)`."
+        "Per-frequency cells read `f*: share of existing points with high FIT (median FIT)`. "
+        "Partly reproduced: not high in that absolute sense, but ordered as the paper says "
+        "(see `symhyd.report`)."
     )
     sec.append(findings_table(findings))
     if quick:
@@ -871,7 +945,7 @@ def reproduce(
         write_table_one(rows, out_dir / "table1", extra={"comparison": cmp, "grid": grid.name})
         ctx.results["table1"] = {"rows": rows, "comparison": cmp}
         sec.append(
-            "Sum of the per-point wall times of the experiment (nominal simulation, linearized "
+            f"Sum of the per-point {rows[0]['time'].replace('_', ' ')}s of the experiment (nominal simulation, linearized "
             "model and FIT) within D*A*P* space, in the original representation (θ from Figure 2's "
             "(M, A+, L, b, C) and θ*) and in the proposed one (θ_special), next to the paper's "
             "20-sim times."

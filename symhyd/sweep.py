@@ -122,6 +122,12 @@ DATA_VARS: dict[str, tuple[str, object, str, str]] = {
     "steps": ("int", -1, "1", "integrator steps"),
     "rhs_evals": ("int", -1, "1", "right-hand-side evaluations of the nominal model"),
     "wall_time": ("float", math.nan, "s", "wall-clock time of the experiment at this point"),
+    "cpu_time": (
+        "float",
+        math.nan,
+        "s",
+        "CPU time of the experiment at this point (process time: robust to other load)",
+    ),
 }
 
 #: Table I of the paper (20-sim): f* -> (seconds in original, seconds in proposed).
@@ -295,9 +301,11 @@ def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -
     _warm_up(point_function, kwargs)
     out = []
     for flat, D, A, P, f in tasks:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = point_function(D, A, P, f, **kwargs)
+        c1 = time.process_time()
         rec = _record(result, time.perf_counter() - t0)
+        rec["cpu_time"] = c1 - c0
         rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
         out.append(rec)
     return out
@@ -400,8 +408,8 @@ def _to_dataset(grid: SweepGrid, records: Mapping[int, dict], attrs: dict):
     arrays = _empty_arrays(grid.shape)
     for flat, rec in records.items():
         idx = grid.index(flat)
-        for name in DATA_VARS:
-            arrays[name][idx] = rec[name]
+        for name, (_, fill, _, _) in DATA_VARS.items():
+            arrays[name][idx] = rec.get(name, fill)
     data_vars = {}
     for name, (_, _, units, desc) in DATA_VARS.items():
         data_vars[name] = (AXES, arrays[name], {"units": units, "long_name": desc})
@@ -490,7 +498,7 @@ def open_results(path: str | os.PathLike):
         raise ParameterError(f"results file {str(path)!r} does not exist")
     with xr.open_dataset(path, engine="netcdf4") as ds:
         ds = ds.load()
-    missing = [v for v in DATA_VARS if v not in ds.data_vars and v != "steps"]
+    missing = [v for v in DATA_VARS if v not in ds.data_vars and v not in ("steps", "cpu_time")]
     if missing or any(a not in ds.coords for a in AXES):
         raise ParameterError(f"{str(path)!r} is not a symhyd sweep file (missing {missing})")
     ds["exists"] = ds["exists"].astype(bool)
@@ -984,10 +992,19 @@ def recheck_mismatches(
     }
 
 
-def table_one(ds_nondim, ds_original=None) -> list[dict]:
+def _time_var(ds, time: str | None) -> str:
+    if time is not None:
+        if time not in ("cpu_time", "wall_time"):
+            raise ParameterError(f"time = {time!r} is unknown: allowed 'cpu_time' or 'wall_time'")
+        return time
+    ok = "cpu_time" in ds and bool(np.isfinite(ds["cpu_time"].values).all())
+    return "cpu_time" if ok else "wall_time"
+
+
+def table_one(ds_nondim, ds_original=None, time: str | None = None) -> list[dict]:
     """Table I: the computation time per frequency in each representation.
 
-    The time of a frequency is the sum, over the grid, of the per-point wall time of the
+    The time of a frequency is the sum, over the grid, of the per-point time of the
     experiment (as the paper sums the computation times within D*A*P* space).
 
     Parameters
@@ -996,37 +1013,45 @@ def table_one(ds_nondim, ds_original=None) -> list[dict]:
         Sweep in the proposed (nondimensional) representation.
     ds_original : xarray.Dataset, optional
         The same sweep in the original representation.
+    time : {"cpu_time", "wall_time"}, optional
+        Which per-point time to sum. Default: ``cpu_time`` when both sweeps have it (the
+        process time of each point, which other programs on a shared machine disturb far
+        less than the wall time), else ``wall_time``.
 
     Returns
     -------
     list of dict
         One row per frequency plus a ``"total"`` row, with ``freq``, ``original_s``,
-        ``proposed_s``, ``ratio`` (original / proposed), and the paper's values
-        ``paper_original_s``, ``paper_proposed_s``, ``paper_ratio`` where f* is in Table I.
+        ``proposed_s``, ``ratio`` (original / proposed), ``time`` (which time), and the
+        paper's ``paper_original_s``, ``paper_proposed_s``, ``paper_ratio`` where f* is in
+        Table I.
     """
+    var = _time_var(ds_nondim, time)
+    if ds_original is not None and time is None and _time_var(ds_original, None) != var:
+        var = "wall_time"
     rows = []
-    t_nd = ds_nondim["wall_time"].sum(dim=("Dstar", "Astar", "Pstar")).values
+    t_nd = ds_nondim[var].sum(dim=("Dstar", "Astar", "Pstar")).values
     t_or = (
-        ds_original["wall_time"].sum(dim=("Dstar", "Astar", "Pstar")).values
+        ds_original[var].sum(dim=("Dstar", "Astar", "Pstar")).values
         if ds_original is not None
         else np.full_like(t_nd, np.nan)
     )
     for f, a, b in zip(ds_nondim["freq"].values, t_or, t_nd, strict=True):
         paper = PAPER_TABLE_I.get(float(f"{f:.12g}"))
-        rows.append(_table_row(float(f), float(a), float(b), paper))
+        rows.append(_table_row(float(f), float(a), float(b), paper, var))
     paper_tot = None
     if all(float(f"{f:.12g}") in PAPER_TABLE_I for f in ds_nondim["freq"].values):
         paper_tot = tuple(
             sum(PAPER_TABLE_I[float(f"{f:.12g}")][i] for f in ds_nondim["freq"].values)
             for i in (0, 1)
         )
-    rows.append(_table_row("total", float(np.sum(t_or)), float(np.sum(t_nd)), paper_tot))
+    rows.append(_table_row("total", float(np.sum(t_or)), float(np.sum(t_nd)), paper_tot, var))
     return rows
 
 
-def _table_row(freq, t_orig, t_prop, paper) -> dict:
+def _table_row(freq, t_orig, t_prop, paper, var) -> dict:
     ratio = t_orig / t_prop if t_prop > 0 and math.isfinite(t_orig) else math.nan
-    row = {"freq": freq, "original_s": t_orig, "proposed_s": t_prop, "ratio": ratio}
+    row = {"freq": freq, "original_s": t_orig, "proposed_s": t_prop, "ratio": ratio, "time": var}
     if paper is not None:
         row.update(
             paper_original_s=paper[0], paper_proposed_s=paper[1], paper_ratio=paper[0] / paper[1]
@@ -1063,8 +1088,13 @@ def write_table_one(
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     js, md = stem.with_suffix(".json"), stem.with_suffix(".md")
-    payload = {"rows": rows, "time": "sum of per-point wall times [s]", **(extra or {})}
+    what = rows[0].get("time", "wall_time") if rows else "wall_time"
+    payload = {"rows": rows, "time": f"sum of per-point {what} [s]", **(extra or {})}
     _atomic_write_text(js, json.dumps(_jsonable(payload), indent=1))
-    text = "# Table I: computation time per frequency\n\n" + format_table_one(rows) + "\n"
+    text = (
+        f"# Table I: computation time per frequency (sum of per-point {what})\n\n"
+        + format_table_one(rows)
+        + "\n"
+    )
     _atomic_write_text(md, text)
     return js, md

@@ -8,6 +8,7 @@ import pytest
 from symhyd.grid import small_grid
 from symhyd.report import (
     NOT_REPRODUCED,
+    PARTLY,
     REPRODUCED,
     ReportBuilder,
     evaluate_findings,
@@ -49,6 +50,14 @@ def contrary(D, A, P, f, **kw):
     }
 
 
+def trend_only(D, A, P, f, **kw):
+    """FITs below "high" but ordered as the paper says: partly reproduced."""
+    r = paper_like(D, A, P, f)
+    r["fit"] = {"p_plus": 30.0 + (f == 0.02), "p_minus": 30.0 + (f == 0.02), "force": 70.0}
+    r["fit"]["s"] = 60.0 if A >= 0.9 else 0.0
+    return r
+
+
 def _verdicts(point):
     ds = run_sweep(small_grid(), workers=1, progress=False, point_function=point)
     return {f.key: f for f in evaluate_findings(ds)}
@@ -69,6 +78,9 @@ def test_findings_follow_the_data():
     ):
         assert bad[key].verdict == NOT_REPRODUCED, (key, bad[key].measured)
     assert bad["case_a_0.3"].verdict == NOT_REPRODUCED and "no escape" in bad["case_a_0.3"].measured
+    trend = _verdicts(trend_only)
+    for key in ("force_uniform", "pressure_0.02", "s_A_ge_0.9"):
+        assert trend[key].verdict == PARTLY, (key, trend[key].measured)
     table = findings_table(bad.values())
     assert table.count("\n") == 8 and "**not reproduced**" in table
 

@@ -292,8 +292,10 @@ def test_table_one_and_comparison(tmp_path):
         progress=False,
         point_function=fake_point,
     )
-    rows = table_one(nd, orig)
+    rows = table_one(nd, orig, time="wall_time")
     assert [r["freq"] for r in rows] == [0.001, 10.0, "total"]
+    assert table_one(nd, orig)[0]["time"] == "cpu_time"  # measured by the engine per point
+    assert np.isfinite(nd.cpu_time.values).all() and (nd.cpu_time.values >= 0).all()
     # fake: 1 ms per point nondimensional, 2 ms original, 27 points per frequency.
     assert rows[0]["proposed_s"] == pytest.approx(0.027) and rows[0]["ratio"] == pytest.approx(2.0)
     assert rows[0]["paper_original_s"] == 6942 and rows[-1]["paper_proposed_s"] == 3131 + 272

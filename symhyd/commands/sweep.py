@@ -170,7 +170,7 @@ def run(args) -> int:
             )
         rows = table_one(results["nondimensional"], results["original"])
         js, md = write_table_one(rows, table_one_stem(args.out), extra=extra)
-        print("\nTable I (sum of per-point wall times):")
+        print(f"\nTable I (sum of per-point {rows[0]['time']}):")
         print(format_table_one(rows))
         print(
             f"\noriginal vs nondimensional: {'equal' if cmp['ok'] else 'different'} (existence "
