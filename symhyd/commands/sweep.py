@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 DESCRIPTION = """\
@@ -113,6 +114,7 @@ def run(args) -> int:
     from ..grid import make_grid
     from ..sweep import (
         SweepSettings,
+        checkpoint_dir,
         compare_representations,
         format_table_one,
         recheck_mismatches,
@@ -139,16 +141,24 @@ def run(args) -> int:
             boundary=args.boundary,
         )
         out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
-        ds = run_sweep(
-            grid,
-            settings,
-            out=out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            resume=args.resume,
-            chunk_size=args.chunk_size,
-            progress=not args.no_progress,
-        )
+        try:
+            ds = run_sweep(
+                grid,
+                settings,
+                out=out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                resume=args.resume,
+                chunk_size=args.chunk_size,
+                progress=not args.no_progress,
+            )
+        except KeyboardInterrupt:
+            print(
+                f"finished points are kept in {checkpoint_dir(out)}; "
+                "rerun the same command to resume",
+                file=sys.stderr,
+            )
+            raise
         results[rep] = ds
         n_exist = int(ds["exists"].sum())
         print(
