@@ -39,6 +39,7 @@ import math
 import os
 import shutil
 import signal
+import threading
 import time
 import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -296,8 +297,19 @@ def _warm_up(point_function: Callable, kwargs: dict) -> None:
         point_function(*WARMUP_POINT, **kwargs)
 
 
+# The numerics are not thread-safe (cached casadi integrators hold work memory), and a
+# Dask worker may run several tasks in threads: one chunk at a time per process. For
+# parallelism on a cluster, start workers with one thread each (dask worker --nthreads 1).
+_CHUNK_LOCK = threading.Lock()
+
+
 def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:
     """Run one chunk of (flat, D*, A*, P*, f*) tasks; return one record per task."""
+    with _CHUNK_LOCK:
+        return _run_chunk_unlocked(point_function, kwargs, tasks)
+
+
+def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
     _warm_up(point_function, kwargs)
     out = []
     for flat, D, A, P, f in tasks:
@@ -610,7 +622,10 @@ def run_sweep(
         this process. Ignored with ``scheduler``.
     scheduler : str, optional
         Address of a running Dask distributed scheduler (``tcp://host:8786``) to send
-        the chunks to instead of the local pool. The workers need symhyd installed.
+        the chunks to instead of the local pool. The workers need symhyd installed; a
+        worker process runs one chunk at a time (the numerics are not thread-safe), so
+        start workers with one thread each and as many processes as cores
+        (``dask worker tcp://host:8786 --nworkers N --nthreads 1``).
     resume : bool
         Reuse checkpointed chunks and the points of an existing ``out`` (made with the
         same settings). ``False`` discards them and starts afresh.

@@ -339,6 +339,27 @@ def test_original_equals_nondimensional_on_tiny_grid():
     assert 0 < int(nd.exists.sum()) < grid.size
 
 
+def test_dask_threads_real_experiment_equals_serial():
+    """Two threads in one Dask worker must not share the numerics (casadi is not
+    thread-safe): results equal the serial run exactly."""
+    pytest.importorskip("symhyd.experiment")
+    distributed = pytest.importorskip("distributed")
+    grid = make_grid("small", freq=["0.3", "10"])
+    serial = run_sweep(grid, workers=1, progress=False)
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        scheduler_port=0,
+        dashboard_address=None,
+    ) as cluster:
+        ds = run_sweep(grid, scheduler=cluster.scheduler_address, chunk_size=2, progress=False)
+    for name in ("exists", "escape_reason", "steps", "fit_p_plus", "fit_s", "escape_time"):
+        np.testing.assert_array_equal(serial[name].values, ds[name].values)
+
+
 def test_cli_sweep_small_grid_and_resume(tmp_path, capsys):
     pytest.importorskip("symhyd.experiment")
     from symhyd.cli import main
