@@ -126,3 +126,29 @@ def test_html_without_plotly_says_how(tmp_path, ds, monkeypatch):
     messages = []
     written = write_figures(ds, tmp_path, time_responses=False, log=messages.append)
     assert "figure3_interactive" not in written and "symhyd[interactive]" in messages[0]
+
+
+def test_cli_figures(tmp_path, ds, capsys):
+    from symhyd.cli import main
+    from symhyd.sweep import write_results
+
+    nc = write_results(ds, tmp_path / "r.nc")
+    out = tmp_path / "figs"
+    assert (
+        main(
+            [
+                "figures",
+                "--results",
+                str(nc),
+                "--out",
+                str(out),
+                "--no-time-responses",
+                "--no-interactive",
+            ]
+        )
+        == 0
+    )
+    assert (out / "figure3.png").exists() and (out / "figure3_f0.02.pdf").exists()
+    assert "figure3:" in capsys.readouterr().out
+    assert main(["figures", "--results", str(tmp_path / "missing.nc")]) == 2
+    assert "does not exist" in capsys.readouterr().err
