@@ -231,6 +231,7 @@ def _run(
     boundary_tol,
     fit_step,
     backend,
+    method,
 ):
     from .linear_response import linear_response
     from .numeric_model import linear_matrices, output_matrix
@@ -258,6 +259,7 @@ def _run(
         boundary="closed" if boundary is None else boundary,
         boundary_tol=DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol,
         backend=backend,
+        method=method,
     )
     t_sim = time.perf_counter()
     n = len(sim.t)  # grid points on [0, T_e] (all inside Ω)
@@ -293,6 +295,9 @@ def _run(
     return setup, sim, x_star, xhat_star, C_star, fits, te, timings, t_end - t_start
 
 
+#: Integration method of :func:`run_point` (and so of the sweep); see :func:`run_point`.
+DEFAULT_POINT_METHOD = "cvodes"
+
 #: Keyword options of :func:`run_point` and their defaults.
 _RUN_DEFAULTS = {
     "amplitude": DEFAULT_AMPLITUDE,
@@ -305,6 +310,7 @@ _RUN_DEFAULTS = {
     "boundary_tol": None,
     "fit_step": None,
     "backend": "casadi",
+    "method": DEFAULT_POINT_METHOD,
 }
 
 
@@ -324,6 +330,7 @@ def run_point(
     boundary_tol=None,
     fit_step=None,
     backend="casadi",
+    method=DEFAULT_POINT_METHOD,
 ) -> PointResult:
     """Run the paper's experiment at one point (D*, A*, P*) and frequency f*.
 
@@ -348,6 +355,9 @@ def run_point(
         grid ends at 5/f*).
     backend : {"casadi", "generated"}
         Right-hand-side backend of the simulator.
+    method : {"cvodes", "rosenbrock"}
+        Integration method of :func:`symhyd.simulation.simulate` (default
+        :data:`DEFAULT_POINT_METHOD`).
 
     Returns
     -------
@@ -368,6 +378,7 @@ def run_point(
         boundary_tol=boundary_tol,
         fit_step=fit_step,
         backend=backend,
+        method=method,
     )
     return PointResult(
         Dstar=float(Dstar),
@@ -400,7 +411,7 @@ def time_responses(Dstar, Astar, Pstar, freq, **options) -> dict:
         As :func:`run_point`.
     **options
         Any keyword option of :func:`run_point` (amplitude, periods, rtol, atol,
-        boundary, boundary_tol, fit_step, representation, base_theta, backend).
+        boundary, boundary_tol, fit_step, representation, base_theta, backend, method).
 
     Returns
     -------

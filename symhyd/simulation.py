@@ -85,6 +85,7 @@ __all__ = [
     "ESCAPE_REASONS",
     "BOUNDARY_CONVENTIONS",
     "BACKENDS",
+    "METHODS",
     "DEFAULT_RTOL",
     "DEFAULT_ATOL",
     "DEFAULT_BOUNDARY_TOL",
@@ -108,6 +109,9 @@ ESCAPE_REASONS: tuple[str, ...] = (
 BOUNDARY_CONVENTIONS: tuple[str, ...] = ("closed", "open", "paper")
 #: Right-hand-side backends.
 BACKENDS: tuple[str, ...] = ("casadi", "generated")
+#: Integration methods: casadi's CVODES (BDF), or the compiled RODAS4 of
+#: :mod:`symhyd.compiled_integrator` (named signals only).
+METHODS: tuple[str, ...] = ("cvodes", "rosenbrock")
 
 DEFAULT_RTOL = 1e-9
 DEFAULT_ATOL = 1e-11
@@ -450,6 +454,7 @@ def simulate(
     backend: str = "casadi",
     max_steps: int = DEFAULT_MAX_STEPS,
     escape_rtol: float = DEFAULT_ESCAPE_RTOL,
+    method: str = "cvodes",
 ) -> SimulationResult:
     """Simulate the nominal model (1)(2) on a time grid and detect the escape from Ω.
 
@@ -482,6 +487,12 @@ def simulate(
         Maximum CVODES steps between two output times.
     escape_rtol : float
         Relative accuracy of the root-found escape time (in t_e − t_grid[0]).
+    method : {"cvodes", "rosenbrock"}
+        ``"cvodes"``: casadi's CVODES (default). ``"rosenbrock"``: the compiled RODAS4
+        integrator of :mod:`symhyd.compiled_integrator` (the same casadi right-hand
+        side, compiled with its driver; one C call per simulation, dense output on the
+        grid, escape root-found on exact sub-steps). It needs a named signal and
+        ``backend="casadi"``; ``max_steps`` then caps its steps between two output times.
 
     Returns
     -------
@@ -509,6 +520,8 @@ def simulate(
     eps = _boundary_eps(boundary, boundary_tol)
     if backend not in BACKENDS:
         raise ParameterError(f"backend = {backend!r} is not known: allowed {list(BACKENDS)}")
+    if method not in METHODS:
+        raise ParameterError(f"method = {method!r} is not known: allowed {list(METHODS)}")
     xs = natural_state_scale(th) if x_scale is None else np.asarray(x_scale, dtype=float)
     if xs.shape != (4,) or not np.all(np.isfinite(xs)) or np.any(xs <= 0):
         raise ParameterError(f"x_scale must be 4 positive numbers, got {x_scale!r}")
@@ -536,6 +549,23 @@ def simulate(
 
     grid_key, tau = _grid_key(t)
     T = float(t[-1] - t[0])
+    if method == "rosenbrock":
+        return _simulate_compiled(
+            th,
+            xs,
+            x0v,
+            sig,
+            t,
+            tau,
+            T,
+            eps,
+            rtol,
+            atol,
+            max_steps,
+            escape_rtol,
+            backend,
+            boundary,
+        )
     runner = _runner(backend, sig, grid_key, tau, rtol, atol, max_steps)
     runner.x0[:4] = x0v / xs
     runner.x0[4] = 0.0
@@ -599,6 +629,56 @@ def simulate(
         message=msg,
         steps=steps + s2,
         rhs_evals=evals + e2,
+    )
+
+
+def _simulate_compiled(
+    th, xs, x0v, sig, t, tau, T, eps, rtol, atol, max_steps, escape_rtol, backend, boundary
+) -> SimulationResult:
+    """``method="rosenbrock"``: the compiled RODAS4 of :mod:`symhyd.compiled_integrator`."""
+    if isinstance(sig, FunctionSignal):
+        raise ParameterError(
+            "method = 'rosenbrock' needs a named signal (sine, constant) or a number for u; "
+            "use method = 'cvodes' for a callable u(t)"
+        )
+    if backend != "casadi":
+        raise ParameterError(
+            f"method = 'rosenbrock' compiles the casadi backend's functions itself: "
+            f"backend must be 'casadi', got {backend!r}"
+        )
+    from .compiled_integrator import integrate
+
+    p = np.empty(_N_FIXED + type(sig).n_params)
+    p[0:8], p[8:12] = th, xs
+    p[12], p[13], p[14], p[15] = t[0], T, eps, 0.0
+    p[_N_FIXED:] = sig.parameters()
+    r = integrate(type(sig), x0v / xs, p, tau, rtol, atol, max_steps, escape_rtol)
+    X, n_in = r["x"], len(r["x"])
+    common = {
+        "t": t[:n_in],
+        "x": X,
+        "theta": tuple(th),
+        "boundary": boundary,
+        "steps": r["steps"],
+        "rhs_evals": r["rhs_evals"],
+    }
+    if r["status"] == 0:
+        return SimulationResult(status="inside", message="stayed inside Omega", **common)
+    if r["status"] == 1:
+        reason = ESCAPE_REASONS[r["face"]]
+        te = float(t[0] + r["tau_escape"] * T)
+        return SimulationResult(
+            status="escaped",
+            escape_time=te,
+            escape_reason=reason,
+            x_escape=r["x_escape"],
+            message=f"left Omega through {reason} at t = {te:.12g}",
+            **common,
+        )
+    return SimulationResult(
+        status="integrator_failure",
+        message=f"{r['message']} (last output time reached: t = {t[n_in - 1]:.9g})",
+        **common,
     )
 
 

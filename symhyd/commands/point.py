@@ -48,12 +48,18 @@ def add_parser(sub) -> None:
         default="casadi",
         help="right-hand side: in-process casadi, or the compiled generated code",
     )
+    p.add_argument(
+        "--method",
+        choices=("cvodes", "rosenbrock"),
+        default=None,
+        help="integrator: casadi's CVODES, or the compiled RODAS4 (default: run_point's)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..experiment import run_point
+    from ..experiment import DEFAULT_POINT_METHOD, run_point
 
     r = run_point(
         args.dstar,
@@ -67,6 +73,7 @@ def run(args) -> int:
         atol=args.atol,
         boundary=args.boundary,
         backend=args.backend,
+        method=args.method or DEFAULT_POINT_METHOD,
     )
     if args.json:
         print(r.to_json())

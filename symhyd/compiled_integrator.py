@@ -1,0 +1,730 @@
+"""A compiled Rosenbrock integrator for :func:`symhyd.simulation.simulate` (``method="rosenbrock"``).
+
+Why
+---
+casadi's CVODES interface costs a few µs per internal step whatever the right-hand side
+costs, and the nominal model's right-hand side is a few dozen flops. Here the whole
+stepping loop runs in C: one call per simulation, no Python or casadi dispatch per step.
+
+What is compiled
+----------------
+The model functions are *not* retyped: they are the casadi Functions that the CVODES
+path integrates, built by :func:`symhyd.simulation._dae` from the translated sympy model
+(the guarded right-hand side evaluated at the state projected onto the closed box, the
+signal's casadi expression built in, the scaled state z = x / x_scale, normalized time
+τ = (t − t0)/T). From them casadi's AD gives the Jacobian ∂f/∂z and ∂f/∂τ, and
+:func:`symhyd.simulation.region_margins` gives the six face margins. casadi's
+CodeGenerator writes all three to C; a small driver (:data:`DRIVER_TEMPLATE`) is
+appended and the file is compiled with the system C compiler into a cache directory,
+under a name that is the hash of the source and the compile command (so a stale binary
+is never loaded), and loaded with ctypes. One library per signal kind (sine, constant).
+
+The method
+----------
+RODAS4 (Hairer & Wanner, *Solving ODEs II*, §VI.4; the coefficients of ``rodas.f``,
+METH = 1): 6 stages, order 4 with an embedded order-3 solution, L-stable and stiffly
+accurate, with a continuous (dense) output of order 3. Each step costs one Jacobian
+(with f and ∂f/∂τ at the step start), one 4×4 LU factorization and 5 further
+right-hand-side evaluations. Error weights are ``atol + rtol |z_i|`` per component of
+the scaled state (so ``atol`` is in units of ``x_scale``, as for CVODES); the step size
+controller is rodas' (safety 0.9, step ratio in [1/5, 6]) with Gustafsson's predictive
+(PI-type) control. At rtol 1e-9 a one-step method of order 4 needs more steps than
+CVODES' BDF of order up to 5, but a step costs a fraction of a µs here.
+
+Output and escape
+-----------------
+Grid outputs are the dense output evaluated at the grid times inside each accepted step
+(no stepping to output times). After each accepted step the face margins at its end are
+checked; if the state has left Ω (the test of :func:`symhyd.simulation.simulate`: s
+margins > 0 and pressure margins >= 0 inside), the first sign change of the smallest
+margin is bracketed on the dense output (8 samples), refined there by the Illinois method,
+and then polished with *exact sub-steps*: a RODAS4 step of size θh from the step start
+(same Jacobian), Illinois on θ, to a relative accuracy ``escape_rtol`` in t_e − t0.
+Integration stops at the escape. Like the CVODES path, only the end of each step is
+tested, so an excursion that leaves and re-enters Ω inside one step is not seen.
+
+Failures (status ``"integrator_failure"``): more than ``max_steps`` steps between two
+output times (CVODES' semantics of ``max_steps``), a step size below 1e-14 of the time,
+non-finite values that 20 step reductions do not cure, or a singular iteration matrix.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import threading
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from .codegen.build import CFLAGS, LDLIBS, SHARED_FLAGS, CodegenBuildError, default_compiler
+
+__all__ = [
+    "METHOD_NAME",
+    "CompiledIntegratorBuildError",
+    "DRIVER_TEMPLATE",
+    "build_shared_library",
+    "default_cache_dir",
+    "generated_source",
+    "integrate",
+    "library_for",
+]
+
+#: Human-readable name of the method (messages).
+METHOD_NAME = "RODAS4"
+_PREFIX = "symhyd_ros"
+
+# Status codes of the C driver.
+_INSIDE, _ESCAPED = 0, 1
+_FAILURES = {
+    2: "maximum number of steps between two output times (max_steps) reached",
+    3: "step size too small",
+    4: "non-finite right-hand side or state (repeated step reductions did not help)",
+    5: "singular iteration matrix (I/(h gamma) - J)",
+}
+
+
+class CompiledIntegratorBuildError(CodegenBuildError):
+    """The compiled integrator could not be built (no compiler, or compiling failed)."""
+
+
+# ---------------------------------------------------------------------------------------
+# The C driver (appended to casadi's generated model functions)
+# ---------------------------------------------------------------------------------------
+
+#: C source of the RODAS4 driver. ``{P}`` is the prefix of the generated functions and
+#: the ``@..@`` fields are their work-array sizes (filled by :func:`generated_source`).
+DRIVER_TEMPLATE = r"""
+/* ---- RODAS4 driver (symhyd.compiled_integrator) ---------------------------------- */
+#include <math.h>
+#include <float.h>
+#include <string.h>
+
+#define NZ 4
+#define NM 6
+#define SZ_ARG @SZ_ARG@
+#define SZ_RES @SZ_RES@
+#define SZ_IW @SZ_IW@
+#define SZ_W @SZ_W@
+
+/* RODAS4, Hairer & Wanner (rodas.f, METH = 1). */
+static const double C2 = 0.386, C3 = 0.21, C4 = 0.63;
+static const double D1 = 0.25, D2 = -0.1043, D3 = 0.1035, D4 = -0.3620000000000023e-01;
+static const double A21 = 0.1544000000000000e+01;
+static const double A31 = 0.9466785280815826, A32 = 0.2557011698983284;
+static const double A41 = 0.3314825187068521e+01, A42 = 0.2896124015972201e+01;
+static const double A43 = 0.9986419139977817;
+static const double A51 = 0.1221224509226641e+01, A52 = 0.6019134481288629e+01;
+static const double A53 = 0.1253708332932087e+02, A54 = -0.6878860361058950;
+static const double C21 = -0.5668800000000000e+01;
+static const double C31 = -0.2430093356833875e+01, C32 = -0.2063599157091915;
+static const double C41 = -0.1073529058151375, C42 = -0.9594562251023355e+01;
+static const double C43 = -0.2047028614809616e+02;
+static const double C51 = 0.7496443313967647e+01, C52 = -0.1024680431464352e+02;
+static const double C53 = -0.3399990352819905e+02, C54 = 0.1170890893206160e+02;
+static const double C61 = 0.8083246795921522e+01, C62 = -0.7981132988064893e+01;
+static const double C63 = -0.3152159432874371e+02, C64 = 0.1631930543123136e+02;
+static const double C65 = -0.6058818238834054e+01;
+static const double GAMMA = 0.25;
+static const double D21 = 0.1012623508344586e+02, D22 = -0.7487995877610167e+01;
+static const double D23 = -0.3480091861555747e+02, D24 = -0.7992771707568823e+01;
+static const double D25 = 0.1025137723295662e+01;
+static const double D31 = -0.6762803392801253, D32 = 0.6087714651680015e+01;
+static const double D33 = 0.1643084320892478e+02, D34 = 0.2476722511418386e+02;
+static const double D35 = -0.6594389125716872e+01;
+
+/* Step size control (rodas.f defaults): h_new / h in [1/FAC1, 1/FAC2]. */
+static const double SAFE = 0.9, FAC1 = 5.0, FAC2 = 1.0 / 6.0;
+
+typedef struct {
+  const double* p;
+  long nfev;
+  casadi_int iw[SZ_IW + 1];
+  double w[SZ_W + 1];
+} ctx_t;
+
+static int f_eval(ctx_t* c, const double* z, double tau, double* f) {
+  const casadi_real* arg[SZ_ARG + 1];
+  casadi_real* res[SZ_RES + 1];
+  arg[0] = z; arg[1] = &tau; arg[2] = c->p;
+  res[0] = f;
+  c->nfev++;
+  return {P}_rhs(arg, res, c->iw, c->w, 0);
+}
+
+/* f, df/dz (column-major) and df/dtau at (z, tau) in one call. */
+static int jac_eval(ctx_t* c, const double* z, double tau, double* f, double* J, double* ft) {
+  const casadi_real* arg[SZ_ARG + 1];
+  casadi_real* res[SZ_RES + 1];
+  arg[0] = z; arg[1] = &tau; arg[2] = c->p;
+  res[0] = f; res[1] = J; res[2] = ft;
+  c->nfev++;
+  return {P}_jac(arg, res, c->iw, c->w, 0);
+}
+
+static void margins(ctx_t* c, const double* z, double* m) {
+  const casadi_real* arg[SZ_ARG + 1];
+  casadi_real* res[SZ_RES + 1];
+  arg[0] = z; arg[1] = c->p;
+  res[0] = m;
+  {P}_margins(arg, res, c->iw, c->w, 0);
+}
+
+/* Inside Omega: s margins > 0, pressure margins >= 0 (simulation._inside_np). */
+static int inside(const double* m) {
+  return m[0] > 0 && m[1] > 0 && m[2] >= 0 && m[3] >= 0 && m[4] >= 0 && m[5] >= 0;
+}
+
+static double min_margin(const double* m, int* arg) {
+  double v = m[0]; int k = 0;
+  for (int i = 1; i < NM; i++) if (m[i] < v) { v = m[i]; k = i; }
+  if (arg) *arg = k;
+  return v;
+}
+
+/* LU with partial pivoting of E = I/(h gamma) - J (J column-major); 0 if singular. */
+static int lu_factor(double fac, const double* J, double E[NZ][NZ], int piv[NZ]) {
+  for (int i = 0; i < NZ; i++)
+    for (int j = 0; j < NZ; j++) E[i][j] = (i == j ? fac : 0.0) - J[i + NZ * j];
+  for (int k = 0; k < NZ; k++) {
+    int r = k; double big = fabs(E[k][k]);
+    for (int i = k + 1; i < NZ; i++) if (fabs(E[i][k]) > big) { big = fabs(E[i][k]); r = i; }
+    if (!(big > 0.0) || !isfinite(big)) return 0;
+    piv[k] = r;
+    if (r != k) for (int j = 0; j < NZ; j++) { double t = E[k][j]; E[k][j] = E[r][j]; E[r][j] = t; }
+    for (int i = k + 1; i < NZ; i++) {
+      double l = E[i][k] / E[k][k];
+      E[i][k] = l;
+      for (int j = k + 1; j < NZ; j++) E[i][j] -= l * E[k][j];
+    }
+  }
+  return 1;
+}
+
+/* Whole rows (multipliers included) were swapped: permute b first, then substitute. */
+static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
+  for (int k = 0; k < NZ; k++) {
+    int r = piv[k];
+    if (r != k) { double t = b[k]; b[k] = b[r]; b[r] = t; }
+  }
+  for (int k = 0; k < NZ; k++)
+    for (int i = k + 1; i < NZ; i++) b[i] -= E[i][k] * b[k];
+  for (int k = NZ - 1; k >= 0; k--) {
+    for (int j = k + 1; j < NZ; j++) b[k] -= E[k][j] * b[j];
+    b[k] /= E[k][k];
+  }
+}
+
+/* One RODAS4 step of size h from (tau, z) with f0, J, ft at (tau, z). Returns 0 on
+   success, 5 if the matrix is singular, 4 on a non-finite stage. Stages in k[6][NZ]
+   (k[5] is the error estimate); the new state in zn. */
+static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
+                    const double* J, const double* ft, double k[6][NZ], double* zn) {
+  double E[NZ][NZ]; int piv[NZ];
+  double y[NZ], dy[NZ];
+  if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
+  const double hc21 = C21 / h, hc31 = C31 / h, hc32 = C32 / h, hc41 = C41 / h,
+               hc42 = C42 / h, hc43 = C43 / h, hc51 = C51 / h, hc52 = C52 / h,
+               hc53 = C53 / h, hc54 = C54 / h, hc61 = C61 / h, hc62 = C62 / h,
+               hc63 = C63 / h, hc64 = C64 / h, hc65 = C65 / h;
+  const double hd1 = h * D1, hd2 = h * D2, hd3 = h * D3, hd4 = h * D4;
+  for (int i = 0; i < NZ; i++) k[0][i] = f0[i] + hd1 * ft[i];
+  lu_solve(E, piv, k[0]);
+  for (int i = 0; i < NZ; i++) y[i] = z[i] + A21 * k[0][i];
+  if (f_eval(c, y, tau + C2 * h, dy)) return 4;
+  for (int i = 0; i < NZ; i++) k[1][i] = dy[i] + hc21 * k[0][i] + hd2 * ft[i];
+  lu_solve(E, piv, k[1]);
+  for (int i = 0; i < NZ; i++) y[i] = z[i] + A31 * k[0][i] + A32 * k[1][i];
+  if (f_eval(c, y, tau + C3 * h, dy)) return 4;
+  for (int i = 0; i < NZ; i++) k[2][i] = dy[i] + hc31 * k[0][i] + hc32 * k[1][i] + hd3 * ft[i];
+  lu_solve(E, piv, k[2]);
+  for (int i = 0; i < NZ; i++) y[i] = z[i] + A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i];
+  if (f_eval(c, y, tau + C4 * h, dy)) return 4;
+  for (int i = 0; i < NZ; i++)
+    k[3][i] = dy[i] + hc41 * k[0][i] + hc42 * k[1][i] + hc43 * k[2][i] + hd4 * ft[i];
+  lu_solve(E, piv, k[3]);
+  for (int i = 0; i < NZ; i++)
+    y[i] = z[i] + A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i];
+  if (f_eval(c, y, tau + h, dy)) return 4;
+  for (int i = 0; i < NZ; i++)
+    k[4][i] = dy[i] + hc51 * k[0][i] + hc52 * k[1][i] + hc53 * k[2][i] + hc54 * k[3][i];
+  lu_solve(E, piv, k[4]);
+  /* Embedded solution, then the error estimate k[5] (stiffly accurate). */
+  for (int i = 0; i < NZ; i++) y[i] += k[4][i];
+  if (f_eval(c, y, tau + h, dy)) return 4;
+  for (int i = 0; i < NZ; i++)
+    k[5][i] = dy[i] + hc61 * k[0][i] + hc62 * k[1][i] + hc63 * k[2][i] + hc64 * k[3][i]
+              + hc65 * k[4][i];
+  lu_solve(E, piv, k[5]);
+  for (int i = 0; i < NZ; i++) {
+    zn[i] = y[i] + k[5][i];
+    if (!isfinite(zn[i])) return 4;
+  }
+  return 0;
+}
+
+/* Dense output of the last accepted step at s = (tau_q - tau)/h in [0, 1]. */
+static void dense(const double* z0, const double* z1, const double* q2, const double* q3,
+                  double s, double* out) {
+  const double s1 = 1.0 - s;
+  for (int i = 0; i < NZ; i++) out[i] = z0[i] * s1 + s * (z1[i] + s1 * (q2[i] + s * q3[i]));
+}
+
+static double g_dense(ctx_t* c, const double* z0, const double* z1, const double* q2,
+                      const double* q3, double s) {
+  double zz[NZ], m[NM];
+  dense(z0, z1, q2, q3, s, zz);
+  margins(c, zz, m);
+  return min_margin(m, 0);
+}
+
+/* Smallest margin after an exact sub-step of size s h from the step start. */
+static double g_exact(ctx_t* c, const double* z, double tau, double h, const double* f0,
+                      const double* J, const double* ft, double s, double* zs, int* ok) {
+  double k[6][NZ], m[NM];
+  if (ros_step(c, z, tau, s * h, f0, J, ft, k, zs)) { *ok = 0; return 0.0; }
+  margins(c, zs, m);
+  return min_margin(m, 0);
+}
+
+static void store(const double* p, const double* z, double* x) {
+  for (int i = 0; i < NZ; i++) x[i] = z[i] * p[8 + i];  /* x = z * x_scale */
+}
+
+/* Integrate from tau_out[0] to tau_out[n_out-1].
+   x_out (n_out x 4): states x at the grid times reached inside Omega.
+   result: [tau where it stopped, tau_escape, x_escape (4)]
+   counts: [status, steps, rhs evals, n_in, jacobians, rejected, face, polish evals]  */
+int {P}_integrate(const double* z0, const double* p, long n_out, const double* tau_out,
+                  double rtol, double atol, long max_steps, double escape_rtol, double h0,
+                  double* x_out, double* result, long* counts) {
+  ctx_t c; c.p = p; c.nfev = 0;
+  double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[6][NZ], q2[NZ], q3[NZ], m[NM];
+  double tau = tau_out[0], tend = tau_out[n_out - 1];
+  double h = h0 > 0 ? h0 : 1e-6 * (tend - tau);
+  double hacc = 0.0, erracc = 0.0, hopt = h;
+  long steps = 0, since_out = 0, njac = 0, nrej = 0, n_bad = 0;
+  long kout = 1, status = _INSIDE_, face = -1;
+  int reject = 0, have_jac = 0;
+  memcpy(z, z0, sizeof z);
+  store(p, z, x_out);
+  result[0] = tau; result[1] = NAN;
+  for (int i = 0; i < NZ; i++) result[2 + i] = NAN;
+  counts[7] = 0;
+  for (;;) {
+    if (tau >= tend) { status = _INSIDE_; break; }
+    if (since_out >= max_steps) { status = 2; break; }
+    if (!(0.1 * fabs(h) > fabs(tau) * 1e-14) || !(h > 1e-300)) { status = 3; break; }
+    int last = 0;
+    if (tau + 1.0001 * h >= tend) { h = tend - tau; last = 1; }
+    if (!have_jac) {
+      if (jac_eval(&c, z, tau, f0, J, ft)) { status = 4; break; }
+      int finite = 1;
+      for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
+      for (int i = 0; i < NZ * NZ; i++) finite &= isfinite(J[i]);
+      if (!finite) { status = 4; break; }
+      njac++; have_jac = 1;
+    }
+    int rc = ros_step(&c, z, tau, h, f0, J, ft, k, zn);
+    double err = INFINITY;
+    if (rc == 0) {
+      err = 0.0;
+      for (int i = 0; i < NZ; i++) {
+        double sk = atol + rtol * fmax(fabs(z[i]), fabs(zn[i]));
+        double e = k[5][i] / sk;
+        err += e * e;
+      }
+      err = sqrt(err / NZ);
+    }
+    if (rc == 5 || !isfinite(err)) {
+      /* Singular matrix or non-finite values: a much smaller step. */
+      if (++n_bad > 20) { status = rc == 5 ? 5 : 4; break; }
+      h *= 0.2; reject = 1; nrej++;
+      continue;
+    }
+    double fac = fmax(FAC2, fmin(FAC1, pow(err, 0.25) / SAFE));
+    double hnew = h / fac;
+    if (err <= 1.0) {
+      /* Accepted. Gustafsson's predictive controller. */
+      n_bad = 0;
+      steps++; since_out++;
+      if (steps > 1) {
+        double facgus = (hacc / h) * pow(err * err / erracc, 0.25) / SAFE;
+        facgus = fmax(FAC2, fmin(FAC1, facgus));
+        fac = fmax(fac, facgus);
+        hnew = h / fac;
+      }
+      hacc = h;
+      erracc = fmax(1.0e-2, err);
+      for (int i = 0; i < NZ; i++) {
+        q2[i] = D21 * k[0][i] + D22 * k[1][i] + D23 * k[2][i] + D24 * k[3][i] + D25 * k[4][i];
+        q3[i] = D31 * k[0][i] + D32 * k[1][i] + D33 * k[2][i] + D34 * k[3][i] + D35 * k[4][i];
+      }
+      double tau_new = last ? tend : tau + h;
+      margins(&c, zn, m);
+      if (!inside(m)) {
+        /* Left Omega in (tau, tau + h]: bracket on the dense output. */
+        double sa = 0.0, sb = 1.0, ga, gb;
+        double mo[NM];
+        margins(&c, z, mo);
+        ga = min_margin(mo, 0);
+        gb = min_margin(m, 0);
+        for (int j = 1; j < 8; j++) {
+          double s = j / 8.0, g = g_dense(&c, z, zn, q2, q3, s);
+          if (g <= 0) { sb = s; gb = g; break; }
+          sa = s; ga = g;
+        }
+        /* Illinois on the dense output. */
+        int side = 0;
+        for (int it = 0; it < 100 && sb - sa > 1e-14; it++) {
+          double s = sb - gb * (sb - sa) / (gb - ga);
+          if (!(s > sa && s < sb)) s = 0.5 * (sa + sb);
+          double g = g_dense(&c, z, zn, q2, q3, s);
+          if (g > 0) { sa = s; ga = g; if (side == 1) gb *= 0.5; side = 1; }
+          else { sb = s; gb = g; if (side == -1) ga *= 0.5; side = -1; }
+        }
+        double s_dense = sb;
+        /* Polish with exact sub-steps: Illinois on [0, 1], first trial at the dense root. */
+        long nf0 = c.nfev;
+        double zs[NZ], zb[NZ];
+        double a = 0.0, b = 1.0, fa = min_margin(mo, 0), fb = min_margin(m, 0);
+        memcpy(zb, zn, sizeof zb);
+        side = 0;
+        for (int it = 0; it < 200; it++) {
+          double xtol = escape_rtol * fmax(tau + b * h - tau_out[0], 1e-300) / h;
+          if (b - a <= xtol) break;
+          double s = (it == 0) ? s_dense : b - fb * (b - a) / (fb - fa);
+          if (!(s > a && s < b)) s = 0.5 * (a + b);
+          int ok = 1;
+          double g = g_exact(&c, z, tau, h, f0, J, ft, s, zs, &ok);
+          if (!ok) break;
+          if (g > 0) { a = s; fa = g; if (side == 1) fb *= 0.5; side = 1; }
+          else { b = s; fb = g; memcpy(zb, zs, sizeof zb); if (side == -1) fa *= 0.5; side = -1; }
+        }
+        counts[7] = c.nfev - nf0;
+        double tau_e = (b >= 1.0) ? tau_new : tau + b * h;
+        while (kout < n_out && tau_out[kout] < tau_e) {
+          double zz[NZ];
+          dense(z, zn, q2, q3, (tau_out[kout] - tau) / h, zz);
+          store(p, zz, x_out + NZ * kout);
+          kout++;
+        }
+        double me[NM];
+        margins(&c, zb, me);
+        int fk; min_margin(me, &fk);
+        face = fk;
+        result[1] = tau_e;
+        store(p, zb, result + 2);
+        tau = tau_e;
+        status = _ESCAPED_;
+        break;
+      }
+      while (kout < n_out && tau_out[kout] <= tau_new) {
+        double zz[NZ];
+        double s = (tau_out[kout] - tau) / h;
+        if (s >= 1.0) memcpy(zz, zn, sizeof zz);
+        else dense(z, zn, q2, q3, s, zz);
+        store(p, zz, x_out + NZ * kout);
+        kout++;
+        since_out = 0;
+      }
+      memcpy(z, zn, sizeof z);
+      tau = tau_new;
+      have_jac = 0;
+      if (reject) hnew = fmin(hnew, h);
+      reject = 0;
+      hopt = hnew;
+      h = hnew;
+    } else {
+      reject = 1; nrej++;
+      h = hnew;
+    }
+  }
+  (void)hopt;
+  result[0] = tau;
+  counts[0] = status; counts[1] = steps; counts[2] = c.nfev; counts[3] = kout;
+  counts[4] = njac; counts[5] = nrej; counts[6] = face;
+  return (int)status;
+}
+"""
+
+
+# ---------------------------------------------------------------------------------------
+# Generated source
+# ---------------------------------------------------------------------------------------
+
+
+@cache
+def model_functions(signal_cls: type):
+    """(rhs, jac, margins) casadi Functions of the scaled state for a signal class.
+
+    Built from :func:`symhyd.simulation._dae` (the CVODES path's dynamics, freeze flag
+    included: the driver passes freeze = 0 and stops at the escape itself), so the
+    compiled method integrates exactly the same right-hand side.
+
+    Returns
+    -------
+    tuple of casadi.Function
+        ``rhs(z[4], tau, p) -> dz/dtau``; ``jac(z, tau, p) -> (dz/dtau, d/dz (4x4
+        dense, column-major), d/dtau)``; ``margins(z, p) -> m[6]`` (the order of
+        :data:`symhyd.simulation.ESCAPE_REASONS`).
+    """
+    import casadi as ca
+
+    from .simulation import _dae, region_margins
+
+    dae = _dae("casadi", signal_cls)
+    z5, tau, p = dae["x"], dae["t"], dae["p"]
+    z = ca.SX.sym("z", 4)
+    ode = ca.substitute(dae["ode"][0:4], z5, ca.vertcat(z, 0))
+    jz = ca.densify(ca.jacobian(ode, z))
+    jt = ca.densify(ca.jacobian(ode, tau))
+    rhs = ca.Function(f"{_PREFIX}_rhs", [z, tau, p], [ode], ["z", "tau", "p"], ["f"])
+    jac = ca.Function(
+        f"{_PREFIX}_jac", [z, tau, p], [ode, jz, jt], ["z", "tau", "p"], ["f", "dfdz", "dfdtau"]
+    )
+    th, xs, eps = p[0:8], p[8:12], p[14]
+    x = z * xs
+    m = ca.vertcat(*region_margins(x[0], x[2], x[3], th[2], th[7], eps))
+    marg = ca.Function(f"{_PREFIX}_margins", [z, p], [m], ["z", "p"], ["m"])
+    return rhs, jac, marg
+
+
+@cache
+def generated_source(signal_cls: type) -> str:
+    """C source of the compiled integrator for a signal class (model code + driver)."""
+    import casadi as ca
+
+    fns = model_functions(signal_cls)
+    cg = ca.CodeGenerator(
+        f"{_PREFIX}.c",
+        {
+            "casadi_int": "long long int",
+            "casadi_real": "double",
+            "main": False,
+            "mex": False,
+            "with_header": False,
+            "with_export": True,
+            "verbose": False,
+        },
+    )
+    for f in fns:
+        cg.add(f)
+    code = cg.dump()
+    sizes = {
+        "SZ_ARG": max(f.sz_arg() for f in fns),
+        "SZ_RES": max(f.sz_res() for f in fns),
+        "SZ_IW": max(f.sz_iw() for f in fns),
+        "SZ_W": max(f.sz_w() for f in fns),
+    }
+    drv = DRIVER_TEMPLATE.replace("{P}", _PREFIX)
+    drv = drv.replace("_INSIDE_", str(_INSIDE)).replace("_ESCAPED_", str(_ESCAPED))
+    for k, v in sizes.items():
+        drv = drv.replace(f"@{k}@", str(int(v)))
+    # The driver's exported entry point.
+    drv = drv.replace(f"int {_PREFIX}_integrate(", f"CASADI_SYMBOL_EXPORT int {_PREFIX}_integrate(")
+    return code + drv
+
+
+# ---------------------------------------------------------------------------------------
+# Build and load
+# ---------------------------------------------------------------------------------------
+
+
+def default_cache_dir() -> Path:
+    """Where compiled integrators are cached.
+
+    ``$SYMHYD_BUILD_DIR/compiled_integrator`` if set, else
+    ``$XDG_CACHE_HOME/symhyd`` (default ``~/.cache/symhyd``).
+    """
+    env = os.environ.get("SYMHYD_BUILD_DIR")
+    if env:
+        return Path(env) / "compiled_integrator"
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "symhyd"
+
+
+def _command(compiler: str, source: Path, target: Path) -> list[str]:
+    return [compiler, *CFLAGS, *SHARED_FLAGS, "-o", str(target), str(source), *LDLIBS]
+
+
+def build_shared_library(
+    source: str, name: str, build_dir: Path | None = None, compiler: str | None = None
+) -> Path:
+    """Compile C ``source`` into ``<build_dir>/lib<name>-<hash>.so`` unless it exists.
+
+    The hash covers the source and the compile command, so a library is never stale.
+    Concurrent builds (sweep workers) are safe: each compiles to a private temporary
+    file and renames it atomically into place.
+
+    Parameters
+    ----------
+    source : str
+        C source text.
+    name : str
+        Base name of the library.
+    build_dir : Path, optional
+        Default :func:`default_cache_dir`.
+    compiler : str, optional
+        Default ``$CC`` or ``cc``.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    CompiledIntegratorBuildError
+        No compiler, or compiling failed (the message holds the command and the
+        compiler's output; no older library is used).
+    """
+    compiler = compiler or default_compiler()
+    h = hashlib.sha256(source.encode())
+    h.update(" ".join(_command(compiler, Path("SRC"), Path("LIB"))).encode())
+    build_dir = Path(build_dir) if build_dir is not None else default_cache_dir()
+    target = build_dir / f"lib{name}-{h.hexdigest()[:16]}.so"
+    if target.is_file():
+        return target
+    if shutil.which(compiler) is None:
+        raise CompiledIntegratorBuildError(
+            f"C compiler {compiler!r} not found: the compiled integrator "
+            "(method='rosenbrock') needs one; install a C compiler or set $CC, "
+            "or use method='cvodes'"
+        )
+    try:
+        build_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CompiledIntegratorBuildError(
+            f"cannot create the build directory {build_dir}: {exc} (set $SYMHYD_BUILD_DIR)"
+        ) from None
+    tag = f"{os.getpid()}.{threading.get_ident()}"
+    src = build_dir / f".{target.stem}.{tag}.c"
+    tmp = build_dir / f".{target.name}.{tag}.tmp"
+    src.write_text(source)
+    cmd = _command(compiler, src, tmp)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    except (OSError, subprocess.SubprocessError) as exc:
+        src.unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
+        raise CompiledIntegratorBuildError(
+            f"could not run the C compiler: {' '.join(cmd)}: {exc}"
+        ) from None
+    if proc.returncode != 0 or not tmp.is_file():
+        tmp.unlink(missing_ok=True)
+        msg = (proc.stderr or proc.stdout or "").strip()
+        if len(msg) > 4000:
+            msg = msg[:4000] + "\n..."
+        raise CompiledIntegratorBuildError(
+            f"compiling the compiled integrator failed (exit code {proc.returncode}); "
+            f"no library was built and none is used. Source kept at {src}.\n"
+            f"command: {' '.join(cmd)}" + (f"\n{msg}" if msg else "")
+        )
+    src.unlink(missing_ok=True)
+    os.replace(tmp, target)
+    return target
+
+
+_LOCK = threading.Lock()
+
+
+@cache
+def library_for(signal_cls: type):
+    """The loaded library (ctypes) of the compiled integrator for a signal class."""
+    with _LOCK:
+        path = build_shared_library(generated_source(signal_cls), f"{_PREFIX}_{signal_cls.kind}")
+        lib = ctypes.CDLL(str(path))
+    fn = getattr(lib, f"{_PREFIX}_integrate")
+    fn.restype = ctypes.c_int
+    fn.argtypes = [
+        ctypes.c_void_p,  # z0
+        ctypes.c_void_p,  # p
+        ctypes.c_long,  # n_out
+        ctypes.c_void_p,  # tau_out
+        ctypes.c_double,  # rtol
+        ctypes.c_double,  # atol
+        ctypes.c_long,  # max_steps
+        ctypes.c_double,  # escape_rtol
+        ctypes.c_double,  # h0
+        ctypes.c_void_p,  # x_out
+        ctypes.c_void_p,  # result
+        ctypes.c_void_p,  # counts
+    ]
+    return lib, fn
+
+
+# ---------------------------------------------------------------------------------------
+# Integration
+# ---------------------------------------------------------------------------------------
+
+
+def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol) -> dict:
+    """Run the compiled integrator once.
+
+    Parameters
+    ----------
+    signal_cls : type
+        :class:`~symhyd.signals.Sine` or :class:`~symhyd.signals.Constant`.
+    z0 : ndarray (4,)
+        Scaled initial state x0 / x_scale (inside Ω).
+    p : ndarray
+        The integrator parameter vector of :func:`symhyd.simulation._dae` (θ, x_scale,
+        t0, T, eps, freeze, signal parameters).
+    tau : ndarray (N,)
+        Normalized output times, increasing, tau[0] = 0.
+    rtol, atol, max_steps, escape_rtol
+        As :func:`symhyd.simulation.simulate`.
+
+    Returns
+    -------
+    dict
+        ``status`` (0 inside, 1 escaped, >= 2 failure code), ``message`` (failures),
+        ``x`` (n_in, 4) states at the first ``n_in`` grid times, ``tau_stop``,
+        ``tau_escape``, ``x_escape``, ``face`` (index into ESCAPE_REASONS or -1),
+        ``steps``, ``rhs_evals``, ``jacobians``, ``rejected``.
+    """
+    _, fn = library_for(signal_cls)
+    z0 = np.ascontiguousarray(z0, dtype=float)
+    p = np.ascontiguousarray(p, dtype=float)
+    tau = np.ascontiguousarray(tau, dtype=float)
+    n = len(tau)
+    x_out = np.empty((n, 4))
+    result = np.empty(6)
+    counts = np.zeros(8, dtype=np.int_)
+    status = fn(
+        z0.ctypes.data,
+        p.ctypes.data,
+        n,
+        tau.ctypes.data,
+        rtol,
+        atol,
+        int(max_steps),
+        escape_rtol,
+        0.0,
+        x_out.ctypes.data,
+        result.ctypes.data,
+        counts.ctypes.data,
+    )
+    n_in = int(counts[3])
+    out = {
+        "status": int(status),
+        "x": x_out[:n_in],
+        "tau_stop": float(result[0]),
+        "tau_escape": float(result[1]),
+        "x_escape": result[2:6].copy(),
+        "face": int(counts[6]),
+        "steps": int(counts[1]),
+        "rhs_evals": int(counts[2]),
+        "jacobians": int(counts[4]),
+        "rejected": int(counts[5]),
+        "message": "",
+    }
+    if status in _FAILURES:
+        out["message"] = (
+            f"{METHOD_NAME} failed: {_FAILURES[status]} at normalized time tau = {result[0]:.9g}"
+        )
+    return out
