@@ -6,8 +6,11 @@ frequencies, the same experiment (test initial state, A_u* = 0.01, test period 5
 numerical existence, FIT of the four outputs on the same uniform grid) runs in this
 process, at the same tolerances, three ways:
 
-- ``toolkit``: :func:`symhyd.experiment.run_point` (CVODES through casadi, RHS translated
-  from the sympy model, escape root-found, linearized model solved exactly);
+- ``toolkit``: :func:`symhyd.experiment.run_point` with its default integration method
+  (:data:`symhyd.experiment.DEFAULT_POINT_METHOD`; RHS translated from the sympy model,
+  escape root-found, linearized model solved exactly). The other methods of
+  :data:`symhyd.simulation.METHODS` (CVODES through casadi, the compiled Rosenbrock) are
+  timed on the same points too and reported per method;
 - ``odeint``: scipy's ``odeint`` (LSODA, compiled Fortran) with a plain Python RHS typed
   from the paper's equations (3)(4); the RHS returns zeros outside Ω (so that odeint
   survives the escape), the escape is taken at the first grid point outside Ω (odeint
@@ -59,10 +62,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from scipy.integrate import ODEintWarning, odeint, solve_ivp  # noqa: E402
 
-from symhyd.experiment import run_point, test_setup  # noqa: E402
+from symhyd.experiment import DEFAULT_POINT_METHOD, run_point, test_setup  # noqa: E402
 from symhyd.fit import fit_outputs  # noqa: E402
 from symhyd.grid import PAPER_FREQUENCIES  # noqa: E402
-from symhyd.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate  # noqa: E402
+from symhyd.simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, simulate  # noqa: E402
 
 PAPER_SECONDS_PER_SIM = 15710.0 / (8 * 1331)
 
@@ -237,9 +240,9 @@ def baseline_solve_ivp(point, rtol, atol):
     }
 
 
-def toolkit(point, rtol, atol):
+def toolkit(point, rtol, atol, method=DEFAULT_POINT_METHOD):
     t0 = time.perf_counter()
-    r = run_point(*point, rtol=rtol, atol=atol)
+    r = run_point(*point, rtol=rtol, atol=atol, method=method)
     total = time.perf_counter() - t0
     return {
         "total": total,
@@ -253,16 +256,17 @@ def toolkit(point, rtol, atol):
     }
 
 
-def sampling_cost(point, rtol, atol, repeats):
+def sampling_cost(point, rtol, atol, repeats, method=DEFAULT_POINT_METHOD):
     """Integration with the full output grid minus the same run with 2 output times."""
     D, A, P, f = point
     s = test_setup(D, A, P, f)
+    kw = {"rtol": rtol, "atol": atol, "method": method}
     best_full = best_two = math.inf
     for _ in range(repeats):
         a = time.perf_counter()
-        simulate(s["theta"], s["x0"], s["u"], s["t"], rtol=rtol, atol=atol)
+        simulate(s["theta"], s["x0"], s["u"], s["t"], **kw)
         b = time.perf_counter()
-        simulate(s["theta"], s["x0"], s["u"], [0.0, s["t"][-1]], rtol=rtol, atol=atol)
+        simulate(s["theta"], s["x0"], s["u"], [0.0, s["t"][-1]], **kw)
         c = time.perf_counter()
         best_full, best_two = min(best_full, b - a), min(best_two, c - b)
     return max(best_full - best_two, 0.0)
@@ -282,11 +286,13 @@ def main(argv=None) -> int:
     rtol, atol = args.rtol, args.atol
     print(
         f"bench_point: {len(pts)} points ({per_freq} per frequency), repeats={repeats}, "
-        f"rtol={rtol:g}, atol={atol:g}"
+        f"rtol={rtol:g}, atol={atol:g}, toolkit method {DEFAULT_POINT_METHOD!r}"
     )
+    others = [m for m in METHODS if m != DEFAULT_POINT_METHOD]
     # Warm-up: build and cache the integrators (one per output-grid size), not timed.
     for f in PAPER_FREQUENCIES:
-        run_point(0.0006, 0.9, 0.007014, f, rtol=rtol, atol=atol)
+        for m in METHODS:
+            run_point(0.0006, 0.9, 0.007014, f, rtol=rtol, atol=atol, method=m)
 
     rows = []
     hdr = (
@@ -298,11 +304,13 @@ def main(argv=None) -> int:
     for pt in pts:
         best = {}
         for _ in range(repeats):
-            for name, fn in (
+            runs = [
                 ("toolkit", toolkit),
                 ("odeint", baseline_odeint),
                 ("ivp", baseline_solve_ivp),
-            ):
+            ]
+            runs += [(m, lambda p, r, a, m=m: toolkit(p, r, a, method=m)) for m in others]
+            for name, fn in runs:
                 r = fn(pt, rtol, atol)
                 if name not in best or r["total"] < best[name]["total"]:
                     best[name] = r
@@ -348,7 +356,7 @@ def main(argv=None) -> int:
     n = len(rows)
     print("where the toolkit's time goes (mean per simulation):")
     print(
-        f"  integration (CVODES steps + escape root finding) "
+        f"  integration (steps + escape root finding)         "
         f"{(tim['integration'] - samp) / n * 1e3:7.3f} ms"
     )
     print(f"  output sampling on the FIT grid                   {samp / n * 1e3:7.3f} ms")
@@ -375,6 +383,17 @@ def main(argv=None) -> int:
         f"{tot / n * 1e3:.2f} ms/sim = {PAPER_SECONDS_PER_SIM / (tot / n):.0f}x faster "
         "(different machine and software)"
     )
+    print("per integration method (median ratios over the same points, whole experiment):")
+    for m in METHODS:
+        key = "toolkit" if m == DEFAULT_POINT_METHOD else m
+        tk = [b[key]["total"] for _, b in rows]
+        print(
+            f"  {m:10s}{' (default)' if key == 'toolkit' else '          '} "
+            f"{statistics.mean(tk) * 1e3:7.2f} ms/sim mean, vs odeint "
+            f"{med([b['odeint']['total'] / b[key]['total'] for _, b in rows]):6.2f}x, vs solve_ivp "
+            f"{med([b['ivp']['total'] / b[key]['total'] for _, b in rows]):6.1f}x, integration "
+            f"only vs odeint {med([b['odeint']['nominal'] / b[key]['nominal'] for _, b in rows]):6.2f}x"
+        )
     print(f"median_ratio_vs_solve_ivp={med(r_iv):.1f}")
     print(f"speedup_vs_scipy={med(r_od):.2f}")
     return 0

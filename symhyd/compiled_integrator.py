@@ -21,15 +21,27 @@ is never loaded), and loaded with ctypes. One library per signal kind (sine, con
 
 The method
 ----------
-RODAS4 (Hairer & Wanner, *Solving ODEs II*, §VI.4; the coefficients of ``rodas.f``,
-METH = 1): 6 stages, order 4 with an embedded order-3 solution, L-stable and stiffly
-accurate, with a continuous (dense) output of order 3. Each step costs one Jacobian
-(with f and ∂f/∂τ at the step start), one 4×4 LU factorization and 5 further
-right-hand-side evaluations. Error weights are ``atol + rtol |z_i|`` per component of
-the scaled state (so ``atol`` is in units of ``x_scale``, as for CVODES); the step size
-controller is rodas' (safety 0.9, step ratio in [1/5, 6]) with Gustafsson's predictive
-(PI-type) control. At rtol 1e-9 a one-step method of order 4 needs more steps than
-CVODES' BDF of order up to 5, but a step costs a fraction of a µs here.
+A stiffly accurate, L-stable Rosenbrock method in the form of Hairer's ``rodas.f``
+(stage equations (I/(hγ) − J) k_s = f(τ + α_s h, z + Σ A_sj k_j) + Σ (C_sj/h) k_j
++ h d_s ∂f/∂τ, the last stage's k is the embedded error estimate), table-driven:
+
+``"rodas5p"`` (default, :data:`DEFAULT_TABLEAU`)
+    Rodas5P (Steinebach 2023; the coefficients of OrdinaryDiffEq.jl): order 5(4),
+    8 stages, dense output of order 4, built to avoid the order reduction of RODAS4 on
+    stiff problems.
+``"rodas4"``
+    RODAS4 (Hairer & Wanner, *Solving ODEs II*, §VI.4; ``rodas.f``, METH = 1): order
+    4(3), 6 stages, dense output of order 3.
+
+Measured on the 16 points of ``bench_point.py --quick`` (rtol 1e-9, atol 1e-11):
+Rodas5P takes 2-4x fewer steps than RODAS4 (RODAS4 loses order on the strongly damped,
+low-frequency points: up to 4x the steps of CVODES there) and is about 2x faster.
+
+Each step costs one Jacobian (with f and ∂f/∂τ at the step start, from casadi's AD),
+one 4×4 LU factorization and NS − 1 further right-hand-side evaluations. Error weights
+are ``atol + rtol max(|z_i|, |z_new,i|)`` per component of the scaled state (so ``atol``
+is in units of ``x_scale``, as for CVODES); the step size controller is rodas' (safety
+0.9, step ratio in [1/5, 6]) with Gustafsson's predictive (PI-type) control.
 
 Output and escape
 -----------------
@@ -38,7 +50,7 @@ Grid outputs are the dense output evaluated at the grid times inside each accept
 checked; if the state has left Ω (the test of :func:`symhyd.simulation.simulate`: s
 margins > 0 and pressure margins >= 0 inside), the first sign change of the smallest
 margin is bracketed on the dense output (8 samples), refined there by the Illinois method,
-and then polished with *exact sub-steps*: a RODAS4 step of size θh from the step start
+and then polished with *exact sub-steps*: a step of size θh from the step start
 (same Jacobian), Illinois on θ, to a relative accuracy ``escape_rtol`` in t_e − t0.
 Integration stops at the escape. Like the CVODES path, only the end of each step is
 tested, so an excursion that leaves and re-enters Ω inside one step is not seen.
@@ -64,7 +76,6 @@ import numpy as np
 from .codegen.build import CFLAGS, LDLIBS, SHARED_FLAGS, CodegenBuildError, default_compiler
 
 __all__ = [
-    "METHOD_NAME",
     "CompiledIntegratorBuildError",
     "DRIVER_TEMPLATE",
     "build_shared_library",
@@ -74,8 +85,8 @@ __all__ = [
     "library_for",
 ]
 
-#: Human-readable name of the method (messages).
-METHOD_NAME = "RODAS4"
+#: Tableau used by simulate(method="rosenbrock").
+DEFAULT_TABLEAU = "rodas5p"
 _PREFIX = "symhyd_ros"
 
 # Status codes of the C driver.
@@ -96,10 +107,10 @@ class CompiledIntegratorBuildError(CodegenBuildError):
 # The C driver (appended to casadi's generated model functions)
 # ---------------------------------------------------------------------------------------
 
-#: C source of the RODAS4 driver. ``{P}`` is the prefix of the generated functions and
+#: C source of the Rosenbrock driver (the tableau is filled in by :func:`tableau_source`). ``{P}`` is the prefix of the generated functions and
 #: the ``@..@`` fields are their work-array sizes (filled by :func:`generated_source`).
 DRIVER_TEMPLATE = r"""
-/* ---- RODAS4 driver (symhyd.compiled_integrator) ---------------------------------- */
+/* ---- Rosenbrock driver (symhyd.compiled_integrator) ---------------------------------- */
 #include <math.h>
 #include <float.h>
 #include <string.h>
@@ -111,31 +122,7 @@ DRIVER_TEMPLATE = r"""
 #define SZ_IW @SZ_IW@
 #define SZ_W @SZ_W@
 
-/* RODAS4, Hairer & Wanner (rodas.f, METH = 1). */
-static const double C2 = 0.386, C3 = 0.21, C4 = 0.63;
-static const double D1 = 0.25, D2 = -0.1043, D3 = 0.1035, D4 = -0.3620000000000023e-01;
-static const double A21 = 0.1544000000000000e+01;
-static const double A31 = 0.9466785280815826, A32 = 0.2557011698983284;
-static const double A41 = 0.3314825187068521e+01, A42 = 0.2896124015972201e+01;
-static const double A43 = 0.9986419139977817;
-static const double A51 = 0.1221224509226641e+01, A52 = 0.6019134481288629e+01;
-static const double A53 = 0.1253708332932087e+02, A54 = -0.6878860361058950;
-static const double C21 = -0.5668800000000000e+01;
-static const double C31 = -0.2430093356833875e+01, C32 = -0.2063599157091915;
-static const double C41 = -0.1073529058151375, C42 = -0.9594562251023355e+01;
-static const double C43 = -0.2047028614809616e+02;
-static const double C51 = 0.7496443313967647e+01, C52 = -0.1024680431464352e+02;
-static const double C53 = -0.3399990352819905e+02, C54 = 0.1170890893206160e+02;
-static const double C61 = 0.8083246795921522e+01, C62 = -0.7981132988064893e+01;
-static const double C63 = -0.3152159432874371e+02, C64 = 0.1631930543123136e+02;
-static const double C65 = -0.6058818238834054e+01;
-static const double GAMMA = 0.25;
-static const double D21 = 0.1012623508344586e+02, D22 = -0.7487995877610167e+01;
-static const double D23 = -0.3480091861555747e+02, D24 = -0.7992771707568823e+01;
-static const double D25 = 0.1025137723295662e+01;
-static const double D31 = -0.6762803392801253, D32 = 0.6087714651680015e+01;
-static const double D33 = 0.1643084320892478e+02, D34 = 0.2476722511418386e+02;
-static const double D35 = -0.6594389125716872e+01;
+@TABLEAU@
 
 /* Step size control (rodas.f defaults): h_new / h in [1/FAC1, 1/FAC2]. */
 static const double SAFE = 0.9, FAC1 = 5.0, FAC2 = 1.0 / 6.0;
@@ -219,65 +206,55 @@ static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
   }
 }
 
-/* One RODAS4 step of size h from (tau, z) with f0, J, ft at (tau, z). Returns 0 on
-   success, 5 if the matrix is singular, 4 on a non-finite stage. Stages in k[6][NZ]
-   (k[5] is the error estimate); the new state in zn. */
+/* One Rosenbrock step of size h from (tau, z) with f0, J, ft at (tau, z), in the form of
+   rodas.f: (I/(h gamma) - J) k_s = f(tau + alpha_s h, z + sum_j A_sj k_j)
+   + sum_j (C_sj / h) k_j + h d_s ft. The last stage's k is the error estimate, and
+   z_new = (last stage's argument) + k_last (stiffly accurate). Returns 0 on success, 5 if
+   the matrix is singular, 4 on a non-finite value. */
 static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
-                    const double* J, const double* ft, double k[6][NZ], double* zn) {
+                    const double* J, const double* ft, double k[NS][NZ], double* zn) {
   double E[NZ][NZ]; int piv[NZ];
   double y[NZ], dy[NZ];
   if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
-  const double hc21 = C21 / h, hc31 = C31 / h, hc32 = C32 / h, hc41 = C41 / h,
-               hc42 = C42 / h, hc43 = C43 / h, hc51 = C51 / h, hc52 = C52 / h,
-               hc53 = C53 / h, hc54 = C54 / h, hc61 = C61 / h, hc62 = C62 / h,
-               hc63 = C63 / h, hc64 = C64 / h, hc65 = C65 / h;
-  const double hd1 = h * D1, hd2 = h * D2, hd3 = h * D3, hd4 = h * D4;
-  for (int i = 0; i < NZ; i++) k[0][i] = f0[i] + hd1 * ft[i];
-  lu_solve(E, piv, k[0]);
-  for (int i = 0; i < NZ; i++) y[i] = z[i] + A21 * k[0][i];
-  if (f_eval(c, y, tau + C2 * h, dy)) return 4;
-  for (int i = 0; i < NZ; i++) k[1][i] = dy[i] + hc21 * k[0][i] + hd2 * ft[i];
-  lu_solve(E, piv, k[1]);
-  for (int i = 0; i < NZ; i++) y[i] = z[i] + A31 * k[0][i] + A32 * k[1][i];
-  if (f_eval(c, y, tau + C3 * h, dy)) return 4;
-  for (int i = 0; i < NZ; i++) k[2][i] = dy[i] + hc31 * k[0][i] + hc32 * k[1][i] + hd3 * ft[i];
-  lu_solve(E, piv, k[2]);
-  for (int i = 0; i < NZ; i++) y[i] = z[i] + A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i];
-  if (f_eval(c, y, tau + C4 * h, dy)) return 4;
-  for (int i = 0; i < NZ; i++)
-    k[3][i] = dy[i] + hc41 * k[0][i] + hc42 * k[1][i] + hc43 * k[2][i] + hd4 * ft[i];
-  lu_solve(E, piv, k[3]);
-  for (int i = 0; i < NZ; i++)
-    y[i] = z[i] + A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i];
-  if (f_eval(c, y, tau + h, dy)) return 4;
-  for (int i = 0; i < NZ; i++)
-    k[4][i] = dy[i] + hc51 * k[0][i] + hc52 * k[1][i] + hc53 * k[2][i] + hc54 * k[3][i];
-  lu_solve(E, piv, k[4]);
-  /* Embedded solution, then the error estimate k[5] (stiffly accurate). */
-  for (int i = 0; i < NZ; i++) y[i] += k[4][i];
-  if (f_eval(c, y, tau + h, dy)) return 4;
-  for (int i = 0; i < NZ; i++)
-    k[5][i] = dy[i] + hc61 * k[0][i] + hc62 * k[1][i] + hc63 * k[2][i] + hc64 * k[3][i]
-              + hc65 * k[4][i];
-  lu_solve(E, piv, k[5]);
+  const double hi = 1.0 / h;
+  for (int st = 0; st < NS; st++) {
+    for (int i = 0; i < NZ; i++) {
+      double acc = z[i];
+      for (int j = 0; j < st; j++) acc += RA[st][j] * k[j][i];
+      y[i] = acc;
+    }
+    if (st == 0) memcpy(dy, f0, sizeof dy);
+    else if (f_eval(c, y, tau + RALPHA[st] * h, dy)) return 4;
+    for (int i = 0; i < NZ; i++) {
+      double acc = dy[i] + h * RD[st] * ft[i];
+      for (int j = 0; j < st; j++) acc += RC[st][j] * hi * k[j][i];
+      k[st][i] = acc;
+    }
+    lu_solve(E, piv, k[st]);
+  }
   for (int i = 0; i < NZ; i++) {
-    zn[i] = y[i] + k[5][i];
+    zn[i] = y[i] + k[NS - 1][i];
     if (!isfinite(zn[i])) return 4;
   }
   return 0;
 }
 
-/* Dense output of the last accepted step at s = (tau_q - tau)/h in [0, 1]. */
-static void dense(const double* z0, const double* z1, const double* q2, const double* q3,
-                  double s, double* out) {
+/* Dense output of the last accepted step at s = (tau_q - tau)/h in [0, 1]:
+   z0 (1 - s) + s (z1 + (1 - s) (q_0 + s (q_1 + s (...)))), q_m = sum_j H_mj k_j. */
+static void dense(const double* z0, const double* z1, const double q[NQ][NZ], double s,
+                  double* out) {
   const double s1 = 1.0 - s;
-  for (int i = 0; i < NZ; i++) out[i] = z0[i] * s1 + s * (z1[i] + s1 * (q2[i] + s * q3[i]));
+  for (int i = 0; i < NZ; i++) {
+    double inner = q[NQ - 1][i];
+    for (int m = NQ - 2; m >= 0; m--) inner = q[m][i] + s * inner;
+    out[i] = z0[i] * s1 + s * (z1[i] + s1 * inner);
+  }
 }
 
-static double g_dense(ctx_t* c, const double* z0, const double* z1, const double* q2,
-                      const double* q3, double s) {
+static double g_dense(ctx_t* c, const double* z0, const double* z1, const double q[NQ][NZ],
+                      double s) {
   double zz[NZ], m[NM];
-  dense(z0, z1, q2, q3, s, zz);
+  dense(z0, z1, q, s, zz);
   margins(c, zz, m);
   return min_margin(m, 0);
 }
@@ -285,7 +262,7 @@ static double g_dense(ctx_t* c, const double* z0, const double* z1, const double
 /* Smallest margin after an exact sub-step of size s h from the step start. */
 static double g_exact(ctx_t* c, const double* z, double tau, double h, const double* f0,
                       const double* J, const double* ft, double s, double* zs, int* ok) {
-  double k[6][NZ], m[NM];
+  double k[NS][NZ], m[NM];
   if (ros_step(c, z, tau, s * h, f0, J, ft, k, zs)) { *ok = 0; return 0.0; }
   margins(c, zs, m);
   return min_margin(m, 0);
@@ -303,7 +280,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
                   double rtol, double atol, long max_steps, double escape_rtol, double h0,
                   double* x_out, double* result, long* counts) {
   ctx_t c; c.p = p; c.nfev = 0;
-  double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[6][NZ], q2[NZ], q3[NZ], m[NM];
+  double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
   double tau = tau_out[0], tend = tau_out[n_out - 1];
   double h = h0 > 0 ? h0 : 1e-6 * (tend - tau);
   double hacc = 0.0, erracc = 0.0, hopt = h;
@@ -335,7 +312,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
       err = 0.0;
       for (int i = 0; i < NZ; i++) {
         double sk = atol + rtol * fmax(fabs(z[i]), fabs(zn[i]));
-        double e = k[5][i] / sk;
+        double e = k[NS - 1][i] / sk;
         err += e * e;
       }
       err = sqrt(err / NZ);
@@ -346,24 +323,26 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
       h *= 0.2; reject = 1; nrej++;
       continue;
     }
-    double fac = fmax(FAC2, fmin(FAC1, pow(err, 0.25) / SAFE));
+    double fac = fmax(FAC2, fmin(FAC1, pow(err, ERR_EXP) / SAFE));
     double hnew = h / fac;
     if (err <= 1.0) {
       /* Accepted. Gustafsson's predictive controller. */
       n_bad = 0;
       steps++; since_out++;
       if (steps > 1) {
-        double facgus = (hacc / h) * pow(err * err / erracc, 0.25) / SAFE;
+        double facgus = (hacc / h) * pow(err * err / erracc, ERR_EXP) / SAFE;
         facgus = fmax(FAC2, fmin(FAC1, facgus));
         fac = fmax(fac, facgus);
         hnew = h / fac;
       }
       hacc = h;
       erracc = fmax(1.0e-2, err);
-      for (int i = 0; i < NZ; i++) {
-        q2[i] = D21 * k[0][i] + D22 * k[1][i] + D23 * k[2][i] + D24 * k[3][i] + D25 * k[4][i];
-        q3[i] = D31 * k[0][i] + D32 * k[1][i] + D33 * k[2][i] + D34 * k[3][i] + D35 * k[4][i];
-      }
+      for (int mq = 0; mq < NQ; mq++)
+        for (int i = 0; i < NZ; i++) {
+          double acc = 0.0;
+          for (int j = 0; j < NS; j++) acc += RH[mq][j] * k[j][i];
+          q[mq][i] = acc;
+        }
       double tau_new = last ? tend : tau + h;
       margins(&c, zn, m);
       if (!inside(m)) {
@@ -374,7 +353,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
         ga = min_margin(mo, 0);
         gb = min_margin(m, 0);
         for (int j = 1; j < 8; j++) {
-          double s = j / 8.0, g = g_dense(&c, z, zn, q2, q3, s);
+          double s = j / 8.0, g = g_dense(&c, z, zn, q, s);
           if (g <= 0) { sb = s; gb = g; break; }
           sa = s; ga = g;
         }
@@ -383,7 +362,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
         for (int it = 0; it < 100 && sb - sa > 1e-14; it++) {
           double s = sb - gb * (sb - sa) / (gb - ga);
           if (!(s > sa && s < sb)) s = 0.5 * (sa + sb);
-          double g = g_dense(&c, z, zn, q2, q3, s);
+          double g = g_dense(&c, z, zn, q, s);
           if (g > 0) { sa = s; ga = g; if (side == 1) gb *= 0.5; side = 1; }
           else { sb = s; gb = g; if (side == -1) ga *= 0.5; side = -1; }
         }
@@ -409,7 +388,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
         double tau_e = (b >= 1.0) ? tau_new : tau + b * h;
         while (kout < n_out && tau_out[kout] < tau_e) {
           double zz[NZ];
-          dense(z, zn, q2, q3, (tau_out[kout] - tau) / h, zz);
+          dense(z, zn, q, (tau_out[kout] - tau) / h, zz);
           store(p, zz, x_out + NZ * kout);
           kout++;
         }
@@ -427,7 +406,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
         double zz[NZ];
         double s = (tau_out[kout] - tau) / h;
         if (s >= 1.0) memcpy(zz, zn, sizeof zz);
-        else dense(z, zn, q2, q3, s, zz);
+        else dense(z, zn, q, s, zz);
         store(p, zz, x_out + NZ * kout);
         kout++;
         since_out = 0;
@@ -451,6 +430,211 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
   return (int)status;
 }
 """
+
+
+# ---------------------------------------------------------------------------------------
+# Tableaus (rodas.f form: stage arguments A, stage couplings C/h, nodes alpha, time
+# derivative weights d, dense-output rows H; the last stage's k is the error estimate)
+# ---------------------------------------------------------------------------------------
+
+
+def _stiffly_accurate(a_last: list[float], n_extra: int) -> list[list[float]]:
+    # The stages after the last "real" one are evaluated at the previous argument plus
+    # the previous k (rodas.f / OrdinaryDiffEq): their A rows are a_last, 1, 1, ...
+    return [a_last + [1.0] * m for m in range(1, n_extra + 1)]
+
+
+_RODAS4_A5 = [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950]
+#: RODAS4, Hairer & Wanner, rodas.f (METH = 1): order 4(3), 6 stages, dense output of
+#: order 3.
+RODAS4 = {
+    "name": "RODAS4",
+    "gamma": 0.25,
+    "A": [
+        [],
+        [1.544],
+        [0.9466785280815826, 0.2557011698983284],
+        [3.314825187068521, 2.896124015972201, 0.9986419139977817],
+        _RODAS4_A5,
+        *_stiffly_accurate(_RODAS4_A5, 1),
+    ],
+    "C": [
+        [],
+        [-5.6688],
+        [-2.430093356833875, -0.2063599157091915],
+        [-0.1073529058151375, -9.594562251023355, -20.47028614809616],
+        [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160],
+        [
+            8.083246795921522,
+            -7.981132988064893,
+            -31.52159432874371,
+            16.31930543123136,
+            -6.058818238834054,
+        ],
+    ],
+    "alpha": [0.0, 0.386, 0.21, 0.63, 1.0, 1.0],
+    "d": [0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0],
+    "H": [
+        [
+            10.12623508344586,
+            -7.487995877610167,
+            -34.80091861555747,
+            -7.992771707568823,
+            1.025137723295662,
+            0.0,
+        ],
+        [
+            -0.6762803392801253,
+            6.087714651680015,
+            16.43084320892478,
+            24.76722511418386,
+            -6.594389125716872,
+            0.0,
+        ],
+    ],
+    "order": 4,
+}
+
+_RODAS5P_A6 = [
+    -7.502846399306121,
+    2.561846144803919,
+    -11.627539656261098,
+    -0.18268767659942256,
+    0.030198172008377946,
+]
+#: Rodas5P, Steinebach (2023; the coefficients of OrdinaryDiffEq.jl): order 5(4),
+#: 8 stages, dense output of order 4, built to avoid RODAS4's order reduction on stiff
+#: problems.
+RODAS5P = {
+    "name": "Rodas5P",
+    "gamma": 0.21193756319429014,
+    "A": [
+        [],
+        [3.0],
+        [2.849394379747939, 0.45842242204463923],
+        [-6.954028509809101, 2.489845061869568, -10.358996098473584],
+        [2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641],
+        _RODAS5P_A6,
+        *_stiffly_accurate(_RODAS5P_A6, 2),
+    ],
+    "C": [
+        [],
+        [-14.155112264123755],
+        [-17.97296035885952, -2.859693295451294],
+        [147.12150275711716, -1.41221402718213, 71.68940251302358],
+        [165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306],
+        [
+            24.854864614690072,
+            -3.0009227002832186,
+            47.4931110020768,
+            5.5814197821558125,
+            -0.6610691825249471,
+        ],
+        [
+            30.91273214028599,
+            -3.1208243349937974,
+            77.79954646070892,
+            34.28646028294783,
+            -19.097331116725623,
+            -28.087943162872662,
+        ],
+        [
+            37.80277123390563,
+            -3.2571969029072276,
+            112.26918849496327,
+            66.9347231244047,
+            -40.06618937091002,
+            -54.66780262877968,
+            -9.48861652309627,
+        ],
+    ],
+    "alpha": [
+        0.0,
+        0.6358126895828704,
+        0.4095798393397535,
+        0.9769306725060716,
+        0.4288403609558664,
+        1.0,
+        1.0,
+        1.0,
+    ],
+    "d": [
+        0.21193756319429014,
+        -0.42387512638858027,
+        -0.3384627126235924,
+        1.8046452872882734,
+        2.325825639765069,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    "H": [
+        [
+            25.948786856663858,
+            -2.5579724845846235,
+            10.433815404888879,
+            -2.3679251022685204,
+            0.524948541321073,
+            1.1241088310450404,
+            0.4272876194431874,
+            -0.17202221070155493,
+        ],
+        [
+            -9.91568850695171,
+            -0.9689944594115154,
+            3.0438037242978453,
+            -24.495224566215796,
+            20.176138334709044,
+            15.98066361424651,
+            -6.789040303419874,
+            -6.710236069923372,
+        ],
+        [
+            11.419903575922262,
+            2.8879645146136994,
+            72.92137995996029,
+            80.12511834622643,
+            -52.072871366152654,
+            -59.78993625266729,
+            -0.15582684282751913,
+            4.883087185713722,
+        ],
+    ],
+    "order": 5,
+}
+
+#: Tableaus by name.
+TABLEAUS = {"rodas4": RODAS4, "rodas5p": RODAS5P}
+
+
+def _c_matrix(rows: list[list[float]], n: int) -> str:
+    body = ",\n  ".join(
+        "{" + ", ".join(repr(float(v)) for v in (list(r) + [0.0] * (n - len(r)))) + "}"
+        for r in rows
+    )
+    return "{\n  " + body + "\n}"
+
+
+def tableau_source(tab: dict) -> str:
+    """C definitions (NS, NQ, GAMMA, RA, RC, RALPHA, RD, RH, ERR_EXP) of a tableau."""
+    ns, nq = len(tab["alpha"]), len(tab["H"])
+    if not (len(tab["A"]) == len(tab["C"]) == len(tab["d"]) == ns):
+        raise ValueError(f"inconsistent tableau {tab['name']}")
+    vec = lambda v: "{" + ", ".join(repr(float(x)) for x in v) + "}"  # noqa: E731
+    return "\n".join(
+        [
+            f"/* {tab['name']} */",
+            f"#define NS {ns}",
+            f"#define NQ {nq}",
+            f"#define ERR_EXP (1.0 / {tab['order']}.0)",
+            f"static const double GAMMA = {tab['gamma']!r};",
+            f"static const double RA[NS][NS] = {_c_matrix(tab['A'], ns)};",
+            f"static const double RC[NS][NS] = {_c_matrix(tab['C'], ns)};",
+            f"static const double RALPHA[NS] = {vec(tab['alpha'])};",
+            f"static const double RD[NS] = {vec(tab['d'])};",
+            f"static const double RH[NQ][NS] = {_c_matrix(tab['H'], ns)};",
+        ]
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -495,7 +679,7 @@ def model_functions(signal_cls: type):
 
 
 @cache
-def generated_source(signal_cls: type) -> str:
+def generated_source(signal_cls: type, tableau: str = "rodas4") -> str:
     """C source of the compiled integrator for a signal class (model code + driver)."""
     import casadi as ca
 
@@ -521,7 +705,9 @@ def generated_source(signal_cls: type) -> str:
         "SZ_IW": max(f.sz_iw() for f in fns),
         "SZ_W": max(f.sz_w() for f in fns),
     }
-    drv = DRIVER_TEMPLATE.replace("{P}", _PREFIX)
+    drv = DRIVER_TEMPLATE.replace("{P}", _PREFIX).replace(
+        "@TABLEAU@", tableau_source(TABLEAUS[tableau])
+    )
     drv = drv.replace("_INSIDE_", str(_INSIDE)).replace("_ESCAPED_", str(_ESCAPED))
     for k, v in sizes.items():
         drv = drv.replace(f"@{k}@", str(int(v)))
@@ -548,8 +734,22 @@ def default_cache_dir() -> Path:
     return Path(base) / "symhyd"
 
 
+#: Added to the generated code's flags: -O3 (measured ~10% faster stepping than -O2) and
+#: no errno from sqrt (inlined); neither changes results (no fast-math, no -march).
+EXTRA_CFLAGS: tuple[str, ...] = ("-O3", "-fno-math-errno")
+
+
 def _command(compiler: str, source: Path, target: Path) -> list[str]:
-    return [compiler, *CFLAGS, *SHARED_FLAGS, "-o", str(target), str(source), *LDLIBS]
+    return [
+        compiler,
+        *CFLAGS,
+        *EXTRA_CFLAGS,
+        *SHARED_FLAGS,
+        "-o",
+        str(target),
+        str(source),
+        *LDLIBS,
+    ]
 
 
 def build_shared_library(
@@ -633,10 +833,12 @@ _LOCK = threading.Lock()
 
 
 @cache
-def library_for(signal_cls: type):
+def library_for(signal_cls: type, tableau: str = "rodas4"):
     """The loaded library (ctypes) of the compiled integrator for a signal class."""
     with _LOCK:
-        path = build_shared_library(generated_source(signal_cls), f"{_PREFIX}_{signal_cls.kind}")
+        path = build_shared_library(
+            generated_source(signal_cls, tableau), f"{_PREFIX}_{tableau}_{signal_cls.kind}"
+        )
         lib = ctypes.CDLL(str(path))
     fn = getattr(lib, f"{_PREFIX}_integrate")
     fn.restype = ctypes.c_int
@@ -662,7 +864,7 @@ def library_for(signal_cls: type):
 # ---------------------------------------------------------------------------------------
 
 
-def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol) -> dict:
+def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tableau=None) -> dict:
     """Run the compiled integrator once.
 
     Parameters
@@ -687,7 +889,8 @@ def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol) -> dic
         ``tau_escape``, ``x_escape``, ``face`` (index into ESCAPE_REASONS or -1),
         ``steps``, ``rhs_evals``, ``jacobians``, ``rejected``.
     """
-    _, fn = library_for(signal_cls)
+    tableau = tableau or DEFAULT_TABLEAU
+    _, fn = library_for(signal_cls, tableau)
     z0 = np.ascontiguousarray(z0, dtype=float)
     p = np.ascontiguousarray(p, dtype=float)
     tau = np.ascontiguousarray(tau, dtype=float)
@@ -725,6 +928,6 @@ def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol) -> dic
     }
     if status in _FAILURES:
         out["message"] = (
-            f"{METHOD_NAME} failed: {_FAILURES[status]} at normalized time tau = {result[0]:.9g}"
+            f"{TABLEAUS[tableau]['name']} failed: {_FAILURES[status]} at normalized time tau = {result[0]:.9g}"
         )
     return out

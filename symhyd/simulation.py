@@ -109,7 +109,7 @@ ESCAPE_REASONS: tuple[str, ...] = (
 BOUNDARY_CONVENTIONS: tuple[str, ...] = ("closed", "open", "paper")
 #: Right-hand-side backends.
 BACKENDS: tuple[str, ...] = ("casadi", "generated")
-#: Integration methods: casadi's CVODES (BDF), or the compiled RODAS4 of
+#: Integration methods: casadi's CVODES (BDF), or the compiled Rosenbrock (Rodas5P) of
 #: :mod:`symhyd.compiled_integrator` (named signals only).
 METHODS: tuple[str, ...] = ("cvodes", "rosenbrock")
 
@@ -488,7 +488,7 @@ def simulate(
     escape_rtol : float
         Relative accuracy of the root-found escape time (in t_e − t_grid[0]).
     method : {"cvodes", "rosenbrock"}
-        ``"cvodes"``: casadi's CVODES (default). ``"rosenbrock"``: the compiled RODAS4
+        ``"cvodes"``: casadi's CVODES (default). ``"rosenbrock"``: the compiled Rodas5P
         integrator of :mod:`symhyd.compiled_integrator` (the same casadi right-hand
         side, compiled with its driver; one C call per simulation, dense output on the
         grid, escape root-found on exact sub-steps). It needs a named signal and
@@ -635,7 +635,7 @@ def simulate(
 def _simulate_compiled(
     th, xs, x0v, sig, t, tau, T, eps, rtol, atol, max_steps, escape_rtol, backend, boundary
 ) -> SimulationResult:
-    """``method="rosenbrock"``: the compiled RODAS4 of :mod:`symhyd.compiled_integrator`."""
+    """``method="rosenbrock"``: :mod:`symhyd.compiled_integrator` (compiled Rosenbrock)."""
     if isinstance(sig, FunctionSignal):
         raise ParameterError(
             "method = 'rosenbrock' needs a named signal (sine, constant) or a number for u; "

@@ -177,3 +177,12 @@ def test_library_name_follows_the_source(tmp_path):
     b = ci.build_shared_library("int f(void){return 2;}", "lib", build_dir=tmp_path)
     assert a != b and a.is_file() and b.is_file()
     assert ci.build_shared_library("int f(void){return 1;}", "lib", build_dir=tmp_path) == a
+
+
+def test_rodas4_tableau_agrees_too(monkeypatch):
+    # The second tableau of the table-driven driver (not the default).
+    monkeypatch.setattr(ci, "DEFAULT_TABLEAU", "rodas4")
+    s, a, b = _pair(POINTS[0], **TIGHT)
+    assert a.status == b.status == "inside"
+    err = np.max(np.abs(a.x - b.x), axis=0) / np.max(np.abs(a.x), axis=0)
+    assert np.all(err <= 1e-6), err

@@ -52,7 +52,7 @@ def add_parser(sub) -> None:
         "--method",
         choices=("cvodes", "rosenbrock"),
         default=None,
-        help="integrator: casadi's CVODES, or the compiled RODAS4 (default: run_point's)",
+        help="integrator: casadi's CVODES, or the compiled Rosenbrock Rodas5P (default: run_point's)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
