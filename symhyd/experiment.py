@@ -295,8 +295,13 @@ def _run(
     return setup, sim, x_star, xhat_star, C_star, fits, te, timings, t_end - t_start
 
 
-#: Integration method of :func:`run_point` (and so of the sweep); see :func:`run_point`.
-DEFAULT_POINT_METHOD = "cvodes"
+#: Integration method of :func:`run_point` (and so of the sweep and ``symhyd point``):
+#: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.compiled_integrator`. Measured with
+#: ``python benchmarks/bench_point.py --quick`` (16 points, rtol 1e-9, atol 1e-11):
+#: 4.05 ms per experiment against 14.9 ms with CVODES (median ratio vs scipy odeint 4.7
+#: against 1.4), and the accuracy tests of the simulator (Theorem 1 at 1e-6, escape
+#: times and faces, FIT convergence) pass with it. ``method="cvodes"`` stays available.
+DEFAULT_POINT_METHOD = "rosenbrock"
 
 #: Keyword options of :func:`run_point` and their defaults.
 _RUN_DEFAULTS = {
@@ -357,7 +362,8 @@ def run_point(
         Right-hand-side backend of the simulator.
     method : {"cvodes", "rosenbrock"}
         Integration method of :func:`symhyd.simulation.simulate` (default
-        :data:`DEFAULT_POINT_METHOD`).
+        :data:`DEFAULT_POINT_METHOD` = ``"rosenbrock"``, the compiled Rodas5P, about 3.5x
+        faster than CVODES per experiment; see there).
 
     Returns
     -------
