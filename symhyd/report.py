@@ -965,7 +965,10 @@ def reproduce(
             f"Same results in both representations (Theorem 1 over the grid), at the sweep's "
             f"tolerances: existence mismatches {cmp['exists_mismatches']}, max |ΔFIT| "
             + ", ".join(f"{k} {v:.1e}" for k, v in cmp["max_fit_diff"].items())
-            + f" (tolerance {cmp['fit_tol']:g})"
+            + f" (allowed: {cmp['fit_tol']:g} points, {cmp['fit_tol'] / 100:g} relative where "
+            "|FIT| > 100 %; largest difference / allowed: "
+            + ", ".join(f"{k} {v:.2g}" for k, v in cmp["max_fit_excess"].items())
+            + ")"
         )
         if cmp["ok"]:
             verdict = REPRODUCED
@@ -979,6 +982,9 @@ def reproduce(
                 f"rtol = {re['rtol']:g}, atol = {re['atol']:g} in both representations: existence "
                 f"mismatches {re['exists_mismatches']}, max |ΔFIT| "
                 + ", ".join(f"{k} {v:.1e}" for k, v in re["max_fit_diff"].items())
+                + " (difference / allowed: "
+                + ", ".join(f"{k} {v:.2g}" for k, v in re["max_fit_excess"].items())
+                + ")"
             )
             if re["ok"]:
                 text += " (the differences are integration error: they shrink with the tolerances)"

@@ -63,6 +63,7 @@ __all__ = [
     "write_results",
     "checkpoint_dir",
     "compare_representations",
+    "fit_excess",
     "mismatched_points",
     "recheck_mismatches",
     "table_one",
@@ -883,6 +884,19 @@ def _run_dask(address, fn, kwargs, chunks, finish) -> None:
 # --------------------------------------------------------------------------------------
 
 
+def fit_excess(fit_a, fit_b, fit_tol: float = 1e-3):
+    """|FIT_a - FIT_b| in units of the allowed difference; <= 1 means "equal".
+
+    The allowed difference is ``fit_tol`` [% points] for |FIT| <= 100 % and grows in
+    proportion beyond, fit_tol * |FIT|/100: a FIT of -14000 % (the linearized model's
+    error 140 times the output's spread) is then compared to 1e-5 relative, as the FITs
+    in [-100, 100] % are. NaN where either FIT is undefined.
+    """
+    a, b = np.asarray(fit_a, dtype=float), np.asarray(fit_b, dtype=float)
+    allowed = fit_tol * np.maximum(1.0, np.abs(a) / 100.0)
+    return np.abs(a - b) / allowed
+
+
 def compare_representations(ds_nondim, ds_original, fit_tol: float = 1e-3) -> dict:
     """Check that two sweeps of the same grid agree (Theorem 1 over a whole grid).
 
@@ -891,14 +905,16 @@ def compare_representations(ds_nondim, ds_original, fit_tol: float = 1e-3) -> di
     ds_nondim, ds_original : xarray.Dataset
         Sweeps in the nondimensional and the original representation.
     fit_tol : float
-        Allowed absolute FIT difference [% points] where both exist.
+        Allowed FIT difference [% points] where both exist (scaled up for |FIT| > 100 %,
+        see :func:`fit_excess`).
 
     Returns
     -------
     dict
-        ``exists_mismatches`` (count), ``max_fit_diff`` per output [% points] over the
-        points where both sweeps agree on existence, ``max_escape_time_rel_diff``, and
-        ``ok`` (same existence everywhere and every FIT within ``fit_tol``).
+        ``exists_mismatches`` (count), ``max_fit_diff`` per output [% points] and
+        ``max_fit_excess`` per output (difference / allowed) over the points where both
+        sweeps agree on existence, ``max_escape_time_rel_diff``, and ``ok`` (same
+        existence everywhere and every FIT within its allowed difference).
     """
     for a in AXES:
         if not np.allclose(ds_nondim[a].values, ds_original[a].values):
@@ -907,11 +923,13 @@ def compare_representations(ds_nondim, ds_original, fit_tol: float = 1e-3) -> di
     ex_b = ds_original["exists"].values.astype(bool)
     mism = int(np.sum(ex_a != ex_b))
     same = ex_a == ex_b
-    diffs = {}
+    diffs, excess = {}, {}
     for key, var in FIT_OUTPUTS.items():
-        d = np.abs(ds_nondim[var].values - ds_original[var].values)[same]
-        d = d[np.isfinite(d)]
-        diffs[key] = float(d.max()) if d.size else 0.0
+        fa, fb = ds_nondim[var].values[same], ds_original[var].values[same]
+        d, x = np.abs(fa - fb), fit_excess(fa, fb, fit_tol)
+        ok = np.isfinite(d)
+        diffs[key] = float(d[ok].max()) if ok.any() else 0.0
+        excess[key] = float(x[ok].max()) if ok.any() else 0.0
     te_a, te_b = ds_nondim["escape_time"].values, ds_original["escape_time"].values
     both = np.isfinite(te_a) & np.isfinite(te_b)
     rel = np.abs(te_a - te_b)[both] / np.maximum(np.abs(te_a[both]), 1e-300)
@@ -919,25 +937,27 @@ def compare_representations(ds_nondim, ds_original, fit_tol: float = 1e-3) -> di
         "points": int(ex_a.size),
         "exists_mismatches": mism,
         "max_fit_diff": diffs,
+        "max_fit_excess": excess,
         "max_escape_time_rel_diff": float(rel.max()) if rel.size else 0.0,
         "fit_tol": fit_tol,
-        "ok": mism == 0 and all(v <= fit_tol for v in diffs.values()),
+        "ok": mism == 0 and all(v <= 1.0 for v in excess.values()),
     }
 
 
 def mismatched_points(ds_nondim, ds_original, fit_tol: float = 1e-3) -> list[tuple]:
     """(D*, A*, P*, f*) where the two representations differ, the worst first.
 
-    A point differs if its existence differs or any FIT differs by more than ``fit_tol``.
+    A point differs if its existence differs or any FIT differs by more than allowed
+    (:func:`fit_excess` > 1).
     """
     ex_a = ds_nondim["exists"].values.astype(bool)
-    # Severity: existence mismatches first (inf), then the largest FIT difference.
+    # Severity: existence mismatches first (inf), then the largest FIT excess.
     severity = np.where(ex_a != ds_original["exists"].values.astype(bool), np.inf, 0.0)
     for var in FIT_OUTPUTS.values():
-        d = np.abs(ds_nondim[var].values - ds_original[var].values)
-        severity = np.fmax(severity, np.where(np.isfinite(d), d, 0.0))
+        x = fit_excess(ds_nondim[var].values, ds_original[var].values, fit_tol)
+        severity = np.fmax(severity, np.where(np.isfinite(x), x, 0.0))
     coords = [ds_nondim[a].values for a in AXES]
-    idx = np.argwhere(severity > fit_tol)
+    idx = np.argwhere(severity > 1.0)
     idx = idx[np.argsort(-severity[tuple(idx.T)], kind="stable")]
     return [tuple(float(c[i]) for c, i in zip(coords, row, strict=True)) for row in idx]
 
@@ -976,7 +996,8 @@ def recheck_mismatches(
     -------
     dict
         ``points`` (rerun), ``total_mismatched``, ``rtol``, ``atol``, and after the rerun
-        ``exists_mismatches``, ``max_fit_diff`` (per output) and ``ok``.
+        ``exists_mismatches``, ``max_fit_diff`` and ``max_fit_excess`` (per output) and
+        ``ok``.
     """
     fn = point_function or _default_point_function()
     settings = settings or SweepSettings()
@@ -985,7 +1006,7 @@ def recheck_mismatches(
     atol = (resolved.get("atol") or 1e-10) * tighten
     pts = mismatched_points(ds_nondim, ds_original, fit_tol)
     todo = pts[:max_points]
-    mism, diffs = 0, dict.fromkeys(FIT_OUTPUTS, 0.0)
+    mism, diffs, excess = 0, dict.fromkeys(FIT_OUTPUTS, 0.0), dict.fromkeys(FIT_OUTPUTS, 0.0)
     for D, A, P, f in todo:
         res = []
         for rep in REPRESENTATIONS:
@@ -996,6 +1017,7 @@ def recheck_mismatches(
             d = abs(res[0][var] - res[1][var])
             if math.isfinite(d):
                 diffs[key] = max(diffs[key], d)
+                excess[key] = max(excess[key], float(fit_excess(res[0][var], res[1][var], fit_tol)))
     return {
         "total_mismatched": len(pts),
         "points": len(todo),
@@ -1003,7 +1025,8 @@ def recheck_mismatches(
         "atol": atol,
         "exists_mismatches": int(mism),
         "max_fit_diff": diffs,
-        "ok": mism == 0 and all(v <= fit_tol for v in diffs.values()),
+        "max_fit_excess": excess,
+        "ok": mism == 0 and all(v <= 1.0 for v in excess.values()),
     }
 
 

@@ -26,6 +26,7 @@ from symhyd.sweep import (
     SweepSettings,
     checkpoint_dir,
     compare_representations,
+    fit_excess,
     format_table_one,
     open_results,
     run_sweep,
@@ -307,6 +308,9 @@ def test_table_one_and_comparison(tmp_path):
     )
     cmp = compare_representations(nd, orig)
     assert cmp["ok"] and cmp["exists_mismatches"] == 0
+    # 1e-3 points in [-100, 100] %, relative beyond: 0.1 at FIT = -14000 % is 7e-6 relative.
+    assert fit_excess(50.0, 50.002) == pytest.approx(2.0)
+    assert fit_excess(-14000.0, -14000.1) == pytest.approx(0.1 / 0.14)
     bad = orig.copy(deep=True)
     bad["fit_force"][0, 2, 0, 0] += 0.01
     bad["exists"][0, 0, 0, 0] = ~bad["exists"][0, 0, 0, 0]
