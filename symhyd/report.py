@@ -870,7 +870,14 @@ def reproduce(
     sec.append(
         f"{grid.size} simulations in the nondimensional representation: {ds.attrs['computed']} "
         f"computed, {ds.attrs['reused']} reused, {ds.attrs['elapsed_s']:.1f} s wall "
-        f"({ds.attrs['executor']}). Data: `results.nc`."
+        f"({ds.attrs['executor']})"
+        + (
+            f"; the reused results were computed in {float(ds.attrs['computed_by_elapsed_s']):.1f} s "
+            f"wall ({ds.attrs.get('computed_by_executor')}, {ds.attrs.get('computed_by_created')})"
+            if "computed_by_elapsed_s" in ds.attrs
+            else ""
+        )
+        + ". Data: `results.nc`."
     )
     sec.append(_sweep_summary_table(ds))
     sec.append("Conventions:\n\n" + _conventions_text(ds))

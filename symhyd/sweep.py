@@ -768,6 +768,13 @@ def run_sweep(
         "elapsed_s": stats.elapsed,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
+    if stats.computed == 0 and previous is not None:
+        # Everything reused: keep the record of the run that computed it.
+        for k in ("elapsed_s", "executor", "created"):
+            if k in previous.attrs:
+                attrs[f"computed_by_{k}"] = previous.attrs.get(
+                    f"computed_by_{k}", previous.attrs[k]
+                )
     ds = _to_dataset(grid, records, attrs)
     if out is not None:
         # Nothing new on the same grid: leave the file (and its timestamps) as it is.
