@@ -14,7 +14,8 @@ Reproduce the paper end to end and write a report:
   4. draw Figures 3-5 (PNG, PDF) and an interactive 3-D view (HTML);
   5. set the statements of Section IV-C beside what was measured, and write Table I.
 
-Output (in --out): report.md, figures/, results.nc, results-original.nc, table1.{json,md},
+Output (in --out): report.md, figures/, results.nc, results-original.nc,
+results-open-boundary.nc (the A* = 0.5 slice, open boundary), table1.{json,md},
 findings.json, summary.json. Rerunning reuses the sweep results already there.
 """
 
