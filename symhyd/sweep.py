@@ -177,6 +177,9 @@ class SweepSettings:
         ``"open"``/``"paper"`` (the boundary itself counts as outside).
     base_theta : tuple of 8 float
         θ whose (M, A+, L, b, C) the original representation uses (default: Figure 2).
+    backend : str, optional
+        Right-hand-side / integrator backend of the point function (e.g. ``"casadi"``,
+        ``"generated"``; default: the point function's).
     """
 
     representation: str = "nondimensional"
@@ -186,6 +189,7 @@ class SweepSettings:
     atol: float | None = None
     boundary: str | None = "closed"
     base_theta: tuple[float, ...] = FIGURE2_THETA
+    backend: str | None = None
 
     def __post_init__(self) -> None:
         if self.representation not in REPRESENTATIONS:
@@ -209,6 +213,7 @@ class SweepSettings:
             "rtol": self.rtol,
             "atol": self.atol,
             "boundary": self.boundary,
+            "backend": self.backend,
         }
         return {k: v for k, v in kw.items() if v is not None}
 
@@ -757,6 +762,7 @@ def run_sweep(
         "rtol": resolved.get("rtol"),
         "atol": resolved.get("atol"),
         "boundary_convention": resolved.get("boundary"),
+        "backend": resolved.get("backend"),
         "initial_state_convention": INITIAL_STATE_CONVENTION,
         "input_signal": "u*(t*) = A_u* sin(2 pi f* t*)",
         "base_theta_MDLApAmbCP": list(settings.base_theta),

@@ -78,6 +78,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--boundary",
         help="boundary convention of Omega (READING-NOTES section 3; default: the experiment's)",
     )
+    e.add_argument(
+        "--backend",
+        help="simulator backend passed to the experiment, e.g. casadi or generated "
+        "(default: the experiment's)",
+    )
     r = p.add_argument_group("execution")
     r.add_argument(
         "--out", type=Path, default=Path("results.nc"), help="NetCDF output (default results.nc)"
@@ -139,6 +144,7 @@ def run(args) -> int:
             rtol=args.rtol,
             atol=args.atol,
             boundary=args.boundary,
+            backend=args.backend,
         )
         out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
         try:
