@@ -32,6 +32,8 @@ from .sweep import FIT_OUTPUTS
 
 __all__ = [
     "CASES",
+    "CaseResponse",
+    "case_responses",
     "FIT_LOWER_BOUND",
     "FIT_UPPER_BOUND",
     "OUTPUT_LABELS",
