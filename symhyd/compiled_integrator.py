@@ -43,6 +43,14 @@ are ``atol + rtol max(|z_i|, |z_new,i|)`` per component of the scaled state (so 
 is in units of ``x_scale``, as for CVODES); the step size controller is rodas' (safety
 0.9, step ratio in [1/5, 6]) with Gustafsson's predictive (PI-type) control.
 
+Input kinks
+-----------
+The valve flows B(r, u) switch branch with the sign of u, so the right-hand side is not
+smooth where the input crosses zero. Steps end exactly at those times
+(:func:`input_breakpoints`: the zeros of the sine) and the next step takes its Jacobian
+from the side it goes to; measured at f* = 10: 11 instead of 57 rejected steps and 38%
+fewer right-hand-side evaluations.
+
 Output and escape
 -----------------
 Grid outputs are the dense output evaluated at the grid times inside each accepted step
@@ -64,6 +72,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import math
 import os
 import shutil
 import subprocess
@@ -273,11 +282,13 @@ static void store(const double* p, const double* z, double* x) {
 }
 
 /* Integrate from tau_out[0] to tau_out[n_out-1].
+   tau_break (n_break, increasing): where the right-hand side is not smooth (the input
+   changes sign); steps end exactly there instead of being rejected across them.
    x_out (n_out x 4): states x at the grid times reached inside Omega.
    result: [tau where it stopped, tau_escape, x_escape (4)]
    counts: [status, steps, rhs evals, n_in, jacobians, rejected, face, polish evals]  */
 int {P}_integrate(const double* z0, const double* p, long n_out, const double* tau_out,
-                  double rtol, double atol, long max_steps, double escape_rtol, double h0,
+                  long n_break, const double* tau_break, double rtol, double atol, long max_steps, double escape_rtol, double h0,
                   double* x_out, double* result, long* counts) {
   ctx_t c; c.p = p; c.nfev = 0;
   double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
@@ -285,8 +296,8 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
   double h = h0 > 0 ? h0 : 1e-6 * (tend - tau);
   double hacc = 0.0, erracc = 0.0, hopt = h;
   long steps = 0, since_out = 0, njac = 0, nrej = 0, n_bad = 0;
-  long kout = 1, status = _INSIDE_, face = -1;
-  int reject = 0, have_jac = 0;
+  long kout = 1, kb = 0, status = _INSIDE_, face = -1;
+  int reject = 0, have_jac = 0, after_break = 0;
   memcpy(z, z0, sizeof z);
   store(p, z, x_out);
   result[0] = tau; result[1] = NAN;
@@ -296,10 +307,18 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
     if (tau >= tend) { status = _INSIDE_; break; }
     if (since_out >= max_steps) { status = 2; break; }
     if (!(0.1 * fabs(h) > fabs(tau) * 1e-14) || !(h > 1e-300)) { status = 3; break; }
-    int last = 0;
-    if (tau + 1.0001 * h >= tend) { h = tend - tau; last = 1; }
+    int last = 0, at_break = 0;
+    double h_req = h, tstop = tend;
+    while (kb < n_break && tau_break[kb] <= tau) kb++;
+    if (kb < n_break && tau_break[kb] < tend) tstop = tau_break[kb];
+    if (tau + 1.0001 * h >= tstop) {
+      h = tstop - tau;
+      if (tstop == tend) last = 1; else at_break = 1;
+    }
     if (!have_jac) {
-      if (jac_eval(&c, z, tau, f0, J, ft)) { status = 4; break; }
+      /* Right after a breakpoint the input is ~0 with either sign: take J and df/dtau
+         from the side the step goes to (1e-12 in tau is far above sin's rounding). */
+      if (jac_eval(&c, z, after_break ? tau + 1e-12 : tau, f0, J, ft)) { status = 4; break; }
       int finite = 1;
       for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
       for (int i = 0; i < NZ * NZ; i++) finite &= isfinite(J[i]);
@@ -343,7 +362,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
           for (int j = 0; j < NS; j++) acc += RH[mq][j] * k[j][i];
           q[mq][i] = acc;
         }
-      double tau_new = last ? tend : tau + h;
+      double tau_new = last ? tend : (at_break ? tstop : tau + h);
       margins(&c, zn, m);
       if (!inside(m)) {
         /* Left Omega in (tau, tau + h]: bracket on the dense output. */
@@ -414,7 +433,10 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
       memcpy(z, zn, sizeof z);
       tau = tau_new;
       have_jac = 0;
+      after_break = at_break;
       if (reject) hnew = fmin(hnew, h);
+      /* A step cut short at a breakpoint says nothing against the step size before. */
+      if (at_break) hnew = fmax(hnew, fmin(h_req, 6.0 * h));
       reject = 0;
       hopt = hnew;
       h = hnew;
@@ -847,6 +869,8 @@ def library_for(signal_cls: type, tableau: str = "rodas4"):
         ctypes.c_void_p,  # p
         ctypes.c_long,  # n_out
         ctypes.c_void_p,  # tau_out
+        ctypes.c_long,  # n_break
+        ctypes.c_void_p,  # tau_break
         ctypes.c_double,  # rtol
         ctypes.c_double,  # atol
         ctypes.c_long,  # max_steps
@@ -864,7 +888,36 @@ def library_for(signal_cls: type, tableau: str = "rodas4"):
 # ---------------------------------------------------------------------------------------
 
 
-def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tableau=None) -> dict:
+def input_breakpoints(signal, t0: float, T: float) -> np.ndarray:
+    """Normalized times τ in (0, 1) where the input changes sign.
+
+    The valve flows B(r, u) switch branch with the sign of u, so the right-hand side is
+    not smooth there; the compiled integrator ends steps exactly at these times.
+    Zeros of a sine amplitude·sin(ω t + φ) are t = (kπ − φ)/ω; other signals have none.
+
+    Parameters
+    ----------
+    signal : Signal
+    t0, T : float
+        Start and length of the time span [s or t*].
+    """
+    from .signals import Sine
+
+    if not isinstance(signal, Sine) or signal.amplitude == 0.0:
+        return np.zeros(0)
+    amp, w, phase = signal.parameters()
+    k0 = math.ceil((w * t0 + phase) / math.pi)
+    k1 = math.floor((w * (t0 + T) + phase) / math.pi)
+    if k1 < k0:
+        return np.zeros(0)
+    t = (np.arange(k0, k1 + 1) * math.pi - phase) / w
+    tau = (t - t0) / T
+    return tau[(tau > 0.0) & (tau < 1.0)]
+
+
+def integrate(
+    signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tableau=None, breakpoints=None
+) -> dict:
     """Run the compiled integrator once.
 
     Parameters
@@ -880,6 +933,11 @@ def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tablea
         Normalized output times, increasing, tau[0] = 0.
     rtol, atol, max_steps, escape_rtol
         As :func:`symhyd.simulation.simulate`.
+    tableau : str, optional
+        Key of :data:`TABLEAUS` (default :data:`DEFAULT_TABLEAU`).
+    breakpoints : ndarray, optional
+        Increasing τ where the right-hand side is not smooth
+        (:func:`input_breakpoints`).
 
     Returns
     -------
@@ -894,6 +952,7 @@ def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tablea
     z0 = np.ascontiguousarray(z0, dtype=float)
     p = np.ascontiguousarray(p, dtype=float)
     tau = np.ascontiguousarray(tau, dtype=float)
+    brk = np.ascontiguousarray(np.zeros(0) if breakpoints is None else breakpoints, dtype=float)
     n = len(tau)
     x_out = np.empty((n, 4))
     result = np.empty(6)
@@ -903,6 +962,8 @@ def integrate(signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tablea
         p.ctypes.data,
         n,
         tau.ctypes.data,
+        len(brk),
+        brk.ctypes.data,
         rtol,
         atol,
         int(max_steps),

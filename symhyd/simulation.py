@@ -646,13 +646,14 @@ def _simulate_compiled(
             f"method = 'rosenbrock' compiles the casadi backend's functions itself: "
             f"backend must be 'casadi', got {backend!r}"
         )
-    from .compiled_integrator import integrate
+    from .compiled_integrator import input_breakpoints, integrate
 
     p = np.empty(_N_FIXED + type(sig).n_params)
     p[0:8], p[8:12] = th, xs
     p[12], p[13], p[14], p[15] = t[0], T, eps, 0.0
     p[_N_FIXED:] = sig.parameters()
-    r = integrate(type(sig), x0v / xs, p, tau, rtol, atol, max_steps, escape_rtol)
+    brk = input_breakpoints(sig, float(t[0]), T)
+    r = integrate(type(sig), x0v / xs, p, tau, rtol, atol, max_steps, escape_rtol, breakpoints=brk)
     X, n_in = r["x"], len(r["x"])
     common = {
         "t": t[:n_in],

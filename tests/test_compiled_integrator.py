@@ -186,3 +186,13 @@ def test_rodas4_tableau_agrees_too(monkeypatch):
     assert a.status == b.status == "inside"
     err = np.max(np.abs(a.x - b.x), axis=0) / np.max(np.abs(a.x), axis=0)
     assert np.all(err <= 1e-6), err
+
+
+def test_input_breakpoints_are_the_zeros_of_the_sine():
+    sig = sine(0.01, 0.3, phase=0.4)
+    t0, T = 2.0, 10.0
+    tau = ci.input_breakpoints(sig, t0, T)
+    assert len(tau) == 6  # u = 0 every 1/(2 f) = 1.667 over a span of 10
+    np.testing.assert_allclose(sig(t0 + tau * T), 0.0, atol=1e-15)
+    assert np.all((tau > 0) & (tau < 1)) and np.all(np.diff(tau) > 0)
+    assert len(ci.input_breakpoints(constant(0.2), t0, T)) == 0
