@@ -51,6 +51,14 @@ smooth where the input crosses zero. Steps end exactly at those times
 from the side it goes to; measured at f* = 10: 11 instead of 57 rejected steps and 38%
 fewer right-hand-side evaluations.
 
+Freeze outside Ω
+----------------
+As for CVODES, the right-hand side is frozen (zero) outside Ω (freeze = 1). Inside Ω
+nothing changes; but Rosenbrock stages that reach beyond a face see a zero derivative
+instead of the singular one at s → ±L/2 (volumes → 0). Without the freeze, 8 of 400
+sampled paper points that escape through ``s_upper`` ended in a step-size collapse
+just before the wall; with it they escape, at the CVODES escape time within 1e-9.
+
 Output and escape
 -----------------
 Grid outputs are the dense output evaluated at the grid times inside each accepted step
@@ -60,7 +68,9 @@ margins > 0 and pressure margins >= 0 inside), the first sign change of the smal
 margin is bracketed on the dense output (8 samples), refined there by the Illinois method,
 and then polished with *exact sub-steps*: a step of size θh from the step start
 (same Jacobian), Illinois on θ, to a relative accuracy ``escape_rtol`` in t_e − t0.
-Integration stops at the escape. Like the CVODES path, only the end of each step is
+Integration stops at the escape. Where the step size collapses at a wall (the volume
+→ 0 makes the dynamics singular), a rejected step that ends outside Ω and is shorter
+than ``escape_rtol`` (t − t0) is taken as the bracket of the escape. Like the CVODES path, only the end of each step is
 tested, so an excursion that leaves and re-enters Ω inside one step is not seen.
 
 Failures (status ``"integrator_failure"``): more than ``max_steps`` steps between two
@@ -441,6 +451,20 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
       hopt = hnew;
       h = hnew;
     } else {
+      /* Rejected. A step that ends outside Omega and is already shorter than the
+         escape tolerance brackets the escape: at a wall (s -> +-L/2, volume -> 0) the
+         dynamics are singular and the step size would otherwise collapse there. */
+      margins(&c, zn, m);
+      if (!inside(m) && h <= escape_rtol * fmax(tau + h - tau_out[0], 1e-300)) {
+        int fk; min_margin(m, &fk);
+        face = fk;
+        while (kout < n_out && tau_out[kout] < tau + h) store(p, z, x_out + NZ * kout++);
+        result[1] = tau + h;
+        store(p, zn, result + 2);
+        tau = tau + h;
+        status = _ESCAPED_;
+        break;
+      }
       reject = 1; nrej++;
       h = hnew;
     }
@@ -669,8 +693,7 @@ def model_functions(signal_cls: type):
     """(rhs, jac, margins) casadi Functions of the scaled state for a signal class.
 
     Built from :func:`symhyd.simulation._dae` (the CVODES path's dynamics, freeze flag
-    included: the driver passes freeze = 0 and stops at the escape itself), so the
-    compiled method integrates exactly the same right-hand side.
+    included), so the compiled method integrates exactly the same right-hand side.
 
     Returns
     -------

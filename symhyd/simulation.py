@@ -571,6 +571,7 @@ def simulate(
     runner.x0[4] = 0.0
     p = runner.p
     p[0:8], p[8:12] = th, xs
+    # freeze = 1: stages beyond a face see zero, not the singular dynamics at the wall.
     p[12], p[13], p[14], p[15] = t[0], T, eps, 1.0
     p[_N_FIXED:] = sig.parameters()
     if runner.u is not None:
@@ -650,7 +651,8 @@ def _simulate_compiled(
 
     p = np.empty(_N_FIXED + type(sig).n_params)
     p[0:8], p[8:12] = th, xs
-    p[12], p[13], p[14], p[15] = t[0], T, eps, 0.0
+    # freeze = 1: stages beyond a face see zero, not the singular dynamics at the wall.
+    p[12], p[13], p[14], p[15] = t[0], T, eps, 1.0
     p[_N_FIXED:] = sig.parameters()
     brk = input_breakpoints(sig, float(t[0]), T)
     r = integrate(type(sig), x0v / xs, p, tau, rtol, atol, max_steps, escape_rtol, breakpoints=brk)
