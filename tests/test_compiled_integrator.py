@@ -196,3 +196,18 @@ def test_input_breakpoints_are_the_zeros_of_the_sine():
     np.testing.assert_allclose(sig(t0 + tau * T), 0.0, atol=1e-15)
     assert np.all((tau > 0) & (tau < 1)) and np.all(np.diff(tau) > 0)
     assert len(ci.input_breakpoints(constant(0.2), t0, T)) == 0
+
+
+def test_point_cli_method_option(capsys):
+    import json
+
+    from symhyd.cli import main
+
+    args = ["point", "--dstar", "0.0006", "--astar", "0.5", "--pstar", "0.07", "--freq", "0.001"]
+    out = {}
+    for m in ("cvodes", "rosenbrock"):
+        assert main([*args, "--method", m, "--json"]) == 0
+        out[m] = json.loads(capsys.readouterr().out)
+    assert out["cvodes"]["escape_reason"] == out["rosenbrock"]["escape_reason"] == "s_upper"
+    te = out["cvodes"]["escape_time"]
+    assert abs(out["rosenbrock"]["escape_time"] - te) < 1e-6 * te
