@@ -70,7 +70,13 @@ and then polished with *exact sub-steps*: a step of size θh from the step start
 (same Jacobian), Illinois on θ, to a relative accuracy ``escape_rtol`` in t_e − t0.
 Integration stops at the escape. Where the step size collapses at a wall (the volume
 → 0 makes the dynamics singular), a rejected step that ends outside Ω and is shorter
-than ``escape_rtol`` (t − t0) is taken as the bracket of the escape. Like the CVODES path, only the end of each step is
+than ``escape_rtol`` (t − t0) is taken as the bracket of the escape, and a state that
+the current rate of its (affine) face margins carries onto a face within that tolerance
+has escaped there. When the state leaves through a pressure face and would reach a wall
+(s = ±L/2) within the escape tolerance as well (the chamber volume → 0 drives its
+pressure out of [0, P]), the wall is reported (``x_escape`` is then the state at the
+pressure crossing): on the paper grid, CVODES and tight-tolerance (1e-12) runs of both
+methods name the wall at the 6 points where this tie occurs. Like the CVODES path, only the end of each step is
 tested, so an excursion that leaves and re-enters Ω inside one step is not seen.
 
 Failures (status ``"integrator_failure"``): more than ``max_steps`` steps between two
@@ -190,6 +196,31 @@ static double min_margin(const double* m, int* arg) {
   for (int i = 1; i < NM; i++) if (m[i] < v) { v = m[i]; k = i; }
   if (arg) *arg = k;
   return v;
+}
+
+/* The face crossed at an escape state with margins m (one of them <= 0). At a wall the
+   chamber pressure leaves [0, P] within the same escape tolerance (its volume -> 0):
+   the wall, the cause, is reported (as the tight-tolerance references do). */
+static int escape_face(const double* m) {
+  int k;
+  if (m[0] <= 0) return 0;
+  if (m[1] <= 0) return 1;
+  min_margin(m, &k);
+  return k;
+}
+
+/* A wall (face 0 or 1) that the affine margins carry the inside state zi (rate fi)
+   onto within `window` (tau units), else -1. */
+static int wall_within(ctx_t* c, const double* zi, const double* fi, double window) {
+  double m0[NM], m1[NM], zf[NZ];
+  for (int i = 0; i < NZ; i++) zf[i] = zi[i] + fi[i];
+  margins(c, zi, m0);
+  margins(c, zf, m1);
+  for (int j = 0; j < 2; j++) {
+    double rate = m1[j] - m0[j];
+    if (rate < 0 && m0[j] <= -rate * window) return j;
+  }
+  return -1;
 }
 
 /* LU with partial pivoting of E = I/(h gamma) - J (J column-major); 0 if singular. */
@@ -335,6 +366,35 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
       if (!finite) { status = 4; break; }
       njac++; have_jac = 1;
     }
+    if (h <= escape_rtol * fmax(tau - tau_out[0], 1e-300)) {
+      /* Steps below the escape tolerance: the state is pinned against a face (at a wall
+         the clamp of s at +-L/2 (1 - 1e-12) and the vanishing volume stall the steps).
+         The margins are affine in z, so m(z + d f0) = m(z) + d (m(z + f0) - m(z)): if a
+         face is reached within the escape tolerance at the current rate, that is the
+         escape. */
+      double m0[NM], m1[NM], zf[NZ], ze[NZ];
+      for (int i = 0; i < NZ; i++) zf[i] = z[i] + f0[i];
+      margins(&c, z, m0);
+      margins(&c, zf, m1);
+      double dmin = INFINITY, dj[NM]; int fk = -1;
+      for (int j = 0; j < NM; j++) {
+        double rate = m1[j] - m0[j];
+        dj[j] = rate < 0 ? m0[j] / -rate : INFINITY;
+        if (dj[j] < dmin) { dmin = dj[j]; fk = j; }
+      }
+      double window = escape_rtol * fmax(tau + dmin - tau_out[0], 1e-300);
+      if (fk >= 0 && dmin <= window) {
+        for (int j = 1; j >= 0; j--) if (dj[j] <= window) { fk = j; dmin = dj[j]; }
+        for (int i = 0; i < NZ; i++) ze[i] = z[i] + dmin * f0[i];
+        while (kout < n_out && tau_out[kout] < tau + dmin) store(p, z, x_out + NZ * kout++);
+        face = fk;
+        result[1] = tau + dmin;
+        store(p, ze, result + 2);
+        tau = tau + dmin;
+        status = _ESCAPED_;
+        break;
+      }
+    }
     int rc = ros_step(&c, z, tau, h, f0, J, ft, k, zn);
     double err = INFINITY;
     if (rc == 0) {
@@ -398,9 +458,10 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
         double s_dense = sb;
         /* Polish with exact sub-steps: Illinois on [0, 1], first trial at the dense root. */
         long nf0 = c.nfev;
-        double zs[NZ], zb[NZ];
+        double zs[NZ], zb[NZ], za[NZ];
         double a = 0.0, b = 1.0, fa = min_margin(mo, 0), fb = min_margin(m, 0);
         memcpy(zb, zn, sizeof zb);
+        memcpy(za, z, sizeof za);
         side = 0;
         for (int it = 0; it < 200; it++) {
           double xtol = escape_rtol * fmax(tau + b * h - tau_out[0], 1e-300) / h;
@@ -410,7 +471,7 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
           int ok = 1;
           double g = g_exact(&c, z, tau, h, f0, J, ft, s, zs, &ok);
           if (!ok) break;
-          if (g > 0) { a = s; fa = g; if (side == 1) fb *= 0.5; side = 1; }
+          if (g > 0) { a = s; fa = g; memcpy(za, zs, sizeof za); if (side == 1) fb *= 0.5; side = 1; }
           else { b = s; fb = g; memcpy(zb, zs, sizeof zb); if (side == -1) fa *= 0.5; side = -1; }
         }
         counts[7] = c.nfev - nf0;
@@ -421,10 +482,13 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
           store(p, zz, x_out + NZ * kout);
           kout++;
         }
-        double me[NM];
+        double me[NM], fza[NZ];
         margins(&c, zb, me);
-        int fk; min_margin(me, &fk);
-        face = fk;
+        face = escape_face(me);
+        if (face >= 2 && !f_eval(&c, za, tau + a * h, fza)) {
+          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - tau_out[0]) + (b - a) * h);
+          if (w >= 0) face = w;
+        }
         result[1] = tau_e;
         store(p, zb, result + 2);
         tau = tau_e;
@@ -456,8 +520,11 @@ int {P}_integrate(const double* z0, const double* p, long n_out, const double* t
          dynamics are singular and the step size would otherwise collapse there. */
       margins(&c, zn, m);
       if (!inside(m) && h <= escape_rtol * fmax(tau + h - tau_out[0], 1e-300)) {
-        int fk; min_margin(m, &fk);
-        face = fk;
+        face = escape_face(m);
+        if (face >= 2) {
+          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - tau_out[0]) + h);
+          if (w >= 0) face = w;
+        }
         while (kout < n_out && tau_out[kout] < tau + h) store(p, z, x_out + NZ * kout++);
         result[1] = tau + h;
         store(p, zn, result + 2);
