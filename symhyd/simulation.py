@@ -29,6 +29,11 @@ How a call works
    a relative accuracy of ``escape_rtol`` (default 1e-9) in t_e − t0, within a bracket
    started around the clock's estimate.
 
+``method="rosenbrock"`` integrates *the same* dynamics (this module's ``_dae``: translated
+right-hand side, clamps, freeze) with a compiled Rodas5P instead, one C call per
+simulation (:mod:`symhyd.compiled_integrator`); :func:`symhyd.experiment.run_point`
+uses it by default.
+
 Region and boundary conventions (READING-NOTES §3)
 --------------------------------------------------
 Ω = (−L/2, L/2) × R × [0, P]²: open in s, closed in the pressures. Escape reasons are
