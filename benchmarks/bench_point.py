@@ -7,7 +7,7 @@ numerical existence, FIT of the four outputs on the same uniform grid) runs in t
 process, at the same tolerances, three ways:
 
 - ``toolkit``: :func:`symhyd.experiment.run_point` with its default integration method
-  (:data:`symhyd.experiment.DEFAULT_POINT_METHOD`; RHS translated from the sympy model,
+  (:func:`symhyd.experiment.default_point_method`; RHS translated from the sympy model,
   escape root-found, linearized model solved exactly). The other methods of
   :data:`symhyd.simulation.METHODS` (CVODES through casadi, the compiled Rosenbrock) are
   timed on the same points too and reported per method;
@@ -62,12 +62,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from scipy.integrate import ODEintWarning, odeint, solve_ivp  # noqa: E402
 
-from symhyd.experiment import DEFAULT_POINT_METHOD, run_point, test_setup  # noqa: E402
+from symhyd.experiment import default_point_method, run_point, test_setup  # noqa: E402
 from symhyd.fit import fit_outputs  # noqa: E402
 from symhyd.grid import PAPER_FREQUENCIES  # noqa: E402
 from symhyd.simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, simulate  # noqa: E402
 
 PAPER_SECONDS_PER_SIM = 15710.0 / (8 * 1331)
+#: The toolkit's default integration method here (builds the compiled one if needed).
+DEFAULT_POINT_METHOD = default_point_method()
 
 
 def grid_points(per_freq: int, seed: int) -> list[tuple[float, float, float, float]]:

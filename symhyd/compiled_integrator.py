@@ -791,8 +791,9 @@ def model_functions(signal_cls: type):
 
 
 @cache
-def generated_source(signal_cls: type, tableau: str = "rodas4") -> str:
+def generated_source(signal_cls: type, tableau: str | None = None) -> str:
     """C source of the compiled integrator for a signal class (model code + driver)."""
+    tableau = tableau or DEFAULT_TABLEAU
     import casadi as ca
 
     fns = model_functions(signal_cls)
@@ -945,8 +946,13 @@ _LOCK = threading.Lock()
 
 
 @cache
-def library_for(signal_cls: type, tableau: str = "rodas4"):
-    """The loaded library (ctypes) of the compiled integrator for a signal class."""
+def library_for(signal_cls: type, tableau: str | None = None):
+    """The loaded library (ctypes) of the compiled integrator for a signal class.
+
+    Built on first use (:func:`build_shared_library`); raises
+    :class:`CompiledIntegratorBuildError` if that fails.
+    """
+    tableau = tableau or DEFAULT_TABLEAU
     with _LOCK:
         path = build_shared_library(
             generated_source(signal_cls, tableau), f"{_PREFIX}_{tableau}_{signal_cls.kind}"

@@ -28,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from functools import cache
 
@@ -49,6 +50,8 @@ from .simulation import (
 
 __all__ = [
     "REPRESENTATIONS",
+    "DEFAULT_POINT_METHOD",
+    "default_point_method",
     "PointResult",
     "run_point",
     "time_responses",
@@ -237,6 +240,8 @@ def _run(
     from .numeric_model import linear_matrices, output_matrix
 
     t_start = time.perf_counter()
+    if method is None:
+        method = default_point_method()
     setup = test_setup(
         Dstar,
         Astar,
@@ -307,6 +312,35 @@ def _run(
 #: faces, FIT convergence) pass with it. ``method="cvodes"`` stays available.
 DEFAULT_POINT_METHOD = "rosenbrock"
 
+
+@cache
+def default_point_method() -> str:
+    """The method :func:`run_point` uses when none is given (checked once per process).
+
+    :data:`DEFAULT_POINT_METHOD`; if that is ``"rosenbrock"`` and the compiled integrator
+    cannot be built here (no C compiler, compile error), ``"cvodes"`` with a
+    ``RuntimeWarning`` naming the reason. An explicit ``method="rosenbrock"`` raises
+    instead.
+    """
+    if DEFAULT_POINT_METHOD != "rosenbrock":
+        return DEFAULT_POINT_METHOD
+    from .codegen.build import CodegenBuildError
+    from .compiled_integrator import library_for
+    from .signals import Sine
+
+    try:
+        library_for(Sine)
+    except CodegenBuildError as exc:
+        reason = str(exc).splitlines()[0]
+        warnings.warn(
+            f"the compiled integrator is not available ({reason}); using CVODES",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return "cvodes"
+    return "rosenbrock"
+
+
 #: Keyword options of :func:`run_point` and their defaults.
 _RUN_DEFAULTS = {
     "amplitude": DEFAULT_AMPLITUDE,
@@ -319,7 +353,7 @@ _RUN_DEFAULTS = {
     "boundary_tol": None,
     "fit_step": None,
     "backend": "casadi",
-    "method": DEFAULT_POINT_METHOD,
+    "method": None,
 }
 
 
@@ -339,7 +373,7 @@ def run_point(
     boundary_tol=None,
     fit_step=None,
     backend="casadi",
-    method=DEFAULT_POINT_METHOD,
+    method=None,
 ) -> PointResult:
     """Run the paper's experiment at one point (D*, A*, P*) and frequency f*.
 
@@ -364,10 +398,11 @@ def run_point(
         grid ends at 5/f*).
     backend : {"casadi", "generated"}
         Right-hand-side backend of the simulator.
-    method : {"cvodes", "rosenbrock"}
-        Integration method of :func:`symhyd.simulation.simulate` (default
-        :data:`DEFAULT_POINT_METHOD` = ``"rosenbrock"``, the compiled Rodas5P, about 3.5x
-        faster than CVODES per experiment; see there).
+    method : {"cvodes", "rosenbrock"}, optional
+        Integration method of :func:`symhyd.simulation.simulate`. Default
+        :func:`default_point_method`: :data:`DEFAULT_POINT_METHOD` = ``"rosenbrock"``
+        (the compiled Rodas5P, about 3.5x faster than CVODES per experiment), or
+        ``"cvodes"`` with a warning where it cannot be compiled (no C compiler).
 
     Returns
     -------

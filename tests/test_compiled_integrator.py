@@ -211,3 +211,20 @@ def test_point_cli_method_option(capsys):
     assert out["cvodes"]["escape_reason"] == out["rosenbrock"]["escape_reason"] == "s_upper"
     te = out["cvodes"]["escape_time"]
     assert abs(out["rosenbrock"]["escape_time"] - te) < 1e-6 * te
+
+
+def test_default_method_falls_back_to_cvodes_without_a_compiler(monkeypatch, tmp_path):
+    from symhyd import experiment
+
+    monkeypatch.setenv("CC", "no-such-cc-xyz")
+    monkeypatch.setenv("SYMHYD_BUILD_DIR", str(tmp_path))
+    ci.library_for.cache_clear()
+    experiment.default_point_method.cache_clear()
+    try:
+        with pytest.warns(RuntimeWarning, match="not found"):
+            assert experiment.default_point_method() == "cvodes"
+        with pytest.raises(ci.CompiledIntegratorBuildError, match="not found"):
+            run_point(1.0, 0.8, 0.07, 10.0, method="rosenbrock")
+    finally:
+        ci.library_for.cache_clear()
+        experiment.default_point_method.cache_clear()

@@ -59,22 +59,30 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..experiment import DEFAULT_POINT_METHOD, run_point
+    import sys
 
-    r = run_point(
-        args.dstar,
-        args.astar,
-        args.pstar,
-        args.freq,
-        amplitude=args.amplitude,
-        periods=args.periods,
-        representation=args.representation,
-        rtol=args.rtol,
-        atol=args.atol,
-        boundary=args.boundary,
-        backend=args.backend,
-        method=args.method or DEFAULT_POINT_METHOD,
-    )
+    from ..codegen.build import CodegenBuildError
+    from ..experiment import run_point
+
+    try:
+        r = run_point(
+            args.dstar,
+            args.astar,
+            args.pstar,
+            args.freq,
+            amplitude=args.amplitude,
+            periods=args.periods,
+            representation=args.representation,
+            rtol=args.rtol,
+            atol=args.atol,
+            boundary=args.boundary,
+            backend=args.backend,
+            method=args.method,
+        )
+    except CodegenBuildError as exc:
+        # No compiler or a failed build (generated backend, compiled integrator).
+        print(f"symhyd point: error: {exc}", file=sys.stderr)
+        return 2
     if args.json:
         print(r.to_json())
         return 0
