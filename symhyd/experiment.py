@@ -335,7 +335,7 @@ def default_point_method() -> str:
         warnings.warn(
             f"the compiled integrator is not available ({reason}); using CVODES",
             RuntimeWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
         return "cvodes"
     return "rosenbrock"
