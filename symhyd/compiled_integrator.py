@@ -233,11 +233,13 @@ static int lu_factor(double fac, const double* J, double E[NZ][NZ], int piv[NZ])
     if (!(big > 0.0) || !isfinite(big)) return 0;
     piv[k] = r;
     if (r != k) for (int j = 0; j < NZ; j++) { double t = E[k][j]; E[k][j] = E[r][j]; E[r][j] = t; }
+    const double dinv = 1.0 / E[k][k];
     for (int i = k + 1; i < NZ; i++) {
-      double l = E[i][k] / E[k][k];
+      double l = E[i][k] * dinv;
       E[i][k] = l;
       for (int j = k + 1; j < NZ; j++) E[i][j] -= l * E[k][j];
     }
+    E[k][k] = dinv;  /* lu_solve multiplies by the reciprocal pivot */
   }
   return 1;
 }
@@ -252,7 +254,7 @@ static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
     for (int i = k + 1; i < NZ; i++) b[i] -= E[i][k] * b[k];
   for (int k = NZ - 1; k >= 0; k--) {
     for (int j = k + 1; j < NZ; j++) b[k] -= E[k][j] * b[j];
-    b[k] /= E[k][k];
+    b[k] *= E[k][k];
   }
 }
 
