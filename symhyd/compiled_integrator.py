@@ -268,6 +268,15 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
   double E[NZ][NZ]; int piv[NZ];
   double y[NZ], dy[NZ];
   if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
+  /* The explicit inverse (4 solves once): each stage is then a matrix-vector product,
+     whose 16 products are independent, instead of a serial triangular solve. */
+  double Einv[NZ][NZ];
+  for (int j = 0; j < NZ; j++) {
+    double e[NZ] = {0};
+    e[j] = 1.0;
+    lu_solve(E, piv, e);
+    for (int i = 0; i < NZ; i++) Einv[i][j] = e[i];
+  }
   const double hi = 1.0 / h;
   for (int st = 0; st < NS; st++) {
     for (int i = 0; i < NZ; i++) {
@@ -282,7 +291,13 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
       for (int j = 0; j < st; j++) acc += RC[st][j] * hi * k[j][i];
       k[st][i] = acc;
     }
-    lu_solve(E, piv, k[st]);
+    double r[NZ];
+    memcpy(r, k[st], sizeof r);
+    for (int i = 0; i < NZ; i++) {
+      double acc = 0.0;
+      for (int j = 0; j < NZ; j++) acc += Einv[i][j] * r[j];
+      k[st][i] = acc;
+    }
   }
   for (int i = 0; i < NZ; i++) {
     zn[i] = y[i] + k[NS - 1][i];
