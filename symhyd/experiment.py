@@ -303,12 +303,12 @@ def _run(
 #: Integration method of :func:`run_point` (and so of the sweep and ``symhyd point``):
 #: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.compiled_integrator`. Measured with
 #: ``python benchmarks/bench_point.py`` (40 points, rtol 1e-9, atol 1e-11, shared 2-core
-#: machine): 3.5-3.9 ms per experiment against 12.8-13.7 ms with CVODES; median ratio vs
-#: scipy odeint 5.0-5.3 against 1.4 (vs solve_ivp 32-33 against 8). The full paper sweep
-#: takes 21 s against 72 s, with the same existence and escape faces at all 10,648
-#: points, escape times within 1.4e-6 and FITs within 0.03 points of CVODES; escape
-#: times are more accurate (worst 1.9e-8 against 5e-7 for CVODES, 60 escapes, reference
-#: rtol 1e-12). The accuracy tests of the simulator (Theorem 1 at 1e-6, escape times and
+#: machine, final runs): 3.2-3.3 ms per experiment against 12.8-12.9 ms with CVODES;
+#: median ratio vs scipy odeint 5.2-5.8 against 1.4 (vs solve_ivp 35 against 8). The
+#: full paper sweep takes 21-23 s against 72 s, with the same existence and escape faces
+#: at all 10,648 points, escape times within 1.4e-6 and FITs within 0.03 points of CVODES;
+#: escape times are more accurate (worst 1.9e-8 against 5e-7 for CVODES, 60 escapes,
+#: reference rtol 1e-12). The accuracy tests of the simulator (Theorem 1 at 1e-6, escape times and
 #: faces, FIT convergence) pass with it. ``method="cvodes"`` stays available.
 DEFAULT_POINT_METHOD = "rosenbrock"
 
