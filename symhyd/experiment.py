@@ -241,7 +241,8 @@ def _run(
 
     t_start = time.perf_counter()
     if method is None:
-        method = default_point_method()
+        # The compiled method brings its own (casadi-translated) right-hand side.
+        method = default_point_method() if backend == "casadi" else "cvodes"
     setup = test_setup(
         Dstar,
         Astar,
@@ -402,7 +403,8 @@ def run_point(
         Integration method of :func:`symhyd.simulation.simulate`. Default
         :func:`default_point_method`: :data:`DEFAULT_POINT_METHOD` = ``"rosenbrock"``
         (the compiled Rodas5P, about 3.5x faster than CVODES per experiment), or
-        ``"cvodes"`` with a warning where it cannot be compiled (no C compiler).
+        ``"cvodes"`` with a warning where it cannot be compiled (no C compiler);
+        ``"cvodes"`` for ``backend="generated"``.
 
     Returns
     -------

@@ -228,3 +228,10 @@ def test_default_method_falls_back_to_cvodes_without_a_compiler(monkeypatch, tmp
     finally:
         ci.library_for.cache_clear()
         experiment.default_point_method.cache_clear()
+
+
+def test_generated_backend_keeps_cvodes_by_default():
+    # The compiled method brings its own right-hand side; the generated backend is CVODES'.
+    a = run_point(1.0, 0.8, 0.07, 10.0, backend="generated")
+    b = run_point(1.0, 0.8, 0.07, 10.0, backend="casadi", method="cvodes")
+    assert a.steps == b.steps and a.exists and b.exists
