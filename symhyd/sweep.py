@@ -180,6 +180,9 @@ class SweepSettings:
     backend : str, optional
         Right-hand-side / integrator backend of the point function (e.g. ``"casadi"``,
         ``"generated"``; default: the point function's).
+    method : str, optional
+        Integration method of the point function (``"rosenbrock"``, the compiled default of
+        :func:`symhyd.experiment.run_point`, or ``"cvodes"``).
     """
 
     representation: str = "nondimensional"
@@ -190,6 +193,7 @@ class SweepSettings:
     boundary: str | None = "closed"
     base_theta: tuple[float, ...] = FIGURE2_THETA
     backend: str | None = None
+    method: str | None = None
 
     def __post_init__(self) -> None:
         if self.representation not in REPRESENTATIONS:
@@ -214,6 +218,7 @@ class SweepSettings:
             "atol": self.atol,
             "boundary": self.boundary,
             "backend": self.backend,
+            "method": self.method,
         }
         return {k: v for k, v in kw.items() if v is not None}
 
@@ -549,6 +554,17 @@ def _default_point_function() -> Callable:
     return run_point
 
 
+def _integration_method(settings: SweepSettings, fn: Callable) -> str:
+    """The method the points were integrated with, for the dataset attributes."""
+    if settings.method is not None:
+        return settings.method
+    from . import experiment
+
+    if fn is experiment.run_point:
+        return experiment.default_point_method()
+    return "default of " + _function_name(fn)
+
+
 def _function_name(fn: Callable) -> str:
     return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
 
@@ -763,6 +779,7 @@ def run_sweep(
         "atol": resolved.get("atol"),
         "boundary_convention": resolved.get("boundary"),
         "backend": resolved.get("backend"),
+        "integration_method": _integration_method(settings, fn),
         "initial_state_convention": INITIAL_STATE_CONVENTION,
         "input_signal": "u*(t*) = A_u* sin(2 pi f* t*)",
         "base_theta_MDLApAmbCP": list(settings.base_theta),

@@ -83,6 +83,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="simulator backend passed to the experiment, e.g. casadi or generated "
         "(default: the experiment's)",
     )
+    e.add_argument(
+        "--method",
+        choices=("rosenbrock", "cvodes"),
+        help="integration method: the compiled Rosenbrock method (default) or casadi's CVODES",
+    )
     r = p.add_argument_group("execution")
     r.add_argument(
         "--out", type=Path, default=Path("results.nc"), help="NetCDF output (default results.nc)"
@@ -145,6 +150,7 @@ def run(args) -> int:
             atol=args.atol,
             boundary=args.boundary,
             backend=args.backend,
+            method=args.method,
         )
         out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
         try:
