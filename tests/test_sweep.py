@@ -237,11 +237,9 @@ def test_process_pool_equals_serial(fake_log):
         np.testing.assert_array_equal(a[name].values, b[name].values)
 
 
-def test_dask_local_cluster_equals_local():
-    distributed = pytest.importorskip("distributed")
-    grid = make_grid("small", freq=["0.02", "10"])
-    local = run_sweep(grid, workers=1, progress=False, point_function=fake_point)
-    with distributed.LocalCluster(
+def _loopback_cluster(distributed):
+    """A real Dask scheduler on loopback with one in-process worker of two threads."""
+    return distributed.LocalCluster(
         n_workers=1,
         threads_per_worker=2,
         processes=False,
@@ -249,7 +247,14 @@ def test_dask_local_cluster_equals_local():
         host="127.0.0.1",
         scheduler_port=0,
         dashboard_address=None,
-    ) as cluster:
+    )
+
+
+def test_dask_local_cluster_equals_local():
+    distributed = pytest.importorskip("distributed")
+    grid = make_grid("small", freq=["0.02", "10"])
+    local = run_sweep(grid, workers=1, progress=False, point_function=fake_point)
+    with _loopback_cluster(distributed) as cluster:
         ds = run_sweep(
             grid, scheduler=cluster.scheduler_address, progress=False, point_function=fake_point
         )
@@ -350,15 +355,7 @@ def test_dask_threads_real_experiment_equals_serial():
     distributed = pytest.importorskip("distributed")
     grid = make_grid("small", freq=["0.3", "10"])
     serial = run_sweep(grid, workers=1, progress=False)
-    with distributed.LocalCluster(
-        n_workers=1,
-        threads_per_worker=2,
-        processes=False,
-        protocol="tcp",
-        host="127.0.0.1",
-        scheduler_port=0,
-        dashboard_address=None,
-    ) as cluster:
+    with _loopback_cluster(distributed) as cluster:
         ds = run_sweep(grid, scheduler=cluster.scheduler_address, chunk_size=2, progress=False)
     for name in ("exists", "escape_reason", "steps", "fit_p_plus", "fit_s", "escape_time"):
         np.testing.assert_array_equal(serial[name].values, ds[name].values)
