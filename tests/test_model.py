@@ -71,3 +71,15 @@ def test_flow_has_dimension_of_volume_rate():
     p = dimension_vector(PARAMETER_DIMENSIONS["P"])
     q = tuple(ci + pi / 2 + (0, 1, 0)[i] for i, (ci, pi) in enumerate(zip(c, p, strict=True)))
     assert q == (0, 3, -1)
+
+
+def test_symbolic_layer_imports_no_casadi():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; import symhyd.model, symhyd.scaling, symhyd.linearization, symhyd.units; "
+        "print('casadi' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
