@@ -76,6 +76,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     e.add_argument(
         "--boundary",
+        choices=("closed", "open", "paper"),
         help="boundary convention of Omega (READING-NOTES section 3; default: the experiment's)",
     )
     e.add_argument(
