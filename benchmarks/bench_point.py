@@ -362,7 +362,7 @@ def main(argv=None) -> int:
         f"{(tim['integration'] - samp) / n * 1e3:7.3f} ms"
     )
     print(f"  output sampling on the FIT grid                   {samp / n * 1e3:7.3f} ms")
-    print(f"  linearized model (exact, expm block powers)       {tim['linear'] / n * 1e3:7.3f} ms")
+    print(f"  linearized model (exact, expm doubling)           {tim['linear'] / n * 1e3:7.3f} ms")
     print(f"  FIT                                               {tim['fit'] / n * 1e3:7.3f} ms")
     print(
         f"  setup and call overhead                           "

@@ -73,23 +73,22 @@ class LinearResponse:
 
 
 def _powers_apply(Phi: np.ndarray, z0: np.ndarray, n: int) -> np.ndarray:
-    """Rows Φᵏ z0 for k = 0..n-1, by blocks of K ≈ √n."""
+    """Rows Φᵏ z0 for k = 0..n-1, by doubling: rows [m, 2m) are rows [0, m) times (Φᵐ)ᵀ.
+
+    log2(n) matrix products of growing blocks and log2(n) squarings of Φ: no per-row
+    Python loop, and each row is reached through at most log2(n) products.
+    """
     m = Phi.shape[0]
-    K = max(1, int(math.ceil(math.sqrt(n))))
-    nb = int(math.ceil(n / K))
-    P = np.empty((K, m, m))
-    P[0] = np.eye(m)
-    for j in range(1, K):
-        P[j] = Phi @ P[j - 1]
-    PK = Phi @ P[K - 1]
-    W = np.empty((nb, m))
-    W[0] = z0
-    for i in range(1, nb):
-        W[i] = PK @ W[i - 1]
-    # Z[i*K + j, a] = Σ_b Φʲ[a, b] W[i, b]: one matrix product (nb × m) @ (m × K m).
-    Pt = P.transpose(2, 0, 1).reshape(m, K * m)
-    Z = (W @ Pt).reshape(nb * K, m)
-    return Z[:n]
+    Z = np.empty((n, m))
+    Z[0] = z0
+    have, Pm = 1, Phi
+    while have < n:
+        take = min(have, n - have)
+        np.matmul(Z[:take], Pm.T, out=Z[have : have + take])
+        have += take
+        if have < n:
+            Pm = Pm @ Pm
+    return Z
 
 
 def _check_uniform(t) -> tuple[np.ndarray, float]:
