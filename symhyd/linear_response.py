@@ -5,9 +5,9 @@ The linearized model d x̂/dt = A x̂ + B u, ŷ0 = C x̂ + D u (matrices from
 linearization) is linear, so on a uniform grid it needs no integrator: with a named
 input signal, which has an exact linear generator w' = S w, u = c·w, the augmented
 system z = (x̂, w) is autonomous, z' = Ā z, and z(t0 + k h) = Φᵏ z(t0) with
-Φ = expm(Ā h). Φᵏ is formed in blocks (Φʲ for j < K and (Φᴷ)ᵐ, K ≈ √N), so an N-point
-response costs O(√N) small matrix products plus one vectorized product, not an N-step
-Python loop. No eigendecomposition is used: A has a double zero eigenvalue and is
+Φ = expm(Ā h). The rows Φᵏ z(t0) are formed by doubling (rows [m, 2m) are rows [0, m)
+times (Φᵐ)ᵀ), so an N-point response costs log2(N) vectorized products and squarings,
+not an N-step Python loop. No eigendecomposition is used: A has a double zero eigenvalue and is
 nearly defective near critical damping, where eigenvectors are ill-conditioned.
 
 Other inputs (callables) use the exact discretization for an input that is linear
