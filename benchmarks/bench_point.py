@@ -134,12 +134,17 @@ def _first_outside(X, P):
     return int(np.argmax(out)) if out.any() else None
 
 
+def _baseline_setup(point, atol):
+    """Grid, initial state (0, 0, P*/2, P*/(2A*)) and per-state atol shared by the baselines."""
+    D, A, P, f = point
+    t = test_setup(D, A, P, f)["t"]
+    x0 = [0.0, 0.0, P / 2, P / (2 * A)]
+    return t, x0, [atol, atol * math.sqrt(P), atol * P, atol * P]
+
+
 def baseline_odeint(point, rtol, atol):
     D, A, P, f = point
-    setup = test_setup(D, A, P, f)
-    t = setup["t"]
-    x0 = [0.0, 0.0, P / 2, P / (2 * A)]
-    atol_v = [atol, atol * math.sqrt(P), atol * P, atol * P]
+    t, x0, atol_v = _baseline_setup(point, atol)
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ODEintWarning)
@@ -197,10 +202,7 @@ def _events(P):
 
 def baseline_solve_ivp(point, rtol, atol):
     D, A, P, f = point
-    setup = test_setup(D, A, P, f)
-    t = setup["t"]
-    x0 = [0.0, 0.0, P / 2, P / (2 * A)]
-    atol_v = [atol, atol * math.sqrt(P), atol * P, atol * P]
+    t, x0, atol_v = _baseline_setup(point, atol)
     rhs = paper_rhs(D, A, P, 0.01, f)
     lin = paper_linear_rhs(D, A, P, 0.01, f)
     t0 = time.perf_counter()
