@@ -1,6 +1,6 @@
 """Benchmark: the compiled generated right-hand side against the in-process casadi one.
 
-Both backends of :func:`symhyd.simulation.simulate` run in the same process, on the
+Both backends of :func:`symhyd.numeric.simulation.simulate` run in the same process, on the
 same seeded points of the paper's grid (all 8 frequencies), at the same tolerances:
 
 - ``casadi``: the SX Function translated from the sympy model, inlined into the CVODES
@@ -34,10 +34,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from symhyd.codegen import load_generated_rhs  # noqa: E402
-from symhyd.experiment import test_setup  # noqa: E402
-from symhyd.grid import paper_grid  # noqa: E402
-from symhyd.numeric_model import guarded_rhs_function  # noqa: E402
-from symhyd.simulation import simulate  # noqa: E402
+from symhyd.experiment.grid import paper_grid  # noqa: E402
+from symhyd.experiment.point import test_setup  # noqa: E402
+from symhyd.numeric.functions import guarded_rhs_function  # noqa: E402
+from symhyd.numeric.simulation import simulate  # noqa: E402
 
 BACKENDS = ("casadi", "generated")
 

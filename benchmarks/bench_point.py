@@ -6,10 +6,10 @@ frequencies, the same experiment (test initial state, A_u* = 0.01, test period 5
 numerical existence, FIT of the four outputs on the same uniform grid) runs in this
 process, at the same tolerances, three ways:
 
-- ``toolkit``: :func:`symhyd.experiment.run_point` with its default integration method
-  (:func:`symhyd.experiment.default_point_method`; RHS translated from the sympy model,
+- ``toolkit``: :func:`symhyd.experiment.point.run_point` with its default integration method
+  (:func:`symhyd.experiment.point.default_point_method`; RHS translated from the sympy model,
   escape root-found, linearized model solved exactly). The other methods of
-  :data:`symhyd.simulation.METHODS` (CVODES through casadi, the compiled Rosenbrock) are
+  :data:`symhyd.numeric.simulation.METHODS` (CVODES through casadi, the compiled Rosenbrock) are
   timed on the same points too and reported per method;
 - ``odeint``: scipy's ``odeint`` (LSODA, compiled Fortran) with a plain Python RHS typed
   from the paper's equations (3)(4); the RHS returns zeros outside Ω (so that odeint
@@ -62,10 +62,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from scipy.integrate import ODEintWarning, odeint, solve_ivp  # noqa: E402
 
-from symhyd.experiment import default_point_method, run_point, test_setup  # noqa: E402
-from symhyd.fit import fit_outputs  # noqa: E402
-from symhyd.grid import PAPER_FREQUENCIES  # noqa: E402
-from symhyd.simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, simulate  # noqa: E402
+from symhyd.experiment.grid import PAPER_FREQUENCIES  # noqa: E402
+from symhyd.experiment.point import default_point_method, run_point, test_setup  # noqa: E402
+from symhyd.numeric.fit import fit_outputs  # noqa: E402
+from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, simulate  # noqa: E402
 
 PAPER_SECONDS_PER_SIM = 15710.0 / (8 * 1331)
 #: The toolkit's default integration method here (builds the compiled one if needed).

@@ -49,8 +49,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 # one of the per-point benchmark, so both benchmarks compare against the same thing.
 from bench_point import baseline_odeint, grid_points  # noqa: E402
 
-from symhyd.grid import paper_grid, small_grid  # noqa: E402
-from symhyd.sweep import (  # noqa: E402
+from symhyd.experiment.grid import paper_grid, small_grid  # noqa: E402
+from symhyd.experiment.sweep import (  # noqa: E402
     PAPER_TABLE_I,
     SweepSettings,
     compare_representations,
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     )
     args = ap.parse_args(argv)
 
-    from symhyd.experiment import run_point
+    from symhyd.experiment.point import run_point
 
     grid = paper_grid() if args.grid == "paper" else small_grid()
     print(f"# {grid.describe()}, {args.workers} workers, {os.cpu_count()} cores")
@@ -148,7 +148,7 @@ def main(argv=None) -> int:
 
     # ---- 3. the same 64 points: toolkit vs scipy odeint ----------------------------------------
     pts = grid_points(8, seed=20240)  # 8 per frequency, paper grid
-    from symhyd.simulation import DEFAULT_ATOL, DEFAULT_RTOL
+    from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL
 
     t_ours, t_base, agree = [], [], 0
     for p in pts:

@@ -1,8 +1,8 @@
 /*
  * GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
  * C library of the model functions: hydcyl_rhs, hydcyl_rhs_jacobian, hydcyl_outputs, hydcyl_port_output, hydcyl_linearized_A, hydcyl_linearized_B, hydcyl_linearized_C, hydcyl_linearized_D, hydcyl_tf_gain.
- * Generated from symhyd.model.nominal_model (right-hand side, state Jacobian, output maps) and
- *   symhyd.linearization.linearized_model (A, B, C, D and G(j omega)).
+ * Generated from symhyd.models.hydraulic_cylinder.model.nominal_model (right-hand side, state Jacobian, output maps) and
+ *   symhyd.symbolic.linearization.linearized_model (A, B, C, D and G(j omega)).
  * Source-expression sha256: 27d12e38a3ac44685e4e11111acfb26a05ec1bde22f4b2b77ebf3471cde97cf3
  * Printed by: casadi 3.8.2 CodeGenerator (symhyd.codegen.c_backend).
  * Regenerate with `symhyd codegen`; `symhyd codegen --check` fails when stale.

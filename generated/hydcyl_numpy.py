@@ -1,7 +1,7 @@
 # GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
 # Pure-numpy model functions; importable without sympy or casadi.
-# Generated from symhyd.model.nominal_model (right-hand side, state Jacobian, output maps) and
-#   symhyd.linearization.linearized_model (A, B, C, D and G(j omega)).
+# Generated from symhyd.models.hydraulic_cylinder.model.nominal_model (right-hand side, state Jacobian, output maps) and
+#   symhyd.symbolic.linearization.linearized_model (A, B, C, D and G(j omega)).
 # Source-expression sha256: 27d12e38a3ac44685e4e11111acfb26a05ec1bde22f4b2b77ebf3471cde97cf3
 # Printed by: sympy 1.14.0 NumPyPrinter (symhyd.codegen.numpy_backend).
 # Regenerate with `symhyd codegen`; `symhyd codegen --check` fails when stale.
@@ -11,7 +11,7 @@ Functions: rhs, rhs_jacobian, outputs, port_output, linearized_A, linearized_B,
 linearized_C, linearized_D, tf_gain.
 Arguments: x = (s, p_m, p+, p-), u = spool displacement, theta = (M, D, L, A+, A-,
 b, C, P), omega [rad/s]; all SI. Trailing array dimensions broadcast. No input
-validation happens here: use symhyd.parameters.validate_theta upstream.
+validation happens here: use symhyd.models.hydraulic_cylinder.parameters.validate_theta upstream.
 Piecewise valve branches are numpy.where, which evaluates both branches; warnings
 from the branch not taken are silenced.
 """

@@ -10,7 +10,7 @@ import argparse
 import importlib
 import sys
 
-from .parameters import ParameterError
+from symhyd.errors import ParameterError
 
 #: Command name -> module in symhyd.commands. A module that is not there yet is skipped.
 COMMANDS = ("derive", "point", "sweep", "figures", "reproduce", "design", "codegen")
@@ -39,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from . import __version__
+    from symhyd import __version__
 
     return f"symhyd {__version__}"
 

@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from symhyd import linearization as lin
 from symhyd.codegen import default_generated_dir, load_generated_function
 from symhyd.codegen.build import CodegenBuildError, build_library
 from symhyd.codegen.freshness import stale_files
-from symhyd.model import nominal_model
-from symhyd.parameters import FIGURE2_THETA, theta_special
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, theta_special
+from symhyd.symbolic import linearization as lin
 
 REPO = Path(__file__).resolve().parents[1]
 GEN = default_generated_dir()
@@ -220,8 +220,8 @@ def test_numpy_module_broadcasts_over_points(hn):
     ],
 )
 def test_simulation_with_generated_backend_equals_default(case, library):
-    from symhyd.experiment import test_setup
-    from symhyd.simulation import simulate
+    from symhyd.experiment.point import test_setup
+    from symhyd.numeric.simulation import simulate
 
     s = test_setup(*case[:4], representation=case[4])
     ref = simulate(s["theta"], s["x0"], s["u"], s["t"])
@@ -316,7 +316,10 @@ def test_every_generated_file_has_the_header():
             head = f.read_text()[:1200]
             assert "GENERATED FILE -- do not edit" in head, f.name
             assert "symhyd codegen" in head, f.name
-            assert "symhyd.model" in head and "symhyd.linearization" in head, f.name
+            assert (
+                "symhyd.models.hydraulic_cylinder.model" in head
+                and "symhyd.symbolic.linearization" in head
+            ), f.name
             assert source_hash() in head, f.name
 
 

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from symhyd import compiled_integrator as ci
-from symhyd.experiment import run_point, test_setup
-from symhyd.parameters import FIGURE2_THETA, ParameterError, theta_special
-from symhyd.scaling import numeric_scales
-from symhyd.signals import constant, sine
-from symhyd.simulation import ESCAPE_REASONS, natural_state_scale, simulate
+from symhyd.experiment.point import run_point, test_setup
+from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
+from symhyd.numeric import compiled_integrator as ci
+from symhyd.numeric.signals import constant, sine
+from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, simulate
+from symhyd.symbolic.scaling import numeric_scales
 
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}
 
@@ -214,7 +214,7 @@ def test_point_cli_method_option(capsys):
 
 
 def test_default_method_falls_back_to_cvodes_without_a_compiler(monkeypatch, tmp_path):
-    from symhyd import experiment
+    from symhyd.experiment import point as experiment
 
     monkeypatch.setenv("CC", "no-such-cc-xyz")
     monkeypatch.setenv("SYMHYD_BUILD_DIR", str(tmp_path))

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from symhyd.closed_loop import (
+from symhyd.design.closed_loop import (
     closed_loop_rhs,
     disturbance_fstar,
     disturbance_input_vector,
@@ -27,7 +27,14 @@ from symhyd.closed_loop import (
     similarity_error,
     undershoot,
 )
-from symhyd.design import (
+from symhyd.design.free_response import FreeResponseObjective, ObjectiveSettings
+from symhyd.design.problem import (
+    DesignProblem,
+    InfeasibleDesign,
+    map_constraints,
+    physical_design,
+)
+from symhyd.design.workflow import (
     DesignSettings,
     critical_damping,
     refine_nlp,
@@ -35,14 +42,7 @@ from symhyd.design import (
     step2,
     step3,
 )
-from symhyd.design_problem import (
-    DesignProblem,
-    InfeasibleDesign,
-    map_constraints,
-    physical_design,
-)
-from symhyd.free_response import FreeResponseObjective, ObjectiveSettings
-from symhyd.model import BRANCHES, nominal_model
+from symhyd.models.hydraulic_cylinder.model import BRANCHES, nominal_model
 
 D, AP, B = 11000.0, 0.0021, 5.3e8
 PAPER_THETA = (100.0, D, 14.4, AP, 0.0016, B, 1.8e-4, 14e6)
@@ -52,7 +52,7 @@ FAST_OBJECTIVE = ObjectiveSettings(n_initial_states=16, n_time=401, horizon=30.0
 
 # ---- Step 2: the bound and the conversions -------------------------------------------
 def _cubic_roots(Ds, As, Ps, Fs):
-    # Typed from READING-NOTES §5, independent of symhyd.linearization.
+    # Typed from READING-NOTES §5, independent of symhyd.symbolic.linearization.
     return np.roots([1.0, Ds, 2 * (1 + As), math.sqrt(8 * Ps) * Fs])
 
 
@@ -295,8 +295,8 @@ def test_cli_json_keys(tmp_path, capsys):
 
 
 def test_report_hook_adds_design_section(tmp_path):
-    import symhyd.design as design
-    from symhyd.report import ReportBuilder, ReproduceContext, report_hooks
+    import symhyd.design.workflow as design
+    from symhyd.report.builder import ReportBuilder, ReproduceContext, report_hooks
 
     assert design.add_report_section in report_hooks()
     builder = ReportBuilder(tmp_path)

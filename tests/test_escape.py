@@ -7,9 +7,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from symhyd.parameters import theta_special
-from symhyd.signals import sine
-from symhyd.simulation import ESCAPE_REASONS, simulate
+from symhyd.models.hydraulic_cylinder.parameters import theta_special
+from symhyd.numeric.signals import sine
+from symhyd.numeric.simulation import ESCAPE_REASONS, simulate
 
 D_, A_, P_ = 0.2, 0.8, 1.0
 TH = theta_special(D_, A_, P_)

@@ -7,9 +7,9 @@ import pickle
 import numpy as np
 import pytest
 
-from symhyd.experiment import PointResult, run_point, test_setup, time_responses
-from symhyd.parameters import FIGURE2_THETA, ParameterError
-from symhyd.scaling import numeric_scales, physical_from_groups
+from symhyd.experiment.point import PointResult, run_point, test_setup, time_responses
+from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError
+from symhyd.symbolic.scaling import numeric_scales, physical_from_groups
 
 
 def test_nondimensional_initial_state_is_scaled_paper_state():

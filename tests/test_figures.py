@@ -3,7 +3,10 @@
 import numpy as np
 import pytest
 
-from symhyd.figures import (
+from symhyd.errors import ParameterError
+from symhyd.experiment.grid import SweepGrid
+from symhyd.experiment.sweep import run_sweep
+from symhyd.report.figures import (
     FIT_LOWER_BOUND,
     CaseResponse,
     figure3,
@@ -13,9 +16,6 @@ from symhyd.figures import (
     save_figure,
     write_figures,
 )
-from symhyd.grid import SweepGrid
-from symhyd.parameters import ParameterError
-from symhyd.sweep import run_sweep
 
 
 def synthetic_point(D, A, P, f, **kwargs):
@@ -119,7 +119,7 @@ def test_html_without_plotly_says_how(tmp_path, ds, monkeypatch):
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", no_plotly)
-    from symhyd.figures import PlotlyMissing
+    from symhyd.report.figures import PlotlyMissing
 
     with pytest.raises(PlotlyMissing, match=r"symhyd\[interactive\]"):
         interactive_figure3(ds, tmp_path / "x.html")
@@ -130,7 +130,7 @@ def test_html_without_plotly_says_how(tmp_path, ds, monkeypatch):
 
 def test_cli_figures(tmp_path, ds, capsys):
     from symhyd.cli import main
-    from symhyd.sweep import write_results
+    from symhyd.experiment.sweep import write_results
 
     nc = write_results(ds, tmp_path / "r.nc")
     out = tmp_path / "figs"

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from symhyd.experiment import run_point
-from symhyd.fit import FIT_KEYS, fit, fit_linear_outputs, fit_outputs, fit_step
-from symhyd.parameters import ParameterError
+from symhyd.errors import ParameterError
+from symhyd.experiment.point import run_point
+from symhyd.numeric.fit import FIT_KEYS, fit, fit_linear_outputs, fit_outputs, fit_step
 
 
 def test_fit_definition():

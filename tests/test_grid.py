@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from symhyd.grid import (
+from symhyd.errors import ParameterError
+from symhyd.experiment.grid import (
     PAPER_FREQUENCIES,
     SweepGrid,
     make_grid,
@@ -12,7 +13,6 @@ from symhyd.grid import (
     parse_frequencies,
     small_grid,
 )
-from symhyd.parameters import ParameterError
 
 
 def test_paper_grid_matches_section_IV_B():

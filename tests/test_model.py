@@ -4,9 +4,9 @@ import random
 
 import sympy as sp
 
-from symhyd.model import BRANCHES, nominal_model
-from symhyd.parameters import PARAMETER_NAMES
-from symhyd.units import PARAMETER_DIMENSIONS, dimension_vector
+from symhyd.models.hydraulic_cylinder.model import BRANCHES, nominal_model
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES
+from symhyd.symbolic.units import PARAMETER_DIMENSIONS, dimension_vector
 
 
 def test_structure_report_all_true():
@@ -78,7 +78,7 @@ def test_symbolic_layer_imports_no_casadi():
     import sys
 
     code = (
-        "import sys; import symhyd.model, symhyd.scaling, symhyd.linearization, symhyd.units; "
+        "import sys; import symhyd.models.hydraulic_cylinder.model, symhyd.symbolic.scaling, symhyd.symbolic.linearization, symhyd.symbolic.units; "
         "print('casadi' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -22,9 +22,9 @@ NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 
 #: Modules each notebook needs beyond the symbolic layer; missing ones skip the notebook.
 REQUIRES: dict[str, tuple[str, ...]] = {
-    "03_simulation_and_theorem1.ipynb": ("symhyd.simulation", "symhyd.signals"),
-    "04_linearization_and_fit.ipynb": ("symhyd.experiment", "symhyd.linear_response"),
-    "05_scaling_design.ipynb": ("symhyd.design",),
+    "03_simulation_and_theorem1.ipynb": ("symhyd.numeric.simulation", "symhyd.numeric.signals"),
+    "04_linearization_and_fit.ipynb": ("symhyd.experiment.point", "symhyd.numeric.linear_response"),
+    "05_scaling_design.ipynb": ("symhyd.design.workflow",),
 }
 
 CELL_TIMEOUT_S = 300

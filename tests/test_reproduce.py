@@ -5,8 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from symhyd.grid import small_grid
-from symhyd.report import (
+from symhyd.experiment.grid import small_grid
+from symhyd.experiment.sweep import run_sweep
+from symhyd.report.builder import (
     NOT_REPRODUCED,
     PARTLY,
     REPRODUCED,
@@ -16,7 +17,6 @@ from symhyd.report import (
     register_report_hook,
     report_hooks,
 )
-from symhyd.sweep import run_sweep
 
 
 def paper_like(D, A, P, f, **kw):
@@ -86,9 +86,9 @@ def test_findings_follow_the_data():
 
 
 def test_report_builder_and_hook(tmp_path, monkeypatch):
-    import symhyd.report
+    import symhyd.report.builder
 
-    monkeypatch.setattr(symhyd.report, "_HOOKS", [])  # keep the hook out of other tests
+    monkeypatch.setattr(symhyd.report.builder, "_HOOKS", [])  # keep the hook out of other tests
     b = ReportBuilder(tmp_path, "T")
     b.section("A", "text")
     (tmp_path / "img.png").write_bytes(b"x")
@@ -107,7 +107,7 @@ def test_report_builder_and_hook(tmp_path, monkeypatch):
 
 
 def test_reproduce_quick_end_to_end(tmp_path):
-    pytest.importorskip("symhyd.experiment")
+    pytest.importorskip("symhyd.experiment.point")
     from symhyd.cli import main
 
     out = tmp_path / "out"
@@ -127,8 +127,8 @@ def test_reproduce_quick_end_to_end(tmp_path):
 
 @pytest.mark.slow
 def test_reproduce_paper_grid(tmp_path):
-    pytest.importorskip("symhyd.experiment")
-    from symhyd.report import reproduce
+    pytest.importorskip("symhyd.experiment.point")
+    from symhyd.report.builder import reproduce
 
     path = reproduce(tmp_path / "full", progress=False)
     assert "10648 simulations" in path.read_text()

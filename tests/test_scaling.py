@@ -5,11 +5,11 @@ import itertools
 import pytest
 import sympy as sp
 
-from symhyd import scaling
-from symhyd.model import nominal_model
-from symhyd.monomial import monomial
-from symhyd.parameters import PARAMETER_NAMES, ParameterError
-from symhyd.units import (
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, ParameterError
+from symhyd.symbolic import scaling
+from symhyd.symbolic.monomial import monomial
+from symhyd.symbolic.units import (
     INPUT_DIMENSION,
     STATE_DIMENSIONS,
     TIME_DIMENSION,
@@ -165,7 +165,7 @@ def test_unknown_unity_name_is_a_clear_error():
 
 
 def test_theta_special_helper_matches_derivation():
-    from symhyd.parameters import theta_special
+    from symhyd.models.hydraulic_cylinder.parameters import theta_special
 
     sc = scaling.proposition1()
     sub = {M: 2.0, D: 3.0, L: 0.5, Ap: 1.5, Am: 0.9, b: 7.0, C: 0.3, P: 0.2}

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from symhyd.numeric_model import port_output_function
-from symhyd.parameters import FIGURE2_THETA, ParameterError, theta_special
-from symhyd.scaling import numeric_scales
-from symhyd.signals import constant, sine
-from symhyd.simulation import natural_state_scale, simulate
+from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
+from symhyd.numeric.functions import port_output_function
+from symhyd.numeric.signals import constant, sine
+from symhyd.numeric.simulation import natural_state_scale, simulate
+from symhyd.symbolic.scaling import numeric_scales
 
 RNG = np.random.default_rng(7)
 

@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symhyd.grid import SweepGrid, make_grid, small_grid
-from symhyd.parameters import ParameterError
-from symhyd.sweep import (
+from symhyd.errors import ParameterError
+from symhyd.experiment.grid import SweepGrid, make_grid, small_grid
+from symhyd.experiment.sweep import (
     DATA_VARS,
     WARMUP_POINT,
     SweepSettings,
@@ -189,8 +189,8 @@ KILL_SCRIPT = textwrap.dedent(
     import sys
     sys.path.insert(0, {tests!r})
     from test_sweep import fake_point
-    from symhyd.grid import make_grid
-    from symhyd.sweep import run_sweep
+    from symhyd.experiment.grid import make_grid
+    from symhyd.experiment.sweep import run_sweep
     grid = make_grid("small", freq=["0.001", "0.02", "10"])
     run_sweep(grid, out={out!r}, workers=2, chunk_size=3, progress=False, point_function=fake_point)
     """
@@ -334,7 +334,7 @@ def test_original_equals_nondimensional_on_tiny_grid():
     point (D*, A*) = (0.0006, 0.9) at f* = 0.02 differs by 2.8e-3 in FIT(f*), which is
     integration error, not a difference of the models (it shrinks with the tolerance).
     """
-    pytest.importorskip("symhyd.experiment")
+    pytest.importorskip("symhyd.experiment.point")
     grid = SweepGrid((0.0006, 6.0), (0.5, 0.9), (0.035, 0.07), (0.02, 0.3))
     tight = {"rtol": 1e-9, "atol": 1e-11}
     nd = run_sweep(grid, SweepSettings(**tight), workers=1, progress=False)
@@ -351,7 +351,7 @@ def test_original_equals_nondimensional_on_tiny_grid():
 def test_dask_threads_real_experiment_equals_serial():
     """Two threads in one Dask worker must not share the numerics (casadi is not
     thread-safe): results equal the serial run exactly."""
-    pytest.importorskip("symhyd.experiment")
+    pytest.importorskip("symhyd.experiment.point")
     distributed = pytest.importorskip("distributed")
     grid = make_grid("small", freq=["0.3", "10"])
     serial = run_sweep(grid, workers=1, progress=False)
@@ -362,7 +362,7 @@ def test_dask_threads_real_experiment_equals_serial():
 
 
 def test_cli_sweep_small_grid_and_resume(tmp_path, capsys):
-    pytest.importorskip("symhyd.experiment")
+    pytest.importorskip("symhyd.experiment.point")
     from symhyd.cli import main
 
     out = tmp_path / "s.nc"

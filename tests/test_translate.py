@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from symhyd.model import nominal_model
-from symhyd.translate import SQRT_FLOOR, TranslationError, sympy_function, to_casadi
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.numeric.translate import SQRT_FLOOR, TranslationError, sympy_function, to_casadi
 
 RNG = np.random.default_rng(20240607)
 

@@ -8,8 +8,8 @@
 - ``hydcyl_numpy.py``: the same functions in pure numpy (``import generated.hydcyl_numpy``);
 - ``__init__.py``: makes ``generated`` a package.
 
-All of it is derived from :func:`symhyd.model.nominal_model` and
-:func:`symhyd.linearization.linearized_model` (see :mod:`symhyd.codegen.sources`), and
+All of it is derived from :func:`symhyd.models.hydraulic_cylinder.model.nominal_model` and
+:func:`symhyd.symbolic.linearization.linearized_model` (see :mod:`symhyd.codegen.sources`), and
 is written deterministically, so ``symhyd codegen --check`` can compare bytes.
 
 Public API
@@ -61,19 +61,19 @@ def default_generated_dir() -> Path:
 def __getattr__(name):
     # Lazy re-exports: `symhyd.codegen` is importable without building any expression.
     if name in ("generated_files", "write_generated"):
-        from . import files
+        from symhyd.codegen import files
 
         return getattr(files, name)
     if name == "stale_files":
-        from .freshness import stale_files
+        from symhyd.codegen.freshness import stale_files
 
         return stale_files
     if name in ("build_library", "CodegenBuildError"):
-        from . import build
+        from symhyd.codegen import build
 
         return getattr(build, name)
     if name == "source_hash":
-        from .sources import source_hash
+        from symhyd.codegen.sources import source_hash
 
         return source_hash
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -131,9 +131,9 @@ def load_generated_function(
     CodegenStaleError
         If ``hydcyl.c`` is stale with respect to the model.
     """
-    from .build import build_library
-    from .c_backend import C_SOURCE_NAME, c_name
-    from .sources import codegen_specs, source_hash
+    from symhyd.codegen.build import build_library
+    from symhyd.codegen.c_backend import C_SOURCE_NAME, c_name
+    from symhyd.codegen.sources import codegen_specs, source_hash
 
     names = [s.name for s in codegen_specs()]
     if name not in names:
@@ -154,7 +154,7 @@ def load_generated_function(
 def load_generated_rhs(generated_dir: Path | None = None, build_dir: Path | None = None):
     """The compiled generated right-hand side as a casadi Function.
 
-    Drop-in for the in-process rhs Function of :mod:`symhyd.numeric_model`: inputs
+    Drop-in for the in-process rhs Function of :mod:`symhyd.numeric.functions`: inputs
     ``x`` (4), ``u`` (1), ``theta`` (8); output ``xdot`` (4). The library also exports
     its Jacobian and forward/reverse derivatives, so CVODES uses exact derivatives.
     See :func:`load_generated_function` for building and staleness.

@@ -16,7 +16,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from .c_backend import C_PREFIX, C_SOURCE_NAME
+from symhyd.codegen.c_backend import C_PREFIX, C_SOURCE_NAME
 
 __all__ = [
     "CFLAGS",

@@ -1,8 +1,8 @@
 """Generate the C library ``generated/hydcyl.c`` / ``hydcyl.h`` with casadi's CodeGenerator.
 
 Each :class:`~symhyd.codegen.sources.FunctionSpec` is translated from sympy to a casadi
-SX Function by :mod:`symhyd.translate` (the same translator that builds the in-process
-Functions of :mod:`symhyd.numeric_model`) and exported under the C name
+SX Function by :mod:`symhyd.numeric.translate` (the same translator that builds the in-process
+Functions of :mod:`symhyd.numeric.functions`) and exported under the C name
 ``hydcyl_<name>``. For the right-hand side, casadi's Jacobian and first-order
 forward/reverse derivatives are exported as well (``jac_hydcyl_rhs``,
 ``fwd1_hydcyl_rhs``, ``adj1_hydcyl_rhs``): ``casadi.external`` picks them up, so
@@ -22,9 +22,9 @@ from pathlib import Path
 
 import casadi as ca
 
-from ..translate import sympy_function, to_casadi
-from .headers import file_header
-from .sources import FunctionSpec
+from symhyd.codegen.headers import file_header
+from symhyd.codegen.sources import FunctionSpec
+from symhyd.numeric.translate import sympy_function, to_casadi
 
 __all__ = [
     "C_PREFIX",
@@ -103,7 +103,7 @@ def c_functions(specs: tuple[FunctionSpec, ...]) -> list[ca.Function]:
     """Build the casadi Functions that go into the C library, in a fixed order.
 
     ``hydcyl_rhs`` is the simulator's default right-hand side,
-    :func:`symhyd.numeric_model.guarded_rhs_function` (square roots guarded, identical
+    :func:`symhyd.numeric.functions.guarded_rhs_function` (square roots guarded, identical
     inside Ω), so that ``backend="generated"`` computes exactly what the in-process
     backend computes. ``hydcyl_rhs_jacobian`` carries the same guard.
 
@@ -117,7 +117,7 @@ def c_functions(specs: tuple[FunctionSpec, ...]) -> list[ca.Function]:
     list of casadi.Function
         ``hydcyl_<name>`` for every spec, plus the derivatives of ``hydcyl_rhs``.
     """
-    from .. import numeric_model
+    from symhyd.numeric import functions as numeric_model
 
     by_name = {s.name: s for s in specs}
     funcs: list[ca.Function] = []

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .build import CFLAGS, LDLIBS, SHARED_FLAGS
-from .c_backend import C_HEADER_NAME, C_PREFIX, C_SOURCE_NAME, c_sources
-from .headers import GENERATOR_COMMAND, file_header
-from .numpy_backend import NUMPY_MODULE_NAME, numpy_module_source
-from .sources import codegen_specs, source_hash
+from symhyd.codegen.build import CFLAGS, LDLIBS, SHARED_FLAGS
+from symhyd.codegen.c_backend import C_HEADER_NAME, C_PREFIX, C_SOURCE_NAME, c_sources
+from symhyd.codegen.headers import GENERATOR_COMMAND, file_header
+from symhyd.codegen.numpy_backend import NUMPY_MODULE_NAME, numpy_module_source
+from symhyd.codegen.sources import codegen_specs, source_hash
 
 __all__ = ["generated_files", "write_generated"]
 

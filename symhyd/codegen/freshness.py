@@ -5,7 +5,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from .files import write_generated
+from symhyd.codegen.files import write_generated
 
 __all__ = ["stale_files"]
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .. import __version__
+from symhyd import __version__
 
 __all__ = ["GENERATOR_COMMAND", "file_header"]
 
@@ -10,8 +10,8 @@ __all__ = ["GENERATOR_COMMAND", "file_header"]
 GENERATOR_COMMAND = "symhyd codegen"
 
 _SOURCES = (
-    "symhyd.model.nominal_model (right-hand side, state Jacobian, output maps) and",
-    "symhyd.linearization.linearized_model (A, B, C, D and G(j omega)).",
+    "symhyd.models.hydraulic_cylinder.model.nominal_model (right-hand side, state Jacobian, output maps) and",
+    "symhyd.symbolic.linearization.linearized_model (A, B, C, D and G(j omega)).",
 )
 
 

@@ -19,9 +19,9 @@ import textwrap
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
-from ..parameters import PARAMETER_NAMES, PARAMETER_UNITS
-from .headers import file_header
-from .sources import OUTPUT_NAMES, STATE_NAMES, FunctionSpec, plain_names
+from symhyd.codegen.headers import file_header
+from symhyd.codegen.sources import OUTPUT_NAMES, STATE_NAMES, FunctionSpec, plain_names
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, PARAMETER_UNITS
 
 __all__ = ["NUMPY_MODULE_NAME", "numpy_module_source"]
 
@@ -153,7 +153,7 @@ def numpy_module_source(specs: tuple[FunctionSpec, ...], source_hash: str) -> st
         f"{listing}\n"
         "Arguments: x = (s, p_m, p+, p-), u = spool displacement, theta = (M, D, L, A+, A-,\n"
         "b, C, P), omega [rad/s]; all SI. Trailing array dimensions broadcast. No input\n"
-        "validation happens here: use symhyd.parameters.validate_theta upstream.\n"
+        "validation happens here: use symhyd.models.hydraulic_cylinder.parameters.validate_theta upstream.\n"
         "Piecewise valve branches are numpy.where, which evaluates both branches; warnings\n"
         "from the branch not taken are silenced.\n"
         '"""\n'

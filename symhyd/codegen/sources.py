@@ -1,8 +1,8 @@
 """The sympy expressions that ``symhyd codegen`` turns into C and numpy code.
 
 Everything here is *derived*: the right-hand side, its state Jacobian and the output
-maps come from :func:`symhyd.model.nominal_model`; (A, B, C, D) and the transfer
-matrix come from :func:`symhyd.linearization.linearized_model`. Nothing is retyped.
+maps come from :func:`symhyd.models.hydraulic_cylinder.model.nominal_model`; (A, B, C, D) and the transfer
+matrix come from :func:`symhyd.symbolic.linearization.linearized_model`. Nothing is retyped.
 
 Each generated function is described by a :class:`FunctionSpec` (name, argument
 symbols, result, units). :func:`source_hash` hashes their ``srepr`` so that every
@@ -19,7 +19,7 @@ from functools import cache
 
 import sympy as sp
 
-from ..parameters import PARAMETER_NAMES
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES
 
 __all__ = [
     "FunctionSpec",
@@ -84,7 +84,7 @@ def _plain(sym_name: str) -> str:
 @cache
 def plain_names() -> dict[str, str]:
     """sympy symbol name -> identifier used in generated code (θ and x have LaTeX names)."""
-    from ..model import nominal_model
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
 
     m = nominal_model()
     names = {th.name: _plain(n) for th, n in zip(m.theta, PARAMETER_NAMES, strict=True)}
@@ -104,8 +104,8 @@ def codegen_specs() -> tuple[FunctionSpec, ...]:
         ``rhs``, ``rhs_jacobian``, ``outputs``, ``port_output``, ``linearized_A``,
         ``linearized_B``, ``linearized_C``, ``linearized_D``, ``tf_gain``.
     """
-    from ..linearization import laplace_variable, linearized_model, transfer_matrix
-    from ..model import nominal_model
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
+    from symhyd.symbolic.linearization import laplace_variable, linearized_model, transfer_matrix
 
     m = nominal_model()
     lin = linearized_model()

@@ -38,12 +38,12 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..codegen import default_generated_dir
-    from ..codegen.build import CodegenBuildError, build_library
+    from symhyd.codegen import default_generated_dir
+    from symhyd.codegen.build import CodegenBuildError, build_library
 
     out = args.out if args.out is not None else default_generated_dir()
     if args.check:
-        from ..codegen.freshness import stale_files
+        from symhyd.codegen.freshness import stale_files
 
         stale = stale_files(out)
         if stale:
@@ -54,7 +54,7 @@ def run(args) -> int:
             return 1
         print(f"symhyd codegen --check: {out} is up to date")
     else:
-        from ..codegen.files import write_generated
+        from symhyd.codegen.files import write_generated
 
         for name, changed in write_generated(out).items():
             print(f"{'wrote    ' if changed else 'unchanged'} {out / name}")

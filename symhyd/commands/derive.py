@@ -36,7 +36,11 @@ def add_parser(sub) -> None:
 
 def parse_theta(text: str) -> tuple[float, ...]:
     """Parse ``M,D,L,A+,A-,b,C,P``; errors name the offending parameter."""
-    from ..parameters import PARAMETER_NAMES, ParameterError, validate_theta
+    from symhyd.models.hydraulic_cylinder.parameters import (
+        PARAMETER_NAMES,
+        ParameterError,
+        validate_theta,
+    )
 
     parts = [t.strip() for t in text.split(",") if t.strip()]
     if len(parts) != len(PARAMETER_NAMES):
@@ -54,7 +58,7 @@ def parse_theta(text: str) -> tuple[float, ...]:
 
 def derivation_summary(theta=None, enumeration: bool = True) -> dict:
     """Everything ``symhyd derive`` prints, as a JSON-ready dict."""
-    from .. import scaling
+    from symhyd.symbolic import scaling
 
     out: dict = {"scalings": []}
     for sc in (scaling.proposition1(), scaling.example1(), scaling.example2()):

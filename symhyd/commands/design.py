@@ -114,9 +114,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _settings(args):
-    from ..design import DesignSettings
-    from ..design_problem import DesignProblem
-    from ..free_response import ObjectiveSettings
+    from symhyd.design.free_response import ObjectiveSettings
+    from symhyd.design.problem import DesignProblem
+    from symhyd.design.workflow import DesignSettings
 
     problem = DesignProblem(
         D=args.D,
@@ -165,7 +165,7 @@ def run(args) -> int:
     import json
     import sys
 
-    from ..design import run_design, write_design_outputs
+    from symhyd.design.workflow import run_design, write_design_outputs
 
     settings = _settings(args)
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
@@ -197,7 +197,7 @@ def _g(v) -> str:
 
 
 def _summary(result) -> str:
-    from ..design import PAPER_THETA_STAR
+    from symhyd.design.workflow import PAPER_THETA_STAR
 
     d = result.as_dict()
     ph = d["physical"]

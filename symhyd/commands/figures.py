@@ -45,8 +45,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ..figures import write_figures
-    from ..sweep import open_results
+    from symhyd.experiment.sweep import open_results
+    from symhyd.report.figures import write_figures
 
     ds = open_results(args.results)
     written = write_figures(

@@ -61,8 +61,8 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     import sys
 
-    from ..codegen.build import CodegenBuildError
-    from ..experiment import run_point
+    from symhyd.codegen.build import CodegenBuildError
+    from symhyd.experiment.point import run_point
 
     try:
         r = run_point(

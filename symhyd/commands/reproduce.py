@@ -58,7 +58,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ..report import reproduce
+    from symhyd.report.builder import reproduce
 
     path = reproduce(
         args.out,

@@ -122,8 +122,8 @@ def table_one_stem(out: Path) -> Path:
 
 
 def run(args) -> int:
-    from ..grid import make_grid
-    from ..sweep import (
+    from symhyd.experiment.grid import make_grid
+    from symhyd.experiment.sweep import (
         SweepSettings,
         checkpoint_dir,
         compare_representations,

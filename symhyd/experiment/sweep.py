@@ -1,8 +1,8 @@
 """The D*A*P* sweep of Section IV: the experiment at every grid point and frequency.
 
-:func:`run_sweep` runs the one-point experiment (:func:`symhyd.experiment.run_point`:
+:func:`run_sweep` runs the one-point experiment (:func:`symhyd.experiment.point.run_point`:
 test initial state X_s^-1 x(0), input A_u* sin(2 pi f* t*), test period 5/f*) for every
-(D*, A*, P*, f*) of a :class:`~symhyd.grid.SweepGrid` and returns an
+(D*, A*, P*, f*) of a :class:`~symhyd.experiment.grid.SweepGrid` and returns an
 :class:`xarray.Dataset` with coordinates ``Dstar, Astar, Pstar, freq`` and the data
 variables ``exists, escape_time, escape_reason, fit_p_plus, fit_p_minus, fit_force, fit_s,
 steps, rhs_evals, wall_time``.
@@ -49,8 +49,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .grid import AXES, SweepGrid
-from .parameters import FIGURE2_THETA, ParameterError
+from symhyd.experiment.grid import AXES, SweepGrid
+from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError
 
 __all__ = [
     "DATA_VARS",
@@ -157,7 +157,7 @@ _RECORD_FIELDS = tuple(DATA_VARS)
 class SweepSettings:
     """Settings of the experiment that every point of a sweep shares.
 
-    ``None`` means "the default of the point function" (:func:`symhyd.experiment.run_point`);
+    ``None`` means "the default of the point function" (:func:`symhyd.experiment.point.run_point`);
     the resolved values are recorded in the dataset attributes.
 
     Attributes
@@ -182,7 +182,7 @@ class SweepSettings:
         ``"generated"``; default: the point function's).
     method : str, optional
         Integration method of the point function (``"rosenbrock"``, the compiled default of
-        :func:`symhyd.experiment.run_point`, or ``"cvodes"``).
+        :func:`symhyd.experiment.point.run_point`, or ``"cvodes"``).
     """
 
     representation: str = "nondimensional"
@@ -549,7 +549,7 @@ def _records_from_dataset(ds) -> list[dict]:
 
 
 def _default_point_function() -> Callable:
-    from .experiment import run_point
+    from symhyd.experiment.point import run_point
 
     return run_point
 
@@ -558,7 +558,7 @@ def _integration_method(settings: SweepSettings, fn: Callable) -> str:
     """The method the points were integrated with, for the dataset attributes."""
     if settings.method is not None:
         return settings.method
-    from . import experiment
+    from symhyd.experiment import point as experiment
 
     if fn is experiment.run_point:
         return experiment.default_point_method()
@@ -570,7 +570,7 @@ def _function_name(fn: Callable) -> str:
 
 
 def _settings_key(resolved: dict, fn: Callable) -> str:
-    from . import __version__
+    from symhyd import __version__
 
     blob = json.dumps(
         {
@@ -633,7 +633,7 @@ def run_sweep(
     Parameters
     ----------
     grid : SweepGrid
-        Points and frequencies, e.g. :func:`symhyd.grid.paper_grid`.
+        Points and frequencies, e.g. :func:`symhyd.experiment.grid.paper_grid`.
     settings : SweepSettings, optional
         Representation, amplitude A_u*, periods, tolerances, boundary convention.
     out : path, optional
@@ -657,7 +657,7 @@ def run_sweep(
         Show a tqdm progress bar (points done, rate, ETA) on stderr.
     point_function : callable, optional
         ``f(Dstar, Astar, Pstar, freq, **settings.point_kwargs())`` returning a
-        PointResult; default :func:`symhyd.experiment.run_point`. Must be picklable
+        PointResult; default :func:`symhyd.experiment.point.run_point`. Must be picklable
         (a module-level function) for the process pool and Dask.
     on_chunk : callable, optional
         Called as ``on_chunk(done, total)`` after each finished chunk is checkpointed.
@@ -678,7 +678,7 @@ def run_sweep(
     KeyboardInterrupt
         On Ctrl-C; the finished chunks stay checkpointed, so a rerun resumes.
     """
-    from . import __version__
+    from symhyd import __version__
 
     settings = settings or SweepSettings()
     fn = point_function or _default_point_function()
@@ -840,7 +840,7 @@ def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
     os.environ.update({k: v for k, v in _SINGLE_THREAD_ENV.items() if saved[k] is None})
     try:
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload([module, "symhyd.sweep"])
+        ctx.set_forkserver_preload([module, "symhyd.experiment.sweep"])
         from multiprocessing import forkserver
 
         forkserver.ensure_running()
@@ -1020,7 +1020,7 @@ def recheck_mismatches(
     max_points : int
         Rerun at most this many points, the worst first.
     point_function : callable, optional
-        Default :func:`symhyd.experiment.run_point`.
+        Default :func:`symhyd.experiment.point.run_point`.
 
     Returns
     -------

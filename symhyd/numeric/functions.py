@@ -1,7 +1,7 @@
 """casadi Functions of the nominal model, built once from the sympy model.
 
-Every Function here is produced by :mod:`symhyd.translate` from
-:func:`symhyd.model.nominal_model` or :func:`symhyd.linearization.linearized_model`;
+Every Function here is produced by :mod:`symhyd.numeric.translate` from
+:func:`symhyd.models.hydraulic_cylinder.model.nominal_model` or :func:`symhyd.symbolic.linearization.linearized_model`;
 nothing is retyped. Each is built on first use and cached for the process
 (``functools.cache``), so the numeric layer does no sympy work after warm-up.
 
@@ -11,10 +11,10 @@ Signatures (inputs are dense column vectors, in the paper's order)
     dx/dt of the original representation (5) / (1)(2); x = (s, p_m, p+, p-) [m, kg m/s,
     Pa, Pa], u the spool displacement [m], theta = (M, D, L, A+, A-, b, C, P) in SI.
     This is the backend contract: ``symhyd.codegen.load_generated_rhs()`` returns a
-    casadi Function with exactly this signature, and :func:`symhyd.simulation.simulate`
+    casadi Function with exactly this signature, and :func:`symhyd.numeric.simulation.simulate`
     (``backend="generated"``) uses it in place of :func:`guarded_rhs_function`.
 ``rhs_guarded``    same signature; every ``sqrt(z)`` is ``sqrt(fmax(z, 1e-300))``, so
-    value and derivative stay finite outside Ω (see :mod:`symhyd.translate`). Identical
+    value and derivative stay finite outside Ω (see :mod:`symhyd.numeric.translate`). Identical
     to ``rhs`` inside Ω. The simulator's default backend.
 ``rhs_jacobian``   (x[4], u, theta[8]) -> (jac_xdot_x[4x4], jac_xdot_u[4])
     casadi's algorithmic derivative of the translated ``rhs`` (the tests compare it to
@@ -33,8 +33,8 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from .parameters import as_theta
-from .translate import sympy_function
+from symhyd.models.hydraulic_cylinder.parameters import as_theta
+from symhyd.numeric.translate import sympy_function
 
 __all__ = [
     "rhs_function",
@@ -51,7 +51,7 @@ __all__ = [
 
 
 def _inputs(with_u: bool = True):
-    from .model import nominal_model
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
 
     m = nominal_model()
     ins = [("x", list(m.x))]
@@ -114,8 +114,8 @@ def energy_function() -> ca.Function:
 @cache
 def linearized_function() -> ca.Function:
     """``linearized(theta) -> (A, B, C, D)`` of the linearized model (12)."""
-    from .linearization import linearized_model
-    from .model import nominal_model
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
+    from symhyd.symbolic.linearization import linearized_model
 
     lm = linearized_model()
     th = list(nominal_model().theta)

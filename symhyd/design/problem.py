@@ -9,7 +9,7 @@ Proposition 1 turns the 5-dimensional search into a 3-dimensional one over
 groups. Each group is a monomial in θ, so its range over a box of unknowns has its ends
 at corners of the box. A lower bound on a positive exponent gives the group's lower end,
 a lower bound on a negative exponent gives its upper end, and so on. The groups come
-from :func:`symhyd.scaling.proposition1`; nothing is typed.
+from :func:`symhyd.symbolic.scaling.proposition1`; nothing is typed.
 
 With the paper's data
 ---------------------
@@ -46,10 +46,10 @@ from functools import cache
 
 import sympy as sp
 
-from .linearization import group_symbols, test_initial_state
-from .model import nominal_model
-from .parameters import PARAMETER_UNITS, ParameterError
-from .scaling import proposition1
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS, ParameterError
+from symhyd.symbolic.linearization import group_symbols, test_initial_state
+from symhyd.symbolic.scaling import proposition1
 
 __all__ = [
     "GIVEN",
@@ -233,7 +233,7 @@ def _group_exponents() -> dict[str, dict[str, sp.Rational]]:
 def operating_point_Astar_bound() -> sp.Expr:
     """Smallest A* for which the test initial state lies in Ω (p-(0) <= P): 1/2.
 
-    Derived from :func:`symhyd.linearization.test_initial_state`: its rod pressure
+    Derived from :func:`symhyd.symbolic.linearization.test_initial_state`: its rod pressure
     divided by P, written in A* = A-/A+, must not exceed 1.
     """
     m = nominal_model()
@@ -292,9 +292,9 @@ def holding_constraints() -> tuple[sp.Expr, sp.Expr]:
         g_low = A* P* - f*_d >= 0   (the rod side holds a push toward +s),
         g_high = P* + f*_d >= 0     (the cap side holds a push toward -s).
 
-    Both are derived from :func:`symhyd.closed_loop.disturbed_rhs`.
+    Both are derived from :func:`symhyd.design.closed_loop.disturbed_rhs`.
     """
-    from .closed_loop import disturbance_symbol, disturbed_rhs
+    from symhyd.design.closed_loop import disturbance_symbol, disturbed_rhs
 
     m = nominal_model()
     p = m.params
@@ -318,7 +318,7 @@ def holding_constraints() -> tuple[sp.Expr, sp.Expr]:
 
 def disturbance_star(problem: DesignProblem) -> float:
     """f*_d = F_d/(b A+) of the problem's disturbance (Proposition 1's force scale)."""
-    from .closed_loop import disturbance_symbol, disturbance_to_nondimensional
+    from symhyd.design.closed_loop import disturbance_symbol, disturbance_to_nondimensional
 
     p = nominal_model().params
     e = disturbance_to_nondimensional().subs(

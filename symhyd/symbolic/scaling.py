@@ -16,7 +16,7 @@ parameters also enter through affine "atoms" (L/2 ± s, P − p±). Each atom is
 canonical form shift ± state, which turns shifts into parameter conditions (L' = L/X_s,
 P' = P/X_p+). Then both sides are expanded into terms and compared term by term. Equating
 monomials is linear in logarithms, so existence, uniqueness and the failing term all come
-from exact rational linear algebra (:mod:`symhyd.monomial`).
+from exact rational linear algebra (:mod:`symhyd.symbolic.monomial`).
 
 Main entry points: :func:`transform`, :func:`check_structure_preservation`,
 :func:`derive_scaling`, :func:`proposition1`, :func:`example1`, :func:`example2`,
@@ -32,10 +32,15 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from .model import BRANCHES, NominalModel, nominal_model
-from .monomial import Monomial, NotAMonomial, monomial, solve_consistent
-from .parameters import FIGURE2_THETA, PARAMETER_NAMES, ParameterError, as_theta
-from .units import (
+from symhyd.models.hydraulic_cylinder.model import BRANCHES, NominalModel, nominal_model
+from symhyd.models.hydraulic_cylinder.parameters import (
+    FIGURE2_THETA,
+    PARAMETER_NAMES,
+    ParameterError,
+    as_theta,
+)
+from symhyd.symbolic.monomial import Monomial, NotAMonomial, monomial, solve_consistent
+from symhyd.symbolic.units import (
     ENERGY_DIMENSION,
     INPUT_DIMENSION,
     PARAMETER_DIMENSIONS,
@@ -374,7 +379,7 @@ def check_structure_preservation(T, X, U) -> StructureCheck:
 
     Parameters
     ----------
-    T, X, U : sympy expressions in the parameter symbols of :func:`symhyd.model.nominal_model`
+    T, X, U : sympy expressions in the parameter symbols of :func:`symhyd.models.hydraulic_cylinder.model.nominal_model`
         Time scale [s], the 4 diagonal state scales [m, kg m/s, Pa, Pa], input scale [m].
 
     Returns
@@ -921,7 +926,7 @@ def physical_from_groups(Dstar, Astar, Pstar, base_theta=FIGURE2_THETA) -> tuple
     tuple of 8 floats
         (M, D, L, A+, A-, b, C, P) in SI units.
     """
-    from .parameters import validate_groups
+    from symhyd.models.hydraulic_cylinder.parameters import validate_groups
 
     gs = validate_groups(Dstar, Astar, Pstar)
     base = list(as_theta(base_theta))

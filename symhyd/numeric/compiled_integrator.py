@@ -1,4 +1,4 @@
-"""A compiled Rosenbrock integrator for :func:`symhyd.simulation.simulate` (``method="rosenbrock"``).
+"""A compiled Rosenbrock integrator for :func:`symhyd.numeric.simulation.simulate` (``method="rosenbrock"``).
 
 Why
 ---
@@ -9,11 +9,11 @@ stepping loop runs in C: one call per simulation, no Python or casadi dispatch p
 What is compiled
 ----------------
 The model functions are *not* retyped: they are the casadi Functions that the CVODES
-path integrates, built by :func:`symhyd.simulation._dae` from the translated sympy model
+path integrates, built by :func:`symhyd.numeric.simulation._dae` from the translated sympy model
 (the guarded right-hand side evaluated at the state projected onto the closed box, the
 signal's casadi expression built in, the scaled state z = x / x_scale, normalized time
 τ = (t − t0)/T). From them casadi's AD gives the Jacobian ∂f/∂z and ∂f/∂τ, and
-:func:`symhyd.simulation.region_margins` gives the six face margins. casadi's
+:func:`symhyd.numeric.simulation.region_margins` gives the six face margins. casadi's
 CodeGenerator writes all three to C; a small driver (:data:`DRIVER_TEMPLATE`) is
 appended and the file is compiled with the system C compiler into a cache directory,
 under a name that is the hash of the source and the compile command (so a stale binary
@@ -63,7 +63,7 @@ Output and escape
 -----------------
 Grid outputs are the dense output evaluated at the grid times inside each accepted step
 (no stepping to output times). After each accepted step the face margins at its end are
-checked; if the state has left Ω (the test of :func:`symhyd.simulation.simulate`: s
+checked; if the state has left Ω (the test of :func:`symhyd.numeric.simulation.simulate`: s
 margins > 0 and pressure margins >= 0 inside), the first sign change of the smallest
 margin is bracketed on the dense output (8 samples), refined there by the Illinois method,
 and then polished with *exact sub-steps*: a step of size θh from the step start
@@ -98,7 +98,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .codegen.build import CFLAGS, LDLIBS, SHARED_FLAGS, CodegenBuildError, default_compiler
+from symhyd.codegen.build import CFLAGS, LDLIBS, SHARED_FLAGS, CodegenBuildError, default_compiler
 
 __all__ = [
     "CompiledIntegratorBuildError",
@@ -135,7 +135,7 @@ class CompiledIntegratorBuildError(CodegenBuildError):
 #: C source of the Rosenbrock driver (the tableau is filled in by :func:`tableau_source`). ``{P}`` is the prefix of the generated functions and
 #: the ``@..@`` fields are their work-array sizes (filled by :func:`generated_source`).
 DRIVER_TEMPLATE = r"""
-/* ---- Rosenbrock driver (symhyd.compiled_integrator) ---------------------------------- */
+/* ---- Rosenbrock driver (symhyd.numeric.compiled_integrator) ---------------------------------- */
 #include <math.h>
 #include <float.h>
 #include <string.h>
@@ -776,7 +776,7 @@ def tableau_source(tab: dict) -> str:
 def model_functions(signal_cls: type):
     """(rhs, jac, margins) casadi Functions of the scaled state for a signal class.
 
-    Built from :func:`symhyd.simulation._dae` (the CVODES path's dynamics, freeze flag
+    Built from :func:`symhyd.numeric.simulation._dae` (the CVODES path's dynamics, freeze flag
     included), so the compiled method integrates exactly the same right-hand side.
 
     Returns
@@ -784,11 +784,11 @@ def model_functions(signal_cls: type):
     tuple of casadi.Function
         ``rhs(z[4], tau, p) -> dz/dtau``; ``jac(z, tau, p) -> (dz/dtau, d/dz (4x4
         dense, column-major), d/dtau)``; ``margins(z, p) -> m[6]`` (the order of
-        :data:`symhyd.simulation.ESCAPE_REASONS`).
+        :data:`symhyd.numeric.simulation.ESCAPE_REASONS`).
     """
     import casadi as ca
 
-    from .simulation import _dae, region_margins
+    from symhyd.numeric.simulation import _dae, region_margins
 
     dae = _dae("casadi", signal_cls)
     z5, tau, p = dae["x"], dae["t"], dae["p"]
@@ -1014,7 +1014,7 @@ def input_breakpoints(signal, t0: float, T: float) -> np.ndarray:
     t0, T : float
         Start and length of the time span [s or t*].
     """
-    from .signals import Sine
+    from symhyd.numeric.signals import Sine
 
     if not isinstance(signal, Sine) or signal.amplitude == 0.0:
         return np.zeros(0)
@@ -1036,16 +1036,16 @@ def integrate(
     Parameters
     ----------
     signal_cls : type
-        :class:`~symhyd.signals.Sine` or :class:`~symhyd.signals.Constant`.
+        :class:`~symhyd.numeric.signals.Sine` or :class:`~symhyd.numeric.signals.Constant`.
     z0 : ndarray (4,)
         Scaled initial state x0 / x_scale (inside Ω).
     p : ndarray
-        The integrator parameter vector of :func:`symhyd.simulation._dae` (θ, x_scale,
+        The integrator parameter vector of :func:`symhyd.numeric.simulation._dae` (θ, x_scale,
         t0, T, eps, freeze, signal parameters).
     tau : ndarray (N,)
         Normalized output times, increasing, tau[0] = 0.
     rtol, atol, max_steps, escape_rtol
-        As :func:`symhyd.simulation.simulate`.
+        As :func:`symhyd.numeric.simulation.simulate`.
     tableau : str, optional
         Key of :data:`TABLEAUS` (default :data:`DEFAULT_TABLEAU`).
     breakpoints : ndarray, optional

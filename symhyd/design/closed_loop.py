@@ -7,15 +7,15 @@ M s'' = -D s' + A+ p+ - A- p- + F_d. In the port-Hamiltonian form (5) this is a 
 input port, dx/dt = F∇H + g u + g_d F_d with g_d = (0, 1, 0, 0). Its conjugate output is
 g_dᵀ∇H = v, so the power balance becomes dH/dt = -D v² + y u + v F_d. The tests check
 this. :func:`disturbed_rhs` adds g_d F_d to the model's right-hand side (sympy, from
-:mod:`symhyd.model`) and then substitutes u = -F s. The linearized closed loop is
-A x + B(-F s) + g_d F_d, with (A, B) from :func:`symhyd.linearization.linearized_model`.
+:mod:`symhyd.models.hydraulic_cylinder.model`) and then substitutes u = -F s. The linearized closed loop is
+A x + B(-F s) + g_d F_d, with (A, B) from :func:`symhyd.symbolic.linearization.linearized_model`.
 In the absolute coordinates of (12) it needs no offset. Both loops are translated
-to casadi once, by :mod:`symhyd.translate`.
+to casadi once, by :mod:`symhyd.numeric.translate`.
 
 Scaling
 -------
 Proposition 1 gives u* = u/U_s and s = L s*, so u* = -F* s* with F* = F L/U_s
-(:func:`symhyd.linearization.gain_to_nondimensional`). The disturbance enters the
+(:func:`symhyd.symbolic.linearization.gain_to_nondimensional`). The disturbance enters the
 momentum row, so f*_d = T_s F_d / X_pm = F_d/(b A+) (:func:`disturbance_to_nondimensional`,
 derived from the scales). In closed loop Theorem 1 therefore reads: two designs with
 the same (D*, A*, P*), the same F* and the same f*_d have the same x*(t*).
@@ -31,7 +31,7 @@ its start. :func:`undershoot` also handles a general final value
 
 Initial state
 -------------
-x(0) = (0, 0, P/2, (A+/A-) P/2) from :func:`symhyd.linearization.test_initial_state`.
+x(0) = (0, 0, P/2, (A+/A-) P/2) from :func:`symhyd.symbolic.linearization.test_initial_state`.
 This is the rest state with f = 0 at s = 0. It lies in Ω for A* >= 1/2.
 """
 
@@ -44,7 +44,11 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from .linearization import (
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.parameters import ParameterError, as_theta
+from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, region_margins
+from symhyd.numeric.translate import sympy_function
+from symhyd.symbolic.linearization import (
     closed_loop_polynomial,
     gain_to_nondimensional,
     group_symbols,
@@ -53,11 +57,7 @@ from .linearization import (
     test_initial_state,
     zero_undershoot_gain_bound,
 )
-from .model import nominal_model
-from .parameters import ParameterError, as_theta
-from .scaling import numeric_scales, proposition1
-from .simulation import ESCAPE_REASONS, natural_state_scale, region_margins
-from .translate import sympy_function
+from symhyd.symbolic.scaling import numeric_scales, proposition1
 
 __all__ = [
     "MODELS",
@@ -95,7 +95,7 @@ def disturbance_symbol() -> sp.Symbol:
 @cache
 def gain_symbol() -> sp.Symbol:
     """F: gain of u = -F s [m of spool per m of stroke], the same symbol as
-    :func:`symhyd.linearization.gain_to_nondimensional` uses."""
+    :func:`symhyd.symbolic.linearization.gain_to_nondimensional` uses."""
     return sp.Symbol("F", positive=True)
 
 
@@ -255,7 +255,7 @@ class RegionCheck:
     exit_time : float or None
         First sample time [s] outside Ω (None if it stays).
     exit_face : str or None
-        One of ``symhyd.simulation.ESCAPE_REASONS``.
+        One of ``symhyd.numeric.simulation.ESCAPE_REASONS``.
     s_range, p_plus_range, p_minus_range : (float, float)
         Min and max over the trajectory [m, Pa, Pa].
     P : float

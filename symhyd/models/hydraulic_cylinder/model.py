@@ -24,7 +24,7 @@ from functools import cache
 
 import sympy as sp
 
-from .parameters import PARAMETER_NAMES, PARAMETER_UNITS
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, PARAMETER_UNITS
 
 __all__ = [
     "NominalModel",

@@ -1,7 +1,7 @@
 """The linearized model (12), solved exactly, and its frequency response.
 
 The linearized model d x̂/dt = A x̂ + B u, ŷ0 = C x̂ + D u (matrices from
-:func:`symhyd.numeric_model.linear_matrices`, i.e. translated from the symbolic
+:func:`symhyd.numeric.functions.linear_matrices`, i.e. translated from the symbolic
 linearization) is linear, so on a uniform grid it needs no integrator: with a named
 input signal, which has an exact linear generator w' = S w, u = c·w, the augmented
 system z = (x̂, w) is autonomous, z' = Ā z, and z(t0 + k h) = Φᵏ z(t0) with
@@ -29,9 +29,9 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from .numeric_model import linear_matrices
-from .parameters import ParameterError, as_theta
-from .signals import as_signal
+from symhyd.models.hydraulic_cylinder.parameters import ParameterError, as_theta
+from symhyd.numeric.functions import linear_matrices
+from symhyd.numeric.signals import as_signal
 
 __all__ = [
     "LinearResponse",
@@ -115,7 +115,7 @@ def linear_response(theta, x0, u, t_grid, *, matrices=None) -> LinearResponse:
     t_grid : 1-D array
         Uniform, strictly increasing times.
     matrices : tuple (A, B, C, D), optional
-        Precomputed :func:`~symhyd.numeric_model.linear_matrices` (θ), to save the call.
+        Precomputed :func:`~symhyd.numeric.functions.linear_matrices` (θ), to save the call.
 
     Returns
     -------

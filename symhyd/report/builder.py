@@ -1,7 +1,7 @@
 """The reproduction report: the paper's claims beside what was measured, one by one.
 
 :func:`reproduce` is what ``symhyd reproduce`` runs: it derives and checks the scalings
-(:mod:`symhyd.scaling`), verifies Theorem 1 numerically, runs the sweep (paper grid, or
+(:mod:`symhyd.symbolic.scaling`), verifies Theorem 1 numerically, runs the sweep (paper grid, or
 the small grid with ``quick``) in both representations, draws Figures 3-5, writes Table I
 and a ``report.md`` with the images into the output directory.
 
@@ -17,7 +17,7 @@ slices (P*, D*, A*) where high FIT is rarest, i.e. where a statement fails.
 
 Other parts of symhyd add sections through hooks: a function ``hook(builder, context)``
 registered with :func:`register_report_hook`, or a function ``add_report_section(builder,
-context)`` in :mod:`symhyd.design` (picked up automatically), appends to the
+context)`` in :mod:`symhyd.design.workflow` (picked up automatically), appends to the
 :class:`ReportBuilder`.
 """
 
@@ -391,7 +391,7 @@ def evaluate_findings(
     Parameters
     ----------
     ds : xarray.Dataset
-        A sweep (:func:`symhyd.sweep.run_sweep`).
+        A sweep (:func:`symhyd.experiment.sweep.run_sweep`).
     point_function : callable, optional
         ``f(D*, A*, P*, f*)`` returning a PointResult, used for CASE-a when its point is
         not on the grid (default: none, the statement is then "not testable").
@@ -408,7 +408,7 @@ def evaluate_findings(
         displacement FIT high for A* >= 0.9; CASE-a escapes s* -> +1/2 at t* <= 450 at
         f* = 0.001; CASE-a escapes p-* -> P* at t* <= 6.5 at f* = 0.3.
     """
-    from .figures import CASES
+    from symhyd.report.figures import CASES
 
     case_a = CASES["CASE-a"]
     extra = []
@@ -562,7 +562,7 @@ def register_report_hook(hook: Callable) -> Callable:
     """Register ``hook(builder, context)`` to append sections to the reproduction report.
 
     Returns ``hook``, so it works as a decorator. Hooks run in registration order, after
-    the built-in sections, followed by ``symhyd.design.add_report_section`` if it exists.
+    the built-in sections, followed by ``symhyd.design.workflow.add_report_section`` if it exists.
     """
     if hook not in _HOOKS:
         _HOOKS.append(hook)
@@ -570,12 +570,12 @@ def register_report_hook(hook: Callable) -> Callable:
 
 
 def report_hooks() -> list[Callable]:
-    """Registered hooks plus the optional ones found in symhyd.design."""
+    """Registered hooks plus the optional ones found in symhyd.design.workflow."""
     hooks = list(_HOOKS)
     try:
-        design = importlib.import_module("symhyd.design")
+        design = importlib.import_module("symhyd.design.workflow")
     except ModuleNotFoundError as exc:
-        if exc.name != "symhyd.design":
+        if exc.name != "symhyd.design.workflow":
             raise
         design = None
     fn = getattr(design, "add_report_section", None)
@@ -588,7 +588,7 @@ def report_hooks() -> list[Callable]:
 # symhyd reproduce
 # --------------------------------------------------------------------------------------
 def _scaling_section(builder: ReportBuilder, ctx: ReproduceContext) -> None:
-    from . import scaling
+    from symhyd.symbolic import scaling
 
     t0 = time.perf_counter()
     prop1 = scaling.proposition1()
@@ -615,7 +615,7 @@ def _scaling_section(builder: ReportBuilder, ctx: ReproduceContext) -> None:
     sec = builder.section("Scalings: Proposition 1, Examples 1 and 2, Theorem 1 (symbolic)")
     g = prop1.groups
     sec.append(
-        "Derived by `symhyd.scaling` from the unity set {M, A+, L, b, C} (not typed in), "
+        "Derived by `symhyd.symbolic.scaling` from the unity set {M, A+, L, b, C} (not typed in), "
         f"then checked term by term ({elapsed:.1f} s):"
     )
     rows = [
@@ -645,7 +645,7 @@ THEOREM1_TOLERANCE = 1e-6
 def verify_theorem1(thetas=None, freq: float = 0.02, periods: float = 2.0, seed: int = 4) -> dict:
     """Theorem 1 in numbers: the original simulation, scaled, equals the nondimensional one.
 
-    For each θ, the one simulator (:func:`symhyd.simulation.simulate`) runs the original
+    For each θ, the one simulator (:func:`symhyd.numeric.simulation.simulate`) runs the original
     representation (1)(2) at θ from x(0) with u(t) = U_s u*(t/T_s), and the nondimensional
     representation at θ_special(θ*) from X_s⁻¹x(0) with u*; X_s⁻¹x(T_s t*) is compared
     with x*(t*) on the same t* grid.
@@ -666,10 +666,10 @@ def verify_theorem1(thetas=None, freq: float = 0.02, periods: float = 2.0, seed:
         ``cases``: per θ the groups, ``max_rel_error`` per state (max |difference| over
         the state's max |value|) and ``ok``; ``tolerance``; ``ok``.
     """
-    from .experiment import test_setup
-    from .parameters import FIGURE2_THETA
-    from .scaling import numeric_scales
-    from .simulation import simulate
+    from symhyd.experiment.point import test_setup
+    from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
+    from symhyd.numeric.simulation import simulate
+    from symhyd.symbolic.scaling import numeric_scales
 
     if thetas is None:
         rng = np.random.default_rng(seed)
@@ -812,10 +812,9 @@ def reproduce(
     Path
         The written ``report.md``.
     """
-    from . import __version__
-    from .figures import CASES, case_responses, write_figures
-    from .grid import SweepGrid, paper_grid, small_grid
-    from .sweep import (
+    from symhyd import __version__
+    from symhyd.experiment.grid import SweepGrid, paper_grid, small_grid
+    from symhyd.experiment.sweep import (
         SweepSettings,
         compare_representations,
         format_table_one,
@@ -824,6 +823,7 @@ def reproduce(
         table_one,
         write_table_one,
     )
+    from symhyd.report.figures import CASES, case_responses, write_figures
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -937,7 +937,7 @@ def reproduce(
         f"High FIT: >= {HIGH_FIT:g} %; uniformly: >= {100 * UNIFORM_FRACTION:.0f} % of the existing points. "
         "Per-frequency cells read `f*: share of existing points with high FIT (median FIT)`. "
         "Partly reproduced: not high in that absolute sense, but ordered as the paper says "
-        "(see `symhyd.report`)."
+        "(see `symhyd.report.builder`)."
     )
     sec.append(findings_table(findings))
     if quick:
@@ -1016,6 +1016,6 @@ def reproduce(
 
 
 def _jsonable_summary(results: dict) -> dict:
-    from .sweep import _jsonable
+    from symhyd.experiment.sweep import _jsonable
 
     return _jsonable(results)

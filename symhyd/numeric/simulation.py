@@ -31,7 +31,7 @@ How a call works
 
 ``method="rosenbrock"`` integrates *the same* dynamics (this module's ``_dae``: translated
 right-hand side, clamps, freeze) with a compiled Rodas5P instead, one C call per
-simulation (:mod:`symhyd.compiled_integrator`); :func:`symhyd.experiment.run_point`
+simulation (:mod:`symhyd.numeric.compiled_integrator`); :func:`symhyd.experiment.point.run_point`
 uses it by default.
 
 Region and boundary conventions (READING-NOTES §3)
@@ -83,8 +83,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .parameters import ParameterError, as_theta
-from .signals import FunctionSignal, Signal, as_signal
+from symhyd.models.hydraulic_cylinder.parameters import ParameterError, as_theta
+from symhyd.numeric.signals import FunctionSignal, Signal, as_signal
 
 __all__ = [
     "ESCAPE_REASONS",
@@ -115,7 +115,7 @@ BOUNDARY_CONVENTIONS: tuple[str, ...] = ("closed", "open", "paper")
 #: Right-hand-side backends.
 BACKENDS: tuple[str, ...] = ("casadi", "generated")
 #: Integration methods: casadi's CVODES (BDF), or the compiled Rosenbrock (Rodas5P) of
-#: :mod:`symhyd.compiled_integrator` (named signals only).
+#: :mod:`symhyd.numeric.compiled_integrator` (named signals only).
 METHODS: tuple[str, ...] = ("cvodes", "rosenbrock")
 
 DEFAULT_RTOL = 1e-9
@@ -180,7 +180,7 @@ class SimulationResult:
     def y(self) -> np.ndarray:
         """Measured outputs y0 = (p+, p-, f, s) at ``t`` (computed on first access)."""
         if self._y is None:
-            from .numeric_model import outputs
+            from symhyd.numeric.functions import outputs
 
             self._y = outputs(self.x, self.theta)
         return self._y
@@ -260,12 +260,12 @@ def natural_state_scale(theta) -> np.ndarray:
 
 def _backend_function(backend: str):
     if backend == "casadi":
-        from .numeric_model import guarded_rhs_function
+        from symhyd.numeric.functions import guarded_rhs_function
 
         return guarded_rhs_function(), ca.SX
     if backend == "generated":
         try:
-            from .codegen import load_generated_rhs
+            from symhyd.codegen import load_generated_rhs
         except ImportError as exc:  # pragma: no cover - depends on the codegen package
             raise ParameterError(
                 f"backend 'generated' needs symhyd.codegen.load_generated_rhs ({exc})"
@@ -471,8 +471,8 @@ def simulate(
     x0 : sequence of 4 floats
         Initial state (s, p_m, p+, p-) [m, kg m/s, Pa, Pa] at ``t_grid[0]``.
     u : Signal, float or callable
-        Spool displacement u(t) [m]: a named signal (:func:`symhyd.signals.sine`,
-        :func:`~symhyd.signals.constant`, evaluated inside the integrator), a number
+        Spool displacement u(t) [m]: a named signal (:func:`symhyd.numeric.signals.sine`,
+        :func:`~symhyd.numeric.signals.constant`, evaluated inside the integrator), a number
         (constant), or a callable u(t) (sampled on the grid, linear in between).
     t_grid : 1-D array
         Strictly increasing output times [s] (t* for the nondimensional model).
@@ -494,7 +494,7 @@ def simulate(
         Relative accuracy of the root-found escape time (in t_e − t_grid[0]).
     method : {"cvodes", "rosenbrock"}
         ``"cvodes"``: casadi's CVODES (default). ``"rosenbrock"``: the compiled Rodas5P
-        integrator of :mod:`symhyd.compiled_integrator` (the same casadi right-hand
+        integrator of :mod:`symhyd.numeric.compiled_integrator` (the same casadi right-hand
         side, compiled with its driver; one C call per simulation, dense output on the
         grid, escape root-found on exact sub-steps). It needs a named signal and
         ``backend="casadi"``; ``max_steps`` then caps its steps between two output times.
@@ -641,7 +641,7 @@ def simulate(
 def _simulate_compiled(
     th, xs, x0v, sig, t, tau, T, eps, rtol, atol, max_steps, escape_rtol, backend, boundary
 ) -> SimulationResult:
-    """``method="rosenbrock"``: :mod:`symhyd.compiled_integrator` (compiled Rosenbrock)."""
+    """``method="rosenbrock"``: :mod:`symhyd.numeric.compiled_integrator` (compiled Rosenbrock)."""
     if isinstance(sig, FunctionSignal):
         raise ParameterError(
             "method = 'rosenbrock' needs a named signal (sine, constant) or a number for u; "
@@ -652,7 +652,7 @@ def _simulate_compiled(
             f"method = 'rosenbrock' compiles the casadi backend's functions itself: "
             f"backend must be 'casadi', got {backend!r}"
         )
-    from .compiled_integrator import input_breakpoints, integrate
+    from symhyd.numeric.compiled_integrator import input_breakpoints, integrate
 
     p = np.empty(_N_FIXED + type(sig).n_params)
     p[0:8], p[8:12] = th, xs

@@ -4,9 +4,9 @@
 (the paper's case by default; every number is an option):
 
 Step 1. Map the working constraints into bounds on (D*, A*, P*)
-  (:func:`symhyd.design_problem.map_constraints`). Run a direct search on an
+  (:func:`symhyd.design.problem.map_constraints`). Run a direct search on an
   (n+1)³ grid (n = 10 as in the paper) of the Step 1 objective
-  (:class:`symhyd.free_response.FreeResponseObjective`). Refine with IPOPT
+  (:class:`symhyd.design.free_response.FreeResponseObjective`). Refine with IPOPT
   (``casadi.nlpsol``) through CVODES sensitivities, from the grid optimum and from
   seeded random starts. Then report θ* and the physical parameters it implies:
   L/M, A-, P, with M and C free.
@@ -26,7 +26,7 @@ bound all come from the symbolic layer.
 Objective choices and the paper's optimum
 -----------------------------------------
 Remark 3 does not say how x̄(0) is drawn, how the overshoot is normalized, or where x̄
-is measured from. :mod:`symhyd.free_response` documents our choices. Under them the
+is measured from. :mod:`symhyd.design.free_response` documents our choices. Under them the
 overshoot falls monotonically with D*, and none of the constraints bounds D*.
 It rises with A*. It is flat in P*: with u ≡ 0 the nondimensional free response
 contains no P*, which enters only through the starts and is scaled out. The optimum
@@ -49,7 +49,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from .closed_loop import (
+from symhyd.design.closed_loop import (
     MODELS,
     ClosedLoopResponse,
     default_horizon_star,
@@ -60,7 +60,8 @@ from .closed_loop import (
     gain_Fstar,
     similarity_error,
 )
-from .design_problem import (
+from symhyd.design.free_response import FreeResponseObjective, ObjectiveSettings
+from symhyd.design.problem import (
     DesignProblem,
     InfeasibleDesign,
     MappedBounds,
@@ -69,11 +70,10 @@ from .design_problem import (
     mass_range,
     physical_design,
 )
-from .free_response import FreeResponseObjective, ObjectiveSettings
-from .linearization import closed_loop_polynomial, group_symbols, laplace_variable
-from .parameters import ParameterError
-from .scaling import numeric_scales
-from .translate import sympy_function
+from symhyd.errors import ParameterError
+from symhyd.numeric.translate import sympy_function
+from symhyd.symbolic.linearization import closed_loop_polynomial, group_symbols, laplace_variable
+from symhyd.symbolic.scaling import numeric_scales
 
 __all__ = [
     "PAPER_THETA_STAR",
@@ -808,7 +808,7 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
     both scales overlaid (lines: large, dots: small), which shows Theorem 1 in closed
     loop. Saved as PNG and PDF.
     """
-    from .figures import _agg, save_figure
+    from symhyd.report.figures import _agg, save_figure
 
     plt = _agg()
     s2, s3 = result.step2, result.step3
@@ -931,7 +931,7 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
     ph = d["physical"]
     lines = []
     lines.append(
-        "Remark 3 as a design workflow (symhyd.design). Given (D, A+, b) = "
+        "Remark 3 as a design workflow (symhyd.design.workflow). Given (D, A+, b) = "
         f"({_fmt(result.settings.problem.D)} N s/m, {_fmt(result.settings.problem.A_plus)} m^2, "
         f"{_fmt(result.settings.problem.b)} Pa); constraints: "
         + ", ".join(result.settings.problem.constraint_labels())
@@ -1071,7 +1071,7 @@ def write_design_outputs(result: DesignResult, out_dir) -> dict:
 
 
 def add_report_section(builder, ctx) -> None:
-    """Report hook for ``symhyd reproduce`` (found by :func:`symhyd.report.report_hooks`).
+    """Report hook for ``symhyd reproduce`` (found by :func:`symhyd.report.builder.report_hooks`).
 
     Runs the design workflow (``DesignSettings.quick()`` when ``ctx.quick``), writes
     Figure 6 into ``<out>/figures`` and ``design.json`` into ``<out>``, adds a section,

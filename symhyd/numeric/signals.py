@@ -5,7 +5,7 @@ its casadi expression in time is part of the integrated dynamics, and its number
 integrator parameters, so one integrator serves every amplitude and frequency and the
 solver sees the exact input between output times (no sampling). The same signal also
 has an exact linear generator (w' = S w, u = c·w), which
-:mod:`symhyd.linear_response` uses to solve the linearized model exactly.
+:mod:`symhyd.numeric.linear_response` uses to solve the linearized model exactly.
 
 Any other callable ``u(t) -> float`` is accepted too (:class:`FunctionSignal`); it is
 sampled on the output grid and interpolated linearly between output times, which is
@@ -25,7 +25,7 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from .parameters import ParameterError
+from symhyd.errors import ParameterError
 
 __all__ = ["Signal", "Sine", "Constant", "FunctionSignal", "sine", "constant", "as_signal"]
 

@@ -47,7 +47,7 @@ always happens first. The growth shrinks as D* increases and as A* decreases
 only through Ω* (the starts scale with P*) and the nonlinearity, so J is flat in P*
 to about 1e-4. With reference "equilibrium" the optimum therefore lies on the D* search
 limit (the constraints leave D* unbounded) and on the lowest admissible A*, and a
-tie-break must fix P* (see :mod:`symhyd.design`).
+tie-break must fix P* (see :mod:`symhyd.design.workflow`).
 """
 
 from __future__ import annotations
@@ -59,11 +59,11 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from .linearization import group_symbols
-from .model import nominal_model
-from .parameters import ParameterError
-from .scaling import proposition1
-from .translate import sympy_function, to_casadi
+from symhyd.errors import ParameterError
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.numeric.translate import sympy_function, to_casadi
+from symhyd.symbolic.linearization import group_symbols
+from symhyd.symbolic.scaling import proposition1
 
 __all__ = [
     "ObjectiveSettings",

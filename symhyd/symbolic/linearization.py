@@ -1,6 +1,6 @@
 """Linear analysis, symbolically: the linearized model (12), transfer functions, bounds.
 
-The linearized model is derived from :func:`symhyd.model.nominal_model` at s = 0, v = 0,
+The linearized model is derived from :func:`symhyd.models.hydraulic_cylinder.model.nominal_model` at s = 0, v = 0,
 p± = P/2 and u → 0. The valve term needs care (READING-NOTES §4): B(r, 0) = 0 by
 definition, so dQ/du = B + u dB/du taken *at* u = 0 is 0 and loses the input. The input
 gain is the one-sided limit lim_{u→0±} Q(P/2, u)/u = C sqrt(P/2), the same on both sides
@@ -18,8 +18,8 @@ from functools import cache
 
 import sympy as sp
 
-from .model import BRANCHES, nominal_model
-from .scaling import proposition1
+from symhyd.models.hydraulic_cylinder.model import BRANCHES, nominal_model
+from symhyd.symbolic.scaling import proposition1
 
 __all__ = [
     "LinearModel",

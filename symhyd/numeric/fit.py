@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .parameters import ParameterError
+from symhyd.errors import ParameterError
 
 __all__ = ["fit", "fit_outputs", "fit_linear_outputs", "fit_step", "FIT_KEYS"]
 

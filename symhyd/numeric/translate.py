@@ -1,7 +1,7 @@
 """Translate sympy expressions into casadi SX expressions.
 
-This is the only bridge from the symbolic layer (:mod:`symhyd.model`,
-:mod:`symhyd.linearization`) to the numeric layer: every casadi Function in symhyd is
+This is the only bridge from the symbolic layer (:mod:`symhyd.models.hydraulic_cylinder.model`,
+:mod:`symhyd.symbolic.linearization`) to the numeric layer: every casadi Function in symhyd is
 built from a sympy expression by :func:`to_casadi`; no equation is retyped.
 
 The translator walks the sympy expression tree once (memoized, so shared
@@ -238,7 +238,7 @@ class _Translator:
             if f is None:
                 raise TranslationError(
                     f"sympy function {e.func.__name__} has no casadi translation; "
-                    f"add it to symhyd.translate.FUNCTION_MAP"
+                    f"add it to symhyd.numeric.translate.FUNCTION_MAP"
                 )
             return f(*[self(a) for a in e.args])
         raise TranslationError(f"cannot translate sympy node {type(e).__name__}: {e}")

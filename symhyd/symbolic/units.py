@@ -21,7 +21,7 @@ from sympy.physics.units.definitions.dimension_definitions import (
 )
 from sympy.physics.units.systems.si import dimsys_SI
 
-from .parameters import PARAMETER_NAMES
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES
 
 __all__ = [
     "BASE_DIMENSIONS",

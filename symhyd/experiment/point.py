@@ -3,19 +3,19 @@
 At (D*, A*, P*) and an input frequency f*:
 
 * test initial state x*(0) = X_s⁻¹ x(0) (READING-NOTES §1), derived symbolically from
-  Proposition 1's scaling by :func:`symhyd.linearization.test_initial_state_nondimensional`
+  Proposition 1's scaling by :func:`symhyd.symbolic.linearization.test_initial_state_nondimensional`
   (= (0, 0, P*/2, P*/(2A*))), not typed in;
 * test signal u*(t*) = A_u* sin(2π f* t*), A_u* = 0.01, test period [0, 5/f*];
-* the nominal model by :func:`symhyd.simulation.simulate` (numerical existence: the
+* the nominal model by :func:`symhyd.numeric.simulation.simulate` (numerical existence: the
   root-found escape time t*_e and the face crossed), the linearized model (12) solved
-  exactly (:mod:`symhyd.linear_response`) from x̂(0) = x(0);
-* FIT of each output (p+, p-, f, s) on the uniform grid of step ≈ h* (:func:`symhyd.fit.fit_step`)
+  exactly (:mod:`symhyd.numeric.linear_response`) from x̂(0) = x(0);
+* FIT of each output (p+, p-, f, s) on the uniform grid of step ≈ h* (:func:`symhyd.numeric.fit.fit_step`)
   over [0, T_e], T_e = t_e or 5/f*.
 
 ``representation="nondimensional"`` simulates at θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*).
 ``representation="original"`` maps θ* to a physical θ with
-:func:`symhyd.scaling.physical_from_groups` (``base_theta``'s M, L, A+, b, C; D, A-, P
-solved), simulates in SI units with *the same* :func:`~symhyd.simulation.simulate`
+:func:`symhyd.symbolic.scaling.physical_from_groups` (``base_theta``'s M, L, A+, b, C; D, A-, P
+solved), simulates in SI units with *the same* :func:`~symhyd.numeric.simulation.simulate`
 (time grid T_s t*, input U_s u*(t/T_s), state x(0)), and reports in nondimensional units
 (t*_e = t_e/T_s, outputs of X_s⁻¹x): both representations must agree (Theorem 1).
 
@@ -34,17 +34,22 @@ from functools import cache
 
 import numpy as np
 
-from .fit import FIT_KEYS, fit_linear_outputs, fit_step
-from .parameters import FIGURE2_THETA, ParameterError, theta_special, validate_groups
-from .signals import sine
-from .simulation import (
+from symhyd.models.hydraulic_cylinder.parameters import (
+    FIGURE2_THETA,
+    ParameterError,
+    theta_special,
+    validate_groups,
+)
+from symhyd.numeric.fit import FIT_KEYS, fit_linear_outputs, fit_step
+from symhyd.numeric.signals import sine
+from symhyd.numeric.simulation import (
     DEFAULT_ATOL,
     DEFAULT_BOUNDARY_TOL,
     DEFAULT_RTOL,
     SimulationResult,
     simulate,
 )
-from .simulation import (
+from symhyd.numeric.simulation import (
     check_positive as _check_positive,
 )
 
@@ -136,12 +141,12 @@ def _none_if_nan(v):
 def _initial_state_functions():
     import sympy as sp
 
-    from .linearization import (
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
+    from symhyd.symbolic.linearization import (
         group_symbols,
         test_initial_state,
         test_initial_state_nondimensional,
     )
-    from .model import nominal_model
 
     nd = sp.lambdify(list(group_symbols()), list(test_initial_state_nondimensional()), "math")
     orig = sp.lambdify(list(nominal_model().theta), list(test_initial_state()), "math")
@@ -200,7 +205,7 @@ def test_setup(
             "theta_special": th_sp,
             "fit_step": T_u / n,
         }
-    from .scaling import numeric_scales, physical_from_groups
+    from symhyd.symbolic.scaling import numeric_scales, physical_from_groups
 
     th = physical_from_groups(D, A, P, base_theta=base_theta)
     sc = numeric_scales(th)
@@ -236,8 +241,8 @@ def _run(
     backend,
     method,
 ):
-    from .linear_response import linear_response
-    from .numeric_model import linear_matrices, output_matrix
+    from symhyd.numeric.functions import linear_matrices, output_matrix
+    from symhyd.numeric.linear_response import linear_response
 
     t_start = time.perf_counter()
     if method is None:
@@ -302,7 +307,7 @@ def _run(
 
 
 #: Integration method of :func:`run_point` (and so of the sweep and ``symhyd point``):
-#: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.compiled_integrator`. Measured with
+#: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.numeric.compiled_integrator`. Measured with
 #: ``python benchmarks/bench_point.py`` (40 points, rtol 1e-9, atol 1e-11, shared 2-core
 #: machine, final runs): 3.2-3.3 ms per experiment against 12.8-12.9 ms with CVODES;
 #: median ratio vs scipy odeint 5.2-5.8 against 1.4 (vs solve_ivp 35 against 8). The
@@ -325,9 +330,9 @@ def default_point_method() -> str:
     """
     if DEFAULT_POINT_METHOD != "rosenbrock":
         return DEFAULT_POINT_METHOD
-    from .codegen.build import CodegenBuildError
-    from .compiled_integrator import library_for
-    from .signals import Sine
+    from symhyd.codegen.build import CodegenBuildError
+    from symhyd.numeric.compiled_integrator import library_for
+    from symhyd.numeric.signals import Sine
 
     try:
         library_for(Sine)
@@ -393,14 +398,14 @@ def run_point(
     base_theta : sequence of 8 floats
         For ``"original"``: the θ whose (M, L, A+, b, C) are kept (default Figure 2's).
     rtol, atol, boundary, boundary_tol : optional
-        Passed to :func:`symhyd.simulation.simulate` (None: its defaults, ``"closed"``).
+        Passed to :func:`symhyd.numeric.simulation.simulate` (None: its defaults, ``"closed"``).
     fit_step : float, optional
-        FIT grid step [t*]; default :func:`symhyd.fit.fit_step` (f*) (rounded so that the
+        FIT grid step [t*]; default :func:`symhyd.numeric.fit.fit_step` (f*) (rounded so that the
         grid ends at 5/f*).
     backend : {"casadi", "generated"}
         Right-hand-side backend of the simulator.
     method : {"cvodes", "rosenbrock"}, optional
-        Integration method of :func:`symhyd.simulation.simulate`. Default
+        Integration method of :func:`symhyd.numeric.simulation.simulate`. Default
         :func:`default_point_method`: :data:`DEFAULT_POINT_METHOD` = ``"rosenbrock"``
         (the compiled Rodas5P, about 3.5x faster than CVODES per experiment), or
         ``"cvodes"`` with a warning where it cannot be compiled (no C compiler);

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from symhyd.errors import ParameterError
+
 __all__ = [
     "PARAMETER_NAMES",
     "PARAMETER_UNITS",
@@ -53,10 +55,6 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
 
 #: Figure 2 of the paper: (M, D, L, A+, A-, b, C, P) in SI units.
 FIGURE2_THETA: tuple[float, ...] = (14.0, 3200.0, 0.075, 7.0e-4, 5.4e-4, 5.3e8, 1.6e-4, 7e6)
-
-
-class ParameterError(ValueError):
-    """A parameter is outside its allowed range. The message names it and the range."""
 
 
 @dataclass(frozen=True)
@@ -207,7 +205,7 @@ def theta_special(Dstar: float, Astar: float, Pstar: float) -> tuple[float, ...]
     """θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*) of Theorem 1.
 
     The original-representation simulator evaluated at this θ *is* the nondimensional
-    model (3)(4); see :func:`symhyd.scaling.structure_preserving_scaling`.
+    model (3)(4); see :func:`symhyd.symbolic.scaling.structure_preserving_scaling`.
     """
     Dstar, Astar, Pstar = validate_groups(Dstar, Astar, Pstar)
     return (1.0, Dstar, 1.0, 1.0, Astar, 1.0, 1.0, Pstar)

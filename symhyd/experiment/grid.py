@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import ParameterError
+from symhyd.errors import ParameterError
 
 __all__ = [
     "AXES",

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .parameters import ParameterError
-from .sweep import FIT_OUTPUTS
+from symhyd.errors import ParameterError
+from symhyd.experiment.sweep import FIT_OUTPUTS
 
 __all__ = [
     "CASES",
@@ -191,7 +191,7 @@ def figure3(
     Parameters
     ----------
     ds : xarray.Dataset
-        A sweep dataset (:func:`symhyd.sweep.run_sweep`).
+        A sweep dataset (:func:`symhyd.experiment.sweep.run_sweep`).
     freqs : sequence of float, optional
         Rows of panels, one per test frequency f* (default: all of ``ds``).
     outputs : sequence of str
@@ -295,11 +295,11 @@ class CaseResponse:
 def case_responses(freqs: Sequence[float], cases: dict = CASES, **kwargs) -> dict:
     """Simulate CASE-a..d at each frequency: {(case, f*): CaseResponse}.
 
-    Uses :func:`symhyd.experiment.time_responses` (nominal model, stopped at the escape,
+    Uses :func:`symhyd.experiment.point.time_responses` (nominal model, stopped at the escape,
     and the exact solution of the linearized model). ``kwargs`` go to it (amplitude,
     periods, rtol, atol, boundary).
     """
-    from .experiment import time_responses
+    from symhyd.experiment.point import time_responses
 
     out = {}
     for name, (D, A, P) in cases.items():

@@ -1,0 +1,1 @@
+"""symhyd.models.hydraulic_cylinder."""

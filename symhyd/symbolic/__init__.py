@@ -1,0 +1,1 @@
+"""symhyd.symbolic."""
