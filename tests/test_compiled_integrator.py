@@ -7,7 +7,7 @@ import pytest
 
 from symhyd.experiment.point import run_point, test_setup
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
-from symhyd.numeric import compiled_integrator as ci
+from symhyd.numeric import rosenbrock as ci
 from symhyd.numeric.signals import constant, sine
 from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, simulate
 from symhyd.symbolic.scaling import numeric_scales

@@ -63,6 +63,7 @@ def run(args) -> int:
 
     from symhyd.codegen.build import CodegenBuildError
     from symhyd.experiment.point import run_point
+    from symhyd.toolchain import BuildError
 
     try:
         r = run_point(
@@ -79,7 +80,7 @@ def run(args) -> int:
             backend=args.backend,
             method=args.method,
         )
-    except CodegenBuildError as exc:
+    except (BuildError, CodegenBuildError) as exc:
         # No compiler or a failed build (generated backend, compiled integrator).
         print(f"symhyd point: error: {exc}", file=sys.stderr)
         return 2

@@ -307,7 +307,7 @@ def _run(
 
 
 #: Integration method of :func:`run_point` (and so of the sweep and ``symhyd point``):
-#: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.numeric.compiled_integrator`. Measured with
+#: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.numeric.rosenbrock`. Measured with
 #: ``python benchmarks/bench_point.py`` (40 points, rtol 1e-9, atol 1e-11, shared 2-core
 #: machine, final runs): 3.2-3.3 ms per experiment against 12.8-12.9 ms with CVODES;
 #: median ratio vs scipy odeint 5.2-5.8 against 1.4 (vs solve_ivp 35 against 8). The
@@ -330,13 +330,13 @@ def default_point_method() -> str:
     """
     if DEFAULT_POINT_METHOD != "rosenbrock":
         return DEFAULT_POINT_METHOD
-    from symhyd.codegen.build import CodegenBuildError
-    from symhyd.numeric.compiled_integrator import library_for
+    from symhyd.numeric.rosenbrock import library_for
     from symhyd.numeric.signals import Sine
+    from symhyd.toolchain import BuildError
 
     try:
         library_for(Sine)
-    except CodegenBuildError as exc:
+    except BuildError as exc:
         reason = str(exc).splitlines()[0]
         warnings.warn(
             f"the compiled integrator is not available ({reason}); using CVODES",

@@ -31,7 +31,7 @@ How a call works
 
 ``method="rosenbrock"`` integrates *the same* dynamics (this module's ``_dae``: translated
 right-hand side, clamps, freeze) with a compiled Rodas5P instead, one C call per
-simulation (:mod:`symhyd.numeric.compiled_integrator`); :func:`symhyd.experiment.point.run_point`
+simulation (:mod:`symhyd.numeric.rosenbrock`); :func:`symhyd.experiment.point.run_point`
 uses it by default.
 
 Region and boundary conventions (READING-NOTES §3)
@@ -115,7 +115,7 @@ BOUNDARY_CONVENTIONS: tuple[str, ...] = ("closed", "open", "paper")
 #: Right-hand-side backends.
 BACKENDS: tuple[str, ...] = ("casadi", "generated")
 #: Integration methods: casadi's CVODES (BDF), or the compiled Rosenbrock (Rodas5P) of
-#: :mod:`symhyd.numeric.compiled_integrator` (named signals only).
+#: :mod:`symhyd.numeric.rosenbrock` (named signals only).
 METHODS: tuple[str, ...] = ("cvodes", "rosenbrock")
 
 DEFAULT_RTOL = 1e-9
@@ -494,7 +494,7 @@ def simulate(
         Relative accuracy of the root-found escape time (in t_e − t_grid[0]).
     method : {"cvodes", "rosenbrock"}
         ``"cvodes"``: casadi's CVODES (default). ``"rosenbrock"``: the compiled Rodas5P
-        integrator of :mod:`symhyd.numeric.compiled_integrator` (the same casadi right-hand
+        integrator of :mod:`symhyd.numeric.rosenbrock` (the same casadi right-hand
         side, compiled with its driver; one C call per simulation, dense output on the
         grid, escape root-found on exact sub-steps). It needs a named signal and
         ``backend="casadi"``; ``max_steps`` then caps its steps between two output times.
@@ -641,7 +641,7 @@ def simulate(
 def _simulate_compiled(
     th, xs, x0v, sig, t, tau, T, eps, rtol, atol, max_steps, escape_rtol, backend, boundary
 ) -> SimulationResult:
-    """``method="rosenbrock"``: :mod:`symhyd.numeric.compiled_integrator` (compiled Rosenbrock)."""
+    """``method="rosenbrock"``: :mod:`symhyd.numeric.rosenbrock` (compiled Rosenbrock)."""
     if isinstance(sig, FunctionSignal):
         raise ParameterError(
             "method = 'rosenbrock' needs a named signal (sine, constant) or a number for u; "
@@ -652,7 +652,7 @@ def _simulate_compiled(
             f"method = 'rosenbrock' compiles the casadi backend's functions itself: "
             f"backend must be 'casadi', got {backend!r}"
         )
-    from symhyd.numeric.compiled_integrator import input_breakpoints, integrate
+    from symhyd.numeric.rosenbrock import input_breakpoints, integrate
 
     p = np.empty(_N_FIXED + type(sig).n_params)
     p[0:8], p[8:12] = th, xs
@@ -661,31 +661,31 @@ def _simulate_compiled(
     p[_N_FIXED:] = sig.parameters()
     brk = input_breakpoints(sig, float(t[0]), T)
     r = integrate(type(sig), x0v / xs, p, tau, rtol, atol, max_steps, escape_rtol, breakpoints=brk)
-    X, n_in = r["x"], len(r["x"])
+    X, n_in = r.x, len(r.x)
     common = {
         "t": t[:n_in],
         "x": X,
         "theta": tuple(th),
         "boundary": boundary,
-        "steps": r["steps"],
-        "rhs_evals": r["rhs_evals"],
+        "steps": r.steps,
+        "rhs_evals": r.rhs_evals,
     }
-    if r["status"] == 0:
+    if r.status == 0:
         return SimulationResult(status="inside", message="stayed inside Omega", **common)
-    if r["status"] == 1:
-        reason = ESCAPE_REASONS[r["face"]]
-        te = float(t[0] + r["tau_escape"] * T)
+    if r.status == 1:
+        reason = ESCAPE_REASONS[r.face]
+        te = float(t[0] + r.tau_escape * T)
         return SimulationResult(
             status="escaped",
             escape_time=te,
             escape_reason=reason,
-            x_escape=r["x_escape"],
+            x_escape=r.x_escape,
             message=f"left Omega through {reason} at t = {te:.12g}",
             **common,
         )
     return SimulationResult(
         status="integrator_failure",
-        message=f"{r['message']} (last output time reached: t = {t[n_in - 1]:.9g})",
+        message=f"{r.message} (last output time reached: t = {t[n_in - 1]:.9g})",
         **common,
     )
 

@@ -1,0 +1,433 @@
+/* Rosenbrock driver of symhyd (symhyd/numeric/rosenbrock/driver.c).
+
+   Compiled after casadi's generated model functions and a header that
+   symhyd.numeric.rosenbrock.source writes from the model's sizes:
+     NZ, NM          states and faces of Omega
+     P_XSCALE        offset of x_scale in the parameter vector p
+     FACE_STRICT[NM] 1: the face is open (the margin must be > 0 inside), 0: closed (>= 0)
+     SZ_ARG, SZ_RES, SZ_IW, SZ_W   casadi work sizes
+     ROS_RHS, ROS_JAC, ROS_MARGINS the generated functions
+     NS, NQ, GAMMA, RA, RC, RALPHA, RD, RH, ERR_EXP   the tableau
+*/
+#include <math.h>
+#include <float.h>
+#include <string.h>
+
+#define ST_INSIDE 0
+#define ST_ESCAPED 1
+
+/* Step size control (rodas.f defaults): h_new / h in [1/FAC1, 1/FAC2]. */
+static const double SAFE = 0.9, FAC1 = 5.0, FAC2 = 1.0 / 6.0;
+
+typedef struct {
+  const double* p;
+  long nfev;
+  casadi_int iw[SZ_IW + 1];
+  double w[SZ_W + 1];
+} ctx_t;
+
+static int f_eval(ctx_t* c, const double* z, double tau, double* f) {
+  const casadi_real* arg[SZ_ARG + 1];
+  casadi_real* res[SZ_RES + 1];
+  arg[0] = z; arg[1] = &tau; arg[2] = c->p;
+  res[0] = f;
+  c->nfev++;
+  return ROS_RHS(arg, res, c->iw, c->w, 0);
+}
+
+/* f, df/dz (column-major) and df/dtau at (z, tau) in one call. */
+static int jac_eval(ctx_t* c, const double* z, double tau, double* f, double* J, double* ft) {
+  const casadi_real* arg[SZ_ARG + 1];
+  casadi_real* res[SZ_RES + 1];
+  arg[0] = z; arg[1] = &tau; arg[2] = c->p;
+  res[0] = f; res[1] = J; res[2] = ft;
+  c->nfev++;
+  return ROS_JAC(arg, res, c->iw, c->w, 0);
+}
+
+static void margins(ctx_t* c, const double* z, double* m) {
+  const casadi_real* arg[SZ_ARG + 1];
+  casadi_real* res[SZ_RES + 1];
+  arg[0] = z; arg[1] = c->p;
+  res[0] = m;
+  ROS_MARGINS(arg, res, c->iw, c->w, 0);
+}
+
+/* Inside Omega: open faces' margins > 0, closed faces' margins >= 0. */
+static int inside(const double* m) {
+  for (int j = 0; j < NM; j++)
+    if (FACE_STRICT[j] ? !(m[j] > 0) : !(m[j] >= 0)) return 0;
+  return 1;
+}
+
+static double min_margin(const double* m, int* arg) {
+  double v = m[0]; int k = 0;
+  for (int i = 1; i < NM; i++) if (m[i] < v) { v = m[i]; k = i; }
+  if (arg) *arg = k;
+  return v;
+}
+
+/* The face crossed at an escape state with margins m (one of them <= 0). The open faces
+   are the walls (s = +-L/2 for the cylinder): at a wall a chamber pressure leaves its
+   closed range within the same escape tolerance (its volume -> 0), and the wall, the
+   cause, is reported (as the tight-tolerance references do). */
+static int escape_face(const double* m) {
+  int k;
+  for (int j = 0; j < NM; j++) if (FACE_STRICT[j] && m[j] <= 0) return j;
+  min_margin(m, &k);
+  return k;
+}
+
+/* A wall (open face) that the affine margins carry the inside state zi (rate fi) onto
+   within `window` (tau units), else -1. */
+static int wall_within(ctx_t* c, const double* zi, const double* fi, double window) {
+  double m0[NM], m1[NM], zf[NZ];
+  for (int i = 0; i < NZ; i++) zf[i] = zi[i] + fi[i];
+  margins(c, zi, m0);
+  margins(c, zf, m1);
+  for (int j = 0; j < NM; j++) {
+    if (!FACE_STRICT[j]) continue;
+    double rate = m1[j] - m0[j];
+    if (rate < 0 && m0[j] <= -rate * window) return j;
+  }
+  return -1;
+}
+
+/* LU with partial pivoting of E = I/(h gamma) - J (J column-major); 0 if singular. */
+static int lu_factor(double fac, const double* J, double E[NZ][NZ], int piv[NZ]) {
+  for (int i = 0; i < NZ; i++)
+    for (int j = 0; j < NZ; j++) E[i][j] = (i == j ? fac : 0.0) - J[i + NZ * j];
+  for (int k = 0; k < NZ; k++) {
+    int r = k; double big = fabs(E[k][k]);
+    for (int i = k + 1; i < NZ; i++) if (fabs(E[i][k]) > big) { big = fabs(E[i][k]); r = i; }
+    if (!(big > 0.0) || !isfinite(big)) return 0;
+    piv[k] = r;
+    if (r != k) for (int j = 0; j < NZ; j++) { double t = E[k][j]; E[k][j] = E[r][j]; E[r][j] = t; }
+    const double dinv = 1.0 / E[k][k];
+    for (int i = k + 1; i < NZ; i++) {
+      double l = E[i][k] * dinv;
+      E[i][k] = l;
+      for (int j = k + 1; j < NZ; j++) E[i][j] -= l * E[k][j];
+    }
+    E[k][k] = dinv;  /* lu_solve multiplies by the reciprocal pivot */
+  }
+  return 1;
+}
+
+/* Whole rows (multipliers included) were swapped: permute b first, then substitute. */
+static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
+  for (int k = 0; k < NZ; k++) {
+    int r = piv[k];
+    if (r != k) { double t = b[k]; b[k] = b[r]; b[r] = t; }
+  }
+  for (int k = 0; k < NZ; k++)
+    for (int i = k + 1; i < NZ; i++) b[i] -= E[i][k] * b[k];
+  for (int k = NZ - 1; k >= 0; k--) {
+    for (int j = k + 1; j < NZ; j++) b[k] -= E[k][j] * b[j];
+    b[k] *= E[k][k];
+  }
+}
+
+/* One Rosenbrock step of size h from (tau, z) with f0, J, ft at (tau, z), in the form of
+   rodas.f: (I/(h gamma) - J) k_s = f(tau + alpha_s h, z + sum_j A_sj k_j)
+   + sum_j (C_sj / h) k_j + h d_s ft. The last stage's k is the error estimate, and
+   z_new = (last stage's argument) + k_last (stiffly accurate). Returns 0 on success, 5 if
+   the matrix is singular, 4 on a non-finite value. */
+static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
+                    const double* J, const double* ft, double k[NS][NZ], double* zn) {
+  double E[NZ][NZ]; int piv[NZ];
+  double y[NZ], dy[NZ];
+  if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
+  /* The explicit inverse (4 solves once): each stage is then a matrix-vector product,
+     whose 16 products are independent, instead of a serial triangular solve. */
+  double Einv[NZ][NZ];
+  for (int j = 0; j < NZ; j++) {
+    double e[NZ] = {0};
+    e[j] = 1.0;
+    lu_solve(E, piv, e);
+    for (int i = 0; i < NZ; i++) Einv[i][j] = e[i];
+  }
+  const double hi = 1.0 / h;
+  for (int st = 0; st < NS; st++) {
+    for (int i = 0; i < NZ; i++) {
+      double acc = z[i];
+      for (int j = 0; j < st; j++) acc += RA[st][j] * k[j][i];
+      y[i] = acc;
+    }
+    if (st == 0) memcpy(dy, f0, sizeof dy);
+    else if (f_eval(c, y, tau + RALPHA[st] * h, dy)) return 4;
+    for (int i = 0; i < NZ; i++) {
+      double acc = dy[i] + h * RD[st] * ft[i];
+      for (int j = 0; j < st; j++) acc += RC[st][j] * hi * k[j][i];
+      k[st][i] = acc;
+    }
+    double r[NZ];
+    memcpy(r, k[st], sizeof r);
+    for (int i = 0; i < NZ; i++) {
+      double acc = 0.0;
+      for (int j = 0; j < NZ; j++) acc += Einv[i][j] * r[j];
+      k[st][i] = acc;
+    }
+  }
+  for (int i = 0; i < NZ; i++) {
+    zn[i] = y[i] + k[NS - 1][i];
+    if (!isfinite(zn[i])) return 4;
+  }
+  return 0;
+}
+
+/* Dense output of the last accepted step at s = (tau_q - tau)/h in [0, 1]:
+   z0 (1 - s) + s (z1 + (1 - s) (q_0 + s (q_1 + s (...)))), q_m = sum_j H_mj k_j. */
+static void dense(const double* z0, const double* z1, const double q[NQ][NZ], double s,
+                  double* out) {
+  const double s1 = 1.0 - s;
+  for (int i = 0; i < NZ; i++) {
+    double inner = q[NQ - 1][i];
+    for (int m = NQ - 2; m >= 0; m--) inner = q[m][i] + s * inner;
+    out[i] = z0[i] * s1 + s * (z1[i] + s1 * inner);
+  }
+}
+
+static double g_dense(ctx_t* c, const double* z0, const double* z1, const double q[NQ][NZ],
+                      double s) {
+  double zz[NZ], m[NM];
+  dense(z0, z1, q, s, zz);
+  margins(c, zz, m);
+  return min_margin(m, 0);
+}
+
+/* Smallest margin after an exact sub-step of size s h from the step start. */
+static double g_exact(ctx_t* c, const double* z, double tau, double h, const double* f0,
+                      const double* J, const double* ft, double s, double* zs, int* ok) {
+  double k[NS][NZ], m[NM];
+  if (ros_step(c, z, tau, s * h, f0, J, ft, k, zs)) { *ok = 0; return 0.0; }
+  margins(c, zs, m);
+  return min_margin(m, 0);
+}
+
+static void store(const double* p, const double* z, double* x) {
+  for (int i = 0; i < NZ; i++) x[i] = z[i] * p[P_XSCALE + i];  /* x = z * x_scale */
+}
+
+/* Integrate from tau_out[0] to tau_out[n_out-1].
+   tau_break (n_break, increasing): where the right-hand side is not smooth (the input
+   changes sign); steps end exactly there instead of being rejected across them.
+   x_out (n_out x NZ): states x at the grid times reached inside Omega.
+   result: [tau where it stopped, tau_escape, x_escape (NZ)]
+   counts: [status, steps, rhs evals, n_in, jacobians, rejected, face, polish evals]  */
+CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n_out, const double* tau_out,
+                  long n_break, const double* tau_break, double rtol, double atol, long max_steps, double escape_rtol, double h0,
+                  double* x_out, double* result, long* counts) {
+  ctx_t c; c.p = p; c.nfev = 0;
+  double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
+  double tau = tau_out[0], tend = tau_out[n_out - 1];
+  double h = h0 > 0 ? h0 : 1e-6 * (tend - tau);
+  double hacc = 0.0, erracc = 0.0, hopt = h;
+  long steps = 0, since_out = 0, njac = 0, nrej = 0, n_bad = 0;
+  long kout = 1, kb = 0, status = ST_INSIDE, face = -1;
+  int reject = 0, have_jac = 0, after_break = 0;
+  memcpy(z, z0, sizeof z);
+  store(p, z, x_out);
+  result[0] = tau; result[1] = NAN;
+  for (int i = 0; i < NZ; i++) result[2 + i] = NAN;
+  counts[7] = 0;
+  for (;;) {
+    if (tau >= tend) { status = ST_INSIDE; break; }
+    if (since_out >= max_steps) { status = 2; break; }
+    if (!(0.1 * fabs(h) > fabs(tau) * 1e-14) || !(h > 1e-300)) { status = 3; break; }
+    int last = 0, at_break = 0;
+    double h_req = h, tstop = tend;
+    while (kb < n_break && tau_break[kb] <= tau) kb++;
+    if (kb < n_break && tau_break[kb] < tend) tstop = tau_break[kb];
+    if (tau + 1.0001 * h >= tstop) {
+      h = tstop - tau;
+      if (tstop == tend) last = 1; else at_break = 1;
+    }
+    if (!have_jac) {
+      /* Right after a breakpoint the input is ~0 with either sign: take J and df/dtau
+         from the side the step goes to (1e-12 in tau is far above sin's rounding). */
+      if (jac_eval(&c, z, after_break ? tau + 1e-12 : tau, f0, J, ft)) { status = 4; break; }
+      int finite = 1;
+      for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
+      for (int i = 0; i < NZ * NZ; i++) finite &= isfinite(J[i]);
+      if (!finite) { status = 4; break; }
+      njac++; have_jac = 1;
+    }
+    if (h <= escape_rtol * fmax(tau - tau_out[0], 1e-300)) {
+      /* Steps below the escape tolerance: the state is pinned against a face (at a wall
+         the clamp of s at +-L/2 (1 - 1e-12) and the vanishing volume stall the steps).
+         The margins are affine in z, so m(z + d f0) = m(z) + d (m(z + f0) - m(z)): if a
+         face is reached within the escape tolerance at the current rate, that is the
+         escape. */
+      double m0[NM], m1[NM], zf[NZ], ze[NZ];
+      for (int i = 0; i < NZ; i++) zf[i] = z[i] + f0[i];
+      margins(&c, z, m0);
+      margins(&c, zf, m1);
+      double dmin = INFINITY, dj[NM]; int fk = -1;
+      for (int j = 0; j < NM; j++) {
+        double rate = m1[j] - m0[j];
+        dj[j] = rate < 0 ? m0[j] / -rate : INFINITY;
+        if (dj[j] < dmin) { dmin = dj[j]; fk = j; }
+      }
+      double window = escape_rtol * fmax(tau + dmin - tau_out[0], 1e-300);
+      if (fk >= 0 && dmin <= window) {
+        /* A wall reached within the window wins (the first open face, as escape_face). */
+        for (int j = NM - 1; j >= 0; j--)
+          if (FACE_STRICT[j] && dj[j] <= window) { fk = j; dmin = dj[j]; }
+        for (int i = 0; i < NZ; i++) ze[i] = z[i] + dmin * f0[i];
+        while (kout < n_out && tau_out[kout] < tau + dmin) store(p, z, x_out + NZ * kout++);
+        face = fk;
+        result[1] = tau + dmin;
+        store(p, ze, result + 2);
+        tau = tau + dmin;
+        status = ST_ESCAPED;
+        break;
+      }
+    }
+    int rc = ros_step(&c, z, tau, h, f0, J, ft, k, zn);
+    double err = INFINITY;
+    if (rc == 0) {
+      err = 0.0;
+      for (int i = 0; i < NZ; i++) {
+        double sk = atol + rtol * fmax(fabs(z[i]), fabs(zn[i]));
+        double e = k[NS - 1][i] / sk;
+        err += e * e;
+      }
+      err = sqrt(err / NZ);
+    }
+    if (rc == 5 || !isfinite(err)) {
+      /* Singular matrix or non-finite values: a much smaller step. */
+      if (++n_bad > 20) { status = rc == 5 ? 5 : 4; break; }
+      h *= 0.2; reject = 1; nrej++;
+      continue;
+    }
+    double fac = fmax(FAC2, fmin(FAC1, pow(err, ERR_EXP) / SAFE));
+    double hnew = h / fac;
+    if (err <= 1.0) {
+      /* Accepted. Gustafsson's predictive controller. */
+      n_bad = 0;
+      steps++; since_out++;
+      if (steps > 1) {
+        double facgus = (hacc / h) * pow(err * err / erracc, ERR_EXP) / SAFE;
+        facgus = fmax(FAC2, fmin(FAC1, facgus));
+        fac = fmax(fac, facgus);
+        hnew = h / fac;
+      }
+      hacc = h;
+      erracc = fmax(1.0e-2, err);
+      for (int mq = 0; mq < NQ; mq++)
+        for (int i = 0; i < NZ; i++) {
+          double acc = 0.0;
+          for (int j = 0; j < NS; j++) acc += RH[mq][j] * k[j][i];
+          q[mq][i] = acc;
+        }
+      double tau_new = last ? tend : (at_break ? tstop : tau + h);
+      margins(&c, zn, m);
+      if (!inside(m)) {
+        /* Left Omega in (tau, tau + h]: bracket on the dense output. */
+        double sa = 0.0, sb = 1.0, ga, gb;
+        double mo[NM];
+        margins(&c, z, mo);
+        ga = min_margin(mo, 0);
+        gb = min_margin(m, 0);
+        for (int j = 1; j < 8; j++) {
+          double s = j / 8.0, g = g_dense(&c, z, zn, q, s);
+          if (g <= 0) { sb = s; gb = g; break; }
+          sa = s; ga = g;
+        }
+        /* Illinois on the dense output. */
+        int side = 0;
+        for (int it = 0; it < 100 && sb - sa > 1e-14; it++) {
+          double s = sb - gb * (sb - sa) / (gb - ga);
+          if (!(s > sa && s < sb)) s = 0.5 * (sa + sb);
+          double g = g_dense(&c, z, zn, q, s);
+          if (g > 0) { sa = s; ga = g; if (side == 1) gb *= 0.5; side = 1; }
+          else { sb = s; gb = g; if (side == -1) ga *= 0.5; side = -1; }
+        }
+        double s_dense = sb;
+        /* Polish with exact sub-steps: Illinois on [0, 1], first trial at the dense root. */
+        long nf0 = c.nfev;
+        double zs[NZ], zb[NZ], za[NZ];
+        double a = 0.0, b = 1.0, fa = min_margin(mo, 0), fb = min_margin(m, 0);
+        memcpy(zb, zn, sizeof zb);
+        memcpy(za, z, sizeof za);
+        side = 0;
+        for (int it = 0; it < 200; it++) {
+          double xtol = escape_rtol * fmax(tau + b * h - tau_out[0], 1e-300) / h;
+          if (b - a <= xtol) break;
+          double s = (it == 0) ? s_dense : b - fb * (b - a) / (fb - fa);
+          if (!(s > a && s < b)) s = 0.5 * (a + b);
+          int ok = 1;
+          double g = g_exact(&c, z, tau, h, f0, J, ft, s, zs, &ok);
+          if (!ok) break;
+          if (g > 0) { a = s; fa = g; memcpy(za, zs, sizeof za); if (side == 1) fb *= 0.5; side = 1; }
+          else { b = s; fb = g; memcpy(zb, zs, sizeof zb); if (side == -1) fa *= 0.5; side = -1; }
+        }
+        counts[7] = c.nfev - nf0;
+        double tau_e = (b >= 1.0) ? tau_new : tau + b * h;
+        while (kout < n_out && tau_out[kout] < tau_e) {
+          double zz[NZ];
+          dense(z, zn, q, (tau_out[kout] - tau) / h, zz);
+          store(p, zz, x_out + NZ * kout);
+          kout++;
+        }
+        double me[NM], fza[NZ];
+        margins(&c, zb, me);
+        face = escape_face(me);
+        if (!FACE_STRICT[face] && !f_eval(&c, za, tau + a * h, fza)) {
+          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - tau_out[0]) + (b - a) * h);
+          if (w >= 0) face = w;
+        }
+        result[1] = tau_e;
+        store(p, zb, result + 2);
+        tau = tau_e;
+        status = ST_ESCAPED;
+        break;
+      }
+      while (kout < n_out && tau_out[kout] <= tau_new) {
+        double zz[NZ];
+        double s = (tau_out[kout] - tau) / h;
+        if (s >= 1.0) memcpy(zz, zn, sizeof zz);
+        else dense(z, zn, q, s, zz);
+        store(p, zz, x_out + NZ * kout);
+        kout++;
+        since_out = 0;
+      }
+      memcpy(z, zn, sizeof z);
+      tau = tau_new;
+      have_jac = 0;
+      after_break = at_break;
+      if (reject) hnew = fmin(hnew, h);
+      /* A step cut short at a breakpoint says nothing against the step size before. */
+      if (at_break) hnew = fmax(hnew, fmin(h_req, 6.0 * h));
+      reject = 0;
+      hopt = hnew;
+      h = hnew;
+    } else {
+      /* Rejected. A step that ends outside Omega and is already shorter than the
+         escape tolerance brackets the escape: at a wall (s -> +-L/2, volume -> 0) the
+         dynamics are singular and the step size would otherwise collapse there. */
+      margins(&c, zn, m);
+      if (!inside(m) && h <= escape_rtol * fmax(tau + h - tau_out[0], 1e-300)) {
+        face = escape_face(m);
+        if (!FACE_STRICT[face]) {
+          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - tau_out[0]) + h);
+          if (w >= 0) face = w;
+        }
+        while (kout < n_out && tau_out[kout] < tau + h) store(p, z, x_out + NZ * kout++);
+        result[1] = tau + h;
+        store(p, zn, result + 2);
+        tau = tau + h;
+        status = ST_ESCAPED;
+        break;
+      }
+      reject = 1; nrej++;
+      h = hnew;
+    }
+  }
+  (void)hopt;
+  result[0] = tau;
+  counts[0] = status; counts[1] = steps; counts[2] = c.nfev; counts[3] = kout;
+  counts[4] = njac; counts[5] = nrej; counts[6] = face;
+  return (int)status;
+}

@@ -1,0 +1,222 @@
+"""Build, load (ctypes) and call the compiled Rosenbrock integrator."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import threading
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from symhyd import toolchain
+from symhyd.numeric.rosenbrock.source import PREFIX, generated_source, model_functions
+from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS
+
+__all__ = [
+    "FAILURES",
+    "CompiledIntegratorBuildError",
+    "RosenbrockRun",
+    "build_shared_library",
+    "default_cache_dir",
+    "input_breakpoints",
+    "integrate",
+    "library_for",
+]
+
+#: Failure status codes of the C driver (0 inside, 1 escaped).
+FAILURES = {
+    2: "maximum number of steps between two output times (max_steps) reached",
+    3: "step size too small",
+    4: "non-finite right-hand side or state (repeated step reductions did not help)",
+    5: "singular iteration matrix (I/(h gamma) - J)",
+}
+
+
+class CompiledIntegratorBuildError(toolchain.BuildError):
+    """The compiled integrator could not be built (no compiler, or compiling failed)."""
+
+
+def default_cache_dir() -> Path:
+    """Where compiled integrators are cached (:func:`symhyd.toolchain.default_cache_dir`)."""
+    return toolchain.default_cache_dir("compiled_integrator")
+
+
+def build_shared_library(
+    source: str, name: str, build_dir: Path | None = None, compiler: str | None = None
+) -> Path:
+    """Compile C ``source`` into ``<build_dir>/lib<name>-<hash>.so`` unless it exists.
+
+    :func:`symhyd.toolchain.compile_shared` with the integrator's flags
+    (:data:`symhyd.toolchain.FAST_CFLAGS`); raises :class:`CompiledIntegratorBuildError`.
+    """
+    return toolchain.compile_shared(
+        source,
+        name,
+        build_dir=default_cache_dir() if build_dir is None else build_dir,
+        compiler=compiler,
+        extra_flags=toolchain.FAST_CFLAGS,
+        error=CompiledIntegratorBuildError,
+        what="the compiled integrator (method='rosenbrock'; or use method='cvodes')",
+    )
+
+
+_LOCK = threading.Lock()
+
+
+@cache
+def library_for(signal_cls: type, tableau: str | None = None):
+    """``(ctypes library, integrate entry point)`` for a signal class, built on first use.
+
+    Raises :class:`CompiledIntegratorBuildError` if building fails.
+    """
+    tableau = tableau or DEFAULT_TABLEAU
+    with _LOCK:
+        path = build_shared_library(
+            generated_source(signal_cls, tableau), f"{PREFIX}_{tableau}_{signal_cls.kind}"
+        )
+        lib = ctypes.CDLL(str(path))
+    fn = lib.ros_integrate
+    fn.restype = ctypes.c_int
+    vp, lg, db = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
+    # z0, p, n_out, tau_out, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0,
+    # x_out, result, counts
+    fn.argtypes = [vp, vp, lg, vp, lg, vp, db, db, lg, db, db, vp, vp, vp]
+    return lib, fn
+
+
+def input_breakpoints(signal, t0: float, T: float) -> np.ndarray:
+    """Normalized times τ in (0, 1) where the input changes sign.
+
+    The valve flows B(r, u) switch branch with the sign of u, so the right-hand side is
+    not smooth there; the compiled integrator ends steps exactly at these times.
+    Zeros of a sine amplitude·sin(ω t + φ) are t = (kπ − φ)/ω; other signals have none.
+
+    Parameters
+    ----------
+    signal : Signal
+    t0, T : float
+        Start and length of the time span [s or t*].
+    """
+    from symhyd.numeric.signals import Sine
+
+    if not isinstance(signal, Sine) or signal.amplitude == 0.0:
+        return np.zeros(0)
+    amp, w, phase = signal.parameters()
+    k0 = math.ceil((w * t0 + phase) / math.pi)
+    k1 = math.floor((w * (t0 + T) + phase) / math.pi)
+    if k1 < k0:
+        return np.zeros(0)
+    t = (np.arange(k0, k1 + 1) * math.pi - phase) / w
+    tau = (t - t0) / T
+    return tau[(tau > 0.0) & (tau < 1.0)]
+
+
+@dataclass
+class RosenbrockRun:
+    """One run of the compiled integrator.
+
+    Attributes
+    ----------
+    status : int
+        0 inside, 1 escaped, >= 2 a failure code (:data:`FAILURES`).
+    message : str
+        The failure, else "".
+    x : ndarray (n_in, nz)
+        States at the first ``n_in`` grid times.
+    tau_stop, tau_escape : float
+        Normalized time where it stopped; of the escape (NaN if none).
+    x_escape : ndarray (nz,)
+    face : int
+        Index of the face crossed, or -1.
+    steps, rhs_evals, jacobians, rejected : int
+    """
+
+    status: int
+    message: str
+    x: np.ndarray
+    tau_stop: float
+    tau_escape: float
+    x_escape: np.ndarray
+    face: int
+    steps: int
+    rhs_evals: int
+    jacobians: int
+    rejected: int
+
+
+def integrate(
+    signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tableau=None, breakpoints=None
+) -> RosenbrockRun:
+    """Run the compiled integrator once.
+
+    Parameters
+    ----------
+    signal_cls : type
+        :class:`~symhyd.numeric.signals.Sine` or :class:`~symhyd.numeric.signals.Constant`.
+    z0 : ndarray (nz,)
+        Scaled initial state x0 / x_scale (inside Ω).
+    p : ndarray
+        The integrator parameter vector of the scaled problem (θ, x_scale, t0, T, eps,
+        freeze, signal parameters).
+    tau : ndarray (N,)
+        Normalized output times, increasing, tau[0] = 0.
+    rtol, atol, max_steps, escape_rtol
+        As :func:`symhyd.numeric.simulation.simulate`.
+    tableau : str, optional
+        Key of :data:`TABLEAUS` (default :data:`DEFAULT_TABLEAU`).
+    breakpoints : ndarray, optional
+        Increasing τ where the right-hand side is not smooth (:func:`input_breakpoints`).
+
+    Returns
+    -------
+    RosenbrockRun
+    """
+    tableau = tableau or DEFAULT_TABLEAU
+    _, fn = library_for(signal_cls, tableau)
+    nz = model_functions(signal_cls).nz
+    z0 = np.ascontiguousarray(z0, dtype=float)
+    p = np.ascontiguousarray(p, dtype=float)
+    tau = np.ascontiguousarray(tau, dtype=float)
+    brk = np.ascontiguousarray(np.zeros(0) if breakpoints is None else breakpoints, dtype=float)
+    n = len(tau)
+    x_out = np.empty((n, nz))
+    result = np.empty(2 + nz)
+    counts = np.zeros(8, dtype=np.int_)
+    status = fn(
+        z0.ctypes.data,
+        p.ctypes.data,
+        n,
+        tau.ctypes.data,
+        len(brk),
+        brk.ctypes.data,
+        rtol,
+        atol,
+        int(max_steps),
+        escape_rtol,
+        0.0,
+        x_out.ctypes.data,
+        result.ctypes.data,
+        counts.ctypes.data,
+    )
+    message = ""
+    if status in FAILURES:
+        message = (
+            f"{TABLEAUS[tableau]['name']} failed: {FAILURES[status]} "
+            f"at normalized time tau = {result[0]:.9g}"
+        )
+    return RosenbrockRun(
+        status=int(status),
+        message=message,
+        x=x_out[: int(counts[3])],
+        tau_stop=float(result[0]),
+        tau_escape=float(result[1]),
+        x_escape=result[2:].copy(),
+        face=int(counts[6]),
+        steps=int(counts[1]),
+        rhs_evals=int(counts[2]),
+        jacobians=int(counts[4]),
+        rejected=int(counts[5]),
+    )

@@ -1,0 +1,172 @@
+"""The one C compiler wrapper of symhyd: flags, a hashed cache, atomic installation.
+
+Used by the compiled Rosenbrock integrator (:mod:`symhyd.numeric.rosenbrock`) and by the
+code generator's build step (:mod:`symhyd.codegen.build`).
+
+A library is named after the sha256 of what it was built from (the C source and the
+full compile command): ``lib<name>-<16 hex>.so``. A library whose name matches is
+therefore never stale, and a stale one is never picked up. Concurrent builds (sweep
+workers) are safe: each compiles to a private temporary file and renames it into place
+with :func:`os.replace` (atomic on POSIX). A failed build raises :class:`BuildError`
+with the command and the compiler's message; there is no fallback to an older binary.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import threading
+from pathlib import Path
+
+__all__ = [
+    "BuildError",
+    "CFLAGS",
+    "FAST_CFLAGS",
+    "LDLIBS",
+    "SHARED_FLAGS",
+    "compile_command",
+    "compile_shared",
+    "default_cache_dir",
+    "default_compiler",
+    "library_name",
+]
+
+#: Base flags. No -march=native and no fast-math: a library must give the same numbers
+#: on every machine.
+CFLAGS: tuple[str, ...] = ("-O2", "-fPIC")
+#: Added for the integrator: -O3 (measured ~10% faster stepping than -O2) and no errno
+#: from sqrt (lets it inline); neither changes results.
+FAST_CFLAGS: tuple[str, ...] = ("-O3", "-fno-math-errno")
+#: Flags that make a shared library, and the libraries to link.
+SHARED_FLAGS: tuple[str, ...] = ("-shared",)
+LDLIBS: tuple[str, ...] = ("-lm",)
+
+
+class BuildError(RuntimeError):
+    """C code could not be compiled (no compiler, or the compiler failed)."""
+
+
+def default_compiler() -> str:
+    """The C compiler: ``$CC`` if set, else ``cc``."""
+    return os.environ.get("CC") or "cc"
+
+
+def default_cache_dir(sub: str = "") -> Path:
+    """Where symhyd caches built libraries.
+
+    ``$SYMHYD_BUILD_DIR/<sub>`` if set, else ``$XDG_CACHE_HOME/symhyd/<sub>`` (default
+    ``~/.cache/symhyd/<sub>``).
+    """
+    env = os.environ.get("SYMHYD_BUILD_DIR")
+    if env:
+        return Path(env) / sub if sub else Path(env)
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "symhyd"
+    return base / sub if sub else base
+
+
+def compile_command(
+    compiler: str, source: Path, target: Path, extra_flags: tuple[str, ...] = ()
+) -> list[str]:
+    """The command that compiles ``source`` into the shared library ``target``."""
+    return [
+        compiler,
+        *CFLAGS,
+        *extra_flags,
+        *SHARED_FLAGS,
+        "-o",
+        str(target),
+        str(source),
+        *LDLIBS,
+    ]
+
+
+def library_name(
+    source: str, name: str, compiler: str | None = None, extra_flags: tuple[str, ...] = ()
+) -> str:
+    """``lib<name>-<hash>.so``: the hash covers the source and the compile command."""
+    compiler = compiler or default_compiler()
+    h = hashlib.sha256(source.encode())
+    h.update(" ".join(compile_command(compiler, Path("SRC"), Path("LIB"), extra_flags)).encode())
+    return f"lib{name}-{h.hexdigest()[:16]}.so"
+
+
+def compile_shared(
+    source: str,
+    name: str,
+    build_dir: Path | None = None,
+    compiler: str | None = None,
+    extra_flags: tuple[str, ...] = (),
+    error: type[BuildError] = BuildError,
+    what: str = "the C code",
+) -> Path:
+    """Compile C ``source`` into ``<build_dir>/lib<name>-<hash>.so`` unless it exists.
+
+    Parameters
+    ----------
+    source : str
+        C source text.
+    name : str
+        Base name of the library.
+    build_dir : Path, optional
+        Default :func:`default_cache_dir`.
+    compiler : str, optional
+        Default :func:`default_compiler`.
+    extra_flags : tuple of str
+        Added after :data:`CFLAGS` (e.g. :data:`FAST_CFLAGS`).
+    error : type
+        The :class:`BuildError` subclass to raise (callers name their component).
+    what : str
+        What is compiled, for the messages.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    BuildError
+        (or ``error``) No compiler, or compiling failed: the message holds the command
+        and the compiler's output; no older library is used.
+    """
+    compiler = compiler or default_compiler()
+    build_dir = Path(build_dir) if build_dir is not None else default_cache_dir()
+    target = build_dir / library_name(source, name, compiler, extra_flags)
+    if target.is_file():
+        return target
+    if shutil.which(compiler) is None:
+        raise error(
+            f"C compiler {compiler!r} not found: {what} needs one; install a C compiler "
+            "(e.g. apt-get install gcc) or set $CC"
+        )
+    try:
+        build_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise error(
+            f"cannot create the build directory {build_dir}: {exc} (set $SYMHYD_BUILD_DIR)"
+        ) from None
+    tag = f"{os.getpid()}.{threading.get_ident()}"
+    src = build_dir / f".{target.stem}.{tag}.c"
+    tmp = build_dir / f".{target.name}.{tag}.tmp"
+    src.write_text(source)
+    cmd = compile_command(compiler, src, tmp, extra_flags)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    except (OSError, subprocess.SubprocessError) as exc:
+        src.unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
+        raise error(f"could not run the C compiler: {' '.join(cmd)}: {exc}") from None
+    if proc.returncode != 0 or not tmp.is_file():
+        tmp.unlink(missing_ok=True)
+        msg = (proc.stderr or proc.stdout or "").strip()
+        if len(msg) > 4000:
+            msg = msg[:4000] + "\n..."
+        raise error(
+            f"compiling {what} failed (exit code {proc.returncode}); no library was built "
+            f"and none is used. Source kept at {src}.\ncommand: {' '.join(cmd)}"
+            + (f"\n{msg}" if msg else "")
+        )
+    src.unlink(missing_ok=True)
+    os.replace(tmp, target)
+    return target
