@@ -1,8 +1,12 @@
 """The nominal hydraulic cylinder, written once, in port-Hamiltonian form (sympy).
 
-This module is the single source of truth for the model's equations. Everything else
-(equations (1)(2), the scalings, the linearization, casadi functions, generated code)
-is derived from :func:`nominal_model`.
+This module is the single source of truth for the model's equations: :func:`cylinder`
+declares it once as a :class:`~symhyd.symbolic.phmodel.PortHamiltonianModel` (registered
+as ``"cylinder"`` in :mod:`symhyd.models`). Everything else (equations (1)(2), the
+scalings, the linearization, casadi functions, generated code) is derived from it.
+:func:`nominal_model` is a thin accessor kept for the paper-specific layers above models
+(design, report): it returns a :class:`NominalModel` view of the same declaration with
+the named pieces of the paper (volumes, force, flows, equations (1)).
 
 Port-Hamiltonian input-state form (5) of the paper::
 
@@ -24,11 +28,18 @@ from functools import cache
 
 import sympy as sp
 
-from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, PARAMETER_UNITS
+from symhyd.models.hydraulic_cylinder.parameters import (
+    PARAMETER_DESCRIPTIONS,
+    PARAMETER_NAMES,
+    PARAMETER_UNITS,
+)
+from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable, cancel_if_safe
 
 __all__ = [
+    "NAME",
+    "cylinder",
     "NominalModel",
-    "StructureReport",
+    "PaperStructureReport",
     "nominal_model",
     "orifice_B",
     "parameter_symbols",
@@ -94,8 +105,8 @@ def _flip(branch: str | None) -> str | None:
 
 
 @dataclass(frozen=True)
-class StructureReport:
-    """Result of the automatic structural checks of the port-Hamiltonian form.
+class PaperStructureReport:
+    """The generic structural checks plus equations (1) of the paper, term by term.
 
     Attributes
     ----------
@@ -158,6 +169,11 @@ class NominalModel:
     R: sp.Matrix
 
     # ---- named pieces -------------------------------------------------------------
+    @property
+    def model(self) -> PortHamiltonianModel:
+        """The declaration this view reads (:func:`cylinder`)."""
+        return cylinder()
+
     @property
     def params(self) -> dict[str, sp.Symbol]:
         """``{"M": M, ..., "A+": A+, ...}``."""
@@ -254,7 +270,7 @@ class NominalModel:
         }
 
     # ---- structural checks ---------------------------------------------------------
-    def check_structure(self) -> StructureReport:
+    def check_structure(self) -> PaperStructureReport:
         """Check J skew, R PSD, the power balance and equations (1), symbolically.
 
         The power balance is dH/dt = ∇Hᵀ(J − R)∇H + ∇Hᵀ g u = −D v² + yᵀ u; it is checked
@@ -287,24 +303,35 @@ class NominalModel:
                 r = sp.simplify(derived[key] - printed[key])
                 details[f"eq(1) {key} residual ({br})"] = r
                 eq_ok = eq_ok and r == 0
-        return StructureReport(bool(J_skew), bool(R_psd), bool(pb_ok), bool(eq_ok), details)
+        return PaperStructureReport(bool(J_skew), bool(R_psd), bool(pb_ok), bool(eq_ok), details)
 
 
 def _cancel_if_safe(e):
-    # Piecewise entries are left alone; rational parts are put over a common denominator
-    # so that V± cancels in J23*dH/dp+ exactly as in the paper's "direct calculation".
-    return e if e.has(sp.Piecewise) else sp.together(sp.expand(e))
+    return cancel_if_safe(e)
+
+
+#: Registry name of the paper's cylinder.
+NAME = "cylinder"
+
+#: Plain names of the states (the symbols keep the paper's LaTeX, p_{+}, p_{-}).
+STATE_NAMES = ("s", "p_m", "p_plus", "p_minus")
+STATE_UNITS = ("m", "kg*m/s", "Pa", "Pa")
+STATE_DESCRIPTIONS = (
+    "piston displacement",
+    "piston momentum M v",
+    "cap-side pressure",
+    "rod-side pressure",
+)
 
 
 @cache
-def nominal_model() -> NominalModel:
-    """Build the nominal model (5) from its energy and structure matrices.
+def cylinder() -> PortHamiltonianModel:
+    """The nominal model (5), declared from its energy and structure matrices.
 
-    Returns
-    -------
-    NominalModel
-        H, J, R exactly as in the proof of Proposition 1: J has the entries ±1 and
-        J23 = b A+/V+(s), J24 = −b A−/V−(s); R = diag(0, D, 0, 0).
+    H, J, R exactly as in the proof of Proposition 1: J has the entries ±1 and
+    J23 = b A+/V+(s), J24 = −b A−/V−(s); R = diag(0, D, 0, 0); g from the Bernoulli
+    orifice (2), Piecewise in the sign of u. Ω = (−L/2, L/2) × R × [0, P]², as six
+    named faces. Outputs y0 = (p+, p−, f, s).
     """
     theta = parameter_symbols()
     M, D, L, Ap, Am, b, C, P = theta
@@ -324,7 +351,55 @@ def nominal_model() -> NominalModel:
         ]
     )
     R = sp.diag(0, D, 0, 0)
-    return NominalModel(theta=theta, x=sp.Matrix([s, pm, pp, pn]), u=u, H=H, J=J, R=R)
+    g = sp.Matrix([0, 0, b * orifice_B(pp, u, C, P) / Vp, -b * orifice_B(pn, -u, C, P) / Vm])
+    return PortHamiltonianModel(
+        name=NAME,
+        states=tuple(
+            Variable(sym, unit, name, desc)
+            for sym, unit, name, desc in zip(
+                (s, pm, pp, pn), STATE_UNITS, STATE_NAMES, STATE_DESCRIPTIONS, strict=True
+            )
+        ),
+        inputs=(Variable(u, "m", "u", "spool displacement"),),
+        parameters=tuple(
+            Variable(sym, PARAMETER_UNITS[n], n, PARAMETER_DESCRIPTIONS[n])
+            for sym, n in zip(theta, PARAMETER_NAMES, strict=True)
+        ),
+        H=H,
+        J=J,
+        R=R,
+        g=g,
+        domain={
+            "s_upper": L / 2 - s,
+            "s_lower": L / 2 + s,
+            "p_plus_low": pp,
+            "p_plus_high": P - pp,
+            "p_minus_low": pn,
+            "p_minus_high": P - pn,
+        },
+        outputs={
+            "p_plus": (pp, "Pa"),
+            "p_minus": (pn, "Pa"),
+            "f": (Ap * pp - Am * pn, "N"),
+            "s": (s, "m"),
+        },
+        description="the nominal hydraulic cylinder of the paper (port-Hamiltonian form (5))",
+    )
+
+
+@cache
+def nominal_model() -> NominalModel:
+    """The paper's view of :func:`cylinder`: the same declaration with named pieces.
+
+    Returns
+    -------
+    NominalModel
+        theta, x, u, H, J, R of :func:`cylinder` (``.model`` is the model itself).
+    """
+    m = cylinder()
+    return NominalModel(
+        theta=m.theta, x=sp.Matrix(m.x), u=m.u[0], H=m.H, J=sp.Matrix(m.J), R=sp.Matrix(m.R)
+    )
 
 
 def parameter_units() -> dict[str, str]:

@@ -1,0 +1,574 @@
+"""A port-Hamiltonian model declared from sympy objects: the value every layer receives.
+
+    dx/dt = (J(x) − R(x)) ∇H(x) + g(x, u) u + drift(x),   y = g(x, u)ᵀ ∇H(x)
+
+States, inputs and parameters carry SI units (parsed with sympy.physics.units); the
+declaration is checked for shape, undeclared symbols and dimensional consistency, and
+every mistake is one :class:`~symhyd.errors.ParameterError` line naming the symbol.
+g may be Piecewise in the input (a valve that switches with the sign of the spool): its
+*branches* are found by evaluating the conditions at the input signs (+, −, 0).
+The domain Ω is a set of named faces, expressions that stay ≥ 0 inside; a face name is
+the escape reason reported by the simulators.
+
+The model is frozen and hashable, so caches key on it. No casadi here.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import sympy as sp
+
+from symhyd.errors import ParameterError
+from symhyd.symbolic.dimensions import check_declaration_dimensions
+from symhyd.symbolic.units import UnitError, parse_unit
+
+__all__ = ["Variable", "Branch", "StructureReport", "PortHamiltonianModel", "cancel_if_safe"]
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A state, input or parameter with its SI unit.
+
+    Attributes
+    ----------
+    symbol : sympy.Symbol
+    unit : str
+        Parsed with sympy.physics.units, e.g. ``"m**(5/2)/kg**(1/2)"``.
+    name : str
+        Plain name used in θ mappings, the CLI, JSON and generated code
+        (default ``str(symbol)``).
+    description : str
+    """
+
+    symbol: sp.Symbol
+    unit: str
+    name: str = ""
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            object.__setattr__(self, "name", str(self.symbol))
+
+    @property
+    def dimension(self) -> tuple:
+        """7-vector of SI base-dimension exponents."""
+        return parse_unit(self.unit)[1]
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One branch of a Piecewise g: the pieces selected at one sign pattern of the inputs.
+
+    Attributes
+    ----------
+    label : str
+        e.g. ``"u > 0"``.
+    signs : tuple of int
+        The input signs (+1, −1, 0) that select it, in input order.
+    pieces : tuple of (Piecewise, expr)
+        Each Piecewise in the model and the piece chosen on this branch.
+    """
+
+    label: str
+    signs: tuple
+    pieces: tuple = ()
+
+    def apply(self, expr):
+        """``expr`` with every Piecewise replaced by this branch's piece."""
+        return sp.sympify(expr).xreplace(dict(self.pieces)) if self.pieces else expr
+
+
+@dataclass(frozen=True)
+class StructureReport:
+    """What :meth:`PortHamiltonianModel.check_structure` found.
+
+    Attributes
+    ----------
+    J_skew : bool
+        J + Jᵀ == 0 identically.
+    R_symmetric : bool
+    R_psd : True, False or "unknown"
+        R ⪰ 0 for every admissible point. "unknown" when sympy cannot sign it; then
+        ``evidence`` says what sampling found (a negative sample makes it False).
+    power_balance : bool
+        dH/dt == −∇HᵀR∇H + yᵀu + ∇Hᵀdrift identically, on every branch of g.
+    evidence : str
+        How R_psd was decided (symbolic minors, or the samples and the smallest eigenvalue).
+    details : dict
+        Residuals behind each verdict (sympy expressions), keyed by description.
+    """
+
+    J_skew: bool
+    R_symmetric: bool
+    R_psd: bool | str
+    power_balance: bool
+    evidence: str = ""
+    details: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def ok(self) -> bool:
+        """J skew, R symmetric and positive semidefinite (proved), power balance."""
+        return self.J_skew and self.R_symmetric and self.R_psd is True and self.power_balance
+
+    def as_dict(self) -> dict:
+        return {
+            "J_skew_symmetric": self.J_skew,
+            "R_symmetric": self.R_symmetric,
+            "R_positive_semidefinite": self.R_psd,
+            "power_balance": self.power_balance,
+            "evidence": self.evidence,
+        }
+
+
+def cancel_if_safe(e):
+    """Put a rational entry over one denominator; leave Piecewise entries alone.
+
+    So that V± cancels in J23·∂H/∂p+ exactly as in a hand calculation, while a Piecewise
+    keeps the shape the translators and printers expect.
+    """
+    return e if e.has(sp.Piecewise) else sp.together(sp.expand(e))
+
+
+def _variables(kind: str, spec) -> tuple[Variable, ...]:
+    if spec is None:
+        spec = ()
+    if isinstance(spec, Mapping):
+        items = []
+        for sym, val in spec.items():
+            if isinstance(val, Variable):
+                items.append(val)
+            elif isinstance(val, str):
+                items.append(Variable(sym, val))
+            elif isinstance(val, Sequence) and val and isinstance(val[0], str):
+                items.append(Variable(sym, *val))
+            else:
+                raise ParameterError(
+                    f"{kind} {sym}: give its unit as a string (e.g. 'm'), got {val!r}"
+                )
+    else:
+        items = []
+        for val in spec:
+            if isinstance(val, Variable):
+                items.append(val)
+            elif isinstance(val, Sequence) and len(val) >= 2:
+                items.append(Variable(*val))
+            else:
+                raise ParameterError(
+                    f"{kind}: each entry is a Variable or (symbol, unit), got {val!r}"
+                )
+    for v in items:
+        if not isinstance(v.symbol, sp.Symbol):
+            raise ParameterError(f"{kind} {v.symbol!r} is not a sympy Symbol")
+        if not isinstance(v.unit, str):
+            raise ParameterError(f"{kind} {v.name}: unit must be a string, got {v.unit!r}")
+        try:
+            parse_unit(v.unit)
+        except UnitError as exc:
+            raise ParameterError(f"{kind} {v.name}: {exc}") from None
+    return tuple(items)
+
+
+def _matrix(name: str, value, shape: tuple | None = None) -> sp.ImmutableMatrix:
+    try:
+        m = sp.ImmutableMatrix(value)
+    except Exception:
+        raise ParameterError(f"{name} must be a sympy Matrix, got {type(value).__name__}") from None
+    if shape is not None and m.shape != shape:
+        raise ParameterError(f"{name} must be {shape[0]}x{shape[1]}, got {m.shape[0]}x{m.shape[1]}")
+    return m
+
+
+def _expr(what: str, value) -> sp.Expr:
+    if isinstance(value, sp.MatrixBase) or not isinstance(value, sp.Expr):
+        raise ParameterError(
+            f"{what} must be a sympy expression (>= 0 inside), got {type(value).__name__} {value!r}"
+        )
+    return value
+
+
+@dataclass(frozen=True)
+class PortHamiltonianModel:
+    """A port-Hamiltonian model, declared from sympy objects.
+
+    Parameters
+    ----------
+    name : str
+        Identifier, used for generated file names (``<name>_numpy.py``).
+    states, inputs, parameters : mapping symbol -> unit, or sequence of Variable
+        Declaration order is vector order. Parameter symbols must be positive.
+    H : sympy expression
+        Energy [J].
+    J, R : n×n sympy matrices
+        Interconnection (skew) and dissipation; R ⪰ 0 is *checked*, not required.
+    g : n×m sympy matrix
+        Input matrix, possibly Piecewise in the inputs.
+    drift : n×1 sympy matrix, optional
+        A non-Hamiltonian part of the right-hand side (zeros when not given).
+    domain : mapping face name -> expression, optional
+        Ω = {every face expression ≥ 0}; the names are the escape reasons.
+    outputs : mapping name -> expression or (expression, unit), optional
+        Measured outputs (default: the states with their units).
+    description : str
+
+    Raises
+    ------
+    ParameterError
+        One line naming the symbol: an unparsable or dimensionally inconsistent unit, a
+        domain face that is not an expression, J or R not n×n, g not n×m, drift not
+        n×1, a symbol used but not declared, a parameter not declared positive.
+    """
+
+    name: str
+    states: tuple
+    inputs: tuple
+    parameters: tuple
+    H: sp.Expr
+    J: sp.ImmutableMatrix
+    R: sp.ImmutableMatrix
+    g: sp.ImmutableMatrix
+    drift: sp.ImmutableMatrix | None = None
+    domain: tuple = ()
+    outputs: tuple = ()
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ParameterError(f"model name must be a Python identifier, got {self.name!r}")
+        states = _variables("state", self.states)
+        inputs = _variables("input", self.inputs)
+        params = _variables("parameter", self.parameters)
+        put(self, "states", states)
+        put(self, "inputs", inputs)
+        put(self, "parameters", params)
+        n, m = len(states), len(inputs)
+        if n == 0:
+            raise ParameterError("states: a model needs at least one state")
+        seen: dict = {}
+        for v in states + inputs + params:
+            for key in (v.symbol, v.name):
+                if key in seen:
+                    raise ParameterError(f"{v.name} is declared twice")
+                seen[key] = v
+        for v in params:
+            if v.symbol.is_positive is not True:
+                raise ParameterError(
+                    f"parameter {v.name} must be a positive symbol: "
+                    f"sp.Symbol({str(v.symbol)!r}, positive=True)"
+                )
+        put(self, "H", _expr("H", self.H))
+        J = _matrix("J", self.J)
+        if J.rows != J.cols:
+            raise ParameterError(
+                f"J must be square ({n}x{n} for {n} states), got {J.rows}x{J.cols}"
+            )
+        put(self, "J", _matrix("J", J, (n, n)))
+        put(self, "R", _matrix("R", self.R, (n, n)))
+        put(self, "g", _matrix("g", self.g, (n, m)))
+        drift = sp.zeros(n, 1) if self.drift is None else self.drift
+        put(self, "drift", _matrix("drift", drift, (n, 1)))
+        dom = self.domain.items() if isinstance(self.domain, Mapping) else (self.domain or ())
+        faces = []
+        for item in dom:
+            face, expr = item
+            if not isinstance(face, str) or not face:
+                raise ParameterError(f"domain face names must be non-empty strings, got {face!r}")
+            faces.append((face, _expr(f"domain face {face!r}", expr)))
+        put(self, "domain", tuple(faces))
+        if isinstance(self.outputs, Mapping):
+            raw = [
+                (k, *(v if isinstance(v, tuple | list) else (v,))) for k, v in self.outputs.items()
+            ]
+        else:
+            raw = [tuple(item) for item in self.outputs or ()]
+        outputs = []
+        for item in raw:
+            oname, expr, unit = (*item, None)[:3]
+            outputs.append((str(oname), _expr(f"output {oname!r}", expr), unit))
+        declared = {v.symbol for v in states + inputs + params}
+        self._check_symbols(declared, outputs)
+        if not outputs:
+            outputs = [(v.name, v.symbol, v.unit) for v in states]
+        put(self, "outputs", tuple(check_declaration_dimensions(self, outputs)))
+
+    def _check_symbols(self, declared, outputs) -> None:
+        pieces = [("H", self.H), ("J", self.J), ("R", self.R), ("g", self.g), ("drift", self.drift)]
+        pieces += [(f"domain face {f!r}", e) for f, e in self.domain]
+        pieces += [(f"output {o!r}", e) for o, e, _ in outputs]
+        for what, expr in pieces:
+            extra = sorted(expr.free_symbols - declared, key=str)
+            if extra:
+                names = ", ".join(map(str, extra))
+                raise ParameterError(
+                    f"symbol {names} is used in {what} but not declared as a state, input or parameter"
+                )
+
+    # ---- names and vectors --------------------------------------------------------------
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.states)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.inputs)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.parameters)
+
+    @property
+    def face_names(self) -> tuple[str, ...]:
+        return tuple(f for f, _ in self.domain)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(o for o, _, _ in self.outputs)
+
+    @property
+    def theta(self) -> tuple[sp.Symbol, ...]:
+        """Parameter symbols in declaration order."""
+        return tuple(v.symbol for v in self.parameters)
+
+    @cached_property
+    def x(self) -> sp.ImmutableMatrix:
+        """State symbols as a column."""
+        return sp.ImmutableMatrix([v.symbol for v in self.states])
+
+    @cached_property
+    def u(self) -> sp.ImmutableMatrix:
+        """Input symbols as a column."""
+        return sp.ImmutableMatrix([v.symbol for v in self.inputs])
+
+    @cached_property
+    def params(self) -> dict[str, sp.Symbol]:
+        """Parameter name -> symbol."""
+        return {v.name: v.symbol for v in self.parameters}
+
+    def variable(self, key) -> Variable:
+        """The state, input or parameter with this name or symbol."""
+        for v in self.states + self.inputs + self.parameters:
+            if key in (v.name, v.symbol):
+                return v
+        raise ParameterError(f"{key} is not a state, input or parameter of model {self.name}")
+
+    # ---- derived pieces -----------------------------------------------------------------
+    @cached_property
+    def F(self) -> sp.ImmutableMatrix:
+        """F = J − R."""
+        return self.J - self.R
+
+    @cached_property
+    def grad_H(self) -> sp.ImmutableMatrix:
+        """∇ₓH as a column."""
+        return sp.ImmutableMatrix([sp.diff(self.H, xi) for xi in self.x])
+
+    @cached_property
+    def rhs(self) -> sp.ImmutableMatrix:
+        """f(x, u) = (J − R)∇H + g u + drift, Piecewise kept (n×1)."""
+        return self._rhs_of(self.g)
+
+    @cached_property
+    def port_output(self) -> sp.ImmutableMatrix:
+        """y = gᵀ∇H, power-conjugate to u (m×1)."""
+        return sp.ImmutableMatrix(self.g.T * self.grad_H)
+
+    @cached_property
+    def output_exprs(self) -> sp.ImmutableMatrix:
+        """The declared outputs as a column."""
+        return sp.ImmutableMatrix([e for _, e, _ in self.outputs])
+
+    def _rhs_of(self, g) -> sp.ImmutableMatrix:
+        f = self.F * self.grad_H + g * self.u + self.drift
+        return sp.ImmutableMatrix(f.applyfunc(cancel_if_safe))
+
+    # ---- branches of a Piecewise g ------------------------------------------------------
+    @cached_property
+    def branches(self) -> tuple[Branch, ...]:
+        """Branches of the Piecewise entries whose conditions involve only the inputs.
+
+        Each sign pattern of the inputs in {+, −, 0} selects one piece of every such
+        Piecewise; patterns that select the same pieces are one branch. Order: +, −, 0.
+        A model without input-switched Piecewise has one branch, ``"all"``.
+        """
+        ins = set(self.u)
+        pws = []
+        for mat in (self.J, self.R, self.g, self.drift):
+            for e in mat:
+                for pw in e.atoms(sp.Piecewise):
+                    conds = set().union(*(c.free_symbols for _, c in pw.args))
+                    if conds and conds <= ins and pw not in pws:
+                        pws.append(pw)
+        if not pws:
+            return (Branch("all", (1,) * len(self.inputs)),)
+        out, keys = [], set()
+        for signs in itertools.product((1, -1, 0), repeat=len(self.inputs)):
+            at = dict(zip(self.u, signs, strict=True))
+            chosen = []
+            for pw in pws:
+                for piece, cond in pw.args:
+                    if bool(sp.sympify(cond).subs(at)) is True:
+                        chosen.append(piece)
+                        break
+                else:
+                    chosen.append(sp.nan)
+            key = tuple(chosen)
+            if key in keys:
+                continue
+            keys.add(key)
+            label = ", ".join(
+                f"{v.name} {'>' if s > 0 else '<' if s < 0 else '='} 0"
+                for v, s in zip(self.inputs, signs, strict=True)
+            )
+            out.append(Branch(label, signs, tuple(zip(pws, chosen, strict=True))))
+        return tuple(out)
+
+    @property
+    def moving_branches(self) -> tuple[Branch, ...]:
+        """Branches with every input non-zero (the ones a scaling U > 0 maps to themselves)."""
+        return tuple(b for b in self.branches if all(b.signs)) or self.branches
+
+    def g_on(self, branch: Branch) -> sp.ImmutableMatrix:
+        """g with the branch's pieces."""
+        return sp.ImmutableMatrix(self.g.applyfunc(branch.apply))
+
+    def rhs_on(self, branch: Branch) -> sp.ImmutableMatrix:
+        """f on one branch (no Piecewise left from g), rational parts cancelled."""
+        return self._rhs_of(self.g_on(branch))
+
+    def drift_on(self, branch: Branch) -> sp.ImmutableMatrix:
+        return sp.ImmutableMatrix(self.drift.applyfunc(branch.apply))
+
+    # ---- numbers ------------------------------------------------------------------------
+    def theta_values(self, theta) -> tuple[float, ...]:
+        """θ as floats in declaration order, from a mapping by name or a sequence.
+
+        Raises
+        ------
+        ParameterError
+            Naming a missing, unknown, non-numeric or non-positive parameter.
+        """
+        names = self.parameter_names
+        if hasattr(theta, "as_tuple") and not isinstance(theta, Mapping):
+            theta = theta.as_tuple()
+        if isinstance(theta, Mapping):
+            keys = {str(k) if not isinstance(k, str) else k: v for k, v in theta.items()}
+            keys = {(self.variable(k).name if k not in names else k): v for k, v in keys.items()}
+            unknown = sorted(set(keys) - set(names))
+            if unknown:
+                raise ParameterError(
+                    f"unknown parameter(s) {unknown}; model {self.name} has {list(names)}"
+                )
+            missing = [n for n in names if n not in keys]
+            if missing:
+                raise ParameterError(f"missing parameter(s) {missing} of model {self.name}")
+            vals = [keys[n] for n in names]
+        else:
+            vals = list(theta)
+            if len(vals) != len(names):
+                raise ParameterError(
+                    f"theta needs {len(names)} values ({', '.join(names)}), got {len(vals)}"
+                )
+        out = []
+        for v, val in zip(self.parameters, vals, strict=True):
+            try:
+                f = float(val)
+            except (TypeError, ValueError):
+                raise ParameterError(f"parameter {v.name} must be a number, got {val!r}") from None
+            if not math.isfinite(f) or f <= 0.0:
+                raise ParameterError(
+                    f"parameter {v.name} = {val!r} is out of range: it must be finite and > 0 [{v.unit}]"
+                )
+            out.append(f)
+        return tuple(out)
+
+    # ---- structure ----------------------------------------------------------------------
+    def check_structure(self, samples: int = 200, seed: int = 0) -> StructureReport:
+        """Check J skew, R symmetric and ⪰ 0, and the power balance on every branch.
+
+        R ⪰ 0 is decided symbolically from the principal minors when sympy can sign
+        them; otherwise ``samples`` random points inside Ω (log-uniform positive
+        parameters, states drawn around the domain) decide False on a negative
+        eigenvalue, and "unknown" otherwise, with the smallest eigenvalue as evidence.
+        """
+        details: dict = {}
+        n = len(self.states)
+        J_res = (self.J + self.J.T).applyfunc(sp.simplify)
+        details["J + J^T"] = J_res
+        R_res = (self.R - self.R.T).applyfunc(sp.simplify)
+        details["R - R^T"] = R_res
+        J_skew = J_res == sp.zeros(n, n)
+        R_sym = R_res == sp.zeros(n, n)
+        R_psd, evidence = self._psd(samples, seed) if R_sym else (False, "R is not symmetric")
+
+        pb_ok = True
+        for br in self.branches:
+            f = self.rhs_on(br)
+            y = sp.ImmutableMatrix(self.g_on(br).T * self.grad_H)
+            dHdt = (self.grad_H.T * f)[0]
+            want = (
+                -(self.grad_H.T * self.R * self.grad_H)[0]
+                + (y.T * self.u)[0]
+                + (self.grad_H.T * self.drift_on(br))[0]
+            )
+            res = sp.simplify(dHdt - want)
+            details[f"power balance residual ({br.label})"] = res
+            pb_ok = pb_ok and res == 0
+        return StructureReport(bool(J_skew), bool(R_sym), R_psd, bool(pb_ok), evidence, details)
+
+    def _psd(self, samples: int, seed: int):
+        R = self.R
+        n = R.rows
+        minors = []
+        for k in range(1, n + 1):
+            for idx in itertools.combinations(range(n), k):
+                sub = R.extract(list(idx), list(idx))
+                if any(e != 0 for e in sub):
+                    minors.append(sp.simplify(sub.det()))
+        if all(mi.is_nonnegative is True for mi in minors):
+            return True, "every principal minor of R is nonnegative (symbolic)"
+        for mi in minors:
+            if mi.is_negative is True:
+                return False, f"principal minor {mi} of R is negative (symbolic)"
+        return self._sampled_psd(samples, seed)
+
+    def _sampled_psd(self, samples: int, seed: int):
+        import numpy as np
+
+        syms = list(self.x) + list(self.theta)
+        fR = sp.lambdify(syms, self.R, modules="numpy")
+        faces = [sp.lambdify(syms, e, modules="numpy") for _, e in self.domain]
+        rng = random.Random(seed)
+        worst, worst_at, used = math.inf, None, 0
+        for _ in range(20 * samples):
+            if used >= samples:
+                break
+            th = [math.exp(rng.uniform(-1.0, 1.0)) for _ in self.theta]
+            xs = [rng.uniform(-2.0, 2.0) for _ in self.x]
+            pt = xs + th
+            try:
+                if any(float(fc(*pt)) < 0 for fc in faces):
+                    continue
+                Rv = np.array(fR(*pt), dtype=float)
+            except (TypeError, ValueError, ZeroDivisionError):
+                continue
+            if not np.all(np.isfinite(Rv)):
+                continue
+            used += 1
+            lam = float(np.linalg.eigvalsh(0.5 * (Rv + Rv.T)).min())
+            if lam < worst:
+                worst, worst_at = lam, pt
+        if used == 0:
+            return "unknown", "sympy cannot sign R and no sample point inside the domain was found"
+        at = ", ".join(f"{s}={v:.3g}" for s, v in zip(syms, worst_at, strict=True))
+        if worst < -1e-12:
+            return False, f"R has eigenvalue {worst:.3g} < 0 at {at} (sampled)"
+        return "unknown", (
+            f"sympy cannot sign R; smallest eigenvalue over {used} samples inside the "
+            f"domain is {worst:.3g} (at {at})"
+        )
