@@ -10,6 +10,14 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from symhyd.errors import ParameterError
+from symhyd.models import (
+    coulomb_friction,
+    extended,
+    external_leakage,
+    internal_leakage,
+    servo_valve,
+    spring_load,
+)
 from symhyd.models.hydraulic_cylinder.model import NAME as CYLINDER
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.symbolic.phmodel import PortHamiltonianModel
@@ -19,7 +27,16 @@ __all__ = ["DEFAULT", "get", "names", "register", "resolve"]
 #: The model every command uses when none is named: the paper's cylinder.
 DEFAULT = CYLINDER
 
-_FACTORIES: dict[str, Callable[[], PortHamiltonianModel]] = {CYLINDER: cylinder}
+_FACTORIES: dict[str, Callable[[], PortHamiltonianModel]] = {
+    CYLINDER: cylinder,
+    # Remark 1's missing physics, each the cylinder + terms (issue 10):
+    internal_leakage.NAME: internal_leakage.model,
+    external_leakage.NAME: external_leakage.model,
+    coulomb_friction.NAME: coulomb_friction.model,
+    servo_valve.NAME: servo_valve.model,
+    spring_load.NAME: spring_load.model,
+    extended.NAME: extended.model,
+}
 
 
 def register(name: str, factory: Callable[[], PortHamiltonianModel]) -> None:

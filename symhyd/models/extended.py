@@ -1,0 +1,46 @@
+"""``cylinder-extended``: every addition of Remark 1 at once.
+
+The paper's cylinder + internal leakage (J) + external leakage (R, not PSD) + smooth
+Coulomb friction (drift) + a load spring (H) + a first-order servo valve (spool state,
+flows and lag in the drift). Built by composing the single additions, each written once in
+its own module; the servo valve comes last because it turns the input into a state.
+
+Parameters: M, D, L, A+, A-, b, C, P, C_i, C_e, F_c, v_s, K, tau; states s, p_m, p+, p−, x_v;
+input u_ref. Groups: the paper's three plus C_i*, C_e*, F_c*, v_s*, K*, tau* (nine).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+from symhyd.models.coulomb_friction import NEUTRAL as _FRICTION
+from symhyd.models.coulomb_friction import add_coulomb_friction
+from symhyd.models.external_leakage import NEUTRAL as _EXTERNAL
+from symhyd.models.external_leakage import add_external_leakage
+from symhyd.models.hydraulic_cylinder.model import cylinder
+from symhyd.models.internal_leakage import NEUTRAL as _INTERNAL
+from symhyd.models.internal_leakage import add_internal_leakage
+from symhyd.models.servo_valve import NEUTRAL as _SERVO
+from symhyd.models.servo_valve import add_servo_valve
+from symhyd.models.spring_load import NEUTRAL as _SPRING
+from symhyd.models.spring_load import add_spring_load
+from symhyd.symbolic.phmodel import PortHamiltonianModel
+
+NAME = "cylinder-extended"
+DESCRIPTION = "cylinder + internal/external leakage + Coulomb friction + load spring + servo valve"
+NEUTRAL = {**_INTERNAL, **_EXTERNAL, **_FRICTION, **_SPRING, **_SERVO}
+
+
+def add_all(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+    """``model`` + all five additions of Remark 1."""
+    m = add_internal_leakage(model, name)
+    m = add_external_leakage(m, name)
+    m = add_coulomb_friction(m, name)
+    m = add_spring_load(m, name)
+    return add_servo_valve(m, name)
+
+
+@cache
+def model() -> PortHamiltonianModel:
+    """The registered ``cylinder-extended`` model."""
+    return add_all(cylinder())
