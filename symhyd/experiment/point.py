@@ -137,20 +137,10 @@ def _none_if_nan(v):
     return None if math.isnan(v) else v
 
 
-@cache
 def _initial_state_functions():
-    import sympy as sp
+    from symhyd.experiment.chunk import initial_state_function
 
-    from symhyd.models.hydraulic_cylinder.model import nominal_model
-    from symhyd.symbolic.linearization import (
-        group_symbols,
-        test_initial_state,
-        test_initial_state_nondimensional,
-    )
-
-    nd = sp.lambdify(list(group_symbols()), list(test_initial_state_nondimensional()), "math")
-    orig = sp.lambdify(list(nominal_model().theta), list(test_initial_state()), "math")
-    return nd, orig
+    return initial_state_function("nondimensional"), initial_state_function("original")
 
 
 def _check_representation(representation):
@@ -415,6 +405,22 @@ def run_point(
     -------
     PointResult
     """
+    if method is None and backend == "casadi":
+        method = default_point_method()
+    if method == "rosenbrock" and representation == "nondimensional" and backend == "casadi":
+        return _run_compiled(
+            Dstar,
+            Astar,
+            Pstar,
+            freq,
+            amplitude,
+            periods,
+            rtol,
+            atol,
+            boundary,
+            boundary_tol,
+            fit_step,
+        )
     setup, sim, _, _, _, fits, te, timings, wall = _run(
         Dstar,
         Astar,
@@ -451,6 +457,62 @@ def run_point(
         n_fit=len(sim.t),
         fit_step=setup["fit_step"],
         timings=timings,
+    )
+
+
+def _run_compiled(
+    Dstar, Astar, Pstar, freq, amplitude, periods, rtol, atol, boundary, boundary_tol, step
+) -> PointResult:
+    """The whole experiment in C (:func:`symhyd.experiment.chunk.run_chunk`, one point)."""
+    from symhyd.experiment.chunk import run_chunk
+    from symhyd.numeric.simulation import (
+        DEFAULT_ESCAPE_RTOL,
+        DEFAULT_MAX_STEPS,
+        _boundary_eps,
+    )
+
+    t_start = time.perf_counter()
+    D, A, P = validate_groups(Dstar, Astar, Pstar)
+    f = _check_positive("freq (f*)", freq)
+    amp = _check_positive("amplitude", amplitude)
+    per = _check_positive("periods", periods)
+    h = None if step is None else _check_positive("fit_step", step)
+    boundary = "closed" if boundary is None else boundary
+    tol = _check_positive(
+        "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
+    )
+    r = run_chunk(
+        [(D, A, P, f)],
+        amplitude=amp,
+        periods=per,
+        rtol=_check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0),
+        atol=_check_positive("atol", DEFAULT_ATOL if atol is None else atol),
+        boundary_eps=_boundary_eps(boundary, tol),
+        escape_rtol=DEFAULT_ESCAPE_RTOL,
+        max_steps=DEFAULT_MAX_STEPS,
+        step=h,
+    )
+    wall = time.perf_counter() - t_start
+    te = r.escape_time[0]
+    return PointResult(
+        Dstar=float(Dstar),
+        Astar=float(Astar),
+        Pstar=float(Pstar),
+        freq=float(freq),
+        exists=bool(r.exists[0]),
+        escape_time=None if math.isnan(te) else float(te),
+        escape_reason=r.escape_reason(0),
+        fit=r.fit_dict(0),
+        steps=int(r.steps[0]),
+        rhs_evals=int(r.rhs_evals[0]),
+        wall_time=wall,
+        status=r.status_name(0),
+        message=r.messages[0],
+        representation="nondimensional",
+        boundary=boundary,
+        n_fit=int(r.n_fit[0]),
+        fit_step=float(r.fit_step[0]),
+        timings={"experiment": wall},
     )
 
 

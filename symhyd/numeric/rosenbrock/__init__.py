@@ -98,7 +98,7 @@ from symhyd.numeric.rosenbrock.runner import (
     integrate,
     library_for,
 )
-from symhyd.numeric.rosenbrock.source import generated_source, model_functions
+from symhyd.numeric.rosenbrock.source import generated_source, library_source, model_functions
 from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS
 
 __all__ = [
@@ -113,5 +113,6 @@ __all__ = [
     "input_breakpoints",
     "integrate",
     "library_for",
+    "library_source",
     "model_functions",
 ]

@@ -19,12 +19,26 @@
 /* Step size control (rodas.f defaults): h_new / h in [1/FAC1, 1/FAC2]. */
 static const double SAFE = 0.9, FAC1 = 5.0, FAC2 = 1.0 / 6.0;
 
+/* The experiment's observer (experiment.c): the linearized state stepped with its
+   transition matrix on the same grid, and the FIT sums, updated at every grid point. */
+typedef struct obs_s obs_t;
+static void observe(obs_t* o, const double* x);
+
 typedef struct {
   const double* p;
   long nfev;
   casadi_int iw[SZ_IW + 1];
   double w[SZ_W + 1];
+  /* Output grid: tau_out[k], or k / n_uni when tau_out is NULL (uniform). */
+  const double* tau_out;
+  long n_out, n_uni, kout;
+  double* x_out; /* NULL: the states are not kept (only observed) */
+  obs_t* obs;    /* NULL: nothing observed */
 } ctx_t;
+
+static double tau_at(const ctx_t* c, long k) {
+  return c->tau_out ? c->tau_out[k] : (double)k / (double)c->n_uni;
+}
 
 static int f_eval(ctx_t* c, const double* z, double tau, double* f) {
   const casadi_real* arg[SZ_ARG + 1];
@@ -209,25 +223,37 @@ static void store(const double* p, const double* z, double* x) {
   for (int i = 0; i < NZ; i++) x[i] = z[i] * p[P_XSCALE + i];  /* x = z * x_scale */
 }
 
-/* Integrate from tau_out[0] to tau_out[n_out-1].
+/* The next grid point's state z: kept (x_out) and observed (obs). */
+static void emit(ctx_t* c, const double* z) {
+  double x[NZ];
+  store(c->p, z, x);
+  if (c->x_out) memcpy(c->x_out + NZ * c->kout, x, sizeof x);
+  if (c->obs) observe(c->obs, x);
+  c->kout++;
+}
+
+/* Integrate from tau_at(&c, 0) to tau_out[n_out-1].
    tau_break (n_break, increasing): where the right-hand side is not smooth (the input
    changes sign); steps end exactly there instead of being rejected across them.
    x_out (n_out x NZ): states x at the grid times reached inside Omega.
    result: [tau where it stopped, tau_escape, x_escape (NZ)]
    counts: [status, steps, rhs evals, n_in, jacobians, rejected, face, polish evals]  */
-CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n_out, const double* tau_out,
-                  long n_break, const double* tau_break, double rtol, double atol, long max_steps, double escape_rtol, double h0,
-                  double* x_out, double* result, long* counts) {
-  ctx_t c; c.p = p; c.nfev = 0;
+static int integrate_core(ctx_t* cp, const double* z0, long n_break, const double* tau_break,
+                          double rtol, double atol, long max_steps, double escape_rtol,
+                          double h0, double* result, long* counts) {
+  ctx_t c = *cp;  /* local copy (fast access); kout and nfev are copied back */
+  const double* p = c.p;
+  const long n_out = c.n_out;
   double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
-  double tau = tau_out[0], tend = tau_out[n_out - 1];
+  double tau = tau_at(&c, 0), tend = tau_at(&c, n_out - 1);
   double h = h0 > 0 ? h0 : 1e-6 * (tend - tau);
   double hacc = 0.0, erracc = 0.0, hopt = h;
   long steps = 0, since_out = 0, njac = 0, nrej = 0, n_bad = 0;
-  long kout = 1, kb = 0, status = ST_INSIDE, face = -1;
+  long kb = 0, status = ST_INSIDE, face = -1;
   int reject = 0, have_jac = 0, after_break = 0;
   memcpy(z, z0, sizeof z);
-  store(p, z, x_out);
+  c.kout = 0;
+  emit(&c, z);
   result[0] = tau; result[1] = NAN;
   for (int i = 0; i < NZ; i++) result[2 + i] = NAN;
   counts[7] = 0;
@@ -253,7 +279,7 @@ CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n
       if (!finite) { status = 4; break; }
       njac++; have_jac = 1;
     }
-    if (h <= escape_rtol * fmax(tau - tau_out[0], 1e-300)) {
+    if (h <= escape_rtol * fmax(tau - tau_at(&c, 0), 1e-300)) {
       /* Steps below the escape tolerance: the state is pinned against a face (at a wall
          the clamp of s at +-L/2 (1 - 1e-12) and the vanishing volume stall the steps).
          The margins are affine in z, so m(z + d f0) = m(z) + d (m(z + f0) - m(z)): if a
@@ -269,13 +295,13 @@ CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n
         dj[j] = rate < 0 ? m0[j] / -rate : INFINITY;
         if (dj[j] < dmin) { dmin = dj[j]; fk = j; }
       }
-      double window = escape_rtol * fmax(tau + dmin - tau_out[0], 1e-300);
+      double window = escape_rtol * fmax(tau + dmin - tau_at(&c, 0), 1e-300);
       if (fk >= 0 && dmin <= window) {
         /* A wall reached within the window wins (the first open face, as escape_face). */
         for (int j = NM - 1; j >= 0; j--)
           if (FACE_STRICT[j] && dj[j] <= window) { fk = j; dmin = dj[j]; }
         for (int i = 0; i < NZ; i++) ze[i] = z[i] + dmin * f0[i];
-        while (kout < n_out && tau_out[kout] < tau + dmin) store(p, z, x_out + NZ * kout++);
+        while (c.kout < n_out && tau_at(&c, c.kout) < tau + dmin) emit(&c, z);
         face = fk;
         result[1] = tau + dmin;
         store(p, ze, result + 2);
@@ -353,7 +379,7 @@ CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n
         memcpy(za, z, sizeof za);
         side = 0;
         for (int it = 0; it < 200; it++) {
-          double xtol = escape_rtol * fmax(tau + b * h - tau_out[0], 1e-300) / h;
+          double xtol = escape_rtol * fmax(tau + b * h - tau_at(&c, 0), 1e-300) / h;
           if (b - a <= xtol) break;
           double s = (it == 0) ? s_dense : b - fb * (b - a) / (fb - fa);
           if (!(s > a && s < b)) s = 0.5 * (a + b);
@@ -365,17 +391,16 @@ CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n
         }
         counts[7] = c.nfev - nf0;
         double tau_e = (b >= 1.0) ? tau_new : tau + b * h;
-        while (kout < n_out && tau_out[kout] < tau_e) {
+        while (c.kout < n_out && tau_at(&c, c.kout) < tau_e) {
           double zz[NZ];
-          dense(z, zn, q, (tau_out[kout] - tau) / h, zz);
-          store(p, zz, x_out + NZ * kout);
-          kout++;
+          dense(z, zn, q, (tau_at(&c, c.kout) - tau) / h, zz);
+          emit(&c, zz);
         }
         double me[NM], fza[NZ];
         margins(&c, zb, me);
         face = escape_face(me);
         if (!FACE_STRICT[face] && !f_eval(&c, za, tau + a * h, fza)) {
-          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - tau_out[0]) + (b - a) * h);
+          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - tau_at(&c, 0)) + (b - a) * h);
           if (w >= 0) face = w;
         }
         result[1] = tau_e;
@@ -384,13 +409,12 @@ CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n
         status = ST_ESCAPED;
         break;
       }
-      while (kout < n_out && tau_out[kout] <= tau_new) {
+      while (c.kout < n_out && tau_at(&c, c.kout) <= tau_new) {
         double zz[NZ];
-        double s = (tau_out[kout] - tau) / h;
+        double s = (tau_at(&c, c.kout) - tau) / h;
         if (s >= 1.0) memcpy(zz, zn, sizeof zz);
         else dense(z, zn, q, s, zz);
-        store(p, zz, x_out + NZ * kout);
-        kout++;
+        emit(&c, zz);
         since_out = 0;
       }
       memcpy(z, zn, sizeof z);
@@ -408,13 +432,13 @@ CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n
          escape tolerance brackets the escape: at a wall (s -> +-L/2, volume -> 0) the
          dynamics are singular and the step size would otherwise collapse there. */
       margins(&c, zn, m);
-      if (!inside(m) && h <= escape_rtol * fmax(tau + h - tau_out[0], 1e-300)) {
+      if (!inside(m) && h <= escape_rtol * fmax(tau + h - tau_at(&c, 0), 1e-300)) {
         face = escape_face(m);
         if (!FACE_STRICT[face]) {
-          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - tau_out[0]) + h);
+          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - tau_at(&c, 0)) + h);
           if (w >= 0) face = w;
         }
-        while (kout < n_out && tau_out[kout] < tau + h) store(p, z, x_out + NZ * kout++);
+        while (c.kout < n_out && tau_at(&c, c.kout) < tau + h) emit(&c, z);
         result[1] = tau + h;
         store(p, zn, result + 2);
         tau = tau + h;
@@ -427,7 +451,21 @@ CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n
   }
   (void)hopt;
   result[0] = tau;
-  counts[0] = status; counts[1] = steps; counts[2] = c.nfev; counts[3] = kout;
+  counts[0] = status; counts[1] = steps; counts[2] = c.nfev; counts[3] = c.kout;
   counts[4] = njac; counts[5] = nrej; counts[6] = face;
+  cp->kout = c.kout; cp->nfev = c.nfev;
   return (int)status;
+}
+
+/* One simulation: integrate_core on the grid tau_out (n_out), states kept in x_out. */
+CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n_out,
+                                       const double* tau_out, long n_break,
+                                       const double* tau_break, double rtol, double atol,
+                                       long max_steps, double escape_rtol, double h0,
+                                       double* x_out, double* result, long* counts) {
+  ctx_t c;
+  memset(&c, 0, sizeof c);
+  c.p = p; c.tau_out = tau_out; c.n_out = n_out; c.n_uni = n_out - 1; c.x_out = x_out;
+  return integrate_core(&c, z0, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0,
+                        result, counts);
 }

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd import toolchain
-from symhyd.numeric.rosenbrock.source import PREFIX, generated_source, model_functions
+from symhyd.numeric.rosenbrock.source import PREFIX, library_source
 from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS
 
 __all__ = [
@@ -75,7 +75,7 @@ def library_for(signal_cls: type, tableau: str | None = None):
     tableau = tableau or DEFAULT_TABLEAU
     with _LOCK:
         path = build_shared_library(
-            generated_source(signal_cls, tableau), f"{PREFIX}_{tableau}_{signal_cls.kind}"
+            library_source(signal_cls, tableau).text, f"{PREFIX}_{tableau}_{signal_cls.kind}"
         )
         lib = ctypes.CDLL(str(path))
     fn = lib.ros_integrate
@@ -84,6 +84,11 @@ def library_for(signal_cls: type, tableau: str | None = None):
     # z0, p, n_out, tau_out, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0,
     # x_out, result, counts
     fn.argtypes = [vp, vp, lg, vp, lg, vp, db, db, lg, db, db, vp, vp, vp]
+    ex = lib.ros_experiment
+    ex.restype = ctypes.c_long
+    # npts, np, z0, p, n_out, boff, brk, na, Abar, zh0, hstep, Cy, rtol, atol, max_steps,
+    # escape_rtol, status, face, res, counts, n_fit, fit, x_keep, xhat_keep
+    ex.argtypes = [lg, lg, *[vp] * 10, db, db, lg, db, *[vp] * 8]
     return lib, fn
 
 
@@ -176,7 +181,7 @@ def integrate(
     """
     tableau = tableau or DEFAULT_TABLEAU
     _, fn = library_for(signal_cls, tableau)
-    nz = model_functions(signal_cls).nz
+    nz = library_source(signal_cls, tableau).nz
     z0 = np.ascontiguousarray(z0, dtype=float)
     p = np.ascontiguousarray(p, dtype=float)
     tau = np.ascontiguousarray(tau, dtype=float)

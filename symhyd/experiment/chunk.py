@@ -1,0 +1,389 @@
+"""The paper's experiment on a chunk of points in ONE C call (nondimensional representation).
+
+:func:`run_chunk` prepares, per point of (D*, A*, P*, f*), the numbers the experiment
+needs (θ_special, the test initial state, the integrator parameters, the sine's zeros,
+the linearized model (12) at θ_special with the input's generator, the output matrix),
+and calls ``ros_experiment`` of the compiled Rosenbrock library once for the whole chunk
+(:mod:`symhyd.numeric.rosenbrock`, ``experiment.c``). In C, per point: the nominal
+integration with escape detection, the exact linearized response stepped with its
+transition matrix Φ = expm(Ā h) on the same grid, and the FIT sums accumulated in the
+dense-output loop. Out come the status, the escape data and the four FITs, not N×4
+arrays (the states of a single point are kept on request, for figures).
+
+It computes what :func:`symhyd.experiment.point.run_point` computes with
+``representation="nondimensional"`` and the compiled method, with the same model
+functions (the casadi translation of the sympy model), the same grid, the same
+tolerances and the same escape test. The symbolic inputs (the initial-state function,
+the linearization, the output map) come from :mod:`symhyd.cache`, so a warm process
+imports no sympy.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from symhyd.errors import ParameterError
+from symhyd.models.hydraulic_cylinder.parameters import theta_special, validate_groups
+from symhyd.numeric.fit import FIT_KEYS, fit_step
+from symhyd.numeric.signals import Sine
+
+__all__ = ["ChunkResult", "run_chunk", "initial_state_function", "STATUS"]
+
+#: Status names by code of the C experiment (0, 1, then failures).
+STATUS = {0: "inside", 1: "escaped"}
+_NA_MAX_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (room for the input's generator)
+
+
+@dataclass
+class ChunkResult:
+    """Results of :func:`run_chunk`, one entry per point (times in t*).
+
+    Attributes
+    ----------
+    points : ndarray (n, 4)
+        (D*, A*, P*, f*).
+    status : ndarray of int
+        0 inside, 1 escaped, >= 2 the integrator's failure code.
+    escape_time : ndarray
+        t*_e, NaN where the state stays in Ω.
+    escape_face : ndarray of int
+        Index into :attr:`face_names`, -1 if none.
+    x_escape : ndarray (n, nz)
+        State at the escape (NaN if none).
+    fit : ndarray (n, 4)
+        FIT [%] of (p+, p-, f, s), NaN where undefined.
+    n_fit, steps, rhs_evals : ndarray of int
+        Grid points in the FIT sums; integrator steps and right-hand-side evaluations.
+    fit_step : ndarray
+        FIT grid step [t*].
+    messages : tuple of str
+        The simulator's message per point.
+    face_names : tuple of str
+        The faces of Ω (escape reasons), in margin order.
+    x, x_hat : ndarray (n_fit, nz) or None
+        With ``keep_states=True`` (one point): nominal and linearized states on the grid.
+    """
+
+    points: np.ndarray
+    status: np.ndarray
+    escape_time: np.ndarray
+    escape_face: np.ndarray
+    x_escape: np.ndarray
+    fit: np.ndarray
+    n_fit: np.ndarray
+    steps: np.ndarray
+    rhs_evals: np.ndarray
+    fit_step: np.ndarray
+    messages: tuple[str, ...]
+    face_names: tuple[str, ...]
+    x: np.ndarray | None = None
+    x_hat: np.ndarray | None = None
+
+    @property
+    def exists(self) -> np.ndarray:
+        """Numerical existence per point."""
+        return self.status == 0
+
+    def escape_reason(self, i: int) -> str | None:
+        """The face crossed at point ``i``, or None."""
+        k = int(self.escape_face[i])
+        return self.face_names[k] if k >= 0 and self.status[i] == 1 else None
+
+    def status_name(self, i: int) -> str:
+        """``"inside"``, ``"escaped"`` or ``"integrator_failure"``."""
+        return STATUS.get(int(self.status[i]), "integrator_failure")
+
+    def fit_dict(self, i: int) -> dict[str, float]:
+        """FITs of point ``i`` by output name (:data:`symhyd.numeric.fit.FIT_KEYS`)."""
+        return {k: float(v) for k, v in zip(FIT_KEYS, self.fit[i], strict=True)}
+
+
+# ---------------------------------------------------------------------------------------
+# Symbolic inputs, from the disk cache
+# ---------------------------------------------------------------------------------------
+
+
+def _lambdify_source(args_fn, exprs_fn) -> str:
+    import sympy as sp
+
+    return inspect.getsource(sp.lambdify(list(args_fn()), list(exprs_fn()), "math"))
+
+
+def _exec_source(src: str):
+    ns = {"math": math, **{k: v for k, v in vars(math).items() if not k.startswith("_")}}
+    exec(compile(src, "<symhyd cached lambdify>", "exec"), ns)  # noqa: S102 - our own cache
+    return next(v for k, v in ns.items() if k.startswith("_lambdifygenerated"))
+
+
+@cache
+def initial_state_function(representation: str = "nondimensional"):
+    """The test initial state as a plain function: (D*, A*, P*) -> x*(0) or θ -> x(0).
+
+    Derived symbolically (:func:`symhyd.symbolic.linearization.test_initial_state_nondimensional`,
+    :func:`~symhyd.symbolic.linearization.test_initial_state`) on the first call ever and
+    kept on disk as the Python source that ``sympy.lambdify`` printed.
+    """
+    from symhyd.cache import cached
+
+    def compute():
+        from symhyd.symbolic import linearization as lin
+
+        if representation == "nondimensional":
+            return _lambdify_source(lin.group_symbols, lin.test_initial_state_nondimensional)
+        from symhyd.models.hydraulic_cylinder.model import nominal_model
+
+        return _lambdify_source(lambda: nominal_model().theta, lin.test_initial_state)
+
+    return _exec_source(cached("initial_state", ("cylinder", representation), compute))
+
+
+@cache
+def _casadi_function(name: str):
+    """A casadi Function of :mod:`symhyd.numeric.functions`, serialized on disk."""
+    import casadi as ca
+
+    from symhyd.cache import cached
+
+    def compute():
+        from symhyd.numeric import functions
+
+        if name == "linearized":
+            return functions.linearized_function().serialize()
+        return functions._output_matrix_function().serialize()
+
+    return ca.Function.deserialize(cached("casadi_function", ("cylinder", name), compute))
+
+
+# ---------------------------------------------------------------------------------------
+# The chunk
+# ---------------------------------------------------------------------------------------
+
+
+def _check_points(points) -> np.ndarray:
+    try:
+        pts = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("points must be an (n, 4) array of (D*, A*, P*, f*)") from None
+    if pts.ndim == 1:
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 4:
+        raise ParameterError(f"points must have shape (n, 4) (D*, A*, P*, f*), got {pts.shape}")
+    for D, A, P, f in pts:
+        validate_groups(D, A, P)
+        if not math.isfinite(f) or f <= 0:
+            raise ParameterError(f"freq (f*) = {f!r} is out of range: allowed freq (f*) > 0")
+    return pts
+
+
+def run_chunk(
+    points,
+    *,
+    amplitude: float,
+    periods: float,
+    rtol: float,
+    atol: float,
+    boundary_eps: float,
+    escape_rtol: float,
+    max_steps: int,
+    step: float | None = None,
+    keep_states: bool = False,
+) -> ChunkResult:
+    """The experiment at every point of a chunk, in one C call.
+
+    Parameters
+    ----------
+    points : array (n, 4)
+        (D*, A*, P*, f*): D* > 0, 0 < A* <= 1, P* > 0, f* > 0 [1/t*].
+    amplitude, periods : float
+        A_u* and the test period in input periods (T_u* = periods/f*).
+    rtol, atol, escape_rtol, max_steps
+        As :func:`symhyd.numeric.simulation.simulate`.
+    boundary_eps : float
+        Signed boundary tolerance (+tol: closed Ω, -tol: open).
+    step : float, optional
+        FIT grid step [t*]; default :func:`symhyd.numeric.fit.fit_step` (f*), rounded so
+        that the grid ends at T_u*.
+    keep_states : bool
+        Keep the nominal and linearized states of the (single) point (figures).
+
+    Returns
+    -------
+    ChunkResult
+
+    Raises
+    ------
+    ParameterError
+        A point out of range (named), or ``keep_states`` with more than one point.
+    symhyd.toolchain.BuildError
+        The compiled library cannot be built.
+    """
+    from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, library_for, library_source
+    from symhyd.numeric.rosenbrock import input_breakpoints as breakpoints
+    from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
+    from symhyd.numeric.simulation import (
+        ESCAPE_REASONS,
+        _inside_np,
+        natural_state_scale,
+        region_margins,
+    )
+
+    pts = _check_points(points)
+    n = len(pts)
+    if keep_states and n != 1:
+        raise ParameterError(f"keep_states needs a chunk of one point, got {n}")
+    src = library_source(Sine)
+    nz, ny = src.nz, src.ny
+    na_max = nz + _NA_MAX_EXTRA
+    x0_of = initial_state_function("nondimensional")
+
+    status = np.full(n, -1, dtype=np.int_)
+    face = np.full(n, -1, dtype=np.int_)
+    res = np.full((n, 2 + nz), np.nan)
+    counts = np.zeros((n, 8), dtype=np.int_)
+    n_fit = np.zeros(n, dtype=np.int_)
+    fit = np.full((n, ny), np.nan)
+    hs = np.empty(n)
+    T = np.empty(n)
+    thetas = np.empty((n, 8))
+    run = np.zeros(n, dtype=bool)
+    z0s, ps, n_out, brks, zh0 = [], [], [], [], []
+    x0_start = np.empty((n, nz))
+    for i, (D, A, P, f) in enumerate(pts):
+        h = fit_step(f) if step is None else step
+        T[i] = periods / f
+        m = max(1, int(round(T[i] / h)))
+        hs[i] = T[i] / m
+        th = np.array(theta_special(D, A, P))
+        thetas[i] = th
+        x0 = np.array(x0_of(D, A, P), dtype=float)
+        x0_start[i] = x0
+        m0 = region_margins(x0[0], x0[2], x0[3], th[2], th[7], boundary_eps)
+        if not bool(_inside_np(m0)):
+            # A start outside Ω (or on it, open convention) escapes at t = 0 (simulate).
+            status[i], face[i] = 1, int(np.argmin(m0))
+            res[i, 1], res[i, 2:] = 0.0, x0
+            n_fit[i] = 1
+            continue
+        run[i] = True
+        xs = natural_state_scale(th)
+        z0s.append(x0 / xs)
+        sig = Sine(amplitude, f)
+        ps.append(np.concatenate([th, xs, [0.0, T[i], boundary_eps, 1.0], sig.parameters()]))
+        n_out.append(m + 1)
+        brks.append(breakpoints(sig, 0.0, T[i]))
+        S, w0, c = sig.generator()
+        zh0.append((x0, w0, c, S))
+    idx = np.flatnonzero(run)
+    k = len(idx)
+    x_keep = xh_keep = None
+    if k:
+        # The linearized model (12) and the output matrix at every θ_special of the chunk.
+        A_all, B_all, _, D_all = _casadi_function("linearized").map(k)(thetas[idx].T)
+        A_all = np.array(A_all).reshape(nz, k, nz).transpose(1, 0, 2)
+        B_all = np.array(B_all).T.reshape(k, nz)
+        if np.any(np.array(D_all)):
+            raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
+        Cy = np.array(_casadi_function("output_matrix").map(k)(thetas[idx].T))
+        Cy = np.ascontiguousarray(Cy.reshape(ny, k, nz).transpose(1, 0, 2))
+        Abar = np.zeros((k, na_max, na_max))
+        zh = np.zeros((k, na_max))
+        na = np.empty(k, dtype=np.int_)
+        for j, (x0, w0, c, S) in enumerate(zh0):
+            nw = len(w0)
+            na[j] = nz + nw
+            Ab = np.zeros((na[j], na[j]))
+            Ab[:nz, :nz] = A_all[j]
+            Ab[:nz, nz:] = np.outer(B_all[j], c)
+            Ab[nz:, nz:] = S
+            Abar[j].flat[: na[j] * na[j]] = Ab.ravel()  # experiment.c reads it as na x na
+            zh[j, :nz], zh[j, nz : nz + nw] = x0, w0
+        boff = np.zeros(k + 1, dtype=np.int_)
+        boff[1:] = np.cumsum([len(b) for b in brks])
+        brk = np.concatenate(brks) if boff[-1] else np.zeros(1)
+        P = np.ascontiguousarray(np.array(ps))
+        Z0 = np.ascontiguousarray(np.array(z0s))
+        NO = np.array(n_out, dtype=np.int_)
+        H = np.ascontiguousarray(hs[idx])
+        st, fc = np.empty(k, dtype=np.int_), np.empty(k, dtype=np.int_)
+        rs = np.empty((k, 2 + nz))
+        cn = np.zeros((k, 8), dtype=np.int_)
+        nf = np.zeros(k, dtype=np.int_)
+        ft = np.empty((k, ny))
+        if keep_states:
+            x_keep, xh_keep = np.empty((NO[0], nz)), np.empty((NO[0], nz))
+        lib, _ = library_for(Sine)
+        ptr = lambda a: None if a is None else a.ctypes.data  # noqa: E731
+        lib.ros_experiment(
+            k,
+            P.shape[1],
+            ptr(Z0),
+            ptr(P),
+            ptr(NO),
+            ptr(boff),
+            ptr(brk),
+            ptr(na),
+            ptr(Abar),
+            ptr(zh),
+            ptr(H),
+            ptr(Cy),
+            rtol,
+            atol,
+            int(max_steps),
+            escape_rtol,
+            ptr(st),
+            ptr(fc),
+            ptr(rs),
+            ptr(cn),
+            ptr(nf),
+            ptr(ft),
+            ptr(x_keep),
+            ptr(xh_keep),
+        )
+        status[idx], face[idx], res[idx], counts[idx] = st, fc, rs, cn
+        n_fit[idx], fit[idx] = nf, ft
+        if keep_states:
+            x_keep, xh_keep = x_keep[: nf[0]], xh_keep[: nf[0]]
+    te = np.where(status == 1, res[:, 1] * T, np.nan)
+    messages = []
+    name = TABLEAUS[DEFAULT_TABLEAU]["name"]
+    for i in range(n):
+        s = int(status[i])
+        if s == 0:
+            messages.append("stayed inside Omega")
+        elif s == 1 and not run[i]:
+            messages.append(
+                "initial state is not inside Omega "
+                f"({'closed' if boundary_eps > 0 else 'open'} boundary): {ESCAPE_REASONS[face[i]]}"
+            )
+        elif s == 1:
+            messages.append(f"left Omega through {ESCAPE_REASONS[face[i]]} at t = {te[i]:.12g}")
+        else:
+            t_last = (n_fit[i] - 1) * hs[i]
+            messages.append(
+                f"{name} failed: {FAILURES.get(s, s)} at normalized time tau = "
+                f"{res[i, 0]:.9g} (last output time reached: t = {t_last:.9g})"
+            )
+    x_e = np.where((status == 1)[:, None], res[:, 2:], np.nan)
+    if keep_states and not run[0]:
+        x_keep = xh_keep = x0_start[:1]
+    return ChunkResult(
+        points=pts,
+        status=status,
+        escape_time=te,
+        escape_face=face,
+        x_escape=x_e,
+        fit=fit,
+        n_fit=n_fit,
+        steps=counts[:, 1].copy(),
+        rhs_evals=counts[:, 2].copy(),
+        fit_step=hs,
+        messages=tuple(messages),
+        face_names=ESCAPE_REASONS,
+        x=x_keep,
+        x_hat=xh_keep,
+    )

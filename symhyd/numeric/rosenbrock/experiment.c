@@ -1,0 +1,131 @@
+/* The whole experiment at a point, in C (symhyd/numeric/rosenbrock/experiment.c).
+
+   Appended after driver.c. At each grid point the nominal state x reaches inside Omega
+   (driver.c's emit), the observer
+     - steps the exact linearized response: zhat_{k+1} = Phi zhat_k, Phi = expm(Abar h),
+       where zhat = (xhat, w) is the linearized state augmented with the input's linear
+       generator w' = S w, u = c.w (symhyd.numeric.linear_response, stepped instead of
+       doubled);
+     - accumulates the FIT sums of the outputs y = Cy x and yhat = Cy xhat:
+       sum (yhat - y)^2 and, by Welford's update, the mean and sum of squared deviations
+       of y (symhyd.numeric.fit).
+   ros_experiment runs a chunk of points in one call and returns per point the status,
+   the escape data, the counts and the four FITs; the states of one point are kept on
+   request (figures).
+   NY (outputs) comes from the generated header. */
+
+#define NA_MAX (NZ + 4)
+
+struct obs_s {
+  long na, n;
+  double Phi[NA_MAX * NA_MAX]; /* row-major */
+  double zh[NA_MAX];
+  const double* Cy;            /* NY x NZ, row-major */
+  double* xhat_out;            /* NULL: not kept */
+  double se[NY], mean[NY], m2[NY], y0[NY];
+};
+
+static void observe(obs_t* o, const double* x) {
+  double y[NY], yh[NY], t[NA_MAX];
+  for (int i = 0; i < NY; i++) {
+    double a = 0.0, b = 0.0;
+    for (int j = 0; j < NZ; j++) { a += o->Cy[NZ * i + j] * x[j]; b += o->Cy[NZ * i + j] * o->zh[j]; }
+    y[i] = a; yh[i] = b;
+  }
+  if (o->xhat_out) memcpy(o->xhat_out + NZ * o->n, o->zh, NZ * sizeof(double));
+  o->n++;
+  if (o->n == 1) for (int i = 0; i < NY; i++) o->y0[i] = y[i];
+  for (int i = 0; i < NY; i++) {
+    double e = yh[i] - y[i];
+    o->se[i] += e * e;
+    /* Welford on y - y(0) (the shift removes the large pressure offsets). */
+    double d = (y[i] - o->y0[i]) - o->mean[i];
+    o->mean[i] += d / (double)o->n;
+    o->m2[i] += d * ((y[i] - o->y0[i]) - o->mean[i]);
+  }
+  for (long i = 0; i < o->na; i++) {
+    double a = 0.0;
+    for (long j = 0; j < o->na; j++) a += o->Phi[o->na * i + j] * o->zh[j];
+    t[i] = a;
+  }
+  memcpy(o->zh, t, o->na * sizeof(double));
+}
+
+static void matmul(long n, const double* A, const double* B, double* C) {
+  for (long i = 0; i < n; i++)
+    for (long j = 0; j < n; j++) {
+      double a = 0.0;
+      for (long k = 0; k < n; k++) a += A[n * i + k] * B[n * k + j];
+      C[n * i + j] = a;
+    }
+}
+
+/* E = expm(M h) (n x n, row-major): scaling and squaring with a Taylor series on the
+   scaled matrix (norm <= 1/2; 20 terms leave a truncation below 1e-25). */
+static void expm_scaled(long n, const double* M, double h, double* E) {
+  double A[NA_MAX * NA_MAX], T[NA_MAX * NA_MAX], U[NA_MAX * NA_MAX];
+  double nrm = 0.0;
+  for (long j = 0; j < n; j++) {
+    double s = 0.0;
+    for (long i = 0; i < n; i++) s += fabs(M[n * i + j] * h);
+    if (s > nrm) nrm = s;
+  }
+  int sq = 0;
+  while (nrm > 0.5 && sq < 1000) { nrm *= 0.5; sq++; }
+  double f = h * ldexp(1.0, -sq);
+  for (long i = 0; i < n * n; i++) { A[i] = M[i] * f; T[i] = A[i]; E[i] = A[i]; }
+  for (long i = 0; i < n; i++) E[n * i + i] += 1.0;
+  for (int k = 2; k <= 20; k++) {
+    matmul(n, T, A, U);
+    for (long i = 0; i < n * n; i++) { T[i] = U[i] / k; E[i] += T[i]; }
+  }
+  for (int s = 0; s < sq; s++) {
+    matmul(n, E, E, U);
+    memcpy(E, U, n * n * sizeof(double));
+  }
+}
+
+/* A chunk of experiments. Per point i (arrays are point-major):
+     z0[NZ] scaled initial state; p[np] the integrator parameters; n_out[i] uniform grid
+     points on tau in [0, 1]; breaks brk[boff[i] .. boff[i+1]);
+     linear part: na[i] <= NA_MAX, Abar[NA_MAX^2] (row-major, n x n in its corner),
+     zh0[NA_MAX], hstep[i] (grid step in the time unit of Abar), Cy[NY * NZ].
+   Out per point: status[i], face[i], res[2 + NZ] (as ros_integrate's result: tau where
+     it stopped, tau of the escape, x at the escape), counts[8] (as ros_integrate),
+     n_fit[i], fit[NY] (NaN where undefined: fewer than 2 samples, or a constant output).
+   x_keep / xhat_keep (n_out[0] x NZ each, or NULL): the states of point 0 (figures). */
+CASADI_SYMBOL_EXPORT long ros_experiment(
+    long npts, long np, const double* z0, const double* p, const long* n_out,
+    const long* boff, const double* brk, const long* na, const double* Abar,
+    const double* zh0, const double* hstep, const double* Cy, double rtol, double atol,
+    long max_steps, double escape_rtol, long* status, long* face, double* res,
+    long* counts, long* n_fit, double* fit, double* x_keep,
+    double* xhat_keep) {
+  for (long i = 0; i < npts; i++) {
+    ctx_t c;
+    obs_t o;
+    double* result = res + (2 + NZ) * i;
+    memset(&c, 0, sizeof c);
+    memset(&o, 0, sizeof o);
+    o.na = na[i];
+    expm_scaled(o.na, Abar + NA_MAX * NA_MAX * i, hstep[i], o.Phi);
+    memcpy(o.zh, zh0 + NA_MAX * i, o.na * sizeof(double));
+    o.Cy = Cy + NY * NZ * i;
+    o.xhat_out = i == 0 ? xhat_keep : 0;
+    c.p = p + np * i;
+    c.n_out = n_out[i];
+    c.n_uni = n_out[i] - 1;
+    c.x_out = i == 0 ? x_keep : 0;
+    c.obs = &o;
+    long* ci = counts + 8 * i;
+    status[i] = integrate_core(&c, z0 + NZ * i, boff[i + 1] - boff[i], brk + boff[i], rtol,
+                               atol, max_steps, escape_rtol, 0.0, result, ci);
+    face[i] = ci[6];
+    n_fit[i] = o.n;
+    for (int j = 0; j < NY; j++) {
+      double den = sqrt(fmax(o.m2[j], 0.0)), num = sqrt(o.se[j]);
+      fit[NY * i + j] = (o.n < 2 || den == 0.0) ? NAN : (1.0 - num / den) * 100.0;
+    }
+  }
+  return npts;
+}

@@ -1,0 +1,103 @@
+"""The whole experiment in C (symhyd.experiment.chunk) against the Python path.
+
+Independent truth: the established path — simulate() (compiled integration, dense grid
+output), the exact linear response by expm doubling (scipy) and the numpy FIT — run
+on the same points. Acceptance of issue 14: identical existence and escape faces,
+escape times within 1e-6 relative, FITs within 0.05 points.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from symhyd.experiment.chunk import run_chunk
+from symhyd.experiment.point import _run
+from symhyd.numeric.simulation import (
+    DEFAULT_ATOL,
+    DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+)
+
+# A sample of the paper's grid: escapes through both walls and pressure faces, and stays.
+POINTS = [
+    (1.0, 0.8, 0.07, 10.0),
+    (0.0006, 0.5, 0.07, 0.001),
+    (0.006, 0.5, 0.7, 0.03),
+    (0.06, 0.9, 7.0, 0.3),
+    (6.0, 0.2, 0.07, 1.0),
+    (0.6, 0.7, 70.0, 0.003),
+    (0.0006, 1.0, 0.7, 0.1),
+    (60.0, 0.4, 7.0, 3.0),
+]
+OPTS = dict(
+    amplitude=0.01,
+    periods=5.0,
+    rtol=DEFAULT_RTOL,
+    atol=DEFAULT_ATOL,
+    boundary_eps=DEFAULT_BOUNDARY_TOL,
+    escape_rtol=DEFAULT_ESCAPE_RTOL,
+    max_steps=DEFAULT_MAX_STEPS,
+)
+
+
+def _python_path(D, A, P, f):
+    setup, sim, *_, fits, te, _, _ = _run(
+        D,
+        A,
+        P,
+        f,
+        amplitude=0.01,
+        periods=5.0,
+        representation="nondimensional",
+        base_theta=None,
+        rtol=None,
+        atol=None,
+        boundary=None,
+        boundary_tol=None,
+        fit_step=None,
+        backend="casadi",
+        method="rosenbrock",
+    )
+    return sim, fits, te
+
+
+def test_chunk_matches_the_python_path():
+    r = run_chunk(POINTS, **OPTS)
+    n_escape = 0
+    for i, p in enumerate(POINTS):
+        sim, fits, te = _python_path(*p)
+        assert bool(r.exists[i]) == sim.exists, p
+        assert r.escape_reason(i) == sim.escape_reason, p
+        if te is not None:
+            n_escape += 1
+            assert abs(r.escape_time[i] - te) <= 1e-6 * te, p
+        for k, v in fits.items():
+            w = r.fit_dict(i)[k]
+            assert (math.isnan(v) and math.isnan(w)) or abs(w - v) < 0.05, (p, k, v, w)
+        assert r.n_fit[i] == len(sim.t)
+    assert n_escape >= 3  # the sample exercises the escape path
+
+
+def test_chunk_keeps_states_on_request_and_they_match():
+    p = POINTS[1]
+    r = run_chunk([p], keep_states=True, **OPTS)
+    sim, _, _ = _python_path(*p)
+    assert r.x.shape == sim.x.shape
+    np.testing.assert_allclose(r.x, sim.x, rtol=1e-9, atol=1e-12)
+    assert r.x_hat.shape == r.x.shape
+    # x̂(0) = x(0) (the paper's start of the linearized model)
+    np.testing.assert_array_equal(r.x_hat[0], r.x[0])
+
+
+def test_chunk_rejects_bad_points():
+    from symhyd.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="A\\*"):
+        run_chunk([(1.0, 1.5, 0.07, 1.0)], **OPTS)
+    with pytest.raises(ParameterError, match="f\\*"):
+        run_chunk([(1.0, 0.5, 0.07, -1.0)], **OPTS)
+    with pytest.raises(ParameterError, match="keep_states"):
+        run_chunk(POINTS[:2], keep_states=True, **OPTS)
