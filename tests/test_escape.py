@@ -7,9 +7,12 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from symhyd.models import get
 from symhyd.models.hydraulic_cylinder.parameters import theta_special
 from symhyd.numeric.signals import sine
 from symhyd.numeric.simulation import ESCAPE_REASONS, simulate
+
+CYL = get("cylinder")
 
 D_, A_, P_ = 0.2, 0.8, 1.0
 TH = theta_special(D_, A_, P_)
@@ -55,7 +58,7 @@ def _closed_valve_reference(x0, face):
 def test_closed_valve_escape_time_reason_and_invariant(face):
     x0 = CLOSED_VALVE[face]
     t = np.linspace(0.0, 20.0, 201)
-    r = simulate(TH, x0, 0.0, t)
+    r = simulate(CYL, TH, x0, 0.0, t)
     assert r.status == "escaped" and r.escape_reason == face
     te_ref, s_face = _closed_valve_reference(x0, face)
     assert r.escape_time == pytest.approx(te_ref, rel=1e-6)
@@ -101,7 +104,7 @@ def test_constant_input_drives_s_to_the_end_at_the_computed_time(u, face):
     s0 = 0.1
     t_ref = (0.5 - s0) / v if v > 0 else (-0.5 - s0) / v
     t = np.linspace(0.0, 1.7 * t_ref, 97)
-    r = simulate(theta_special(Ds, As, Ps), [s0, v, pp, pn], u, t)
+    r = simulate(CYL, theta_special(Ds, As, Ps), [s0, v, pp, pn], u, t)
     assert r.status == "escaped" and r.escape_reason == face
     assert r.escape_time == pytest.approx(t_ref, rel=1e-6)
     assert np.all(np.isfinite(r.x))
@@ -110,11 +113,13 @@ def test_constant_input_drives_s_to_the_end_at_the_computed_time(u, face):
 def test_no_crash_on_each_of_the_six_faces():
     seen = set()
     for x0 in CLOSED_VALVE.values():
-        r = simulate(TH, x0, 0.0, np.linspace(0, 20, 51))
+        r = simulate(CYL, TH, x0, 0.0, np.linspace(0, 20, 51))
         seen.add(r.escape_reason)
     for u in (0.01, -0.01):
         v, pp, pn = _constant_velocity(u, 1.0, 0.8, 0.5)
-        r = simulate(theta_special(1.0, 0.8, 0.5), [0.0, v, pp, pn], u, np.linspace(0, 1e3, 11))
+        r = simulate(
+            CYL, theta_special(1.0, 0.8, 0.5), [0.0, v, pp, pn], u, np.linspace(0, 1e3, 11)
+        )
         seen.add(r.escape_reason)
         assert np.all(np.isfinite(r.x)) and np.all(np.isfinite(r.y))
     assert seen == set(ESCAPE_REASONS)
@@ -126,9 +131,9 @@ def test_case_a_escapes_as_in_figure_4():
     Ds, As, Ps = 0.0006, 0.5, 0.07
     x0 = [0.0, 0.0, Ps / 2, Ps / (2 * As)]
     th = theta_special(Ds, As, Ps)
-    r = simulate(th, x0, sine(0.01, 0.001), np.linspace(0, 5000, 10001))
+    r = simulate(CYL, th, x0, sine(0.01, 0.001), np.linspace(0, 5000, 10001))
     assert r.escape_reason == "s_upper" and 280 < r.escape_time < 300
-    r = simulate(th, x0, sine(0.01, 0.3), np.linspace(0, 5 / 0.3, 1001))
+    r = simulate(CYL, th, x0, sine(0.01, 0.3), np.linspace(0, 5 / 0.3, 1001))
     assert r.escape_reason == "p_minus_high" and 2.0 < r.escape_time < 2.6
 
 
@@ -137,22 +142,22 @@ def test_boundary_conventions_on_the_a_half_slice():
     x0 = [0.0, 0.0, Ps / 2, Ps / (2 * As)]  # p-*(0) = P*: on the closed boundary
     th = theta_special(Ds, As, Ps)
     t = np.linspace(0, 5 / 0.02, 501)
-    closed = simulate(th, x0, sine(0.01, 0.02), t, boundary="closed")
+    closed = simulate(CYL, th, x0, sine(0.01, 0.02), t, boundary="closed")
     assert closed.status != "escaped" or closed.escape_time > 0
     for conv in ("open", "paper"):
-        r = simulate(th, x0, sine(0.01, 0.02), t, boundary=conv)
+        r = simulate(CYL, th, x0, sine(0.01, 0.02), t, boundary=conv)
         assert r.status == "escaped" and r.escape_time == 0.0
         assert r.escape_reason == "p_minus_high"
     # One ulp beyond P (as (A+/A-) P/2 can round) is still inside the closed Ω.
     x1 = list(x0)
     x1[3] = np.nextafter(Ps, 1.0)
-    assert simulate(th, x1, sine(0.01, 0.02), t[:20]).status == "inside"
+    assert simulate(CYL, th, x1, sine(0.01, 0.02), t[:20]).status == "inside"
 
 
 def test_escape_time_is_grid_independent():
     th = TH
     x0 = CLOSED_VALVE["p_plus_low"]
-    times = [simulate(th, x0, 0.0, np.linspace(0, 20, n)).escape_time for n in (11, 137, 2001)]
+    times = [simulate(CYL, th, x0, 0.0, np.linspace(0, 20, n)).escape_time for n in (11, 137, 2001)]
     assert max(times) - min(times) < 1e-6 * times[0]
 
 

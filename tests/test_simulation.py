@@ -5,11 +5,15 @@ import math
 import numpy as np
 import pytest
 
+from symhyd.codegen import load_generated_rhs
+from symhyd.models import get
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
 from symhyd.numeric.functions import port_output_function
 from symhyd.numeric.signals import constant, sine
 from symhyd.numeric.simulation import natural_state_scale, simulate
 from symhyd.symbolic.scaling import numeric_scales
+
+CYL = get("cylinder")
 
 RNG = np.random.default_rng(7)
 
@@ -27,9 +31,9 @@ def _theorem1_pair(theta, fstar, tstar_end, **kw):
     tstar = np.linspace(0.0, tstar_end, 2001)
     x0 = _paper_x0(theta)
     u_star = sine(0.01, fstar)
-    orig = simulate(theta, x0, sine(0.01 * Us, fstar / Ts), Ts * tstar, **kw)
+    orig = simulate(CYL, theta, x0, sine(0.01 * Us, fstar / Ts), Ts * tstar, **kw)
     th_sp = theta_special(sc["Dstar"], sc["Astar"], sc["Pstar"])
-    nd = simulate(th_sp, x0 / Xs, u_star, tstar, **kw)
+    nd = simulate(CYL, th_sp, x0 / Xs, u_star, tstar, **kw)
     return orig, nd, Xs
 
 
@@ -76,6 +80,7 @@ def test_theorem1_without_covariant_error_weights():
     tstar = np.linspace(0.0, 40.0, 801)
     x0 = _paper_x0(theta)
     orig = simulate(
+        CYL,
         theta,
         x0,
         sine(0.01 * Us, 0.1 / Ts),
@@ -86,7 +91,7 @@ def test_theorem1_without_covariant_error_weights():
     )
     th_sp = theta_special(sc["Dstar"], sc["Astar"], sc["Pstar"])
     nd = simulate(
-        th_sp, x0 / Xs, sine(0.01, 0.1), tstar, rtol=1e-11, atol=1e-15, x_scale=np.ones(4)
+        CYL, th_sp, x0 / Xs, sine(0.01, 0.1), tstar, rtol=1e-11, atol=1e-15, x_scale=np.ones(4)
     )
     err = _max_rel_error(orig, nd, Xs)
     assert np.all(err <= 1e-6), err
@@ -97,7 +102,7 @@ def test_natural_scale_transforms_like_the_state():
     sc = numeric_scales(theta)
     th_sp = theta_special(sc["Dstar"], sc["Astar"], sc["Pstar"])
     np.testing.assert_allclose(
-        natural_state_scale(theta) / sc["X_s"], natural_state_scale(th_sp), rtol=1e-13
+        natural_state_scale(CYL, theta) / sc["X_s"], natural_state_scale(CYL, th_sp), rtol=1e-13
     )
 
 
@@ -123,7 +128,7 @@ def test_power_balance_along_a_trajectory():
     x0 = [0.0, 0.0, 0.025, 0.025 / 0.7]
     t = np.linspace(0.0, 60.0, 60001)
     sig = sine(0.02, 0.05)
-    r = simulate(th, x0, sig, t, rtol=1e-11, atol=1e-13)
+    r = simulate(CYL, th, x0, sig, t, rtol=1e-11, atol=1e-13)
     assert r.exists
     H = _paper_energy(th, r.x)
     dHdt = np.gradient(H, t, edge_order=2)
@@ -140,7 +145,7 @@ def test_power_balance_along_a_trajectory():
     assert abs((H[-1] - H[0]) - integral) < 1e-6 * scale * t[-1]
     # The model's own port output agrees with the typed one.
     y_model = np.array(
-        [float(port_output_function()(r.x[k], u[k], th)) for k in range(0, 60001, 997)]
+        [float(port_output_function(CYL)(r.x[k], u[k], th)) for k in range(0, 60001, 997)]
     )
     np.testing.assert_allclose(
         y_model * u[::997], _paper_port_power(th, r.x[::997], u[::997]), rtol=1e-9, atol=1e-14
@@ -151,9 +156,9 @@ def test_callable_input_matches_named_signal():
     th = theta_special(2.0, 0.8, 0.05)
     x0 = [0.0, 0.0, 0.025, 0.025 / 0.8]
     t = np.linspace(0.0, 20.0, 401)
-    named = simulate(th, x0, sine(0.01, 0.1), t)
+    named = simulate(CYL, th, x0, sine(0.01, 0.1), t)
     f = sine(0.01, 0.1)
-    called = simulate(th, x0, lambda tt: float(f(tt)), t)
+    called = simulate(CYL, th, x0, lambda tt: float(f(tt)), t)
     # The callable is linear between grid points: O(h²) input error.
     err = np.max(np.abs(named.x - called.x), axis=0) / np.max(np.abs(named.x), axis=0)
     assert np.all(err < 1e-3)
@@ -163,14 +168,16 @@ def test_constant_and_number_inputs_agree():
     th = theta_special(2.0, 0.8, 0.05)
     x0 = [0.0, 0.0, 0.025, 0.025 / 0.8]
     t = np.linspace(0.0, 5.0, 51)
-    a = simulate(th, x0, constant(0.003), t)
-    b = simulate(th, x0, 0.003, t)
+    a = simulate(CYL, th, x0, constant(0.003), t)
+    b = simulate(CYL, th, x0, 0.003, t)
     np.testing.assert_array_equal(a.x, b.x)
 
 
 def test_integrator_failure_is_reported():
     th = theta_special(2.0, 0.8, 0.05)
-    r = simulate(th, [0.0, 0.0, 0.025, 0.03], sine(0.01, 0.1), np.linspace(0, 50, 3), max_steps=2)
+    r = simulate(
+        CYL, th, [0.0, 0.0, 0.025, 0.03], sine(0.01, 0.1), np.linspace(0, 50, 3), max_steps=2
+    )
     assert r.status == "integrator_failure"
     assert "CVODES" in r.message
     assert not np.isnan(r.x).any()
@@ -190,7 +197,7 @@ def test_integrator_failure_is_reported():
 def test_bad_options_name_the_parameter(kwargs, match):
     th = theta_special(2.0, 0.8, 0.05)
     with pytest.raises(ParameterError, match=match):
-        simulate(th, [0, 0, 0.02, 0.02], sine(0.01, 0.1), np.linspace(0, 1, 5), **kwargs)
+        simulate(CYL, th, [0, 0, 0.02, 0.02], sine(0.01, 0.1), np.linspace(0, 1, 5), **kwargs)
 
 
 def test_bad_theta_grid_state_and_signal():
@@ -198,30 +205,28 @@ def test_bad_theta_grid_state_and_signal():
     bad = th.copy()
     bad[0] = -1.0
     with pytest.raises(ParameterError, match="M"):
-        simulate(bad, [0, 0, 0.02, 0.02], 0.0, [0, 1])
+        simulate(CYL, bad, [0, 0, 0.02, 0.02], 0.0, [0, 1])
     with pytest.raises(ParameterError, match="t_grid"):
-        simulate(th, [0, 0, 0.02, 0.02], 0.0, [1, 0])
+        simulate(CYL, th, [0, 0, 0.02, 0.02], 0.0, [1, 0])
     with pytest.raises(ParameterError, match="x0"):
-        simulate(th, [0, 0, 0.02], 0.0, [0, 1])
+        simulate(CYL, th, [0, 0, 0.02], 0.0, [0, 1])
     with pytest.raises(ParameterError, match="frequency"):
         sine(0.01, 0.0)
     with pytest.raises(ParameterError, match="u must"):
-        simulate(th, [0, 0, 0.02, 0.02], "sine", [0, 1])
+        simulate(CYL, th, [0, 0, 0.02, 0.02], "sine", [0, 1])
 
 
 def test_generated_backend_gives_the_same_trajectory():
     # The compiled generated right-hand side is a drop-in (same signature as `rhs`).
     try:
-        from symhyd.codegen import load_generated_rhs
-
         load_generated_rhs()
     except Exception as exc:  # no compiler / generated code not built here
         pytest.skip(f"generated backend unavailable: {exc}")
     th = theta_special(0.0006, 0.5, 0.07)
     x0 = [0.0, 0.0, 0.035, 0.07]
     t = np.linspace(0, 5 / 0.3, 1001)
-    a = simulate(th, x0, sine(0.01, 0.3), t)
-    b = simulate(th, x0, sine(0.01, 0.3), t, backend="generated")
+    a = simulate(CYL, th, x0, sine(0.01, 0.3), t)
+    b = simulate(CYL, th, x0, sine(0.01, 0.3), t, backend=load_generated_rhs())
     assert a.escape_reason == b.escape_reason == "p_minus_high"
     assert b.escape_time == pytest.approx(a.escape_time, rel=1e-9)
     np.testing.assert_allclose(b.x, a.x, rtol=1e-9, atol=1e-12)

@@ -1,29 +1,29 @@
-"""casadi Functions of the nominal model, built once from the sympy model.
+"""casadi Functions of a port-Hamiltonian model, built once from its sympy declaration.
 
-Every Function here is produced by :mod:`symhyd.numeric.translate` from
-:func:`symhyd.models.hydraulic_cylinder.model.nominal_model` or :func:`symhyd.symbolic.linearization.linearized_model`;
-nothing is retyped. Each is built on first use and cached for the process
-(``functools.cache``), so the numeric layer does no sympy work after warm-up.
+Every Function here is produced by :mod:`symhyd.numeric.translate` from the model's sympy
+expressions (``model.rhs``, ``model.outputs``, ``model.port_output``, ``model.H``,
+``model.domain``); nothing is retyped. Each is built on first use and cached keyed on the
+(frozen, hashable) model, so the numeric layer does no sympy work after warm-up.
 
-Signatures (inputs are dense column vectors, in the paper's order)
-------------------------------------------------------------------
-``rhs``            (x[4], u, theta[8]) -> (xdot[4])
-    dx/dt of the original representation (5) / (1)(2); x = (s, p_m, p+, p-) [m, kg m/s,
-    Pa, Pa], u the spool displacement [m], theta = (M, D, L, A+, A-, b, C, P) in SI.
-    This is the backend contract: ``symhyd.codegen.load_generated_rhs()`` returns a
-    casadi Function with exactly this signature, and :func:`symhyd.numeric.simulation.simulate`
-    (``backend="generated"``) uses it in place of :func:`guarded_rhs_function`.
+Signatures (inputs are dense column vectors in the model's declaration order; n states,
+m inputs, q parameters, k outputs, f faces)
+---------------------------------------------------------------------------
+``rhs``            (x[n], u[m], theta[q]) -> (xdot[n]): (J − R)∇H + g u + drift, exact.
+    Outside Ω a square root of a negative radicand gives NaN (the model is undefined).
 ``rhs_guarded``    same signature; every ``sqrt(z)`` is ``sqrt(fmax(z, 1e-300))``, so
-    value and derivative stay finite outside Ω (see :mod:`symhyd.numeric.translate`). Identical
-    to ``rhs`` inside Ω. The simulator's default backend.
-``rhs_jacobian``   (x[4], u, theta[8]) -> (jac_xdot_x[4x4], jac_xdot_u[4])
-    casadi's algorithmic derivative of the translated ``rhs`` (the tests compare it to
-    the translated sympy Jacobian).
-``outputs``        (x[4], theta[8]) -> (y0[4]): y0 = (p+, p-, f, s) [Pa, Pa, N, m].
-``port_output``    (x[4], u, theta[8]) -> (y): y = gᵀ∇H [W/m], power-conjugate to u.
-``energy``         (x[4], theta[8]) -> (H): the energy H [J].
-``linearized``     (theta[8]) -> (A[4x4], B[4], C[4x4], D[4]): the linearized model (12),
-    d x̂/dt = A x̂ + B u, ŷ0 = C x̂ + D u, in absolute coordinates.
+    value and derivative stay finite outside Ω (see :mod:`symhyd.numeric.translate`).
+    Identical to ``rhs`` inside Ω. The simulator's right-hand side.
+``rhs_jacobian``   (x, u, theta) -> (jac_xdot_x[n x n], jac_xdot_u[n x m]): casadi's
+    algorithmic derivative of ``rhs``.
+``outputs``        (x, theta) -> (y[k]), or (x, u, theta) -> (y) when an output depends on
+    an input: the model's declared outputs (default: the states).
+``port_output``    (x, u, theta) -> (y[m]): y = gᵀ∇H, power-conjugate to u.
+``energy``         (x, theta) -> (H).
+``faces``          (x, theta) -> (margin[f]): the domain face expressions, ≥ 0 inside Ω,
+    in the order of ``model.domain`` (the escape reasons).
+``linearization``  (x, u, theta) -> (A, B, C, D): casadi AD of ``rhs`` and the outputs at an
+    operating point. For the library cylinder :func:`linear_matrices` uses the paper's
+    symbolic linearization (12) instead, whose input gain is a one-sided limit at u = 0.
 """
 
 from __future__ import annotations
@@ -33,52 +33,69 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from symhyd.models.hydraulic_cylinder.parameters import as_theta
+from symhyd.errors import ParameterError
 from symhyd.numeric.translate import sympy_function
 
 __all__ = [
+    "model_inputs",
+    "theta_vector",
     "rhs_function",
     "guarded_rhs_function",
     "jacobian_function",
     "output_function",
+    "outputs_depend_on_input",
     "port_output_function",
     "energy_function",
-    "linearized_function",
+    "face_function",
+    "linearization_function",
     "linear_matrices",
     "output_matrix",
     "outputs",
 ]
 
 
-def _inputs(with_u: bool = True):
-    from symhyd.models.hydraulic_cylinder.model import nominal_model
+def _syms(variables) -> list:
+    return [v.symbol for v in variables]
 
-    m = nominal_model()
-    ins = [("x", list(m.x))]
+
+def model_inputs(model, *, with_u: bool = True) -> list[tuple[str, list]]:
+    """The casadi inputs ``[("x", states), ("u", inputs), ("theta", parameters)]`` of a model."""
+    ins = [("x", _syms(model.states))]
     if with_u:
-        ins.append(("u", [m.u]))
-    ins.append(("theta", list(m.theta)))
-    return m, ins
+        ins.append(("u", _syms(model.inputs)))
+    ins.append(("theta", _syms(model.parameters)))
+    return ins
+
+
+def theta_vector(model, theta) -> np.ndarray:
+    """θ as a float vector in declaration order (a mapping by name or a sequence).
+
+    Raises
+    ------
+    ParameterError
+        A missing, unknown or non-positive parameter (the model's ``theta_values``).
+    """
+    return np.asarray(model.theta_values(theta), dtype=float)
 
 
 @cache
-def rhs_function() -> ca.Function:
+def rhs_function(model) -> ca.Function:
     """``rhs(x, u, theta) -> xdot``: the model's right-hand side (exact translation)."""
-    m, ins = _inputs()
-    return sympy_function("rhs", ins, [("xdot", m.rhs())])
+    return sympy_function("rhs", model_inputs(model), [("xdot", model.rhs)])
 
 
 @cache
-def guarded_rhs_function() -> ca.Function:
+def guarded_rhs_function(model) -> ca.Function:
     """``rhs_guarded(x, u, theta) -> xdot``: the right-hand side with square-root guards."""
-    m, ins = _inputs()
-    return sympy_function("rhs_guarded", ins, [("xdot", m.rhs())], guard_sqrt=True)
+    return sympy_function(
+        "rhs_guarded", model_inputs(model), [("xdot", model.rhs)], guard_sqrt=True
+    )
 
 
 @cache
-def jacobian_function() -> ca.Function:
+def jacobian_function(model) -> ca.Function:
     """``rhs_jacobian(x, u, theta) -> (jac_xdot_x, jac_xdot_u)`` by casadi AD of ``rhs``."""
-    f = rhs_function()
+    f = rhs_function(model)
     x, u, th = (ca.SX.sym(n, f.size1_in(i)) for i, n in enumerate(("x", "u", "theta")))
     xdot = f(x, u, th)
     return ca.Function(
@@ -90,116 +107,209 @@ def jacobian_function() -> ca.Function:
     )
 
 
-@cache
-def output_function() -> ca.Function:
-    """``outputs(x, theta) -> y0`` with y0 = (p+, p-, f, s)."""
-    m, ins = _inputs(with_u=False)
-    return sympy_function("outputs", ins, [("y0", m.measured_outputs())])
+def _output_matrix(model):
+    import sympy as sp
+
+    return sp.Matrix([e for _, e, _ in model.outputs])
 
 
 @cache
-def port_output_function() -> ca.Function:
+def outputs_depend_on_input(model) -> bool:
+    """True if a declared output depends on an input (then ``outputs`` takes u)."""
+    y = _output_matrix(model)
+    return any(y.has(s) for s in _syms(model.inputs))
+
+
+@cache
+def output_function(model) -> ca.Function:
+    """``outputs(x, theta) -> y`` (or ``(x, u, theta)``, see :func:`outputs_depend_on_input`)."""
+    ins = model_inputs(model, with_u=outputs_depend_on_input(model))
+    return sympy_function("outputs", ins, [("y", _output_matrix(model))])
+
+
+@cache
+def port_output_function(model) -> ca.Function:
     """``port_output(x, u, theta) -> y``: the port-Hamiltonian output y = gᵀ∇H."""
-    m, ins = _inputs()
-    return sympy_function("port_output", ins, [("y", m.output())])
+    return sympy_function("port_output", model_inputs(model), [("y", model.port_output)])
 
 
 @cache
-def energy_function() -> ca.Function:
-    """``energy(x, theta) -> H``: the energy of (5) [J]."""
-    m, ins = _inputs(with_u=False)
-    return sympy_function("energy", ins, [("H", m.H)])
+def energy_function(model) -> ca.Function:
+    """``energy(x, theta) -> H``: the energy [J]."""
+    return sympy_function("energy", model_inputs(model, with_u=False), [("H", model.H)])
 
 
 @cache
-def linearized_function() -> ca.Function:
-    """``linearized(theta) -> (A, B, C, D)`` of the linearized model (12)."""
-    from symhyd.models.hydraulic_cylinder.model import nominal_model
-    from symhyd.symbolic.linearization import linearized_model
+def face_function(model) -> ca.Function:
+    """``faces(x, theta) -> margin``: the domain face expressions (≥ 0 inside Ω).
 
-    lm = linearized_model()
-    th = list(nominal_model().theta)
+    Square roots are guarded, so a face stays finite (and signed) outside Ω.
+    """
+    import sympy as sp
+
+    faces = sp.Matrix([e for _, e in model.domain]) if model.domain else sp.zeros(0, 1)
+    return sympy_function(
+        "faces", model_inputs(model, with_u=False), [("margin", faces)], guard_sqrt=True
+    )
+
+
+@cache
+def linearization_function(model) -> ca.Function:
+    """``linearization(x, u, theta) -> (A, B, C, D)`` by casadi AD at an operating point.
+
+    A = ∂f/∂x, B = ∂f/∂u, C = ∂y/∂x, D = ∂y/∂u of the exact right-hand side f and the
+    declared outputs y. Where g is Piecewise in u (a valve), the derivative at u = 0 is
+    the one of the branch taken at u = 0; pass a small nonzero u for a one-sided gain.
+    """
+    f, yf = rhs_function(model), output_function(model)
+    x = ca.SX.sym("x", f.size1_in(0))
+    u = ca.SX.sym("u", f.size1_in(1))
+    th = ca.SX.sym("theta", f.size1_in(2))
+    xdot = f(x, u, th)
+    y = yf(x, u, th) if outputs_depend_on_input(model) else yf(x, th)
+    return ca.Function(
+        "linearization",
+        [x, u, th],
+        [ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(y, x), ca.jacobian(y, u)],
+        ["x", "u", "theta"],
+        ["A", "B", "C", "D"],
+    )
+
+
+@cache
+def _symbolic_linearized_function(model) -> ca.Function | None:
+    # The library cylinder's linearization (12): a symbolic model of the paper, with the
+    # valve gain as the one-sided limit at u = 0, which AD at u = 0 cannot give.
+    try:
+        from symhyd.symbolic.linearization import linearized_model
+    except ImportError:  # pragma: no cover - the symbolic layer always ships it
+        return None
+    try:
+        lm = linearized_model(model)
+    except TypeError:
+        from symhyd.models import get
+
+        if model != get("cylinder"):
+            return None
+        lm = linearized_model()
+    except (ValueError, NotImplementedError):
+        return None
     return sympy_function(
         "linearized",
-        [("theta", th)],
+        [("theta", _syms(model.parameters))],
         [("A", lm.A), ("B", lm.B), ("C", lm.C), ("D", lm.D)],
     )
 
 
-def linear_matrices(theta) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Numeric (A, B, C, D) of the linearized model (12) at θ.
+def linear_matrices(
+    model, theta, x_op=None, u_op=None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Numeric (A, B, C, D) of the model linearized at an operating point.
 
     Parameters
     ----------
-    theta : sequence of 8 floats
-        (M, D, L, A+, A-, b, C, P) in SI units (or θ_special for the nondimensional model).
+    model : PortHamiltonianModel
+    theta : mapping by name or sequence in declaration order
+        Parameters (SI units, or θ_special for a nondimensional model).
+    x_op, u_op : sequences, optional
+        Operating point. If both are omitted and the model has a symbolic linearization
+        (the library cylinder: the paper's (12) at s = 0, v = 0, p± = P/2, u → 0), that one
+        is used; otherwise x_op is required and u_op defaults to 0.
 
     Returns
     -------
-    A : ndarray (4, 4) [1/s], B : ndarray (4,), C : ndarray (4, 4), D : ndarray (4,)
+    A : ndarray (n, n), B : ndarray (n,) or (n, m), C : ndarray (k, n), D : ndarray (k,) or (k, m)
+        B and D are 1-D for a single-input model.
     """
-    A, B, C, D = linearized_function()(np.asarray(as_theta(theta)))
-    return (
-        np.array(A, dtype=float),
-        np.array(B, dtype=float).ravel(),
-        np.array(C, dtype=float),
-        np.array(D, dtype=float).ravel(),
-    )
+    th = theta_vector(model, theta)
+    if x_op is None and u_op is None:
+        f = _symbolic_linearized_function(model)
+        if f is None:
+            raise ParameterError(
+                f"x_op: model {model.name!r} has no symbolic linearization; "
+                "give the operating point x_op (and u_op)"
+            )
+        mats = f(th)
+    else:
+        if x_op is None:
+            raise ParameterError("x_op must be given with u_op (one entry per state)")
+        n, m = len(model.states), len(model.inputs)
+        xo = np.asarray(x_op, dtype=float).ravel()
+        uo = np.zeros(m) if u_op is None else np.asarray(u_op, dtype=float).ravel()
+        if xo.size != n or uo.size != m:
+            raise ParameterError(f"x_op needs {n} entries and u_op {m}, got {xo.size}, {uo.size}")
+        mats = linearization_function(model)(xo, uo, th)
+    A, B, C, D = (np.array(M, dtype=float) for M in mats)
+    if len(model.inputs) == 1:
+        B, D = B.ravel(), D.ravel()
+    return A, B, C, D
 
 
 @cache
-def _output_matrix_function() -> ca.Function | None:
-    # y0 is linear in x for this model; then Y = X C(θ)ᵀ is one numpy product instead of
-    # N Function calls. Checked symbolically, with a general fallback.
-    f = output_function()
-    x = ca.SX.sym("x", 4)
-    th = ca.SX.sym("theta", 8)
+def _output_matrix_function(model) -> ca.Function | None:
+    # y is often linear in x; then Y = X C(θ)ᵀ is one numpy product instead of N Function
+    # calls. Checked symbolically, with a general fallback.
+    if outputs_depend_on_input(model):
+        return None
+    f = output_function(model)
+    n, q = f.size1_in(0), f.size1_in(1)
+    x = ca.SX.sym("x", n)
+    th = ca.SX.sym("theta", q)
     y = f(x, th)
     J = ca.jacobian(y, x)
-    if ca.depends_on(J, x) or ca.depends_on(ca.substitute(y, x, ca.SX.zeros(4)), th):
+    if ca.depends_on(J, x) or ca.depends_on(ca.substitute(y, x, ca.SX.zeros(n)), th):
         return None
     return ca.Function("output_matrix", [th], [J], ["theta"], ["C"])
 
 
-def output_matrix(theta) -> np.ndarray:
-    """The constant matrix C(θ) with y0 = C x (y0 is linear in x for this model).
+def output_matrix(model, theta) -> np.ndarray:
+    """The constant matrix C(θ) with y = C x, for outputs that are linear in x.
 
     Raises
     ------
     ValueError
         If the model's output map is not linear in x.
     """
-    cf = _output_matrix_function()
+    cf = _output_matrix_function(model)
     if cf is None:
-        raise ValueError("the output map y0(x) is not linear in x")
-    return np.array(cf(np.asarray(as_theta(theta))), dtype=float)
+        raise ValueError(f"the output map y(x) of model {model.name!r} is not linear in x")
+    return np.array(cf(theta_vector(model, theta)), dtype=float)
 
 
 @cache
-def _outputs_map(n: int) -> ca.Function:
-    return output_function().map(n)
+def _outputs_map(model, n: int) -> ca.Function:
+    return output_function(model).map(n)
 
 
-def outputs(x: np.ndarray, theta) -> np.ndarray:
-    """Measured outputs y0 = (p+, p-, f, s) along a trajectory.
+def outputs(model, x: np.ndarray, theta, u=None) -> np.ndarray:
+    """The model's declared outputs along a trajectory.
 
     Parameters
     ----------
-    x : ndarray (N, 4)
-        States (s, p_m, p+, p-).
-    theta : sequence of 8 floats
+    model : PortHamiltonianModel
+    x : ndarray (N, n)
+        States in declaration order.
+    theta : mapping or sequence
+    u : ndarray (N, m), optional
+        Inputs, needed only when an output depends on an input.
 
     Returns
     -------
-    ndarray (N, 4)
-        (p+, p-, f, s) [Pa, Pa, N, m] (nondimensional at θ_special).
+    ndarray (N, k)
+        The outputs (for the cylinder: (p+, p-, f, s) [Pa, Pa, N, m]).
     """
+    n, k = len(model.states), len(model.outputs)
     x = np.asarray(x, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 4:
-        raise ValueError(f"x must have shape (N, 4), got {x.shape}")
-    th = np.asarray(as_theta(theta))
+    if x.ndim != 2 or x.shape[1] != n:
+        raise ValueError(f"x must have shape (N, {n}), got {x.shape}")
+    th = theta_vector(model, theta)
     if len(x) == 0:
-        return np.zeros((0, 4))
-    if _output_matrix_function() is not None:
-        return x @ output_matrix(th).T
-    return np.array(_outputs_map(len(x))(x.T, th)).T
+        return np.zeros((0, k))
+    if _output_matrix_function(model) is not None:
+        return x @ output_matrix(model, th).T
+    if outputs_depend_on_input(model):
+        if u is None:
+            raise ValueError(f"the outputs of model {model.name!r} depend on u: pass u")
+        uu = np.asarray(u, dtype=float).reshape(len(x), -1)
+        return np.array(_outputs_map(model, len(x))(x.T, uu.T, th)).T
+    return np.array(_outputs_map(model, len(x))(x.T, th)).T

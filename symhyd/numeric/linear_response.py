@@ -29,8 +29,8 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from symhyd.models.hydraulic_cylinder.parameters import ParameterError, as_theta
-from symhyd.numeric.functions import linear_matrices
+from symhyd.errors import ParameterError
+from symhyd.numeric.functions import linear_matrices, theta_vector
 from symhyd.numeric.signals import as_signal
 
 __all__ = [
@@ -101,14 +101,16 @@ def _check_uniform(t) -> tuple[np.ndarray, float]:
     return t, h
 
 
-def linear_response(theta, x0, u, t_grid, *, matrices=None) -> LinearResponse:
-    """Exact response of the linearized model (12) on a uniform grid.
+def linear_response(model, theta, x0, u, t_grid, *, matrices=None) -> LinearResponse:
+    """Exact response of a single-input model's linearization on a uniform grid.
 
     Parameters
     ----------
-    theta : sequence of 8 floats
-        (M, D, L, A+, A-, b, C, P) (θ_special for the nondimensional version).
-    x0 : sequence of 4 floats
+    model : PortHamiltonianModel
+        Its :func:`~symhyd.numeric.functions.linear_matrices` (the cylinder: (12)).
+    theta : mapping or sequence
+        Parameters (the cylinder: θ_special for the nondimensional version).
+    x0 : sequence of n floats
         x̂(t0) (the paper uses x̂(0) = x(0)).
     u : Signal, float or callable
         Input; named signals are solved exactly, callables with a first-order hold.
@@ -121,36 +123,41 @@ def linear_response(theta, x0, u, t_grid, *, matrices=None) -> LinearResponse:
     -------
     LinearResponse
     """
-    A, B, C, D = linear_matrices(theta) if matrices is None else matrices
+    A, B, C, D = linear_matrices(model, theta) if matrices is None else matrices
+    nx = A.shape[0]
+    if B.ndim != 1:
+        raise ParameterError(
+            f"u: the linear response needs a single-input model, {model.name} has {B.shape[1]}"
+        )
     t, h = _check_uniform(t_grid)
     x0 = np.asarray(x0, dtype=float).ravel()
-    if x0.size != 4 or not np.all(np.isfinite(x0)):
-        raise ParameterError(f"x0 must be 4 finite numbers, got {x0!r}")
+    if x0.size != nx or not np.all(np.isfinite(x0)):
+        raise ParameterError(f"x0 must be {nx} finite numbers, got {x0!r}")
     sig = as_signal(u)
     n = t.size
     gen = sig.generator()
     if gen is not None:
         S, w0, c = gen
         nw = S.shape[0]
-        Abar = np.zeros((4 + nw, 4 + nw))
-        Abar[:4, :4] = A
-        Abar[:4, 4:] = np.outer(B, c)
-        Abar[4:, 4:] = S
+        Abar = np.zeros((nx + nw, nx + nw))
+        Abar[:nx, :nx] = A
+        Abar[:nx, nx:] = np.outer(B, c)
+        Abar[nx:, nx:] = S
         # Generator state at t0.
         w_t0 = scipy.linalg.expm(S * t[0]) @ w0 if t[0] != 0 else w0
         Phi = scipy.linalg.expm(Abar * h)
         Z = _powers_apply(Phi, np.concatenate([x0, w_t0]), n)
-        X = Z[:, :4]
-        uu = Z[:, 4:] @ c
+        X = Z[:, :nx]
+        uu = Z[:, nx:] @ c
     else:
         # First-order hold: exact for u linear between grid points.
-        m = np.zeros((6, 6))
-        m[:4, :4], m[:4, 4] = A * h, B * h
-        m[4, 5] = 1.0
+        m = np.zeros((nx + 2, nx + 2))
+        m[:nx, :nx], m[:nx, nx] = A * h, B * h
+        m[nx, nx + 1] = 1.0
         E = scipy.linalg.expm(m)
-        Phi, G0, G1 = E[:4, :4], E[:4, 4], E[:4, 5]
+        Phi, G0, G1 = E[:nx, :nx], E[:nx, nx], E[:nx, nx + 1]
         uu = np.asarray(sig(t), dtype=float)
-        X = np.empty((n, 4))
+        X = np.empty((n, nx))
         X[0] = x0
         du = np.diff(uu)
         for k in range(n - 1):
@@ -158,28 +165,30 @@ def linear_response(theta, x0, u, t_grid, *, matrices=None) -> LinearResponse:
     return LinearResponse(t, X, uu, C, D)
 
 
-def frequency_response(theta, frequencies) -> np.ndarray:
-    """G(jω) of the linearized model at ω = 2π f, from casadi (real arithmetic).
+def frequency_response(model, theta, frequencies) -> np.ndarray:
+    """G(jω) of a single-input model's linearization at ω = 2π f (real arithmetic).
 
     Parameters
     ----------
-    theta : sequence of 8 floats
+    model : PortHamiltonianModel
+    theta : mapping or sequence
     frequencies : float or array
         f [Hz] (or [1/t*] at θ_special); must be > 0 (G has a pole at 0).
 
     Returns
     -------
-    ndarray (n_freq, 4) complex
-        Columns (p+, p-, f, s) per unit input [Pa/m, Pa/m, N/m, m/m].
+    ndarray (n_freq, k) complex
+        One column per output per unit input (the cylinder: (p+, p-, f, s) [Pa/m, Pa/m,
+        N/m, m/m]).
     """
-    th = np.asarray(as_theta(theta))
+    th = theta_vector(model, theta)
     f = np.atleast_1d(np.asarray(frequencies, dtype=float))
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise ParameterError("frequencies must be finite and > 0 [Hz or 1/t*]")
-    A, B, C, D = linear_matrices(th)
+    A, B, C, D = linear_matrices(model, th)
     n = A.shape[0]
     rhs = ca.DM(np.concatenate([B, np.zeros(n)]))
-    out = np.empty((f.size, 4), dtype=complex)
+    out = np.empty((f.size, C.shape[0]), dtype=complex)
     eye = np.eye(n)
     for i, fi in enumerate(f):
         w = 2.0 * math.pi * fi
@@ -189,15 +198,15 @@ def frequency_response(theta, frequencies) -> np.ndarray:
     return out
 
 
-def tf_gains(theta, frequencies) -> np.ndarray:
-    """|G(jω)| at ω = 2π f: the gains of (p+, p-, f, s) per unit input, shape (n_freq, 4)."""
-    return np.abs(frequency_response(theta, frequencies))
+def tf_gains(model, theta, frequencies) -> np.ndarray:
+    """|G(jω)| at ω = 2π f: the gain of each output per unit input, shape (n_freq, k)."""
+    return np.abs(frequency_response(model, theta, frequencies))
 
 
-def to_statespace(theta):
-    """The linearized model (12) as a python-control ``StateSpace``.
+def to_statespace(model, theta):
+    """A single-input model's linearization (the cylinder: (12)) as a python-control ``StateSpace``.
 
-    States (s, p_m, p+, p-), input u, outputs (p+, p-, f, s). Needs the optional extra
+    States, input and outputs named as in the model. Needs the optional extra
     ``symhyd[control]`` (``pip install control``).
 
     Raises
@@ -212,13 +221,13 @@ def to_statespace(theta):
             "to_statespace needs python-control: pip install 'symhyd[control]' "
             "(or pip install control)"
         ) from None
-    A, B, C, D = linear_matrices(theta)
+    A, B, C, D = linear_matrices(model, theta)
     return control.ss(
         A,
-        B.reshape(4, 1),
+        B.reshape(-1, 1),
         C,
-        D.reshape(4, 1),
-        states=["s", "p_m", "p+", "p-"],
-        inputs=["u"],
-        outputs=["p+", "p-", "f", "s"],
+        D.reshape(-1, 1),
+        states=list(model.state_names),
+        inputs=list(model.input_names),
+        outputs=list(model.output_names),
     )
