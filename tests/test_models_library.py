@@ -100,7 +100,7 @@ def test_registry_has_the_seven_models():
     assert set(ALL) <= set(symhyd.models.names())
     for name in ALL:
         m = get(name)
-        assert m.description, name
+        assert m.name == name.replace("-", "_") and m.description, name
         assert tuple(v.name for v in m.parameters[:8]) == ("M", "D", "L", "A+", "A-", "b", "C", "P")
         assert m.parameter_names[8:] == EXTRA[name], name
 

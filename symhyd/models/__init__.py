@@ -7,35 +7,39 @@ registry is plain data with explicit imports: adding a model is one import and o
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 
 from symhyd.errors import ParameterError
-from symhyd.models import (
-    coulomb_friction,
-    extended,
-    external_leakage,
-    internal_leakage,
-    servo_valve,
-    spring_load,
-)
 from symhyd.models.hydraulic_cylinder.model import NAME as CYLINDER
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.symbolic.phmodel import PortHamiltonianModel
 
 __all__ = ["DEFAULT", "get", "names", "register", "resolve"]
 
+
+def _library(module: str) -> Callable[[], PortHamiltonianModel]:
+    """Factory of ``symhyd.models.<module>.model``, imported only when the model is asked for."""
+
+    def factory() -> PortHamiltonianModel:
+        return importlib.import_module(f"symhyd.models.{module}").model()
+
+    factory.__qualname__ = f"{module}.model"
+    return factory
+
+
 #: The model every command uses when none is named: the paper's cylinder.
 DEFAULT = CYLINDER
 
 _FACTORIES: dict[str, Callable[[], PortHamiltonianModel]] = {
     CYLINDER: cylinder,
-    # Remark 1's missing physics, each the cylinder + terms (issue 10):
-    internal_leakage.NAME: internal_leakage.model,
-    external_leakage.NAME: external_leakage.model,
-    coulomb_friction.NAME: coulomb_friction.model,
-    servo_valve.NAME: servo_valve.model,
-    spring_load.NAME: spring_load.model,
-    extended.NAME: extended.model,
+    # Remark 1's missing physics, each the cylinder + terms (issue 10); imported on first get.
+    "cylinder-internal-leakage": _library("internal_leakage"),
+    "cylinder-external-leakage": _library("external_leakage"),
+    "cylinder-coulomb-friction": _library("coulomb_friction"),
+    "cylinder-servo-valve": _library("servo_valve"),
+    "cylinder-spring-load": _library("spring_load"),
+    "cylinder-extended": _library("extended"),
 }
 
 
