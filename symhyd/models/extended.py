@@ -31,13 +31,17 @@ DESCRIPTION = "cylinder + internal/external leakage + Coulomb friction + load sp
 NEUTRAL = {**_INTERNAL, **_EXTERNAL, **_FRICTION, **_SPRING, **_SERVO}
 
 
-def add_all(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
-    """``model`` + all five additions of Remark 1."""
+def add_all_but_servo(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+    """``model`` + leaks, friction and spring (the extended model's tau -> 0 limit)."""
     m = add_internal_leakage(model, name)
     m = add_external_leakage(m, name)
     m = add_coulomb_friction(m, name)
-    m = add_spring_load(m, name)
-    return add_servo_valve(m, name)
+    return add_spring_load(m, name)
+
+
+def add_all(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+    """``model`` + all five additions of Remark 1."""
+    return add_servo_valve(add_all_but_servo(model, name), name)
 
 
 @cache

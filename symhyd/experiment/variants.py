@@ -1,0 +1,514 @@
+"""The paper's experiment on a library variant: (D*, A*, P*) plus the variant's extra groups.
+
+A variant (``symhyd models``) is the paper's cylinder plus parameters (C_i, C_e, F_c, v_s,
+tau, K). Under Proposition 1's scaling each added parameter becomes one group (C_i*, ...),
+so a point of the variant's experiment is (D*, A*, P*, f*) and the extra groups; every
+other parameter is unity (θ_special). The experiment is the paper's (Section IV-A/B):
+
+* initial state: the cylinder's X_s⁻¹ x(0) (from :func:`symhyd.experiment.point.test_setup`,
+  derived there, not typed), the spool (if any) at rest;
+* input A_u* sin(2π f* t*) on [0, 5/f*] (the spool *reference* for the servo valve);
+* the nonlinear model by :func:`symhyd.numeric.simulation.simulate` (numerical existence,
+  escape time and face);
+* the linearized model: the variant linearized by AD at the paper's reference point
+  (s, p_m, p±) = (0, 0, P*/2, P*/2), spool 0, u → 0⁺ (one-sided valve gain, READING-NOTES
+  §4): for the cylinder this is the paper's (12); for a variant it is (12) plus the
+  linearized additions (leaks, friction slope F_c*/v_s*, spring, spool lag). Solved exactly
+  from x̂(0) = x(0) (affine term included);
+* FIT of (p+, p−, f, s) over [0, T_e].
+
+Groups not given are held at :data:`GROUP_DEFAULTS`: 0 for C_i*, C_e*, F_c*, K* and tau*
+(the paper's model), v_s* = 1e-4. A group at 0 is the paper's cylinder: the run uses the
+variant's declaration with that parameter substituted by 0 (:func:`reduced_model`), and for
+tau* = 0 (a singular limit of the lag) the variant without the servo valve.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+
+import numpy as np
+
+from symhyd.errors import ParameterError
+
+__all__ = [
+    "GROUP_DEFAULTS",
+    "GROUP_FORMULAS",
+    "VariantPoint",
+    "VariantSweep",
+    "extra_groups",
+    "group_key",
+    "parse_groups",
+    "reduced_model",
+    "resolve_groups",
+    "run_variant_point",
+    "run_variant_sweep",
+]
+
+#: Default value of each extra group when a point or sweep does not give it. 0 is the paper's
+#: model; v_s* only matters when F_c* > 0 (1e-4: about 4.5 mm/s at Figure 2's scales, where
+#: L/T_s = 45 m/s).
+GROUP_DEFAULTS: dict[str, float] = {
+    "C_i": 0.0,
+    "C_e": 0.0,
+    "F_c": 0.0,
+    "v_s": 1e-4,
+    "K": 0.0,
+    "tau": 0.0,
+}
+
+#: Closed form of each group under Proposition 1 (for axis labels and NetCDF attributes).
+GROUP_FORMULAS: dict[str, str] = {
+    "C_i": "C_i* = C_i sqrt(M b/(A+^3 L)), internal leakage",
+    "C_e": "C_e* = C_e sqrt(M b/(A+^3 L)), external leakage",
+    "F_c": "F_c* = F_c/(b A+), Coulomb friction force",
+    "v_s": "v_s* = v_s sqrt(M/(L b A+)), friction regularization velocity",
+    "K": "K* = K L/(b A+), load spring",
+    "tau": "tau* = tau sqrt(b A+/(M L)), spool time constant",
+}
+
+#: The cylinder's parameters: everything else in a library model is an extra group.
+_BASE = ("M", "D", "L", "A+", "A-", "b", "C", "P")
+#: Parameters whose value 0 removes a state (the singular limit is the model without it).
+_SINGULAR_AT_ZERO = {"tau": "x_v"}
+#: Small spool/valve opening for the one-sided gain at u -> 0+ (READING-NOTES §4).
+_ONE_SIDED = 1e-15
+
+
+def group_key(name: str) -> str:
+    """``"K*"``, ``"Kstar"`` or ``"K"`` -> ``"K"``."""
+    for suffix in ("*", "star"):
+        if name.endswith(suffix) and name[: -len(suffix)] in GROUP_DEFAULTS:
+            return name[: -len(suffix)]
+    return name
+
+
+def extra_groups(model) -> tuple[str, ...]:
+    """Names of the model's parameters beyond the cylinder's 8 (its extra groups)."""
+    return tuple(n for n in model.parameter_names if n not in _BASE)
+
+
+def resolve_groups(model, groups: Mapping[str, float] | None) -> dict[str, float]:
+    """The model's extra groups: given ones (``"K*"`` or ``"K"``) over :data:`GROUP_DEFAULTS`.
+
+    Raises
+    ------
+    ParameterError
+        For a group the model does not have, or a negative / non-finite value.
+    """
+    extra = extra_groups(model)
+    out = {n: GROUP_DEFAULTS[n] for n in extra}
+    for raw, value in (groups or {}).items():
+        key = group_key(raw)
+        if key not in extra:
+            raise ParameterError(
+                f"group {raw}: model {model.name} has the extra groups "
+                f"{[g + '*' for g in extra] or 'none'}"
+            )
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"group {raw} must be a number, got {value!r}") from None
+        if not math.isfinite(v) or v < 0:
+            raise ParameterError(f"group {raw} = {value!r} is out of range: allowed >= 0")
+        if key == "v_s" and v == 0:
+            raise ParameterError("group v_s* = 0 is out of range: allowed > 0 (tanh(v/v_s))")
+        out[key] = v
+    return out
+
+
+def parse_groups(text: str | None) -> dict[str, float]:
+    """``"K*=0.5,C_i*=0.01"`` -> ``{"K": 0.5, "C_i": 0.01}`` (values checked later)."""
+    out: dict[str, float] = {}
+    for item in (text or "").split(","):
+        item = item.strip()
+        if not item:
+            continue
+        if "=" not in item:
+            raise ParameterError(f"group {item!r}: write NAME=VALUE, e.g. K*=0.5")
+        name, value = (s.strip() for s in item.split("=", 1))
+        try:
+            out[group_key(name)] = float(value)
+        except ValueError:
+            raise ParameterError(f"group {name} must be a number, got {value!r}") from None
+    return out
+
+
+@cache
+def reduced_model(model, zero: tuple[str, ...]):
+    """``model`` with the parameters in ``zero`` set to 0 and removed from its parameters.
+
+    A parameter in :data:`_SINGULAR_AT_ZERO` (tau) also removes its state: the library
+    model without that addition is built instead (the lag's tau -> 0 limit is u = x_v).
+    """
+    import sympy as sp
+
+    from symhyd.symbolic.phmodel import PortHamiltonianModel
+
+    if not zero:
+        return model
+    if any(z in _SINGULAR_AT_ZERO for z in zero):
+        model = _without_servo(model)
+        zero = tuple(z for z in zero if z not in _SINGULAR_AT_ZERO)
+        if not zero:
+            return model
+    subs = {model.params[z]: sp.S.Zero for z in zero}
+
+    def mat(m):
+        return sp.ImmutableMatrix(m).xreplace(subs)
+
+    return PortHamiltonianModel(
+        name=model.name + "_without_" + "_".join(zero),
+        states=model.states,
+        inputs=model.inputs,
+        parameters=tuple(v for v in model.parameters if v.name not in zero),
+        H=model.H.xreplace(subs),
+        J=mat(model.J),
+        R=mat(model.R),
+        g=mat(model.g),
+        drift=mat(model.drift),
+        domain=tuple((f, e.xreplace(subs)) for f, e in model.domain),
+        outputs=tuple((o, e.xreplace(subs), u) for o, e, u in model.outputs),
+        description=f"{model.description} with {', '.join(zero)} = 0",
+    )
+
+
+def _without_servo(model):
+    """The library model with the same additions as ``model`` except the servo valve."""
+    from symhyd.models import get
+
+    if model.name == "cylinder_servo_valve":
+        return get("cylinder")
+    if model.name == "cylinder_extended":
+        from symhyd.models.extended import add_all_but_servo
+        from symhyd.models.hydraulic_cylinder.model import cylinder
+
+        return add_all_but_servo(cylinder())
+    raise ParameterError(f"tau* = 0: model {model.name} has no servo valve to remove")
+
+
+@dataclass
+class VariantPoint:
+    """The experiment at one point of a variant (all times nondimensional, t*).
+
+    Attributes
+    ----------
+    model : str
+        Registry name.
+    Dstar, Astar, Pstar, freq : float
+    groups : dict
+        The extra groups used (name without the star -> value).
+    exists : bool
+        Numerical existence on [0, 5/f*].
+    escape_time : float or None
+    escape_reason : str or None
+        Face crossed (``s_upper``, ``p_minus_high``, ...).
+    fit : dict
+        FIT [%] of ``p_plus``, ``p_minus``, ``force``, ``s`` over [0, T_e].
+    status, message : str
+        The simulator's.
+    """
+
+    model: str
+    Dstar: float
+    Astar: float
+    Pstar: float
+    freq: float
+    groups: dict
+    exists: bool
+    escape_time: float | None
+    escape_reason: str | None
+    fit: dict = field(default_factory=dict)
+    status: str = ""
+    message: str = ""
+
+
+def _theta(model, Dstar, Astar, Pstar, groups) -> dict[str, float]:
+    th = {n: 1.0 for n in model.parameter_names}
+    th.update({"D": Dstar, "A-": Astar, "P": Pstar})
+    th.update({k: v for k, v in groups.items() if k in th})
+    return th
+
+
+def _affine_linear_response(A, B, c, x0, signal, t):
+    """Exact x̂' = A x̂ + B u + c on a uniform grid, u a signal with a linear generator."""
+    import scipy.linalg
+
+    S, w0, cu = signal.generator()
+    n, nw = A.shape[0], S.shape[0]
+    Z = np.zeros((n + nw + 1, n + nw + 1))
+    Z[:n, :n] = A
+    Z[:n, n : n + nw] = np.outer(B, cu)
+    Z[:n, -1] = c
+    Z[n : n + nw, n : n + nw] = S
+    h = t[1] - t[0]
+    Phi = scipy.linalg.expm(Z * h)
+    z = np.concatenate([x0, w0, [1.0]])
+    out = np.empty((t.size, n))
+    for k in range(t.size):
+        out[k] = z[:n]
+        z = Phi @ z
+    return out
+
+
+def run_variant_point(
+    model,
+    Dstar: float,
+    Astar: float,
+    Pstar: float,
+    freq: float,
+    groups: Mapping[str, float] | None = None,
+    *,
+    amplitude: float | None = None,
+    periods: float | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    boundary: str = "closed",
+    method: str = "cvodes",
+) -> VariantPoint:
+    """The paper's experiment on a library variant at (D*, A*, P*, f*) and its extra groups.
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel or str
+        A library model (``symhyd models``) or its name.
+    Dstar, Astar, Pstar, freq : float
+        D* > 0, 0 < A* <= 1, P* > 0, f* > 0.
+    groups : mapping, optional
+        Extra groups by name (``"K*"`` or ``"K"``); missing ones at :data:`GROUP_DEFAULTS`.
+    amplitude, periods : float, optional
+        A_u* and the test period in input periods (defaults of
+        :func:`symhyd.experiment.point.test_setup`: 0.01 and 5).
+    rtol, atol : float, optional
+        Simulator tolerances (its defaults).
+    boundary : {"closed", "open"}
+        Boundary convention of Ω.
+    method : {"cvodes", "rosenbrock"}
+        Integration method of :func:`~symhyd.numeric.simulation.simulate`.
+
+    Returns
+    -------
+    VariantPoint
+    """
+    from symhyd.experiment.point import DEFAULT_AMPLITUDE, DEFAULT_PERIODS
+    from symhyd.models import resolve
+    from symhyd.numeric.fit import FIT_KEYS, fit_outputs, fit_step
+    from symhyd.numeric.functions import linear_matrices, outputs
+    from symhyd.numeric.signals import sine
+    from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate
+
+    full = resolve(model)
+    name = _registry_name(full)
+    g = resolve_groups(full, groups)
+    zero = tuple(k for k, v in g.items() if v == 0.0)
+    m = reduced_model(full, zero)
+    th = _theta(m, Dstar, Astar, Pstar, g)
+    x0 = test_state(m, th)
+    n_extra = len(m.states) - 4
+    f = float(freq)
+    # The paper's test period [0, 5/f*] on the FIT grid of step ~ fit_step(f*), as symhyd point.
+    T_u = (DEFAULT_PERIODS if periods is None else periods) / f
+    t = np.linspace(0.0, T_u, max(1, round(T_u / fit_step(f))) + 1)
+    u = sine(DEFAULT_AMPLITUDE if amplitude is None else amplitude, f)
+    sim = simulate(
+        m,
+        th,
+        x0,
+        u,
+        t,
+        rtol=DEFAULT_RTOL if rtol is None else rtol,
+        atol=DEFAULT_ATOL if atol is None else atol,
+        boundary=boundary,
+        method=method,
+    )
+    n = len(sim.t)
+    fits = {k: math.nan for k in FIT_KEYS}
+    if n >= 2:
+        x_op = np.concatenate([[0.0, 0.0, Pstar / 2, Pstar / 2], np.full(n_extra, _ONE_SIDED)])
+        u_op = np.full(len(m.inputs), _ONE_SIDED)
+        A, B, _, _ = linear_matrices(m, th, x_op, u_op)
+        f_op = np.asarray(_rhs_value(m, x_op, u_op, th), dtype=float).ravel()
+        c = f_op - A @ x_op - np.atleast_1d(B) * u_op[0]
+        xhat = _affine_linear_response(A, np.ravel(B), c, x0, u, t[:n])
+        y = outputs(m, sim.x, th)
+        y_hat = outputs(m, xhat, th)
+        fits = fit_outputs(y, y_hat)
+    te = sim.escape_time
+    return VariantPoint(
+        model=name,
+        Dstar=float(Dstar),
+        Astar=float(Astar),
+        Pstar=float(Pstar),
+        freq=float(freq),
+        groups=g,
+        exists=sim.exists,
+        escape_time=None if te is None else float(te),
+        escape_reason=sim.escape_reason,
+        fit={k: float(v) for k, v in fits.items()},
+        status=sim.status,
+        message=sim.message,
+    )
+
+
+def test_state(model, theta) -> np.ndarray:
+    """The paper's test state x(0) = (0, 0, P/2, (A+/A-) P/2) (Section IV-A), spool at rest.
+
+    Evaluated at θ_special (unity M, L, A+, b, C, so X_s = I) this *is* X_s⁻¹ x(0) =
+    (0, 0, P*/2, P*/(2A*)) by Theorem 1 (READING-NOTES §1), not the printed A* P*/2.
+    """
+    th = dict(zip(model.parameter_names, model.theta_values(theta), strict=True))
+    P, ratio = th["P"], th["A+"] / th["A-"]
+    return np.array([0.0, 0.0, P / 2, ratio * P / 2] + [0.0] * (len(model.states) - 4))
+
+
+def _rhs_value(model, x, u, theta):
+    from symhyd.numeric.functions import rhs_function, theta_vector
+
+    return rhs_function(model)(x, u, theta_vector(model, theta))
+
+
+def _registry_name(model) -> str:
+    from symhyd.models import get, names
+
+    for n in names():
+        if n.replace("-", "_") == model.name and get(n) == model:
+            return n
+    return model.name
+
+
+# ---- sweeps -----------------------------------------------------------------------------------
+
+AXES = ("Dstar", "Astar", "Pstar", "freq")
+
+
+@dataclass
+class VariantSweep:
+    """A grid over (D*, A*, P*, f*) and extra-group axes of one variant.
+
+    Attributes
+    ----------
+    model : str
+    axes : dict
+        Axis name -> values, in array order: ``Dstar, Astar, Pstar, freq`` then the extra
+        group axes (group name without the star).
+    held : dict
+        Extra groups not swept, at their values.
+    exists : ndarray of bool
+    escape_time : ndarray of float (NaN: no escape)
+    escape_reason : ndarray of object (str or None)
+    fit : ndarray (..., 4) of float
+        FIT [%] of p_plus, p_minus, force, s.
+    """
+
+    model: str
+    axes: dict
+    held: dict
+    exists: np.ndarray
+    escape_time: np.ndarray
+    escape_reason: np.ndarray
+    fit: np.ndarray
+
+    def to_dataset(self):
+        """An :class:`xarray.Dataset` with the axes as coordinates (units "1")."""
+        import xarray as xr
+
+        from symhyd.numeric.fit import FIT_KEYS
+
+        dims = tuple(_coord(a) for a in self.axes)
+        coords = {
+            _coord(a): (
+                _coord(a),
+                np.asarray(v, dtype=float),
+                {"long_name": GROUP_FORMULAS.get(a, a), "units": "1"},
+            )
+            for a, v in self.axes.items()
+        }
+        data = {
+            "exists": (
+                dims,
+                self.exists.astype(np.int8),
+                {"units": "1", "long_name": "numerical existence"},
+            ),
+            "escape_time": (
+                dims,
+                self.escape_time,
+                {"units": "1", "long_name": "t*_e (NaN: none)"},
+            ),
+            "escape_reason": (
+                dims,
+                np.where(self.escape_reason == None, "", self.escape_reason).astype(str),  # noqa: E711
+                {"long_name": "face of Omega crossed"},
+            ),
+        }
+        for i, k in enumerate(FIT_KEYS):
+            data[f"fit_{k}"] = (dims, self.fit[..., i], {"units": "%", "long_name": f"FIT of {k}"})
+        attrs = {"model": self.model, **{f"held_{_coord(k)}": v for k, v in self.held.items()}}
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def to_netcdf(self, path) -> None:
+        """Write :meth:`to_dataset` to ``path`` (NetCDF4)."""
+        self.to_dataset().to_netcdf(path)
+
+
+def _coord(axis: str) -> str:
+    return axis if axis in AXES else f"{axis}star"
+
+
+def run_variant_sweep(
+    model,
+    Dstar: Sequence[float],
+    Astar: Sequence[float],
+    Pstar: Sequence[float],
+    freq: Sequence[float],
+    group_axes: Mapping[str, Sequence[float]] | None = None,
+    groups: Mapping[str, float] | None = None,
+    *,
+    progress=None,
+    **options,
+) -> VariantSweep:
+    """:func:`run_variant_point` on the full grid of the given axes.
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel or str
+    Dstar, Astar, Pstar, freq : sequences of float
+    group_axes : mapping group name -> values, optional
+        Swept extra groups (``{"K*": [0, 0.5, 5]}``).
+    groups : mapping, optional
+        Extra groups held fixed (others at :data:`GROUP_DEFAULTS`).
+    progress : callable(done, total), optional
+    **options
+        Passed to :func:`run_variant_point`.
+    """
+    from symhyd.models import resolve
+
+    full = resolve(model)
+    swept = {group_key(k): [float(v) for v in vs] for k, vs in (group_axes or {}).items()}
+    held = resolve_groups(full, groups)
+    resolve_groups(full, {k: v[0] for k, v in swept.items()})  # names checked up front
+    for k in swept:
+        held.pop(k, None)
+    axes = {"Dstar": list(Dstar), "Astar": list(Astar), "Pstar": list(Pstar), "freq": list(freq)}
+    axes.update(swept)
+    shape = tuple(len(v) for v in axes.values())
+    exists = np.zeros(shape, dtype=bool)
+    te = np.full(shape, np.nan)
+    reason = np.full(shape, None, dtype=object)
+    fits = np.full((*shape, 4), np.nan)
+    total = int(np.prod(shape))
+    for done, idx in enumerate(np.ndindex(*shape)):
+        vals = {a: axes[a][i] for a, i in zip(axes, idx, strict=True)}
+        g = {**held, **{k: vals[k] for k in swept}}
+        r = run_variant_point(
+            full, vals["Dstar"], vals["Astar"], vals["Pstar"], vals["freq"], g, **options
+        )
+        exists[idx] = r.exists
+        te[idx] = np.nan if r.escape_time is None else r.escape_time
+        reason[idx] = r.escape_reason
+        fits[idx] = [r.fit[k] for k in ("p_plus", "p_minus", "force", "s")]
+        if progress is not None:
+            progress(done + 1, total)
+    return VariantSweep(_registry_name(full), axes, held, exists, te, reason, fits)
