@@ -41,11 +41,13 @@ __all__ = [
     "VariantSweep",
     "extra_groups",
     "group_key",
+    "linearization",
     "parse_groups",
     "reduced_model",
     "resolve_groups",
     "run_variant_point",
     "run_variant_sweep",
+    "test_state",
 ]
 
 #: Default value of each extra group when a point or sweep does not give it. 0 is the paper's
@@ -296,7 +298,7 @@ def run_variant_point(
     from symhyd.experiment.point import DEFAULT_AMPLITUDE, DEFAULT_PERIODS
     from symhyd.models import resolve
     from symhyd.numeric.fit import FIT_KEYS, fit_outputs, fit_step
-    from symhyd.numeric.functions import linear_matrices, outputs
+    from symhyd.numeric.functions import outputs
     from symhyd.numeric.signals import sine
     from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate
 
@@ -307,7 +309,6 @@ def run_variant_point(
     m = reduced_model(full, zero)
     th = _theta(m, Dstar, Astar, Pstar, g)
     x0 = test_state(m, th)
-    n_extra = len(m.states) - 4
     f = float(freq)
     # The paper's test period [0, 5/f*] on the FIT grid of step ~ fit_step(f*), as symhyd point.
     T_u = (DEFAULT_PERIODS if periods is None else periods) / f
@@ -327,12 +328,8 @@ def run_variant_point(
     n = len(sim.t)
     fits = {k: math.nan for k in FIT_KEYS}
     if n >= 2:
-        x_op = np.concatenate([[0.0, 0.0, Pstar / 2, Pstar / 2], np.full(n_extra, _ONE_SIDED)])
-        u_op = np.full(len(m.inputs), _ONE_SIDED)
-        A, B, _, _ = linear_matrices(m, th, x_op, u_op)
-        f_op = np.asarray(_rhs_value(m, x_op, u_op, th), dtype=float).ravel()
-        c = f_op - A @ x_op - np.atleast_1d(B) * u_op[0]
-        xhat = _affine_linear_response(A, np.ravel(B), c, x0, u, t[:n])
+        A, B, c = linearization(m, th)
+        xhat = _affine_linear_response(A, B, c, x0, u, t[:n])
         y = outputs(m, sim.x, th)
         y_hat = outputs(m, xhat, th)
         fits = fit_outputs(y, y_hat)
@@ -351,6 +348,26 @@ def run_variant_point(
         status=sim.status,
         message=sim.message,
     )
+
+
+def linearization(model, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, c) of x̂' = A x̂ + B u + c: the model linearized at the paper's reference point.
+
+    The point is (s, p_m, p+, p−) = (0, 0, P/2, P/2), extra states 0, u = 0; derivatives by
+    AD at a 1e-15 opening of the valve/spool (the one-sided gain C sqrt(P/2), READING-NOTES
+    §4; AD exactly at 0 gives B = 0). c = f(x_op, u_op) − A x_op − B u_op (0 for the library
+    models, whose additions vanish or are linear at the point). For the cylinder this is (12).
+    """
+    from symhyd.numeric.functions import linear_matrices
+
+    th = dict(zip(model.parameter_names, model.theta_values(theta), strict=True))
+    n_extra = len(model.states) - 4
+    x_op = np.concatenate([[0.0, 0.0, th["P"] / 2, th["P"] / 2], np.full(n_extra, _ONE_SIDED)])
+    u_op = np.full(len(model.inputs), _ONE_SIDED)
+    A, B, _, _ = linear_matrices(model, th, x_op, u_op)
+    B = np.ravel(B)
+    f_op = np.asarray(_rhs_value(model, x_op, u_op, th), dtype=float).ravel()
+    return A, B, f_op - A @ x_op - B * u_op[0]
 
 
 def test_state(model, theta) -> np.ndarray:
@@ -512,3 +529,6 @@ def run_variant_sweep(
         if progress is not None:
             progress(done + 1, total)
     return VariantSweep(_registry_name(full), axes, held, exists, te, reason, fits)
+
+
+test_state.__test__ = False  # not a pytest test
