@@ -23,9 +23,9 @@ import sympy as sp
 from symhyd.codegen import default_generated_dir, load_generated_function
 from symhyd.codegen.build import CodegenBuildError, build_library
 from symhyd.codegen.freshness import stale_files
+from symhyd.models.hydraulic_cylinder import linear as lin
 from symhyd.models.hydraulic_cylinder.model import nominal_model
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, theta_special
-from symhyd.symbolic import linearization as lin
 
 REPO = Path(__file__).resolve().parents[1]
 GEN = default_generated_dir()

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from symhyd.experiment.point import run_point, test_setup
+from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
 from symhyd.numeric import rosenbrock as ci
 from symhyd.numeric.signals import constant, sine
 from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, simulate
-from symhyd.symbolic.scaling import numeric_scales
 
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}
 

@@ -8,6 +8,12 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 
 from symhyd.models import get
+from symhyd.models.hydraulic_cylinder.linear import (
+    group_symbols,
+    laplace_variable,
+    paper_transfer_matrix,
+    transfer_matrix,
+)
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
 from symhyd.numeric.functions import linear_matrices
 from symhyd.numeric.linear_response import (
@@ -17,12 +23,6 @@ from symhyd.numeric.linear_response import (
     to_statespace,
 )
 from symhyd.numeric.signals import constant, sine
-from symhyd.symbolic.linearization import (
-    group_symbols,
-    laplace_variable,
-    paper_transfer_matrix,
-    transfer_matrix,
-)
 
 CYL = get("cylinder")
 CASES = [(0.0006, 0.5, 0.07), (6.0, 0.9, 0.07), (2.0 * math.sqrt(2 * 1.8), 0.8, 0.02)]
@@ -110,7 +110,7 @@ def test_tf_gains_against_the_symbolic_matrix(groups):
 
 def test_tf_gains_original_units_match_theorem1():
     # |G(jω)| in SI at ω = 2π f equals the nondimensional gain at f* = T_s f, scaled.
-    from symhyd.symbolic.scaling import numeric_scales
+    from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 
     th = FIGURE2_THETA
     sc = numeric_scales(th)

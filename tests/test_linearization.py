@@ -4,8 +4,8 @@ import math
 
 import sympy as sp
 
+from symhyd.models.hydraulic_cylinder import linear as lin
 from symhyd.models.hydraulic_cylinder.model import nominal_model
-from symhyd.symbolic import linearization as lin
 
 Ds, As, Ps = lin.group_symbols()
 

@@ -5,8 +5,9 @@ import random
 import sympy as sp
 
 from symhyd.models.hydraulic_cylinder.model import BRANCHES, nominal_model
+from symhyd.models.hydraulic_cylinder.paper import PARAMETER_DIMENSIONS
 from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES
-from symhyd.symbolic.units import PARAMETER_DIMENSIONS, dimension_vector
+from symhyd.symbolic.units import dimension_vector
 
 
 def test_structure_report_all_true():
@@ -78,7 +79,7 @@ def test_symbolic_layer_imports_no_casadi():
     import sys
 
     code = (
-        "import sys; import symhyd.models.hydraulic_cylinder.model, symhyd.symbolic.scaling, symhyd.symbolic.linearization, symhyd.symbolic.units; "
+        "import sys; import symhyd.models.hydraulic_cylinder.model, symhyd.symbolic.scaling, symhyd.symbolic.groups, symhyd.symbolic.matching, symhyd.symbolic.linearization, symhyd.symbolic.units, symhyd.symbolic.phmodel, symhyd.models.hydraulic_cylinder.paper, symhyd.models.hydraulic_cylinder.linear; "
         "print('casadi' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

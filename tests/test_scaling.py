@@ -5,18 +5,19 @@ import itertools
 import pytest
 import sympy as sp
 
-from symhyd.models.hydraulic_cylinder.model import nominal_model
-from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, ParameterError
-from symhyd.symbolic import scaling
-from symhyd.symbolic.monomial import monomial
-from symhyd.symbolic.units import (
+from symhyd.models.hydraulic_cylinder import paper as cylpaper
+from symhyd.models.hydraulic_cylinder.model import cylinder, nominal_model
+from symhyd.models.hydraulic_cylinder.paper import (
     INPUT_DIMENSION,
     STATE_DIMENSIONS,
-    TIME_DIMENSION,
-    dimension_vector,
     monomial_dimension,
 )
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, ParameterError
+from symhyd.symbolic import groups, scaling
+from symhyd.symbolic.monomial import monomial
+from symhyd.symbolic.units import TIME_DIMENSION, dimension_vector
 
+CYL = cylinder()
 M, D, L, Ap, Am, b, C, P = nominal_model().theta
 
 
@@ -25,12 +26,12 @@ def _eq(a, b_):
 
 
 def test_proposition1_is_recovered_from_the_unity_set_alone():
-    sc = scaling.derive_scaling({"M", "A+", "L", "b", "C"})
+    sc = scaling.derive_scaling(CYL, {"M", "A+", "L", "b", "C"})
     # Proposition 1 as printed in the paper:
     assert _eq(sc.T, sp.sqrt(M * L / (b * Ap)))
     want_X = (L, sp.sqrt(M * L * b * Ap), b, b)
     assert all(_eq(x, w) for x, w in zip(sc.X, want_X, strict=True))
-    assert _eq(sc.U, sp.sqrt(Ap**3 * L / M) / C)
+    assert _eq(sc.U[0], sp.sqrt(Ap**3 * L / M) / C)
     assert set(sc.groups) == {"D*", "A*", "P*"}
     assert _eq(sc.groups["D*"], D * sp.sqrt(L / (M * b * Ap)))
     assert _eq(sc.groups["A*"], Am / Ap)
@@ -39,10 +40,10 @@ def test_proposition1_is_recovered_from_the_unity_set_alone():
 
 
 def test_proposition1_theta_special_and_energy():
-    chk = scaling.proposition1().check()
+    chk = cylpaper.proposition1().check()
     assert chk.preserved
     want = (1, D * sp.sqrt(L / (M * b * Ap)), 1, 1, Am / Ap, 1, 1, P / b)
-    assert all(_eq(a, w) for a, w in zip(chk.theta_special, want, strict=True))
+    assert all(_eq(a, w) for a, w in zip(chk.theta_special.values(), want, strict=True))
     # Paper: H* = v*^2/2 - (1/2 + s*)(1 + p+*) - (1/2 - s*)(1 + p-*) A*
     s, pm, pp, pn = nominal_model().x
     H_paper = (
@@ -55,11 +56,11 @@ def test_proposition1_theta_special_and_energy():
 
 def test_proposition1_transformed_equations_are_3_4():
     # The transformed right-hand side equals (3)(4) typed from the paper.
-    chk = scaling.proposition1().check()
+    chk = cylpaper.proposition1().check()
     s, v, pp, pn = nominal_model().x
     u = nominal_model().u
     Ds, As, Ps = D * sp.sqrt(L / (M * b * Ap)), Am / Ap, P / b
-    f = chk.transformed["rhs"]["pos"]
+    f = chk.transformed["rhs"]["u > 0"]
     half = sp.Rational(1, 2)
     paper = [
         v,
@@ -72,19 +73,19 @@ def test_proposition1_transformed_equations_are_3_4():
 
 
 def test_example1_is_refuted_in_the_third_equation():
-    chk = scaling.example1().check()
+    chk = cylpaper.example1().check()
     assert not chk.preserved
     assert chk.failing_equation.startswith("third equation of (1)")
     assert "p_m" in chk.failing_term
 
 
 def test_example2_is_derived_and_accepted_with_four_groups():
-    sc = scaling.example2()
+    sc = cylpaper.example2()
     assert sc.unity == ("M", "L", "C", "P")
     assert _eq(sc.T, sp.sqrt(M / (P * L)))
     want_X = (L, sp.sqrt(M * P * L**3), P, P)
     assert all(_eq(x, w) for x, w in zip(sc.X, want_X, strict=True))
-    assert _eq(sc.U, sp.sqrt(L**7 / M) / C)
+    assert _eq(sc.U[0], sp.sqrt(L**7 / M) / C)
     assert set(sc.groups) == {"D*", "A+*", "A-*", "b*"}
     assert _eq(sc.groups["D*"], D / sp.sqrt(M * P * L))
     assert _eq(sc.groups["b*"], b / P)
@@ -92,7 +93,7 @@ def test_example2_is_derived_and_accepted_with_four_groups():
 
 
 def test_enumeration_minimum_is_three_groups():
-    res = scaling.enumerate_unity_sets()
+    res = groups.enumerate_unity_sets(CYL)
     assert len(res) == 56
     admitting = [r for r in res if r.admits]
     assert all(len(r.groups) == 3 for r in admitting)
@@ -100,13 +101,13 @@ def test_enumeration_minimum_is_three_groups():
     # {b, P} both unity is impossible: P/b is invariant (it is P*).
     assert all(not r.admits for r in res if {"b", "P"} <= set(r.unity))
     assert all(not r.admits for r in res if {"A+", "A-"} <= set(r.unity))
-    rank = scaling.minimum_group_count()
+    rank = groups.minimum_group_count(CYL)
     assert rank.rank == 5 and rank.min_groups == 3
 
 
 def test_invariants_are_functions_of_the_groups():
     # Each invariant is a monomial in D*, A*, P* (Buckingham-like check, independent).
-    for g in scaling.invariant_groups():
+    for g in groups.invariant_groups(CYL):
         ex = {
             n: monomial(g).exponents().get(s, 0)
             for n, s in zip(PARAMETER_NAMES, nominal_model().theta, strict=True)
@@ -117,13 +118,13 @@ def test_invariants_are_functions_of_the_groups():
 def test_every_group_is_dimensionless_and_scales_have_their_dimensions():
     th = nominal_model().theta
     names = dict(zip(th, PARAMETER_NAMES, strict=True))
-    for sc in (scaling.proposition1(), scaling.example2()):
+    for sc in (cylpaper.proposition1(), cylpaper.example2()):
         for g in sc.groups.values():
             ex = {names[s]: e for s, e in monomial(g).exponents().items()}
             assert all(c == 0 for c in monomial_dimension(ex)), g
         for expr, dim in [
             (sc.T, TIME_DIMENSION),
-            (sc.U, INPUT_DIMENSION),
+            (sc.U[0], INPUT_DIMENSION),
             *zip(sc.X, STATE_DIMENSIONS, strict=True),
         ]:
             ex = {names[s]: e for s, e in monomial(expr).exponents().items()}
@@ -131,20 +132,20 @@ def test_every_group_is_dimensionless_and_scales_have_their_dimensions():
 
 
 def test_remark2_perturbation_of_b():
-    pm = scaling.perturbation_map()
-    d = dict(zip(PARAMETER_NAMES, pm["deltas"], strict=True))
+    pm = groups.perturbation_map(CYL, cylpaper.proposition1())
+    d = dict(zip(PARAMETER_NAMES, pm.deltas, strict=True))
     # b -> b(1+δb): D* -> D*(1+δb)^(-1/2), P* -> P*/(1+δb); A* unchanged (paper, Remark 2).
-    zero = {x: 0 for x in pm["deltas"] if x != d["b"]}
-    assert sp.simplify(pm["exact"]["D*"].subs(zero) - ((1 + d["b"]) ** sp.Rational(-1, 2) - 1)) == 0
-    assert sp.simplify(pm["exact"]["P*"].subs(zero) - (1 / (1 + d["b"]) - 1)) == 0
-    assert pm["exact"]["A*"].subs(zero) == 0
+    zero = {x: 0 for x in pm.deltas if x != d["b"]}
+    assert sp.simplify(pm.exact["D*"].subs(zero) - ((1 + d["b"]) ** sp.Rational(-1, 2) - 1)) == 0
+    assert sp.simplify(pm.exact["P*"].subs(zero) - (1 / (1 + d["b"]) - 1)) == 0
+    assert pm.exact["A*"].subs(zero) == 0
 
 
 def test_numeric_scales_figure2_against_printed_formulas():
     import math
 
     th = (14, 3200, 0.075, 7.0e-4, 5.4e-4, 5.3e8, 1.6e-4, 7e6)
-    n = scaling.numeric_scales(th)
+    n = cylpaper.numeric_scales(th)
     Mv, Dv, Lv, Apv, Amv, bv, Cv, Pv = th
     assert math.isclose(n["T_s"], math.sqrt(Mv * Lv / (bv * Apv)), rel_tol=1e-14)
     assert math.isclose(n["U_s"], math.sqrt(Apv**3 * Lv / Mv) / Cv, rel_tol=1e-14)
@@ -153,24 +154,24 @@ def test_numeric_scales_figure2_against_printed_formulas():
 
 
 def test_physical_from_groups_round_trip():
-    th = scaling.physical_from_groups(4.1, 0.75, 0.028)
-    n = scaling.numeric_scales(th)
+    th = cylpaper.physical_from_groups(4.1, 0.75, 0.028)
+    n = cylpaper.numeric_scales(th)
     assert abs(n["Dstar"] - 4.1) < 1e-12 and abs(n["Astar"] - 0.75) < 1e-12
     assert abs(n["Pstar"] - 0.028) < 1e-12
 
 
 def test_unknown_unity_name_is_a_clear_error():
     with pytest.raises(ParameterError, match="Q"):
-        scaling.derive_scaling({"M", "Q"})
+        scaling.derive_scaling(CYL, {"M", "Q"})
 
 
 def test_theta_special_helper_matches_derivation():
     from symhyd.models.hydraulic_cylinder.parameters import theta_special
 
-    sc = scaling.proposition1()
+    sc = cylpaper.proposition1()
     sub = {M: 2.0, D: 3.0, L: 0.5, Ap: 1.5, Am: 0.9, b: 7.0, C: 0.3, P: 0.2}
     n = {k: float(v.subs(sub)) for k, v in sc.groups.items()}
-    want = [float(sp.sympify(e).subs(sub)) for e in sc.theta_special]
+    want = [float(sp.sympify(e).subs(sub)) for e in sc.theta_special.values()]
     got = theta_special(n["D*"], n["A*"], n["P*"])
     assert all(abs(a - w) < 1e-12 for a, w in zip(got, want, strict=True))
 
@@ -180,7 +181,7 @@ def test_theta_special_helper_matches_derivation():
 )
 def test_derived_scalings_pass_the_independent_checker(unity):
     try:
-        sc = scaling.derive_scaling(unity)
+        sc = scaling.derive_scaling(CYL, unity)
     except scaling.ScalingNotFound:
         return
     assert sc.check().preserved

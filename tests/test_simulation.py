@@ -7,11 +7,11 @@ import pytest
 
 from symhyd.codegen import load_generated_rhs
 from symhyd.models import get
+from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
 from symhyd.numeric.functions import port_output_function
 from symhyd.numeric.signals import constant, sine
 from symhyd.numeric.simulation import natural_state_scale, simulate
-from symhyd.symbolic.scaling import numeric_scales
 
 CYL = get("cylinder")
 

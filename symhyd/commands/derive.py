@@ -58,17 +58,19 @@ def parse_theta(text: str) -> tuple[float, ...]:
 
 def derivation_summary(theta=None, enumeration: bool = True) -> dict:
     """Everything ``symhyd derive`` prints, as a JSON-ready dict."""
-    from symhyd.symbolic import scaling
+    from symhyd.models.hydraulic_cylinder import paper
+    from symhyd.symbolic import groups
 
+    model = paper.cylinder()
     out: dict = {"scalings": []}
-    for sc in (scaling.proposition1(), scaling.example1(), scaling.example2()):
+    for sc in (paper.proposition1(), paper.example1(), paper.example2()):
         chk = sc.check()
         d = sc.as_dict()
         d["structure_preserving"] = chk.as_dict()
         out["scalings"].append(d)
     if enumeration:
-        res = scaling.enumerate_unity_sets()
-        rank = scaling.minimum_group_count()
+        res = groups.enumerate_unity_sets(model)
+        rank = groups.minimum_group_count(model)
         out["enumeration"] = {
             "subsets": len(res),
             "admitting": [
@@ -77,10 +79,10 @@ def derivation_summary(theta=None, enumeration: bool = True) -> dict:
             "refused": [{"unity": list(r.unity), "reason": r.reason} for r in res if not r.admits],
             "rank": rank.rank,
             "minimum_groups": rank.min_groups,
-            "invariants": [str(g) for g in scaling.invariant_groups()],
+            "invariants": [str(g) for g in groups.invariant_groups(model)],
         }
     if theta is not None:
-        num = scaling.numeric_scales(theta)
+        num = paper.numeric_scales(theta)
         out.update(
             {
                 "theta": list(theta),
@@ -102,7 +104,8 @@ def _print_text(summary: dict) -> None:
         print(f"  T = {sc['T']}")
         for lab, x in zip(("s", "p_m", "p+", "p-"), sc["X"], strict=True):
             print(f"  X[{lab}] = {x}")
-        print(f"  U = {sc['U']}")
+        for lab, u in zip(("u",), sc["U"], strict=True):
+            print(f"  U[{lab}] = {u}")
         print("  groups: " + ", ".join(f"{k} = {v}" for k, v in sc["groups"].items()))
         if chk["preserved"]:
             ts = ", ".join(f"{k}={v}" for k, v in chk["theta_special"].items())

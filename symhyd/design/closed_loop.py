@@ -44,11 +44,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from symhyd.models.hydraulic_cylinder.model import nominal_model
-from symhyd.models.hydraulic_cylinder.parameters import ParameterError, as_theta
-from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, region_margins
-from symhyd.numeric.translate import sympy_function
-from symhyd.symbolic.linearization import (
+from symhyd.models.hydraulic_cylinder.linear import (
     closed_loop_polynomial,
     gain_to_nondimensional,
     group_symbols,
@@ -57,7 +53,11 @@ from symhyd.symbolic.linearization import (
     test_initial_state,
     zero_undershoot_gain_bound,
 )
-from symhyd.symbolic.scaling import numeric_scales, proposition1
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.paper import numeric_scales, proposition1
+from symhyd.models.hydraulic_cylinder.parameters import ParameterError, as_theta
+from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, region_margins
+from symhyd.numeric.translate import sympy_function
 
 __all__ = [
     "MODELS",

@@ -60,10 +60,10 @@ import numpy as np
 import sympy as sp
 
 from symhyd.errors import ParameterError
+from symhyd.models.hydraulic_cylinder.linear import group_symbols
 from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.paper import proposition1
 from symhyd.numeric.translate import sympy_function, to_casadi
-from symhyd.symbolic.linearization import group_symbols
-from symhyd.symbolic.scaling import proposition1
 
 __all__ = [
     "ObjectiveSettings",
@@ -202,7 +202,7 @@ def _theta_special_symbolic() -> tuple:
     sc = proposition1()
     gsym = dict(zip(("D*", "A*", "P*"), group_symbols(), strict=True))
     out = []
-    for entry in sc.theta_special:
+    for entry in sc.theta_special.values():
         if entry == 1:
             out.append(sp.Integer(1))
             continue

@@ -46,10 +46,10 @@ from functools import cache
 
 import sympy as sp
 
+from symhyd.models.hydraulic_cylinder.linear import group_symbols, test_initial_state
 from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.paper import proposition1
 from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS, ParameterError
-from symhyd.symbolic.linearization import group_symbols, test_initial_state
-from symhyd.symbolic.scaling import proposition1
 
 __all__ = [
     "GIVEN",

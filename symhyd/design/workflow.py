@@ -71,9 +71,13 @@ from symhyd.design.problem import (
     physical_design,
 )
 from symhyd.errors import ParameterError
+from symhyd.models.hydraulic_cylinder.linear import (
+    closed_loop_polynomial,
+    group_symbols,
+    laplace_variable,
+)
+from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 from symhyd.numeric.translate import sympy_function
-from symhyd.symbolic.linearization import closed_loop_polynomial, group_symbols, laplace_variable
-from symhyd.symbolic.scaling import numeric_scales
 
 __all__ = [
     "PAPER_THETA_STAR",

@@ -195,7 +195,7 @@ def test_setup(
             "theta_special": th_sp,
             "fit_step": T_u / n,
         }
-    from symhyd.symbolic.scaling import numeric_scales, physical_from_groups
+    from symhyd.models.hydraulic_cylinder.paper import numeric_scales, physical_from_groups
 
     th = physical_from_groups(D, A, P, base_theta=base_theta)
     sc = numeric_scales(th)

@@ -588,16 +588,17 @@ def report_hooks() -> list[Callable]:
 # symhyd reproduce
 # --------------------------------------------------------------------------------------
 def _scaling_section(builder: ReportBuilder, ctx: ReproduceContext) -> None:
-    from symhyd.symbolic import scaling
+    from symhyd.models.hydraulic_cylinder import paper
+    from symhyd.symbolic import groups
 
     t0 = time.perf_counter()
-    prop1 = scaling.proposition1()
+    prop1 = paper.proposition1()
     check1 = prop1.check()
-    ex1 = scaling.example1().check()
-    ex2 = scaling.example2()
+    ex1 = paper.example1().check()
+    ex2 = paper.example2()
     check2 = ex2.check()
-    rank = scaling.minimum_group_count()
-    unity = scaling.enumerate_unity_sets(5)
+    rank = groups.minimum_group_count(paper.cylinder())
+    unity = groups.enumerate_unity_sets(paper.cylinder(), 5)
     admitting = [u for u in unity if u.admits]
     elapsed = time.perf_counter() - t0
     ok = check1.preserved and not ex1.preserved and check2.preserved and rank.min_groups == 3
@@ -623,7 +624,7 @@ def _scaling_section(builder: ReportBuilder, ctx: ReproduceContext) -> None:
         "|---|---|---|---|",
         f"| T_s | `{prop1.T}` | sqrt(ML/(bA+)) | derived |",
         f"| X_s | `{', '.join(map(str, prop1.X))}` | diag(L, sqrt(MLbA+), b, b) | derived |",
-        f"| U_s | `{prop1.U}` | sqrt(A+^3 L/M)/C | derived |",
+        f"| U_s | `{prop1.U[0]}` | sqrt(A+^3 L/M)/C | derived |",
         f"| groups | `{', '.join(f'{k} = {v}' for k, v in g.items())}` | D sqrt(L/(MbA+)), A-/A+, P/b | derived |",
         f"| Proposition 1 preserves the structure | {check1.preserved} | yes (Theorem 1) | "
         f"**{REPRODUCED if check1.preserved else NOT_REPRODUCED}** |",
@@ -667,9 +668,9 @@ def verify_theorem1(thetas=None, freq: float = 0.02, periods: float = 2.0, seed:
         the state's max |value|) and ``ok``; ``tolerance``; ``ok``.
     """
     from symhyd.experiment.point import test_setup
+    from symhyd.models.hydraulic_cylinder.paper import numeric_scales
     from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
     from symhyd.numeric.simulation import simulate
-    from symhyd.symbolic.scaling import numeric_scales
 
     if thetas is None:
         rng = np.random.default_rng(seed)

@@ -63,24 +63,29 @@ class Variable:
 
 @dataclass(frozen=True)
 class Branch:
-    """One branch of a Piecewise g: the pieces selected at one sign pattern of the inputs.
+    """One branch of the model's switched (Piecewise) entries.
 
     Attributes
     ----------
     label : str
         e.g. ``"u > 0"``.
-    signs : tuple of int
-        The input signs (+1, −1, 0) that select it, in input order.
+    signs : tuple of (name, int)
+        The sign (+1, −1, 0) of each switching variable (an input, or a state in a
+        switched drift) that selects this branch.
     pieces : tuple of (Piecewise, expr)
-        Each Piecewise in the model and the piece chosen on this branch.
+        Each switched Piecewise in the model and the piece chosen on this branch.
     """
 
     label: str
     signs: tuple
     pieces: tuple = ()
 
+    def sign(self, name: str) -> int | None:
+        """The sign of switching variable ``name`` on this branch (None if it does not switch)."""
+        return dict(self.signs).get(name)
+
     def apply(self, expr):
-        """``expr`` with every Piecewise replaced by this branch's piece."""
+        """``expr`` with every switched Piecewise replaced by this branch's piece."""
         return sp.sympify(expr).xreplace(dict(self.pieces)) if self.pieces else expr
 
 
@@ -390,48 +395,56 @@ class PortHamiltonianModel:
     # ---- branches of a Piecewise g ------------------------------------------------------
     @cached_property
     def branches(self) -> tuple[Branch, ...]:
-        """Branches of the Piecewise entries whose conditions involve only the inputs.
+        """Branches of the Piecewise entries switched by the sign of an input or a state.
 
-        Each sign pattern of the inputs in {+, −, 0} selects one piece of every such
-        Piecewise; patterns that select the same pieces are one branch. Order: +, −, 0.
-        A model without input-switched Piecewise has one branch, ``"all"``.
+        A Piecewise whose conditions compare inputs/states with 0 (u > 0, x_v < 0, ...)
+        is *switched*. Each sign pattern of the switching variables in {+, −, 0} selects
+        one piece of every switched Piecewise; patterns that select the same pieces are
+        one branch. Order: + before − before 0, first variable slowest. A model without
+        switched Piecewise has one branch, ``"all"``.
         """
-        ins = set(self.u)
-        pws = []
+        allowed = set(self.u) | set(self.x)
+        pws, switch = [], []
         for mat in (self.J, self.R, self.g, self.drift):
             for e in mat:
-                for pw in e.atoms(sp.Piecewise):
-                    conds = set().union(*(c.free_symbols for _, c in pw.args))
-                    if conds and conds <= ins and pw not in pws:
+                for pw in sorted(e.atoms(sp.Piecewise), key=sp.default_sort_key):
+                    conds = set().union(*(sp.sympify(c).free_symbols for _, c in pw.args))
+                    if conds and conds <= allowed and pw not in pws:
                         pws.append(pw)
+                        switch += [
+                            z for z in list(self.u) + list(self.x) if z in conds and z not in switch
+                        ]
         if not pws:
-            return (Branch("all", (1,) * len(self.inputs)),)
+            return (Branch("all", ()),)
+        switch = [z for z in list(self.u) + list(self.x) if z in switch]
         out, keys = [], set()
-        for signs in itertools.product((1, -1, 0), repeat=len(self.inputs)):
-            at = dict(zip(self.u, signs, strict=True))
+        for signs in itertools.product((1, -1, 0), repeat=len(switch)):
+            at = dict(zip(switch, signs, strict=True))
             chosen = []
             for pw in pws:
                 for piece, cond in pw.args:
-                    if bool(sp.sympify(cond).subs(at)) is True:
+                    if sp.sympify(cond).subs(at) == sp.true:
                         chosen.append(piece)
                         break
                 else:
-                    chosen.append(sp.nan)
+                    chosen.append(None)
+            if None in chosen:
+                continue  # a condition that is not a sign test: not a branch of this kind
             key = tuple(chosen)
             if key in keys:
                 continue
             keys.add(key)
+            named = tuple((self.variable(z).name, sg) for z, sg in zip(switch, signs, strict=True))
             label = ", ".join(
-                f"{v.name} {'>' if s > 0 else '<' if s < 0 else '='} 0"
-                for v, s in zip(self.inputs, signs, strict=True)
+                f"{n} {'>' if sg > 0 else '<' if sg < 0 else '='} 0" for n, sg in named
             )
-            out.append(Branch(label, signs, tuple(zip(pws, chosen, strict=True))))
+            out.append(Branch(label, named, tuple(zip(pws, chosen, strict=True))))
         return tuple(out)
 
     @property
     def moving_branches(self) -> tuple[Branch, ...]:
         """Branches with every input non-zero (the ones a scaling U > 0 maps to themselves)."""
-        return tuple(b for b in self.branches if all(b.signs)) or self.branches
+        return tuple(b for b in self.branches if all(sg for _, sg in b.signs)) or self.branches
 
     def g_on(self, branch: Branch) -> sp.ImmutableMatrix:
         """g with the branch's pieces."""

@@ -162,31 +162,3 @@ def monomial_vector(exponents: dict, vectors: dict) -> tuple:
         for k, c in enumerate(vectors[z]):
             out[k] += sp.Rational(e) * c
     return tuple(out)
-
-
-# ---- transitional: the cylinder's constants, until scaling.py takes the model (issue 9) ----
-from sympy.physics.units.definitions.dimension_definitions import (  # noqa: E402
-    force,
-    pressure,
-    velocity,
-)
-
-PARAMETER_DIMENSIONS: dict[str, Dimension] = {
-    "M": mass,
-    "D": force * time / length,
-    "L": length,
-    "A+": length**2,
-    "A-": length**2,
-    "b": pressure,
-    "C": Dimension(sp.sqrt(length.name**5 / mass.name)),
-    "P": pressure,
-}
-STATE_DIMENSIONS: tuple[Dimension, ...] = (length, mass * velocity, pressure, pressure)
-INPUT_DIMENSION = length
-
-
-def monomial_dimension(exponents: dict) -> tuple:
-    vec = sp.zeros(3, 1)
-    for name, e in exponents.items():
-        vec += sp.Rational(e) * sp.Matrix(dimension_vector(PARAMETER_DIMENSIONS[name]))
-    return tuple(vec)
