@@ -60,3 +60,26 @@ def test_models_help(capsys):
     with pytest.raises(SystemExit):
         main(["models", "--help"])
     assert "--json" in capsys.readouterr().out
+
+
+def test_point_with_model_and_group(capsys):
+    args = ["point", "--dstar", "2", "--astar", "0.8", "--pstar", "0.05", "--freq", "0.02"]
+    assert main([*args, "--model", "cylinder-spring-load", "--group", "K*=0.5", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "cylinder-spring-load" and out["groups"] == {"K*": 0.5}
+    assert out["exists"] is True and set(out["fit"]) == {"p_plus", "p_minus", "force", "s"}
+    assert main([*args, "--model", "cylinder-spring-load", "--group", "tau*=1"]) == 2
+    assert "extra groups" in capsys.readouterr().err
+
+
+def test_sweep_with_model_axis_writes_the_group_coordinate(tmp_path, capsys):
+    xr = pytest.importorskip("xarray")
+    out = tmp_path / "k.nc"
+    argv = ["sweep", "--model", "cylinder-spring-load", "--axis", "K*=0:5:3", "--dstar", "2"]
+    argv += ["--astar", "0.8", "--pstar", "0.05", "--freq", "0.02", "--out", str(out)]
+    assert main(argv) == 0
+    ds = xr.open_dataset(out)
+    assert list(ds["Kstar"].values) == [0.0, 2.5, 5.0]
+    ds.close()
+    assert main([*argv[:4], "K*=1:0:3", *argv[5:]]) == 2
+    assert "START:STOP:NUM" in capsys.readouterr().err

@@ -54,13 +54,65 @@ def add_parser(sub) -> None:
         default=None,
         help="integrator: casadi's CVODES, or the compiled Rosenbrock Rodas5P (default: run_point's)",
     )
+    p.add_argument(
+        "--model",
+        default=None,
+        metavar="NAME",
+        help="library model (symhyd models; default: the paper's cylinder)",
+    )
+    p.add_argument(
+        "--group",
+        default=None,
+        metavar="NAME=VALUE,...",
+        help="extra groups of a --model variant; not given: " + _groups_help(),
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+def _groups_help() -> str:
+    from symhyd.experiment.variants import groups_help
+
+    return groups_help()
+
+
+def _run_variant(args) -> int:
+    # A library variant (issue 10): the variants layer runs it with CVODES.
+    from symhyd.experiment.variants import parse_groups, run_variant_point
+
+    r = run_variant_point(
+        args.model or "cylinder",
+        args.dstar,
+        args.astar,
+        args.pstar,
+        args.freq,
+        parse_groups(args.group),
+        amplitude=args.amplitude,
+        periods=args.periods,
+        rtol=args.rtol,
+        atol=args.atol,
+        boundary="open" if args.boundary == "paper" else args.boundary,
+    )
+    if args.json:
+        print(r.to_json())
+        return 0
+    groups = ", ".join(f"{k}* = {v:g}" for k, v in r.groups.items())
+    print(f"{r.model} at (D*, A*, P*) = ({r.Dstar:g}, {r.Astar:g}, {r.Pstar:g}), f* = {r.freq:g}")
+    print(f"extra groups: {groups or 'none'}")
+    if r.exists:
+        print("numerical existence: yes")
+    else:
+        print(f"numerical existence: no; t*_e = {r.escape_time:.9g} through {r.escape_reason}")
+    for k, v in r.as_dict()["fit"].items():
+        print(f"  FIT {k:8s} {'undefined' if v is None else f'{v:9.3f}'} %")
+    return 0
 
 
 def run(args) -> int:
     import sys
 
+    if args.model not in (None, "cylinder") or args.group:
+        return _run_variant(args)
     from symhyd.codegen.build import CodegenBuildError
     from symhyd.experiment.point import run_point
     from symhyd.toolchain import BuildError

@@ -89,6 +89,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         choices=("rosenbrock", "cvodes"),
         help="integration method: the compiled Rosenbrock method (default) or casadi's CVODES",
     )
+    v = p.add_argument_group("library variants (symhyd models)")
+    v.add_argument("--model", metavar="NAME", help="library model (default: the paper's cylinder)")
+    v.add_argument(
+        "--axis",
+        action="append",
+        metavar="NAME=SPEC",
+        help="sweep an extra group of --model, e.g. K*=0:5:11 (START:STOP:NUM) or K*=0,0.5,5; "
+        "repeatable",
+    )
+    v.add_argument(
+        "--group",
+        metavar="NAME=VALUE,...",
+        help="hold extra groups at these values (others at their defaults)",
+    )
     r = p.add_argument_group("execution")
     r.add_argument(
         "--out", type=Path, default=Path("results.nc"), help="NetCDF output (default results.nc)"
@@ -121,6 +135,38 @@ def table_one_stem(out: Path) -> Path:
     return out.with_name(f"{out.stem}-table1")
 
 
+def _run_variant(args, grid) -> int:
+    # A library variant (issue 10): serial CVODES runs of symhyd.experiment.variants
+    # (no workers, checkpoints or Table I on this path).
+    from symhyd.experiment.variants import parse_group_axis, parse_groups, run_variant_sweep
+
+    axes = dict(parse_group_axis(a) for a in args.axis or ())
+    coords = grid.coords()
+
+    def progress(done, total):
+        if not args.no_progress and (done == total or done % 50 == 0):
+            print(f"  {done}/{total} points", file=sys.stderr)
+
+    sw = run_variant_sweep(
+        args.model or "cylinder",
+        *(coords[a] for a in ("Dstar", "Astar", "Pstar", "freq")),
+        group_axes=axes,
+        groups=parse_groups(args.group),
+        amplitude=args.amplitude,
+        periods=args.periods,
+        rtol=args.rtol,
+        atol=args.atol,
+        boundary="open" if args.boundary == "paper" else (args.boundary or "closed"),
+        progress=progress,
+    )
+    sw.to_netcdf(args.out)
+    print(
+        f"{sw.model}: existence at {int(sw.exists.sum())}/{sw.exists.size} points "
+        f"(held {sw.held}); wrote {args.out}"
+    )
+    return 0
+
+
 def run(args) -> int:
     from symhyd.experiment.grid import make_grid
     from symhyd.experiment.sweep import (
@@ -137,6 +183,8 @@ def run(args) -> int:
     grid = make_grid(
         args.grid, Dstar=args.dstar, Astar=args.astar, Pstar=args.pstar, freq=args.freq
     )
+    if args.model not in (None, "cylinder") or args.axis or args.group:
+        return _run_variant(args, grid)
     reps = (
         ("nondimensional", "original") if args.representation == "both" else (args.representation,)
     )

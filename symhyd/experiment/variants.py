@@ -25,9 +25,10 @@ tau* = 0 (a singular limit of the lag) the variant without the servo valve.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from functools import cache
 
 import numpy as np
@@ -41,7 +42,9 @@ __all__ = [
     "VariantSweep",
     "extra_groups",
     "group_key",
+    "groups_help",
     "linearization",
+    "parse_group_axis",
     "parse_groups",
     "reduced_model",
     "resolve_groups",
@@ -139,6 +142,31 @@ def parse_groups(text: str | None) -> dict[str, float]:
     return out
 
 
+def parse_group_axis(text: str) -> tuple[str, list[float]]:
+    """``"K*=0:5:11"`` (START:STOP:NUM, ends included, as the sweep's other axes) or
+    ``"K*=0,0.5,5"`` -> ``("K", [values])``; values checked by :func:`resolve_groups`."""
+    if "=" not in text:
+        raise ParameterError(f"--axis {text!r}: write NAME=START:STOP:NUM or NAME=V1,V2,...")
+    name, spec = (s.strip() for s in text.split("=", 1))
+    try:
+        if ":" in spec:
+            start, stop, num = spec.split(":")
+            n = int(num)
+            if n < 1 or float(start) > float(stop):
+                raise ValueError
+            values = list(np.linspace(float(start), float(stop), n))
+        else:
+            values = [float(v) for v in spec.split(",") if v.strip()]
+    except ValueError:
+        raise ParameterError(
+            f"--axis {text!r}: {name} must be START:STOP:NUM (NUM >= 1, START <= STOP) "
+            "or a comma list of numbers"
+        ) from None
+    if not values:
+        raise ParameterError(f"--axis {text!r}: no values")
+    return group_key(name), values
+
+
 @cache
 def reduced_model(model, zero: tuple[str, ...]):
     """``model`` with the parameters in ``zero`` set to 0 and removed from its parameters.
@@ -226,6 +254,21 @@ class VariantPoint:
     fit: dict = field(default_factory=dict)
     status: str = ""
     message: str = ""
+
+    def as_dict(self) -> dict:
+        """Plain-Python dict (JSON-ready: NaN FITs become None; groups named with a star)."""
+        d = asdict(self)
+        d["groups"] = {f"{k}*": v for k, v in self.groups.items()}
+        d["fit"] = {k: (None if math.isnan(v) else v) for k, v in self.fit.items()}
+        return d
+
+    def to_json(self, **kwargs) -> str:
+        return json.dumps(self.as_dict(), allow_nan=False, **kwargs)
+
+
+def groups_help() -> str:
+    """One line listing the extra groups and their defaults (for --help texts)."""
+    return ", ".join(f"{k}*={v:g}" for k, v in GROUP_DEFAULTS.items())
 
 
 def _theta(model, Dstar, Astar, Pstar, groups) -> dict[str, float]:
