@@ -1,38 +1,36 @@
-"""Benchmark: the one-point experiment, toolkit against plain scipy, per point.
+"""Benchmark: the one-point experiment against numbalsoda and scipy odeint, per point.
 
 On a fixed, seeded set of points of the paper's grid (D* = 0.0006 + 1.12 k,
 A* = 0.5 + 0.05 k, P* = 1.4e-5 + 0.007 k, k = 0..10), spread evenly over all 8
-frequencies, the same experiment (test initial state, A_u* = 0.01, test period 5/f*,
-numerical existence, FIT of the four outputs on the same uniform grid) runs in this
-process, at the same tolerances, three ways:
+frequencies, in this process, side by side (interleaved, minimum of ``--repeats``):
 
-- ``toolkit``: :func:`symhyd.experiment.point.run_point` with its default integration method
-  (:func:`symhyd.experiment.point.default_point_method`; RHS translated from the sympy model,
-  escape root-found, linearized model solved exactly). The other methods of
-  :data:`symhyd.numeric.simulation.METHODS` (CVODES through casadi, the compiled Rosenbrock) are
-  timed on the same points too and reported per method;
-- ``odeint``: scipy's ``odeint`` (LSODA, compiled Fortran) with a plain Python RHS typed
-  from the paper's equations (3)(4); the RHS returns zeros outside Ω (so that odeint
-  survives the escape), the escape is taken at the first grid point outside Ω (odeint
-  has no root finding), and the linearized model (12), typed as plain Python too, is
-  integrated by odeint on the same grid: what a user writes;
-- ``solve_ivp``: scipy's ``solve_ivp(method="LSODA")`` with the same Python RHS, the six
-  faces of Ω as terminal events (root-found), output on the grid (``t_eval``), and the
-  linearized model by ``solve_ivp`` too.
+- ``toolkit``: :func:`symhyd.experiment.point.run_point`, the whole experiment in C
+  (:mod:`symhyd.experiment.chunk`: nominal integration with root-found escape, the exact
+  linearized response on the same grid, the four FITs), Python call included;
+- ``numbalsoda``: the strongest compiled baseline a user has: LSODA (compiled Fortran,
+  PyPI ``numbalsoda``) with a numba ``cfunc`` right-hand side of equations (3)(4) typed
+  from the paper, frozen outside Ω, the escape taken at the first grid point outside
+  (numbalsoda's lsoda has no event location: this makes the baseline *cheaper*, not
+  dearer). Only its nominal integration is timed (no linear model, no FIT);
+- ``odeint``: scipy's ``odeint`` (LSODA) with a plain Python RHS of (3)(4) and of the
+  linearized model (12), FIT on the same grid (what a user writes), whole experiment.
 
-FIT is the same numpy function for all three. Tolerances: rtol and atol of the toolkit;
-for scipy atol is given per state as atol × (1, sqrt(P*), P*, P*), which is what the
-toolkit's absolute tolerance means (errors in units of its natural state scale).
+Accuracy is matched and shown: each method's grid states are compared with a tight
+reference (the toolkit at rtol 1e-12, atol 1e-14); the columns ``err_*`` are the worst
+error over the grid in units of the natural state scale (1, sqrt(P*), P*, P*).
+numbalsoda takes a scalar atol: it gets rtol = rtol/10 (the issue's matched setting) and
+atol = atol x min(1, P*) (the smallest per-state scale).
 
-Each method is timed ``--repeats`` times per point, interleaved, and the minimum is kept
-(the machine is shared). The printed ratios are medians over points of
-(scipy time / toolkit time) for the whole experiment; the integration-only ratios (the
-nominal model alone) are printed as well. The line before last is the median ratio
-against solve_ivp, the last line ``speedup_vs_scipy=<x>`` the median ratio against
-odeint.
+The line before last is ``speedup_vs_odeint=<x>`` (median over points of odeint's whole
+experiment / the toolkit's), the last line ``speedup_vs_numbalsoda=<x>`` (median of
+numbalsoda's nominal integration alone / the toolkit's whole experiment).
 
-Outside anchor: the paper's 20-sim sweep took 15710 s for 8 × 1331 simulations in the
-proposed representation (Table I), about 1.48 s per simulation.
+Install: ``pip install 'symhyd[bench]'`` (numba, numbalsoda). numbalsoda builds LSODA
+from Fortran: if its build fails, install gfortran first (Debian/Ubuntu:
+``apt-get install gfortran``; macOS: ``brew install gcc``; conda: ``conda install
+gfortran``), then ``pip install numbalsoda``.
+
+The machine may be shared: compare only the ratios of one run.
 
 Usage::
 
@@ -60,16 +58,19 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scipy.integrate import ODEintWarning, odeint, solve_ivp  # noqa: E402
+from scipy.integrate import ODEintWarning, odeint  # noqa: E402
 
+from symhyd.experiment.chunk import run_chunk  # noqa: E402
 from symhyd.experiment.grid import PAPER_FREQUENCIES  # noqa: E402
-from symhyd.experiment.point import default_point_method, run_point, test_setup  # noqa: E402
+from symhyd.experiment.point import run_point, test_setup  # noqa: E402
 from symhyd.numeric.fit import fit_outputs  # noqa: E402
-from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, simulate  # noqa: E402
-
-PAPER_SECONDS_PER_SIM = 15710.0 / (8 * 1331)
-#: The toolkit's default integration method here (builds the compiled one if needed).
-DEFAULT_POINT_METHOD = default_point_method()
+from symhyd.numeric.simulation import (  # noqa: E402
+    DEFAULT_ATOL,
+    DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+)
 
 
 def grid_points(per_freq: int, seed: int) -> list[tuple[float, float, float, float]]:
@@ -184,74 +185,88 @@ def baseline_odeint(point, rtol, atol):
     }
 
 
-def _events(P):
-    def mk(fn):
-        fn.terminal = True
-        fn.direction = -1
-        return fn
-
-    return [
-        mk(lambda t, x: 0.5 - x[0]),
-        mk(lambda t, x: x[0] + 0.5),
-        mk(lambda t, x: x[2]),
-        mk(lambda t, x: P - x[2]),
-        mk(lambda t, x: x[3]),
-        mk(lambda t, x: P - x[3]),
-    ]
+_NB_RHS = None
 
 
-def baseline_solve_ivp(point, rtol, atol):
+def numbalsoda_rhs():
+    """The numba cfunc of (3)(4) (compiled once): data = (D*, A*, P*, A_u*, 2 pi f*)."""
+    global _NB_RHS
+    if _NB_RHS is None:
+        try:
+            from numba import cfunc
+            from numbalsoda import lsoda_sig
+        except ImportError as exc:
+            raise SystemExit(
+                f"bench_point needs numba and numbalsoda ({exc}): pip install 'symhyd[bench]'. "
+                "numbalsoda compiles Fortran: if pip fails, install gfortran "
+                "(apt-get install gfortran | brew install gcc | conda install gfortran)."
+            ) from None
+
+        @cfunc(lsoda_sig)
+        def rhs(t, x, dx, p):
+            D, A, P, amp, w = p[0], p[1], p[2], p[3], p[4]
+            s, v, pp, pn = x[0], x[1], x[2], x[3]
+            if not (-0.5 < s < 0.5 and 0.0 <= pp <= P and 0.0 <= pn <= P):
+                dx[0] = dx[1] = dx[2] = dx[3] = 0.0
+                return
+            u = amp * math.sin(w * t)
+            if u > 0:
+                qp, qm = math.sqrt(P - pp) * u, math.sqrt(pn) * u
+            elif u < 0:
+                qp, qm = math.sqrt(pp) * u, math.sqrt(P - pn) * u
+            else:
+                qp = qm = 0.0
+            dx[0] = v
+            dx[1] = -D * v + pp - A * pn
+            dx[2] = (-v + qp) / (0.5 + s)
+            dx[3] = (v - qm / A) / (0.5 - s)
+
+        _NB_RHS = rhs.address
+    return _NB_RHS
+
+
+def baseline_numbalsoda(point, rtol, atol):
+    from numbalsoda import lsoda
+
     D, A, P, f = point
-    t, x0, atol_v = _baseline_setup(point, atol)
-    rhs = paper_rhs(D, A, P, 0.01, f)
-    lin = paper_linear_rhs(D, A, P, 0.01, f)
+    t, x0, _ = _baseline_setup(point, atol)
+    data = np.array([D, A, P, 0.01, 2.0 * math.pi * f])
+    x0 = np.array(x0)
     t0 = time.perf_counter()
-    sol = solve_ivp(
-        lambda tt, x: rhs(x, tt),
-        (t[0], t[-1]),
-        x0,
-        method="LSODA",
-        t_eval=t,
-        events=_events(P),
-        rtol=rtol,
-        atol=atol_v,
+    X, ok = lsoda(
+        numbalsoda_rhs(), x0, t, data=data, rtol=rtol / 10, atol=atol * min(1.0, P), mxstep=500000
     )
-    t1 = time.perf_counter()
-    te = None
-    for ev in sol.t_events:
-        if len(ev):
-            te = float(ev[0]) if te is None else min(te, float(ev[0]))
-    X = sol.y.T
-    n = len(X)
-    soll = solve_ivp(
-        lambda tt, x: lin(x, tt),
-        (t[0], t[n - 1]),
-        x0,
-        method="LSODA",
-        t_eval=t[:n],
-        rtol=rtol,
-        atol=atol_v,
-    )
-    fits = fit_outputs(_outputs(X, A), _outputs(soll.y.T, A)) if n >= 2 else {}
-    t3 = time.perf_counter()
-    return {
-        "total": t3 - t0,
-        "nominal": t1 - t0,
-        "exists": te is None,
-        "escape_time": te,
-        "rhs_evals": int(sol.nfev),
-        "fit": fits,
-    }
-
-
-def toolkit(point, rtol, atol, method=DEFAULT_POINT_METHOD):
-    t0 = time.perf_counter()
-    r = run_point(*point, rtol=rtol, atol=atol, method=method)
+    k = _first_outside(X, P)
     total = time.perf_counter() - t0
     return {
         "total": total,
-        "nominal": r.timings["integration"],
-        "timings": r.timings,
+        "exists": k is None and ok,
+        "escape_time": None if k is None else float(t[k]),
+        "x": X if k is None else X[:k],
+    }
+
+
+_OPTS = {
+    "amplitude": 0.01,
+    "periods": 5.0,
+    "boundary_eps": DEFAULT_BOUNDARY_TOL,
+    "escape_rtol": DEFAULT_ESCAPE_RTOL,
+    "max_steps": DEFAULT_MAX_STEPS,
+}
+
+
+def states(point, rtol, atol):
+    """The toolkit's grid states (run_chunk keep_states), for the accuracy columns."""
+    r = run_chunk([point], rtol=rtol, atol=atol, keep_states=True, **_OPTS)
+    return r.x, r.escape_time[0]
+
+
+def toolkit(point, rtol, atol):
+    t0 = time.perf_counter()
+    r = run_point(*point, rtol=rtol, atol=atol)
+    total = time.perf_counter() - t0
+    return {
+        "total": total,
         "exists": r.exists,
         "escape_time": r.escape_time,
         "rhs_evals": r.rhs_evals,
@@ -260,20 +275,20 @@ def toolkit(point, rtol, atol, method=DEFAULT_POINT_METHOD):
     }
 
 
-def sampling_cost(point, rtol, atol, repeats, method=DEFAULT_POINT_METHOD):
-    """Integration with the full output grid minus the same run with 2 output times."""
-    D, A, P, f = point
-    s = test_setup(D, A, P, f)
-    kw = {"rtol": rtol, "atol": atol, "method": method}
-    best_full = best_two = math.inf
-    for _ in range(repeats):
-        a = time.perf_counter()
-        simulate(s["theta"], s["x0"], s["u"], s["t"], **kw)
-        b = time.perf_counter()
-        simulate(s["theta"], s["x0"], s["u"], [0.0, s["t"][-1]], **kw)
-        c = time.perf_counter()
-        best_full, best_two = min(best_full, b - a), min(best_two, c - b)
-    return max(best_full - best_two, 0.0)
+def _te_err(te, te_ref) -> float:
+    """Relative escape-time error against the reference (inf if only one escapes)."""
+    none = te is None or math.isnan(te)
+    if math.isnan(te_ref) or none:
+        return 0.0 if math.isnan(te_ref) == none else math.inf
+    return abs(te - te_ref) / te_ref
+
+
+def _err(X, Xref, P):
+    n = min(len(X), len(Xref))
+    if n == 0:
+        return 0.0
+    scale = np.array([1.0, math.sqrt(P), P, P])
+    return float(np.max(np.abs(X[:n] - Xref[:n]) / scale))
 
 
 def main(argv=None) -> int:
@@ -290,118 +305,82 @@ def main(argv=None) -> int:
     rtol, atol = args.rtol, args.atol
     print(
         f"bench_point: {len(pts)} points ({per_freq} per frequency), repeats={repeats}, "
-        f"rtol={rtol:g}, atol={atol:g}, toolkit method {DEFAULT_POINT_METHOD!r}"
+        f"rtol={rtol:g}, atol={atol:g}; numbalsoda rtol={rtol / 10:g}, atol={atol:g} min(1, P*)"
     )
-    others = [m for m in METHODS if m != DEFAULT_POINT_METHOD]
-    # Warm-up: build and cache the integrators (one per output-grid size), not timed.
+    # Warm-up (not timed): build the library, JIT the cfunc, fill the caches.
+    numbalsoda_rhs()
     for f in PAPER_FREQUENCIES:
-        for m in METHODS:
-            run_point(0.0006, 0.9, 0.007014, f, rtol=rtol, atol=atol, method=m)
-
-    rows = []
-    hdr = (
-        f"{'D*':>7} {'A*':>5} {'P*':>8} {'f*':>6} {'exists':>6} {'t*_e':>10} "
-        f"{'toolkit':>8} {'odeint':>8} {'ivp':>8} {'x_odeint':>8} {'x_ivp':>7} "
-        f"{'evals':>6} {'ode_ev':>7} {'ivp_ev':>7}"
+        toolkit((0.0006, 0.9, 0.007014, f), rtol, atol)
+        baseline_numbalsoda((0.0006, 0.9, 0.007014, f), rtol, atol)
+    print(
+        f"{'D*':>7} {'A*':>5} {'P*':>8} {'f*':>6} {'exists':>6} {'t*_e':>10} {'toolkit':>8} "
+        f"{'nbsoda':>8} {'odeint':>8} {'x_nbs':>6} {'x_ode':>6} {'err_tk':>8} {'err_nbs':>8} "
+        f"{'te_err_tk':>9} {'te_err_nbs':>10}"
     )
-    print(hdr)
+    rows = []
     for pt in pts:
         best = {}
         for _ in range(repeats):
-            runs = [
+            for name, fn in (
                 ("toolkit", toolkit),
+                ("numbalsoda", baseline_numbalsoda),
                 ("odeint", baseline_odeint),
-                ("ivp", baseline_solve_ivp),
-            ]
-            runs += [(m, lambda p, r, a, m=m: toolkit(p, r, a, method=m)) for m in others]
-            for name, fn in runs:
+            ):
                 r = fn(pt, rtol, atol)
                 if name not in best or r["total"] < best[name]["total"]:
                     best[name] = r
-        best["sampling"] = sampling_cost(pt, rtol, atol, repeats)
-        rows.append((pt, best))
-        tk, od, iv = best["toolkit"], best["odeint"], best["ivp"]
+        x_ref, te_ref = states(pt, 1e-12, 1e-14)
+        x_tk, te_tk = states(pt, rtol, atol)
+        nb = best["numbalsoda"]
+        e_tk, e_nb = _err(x_tk, x_ref, pt[2]), _err(nb["x"], x_ref, pt[2])
+
+        row = {
+            "best": best,
+            "err_tk": e_tk,
+            "err_nb": e_nb,
+            "te_tk": _te_err(te_tk, te_ref),
+            "te_nb": _te_err(nb["escape_time"], te_ref),
+        }
+        rows.append(row)
+        tk, od = best["toolkit"], best["odeint"]
         te = "-" if tk["escape_time"] is None else f"{tk['escape_time']:.4g}"
         print(
             f"{pt[0]:7.4g} {pt[1]:5.3g} {pt[2]:8.3g} {pt[3]:6g} {str(tk['exists']):>6} "
-            f"{te:>10} {tk['total'] * 1e3:7.2f}m {od['total'] * 1e3:7.2f}m "
-            f"{iv['total'] * 1e3:7.1f}m {od['total'] / tk['total']:8.2f} "
-            f"{iv['total'] / tk['total']:7.1f} {tk['rhs_evals']:6d} {od['rhs_evals']:7d} "
-            f"{iv['rhs_evals']:7d}"
+            f"{te:>10} {tk['total'] * 1e3:7.3f}m {nb['total'] * 1e3:7.3f}m "
+            f"{od['total'] * 1e3:7.2f}m {nb['total'] / tk['total']:6.2f} "
+            f"{od['total'] / tk['total']:6.1f} {e_tk:8.1e} {e_nb:8.1e} {row['te_tk']:9.1e} "
+            f"{row['te_nb']:10.1e}"
         )
-        if od["exists"] != tk["exists"] or iv["exists"] != tk["exists"]:
-            print(
-                f"    note: existence differs (odeint {od['exists']}, solve_ivp "
-                f"{iv['exists']}); boundary conventions/escape detection differ"
-            )
+        if nb["exists"] != tk["exists"]:
+            print("    note: existence differs for numbalsoda (grid-resolution escape test)")
 
-    def med(xs):
-        return statistics.median(xs)
-
-    r_od = [b["odeint"]["total"] / b["toolkit"]["total"] for _, b in rows]
-    r_iv = [b["ivp"]["total"] / b["toolkit"]["total"] for _, b in rows]
-    r_od_nom = [b["odeint"]["nominal"] / b["toolkit"]["nominal"] for _, b in rows]
-    r_iv_nom = [b["ivp"]["nominal"] / b["toolkit"]["nominal"] for _, b in rows]
+    med = statistics.median
+    r_nb = [r["best"]["numbalsoda"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
+    r_od = [r["best"]["odeint"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
+    tot = {k: sum(r["best"][k]["total"] for r in rows) for k in ("toolkit", "numbalsoda", "odeint")}
     print()
-    print("per frequency (median ratios, whole experiment):")
+    print("per frequency (median ratio vs numbalsoda, toolkit ms):")
     for f in PAPER_FREQUENCIES:
-        sel = [i for i, (pt, _) in enumerate(rows) if pt[3] == f]
-        tk = [rows[i][1]["toolkit"]["total"] for i in sel]
+        sel = [i for i, pt in enumerate(pts) if pt[3] == f]
         print(
-            f"  f* = {f:6g}: toolkit {med(tk) * 1e3:7.2f} ms, vs odeint "
-            f"{med([r_od[i] for i in sel]):6.2f}x, vs solve_ivp {med([r_iv[i] for i in sel]):6.1f}x"
+            f"  f* = {f:6g}: toolkit {med([rows[i]['best']['toolkit']['total'] for i in sel]) * 1e3:7.3f} ms, "
+            f"vs numbalsoda {med([r_nb[i] for i in sel]):5.2f}x, vs odeint {med([r_od[i] for i in sel]):6.1f}x"
         )
-    tim = {
-        k: sum(b["toolkit"]["timings"][k] for _, b in rows)
-        for k in ("setup", "integration", "linear", "fit")
-    }
-    samp = sum(b["sampling"] for _, b in rows)
-    tot = sum(b["toolkit"]["total"] for _, b in rows)
-    n = len(rows)
-    print("where the toolkit's time goes (mean per simulation):")
     print(
-        f"  integration (steps + escape root finding)         "
-        f"{(tim['integration'] - samp) / n * 1e3:7.3f} ms"
-    )
-    print(f"  output sampling on the FIT grid                   {samp / n * 1e3:7.3f} ms")
-    print(f"  linearized model (exact, expm doubling)           {tim['linear'] / n * 1e3:7.3f} ms")
-    print(f"  FIT                                               {tim['fit'] / n * 1e3:7.3f} ms")
-    print(
-        f"  setup and call overhead                           "
-        f"{(tot - tim['integration'] - tim['linear'] - tim['fit']) / n * 1e3:7.3f} ms"
-    )
-    print(f"  total                                             {tot / n * 1e3:7.3f} ms")
-    ev = [b["toolkit"]["rhs_evals"] for _, b in rows]
-    st = [b["toolkit"]["steps"] for _, b in rows]
-    print(
-        f"RHS evaluations per simulation: toolkit median {med(ev):.0f} (steps {med(st):.0f}), "
-        f"odeint {med([b['odeint']['rhs_evals'] for _, b in rows]):.0f}, "
-        f"solve_ivp {med([b['ivp']['rhs_evals'] for _, b in rows]):.0f}"
+        f"totals over {len(pts)} points: toolkit (whole experiment) {tot['toolkit'] * 1e3:.1f} ms, "
+        f"numbalsoda (integration only) {tot['numbalsoda'] * 1e3:.1f} ms, odeint (whole) "
+        f"{tot['odeint'] * 1e3:.1f} ms"
     )
     print(
-        f"nominal-model integration only: median ratio vs odeint {med(r_od_nom):.2f}, "
-        f"vs solve_ivp {med(r_iv_nom):.1f}"
+        "accuracy vs the reference (rtol 1e-12): worst state error toolkit "
+        f"{max(r['err_tk'] for r in rows):.1e}, numbalsoda {max(r['err_nb'] for r in rows):.1e}; "
+        f"worst relative escape-time error toolkit {max(r['te_tk'] for r in rows):.1e}, "
+        f"numbalsoda {max(r['te_nb'] for r in rows):.1e} (grid resolution)"
     )
-    print(
-        f"paper anchor (20-sim, Table I): {PAPER_SECONDS_PER_SIM:.3f} s/sim; toolkit "
-        f"{tot / n * 1e3:.2f} ms/sim = {PAPER_SECONDS_PER_SIM / (tot / n):.0f}x faster "
-        "(different machine and software)"
-    )
-    print("per integration method (median ratios over the same points, whole experiment):")
-    for m in METHODS:
-        key = "toolkit" if m == DEFAULT_POINT_METHOD else m
-        tk = [b[key]["total"] for _, b in rows]
-        print(
-            f"  {m:10s}{' (default)' if key == 'toolkit' else '          '} "
-            f"{statistics.mean(tk) * 1e3:7.2f} ms/sim mean, vs odeint "
-            f"{med([b['odeint']['total'] / b[key]['total'] for _, b in rows]):6.2f}x, vs solve_ivp "
-            f"{med([b['ivp']['total'] / b[key]['total'] for _, b in rows]):6.1f}x, integration "
-            f"only vs odeint {med([b['odeint']['nominal'] / b[key]['nominal'] for _, b in rows]):6.2f}x"
-        )
-    print(f"median_ratio_vs_solve_ivp={med(r_iv):.1f}")
-    print(f"speedup_vs_scipy={med(r_od):.2f}")
+    print(f"speedup_vs_odeint={med(r_od):.2f}")
+    print(f"speedup_vs_numbalsoda={med(r_nb):.2f}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

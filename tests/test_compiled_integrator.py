@@ -1,4 +1,4 @@
-"""The compiled RODAS4 integrator (simulate(..., method="rosenbrock"))."""
+"""The compiled Rodas5P integrator (simulate(model, ..., method="rosenbrock"))."""
 
 import math
 
@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 
 from symhyd.experiment.point import run_point, test_setup
+from symhyd.models import get
 from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
 from symhyd.numeric import rosenbrock as ci
 from symhyd.numeric.signals import constant, sine
 from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, simulate
 
+CYL = get("cylinder")
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}
 
 # (D*, A*, P*, f*): damped, lightly damped, fast input, and escapes (s_upper at low f*).
@@ -27,8 +29,8 @@ POINTS = [
 def _pair(point, **kw):
     s = test_setup(*point)
     t = s["t"][:: max(1, len(s["t"]) // 2000)]
-    a = simulate(s["theta"], s["x0"], s["u"], t, method="cvodes", **kw)
-    b = simulate(s["theta"], s["x0"], s["u"], t, method="rosenbrock", **kw)
+    a = simulate(CYL, s["theta"], s["x0"], s["u"], t, method="cvodes", **kw)
+    b = simulate(CYL, s["theta"], s["x0"], s["u"], t, method="rosenbrock", **kw)
     return s, a, b
 
 
@@ -39,7 +41,7 @@ def test_agrees_with_cvodes_at_tight_tolerance(point):
     assert a.escape_reason == b.escape_reason
     n = min(len(a.t), len(b.t))
     assert abs(len(a.t) - len(b.t)) <= 1
-    scale = natural_state_scale(s["theta"])
+    scale = natural_state_scale(CYL, s["theta"])
     err = np.max(np.abs(a.x[:n] - b.x[:n]), axis=0) / np.maximum(
         np.max(np.abs(a.x[:n]), axis=0), 1e-3 * scale
     )
@@ -62,8 +64,9 @@ def test_theorem1_with_the_compiled_method():
     M, D, L, Ap, Am, b, C, P = theta
     x0 = np.array([0.0, 0.0, P / 2, Ap / Am * P / 2])
     kw = {"rtol": 1e-10, "atol": 1e-12, "method": "rosenbrock"}
-    orig = simulate(theta, x0, sine(0.01 * Us, 0.1 / Ts), Ts * tstar, **kw)
+    orig = simulate(CYL, theta, x0, sine(0.01 * Us, 0.1 / Ts), Ts * tstar, **kw)
     nd = simulate(
+        CYL,
         theta_special(sc["Dstar"], sc["Astar"], sc["Pstar"]),
         x0 / Xs,
         sine(0.01, 0.1),
@@ -91,7 +94,9 @@ def test_closed_valve_escape_time_against_the_closed_form():
     ev = lambda t, y: y[0] - s_face  # noqa: E731
     ev.terminal = True
     ref = solve_ivp(rhs, (0, 20), x0[:2], events=ev, rtol=1e-12, atol=1e-14).t_events[0][0]
-    r = simulate(theta_special(D_, A_, P_), x0, 0.0, np.linspace(0, 20, 201), method="rosenbrock")
+    r = simulate(
+        CYL, theta_special(D_, A_, P_), x0, 0.0, np.linspace(0, 20, 201), method="rosenbrock"
+    )
     assert r.status == "escaped" and r.escape_reason == "p_plus_low"
     assert abs(r.escape_time - ref) < 1e-6 * ref
     assert np.all(r.t < r.escape_time) and len(r.t) == np.sum(np.linspace(0, 20, 201) < ref)
@@ -106,7 +111,7 @@ def test_power_balance_along_a_trajectory():
     t = np.linspace(0.0, 60.0, 60001)
     sig = sine(0.02, 0.05)
     r = simulate(
-        th, [0.0, 0.0, 0.025, 0.025 / 0.7], sig, t, method="rosenbrock", rtol=1e-11, atol=1e-13
+        CYL, th, [0.0, 0.0, 0.025, 0.025 / 0.7], sig, t, method="rosenbrock", rtol=1e-11, atol=1e-13
     )
     assert r.exists
     u = sig(t)
@@ -132,10 +137,11 @@ def test_six_faces_without_crash():
         "p_minus_low": [0.0, -0.5, 0.6, 0.1],
     }
     for face, x0 in starts.items():
-        r = simulate(th, x0, 0.0, np.linspace(0, 20, 51), method="rosenbrock")
+        r = simulate(CYL, th, x0, 0.0, np.linspace(0, 20, 51), method="rosenbrock")
         assert r.status == "escaped" and r.escape_reason == face, (face, r.message)
     for u, face in ((constant(0.2), "s_upper"), (constant(-0.2), "s_lower")):
         r = simulate(
+            CYL,
             theta_special(1.0, 0.8, 0.5),
             [0.0, 0.0, 0.25, 0.25 / 0.8],
             u,
@@ -155,13 +161,13 @@ def test_run_point_and_failures():
     assert all(abs(b.fit[k] - a.fit[k]) < 0.05 for k in a.fit)
     th = theta_special(0.2, 0.8, 1.0)
     r = simulate(
-        th, [0.0, 0.0, 0.5, 0.5], sine(0.01, 0.1), [0, 50], max_steps=2, method="rosenbrock"
+        CYL, th, [0.0, 0.0, 0.5, 0.5], sine(0.01, 0.1), [0, 50], max_steps=2, method="rosenbrock"
     )
     assert r.status == "integrator_failure" and "max_steps" in r.message
     with pytest.raises(ParameterError, match="method"):
-        simulate(th, [0, 0, 0.5, 0.5], 0.0, [0, 1], method="rk4")
+        simulate(CYL, th, [0, 0, 0.5, 0.5], 0.0, [0, 1], method="rk4")
     with pytest.raises(ParameterError, match="named signal"):
-        simulate(th, [0, 0, 0.5, 0.5], lambda t: 0.0, [0, 1], method="rosenbrock")
+        simulate(CYL, th, [0, 0, 0.5, 0.5], lambda t: 0.0, [0, 1], method="rosenbrock")
 
 
 def test_compile_failure_is_a_clear_error(tmp_path):
@@ -218,7 +224,7 @@ def test_default_method_falls_back_to_cvodes_without_a_compiler(monkeypatch, tmp
 
     monkeypatch.setenv("CC", "no-such-cc-xyz")
     monkeypatch.setenv("SYMHYD_BUILD_DIR", str(tmp_path))
-    ci.library_for.cache_clear()
+    ci.clear_libraries()
     experiment.default_point_method.cache_clear()
     try:
         with pytest.warns(RuntimeWarning, match="not found"):
@@ -226,7 +232,7 @@ def test_default_method_falls_back_to_cvodes_without_a_compiler(monkeypatch, tmp
         with pytest.raises(ci.CompiledIntegratorBuildError, match="not found"):
             run_point(1.0, 0.8, 0.07, 10.0, method="rosenbrock")
     finally:
-        ci.library_for.cache_clear()
+        ci.clear_libraries()
         experiment.default_point_method.cache_clear()
 
 

@@ -32,7 +32,10 @@ from symhyd.models.hydraulic_cylinder.parameters import theta_special, validate_
 from symhyd.numeric.fit import FIT_KEYS, fit_step
 from symhyd.numeric.signals import Sine
 
-__all__ = ["ChunkResult", "run_chunk", "initial_state_function", "STATUS"]
+__all__ = ["ChunkResult", "run_chunk", "initial_state_function", "MODEL", "STATUS"]
+
+#: The library model of the paper's experiment (its groups D*, A*, P* and test state).
+MODEL = "cylinder"
 
 #: Status names by code of the C experiment (0, 1, then failures).
 STATUS = {0: "inside", 1: "escaped"}
@@ -120,43 +123,101 @@ def _exec_source(src: str):
     return next(v for k, v in ns.items() if k.startswith("_lambdifygenerated"))
 
 
+def _symbolic_initial_state(representation: str):
+    # (arguments, expressions) of the test initial state, derived from the scaling.
+    try:
+        from symhyd.models.hydraulic_cylinder import linear as lin
+    except ImportError:  # the symbolic layer's older home of the same functions
+        from symhyd.symbolic import linearization as lin
+    if representation == "nondimensional":
+        return lin.group_symbols(), lin.test_initial_state_nondimensional()
+    from symhyd.models import get
+
+    return [v.symbol for v in get(MODEL).parameters], lin.test_initial_state()
+
+
 @cache
 def initial_state_function(representation: str = "nondimensional"):
     """The test initial state as a plain function: (D*, A*, P*) -> x*(0) or θ -> x(0).
 
-    Derived symbolically (:func:`symhyd.symbolic.linearization.test_initial_state_nondimensional`,
-    :func:`~symhyd.symbolic.linearization.test_initial_state`) on the first call ever and
-    kept on disk as the Python source that ``sympy.lambdify`` printed.
+    Derived symbolically (``test_initial_state_nondimensional``, ``test_initial_state``
+    of the cylinder's paper functions) on the first call ever and kept on disk as the
+    Python source that ``sympy.lambdify`` printed.
     """
     from symhyd.cache import cached
 
     def compute():
-        from symhyd.symbolic import linearization as lin
+        args, exprs = _symbolic_initial_state(representation)
+        return _lambdify_source(lambda: args, lambda: exprs)
 
-        if representation == "nondimensional":
-            return _lambdify_source(lin.group_symbols, lin.test_initial_state_nondimensional)
-        from symhyd.models.hydraulic_cylinder.model import nominal_model
+    return _exec_source(cached("initial_state", (MODEL, representation), compute))
 
-        return _lambdify_source(lambda: nominal_model().theta, lin.test_initial_state)
 
-    return _exec_source(cached("initial_state", ("cylinder", representation), compute))
+@dataclass(frozen=True)
+class _Pieces:
+    """The casadi Functions and sizes of the library cylinder that the chunk needs."""
+
+    linearized: object  # theta -> (A, B, C, D) of (12)
+    output_matrix: object  # theta -> C (y = C x)
+    x_scale: object  # theta -> natural state scale
+    margins: object  # (x, theta, x_scale, eps) -> face margins
+    open_faces: tuple[bool, ...]
+    face_names: tuple[str, ...]
+    nz: int
+    ny: int
+    n_theta: int
+
+
+def _problem():
+    from symhyd.models import get
+    from symhyd.numeric.problem import scaled_problem
+
+    return scaled_problem(get(MODEL), Sine)
 
 
 @cache
-def _casadi_function(name: str):
-    """A casadi Function of :mod:`symhyd.numeric.functions`, serialized on disk."""
+def _pieces() -> _Pieces:
+    """From the disk cache: the model is built (sympy) only the first time ever."""
     import casadi as ca
 
     from symhyd.cache import cached
 
     def compute():
         from symhyd.numeric import functions
+        from symhyd.numeric import problem as prob
 
-        if name == "linearized":
-            return functions.linearized_function().serialize()
-        return functions._output_matrix_function().serialize()
+        P = _problem()
+        m = P.model
+        fns = (
+            functions._symbolic_linearized_function(m),
+            functions._output_matrix_function(m),
+            prob._scale_function(m),
+            prob._margin_function(m),
+        )
+        return (
+            tuple(f.serialize() for f in fns),
+            tuple(P.open_faces),
+            tuple(P.face_names),
+            P.n_x,
+            functions.output_function(m).numel_out(0),
+            len(m.parameters),
+        )
 
-    return ca.Function.deserialize(cached("casadi_function", ("cylinder", name), compute))
+    ser, *rest = cached("chunk_pieces", (f"library:{MODEL}",), compute)
+    return _Pieces(*(ca.Function.deserialize(x) for x in ser), *rest)
+
+
+#: θ entries that θ_special fixes at 1 (the unity parameters M, L, A+, b, C): the C
+#: experiment's model functions are specialised to them (issue 14). Read off
+#: :func:`~symhyd.models.hydraulic_cylinder.parameters.theta_special` at generic groups,
+#: so the choice is written once, there.
+UNITY: tuple[int, ...] = tuple(i for i, v in enumerate(theta_special(0.3, 0.7, 0.9)) if v == 1.0)
+
+
+@cache
+def _mapped(name: str, k: int):
+    f = getattr(_pieces(), name)
+    return f if k == 1 else f.map(k)
 
 
 # ---------------------------------------------------------------------------------------
@@ -222,22 +283,16 @@ def run_chunk(
     symhyd.toolchain.BuildError
         The compiled library cannot be built.
     """
-    from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, library_for, library_source
+    from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, load_library
     from symhyd.numeric.rosenbrock import input_breakpoints as breakpoints
     from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
-    from symhyd.numeric.simulation import (
-        ESCAPE_REASONS,
-        _inside_np,
-        natural_state_scale,
-        region_margins,
-    )
 
     pts = _check_points(points)
     n = len(pts)
     if keep_states and n != 1:
         raise ParameterError(f"keep_states needs a chunk of one point, got {n}")
-    src = library_source(Sine)
-    nz, ny = src.nz, src.ny
+    pc = _pieces()
+    nz, ny = pc.nz, pc.ny
     na_max = nz + _NA_MAX_EXTRA
     x0_of = initial_state_function("nondimensional")
 
@@ -247,48 +302,45 @@ def run_chunk(
     counts = np.zeros((n, 8), dtype=np.int_)
     n_fit = np.zeros(n, dtype=np.int_)
     fit = np.full((n, ny), np.nan)
-    hs = np.empty(n)
-    T = np.empty(n)
-    thetas = np.empty((n, 8))
-    run = np.zeros(n, dtype=bool)
+    f_all = pts[:, 3]
+    h_all = np.array([fit_step(f) for f in f_all]) if step is None else np.full(n, step)
+    T = periods / f_all
+    m_all = np.maximum(1, np.round(T / h_all).astype(np.int_))
+    hs = T / m_all
+    thetas = np.array([theta_special(D, A, P) for D, A, P, _ in pts])
+    x0_start = np.array([x0_of(D, A, P) for D, A, P, _ in pts], dtype=float)
+    xs_all = np.array(_mapped("x_scale", n)(thetas.T)).T.reshape(n, nz)
+    m0 = np.array(_mapped("margins", n)(x0_start.T, thetas.T, xs_all.T, boundary_eps))
+    m0 = m0.T.reshape(n, -1)
+    opened = np.array(pc.open_faces)
+    run = np.all(np.where(opened, m0 > 0, m0 >= 0), axis=1)
+    # A start outside Ω (or on it, open convention) escapes at t = 0, as in simulate().
+    out0 = np.flatnonzero(~run)
+    status[out0], face[out0] = 1, np.argmin(m0[out0], axis=1)
+    res[out0, 1], res[out0, 2:] = 0.0, x0_start[out0]
+    n_fit[out0] = 1
     z0s, ps, n_out, brks, zh0 = [], [], [], [], []
-    x0_start = np.empty((n, nz))
-    for i, (D, A, P, f) in enumerate(pts):
-        h = fit_step(f) if step is None else step
-        T[i] = periods / f
-        m = max(1, int(round(T[i] / h)))
-        hs[i] = T[i] / m
-        th = np.array(theta_special(D, A, P))
-        thetas[i] = th
-        x0 = np.array(x0_of(D, A, P), dtype=float)
-        x0_start[i] = x0
-        m0 = region_margins(x0[0], x0[2], x0[3], th[2], th[7], boundary_eps)
-        if not bool(_inside_np(m0)):
-            # A start outside Ω (or on it, open convention) escapes at t = 0 (simulate).
-            status[i], face[i] = 1, int(np.argmin(m0))
-            res[i, 1], res[i, 2:] = 0.0, x0
-            n_fit[i] = 1
-            continue
-        run[i] = True
-        xs = natural_state_scale(th)
-        z0s.append(x0 / xs)
-        sig = Sine(amplitude, f)
-        ps.append(np.concatenate([th, xs, [0.0, T[i], boundary_eps, 1.0], sig.parameters()]))
-        n_out.append(m + 1)
+    for i in np.flatnonzero(run):
+        sig = Sine(amplitude, f_all[i])
+        z0s.append(x0_start[i] / xs_all[i])
+        ps.append(
+            np.concatenate([thetas[i], xs_all[i], [0.0, T[i], boundary_eps, 1.0], sig.parameters()])
+        )
+        n_out.append(m_all[i] + 1)
         brks.append(breakpoints(sig, 0.0, T[i]))
         S, w0, c = sig.generator()
-        zh0.append((x0, w0, c, S))
+        zh0.append((x0_start[i], w0, c, S))
     idx = np.flatnonzero(run)
     k = len(idx)
     x_keep = xh_keep = None
     if k:
         # The linearized model (12) and the output matrix at every θ_special of the chunk.
-        A_all, B_all, _, D_all = _casadi_function("linearized").map(k)(thetas[idx].T)
+        A_all, B_all, _, D_all = _mapped("linearized", k)(thetas[idx].T)
         A_all = np.array(A_all).reshape(nz, k, nz).transpose(1, 0, 2)
         B_all = np.array(B_all).T.reshape(k, nz)
         if np.any(np.array(D_all)):
             raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
-        Cy = np.array(_casadi_function("output_matrix").map(k)(thetas[idx].T))
+        Cy = np.array(_mapped("output_matrix", k)(thetas[idx].T))
         Cy = np.ascontiguousarray(Cy.reshape(ny, k, nz).transpose(1, 0, 2))
         Abar = np.zeros((k, na_max, na_max))
         zh = np.zeros((k, na_max))
@@ -316,7 +368,9 @@ def run_chunk(
         ft = np.empty((k, ny))
         if keep_states:
             x_keep, xh_keep = np.empty((NO[0], nz)), np.empty((NO[0], nz))
-        lib, _ = library_for(Sine)
+        if not np.all(thetas[:, list(UNITY)] == 1.0):
+            raise ValueError("theta_special must fix the unity parameters at 1")
+        lib, _ = load_library(f"library:{MODEL}", Sine, None, _problem, UNITY)
         ptr = lambda a: None if a is None else a.ctypes.data  # noqa: E731
         lib.ros_experiment(
             k,
@@ -351,6 +405,7 @@ def run_chunk(
     te = np.where(status == 1, res[:, 1] * T, np.nan)
     messages = []
     name = TABLEAUS[DEFAULT_TABLEAU]["name"]
+    names = pc.face_names
     for i in range(n):
         s = int(status[i])
         if s == 0:
@@ -358,10 +413,10 @@ def run_chunk(
         elif s == 1 and not run[i]:
             messages.append(
                 "initial state is not inside Omega "
-                f"({'closed' if boundary_eps > 0 else 'open'} boundary): {ESCAPE_REASONS[face[i]]}"
+                f"({'closed' if boundary_eps > 0 else 'open'} boundary): {names[face[i]]}"
             )
         elif s == 1:
-            messages.append(f"left Omega through {ESCAPE_REASONS[face[i]]} at t = {te[i]:.12g}")
+            messages.append(f"left Omega through {names[face[i]]} at t = {te[i]:.12g}")
         else:
             t_last = (n_fit[i] - 1) * hs[i]
             messages.append(
@@ -383,7 +438,7 @@ def run_chunk(
         rhs_evals=counts[:, 2].copy(),
         fit_step=hs,
         messages=tuple(messages),
-        face_names=ESCAPE_REASONS,
+        face_names=names,
         x=x_keep,
         x_hat=xh_keep,
     )

@@ -231,10 +231,17 @@ def _run(
     backend,
     method,
 ):
+    from symhyd.models import get
     from symhyd.numeric.functions import linear_matrices, output_matrix
     from symhyd.numeric.linear_response import linear_response
 
     t_start = time.perf_counter()
+    model = get("cylinder")
+    rhs = backend
+    if backend == "generated":
+        from symhyd.codegen import load_generated_rhs
+
+        rhs = load_generated_rhs()
     if method is None:
         # The compiled method brings its own (casadi-translated) right-hand side.
         method = default_point_method() if backend == "casadi" else "cvodes"
@@ -251,6 +258,7 @@ def _run(
     )
     t_setup = time.perf_counter()
     sim: SimulationResult = simulate(
+        model,
         setup["theta"],
         setup["x0"],
         setup["u"],
@@ -259,7 +267,7 @@ def _run(
         atol=DEFAULT_ATOL if atol is None else atol,
         boundary="closed" if boundary is None else boundary,
         boundary_tol=DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol,
-        backend=backend,
+        backend=rhs,
         method=method,
     )
     t_sim = time.perf_counter()
@@ -267,15 +275,16 @@ def _run(
     Xs, th_sp = setup["X_s"], setup["theta_special"]
     nondim = representation == "nondimensional"
     x_star = sim.x if nondim else sim.x / Xs
-    C_star = output_matrix(th_sp)
+    C_star = output_matrix(model, th_sp)
     lin = None
     if n >= 2:
         lin = linear_response(
+            model,
             setup["theta"],
             setup["x0"],
             setup["u"],
             setup["t"][:n],
-            matrices=linear_matrices(setup["theta"]),
+            matrices=linear_matrices(model, setup["theta"]),
         )
         t_lin = time.perf_counter()
         xhat_star = lin.x if nondim else lin.x / Xs
@@ -320,12 +329,13 @@ def default_point_method() -> str:
     """
     if DEFAULT_POINT_METHOD != "rosenbrock":
         return DEFAULT_POINT_METHOD
-    from symhyd.numeric.rosenbrock import library_for
+    from symhyd.experiment.chunk import MODEL, _problem
+    from symhyd.numeric.rosenbrock import load_library
     from symhyd.numeric.signals import Sine
     from symhyd.toolchain import BuildError
 
     try:
-        library_for(Sine)
+        load_library(f"library:{MODEL}", Sine, None, _problem)
     except BuildError as exc:
         reason = str(exc).splitlines()[0]
         warnings.warn(

@@ -93,12 +93,20 @@ from symhyd.numeric.rosenbrock.runner import (
     CompiledIntegratorBuildError,
     RosenbrockRun,
     build_shared_library,
+    clear_libraries,
     default_cache_dir,
     input_breakpoints,
     integrate,
     library_for,
+    load_library,
 )
-from symhyd.numeric.rosenbrock.source import generated_source, library_source, model_functions
+from symhyd.numeric.rosenbrock.source import (
+    generated_source,
+    library_source,
+    library_source_for,
+    model_functions,
+    model_key,
+)
 from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS
 
 __all__ = [
@@ -108,11 +116,15 @@ __all__ = [
     "RosenbrockRun",
     "TABLEAUS",
     "build_shared_library",
+    "clear_libraries",
     "default_cache_dir",
     "generated_source",
     "input_breakpoints",
     "integrate",
     "library_for",
     "library_source",
+    "library_source_for",
+    "load_library",
+    "model_key",
     "model_functions",
 ]

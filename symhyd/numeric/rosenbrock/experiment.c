@@ -7,8 +7,7 @@
        generator w' = S w, u = c.w (symhyd.numeric.linear_response, stepped instead of
        doubled);
      - accumulates the FIT sums of the outputs y = Cy x and yhat = Cy xhat:
-       sum (yhat - y)^2 and, by Welford's update, the mean and sum of squared deviations
-       of y (symhyd.numeric.fit).
+       sum (yhat - y)^2, and sum d, sum d^2 of d = y - y(0) (symhyd.numeric.fit's shift).
    ros_experiment runs a chunk of points in one call and returns per point the status,
    the escape data, the counts and the four FITs; the states of one point are kept on
    request (figures).
@@ -22,7 +21,7 @@ struct obs_s {
   double zh[NA_MAX];
   const double* Cy;            /* NY x NZ, row-major */
   double* xhat_out;            /* NULL: not kept */
-  double se[NY], mean[NY], m2[NY], y0[NY];
+  double se[NY], mean[NY], m2[NY], y0[NY]; /* mean: sum of d, m2: sum of d^2 (see observe) */
 };
 
 static void observe(obs_t* o, const double* x) {
@@ -37,11 +36,12 @@ static void observe(obs_t* o, const double* x) {
   if (o->n == 1) for (int i = 0; i < NY; i++) o->y0[i] = y[i];
   for (int i = 0; i < NY; i++) {
     double e = yh[i] - y[i];
+    /* Sums of d = y - y(0) and d^2: the shift removes the large pressure offsets, so
+       sum d^2 - (sum d)^2 / n keeps its digits (no division per grid point). */
+    double d = y[i] - o->y0[i];
     o->se[i] += e * e;
-    /* Welford on y - y(0) (the shift removes the large pressure offsets). */
-    double d = (y[i] - o->y0[i]) - o->mean[i];
-    o->mean[i] += d / (double)o->n;
-    o->m2[i] += d * ((y[i] - o->y0[i]) - o->mean[i]);
+    o->mean[i] += d;
+    o->m2[i] += d * d;
   }
   for (long i = 0; i < o->na; i++) {
     double a = 0.0;
@@ -123,7 +123,8 @@ CASADI_SYMBOL_EXPORT long ros_experiment(
     face[i] = ci[6];
     n_fit[i] = o.n;
     for (int j = 0; j < NY; j++) {
-      double den = sqrt(fmax(o.m2[j], 0.0)), num = sqrt(o.se[j]);
+      double ss = o.m2[j] - o.mean[j] * o.mean[j] / (double)o.n;
+      double den = sqrt(fmax(ss, 0.0)), num = sqrt(o.se[j]);
       fit[NY * i + j] = (o.n < 2 || den == 0.0) ? NAN : (1.0 - num / den) * 100.0;
     }
   }

@@ -6,13 +6,12 @@ import ctypes
 import math
 import threading
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 
 import numpy as np
 
 from symhyd import toolchain
-from symhyd.numeric.rosenbrock.source import PREFIX, library_source
+from symhyd.numeric.rosenbrock.source import PREFIX, library_source_for, model_key
 from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS
 
 __all__ = [
@@ -20,6 +19,8 @@ __all__ = [
     "CompiledIntegratorBuildError",
     "RosenbrockRun",
     "build_shared_library",
+    "clear_libraries",
+    "load_library",
     "default_cache_dir",
     "input_breakpoints",
     "integrate",
@@ -64,19 +65,31 @@ def build_shared_library(
 
 
 _LOCK = threading.Lock()
+_LIBS: dict = {}
 
 
-@cache
-def library_for(signal_cls: type, tableau: str | None = None):
-    """``(ctypes library, integrate entry point)`` for a signal class, built on first use.
+def load_library(
+    key: str,
+    signal_cls: type,
+    tableau: str | None = None,
+    problem_factory=None,
+    unity: tuple[int, ...] = (),
+):
+    """``(ctypes library, integrate entry point)`` of the model keyed ``key``.
 
-    Raises :class:`CompiledIntegratorBuildError` if building fails.
+    Built on first use (:func:`build_shared_library`) from :func:`library_source_for`
+    (``unity``: θ entries fixed at 1, folded into the model code); raises
+    :class:`CompiledIntegratorBuildError` if building fails.
     """
     tableau = tableau or DEFAULT_TABLEAU
+    memo = (key, signal_cls.kind, tableau, unity)
+    if memo in _LIBS:
+        return _LIBS[memo]
     with _LOCK:
-        path = build_shared_library(
-            library_source(signal_cls, tableau).text, f"{PREFIX}_{tableau}_{signal_cls.kind}"
-        )
+        src = library_source_for(key, signal_cls, tableau, problem_factory, unity)
+        safe = "".join(c if c.isalnum() else "_" for c in key.split(":", 1)[-1])[:24]
+        tag = "_special" if unity else ""
+        path = build_shared_library(src.text, f"{PREFIX}_{tableau}_{safe}_{signal_cls.kind}{tag}")
         lib = ctypes.CDLL(str(path))
     fn = lib.ros_integrate
     fn.restype = ctypes.c_int
@@ -89,7 +102,21 @@ def library_for(signal_cls: type, tableau: str | None = None):
     # npts, np, z0, p, n_out, boff, brk, na, Abar, zh0, hstep, Cy, rtol, atol, max_steps,
     # escape_rtol, status, face, res, counts, n_fit, fit, x_keep, xhat_keep
     ex.argtypes = [lg, lg, *[vp] * 10, db, db, lg, db, *[vp] * 8]
+    _LIBS[memo] = (lib, fn)
     return lib, fn
+
+
+def library_for(problem, tableau: str | None = None):
+    """:func:`load_library` of a :class:`~symhyd.numeric.problem.ScaledProblem`."""
+    return load_library(model_key(problem.model), problem.signal_cls, tableau, lambda: problem)
+
+
+def clear_libraries() -> None:
+    """Forget the loaded libraries and sources of this process (tests)."""
+    from symhyd.numeric.rosenbrock import source
+
+    _LIBS.clear()
+    source._SOURCES.clear()
 
 
 def input_breakpoints(signal, t0: float, T: float) -> np.ndarray:
@@ -153,14 +180,14 @@ class RosenbrockRun:
 
 
 def integrate(
-    signal_cls, z0, p, tau, rtol, atol, max_steps, escape_rtol, tableau=None, breakpoints=None
+    problem, z0, p, tau, rtol, atol, max_steps, escape_rtol, tableau=None, breakpoints=None
 ) -> RosenbrockRun:
     """Run the compiled integrator once.
 
     Parameters
     ----------
-    signal_cls : type
-        :class:`~symhyd.numeric.signals.Sine` or :class:`~symhyd.numeric.signals.Constant`.
+    problem : ScaledProblem
+        :func:`symhyd.numeric.problem.scaled_problem` (model, Sine or Constant).
     z0 : ndarray (nz,)
         Scaled initial state x0 / x_scale (inside Ω).
     p : ndarray
@@ -180,8 +207,8 @@ def integrate(
     RosenbrockRun
     """
     tableau = tableau or DEFAULT_TABLEAU
-    _, fn = library_for(signal_cls, tableau)
-    nz = library_source(signal_cls, tableau).nz
+    _, fn = library_for(problem, tableau)
+    nz = problem.n_x
     z0 = np.ascontiguousarray(z0, dtype=float)
     p = np.ascontiguousarray(p, dtype=float)
     tau = np.ascontiguousarray(tau, dtype=float)

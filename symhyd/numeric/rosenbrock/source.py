@@ -1,7 +1,8 @@
 """C source of the compiled Rosenbrock integrator: casadi's model functions + driver.c.
 
 The model functions are *not* retyped: they are the casadi Functions of the scaled,
-frozen-outside-Ω problem that the CVODES path integrates. From them casadi's AD gives
+frozen-outside-Ω problem that the CVODES path integrates
+(:meth:`symhyd.numeric.problem.ScaledProblem.scaled_functions`). From them casadi's AD gives
 the Jacobian ∂f/∂z and ∂f/∂τ; casadi's CodeGenerator writes rhs, jac and the face
 margins to C. A header generated here from the problem's sizes (states, faces, the
 parameter layout, the open faces) and the tableau precedes ``driver.c``, which is a
@@ -23,7 +24,9 @@ __all__ = [
     "driver_source",
     "generated_source",
     "library_source",
+    "library_source_for",
     "model_functions",
+    "model_key",
 ]
 
 PREFIX = "symhyd_ros"
@@ -58,40 +61,65 @@ class ModelFunctions:
     ny: int
 
 
-def _problem(signal_cls: type):
-    # The scaled problem of the CVODES path (to move below both integrators, into
-    # symhyd.numeric.problem): (dae dict, margins(x, p) builder, layout).
-    from symhyd.numeric.simulation import _dae, region_margins
+def model_key(model) -> str:
+    """A stable text key of a model for the disk cache.
 
-    return _dae("casadi", signal_cls), region_margins
+    A library model (registered under its name, :func:`symhyd.models.get`) is keyed by its
+    name: its declaration is code, which :func:`symhyd.cache.code_fingerprint` covers. Any
+    other model by :func:`symhyd.cache.model_fingerprint` (its full sympy content).
+    """
+    from symhyd.cache import model_fingerprint
+
+    try:
+        from symhyd.models import get
+
+        if get(model.name) is model:
+            return f"library:{model.name}"
+    except Exception:  # not a library name: fingerprint the declaration
+        pass
+    return f"model:{model_fingerprint(model)}"
 
 
 @cache
-def model_functions(signal_cls: type) -> ModelFunctions:
-    """The :class:`ModelFunctions` of the scaled problem for a signal class."""
+def model_functions(problem, unity: tuple[int, ...] = ()) -> ModelFunctions:
+    """The :class:`ModelFunctions` of a :class:`symhyd.numeric.problem.ScaledProblem`.
+
+    ``unity``: indices of θ (in the parameter vector) fixed at 1, as θ_special fixes the
+    unity parameters of a scaling. casadi folds them into the expressions before code
+    generation (x·1 → x, constants combined), so the specialised functions compute less;
+    nothing is retyped. The library built from them ignores those entries of p.
+    """
     import casadi as ca
 
-    dae, region_margins = _problem(signal_cls)
-    z_full, tau, p = dae["x"], dae["t"], dae["p"]
-    nz = z_full.numel() - 1  # the last state is the freeze clock, not integrated here
-    z = ca.SX.sym("z", nz)
-    ode = ca.substitute(dae["ode"][0:nz], z_full, ca.vertcat(z, 0))
-    jz = ca.densify(ca.jacobian(ode, z))
-    jt = ca.densify(ca.jacobian(ode, tau))
-    rhs = ca.Function(f"{PREFIX}_rhs", [z, tau, p], [ode], ["z", "tau", "p"], ["f"])
-    jac = ca.Function(
-        f"{PREFIX}_jac", [z, tau, p], [ode, jz, jt], ["z", "tau", "p"], ["f", "dfdz", "dfdtau"]
-    )
-    n_theta = 8
-    th, xs, eps = p[0:n_theta], p[n_theta : n_theta + nz], p[n_theta + nz + 2]
-    x = z * xs
-    faces = region_margins(x[0], x[2], x[3], th[2], th[7], eps)
-    marg = ca.Function(f"{PREFIX}_margins", [z, p], [ca.vertcat(*faces)], ["z", "p"], ["m"])
-    strict = (True, True) + (False,) * (len(faces) - 2)
     from symhyd.numeric.functions import output_function
 
-    ny = output_function().numel_out(0)
-    return ModelFunctions(rhs, jac, marg, nz, len(faces), n_theta, strict, ny)
+    _, jac0, marg0 = problem.scaled_functions()
+    lay = problem.layout
+    z = ca.SX.sym("z", problem.n_x)
+    tau = ca.SX.sym("tau")
+    p = ca.SX.sym("p", lay.size)
+    # jac0 gives (f, df/dz, df/dtau); rhs0's f is the same expression.
+    outs = [*jac0(z, tau, p), marg0(z, p)]
+    if unity:
+        th = p[lay.theta]
+        fixed = ca.vertcat(*[th[i] for i in unity])
+        outs = ca.substitute(outs, [fixed], [ca.DM.ones(len(unity))])
+    f, fz, ft, m = outs[0], outs[1], outs[2], outs[3]
+    rhs = ca.Function(f"{PREFIX}_rhs", [z, tau, p], [f], ["z", "tau", "p"], ["f"])
+    jac = ca.Function(
+        f"{PREFIX}_jac", [z, tau, p], [f, fz, ft], ["z", "tau", "p"], ["f", "dfdz", "dfdtau"]
+    )
+    marg = ca.Function(f"{PREFIX}_margins", [z, p], [m], ["z", "p"], ["m"])
+    return ModelFunctions(
+        rhs,
+        jac,
+        marg,
+        problem.n_x,
+        len(problem.face_names),
+        lay.x_scale.start,
+        tuple(problem.open_faces),
+        output_function(problem.model).numel_out(0),
+    )
 
 
 def driver_source() -> str:
@@ -122,12 +150,15 @@ def _header(mf: ModelFunctions, tableau: str) -> str:
 
 
 @cache
-def generated_source(signal_cls: type, tableau: str | None = None) -> str:
-    """C source of the compiled integrator for a signal class (model code + driver)."""
+def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...] = ()) -> str:
+    """C source of the compiled integrator of a scaled problem (model code + driver).
+
+    ``unity``: θ entries fixed at 1 (:func:`model_functions`).
+    """
     import casadi as ca
 
     tableau = tableau or DEFAULT_TABLEAU
-    mf = model_functions(signal_cls)
+    mf = model_functions(problem, unity)
     cg = ca.CodeGenerator(
         f"{PREFIX}.c",
         {
@@ -153,21 +184,41 @@ class LibrarySource:
     nz: int
     nm: int
     ny: int
+    face_names: tuple[str, ...]
 
 
-@cache
-def library_source(signal_cls: type, tableau: str | None = None) -> LibrarySource:
-    """:func:`generated_source` and the sizes, from the disk cache (:mod:`symhyd.cache`).
+_SOURCES: dict = {}
 
-    A warm process thus loads the compiled library without translating the model again
-    (no sympy import): the key covers the symhyd code, so an edited model rebuilds.
+
+def library_source_for(
+    key: str, signal_cls: type, tableau: str, problem_factory, unity: tuple[int, ...] = ()
+) -> LibrarySource:
+    """The :class:`LibrarySource` of the model keyed ``key`` (:func:`model_key`).
+
+    From the disk cache (:mod:`symhyd.cache`) when it was generated before, so a warm
+    process loads the library without building the model (no sympy import);
+    ``problem_factory()`` builds the :class:`~symhyd.numeric.problem.ScaledProblem` on a miss.
     """
     from symhyd.cache import cached
 
+    memo = (key, signal_cls.kind, tableau, unity)
+    if memo not in _SOURCES:
+
+        def compute():
+            problem = problem_factory()
+            mf = model_functions(problem, unity)
+            text = generated_source(problem, tableau, unity)
+            return (text, mf.nz, mf.nm, mf.ny, tuple(problem.face_names))
+
+        _SOURCES[memo] = LibrarySource(
+            *cached("rosenbrock_source", (key, signal_cls.kind, tableau, unity), compute)
+        )
+    return _SOURCES[memo]
+
+
+def library_source(problem, tableau: str | None = None) -> LibrarySource:
+    """:func:`library_source_for` a scaled problem."""
     tableau = tableau or DEFAULT_TABLEAU
-
-    def compute():
-        mf = model_functions(signal_cls)
-        return (generated_source(signal_cls, tableau), mf.nz, mf.nm, mf.ny)
-
-    return LibrarySource(*cached("rosenbrock_source", (signal_cls.kind, tableau), compute))
+    return library_source_for(
+        model_key(problem.model), problem.signal_cls, tableau, lambda: problem
+    )
