@@ -136,44 +136,32 @@ def _hand_terms(model):
 
 @pytest.mark.parametrize("name", VARIANTS)
 def test_added_terms_equal_the_physics(name):
-    """rhs(variant) − rhs(cylinder) = the hand-typed leak/friction/spring terms (numerically)."""
+    """rhs(variant) − rhs(cylinder) = the hand-typed leak/friction/spring terms (numerically).
+
+    Servo valve: rows 0..3 equal the cylinder's with u -> x_v (the spool drives the
+    orifices), and the spool obeys tau x_v' = u_ref − x_v.
+    """
     m, base = get(name), get("cylinder")
-    rng = random.Random(1)
     u = base.inputs[0].symbol
+    servo = "x_v" in m.state_names
+    xs = [v.symbol for v in m.states]
+    args = [*xs, *(v.symbol for v in m.inputs), *m.theta]
+    got_f = sp.lambdify(args, list(m.rhs), "math")
+    drive = m.variable("x_v").symbol if servo else m.inputs[0].symbol
+    want = base.rhs.xreplace({u: drive}) + _hand_terms(m)[:4, :]
+    if servo:
+        uref, tau = m.inputs[0].symbol, m.params["tau"]
+        want = sp.Matrix([*want, (uref - drive) / tau])
+    want_f = sp.lambdify(args, list(want), "math")
+    rng = random.Random(1)
     for _ in range(20):
-        pt = {v.symbol: math.exp(rng.uniform(-1, 1)) for v in m.parameters}
-        sx = rng.uniform(-0.4, 0.4) * pt[m.params["L"]]
-        vals = {
-            **pt,
-            m.variable("s").symbol: sx,
-            m.variable("p_m").symbol: rng.uniform(-2, 2),
-            m.variable("p_plus").symbol: rng.uniform(0, 1) * pt[m.params["P"]],
-            m.variable("p_minus").symbol: rng.uniform(0, 1) * pt[m.params["P"]],
-        }
-        uval = rng.choice((-1, 1)) * rng.uniform(0.1, 1)
-        if "x_v" in m.state_names:
-            # Servo valve: the spool state drives the orifices; rows 0..3 equal the cylinder's
-            # with u -> x_v, and the spool obeys tau x_v' = u_ref - x_v.
-            xv, uref = m.variable("x_v").symbol, m.inputs[0].symbol
-            vals[xv], vals[uref] = uval, -0.3 * uval
-            got = m.rhs.subs(vals)
-            want_base = base.rhs.subs({**vals, u: uval})
-            want = sp.Matrix(
-                [
-                    *(want_base + _hand_terms(m)[:4, :].subs(vals)),
-                    (-0.3 * uval - uval) / vals[m.params["tau"]],
-                ]
-            )
-        else:
-            vals[u] = uval
-            got = m.rhs.subs(vals)
-            want = base.rhs.subs(vals) + _hand_terms(m).subs(vals)
-        for g_, w_ in zip(got, want, strict=True):
-            assert math.isclose(float(g_), float(w_), rel_tol=1e-12, abs_tol=1e-12), (
-                name,
-                got,
-                want,
-            )
+        th = [math.exp(rng.uniform(-1, 1)) for _ in m.theta]
+        L, P = th[m.parameter_names.index("L")], th[m.parameter_names.index("P")]
+        x = [rng.uniform(-0.4, 0.4) * L, rng.uniform(-2, 2), rng.uniform(0, P), rng.uniform(0, P)]
+        w = [rng.choice((-1, 1)) * rng.uniform(0.1, 1)]
+        x += [-0.7 * w[0]] * (len(xs) - 4)  # spool opposite to its reference
+        for g_, w_ in zip(got_f(*x, *w, *th), want_f(*x, *w, *th), strict=True):
+            assert math.isclose(g_, w_, rel_tol=1e-12, abs_tol=1e-12), (name, x, w)
 
 
 def test_internal_leakage_adds_nothing_to_dH_dt():
