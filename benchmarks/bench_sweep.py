@@ -2,7 +2,14 @@
 
 Runs, in one process:
 
-1. the paper sweep, 11^3 points x 8 frequencies = 10,648 nominal simulations plus the
+0. the paper sweep through the chunk-level C entry point (:func:`symhyd.experiment.chunk.run_chunk`:
+   one C call per chunk of points, the whole experiment in C) on ``--workers`` processes
+   (default 2): ``sweep_wall_s``; its ratio to a *floor estimate* from the step and grid
+   counts (:func:`floor_estimate`); and the full check against the reference, the
+   original-representation sweep through the Python path (``simulate`` + exact linear
+   response + numpy FIT): existence and escape faces identical, escape times within 1e-6
+   relative, FITs within 0.05 points;
+1. the paper sweep (per-point ``run_point``), 11^3 points x 8 frequencies = 10,648 nominal simulations plus the
    linearized model and FIT, on all cores; wall time and per-frequency times (sum of
    per-point wall times) beside the paper's Table I (20-sim: 15710 s proposed, 31455 s
    original), optionally also in the original representation;
@@ -15,7 +22,7 @@ Runs, in one process:
    baseline of ``bench_point.py``).
 
 The last line is ``speedup_vs_scipy=<x>``: total odeint time / total toolkit time on the
-64 points (what a sweep of them costs).
+64 points (what a sweep of them costs). The machine may be shared: compare ratios of one run.
 
 Usage::
 
@@ -62,13 +69,113 @@ from symhyd.experiment.sweep import (  # noqa: E402
 PAPER_TOTAL_PROPOSED = 15710.0
 PAPER_TOTAL_ORIGINAL = 31455.0
 
+#: Floor costs (issue 14): a Rodas5P step with a hand-written nondimensional right-hand
+#: side (8 evaluations x 20 ns) and a 4x4 LU (~30 ns); a grid point (dense output and two
+#: output dot products, ~5 ns). The sweep cannot run much faster than these on 1 core.
+FLOOR_STEP_S = 8 * 20e-9 + 30e-9
+FLOOR_GRID_S = 5e-9
+
+
+def floor_estimate(steps: int, grid_points: int, workers: int) -> float:
+    """Wall-time floor [s] of a sweep with these counts on ``workers`` cores."""
+    return (steps * FLOOR_STEP_S + grid_points * FLOOR_GRID_S) / workers
+
+
+def _chunk_worker(points):
+    from symhyd.experiment.chunk import run_chunk
+    from symhyd.numeric.simulation import (
+        DEFAULT_ATOL,
+        DEFAULT_BOUNDARY_TOL,
+        DEFAULT_ESCAPE_RTOL,
+        DEFAULT_MAX_STEPS,
+        DEFAULT_RTOL,
+    )
+
+    r = run_chunk(
+        points,
+        amplitude=0.01,
+        periods=5.0,
+        rtol=DEFAULT_RTOL,
+        atol=DEFAULT_ATOL,
+        boundary_eps=DEFAULT_BOUNDARY_TOL,
+        escape_rtol=DEFAULT_ESCAPE_RTOL,
+        max_steps=DEFAULT_MAX_STEPS,
+    )
+    reasons = [r.escape_reason(i) or "" for i in range(len(points))]
+    return r.exists, r.escape_time, reasons, r.fit, r.steps, r.n_fit
+
+
+def chunked_sweep(grid, workers: int, chunk_size: int = 48):
+    """The grid through run_chunk on a process pool: arrays in AXES order and the wall time."""
+    import multiprocessing as mp
+
+    axes = [np.asarray(getattr(grid, a)) for a in ("Dstar", "Astar", "Pstar", "freq")]
+    mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 4)
+    n = len(mesh)
+    # Interleaved chunks: every chunk gets all frequencies (the low ones cost the most).
+    n_chunks = max(1, n // chunk_size)
+    order = [np.arange(k, n, n_chunks) for k in range(n_chunks)]
+    ctx = mp.get_context("fork")
+    t0 = time.perf_counter()
+    with ctx.Pool(workers) as pool:
+        outs = pool.map(_chunk_worker, [mesh[o] for o in order], chunksize=1)
+    wall = time.perf_counter() - t0
+    exists = np.zeros(n, dtype=bool)
+    te = np.full(n, np.nan)
+    reason = np.empty(n, dtype=object)
+    fit = np.full((n, 4), np.nan)
+    steps = grid_pts = 0
+    for o, (ex, t_e, rs, ft, st, nf) in zip(order, outs, strict=True):
+        exists[o], te[o], fit[o] = ex, t_e, ft
+        reason[o] = rs
+        steps += int(st.sum())
+        grid_pts += int(nf.sum())
+    shape = tuple(len(a) for a in axes)
+    return {
+        "wall": wall,
+        "exists": exists.reshape(shape),
+        "escape_time": te.reshape(shape),
+        "escape_reason": reason.reshape(shape),
+        "fit": fit.reshape(shape + (4,)),
+        "steps": steps,
+        "grid_points": grid_pts,
+    }
+
+
+def check_against(ch, ref) -> dict:
+    """The issue-14 acceptance of chunked results ``ch`` against a reference sweep ``ref``."""
+    ex_ref = ref["exists"].values.astype(bool)
+    reason_ref = ref["escape_reason"].values.astype(str)
+    te_ref = ref["escape_time"].values
+    same_ex = int(np.sum(ch["exists"] != ex_ref))
+    same_face = int(np.sum(ch["escape_reason"].astype(str) != reason_ref))
+    both = np.isfinite(te_ref) & np.isfinite(ch["escape_time"])
+    te_rel = float(np.max(np.abs(ch["escape_time"][both] - te_ref[both]) / te_ref[both]))
+    dfit = 0.0
+    for k, var in enumerate(("fit_p_plus", "fit_p_minus", "fit_force", "fit_s")):
+        d = np.abs(ch["fit"][..., k] - ref[var].values)
+        d = d[np.isfinite(d)]
+        dfit = max(dfit, float(d.max()) if d.size else 0.0)
+    ok = same_ex == 0 and same_face == 0 and te_rel <= 1e-6 and dfit <= 0.05
+    return {
+        "existence_mismatches": same_ex,
+        "face_mismatches": same_face,
+        "max_te_rel": te_rel,
+        "max_fit_diff": dfit,
+        "ok": ok,
+    }
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--grid", choices=("paper", "small"), default="paper")
-    ap.add_argument("--workers", type=int, default=os.cpu_count())
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--chunk-size", type=int, default=48, help="points per C call (chunked sweep)")
+    ap.add_argument(
+        "--only-chunked", action="store_true", help="only the chunked sweep and its full check"
+    )
     ap.add_argument(
         "--no-original", action="store_true", help="skip the original-representation sweep"
     )
@@ -85,13 +192,43 @@ def main(argv=None) -> int:
     grid = paper_grid() if args.grid == "paper" else small_grid()
     print(f"# {grid.describe()}, {args.workers} workers, {os.cpu_count()} cores")
 
+    # ---- 0. the chunked sweep and the full check against the Python path --------------
+    if not args.no_sweep:
+        run_point(0.0006, 0.9, 0.035, 10.0)  # build and cache once, outside the timing
+        ch = chunked_sweep(grid, args.workers, args.chunk_size)
+        floor = floor_estimate(ch["steps"], ch["grid_points"], args.workers)
+        print(
+            f"chunked sweep: {grid.size} points, {ch['steps'] / 1e6:.2f} M steps, "
+            f"{ch['grid_points'] / 1e6:.1f} M grid points; floor estimate {floor:.2f} s "
+            f"({FLOOR_STEP_S * 1e9:.0f} ns/step, {FLOOR_GRID_S * 1e9:.0f} ns/grid point, "
+            f"{args.workers} workers)"
+        )
+        print(f"sweep_wall_s={ch['wall']:.2f} (chunked C, {args.workers} workers)")
+        print(f"wall_over_floor={ch['wall'] / floor:.2f}")
+        t0 = time.perf_counter()
+        ref = run_sweep(
+            grid, SweepSettings(representation="original"), workers=args.workers, progress=False
+        )
+        print(f"reference (original representation, Python path): {time.perf_counter() - t0:.1f} s")
+        chk = check_against(ch, ref)
+        print(
+            f"reference equality: {'PASS' if chk['ok'] else 'FAIL'} (existence mismatches "
+            f"{chk['existence_mismatches']}, face mismatches {chk['face_mismatches']}, max "
+            f"escape-time rel. diff {chk['max_te_rel']:.1e}, max |dFIT| {chk['max_fit_diff']:.3f})"
+        )
+        if args.only_chunked:
+            return 0 if chk["ok"] else 1
+
     # ---- 1. the sweep -----------------------------------------------------------------
     if not args.no_sweep:
         run_point(0.0006, 0.9, 0.035, 10.0)  # import and build once, outside the timing
         t0 = time.perf_counter()
         ds = run_sweep(grid, workers=args.workers, progress=False)
         wall = time.perf_counter() - t0
-        print(f"sweep_wall_s={wall:.2f} (proposed representation, {grid.size} points, with FIT)")
+        print(
+            f"per-point sweep wall {wall:.2f} s (proposed representation, run_point per point, "
+            f"{grid.size} points, with FIT)"
+        )
         print(
             f"paper 20-sim proposed total: {PAPER_TOTAL_PROPOSED:.0f} s -> speedup x{PAPER_TOTAL_PROPOSED / wall:.0f}"
         )

@@ -113,9 +113,8 @@ def run(args) -> int:
 
     if args.model not in (None, "cylinder") or args.group:
         return _run_variant(args)
-    from symhyd.codegen.build import CodegenBuildError
     from symhyd.experiment.point import run_point
-    from symhyd.toolchain import BuildError
+    from symhyd.toolchain import BuildError  # also codegen's CodegenBuildError
 
     try:
         r = run_point(
@@ -132,7 +131,7 @@ def run(args) -> int:
             backend=args.backend,
             method=args.method,
         )
-    except (BuildError, CodegenBuildError) as exc:
+    except BuildError as exc:
         # No compiler or a failed build (generated backend, compiled integrator).
         print(f"symhyd point: error: {exc}", file=sys.stderr)
         return 2
