@@ -214,10 +214,45 @@ def _pieces() -> _Pieces:
 UNITY: tuple[int, ...] = tuple(i for i, v in enumerate(theta_special(0.3, 0.7, 0.9)) if v == 1.0)
 
 
+class _Buffered:
+    """A casadi Function mapped over k points, called through preallocated buffers.
+
+    casadi's ``FunctionBuffer`` evaluates without converting arguments (a plain call
+    costs ~20 µs of conversions; this ~2 µs). Inputs and outputs are numpy arrays of
+    shape (k, entries per point), each point's block in casadi's column-major order.
+    """
+
+    def __init__(self, f, k: int):
+        import casadi as ca
+
+        # Dense outputs (a Jacobian is sparse), so every entry has its place.
+        sx = f.sx_in()
+        dense = ca.Function(f.name() + "_dense", sx, [ca.densify(o) for o in f.call(sx)])
+        g = dense if k == 1 else dense.map(k)
+        self.ins = [np.zeros((k, dense.numel_in(i))) for i in range(dense.n_in())]
+        self.outs = [np.zeros((k, dense.numel_out(i))) for i in range(dense.n_out())]
+        self.shapes = [dense.size_out(i) for i in range(dense.n_out())]
+        self._buf, self._eval = g.buffer()
+        for i, a in enumerate(self.ins):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(self.outs):
+            self._buf.set_res(i, memoryview(a))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for a, v in zip(self.ins, args, strict=True):
+            a[...] = np.reshape(v, (len(a), -1)) if np.ndim(v) else v
+        self._eval()
+        # Per point (rows, cols) from its column-major block.
+        k = len(self.outs[0])
+        return [
+            o.reshape(k, c, r).transpose(0, 2, 1)
+            for o, (r, c) in zip(self.outs, self.shapes, strict=True)
+        ]
+
+
 @cache
-def _mapped(name: str, k: int):
-    f = getattr(_pieces(), name)
-    return f if k == 1 else f.map(k)
+def _mapped(name: str, k: int) -> _Buffered:
+    return _Buffered(getattr(_pieces(), name), k)
 
 
 # ---------------------------------------------------------------------------------------
@@ -309,9 +344,8 @@ def run_chunk(
     hs = T / m_all
     thetas = np.array([theta_special(D, A, P) for D, A, P, _ in pts])
     x0_start = np.array([x0_of(D, A, P) for D, A, P, _ in pts], dtype=float)
-    xs_all = np.array(_mapped("x_scale", n)(thetas.T)).T.reshape(n, nz)
-    m0 = np.array(_mapped("margins", n)(x0_start.T, thetas.T, xs_all.T, boundary_eps))
-    m0 = m0.T.reshape(n, -1)
+    xs_all = _mapped("x_scale", n)(thetas)[0].reshape(n, nz).copy()
+    m0 = _mapped("margins", n)(x0_start, thetas, xs_all, boundary_eps)[0].reshape(n, -1)
     opened = np.array(pc.open_faces)
     run = np.all(np.where(opened, m0 > 0, m0 >= 0), axis=1)
     # A start outside Ω (or on it, open convention) escapes at t = 0, as in simulate().
@@ -335,13 +369,11 @@ def run_chunk(
     x_keep = xh_keep = None
     if k:
         # The linearized model (12) and the output matrix at every θ_special of the chunk.
-        A_all, B_all, _, D_all = _mapped("linearized", k)(thetas[idx].T)
-        A_all = np.array(A_all).reshape(nz, k, nz).transpose(1, 0, 2)
-        B_all = np.array(B_all).T.reshape(k, nz)
-        if np.any(np.array(D_all)):
+        A_all, B_all, _, D_all = _mapped("linearized", k)(thetas[idx])
+        B_all = B_all.reshape(k, nz)
+        if np.any(D_all):
             raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
-        Cy = np.array(_mapped("output_matrix", k)(thetas[idx].T))
-        Cy = np.ascontiguousarray(Cy.reshape(ny, k, nz).transpose(1, 0, 2))
+        Cy = np.ascontiguousarray(_mapped("output_matrix", k)(thetas[idx])[0])
         Abar = np.zeros((k, na_max, na_max))
         zh = np.zeros((k, na_max))
         na = np.empty(k, dtype=np.int_)

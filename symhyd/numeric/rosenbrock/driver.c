@@ -13,6 +13,11 @@
 #include <float.h>
 #include <string.h>
 
+/* The entry points are the library's only visible symbols (built with
+   -fvisibility=hidden: the model functions and casadi's helpers such as fmax then
+   bind locally and inline, without PLT calls). */
+#define ROS_EXPORT __attribute__((visibility("default")))
+
 #define ST_INSIDE 0
 #define ST_ESCAPED 1
 
@@ -458,7 +463,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
 }
 
 /* One simulation: integrate_core on the grid tau_out (n_out), states kept in x_out. */
-CASADI_SYMBOL_EXPORT int ros_integrate(const double* z0, const double* p, long n_out,
+ROS_EXPORT int ros_integrate(const double* z0, const double* p, long n_out,
                                        const double* tau_out, long n_break,
                                        const double* tau_break, double rtol, double atol,
                                        long max_steps, double escape_rtol, double h0,

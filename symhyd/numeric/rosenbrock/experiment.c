@@ -94,7 +94,7 @@ static void expm_scaled(long n, const double* M, double h, double* E) {
      it stopped, tau of the escape, x at the escape), counts[8] (as ros_integrate),
      n_fit[i], fit[NY] (NaN where undefined: fewer than 2 samples, or a constant output).
    x_keep / xhat_keep (n_out[0] x NZ each, or NULL): the states of point 0 (figures). */
-CASADI_SYMBOL_EXPORT long ros_experiment(
+ROS_EXPORT long ros_experiment(
     long npts, long np, const double* z0, const double* p, const long* n_out,
     const long* boff, const double* brk, const long* na, const double* Abar,
     const double* zh0, const double* hstep, const double* Cy, double rtol, double atol,
