@@ -157,8 +157,11 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
   double E[NZ][NZ]; int piv[NZ];
   double y[NZ], dy[NZ];
   if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
-  /* The explicit inverse (4 solves once): each stage is then a matrix-vector product,
-     whose 16 products are independent, instead of a serial triangular solve. */
+#ifndef ROS_STAGE_LU
+  /* The explicit inverse (4 solves once): each stage is then a matrix-vector product of
+     16 independent products instead of a serial triangular solve. A/B against
+     -DROS_STAGE_LU (40 bench points, process time): 2.5% faster, same existence,
+     FITs within 3e-6 points. */
   double Einv[NZ][NZ];
   for (int j = 0; j < NZ; j++) {
     double e[NZ] = {0};
@@ -166,6 +169,7 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
     lu_solve(E, piv, e);
     for (int i = 0; i < NZ; i++) Einv[i][j] = e[i];
   }
+#endif
   const double hi = 1.0 / h;
   for (int st = 0; st < NS; st++) {
     for (int i = 0; i < NZ; i++) {
@@ -180,6 +184,7 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
       for (int j = 0; j < st; j++) acc += RC[st][j] * hi * k[j][i];
       k[st][i] = acc;
     }
+#ifndef ROS_STAGE_LU
     double r[NZ];
     memcpy(r, k[st], sizeof r);
     for (int i = 0; i < NZ; i++) {
@@ -187,6 +192,9 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
       for (int j = 0; j < NZ; j++) acc += Einv[i][j] * r[j];
       k[st][i] = acc;
     }
+#else
+    lu_solve(E, piv, k[st]);
+#endif
   }
   for (int i = 0; i < NZ; i++) {
     zn[i] = y[i] + k[NS - 1][i];
@@ -252,7 +260,8 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
   double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
   double tau = tau_at(&c, 0), tend = tau_at(&c, n_out - 1);
   double h = h0 > 0 ? h0 : 1e-6 * (tend - tau);
-  double hacc = 0.0, erracc = 0.0, hopt = h;
+  /* perracc = erracc^ERR_EXP, kept from the previous accepted step: one pow per step. */
+  double hacc = 0.0, erracc = 0.0, perracc = 0.0, hopt = h;
   long steps = 0, since_out = 0, njac = 0, nrej = 0, n_bad = 0;
   long kb = 0, status = ST_INSIDE, face = -1;
   int reject = 0, have_jac = 0, after_break = 0;
@@ -332,20 +341,23 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
       h *= 0.2; reject = 1; nrej++;
       continue;
     }
-    double fac = fmax(FAC2, fmin(FAC1, pow(err, ERR_EXP) / SAFE));
+    const double perr = pow(err, ERR_EXP);
+    double fac = fmax(FAC2, fmin(FAC1, perr / SAFE));
     double hnew = h / fac;
     if (err <= 1.0) {
       /* Accepted. Gustafsson's predictive controller. */
       n_bad = 0;
       steps++; since_out++;
       if (steps > 1) {
-        double facgus = (hacc / h) * pow(err * err / erracc, ERR_EXP) / SAFE;
+        /* (err^2 / erracc)^e = perr^2 / erracc^e */
+        double facgus = (hacc / h) * (perr * perr / perracc) / SAFE;
         facgus = fmax(FAC2, fmin(FAC1, facgus));
         fac = fmax(fac, facgus);
         hnew = h / fac;
       }
       hacc = h;
       erracc = fmax(1.0e-2, err);
+      perracc = erracc > err ? pow(erracc, ERR_EXP) : perr;
       for (int mq = 0; mq < NQ; mq++)
         for (int i = 0; i < NZ; i++) {
           double acc = 0.0;
