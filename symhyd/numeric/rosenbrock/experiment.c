@@ -6,49 +6,63 @@
        where zhat = (xhat, w) is the linearized state augmented with the input's linear
        generator w' = S w, u = c.w (symhyd.numeric.linear_response, stepped instead of
        doubled);
-     - accumulates the FIT sums of the outputs y = Cy x and yhat = Cy xhat:
-       sum (yhat - y)^2, and sum d, sum d^2 of d = y - y(0) (symhyd.numeric.fit's shift).
+     - accumulates the Gram sums of e = xhat - x and d = x - x(0) (symhyd.numeric.fit's
+       fit_linear_outputs: outputs linear in the state, y = Cy x), from which the FIT of
+       each output follows at the end.
    ros_experiment runs a chunk of points in one call and returns per point the status,
    the escape data, the counts and the four FITs; the states of one point are kept on
    request (figures).
    NY (outputs) comes from the generated header. */
 
 #define NA_MAX (NZ + 4)
+#define NA (NZ + NW) /* the linear state (xhat, w); NW: the signal generator's size */
+#define NG (NZ * (NZ + 1) / 2)
 
 struct obs_s {
-  long na, n;
-  double Phi[NA_MAX * NA_MAX]; /* row-major */
-  double zh[NA_MAX];
-  const double* Cy;            /* NY x NZ, row-major */
-  double* xhat_out;            /* NULL: not kept */
-  double se[NY], mean[NY], m2[NY], y0[NY]; /* mean: sum of d, m2: sum of d^2 (see observe) */
+  long n;
+  double Phi[NA * NA]; /* row-major; Phi[i][j] = 0 for i >= NZ > j (w does not see x) */
+  double zh[NA];
+  const double* Cy;    /* NY x NZ, row-major */
+  double* xhat_out;    /* NULL: not kept */
+  /* Gram sums over the grid (lower triangles): e = xhat - x, d = x - x(0) (the shift
+     removes the large pressure offsets); FIT sums are c^T G c for each output row c. */
+  double ge[NG], gd[NG], sd[NZ], x0[NZ];
 };
 
 static void observe(obs_t* o, const double* x) {
-  double y[NY], yh[NY], t[NA_MAX];
-  for (int i = 0; i < NY; i++) {
-    double a = 0.0, b = 0.0;
-    for (int j = 0; j < NZ; j++) { a += o->Cy[NZ * i + j] * x[j]; b += o->Cy[NZ * i + j] * o->zh[j]; }
-    y[i] = a; yh[i] = b;
-  }
+  double e[NZ], d[NZ], t[NA];
   if (o->xhat_out) memcpy(o->xhat_out + NZ * o->n, o->zh, NZ * sizeof(double));
+  if (o->n == 0) memcpy(o->x0, x, sizeof e);
   o->n++;
-  if (o->n == 1) for (int i = 0; i < NY; i++) o->y0[i] = y[i];
-  for (int i = 0; i < NY; i++) {
-    double e = yh[i] - y[i];
-    /* Sums of d = y - y(0) and d^2: the shift removes the large pressure offsets, so
-       sum d^2 - (sum d)^2 / n keeps its digits (no division per grid point). */
-    double d = y[i] - o->y0[i];
-    o->se[i] += e * e;
-    o->mean[i] += d;
-    o->m2[i] += d * d;
+  for (int i = 0; i < NZ; i++) {
+    e[i] = o->zh[i] - x[i];
+    d[i] = x[i] - o->x0[i];
+    o->sd[i] += d[i];
   }
-  for (long i = 0; i < o->na; i++) {
+  for (int i = 0, g = 0; i < NZ; i++)
+    for (int j = 0; j <= i; j++, g++) {
+      o->ge[g] += e[i] * e[j];
+      o->gd[g] += d[i] * d[j];
+    }
+  for (int i = 0; i < NZ; i++) {
     double a = 0.0;
-    for (long j = 0; j < o->na; j++) a += o->Phi[o->na * i + j] * o->zh[j];
+    for (int j = 0; j < NA; j++) a += o->Phi[NA * i + j] * o->zh[j];
     t[i] = a;
   }
-  memcpy(o->zh, t, o->na * sizeof(double));
+  for (int i = NZ; i < NA; i++) {
+    double a = 0.0;
+    for (int j = NZ; j < NA; j++) a += o->Phi[NA * i + j] * o->zh[j];
+    t[i] = a;
+  }
+  memcpy(o->zh, t, sizeof t);
+}
+
+/* c^T G c for a symmetric G stored as its lower triangle. */
+static double quad(const double* g, const double* c) {
+  double s = 0.0;
+  for (int i = 0, k = 0; i < NZ; i++)
+    for (int j = 0; j <= i; j++, k++) s += (i == j ? 1.0 : 2.0) * c[i] * c[j] * g[k];
+  return s;
 }
 
 static void matmul(long n, const double* A, const double* B, double* C) {
@@ -107,9 +121,9 @@ ROS_EXPORT long ros_experiment(
     double* result = res + (2 + NZ) * i;
     memset(&c, 0, sizeof c);
     memset(&o, 0, sizeof o);
-    o.na = na[i];
-    expm_scaled(o.na, Abar + NA_MAX * NA_MAX * i, hstep[i], o.Phi);
-    memcpy(o.zh, zh0 + NA_MAX * i, o.na * sizeof(double));
+    if (na[i] != NA) { status[i] = -1; continue; } /* a generator of another size */
+    expm_scaled(NA, Abar + NA_MAX * NA_MAX * i, hstep[i], o.Phi);
+    memcpy(o.zh, zh0 + NA_MAX * i, NA * sizeof(double));
     o.Cy = Cy + NY * NZ * i;
     o.xhat_out = i == 0 ? xhat_keep : 0;
     c.p = p + np * i;
@@ -123,8 +137,11 @@ ROS_EXPORT long ros_experiment(
     face[i] = ci[6];
     n_fit[i] = o.n;
     for (int j = 0; j < NY; j++) {
-      double ss = o.m2[j] - o.mean[j] * o.mean[j] / (double)o.n;
-      double den = sqrt(fmax(ss, 0.0)), num = sqrt(o.se[j]);
+      const double* c = o.Cy + NZ * j;
+      double s1 = 0.0;
+      for (int l = 0; l < NZ; l++) s1 += c[l] * o.sd[l];
+      double ss = quad(o.gd, c) - s1 * s1 / (double)o.n;
+      double den = sqrt(fmax(ss, 0.0)), num = sqrt(fmax(quad(o.ge, c), 0.0));
       fit[NY * i + j] = (o.n < 2 || den == 0.0) ? NAN : (1.0 - num / den) * 100.0;
     }
   }
