@@ -1,8 +1,8 @@
 # GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
 # Builds libhydcyl.so from hydcyl.c with the system C compiler.
-# Generated from symhyd.models.hydraulic_cylinder.model.nominal_model (right-hand side, state Jacobian, output maps) and
-#   symhyd.symbolic.linearization.linearized_model (A, B, C, D and G(j omega)).
-# Source-expression sha256: 27d12e38a3ac44685e4e11111acfb26a05ec1bde22f4b2b77ebf3471cde97cf3
+# Generated from symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,
+#   energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).
+# Source-expression sha256: c2676ed5442650be9a8f1fd9ada60002baf769500ba63b792e3d360cdd033335
 # Printed by: symhyd.codegen.files.
 # Regenerate with `symhyd codegen`; `symhyd codegen --check` fails when stale.
 CC ?= cc

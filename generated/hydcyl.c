@@ -1,9 +1,9 @@
 /*
  * GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
- * C library of the model functions: hydcyl_rhs, hydcyl_rhs_jacobian, hydcyl_outputs, hydcyl_port_output, hydcyl_linearized_A, hydcyl_linearized_B, hydcyl_linearized_C, hydcyl_linearized_D, hydcyl_tf_gain.
- * Generated from symhyd.models.hydraulic_cylinder.model.nominal_model (right-hand side, state Jacobian, output maps) and
- *   symhyd.symbolic.linearization.linearized_model (A, B, C, D and G(j omega)).
- * Source-expression sha256: 27d12e38a3ac44685e4e11111acfb26a05ec1bde22f4b2b77ebf3471cde97cf3
+ * C library of the model functions: hydcyl_rhs, hydcyl_rhs_guarded, hydcyl_rhs_jacobian, hydcyl_rhs_jacobian_guarded, hydcyl_outputs, hydcyl_port_output, hydcyl_energy, hydcyl_faces, hydcyl_linearized_A, hydcyl_linearized_B, hydcyl_linearized_C, hydcyl_linearized_D, hydcyl_tf_gain.
+ * Generated from symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,
+ *   energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).
+ * Source-expression sha256: c2676ed5442650be9a8f1fd9ada60002baf769500ba63b792e3d360cdd033335
  * Printed by: casadi 3.8.2 CodeGenerator (symhyd.codegen.c_backend).
  * Regenerate with `symhyd codegen`; `symhyd codegen --check` fails when stale.
  */
@@ -42,6 +42,13 @@ extern "C" {
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
+#define casadi_f16 CASADI_PREFIX(f16)
+#define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -60,6 +67,7 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -87,6 +95,10 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 }
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+#ifndef casadi_inf
+  #define casadi_inf INFINITY
+#endif
 
 casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
@@ -121,11 +133,12 @@ static const casadi_int casadi_s6[28] =
   2, 3, 1, 2, 1, 3, 2, 3,
   2, 3, 2, 3};
 static const casadi_int casadi_s7[3] = {4, 4, 1};
+static const casadi_int casadi_s8[3] = {6, 1, 1};
 
 /* hydcyl_rhs:(x[4],u,theta[8])->(xdot[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18;
+  casadi_real a12, a13, a14, a15, a16, a17;
   a00=arg[0]? arg[0][1] : 0;
   a01=arg[2]? arg[2][0] : 0;
   a02=(a00/a01);
@@ -159,19 +172,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=arg[2]? arg[2][6] : 0;
   a14=arg[2]? arg[2][7] : 0;
   a15=(a14-a02);
-  a16=1.0000000000000000e-300;
-  a15=casadi_fmax(a15,a16);
   a15=sqrt(a15);
   a15=(a13*a15);
   a15=(a12?a15:0);
   a12=(!a12);
-  a17=(a04==a11);
-  a18=(!a17);
-  a02=casadi_fmax(a02,a16);
+  a16=(a04==a11);
+  a17=(!a16);
   a02=sqrt(a02);
   a02=(a13*a02);
-  a18=(a18?a02:0);
-  a12=(a12?a18:0);
+  a17=(a17?a02:0);
+  a12=(a12?a17:0);
   a15=(a15+a12);
   a08=(a08*a15);
   a15=(a00*a07);
@@ -188,17 +198,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a07/a09);
   a04=(a04<a11);
   a14=(a14-a05);
-  a14=casadi_fmax(a14,a16);
   a14=sqrt(a14);
   a14=(a13*a14);
   a14=(a04?a14:0);
   a04=(!a04);
-  a17=(!a17);
-  a05=casadi_fmax(a05,a16);
+  a16=(!a16);
   a05=sqrt(a05);
   a13=(a13*a05);
-  a17=(a17?a13:0);
-  a04=(a04?a17:0);
+  a16=(a16?a13:0);
+  a04=(a04?a16:0);
   a14=(a14+a04);
   a07=(a07*a14);
   a00=(a00-a07);
@@ -283,6 +291,1010 @@ CASADI_SYMBOL_EXPORT int hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_int* s
 
 /* jac_hydcyl_rhs:(x[4],u,theta[8],out_xdot[4x1,0nz])->(jac_xdot_x[4x4,10nz],jac_xdot_u[4x1,2nz],jac_xdot_theta[4x8,17nz]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39;
+  a00=arg[0]? arg[0][1] : 0;
+  a01=arg[2]? arg[2][5] : 0;
+  a02=(a00*a01);
+  a03=arg[2]? arg[2][0] : 0;
+  a02=(a02/a03);
+  a04=arg[0]? arg[0][0] : 0;
+  a05=5.0000000000000000e-01;
+  a06=arg[2]? arg[2][2] : 0;
+  a06=(a05*a06);
+  a07=(a04+a06);
+  a08=(a02/a07);
+  a08=(a08/a07);
+  a09=arg[1]? arg[1][0] : 0;
+  a10=(a09*a01);
+  a11=arg[2]? arg[2][3] : 0;
+  a10=(a10/a11);
+  a12=(a10/a07);
+  a13=(a12/a07);
+  a14=0.;
+  a15=(a14<a09);
+  a16=arg[2]? arg[2][6] : 0;
+  a17=arg[2]? arg[2][7] : 0;
+  a18=arg[0]? arg[0][2] : 0;
+  a19=(a17-a18);
+  a19=sqrt(a19);
+  a20=(a16*a19);
+  a20=(a15?a20:0);
+  a21=(!a15);
+  a22=(a09==a14);
+  a23=(!a22);
+  a24=sqrt(a18);
+  a25=(a16*a24);
+  a25=(a23?a25:0);
+  a25=(a21?a25:0);
+  a20=(a20+a25);
+  a13=(a13*a20);
+  a08=(a08-a13);
+  if (res[0]!=0) res[0][0]=a08;
+  a13=(a09*a01);
+  a25=arg[2]? arg[2][4] : 0;
+  a13=(a13/a25);
+  a06=(a06-a04);
+  a04=(a13/a06);
+  a26=(a04/a06);
+  a14=(a09<a14);
+  a27=arg[0]? arg[0][3] : 0;
+  a17=(a17-a27);
+  a17=sqrt(a17);
+  a28=(a16*a17);
+  a28=(a14?a28:0);
+  a29=(!a14);
+  a22=(!a22);
+  a30=sqrt(a27);
+  a31=(a16*a30);
+  a31=(a22?a31:0);
+  a31=(a29?a31:0);
+  a28=(a28+a31);
+  a26=(a26*a28);
+  a31=(a00*a01);
+  a31=(a31/a03);
+  a32=(a31/a06);
+  a32=(a32/a06);
+  a26=(a26-a32);
+  a32=(-a26);
+  if (res[0]!=0) res[0][1]=a32;
+  a32=(1./a03);
+  if (res[0]!=0) res[0][2]=a32;
+  a32=arg[2]? arg[2][1] : 0;
+  a33=(a32/a03);
+  a33=(-a33);
+  if (res[0]!=0) res[0][3]=a33;
+  a33=(1./a07);
+  a33=(a33/a03);
+  a34=(a01*a33);
+  a34=(-a34);
+  if (res[0]!=0) res[0][4]=a34;
+  a34=(1./a03);
+  a34=(a34/a06);
+  a35=(a01*a34);
+  if (res[0]!=0) res[0][5]=a35;
+  if (res[0]!=0) res[0][6]=a11;
+  a35=(a16*a12);
+  a36=(2.*a24);
+  a35=(a35/a36);
+  a35=(a21?a35:0);
+  a35=(a23?a35:0);
+  a36=(a16*a12);
+  a37=(2.*a19);
+  a36=(a36/a37);
+  a37=(-a36);
+  a37=(a15?a37:0);
+  a35=(a35+a37);
+  if (res[0]!=0) res[0][7]=a35;
+  a35=(-a25);
+  if (res[0]!=0) res[0][8]=a35;
+  a35=(a16*a04);
+  a37=(2.*a30);
+  a35=(a35/a37);
+  a35=(-a35);
+  a35=(a29?a35:0);
+  a35=(a22?a35:0);
+  a16=(a16*a04);
+  a37=(2.*a17);
+  a16=(a16/a37);
+  a37=(a14?a16:0);
+  a35=(a35+a37);
+  if (res[0]!=0) res[0][9]=a35;
+  a20=(a20/a07);
+  a35=(a20/a11);
+  a37=(a01*a35);
+  if (res[1]!=0) res[1][0]=a37;
+  a28=(a28/a06);
+  a37=(a28/a25);
+  a01=(a01*a37);
+  a01=(-a01);
+  if (res[1]!=0) res[1][1]=a01;
+  a01=(a00/a03);
+  a01=(a01/a03);
+  a01=(-a01);
+  if (res[2]!=0) res[2][0]=a01;
+  a01=(a18*a11);
+  a38=(a01/a03);
+  a01=(a01*a03);
+  a32=(a00*a32);
+  a01=(a01-a32);
+  a32=(a27*a25);
+  a39=(a32*a03);
+  a01=(a01-a39);
+  a01=(a01/a03);
+  a01=(a01/a03);
+  a32=(a32/a03);
+  a01=(a01+a32);
+  a38=(a38-a01);
+  if (res[2]!=0) res[2][1]=a38;
+  a02=(a02/a03);
+  a02=(a02/a07);
+  if (res[2]!=0) res[2][2]=a02;
+  a31=(a31/a03);
+  a31=(a31/a06);
+  a31=(-a31);
+  if (res[2]!=0) res[2][3]=a31;
+  a03=(a00/a03);
+  a03=(-a03);
+  if (res[2]!=0) res[2][4]=a03;
+  a08=(a05*a08);
+  if (res[2]!=0) res[2][5]=a08;
+  a05=(a05*a26);
+  if (res[2]!=0) res[2][6]=a05;
+  if (res[2]!=0) res[2][7]=a18;
+  a10=(a10/a11);
+  a10=(a10*a20);
+  a10=(-a10);
+  if (res[2]!=0) res[2][8]=a10;
+  a27=(-a27);
+  if (res[2]!=0) res[2][9]=a27;
+  a13=(a13/a25);
+  a13=(a13*a28);
+  if (res[2]!=0) res[2][10]=a13;
+  a35=(a09*a35);
+  a33=(a00*a33);
+  a35=(a35-a33);
+  if (res[2]!=0) res[2][11]=a35;
+  a00=(a00*a34);
+  a09=(a09*a37);
+  a00=(a00-a09);
+  if (res[2]!=0) res[2][12]=a00;
+  a24=(a24*a12);
+  a21=(a21?a24:0);
+  a23=(a23?a21:0);
+  a19=(a19*a12);
+  a19=(a15?a19:0);
+  a23=(a23+a19);
+  if (res[2]!=0) res[2][13]=a23;
+  a30=(a30*a04);
+  a30=(-a30);
+  a29=(a29?a30:0);
+  a22=(a22?a29:0);
+  a17=(a17*a04);
+  a17=(-a17);
+  a17=(a14?a17:0);
+  a22=(a22+a17);
+  if (res[2]!=0) res[2][14]=a22;
+  a15=(a15?a36:0);
+  if (res[2]!=0) res[2][15]=a15;
+  a16=(-a16);
+  a14=(a14?a16:0);
+  if (res[2]!=0) res[2][16]=a14;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f1(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_hydcyl_rhs_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_hydcyl_rhs_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_hydcyl_rhs_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "theta";
+    case 3: return "out_xdot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_xdot_x";
+    case 1: return "jac_xdot_u";
+    case 2: return "jac_xdot_theta";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s5;
+    case 2: return casadi_s6;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_hydcyl_rhs:(x[4],u,theta[8],out_xdot[4x1,0nz],fwd_x[4],fwd_u,fwd_theta[8])->(fwd_xdot[4]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
+  a00=arg[4]? arg[4][1] : 0;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=(a00/a01);
+  a03=arg[0]? arg[0][1] : 0;
+  a04=(a03/a01);
+  a04=(a04/a01);
+  a05=arg[6]? arg[6][0] : 0;
+  a04=(a04*a05);
+  a02=(a02-a04);
+  if (res[0]!=0) res[0][0]=a02;
+  a02=arg[2]? arg[2][3] : 0;
+  a04=arg[4]? arg[4][2] : 0;
+  a06=(a02*a04);
+  a07=arg[0]? arg[0][2] : 0;
+  a08=arg[6]? arg[6][3] : 0;
+  a09=(a07*a08);
+  a06=(a06+a09);
+  a06=(a01*a06);
+  a09=(a07*a02);
+  a10=(a09*a05);
+  a06=(a06+a10);
+  a10=arg[2]? arg[2][1] : 0;
+  a11=(a10*a00);
+  a12=arg[6]? arg[6][1] : 0;
+  a12=(a03*a12);
+  a11=(a11+a12);
+  a06=(a06-a11);
+  a11=arg[2]? arg[2][4] : 0;
+  a12=arg[4]? arg[4][3] : 0;
+  a13=(a11*a12);
+  a14=arg[0]? arg[0][3] : 0;
+  a15=arg[6]? arg[6][4] : 0;
+  a16=(a14*a15);
+  a13=(a13+a16);
+  a13=(a01*a13);
+  a16=(a14*a11);
+  a17=(a16*a05);
+  a13=(a13+a17);
+  a06=(a06-a13);
+  a06=(a06/a01);
+  a09=(a09*a01);
+  a10=(a03*a10);
+  a09=(a09-a10);
+  a16=(a16*a01);
+  a09=(a09-a16);
+  a09=(a09/a01);
+  a09=(a09/a01);
+  a09=(a09*a05);
+  a06=(a06-a09);
+  if (res[0]!=0) res[0][1]=a06;
+  a06=0.;
+  a09=arg[1]? arg[1][0] : 0;
+  a16=(a06<a09);
+  a10=arg[2]? arg[2][6] : 0;
+  a13=arg[2]? arg[2][7] : 0;
+  a17=(a13-a07);
+  a17=sqrt(a17);
+  a18=(a10*a17);
+  a18=(a16?a18:0);
+  a19=(!a16);
+  a20=(a09==a06);
+  a21=(!a20);
+  a07=sqrt(a07);
+  a22=(a10*a07);
+  a22=(a21?a22:0);
+  a22=(a19?a22:0);
+  a18=(a18+a22);
+  a22=arg[2]? arg[2][5] : 0;
+  a23=arg[5]? arg[5][0] : 0;
+  a24=(a22*a23);
+  a25=arg[6]? arg[6][5] : 0;
+  a26=(a09*a25);
+  a24=(a24+a26);
+  a24=(a24/a02);
+  a26=(a09*a22);
+  a26=(a26/a02);
+  a02=(a26/a02);
+  a02=(a02*a08);
+  a24=(a24-a02);
+  a02=arg[0]? arg[0][0] : 0;
+  a08=5.0000000000000000e-01;
+  a27=arg[2]? arg[2][2] : 0;
+  a27=(a08*a27);
+  a28=(a02+a27);
+  a24=(a24/a28);
+  a26=(a26/a28);
+  a29=(a26/a28);
+  a30=arg[4]? arg[4][0] : 0;
+  a31=arg[6]? arg[6][2] : 0;
+  a08=(a08*a31);
+  a31=(a30+a08);
+  a29=(a29*a31);
+  a24=(a24-a29);
+  a18=(a18*a24);
+  a24=arg[6]? arg[6][6] : 0;
+  a29=(a17*a24);
+  a32=arg[6]? arg[6][7] : 0;
+  a33=(a32-a04);
+  a17=(2.*a17);
+  a33=(a33/a17);
+  a33=(a10*a33);
+  a29=(a29+a33);
+  a16=(a16?a29:0);
+  a29=(a07*a24);
+  a07=(2.*a07);
+  a04=(a04/a07);
+  a04=(a10*a04);
+  a29=(a29+a04);
+  a21=(a21?a29:0);
+  a19=(a19?a21:0);
+  a16=(a16+a19);
+  a26=(a26*a16);
+  a18=(a18+a26);
+  a26=(a22*a00);
+  a16=(a03*a25);
+  a26=(a26+a16);
+  a26=(a26/a01);
+  a16=(a03*a22);
+  a16=(a16/a01);
+  a19=(a16/a01);
+  a19=(a19*a05);
+  a26=(a26-a19);
+  a26=(a26/a28);
+  a16=(a16/a28);
+  a16=(a16/a28);
+  a16=(a16*a31);
+  a26=(a26-a16);
+  a18=(a18-a26);
+  if (res[0]!=0) res[0][2]=a18;
+  a00=(a22*a00);
+  a18=(a03*a25);
+  a00=(a00+a18);
+  a00=(a00/a01);
+  a03=(a03*a22);
+  a03=(a03/a01);
+  a01=(a03/a01);
+  a01=(a01*a05);
+  a00=(a00-a01);
+  a27=(a27-a02);
+  a00=(a00/a27);
+  a03=(a03/a27);
+  a03=(a03/a27);
+  a08=(a08-a30);
+  a03=(a03*a08);
+  a00=(a00-a03);
+  a06=(a09<a06);
+  a13=(a13-a14);
+  a13=sqrt(a13);
+  a03=(a10*a13);
+  a03=(a06?a03:0);
+  a30=(!a06);
+  a20=(!a20);
+  a14=sqrt(a14);
+  a02=(a10*a14);
+  a02=(a20?a02:0);
+  a02=(a30?a02:0);
+  a03=(a03+a02);
+  a23=(a22*a23);
+  a25=(a09*a25);
+  a23=(a23+a25);
+  a23=(a23/a11);
+  a09=(a09*a22);
+  a09=(a09/a11);
+  a11=(a09/a11);
+  a11=(a11*a15);
+  a23=(a23-a11);
+  a23=(a23/a27);
+  a09=(a09/a27);
+  a27=(a09/a27);
+  a27=(a27*a08);
+  a23=(a23-a27);
+  a03=(a03*a23);
+  a23=(a13*a24);
+  a32=(a32-a12);
+  a13=(2.*a13);
+  a32=(a32/a13);
+  a32=(a10*a32);
+  a23=(a23+a32);
+  a06=(a06?a23:0);
+  a24=(a14*a24);
+  a14=(2.*a14);
+  a12=(a12/a14);
+  a10=(a10*a12);
+  a24=(a24+a10);
+  a20=(a20?a24:0);
+  a30=(a30?a20:0);
+  a06=(a06+a30);
+  a09=(a09*a06);
+  a03=(a03+a09);
+  a00=(a00-a03);
+  if (res[0]!=0) res[0][3]=a00;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_hydcyl_rhs_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_hydcyl_rhs_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_hydcyl_rhs_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_hydcyl_rhs_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "theta";
+    case 3: return "out_xdot";
+    case 4: return "fwd_x";
+    case 5: return "fwd_u";
+    case 6: return "fwd_theta";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_hydcyl_rhs_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_xdot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_hydcyl_rhs_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s0;
+    case 5: return casadi_s1;
+    case 6: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_hydcyl_rhs_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* adj1_hydcyl_rhs:(x[4],u,theta[8],out_xdot[4x1,0nz],adj_xdot[4])->(adj_x[4],adj_u,adj_theta[8]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43;
+  a00=arg[0]? arg[0][1] : 0;
+  a01=arg[2]? arg[2][5] : 0;
+  a02=(a00*a01);
+  a03=arg[2]? arg[2][0] : 0;
+  a02=(a02/a03);
+  a04=arg[0]? arg[0][0] : 0;
+  a05=5.0000000000000000e-01;
+  a06=arg[2]? arg[2][2] : 0;
+  a06=(a05*a06);
+  a07=(a04+a06);
+  a08=(a02/a07);
+  a08=(a08/a07);
+  a09=arg[4]? arg[4][2] : 0;
+  a08=(a08*a09);
+  a10=arg[1]? arg[1][0] : 0;
+  a11=(a10*a01);
+  a12=arg[2]? arg[2][3] : 0;
+  a11=(a11/a12);
+  a13=(a11/a07);
+  a14=(a13/a07);
+  a15=0.;
+  a16=(a15<a10);
+  a17=arg[2]? arg[2][6] : 0;
+  a18=arg[2]? arg[2][7] : 0;
+  a19=arg[0]? arg[0][2] : 0;
+  a20=(a18-a19);
+  a20=sqrt(a20);
+  a21=(a17*a20);
+  a21=(a16?a21:0);
+  a22=(!a16);
+  a23=(a10==a15);
+  a24=(!a23);
+  a25=sqrt(a19);
+  a26=(a17*a25);
+  a26=(a24?a26:0);
+  a26=(a22?a26:0);
+  a21=(a21+a26);
+  a21=(a21*a09);
+  a14=(a14*a21);
+  a08=(a08-a14);
+  a14=(a10*a01);
+  a26=arg[2]? arg[2][4] : 0;
+  a14=(a14/a26);
+  a06=(a06-a04);
+  a04=(a14/a06);
+  a27=(a04/a06);
+  a15=(a10<a15);
+  a28=arg[0]? arg[0][3] : 0;
+  a18=(a18-a28);
+  a18=sqrt(a18);
+  a29=(a17*a18);
+  a29=(a15?a29:0);
+  a30=(!a15);
+  a23=(!a23);
+  a31=sqrt(a28);
+  a32=(a17*a31);
+  a32=(a23?a32:0);
+  a32=(a30?a32:0);
+  a29=(a29+a32);
+  a32=arg[4]? arg[4][3] : 0;
+  a29=(a29*a32);
+  a27=(a27*a29);
+  a33=(a00*a01);
+  a33=(a33/a03);
+  a34=(a33/a06);
+  a34=(a34/a06);
+  a34=(a34*a32);
+  a27=(a27-a34);
+  a34=(a08-a27);
+  if (res[0]!=0) res[0][0]=a34;
+  a34=(a32/a06);
+  a35=(a34/a03);
+  a36=(a01*a35);
+  a37=(a09/a07);
+  a38=(a37/a03);
+  a39=(a01*a38);
+  a36=(a36-a39);
+  a39=arg[2]? arg[2][1] : 0;
+  a40=arg[4]? arg[4][1] : 0;
+  a41=(a40/a03);
+  a42=(a39*a41);
+  a36=(a36-a42);
+  a42=arg[4]? arg[4][0] : 0;
+  a43=(a42/a03);
+  a36=(a36+a43);
+  if (res[0]!=0) res[0][1]=a36;
+  a13=(a13*a09);
+  a09=(a17*a13);
+  a36=(2.*a25);
+  a09=(a09/a36);
+  a09=(a22?a09:0);
+  a09=(a24?a09:0);
+  a36=(a17*a13);
+  a43=(2.*a20);
+  a36=(a36/a43);
+  a43=(-a36);
+  a43=(a16?a43:0);
+  a09=(a09+a43);
+  a43=(a12*a40);
+  a09=(a09+a43);
+  if (res[0]!=0) res[0][2]=a09;
+  a04=(a04*a32);
+  a32=(a17*a04);
+  a09=(2.*a31);
+  a32=(a32/a09);
+  a32=(-a32);
+  a32=(a30?a32:0);
+  a32=(a23?a32:0);
+  a17=(a17*a04);
+  a09=(2.*a18);
+  a17=(a17/a09);
+  a09=(a15?a17:0);
+  a32=(a32+a09);
+  a09=(a26*a40);
+  a32=(a32-a09);
+  if (res[0]!=0) res[0][3]=a32;
+  a21=(a21/a07);
+  a07=(a21/a12);
+  a32=(a01*a07);
+  a29=(a29/a06);
+  a06=(a29/a26);
+  a01=(a01*a06);
+  a32=(a32-a01);
+  if (res[1]!=0) res[1][0]=a32;
+  a02=(a02/a03);
+  a02=(a02*a37);
+  a33=(a33/a03);
+  a33=(a33*a34);
+  a02=(a02-a33);
+  a33=(a19*a12);
+  a34=(a33*a03);
+  a39=(a00*a39);
+  a34=(a34-a39);
+  a39=(a28*a26);
+  a37=(a39*a03);
+  a34=(a34-a37);
+  a34=(a34/a03);
+  a34=(a34/a03);
+  a34=(a34*a40);
+  a02=(a02-a34);
+  a39=(a39*a41);
+  a02=(a02-a39);
+  a33=(a33*a41);
+  a02=(a02+a33);
+  a33=(a00/a03);
+  a33=(a33/a03);
+  a33=(a33*a42);
+  a02=(a02-a33);
+  if (res[2]!=0) res[2][0]=a02;
+  a41=(a00*a41);
+  a41=(-a41);
+  if (res[2]!=0) res[2][1]=a41;
+  a27=(a27+a08);
+  a05=(a05*a27);
+  if (res[2]!=0) res[2][2]=a05;
+  a19=(a19*a40);
+  a11=(a11/a12);
+  a11=(a11*a21);
+  a19=(a19-a11);
+  if (res[2]!=0) res[2][3]=a19;
+  a14=(a14/a26);
+  a14=(a14*a29);
+  a28=(a28*a40);
+  a14=(a14-a28);
+  if (res[2]!=0) res[2][4]=a14;
+  a35=(a00*a35);
+  a06=(a10*a06);
+  a35=(a35-a06);
+  a00=(a00*a38);
+  a35=(a35-a00);
+  a10=(a10*a07);
+  a35=(a35+a10);
+  if (res[2]!=0) res[2][5]=a35;
+  a31=(a31*a04);
+  a31=(-a31);
+  a30=(a30?a31:0);
+  a23=(a23?a30:0);
+  a18=(a18*a04);
+  a18=(-a18);
+  a18=(a15?a18:0);
+  a23=(a23+a18);
+  a25=(a25*a13);
+  a22=(a22?a25:0);
+  a24=(a24?a22:0);
+  a23=(a23+a24);
+  a20=(a20*a13);
+  a20=(a16?a20:0);
+  a23=(a23+a20);
+  if (res[2]!=0) res[2][6]=a23;
+  a17=(-a17);
+  a15=(a15?a17:0);
+  a16=(a16?a36:0);
+  a15=(a15+a16);
+  if (res[2]!=0) res[2][7]=a15;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_hydcyl_rhs_n_in(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_hydcyl_rhs_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real adj1_hydcyl_rhs_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "theta";
+    case 3: return "out_xdot";
+    case 4: return "adj_xdot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "adj_x";
+    case 1: return "adj_u";
+    case 2: return "adj_theta";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hydcyl_rhs_guarded:(x[4],u,theta[8])->(xdot[4]) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18;
+  a00=arg[0]? arg[0][1] : 0;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=(a00/a01);
+  if (res[0]!=0) res[0][0]=a02;
+  a02=arg[0]? arg[0][2] : 0;
+  a03=arg[2]? arg[2][3] : 0;
+  a04=(a02*a03);
+  a04=(a04*a01);
+  a05=arg[2]? arg[2][1] : 0;
+  a05=(a00*a05);
+  a04=(a04-a05);
+  a05=arg[0]? arg[0][3] : 0;
+  a06=arg[2]? arg[2][4] : 0;
+  a07=(a05*a06);
+  a07=(a07*a01);
+  a04=(a04-a07);
+  a04=(a04/a01);
+  if (res[0]!=0) res[0][1]=a04;
+  a04=arg[1]? arg[1][0] : 0;
+  a07=arg[2]? arg[2][5] : 0;
+  a08=(a04*a07);
+  a08=(a08/a03);
+  a03=arg[0]? arg[0][0] : 0;
+  a09=5.0000000000000000e-01;
+  a10=arg[2]? arg[2][2] : 0;
+  a09=(a09*a10);
+  a10=(a03+a09);
+  a08=(a08/a10);
+  a11=0.;
+  a12=(a11<a04);
+  a13=arg[2]? arg[2][6] : 0;
+  a14=arg[2]? arg[2][7] : 0;
+  a15=(a14-a02);
+  a16=1.0000000000000000e-300;
+  a15=casadi_fmax(a15,a16);
+  a15=sqrt(a15);
+  a15=(a13*a15);
+  a15=(a12?a15:0);
+  a12=(!a12);
+  a17=(a04==a11);
+  a18=(!a17);
+  a02=casadi_fmax(a02,a16);
+  a02=sqrt(a02);
+  a02=(a13*a02);
+  a18=(a18?a02:0);
+  a12=(a12?a18:0);
+  a15=(a15+a12);
+  a08=(a08*a15);
+  a15=(a00*a07);
+  a15=(a15/a01);
+  a15=(a15/a10);
+  a08=(a08-a15);
+  if (res[0]!=0) res[0][2]=a08;
+  a00=(a00*a07);
+  a00=(a00/a01);
+  a09=(a09-a03);
+  a00=(a00/a09);
+  a07=(a04*a07);
+  a07=(a07/a06);
+  a07=(a07/a09);
+  a04=(a04<a11);
+  a14=(a14-a05);
+  a14=casadi_fmax(a14,a16);
+  a14=sqrt(a14);
+  a14=(a13*a14);
+  a14=(a04?a14:0);
+  a04=(!a04);
+  a17=(!a17);
+  a05=casadi_fmax(a05,a16);
+  a05=sqrt(a05);
+  a13=(a13*a05);
+  a17=(a17?a13:0);
+  a04=(a04?a17:0);
+  a14=(a14+a04);
+  a07=(a07*a14);
+  a00=(a00-a07);
+  if (res[0]!=0) res[0][3]=a00;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_guarded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f4(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_guarded_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_guarded_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_guarded_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_guarded_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_guarded_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_guarded_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real hydcyl_rhs_guarded_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_guarded_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "theta";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_guarded_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "xdot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_guarded_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_guarded_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_guarded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_guarded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_hydcyl_rhs_guarded:(x[4],u,theta[8],out_xdot[4x1,0nz])->(jac_xdot_x[4x4,10nz],jac_xdot_u[4x1,2nz],jac_xdot_theta[4x8,17nz]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -502,34 +1514,34 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_guarded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_checkout(void) {
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_guarded_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_release(int mem) {
+CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_guarded_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_incref(void) {
+CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_guarded_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_decref(void) {
+CASADI_SYMBOL_EXPORT void jac_hydcyl_rhs_guarded_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int jac_hydcyl_rhs_n_in(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int jac_hydcyl_rhs_guarded_n_in(void) { return 4;}
 
-CASADI_SYMBOL_EXPORT casadi_int jac_hydcyl_rhs_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int jac_hydcyl_rhs_guarded_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real jac_hydcyl_rhs_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real jac_hydcyl_rhs_guarded_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_guarded_name_in(casadi_int i) {
   switch (i) {
     case 0: return "x";
     case 1: return "u";
@@ -539,7 +1551,7 @@ CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_guarded_name_out(casadi_int i) {
   switch (i) {
     case 0: return "jac_xdot_x";
     case 1: return "jac_xdot_u";
@@ -548,7 +1560,7 @@ CASADI_SYMBOL_EXPORT const char* jac_hydcyl_rhs_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_guarded_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
@@ -558,7 +1570,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_sparsity_in(casadi_int i) 
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_guarded_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     case 1: return casadi_s5;
@@ -567,7 +1579,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_hydcyl_rhs_sparsity_out(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_guarded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -575,7 +1587,7 @@ CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz_
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_guarded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -583,8 +1595,8 @@ CASADI_SYMBOL_EXPORT int jac_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* fwd1_hydcyl_rhs:(x[4],u,theta[8],out_xdot[4x1,0nz],fwd_x[4],fwd_u,fwd_theta[8])->(fwd_xdot[4]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* fwd1_hydcyl_rhs_guarded:(x[4],u,theta[8],out_xdot[4x1,0nz],fwd_x[4],fwd_u,fwd_theta[8])->(fwd_xdot[4]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -808,34 +1820,34 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_guarded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_checkout(void) {
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_guarded_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_release(int mem) {
+CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_guarded_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_incref(void) {
+CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_guarded_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_decref(void) {
+CASADI_SYMBOL_EXPORT void fwd1_hydcyl_rhs_guarded_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int fwd1_hydcyl_rhs_n_in(void) { return 7;}
+CASADI_SYMBOL_EXPORT casadi_int fwd1_hydcyl_rhs_guarded_n_in(void) { return 7;}
 
-CASADI_SYMBOL_EXPORT casadi_int fwd1_hydcyl_rhs_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int fwd1_hydcyl_rhs_guarded_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real fwd1_hydcyl_rhs_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real fwd1_hydcyl_rhs_guarded_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* fwd1_hydcyl_rhs_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* fwd1_hydcyl_rhs_guarded_name_in(casadi_int i) {
   switch (i) {
     case 0: return "x";
     case 1: return "u";
@@ -848,14 +1860,14 @@ CASADI_SYMBOL_EXPORT const char* fwd1_hydcyl_rhs_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* fwd1_hydcyl_rhs_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* fwd1_hydcyl_rhs_guarded_name_out(casadi_int i) {
   switch (i) {
     case 0: return "fwd_xdot";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* fwd1_hydcyl_rhs_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_hydcyl_rhs_guarded_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
@@ -868,14 +1880,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_hydcyl_rhs_sparsity_in(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* fwd1_hydcyl_rhs_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_hydcyl_rhs_guarded_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_guarded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -883,7 +1895,7 @@ CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_guarded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -891,8 +1903,8 @@ CASADI_SYMBOL_EXPORT int fwd1_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* adj1_hydcyl_rhs:(x[4],u,theta[8],out_xdot[4x1,0nz],adj_xdot[4])->(adj_x[4],adj_u,adj_theta[8]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* adj1_hydcyl_rhs_guarded:(x[4],u,theta[8],out_xdot[4x1,0nz],adj_xdot[4])->(adj_x[4],adj_u,adj_theta[8]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -1119,34 +2131,34 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f3(arg, res, iw, w, mem);
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_guarded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_checkout(void) {
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_guarded_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_release(int mem) {
+CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_guarded_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_incref(void) {
+CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_guarded_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_decref(void) {
+CASADI_SYMBOL_EXPORT void adj1_hydcyl_rhs_guarded_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int adj1_hydcyl_rhs_n_in(void) { return 5;}
+CASADI_SYMBOL_EXPORT casadi_int adj1_hydcyl_rhs_guarded_n_in(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_int adj1_hydcyl_rhs_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int adj1_hydcyl_rhs_guarded_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real adj1_hydcyl_rhs_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real adj1_hydcyl_rhs_guarded_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_guarded_name_in(casadi_int i) {
   switch (i) {
     case 0: return "x";
     case 1: return "u";
@@ -1157,7 +2169,7 @@ CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_guarded_name_out(casadi_int i) {
   switch (i) {
     case 0: return "adj_x";
     case 1: return "adj_u";
@@ -1166,7 +2178,7 @@ CASADI_SYMBOL_EXPORT const char* adj1_hydcyl_rhs_name_out(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_guarded_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
@@ -1177,7 +2189,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_sparsity_in(casadi_int i)
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_guarded_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
@@ -1186,7 +2198,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_hydcyl_rhs_sparsity_out(casadi_int i
   }
 }
 
-CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_guarded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
@@ -1194,7 +2206,7 @@ CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_work(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_guarded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1203,7 +2215,209 @@ CASADI_SYMBOL_EXPORT int adj1_hydcyl_rhs_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* hydcyl_rhs_jacobian:(x[4],u,theta[8])->(jac_xdot_x[4x4]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
+  a00=0.;
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a00;
+  a01=arg[0]? arg[0][1] : 0;
+  a02=arg[2]? arg[2][5] : 0;
+  a03=(a01*a02);
+  a04=arg[2]? arg[2][0] : 0;
+  a03=(a03/a04);
+  a05=arg[0]? arg[0][0] : 0;
+  a06=5.0000000000000000e-01;
+  a07=arg[2]? arg[2][2] : 0;
+  a07=(a06*a07);
+  a08=(a05+a07);
+  a09=casadi_sq(a08);
+  a03=(a03/a09);
+  a10=arg[1]? arg[1][0] : 0;
+  a11=(a10*a02);
+  a12=arg[2]? arg[2][3] : 0;
+  a11=(a11/a12);
+  a11=(a11/a09);
+  a09=(a00<a10);
+  a13=arg[2]? arg[2][6] : 0;
+  a14=arg[2]? arg[2][7] : 0;
+  a15=arg[0]? arg[0][2] : 0;
+  a16=(a14-a15);
+  a17=sqrt(a16);
+  a17=(a13*a17);
+  a17=(a09?a17:0);
+  a18=(!a09);
+  a19=(a10==a00);
+  a20=(!a19);
+  a21=sqrt(a15);
+  a21=(a13*a21);
+  a20=(a20?a21:0);
+  a18=(a18?a20:0);
+  a17=(a17+a18);
+  a11=(a11*a17);
+  a03=(a03-a11);
+  if (res[0]!=0) res[0][2]=a03;
+  a01=(a01*a02);
+  a01=(a01/a04);
+  a07=(a07-a05);
+  a05=casadi_sq(a07);
+  a01=(a01/a05);
+  a03=(a10*a02);
+  a11=arg[2]? arg[2][4] : 0;
+  a03=(a03/a11);
+  a03=(a03/a05);
+  a05=(a10<a00);
+  a17=arg[0]? arg[0][3] : 0;
+  a14=(a14-a17);
+  a18=sqrt(a14);
+  a18=(a13*a18);
+  a18=(a05?a18:0);
+  a20=(!a05);
+  a21=(!a19);
+  a22=sqrt(a17);
+  a22=(a13*a22);
+  a21=(a21?a22:0);
+  a20=(a20?a21:0);
+  a18=(a18+a20);
+  a03=(a03*a18);
+  a01=(a01-a03);
+  if (res[0]!=0) res[0][3]=a01;
+  a01=(1./a04);
+  if (res[0]!=0) res[0][4]=a01;
+  a01=arg[2]? arg[2][1] : 0;
+  a01=(a01/a04);
+  a01=(-a01);
+  if (res[0]!=0) res[0][5]=a01;
+  a01=(a02/a04);
+  a01=(a01/a08);
+  a01=(-a01);
+  if (res[0]!=0) res[0][6]=a01;
+  a04=(a02/a04);
+  a04=(a04/a07);
+  if (res[0]!=0) res[0][7]=a04;
+  if (res[0]!=0) res[0][8]=a00;
+  if (res[0]!=0) res[0][9]=a12;
+  a04=(a10*a02);
+  a04=(a04/a12);
+  a04=(a04/a08);
+  a08=-5.0000000000000000e-01;
+  a12=(a08*a13);
+  a16=sqrt(a16);
+  a12=(a12/a16);
+  a12=(a09?a12:0);
+  a09=(!a09);
+  a16=(!a19);
+  a01=(a06*a13);
+  a15=sqrt(a15);
+  a01=(a01/a15);
+  a16=(a16?a01:0);
+  a09=(a09?a16:0);
+  a12=(a12+a09);
+  a04=(a04*a12);
+  if (res[0]!=0) res[0][10]=a04;
+  if (res[0]!=0) res[0][11]=a00;
+  if (res[0]!=0) res[0][12]=a00;
+  a04=(-a11);
+  if (res[0]!=0) res[0][13]=a04;
+  if (res[0]!=0) res[0][14]=a00;
+  a10=(a10*a02);
+  a10=(a10/a11);
+  a10=(a10/a07);
+  a08=(a08*a13);
+  a14=sqrt(a14);
+  a08=(a08/a14);
+  a08=(a05?a08:0);
+  a05=(!a05);
+  a19=(!a19);
+  a06=(a06*a13);
+  a17=sqrt(a17);
+  a06=(a06/a17);
+  a19=(a19?a06:0);
+  a05=(a05?a19:0);
+  a08=(a08+a05);
+  a10=(a10*a08);
+  a10=(-a10);
+  if (res[0]!=0) res[0][15]=a10;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_jacobian_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_jacobian_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real hydcyl_rhs_jacobian_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_jacobian_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "theta";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_jacobian_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_xdot_x";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_jacobian_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_jacobian_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hydcyl_rhs_jacobian_guarded:(x[4],u,theta[8])->(jac_xdot_x[4x4]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   a00=0.;
@@ -1338,34 +2552,34 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f4(arg, res, iw, w, mem);
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_guarded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_checkout(void) {
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_guarded_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_release(int mem) {
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_guarded_release(int mem) {
 }
 
-CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_incref(void) {
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_guarded_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_decref(void) {
+CASADI_SYMBOL_EXPORT void hydcyl_rhs_jacobian_guarded_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_jacobian_n_in(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_jacobian_guarded_n_in(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_jacobian_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_rhs_jacobian_guarded_n_out(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_real hydcyl_rhs_jacobian_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real hydcyl_rhs_jacobian_guarded_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_jacobian_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_jacobian_guarded_name_in(casadi_int i) {
   switch (i) {
     case 0: return "x";
     case 1: return "u";
@@ -1374,14 +2588,14 @@ CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_jacobian_name_in(casadi_int i) {
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_jacobian_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* hydcyl_rhs_jacobian_guarded_name_out(casadi_int i) {
   switch (i) {
     case 0: return "jac_xdot_x";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_jacobian_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_jacobian_guarded_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
@@ -1390,14 +2604,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_jacobian_sparsity_in(casadi_in
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_jacobian_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_rhs_jacobian_guarded_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s7;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_guarded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1405,7 +2619,7 @@ CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_work(casadi_int *sz_arg, casadi_int
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_guarded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1413,8 +2627,8 @@ CASADI_SYMBOL_EXPORT int hydcyl_rhs_jacobian_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
-/* hydcyl_outputs:(x[4],theta[8])->(y0[4]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* hydcyl_outputs:(x[4],theta[8])->(y[4]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   a0=arg[0]? arg[0][2] : 0;
   if (res[0]!=0) res[0][0]=a0;
@@ -1432,7 +2646,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_outputs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_outputs_checkout(void) {
@@ -1468,7 +2682,7 @@ CASADI_SYMBOL_EXPORT const char* hydcyl_outputs_name_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const char* hydcyl_outputs_name_out(casadi_int i) {
   switch (i) {
-    case 0: return "y0";
+    case 0: return "y";
     default: return 0;
   }
 }
@@ -1505,49 +2719,49 @@ CASADI_SYMBOL_EXPORT int hydcyl_outputs_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* hydcyl_port_output:(x[4],u,theta[8])->(y) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
-  a00=0.;
-  a01=arg[1]? arg[1][0] : 0;
-  a02=(a00<a01);
-  a03=arg[2]? arg[2][6] : 0;
-  a04=arg[2]? arg[2][5] : 0;
-  a05=(a03*a04);
-  a06=arg[0]? arg[0][3] : 0;
-  a07=sqrt(a06);
-  a08=arg[2]? arg[2][7] : 0;
-  a09=arg[0]? arg[0][2] : 0;
-  a10=(a08-a09);
-  a10=sqrt(a10);
-  a10=(a07-a10);
-  a05=(a05*a10);
-  a05=(a02?a05:0);
-  a02=(!a02);
-  a10=(a01==a00);
-  a10=(!a10);
-  a01=(a01<a00);
-  a00=(a03*a04);
-  a08=(a08-a06);
-  a08=sqrt(a08);
-  a09=sqrt(a09);
-  a08=(a08-a09);
-  a00=(a00*a08);
-  a00=(a01?a00:0);
-  a01=(!a01);
-  a03=(a03*a04);
-  a07=(a07-a09);
-  a03=(a03*a07);
-  a01=(a01?a03:0);
-  a00=(a00+a01);
-  a10=(a10?a00:0);
-  a02=(a02?a10:0);
-  a05=(a05+a02);
-  if (res[0]!=0) res[0][0]=a05;
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+  a0=arg[2]? arg[2][5] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=0.;
+  a3=(a1<a2);
+  a4=arg[2]? arg[2][6] : 0;
+  a5=arg[2]? arg[2][7] : 0;
+  a6=arg[0]? arg[0][3] : 0;
+  a7=(a5-a6);
+  a7=sqrt(a7);
+  a7=(a4*a7);
+  a7=(a3?a7:0);
+  a3=(!a3);
+  a8=(a1==a2);
+  a9=(!a8);
+  a6=sqrt(a6);
+  a6=(a4*a6);
+  a9=(a9?a6:0);
+  a3=(a3?a9:0);
+  a7=(a7+a3);
+  a7=(a0*a7);
+  a2=(a2<a1);
+  a1=arg[0]? arg[0][2] : 0;
+  a5=(a5-a1);
+  a5=sqrt(a5);
+  a5=(a4*a5);
+  a5=(a2?a5:0);
+  a2=(!a2);
+  a8=(!a8);
+  a1=sqrt(a1);
+  a4=(a4*a1);
+  a8=(a8?a4:0);
+  a2=(a2?a8:0);
+  a5=(a5+a2);
+  a0=(a0*a5);
+  a7=(a7-a0);
+  if (res[0]!=0) res[0][0]=a7;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_port_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_port_output_checkout(void) {
@@ -1621,8 +2835,208 @@ CASADI_SYMBOL_EXPORT int hydcyl_port_output_work_bytes(casadi_int *sz_arg, casad
   return 0;
 }
 
+/* hydcyl_energy:(x[4],theta[8])->(H) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=5.0000000000000000e-01;
+  a1=arg[0]? arg[0][1] : 0;
+  a1=casadi_sq(a1);
+  a1=(a0*a1);
+  a2=arg[1]? arg[1][0] : 0;
+  a1=(a1/a2);
+  a2=arg[1]? arg[1][3] : 0;
+  a3=arg[0]? arg[0][0] : 0;
+  a4=arg[1]? arg[1][2] : 0;
+  a0=(a0*a4);
+  a4=(a3+a0);
+  a2=(a2*a4);
+  a4=arg[0]? arg[0][2] : 0;
+  a5=arg[1]? arg[1][5] : 0;
+  a4=(a4+a5);
+  a2=(a2*a4);
+  a1=(a1-a2);
+  a2=arg[1]? arg[1][4] : 0;
+  a4=arg[0]? arg[0][3] : 0;
+  a4=(a4+a5);
+  a2=(a2*a4);
+  a0=(a0-a3);
+  a2=(a2*a0);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][0]=a1;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f12(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_energy_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_energy_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real hydcyl_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "theta";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "H";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hydcyl_faces:(x[4],theta[8])->(margin[6]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2;
+  a0=5.0000000000000000e-01;
+  a1=arg[1]? arg[1][2] : 0;
+  a0=(a0*a1);
+  a1=arg[0]? arg[0][0] : 0;
+  a2=(a0-a1);
+  if (res[0]!=0) res[0][0]=a2;
+  a1=(a1+a0);
+  if (res[0]!=0) res[0][1]=a1;
+  a1=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a1;
+  a0=arg[1]? arg[1][7] : 0;
+  a1=(a0-a1);
+  if (res[0]!=0) res[0][3]=a1;
+  a1=arg[0]? arg[0][3] : 0;
+  if (res[0]!=0) res[0][4]=a1;
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][5]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_faces(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_faces_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_faces_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_faces_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void hydcyl_faces_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_faces_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int hydcyl_faces_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real hydcyl_faces_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_faces_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "theta";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hydcyl_faces_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "margin";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_faces_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hydcyl_faces_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s8;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_faces_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hydcyl_faces_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* hydcyl_linearized_A:(theta[8])->(A[4x4]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -1662,7 +3076,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_A(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_A_checkout(void) {
@@ -1733,7 +3147,7 @@ CASADI_SYMBOL_EXPORT int hydcyl_linearized_A_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* hydcyl_linearized_B:(theta[8])->(B[4]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -1763,7 +3177,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_B(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_B_checkout(void) {
@@ -1834,7 +3248,7 @@ CASADI_SYMBOL_EXPORT int hydcyl_linearized_B_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* hydcyl_linearized_C:(theta[8])->(C[4x4]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -1861,7 +3275,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_C_checkout(void) {
@@ -1932,7 +3346,7 @@ CASADI_SYMBOL_EXPORT int hydcyl_linearized_C_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* hydcyl_linearized_D:(theta[8])->(D[4]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -1943,7 +3357,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_D(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_linearized_D_checkout(void) {
@@ -2014,7 +3428,7 @@ CASADI_SYMBOL_EXPORT int hydcyl_linearized_D_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* hydcyl_tf_gain:(theta[8],omega)->(gain[4]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -2023,1791 +3437,1813 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
   casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
   casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
-  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106;
-  a000=arg[0]? arg[0][3] : 0;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114;
+  a000=arg[1]? arg[1][0] : 0;
   a001=0.;
-  a002=arg[0]? arg[0][1] : 0;
-  a003=arg[0]? arg[0][0] : 0;
-  a002=(a002/a003);
-  a004=casadi_fabs(a002);
-  a004=casadi_fmax(a001,a004);
-  a005=casadi_fabs(a000);
-  a004=casadi_fmax(a004,a005);
-  a005=arg[0]? arg[0][4] : 0;
-  a006=casadi_fabs(a005);
-  a004=casadi_fmax(a004,a006);
-  a006=arg[1]? arg[1][0] : 0;
-  a007=casadi_fabs(a006);
-  a004=casadi_fmax(a004,a007);
-  a007=(a000/a004);
-  a008=casadi_fabs(a007);
+  a002=(a000==a001);
+  a003=casadi_inf;
+  a004=(a002?a003:0);
+  a005=(!a002);
+  a006=arg[0]? arg[0][3] : 0;
+  a007=arg[0]? arg[0][1] : 0;
+  a008=arg[0]? arg[0][0] : 0;
+  a009=(a007/a008);
+  a010=casadi_fabs(a009);
+  a010=casadi_fmax(a001,a010);
+  a011=casadi_fabs(a006);
+  a010=casadi_fmax(a010,a011);
+  a011=arg[0]? arg[0][4] : 0;
+  a012=casadi_fabs(a011);
+  a010=casadi_fmax(a010,a012);
+  a012=casadi_fabs(a000);
+  a010=casadi_fmax(a010,a012);
+  a012=(a006/a010);
+  a013=casadi_fabs(a012);
+  a013=casadi_fmax(a001,a013);
+  a013=casadi_fmax(a013,a001);
+  a013=casadi_fmax(a013,a001);
+  a014=casadi_fabs(a000);
+  a014=casadi_fmax(a001,a014);
+  a014=casadi_fmax(a014,a001);
+  a015=-2.;
+  a016=arg[0]? arg[0][5] : 0;
+  a015=(a015*a016);
+  a017=arg[0]? arg[0][2] : 0;
+  a015=(a015/a017);
+  a015=(a015/a008);
+  a018=casadi_fabs(a015);
+  a014=casadi_fmax(a014,a018);
+  a014=casadi_fmax(a014,a001);
+  a014=casadi_fmax(a014,a001);
+  a018=(a000/a014);
+  a019=casadi_fabs(a018);
+  a013=casadi_fmax(a013,a019);
+  a012=(a012/a013);
+  a019=(a009/a010);
+  a020=(1./a008);
+  a021=casadi_fabs(a020);
+  a021=casadi_fmax(a001,a021);
+  a021=casadi_fmax(a021,a001);
+  a021=casadi_fmax(a021,a001);
+  a022=casadi_fabs(a000);
+  a021=casadi_fmax(a021,a022);
+  a022=(a020/a021);
+  a023=casadi_fabs(a022);
+  a023=casadi_fmax(a001,a023);
+  a024=casadi_fabs(a019);
+  a023=casadi_fmax(a023,a024);
+  a024=casadi_fabs(a015);
+  a024=casadi_fmax(a001,a024);
+  a024=casadi_fmax(a024,a001);
+  a024=casadi_fmax(a024,a001);
+  a025=casadi_fabs(a000);
+  a024=casadi_fmax(a024,a025);
+  a025=(a015/a024);
+  a026=casadi_fabs(a025);
+  a023=casadi_fmax(a023,a026);
+  a026=(2.*a016);
+  a026=(a026/a017);
+  a026=(a026/a008);
+  a008=casadi_fabs(a026);
   a008=casadi_fmax(a001,a008);
   a008=casadi_fmax(a008,a001);
   a008=casadi_fmax(a008,a001);
-  a009=casadi_fabs(a006);
-  a009=casadi_fmax(a001,a009);
-  a009=casadi_fmax(a009,a001);
-  a010=-2.;
-  a011=arg[0]? arg[0][5] : 0;
-  a010=(a010*a011);
-  a012=arg[0]? arg[0][2] : 0;
-  a010=(a010/a012);
-  a010=(a010/a003);
-  a013=casadi_fabs(a010);
-  a009=casadi_fmax(a009,a013);
-  a009=casadi_fmax(a009,a001);
-  a009=casadi_fmax(a009,a001);
-  a013=(a006/a009);
-  a014=casadi_fabs(a013);
-  a008=casadi_fmax(a008,a014);
-  a007=(a007/a008);
-  a014=(a002/a004);
-  a015=(1./a003);
-  a016=casadi_fabs(a015);
-  a016=casadi_fmax(a001,a016);
-  a016=casadi_fmax(a016,a001);
-  a016=casadi_fmax(a016,a001);
-  a017=casadi_fabs(a006);
-  a016=casadi_fmax(a016,a017);
-  a017=(a015/a016);
-  a018=casadi_fabs(a017);
-  a018=casadi_fmax(a001,a018);
-  a019=casadi_fabs(a014);
-  a018=casadi_fmax(a018,a019);
-  a019=casadi_fabs(a010);
-  a019=casadi_fmax(a001,a019);
-  a019=casadi_fmax(a019,a001);
-  a019=casadi_fmax(a019,a001);
-  a020=casadi_fabs(a006);
-  a019=casadi_fmax(a019,a020);
-  a020=(a010/a019);
-  a021=casadi_fabs(a020);
-  a018=casadi_fmax(a018,a021);
-  a021=(2.*a011);
-  a021=(a021/a012);
-  a021=(a021/a003);
-  a003=casadi_fabs(a021);
-  a003=casadi_fmax(a001,a003);
-  a003=casadi_fmax(a003,a001);
-  a003=casadi_fmax(a003,a001);
-  a022=casadi_fabs(a006);
-  a003=casadi_fmax(a003,a022);
-  a022=(a021/a003);
-  a023=casadi_fabs(a022);
-  a018=casadi_fmax(a018,a023);
-  a023=casadi_fabs(a006);
-  a023=casadi_fmax(a001,a023);
-  a023=casadi_fmax(a023,a001);
-  a024=casadi_fabs(a002);
-  a023=casadi_fmax(a023,a024);
-  a024=casadi_fabs(a000);
-  a023=casadi_fmax(a023,a024);
-  a024=casadi_fabs(a005);
-  a023=casadi_fmax(a023,a024);
-  a024=(a006/a023);
-  a025=casadi_fabs(a024);
-  a018=casadi_fmax(a018,a025);
-  a014=(a014/a018);
-  a025=casadi_sq(a014);
-  a020=(a020/a018);
-  a026=casadi_sq(a020);
-  a025=(a025+a026);
-  a022=(a022/a018);
-  a026=casadi_sq(a022);
-  a025=(a025+a026);
-  a024=(a024/a018);
-  a026=casadi_sq(a024);
-  a025=(a025+a026);
-  a017=(a017/a018);
-  a018=casadi_sq(a017);
-  a025=(a025+a018);
-  a025=sqrt(a025);
-  a018=(a014/a025);
-  a026=(a007*a018);
-  a027=(a026*a018);
-  a027=(a027-a007);
-  a028=(a006/a019);
-  a029=casadi_fabs(a028);
-  a029=casadi_fmax(a001,a029);
-  a029=casadi_fmax(a029,a001);
-  a030=(a000/a023);
-  a031=casadi_fabs(a030);
-  a029=casadi_fmax(a029,a031);
-  a029=casadi_fmax(a029,a001);
-  a029=casadi_fmax(a029,a001);
-  a028=(a028/a029);
-  a031=(a020/a025);
-  a032=(a028*a031);
-  a030=(a030/a029);
-  a033=(a024/a025);
-  a034=(a030*a033);
-  a032=(a032-a034);
-  a034=(a032*a018);
-  a035=casadi_sq(a034);
-  a036=(a032*a031);
-  a036=(a036-a028);
-  a037=casadi_sq(a036);
-  a035=(a035+a037);
-  a037=(a022/a025);
-  a038=(a032*a037);
-  a039=casadi_sq(a038);
-  a035=(a035+a039);
-  a039=(a032*a033);
-  a039=(a030+a039);
+  a027=casadi_fabs(a000);
+  a008=casadi_fmax(a008,a027);
+  a027=(a026/a008);
+  a028=casadi_fabs(a027);
+  a023=casadi_fmax(a023,a028);
+  a028=casadi_fabs(a000);
+  a028=casadi_fmax(a001,a028);
+  a028=casadi_fmax(a028,a001);
+  a029=casadi_fabs(a009);
+  a028=casadi_fmax(a028,a029);
+  a029=casadi_fabs(a006);
+  a028=casadi_fmax(a028,a029);
+  a029=casadi_fabs(a011);
+  a028=casadi_fmax(a028,a029);
+  a029=(a000/a028);
+  a030=casadi_fabs(a029);
+  a023=casadi_fmax(a023,a030);
+  a019=(a019/a023);
+  a030=casadi_sq(a019);
+  a025=(a025/a023);
+  a031=casadi_sq(a025);
+  a030=(a030+a031);
+  a027=(a027/a023);
+  a031=casadi_sq(a027);
+  a030=(a030+a031);
+  a029=(a029/a023);
+  a031=casadi_sq(a029);
+  a030=(a030+a031);
+  a022=(a022/a023);
+  a023=casadi_sq(a022);
+  a030=(a030+a023);
+  a030=sqrt(a030);
+  a023=(a019/a030);
+  a031=(a012*a023);
+  a032=(a031*a023);
+  a032=(a032-a012);
+  a033=(a000/a024);
+  a034=casadi_fabs(a033);
+  a034=casadi_fmax(a001,a034);
+  a034=casadi_fmax(a034,a001);
+  a035=(a006/a028);
+  a036=casadi_fabs(a035);
+  a034=casadi_fmax(a034,a036);
+  a034=casadi_fmax(a034,a001);
+  a034=casadi_fmax(a034,a001);
+  a033=(a033/a034);
+  a036=(a025/a030);
+  a037=(a033*a036);
+  a035=(a035/a034);
+  a038=(a029/a030);
+  a039=(a035*a038);
+  a037=(a037-a039);
+  a039=(a037*a023);
   a040=casadi_sq(a039);
-  a035=(a035+a040);
-  a040=(a017/a025);
-  a041=(a032*a040);
+  a041=(a037*a036);
+  a041=(a041-a033);
   a042=casadi_sq(a041);
-  a035=(a035+a042);
-  a035=sqrt(a035);
-  a034=(a034/a035);
-  a042=(a027*a034);
-  a043=(a026*a031);
-  a036=(a036/a035);
-  a044=(a043*a036);
-  a042=(a042+a044);
-  a044=(a026*a037);
-  a038=(a038/a035);
-  a045=(a044*a038);
-  a042=(a042+a045);
-  a045=(a026*a033);
-  a039=(a039/a035);
-  a046=(a045*a039);
-  a042=(a042+a046);
-  a046=(a026*a040);
-  a041=(a041/a035);
-  a047=(a046*a041);
-  a042=(a042+a047);
-  a047=(a042*a036);
-  a047=(a047-a043);
-  a043=(a042*a034);
-  a027=(a027-a043);
-  a043=(a006/a003);
-  a048=casadi_fabs(a043);
-  a048=casadi_fmax(a001,a048);
-  a048=casadi_fmax(a048,a001);
-  a049=(a005/a023);
-  a050=casadi_fabs(a049);
-  a048=casadi_fmax(a048,a050);
-  a048=casadi_fmax(a048,a001);
-  a048=casadi_fmax(a048,a001);
-  a043=(a043/a048);
-  a050=(a043*a037);
-  a049=(a049/a048);
-  a051=(a049*a033);
-  a050=(a050+a051);
-  a051=(a050*a018);
-  a052=(a051*a034);
-  a053=(a050*a031);
-  a054=(a053*a036);
-  a052=(a052+a054);
-  a054=(a050*a037);
-  a054=(a054-a043);
-  a055=(a054*a038);
-  a052=(a052+a055);
-  a055=(a050*a033);
-  a055=(a049-a055);
-  a056=(a055*a039);
-  a052=(a052-a056);
-  a056=(a050*a040);
-  a057=(a056*a041);
-  a052=(a052+a057);
-  a057=(a052*a034);
-  a057=(a057-a051);
-  a051=casadi_sq(a057);
-  a058=(a052*a036);
-  a053=(a053-a058);
-  a058=casadi_sq(a053);
-  a051=(a051+a058);
-  a058=(a052*a038);
-  a054=(a054-a058);
-  a058=casadi_sq(a054);
-  a051=(a051+a058);
-  a058=(a052*a039);
-  a055=(a055+a058);
-  a058=casadi_sq(a055);
-  a051=(a051+a058);
-  a058=(a052*a041);
-  a056=(a056-a058);
-  a058=casadi_sq(a056);
-  a051=(a051+a058);
-  a051=sqrt(a051);
-  a057=(a057/a051);
-  a058=(a027*a057);
-  a053=(a053/a051);
-  a059=(a047*a053);
-  a058=(a058+a059);
-  a059=(a042*a038);
-  a059=(a059-a044);
-  a054=(a054/a051);
-  a044=(a059*a054);
-  a058=(a058+a044);
-  a044=(a042*a039);
-  a045=(a045-a044);
-  a055=(a055/a051);
-  a044=(a045*a055);
-  a058=(a058+a044);
-  a044=(a042*a041);
-  a044=(a044-a046);
-  a056=(a056/a051);
-  a046=(a044*a056);
-  a058=(a058+a046);
-  a046=(a058*a053);
-  a047=(a047-a046);
-  a046=(a058*a057);
-  a027=(a027-a046);
-  a046=(a006/a004);
-  a060=casadi_fabs(a046);
-  a060=casadi_fmax(a001,a060);
-  a061=casadi_fabs(a006);
-  a061=casadi_fmax(a001,a061);
-  a061=casadi_fmax(a061,a001);
-  a062=casadi_fabs(a015);
-  a061=casadi_fmax(a061,a062);
-  a061=casadi_fmax(a061,a001);
-  a061=casadi_fmax(a061,a001);
-  a015=(a015/a061);
-  a062=casadi_fabs(a015);
-  a060=casadi_fmax(a060,a062);
-  a002=(a002/a023);
-  a023=casadi_fabs(a002);
-  a060=casadi_fmax(a060,a023);
-  a010=(a010/a009);
-  a009=casadi_fabs(a010);
-  a060=casadi_fmax(a060,a009);
-  a009=casadi_fabs(a006);
-  a009=casadi_fmax(a001,a009);
-  a009=casadi_fmax(a009,a001);
-  a023=casadi_fabs(a021);
-  a009=casadi_fmax(a009,a023);
-  a009=casadi_fmax(a009,a001);
-  a009=casadi_fmax(a009,a001);
-  a021=(a021/a009);
-  a023=casadi_fabs(a021);
-  a060=casadi_fmax(a060,a023);
-  a046=(a046/a060);
-  a002=(a002/a060);
-  a023=(a002*a033);
-  a062=(a046*a018);
-  a023=(a023-a062);
-  a062=(a023*a018);
-  a062=(a046+a062);
-  a063=(a062*a034);
-  a064=(a023*a031);
-  a065=(a064*a036);
-  a063=(a063+a065);
-  a065=(a023*a037);
-  a066=(a065*a038);
-  a063=(a063+a066);
-  a066=(a023*a033);
-  a066=(a002-a066);
-  a067=(a066*a039);
-  a063=(a063-a067);
-  a067=(a023*a040);
-  a068=(a067*a041);
-  a063=(a063+a068);
-  a068=(a063*a034);
-  a068=(a068-a062);
-  a062=(a068*a057);
-  a069=(a063*a036);
-  a064=(a064-a069);
-  a069=(a064*a053);
-  a062=(a062+a069);
-  a069=(a063*a038);
-  a065=(a065-a069);
-  a069=(a065*a054);
-  a062=(a062+a069);
-  a069=(a063*a039);
-  a066=(a066+a069);
-  a069=(a066*a055);
-  a062=(a062+a069);
-  a069=(a063*a041);
-  a067=(a067-a069);
-  a069=(a067*a056);
-  a062=(a062+a069);
-  a069=(a062*a057);
-  a068=(a068-a069);
-  a069=casadi_sq(a068);
-  a070=(a062*a053);
-  a064=(a064-a070);
-  a070=casadi_sq(a064);
-  a069=(a069+a070);
-  a070=(a062*a054);
-  a065=(a065-a070);
-  a070=casadi_sq(a065);
-  a069=(a069+a070);
-  a070=(a062*a055);
-  a066=(a066-a070);
-  a070=casadi_sq(a066);
-  a069=(a069+a070);
-  a010=(a010/a060);
-  a070=casadi_sq(a010);
-  a069=(a069+a070);
-  a021=(a021/a060);
-  a070=casadi_sq(a021);
-  a069=(a069+a070);
-  a070=(a062*a056);
-  a067=(a067-a070);
-  a070=casadi_sq(a067);
-  a069=(a069+a070);
-  a015=(a015/a060);
-  a060=casadi_sq(a015);
-  a069=(a069+a060);
-  a069=sqrt(a069);
-  a068=(a068/a069);
-  a060=(a027*a068);
-  a064=(a064/a069);
-  a070=(a047*a064);
-  a060=(a060+a070);
-  a070=(a058*a054);
-  a059=(a059-a070);
-  a065=(a065/a069);
-  a070=(a059*a065);
-  a060=(a060+a070);
-  a070=(a058*a055);
-  a045=(a045-a070);
-  a066=(a066/a069);
-  a070=(a045*a066);
-  a060=(a060+a070);
-  a013=(a013/a008);
-  a070=(a010/a069);
-  a071=(a013*a070);
-  a060=(a060-a071);
-  a071=(a058*a056);
-  a044=(a044-a071);
-  a067=(a067/a069);
-  a071=(a044*a067);
-  a060=(a060+a071);
-  a071=(a060*a064);
-  a047=(a047-a071);
-  a071=(a060*a068);
-  a027=(a027-a071);
-  a071=casadi_sq(a027);
-  a072=casadi_sq(a047);
-  a071=(a071+a072);
-  a072=(a060*a065);
-  a059=(a059-a072);
-  a072=casadi_sq(a059);
-  a071=(a071+a072);
-  a072=(a060*a066);
-  a045=(a045-a072);
-  a072=casadi_sq(a045);
-  a071=(a071+a072);
-  a072=(a060*a070);
-  a072=(a013+a072);
-  a073=casadi_sq(a072);
-  a071=(a071+a073);
-  a073=(a021/a069);
-  a074=(a060*a073);
-  a075=casadi_sq(a074);
-  a071=(a071+a075);
-  a075=(a060*a067);
-  a044=(a044-a075);
-  a075=casadi_sq(a044);
-  a071=(a071+a075);
-  a075=(a015/a069);
-  a076=(a060*a075);
-  a077=casadi_sq(a076);
-  a071=(a071+a077);
-  a071=sqrt(a071);
-  a047=(a047/a071);
-  a077=1.4142135623730951e+00;
-  a078=arg[0]? arg[0][6] : 0;
-  a079=(a078*a011);
-  a079=(a077*a079);
-  a079=(a079/a000);
-  a079=(a079/a012);
-  a080=arg[0]? arg[0][7] : 0;
-  a080=sqrt(a080);
-  a079=(a079*a080);
-  a079=(a079/a019);
-  a019=(a047*a079);
-  a059=(a059/a071);
-  a078=(a078*a011);
-  a077=(a077*a078);
-  a077=(a077/a005);
-  a077=(a077/a012);
-  a077=(a077*a080);
-  a077=(a077/a003);
-  a003=(a059*a077);
-  a019=(a019-a003);
-  a061=(a006/a061);
-  a003=casadi_fabs(a061);
-  a003=casadi_fmax(a001,a003);
-  a061=(a061/a003);
-  a080=(a061*a075);
-  a012=(a080*a068);
-  a027=(a027/a071);
-  a078=(a012*a027);
-  a011=(a080*a064);
-  a081=(a011*a047);
-  a078=(a078+a081);
-  a081=(a080*a065);
-  a082=(a081*a059);
-  a078=(a078+a082);
-  a082=(a080*a066);
-  a045=(a045/a071);
-  a083=(a082*a045);
-  a078=(a078+a083);
-  a083=(a080*a070);
-  a072=(a072/a071);
-  a084=(a083*a072);
-  a078=(a078-a084);
-  a084=(a080*a073);
-  a074=(a074/a071);
-  a085=(a084*a074);
-  a078=(a078-a085);
-  a085=(a080*a067);
-  a044=(a044/a071);
-  a086=(a085*a044);
-  a078=(a078+a086);
-  a086=(a080*a075);
-  a086=(a061-a086);
-  a076=(a076/a071);
-  a087=(a086*a076);
-  a078=(a078+a087);
-  a087=(a078*a047);
-  a011=(a011-a087);
-  a087=(a078*a027);
-  a012=(a012-a087);
-  a004=(a005/a004);
-  a087=casadi_fabs(a004);
-  a087=casadi_fmax(a001,a087);
-  a087=casadi_fmax(a087,a001);
-  a087=casadi_fmax(a087,a001);
-  a009=(a006/a009);
-  a088=casadi_fabs(a009);
-  a087=casadi_fmax(a087,a088);
-  a004=(a004/a087);
-  a088=(a004*a018);
-  a089=(a088*a018);
-  a089=(a004-a089);
-  a090=(a088*a031);
-  a091=(a090*a036);
-  a092=(a089*a034);
-  a091=(a091-a092);
-  a092=(a088*a037);
-  a093=(a092*a038);
-  a091=(a091+a093);
-  a093=(a088*a033);
-  a094=(a093*a039);
-  a091=(a091+a094);
-  a094=(a088*a040);
-  a095=(a094*a041);
-  a091=(a091+a095);
-  a095=(a091*a034);
-  a089=(a089+a095);
-  a095=(a089*a057);
-  a096=(a091*a036);
-  a090=(a090-a096);
-  a096=(a090*a053);
-  a095=(a095+a096);
-  a096=(a091*a038);
-  a092=(a092-a096);
-  a096=(a092*a054);
-  a095=(a095+a096);
-  a096=(a091*a039);
-  a096=(a096-a093);
-  a093=(a096*a055);
-  a095=(a095+a093);
-  a093=(a091*a041);
-  a094=(a094-a093);
-  a093=(a094*a056);
-  a095=(a095+a093);
-  a093=(a095*a057);
-  a089=(a089-a093);
-  a093=(a089*a068);
-  a097=(a095*a053);
-  a090=(a090-a097);
-  a097=(a090*a064);
-  a093=(a093+a097);
-  a097=(a095*a054);
-  a092=(a092-a097);
-  a097=(a092*a065);
-  a093=(a093+a097);
-  a097=(a095*a055);
-  a096=(a096-a097);
-  a097=(a096*a066);
-  a093=(a093+a097);
-  a009=(a009/a087);
-  a097=(a009*a073);
-  a093=(a093-a097);
-  a097=(a095*a056);
-  a094=(a094-a097);
-  a097=(a094*a067);
-  a093=(a093+a097);
-  a097=(a093*a068);
-  a089=(a089-a097);
-  a097=(a089*a027);
-  a098=(a093*a064);
-  a090=(a090-a098);
-  a098=(a090*a047);
-  a097=(a097+a098);
-  a098=(a093*a065);
-  a092=(a092-a098);
-  a098=(a092*a059);
-  a097=(a097+a098);
-  a098=(a093*a066);
-  a096=(a096-a098);
-  a098=(a096*a045);
-  a097=(a097+a098);
-  a098=(a093*a070);
-  a099=(a098*a072);
-  a097=(a097+a099);
-  a099=(a093*a073);
-  a099=(a009+a099);
-  a100=(a099*a074);
-  a097=(a097+a100);
-  a100=(a093*a067);
-  a094=(a094-a100);
-  a100=(a094*a044);
-  a097=(a097+a100);
-  a100=(a093*a075);
-  a101=(a100*a076);
-  a097=(a097+a101);
-  a101=(a097*a027);
-  a089=(a089-a101);
-  a101=casadi_sq(a089);
-  a102=(a097*a047);
-  a090=(a090-a102);
-  a102=casadi_sq(a090);
-  a101=(a101+a102);
-  a102=(a097*a059);
-  a092=(a092-a102);
-  a102=casadi_sq(a092);
-  a101=(a101+a102);
-  a102=(a097*a045);
-  a096=(a096-a102);
-  a102=casadi_sq(a096);
-  a101=(a101+a102);
-  a102=(a097*a072);
-  a098=(a098-a102);
-  a102=casadi_sq(a098);
-  a101=(a101+a102);
-  a102=(a097*a074);
-  a099=(a099-a102);
-  a102=casadi_sq(a099);
-  a101=(a101+a102);
-  a102=(a097*a044);
-  a094=(a094-a102);
-  a102=casadi_sq(a094);
-  a101=(a101+a102);
-  a102=(a097*a076);
-  a100=(a100-a102);
-  a102=casadi_sq(a100);
-  a101=(a101+a102);
-  a101=sqrt(a101);
-  a089=(a089/a101);
-  a102=(a012*a089);
-  a090=(a090/a101);
-  a103=(a011*a090);
-  a102=(a102+a103);
-  a103=(a078*a059);
-  a081=(a081-a103);
-  a092=(a092/a101);
-  a103=(a081*a092);
-  a102=(a102+a103);
-  a103=(a078*a045);
-  a082=(a082-a103);
-  a096=(a096/a101);
-  a103=(a082*a096);
-  a102=(a102+a103);
-  a103=(a078*a072);
-  a083=(a083+a103);
-  a098=(a098/a101);
-  a103=(a083*a098);
-  a102=(a102-a103);
-  a103=(a078*a074);
-  a084=(a084+a103);
-  a099=(a099/a101);
-  a103=(a084*a099);
-  a102=(a102-a103);
-  a103=(a078*a044);
-  a085=(a085-a103);
-  a094=(a094/a101);
-  a103=(a085*a094);
-  a102=(a102+a103);
-  a103=(a078*a076);
-  a086=(a086-a103);
-  a100=(a100/a101);
-  a103=(a086*a100);
-  a102=(a102+a103);
-  a103=(a102*a090);
-  a011=(a011-a103);
-  a103=(a102*a089);
-  a012=(a012-a103);
-  a006=(a006/a016);
-  a016=casadi_fabs(a006);
-  a016=casadi_fmax(a001,a016);
-  a016=casadi_fmax(a016,a001);
-  a016=casadi_fmax(a016,a001);
-  a016=casadi_fmax(a016,a001);
-  a016=casadi_fmax(a016,a001);
-  a006=(a006/a016);
-  a001=(a006*a040);
-  a018=(a001*a018);
-  a103=(a018*a034);
-  a104=(a001*a031);
-  a105=(a104*a036);
-  a103=(a103+a105);
-  a105=(a001*a037);
-  a106=(a105*a038);
-  a103=(a103+a106);
-  a033=(a001*a033);
-  a106=(a033*a039);
-  a103=(a103+a106);
-  a040=(a001*a040);
-  a040=(a040-a006);
-  a106=(a040*a041);
-  a103=(a103+a106);
-  a034=(a103*a034);
-  a034=(a034-a018);
-  a018=(a034*a057);
-  a106=(a103*a036);
-  a104=(a104-a106);
-  a106=(a104*a053);
-  a018=(a018+a106);
-  a106=(a103*a038);
-  a105=(a105-a106);
-  a106=(a105*a054);
-  a018=(a018+a106);
-  a039=(a103*a039);
-  a039=(a039-a033);
-  a033=(a039*a055);
-  a018=(a018+a033);
-  a041=(a103*a041);
-  a040=(a040-a041);
-  a041=(a040*a056);
-  a018=(a018+a041);
-  a057=(a018*a057);
-  a034=(a034-a057);
-  a057=(a034*a068);
-  a041=(a018*a053);
-  a104=(a104-a041);
-  a041=(a104*a064);
-  a057=(a057+a041);
-  a041=(a018*a054);
-  a105=(a105-a041);
-  a041=(a105*a065);
-  a057=(a057+a041);
-  a055=(a018*a055);
-  a039=(a039-a055);
-  a055=(a039*a066);
-  a057=(a057+a055);
-  a056=(a018*a056);
-  a040=(a040-a056);
-  a056=(a040*a067);
-  a057=(a057+a056);
-  a068=(a057*a068);
-  a034=(a034-a068);
-  a068=(a034*a027);
-  a056=(a057*a064);
-  a104=(a104-a056);
-  a056=(a104*a047);
-  a068=(a068+a056);
-  a056=(a057*a065);
-  a105=(a105-a056);
-  a056=(a105*a059);
-  a068=(a068+a056);
-  a066=(a057*a066);
-  a039=(a039-a066);
-  a066=(a039*a045);
-  a068=(a068+a066);
-  a070=(a057*a070);
-  a066=(a070*a072);
-  a068=(a068+a066);
-  a073=(a057*a073);
-  a066=(a073*a074);
-  a068=(a068+a066);
-  a067=(a057*a067);
-  a040=(a040-a067);
-  a067=(a040*a044);
-  a068=(a068+a067);
-  a075=(a057*a075);
-  a067=(a075*a076);
-  a068=(a068+a067);
-  a027=(a068*a027);
-  a034=(a034-a027);
-  a027=(a034*a089);
-  a047=(a068*a047);
-  a104=(a104-a047);
-  a047=(a104*a090);
-  a027=(a027+a047);
-  a059=(a068*a059);
-  a105=(a105-a059);
-  a059=(a105*a092);
-  a027=(a027+a059);
-  a045=(a068*a045);
-  a039=(a039-a045);
-  a045=(a039*a096);
-  a027=(a027+a045);
-  a072=(a068*a072);
-  a070=(a070-a072);
-  a072=(a070*a098);
-  a027=(a027+a072);
-  a074=(a068*a074);
-  a073=(a073-a074);
-  a074=(a073*a099);
-  a027=(a027+a074);
-  a044=(a068*a044);
-  a040=(a040-a044);
-  a044=(a040*a094);
-  a027=(a027+a044);
-  a076=(a068*a076);
-  a075=(a075-a076);
-  a076=(a075*a100);
-  a027=(a027+a076);
-  a089=(a027*a089);
-  a034=(a034-a089);
-  a089=casadi_sq(a034);
-  a076=(a027*a090);
-  a104=(a104-a076);
-  a076=casadi_sq(a104);
-  a089=(a089+a076);
-  a076=(a027*a092);
-  a105=(a105-a076);
-  a076=casadi_sq(a105);
-  a089=(a089+a076);
-  a076=(a027*a096);
-  a039=(a039-a076);
-  a076=casadi_sq(a039);
-  a089=(a089+a076);
-  a076=(a027*a098);
-  a070=(a070-a076);
-  a076=casadi_sq(a070);
-  a089=(a089+a076);
-  a076=(a027*a099);
-  a073=(a073-a076);
-  a076=casadi_sq(a073);
-  a089=(a089+a076);
-  a076=(a027*a094);
-  a040=(a040-a076);
-  a076=casadi_sq(a040);
-  a089=(a089+a076);
-  a076=(a027*a100);
-  a075=(a075-a076);
-  a076=casadi_sq(a075);
-  a089=(a089+a076);
-  a089=sqrt(a089);
-  a034=(a034/a089);
-  a076=(a012*a034);
-  a104=(a104/a089);
-  a044=(a011*a104);
-  a076=(a076+a044);
-  a044=(a102*a092);
-  a081=(a081-a044);
-  a105=(a105/a089);
-  a044=(a081*a105);
-  a076=(a076+a044);
-  a096=(a102*a096);
-  a082=(a082-a096);
-  a039=(a039/a089);
-  a096=(a082*a039);
-  a076=(a076+a096);
-  a098=(a102*a098);
-  a083=(a083+a098);
-  a070=(a070/a089);
-  a098=(a083*a070);
-  a076=(a076-a098);
-  a099=(a102*a099);
-  a084=(a084+a099);
-  a073=(a073/a089);
-  a099=(a084*a073);
-  a076=(a076-a099);
-  a094=(a102*a094);
-  a085=(a085-a094);
-  a040=(a040/a089);
-  a094=(a085*a040);
-  a076=(a076+a094);
-  a100=(a102*a100);
-  a086=(a086-a100);
-  a075=(a075/a089);
-  a100=(a086*a075);
-  a076=(a076+a100);
-  a100=(a076*a104);
-  a011=(a011-a100);
-  a034=(a076*a034);
-  a012=(a012-a034);
-  a012=casadi_sq(a012);
-  a034=casadi_sq(a011);
-  a012=(a012+a034);
-  a034=(a076*a105);
-  a081=(a081-a034);
-  a034=casadi_sq(a081);
-  a012=(a012+a034);
-  a039=(a076*a039);
-  a082=(a082-a039);
-  a082=casadi_sq(a082);
-  a012=(a012+a082);
-  a070=(a076*a070);
-  a083=(a083+a070);
-  a083=casadi_sq(a083);
-  a012=(a012+a083);
-  a073=(a076*a073);
-  a084=(a084+a073);
-  a084=casadi_sq(a084);
-  a012=(a012+a084);
-  a040=(a076*a040);
-  a085=(a085-a040);
-  a085=casadi_sq(a085);
-  a012=(a012+a085);
-  a075=(a076*a075);
-  a086=(a086-a075);
-  a086=casadi_sq(a086);
-  a012=(a012+a086);
-  a012=sqrt(a012);
-  a011=(a011/a012);
-  a011=(a011*a079);
-  a081=(a081/a012);
-  a081=(a081*a077);
-  a011=(a011-a081);
-  a011=(a011/a012);
-  a078=(a078*a011);
-  a019=(a019-a078);
-  a104=(a104*a079);
-  a105=(a105*a077);
-  a104=(a104-a105);
-  a076=(a076*a011);
-  a104=(a104-a076);
-  a104=(a104/a089);
-  a068=(a068*a104);
-  a019=(a019-a068);
-  a090=(a090*a079);
-  a092=(a092*a077);
-  a090=(a090-a092);
-  a102=(a102*a011);
-  a090=(a090-a102);
-  a027=(a027*a104);
-  a090=(a090-a027);
-  a090=(a090/a101);
-  a097=(a097*a090);
-  a019=(a019-a097);
-  a019=(a019/a071);
-  a071=casadi_sq(a014);
-  a097=casadi_sq(a020);
-  a071=(a071+a097);
-  a097=casadi_sq(a022);
-  a071=(a071+a097);
-  a097=casadi_sq(a024);
-  a071=(a071+a097);
-  a097=casadi_sq(a017);
-  a071=(a071+a097);
-  a071=sqrt(a071);
-  a097=(a014/a071);
-  a101=(a007*a097);
-  a027=(a101*a097);
-  a027=(a027-a007);
-  a102=(a020/a071);
-  a092=(a028*a102);
-  a068=(a024/a071);
-  a089=(a030*a068);
-  a092=(a092-a089);
-  a089=(a092*a097);
-  a076=casadi_sq(a089);
-  a105=(a092*a102);
-  a105=(a105-a028);
-  a078=casadi_sq(a105);
-  a076=(a076+a078);
-  a078=(a022/a071);
-  a012=(a092*a078);
-  a081=casadi_sq(a012);
-  a076=(a076+a081);
-  a081=(a092*a068);
-  a081=(a030+a081);
-  a086=casadi_sq(a081);
-  a076=(a076+a086);
-  a071=(a017/a071);
-  a092=(a092*a071);
-  a086=casadi_sq(a092);
-  a076=(a076+a086);
-  a076=sqrt(a076);
-  a089=(a089/a076);
-  a086=(a027*a089);
-  a075=(a101*a102);
-  a105=(a105/a076);
-  a085=(a075*a105);
-  a086=(a086+a085);
-  a085=(a101*a078);
-  a012=(a012/a076);
-  a040=(a085*a012);
-  a086=(a086+a040);
-  a040=(a101*a068);
-  a081=(a081/a076);
-  a084=(a040*a081);
-  a086=(a086+a084);
-  a101=(a101*a071);
-  a092=(a092/a076);
-  a084=(a101*a092);
-  a086=(a086+a084);
-  a084=(a086*a105);
-  a084=(a084-a075);
-  a075=(a086*a089);
-  a027=(a027-a075);
-  a075=(a043*a078);
-  a073=(a049*a068);
-  a075=(a075+a073);
-  a073=(a075*a097);
-  a083=(a073*a089);
-  a070=(a075*a102);
-  a082=(a070*a105);
-  a083=(a083+a082);
-  a082=(a075*a078);
-  a082=(a082-a043);
-  a039=(a082*a012);
-  a083=(a083+a039);
-  a039=(a075*a068);
-  a039=(a049-a039);
-  a034=(a039*a081);
-  a083=(a083-a034);
-  a075=(a075*a071);
-  a034=(a075*a092);
-  a083=(a083+a034);
-  a034=(a083*a089);
-  a034=(a034-a073);
-  a073=casadi_sq(a034);
-  a100=(a083*a105);
-  a070=(a070-a100);
-  a100=casadi_sq(a070);
-  a073=(a073+a100);
-  a100=(a083*a012);
-  a082=(a082-a100);
-  a100=casadi_sq(a082);
-  a073=(a073+a100);
-  a100=(a083*a081);
-  a039=(a039+a100);
-  a100=casadi_sq(a039);
-  a073=(a073+a100);
-  a100=(a083*a092);
-  a075=(a075-a100);
-  a100=casadi_sq(a075);
-  a073=(a073+a100);
-  a073=sqrt(a073);
-  a034=(a034/a073);
-  a100=(a027*a034);
-  a070=(a070/a073);
-  a094=(a084*a070);
-  a100=(a100+a094);
-  a094=(a086*a012);
-  a094=(a094-a085);
-  a082=(a082/a073);
-  a085=(a094*a082);
-  a100=(a100+a085);
-  a085=(a086*a081);
-  a040=(a040-a085);
-  a039=(a039/a073);
-  a085=(a040*a039);
-  a100=(a100+a085);
-  a085=(a086*a092);
-  a085=(a085-a101);
-  a075=(a075/a073);
-  a101=(a085*a075);
-  a100=(a100+a101);
-  a101=(a100*a070);
-  a084=(a084-a101);
-  a101=(a100*a034);
-  a027=(a027-a101);
-  a101=(a002*a068);
-  a099=(a046*a097);
-  a101=(a101-a099);
-  a099=(a101*a097);
-  a099=(a046+a099);
-  a098=(a099*a089);
-  a096=(a101*a102);
-  a044=(a096*a105);
-  a098=(a098+a044);
-  a044=(a101*a078);
-  a074=(a044*a012);
-  a098=(a098+a074);
-  a074=(a101*a068);
-  a074=(a002-a074);
-  a072=(a074*a081);
-  a098=(a098-a072);
-  a101=(a101*a071);
-  a072=(a101*a092);
-  a098=(a098+a072);
-  a072=(a098*a089);
-  a072=(a072-a099);
-  a099=(a072*a034);
-  a045=(a098*a105);
-  a096=(a096-a045);
-  a045=(a096*a070);
-  a099=(a099+a045);
-  a045=(a098*a012);
-  a044=(a044-a045);
-  a045=(a044*a082);
-  a099=(a099+a045);
-  a045=(a098*a081);
-  a074=(a074+a045);
-  a045=(a074*a039);
-  a099=(a099+a045);
-  a045=(a098*a092);
-  a101=(a101-a045);
-  a045=(a101*a075);
-  a099=(a099+a045);
-  a045=(a099*a034);
-  a072=(a072-a045);
-  a045=casadi_sq(a072);
-  a059=(a099*a070);
-  a096=(a096-a059);
-  a059=casadi_sq(a096);
-  a045=(a045+a059);
-  a059=(a099*a082);
-  a044=(a044-a059);
-  a059=casadi_sq(a044);
-  a045=(a045+a059);
-  a059=(a099*a039);
-  a074=(a074-a059);
-  a059=casadi_sq(a074);
-  a045=(a045+a059);
-  a059=casadi_sq(a010);
-  a045=(a045+a059);
-  a059=casadi_sq(a021);
-  a045=(a045+a059);
-  a059=(a099*a075);
-  a101=(a101-a059);
-  a059=casadi_sq(a101);
-  a045=(a045+a059);
-  a059=casadi_sq(a015);
-  a045=(a045+a059);
-  a045=sqrt(a045);
-  a072=(a072/a045);
-  a059=(a027*a072);
-  a096=(a096/a045);
-  a047=(a084*a096);
-  a059=(a059+a047);
-  a047=(a100*a082);
-  a094=(a094-a047);
-  a044=(a044/a045);
-  a047=(a094*a044);
-  a059=(a059+a047);
-  a047=(a100*a039);
-  a040=(a040-a047);
-  a074=(a074/a045);
-  a047=(a040*a074);
-  a059=(a059+a047);
-  a047=(a010/a045);
-  a067=(a013*a047);
-  a059=(a059-a067);
-  a067=(a100*a075);
-  a085=(a085-a067);
-  a101=(a101/a045);
-  a067=(a085*a101);
-  a059=(a059+a067);
-  a067=(a059*a096);
-  a084=(a084-a067);
-  a067=(a059*a072);
-  a027=(a027-a067);
-  a067=casadi_sq(a027);
-  a066=casadi_sq(a084);
-  a067=(a067+a066);
-  a066=(a059*a044);
-  a094=(a094-a066);
-  a066=casadi_sq(a094);
-  a067=(a067+a066);
-  a066=(a059*a074);
-  a040=(a040-a066);
-  a066=casadi_sq(a040);
-  a067=(a067+a066);
-  a066=(a059*a047);
-  a066=(a013+a066);
-  a056=casadi_sq(a066);
-  a067=(a067+a056);
-  a056=(a021/a045);
-  a055=(a059*a056);
-  a041=casadi_sq(a055);
-  a067=(a067+a041);
-  a041=(a059*a101);
-  a085=(a085-a041);
-  a041=casadi_sq(a085);
-  a067=(a067+a041);
-  a041=(a015/a045);
-  a033=(a059*a041);
-  a106=casadi_sq(a033);
-  a067=(a067+a106);
-  a067=sqrt(a067);
-  a084=(a084/a067);
-  a037=(a037*a077);
-  a031=(a031*a079);
-  a037=(a037-a031);
-  a001=(a001*a104);
-  a037=(a037-a001);
-  a088=(a088*a090);
-  a037=(a037-a088);
-  a026=(a026*a019);
-  a037=(a037+a026);
-  a064=(a064*a079);
-  a065=(a065*a077);
-  a064=(a064-a065);
-  a080=(a080*a011);
-  a064=(a064+a080);
-  a057=(a057*a104);
-  a064=(a064-a057);
-  a093=(a093*a090);
-  a064=(a064-a093);
-  a060=(a060*a019);
-  a064=(a064-a060);
-  a064=(a064/a069);
-  a023=(a023*a064);
-  a037=(a037-a023);
-  a053=(a053*a079);
-  a054=(a054*a077);
-  a053=(a053-a054);
-  a018=(a018*a104);
-  a053=(a053-a018);
-  a095=(a095*a090);
-  a053=(a053-a095);
-  a058=(a058*a019);
-  a053=(a053-a058);
-  a062=(a062*a064);
-  a053=(a053-a062);
-  a053=(a053/a051);
-  a050=(a050*a053);
-  a037=(a037-a050);
-  a036=(a036*a079);
-  a038=(a038*a077);
-  a036=(a036-a038);
-  a103=(a103*a104);
-  a036=(a036-a103);
-  a091=(a091*a090);
-  a036=(a036-a091);
-  a042=(a042*a019);
-  a036=(a036+a042);
-  a063=(a063*a064);
-  a036=(a036-a063);
-  a052=(a052*a053);
-  a036=(a036-a052);
-  a036=(a036/a035);
-  a032=(a032*a036);
-  a037=(a037-a032);
-  a037=(a037/a025);
-  a020=(a020*a037);
-  a028=(a028*a036);
-  a020=(a020+a028);
-  a079=(a079+a020);
-  a020=(a084*a079);
-  a027=(a027/a067);
-  a014=(a014*a037);
-  a007=(a007*a019);
-  a014=(a014-a007);
-  a007=(a004*a090);
-  a014=(a014+a007);
-  a046=(a046*a064);
-  a014=(a014-a046);
-  a046=(a027*a014);
-  a020=(a020-a046);
-  a094=(a094/a067);
-  a022=(a022*a037);
-  a043=(a043*a053);
-  a022=(a022+a043);
-  a022=(a022-a077);
-  a077=(a094*a022);
-  a020=(a020+a077);
-  a040=(a040/a067);
-  a024=(a024*a037);
-  a002=(a002*a064);
-  a024=(a024+a002);
-  a030=(a030*a036);
-  a024=(a024-a030);
-  a049=(a049*a053);
-  a024=(a024+a049);
-  a049=(a040*a024);
-  a020=(a020-a049);
-  a066=(a066/a067);
-  a013=(a013*a019);
-  a010=(a010*a064);
-  a013=(a013-a010);
-  a010=(a066*a013);
-  a020=(a020-a010);
-  a055=(a055/a067);
-  a010=(a009*a090);
-  a021=(a021*a064);
-  a010=(a010-a021);
-  a021=(a055*a010);
-  a020=(a020-a021);
-  a085=(a085/a067);
-  a017=(a017*a037);
-  a037=(a006*a104);
-  a017=(a017+a037);
-  a037=(a085*a017);
-  a020=(a020+a037);
-  a033=(a033/a067);
-  a037=(a061*a011);
-  a015=(a015*a064);
-  a037=(a037-a015);
-  a015=(a033*a037);
-  a020=(a020-a015);
-  a015=(a061*a041);
-  a064=(a015*a072);
-  a021=(a064*a027);
-  a049=(a015*a096);
-  a030=(a049*a084);
-  a021=(a021+a030);
-  a030=(a015*a044);
-  a002=(a030*a094);
-  a021=(a021+a002);
-  a002=(a015*a074);
-  a077=(a002*a040);
-  a021=(a021+a077);
-  a077=(a015*a047);
-  a043=(a077*a066);
-  a021=(a021-a043);
-  a043=(a015*a056);
-  a046=(a043*a055);
-  a021=(a021-a046);
-  a046=(a015*a101);
-  a007=(a046*a085);
-  a021=(a021+a007);
-  a007=(a015*a041);
-  a061=(a061-a007);
-  a007=(a061*a033);
-  a021=(a021+a007);
-  a007=(a021*a084);
-  a049=(a049-a007);
-  a007=(a021*a027);
-  a064=(a064-a007);
-  a007=(a004*a097);
-  a028=(a007*a097);
-  a004=(a004-a028);
-  a028=(a007*a102);
-  a025=(a028*a105);
-  a032=(a004*a089);
-  a025=(a025-a032);
-  a032=(a007*a078);
-  a035=(a032*a012);
-  a025=(a025+a035);
-  a035=(a007*a068);
-  a052=(a035*a081);
-  a025=(a025+a052);
-  a007=(a007*a071);
-  a052=(a007*a092);
-  a025=(a025+a052);
-  a052=(a025*a089);
-  a004=(a004+a052);
-  a052=(a004*a034);
-  a063=(a025*a105);
-  a028=(a028-a063);
-  a063=(a028*a070);
-  a052=(a052+a063);
-  a063=(a025*a012);
-  a032=(a032-a063);
-  a063=(a032*a082);
-  a052=(a052+a063);
-  a063=(a025*a081);
-  a063=(a063-a035);
-  a035=(a063*a039);
-  a052=(a052+a035);
-  a035=(a025*a092);
-  a007=(a007-a035);
-  a035=(a007*a075);
-  a052=(a052+a035);
-  a035=(a052*a034);
-  a004=(a004-a035);
-  a035=(a004*a072);
-  a042=(a052*a070);
-  a028=(a028-a042);
-  a042=(a028*a096);
-  a035=(a035+a042);
-  a042=(a052*a082);
-  a032=(a032-a042);
-  a042=(a032*a044);
-  a035=(a035+a042);
-  a042=(a052*a039);
-  a063=(a063-a042);
-  a042=(a063*a074);
-  a035=(a035+a042);
-  a042=(a009*a056);
-  a035=(a035-a042);
-  a042=(a052*a075);
-  a007=(a007-a042);
-  a042=(a007*a101);
-  a035=(a035+a042);
-  a042=(a035*a072);
-  a004=(a004-a042);
-  a042=(a004*a027);
-  a091=(a035*a096);
-  a028=(a028-a091);
-  a091=(a028*a084);
-  a042=(a042+a091);
-  a091=(a035*a044);
-  a032=(a032-a091);
-  a091=(a032*a094);
-  a042=(a042+a091);
-  a091=(a035*a074);
-  a063=(a063-a091);
-  a091=(a063*a040);
-  a042=(a042+a091);
-  a091=(a035*a047);
-  a103=(a091*a066);
-  a042=(a042+a103);
-  a103=(a035*a056);
-  a009=(a009+a103);
-  a103=(a009*a055);
-  a042=(a042+a103);
-  a103=(a035*a101);
-  a007=(a007-a103);
-  a103=(a007*a085);
-  a042=(a042+a103);
-  a103=(a035*a041);
-  a038=(a103*a033);
-  a042=(a042+a038);
-  a038=(a042*a027);
-  a004=(a004-a038);
-  a038=casadi_sq(a004);
-  a050=(a042*a084);
-  a028=(a028-a050);
-  a050=casadi_sq(a028);
-  a038=(a038+a050);
-  a050=(a042*a094);
-  a032=(a032-a050);
-  a050=casadi_sq(a032);
-  a038=(a038+a050);
-  a050=(a042*a040);
-  a063=(a063-a050);
-  a050=casadi_sq(a063);
-  a038=(a038+a050);
-  a050=(a042*a066);
-  a091=(a091-a050);
-  a050=casadi_sq(a091);
-  a038=(a038+a050);
-  a050=(a042*a055);
-  a009=(a009-a050);
-  a050=casadi_sq(a009);
-  a038=(a038+a050);
-  a050=(a042*a085);
-  a007=(a007-a050);
-  a050=casadi_sq(a007);
-  a038=(a038+a050);
-  a050=(a042*a033);
-  a103=(a103-a050);
-  a050=casadi_sq(a103);
-  a038=(a038+a050);
-  a038=sqrt(a038);
-  a004=(a004/a038);
-  a050=(a064*a004);
-  a028=(a028/a038);
-  a051=(a049*a028);
-  a050=(a050+a051);
-  a051=(a021*a094);
-  a030=(a030-a051);
-  a032=(a032/a038);
-  a051=(a030*a032);
-  a050=(a050+a051);
-  a051=(a021*a040);
-  a002=(a002-a051);
-  a063=(a063/a038);
-  a051=(a002*a063);
-  a050=(a050+a051);
-  a051=(a021*a066);
-  a077=(a077+a051);
-  a091=(a091/a038);
-  a051=(a077*a091);
-  a050=(a050-a051);
-  a051=(a021*a055);
-  a043=(a043+a051);
-  a009=(a009/a038);
-  a051=(a043*a009);
-  a050=(a050-a051);
-  a051=(a021*a085);
-  a046=(a046-a051);
-  a007=(a007/a038);
-  a051=(a046*a007);
-  a050=(a050+a051);
-  a051=(a021*a033);
-  a061=(a061-a051);
-  a103=(a103/a038);
-  a051=(a061*a103);
-  a050=(a050+a051);
-  a051=(a050*a028);
+  a040=(a040+a042);
+  a042=(a027/a030);
+  a043=(a037*a042);
+  a044=casadi_sq(a043);
+  a040=(a040+a044);
+  a044=(a037*a038);
+  a044=(a035+a044);
+  a045=casadi_sq(a044);
+  a040=(a040+a045);
+  a045=(a022/a030);
+  a046=(a037*a045);
+  a047=casadi_sq(a046);
+  a040=(a040+a047);
+  a040=sqrt(a040);
+  a039=(a039/a040);
+  a047=(a032*a039);
+  a048=(a031*a036);
+  a041=(a041/a040);
+  a049=(a048*a041);
+  a047=(a047+a049);
+  a049=(a031*a042);
+  a043=(a043/a040);
+  a050=(a049*a043);
+  a047=(a047+a050);
+  a050=(a031*a038);
+  a044=(a044/a040);
+  a051=(a050*a044);
+  a047=(a047+a051);
+  a051=(a031*a045);
+  a046=(a046/a040);
+  a052=(a051*a046);
+  a047=(a047+a052);
+  a052=(a047*a041);
+  a052=(a052-a048);
+  a048=(a047*a039);
+  a032=(a032-a048);
+  a048=(a000/a008);
+  a053=casadi_fabs(a048);
+  a053=casadi_fmax(a001,a053);
+  a053=casadi_fmax(a053,a001);
+  a054=(a011/a028);
+  a055=casadi_fabs(a054);
+  a053=casadi_fmax(a053,a055);
+  a053=casadi_fmax(a053,a001);
+  a053=casadi_fmax(a053,a001);
+  a048=(a048/a053);
+  a055=(a048*a042);
+  a054=(a054/a053);
+  a056=(a054*a038);
+  a055=(a055+a056);
+  a056=(a055*a023);
+  a057=(a056*a039);
+  a058=(a055*a036);
+  a059=(a058*a041);
+  a057=(a057+a059);
+  a059=(a055*a042);
+  a059=(a059-a048);
+  a060=(a059*a043);
+  a057=(a057+a060);
+  a060=(a055*a038);
+  a060=(a054-a060);
+  a061=(a060*a044);
+  a057=(a057-a061);
+  a061=(a055*a045);
+  a062=(a061*a046);
+  a057=(a057+a062);
+  a062=(a057*a039);
+  a062=(a062-a056);
+  a056=casadi_sq(a062);
+  a063=(a057*a041);
+  a058=(a058-a063);
+  a063=casadi_sq(a058);
+  a056=(a056+a063);
+  a063=(a057*a043);
+  a059=(a059-a063);
+  a063=casadi_sq(a059);
+  a056=(a056+a063);
+  a063=(a057*a044);
+  a060=(a060+a063);
+  a063=casadi_sq(a060);
+  a056=(a056+a063);
+  a063=(a057*a046);
+  a061=(a061-a063);
+  a063=casadi_sq(a061);
+  a056=(a056+a063);
+  a056=sqrt(a056);
+  a062=(a062/a056);
+  a063=(a032*a062);
+  a058=(a058/a056);
+  a064=(a052*a058);
+  a063=(a063+a064);
+  a064=(a047*a043);
+  a064=(a064-a049);
+  a059=(a059/a056);
+  a049=(a064*a059);
+  a063=(a063+a049);
+  a049=(a047*a044);
+  a050=(a050-a049);
+  a060=(a060/a056);
+  a049=(a050*a060);
+  a063=(a063+a049);
+  a049=(a047*a046);
   a049=(a049-a051);
-  a051=(a050*a004);
-  a064=(a064-a051);
-  a051=(a006*a071);
-  a097=(a051*a097);
-  a062=(a097*a089);
-  a102=(a051*a102);
-  a058=(a102*a105);
-  a062=(a062+a058);
-  a078=(a051*a078);
-  a058=(a078*a012);
-  a062=(a062+a058);
-  a068=(a051*a068);
-  a058=(a068*a081);
-  a062=(a062+a058);
-  a051=(a051*a071);
-  a051=(a051-a006);
-  a006=(a051*a092);
-  a062=(a062+a006);
-  a006=(a062*a089);
-  a006=(a006-a097);
-  a097=(a006*a034);
-  a071=(a062*a105);
-  a102=(a102-a071);
-  a071=(a102*a070);
-  a097=(a097+a071);
-  a071=(a062*a012);
-  a078=(a078-a071);
-  a071=(a078*a082);
-  a097=(a097+a071);
-  a071=(a062*a081);
-  a071=(a071-a068);
-  a068=(a071*a039);
-  a097=(a097+a068);
-  a068=(a062*a092);
-  a051=(a051-a068);
-  a068=(a051*a075);
-  a097=(a097+a068);
-  a068=(a097*a034);
-  a006=(a006-a068);
-  a068=(a006*a072);
-  a058=(a097*a070);
-  a102=(a102-a058);
-  a058=(a102*a096);
-  a068=(a068+a058);
-  a058=(a097*a082);
-  a078=(a078-a058);
-  a058=(a078*a044);
-  a068=(a068+a058);
-  a058=(a097*a039);
-  a071=(a071-a058);
-  a058=(a071*a074);
-  a068=(a068+a058);
-  a058=(a097*a075);
-  a051=(a051-a058);
-  a058=(a051*a101);
-  a068=(a068+a058);
-  a058=(a068*a072);
-  a006=(a006-a058);
-  a058=(a006*a027);
-  a095=(a068*a096);
-  a102=(a102-a095);
-  a095=(a102*a084);
-  a058=(a058+a095);
-  a095=(a068*a044);
-  a078=(a078-a095);
-  a095=(a078*a094);
-  a058=(a058+a095);
-  a095=(a068*a074);
-  a071=(a071-a095);
-  a095=(a071*a040);
-  a058=(a058+a095);
-  a095=(a068*a047);
-  a018=(a095*a066);
-  a058=(a058+a018);
-  a018=(a068*a056);
-  a054=(a018*a055);
-  a058=(a058+a054);
-  a054=(a068*a101);
-  a051=(a051-a054);
-  a054=(a051*a085);
-  a058=(a058+a054);
-  a054=(a068*a041);
-  a023=(a054*a033);
-  a058=(a058+a023);
-  a027=(a058*a027);
-  a006=(a006-a027);
-  a027=(a006*a004);
-  a084=(a058*a084);
-  a102=(a102-a084);
-  a084=(a102*a028);
-  a027=(a027+a084);
-  a094=(a058*a094);
-  a078=(a078-a094);
-  a094=(a078*a032);
-  a027=(a027+a094);
-  a040=(a058*a040);
-  a071=(a071-a040);
-  a040=(a071*a063);
-  a027=(a027+a040);
-  a066=(a058*a066);
-  a095=(a095-a066);
-  a066=(a095*a091);
-  a027=(a027+a066);
-  a055=(a058*a055);
-  a018=(a018-a055);
-  a055=(a018*a009);
-  a027=(a027+a055);
-  a085=(a058*a085);
-  a051=(a051-a085);
-  a085=(a051*a007);
-  a027=(a027+a085);
-  a033=(a058*a033);
-  a054=(a054-a033);
-  a033=(a054*a103);
-  a027=(a027+a033);
-  a033=(a027*a004);
-  a006=(a006-a033);
-  a033=casadi_sq(a006);
-  a085=(a027*a028);
-  a102=(a102-a085);
-  a085=casadi_sq(a102);
-  a033=(a033+a085);
-  a085=(a027*a032);
-  a078=(a078-a085);
-  a085=casadi_sq(a078);
-  a033=(a033+a085);
-  a085=(a027*a063);
-  a071=(a071-a085);
-  a085=casadi_sq(a071);
-  a033=(a033+a085);
-  a085=(a027*a091);
-  a095=(a095-a085);
-  a085=casadi_sq(a095);
-  a033=(a033+a085);
-  a085=(a027*a009);
-  a018=(a018-a085);
-  a085=casadi_sq(a018);
-  a033=(a033+a085);
-  a085=(a027*a007);
-  a051=(a051-a085);
-  a085=casadi_sq(a051);
-  a033=(a033+a085);
-  a085=(a027*a103);
-  a054=(a054-a085);
-  a085=casadi_sq(a054);
-  a033=(a033+a085);
-  a033=sqrt(a033);
-  a006=(a006/a033);
-  a085=(a064*a006);
-  a102=(a102/a033);
-  a055=(a049*a102);
-  a085=(a085+a055);
-  a055=(a050*a032);
-  a030=(a030-a055);
-  a078=(a078/a033);
-  a055=(a030*a078);
-  a085=(a085+a055);
-  a055=(a050*a063);
-  a002=(a002-a055);
-  a071=(a071/a033);
-  a055=(a002*a071);
-  a085=(a085+a055);
-  a055=(a050*a091);
-  a077=(a077+a055);
-  a095=(a095/a033);
-  a055=(a077*a095);
-  a085=(a085-a055);
-  a055=(a050*a009);
-  a043=(a043+a055);
-  a018=(a018/a033);
-  a055=(a043*a018);
-  a085=(a085-a055);
-  a055=(a050*a007);
-  a046=(a046-a055);
-  a051=(a051/a033);
-  a055=(a046*a051);
-  a085=(a085+a055);
-  a055=(a050*a103);
-  a061=(a061-a055);
-  a054=(a054/a033);
-  a055=(a061*a054);
-  a085=(a085+a055);
-  a055=(a085*a102);
-  a049=(a049-a055);
-  a055=(a085*a006);
-  a064=(a064-a055);
-  a055=casadi_sq(a064);
-  a066=casadi_sq(a049);
-  a055=(a055+a066);
-  a066=(a085*a078);
-  a030=(a030-a066);
-  a066=casadi_sq(a030);
-  a055=(a055+a066);
-  a066=(a085*a071);
-  a002=(a002-a066);
-  a066=casadi_sq(a002);
-  a055=(a055+a066);
-  a066=(a085*a095);
-  a077=(a077+a066);
-  a066=casadi_sq(a077);
-  a055=(a055+a066);
-  a066=(a085*a018);
-  a043=(a043+a066);
-  a066=casadi_sq(a043);
-  a055=(a055+a066);
-  a066=(a085*a051);
-  a046=(a046-a066);
-  a066=casadi_sq(a046);
-  a055=(a055+a066);
-  a066=(a085*a054);
-  a061=(a061-a066);
-  a066=casadi_sq(a061);
-  a055=(a055+a066);
-  a055=sqrt(a055);
-  a049=(a049/a055);
-  a049=(a049*a079);
-  a064=(a064/a055);
-  a064=(a064*a014);
+  a061=(a061/a056);
+  a051=(a049*a061);
+  a063=(a063+a051);
+  a051=(a063*a058);
+  a052=(a052-a051);
+  a051=(a063*a062);
+  a032=(a032-a051);
+  a051=(a000/a010);
+  a065=casadi_fabs(a051);
+  a065=casadi_fmax(a001,a065);
+  a066=casadi_fabs(a000);
+  a066=casadi_fmax(a001,a066);
+  a066=casadi_fmax(a066,a001);
+  a067=casadi_fabs(a020);
+  a066=casadi_fmax(a066,a067);
+  a066=casadi_fmax(a066,a001);
+  a066=casadi_fmax(a066,a001);
+  a020=(a020/a066);
+  a067=casadi_fabs(a020);
+  a065=casadi_fmax(a065,a067);
+  a009=(a009/a028);
+  a028=casadi_fabs(a009);
+  a065=casadi_fmax(a065,a028);
+  a015=(a015/a014);
+  a014=casadi_fabs(a015);
+  a065=casadi_fmax(a065,a014);
+  a014=casadi_fabs(a000);
+  a014=casadi_fmax(a001,a014);
+  a014=casadi_fmax(a014,a001);
+  a028=casadi_fabs(a026);
+  a014=casadi_fmax(a014,a028);
+  a014=casadi_fmax(a014,a001);
+  a014=casadi_fmax(a014,a001);
+  a026=(a026/a014);
+  a028=casadi_fabs(a026);
+  a065=casadi_fmax(a065,a028);
+  a051=(a051/a065);
+  a009=(a009/a065);
+  a028=(a009*a038);
+  a067=(a051*a023);
+  a028=(a028-a067);
+  a067=(a028*a023);
+  a067=(a051+a067);
+  a068=(a067*a039);
+  a069=(a028*a036);
+  a070=(a069*a041);
+  a068=(a068+a070);
+  a070=(a028*a042);
+  a071=(a070*a043);
+  a068=(a068+a071);
+  a071=(a028*a038);
+  a071=(a009-a071);
+  a072=(a071*a044);
+  a068=(a068-a072);
+  a072=(a028*a045);
+  a073=(a072*a046);
+  a068=(a068+a073);
+  a073=(a068*a039);
+  a073=(a073-a067);
+  a067=(a073*a062);
+  a074=(a068*a041);
+  a069=(a069-a074);
+  a074=(a069*a058);
+  a067=(a067+a074);
+  a074=(a068*a043);
+  a070=(a070-a074);
+  a074=(a070*a059);
+  a067=(a067+a074);
+  a074=(a068*a044);
+  a071=(a071+a074);
+  a074=(a071*a060);
+  a067=(a067+a074);
+  a074=(a068*a046);
+  a072=(a072-a074);
+  a074=(a072*a061);
+  a067=(a067+a074);
+  a074=(a067*a062);
+  a073=(a073-a074);
+  a074=casadi_sq(a073);
+  a075=(a067*a058);
+  a069=(a069-a075);
+  a075=casadi_sq(a069);
+  a074=(a074+a075);
+  a075=(a067*a059);
+  a070=(a070-a075);
+  a075=casadi_sq(a070);
+  a074=(a074+a075);
+  a075=(a067*a060);
+  a071=(a071-a075);
+  a075=casadi_sq(a071);
+  a074=(a074+a075);
+  a015=(a015/a065);
+  a075=casadi_sq(a015);
+  a074=(a074+a075);
+  a026=(a026/a065);
+  a075=casadi_sq(a026);
+  a074=(a074+a075);
+  a075=(a067*a061);
+  a072=(a072-a075);
+  a075=casadi_sq(a072);
+  a074=(a074+a075);
+  a020=(a020/a065);
+  a065=casadi_sq(a020);
+  a074=(a074+a065);
+  a074=sqrt(a074);
+  a073=(a073/a074);
+  a065=(a032*a073);
+  a069=(a069/a074);
+  a075=(a052*a069);
+  a065=(a065+a075);
+  a075=(a063*a059);
+  a064=(a064-a075);
+  a070=(a070/a074);
+  a075=(a064*a070);
+  a065=(a065+a075);
+  a075=(a063*a060);
+  a050=(a050-a075);
+  a071=(a071/a074);
+  a075=(a050*a071);
+  a065=(a065+a075);
+  a018=(a018/a013);
+  a075=(a015/a074);
+  a076=(a018*a075);
+  a065=(a065-a076);
+  a076=(a063*a061);
+  a049=(a049-a076);
+  a072=(a072/a074);
+  a076=(a049*a072);
+  a065=(a065+a076);
+  a076=(a065*a069);
+  a052=(a052-a076);
+  a076=(a065*a073);
+  a032=(a032-a076);
+  a076=casadi_sq(a032);
+  a077=casadi_sq(a052);
+  a076=(a076+a077);
+  a077=(a065*a070);
+  a064=(a064-a077);
+  a077=casadi_sq(a064);
+  a076=(a076+a077);
+  a077=(a065*a071);
+  a050=(a050-a077);
+  a077=casadi_sq(a050);
+  a076=(a076+a077);
+  a077=(a065*a075);
+  a077=(a018+a077);
+  a078=casadi_sq(a077);
+  a076=(a076+a078);
+  a078=(a026/a074);
+  a079=(a065*a078);
+  a080=casadi_sq(a079);
+  a076=(a076+a080);
+  a080=(a065*a072);
+  a049=(a049-a080);
+  a080=casadi_sq(a049);
+  a076=(a076+a080);
+  a080=(a020/a074);
+  a081=(a065*a080);
+  a082=casadi_sq(a081);
+  a076=(a076+a082);
+  a076=sqrt(a076);
+  a052=(a052/a076);
+  a082=1.4142135623730951e+00;
+  a083=arg[0]? arg[0][6] : 0;
+  a084=(a083*a016);
+  a084=(a082*a084);
+  a084=(a084/a006);
+  a084=(a084/a017);
+  a085=arg[0]? arg[0][7] : 0;
+  a086=sqrt(a085);
+  a084=(a084*a086);
+  a084=(a084/a024);
+  a024=(a052*a084);
+  a064=(a064/a076);
+  a016=(a083*a016);
+  a016=(a082*a016);
+  a016=(a016/a011);
+  a016=(a016/a017);
+  a016=(a016*a086);
+  a016=(a016/a008);
+  a008=(a064*a016);
+  a024=(a024-a008);
+  a066=(a000/a066);
+  a008=casadi_fabs(a066);
+  a008=casadi_fmax(a001,a008);
+  a066=(a066/a008);
+  a086=(a066*a080);
+  a017=(a086*a073);
+  a032=(a032/a076);
+  a087=(a017*a032);
+  a088=(a086*a069);
+  a089=(a088*a052);
+  a087=(a087+a089);
+  a089=(a086*a070);
+  a090=(a089*a064);
+  a087=(a087+a090);
+  a090=(a086*a071);
+  a050=(a050/a076);
+  a091=(a090*a050);
+  a087=(a087+a091);
+  a091=(a086*a075);
+  a077=(a077/a076);
+  a092=(a091*a077);
+  a087=(a087-a092);
+  a092=(a086*a078);
+  a079=(a079/a076);
+  a093=(a092*a079);
+  a087=(a087-a093);
+  a093=(a086*a072);
+  a049=(a049/a076);
+  a094=(a093*a049);
+  a087=(a087+a094);
+  a094=(a086*a080);
+  a094=(a066-a094);
+  a081=(a081/a076);
+  a095=(a094*a081);
+  a087=(a087+a095);
+  a095=(a087*a052);
+  a088=(a088-a095);
+  a095=(a087*a032);
+  a017=(a017-a095);
+  a010=(a011/a010);
+  a095=casadi_fabs(a010);
+  a095=casadi_fmax(a001,a095);
+  a095=casadi_fmax(a095,a001);
+  a095=casadi_fmax(a095,a001);
+  a014=(a000/a014);
+  a096=casadi_fabs(a014);
+  a095=casadi_fmax(a095,a096);
+  a010=(a010/a095);
+  a096=(a010*a023);
+  a097=(a096*a023);
+  a097=(a010-a097);
+  a098=(a096*a036);
+  a099=(a098*a041);
+  a100=(a097*a039);
+  a099=(a099-a100);
+  a100=(a096*a042);
+  a101=(a100*a043);
+  a099=(a099+a101);
+  a101=(a096*a038);
+  a102=(a101*a044);
+  a099=(a099+a102);
+  a102=(a096*a045);
+  a103=(a102*a046);
+  a099=(a099+a103);
+  a103=(a099*a039);
+  a097=(a097+a103);
+  a103=(a097*a062);
+  a104=(a099*a041);
+  a098=(a098-a104);
+  a104=(a098*a058);
+  a103=(a103+a104);
+  a104=(a099*a043);
+  a100=(a100-a104);
+  a104=(a100*a059);
+  a103=(a103+a104);
+  a104=(a099*a044);
+  a104=(a104-a101);
+  a101=(a104*a060);
+  a103=(a103+a101);
+  a101=(a099*a046);
+  a102=(a102-a101);
+  a101=(a102*a061);
+  a103=(a103+a101);
+  a101=(a103*a062);
+  a097=(a097-a101);
+  a101=(a097*a073);
+  a105=(a103*a058);
+  a098=(a098-a105);
+  a105=(a098*a069);
+  a101=(a101+a105);
+  a105=(a103*a059);
+  a100=(a100-a105);
+  a105=(a100*a070);
+  a101=(a101+a105);
+  a105=(a103*a060);
+  a104=(a104-a105);
+  a105=(a104*a071);
+  a101=(a101+a105);
+  a014=(a014/a095);
+  a105=(a014*a078);
+  a101=(a101-a105);
+  a105=(a103*a061);
+  a102=(a102-a105);
+  a105=(a102*a072);
+  a101=(a101+a105);
+  a105=(a101*a073);
+  a097=(a097-a105);
+  a105=(a097*a032);
+  a106=(a101*a069);
+  a098=(a098-a106);
+  a106=(a098*a052);
+  a105=(a105+a106);
+  a106=(a101*a070);
+  a100=(a100-a106);
+  a106=(a100*a064);
+  a105=(a105+a106);
+  a106=(a101*a071);
+  a104=(a104-a106);
+  a106=(a104*a050);
+  a105=(a105+a106);
+  a106=(a101*a075);
+  a107=(a106*a077);
+  a105=(a105+a107);
+  a107=(a101*a078);
+  a107=(a014+a107);
+  a108=(a107*a079);
+  a105=(a105+a108);
+  a108=(a101*a072);
+  a102=(a102-a108);
+  a108=(a102*a049);
+  a105=(a105+a108);
+  a108=(a101*a080);
+  a109=(a108*a081);
+  a105=(a105+a109);
+  a109=(a105*a032);
+  a097=(a097-a109);
+  a109=casadi_sq(a097);
+  a110=(a105*a052);
+  a098=(a098-a110);
+  a110=casadi_sq(a098);
+  a109=(a109+a110);
+  a110=(a105*a064);
+  a100=(a100-a110);
+  a110=casadi_sq(a100);
+  a109=(a109+a110);
+  a110=(a105*a050);
+  a104=(a104-a110);
+  a110=casadi_sq(a104);
+  a109=(a109+a110);
+  a110=(a105*a077);
+  a106=(a106-a110);
+  a110=casadi_sq(a106);
+  a109=(a109+a110);
+  a110=(a105*a079);
+  a107=(a107-a110);
+  a110=casadi_sq(a107);
+  a109=(a109+a110);
+  a110=(a105*a049);
+  a102=(a102-a110);
+  a110=casadi_sq(a102);
+  a109=(a109+a110);
+  a110=(a105*a081);
+  a108=(a108-a110);
+  a110=casadi_sq(a108);
+  a109=(a109+a110);
+  a109=sqrt(a109);
+  a097=(a097/a109);
+  a110=(a017*a097);
+  a098=(a098/a109);
+  a111=(a088*a098);
+  a110=(a110+a111);
+  a111=(a087*a064);
+  a089=(a089-a111);
+  a100=(a100/a109);
+  a111=(a089*a100);
+  a110=(a110+a111);
+  a111=(a087*a050);
+  a090=(a090-a111);
+  a104=(a104/a109);
+  a111=(a090*a104);
+  a110=(a110+a111);
+  a111=(a087*a077);
+  a091=(a091+a111);
+  a106=(a106/a109);
+  a111=(a091*a106);
+  a110=(a110-a111);
+  a111=(a087*a079);
+  a092=(a092+a111);
+  a107=(a107/a109);
+  a111=(a092*a107);
+  a110=(a110-a111);
+  a111=(a087*a049);
+  a093=(a093-a111);
+  a102=(a102/a109);
+  a111=(a093*a102);
+  a110=(a110+a111);
+  a111=(a087*a081);
+  a094=(a094-a111);
+  a108=(a108/a109);
+  a111=(a094*a108);
+  a110=(a110+a111);
+  a111=(a110*a098);
+  a088=(a088-a111);
+  a111=(a110*a097);
+  a017=(a017-a111);
+  a000=(a000/a021);
+  a021=casadi_fabs(a000);
+  a021=casadi_fmax(a001,a021);
+  a021=casadi_fmax(a021,a001);
+  a021=casadi_fmax(a021,a001);
+  a021=casadi_fmax(a021,a001);
+  a021=casadi_fmax(a021,a001);
+  a000=(a000/a021);
+  a001=(a000*a045);
+  a023=(a001*a023);
+  a111=(a023*a039);
+  a112=(a001*a036);
+  a113=(a112*a041);
+  a111=(a111+a113);
+  a113=(a001*a042);
+  a114=(a113*a043);
+  a111=(a111+a114);
+  a038=(a001*a038);
+  a114=(a038*a044);
+  a111=(a111+a114);
+  a045=(a001*a045);
+  a045=(a045-a000);
+  a114=(a045*a046);
+  a111=(a111+a114);
+  a039=(a111*a039);
+  a039=(a039-a023);
+  a023=(a039*a062);
+  a114=(a111*a041);
+  a112=(a112-a114);
+  a114=(a112*a058);
+  a023=(a023+a114);
+  a114=(a111*a043);
+  a113=(a113-a114);
+  a114=(a113*a059);
+  a023=(a023+a114);
+  a044=(a111*a044);
+  a044=(a044-a038);
+  a038=(a044*a060);
+  a023=(a023+a038);
+  a046=(a111*a046);
+  a045=(a045-a046);
+  a046=(a045*a061);
+  a023=(a023+a046);
+  a062=(a023*a062);
+  a039=(a039-a062);
+  a062=(a039*a073);
+  a046=(a023*a058);
+  a112=(a112-a046);
+  a046=(a112*a069);
+  a062=(a062+a046);
+  a046=(a023*a059);
+  a113=(a113-a046);
+  a046=(a113*a070);
+  a062=(a062+a046);
+  a060=(a023*a060);
+  a044=(a044-a060);
+  a060=(a044*a071);
+  a062=(a062+a060);
+  a061=(a023*a061);
+  a045=(a045-a061);
+  a061=(a045*a072);
+  a062=(a062+a061);
+  a073=(a062*a073);
+  a039=(a039-a073);
+  a073=(a039*a032);
+  a061=(a062*a069);
+  a112=(a112-a061);
+  a061=(a112*a052);
+  a073=(a073+a061);
+  a061=(a062*a070);
+  a113=(a113-a061);
+  a061=(a113*a064);
+  a073=(a073+a061);
+  a071=(a062*a071);
+  a044=(a044-a071);
+  a071=(a044*a050);
+  a073=(a073+a071);
+  a075=(a062*a075);
+  a071=(a075*a077);
+  a073=(a073+a071);
+  a078=(a062*a078);
+  a071=(a078*a079);
+  a073=(a073+a071);
+  a072=(a062*a072);
+  a045=(a045-a072);
+  a072=(a045*a049);
+  a073=(a073+a072);
+  a080=(a062*a080);
+  a072=(a080*a081);
+  a073=(a073+a072);
+  a032=(a073*a032);
+  a039=(a039-a032);
+  a032=(a039*a097);
+  a052=(a073*a052);
+  a112=(a112-a052);
+  a052=(a112*a098);
+  a032=(a032+a052);
+  a064=(a073*a064);
+  a113=(a113-a064);
+  a064=(a113*a100);
+  a032=(a032+a064);
+  a050=(a073*a050);
+  a044=(a044-a050);
+  a050=(a044*a104);
+  a032=(a032+a050);
+  a077=(a073*a077);
+  a075=(a075-a077);
+  a077=(a075*a106);
+  a032=(a032+a077);
+  a079=(a073*a079);
+  a078=(a078-a079);
+  a079=(a078*a107);
+  a032=(a032+a079);
+  a049=(a073*a049);
+  a045=(a045-a049);
+  a049=(a045*a102);
+  a032=(a032+a049);
+  a081=(a073*a081);
+  a080=(a080-a081);
+  a081=(a080*a108);
+  a032=(a032+a081);
+  a097=(a032*a097);
+  a039=(a039-a097);
+  a097=casadi_sq(a039);
+  a081=(a032*a098);
+  a112=(a112-a081);
+  a081=casadi_sq(a112);
+  a097=(a097+a081);
+  a081=(a032*a100);
+  a113=(a113-a081);
+  a081=casadi_sq(a113);
+  a097=(a097+a081);
+  a081=(a032*a104);
+  a044=(a044-a081);
+  a081=casadi_sq(a044);
+  a097=(a097+a081);
+  a081=(a032*a106);
+  a075=(a075-a081);
+  a081=casadi_sq(a075);
+  a097=(a097+a081);
+  a081=(a032*a107);
+  a078=(a078-a081);
+  a081=casadi_sq(a078);
+  a097=(a097+a081);
+  a081=(a032*a102);
+  a045=(a045-a081);
+  a081=casadi_sq(a045);
+  a097=(a097+a081);
+  a081=(a032*a108);
+  a080=(a080-a081);
+  a081=casadi_sq(a080);
+  a097=(a097+a081);
+  a097=sqrt(a097);
+  a039=(a039/a097);
+  a081=(a017*a039);
+  a112=(a112/a097);
+  a049=(a088*a112);
+  a081=(a081+a049);
+  a049=(a110*a100);
+  a089=(a089-a049);
+  a113=(a113/a097);
+  a049=(a089*a113);
+  a081=(a081+a049);
+  a104=(a110*a104);
+  a090=(a090-a104);
+  a044=(a044/a097);
+  a104=(a090*a044);
+  a081=(a081+a104);
+  a106=(a110*a106);
+  a091=(a091+a106);
+  a075=(a075/a097);
+  a106=(a091*a075);
+  a081=(a081-a106);
+  a107=(a110*a107);
+  a092=(a092+a107);
+  a078=(a078/a097);
+  a107=(a092*a078);
+  a081=(a081-a107);
+  a102=(a110*a102);
+  a093=(a093-a102);
+  a045=(a045/a097);
+  a102=(a093*a045);
+  a081=(a081+a102);
+  a108=(a110*a108);
+  a094=(a094-a108);
+  a080=(a080/a097);
+  a108=(a094*a080);
+  a081=(a081+a108);
+  a108=(a081*a112);
+  a088=(a088-a108);
+  a039=(a081*a039);
+  a017=(a017-a039);
+  a017=casadi_sq(a017);
+  a039=casadi_sq(a088);
+  a017=(a017+a039);
+  a039=(a081*a113);
+  a089=(a089-a039);
+  a039=casadi_sq(a089);
+  a017=(a017+a039);
+  a044=(a081*a044);
+  a090=(a090-a044);
+  a090=casadi_sq(a090);
+  a017=(a017+a090);
+  a075=(a081*a075);
+  a091=(a091+a075);
+  a091=casadi_sq(a091);
+  a017=(a017+a091);
+  a078=(a081*a078);
+  a092=(a092+a078);
+  a092=casadi_sq(a092);
+  a017=(a017+a092);
+  a045=(a081*a045);
+  a093=(a093-a045);
+  a093=casadi_sq(a093);
+  a017=(a017+a093);
+  a080=(a081*a080);
+  a094=(a094-a080);
+  a094=casadi_sq(a094);
+  a017=(a017+a094);
+  a017=sqrt(a017);
+  a088=(a088/a017);
+  a088=(a088*a084);
+  a089=(a089/a017);
+  a089=(a089*a016);
+  a088=(a088-a089);
+  a088=(a088/a017);
+  a087=(a087*a088);
+  a024=(a024-a087);
+  a112=(a112*a084);
+  a113=(a113*a016);
+  a112=(a112-a113);
+  a081=(a081*a088);
+  a112=(a112-a081);
+  a112=(a112/a097);
+  a073=(a073*a112);
+  a024=(a024-a073);
+  a098=(a098*a084);
+  a100=(a100*a016);
+  a098=(a098-a100);
+  a110=(a110*a088);
+  a098=(a098-a110);
+  a032=(a032*a112);
+  a098=(a098-a032);
+  a098=(a098/a109);
+  a105=(a105*a098);
+  a024=(a024-a105);
+  a024=(a024/a076);
+  a076=casadi_sq(a019);
+  a105=casadi_sq(a025);
+  a076=(a076+a105);
+  a105=casadi_sq(a027);
+  a076=(a076+a105);
+  a105=casadi_sq(a029);
+  a076=(a076+a105);
+  a105=casadi_sq(a022);
+  a076=(a076+a105);
+  a076=sqrt(a076);
+  a105=(a019/a076);
+  a109=(a012*a105);
+  a032=(a109*a105);
+  a032=(a032-a012);
+  a110=(a025/a076);
+  a100=(a033*a110);
+  a073=(a029/a076);
+  a097=(a035*a073);
+  a100=(a100-a097);
+  a097=(a100*a105);
+  a081=casadi_sq(a097);
+  a113=(a100*a110);
+  a113=(a113-a033);
+  a087=casadi_sq(a113);
+  a081=(a081+a087);
+  a087=(a027/a076);
+  a017=(a100*a087);
+  a089=casadi_sq(a017);
+  a081=(a081+a089);
+  a089=(a100*a073);
+  a089=(a035+a089);
+  a094=casadi_sq(a089);
+  a081=(a081+a094);
+  a076=(a022/a076);
+  a100=(a100*a076);
+  a094=casadi_sq(a100);
+  a081=(a081+a094);
+  a081=sqrt(a081);
+  a097=(a097/a081);
+  a094=(a032*a097);
+  a080=(a109*a110);
+  a113=(a113/a081);
+  a093=(a080*a113);
+  a094=(a094+a093);
+  a093=(a109*a087);
+  a017=(a017/a081);
+  a045=(a093*a017);
+  a094=(a094+a045);
+  a045=(a109*a073);
+  a089=(a089/a081);
+  a092=(a045*a089);
+  a094=(a094+a092);
+  a109=(a109*a076);
+  a100=(a100/a081);
+  a092=(a109*a100);
+  a094=(a094+a092);
+  a092=(a094*a113);
+  a092=(a092-a080);
+  a080=(a094*a097);
+  a032=(a032-a080);
+  a080=(a048*a087);
+  a078=(a054*a073);
+  a080=(a080+a078);
+  a078=(a080*a105);
+  a091=(a078*a097);
+  a075=(a080*a110);
+  a090=(a075*a113);
+  a091=(a091+a090);
+  a090=(a080*a087);
+  a090=(a090-a048);
+  a044=(a090*a017);
+  a091=(a091+a044);
+  a044=(a080*a073);
+  a044=(a054-a044);
+  a039=(a044*a089);
+  a091=(a091-a039);
+  a080=(a080*a076);
+  a039=(a080*a100);
+  a091=(a091+a039);
+  a039=(a091*a097);
+  a039=(a039-a078);
+  a078=casadi_sq(a039);
+  a108=(a091*a113);
+  a075=(a075-a108);
+  a108=casadi_sq(a075);
+  a078=(a078+a108);
+  a108=(a091*a017);
+  a090=(a090-a108);
+  a108=casadi_sq(a090);
+  a078=(a078+a108);
+  a108=(a091*a089);
+  a044=(a044+a108);
+  a108=casadi_sq(a044);
+  a078=(a078+a108);
+  a108=(a091*a100);
+  a080=(a080-a108);
+  a108=casadi_sq(a080);
+  a078=(a078+a108);
+  a078=sqrt(a078);
+  a039=(a039/a078);
+  a108=(a032*a039);
+  a075=(a075/a078);
+  a102=(a092*a075);
+  a108=(a108+a102);
+  a102=(a094*a017);
+  a102=(a102-a093);
+  a090=(a090/a078);
+  a093=(a102*a090);
+  a108=(a108+a093);
+  a093=(a094*a089);
+  a045=(a045-a093);
+  a044=(a044/a078);
+  a093=(a045*a044);
+  a108=(a108+a093);
+  a093=(a094*a100);
+  a093=(a093-a109);
+  a080=(a080/a078);
+  a109=(a093*a080);
+  a108=(a108+a109);
+  a109=(a108*a075);
+  a092=(a092-a109);
+  a109=(a108*a039);
+  a032=(a032-a109);
+  a109=(a009*a073);
+  a107=(a051*a105);
+  a109=(a109-a107);
+  a107=(a109*a105);
+  a107=(a051+a107);
+  a106=(a107*a097);
+  a104=(a109*a110);
+  a049=(a104*a113);
+  a106=(a106+a049);
+  a049=(a109*a087);
+  a079=(a049*a017);
+  a106=(a106+a079);
+  a079=(a109*a073);
+  a079=(a009-a079);
+  a077=(a079*a089);
+  a106=(a106-a077);
+  a109=(a109*a076);
+  a077=(a109*a100);
+  a106=(a106+a077);
+  a077=(a106*a097);
+  a077=(a077-a107);
+  a107=(a077*a039);
+  a050=(a106*a113);
+  a104=(a104-a050);
+  a050=(a104*a075);
+  a107=(a107+a050);
+  a050=(a106*a017);
+  a049=(a049-a050);
+  a050=(a049*a090);
+  a107=(a107+a050);
+  a050=(a106*a089);
+  a079=(a079+a050);
+  a050=(a079*a044);
+  a107=(a107+a050);
+  a050=(a106*a100);
+  a109=(a109-a050);
+  a050=(a109*a080);
+  a107=(a107+a050);
+  a050=(a107*a039);
+  a077=(a077-a050);
+  a050=casadi_sq(a077);
+  a064=(a107*a075);
+  a104=(a104-a064);
+  a064=casadi_sq(a104);
+  a050=(a050+a064);
+  a064=(a107*a090);
   a049=(a049-a064);
-  a030=(a030/a055);
-  a030=(a030*a022);
-  a049=(a049+a030);
-  a002=(a002/a055);
-  a002=(a002*a024);
-  a049=(a049-a002);
-  a077=(a077/a055);
-  a077=(a077*a013);
-  a049=(a049+a077);
-  a043=(a043/a055);
-  a043=(a043*a010);
-  a049=(a049+a043);
-  a046=(a046/a055);
-  a046=(a046*a017);
-  a049=(a049+a046);
-  a061=(a061/a055);
-  a061=(a061*a037);
-  a049=(a049-a061);
-  a049=(a049/a055);
-  a021=(a021*a049);
-  a020=(a020-a021);
-  a102=(a102*a079);
-  a006=(a006*a014);
-  a102=(a102-a006);
-  a078=(a078*a022);
-  a102=(a102+a078);
-  a071=(a071*a024);
+  a064=casadi_sq(a049);
+  a050=(a050+a064);
+  a064=(a107*a044);
+  a079=(a079-a064);
+  a064=casadi_sq(a079);
+  a050=(a050+a064);
+  a064=casadi_sq(a015);
+  a050=(a050+a064);
+  a064=casadi_sq(a026);
+  a050=(a050+a064);
+  a064=(a107*a080);
+  a109=(a109-a064);
+  a064=casadi_sq(a109);
+  a050=(a050+a064);
+  a064=casadi_sq(a020);
+  a050=(a050+a064);
+  a050=sqrt(a050);
+  a077=(a077/a050);
+  a064=(a032*a077);
+  a104=(a104/a050);
+  a052=(a092*a104);
+  a064=(a064+a052);
+  a052=(a108*a090);
+  a102=(a102-a052);
+  a049=(a049/a050);
+  a052=(a102*a049);
+  a064=(a064+a052);
+  a052=(a108*a044);
+  a045=(a045-a052);
+  a079=(a079/a050);
+  a052=(a045*a079);
+  a064=(a064+a052);
+  a052=(a015/a050);
+  a072=(a018*a052);
+  a064=(a064-a072);
+  a072=(a108*a080);
+  a093=(a093-a072);
+  a109=(a109/a050);
+  a072=(a093*a109);
+  a064=(a064+a072);
+  a072=(a064*a104);
+  a092=(a092-a072);
+  a072=(a064*a077);
+  a032=(a032-a072);
+  a072=casadi_sq(a032);
+  a071=casadi_sq(a092);
+  a072=(a072+a071);
+  a071=(a064*a049);
   a102=(a102-a071);
-  a095=(a095*a013);
-  a102=(a102-a095);
-  a018=(a018*a010);
-  a102=(a102-a018);
-  a051=(a051*a017);
-  a102=(a102+a051);
-  a054=(a054*a037);
-  a102=(a102-a054);
-  a085=(a085*a049);
-  a102=(a102-a085);
-  a102=(a102/a033);
-  a058=(a058*a102);
-  a020=(a020-a058);
-  a028=(a028*a079);
-  a004=(a004*a014);
-  a028=(a028-a004);
-  a032=(a032*a022);
-  a028=(a028+a032);
+  a071=casadi_sq(a102);
+  a072=(a072+a071);
+  a071=(a064*a079);
+  a045=(a045-a071);
+  a071=casadi_sq(a045);
+  a072=(a072+a071);
+  a071=(a064*a052);
+  a071=(a018+a071);
+  a061=casadi_sq(a071);
+  a072=(a072+a061);
+  a061=(a026/a050);
+  a060=(a064*a061);
+  a046=casadi_sq(a060);
+  a072=(a072+a046);
+  a046=(a064*a109);
+  a093=(a093-a046);
+  a046=casadi_sq(a093);
+  a072=(a072+a046);
+  a046=(a020/a050);
+  a038=(a064*a046);
+  a114=casadi_sq(a038);
+  a072=(a072+a114);
+  a072=sqrt(a072);
+  a092=(a092/a072);
+  a042=(a042*a016);
+  a036=(a036*a084);
+  a042=(a042-a036);
+  a001=(a001*a112);
+  a042=(a042-a001);
+  a096=(a096*a098);
+  a042=(a042-a096);
+  a031=(a031*a024);
+  a042=(a042+a031);
+  a069=(a069*a084);
+  a070=(a070*a016);
+  a069=(a069-a070);
+  a086=(a086*a088);
+  a069=(a069+a086);
+  a062=(a062*a112);
+  a069=(a069-a062);
+  a101=(a101*a098);
+  a069=(a069-a101);
+  a065=(a065*a024);
+  a069=(a069-a065);
+  a069=(a069/a074);
+  a028=(a028*a069);
+  a042=(a042-a028);
+  a058=(a058*a084);
+  a059=(a059*a016);
+  a058=(a058-a059);
+  a023=(a023*a112);
+  a058=(a058-a023);
+  a103=(a103*a098);
+  a058=(a058-a103);
   a063=(a063*a024);
-  a028=(a028-a063);
-  a091=(a091*a013);
-  a028=(a028-a091);
-  a009=(a009*a010);
-  a028=(a028-a009);
-  a007=(a007*a017);
-  a028=(a028+a007);
-  a103=(a103*a037);
-  a028=(a028-a103);
-  a050=(a050*a049);
-  a028=(a028-a050);
-  a027=(a027*a102);
-  a028=(a028-a027);
-  a028=(a028/a038);
-  a042=(a042*a028);
-  a020=(a020-a042);
-  a020=(a020/a067);
-  a019=(a019+a020);
-  a019=(a019/a008);
-  a008=casadi_sq(a019);
-  a089=(a089*a014);
-  a105=(a105*a079);
-  a089=(a089+a105);
+  a058=(a058-a063);
+  a067=(a067*a069);
+  a058=(a058-a067);
+  a058=(a058/a056);
+  a055=(a055*a058);
+  a042=(a042-a055);
+  a041=(a041*a084);
+  a043=(a043*a016);
+  a041=(a041-a043);
+  a111=(a111*a112);
+  a041=(a041-a111);
+  a099=(a099*a098);
+  a041=(a041-a099);
+  a047=(a047*a024);
+  a041=(a041+a047);
+  a068=(a068*a069);
+  a041=(a041-a068);
+  a057=(a057*a058);
+  a041=(a041-a057);
+  a041=(a041/a040);
+  a037=(a037*a041);
+  a042=(a042-a037);
+  a042=(a042/a030);
+  a025=(a025*a042);
+  a033=(a033*a041);
+  a025=(a025+a033);
+  a084=(a084+a025);
+  a025=(a092*a084);
+  a032=(a032/a072);
+  a019=(a019*a042);
+  a012=(a012*a024);
+  a019=(a019-a012);
+  a012=(a010*a098);
+  a019=(a019+a012);
+  a051=(a051*a069);
+  a019=(a019-a051);
+  a051=(a032*a019);
+  a025=(a025-a051);
+  a102=(a102/a072);
+  a027=(a027*a042);
+  a048=(a048*a058);
+  a027=(a027+a048);
+  a027=(a027-a016);
+  a016=(a102*a027);
+  a025=(a025+a016);
+  a045=(a045/a072);
+  a029=(a029*a042);
+  a009=(a009*a069);
+  a029=(a029+a009);
+  a035=(a035*a041);
+  a029=(a029-a035);
+  a054=(a054*a058);
+  a029=(a029+a054);
+  a054=(a045*a029);
+  a025=(a025-a054);
+  a071=(a071/a072);
+  a018=(a018*a024);
+  a015=(a015*a069);
+  a018=(a018-a015);
+  a015=(a071*a018);
+  a025=(a025-a015);
+  a060=(a060/a072);
+  a015=(a014*a098);
+  a026=(a026*a069);
+  a015=(a015-a026);
+  a026=(a060*a015);
+  a025=(a025-a026);
+  a093=(a093/a072);
+  a022=(a022*a042);
+  a042=(a000*a112);
+  a022=(a022+a042);
+  a042=(a093*a022);
+  a025=(a025+a042);
+  a038=(a038/a072);
+  a042=(a066*a088);
+  a020=(a020*a069);
+  a042=(a042-a020);
+  a020=(a038*a042);
+  a025=(a025-a020);
+  a020=(a066*a046);
+  a069=(a020*a077);
+  a026=(a069*a032);
+  a054=(a020*a104);
+  a035=(a054*a092);
+  a026=(a026+a035);
+  a035=(a020*a049);
+  a009=(a035*a102);
+  a026=(a026+a009);
+  a009=(a020*a079);
+  a016=(a009*a045);
+  a026=(a026+a016);
+  a016=(a020*a052);
+  a048=(a016*a071);
+  a026=(a026-a048);
+  a048=(a020*a061);
+  a051=(a048*a060);
+  a026=(a026-a051);
+  a051=(a020*a109);
+  a012=(a051*a093);
+  a026=(a026+a012);
+  a012=(a020*a046);
+  a066=(a066-a012);
+  a012=(a066*a038);
+  a026=(a026+a012);
+  a012=(a026*a092);
+  a054=(a054-a012);
+  a012=(a026*a032);
+  a069=(a069-a012);
+  a012=(a010*a105);
+  a033=(a012*a105);
+  a010=(a010-a033);
+  a033=(a012*a110);
+  a030=(a033*a113);
+  a037=(a010*a097);
+  a030=(a030-a037);
+  a037=(a012*a087);
+  a040=(a037*a017);
+  a030=(a030+a040);
+  a040=(a012*a073);
+  a057=(a040*a089);
+  a030=(a030+a057);
+  a012=(a012*a076);
+  a057=(a012*a100);
+  a030=(a030+a057);
+  a057=(a030*a097);
+  a010=(a010+a057);
+  a057=(a010*a039);
+  a068=(a030*a113);
+  a033=(a033-a068);
+  a068=(a033*a075);
+  a057=(a057+a068);
+  a068=(a030*a017);
+  a037=(a037-a068);
+  a068=(a037*a090);
+  a057=(a057+a068);
+  a068=(a030*a089);
+  a068=(a068-a040);
+  a040=(a068*a044);
+  a057=(a057+a040);
+  a040=(a030*a100);
+  a012=(a012-a040);
+  a040=(a012*a080);
+  a057=(a057+a040);
+  a040=(a057*a039);
+  a010=(a010-a040);
+  a040=(a010*a077);
+  a047=(a057*a075);
+  a033=(a033-a047);
+  a047=(a033*a104);
+  a040=(a040+a047);
+  a047=(a057*a090);
+  a037=(a037-a047);
+  a047=(a037*a049);
+  a040=(a040+a047);
+  a047=(a057*a044);
+  a068=(a068-a047);
+  a047=(a068*a079);
+  a040=(a040+a047);
+  a047=(a014*a061);
+  a040=(a040-a047);
+  a047=(a057*a080);
+  a012=(a012-a047);
+  a047=(a012*a109);
+  a040=(a040+a047);
+  a047=(a040*a077);
+  a010=(a010-a047);
+  a047=(a010*a032);
+  a099=(a040*a104);
+  a033=(a033-a099);
+  a099=(a033*a092);
+  a047=(a047+a099);
+  a099=(a040*a049);
+  a037=(a037-a099);
+  a099=(a037*a102);
+  a047=(a047+a099);
+  a099=(a040*a079);
+  a068=(a068-a099);
+  a099=(a068*a045);
+  a047=(a047+a099);
+  a099=(a040*a052);
+  a111=(a099*a071);
+  a047=(a047+a111);
+  a111=(a040*a061);
+  a014=(a014+a111);
+  a111=(a014*a060);
+  a047=(a047+a111);
+  a111=(a040*a109);
+  a012=(a012-a111);
+  a111=(a012*a093);
+  a047=(a047+a111);
+  a111=(a040*a046);
+  a043=(a111*a038);
+  a047=(a047+a043);
+  a043=(a047*a032);
+  a010=(a010-a043);
+  a043=casadi_sq(a010);
+  a055=(a047*a092);
+  a033=(a033-a055);
+  a055=casadi_sq(a033);
+  a043=(a043+a055);
+  a055=(a047*a102);
+  a037=(a037-a055);
+  a055=casadi_sq(a037);
+  a043=(a043+a055);
+  a055=(a047*a045);
+  a068=(a068-a055);
+  a055=casadi_sq(a068);
+  a043=(a043+a055);
+  a055=(a047*a071);
+  a099=(a099-a055);
+  a055=casadi_sq(a099);
+  a043=(a043+a055);
+  a055=(a047*a060);
+  a014=(a014-a055);
+  a055=casadi_sq(a014);
+  a043=(a043+a055);
+  a055=(a047*a093);
+  a012=(a012-a055);
+  a055=casadi_sq(a012);
+  a043=(a043+a055);
+  a055=(a047*a038);
+  a111=(a111-a055);
+  a055=casadi_sq(a111);
+  a043=(a043+a055);
+  a043=sqrt(a043);
+  a010=(a010/a043);
+  a055=(a069*a010);
+  a033=(a033/a043);
+  a056=(a054*a033);
+  a055=(a055+a056);
+  a056=(a026*a102);
+  a035=(a035-a056);
+  a037=(a037/a043);
+  a056=(a035*a037);
+  a055=(a055+a056);
+  a056=(a026*a045);
+  a009=(a009-a056);
+  a068=(a068/a043);
+  a056=(a009*a068);
+  a055=(a055+a056);
+  a056=(a026*a071);
+  a016=(a016+a056);
+  a099=(a099/a043);
+  a056=(a016*a099);
+  a055=(a055-a056);
+  a056=(a026*a060);
+  a048=(a048+a056);
+  a014=(a014/a043);
+  a056=(a048*a014);
+  a055=(a055-a056);
+  a056=(a026*a093);
+  a051=(a051-a056);
+  a012=(a012/a043);
+  a056=(a051*a012);
+  a055=(a055+a056);
+  a056=(a026*a038);
+  a066=(a066-a056);
+  a111=(a111/a043);
+  a056=(a066*a111);
+  a055=(a055+a056);
+  a056=(a055*a033);
+  a054=(a054-a056);
+  a056=(a055*a010);
+  a069=(a069-a056);
+  a056=(a000*a076);
+  a105=(a056*a105);
+  a067=(a105*a097);
+  a110=(a056*a110);
+  a063=(a110*a113);
+  a067=(a067+a063);
+  a087=(a056*a087);
+  a063=(a087*a017);
+  a067=(a067+a063);
+  a073=(a056*a073);
+  a063=(a073*a089);
+  a067=(a067+a063);
+  a056=(a056*a076);
+  a056=(a056-a000);
+  a000=(a056*a100);
+  a067=(a067+a000);
+  a000=(a067*a097);
+  a000=(a000-a105);
+  a105=(a000*a039);
+  a076=(a067*a113);
+  a110=(a110-a076);
+  a076=(a110*a075);
+  a105=(a105+a076);
+  a076=(a067*a017);
+  a087=(a087-a076);
+  a076=(a087*a090);
+  a105=(a105+a076);
+  a076=(a067*a089);
+  a076=(a076-a073);
+  a073=(a076*a044);
+  a105=(a105+a073);
+  a073=(a067*a100);
+  a056=(a056-a073);
+  a073=(a056*a080);
+  a105=(a105+a073);
+  a073=(a105*a039);
+  a000=(a000-a073);
+  a073=(a000*a077);
+  a063=(a105*a075);
+  a110=(a110-a063);
+  a063=(a110*a104);
+  a073=(a073+a063);
+  a063=(a105*a090);
+  a087=(a087-a063);
+  a063=(a087*a049);
+  a073=(a073+a063);
+  a063=(a105*a044);
+  a076=(a076-a063);
+  a063=(a076*a079);
+  a073=(a073+a063);
+  a063=(a105*a080);
+  a056=(a056-a063);
+  a063=(a056*a109);
+  a073=(a073+a063);
+  a063=(a073*a077);
+  a000=(a000-a063);
+  a063=(a000*a032);
+  a103=(a073*a104);
+  a110=(a110-a103);
+  a103=(a110*a092);
+  a063=(a063+a103);
+  a103=(a073*a049);
+  a087=(a087-a103);
+  a103=(a087*a102);
+  a063=(a063+a103);
+  a103=(a073*a079);
+  a076=(a076-a103);
+  a103=(a076*a045);
+  a063=(a063+a103);
+  a103=(a073*a052);
+  a023=(a103*a071);
+  a063=(a063+a023);
+  a023=(a073*a061);
+  a059=(a023*a060);
+  a063=(a063+a059);
+  a059=(a073*a109);
+  a056=(a056-a059);
+  a059=(a056*a093);
+  a063=(a063+a059);
+  a059=(a073*a046);
+  a028=(a059*a038);
+  a063=(a063+a028);
+  a032=(a063*a032);
+  a000=(a000-a032);
+  a032=(a000*a010);
+  a092=(a063*a092);
+  a110=(a110-a092);
+  a092=(a110*a033);
+  a032=(a032+a092);
+  a102=(a063*a102);
+  a087=(a087-a102);
+  a102=(a087*a037);
+  a032=(a032+a102);
+  a045=(a063*a045);
+  a076=(a076-a045);
+  a045=(a076*a068);
+  a032=(a032+a045);
+  a071=(a063*a071);
+  a103=(a103-a071);
+  a071=(a103*a099);
+  a032=(a032+a071);
+  a060=(a063*a060);
+  a023=(a023-a060);
+  a060=(a023*a014);
+  a032=(a032+a060);
+  a093=(a063*a093);
+  a056=(a056-a093);
+  a093=(a056*a012);
+  a032=(a032+a093);
+  a038=(a063*a038);
+  a059=(a059-a038);
+  a038=(a059*a111);
+  a032=(a032+a038);
+  a038=(a032*a010);
+  a000=(a000-a038);
+  a038=casadi_sq(a000);
+  a093=(a032*a033);
+  a110=(a110-a093);
+  a093=casadi_sq(a110);
+  a038=(a038+a093);
+  a093=(a032*a037);
+  a087=(a087-a093);
+  a093=casadi_sq(a087);
+  a038=(a038+a093);
+  a093=(a032*a068);
+  a076=(a076-a093);
+  a093=casadi_sq(a076);
+  a038=(a038+a093);
+  a093=(a032*a099);
+  a103=(a103-a093);
+  a093=casadi_sq(a103);
+  a038=(a038+a093);
+  a093=(a032*a014);
+  a023=(a023-a093);
+  a093=casadi_sq(a023);
+  a038=(a038+a093);
+  a093=(a032*a012);
+  a056=(a056-a093);
+  a093=casadi_sq(a056);
+  a038=(a038+a093);
+  a093=(a032*a111);
+  a059=(a059-a093);
+  a093=casadi_sq(a059);
+  a038=(a038+a093);
+  a038=sqrt(a038);
+  a000=(a000/a038);
+  a093=(a069*a000);
+  a110=(a110/a038);
+  a060=(a054*a110);
+  a093=(a093+a060);
+  a060=(a055*a037);
+  a035=(a035-a060);
+  a087=(a087/a038);
+  a060=(a035*a087);
+  a093=(a093+a060);
+  a060=(a055*a068);
+  a009=(a009-a060);
+  a076=(a076/a038);
+  a060=(a009*a076);
+  a093=(a093+a060);
+  a060=(a055*a099);
+  a016=(a016+a060);
+  a103=(a103/a038);
+  a060=(a016*a103);
+  a093=(a093-a060);
+  a060=(a055*a014);
+  a048=(a048+a060);
+  a023=(a023/a038);
+  a060=(a048*a023);
+  a093=(a093-a060);
+  a060=(a055*a012);
+  a051=(a051-a060);
+  a056=(a056/a038);
+  a060=(a051*a056);
+  a093=(a093+a060);
+  a060=(a055*a111);
+  a066=(a066-a060);
+  a059=(a059/a038);
+  a060=(a066*a059);
+  a093=(a093+a060);
+  a060=(a093*a110);
+  a054=(a054-a060);
+  a060=(a093*a000);
+  a069=(a069-a060);
+  a060=casadi_sq(a069);
+  a071=casadi_sq(a054);
+  a060=(a060+a071);
+  a071=(a093*a087);
+  a035=(a035-a071);
+  a071=casadi_sq(a035);
+  a060=(a060+a071);
+  a071=(a093*a076);
+  a009=(a009-a071);
+  a071=casadi_sq(a009);
+  a060=(a060+a071);
+  a071=(a093*a103);
+  a016=(a016+a071);
+  a071=casadi_sq(a016);
+  a060=(a060+a071);
+  a071=(a093*a023);
+  a048=(a048+a071);
+  a071=casadi_sq(a048);
+  a060=(a060+a071);
+  a071=(a093*a056);
+  a051=(a051-a071);
+  a071=casadi_sq(a051);
+  a060=(a060+a071);
+  a071=(a093*a059);
+  a066=(a066-a071);
+  a071=casadi_sq(a066);
+  a060=(a060+a071);
+  a060=sqrt(a060);
+  a054=(a054/a060);
+  a054=(a054*a084);
+  a069=(a069/a060);
+  a069=(a069*a019);
+  a054=(a054-a069);
+  a035=(a035/a060);
+  a035=(a035*a027);
+  a054=(a054+a035);
+  a009=(a009/a060);
+  a009=(a009*a029);
+  a054=(a054-a009);
+  a016=(a016/a060);
+  a016=(a016*a018);
+  a054=(a054+a016);
+  a048=(a048/a060);
+  a048=(a048*a015);
+  a054=(a054+a048);
+  a051=(a051/a060);
+  a051=(a051*a022);
+  a054=(a054+a051);
+  a066=(a066/a060);
+  a066=(a066*a042);
+  a054=(a054-a066);
+  a054=(a054/a060);
+  a026=(a026*a054);
+  a025=(a025-a026);
+  a110=(a110*a084);
+  a000=(a000*a019);
+  a110=(a110-a000);
+  a087=(a087*a027);
+  a110=(a110+a087);
+  a076=(a076*a029);
+  a110=(a110-a076);
+  a103=(a103*a018);
+  a110=(a110-a103);
+  a023=(a023*a015);
+  a110=(a110-a023);
+  a056=(a056*a022);
+  a110=(a110+a056);
+  a059=(a059*a042);
+  a110=(a110-a059);
+  a093=(a093*a054);
+  a110=(a110-a093);
+  a110=(a110/a038);
+  a063=(a063*a110);
+  a025=(a025-a063);
+  a033=(a033*a084);
+  a010=(a010*a019);
+  a033=(a033-a010);
+  a037=(a037*a027);
+  a033=(a033+a037);
+  a068=(a068*a029);
+  a033=(a033-a068);
+  a099=(a099*a018);
+  a033=(a033-a099);
+  a014=(a014*a015);
+  a033=(a033-a014);
   a012=(a012*a022);
-  a089=(a089+a012);
-  a081=(a081*a024);
-  a089=(a089+a081);
-  a092=(a092*a017);
-  a089=(a089+a092);
-  a062=(a062*a102);
-  a089=(a089-a062);
-  a025=(a025*a028);
-  a089=(a089-a025);
-  a086=(a086*a020);
-  a089=(a089+a086);
-  a096=(a096*a079);
-  a072=(a072*a014);
-  a096=(a096-a072);
-  a044=(a044*a022);
-  a096=(a096+a044);
-  a074=(a074*a024);
-  a096=(a096-a074);
-  a047=(a047*a013);
-  a096=(a096+a047);
-  a056=(a056*a010);
-  a096=(a096+a056);
-  a101=(a101*a017);
-  a096=(a096+a101);
-  a041=(a041*a037);
-  a096=(a096+a041);
-  a015=(a015*a049);
-  a096=(a096+a015);
-  a068=(a068*a102);
-  a096=(a096-a068);
-  a035=(a035*a028);
-  a096=(a096-a035);
-  a059=(a059*a020);
-  a096=(a096-a059);
-  a096=(a096/a045);
-  a098=(a098*a096);
-  a089=(a089-a098);
-  a070=(a070*a079);
-  a034=(a034*a014);
-  a070=(a070-a034);
-  a082=(a082*a022);
-  a070=(a070+a082);
-  a039=(a039*a024);
-  a070=(a070-a039);
-  a075=(a075*a017);
-  a070=(a070+a075);
-  a097=(a097*a102);
-  a070=(a070-a097);
-  a052=(a052*a028);
-  a070=(a070-a052);
-  a100=(a100*a020);
-  a070=(a070-a100);
-  a099=(a099*a096);
-  a070=(a070-a099);
-  a070=(a070/a073);
-  a083=(a083*a070);
-  a089=(a089-a083);
-  a089=(a089/a076);
-  a036=(a036+a089);
-  a036=(a036/a029);
-  a029=casadi_sq(a036);
-  a008=(a008+a029);
-  a008=sqrt(a008);
-  if (res[0]!=0) res[0][0]=a008;
-  a090=(a090+a028);
-  a090=(a090/a087);
-  a087=casadi_sq(a090);
-  a053=(a053+a070);
-  a053=(a053/a048);
-  a048=casadi_sq(a053);
-  a087=(a087+a048);
-  a087=sqrt(a087);
-  if (res[0]!=0) res[0][1]=a087;
-  a019=(a000*a019);
-  a090=(a005*a090);
-  a019=(a019-a090);
-  a019=casadi_sq(a019);
-  a000=(a000*a036);
-  a005=(a005*a053);
-  a000=(a000-a005);
-  a000=casadi_sq(a000);
-  a019=(a019+a000);
-  a019=sqrt(a019);
-  if (res[0]!=0) res[0][2]=a019;
-  a011=(a011+a049);
-  a011=(a011/a003);
-  a011=casadi_sq(a011);
-  a104=(a104+a102);
-  a104=(a104/a016);
-  a104=casadi_sq(a104);
-  a011=(a011+a104);
-  a011=sqrt(a011);
-  if (res[0]!=0) res[0][3]=a011;
+  a033=(a033+a012);
+  a111=(a111*a042);
+  a033=(a033-a111);
+  a055=(a055*a054);
+  a033=(a033-a055);
+  a032=(a032*a110);
+  a033=(a033-a032);
+  a033=(a033/a043);
+  a047=(a047*a033);
+  a025=(a025-a047);
+  a025=(a025/a072);
+  a024=(a024+a025);
+  a024=(a024/a013);
+  a013=casadi_sq(a024);
+  a097=(a097*a019);
+  a113=(a113*a084);
+  a097=(a097+a113);
+  a017=(a017*a027);
+  a097=(a097+a017);
+  a089=(a089*a029);
+  a097=(a097+a089);
+  a100=(a100*a022);
+  a097=(a097+a100);
+  a067=(a067*a110);
+  a097=(a097-a067);
+  a030=(a030*a033);
+  a097=(a097-a030);
+  a094=(a094*a025);
+  a097=(a097+a094);
+  a104=(a104*a084);
+  a077=(a077*a019);
+  a104=(a104-a077);
+  a049=(a049*a027);
+  a104=(a104+a049);
+  a079=(a079*a029);
+  a104=(a104-a079);
+  a052=(a052*a018);
+  a104=(a104+a052);
+  a061=(a061*a015);
+  a104=(a104+a061);
+  a109=(a109*a022);
+  a104=(a104+a109);
+  a046=(a046*a042);
+  a104=(a104+a046);
+  a020=(a020*a054);
+  a104=(a104+a020);
+  a073=(a073*a110);
+  a104=(a104-a073);
+  a040=(a040*a033);
+  a104=(a104-a040);
+  a064=(a064*a025);
+  a104=(a104-a064);
+  a104=(a104/a050);
+  a106=(a106*a104);
+  a097=(a097-a106);
+  a075=(a075*a084);
+  a039=(a039*a019);
+  a075=(a075-a039);
+  a090=(a090*a027);
+  a075=(a075+a090);
+  a044=(a044*a029);
+  a075=(a075-a044);
+  a080=(a080*a022);
+  a075=(a075+a080);
+  a105=(a105*a110);
+  a075=(a075-a105);
+  a057=(a057*a033);
+  a075=(a075-a057);
+  a108=(a108*a025);
+  a075=(a075-a108);
+  a107=(a107*a104);
+  a075=(a075-a107);
+  a075=(a075/a078);
+  a091=(a091*a075);
+  a097=(a097-a091);
+  a097=(a097/a081);
+  a041=(a041+a097);
+  a041=(a041/a034);
+  a034=casadi_sq(a041);
+  a013=(a013+a034);
+  a013=sqrt(a013);
+  a013=(a005?a013:0);
+  a004=(a004+a013);
+  if (res[0]!=0) res[0][0]=a004;
+  a004=(a002?a003:0);
+  a098=(a098+a033);
+  a098=(a098/a095);
+  a095=casadi_sq(a098);
+  a058=(a058+a075);
+  a058=(a058/a053);
+  a053=casadi_sq(a058);
+  a095=(a095+a053);
+  a095=sqrt(a095);
+  a095=(a005?a095:0);
+  a004=(a004+a095);
+  if (res[0]!=0) res[0][1]=a004;
+  a083=(a083*a007);
+  a082=(a082*a083);
+  a085=sqrt(a085);
+  a082=(a082*a085);
+  a085=(a006+a011);
+  a082=(a082/a085);
+  a082=(a002?a082:0);
+  a024=(a006*a024);
+  a098=(a011*a098);
+  a024=(a024-a098);
+  a024=casadi_sq(a024);
+  a006=(a006*a041);
+  a011=(a011*a058);
+  a006=(a006-a011);
+  a006=casadi_sq(a006);
+  a024=(a024+a006);
+  a024=sqrt(a024);
+  a024=(a005?a024:0);
+  a082=(a082+a024);
+  if (res[0]!=0) res[0][2]=a082;
+  a002=(a002?a003:0);
+  a088=(a088+a054);
+  a088=(a088/a008);
+  a088=casadi_sq(a088);
+  a112=(a112+a110);
+  a112=(a112/a021);
+  a112=casadi_sq(a112);
+  a088=(a088+a112);
+  a088=sqrt(a088);
+  a005=(a005?a088:0);
+  a002=(a002+a005);
+  if (res[0]!=0) res[0][3]=a002;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_tf_gain(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hydcyl_tf_gain_checkout(void) {

@@ -20,13 +20,15 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from symhyd.codegen import default_generated_dir, load_generated_function
+from symhyd.codegen import default_generated_dir, load_generated_function, load_generated_rhs
 from symhyd.codegen.build import CodegenBuildError, build_library
 from symhyd.codegen.freshness import stale_files
+from symhyd.models import get
 from symhyd.models.hydraulic_cylinder import linear as lin
 from symhyd.models.hydraulic_cylinder.model import nominal_model
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, theta_special
 
+CYL = get("cylinder")
 REPO = Path(__file__).resolve().parents[1]
 GEN = default_generated_dir()
 RTOL = 1e-12
@@ -224,8 +226,8 @@ def test_simulation_with_generated_backend_equals_default(case, library):
     from symhyd.numeric.simulation import simulate
 
     s = test_setup(*case[:4], representation=case[4])
-    ref = simulate(s["theta"], s["x0"], s["u"], s["t"])
-    gen = simulate(s["theta"], s["x0"], s["u"], s["t"], backend="generated")
+    ref = simulate(CYL, s["theta"], s["x0"], s["u"], s["t"])
+    gen = simulate(CYL, s["theta"], s["x0"], s["u"], s["t"], backend=load_generated_rhs())
     assert gen.status == ref.status
     assert gen.escape_reason == ref.escape_reason
     assert gen.steps == ref.steps  # the same steps: the same right-hand side
@@ -320,7 +322,7 @@ def test_every_generated_file_has_the_header():
                 "symhyd.models.hydraulic_cylinder.model" in head
                 and "symhyd.symbolic.linearization" in head
             ), f.name
-            assert source_hash() in head, f.name
+            assert source_hash(CYL) in head, f.name
 
 
 # ---- building -------------------------------------------------------------------------
@@ -370,7 +372,7 @@ def test_stale_source_is_refused(tmp_path):
     from symhyd.codegen.sources import source_hash
 
     text = (d / "hydcyl.c").read_text()
-    (d / "hydcyl.c").write_text(text.replace(source_hash(), "0" * 64, 1))
+    (d / "hydcyl.c").write_text(text.replace(source_hash(CYL), "0" * 64, 1))
     with pytest.raises(CodegenStaleError, match="symhyd codegen"):
         load_generated_function("rhs", generated_dir=d, build_dir=tmp_path / "b")
 

@@ -1,23 +1,26 @@
-"""Generated code: C (casadi CodeGenerator) and pure numpy (sympy printers).
+"""Generated code for any model: C (casadi CodeGenerator) and pure numpy (sympy printers).
 
-``symhyd codegen`` writes into ``generated/``:
+:func:`generate_code` (model, directory) writes ``<prefix>.c``, ``<prefix>.h``, a
+``Makefile``, ``<prefix>_numpy.py`` and ``__init__.py``, where ``<prefix>`` is the model's
+name. ``symhyd codegen`` does it for the library cylinder into ``generated/`` with the
+historical prefix ``hydcyl``:
 
-- ``hydcyl.c``, ``hydcyl.h``: the C library (``hydcyl_rhs``, ``hydcyl_rhs_jacobian``,
-  ``hydcyl_outputs``, ``hydcyl_port_output``, ``hydcyl_linearized_A`` ... ``_D``,
-  ``hydcyl_tf_gain``), and a ``Makefile``;
-- ``hydcyl_numpy.py``: the same functions in pure numpy (``import generated.hydcyl_numpy``);
-- ``__init__.py``: makes ``generated`` a package.
+- ``hydcyl.c``, ``hydcyl.h``: the C library (``hydcyl_rhs``, ``hydcyl_rhs_guarded``,
+  ``hydcyl_rhs_jacobian``, ``hydcyl_rhs_jacobian_guarded``, ``hydcyl_outputs``,
+  ``hydcyl_port_output``, ``hydcyl_energy``, ``hydcyl_faces``, ``hydcyl_linearized_A``
+  ... ``_D``, ``hydcyl_tf_gain``);
+- ``hydcyl_numpy.py``: the same functions in pure numpy (``import generated.hydcyl_numpy``).
 
-All of it is derived from :func:`symhyd.models.hydraulic_cylinder.model.nominal_model` and
-:func:`symhyd.symbolic.linearization.linearized_model` (see :mod:`symhyd.codegen.sources`), and
+All of it is derived from the model's sympy declaration and
+:func:`symhyd.symbolic.linearization.linearize` (see :mod:`symhyd.codegen.sources`), and
 is written deterministically, so ``symhyd codegen --check`` can compare bytes.
 
 Public API
 ----------
-:func:`write_generated`, :func:`generated_files`, :func:`stale_files`,
-:func:`build_library`, :func:`load_generated_function`, :func:`load_generated_rhs`,
-:func:`default_generated_dir`, :func:`source_hash`, :class:`CodegenBuildError`,
-:class:`CodegenStaleError`.
+:func:`generate_code`, :func:`write_generated`, :func:`generated_files`,
+:func:`stale_files`, :func:`build_library`, :func:`load_generated_function`,
+:func:`load_generated_rhs`, :func:`default_generated_dir`, :func:`source_hash`,
+:class:`CodegenBuildError`, :class:`CodegenStaleError`.
 
 Submodules import sympy and casadi lazily where they can; importing this package is cheap.
 """
@@ -33,6 +36,7 @@ __all__ = [
     "CodegenStaleError",
     "build_library",
     "default_generated_dir",
+    "generate_code",
     "generated_files",
     "load_generated_function",
     "load_generated_rhs",
@@ -60,7 +64,7 @@ def default_generated_dir() -> Path:
 
 def __getattr__(name):
     # Lazy re-exports: `symhyd.codegen` is importable without building any expression.
-    if name in ("generated_files", "write_generated"):
+    if name in ("generated_files", "write_generated", "generate_code"):
         from symhyd.codegen import files
 
         return getattr(files, name)
@@ -99,25 +103,28 @@ def load_generated_function(
     generated_dir: Path | None = None,
     build_dir: Path | None = None,
     check_source: bool = True,
+    model=None,
 ):
     """Load one compiled generated function as a casadi Function (``casadi.external``).
 
     The library is built on demand with :func:`build_library` (the system C compiler);
-    a library that does not match ``hydcyl.c`` is never used.
+    a library that does not match ``<prefix>.c`` is never used.
 
     Parameters
     ----------
     name : str
-        Function name without the ``hydcyl_`` prefix: ``"rhs"``, ``"rhs_jacobian"``,
-        ``"outputs"``, ``"port_output"``, ``"linearized_A"`` ... ``"linearized_D"``,
-        ``"tf_gain"``.
+        Function name without the ``<prefix>_`` prefix: ``"rhs"``, ``"rhs_guarded"``,
+        ``"rhs_jacobian"``, ``"outputs"``, ``"port_output"``, ``"energy"``, ``"faces"``,
+        ``"linearized_A"`` ... ``"linearized_D"``, ``"tf_gain"``.
     generated_dir : Path, optional
-        Folder with ``hydcyl.c``; default :func:`default_generated_dir`.
+        Folder with ``<prefix>.c``; default :func:`default_generated_dir` (the cylinder's).
     build_dir : Path, optional
         Where the library is built; default ``<generated_dir>/build``.
     check_source : bool, default True
-        Refuse (``CodegenStaleError``) a ``hydcyl.c`` whose recorded source hash is not
+        Refuse (``CodegenStaleError``) a ``<prefix>.c`` whose recorded source hash is not
         the current model's :func:`source_hash` (run ``symhyd codegen`` then).
+    model : PortHamiltonianModel, str or None
+        The model the code was generated from (default: the library cylinder).
 
     Returns
     -------
@@ -129,34 +136,44 @@ def load_generated_function(
     CodegenBuildError
         If compiling fails.
     CodegenStaleError
-        If ``hydcyl.c`` is stale with respect to the model.
+        If ``<prefix>.c`` is stale with respect to the model.
     """
     from symhyd.codegen.build import build_library
-    from symhyd.codegen.c_backend import C_SOURCE_NAME, c_name
-    from symhyd.codegen.sources import codegen_specs, source_hash
+    from symhyd.codegen.c_backend import c_name
+    from symhyd.codegen.sources import c_prefix, codegen_specs, source_hash
+    from symhyd.models import resolve
 
-    names = [s.name for s in codegen_specs()]
+    model = resolve(model)
+    names = [s.name for s in codegen_specs(model)]
     if name not in names:
         raise ValueError(f"name must be one of {names}, got {name!r}")
-    gdir = Path(generated_dir) if generated_dir is not None else default_generated_dir()
-    source = gdir / C_SOURCE_NAME
+    prefix = c_prefix(model)
+    if generated_dir is None:
+        if prefix != "hydcyl":
+            raise ValueError(f"generated_dir: where generate_code wrote model {model.name!r}")
+        generated_dir = default_generated_dir()
+    gdir = Path(generated_dir)
+    source = gdir / f"{prefix}.c"
     if check_source and source.is_file():
-        recorded, current = _recorded_hash(source), source_hash()
+        recorded, current = _recorded_hash(source), source_hash(model)
         if recorded != current:
             raise CodegenStaleError(
                 f"{source} was generated from other model expressions "
                 f"(source hash {recorded}, current {current}); run `symhyd codegen`"
             )
-    lib = build_library(gdir, build_dir)
-    return _external(c_name(name), str(lib))
+    lib = build_library(gdir, build_dir, prefix=prefix)
+    return _external(c_name(name, prefix), str(lib))
 
 
-def load_generated_rhs(generated_dir: Path | None = None, build_dir: Path | None = None):
-    """The compiled generated right-hand side as a casadi Function.
+def load_generated_rhs(
+    model=None, generated_dir: Path | None = None, build_dir: Path | None = None
+):
+    """The compiled guarded right-hand side ``<prefix>_rhs_guarded`` as a casadi Function.
 
-    Drop-in for the in-process rhs Function of :mod:`symhyd.numeric.functions`: inputs
-    ``x`` (4), ``u`` (1), ``theta`` (8); output ``xdot`` (4). The library also exports
-    its Jacobian and forward/reverse derivatives, so CVODES uses exact derivatives.
-    See :func:`load_generated_function` for building and staleness.
+    A drop-in for :func:`symhyd.numeric.functions.guarded_rhs_function` (model), the
+    simulator's right-hand side: pass it as ``simulate(..., backend=load_generated_rhs())``.
+    Inputs ``x`` (n), ``u`` (m), ``theta`` (q); output ``xdot`` (n). The library also
+    exports its Jacobian and forward/reverse derivatives, so CVODES uses exact
+    derivatives. See :func:`load_generated_function` for building and staleness.
     """
-    return load_generated_function("rhs", generated_dir, build_dir)
+    return load_generated_function("rhs_guarded", generated_dir, build_dir, model=model)

@@ -1,7 +1,7 @@
-"""Compile ``generated/hydcyl.c`` into a shared library with the system C compiler.
+"""Compile a generated ``<prefix>.c`` into a shared library (through :mod:`symhyd.toolchain`).
 
 A library is named after the sha256 of what it was built from (the C source, the
-compiler and the flags): ``libhydcyl-<hash>.so``. A library whose name matches the
+compiler and the flags): ``lib<prefix>-<hash>.so``. A library whose name matches the
 current source is therefore never stale, and a stale one is never picked up: when the
 source changes, the expected name changes and the library is rebuilt. A failed build
 raises :class:`CodegenBuildError` with the command and the compiler's message; there
@@ -10,17 +10,17 @@ is no fallback to an older binary.
 
 from __future__ import annotations
 
-import hashlib
 import os
-import shutil
-import subprocess
 from pathlib import Path
 
-from symhyd.codegen.c_backend import C_PREFIX, C_SOURCE_NAME
+from symhyd import toolchain
+from symhyd.codegen.c_backend import C_PREFIX
+from symhyd.toolchain import CFLAGS, LDLIBS, SHARED_FLAGS
 
 __all__ = [
     "CFLAGS",
     "LDLIBS",
+    "SHARED_FLAGS",
     "CodegenBuildError",
     "build_library",
     "default_build_dir",
@@ -28,21 +28,11 @@ __all__ = [
     "library_path",
 ]
 
-#: Compiler flags of the Python build step and of the generated Makefile. No
-#: -march=native: the library must give the same numbers on every machine.
-CFLAGS: tuple[str, ...] = ("-O2", "-fPIC")
-#: Flags that make a shared library, and the libraries to link.
-SHARED_FLAGS: tuple[str, ...] = ("-shared",)
-LDLIBS: tuple[str, ...] = ("-lm",)
+default_compiler = toolchain.default_compiler
 
 
-class CodegenBuildError(RuntimeError):
+class CodegenBuildError(toolchain.BuildError):
     """The generated C code could not be compiled (or is missing)."""
-
-
-def default_compiler() -> str:
-    """The C compiler: ``$CC`` if set, else ``cc``."""
-    return os.environ.get("CC") or "cc"
 
 
 def default_build_dir(generated_dir: Path) -> Path:
@@ -54,41 +44,31 @@ def default_build_dir(generated_dir: Path) -> Path:
     return Path(env) if env else Path(generated_dir) / "build"
 
 
-def _command(compiler: str, source: Path, target: Path) -> list[str]:
-    return [compiler, *CFLAGS, *SHARED_FLAGS, "-o", str(target), str(source), *LDLIBS]
+def _source(generated_dir: Path, prefix: str) -> str:
+    source = Path(generated_dir) / f"{prefix}.c"
+    if not source.is_file():
+        raise CodegenBuildError(
+            f"{source} does not exist: run `symhyd codegen` (or generate_code) first"
+        )
+    return source.read_text()
 
 
 def library_path(
-    generated_dir: Path, build_dir: Path | None = None, compiler: str | None = None
+    generated_dir: Path,
+    build_dir: Path | None = None,
+    compiler: str | None = None,
+    prefix: str = C_PREFIX,
 ) -> Path:
-    """Path of the library that matches the current ``hydcyl.c`` (it may not exist yet).
-
-    Parameters
-    ----------
-    generated_dir : Path
-        Folder that holds ``hydcyl.c``.
-    build_dir : Path, optional
-        Default :func:`default_build_dir`.
-    compiler : str, optional
-        Default :func:`default_compiler`.
+    """Path of the library that matches the current ``<prefix>.c`` (it may not exist yet).
 
     Returns
     -------
     Path
-        ``<build_dir>/libhydcyl-<16 hex digits>.so``.
+        ``<build_dir>/lib<prefix>-<16 hex digits>.so``.
     """
-    generated_dir = Path(generated_dir)
-    source = generated_dir / C_SOURCE_NAME
-    if not source.is_file():
-        raise CodegenBuildError(
-            f"{source} does not exist: run `symhyd codegen` to generate the C code first"
-        )
-    compiler = compiler or default_compiler()
-    h = hashlib.sha256(source.read_bytes())
-    # The command (minus paths) is part of the identity: other flags, other binary.
-    h.update(" ".join(_command(compiler, Path("SRC"), Path("LIB"))).encode())
+    text = _source(generated_dir, prefix)
     build_dir = Path(build_dir) if build_dir is not None else default_build_dir(generated_dir)
-    return build_dir / f"lib{C_PREFIX}-{h.hexdigest()[:16]}.so"
+    return build_dir / toolchain.library_name(text, prefix, compiler)
 
 
 def build_library(
@@ -96,19 +76,22 @@ def build_library(
     build_dir: Path | None = None,
     compiler: str | None = None,
     force: bool = False,
+    prefix: str = C_PREFIX,
 ) -> Path:
-    """Compile ``hydcyl.c`` into a shared library, unless the matching one exists.
+    """Compile ``<prefix>.c`` into a shared library, unless the matching one exists.
 
     Parameters
     ----------
     generated_dir : Path
-        Folder that holds ``hydcyl.c`` (normally ``generated/``).
+        Folder that holds ``<prefix>.c`` (the cylinder's: ``generated/``).
     build_dir : Path, optional
         Output folder; default :func:`default_build_dir`.
     compiler : str, optional
         C compiler command; default ``$CC`` or ``cc``.
     force : bool
         Rebuild even if the matching library exists.
+    prefix : str
+        File prefix (default the cylinder's ``hydcyl``).
 
     Returns
     -------
@@ -118,37 +101,19 @@ def build_library(
     Raises
     ------
     CodegenBuildError
-        If ``hydcyl.c`` is missing, the compiler is not found, or compiling fails
-        (the message holds the command and the compiler's output).
+        If the source is missing, the compiler is not found, or compiling fails (the
+        message holds the command and the compiler's output).
     """
-    generated_dir = Path(generated_dir)
-    compiler = compiler or default_compiler()
-    target = library_path(generated_dir, build_dir, compiler)
-    if target.is_file() and not force:
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    # Build next to the target and rename: concurrent builds never see a half-written file.
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    cmd = _command(compiler, generated_dir / C_SOURCE_NAME, tmp)
-    if shutil.which(compiler) is None:
-        raise CodegenBuildError(
-            f"C compiler {compiler!r} not found: install a C compiler or set $CC"
-        )
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    except (OSError, subprocess.SubprocessError) as exc:
-        tmp.unlink(missing_ok=True)
-        raise CodegenBuildError(f"could not run the C compiler: {' '.join(cmd)}: {exc}") from None
-    if proc.returncode != 0 or not tmp.is_file():
-        tmp.unlink(missing_ok=True)
-        msg = (proc.stderr or proc.stdout or "").strip()
-        raise CodegenBuildError(
-            f"compiling {generated_dir / C_SOURCE_NAME} failed (exit code {proc.returncode}); "
-            f"no library was built and none is used.\ncommand: {' '.join(cmd)}"
-            + (f"\n{msg}" if msg else "")
-        )
-    os.replace(tmp, target)
-    for old in target.parent.glob(f"lib{C_PREFIX}-*.so"):
-        if old != target:
-            old.unlink(missing_ok=True)
-    return target
+    text = _source(generated_dir, prefix)
+    build_dir = Path(build_dir) if build_dir is not None else default_build_dir(generated_dir)
+    target = library_path(generated_dir, build_dir, compiler, prefix)
+    if force:
+        target.unlink(missing_ok=True)
+    return toolchain.compile_shared(
+        text,
+        prefix,
+        build_dir,
+        compiler,
+        error=CodegenBuildError,
+        what=f"{Path(generated_dir) / f'{prefix}.c'}",
+    )

@@ -1,77 +1,82 @@
-"""All files of ``generated/``, as text, and writing them deterministically."""
+"""All generated files of a model, as text, and writing them deterministically."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from symhyd.codegen.build import CFLAGS, LDLIBS, SHARED_FLAGS
-from symhyd.codegen.c_backend import C_HEADER_NAME, C_PREFIX, C_SOURCE_NAME, c_sources
+from symhyd.codegen.c_backend import c_sources
 from symhyd.codegen.headers import GENERATOR_COMMAND, file_header
-from symhyd.codegen.numpy_backend import NUMPY_MODULE_NAME, numpy_module_source
-from symhyd.codegen.sources import codegen_specs, source_hash
+from symhyd.codegen.numpy_backend import numpy_module_name, numpy_module_source
+from symhyd.codegen.sources import c_prefix, codegen_specs, source_hash, source_lines
+from symhyd.toolchain import CFLAGS, LDLIBS, SHARED_FLAGS
 
-__all__ = ["generated_files", "write_generated"]
+__all__ = ["generated_files", "write_generated", "generate_code"]
 
 
-def _package_init(h: str) -> str:
+def _resolve(model):
+    from symhyd.models import resolve
+
+    return resolve(model)
+
+
+def _package_init(model, h: str) -> str:
+    prefix = c_prefix(model)
     return file_header(
-        "#", h, "symhyd.codegen.files", "Marks generated/ as the Python package `generated`."
+        "#", h, "symhyd.codegen.files", "Makes this folder a Python package.", source_lines(model)
     ) + (
-        '"""Code generated from the symhyd model by `symhyd codegen`.\n\n'
-        f"- ``generated.{NUMPY_MODULE_NAME[:-3]}``: pure-numpy functions; needs only numpy.\n"
-        f"- ``{C_SOURCE_NAME}``, ``{C_HEADER_NAME}``: C library by casadi; build it with\n"
-        f"  ``make -C generated`` (gives lib{C_PREFIX}.so) or ``{GENERATOR_COMMAND} --build``.\n"
+        f'"""Code generated from the symhyd model {model.name!r} by `{GENERATOR_COMMAND}`.\n\n'
+        f"- ``{numpy_module_name(model)[:-3]}``: pure-numpy functions; needs only numpy.\n"
+        f"- ``{prefix}.c``, ``{prefix}.h``: C library by casadi; build it with\n"
+        f"  ``make`` here (gives lib{prefix}.so) or ``{GENERATOR_COMMAND} --build``.\n"
         '"""\n'
     )
 
 
-def _makefile(h: str) -> str:
-    lib = f"lib{C_PREFIX}.so"
+def _makefile(model, h: str) -> str:
+    prefix = c_prefix(model)
+    lib = f"lib{prefix}.so"
     return file_header(
         "#",
         h,
         "symhyd.codegen.files",
-        f"Builds {lib} from {C_SOURCE_NAME} with the system C compiler.",
+        f"Builds {lib} from {prefix}.c with the system C compiler.",
+        source_lines(model),
     ) + (
         "CC ?= cc\n"
         f"CFLAGS ?= {' '.join(CFLAGS)}\n"
         f"LDLIBS = {' '.join(LDLIBS)}\n\n"
         f"all: {lib}\n\n"
-        f"{lib}: {C_SOURCE_NAME} {C_HEADER_NAME}\n"
-        f"\t$(CC) $(CFLAGS) {' '.join(SHARED_FLAGS)} -o $@ {C_SOURCE_NAME} $(LDLIBS)\n\n"
+        f"{lib}: {prefix}.c {prefix}.h\n"
+        f"\t$(CC) $(CFLAGS) {' '.join(SHARED_FLAGS)} -o $@ {prefix}.c $(LDLIBS)\n\n"
         "clean:\n"
         f"\trm -f {lib}\n\n"
         ".PHONY: all clean\n"
     )
 
 
-def generated_files() -> dict[str, str]:
-    """Return every generated file as ``{file name: text}``, sorted by name.
+def generated_files(model=None) -> dict[str, str]:
+    """Return every generated file of a model as ``{file name: text}``, sorted by name.
 
-    The texts hold no timestamps or paths, so two calls (in two processes) give
-    identical text.
+    ``model`` defaults to the library cylinder (``generated/``: hydcyl.*). The texts hold
+    no timestamps or paths, so two calls (in two processes) give identical text.
     """
-    specs = codegen_specs()
-    h = source_hash()
+    model = _resolve(model)
+    specs = codegen_specs(model)
+    h = source_hash(model)
     files = {
-        "__init__.py": _package_init(h),
-        "Makefile": _makefile(h),
-        NUMPY_MODULE_NAME: numpy_module_source(specs, h),
+        "__init__.py": _package_init(model, h),
+        "Makefile": _makefile(model, h),
+        numpy_module_name(model): numpy_module_source(model, specs, h),
     }
-    files.update(c_sources(specs, h))
+    files.update(c_sources(model, specs, h))
     return dict(sorted(files.items()))
 
 
-def write_generated(out_dir: Path) -> dict[str, bool]:
-    """Write the generated files into ``out_dir``.
+def write_generated(out_dir: Path, model=None) -> dict[str, bool]:
+    """Write a model's generated files into ``out_dir`` (default model: the cylinder).
 
     Files whose bytes are already right are not touched (their mtime stays, so
     ``make`` does not rebuild).
-
-    Parameters
-    ----------
-    out_dir : Path
-        Target folder; created if missing.
 
     Returns
     -------
@@ -81,7 +86,7 @@ def write_generated(out_dir: Path) -> dict[str, bool]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     changed = {}
-    for name, text in generated_files().items():
+    for name, text in generated_files(model).items():
         path = out_dir / name
         data = text.encode("utf-8")
         if path.is_file() and path.read_bytes() == data:
@@ -92,3 +97,26 @@ def write_generated(out_dir: Path) -> dict[str, bool]:
         tmp.replace(path)
         changed[name] = True
     return changed
+
+
+def generate_code(model, directory) -> dict[str, bool]:
+    """Generate C (casadi) and a numpy module for any model into ``directory``.
+
+    Writes ``<prefix>.c``, ``<prefix>.h`` (include guard, argument layout and sparsity
+    documented), ``<prefix>_numpy.py`` (``rhs(x, u, theta)`` and the rest, numpy only),
+    a ``Makefile`` and ``__init__.py``; ``<prefix>`` is the model's name (the library
+    cylinder: ``hydcyl``).
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel, str or None
+        The model (a registered name, or None for the cylinder).
+    directory : path
+        Target folder; created if missing.
+
+    Returns
+    -------
+    dict of str to bool
+        File name -> True if it was (re)written.
+    """
+    return write_generated(Path(directory), model)

@@ -10,13 +10,15 @@ from symhyd.codegen.files import write_generated
 __all__ = ["stale_files"]
 
 
-def stale_files(out_dir: Path) -> dict[str, str]:
+def stale_files(out_dir: Path, model=None) -> dict[str, str]:
     """Regenerate into a temporary folder and compare with ``out_dir`` byte by byte.
 
     Parameters
     ----------
     out_dir : Path
         The folder to check (normally ``generated/``).
+    model : PortHamiltonianModel, str or None
+        The model (default: the library cylinder).
 
     Returns
     -------
@@ -28,7 +30,7 @@ def stale_files(out_dir: Path) -> dict[str, str]:
     out_dir = Path(out_dir)
     stale = {}
     with tempfile.TemporaryDirectory(prefix="symhyd-codegen-check-") as tmp:
-        names = write_generated(Path(tmp))
+        names = write_generated(Path(tmp), model)
         for name in names:
             fresh = (Path(tmp) / name).read_bytes()
             old = out_dir / name

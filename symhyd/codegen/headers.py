@@ -9,13 +9,8 @@ __all__ = ["GENERATOR_COMMAND", "file_header"]
 #: The command that writes ``generated/``.
 GENERATOR_COMMAND = "symhyd codegen"
 
-_SOURCES = (
-    "symhyd.models.hydraulic_cylinder.model.nominal_model (right-hand side, state Jacobian, output maps) and",
-    "symhyd.symbolic.linearization.linearized_model (A, B, C, D and G(j omega)).",
-)
 
-
-def file_header(comment: str, source_hash: str, tool: str, what: str) -> str:
+def file_header(comment: str, source_hash: str, tool: str, what: str, sources: tuple) -> str:
     """Return the header block for one generated file.
 
     Parameters
@@ -28,6 +23,8 @@ def file_header(comment: str, source_hash: str, tool: str, what: str) -> str:
         What printed the file, with its version (e.g. ``"sympy 1.14.0 NumPyPrinter"``).
     what : str
         One line saying what the file holds.
+    sources : tuple of str
+        What the file was generated from (:func:`symhyd.codegen.sources.source_lines`).
 
     Returns
     -------
@@ -38,8 +35,8 @@ def file_header(comment: str, source_hash: str, tool: str, what: str) -> str:
     lines = [
         f"GENERATED FILE -- do not edit. Written by `{GENERATOR_COMMAND}` (symhyd {__version__}).",
         what,
-        "Generated from " + _SOURCES[0],
-        "  " + _SOURCES[1],
+        "Generated from " + sources[0],
+        *sources[1:],
         f"Source-expression sha256: {source_hash}",
         f"Printed by: {tool}.",
         f"Regenerate with `{GENERATOR_COMMAND}`; `{GENERATOR_COMMAND} --check` fails when stale.",

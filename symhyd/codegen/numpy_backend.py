@@ -1,9 +1,11 @@
-"""Print the pure-numpy module ``generated/hydcyl_numpy.py`` with sympy's code printers.
+"""Print a model's pure-numpy module ``<prefix>_numpy.py`` with sympy's code printers.
 
-The module holds the same functions as the C library (see
-:func:`symhyd.codegen.sources.codegen_specs`). It imports only numpy, so programs can
-use the model without sympy or casadi. Every function broadcasts: scalars in give
-arrays of the documented shape; arrays in (trailing dimensions) give stacked results.
+The module holds the same functions as the C library, under the same names and with the
+same behaviour (see :func:`symhyd.codegen.sources.codegen_specs`; ``rhs`` exact, NaN
+outside Ω where a radicand is negative, ``rhs_guarded`` floored). It imports only
+numpy, so programs can use the model without sympy or casadi. Every function broadcasts:
+scalars in give arrays of the documented shape; arrays in (trailing dimensions) give
+stacked results.
 
 Piecewise expressions (the valve branches of B(r, u)) become nested ``numpy.where``,
 which works for scalars and arrays alike. ``numpy.where`` evaluates every branch, so
@@ -20,37 +22,43 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from symhyd.codegen.headers import file_header
-from symhyd.codegen.sources import OUTPUT_NAMES, STATE_NAMES, FunctionSpec, plain_names
-from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, PARAMETER_UNITS
+from symhyd.codegen.sources import SQRT_FLOOR, FunctionSpec, c_prefix, plain_names, source_lines
 
-__all__ = ["NUMPY_MODULE_NAME", "numpy_module_source"]
-
-#: File name of the generated module inside ``generated/``.
-NUMPY_MODULE_NAME = "hydcyl_numpy.py"
-
-_ARG_DOCS = {
-    "x": (
-        "x : array_like, shape (4, ...)",
-        "State (s, p_m, p+, p-) [m, kg m/s, Pa, Pa].",
-    ),
-    "u": (
-        "u : array_like, shape (...)",
-        "Spool displacement [m]; its sign picks the valve branch.",
-    ),
-    "theta": (
-        "theta : array_like, shape (8, ...)",
-        "Parameters (M, D, L, A+, A-, b, C, P) ["
-        + ", ".join(PARAMETER_UNITS[n] for n in PARAMETER_NAMES)
-        + "].",
-    ),
-    "omega": ("omega : array_like, shape (...)", "Angular frequency [rad/s], > 0."),
-}
+__all__ = ["numpy_module_name", "numpy_module_source"]
 
 
-class _HydcylPrinter(NumPyPrinter):
-    """NumPyPrinter with plain identifiers and a scalar-and-array Piecewise."""
+def numpy_module_name(model) -> str:
+    """File name of the generated module: ``<prefix>_numpy.py``."""
+    return f"{c_prefix(model)}_numpy.py"
 
-    def __init__(self, names: dict[str, str]):
+
+def _arg_docs(model) -> dict:
+    names = plain_names(model)
+
+    def listing(vs):
+        return ", ".join(names[v.symbol] for v in vs), ", ".join(v.unit for v in vs)
+
+    (xs, xu), (us, uu), (ts, tu) = (
+        listing(v) for v in (model.states, model.inputs, model.parameters)
+    )
+    u_shape = "(...)" if len(model.inputs) == 1 else f"({len(model.inputs)}, ...)"
+    return {
+        "x": (f"x : array_like, shape ({len(model.states)}, ...)", f"State ({xs}) [{xu}]."),
+        "u": (f"u : array_like, shape {u_shape}", f"Input ({us}) [{uu}]."),
+        "theta": (
+            f"theta : array_like, shape ({len(model.parameters)}, ...)",
+            f"Parameters ({ts}) [{tu}].",
+        ),
+        "omega": ("omega : array_like, shape (...)", "Angular frequency [rad/s], >= 0."),
+    }
+
+
+class _ModelPrinter(NumPyPrinter):
+    """NumPyPrinter with plain identifiers, a scalar-and-array Piecewise, guarded roots."""
+
+    guard = False
+
+    def __init__(self, names: dict):
         super().__init__(
             {
                 "fully_qualified_modules": True,
@@ -62,7 +70,20 @@ class _HydcylPrinter(NumPyPrinter):
         self._names = names
 
     def _print_Symbol(self, expr):
-        return self._names.get(expr.name, expr.name)
+        return self._names.get(expr, expr.name)
+
+    def _print_Pow(self, expr, rational=False):
+        base, ex = expr.args
+        if self.guard and ex.is_Rational and ex.q == 2:
+            # The guard of symhyd.numeric.translate: sqrt(max(z, SQRT_FLOOR)).
+            root = f"numpy.sqrt(numpy.maximum({self._print(base)}, SQRT_FLOOR))"
+            if ex.p == 1:
+                return root
+            return f"{root}**{ex.p}" if ex.p > 0 else f"(1.0/{root}**{-ex.p})"
+        return super()._print_Pow(expr, rational=rational)
+
+    def _print_Infinity(self, expr):
+        return "numpy.inf"
 
     def _print_Piecewise(self, expr):
         # Nested numpy.where instead of numpy.select: the same code for 0-d and n-d input.
@@ -85,7 +106,8 @@ def _pack(entries, shape):
 '''
 
 
-def _function_source(spec: FunctionSpec, printer: _HydcylPrinter) -> str:
+def _function_source(spec: FunctionSpec, printer: _ModelPrinter, arg_docs: dict) -> str:
+    printer.guard = spec.guarded
     entries = list(spec.expr)
     # Canonical order and fixed symbol names keep the printed text identical on reruns.
     subexprs, reduced = sp.cse(
@@ -96,7 +118,7 @@ def _function_source(spec: FunctionSpec, printer: _HydcylPrinter) -> str:
     args = ", ".join(spec.argument_names)
     doc = [f'    """{spec.summary}.', "", "    Parameters", "    ----------"]
     for a in spec.argument_names:
-        head, body = _ARG_DOCS[a]
+        head, body = arg_docs[a]
         doc += [f"    {head}", f"        {body}"]
     shape = "(" + ", ".join([str(n) for n in spec.shape] + ["..."]) + ")"
     doc += [
@@ -110,27 +132,41 @@ def _function_source(spec: FunctionSpec, printer: _HydcylPrinter) -> str:
     body = []
     for a, syms in spec.inputs:
         names = [printer.doprint(s) for s in syms]
-        if a == "x" or a == "theta":
-            body.append(f"    {', '.join(names)} = numpy.asarray({a}, dtype=float)")
+        if len(names) > 1 or a in ("x", "theta"):
+            lhs = ", ".join(names) + ("," if len(names) == 1 else "")
+            body.append(f"    {lhs} = numpy.asarray({a}, dtype=float)")
         else:
             body.append(f"    {names[0]} = numpy.asarray({a}, dtype=float)")
     body.append('    with numpy.errstate(invalid="ignore", divide="ignore"):')
     for sym, e in subexprs:
         body.append(f"        {printer.doprint(sym)} = {printer.doprint(e)}")
     packed = ",\n".join(f"                {printer.doprint(e)}" for e in reduced)
+    if spec.at_zero is not None:
+        # omega = 0: the documented limit value, not the formula's 0/0 (spec.at_zero).
+        zero = ", ".join(printer.doprint(e) for e in spec.at_zero)
+        body.append(
+            f"        _gain = _pack(\n            [\n{packed},\n            ],\n            {spec.shape!r},\n        )"
+        )
+        body.append(f"        _at_zero = _pack([{zero}], {spec.shape!r})")
+        body.append(
+            "        _at_zero = _at_zero.reshape(_at_zero.shape + (1,) * (_gain.ndim - _at_zero.ndim))"
+        )
+        body.append("        return numpy.where(numpy.asarray(omega) == 0, _at_zero, _gain)")
+        return f"\n\ndef {spec.name}({args}):\n" + "\n".join(doc) + "\n" + "\n".join(body) + "\n"
     body.append(
         f"        return _pack(\n            [\n{packed},\n            ],\n            {spec.shape!r},\n        )"
     )
     return f"\n\ndef {spec.name}({args}):\n" + "\n".join(doc) + "\n" + "\n".join(body) + "\n"
 
 
-def numpy_module_source(specs: tuple[FunctionSpec, ...], source_hash: str) -> str:
-    """Return the text of ``generated/hydcyl_numpy.py``.
+def numpy_module_source(model, specs: tuple[FunctionSpec, ...], source_hash: str) -> str:
+    """Return the text of ``<prefix>_numpy.py``.
 
     Parameters
     ----------
+    model : PortHamiltonianModel
     specs : tuple of FunctionSpec
-        The functions to print (:func:`symhyd.codegen.sources.codegen_specs`).
+        The functions to print (:func:`symhyd.codegen.sources.codegen_specs` (model)).
     source_hash : str
         Hash of the source expressions, written into the header and ``SOURCE_HASH``.
 
@@ -139,23 +175,35 @@ def numpy_module_source(specs: tuple[FunctionSpec, ...], source_hash: str) -> st
     str
         Python source that imports only numpy.
     """
-    printer = _HydcylPrinter(plain_names())
+    names_of = plain_names(model)
+    printer = _ModelPrinter(names_of)
     header = file_header(
         "#",
         source_hash,
         f"sympy {sp.__version__} NumPyPrinter (symhyd.codegen.numpy_backend)",
         "Pure-numpy model functions; importable without sympy or casadi.",
+        source_lines(model),
     )
     names = [s.name for s in specs]
     listing = textwrap.fill("Functions: " + ", ".join(names) + ".", width=88)
+    arg_docs = _arg_docs(model)
+    args = textwrap.fill(
+        "Arguments: "
+        + "; ".join(f"{a} = {arg_docs[a][1][:-1]}" for a in ("x", "u", "theta") if arg_docs[a])
+        + "; omega [rad/s]. Trailing array dimensions broadcast.",
+        width=88,
+    )
     doc = (
-        '"""The nominal hydraulic cylinder as pure numpy functions (generated).\n\n'
-        f"{listing}\n"
-        "Arguments: x = (s, p_m, p+, p-), u = spool displacement, theta = (M, D, L, A+, A-,\n"
-        "b, C, P), omega [rad/s]; all SI. Trailing array dimensions broadcast. No input\n"
-        "validation happens here: use symhyd.models.hydraulic_cylinder.parameters.validate_theta upstream.\n"
-        "Piecewise valve branches are numpy.where, which evaluates both branches; warnings\n"
-        "from the branch not taken are silenced.\n"
+        f'"""The model {model.name!r} as pure numpy functions (generated).\n\n'
+        f"{listing}\n{args}\n"
+        "No input validation happens here (validate theta upstream, e.g. with\n"
+        "PortHamiltonianModel.theta_values).\n\n"
+        "Exact vs guarded (the C library has the same names and behaviour): rhs and\n"
+        "rhs_jacobian are exact and return NaN outside Omega where a square-root radicand is\n"
+        "negative; rhs_guarded and rhs_jacobian_guarded floor every radicand at SQRT_FLOOR,\n"
+        "finite everywhere and equal to the exact ones inside Omega.\n"
+        "Piecewise branches are numpy.where, which evaluates every branch; warnings from\n"
+        "the branch not taken are silenced.\n"
         '"""\n'
     )
     all_list = textwrap.indent(textwrap.fill(", ".join(repr(n) for n in names), width=84), "    ")
@@ -163,9 +211,13 @@ def numpy_module_source(specs: tuple[FunctionSpec, ...], source_hash: str) -> st
         "\nimport numpy\n\n"
         f"__all__ = [\n{all_list},\n]\n\n"
         f"SOURCE_HASH = {source_hash!r}\n"
-        f"THETA_NAMES = {tuple(PARAMETER_NAMES)!r}\n"
-        f"STATE_NAMES = {tuple(STATE_NAMES)!r}\n"
-        f"OUTPUT_NAMES = {tuple(OUTPUT_NAMES)!r}\n"
+        f"MODEL_NAME = {model.name!r}\n"
+        f"THETA_NAMES = {tuple(model.parameter_names)!r}\n"
+        f"STATE_NAMES = {tuple(model.state_names)!r}\n"
+        f"INPUT_NAMES = {tuple(model.input_names)!r}\n"
+        f"OUTPUT_NAMES = {tuple(model.output_names)!r}\n"
+        f"FACE_NAMES = {tuple(model.face_names)!r}\n"
+        f"SQRT_FLOOR = {SQRT_FLOOR!r}\n"
     )
-    funcs = "".join(_function_source(s, printer) for s in specs)
+    funcs = "".join(_function_source(s, printer, arg_docs) for s in specs)
     return header + doc + consts + _PACK + funcs

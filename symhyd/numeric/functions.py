@@ -21,9 +21,10 @@ m inputs, q parameters, k outputs, f faces)
 ``energy``         (x, theta) -> (H).
 ``faces``          (x, theta) -> (margin[f]): the domain face expressions, ≥ 0 inside Ω,
     in the order of ``model.domain`` (the escape reasons).
-``linearization``  (x, u, theta) -> (A, B, C, D): casadi AD of ``rhs`` and the outputs at an
-    operating point. For the library cylinder :func:`linear_matrices` uses the paper's
-    symbolic linearization (12) instead, whose input gain is a one-sided limit at u = 0.
+``linearization``  (x, u, theta) -> (A, B, C, D): casadi AD of ``rhs`` and the outputs at a
+    numeric operating point.
+``linearized``     (theta) -> (A, B, C, D): the symbolic linearization at the center of Ω's
+    box (the cylinder: (12), with the valve gain as the one-sided limit at u = 0).
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ __all__ = [
     "energy_function",
     "face_function",
     "linearization_function",
+    "linearized_function",
+    "output_matrix_function",
     "linear_matrices",
     "output_matrix",
     "outputs",
@@ -177,23 +180,29 @@ def linearization_function(model) -> ca.Function:
 
 
 @cache
-def _symbolic_linearized_function(model) -> ca.Function | None:
-    # The library cylinder's linearization (12): a symbolic model of the paper, with the
-    # valve gain as the one-sided limit at u = 0, which AD at u = 0 cannot give.
-    try:
-        from symhyd.symbolic.linearization import linearized_model
-    except ImportError:  # pragma: no cover - the symbolic layer always ships it
-        return None
-    try:
-        lm = linearized_model(model)
-    except TypeError:
-        from symhyd.models import get
+def linearized_function(model, x_op=None, u_op=None) -> ca.Function:
+    """``linearized(theta) -> (A, B, C, D)``: the symbolic linearization, translated.
 
-        if model != get("cylinder"):
-            return None
-        lm = linearized_model()
-    except (ValueError, NotImplementedError):
-        return None
+    :func:`symhyd.symbolic.linearization.linearize` at (x_op, u_op) (sympy expressions in
+    the parameters; default :func:`symhyd.numeric.problem.operating_point`, the center of
+    Ω's box, the cylinder's (0, 0, P/2, P/2), and u = 0). On a switching surface of g (the
+    cylinder's valve at u = 0) the input gain is the one-sided limit, which AD cannot give.
+
+    Raises
+    ------
+    ParameterError
+        If the model has no linearization there (one-sided input gains differ).
+    """
+    from symhyd.numeric.problem import operating_point
+    from symhyd.symbolic.linearization import linearize
+
+    xo = operating_point(model) if x_op is None else x_op
+    try:
+        lm = linearize(model, xo, u_op)
+    except ValueError as exc:
+        raise ParameterError(
+            f"x_op: model {model.name!r} has no linearization at {xo}: {exc}"
+        ) from None
     return sympy_function(
         "linearized",
         [("theta", _syms(model.parameters))],
@@ -211,10 +220,10 @@ def linear_matrices(
     model : PortHamiltonianModel
     theta : mapping by name or sequence in declaration order
         Parameters (SI units, or θ_special for a nondimensional model).
-    x_op, u_op : sequences, optional
-        Operating point. If both are omitted and the model has a symbolic linearization
-        (the library cylinder: the paper's (12) at s = 0, v = 0, p± = P/2, u → 0), that one
-        is used; otherwise x_op is required and u_op defaults to 0.
+    x_op, u_op : sequences of floats, optional
+        A numeric operating point: (A, B, C, D) by casadi AD there. Omitted: the symbolic
+        linearization at :func:`symhyd.numeric.problem.operating_point` (the cylinder:
+        the paper's (12) at s = 0, v = 0, p± = P/2, u → 0, one-sided valve gain).
 
     Returns
     -------
@@ -222,17 +231,9 @@ def linear_matrices(
         B and D are 1-D for a single-input model.
     """
     th = theta_vector(model, theta)
-    if x_op is None and u_op is None:
-        f = _symbolic_linearized_function(model)
-        if f is None:
-            raise ParameterError(
-                f"x_op: model {model.name!r} has no symbolic linearization; "
-                "give the operating point x_op (and u_op)"
-            )
-        mats = f(th)
+    if x_op is None:
+        mats = linearized_function(model, None, None if u_op is None else tuple(u_op))(th)
     else:
-        if x_op is None:
-            raise ParameterError("x_op must be given with u_op (one entry per state)")
         n, m = len(model.states), len(model.inputs)
         xo = np.asarray(x_op, dtype=float).ravel()
         uo = np.zeros(m) if u_op is None else np.asarray(u_op, dtype=float).ravel()
@@ -246,7 +247,7 @@ def linear_matrices(
 
 
 @cache
-def _output_matrix_function(model) -> ca.Function | None:
+def output_matrix_function(model) -> ca.Function | None:
     # y is often linear in x; then Y = X C(θ)ᵀ is one numpy product instead of N Function
     # calls. Checked symbolically, with a general fallback.
     if outputs_depend_on_input(model):
@@ -270,7 +271,7 @@ def output_matrix(model, theta) -> np.ndarray:
     ValueError
         If the model's output map is not linear in x.
     """
-    cf = _output_matrix_function(model)
+    cf = output_matrix_function(model)
     if cf is None:
         raise ValueError(f"the output map y(x) of model {model.name!r} is not linear in x")
     return np.array(cf(theta_vector(model, theta)), dtype=float)
@@ -305,7 +306,7 @@ def outputs(model, x: np.ndarray, theta, u=None) -> np.ndarray:
     th = theta_vector(model, theta)
     if len(x) == 0:
         return np.zeros((0, k))
-    if _output_matrix_function(model) is not None:
+    if output_matrix_function(model) is not None:
         return x @ output_matrix(model, th).T
     if outputs_depend_on_input(model):
         if u is None:

@@ -54,6 +54,9 @@ __all__ = [
     "face_analysis",
     "scaled_problem",
     "natural_state_scale",
+    "operating_point",
+    "scale_function",
+    "margin_function",
 ]
 
 #: Open faces are approached to within S_CLAMP times half the state's span (finite volumes).
@@ -162,13 +165,23 @@ def _state_bounds(model) -> tuple[tuple, ...]:
     return tuple(out)
 
 
+@cache
+def operating_point(model) -> tuple:
+    """The default linearization point: the center of Ω's box (states bounded on both
+    sides by single-state faces), 0 for the other states. The cylinder: (0, 0, P/2, P/2)."""
+    out = []
+    for lo, hi, span in _state_bounds(model):
+        out.append(sp.simplify((lo.bound + hi.bound) / 2) if span is not None else sp.Integer(0))
+    return tuple(out)
+
+
 # ---------------------------------------------------------------------------------------
 # Natural state scales (error weights)
 # ---------------------------------------------------------------------------------------
 
 
 @cache
-def _scale_function(model) -> ca.Function:
+def scale_function(model) -> ca.Function:
     # A state bounded on both sides: its span. Any other state x_i: the scale at which
     # its energy H_ii x_i²/2 matches the largest energy |H_jk| s_j s_k of the bounded
     # states (for the cylinder's momentum: sqrt(M L A+ P), the momentum reached when the
@@ -230,7 +243,7 @@ def natural_state_scale(model, theta, x0=None) -> np.ndarray:
     ndarray (n,)
     """
     th = np.asarray(model.theta_values(theta), dtype=float)
-    xs = np.array(_scale_function(model)(th), dtype=float).ravel()
+    xs = np.array(scale_function(model)(th), dtype=float).ravel()
     bad = ~(np.isfinite(xs) & (xs > 0))
     if bad.any():
         fb = np.ones_like(xs)
@@ -354,7 +367,7 @@ class ScaledProblem:
 
     def margins(self, x, theta, x_scale, eps) -> list:
         """Normalized face margins (casadi SX or MX expressions, list in face order)."""
-        return _margin_function(self.model)(x, theta, x_scale, eps)
+        return margin_function(self.model)(x, theta, x_scale, eps)
 
     def inside(self, m):
         """casadi: 1 if every margin is inside (open faces > 0, closed faces >= 0)."""
@@ -380,7 +393,7 @@ class ScaledProblem:
     def margins_numpy(self, X: np.ndarray, theta, x_scale, eps: float) -> np.ndarray:
         """Margins (N, f) of states X (N, n) (the same numbers as :meth:`margins`)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        f = _margin_function(self.model)
+        f = margin_function(self.model)
         if len(X) == 1:
             return np.array(f(X[0], theta, x_scale, eps), dtype=float).reshape(1, -1)
         return np.array(_margin_map(self.model, len(X))(X.T, theta, x_scale, eps)).T
@@ -415,7 +428,7 @@ def scaled_problem(model, signal_cls: type, rhs="casadi") -> ScaledProblem:
 
 
 @cache
-def _margin_function(model) -> ca.Function:
+def margin_function(model) -> ca.Function:
     n, q = len(model.states), len(model.parameters)
     x = ca.SX.sym("x", n)
     th = ca.SX.sym("theta", q)
@@ -448,7 +461,7 @@ def _margin_function(model) -> ca.Function:
 
 @cache
 def _margin_map(model, N: int) -> ca.Function:
-    return _margin_function(model).map(N)
+    return margin_function(model).map(N)
 
 
 @cache

@@ -66,7 +66,6 @@ of these that meets the 1e-6 escape-time requirement everywhere on the sample.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -75,6 +74,17 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 from symhyd.numeric import cvodes
+from symhyd.numeric.defaults import (
+    BOUNDARY_CONVENTIONS,
+    DEFAULT_ATOL,
+    DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    METHODS,
+    boundary_eps,
+    check_positive,
+)
 from symhyd.numeric.problem import natural_state_scale, scaled_problem
 from symhyd.numeric.signals import FunctionSignal, Signal, as_signal
 
@@ -104,21 +114,10 @@ ESCAPE_REASONS: tuple[str, ...] = (
     "p_minus_low",
     "p_minus_high",
 )
-#: Boundary conventions; "paper" is an alias of "open".
-BOUNDARY_CONVENTIONS: tuple[str, ...] = ("closed", "open", "paper")
 #: Right-hand sides by name. A casadi Function with the signature of
 #: ``symhyd.numeric.functions.guarded_rhs_function(model)`` is accepted too (for instance
 #: the compiled generated code, ``symhyd.codegen.load_generated_rhs(model)``).
 BACKENDS: tuple[str, ...] = ("casadi", "generated")
-#: Integration methods: casadi's CVODES (BDF), or the compiled Rosenbrock (Rodas5P) of
-#: :mod:`symhyd.numeric.rosenbrock` (named signals only).
-METHODS: tuple[str, ...] = ("cvodes", "rosenbrock")
-
-DEFAULT_RTOL = 1e-9
-DEFAULT_ATOL = 1e-11
-DEFAULT_BOUNDARY_TOL = 1e-9
-DEFAULT_MAX_STEPS = 100_000
-DEFAULT_ESCAPE_RTOL = 1e-9
 
 
 @dataclass
@@ -213,24 +212,7 @@ def region_margins(s, p_plus, p_minus, L, P, eps):
 # ---------------------------------------------------------------------------------------
 
 
-def check_positive(name, value, upper=None) -> float:
-    """A finite number in (0, upper) (or > 0), else ParameterError naming ``name``."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0 or (upper is not None and v >= upper):
-        rng = f"0 < {name} < {upper}" if upper is not None else f"{name} > 0"
-        raise ParameterError(f"{name} = {value!r} is out of range: allowed {rng}")
-    return v
-
-
-def _boundary_eps(boundary: str, tol: float) -> float:
-    if boundary not in BOUNDARY_CONVENTIONS:
-        raise ParameterError(
-            f"boundary = {boundary!r} is not known: allowed {list(BOUNDARY_CONVENTIONS)}"
-        )
-    return tol if boundary == "closed" else -tol
+_boundary_eps = boundary_eps
 
 
 def _check_grid(t_grid) -> np.ndarray:

@@ -7,7 +7,8 @@ built from a sympy expression by :func:`to_casadi`; no equation is retyped.
 The translator walks the sympy expression tree once (memoized, so shared
 subexpressions become shared SX nodes) and maps
 
-* numbers: ``Integer``, ``Rational``, ``Float``, ``pi``, ``E`` -> float constants;
+* numbers: ``Integer``, ``Rational``, ``Float``, ``pi``, ``E`` -> float constants
+  (``oo``, ``-oo``, ``nan`` -> inf, -inf, NaN);
 * ``Add``, ``Mul``, ``Pow`` (``x**(1/2)`` -> ``sqrt``, ``x**(-1/2)`` -> ``1/sqrt``,
   integer powers -> ``constpow``, others -> ``power``);
 * elementary functions (``sin``, ``cos``, ``exp``, ``log``, ``Abs``, ``sign``, ``Max``,
@@ -192,6 +193,9 @@ class _Translator:
             return ca.SX(1.0)
         if e is sp.false or isinstance(e, sp.logic.boolalg.BooleanFalse):
             return ca.SX(0.0)
+        if e is sp.oo or e is sp.S.NegativeInfinity or e is sp.nan:
+            # Documented limit values (e.g. an infinite DC gain), not model arithmetic.
+            return ca.SX(float(e))
         if e.is_Number or e.is_NumberSymbol:
             if e.is_real is False:
                 raise TranslationError(f"complex constant {e} has no real casadi value")
