@@ -189,10 +189,10 @@ def _pieces() -> _Pieces:
         P = _problem()
         m = P.model
         fns = (
-            functions._symbolic_linearized_function(m),
-            functions._output_matrix_function(m),
-            prob._scale_function(m),
-            prob._margin_function(m),
+            functions.linearized_function(m),
+            functions.output_matrix_function(m),
+            prob.scale_function(m),
+            prob.margin_function(m),
         )
         return (
             tuple(f.serialize() for f in fns),

@@ -40,18 +40,21 @@ from symhyd.models.hydraulic_cylinder.parameters import (
     theta_special,
     validate_groups,
 )
-from symhyd.numeric.fit import FIT_KEYS, fit_linear_outputs, fit_step
-from symhyd.numeric.signals import sine
-from symhyd.numeric.simulation import (
+
+# The defaults without the simulator: a warm compiled run imports no sympy.
+from symhyd.numeric.defaults import (
     DEFAULT_ATOL,
     DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
-    SimulationResult,
-    simulate,
+    boundary_eps,
 )
-from symhyd.numeric.simulation import (
+from symhyd.numeric.defaults import (
     check_positive as _check_positive,
 )
+from symhyd.numeric.fit import FIT_KEYS, fit_linear_outputs, fit_step
+from symhyd.numeric.signals import sine
 
 __all__ = [
     "REPRESENTATIONS",
@@ -234,6 +237,7 @@ def _run(
     from symhyd.models import get
     from symhyd.numeric.functions import linear_matrices, output_matrix
     from symhyd.numeric.linear_response import linear_response
+    from symhyd.numeric.simulation import SimulationResult, simulate
 
     t_start = time.perf_counter()
     model = get("cylinder")
@@ -475,11 +479,6 @@ def _run_compiled(
 ) -> PointResult:
     """The whole experiment in C (:func:`symhyd.experiment.chunk.run_chunk`, one point)."""
     from symhyd.experiment.chunk import run_chunk
-    from symhyd.numeric.simulation import (
-        DEFAULT_ESCAPE_RTOL,
-        DEFAULT_MAX_STEPS,
-        _boundary_eps,
-    )
 
     t_start = time.perf_counter()
     D, A, P = validate_groups(Dstar, Astar, Pstar)
@@ -497,7 +496,7 @@ def _run_compiled(
         periods=per,
         rtol=_check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0),
         atol=_check_positive("atol", DEFAULT_ATOL if atol is None else atol),
-        boundary_eps=_boundary_eps(boundary, tol),
+        boundary_eps=boundary_eps(boundary, tol),
         escape_rtol=DEFAULT_ESCAPE_RTOL,
         max_steps=DEFAULT_MAX_STEPS,
         step=h,
