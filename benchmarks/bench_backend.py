@@ -36,10 +36,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from symhyd.codegen import load_generated_rhs  # noqa: E402
 from symhyd.experiment.grid import paper_grid  # noqa: E402
 from symhyd.experiment.point import test_setup  # noqa: E402
+from symhyd.models import get  # noqa: E402
 from symhyd.numeric.functions import guarded_rhs_function  # noqa: E402
 from symhyd.numeric.simulation import simulate  # noqa: E402
 
 BACKENDS = ("casadi", "generated")
+CYL = get("cylinder")
+
+
+def _backend(name: str):
+    return "casadi" if name == "casadi" else load_generated_rhs(CYL)
 
 
 def _points(n: int, seed: int) -> list[tuple[float, float, float, float]]:
@@ -61,13 +67,14 @@ def _points(n: int, seed: int) -> list[tuple[float, float, float, float]]:
 
 def _time_simulations(setups, repeats: int) -> dict[str, np.ndarray]:
     times = {b: np.full((len(setups), repeats), np.inf) for b in BACKENDS}
+    rhs = {b: _backend(b) for b in BACKENDS}
     for r in range(repeats):
         for i, s in enumerate(setups):
             # Alternate the order so that neither backend always runs on a warm cache.
             order = BACKENDS if (i + r) % 2 == 0 else BACKENDS[::-1]
             for b in order:
                 t0 = time.perf_counter()
-                simulate(s["theta"], s["x0"], s["u"], s["t"], backend=b)
+                simulate(CYL, s["theta"], s["x0"], s["u"], s["t"], backend=rhs[b])
                 times[b][i, r] = time.perf_counter() - t0
     return {b: v.min(axis=1) for b, v in times.items()}
 
@@ -86,7 +93,7 @@ def _time_kernel(n_states: int, repeats: int) -> dict[str, float]:
     U = rng.uniform(-0.01, 0.01, (1, n_states))
     TH = np.repeat(th[:, None], n_states, axis=1)
     out = {}
-    for b, F in (("casadi", guarded_rhs_function()), ("generated", load_generated_rhs())):
+    for b, F in (("casadi", guarded_rhs_function(CYL)), ("generated", load_generated_rhs(CYL))):
         Fm = F.map(n_states, "serial")
         Fm(X, U, TH)
         best = np.inf
@@ -113,7 +120,10 @@ def main(argv=None) -> int:
     # Same answers first: otherwise the timing compares different work.
     steps = {}
     for s in setups:
-        a, b = (simulate(s["theta"], s["x0"], s["u"], s["t"], backend=k) for k in BACKENDS)
+        a, b = (
+            simulate(CYL, s["theta"], s["x0"], s["u"], s["t"], backend=_backend(k))
+            for k in BACKENDS
+        )
         if a.status != b.status or a.steps != b.steps or not np.allclose(a.x, b.x, rtol=1e-10):
             print("backends disagree", a.status, b.status, a.steps, b.steps)
             return 1

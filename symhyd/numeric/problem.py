@@ -233,7 +233,8 @@ def natural_state_scale(model, theta, x0=None) -> np.ndarray:
 
     Parameters
     ----------
-    model : PortHamiltonianModel
+    model : PortHamiltonianModel or str
+        The model or a registered name.
     theta : mapping or sequence
     x0 : sequence, optional
         Initial state, for the fallback.
@@ -242,6 +243,9 @@ def natural_state_scale(model, theta, x0=None) -> np.ndarray:
     -------
     ndarray (n,)
     """
+    from symhyd.models import resolve
+
+    model = resolve(model)
     th = np.asarray(model.theta_values(theta), dtype=float)
     xs = np.array(scale_function(model)(th), dtype=float).ravel()
     bad = ~(np.isfinite(xs) & (xs > 0))

@@ -686,7 +686,7 @@ def verify_theorem1(thetas=None, freq: float = 0.02, periods: float = 2.0, seed:
         runs = {}
         for rep in ("original", "nondimensional"):
             st = test_setup(*groups, freq, periods=periods, representation=rep, base_theta=th)
-            sim = simulate(st["theta"], st["x0"], st["u"], st["t"])
+            sim = simulate("cylinder", st["theta"], st["x0"], st["u"], st["t"])
             runs[rep] = (sim, st)
         (so, sto), (sn, _) = runs["original"], runs["nondimensional"]
         n = min(len(so.t), len(sn.t))
