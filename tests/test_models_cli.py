@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -83,3 +84,49 @@ def test_sweep_with_model_axis_writes_the_group_coordinate(tmp_path, capsys):
     ds.close()
     assert main([*argv[:4], "K*=1:0:3", *argv[5:]]) == 2
     assert "START:STOP:NUM" in capsys.readouterr().err
+
+
+ISSUE_THETA = "M=14,D=3200,L=0.075,A+=7e-4,A-=5.4e-4,b=5.3e8,C=1.6e-4,P=7e6,C_i=1e-12"
+
+
+def _derive_json(capsys, *extra):
+    argv = ["derive", "--model", "cylinder-internal-leakage", "--theta", ISSUE_THETA, "--json"]
+    assert main([*argv, *extra]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def _check_issue_example(out):
+    # Hand: C_i* = C_i sqrt(M b/(A+^3 L)), D* = D sqrt(L/(M b A+)); 9 parameters - rank 5 = 4.
+    th = out["theta_special"]
+    want_ci = 1e-12 * math.sqrt(14 * 5.3e8 / (7e-4**3 * 0.075))
+    assert math.isclose(th["C_i"]["value"], want_ci, rel_tol=1e-12)
+    assert math.isclose(
+        th["D"]["value"], 3200 * math.sqrt(0.075 / (14 * 5.3e8 * 7e-4)), rel_tol=1e-12
+    )
+    assert all(th[n]["value"] == 1.0 for n in ("M", "L", "A+", "b", "C"))
+    assert out["minimum_groups"] == 4 and out["structure_preserving"]["preserved"] is True
+    assert math.isclose(
+        out["scales"]["T"]["value"], math.sqrt(14 * 0.075 / (5.3e8 * 7e-4)), rel_tol=1e-12
+    )
+
+
+def test_derive_model_issue_example_without_enumeration(capsys):
+    out = _derive_json(capsys, "--no-enumeration")
+    _check_issue_example(out)
+    assert "enumeration" not in out
+
+
+@pytest.mark.slow
+def test_derive_model_issue_example_exact_command(capsys):
+    """The issue's command as written (the 126-set enumeration takes ~30 s cold)."""
+    out = _derive_json(capsys)
+    _check_issue_example(out)
+    assert out["enumeration"]["subsets"] == 126  # C(9, 5)
+
+
+def test_derive_model_errors(capsys):
+    base = ["derive", "--model", "cylinder-spring-load", "--no-enumeration"]
+    assert main([*base, "--theta", "M=14,K=-1"]) == 2
+    assert main([*base, "--unity", "M,L,Q"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "Q" in err

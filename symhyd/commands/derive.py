@@ -31,7 +31,149 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--no-enumeration", action="store_true", help="skip the 56-set enumeration (about 7 s)"
     )
+    p.add_argument(
+        "--model",
+        metavar="NAME",
+        help="derive for a library model (symhyd models); then --theta is NAME=VALUE,... in SI "
+        "units and the enumeration (cached on disk) can take minutes for a large model",
+    )
+    p.add_argument(
+        "--unity",
+        metavar="NAME,...",
+        help="with --model: the parameters made unity (default Proposition 1's M,L,A+,b,C)",
+    )
     p.set_defaults(func=run)
+
+
+#: Proposition 1's unity set: the default of ``derive --model``.
+PROPOSITION1_UNITY = ("M", "L", "A+", "b", "C")
+
+
+def parse_named_theta(text: str, model) -> dict[str, float]:
+    """``M=14,D=3200,...`` (SI numbers) -> validated mapping by name (all parameters)."""
+    from symhyd.errors import ParameterError
+
+    out: dict[str, str] = {}
+    for item in (t.strip() for t in text.split(",")):
+        if not item:
+            continue
+        if "=" not in item:
+            raise ParameterError(
+                f"--theta {item!r}: with --model write NAME=VALUE pairs for {list(model.parameter_names)}"
+            )
+        name, value = (x.strip() for x in item.split("=", 1))
+        out[name] = value
+    return dict(zip(model.parameter_names, model.theta_values(out), strict=True))
+
+
+def _model_symbolic(model, unity, enumeration: bool) -> dict:
+    # Plain data + sympy expressions (picklable): the disk cache keeps it between runs.
+    from symhyd.symbolic import groups, scaling
+
+    out: dict = {"unity": list(unity)}
+    try:
+        sc = scaling.derive_scaling(model, unity)
+    except scaling.ScalingNotFound as exc:
+        out["structure_preserving"] = {"preserved": False, "reason": str(exc)}
+        sc = None
+    if sc is not None:
+        out["exprs"] = {"T": sc.T, "X": tuple(sc.X), "U": tuple(sc.U), "theta": sc.theta_special}
+        out["structure_preserving"] = sc.check().as_dict()
+    rank = groups.minimum_group_count(model)
+    out["rank"], out["minimum_groups"] = int(rank.rank), int(rank.min_groups)
+    if enumeration:
+        res = groups.enumerate_unity_sets(model)
+        out["enumeration"] = {
+            "subsets": len(res),
+            "admitting": [
+                {"unity": list(r.unity), "groups": list(r.groups)} for r in res if r.admits
+            ],
+            "refused": [{"unity": list(r.unity), "reason": r.reason} for r in res if not r.admits],
+        }
+    return out
+
+
+def model_derivation(model, unity=None, theta=None, enumeration: bool = True) -> dict:
+    """What ``symhyd derive --model NAME`` prints, as a JSON-ready dict.
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel
+    unity : sequence of str, optional
+        Parameters made unity (default :data:`PROPOSITION1_UNITY`).
+    theta : mapping name -> float, optional
+        Physical values: adds a ``value`` to every scale and θ_special entry.
+    enumeration : bool
+        Include every unity set of the rank's size (cached on disk per model).
+
+    Returns
+    -------
+    dict
+        ``model``, ``unity``, ``scales`` (T, X per state, U per input: expression and value),
+        ``theta_special`` (name -> expression and value), ``structure_preserving``
+        (verdict, failing equation and term), ``rank``, ``minimum_groups``, ``enumeration``.
+    """
+    import sympy as sp
+
+    from symhyd.cache import cached, model_fingerprint
+
+    unity = tuple(PROPOSITION1_UNITY if unity is None else unity)
+    sym = cached(
+        "derive_model",
+        (model_fingerprint(model), unity, enumeration),
+        lambda: _model_symbolic(model, unity, enumeration),
+    )
+    subs = None if theta is None else {model.params[k]: v for k, v in theta.items()}
+
+    def entry(expr):
+        d = {"expression": str(expr)}
+        if subs is not None:
+            d["value"] = float(sp.sympify(expr).subs(subs))
+        return d
+
+    out = {"model": model.name, **{k: v for k, v in sym.items() if k != "exprs"}}
+    ex = sym.get("exprs")
+    if ex is not None:
+        out["scales"] = {
+            "T": entry(ex["T"]),
+            "X": {n: entry(x) for n, x in zip(model.state_names, ex["X"], strict=True)},
+            "U": {n: entry(u) for n, u in zip(model.input_names, ex["U"], strict=True)},
+        }
+        out["theta_special"] = {k: entry(v) for k, v in ex["theta"].items()}
+    if theta is not None:
+        out["theta"] = dict(theta)
+    return out
+
+
+def _run_model(args) -> int:
+    from symhyd.models import get
+
+    model = get(args.model)
+    unity = None
+    if args.unity:
+        unity = [u.strip() for u in args.unity.split(",") if u.strip()]
+        from symhyd.symbolic.scaling import unity_names
+
+        unity = unity_names(model, unity)  # unknown names: one clear line
+    theta = parse_named_theta(args.theta, model) if args.theta else None
+    out = model_derivation(model, unity, theta, enumeration=not args.no_enumeration)
+    out["model"] = args.model  # the registry name the user typed
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"== {args.model}  (unity {', '.join(out['unity'])})")
+    chk = out["structure_preserving"]
+    print(f"  structure preserving: {'YES' if chk['preserved'] else 'NO'}")
+    if not chk["preserved"]:
+        print(f"    {chk.get('failing_term') or ''} {chk.get('reason') or ''}".rstrip())
+    for k, v in out.get("theta_special", {}).items():
+        val = f" = {v['value']:.6g}" if "value" in v else ""
+        print(f"  {k}: {v['expression']}{val}")
+    print(f"  minimum groups: {out['minimum_groups']} (rank {out['rank']})")
+    if "enumeration" in out:
+        e = out["enumeration"]
+        print(f"  unity sets: {len(e['admitting'])} of {e['subsets']} admit a scaling")
+    return 0
 
 
 def parse_theta(text: str) -> tuple[float, ...]:
@@ -138,6 +280,8 @@ def _print_text(summary: dict) -> None:
 
 
 def run(args) -> int:
+    if args.model or args.unity:
+        return _run_model(args)
     theta = parse_theta(args.theta) if args.theta else None
     summary = derivation_summary(theta, enumeration=not args.no_enumeration)
     if args.json:
