@@ -333,13 +333,14 @@ def default_point_method() -> str:
     """
     if DEFAULT_POINT_METHOD != "rosenbrock":
         return DEFAULT_POINT_METHOD
-    from symhyd.experiment.chunk import MODEL, _problem
+    from symhyd.experiment.chunk import MODEL, UNITY, _problem
     from symhyd.numeric.rosenbrock import load_library
     from symhyd.numeric.signals import Sine
     from symhyd.toolchain import BuildError
 
     try:
-        load_library(f"library:{MODEL}", Sine, None, _problem)
+        # The library run_point's compiled path uses (specialised to theta_special).
+        load_library(f"library:{MODEL}", Sine, None, _problem, UNITY)
     except BuildError as exc:
         reason = str(exc).splitlines()[0]
         warnings.warn(
