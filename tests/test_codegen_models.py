@@ -121,3 +121,20 @@ def test_tf_gain_at_zero_frequency_is_the_documented_limit(cyl):
     assert hn.tf_gain(FIGURE2_THETA, 1e-6)[2] == pytest.approx(f_dc, rel=1e-6)
     both = hn.tf_gain(FIGURE2_THETA, np.array([0.0, 10.0]))
     assert both.shape == (4, 2) and np.isinf(both[0, 0]) and np.isfinite(both[:, 1]).all()
+
+
+def test_codegen_command_for_a_registered_model(tmp_path, capsys):
+    from symhyd.cli import main
+
+    out = tmp_path / "spring"
+    assert main(["codegen", "--model", "cylinder-spring-load", "--out", str(out)]) == 0
+    assert (out / "cylinder_spring_load_numpy.py").is_file()
+    assert main(["codegen", "--model", "cylinder-spring-load", "--check", "--out", str(out)]) == 0
+    # Bad output folders: one line naming --out, exit code 2.
+    capsys.readouterr()
+    assert main(["codegen", "--model", "cylinder-spring-load"]) == 2
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    assert main(["codegen", "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("--out" in line for line in err)

@@ -202,12 +202,21 @@ def _hand_scaling(th):
     return T, X, U, star
 
 
-def test_theorem1_for_a_user_model():
+@pytest.mark.parametrize("method", ["cvodes", "rosenbrock"])
+def test_theorem1_for_a_user_model(method):
     T, X, U, star = _hand_scaling(THETA)
     x0 = np.array([0.0, 0.0, THETA["P"] / 2, THETA["A_p"] / THETA["A_m"] * THETA["P"] / 2])
     t = np.linspace(0.0, 0.2, 401)
-    orig = simulate(SPRING, THETA, x0, sine(2e-5, 20.0), t)
-    nd = simulate(SPRING, star, x0 / X, sine(2e-5 / U, 20.0 * T), t / T)
+    if method == "rosenbrock":
+        from symhyd.toolchain import BuildError
+
+        try:
+            orig = simulate(SPRING, THETA, x0, sine(2e-5, 20.0), t, method=method)
+        except BuildError as exc:  # no C compiler here
+            pytest.skip(f"compiled integrator unavailable: {exc}")
+    else:
+        orig = simulate(SPRING, THETA, x0, sine(2e-5, 20.0), t, method=method)
+    nd = simulate(SPRING, star, x0 / X, sine(2e-5 / U, 20.0 * T), t / T, method=method)
     assert orig.status == nd.status == "inside"
     err = np.max(np.abs(orig.x / X - nd.x)) / np.max(np.abs(nd.x))
     assert err < 1e-6, err

@@ -1,4 +1,4 @@
-"""``symhyd codegen``: write the generated C and numpy code into ``generated/``."""
+"""``symhyd codegen``: write a model's generated C and numpy code (the cylinder: ``generated/``)."""
 
 from __future__ import annotations
 
@@ -9,20 +9,28 @@ from pathlib import Path
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
         "codegen",
-        help="generate C (casadi) and pure-numpy code from the sympy model",
+        help="generate C (casadi) and pure-numpy code from a sympy model",
         description=(
-            "Write generated/hydcyl.c, hydcyl.h, Makefile and hydcyl_numpy.py from the sympy "
-            "model and its linearization, deterministically (a rerun gives identical bytes). "
-            "With --check, regenerate into a temporary folder and exit 1 if the output "
-            "folder is stale. With --build, compile the C library with the system compiler."
+            "Write <prefix>.c, <prefix>.h, Makefile and <prefix>_numpy.py from the sympy model "
+            "and its linearization, deterministically (a rerun gives identical bytes). The "
+            "library cylinder (default) writes generated/hydcyl.*. With --check, regenerate "
+            "into a temporary folder and exit 1 if the output folder is stale. With --build, "
+            "compile the C library with the system compiler."
         ),
+    )
+    p.add_argument(
+        "--model",
+        default=None,
+        metavar="NAME",
+        help="registered model name (default: the paper's cylinder; see `symhyd models`)",
     )
     p.add_argument(
         "--out",
         type=Path,
         default=None,
         metavar="DIR",
-        help="output folder (default: the repository's generated/)",
+        help="output folder (default: the repository's generated/ for the cylinder; "
+        "required for other models)",
     )
     p.add_argument(
         "--check",
@@ -32,7 +40,7 @@ def add_parser(subparsers) -> None:
     p.add_argument(
         "--build",
         action="store_true",
-        help="compile DIR/hydcyl.c into a shared library ($CC or cc; in DIR/build/)",
+        help="compile DIR/<prefix>.c into a shared library ($CC or cc; in DIR/build/)",
     )
     p.set_defaults(func=run)
 
@@ -40,12 +48,21 @@ def add_parser(subparsers) -> None:
 def run(args) -> int:
     from symhyd.codegen import default_generated_dir
     from symhyd.codegen.build import CodegenBuildError, build_library
+    from symhyd.codegen.sources import CYLINDER_PREFIX, c_prefix
+    from symhyd.errors import ParameterError
+    from symhyd.models import resolve
 
+    model = resolve(args.model)
+    prefix = c_prefix(model)
+    if args.out is None and prefix != CYLINDER_PREFIX:
+        raise ParameterError(f"--out: give the output folder for model {model.name!r}")
     out = args.out if args.out is not None else default_generated_dir()
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"--out {out} is not a folder")
     if args.check:
         from symhyd.codegen.freshness import stale_files
 
-        stale = stale_files(out)
+        stale = stale_files(out, model)
         if stale:
             print(f"symhyd codegen --check: {out} is stale:", file=sys.stderr)
             for name, why in stale.items():
@@ -56,11 +73,15 @@ def run(args) -> int:
     else:
         from symhyd.codegen.files import write_generated
 
-        for name, changed in write_generated(out).items():
-            print(f"{'wrote    ' if changed else 'unchanged'} {out / name}")
+        try:
+            changed = write_generated(out, model)
+        except OSError as exc:
+            raise ParameterError(f"--out {out} cannot be written: {exc.strerror or exc}") from None
+        for name, was_written in changed.items():
+            print(f"{'wrote    ' if was_written else 'unchanged'} {out / name}")
     if args.build:
         try:
-            lib = build_library(out)
+            lib = build_library(out, prefix=prefix)
         except CodegenBuildError as exc:
             print(f"symhyd codegen: error: {exc}", file=sys.stderr)
             return 1
