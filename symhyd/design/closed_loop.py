@@ -44,6 +44,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
+from symhyd.models import get as get_model
 from symhyd.models.hydraulic_cylinder.linear import (
     closed_loop_polynomial,
     gain_to_nondimensional,
@@ -56,7 +57,8 @@ from symhyd.models.hydraulic_cylinder.linear import (
 from symhyd.models.hydraulic_cylinder.model import nominal_model
 from symhyd.models.hydraulic_cylinder.paper import numeric_scales, proposition1
 from symhyd.models.hydraulic_cylinder.parameters import ParameterError, as_theta
-from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, region_margins
+from symhyd.numeric.problem import natural_state_scale, scaled_problem
+from symhyd.numeric.signals import Constant
 from symhyd.numeric.translate import sympy_function
 
 __all__ = [
@@ -255,7 +257,7 @@ class RegionCheck:
     exit_time : float or None
         First sample time [s] outside Ω (None if it stays).
     exit_face : str or None
-        One of ``symhyd.numeric.simulation.ESCAPE_REASONS``.
+        A face name of the cylinder's Ω (``get('cylinder').face_names``).
     s_range, p_plus_range, p_minus_range : (float, float)
         Min and max over the trajectory [m, Pa, Pa].
     P : float
@@ -286,17 +288,18 @@ class RegionCheck:
 def region_check(t, x, theta, boundary_tol: float = 1e-9) -> RegionCheck:
     """Check samples x(t_k) (N×4) against the closed-in-pressure Ω (tolerance ``boundary_tol``·P)."""
     th = as_theta(theta)
-    L, P = th[2], th[7]
+    P = th[7]
     x = np.asarray(x, dtype=float)
-    margins = region_margins(x[:, 0], x[:, 2], x[:, 3], L, P, boundary_tol)
-    inside = (margins[0] > 0) & (margins[1] > 0)
-    for mg in margins[2:]:
-        inside &= mg >= 0
+    # The simulator's faces of the library cylinder (model.domain), same tolerance rule.
+    cyl = get_model("cylinder")
+    problem = scaled_problem(cyl, Constant)
+    margins = problem.margins_numpy(x, th, natural_state_scale(cyl, th), boundary_tol)
+    inside = problem.inside_numpy(margins)
     exit_time = exit_face = None
     if not inside.all():
         k = int(np.argmin(inside))
         exit_time = float(np.asarray(t)[k])
-        exit_face = ESCAPE_REASONS[int(np.argmin([mg[k] for mg in margins]))]
+        exit_face = problem.face_names[int(np.argmin(margins[k]))]
     return RegionCheck(
         bool(inside.all()),
         exit_time,

@@ -89,7 +89,6 @@ from symhyd.numeric.problem import natural_state_scale, scaled_problem
 from symhyd.numeric.signals import FunctionSignal, Signal, as_signal
 
 __all__ = [
-    "ESCAPE_REASONS",
     "BOUNDARY_CONVENTIONS",
     "BACKENDS",
     "METHODS",
@@ -101,19 +100,20 @@ __all__ = [
     "SimulationResult",
     "simulate",
     "natural_state_scale",
-    "region_margins",
     "check_positive",
 ]
 
-#: Faces of the library cylinder's Ω, in the order of its domain (and of region_margins).
-ESCAPE_REASONS: tuple[str, ...] = (
-    "s_upper",
-    "s_lower",
-    "p_plus_low",
-    "p_plus_high",
-    "p_minus_low",
-    "p_minus_high",
-)
+
+def __getattr__(name):
+    # The library cylinder's escape reasons, read from its declaration (model.domain) on
+    # first use, so that importing this module builds no model.
+    if name == "ESCAPE_REASONS":
+        from symhyd.models import get
+
+        return get("cylinder").face_names
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: Right-hand sides by name. A casadi Function with the signature of
 #: ``symhyd.numeric.functions.guarded_rhs_function(model)`` is accepted too (for instance
 #: the compiled generated code, ``symhyd.codegen.load_generated_rhs(model)``).
@@ -187,24 +187,6 @@ class SimulationResult:
     def exists(self) -> bool:
         """Numerical existence: the state stayed in Ω over the whole grid."""
         return self.status == "inside"
-
-
-def region_margins(s, p_plus, p_minus, L, P, eps):
-    """The library cylinder's six normalized face margins (positive inside), in numpy.
-
-    The numbers of :meth:`~symhyd.numeric.problem.ScaledProblem.margins` for the cylinder,
-    for layers that hold (s, p+, p-) arrays (closed-loop design); any other model: use
-    ``scaled_problem(model, ...).margins_numpy``. Order: :data:`ESCAPE_REASONS`. The s
-    margins must be > 0 and the pressure margins (with eps) >= 0 to be inside.
-    """
-    return [
-        0.5 - s / L,
-        0.5 + s / L,
-        p_plus / P + eps,
-        1.0 + eps - p_plus / P,
-        p_minus / P + eps,
-        1.0 + eps - p_minus / P,
-    ]
 
 
 # ---------------------------------------------------------------------------------------
