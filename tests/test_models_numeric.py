@@ -157,7 +157,7 @@ def test_generated_code_matches_sympy(name, tmp_path):
         pytest.skip("symhyd.generate_code(model, dir) has not landed yet")
     m = get(name)
     symhyd.generate_code(m, tmp_path)
-    path = Path(tmp_path) / f"{m.name}_numpy.py"
+    (path,) = Path(tmp_path).glob("*_numpy.py")  # the library cylinder keeps hydcyl_numpy.py
     spec = importlib.util.spec_from_file_location(path.stem, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
