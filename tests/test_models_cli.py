@@ -6,18 +6,11 @@ import json
 import math
 
 import pytest
+from test_models_library import ALL
 
 from symhyd.cli import main
 
-SEVEN = (
-    "cylinder",
-    "cylinder-internal-leakage",
-    "cylinder-external-leakage",
-    "cylinder-coulomb-friction",
-    "cylinder-servo-valve",
-    "cylinder-spring-load",
-    "cylinder-extended",
-)
+SEVEN = ALL  # the seven registered names, in registration order
 #: Hand list: the parameters each addition brings, with their SI units.
 ADDED_UNITS = {
     "C_i": "m**3/(s*Pa)",

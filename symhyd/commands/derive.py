@@ -66,6 +66,17 @@ def parse_named_theta(text: str, model) -> dict[str, float]:
     return dict(zip(model.parameter_names, model.theta_values(out), strict=True))
 
 
+def enumeration_summary(results) -> dict:
+    """JSON-ready ``subsets``, ``admitting`` (unity, groups) and ``refused`` (unity, reason)."""
+    return {
+        "subsets": len(results),
+        "admitting": [
+            {"unity": list(r.unity), "groups": list(r.groups)} for r in results if r.admits
+        ],
+        "refused": [{"unity": list(r.unity), "reason": r.reason} for r in results if not r.admits],
+    }
+
+
 def _model_symbolic(model, unity, enumeration: bool) -> dict:
     # Plain data + sympy expressions (picklable): the disk cache keeps it between runs.
     from symhyd.symbolic import groups, scaling
@@ -82,14 +93,7 @@ def _model_symbolic(model, unity, enumeration: bool) -> dict:
     rank = groups.minimum_group_count(model)
     out["rank"], out["minimum_groups"] = int(rank.rank), int(rank.min_groups)
     if enumeration:
-        res = groups.enumerate_unity_sets(model)
-        out["enumeration"] = {
-            "subsets": len(res),
-            "admitting": [
-                {"unity": list(r.unity), "groups": list(r.groups)} for r in res if r.admits
-            ],
-            "refused": [{"unity": list(r.unity), "reason": r.reason} for r in res if not r.admits],
-        }
+        out["enumeration"] = enumeration_summary(groups.enumerate_unity_sets(model))
     return out
 
 
@@ -214,11 +218,7 @@ def derivation_summary(theta=None, enumeration: bool = True) -> dict:
         res = groups.enumerate_unity_sets(model)
         rank = groups.minimum_group_count(model)
         out["enumeration"] = {
-            "subsets": len(res),
-            "admitting": [
-                {"unity": list(r.unity), "groups": list(r.groups)} for r in res if r.admits
-            ],
-            "refused": [{"unity": list(r.unity), "reason": r.reason} for r in res if not r.admits],
+            **enumeration_summary(res),
             "rank": rank.rank,
             "minimum_groups": rank.min_groups,
             "invariants": [str(g) for g in groups.invariant_groups(model)],
