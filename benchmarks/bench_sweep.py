@@ -115,11 +115,17 @@ def chunked_sweep(grid, workers: int, chunk_size: int = 48):
     # Interleaved chunks: every chunk gets all frequencies (the low ones cost the most).
     n_chunks = max(1, n // chunk_size)
     order = [np.arange(k, n, n_chunks) for k in range(n_chunks)]
+    import resource
+
     ctx = mp.get_context("fork")
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     with ctx.Pool(workers) as pool:
         outs = pool.map(_chunk_worker, [mesh[o] for o in order], chunksize=1)
     wall = time.perf_counter() - t0
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # CPU seconds of the workers: on a shared machine the wall time also counts waiting.
+    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     exists = np.zeros(n, dtype=bool)
     te = np.full(n, np.nan)
     reason = np.empty(n, dtype=object)
@@ -133,6 +139,7 @@ def chunked_sweep(grid, workers: int, chunk_size: int = 48):
     shape = tuple(len(a) for a in axes)
     return {
         "wall": wall,
+        "cpu": cpu,
         "exists": exists.reshape(shape),
         "escape_time": te.reshape(shape),
         "escape_reason": reason.reshape(shape),
@@ -202,6 +209,11 @@ def main(argv=None) -> int:
             f"{ch['grid_points'] / 1e6:.1f} M grid points; floor estimate {floor:.2f} s "
             f"({FLOOR_STEP_S * 1e9:.0f} ns/step, {FLOOR_GRID_S * 1e9:.0f} ns/grid point, "
             f"{args.workers} workers)"
+        )
+        print(
+            f"workers' CPU time {ch['cpu']:.2f} s = {ch['cpu'] / args.workers:.2f} s per worker "
+            f"(the wall time on an otherwise idle machine); floor ratio on CPU "
+            f"{ch['cpu'] / args.workers / floor:.2f}"
         )
         print(f"sweep_wall_s={ch['wall']:.2f} (chunked C, {args.workers} workers)")
         print(f"wall_over_floor={ch['wall'] / floor:.2f}")
