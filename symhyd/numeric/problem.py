@@ -57,6 +57,7 @@ __all__ = [
     "operating_point",
     "scale_function",
     "margin_function",
+    "margins_numpy",
 ]
 
 #: Open faces are approached to within S_CLAMP times half the state's span (finite volumes).
@@ -247,7 +248,11 @@ def natural_state_scale(model, theta, x0=None) -> np.ndarray:
 
     model = resolve(model)
     th = np.asarray(model.theta_values(theta), dtype=float)
-    xs = np.array(scale_function(model)(th), dtype=float).ravel()
+    return scale_fallback(np.array(scale_function(model)(th), dtype=float).ravel(), x0)
+
+
+def scale_fallback(xs: np.ndarray, x0=None) -> np.ndarray:
+    """Scales where the rules give none (0, inf, NaN): |x0_i|, else 1."""
     bad = ~(np.isfinite(xs) & (xs > 0))
     if bad.any():
         fb = np.ones_like(xs)
@@ -329,38 +334,41 @@ class ScaledProblem:
     signal_cls: type
     rhs: object = "casadi"
 
-    # ---- sizes and names ----------------------------------------------------------
-    @property
-    def n_x(self) -> int:
-        return len(self.model.states)
+    def __post_init__(self):
+        # Everything a simulation reads per call, computed once (no model hashing per call).
+        put = object.__setattr__
+        faces = face_analysis(self.model)
+        put(self, "n_x", len(self.model.states))
+        put(self, "n_u", len(self.model.inputs))
+        put(self, "faces", faces)
+        put(self, "face_names", tuple(f.name for f in faces))
+        put(self, "open_faces", tuple(f.open for f in faces))
+        n_sig = 0 if self.function_input else self.signal_cls.n_params * self.n_u
+        put(self, "layout", ParameterLayout(len(self.model.parameters), self.n_x, n_sig))
+        put(self, "_coefficients", _face_coefficients(self.model))
+        put(self, "_scale", scale_function(self.model))
+        put(self, "_numbers", {})
 
-    @property
-    def n_u(self) -> int:
-        return len(self.model.inputs)
+    def _numeric(self, kind: str, f, *args) -> tuple:
+        # Face coefficients and scales at one θ (and x_scale), cached for the last few θ:
+        # a simulation evaluates the margins many times at the same θ.
+        key = (kind, *(np.asarray(a, dtype=float).tobytes() for a in args))
+        hit = self._numbers.get(key)
+        if hit is None:
+            if len(self._numbers) > 64:
+                self._numbers.clear()
+            hit = tuple(np.asarray(v, dtype=float).ravel() for v in f.call(list(args)))
+            self._numbers[key] = hit
+        return hit
 
-    @property
-    def faces(self) -> tuple[Face, ...]:
-        return face_analysis(self.model)
-
-    @property
-    def face_names(self) -> tuple[str, ...]:
-        """The escape reasons, in the order of the margins."""
-        return tuple(f.name for f in self.faces)
-
-    @property
-    def open_faces(self) -> tuple[bool, ...]:
-        """Per face: inside needs margin > 0 (True) or margin >= 0 (False)."""
-        return tuple(f.open for f in self.faces)
+    def natural_state_scale(self, theta) -> np.ndarray:
+        """:func:`natural_state_scale` for θ given as a float vector (cached per θ)."""
+        return self._numeric("scale", self._scale, theta)[0].copy()
 
     @property
     def function_input(self) -> bool:
         """A sampled input u(t) (piecewise linear on the output grid, a control input)."""
         return self.signal_cls is FunctionSignal
-
-    @property
-    def layout(self) -> ParameterLayout:
-        n_sig = 0 if self.function_input else self.signal_cls.n_params * self.n_u
-        return ParameterLayout(len(self.model.parameters), self.n_x, n_sig)
 
     # ---- pieces -------------------------------------------------------------------
     def pack(self, theta, x_scale, t0, T, eps, freeze, signals, out=None) -> np.ndarray:
@@ -396,11 +404,9 @@ class ScaledProblem:
     # ---- numpy --------------------------------------------------------------------
     def margins_numpy(self, X: np.ndarray, theta, x_scale, eps: float) -> np.ndarray:
         """Margins (N, f) of states X (N, n) (the same numbers as :meth:`margins`)."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        f = margin_function(self.model)
-        if len(X) == 1:
-            return np.array(f(X[0], theta, x_scale, eps), dtype=float).reshape(1, -1)
-        return np.array(_margin_map(self.model, len(X))(X.T, theta, x_scale, eps)).T
+        coef, info = self._coefficients
+        const, den = self._numeric("faces", coef, theta, x_scale)
+        return _margins_from(self.model, info, const, den, X, theta, x_scale, eps)
 
     def inside_numpy(self, m: np.ndarray) -> np.ndarray:
         """Row-wise inside test of margins (N, f)."""
@@ -411,10 +417,27 @@ class ScaledProblem:
         return ok
 
 
-@cache
+_BY_IDENTITY: dict = {}
+
+
 def scaled_problem(model, signal_cls: type, rhs="casadi") -> ScaledProblem:
-    """The (cached) :class:`ScaledProblem` of a model for a signal class and right-hand side."""
-    if rhs != "casadi" and not isinstance(rhs, ca.Function):
+    """The (cached) :class:`ScaledProblem` of a model for a signal class and right-hand side.
+
+    Looked up by the identity of the model first (hashing a model hashes its sympy
+    declaration), then by value.
+    """
+    key = (id(model), signal_cls, rhs if isinstance(rhs, str) else id(rhs))
+    hit = _BY_IDENTITY.get(key)
+    if hit is not None and hit[0] is model and hit[1] is rhs:
+        return hit[2]
+    problem = _scaled_problem(model, signal_cls, rhs)
+    _BY_IDENTITY[key] = (model, rhs, problem)
+    return problem
+
+
+@cache
+def _scaled_problem(model, signal_cls: type, rhs="casadi") -> ScaledProblem:
+    if not isinstance(rhs, (str, ca.Function)) or (isinstance(rhs, str) and rhs != "casadi"):
         raise ParameterError(f"rhs must be 'casadi' or a casadi Function, got {rhs!r}")
     if isinstance(rhs, ca.Function):
         n, m, q = len(model.states), len(model.inputs), len(model.parameters)
@@ -432,24 +455,25 @@ def scaled_problem(model, signal_cls: type, rhs="casadi") -> ScaledProblem:
 
 
 @cache
-def margin_function(model) -> ca.Function:
+def _face_coefficients(model) -> tuple[ca.Function, tuple]:
+    """(coef(theta, x_scale) -> (const[f], den[f]), per-face (state, sign, open) or None).
+
+    An affine face's normalized margin is (const + eps_k) + sign · (x_i / den); a
+    non-affine face has None (its margin is its guarded expression + eps_k).
+    """
     n, q = len(model.states), len(model.parameters)
-    x = ca.SX.sym("x", n)
     th = ca.SX.sym("theta", q)
     xs = ca.SX.sym("x_scale", n)
-    eps = ca.SX.sym("eps")
     tmap = _sym_map([v.symbol for v in model.parameters], th)
-    full = dict(tmap)
-    full.update(_sym_map([v.symbol for v in model.states], x))
     spans = [b[2] for b in _state_bounds(model)]
-    out = []
+    consts, dens, info = [], [], []
     for f in face_analysis(model):
-        e_k = 0.0 if f.open else eps
         if f.state is None:
-            out.append(to_casadi(f.expr, full, guard_sqrt=True) + e_k)
+            consts.append(ca.SX(0.0))
+            dens.append(ca.SX(1.0))
+            info.append(None)
             continue
         i, span = f.state, spans[f.state]
-        sign = 1.0 if f.slope.is_positive else -1.0
         if span is not None:
             # a/(|c| span) simplified symbolically (the cylinder: 1/2, 0, 1), so that the
             # margins are exactly 0.5 − s/L, p/P + eps and 1 + eps − p/P.
@@ -458,9 +482,68 @@ def margin_function(model) -> ca.Function:
         else:
             den = to_casadi(sp.Abs(f.slope), tmap) * xs[i]
             const = to_casadi(f.offset, tmap) / den
-        out.append((const + e_k) + sign * (x[i] / den))
+        consts.append(const)
+        dens.append(den)
+        info.append((i, 1.0 if f.slope.is_positive else -1.0, f.open))
+    empty = ca.SX(0, 1)
+    coef = ca.Function(
+        "face_coefficients",
+        [th, xs],
+        [ca.vertcat(*consts) if consts else empty, ca.vertcat(*dens) if dens else empty],
+        ["theta", "x_scale"],
+        ["const", "den"],
+    )
+    return coef, tuple(info)
+
+
+@cache
+def margin_function(model) -> ca.Function:
+    """``margins(x, theta, x_scale, eps) -> m[f]``: normalized face margins (module doc)."""
+    n, q = len(model.states), len(model.parameters)
+    x = ca.SX.sym("x", n)
+    th = ca.SX.sym("theta", q)
+    xs = ca.SX.sym("x_scale", n)
+    eps = ca.SX.sym("eps")
+    full = _sym_map([v.symbol for v in model.parameters], th)
+    full.update(_sym_map([v.symbol for v in model.states], x))
+    coef, info = _face_coefficients(model)
+    const, den = coef(th, xs)
+    out = []
+    for k, (f, data) in enumerate(zip(face_analysis(model), info, strict=True)):
+        e_k = 0.0 if f.open else eps
+        if data is None:
+            out.append(to_casadi(f.expr, full, guard_sqrt=True) + e_k)
+        else:
+            i, sign, _ = data
+            out.append((const[k] + e_k) + sign * (x[i] / den[k]))
     m = ca.vertcat(*out) if out else ca.SX(0, 1)
     return ca.Function("margins", [x, th, xs, eps], [m], ["x", "theta", "x_scale", "eps"], ["m"])
+
+
+def margins_numpy(model, X: np.ndarray, theta, x_scale, eps: float) -> np.ndarray:
+    """Margins (N, f) of states X (N, n): numpy for affine faces (the same operations as
+    :func:`margin_function`, so the same numbers), casadi for the others."""
+    coef, info = _face_coefficients(model)
+    const, den = (np.asarray(v, dtype=float).ravel() for v in coef(theta, x_scale))
+    return _margins_from(model, info, const, den, X, theta, x_scale, eps)
+
+
+def _margins_from(model, info, const, den, X, theta, x_scale, eps) -> np.ndarray:
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    aff = [k for k, d in enumerate(info) if d is not None]
+    out = np.empty((len(X), len(info)))
+    if aff:
+        idx = [info[k][0] for k in aff]
+        sign = np.array([info[k][1] for k in aff])
+        tol = np.array([0.0 if info[k][2] else eps for k in aff])
+        # Elementwise the operations of margin_function: (const + eps_k) + sign (x / den).
+        out[:, aff] = (const[aff] + tol) + sign * (X[:, idx] / den[aff])
+    if len(aff) < len(info):
+        f = margin_function(model) if len(X) == 1 else _margin_map(model, len(X))
+        full = np.array(f(X.T, theta, x_scale, eps), dtype=float).reshape(len(info), -1).T
+        rest = [k for k, d in enumerate(info) if d is None]
+        out[:, rest] = full[:, rest]
+    return out
 
 
 @cache

@@ -85,7 +85,7 @@ from symhyd.numeric.defaults import (
     boundary_eps,
     check_positive,
 )
-from symhyd.numeric.problem import natural_state_scale, scaled_problem
+from symhyd.numeric.problem import natural_state_scale, scale_fallback, scaled_problem
 from symhyd.numeric.signals import FunctionSignal, Signal, as_signal
 
 __all__ = [
@@ -364,14 +364,14 @@ def simulate(
         raise ParameterError(f"backend must be 'casadi' or a casadi Function, got {backend!r}")
     if method not in METHODS:
         raise ParameterError(f"method = {method!r} is not known: allowed {list(METHODS)}")
+    sigs = _signals(model, u)
+    problem = scaled_problem(model, type(sigs[0]), backend)
     if x_scale is None:
-        xs = natural_state_scale(model, th, x0v)
+        xs = scale_fallback(problem.natural_state_scale(th), x0v)
     else:
         xs = np.asarray(x_scale, dtype=float).ravel()
         if xs.shape != (n,) or not np.all(np.isfinite(xs)) or np.any(xs <= 0):
             raise ParameterError(f"x_scale must be {n} positive numbers, got {x_scale!r}")
-    sigs = _signals(model, u)
-    problem = scaled_problem(model, type(sigs[0]), backend)
     names = problem.face_names
 
     def result(X, n_in, status, **kw):
