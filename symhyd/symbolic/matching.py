@@ -171,6 +171,12 @@ class _Atoms:
             self.symbols[key] = sp.Symbol(f"atom[{state.name}{tag}]", positive=True)
         return self.symbols[key]
 
+    def function_symbol(self, func, core):
+        key = ("fn", func, core)
+        if key not in self.symbols:
+            self.symbols[key] = sp.Symbol(f"atom[{func}({core})]")
+        return self.symbols[key]
+
     def atomize(self, expr, shifts: dict):
         """Replace each α + β·x (one state x, parameter-only α ≠ 0, β) by |β|·atom."""
 
@@ -178,6 +184,8 @@ class _Atoms:
             if not e.args:
                 return e
             e2 = e.func(*[rec(a) for a in e.args])
+            if isinstance(e2, sp.Function) and not isinstance(e2, sp.Piecewise):
+                return function_atom(e2)
             if not e2.is_Add:
                 return e2
             present = [xi for xi in self.states if e2.has(xi)]
@@ -200,13 +208,33 @@ class _Atoms:
             shifts[key] = shift
             return mag * self.symbol(xi, sign)
 
+        def function_atom(e2):
+            # f(c·m(x, u)) with a parameter-only c: an atom f[m], and c a matched "shift".
+            if len(e2.args) != 1:
+                return e2
+            gens = set(self.states) | set(self.others)
+            coeff, core = e2.args[0].as_independent(*gens, as_Add=False)
+            if not (core.free_symbols & gens) or coeff.free_symbols & gens:
+                return e2
+            if core.free_symbols & set(self.symbols.values()):
+                return e2
+            key = ("fn", e2.func, core)
+            if key in shifts and sp.simplify(shifts[key] - coeff) != 0:
+                raise StructureBreak(f"two different arguments of {e2.func}({core})", e2)
+            shifts[key] = coeff
+            return self.function_symbol(e2.func, core)
+
         return rec(sp.sympify(expr))
 
     def restore(self, expr, shifts):
         back = {}
-        for (xi, sign), a in self.symbols.items():
-            if (xi, sign) in shifts:
-                back[a] = shifts[(xi, sign)] + sign * xi
+        for key, a in self.symbols.items():
+            if key not in shifts:
+                continue
+            if key[0] == "fn":
+                back[a] = key[1](shifts[key] * key[2])
+            else:
+                back[a] = shifts[key] + key[1] * key[0]
         return expr.xreplace(back)
 
 
@@ -240,23 +268,31 @@ def _row(label, term, lhs, rhs) -> Row:
     return Row(label, term, ml, mr)
 
 
+def _key_order(key):
+    # Affine atoms first, in the old (state name, sign) order; then function atoms.
+    if key[0] == "fn":
+        return (1, str(key[1]), str(key[2]), 0)
+    return (0, key[0].name, "", key[1])
+
+
 def _match(label, scaled, original, atoms: _Atoms, gens) -> list[Row]:
     """Rows that make ``scaled`` identical to ``original``; raise StructureBreak if none can."""
     sh_s, sh_o = {}, {}
     a_s = atoms.atomize(scaled, sh_s)
     a_o = atoms.atomize(original, sh_o)
     rows = []
-    for key in sorted(set(sh_s) | set(sh_o), key=lambda k: (k[0].name, k[1])):
+    for key in sorted(set(sh_s) | set(sh_o), key=_key_order):
+        if key[0] == "fn":
+            what, term = f"argument of {key[1]}({key[2]})", f"{key[1]}(.*{key[2]})"
+        else:
+            what, term = f"affine factor in {key[0]}", key[0]
         if key not in sh_s or key not in sh_o:
-            raise StructureBreak(f"the affine factor in {key[0]} has no counterpart", key[0])
-        rows.append(
-            _row(
-                label,
-                f"shift of ({sh_o[key]} {'+' if key[1] > 0 else '-'} {key[0]})",
-                sh_s[key],
-                sh_o[key],
-            )
-        )
+            raise StructureBreak(f"the {what} has no counterpart", term)
+        if key[0] == "fn":
+            shown = f"argument of {key[1]}({sh_o[key]}*{key[2]})"
+        else:
+            shown = f"shift of ({sh_o[key]} {'+' if key[1] > 0 else '-'} {key[0]})"
+        rows.append(_row(label, shown, sh_s[key], sh_o[key]))
     gens = tuple(gens) + tuple(atoms.symbols.values())
     t_s, t_o = _terms(a_s, gens), _terms(a_o, gens)
     for mono in sorted(set(t_s) | set(t_o), key=sp.default_sort_key):
@@ -272,7 +308,32 @@ def _match(label, scaled, original, atoms: _Atoms, gens) -> list[Row]:
                 f"term {atoms.restore(t_o[mono] * mono, sh_o)} of the original form is missing",
                 shown,
             )
-        rows.append(_row(label, str(shown), t_s[mono], t_o[mono]))
+        rows.extend(_coefficient_rows(label, str(shown), t_s[mono], t_o[mono]))
+    return rows
+
+
+def _coefficient_rows(label, term, scaled, original) -> list[Row]:
+    """One row, or one per summand when both coefficients are sums of monomials.
+
+    A coefficient such as C_e + C_i (two leakages on one pressure) is matched summand by
+    summand, paired by the parameters each summand contains: the same parametric form.
+    """
+    s_args, o_args = sp.Add.make_args(sp.expand(scaled)), sp.Add.make_args(sp.expand(original))
+    if len(s_args) == 1 or len(s_args) != len(o_args):
+        return [_row(label, term, scaled, original)]
+
+    def names(e):
+        return frozenset(str(z).rstrip("'") for z in e.free_symbols)
+
+    by_o = {}
+    for a in o_args:
+        by_o.setdefault(names(a), []).append(a)
+    rows = []
+    for a in s_args:
+        cands = [k for k in by_o if k and k <= names(a)]
+        if len(cands) != 1 or len(by_o[cands[0]]) != 1:
+            return [_row(label, term, scaled, original)]
+        rows.append(_row(label, f"{term} ({by_o[cands[0]][0]})", a, by_o.pop(cands[0])[0]))
     return rows
 
 

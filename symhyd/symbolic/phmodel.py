@@ -259,7 +259,10 @@ class PortHamiltonianModel:
         for v in states + inputs + params:
             for key in (v.symbol, v.name):
                 if key in seen:
-                    raise ParameterError(f"{v.name} is declared twice")
+                    what = f"name {key!r}" if isinstance(key, str) else f"symbol {key}"
+                    raise ParameterError(
+                        f"{what} is declared twice (as {seen[key].name} and {v.name})"
+                    )
                 seen[key] = v
         for v in params:
             if v.symbol.is_positive is not True:
@@ -376,7 +379,7 @@ class PortHamiltonianModel:
     @cached_property
     def rhs(self) -> sp.ImmutableMatrix:
         """f(x, u) = (J − R)∇H + g u + drift, Piecewise kept (n×1)."""
-        return self._rhs_of(self.g)
+        return self._rhs_of(self.F, self.g, self.drift)
 
     @cached_property
     def port_output(self) -> sp.ImmutableMatrix:
@@ -388,8 +391,8 @@ class PortHamiltonianModel:
         """The declared outputs as a column."""
         return sp.ImmutableMatrix([e for _, e, _ in self.outputs])
 
-    def _rhs_of(self, g) -> sp.ImmutableMatrix:
-        f = self.F * self.grad_H + g * self.u + self.drift
+    def _rhs_of(self, F, g, drift) -> sp.ImmutableMatrix:
+        f = F * self.grad_H + g * self.u + drift
         return sp.ImmutableMatrix(f.applyfunc(cancel_if_safe))
 
     # ---- branches of a Piecewise g ------------------------------------------------------
@@ -452,7 +455,8 @@ class PortHamiltonianModel:
 
     def rhs_on(self, branch: Branch) -> sp.ImmutableMatrix:
         """f on one branch (no Piecewise left from g), rational parts cancelled."""
-        return self._rhs_of(self.g_on(branch))
+        F = self.F.applyfunc(branch.apply) if branch.pieces else self.F
+        return self._rhs_of(F, self.g_on(branch), self.drift_on(branch))
 
     def drift_on(self, branch: Branch) -> sp.ImmutableMatrix:
         return sp.ImmutableMatrix(self.drift.applyfunc(branch.apply))
