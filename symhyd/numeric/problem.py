@@ -219,6 +219,13 @@ def _sym_map(syms, vec):
     return {s: vec[k] for k, s in enumerate(syms)}
 
 
+def _sx_inputs(model):
+    """SX x[n], theta[q], x_scale[n] and the parameter symbol -> theta[k] map."""
+    n, q = len(model.states), len(model.parameters)
+    x, th, xs = ca.SX.sym("x", n), ca.SX.sym("theta", q), ca.SX.sym("x_scale", n)
+    return x, th, xs, _sym_map([v.symbol for v in model.parameters], th)
+
+
 def _build_scale(th_syms, scale) -> ca.Function:
     th = ca.SX.sym("theta", len(th_syms))
     out = to_casadi(sp.Matrix(scale), _sym_map(th_syms, th), guard_sqrt=True)
@@ -461,10 +468,7 @@ def _face_coefficients(model) -> tuple[ca.Function, tuple]:
     An affine face's normalized margin is (const + eps_k) + sign · (x_i / den); a
     non-affine face has None (its margin is its guarded expression + eps_k).
     """
-    n, q = len(model.states), len(model.parameters)
-    th = ca.SX.sym("theta", q)
-    xs = ca.SX.sym("x_scale", n)
-    tmap = _sym_map([v.symbol for v in model.parameters], th)
+    _, th, xs, tmap = _sx_inputs(model)
     spans = [b[2] for b in _state_bounds(model)]
     consts, dens, info = [], [], []
     for f in face_analysis(model):
@@ -499,12 +503,8 @@ def _face_coefficients(model) -> tuple[ca.Function, tuple]:
 @cache
 def margin_function(model) -> ca.Function:
     """``margins(x, theta, x_scale, eps) -> m[f]``: normalized face margins (module doc)."""
-    n, q = len(model.states), len(model.parameters)
-    x = ca.SX.sym("x", n)
-    th = ca.SX.sym("theta", q)
-    xs = ca.SX.sym("x_scale", n)
+    x, th, xs, full = _sx_inputs(model)
     eps = ca.SX.sym("eps")
-    full = _sym_map([v.symbol for v in model.parameters], th)
     full.update(_sym_map([v.symbol for v in model.states], x))
     coef, info = _face_coefficients(model)
     const, den = coef(th, xs)
@@ -554,11 +554,7 @@ def _margin_map(model, N: int) -> ca.Function:
 @cache
 def _clamp_function(model) -> ca.Function:
     # Projection onto the box of single-state faces; open faces stay S_CLAMP inside.
-    n, q = len(model.states), len(model.parameters)
-    x = ca.SX.sym("x", n)
-    th = ca.SX.sym("theta", q)
-    xs = ca.SX.sym("x_scale", n)
-    tmap = _sym_map([v.symbol for v in model.parameters], th)
+    x, th, xs, tmap = _sx_inputs(model)
     out = []
     for i, (lo, hi, span) in enumerate(_state_bounds(model)):
         v = x[i]
