@@ -12,7 +12,6 @@ from symhyd.experiment.variants import (
     GROUP_DEFAULTS,
     linearization,
     resolve_groups,
-    run_variant_point,
     run_variant_sweep,
 )
 from symhyd.models import get
@@ -27,7 +26,7 @@ SWEPT = {
     "cylinder-servo-valve": "tau",
     "cylinder-spring-load": "K",
 }
-GRID = {"Dstar": [0.5, 4.0], "Astar": [0.6, 0.95], "Pstar": [0.02, 0.07], "freq": [0.02]}
+GRID = {"Dstar": [0.0006, 4.0], "Astar": [0.6, 0.95], "Pstar": [0.02, 0.07], "freq": [0.3]}  # 3 escapes
 
 
 def _theta(model, **extra):
@@ -126,21 +125,20 @@ def test_group_zero_is_the_paper_point_for_point(name, cylinder_sweep):
     assert sw.model == name
 
 
-def test_cylinder_variant_path_agrees_with_symhyd_point():
-    """The variant runner on the cylinder reproduces the paper's run_point (another code path)."""
+def test_cylinder_variant_path_agrees_with_symhyd_point(cylinder_sweep):
+    """The variants path on the cylinder reproduces the paper's run_point (speed's compiled
+    path, another integrator) at every grid point, so group = 0 is the paper's map."""
     from symhyd.experiment.point import run_point
 
-    for D, A_, P, f in [(0.5, 0.6, 0.07, 0.02), (4.0, 0.95, 0.02, 0.02), (2.24, 0.75, 0.028, 0.1)]:
-        try:
-            ref = run_point(D, A_, P, f)
-        except (ImportError, AttributeError) as exc:  # the paper's path is being refactored
-            pytest.skip(f"run_point unavailable: {exc}")
-        got = run_variant_point("cylinder", D, A_, P, f)
-        assert got.exists == ref.exists and got.escape_reason == ref.escape_reason
+    sw = cylinder_sweep
+    for idx in np.ndindex(*sw.exists.shape):
+        D, A_, P, f = (sw.axes[a][i] for a, i in zip(sw.axes, idx, strict=True))
+        ref = run_point(D, A_, P, f)
+        assert sw.exists[idx] == ref.exists and sw.escape_reason[idx] == ref.escape_reason, idx
         if ref.escape_time is not None:
-            assert math.isclose(got.escape_time, ref.escape_time, rel_tol=1e-4)
-        for k, v in ref.fit.items():
-            assert abs(got.fit[k] - v) < 0.1, (k, got.fit[k], v)
+            assert math.isclose(sw.escape_time[idx], ref.escape_time, rel_tol=1e-4), idx
+        for i, k in enumerate(("p_plus", "p_minus", "force", "s")):
+            assert abs(sw.fit[idx][i] - ref.fit[k]) < 0.05, (idx, k, sw.fit[idx][i], ref.fit[k])
 
 
 def test_sweep_netcdf_has_the_group_coordinates(tmp_path):
