@@ -63,14 +63,8 @@ from scipy.integrate import ODEintWarning, odeint  # noqa: E402
 from symhyd.experiment.chunk import run_chunk  # noqa: E402
 from symhyd.experiment.grid import PAPER_FREQUENCIES  # noqa: E402
 from symhyd.experiment.point import run_point, test_setup  # noqa: E402
+from symhyd.numeric.defaults import DEFAULT_ATOL, DEFAULT_RTOL  # noqa: E402
 from symhyd.numeric.fit import fit_outputs  # noqa: E402
-from symhyd.numeric.simulation import (  # noqa: E402
-    DEFAULT_ATOL,
-    DEFAULT_BOUNDARY_TOL,
-    DEFAULT_ESCAPE_RTOL,
-    DEFAULT_MAX_STEPS,
-    DEFAULT_RTOL,
-)
 
 
 def grid_points(per_freq: int, seed: int) -> list[tuple[float, float, float, float]]:
@@ -246,13 +240,7 @@ def baseline_numbalsoda(point, rtol, atol):
     }
 
 
-_OPTS = {
-    "amplitude": 0.01,
-    "periods": 5.0,
-    "boundary_eps": DEFAULT_BOUNDARY_TOL,
-    "escape_rtol": DEFAULT_ESCAPE_RTOL,
-    "max_steps": DEFAULT_MAX_STEPS,
-}
+_OPTS = {"amplitude": 0.01, "periods": 5.0}  # tolerances: given; the rest: the defaults
 
 
 def states(point, rtol, atol):

@@ -83,24 +83,9 @@ def floor_estimate(steps: int, grid_points: int, workers: int) -> float:
 
 def _chunk_worker(points):
     from symhyd.experiment.chunk import run_chunk
-    from symhyd.numeric.simulation import (
-        DEFAULT_ATOL,
-        DEFAULT_BOUNDARY_TOL,
-        DEFAULT_ESCAPE_RTOL,
-        DEFAULT_MAX_STEPS,
-        DEFAULT_RTOL,
-    )
 
-    r = run_chunk(
-        points,
-        amplitude=0.01,
-        periods=5.0,
-        rtol=DEFAULT_RTOL,
-        atol=DEFAULT_ATOL,
-        boundary_eps=DEFAULT_BOUNDARY_TOL,
-        escape_rtol=DEFAULT_ESCAPE_RTOL,
-        max_steps=DEFAULT_MAX_STEPS,
-    )
+    # The simulator's default tolerances, the closed boundary, the paper's test signal.
+    r = run_chunk(points, amplitude=0.01, periods=5.0)
     reasons = [r.escape_reason(i) or "" for i in range(len(points))]
     return r.exists, r.escape_time, reasons, r.fit, r.steps, r.n_fit
 

@@ -13,13 +13,6 @@ import pytest
 
 from symhyd.experiment.chunk import run_chunk
 from symhyd.experiment.point import _run
-from symhyd.numeric.simulation import (
-    DEFAULT_ATOL,
-    DEFAULT_BOUNDARY_TOL,
-    DEFAULT_ESCAPE_RTOL,
-    DEFAULT_MAX_STEPS,
-    DEFAULT_RTOL,
-)
 
 # A sample of the paper's grid: escapes through both walls and pressure faces, and stays.
 POINTS = [
@@ -32,15 +25,7 @@ POINTS = [
     (0.0006, 1.0, 0.7, 0.1),
     (60.0, 0.4, 7.0, 3.0),
 ]
-OPTS = dict(
-    amplitude=0.01,
-    periods=5.0,
-    rtol=DEFAULT_RTOL,
-    atol=DEFAULT_ATOL,
-    boundary_eps=DEFAULT_BOUNDARY_TOL,
-    escape_rtol=DEFAULT_ESCAPE_RTOL,
-    max_steps=DEFAULT_MAX_STEPS,
-)
+OPTS = {"amplitude": 0.01, "periods": 5.0}  # the other options: the simulator's defaults
 
 
 def _python_path(D, A, P, f):

@@ -29,6 +29,13 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.parameters import theta_special, validate_groups
+from symhyd.numeric.defaults import (
+    DEFAULT_ATOL,
+    DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+)
 from symhyd.numeric.fit import FIT_KEYS, fit_step
 from symhyd.numeric.signals import Sine
 
@@ -281,11 +288,11 @@ def run_chunk(
     *,
     amplitude: float,
     periods: float,
-    rtol: float,
-    atol: float,
-    boundary_eps: float,
-    escape_rtol: float,
-    max_steps: int,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    boundary_eps: float = DEFAULT_BOUNDARY_TOL,
+    escape_rtol: float = DEFAULT_ESCAPE_RTOL,
+    max_steps: int = DEFAULT_MAX_STEPS,
     step: float | None = None,
     keep_states: bool = False,
 ) -> ChunkResult:
@@ -298,9 +305,10 @@ def run_chunk(
     amplitude, periods : float
         A_u* and the test period in input periods (T_u* = periods/f*).
     rtol, atol, escape_rtol, max_steps
-        As :func:`symhyd.numeric.simulation.simulate`.
+        As :func:`symhyd.numeric.simulation.simulate` (defaults of :mod:`symhyd.numeric.defaults`).
     boundary_eps : float
-        Signed boundary tolerance (+tol: closed Ω, -tol: open).
+        Signed boundary tolerance (+tol: closed Ω, -tol: open;
+        :func:`symhyd.numeric.defaults.boundary_eps`); default the closed convention.
     step : float, optional
         FIT grid step [t*]; default :func:`symhyd.numeric.fit.fit_step` (f*), rounded so
         that the grid ends at T_u*.
