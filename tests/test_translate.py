@@ -112,3 +112,9 @@ def test_unknown_symbol_and_function_raise():
     g = sp.Function("g")
     with pytest.raises(TranslationError, match="g"):
         to_casadi(g(a), {a: ca.SX.sym("a")})
+
+
+def test_infinite_limits_translate_to_inf():
+    # Documented limit values (tf_gain at omega = 0) are +-inf, not "complex constants".
+    f = sympy_function("lim", [("x", [sp.Symbol("x")])], [("y", sp.Matrix([sp.oo, -sp.oo]))])
+    assert list(np.array(f(0.0)).ravel()) == [math.inf, -math.inf]

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from symhyd.errors import ParameterError
 from symhyd.models import get
 from symhyd.numeric.functions import (
     energy_function,
@@ -298,3 +299,27 @@ def test_the_library_cylinder_is_the_default_model():
     a = simulate(None, th, x0, sine(0.01, 0.1), t)
     b_ = simulate(get("cylinder"), th, x0, sine(0.01, 0.1), t)
     np.testing.assert_array_equal(a.x, b_.x)
+
+
+def test_a_two_input_model_takes_one_signal_per_input():
+    # Two forces on the free mass: q = (F1 + F2) t²/(2m) reaches q_max at sqrt(2 m q_max/(F1 + F2)).
+    f1, f2 = sp.symbols("F_1 F_2", real=True)
+    two = PortHamiltonianModel(
+        name="two_forces",
+        states={q: "m", p: "kg*m/s"},
+        inputs={f1: "N", f2: "N"},
+        parameters={mass: "kg", q_max: "m"},
+        H=p**2 / (2 * mass),
+        J=sp.Matrix([[0, 1], [-1, 0]]),
+        R=sp.zeros(2, 2),
+        g=sp.Matrix([[0, 0], [1, 1]]),
+        domain={"wall": q_max - q},
+    )
+    th, t = {"m": 2.0, "q_max": 0.5}, np.linspace(0.0, 2.0, 101)
+    want = math.sqrt(2 * 2.0 * 0.5 / 4.0)
+    for u_ in ([constant(3.0), constant(1.0)], [constant(3.0), lambda tt: 1.0]):
+        r = simulate(two, th, [0.0, 0.0], u_, t)
+        assert r.escape_reason == "wall"
+        assert r.escape_time == pytest.approx(want, rel=1e-7)
+    with pytest.raises(ParameterError, match="one signal per input"):
+        simulate(two, th, [0.0, 0.0], constant(3.0), t)
