@@ -145,15 +145,27 @@ def _jsonable(v):
     return v
 
 
-def _symbolic(model) -> tuple[dict, str, bool | None, str, int | None, str]:
+@dataclass(frozen=True)
+class SymbolicVerdict:
+    """What the symbolic layer says about one model (plain data, disk-cached)."""
+
+    groups: dict
+    groups_source: str
+    preserved: bool | None
+    failing_term: str
+    min_groups: int | None
+    min_groups_source: str
+
+
+def _symbolic(model) -> SymbolicVerdict:
     """Groups, preservation and minimum count from the generic symbolic layer (disk-cached:
     the derivation takes seconds per model and is plain data)."""
     from symhyd.cache import cached, model_fingerprint
 
-    return tuple(cached("variants_symbolic", (model_fingerprint(model),), lambda: _derive(model)))
+    return cached("variants_symbolic", (model_fingerprint(model),), lambda: _derive(model))
 
 
-def _derive(model) -> tuple[dict, str, bool | None, str, int | None, str]:
+def _derive(model) -> SymbolicVerdict:
     from symhyd.experiment.variants import GROUP_FORMULAS
     from symhyd.symbolic.groups import minimum_group_count
     from symhyd.symbolic.scaling import derive_scaling
@@ -176,7 +188,7 @@ def _derive(model) -> tuple[dict, str, bool | None, str, int | None, str]:
     except Exception as exc:  # noqa: BLE001
         count = None
         count_source = f"minimum_group_count failed: {type(exc).__name__}: {str(exc)[:160]}"
-    return groups, source, preserved, failing, count, count_source
+    return SymbolicVerdict(groups, source, preserved, failing, count, count_source)
 
 
 def _verdict(count: int | None, n_extra: int) -> str:
@@ -259,25 +271,25 @@ def build_variants_report(
     summaries = []
     for name in models or tuple(REPORT_LEVELS):
         m = get(name)
-        groups, source, preserved, failing, count, count_source = _symbolic(m)
+        v = _symbolic(m)
         extra = extra_groups(m)
         summaries.append(
             ModelSummary(
                 name=name,
                 description=m.description,
                 extra_groups=extra,
-                groups=groups,
-                groups_source=source,
-                preserved=preserved,
-                failing_term=failing,
-                min_groups=count,
-                min_groups_source=count_source,
+                groups=v.groups,
+                groups_source=v.groups_source,
+                preserved=v.preserved,
+                failing_term=v.failing_term,
+                min_groups=v.min_groups,
+                min_groups_source=v.min_groups_source,
                 R_psd=m.check_structure().R_psd,
-                verdict=_verdict(count, len(extra)),
+                verdict=_verdict(v.min_groups, len(extra)),
                 levels=_levels(name, grid, levels[name], progress),
             )
         )
-    return VariantsReport(grid={k: list(v) for k, v in grid.items()}, models=tuple(summaries))
+    return VariantsReport(grid={k: list(a) for k, a in grid.items()}, models=tuple(summaries))
 
 
 def format_table(report: VariantsReport) -> str:
