@@ -12,6 +12,7 @@ from symhyd.experiment.variants import (
     GROUP_DEFAULTS,
     linearization,
     resolve_groups,
+    run_variant_point,
     run_variant_sweep,
 )
 from symhyd.models import get
@@ -26,7 +27,12 @@ SWEPT = {
     "cylinder-servo-valve": "tau",
     "cylinder-spring-load": "K",
 }
-GRID = {"Dstar": [0.0006, 4.0], "Astar": [0.6, 0.95], "Pstar": [0.02, 0.07], "freq": [0.3]}  # 3 escapes
+GRID = {
+    "Dstar": [0.0006, 4.0],
+    "Astar": [0.6, 0.95],
+    "Pstar": [0.02, 0.07],
+    "freq": [0.3],
+}  # 3 escapes
 
 
 def _theta(model, **extra):
@@ -155,3 +161,15 @@ def test_sweep_netcdf_has_the_group_coordinates(tmp_path):
     assert ds["fit_s"].attrs["units"] == "%"
     assert ds.attrs["model"] == "cylinder-spring-load"
     ds.close()
+
+
+def test_two_integrators_agree_on_the_extended_model():
+    """CVODES (BDF) and the compiled Rosenbrock (Rodas5P) give the same experiment on the
+    five-state model with every addition: an independent check of the variant runs."""
+    groups = {"C_i": 0.01, "C_e": 0.01, "F_c": 0.001, "K": 0.5, "tau": 0.5}
+    for D, A_ in [(0.0006, 0.6), (4.0, 0.95)]:
+        a = run_variant_point("cylinder-extended", D, A_, 0.07, 0.3, groups, method="cvodes")
+        b = run_variant_point("cylinder-extended", D, A_, 0.07, 0.3, groups, method="rosenbrock")
+        assert a.exists == b.exists and a.escape_reason == b.escape_reason
+        for k in a.fit:
+            assert abs(a.fit[k] - b.fit[k]) < 0.01, (D, A_, k, a.fit[k], b.fit[k])

@@ -92,6 +92,7 @@ def _run_variant(args) -> int:
         rtol=args.rtol,
         atol=args.atol,
         boundary="open" if args.boundary == "paper" else args.boundary,
+        method=args.method or "cvodes",
     )
     if args.json:
         print(r.to_json())
