@@ -157,6 +157,7 @@ def _run_variant(args, grid) -> int:
         rtol=args.rtol,
         atol=args.atol,
         boundary="open" if args.boundary == "paper" else (args.boundary or "closed"),
+        method=args.method or "cvodes",
         progress=progress,
     )
     sw.to_netcdf(args.out)
