@@ -138,10 +138,14 @@ def table_one_stem(out: Path) -> Path:
 def _run_variant(args, grid) -> int:
     # A library variant (issue 10): serial CVODES runs of symhyd.experiment.variants
     # (no workers, checkpoints or Table I on this path).
+    import numpy as np
+
     from symhyd.experiment.variants import parse_group_axis, parse_groups, run_variant_sweep
 
     axes = dict(parse_group_axis(a) for a in args.axis or ())
     coords = grid.coords()
+    total = grid.size * int(np.prod([len(v) for v in axes.values()]))
+    print(f"{args.model or 'cylinder'}: {total} points, run one by one (CVODES unless --method)")
 
     def progress(done, total):
         if not args.no_progress and (done == total or done % 50 == 0):
