@@ -123,3 +123,19 @@ def test_derive_model_errors(capsys):
     assert main([*base, "--unity", "M,L,Q"]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and "Q" in err
+
+
+def test_derive_model_other_unity_sets(capsys):
+    """Spring model with unity (M, L, C, P, K): D* must be the paper's introduction's
+    mass-damper-spring ratio d* = d/sqrt(m k); unity (M, D, L, A+, A-) fixes A-/A+ -> refused."""
+    import sympy as sp
+
+    base = ["derive", "--model", "cylinder-spring-load", "--no-enumeration", "--json"]
+    assert main([*base, "--unity", "M,L,C,P,K"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    D, K, M = sp.symbols("D K M", positive=True)
+    got = sp.sympify(out["theta_special"]["D"]["expression"], locals={"D": D, "K": K, "M": M})
+    assert sp.simplify(got - D / sp.sqrt(K * M)) == 0
+    assert main([*base, "--unity", "M,D,L,A+,A-"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["structure_preserving"]["preserved"] is False and "theta_special" not in out
