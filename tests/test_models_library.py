@@ -103,6 +103,7 @@ def test_registry_has_the_seven_models():
         assert m.name == name.replace("-", "_") and m.description, name
         assert tuple(v.name for v in m.parameters[:8]) == ("M", "D", "L", "A+", "A-", "b", "C", "P")
         assert m.parameter_names[8:] == EXTRA[name], name
+    assert len({get(n).description for n in ALL}) == len(ALL)  # each its own one-liner
 
 
 # ---- the physics terms against hand-typed equations ---------------------------------------

@@ -32,7 +32,9 @@ PARAMETERS = (F_c, v_s)
 NEUTRAL = {"F_c": 0.0}
 
 
-def add_coulomb_friction(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+def add_coulomb_friction(
+    model: PortHamiltonianModel, name: str = NAME, description: str = DESCRIPTION
+) -> PortHamiltonianModel:
     """``model`` + smooth Coulomb friction, placed in the drift (see the module docstring)."""
     v = velocity(model)
     return extend(
@@ -40,7 +42,7 @@ def add_coulomb_friction(model: PortHamiltonianModel, name: str = NAME) -> PortH
         name=name,
         parameters=PARAMETERS,
         drift={"p_m": -F_c.symbol * sp.tanh(v / v_s.symbol)},
-        description=DESCRIPTION,
+        description=description,
     )
 
 

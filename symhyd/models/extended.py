@@ -33,15 +33,15 @@ NEUTRAL = {**_INTERNAL, **_EXTERNAL, **_FRICTION, **_SPRING, **_SERVO}
 
 def add_all_but_servo(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
     """``model`` + leaks, friction and spring (the extended model's tau -> 0 limit)."""
-    m = add_internal_leakage(model, name)
-    m = add_external_leakage(m, name)
-    m = add_coulomb_friction(m, name)
-    return add_spring_load(m, name)
+    m = add_internal_leakage(model, name, DESCRIPTION)
+    m = add_external_leakage(m, name, DESCRIPTION)
+    m = add_coulomb_friction(m, name, DESCRIPTION)
+    return add_spring_load(m, name, DESCRIPTION)
 
 
 def add_all(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
     """``model`` + all five additions of Remark 1."""
-    return add_servo_valve(add_all_but_servo(model, name), name)
+    return add_servo_valve(add_all_but_servo(model, name), name, DESCRIPTION)
 
 
 @cache

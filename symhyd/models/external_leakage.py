@@ -38,7 +38,9 @@ PARAMETERS = (C_e,)
 NEUTRAL = {"C_e": 0.0}
 
 
-def add_external_leakage(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+def add_external_leakage(
+    model: PortHamiltonianModel, name: str = NAME, description: str = DESCRIPTION
+) -> PortHamiltonianModel:
     """``model`` + the chamber-to-drain leaks, placed in R (not PSD; see the module docstring)."""
     Vp, Vm = chamber_volumes(model)
     b = symbol(model, "b")
@@ -52,7 +54,7 @@ def add_external_leakage(model: PortHamiltonianModel, name: str = NAME) -> PortH
             ("p_plus", "p_plus"): -b * ce * pp / Vp**2,
             ("p_minus", "p_minus"): -b * ce * pn / Vm**2,
         },
-        description=DESCRIPTION,
+        description=description,
     )
 
 

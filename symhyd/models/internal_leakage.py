@@ -38,7 +38,9 @@ PARAMETERS = (C_i,)
 NEUTRAL = {"C_i": 0.0}
 
 
-def add_internal_leakage(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+def add_internal_leakage(
+    model: PortHamiltonianModel, name: str = NAME, description: str = DESCRIPTION
+) -> PortHamiltonianModel:
     """``model`` + the cross-piston leak, placed in J (see the module docstring)."""
     Vp, Vm = chamber_volumes(model)
     b = symbol(model, "b")
@@ -49,7 +51,7 @@ def add_internal_leakage(model: PortHamiltonianModel, name: str = NAME) -> PortH
         name=name,
         parameters=PARAMETERS,
         J={("p_plus", "p_minus"): a, ("p_minus", "p_plus"): -a},
-        description=DESCRIPTION,
+        description=description,
     )
 
 

@@ -46,7 +46,9 @@ PARAMETERS = (tau,)
 NEUTRAL = {"tau": 0.0}
 
 
-def add_servo_valve(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+def add_servo_valve(
+    model: PortHamiltonianModel, name: str = NAME, description: str = DESCRIPTION
+) -> PortHamiltonianModel:
     """``model`` + first-order spool dynamics (see the module docstring)."""
     (u,) = (v.symbol for v in model.inputs)
     flows = (sp.Matrix(model.g) * sp.Matrix([u])).subs(u, x_v.symbol)
@@ -63,7 +65,7 @@ def add_servo_valve(model: PortHamiltonianModel, name: str = NAME) -> PortHamilt
         inputs=(u_ref,),
         g=g,
         drift=drift,
-        description=DESCRIPTION,
+        description=description,
     )
 
 

@@ -29,11 +29,13 @@ PARAMETERS = (K,)
 NEUTRAL = {"K": 0.0}
 
 
-def add_spring_load(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:
+def add_spring_load(
+    model: PortHamiltonianModel, name: str = NAME, description: str = DESCRIPTION
+) -> PortHamiltonianModel:
     """``model`` + a load spring, placed in H (see the module docstring)."""
     s = symbol(model, "s")
     return extend(
-        model, name=name, parameters=PARAMETERS, H=K.symbol * s**2 / 2, description=DESCRIPTION
+        model, name=name, parameters=PARAMETERS, H=K.symbol * s**2 / 2, description=description
     )
 
 
