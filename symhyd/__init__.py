@@ -17,10 +17,9 @@ first use, so ``import symhyd`` stays fast and imports no casadi.
 
 from __future__ import annotations
 
+from symhyd._version import __version__
 from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, Theta, theta_special
-
-__version__ = "0.1.0"
 
 __all__ = [
     "FIGURE2_THETA",

@@ -63,7 +63,7 @@ def _dist_version(name: str) -> str:
 @cache
 def versions() -> tuple[str, ...]:
     """(symhyd, sympy, casadi) versions, read without importing sympy or casadi."""
-    from symhyd import __version__
+    from symhyd._version import __version__
 
     return (__version__, _dist_version("sympy"), _dist_version("casadi"))
 

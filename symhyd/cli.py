@@ -39,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from symhyd import __version__
+    from symhyd._version import __version__
 
     return f"symhyd {__version__}"
 

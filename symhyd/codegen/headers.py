@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from symhyd import __version__
+from symhyd._version import __version__
 
 __all__ = ["GENERATOR_COMMAND", "file_header"]
 

@@ -570,7 +570,7 @@ def _function_name(fn: Callable) -> str:
 
 
 def _settings_key(resolved: dict, fn: Callable) -> str:
-    from symhyd import __version__
+    from symhyd._version import __version__
 
     blob = json.dumps(
         {
@@ -678,7 +678,7 @@ def run_sweep(
     KeyboardInterrupt
         On Ctrl-C; the finished chunks stay checkpointed, so a rerun resumes.
     """
-    from symhyd import __version__
+    from symhyd._version import __version__
 
     settings = settings or SweepSettings()
     fn = point_function or _default_point_function()

@@ -813,7 +813,7 @@ def reproduce(
     Path
         The written ``report.md``.
     """
-    from symhyd import __version__
+    from symhyd._version import __version__
     from symhyd.experiment.grid import SweepGrid, paper_grid, small_grid
     from symhyd.experiment.sweep import (
         SweepSettings,
