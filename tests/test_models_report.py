@@ -39,7 +39,14 @@ def test_variants_report(tmp_path):
     assert table.count("\n") == 2 + 6 and "K* = 0.5" in table and "F_c* = 0.01" in table
     written = write_variants_report(report, tmp_path)
     names = {p.rsplit("/", 1)[-1] for p in written.files}
-    assert names == {"variants.png", "variants.pdf", "variants.md", "variants.json"}
+    assert names == {
+        "variants.png",
+        "variants.pdf",
+        "variants_map.png",
+        "variants_map.pdf",
+        "variants.md",
+        "variants.json",
+    }
     data = json.loads((tmp_path / "variants.json").read_text())
     assert [m["name"] for m in data["models"]] == list(levels)
     assert "keeps the three-group simplicity" not in (tmp_path / "variants.md").read_text()

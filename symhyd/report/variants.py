@@ -36,6 +36,7 @@ __all__ = [
     "VariantsReport",
     "build_variants_report",
     "format_table",
+    "map_figure",
     "variants_section",
     "write_variants_report",
 ]
@@ -93,6 +94,8 @@ class GroupLevel:
         Median FIT [%] of p_plus, p_minus, force, s over the existing points.
     changed_existence : int
         Points whose existence differs from the paper's model (the level-0 sweep).
+    fit_map : list
+        FIT [%] of s at every grid point, nested [D*][A*][P*][f*] (None: no existence).
     """
 
     label: str
@@ -103,6 +106,7 @@ class GroupLevel:
     existence_pct: float
     median_fit: dict
     changed_existence: int
+    fit_map: list = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -237,6 +241,7 @@ def _levels(name, grid, values, progress) -> tuple[GroupLevel, ...]:
                 existence_pct=100.0 * float(ex.mean()),
                 median_fit=med,
                 changed_existence=int(np.sum(ex != base)),
+                fit_map=np.where(ex, sw.fit[..., 3], np.nan).tolist(),
             )
         )
         if progress is not None:
@@ -348,6 +353,61 @@ def figure(report: VariantsReport):
     return fig
 
 
+def map_figure(report: VariantsReport, pstar_index: int = -1, freq_index: int = -1):
+    """FIT of s on the D*-A* slice (fixed P*, f*) per model and group value, as in Figure 3.
+
+    Blank cells: no numerical existence. Column 0 of every row is the paper's map.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    g = report.grid
+    D, A = np.asarray(g["Dstar"]), np.asarray(g["Astar"])
+    rows, cols = len(report.models), max(len(s.levels) for s in report.models)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(2.6 * cols + 1.2, 2.1 * rows), squeeze=False, layout="constrained"
+    )
+    norm = matplotlib.colors.Normalize(vmin=-100.0, vmax=100.0)
+    mesh = None
+    for i, s in enumerate(report.models):
+        for j in range(cols):
+            ax = axes[i, j]
+            if j >= len(s.levels):
+                ax.axis("off")
+                continue
+            fit = np.asarray(s.levels[j].fit_map, dtype=float)[:, :, pstar_index, freq_index]
+            mesh = ax.pcolormesh(_edges(A), _edges(D), fit, norm=norm, cmap="viridis")
+            ax.set_title(
+                f"{s.name.removeprefix('cylinder-')}: {_short(s.levels[j].label)}", fontsize=7
+            )
+            ax.tick_params(labelsize=6)
+            if j == 0:
+                ax.set_ylabel("D* [1]", fontsize=7)
+            if i == rows - 1:
+                ax.set_xlabel("A* [1]", fontsize=7)
+    if mesh is not None:
+        fig.colorbar(mesh, ax=axes, shrink=0.5, label="FIT of s [%] (blank: no existence)")
+    fig.suptitle(
+        f"FIT(s) on the D*-A* slice at P* = {g['Pstar'][pstar_index]:g}, f* = {g['freq'][freq_index]:g}",
+        fontsize=9,
+    )
+    return fig
+
+
+def _edges(v: np.ndarray) -> np.ndarray:
+    # Cell edges around (possibly uneven) grid values, for pcolormesh.
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
+def _short(label: str) -> str:
+    return label.split(" (")[0]
+
+
 def _xlabel(name: str) -> str:
     if name == "cylinder-extended":
         return "level of all groups [1]"
@@ -387,14 +447,14 @@ def write_variants_report(report: VariantsReport, out_dir) -> VariantsReport:
     """Write variants.json, variants.md and variants.png/.pdf into ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    fig = figure(report)
     files = []
-    for ext in ("png", "pdf"):
-        p = out / f"variants.{ext}"
-        fig.savefig(p, dpi=110)
-        files.append(str(p))
+    for stem, fig in (("variants", figure(report)), ("variants_map", map_figure(report))):
+        for ext in ("png", "pdf"):
+            p = out / f"{stem}.{ext}"
+            fig.savefig(p, dpi=110)
+            files.append(str(p))
     md = out / "variants.md"
-    md.write_text(variants_section(report, "variants.png"))
+    md.write_text(variants_section(report, "variants.png") + "\n![map](variants_map.png)\n")
     js = out / "variants.json"
     js.write_text(json.dumps(report.as_dict(), indent=2, default=str))
     files += [str(md), str(js)]
