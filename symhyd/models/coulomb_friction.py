@@ -29,7 +29,6 @@ DESCRIPTION = "cylinder + Coulomb friction F_c tanh(v/v_s) on the piston (smooth
 F_c = Variable(sp.Symbol("F_c", positive=True), "N", "F_c", "Coulomb friction force")
 v_s = Variable(sp.Symbol("v_s", positive=True), "m/s", "v_s", "friction regularization velocity")
 PARAMETERS = (F_c, v_s)
-NEUTRAL = {"F_c": 0.0}
 
 
 def add_coulomb_friction(

@@ -13,22 +13,16 @@ from __future__ import annotations
 
 from functools import cache
 
-from symhyd.models.coulomb_friction import NEUTRAL as _FRICTION
 from symhyd.models.coulomb_friction import add_coulomb_friction
-from symhyd.models.external_leakage import NEUTRAL as _EXTERNAL
 from symhyd.models.external_leakage import add_external_leakage
 from symhyd.models.hydraulic_cylinder.model import cylinder
-from symhyd.models.internal_leakage import NEUTRAL as _INTERNAL
 from symhyd.models.internal_leakage import add_internal_leakage
-from symhyd.models.servo_valve import NEUTRAL as _SERVO
 from symhyd.models.servo_valve import add_servo_valve
-from symhyd.models.spring_load import NEUTRAL as _SPRING
 from symhyd.models.spring_load import add_spring_load
 from symhyd.symbolic.phmodel import PortHamiltonianModel
 
 NAME = "cylinder-extended"
 DESCRIPTION = "cylinder + internal/external leakage + Coulomb friction + load spring + servo valve"
-NEUTRAL = {**_INTERNAL, **_EXTERNAL, **_FRICTION, **_SPRING, **_SERVO}
 
 
 def add_all_but_servo(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianModel:

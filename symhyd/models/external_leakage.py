@@ -35,7 +35,6 @@ C_e = Variable(
     "external leakage coefficient of each chamber (to drain at 0 Pa)",
 )
 PARAMETERS = (C_e,)
-NEUTRAL = {"C_e": 0.0}
 
 
 def add_external_leakage(

@@ -34,8 +34,6 @@ C_i = Variable(
     "internal (cross-piston) leakage coefficient",
 )
 PARAMETERS = (C_i,)
-#: Parameter value at which the paper's cylinder is recovered.
-NEUTRAL = {"C_i": 0.0}
 
 
 def add_internal_leakage(

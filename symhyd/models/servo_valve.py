@@ -42,8 +42,6 @@ tau = Variable(sp.Symbol("tau", positive=True), "s", "tau", "spool time constant
 x_v = Variable(sp.Symbol("x_v", real=True), "m", "x_v", "spool displacement")
 u_ref = Variable(sp.Symbol("u_ref", real=True), "m", "u_ref", "spool reference (command)")
 PARAMETERS = (tau,)
-#: tau = 0 is the paper's model only as a limit (the lag is singular there).
-NEUTRAL = {"tau": 0.0}
 
 
 def add_servo_valve(

@@ -26,7 +26,6 @@ NAME = "cylinder-spring-load"
 DESCRIPTION = "cylinder + load spring K s (energy K s^2/2 in H)"
 K = Variable(sp.Symbol("K", positive=True), "N/m", "K", "load spring stiffness")
 PARAMETERS = (K,)
-NEUTRAL = {"K": 0.0}
 
 
 def add_spring_load(
