@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from symhyd.errors import ParameterError
 from symhyd.symbolic.monomial import Monomial, NotAMonomial, monomial
 
 __all__ = [
@@ -63,31 +64,26 @@ def default_labels(model) -> tuple[str, ...]:
     return tuple(f"equation {i + 1}: d{v.name}/dt" for i, v in enumerate(model.states))
 
 
+def _one_per(what, values, variables, kind) -> tuple:
+    if isinstance(values, sp.Basic | int | float) and not isinstance(values, sp.MatrixBase):
+        values = (values,)  # a scalar is accepted for a single state or input
+    values = tuple(sp.sympify(v) for v in values)
+    if len(values) != len(variables):
+        names = [v.name for v in variables]
+        raise ParameterError(
+            f"{what} needs one scale per {kind} ({len(names)}: {names}), got {len(values)}"
+        )
+    return values
+
+
 def as_input_scales(model, U) -> tuple:
     """U as a tuple with one entry per input (a scalar is accepted for one input)."""
-    if isinstance(U, sp.Basic | int | float) and not isinstance(U, sp.MatrixBase):
-        U = (U,)
-    U = tuple(sp.sympify(v) for v in U)
-    if len(U) != len(model.inputs):
-        from symhyd.errors import ParameterError
-
-        raise ParameterError(
-            f"U needs one scale per input ({len(model.inputs)}: {list(model.input_names)}), "
-            f"got {len(U)}"
-        )
-    return U
+    return _one_per("U", U, model.inputs, "input")
 
 
 def as_state_scales(model, X) -> tuple:
-    X = tuple(sp.sympify(v) for v in X)
-    if len(X) != len(model.states):
-        from symhyd.errors import ParameterError
-
-        raise ParameterError(
-            f"X needs one scale per state ({len(model.states)}: {list(model.state_names)}), "
-            f"got {len(X)}"
-        )
-    return X
+    """X as a tuple with one entry per state."""
+    return _one_per("X", X, model.states, "state")
 
 
 # --------------------------------------------------------------------------------------

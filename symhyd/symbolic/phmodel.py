@@ -27,6 +27,7 @@ import sympy as sp
 from symhyd.errors import ParameterError
 from symhyd.symbolic.dimensions import check_declaration_dimensions
 from symhyd.symbolic.units import UnitError, parse_unit
+from symhyd.validation import positive_values
 
 __all__ = ["Variable", "Branch", "StructureReport", "PortHamiltonianModel", "cancel_if_safe"]
 
@@ -470,39 +471,15 @@ class PortHamiltonianModel:
         ParameterError
             Naming a missing, unknown, non-numeric or non-positive parameter.
         """
-        names = self.parameter_names
         if hasattr(theta, "as_tuple") and not isinstance(theta, Mapping):
             theta = theta.as_tuple()
         if isinstance(theta, Mapping):
-            keys = {str(k) if not isinstance(k, str) else k: v for k, v in theta.items()}
-            keys = {(self.variable(k).name if k not in names else k): v for k, v in keys.items()}
-            unknown = sorted(set(keys) - set(names))
-            if unknown:
-                raise ParameterError(
-                    f"unknown parameter(s) {unknown}; model {self.name} has {list(names)}"
-                )
-            missing = [n for n in names if n not in keys]
-            if missing:
-                raise ParameterError(f"missing parameter(s) {missing} of model {self.name}")
-            vals = [keys[n] for n in names]
-        else:
-            vals = list(theta)
-            if len(vals) != len(names):
-                raise ParameterError(
-                    f"theta needs {len(names)} values ({', '.join(names)}), got {len(vals)}"
-                )
-        out = []
-        for v, val in zip(self.parameters, vals, strict=True):
-            try:
-                f = float(val)
-            except (TypeError, ValueError):
-                raise ParameterError(f"parameter {v.name} must be a number, got {val!r}") from None
-            if not math.isfinite(f) or f <= 0.0:
-                raise ParameterError(
-                    f"parameter {v.name} = {val!r} is out of range: it must be finite and > 0 [{v.unit}]"
-                )
-            out.append(f)
-        return tuple(out)
+            by_symbol = {v.symbol: v.name for v in self.parameters}
+            theta = {
+                by_symbol.get(k, k) if not isinstance(k, str) else k: v for k, v in theta.items()
+            }
+        units = {v.name: v.unit for v in self.parameters}
+        return positive_values(theta, self.parameter_names, units)
 
     # ---- structure ----------------------------------------------------------------------
     def check_structure(self, samples: int = 200, seed: int = 0) -> StructureReport:

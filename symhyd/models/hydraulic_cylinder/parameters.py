@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.validation import positive_values
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -135,33 +136,7 @@ def validate_theta(values: Sequence[float] | Mapping[str, float]) -> tuple[float
         With a message that names the offending parameter and its allowed range:
         a wrong count, a non-finite or non-positive value, or A- > A+.
     """
-    if isinstance(values, Mapping):
-        unknown = sorted(set(values) - set(PARAMETER_NAMES))
-        if unknown:
-            raise ParameterError(
-                f"unknown parameter name(s) {unknown}; expected {list(PARAMETER_NAMES)}"
-            )
-        missing = [n for n in PARAMETER_NAMES if n not in values]
-        if missing:
-            raise ParameterError(f"missing parameter(s) {missing}")
-        values = [values[n] for n in PARAMETER_NAMES]
-    vals = list(values)
-    if len(vals) != len(PARAMETER_NAMES):
-        raise ParameterError(
-            f"theta needs exactly 8 values (M, D, L, A+, A-, b, C, P), got {len(vals)}"
-        )
-    out = []
-    for name, v in zip(PARAMETER_NAMES, vals, strict=True):
-        try:
-            f = float(v)
-        except (TypeError, ValueError):
-            raise ParameterError(f"parameter {name} must be a number, got {v!r}") from None
-        if not math.isfinite(f) or f <= 0.0:
-            raise ParameterError(
-                f"parameter {name} = {v!r} is out of range: it must be finite and > 0 "
-                f"[{PARAMETER_UNITS[name]}]"
-            )
-        out.append(f)
+    out = positive_values(values, PARAMETER_NAMES, PARAMETER_UNITS)
     if out[4] > out[3]:
         raise ParameterError(
             f"parameter A- = {out[4]!r} is out of range: it must satisfy 0 < A- <= A+ = {out[3]!r}"
