@@ -30,7 +30,7 @@ from functools import cache
 
 import sympy as sp
 
-from symhyd.numeric.problem import operating_point
+from symhyd.numeric.domain import operating_point
 from symhyd.numeric.translate import SQRT_FLOOR
 
 __all__ = [

@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.numeric.domain import operating_point
 from symhyd.numeric.translate import sympy_function
 
 __all__ = [
@@ -184,7 +185,7 @@ def linearized_function(model, x_op=None, u_op=None) -> ca.Function:
     """``linearized(theta) -> (A, B, C, D)``: the symbolic linearization, translated.
 
     :func:`symhyd.symbolic.linearization.linearize` at (x_op, u_op) (sympy expressions in
-    the parameters; default :func:`symhyd.numeric.problem.operating_point`, the center of
+    the parameters; default :func:`symhyd.numeric.domain.operating_point`, the center of
     Ω's box, the cylinder's (0, 0, P/2, P/2), and u = 0). On a switching surface of g (the
     cylinder's valve at u = 0) the input gain is the one-sided limit, which AD cannot give.
 
@@ -193,7 +194,6 @@ def linearized_function(model, x_op=None, u_op=None) -> ca.Function:
     ParameterError
         If the model has no linearization there (one-sided input gains differ).
     """
-    from symhyd.numeric.problem import operating_point
     from symhyd.symbolic.linearization import linearize
 
     xo = operating_point(model) if x_op is None else x_op
@@ -222,7 +222,7 @@ def linear_matrices(
         Parameters (SI units, or θ_special for a nondimensional model).
     x_op, u_op : sequences of floats, optional
         A numeric operating point: (A, B, C, D) by casadi AD there. Omitted: the symbolic
-        linearization at :func:`symhyd.numeric.problem.operating_point` (the cylinder:
+        linearization at :func:`symhyd.numeric.domain.operating_point` (the cylinder:
         the paper's (12) at s = 0, v = 0, p± = P/2, u → 0, one-sided valve gain).
 
     Returns

@@ -32,7 +32,7 @@ Region and boundary conventions (READING-NOTES §3)
 are the escape reasons (the cylinder: ``s_upper``, ``s_lower``, ``p_plus_low``,
 ``p_plus_high``, ``p_minus_low``, ``p_minus_high``). Faces on which the right-hand side
 is singular (the cylinder's walls s = ±L/2) are open: the state must stay strictly
-inside. The others are closed, with a tolerance (:mod:`symhyd.numeric.problem`):
+inside. The others are closed, with a tolerance (:mod:`symhyd.numeric.domain`):
 
 ``boundary="closed"`` (default)
     A normalized margin ≥ −tol is inside (tol = ``boundary_tol``, default 1e-9; it
