@@ -11,9 +11,10 @@ from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, ParameterError, theta_special
 from symhyd.numeric import rosenbrock as ci
 from symhyd.numeric.signals import constant, sine
-from symhyd.numeric.simulation import ESCAPE_REASONS, natural_state_scale, simulate
+from symhyd.numeric.simulation import natural_state_scale, simulate
 
 CYL = get("cylinder")
+ESCAPE_REASONS = CYL.face_names
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}
 
 # (D*, A*, P*, f*): damped, lightly damped, fast input, and escapes (s_upper at low f*).

@@ -10,9 +10,10 @@ from scipy.optimize import brentq
 from symhyd.models import get
 from symhyd.models.hydraulic_cylinder.parameters import theta_special
 from symhyd.numeric.signals import sine
-from symhyd.numeric.simulation import ESCAPE_REASONS, simulate
+from symhyd.numeric.simulation import simulate
 
 CYL = get("cylinder")
+ESCAPE_REASONS = CYL.face_names
 
 D_, A_, P_ = 0.2, 0.8, 1.0
 TH = theta_special(D_, A_, P_)

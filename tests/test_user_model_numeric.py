@@ -290,15 +290,14 @@ def test_start_outside_a_user_face_escapes_at_t0():
     assert (r.status, r.escape_reason, r.escape_time) == ("escaped", "wall", 0.0)
 
 
-def test_the_library_cylinder_is_the_default_model():
-    from symhyd.models.hydraulic_cylinder.parameters import theta_special
-
-    th = theta_special(6.0, 0.9, 0.07)
-    x0 = [0.0, 0.0, 0.035, 0.035 / 0.9]
-    t = np.linspace(0, 20, 101)
-    a = simulate(None, th, x0, sine(0.01, 0.1), t)
-    b_ = simulate(get("cylinder"), th, x0, sine(0.01, 0.1), t)
-    np.testing.assert_array_equal(a.x, b_.x)
+def test_the_model_is_a_value_not_a_name():
+    # Names are resolved at the front door and in the commands, not in the numeric layer.
+    with pytest.raises(ParameterError, match="model must be a PortHamiltonianModel"):
+        simulate("cylinder", [1.0] * 8, [0, 0, 0.5, 0.5], 0.0, [0.0, 1.0])
+    r = simulate(
+        get("cylinder"), [1, 2, 1, 1, 0.8, 1, 1, 0.05], [0, 0, 0.025, 0.025], 0.0, [0.0, 1.0]
+    )
+    assert r.exists
 
 
 def test_a_two_input_model_takes_one_signal_per_input():

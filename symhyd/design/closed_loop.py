@@ -456,7 +456,7 @@ def disturbance_response(
     if not (np.isfinite(horizon_star) and horizon_star > 0):
         raise ParameterError(f"horizon_star = {horizon_star!r} is out of range: need > 0")
     sc = numeric_scales(th)
-    xs = natural_state_scale("cylinder", th)
+    xs = natural_state_scale(get_model("cylinder"), th)
     t_end = float(horizon_star) * sc["T_s"]
     x0 = initial_state(th)
     integ = _loop_integrator(model, int(n_time), float(rtol), float(atol))

@@ -231,9 +231,6 @@ def natural_state_scale(model, theta, x0=None) -> np.ndarray:
     -------
     ndarray (n,)
     """
-    from symhyd.models import resolve
-
-    model = resolve(model)
     th = np.asarray(model.theta_values(theta), dtype=float)
     return scale_fallback(np.array(scale_function(model)(th), dtype=float).ravel(), x0)
 

@@ -30,7 +30,6 @@ import numpy as np
 import scipy.linalg
 
 from symhyd.errors import ParameterError
-from symhyd.models import resolve
 from symhyd.numeric.functions import linear_matrices, theta_vector
 from symhyd.numeric.signals import as_signal
 
@@ -107,9 +106,8 @@ def linear_response(model, theta, x0, u, t_grid, *, matrices=None) -> LinearResp
 
     Parameters
     ----------
-    model : PortHamiltonianModel or str
-        The model or a registered name; its :func:`~symhyd.numeric.functions.linear_matrices`
-        (the cylinder: (12)).
+    model : PortHamiltonianModel
+        Its :func:`~symhyd.numeric.functions.linear_matrices` (the cylinder: (12)).
     theta : mapping or sequence
         Parameters (the cylinder: θ_special for the nondimensional version).
     x0 : sequence of n floats
@@ -125,7 +123,6 @@ def linear_response(model, theta, x0, u, t_grid, *, matrices=None) -> LinearResp
     -------
     LinearResponse
     """
-    model = resolve(model)
     A, B, C, D = linear_matrices(model, theta) if matrices is None else matrices
     nx = A.shape[0]
     if B.ndim != 1:
@@ -184,7 +181,6 @@ def frequency_response(model, theta, frequencies) -> np.ndarray:
         One column per output per unit input (the cylinder: (p+, p-, f, s) [Pa/m, Pa/m,
         N/m, m/m]).
     """
-    model = resolve(model)
     th = theta_vector(model, theta)
     f = np.atleast_1d(np.asarray(frequencies, dtype=float))
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
@@ -225,7 +221,6 @@ def to_statespace(model, theta):
             "to_statespace needs python-control: pip install 'symhyd[control]' "
             "(or pip install control)"
         ) from None
-    model = resolve(model)
     A, B, C, D = linear_matrices(model, theta)
     return control.ss(
         A,

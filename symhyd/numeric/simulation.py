@@ -104,16 +104,6 @@ __all__ = [
 ]
 
 
-def __getattr__(name):
-    # The library cylinder's escape reasons, read from its declaration (model.domain) on
-    # first use, so that importing this module builds no model.
-    if name == "ESCAPE_REASONS":
-        from symhyd.models import get
-
-        return get("cylinder").face_names
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 #: Right-hand sides by name. A casadi Function with the signature of
 #: ``symhyd.numeric.functions.guarded_rhs_function(model)`` is accepted too (for instance
 #: the compiled generated code, ``symhyd.codegen.load_generated_rhs(model)``).
@@ -260,10 +250,13 @@ def _signals(model, u) -> tuple[Signal, ...]:
     return sigs
 
 
-def _resolve_model(model):
-    from symhyd.models import resolve
-
-    return resolve(model)
+def _check_model(model):
+    # The model is a value passed down: names are resolved at the front door / commands.
+    if not hasattr(model, "theta_values") or not hasattr(model, "domain"):
+        raise ParameterError(
+            f"model must be a PortHamiltonianModel (e.g. symhyd.models.get('cylinder')), got {model!r}"
+        )
+    return model
 
 
 # ---------------------------------------------------------------------------------------
@@ -292,8 +285,8 @@ def simulate(
 
     Parameters
     ----------
-    model : PortHamiltonianModel, str or None
-        The model (a registered name or None: the library cylinder).
+    model : PortHamiltonianModel
+        The model (the paper's cylinder: ``symhyd.models.get("cylinder")``).
     theta : mapping by parameter name, or sequence in declaration order
         Parameters in SI units; θ_special for a scaled model (the cylinder:
         θ_special(D*, A*, P*) gives the nondimensional model (3)(4)).
@@ -338,7 +331,7 @@ def simulate(
     ParameterError
         Bad θ, x0, u, grid, tolerance, boundary or backend (the message names it).
     """
-    model = _resolve_model(model)
+    model = _check_model(model)
     th = np.asarray(model.theta_values(theta), dtype=float)
     t = _check_grid(t_grid)
     x0v = _check_x0(model, x0)

@@ -668,6 +668,7 @@ def verify_theorem1(thetas=None, freq: float = 0.02, periods: float = 2.0, seed:
         the state's max |value|) and ``ok``; ``tolerance``; ``ok``.
     """
     from symhyd.experiment.point import test_setup
+    from symhyd.models import get
     from symhyd.models.hydraulic_cylinder.paper import numeric_scales
     from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
     from symhyd.numeric.simulation import simulate
@@ -686,7 +687,7 @@ def verify_theorem1(thetas=None, freq: float = 0.02, periods: float = 2.0, seed:
         runs = {}
         for rep in ("original", "nondimensional"):
             st = test_setup(*groups, freq, periods=periods, representation=rep, base_theta=th)
-            sim = simulate("cylinder", st["theta"], st["x0"], st["u"], st["t"])
+            sim = simulate(get("cylinder"), st["theta"], st["x0"], st["u"], st["t"])
             runs[rep] = (sim, st)
         (so, sto), (sn, _) = runs["original"], runs["nondimensional"]
         n = min(len(so.t), len(sn.t))
