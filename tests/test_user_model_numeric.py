@@ -322,3 +322,28 @@ def test_a_two_input_model_takes_one_signal_per_input():
         assert r.escape_time == pytest.approx(want, rel=1e-7)
     with pytest.raises(ParameterError, match="one signal per input"):
         simulate(two, th, [0.0, 0.0], constant(3.0), t)
+
+
+@pytest.mark.parametrize("uu", [3e-4, -2e-4, 0.0])
+def test_casadi_functions_of_the_cylinder_match_equations_1_as_printed(uu):
+    # The same model-keyed Functions for the library cylinder, against (1)(2) typed from
+    # the paper (NominalModel.paper_equations_1, v = p_m / M) at 30 digits.
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
+    from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
+
+    cyl, nm = get("cylinder"), nominal_model()
+    v = sp.Symbol("v", real=True)
+    eq = nm.paper_equations_1(nm.theta, nm.x, nm.u)
+    printed = sp.Matrix([eq["ds/dt"], eq["M s''"], eq["dp+/dt"], eq["dp-/dt"]])
+    printed = printed.subs(v, nm.x[1] / nm.theta[0])
+    rng = np.random.default_rng(17)
+    for _ in range(4):
+        th = np.asarray(FIGURE2_THETA) * np.exp(rng.uniform(-0.5, 0.5, 8))
+        th[4] = min(th[4], th[3])
+        x = [rng.uniform(-0.4, 0.4) * th[2], th[0] * rng.uniform(-0.2, 0.2)]
+        x += list(rng.uniform(0.05, 0.95, 2) * th[7])
+        rep = dict(zip(nm.theta, th, strict=True)) | dict(zip(nm.x, x, strict=True)) | {nm.u: uu}
+        rep = {k: sp.Float(float(val), 30) for k, val in rep.items()}
+        ref = np.array([float(e) for e in printed.xreplace(rep).evalf(30)])
+        got = np.array(rhs_function(cyl)(x, uu, th), dtype=float).ravel()
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
