@@ -61,22 +61,18 @@ class ModelFunctions:
     ny: int
 
 
+@cache
 def model_key(model) -> str:
-    """A stable text key of a model for the disk cache.
+    """A stable text key of a model for the disk cache: ``model:<sha256>`` of its full
+    sympy declaration (:func:`symhyd.cache.model_fingerprint`).
 
-    A library model (registered under its name, :func:`symhyd.models.get`) is keyed by its
-    name: its declaration is code, which :func:`symhyd.cache.code_fingerprint` covers. Any
-    other model by :func:`symhyd.cache.model_fingerprint` (its full sympy content).
+    The numeric layer does not consult the models registry; a caller that knows it holds
+    a library model may key its library by name instead (``library:<name>``, as
+    :mod:`symhyd.experiment.chunk` does), which :func:`symhyd.cache.code_fingerprint`
+    keeps fresh.
     """
     from symhyd.cache import model_fingerprint
 
-    try:
-        from symhyd.models import get
-
-        if get(model.name) is model:
-            return f"library:{model.name}"
-    except Exception:  # not a library name: fingerprint the declaration
-        pass
     return f"model:{model_fingerprint(model)}"
 
 
