@@ -123,7 +123,7 @@ def load_generated_function(
     check_source : bool, default True
         Refuse (``CodegenStaleError``) a ``<prefix>.c`` whose recorded source hash is not
         the current model's :func:`source_hash` (run ``symhyd codegen`` then).
-    model : PortHamiltonianModel, str or None
+    model : PortHamiltonianModel or None
         The model the code was generated from (default: the library cylinder).
 
     Returns
@@ -140,10 +140,9 @@ def load_generated_function(
     """
     from symhyd.codegen.build import build_library
     from symhyd.codegen.c_backend import c_name
-    from symhyd.codegen.sources import c_prefix, codegen_specs, source_hash
-    from symhyd.models import resolve
+    from symhyd.codegen.sources import as_model, c_prefix, codegen_specs, source_hash
 
-    model = resolve(model)
+    model = as_model(model)
     names = [s.name for s in codegen_specs(model)]
     if name not in names:
         raise ValueError(f"name must be one of {names}, got {name!r}")

@@ -7,16 +7,10 @@ from pathlib import Path
 from symhyd.codegen.c_backend import c_sources
 from symhyd.codegen.headers import GENERATOR_COMMAND, file_header
 from symhyd.codegen.numpy_backend import numpy_module_name, numpy_module_source
-from symhyd.codegen.sources import c_prefix, codegen_specs, source_hash, source_lines
+from symhyd.codegen.sources import as_model, c_prefix, codegen_specs, source_hash, source_lines
 from symhyd.toolchain import CFLAGS, LDLIBS, SHARED_FLAGS
 
 __all__ = ["generated_files", "write_generated", "generate_code"]
-
-
-def _resolve(model):
-    from symhyd.models import resolve
-
-    return resolve(model)
 
 
 def _package_init(model, h: str) -> str:
@@ -60,7 +54,7 @@ def generated_files(model=None) -> dict[str, str]:
     ``model`` defaults to the library cylinder (``generated/``: hydcyl.*). The texts hold
     no timestamps or paths, so two calls (in two processes) give identical text.
     """
-    model = _resolve(model)
+    model = as_model(model)
     specs = codegen_specs(model)
     h = source_hash(model)
     files = {
@@ -109,8 +103,8 @@ def generate_code(model, directory) -> dict[str, bool]:
 
     Parameters
     ----------
-    model : PortHamiltonianModel, str or None
-        The model (a registered name, or None for the cylinder).
+    model : PortHamiltonianModel or None
+        The model (None: the library cylinder).
     directory : path
         Target folder; created if missing.
 

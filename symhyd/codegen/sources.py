@@ -96,11 +96,25 @@ class FunctionSpec:
         return tuple(a for a, _ in self.inputs)
 
 
+def default_model():
+    """The model generated when none is given: the paper's cylinder (``generated/``)."""
+    from symhyd.models.hydraulic_cylinder.model import cylinder
+
+    return cylinder()
+
+
+def as_model(model):
+    """``model``, or the cylinder for None (names are resolved by the commands)."""
+    if model is None:
+        return default_model()
+    if not hasattr(model, "domain") or not hasattr(model, "rhs"):
+        raise ValueError(f"model must be a PortHamiltonianModel or None, got {model!r}")
+    return model
+
+
 def c_prefix(model) -> str:
     """File and C-symbol prefix: the model's name (the library cylinder: ``hydcyl``)."""
-    from symhyd.models import get
-
-    return CYLINDER_PREFIX if model == get("cylinder") else model.name
+    return CYLINDER_PREFIX if model == default_model() else model.name
 
 
 def _identifier(name: str) -> str:
@@ -296,9 +310,7 @@ def codegen_specs(model) -> tuple[FunctionSpec, ...]:
 
 def source_lines(model) -> tuple[str, ...]:
     """The 'Generated from' lines of the file headers."""
-    from symhyd.models import get
-
-    if model == get("cylinder"):
+    if model == default_model():
         return (
             "symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,",
             "  energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).",
