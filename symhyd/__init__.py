@@ -83,6 +83,13 @@ def invariant_groups(model=None):
     return invariants(_model(model))
 
 
+def simulate(model, theta, x0, u, t_grid, **kwargs):
+    """:func:`symhyd.numeric.simulation.simulate` (``model`` may be a library name)."""
+    from symhyd.numeric.simulation import simulate as run
+
+    return run(_model(model), theta, x0, u, t_grid, **kwargs)
+
+
 def __getattr__(name):
     # Lazy attributes: each branch is a plain import, so the dependency stays visible.
     if name == "PortHamiltonianModel":
@@ -91,8 +98,6 @@ def __getattr__(name):
         from symhyd.symbolic.phmodel import Variable as value
     elif name == "models":
         import symhyd.models as value
-    elif name == "simulate":
-        from symhyd.numeric.simulation import simulate as value
     elif name == "sine":
         from symhyd.numeric.signals import sine as value
     elif name == "generate_code":

@@ -32,7 +32,15 @@ from importlib import metadata
 from pathlib import Path
 from typing import TypeVar
 
-__all__ = ["cache_dir", "cached", "code_fingerprint", "enabled", "model_fingerprint", "versions"]
+__all__ = [
+    "cache_dir",
+    "cached",
+    "cached_function",
+    "code_fingerprint",
+    "enabled",
+    "model_fingerprint",
+    "versions",
+]
 
 T = TypeVar("T")
 
@@ -150,3 +158,24 @@ def cached(kind: str, parts, compute: Callable[[], T]) -> T:
     except OSError:  # a read-only cache is not an error: the value is still correct
         pass
     return value
+
+
+def cached_function(kind: str, parts, build: Callable[[], tuple]) -> Callable:
+    """A plain-``math`` function, kept on disk as the source ``sympy.lambdify`` printed.
+
+    ``build()`` returns ``(arguments, expressions)`` (sympy) and runs only on a cache
+    miss; a warm call imports no sympy and derives nothing.
+    """
+    import inspect
+    import math
+
+    def compute() -> str:
+        import sympy as sp
+
+        args, exprs = build()
+        return inspect.getsource(sp.lambdify(args, list(exprs), "math"))
+
+    src = cached(kind, parts, compute)
+    ns = {"math": math, **{k: v for k, v in vars(math).items() if not k.startswith("_")}}
+    exec(compile(src, f"<symhyd cached {kind}>", "exec"), ns)  # noqa: S102 - our own cache
+    return next(v for k, v in ns.items() if k.startswith("_lambdifygenerated"))

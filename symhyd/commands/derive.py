@@ -202,8 +202,8 @@ def parse_theta(text: str) -> tuple[float, ...]:
     return validate_theta(vals)
 
 
-def derivation_summary(theta=None, enumeration: bool = True) -> dict:
-    """Everything ``symhyd derive`` prints, as a JSON-ready dict."""
+def _paper_scalings(enumeration: bool) -> dict:
+    # Plain strings, ints and bools: what derive prints, kept on disk by symhyd.cache.
     from symhyd.models.hydraulic_cylinder import paper
     from symhyd.symbolic import groups
 
@@ -223,7 +223,21 @@ def derivation_summary(theta=None, enumeration: bool = True) -> dict:
             "minimum_groups": rank.min_groups,
             "invariants": [str(g) for g in groups.invariant_groups(model)],
         }
+    return out
+
+
+def derivation_summary(theta=None, enumeration: bool = True) -> dict:
+    """Everything ``symhyd derive`` prints, as a JSON-ready dict.
+
+    The symbolic part is derived once per code version and read back from the disk cache
+    (:mod:`symhyd.cache`; ``SYMHYD_CACHE=off`` derives it every time).
+    """
+    from symhyd.cache import cached
+
+    out = cached("derive_paper", (bool(enumeration),), lambda: _paper_scalings(enumeration))
     if theta is not None:
+        from symhyd.models.hydraulic_cylinder import paper
+
         num = paper.numeric_scales(theta)
         out.update(
             {

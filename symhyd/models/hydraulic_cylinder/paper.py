@@ -104,9 +104,16 @@ def example2() -> Scaling:
 
 @cache
 def _numeric_scale_function():
-    sc = proposition1()
-    exprs = [sc.T, *sc.X, sc.U[0], sc.groups["D*"], sc.groups["A*"], sc.groups["P*"]]
-    return sp.lambdify(cylinder().theta, exprs, modules="math")
+    # Derived once per code version and kept on disk (symhyd.cache): a warm call needs
+    # neither the derivation of Proposition 1 nor sympy's printer.
+    from symhyd.cache import cached_function
+
+    def build():
+        sc = proposition1()
+        exprs = [sc.T, *sc.X, sc.U[0], sc.groups["D*"], sc.groups["A*"], sc.groups["P*"]]
+        return list(cylinder().theta), exprs
+
+    return cached_function("proposition1_numeric_scales", (), build)
 
 
 def numeric_scales(theta) -> dict:
