@@ -20,7 +20,6 @@ imports no sympy.
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass
 from functools import cache
@@ -118,18 +117,6 @@ class ChunkResult:
 # ---------------------------------------------------------------------------------------
 
 
-def _lambdify_source(args_fn, exprs_fn) -> str:
-    import sympy as sp
-
-    return inspect.getsource(sp.lambdify(list(args_fn()), list(exprs_fn()), "math"))
-
-
-def _exec_source(src: str):
-    ns = {"math": math, **{k: v for k, v in vars(math).items() if not k.startswith("_")}}
-    exec(compile(src, "<symhyd cached lambdify>", "exec"), ns)  # noqa: S102 - our own cache
-    return next(v for k, v in ns.items() if k.startswith("_lambdifygenerated"))
-
-
 def _symbolic_initial_state(representation: str):
     # (arguments, expressions) of the test initial state, derived from the scaling.
     try:
@@ -151,13 +138,13 @@ def initial_state_function(representation: str = "nondimensional"):
     of the cylinder's paper functions) on the first call ever and kept on disk as the
     Python source that ``sympy.lambdify`` printed.
     """
-    from symhyd.cache import cached
+    from symhyd.cache import cached_function
 
-    def compute():
+    def build():
         args, exprs = _symbolic_initial_state(representation)
-        return _lambdify_source(lambda: args, lambda: exprs)
+        return list(args), list(exprs)
 
-    return _exec_source(cached("initial_state", (MODEL, representation), compute))
+    return cached_function("initial_state", (MODEL, representation), build)
 
 
 @dataclass(frozen=True)
