@@ -27,6 +27,7 @@ from symhyd.numeric.translate import to_casadi
 
 __all__ = [
     "S_CLAMP",
+    "AffineFaces",
     "Face",
     "clamp_function",
     "face_analysis",
@@ -306,29 +307,53 @@ def margin_function(model) -> ca.Function:
     return ca.Function("margins", [x, th, xs, eps], [m], ["x", "theta", "x_scale", "eps"], ["m"])
 
 
+@dataclass(frozen=True)
+class AffineFaces:
+    """Index data of the affine faces (for numpy margins without a per-face loop)."""
+
+    faces: np.ndarray  # face indices
+    states: np.ndarray  # the state each one bounds
+    sign: np.ndarray  # sign of its slope
+    open: np.ndarray  # open faces take no tolerance
+    rest: tuple  # the non-affine faces
+    n_faces: int
+
+    @classmethod
+    def of(cls, info) -> AffineFaces:
+        aff = [k for k, d in enumerate(info) if d is not None]
+        return cls(
+            np.array(aff, dtype=int),
+            np.array([info[k][0] for k in aff], dtype=int),
+            np.array([info[k][1] for k in aff]),
+            np.array([info[k][2] for k in aff], dtype=bool),
+            tuple(k for k, d in enumerate(info) if d is None),
+            len(info),
+        )
+
+    def offsets(self, const: np.ndarray, eps: float) -> np.ndarray:
+        """const + eps_k of the affine faces (eps_k = 0 on open faces)."""
+        return const[self.faces] + np.where(self.open, 0.0, eps)
+
+
 def margins_numpy(model, X: np.ndarray, theta, x_scale, eps: float) -> np.ndarray:
     """Margins (N, f) of states X (N, n): numpy for affine faces (the same operations as
     :func:`margin_function`, so the same numbers), casadi for the others."""
     coef, info = face_coefficients(model)
     const, den = (np.asarray(v, dtype=float).ravel() for v in coef(theta, x_scale))
-    return margins_from(model, info, const, den, X, theta, x_scale, eps)
+    aff = AffineFaces.of(info)
+    return margins_from(model, aff, aff.offsets(const, eps), den[aff.faces], X, theta, x_scale, eps)
 
 
-def margins_from(model, info, const, den, X, theta, x_scale, eps) -> np.ndarray:
+def margins_from(model, aff: AffineFaces, offsets, dens, X, theta, x_scale, eps) -> np.ndarray:
+    """Margins from precomputed affine-face numbers (:meth:`AffineFaces.offsets`, dens)."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
-    aff = [k for k, d in enumerate(info) if d is not None]
-    out = np.empty((len(X), len(info)))
-    if aff:
-        idx = [info[k][0] for k in aff]
-        sign = np.array([info[k][1] for k in aff])
-        tol = np.array([0.0 if info[k][2] else eps for k in aff])
-        # Elementwise the operations of margin_function: (const + eps_k) + sign (x / den).
-        out[:, aff] = (const[aff] + tol) + sign * (X[:, idx] / den[aff])
-    if len(aff) < len(info):
+    out = np.empty((len(X), aff.n_faces))
+    # Elementwise the operations of margin_function: (const + eps_k) + sign (x / den).
+    out[:, aff.faces] = offsets + aff.sign * (X[:, aff.states] / dens)
+    if aff.rest:
         f = margin_function(model) if len(X) == 1 else _margin_map(model, len(X))
-        full = np.array(f(X.T, theta, x_scale, eps), dtype=float).reshape(len(info), -1).T
-        rest = [k for k, d in enumerate(info) if d is None]
-        out[:, rest] = full[:, rest]
+        full = np.array(f(X.T, theta, x_scale, eps), dtype=float).reshape(aff.n_faces, -1).T
+        out[:, aff.rest] = full[:, aff.rest]
     return out
 
 

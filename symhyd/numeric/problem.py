@@ -39,6 +39,7 @@ import numpy as np
 from symhyd.errors import ParameterError
 from symhyd.numeric.domain import (
     S_CLAMP,
+    AffineFaces,
     Face,
     clamp_function,
     face_analysis,
@@ -151,7 +152,9 @@ class ScaledProblem:
         put(self, "open_faces", tuple(f.open for f in faces))
         n_sig = 0 if self.function_input else self.signal_cls.n_params * self.n_u
         put(self, "layout", ParameterLayout(len(self.model.parameters), self.n_x, n_sig))
-        put(self, "_coefficients", face_coefficients(self.model))
+        coef, info = face_coefficients(self.model)
+        put(self, "_coefficients", coef)
+        put(self, "_affine", AffineFaces.of(info))
         put(self, "_scale", scale_function(self.model))
         put(self, "_numbers", {})
 
@@ -210,9 +213,18 @@ class ScaledProblem:
     # ---- numpy --------------------------------------------------------------------
     def margins_numpy(self, X: np.ndarray, theta, x_scale, eps: float) -> np.ndarray:
         """Margins (N, f) of states X (N, n) (the same numbers as :meth:`margins`)."""
-        coef, info = self._coefficients
-        const, den = self._numeric("faces", coef, theta, x_scale)
-        return margins_from(self.model, info, const, den, X, theta, x_scale, eps)
+        key = (
+            "offsets",
+            np.asarray(theta, dtype=float).tobytes(),
+            np.asarray(x_scale).tobytes(),
+            eps,
+        )
+        hit = self._numbers.get(key)
+        if hit is None:
+            const, den = self._numeric("faces", self._coefficients, theta, x_scale)
+            aff = self._affine
+            hit = self._numbers[key] = (aff.offsets(const, eps), den[aff.faces])
+        return margins_from(self.model, self._affine, *hit, X, theta, x_scale, eps)
 
     def inside_numpy(self, m: np.ndarray) -> np.ndarray:
         """Row-wise inside test of margins (N, f)."""
