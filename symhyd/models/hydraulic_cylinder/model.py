@@ -23,7 +23,7 @@ No casadi here: the symbolic layer is importable without the numeric one.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 from functools import cache
 
 import sympy as sp
@@ -33,7 +33,12 @@ from symhyd.models.hydraulic_cylinder.parameters import (
     PARAMETER_NAMES,
     PARAMETER_UNITS,
 )
-from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable, cancel_if_safe
+from symhyd.symbolic.phmodel import (
+    PortHamiltonianModel,
+    StructureReport,
+    Variable,
+    cancel_if_safe,
+)
 
 __all__ = [
     "NAME",
@@ -105,40 +110,24 @@ def _flip(branch: str | None) -> str | None:
 
 
 @dataclass(frozen=True)
-class PaperStructureReport:
+class PaperStructureReport(StructureReport):
     """The generic structural checks plus equations (1) of the paper, term by term.
 
     Attributes
     ----------
-    J_skew : bool
-        J + Jᵀ == 0 identically.
-    R_psd : bool
-        R is symmetric positive semidefinite for positive parameters.
-    power_balance : bool
-        dH/dt == −D v² + yᵀ u identically (both valve branches).
     equations_match_paper : bool
-        Equations (1) derived from (5) equal the paper's printed (1) term by term.
-    details : dict
-        Residuals and eigenvalues behind each verdict (sympy expressions).
+        Equations (1) derived from (5) equal the paper's printed (1) term by term
+        (residuals in ``details``).
     """
 
-    J_skew: bool
-    R_psd: bool
-    power_balance: bool
-    equations_match_paper: bool
-    details: dict = field(default_factory=dict)
+    equations_match_paper: bool = False
 
     @property
     def ok(self) -> bool:
-        return self.J_skew and self.R_psd and self.power_balance and self.equations_match_paper
+        return super().ok and self.equations_match_paper
 
     def as_dict(self) -> dict:
-        return {
-            "J_skew_symmetric": self.J_skew,
-            "R_positive_semidefinite": self.R_psd,
-            "power_balance": self.power_balance,
-            "equations_1_match_paper": self.equations_match_paper,
-        }
+        return {**super().as_dict(), "equations_1_match_paper": self.equations_match_paper}
 
 
 @dataclass(frozen=True)
@@ -223,7 +212,7 @@ class NominalModel:
 
     def rhs(self, branch: str | None = None) -> sp.Matrix:
         """dx/dt = F ∇H + g u: the model's right-hand side (4×1)."""
-        return (self.F * self.grad_H + self.g(branch) * self.u).applyfunc(_cancel_if_safe)
+        return (self.F * self.grad_H + self.g(branch) * self.u).applyfunc(cancel_if_safe)
 
     def output(self, branch: str | None = None) -> sp.Expr:
         """Power-conjugate output y = gᵀ∇H [m^3/s · Pa per m of spool, i.e. W/m]."""
@@ -271,30 +260,14 @@ class NominalModel:
 
     # ---- structural checks ---------------------------------------------------------
     def check_structure(self) -> PaperStructureReport:
-        """Check J skew, R PSD, the power balance and equations (1), symbolically.
+        """The model's :meth:`~PortHamiltonianModel.check_structure` plus equations (1).
 
-        The power balance is dH/dt = ∇Hᵀ(J − R)∇H + ∇Hᵀ g u = −D v² + yᵀ u; it is checked
-        for both valve branches. Returns a :class:`StructureReport`.
+        J skew, R ⪰ 0 and the power balance dH/dt = −D v² + yᵀu on both valve branches
+        come from the generic check; equations (1) derived from (5) are compared with the
+        paper's printed (1) term by term.
         """
-        details: dict = {}
-        J_res = sp.simplify(self.J + self.J.T)
-        J_skew = J_res == sp.zeros(*self.J.shape)
-        details["J + J^T"] = J_res
-
-        R_sym = sp.simplify(self.R - self.R.T) == sp.zeros(*self.R.shape)
-        eig = self.R.eigenvals()
-        R_psd = R_sym and all(sp.simplify(e).is_nonnegative is True for e in eig)
-        details["eig(R)"] = eig
-
-        D = self.theta[1]
-        v = self.velocity()
-        pb_ok = True
-        for br in BRANCHES:
-            dHdt = (self.grad_H.T * self.rhs(br))[0]
-            res = sp.simplify(dHdt - (-D * v**2 + self.output(br) * self.u))
-            details[f"power balance residual ({br})"] = res
-            pb_ok = pb_ok and res == 0
-
+        rep = self.model.check_structure()
+        details = dict(rep.details)
         eq_ok = True
         for br in BRANCHES:
             derived = self.equations_1(br)
@@ -303,11 +276,8 @@ class NominalModel:
                 r = sp.simplify(derived[key] - printed[key])
                 details[f"eq(1) {key} residual ({br})"] = r
                 eq_ok = eq_ok and r == 0
-        return PaperStructureReport(bool(J_skew), bool(R_psd), bool(pb_ok), bool(eq_ok), details)
-
-
-def _cancel_if_safe(e):
-    return cancel_if_safe(e)
+        base = {f.name: getattr(rep, f.name) for f in fields(StructureReport)}
+        return PaperStructureReport(**{**base, "details": details}, equations_match_paper=eq_ok)
 
 
 #: Registry name of the paper's cylinder.
