@@ -28,7 +28,8 @@ from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable
 from symhyd.symbolic.scaling import check_structure_preservation, derive_scaling
 
 ROOT = Path(__file__).resolve().parents[1]
-USER_MODEL = Path("/work/shared/examples/user_model.py")
+# CI clones the project with shared/ beside it, as on the developers' machines.
+USER_MODEL = ROOT.parent / "shared" / "examples" / "user_model.py"
 
 m, c, k, k3 = sp.symbols("m c k k3", positive=True)
 q, p, F = sp.symbols("q p F", real=True)
