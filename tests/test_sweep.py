@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.executors import WARMUP_POINT
 from symhyd.experiment.grid import SweepGrid, make_grid, small_grid
 from symhyd.experiment.sweep import (
     DATA_VARS,
-    WARMUP_POINT,
     SweepSettings,
     checkpoint_dir,
     compare_representations,

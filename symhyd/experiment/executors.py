@@ -1,0 +1,201 @@
+"""Where the chunks of a sweep run: in process, on a local process pool, or on Dask.
+
+Each executor takes the chunks and a ``finish(records)`` callback that the sweep uses to
+checkpoint every finished chunk; the executors hold no results of their own.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from symhyd.errors import ParameterError
+from symhyd.experiment.store import FIT_OUTPUTS, _jsonable
+
+# --------------------------------------------------------------------------------------
+# Worker side
+# --------------------------------------------------------------------------------------
+
+
+def _get(result, name, default=None):
+    if isinstance(result, Mapping):
+        return result.get(name, default)
+    return getattr(result, name, default)
+
+
+def _num(v, default=math.nan) -> float:
+    if v is None:
+        return default
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return default
+    return f
+
+
+def _record(result, wall_time: float) -> dict:
+    """Flatten a PointResult (or its ``as_dict()``) into one record of DATA_VARS."""
+    fit = _get(result, "fit", None) or {}
+    exists = bool(_get(result, "exists", False))
+    reason = _get(result, "escape_reason", None)
+    rec = {
+        "exists": exists,
+        "escape_time": _num(_get(result, "escape_time", None)),
+        "escape_reason": "" if reason is None else str(reason),
+        "steps": int(_num(_get(result, "steps", None), -1)),
+        "rhs_evals": int(_num(_get(result, "rhs_evals", None), -1)),
+        "wall_time": _num(_get(result, "wall_time", None), wall_time),
+    }
+    for key, var in FIT_OUTPUTS.items():
+        rec[var] = _num(fit.get(key) if isinstance(fit, Mapping) else getattr(fit, key, None))
+    return rec
+
+
+#: A cheap point (f* = 10: t* in [0, 0.5]) run once per process and settings before any
+#: timed point, so that one-time set-up (building casadi functions, about 1 s) does not
+#: land in the first points' wall_time and skew Table I.
+WARMUP_POINT = (1.0, 0.9, 0.035, 10.0)
+_WARMED: set = set()
+
+
+def _warm_up(point_function: Callable, kwargs: dict) -> None:
+    key = (_function_name(point_function), json.dumps(_jsonable(kwargs), sort_keys=True))
+    if key in _WARMED:
+        return
+    _WARMED.add(key)
+    with contextlib.suppress(Exception):  # a failing warm-up shows again on a real point
+        point_function(*WARMUP_POINT, **kwargs)
+
+
+# The numerics are not thread-safe (cached casadi integrators hold work memory), and a
+# Dask worker may run several tasks in threads: one chunk at a time per process. For
+# parallelism on a cluster, start workers with one thread each (dask worker --nthreads 1).
+_CHUNK_LOCK = threading.Lock()
+
+
+def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:
+    """Run one chunk of (flat, D*, A*, P*, f*) tasks; return one record per task."""
+    with _CHUNK_LOCK:
+        return _run_chunk_unlocked(point_function, kwargs, tasks)
+
+
+def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
+    _warm_up(point_function, kwargs)
+    out = []
+    for flat, D, A, P, f in tasks:
+        t0, c0 = time.perf_counter(), time.process_time()
+        result = point_function(D, A, P, f, **kwargs)
+        c1 = time.process_time()
+        rec = _record(result, time.perf_counter() - t0)
+        rec["cpu_time"] = c1 - c0
+        rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
+        out.append(rec)
+    return out
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C is handled once, by the parent, which checkpoints and stops the pool.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _function_name(fn: Callable) -> str:
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+
+
+_POOLS: dict[int, ProcessPoolExecutor] = {}
+_SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
+    # One pool per worker count, kept for the life of the process: the workers' caches
+    # (compiled casadi functions) then serve every later sweep (e.g. both representations).
+    pool = _POOLS.get(n_workers)
+    if pool is not None:
+        return pool
+    import atexit
+    import multiprocessing as mp
+
+    # forkserver: workers fork from a clean server that already imported the numerics,
+    # not from this process (which may hold threads: tqdm, dask, a GUI).
+    # One BLAS/OpenMP thread per worker: the numerics multiply 4x4..6x6 matrices, where
+    # threads only add overhead, and n workers x n threads oversubscribe the cores
+    # (measured: a 3x3x3 sweep on 2 cores took 25 s with threaded BLAS, 6.5 s without).
+    # The variables must be set when the forkserver imports numpy; user settings win.
+    saved = {k: os.environ.get(k) for k in _SINGLE_THREAD_ENV}
+    os.environ.update({k: v for k, v in _SINGLE_THREAD_ENV.items() if saved[k] is None})
+    try:
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload([module, "symhyd.experiment.executors"])
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+    except ValueError:  # pragma: no cover - platforms without forkserver
+        ctx = mp.get_context("spawn")
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+    pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_ignore_sigint)
+    if not _POOLS:
+        atexit.register(_close_pools)
+    _POOLS[n_workers] = pool
+    return pool
+
+
+def _close_pools(wait_for_workers: bool = True) -> None:
+    """Shut down the cached worker pools (also registered with atexit)."""
+    while _POOLS:
+        _, pool = _POOLS.popitem()
+        pool.shutdown(wait=wait_for_workers, cancel_futures=True)
+
+
+def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
+    pool = _pool(n_workers, fn.__module__)
+    # Keep at most ~2 chunks queued per worker: an interrupt then loses little work in flight.
+    todo = list(reversed(chunks))
+    running = set()
+    try:
+        while todo or running:
+            while todo and len(running) < 2 * n_workers:
+                running.add(pool.submit(_run_chunk, fn, kwargs, todo.pop()))
+            finished, running = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                finish(fut.result())
+    except BaseException:
+        # Interrupted or a worker died: drop this pool, the next sweep starts a fresh one.
+        for fut in running:
+            fut.cancel()
+        _POOLS.pop(n_workers, None)
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+
+
+def _run_dask(address, fn, kwargs, chunks, finish) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
+        raise ParameterError(f"--scheduler needs dask.distributed: {exc}") from None
+    try:
+        client = Client(address, timeout="10s", set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise ParameterError(
+            f"cannot connect to the Dask scheduler at {address!r}: {exc}"
+        ) from None
+    try:
+        futures = [client.submit(_run_chunk, fn, kwargs, chunk, pure=False) for chunk in chunks]
+        try:
+            with client.as_current():  # as_completed looks up the current client
+                for fut in as_completed(futures):
+                    finish(fut.result())
+        except BaseException:
+            client.cancel(futures)
+            raise
+    finally:
+        client.close()

@@ -1,0 +1,293 @@
+"""Sweep storage: the data variables, NetCDF files, checkpoints and the output lock.
+
+A sweep's finished chunks are checkpointed one JSON file each in ``<out>.partial/``
+(temp file + ``os.replace``: a file is complete or absent); the final dataset is written
+to NetCDF atomically. :class:`OutputLock` keeps two sweeps from writing one output.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import shutil
+import uuid
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+
+from symhyd.errors import ParameterError
+from symhyd.experiment.grid import AXES, SweepGrid
+
+#: FIT outputs y0 = (p+, p-, f, s) and their data-variable names.
+FIT_OUTPUTS: dict[str, str] = {
+    "p_plus": "fit_p_plus",
+    "p_minus": "fit_p_minus",
+    "force": "fit_force",
+    "s": "fit_s",
+}
+
+#: Data variables of a sweep dataset, with (dtype kind, fill value, units, description).
+DATA_VARS: dict[str, tuple[str, object, str, str]] = {
+    "exists": ("bool", False, "1", "numerical existence: the state stays in Omega on [0, 5/f*]"),
+    "escape_time": (
+        "float",
+        math.nan,
+        "1 (t*)",
+        "first time t*_e the state leaves Omega; NaN if none",
+    ),
+    "escape_reason": (
+        "str",
+        "",
+        "",
+        "face of Omega crossed at t*_e (s_upper, ..., p_minus_high); '' if none",
+    ),
+    "fit_p_plus": (
+        "float",
+        math.nan,
+        "%",
+        "FIT of the linearized p+* against the nominal p+* on [0, T_e]",
+    ),
+    "fit_p_minus": (
+        "float",
+        math.nan,
+        "%",
+        "FIT of the linearized p-* against the nominal p-* on [0, T_e]",
+    ),
+    "fit_force": (
+        "float",
+        math.nan,
+        "%",
+        "FIT of the linearized f* against the nominal f* on [0, T_e]",
+    ),
+    "fit_s": (
+        "float",
+        math.nan,
+        "%",
+        "FIT of the linearized s* against the nominal s* on [0, T_e]",
+    ),
+    "steps": ("int", -1, "1", "integrator steps"),
+    "rhs_evals": ("int", -1, "1", "right-hand-side evaluations of the nominal model"),
+    "wall_time": ("float", math.nan, "s", "wall-clock time of the experiment at this point"),
+    "cpu_time": (
+        "float",
+        math.nan,
+        "s",
+        "CPU time of the experiment at this point (process time: robust to other load)",
+    ),
+}
+
+#: Table I of the paper (20-sim): f* -> (seconds in original, seconds in proposed).
+
+#: Initial-state convention, recorded in every dataset (READING-NOTES §1).
+INITIAL_STATE_CONVENTION = (
+    "x*(0) = X_s^-1 x(0) with x(0) = (0, 0, P/2, (A+/A-) P/2), i.e. (0, 0, P*/2, P*/(2 A*)) "
+    "(Theorem 1; not the printed (0, 0, P*/2, A* P*/2))"
+)
+
+_RECORD_FIELDS = tuple(DATA_VARS)
+
+# --------------------------------------------------------------------------------------
+# Checkpoints
+# --------------------------------------------------------------------------------------
+
+
+def checkpoint_dir(out: str | os.PathLike) -> Path:
+    """The sidecar directory ``<out>.partial/`` that holds the finished chunks of ``out``."""
+    out = Path(out)
+    return out.with_name(out.name + ".partial")
+
+
+def _value_key(D, A, P, f) -> tuple:
+    # Points are matched by value (12 significant digits), so a rerun with a changed grid
+    # still reuses every point it shares with earlier work.
+    return tuple(float(f"{float(v):.12g}") for v in (D, A, P, f))
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
+    with open(tmp, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+class _Checkpoint:
+    """Finished chunks of one sweep, one JSON file each, in ``<out>.partial/``."""
+
+    def __init__(self, out: Path, key: str, meta: dict):
+        self.dir = checkpoint_dir(out)
+        self.key = key
+        self.meta = meta
+
+    def manifest_path(self) -> Path:
+        return self.dir / "manifest.json"
+
+    def exists(self) -> bool:
+        return self.manifest_path().exists()
+
+    def stored_key(self) -> str | None:
+        try:
+            return json.loads(self.manifest_path().read_text())["settings_key"]
+        except (OSError, ValueError, KeyError):
+            return None
+
+    def discard(self) -> None:
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def create(self) -> None:
+        self.dir.mkdir(parents=True, exist_ok=True)
+        if not self.exists():
+            _atomic_write_text(
+                self.manifest_path(), json.dumps({"settings_key": self.key, **self.meta}, indent=1)
+            )
+
+    def load(self) -> list[dict]:
+        records = []
+        for path in sorted(self.dir.glob("chunk-*.json")):
+            try:
+                data = json.loads(path.read_text())
+            except (OSError, ValueError):
+                continue  # a torn file cannot exist (os.replace), but be lenient
+            if data.get("settings_key") == self.key:
+                records.extend(data["records"])
+        return records
+
+    def save(self, records: list[dict]) -> None:
+        name = f"chunk-{records[0]['flat']:08d}-{uuid.uuid4().hex[:8]}.json"
+        payload = {"settings_key": self.key, "records": records}
+        _atomic_write_text(self.dir / name, json.dumps(payload))
+
+
+# --------------------------------------------------------------------------------------
+# Dataset
+# --------------------------------------------------------------------------------------
+
+
+def _empty_arrays(shape) -> dict[str, np.ndarray]:
+    arrays = {}
+    for name, (kind, fill, _, _) in DATA_VARS.items():
+        dtype = {"bool": bool, "float": float, "int": np.int64, "str": object}[kind]
+        arrays[name] = np.full(shape, fill, dtype=dtype)
+    return arrays
+
+
+def _to_dataset(grid: SweepGrid, records: Mapping[int, dict], attrs: dict):
+    import xarray as xr
+
+    arrays = _empty_arrays(grid.shape)
+    for flat, rec in records.items():
+        idx = grid.index(flat)
+        for name, (_, fill, _, _) in DATA_VARS.items():
+            arrays[name][idx] = rec.get(name, fill)
+    data_vars = {}
+    for name, (_, _, units, desc) in DATA_VARS.items():
+        data_vars[name] = (AXES, arrays[name], {"units": units, "long_name": desc})
+    coords = grid.coords()
+    coord_attrs = {
+        "Dstar": "D* = D sqrt(L/(M b A+)), nondimensional damping",
+        "Astar": "A* = A-/A+, area ratio",
+        "Pstar": "P* = P/b, nondimensional source pressure",
+        "freq": "f* = T_s f_u, nondimensional test frequency",
+    }
+    ds = xr.Dataset(
+        data_vars,
+        coords={a: (a, coords[a], {"long_name": coord_attrs[a], "units": "1"}) for a in AXES},
+        attrs=attrs,
+    )
+    return ds
+
+
+def _jsonable(v):
+    if isinstance(v, str | int | float | bool) or v is None:
+        return v
+    if isinstance(v, Mapping):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, Iterable):
+        return [_jsonable(x) for x in v]
+    return repr(v)
+
+
+def _netcdf_attrs(attrs: dict) -> dict:
+    # NetCDF attributes are numbers or strings; None and nested values go in as JSON text.
+    out = {}
+    for k, v in attrs.items():
+        if isinstance(v, bool):
+            out[k] = int(v)
+        elif isinstance(v, str | int | float):
+            out[k] = v
+        else:
+            out[k] = json.dumps(_jsonable(v))
+    return out
+
+
+def write_results(ds, out: str | os.PathLike) -> Path:
+    """Write a sweep dataset to NetCDF (netCDF4 engine) atomically: temp file, then rename.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A dataset from :func:`run_sweep`.
+    out : path
+        Destination ``.nc`` file; its directory is created if needed.
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex}.tmp")
+    ds = ds.copy()
+    ds.attrs = _netcdf_attrs(ds.attrs)
+    encoding = {
+        name: {"zlib": True, "complevel": 4} for name in DATA_VARS if name != "escape_reason"
+    }
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
+        os.replace(tmp, out)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+    return out
+
+
+def open_results(path: str | os.PathLike):
+    """Load a sweep NetCDF file fully into memory (the file is closed on return).
+
+    Returns
+    -------
+    xarray.Dataset
+        With ``exists`` as bool and ``escape_reason`` as str.
+    """
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists():
+        raise ParameterError(f"results file {str(path)!r} does not exist")
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    missing = [v for v in DATA_VARS if v not in ds.data_vars and v not in ("steps", "cpu_time")]
+    if missing or any(a not in ds.coords for a in AXES):
+        raise ParameterError(f"{str(path)!r} is not a symhyd sweep file (missing {missing})")
+    ds["exists"] = ds["exists"].astype(bool)
+    ds["escape_reason"] = ds["escape_reason"].astype(str)
+    return ds
+
+
+def _records_from_dataset(ds) -> list[dict]:
+    recs = []
+    stacked = {name: ds[name].values for name in DATA_VARS if name in ds}
+    grid_vals = [ds[a].values for a in AXES]
+    for idx in np.ndindex(*stacked["exists"].shape):
+        rec = {name: arr[idx] for name, arr in stacked.items()}
+        rec = {k: (v.item() if hasattr(v, "item") else v) for k, v in rec.items()}
+        rec.setdefault("steps", -1)
+        rec["escape_reason"] = str(rec["escape_reason"])
+        rec.update({a: float(g[i]) for a, g, i in zip(AXES, grid_vals, idx, strict=True)})
+        recs.append(rec)
+    return recs
