@@ -20,4 +20,4 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from symhyd.cli import main  # noqa: E402
 
 if __name__ == "__main__":
-    sys.exit(main(["design", *sys.argv[1:]]))
+    sys.exit(main(["design", *sys.argv[1:]], prog=Path(__file__).name))

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
+import signal
 import sys
 
 from symhyd.errors import ParameterError
@@ -44,18 +46,64 @@ def _version() -> str:
     return f"symhyd {__version__}"
 
 
-def main(argv: list[str] | None = None) -> int:
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that it unwinds like Ctrl-C (checkpoints kept,
+    child processes ended)."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line, numbers as users type them (no np.float64(...))."""
+    text = " ".join(str(exc).split())
+    return re.sub(r"np\.(?:float|int)\d*\(([^()]*)\)", r"\1", text)
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Run ``symhyd`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    ``prog`` renames the command's parser in usage and errors, for scripts that wrap one
+    command (``scripts/design_optimization.py``).
+    """
     parser = build_parser()
+    if prog is not None and argv:
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        if argv[0] in sub.choices:
+            sub.choices[argv[0]].prog = prog
     args = parser.parse_args(argv)
+    # SIGTERM (kill, a batch system, a container stop) behaves like Ctrl-C.
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         rc = args.func(args)
     except ParameterError as exc:
         # Bad input gets one clear line, not a traceback.
-        print(f"symhyd {args.command}: error: {exc}", file=sys.stderr)
+        print(f"symhyd {args.command}: error: {one_line(exc)}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"symhyd {args.command}: terminated (SIGTERM)", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print(f"symhyd {args.command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:
+        # The file system refused (disk full, permissions changed mid-run): one line.
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(
+            f"symhyd {args.command}: error:{where} {exc.strerror or one_line(exc)}",
+            file=sys.stderr,
+        )
+        return 2
+    except RuntimeError as exc:
+        from symhyd.experiment.executors import WorkerTimeout
+
+        if not isinstance(exc, WorkerTimeout):
+            raise
+        print(f"symhyd {args.command}: error: {one_line(exc)}", file=sys.stderr)
+        return 1
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return int(rc or 0)
 
 

@@ -295,7 +295,7 @@ def test_cli_json_keys(tmp_path, capsys):
 
 
 def test_report_hook_adds_design_section(tmp_path):
-    import symhyd.design.workflow as design
+    import symhyd.design.outputs as design
     from symhyd.report.builder import ReportBuilder, ReproduceContext, report_hooks
 
     assert design.add_report_section in report_hooks()

@@ -55,7 +55,9 @@ def run(args) -> int:
         print(f"symhyd codegen --check: {out} is up to date")
     else:
         from symhyd.codegen.files import write_generated
+        from symhyd.paths import writable_dir
 
+        writable_dir(out, "--out")
         for name, changed in write_generated(out).items():
             print(f"{'wrote    ' if changed else 'unchanged'} {out / name}")
     if args.build:

@@ -30,6 +30,10 @@ def _opt_float(s: str):
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    # The defaults live in the settings dataclasses (a light module: no sympy, no casadi).
+    from symhyd.design.settings import DesignSettings as DS
+    from symhyd.design.settings import ObjectiveSettings as OS
+
     p = subparsers.add_parser(
         "design",
         help="Remark 3 scaling design: D*A*P* search, zero-undershoot gain, similarity, Figure 6",
@@ -76,11 +80,23 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="search range of D* (the constraints leave D* unbounded; default 0.0006 11.2006)",
     )
     o = p.add_argument_group("Step 1 objective")
-    o.add_argument("--grid-n", type=int, default=10, help="grid intervals per axis (paper: 10)")
+    o.add_argument(
+        "--grid-n",
+        type=int,
+        default=None,
+        help=f"grid intervals per axis (default {DS.grid_n}, the paper's; --quick: "
+        f"{DS.quick().grid_n})",
+    )
     o.add_argument(
         "--starts", type=int, default=3, help="random NLP starts besides the grid optimum"
     )
-    o.add_argument("--initial-states", type=int, default=16, help="random free-response starts K")
+    o.add_argument(
+        "--initial-states",
+        type=int,
+        default=None,
+        help=f"random free-response starts K (default {OS.n_initial_states}; --quick: "
+        f"{DS.quick().objective.n_initial_states})",
+    )
     o.add_argument("--seed", type=int, default=0, help="seed of the random initial states")
     o.add_argument(
         "--reference",
@@ -114,9 +130,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _settings(args):
-    from symhyd.design.free_response import ObjectiveSettings
-    from symhyd.design.problem import DesignProblem
-    from symhyd.design.workflow import DesignSettings
+    from symhyd.design.settings import DesignProblem, DesignSettings, ObjectiveSettings
 
     problem = DesignProblem(
         D=args.D,
@@ -145,16 +159,16 @@ def _settings(args):
         "gains": tuple(args.gains),
         "small_M": args.small_mass,
     }
-    if args.quick:
-        base = DesignSettings.quick()
-        obj = base.objective
-        grid_n = base.grid_n if args.grid_n == 10 else args.grid_n
-    else:
-        obj = ObjectiveSettings(n_initial_states=args.initial_states)
-        grid_n = args.grid_n
-        base = None
     from dataclasses import replace
 
+    # --quick sets small defaults; an explicit --grid-n or --initial-states always wins.
+    base = DesignSettings.quick() if args.quick else None
+    obj = base.objective if base is not None else ObjectiveSettings()
+    grid_n = base.grid_n if base is not None else DesignSettings.grid_n
+    if args.grid_n is not None:
+        grid_n = args.grid_n
+    if args.initial_states is not None:
+        obj = replace(obj, n_initial_states=args.initial_states)
     obj = replace(obj, seed=args.seed, reference=args.reference, aggregate=args.aggregate)
     if base is not None:
         return replace(base, objective=obj, grid_n=grid_n, **common)
@@ -165,9 +179,14 @@ def run(args) -> int:
     import json
     import sys
 
-    from symhyd.design.workflow import run_design, write_design_outputs
+    from symhyd.design.outputs import write_design_outputs
+    from symhyd.design.workflow import run_design
 
     settings = _settings(args)
+    if args.out:
+        from symhyd.paths import writable_dir
+
+        writable_dir(args.out, "--out")
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
     result = run_design(settings, log=log)
     files = None
@@ -197,7 +216,7 @@ def _g(v) -> str:
 
 
 def _summary(result) -> str:
-    from symhyd.design.workflow import PAPER_THETA_STAR
+    from symhyd.design.settings import PAPER_THETA_STAR
 
     d = result.as_dict()
     ph = d["physical"]

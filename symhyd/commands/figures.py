@@ -19,6 +19,22 @@ color scale. Figures 4 and 5 simulate the four cases at the file's frequencies.
 """
 
 
+#: PNG resolution [dots per inch] of ``symhyd figures`` and the allowed range.
+DEFAULT_DPI = 110
+DPI_RANGE = (10, 1200)
+
+
+def check_dpi(dpi: int) -> int:
+    """Refuse a PNG resolution outside :data:`DPI_RANGE` (0 would crash matplotlib)."""
+    if not DPI_RANGE[0] <= dpi <= DPI_RANGE[1]:
+        from symhyd.errors import ParameterError
+
+        raise ParameterError(
+            f"--dpi {dpi} is out of range: allowed {DPI_RANGE[0]} <= dpi <= {DPI_RANGE[1]}"
+        )
+    return dpi
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "figures",
@@ -39,16 +55,24 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--no-time-responses", action="store_true", help="skip Figures 4 and 5 (no simulations)"
     )
     p.add_argument("--no-interactive", action="store_true", help="skip the HTML view")
-    p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
+    p.add_argument(
+        "--dpi",
+        type=int,
+        default=DEFAULT_DPI,
+        help=f"PNG resolution, {DPI_RANGE[0]}..{DPI_RANGE[1]} (default {DEFAULT_DPI})",
+    )
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
     from symhyd.experiment.sweep import open_results
+    from symhyd.paths import writable_dir
     from symhyd.report.figures import write_figures
 
-    ds = open_results(args.results)
+    check_dpi(args.dpi)
+    ds = open_results(args.results, "--results")
+    writable_dir(args.out, "--out")
     written = write_figures(
         ds,
         args.out,

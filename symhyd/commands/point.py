@@ -16,6 +16,8 @@ Example (CASE-a, Figure 4(a)):
 
 
 def add_parser(sub) -> None:
+    from symhyd.experiment import settings as S  # light: the defaults live there
+
     p = sub.add_parser(
         "point",
         help="run the experiment at one (D*, A*, P*, f*): existence, escape time, FIT",
@@ -26,26 +28,36 @@ def add_parser(sub) -> None:
     p.add_argument("--astar", type=float, required=True, help="area ratio 0 < A* <= 1")
     p.add_argument("--pstar", type=float, required=True, help="source pressure P* > 0")
     p.add_argument("--freq", type=float, required=True, help="input frequency f* > 0")
-    p.add_argument("--amplitude", type=float, default=0.01, help="input amplitude A_u*")
-    p.add_argument("--periods", type=float, default=5.0, help="test period in input periods")
+    p.add_argument(
+        "--amplitude",
+        type=float,
+        default=S.DEFAULT_AMPLITUDE,
+        help=f"input amplitude A_u* (default {S.DEFAULT_AMPLITUDE:g})",
+    )
+    p.add_argument(
+        "--periods",
+        type=float,
+        default=S.DEFAULT_PERIODS,
+        help=f"test period in input periods (default {S.DEFAULT_PERIODS:g})",
+    )
     p.add_argument(
         "--representation",
-        choices=("nondimensional", "original"),
-        default="nondimensional",
+        choices=S.REPRESENTATIONS,
+        default=S.REPRESENTATIONS[0],
         help="simulate (3)(4) at theta_special, or (1)(2) at Figure 2's M, L, A+, b, C",
     )
     p.add_argument(
         "--boundary",
         choices=("closed", "open", "paper"),
-        default="closed",
-        help="boundary convention of Omega (README / READING-NOTES section 3)",
+        default=S.DEFAULT_BOUNDARY,
+        help=f"boundary convention of Omega (READING-NOTES section 3; default {S.DEFAULT_BOUNDARY})",
     )
     p.add_argument("--rtol", type=float, default=None, help="CVODES relative tolerance")
     p.add_argument("--atol", type=float, default=None, help="CVODES absolute tolerance")
     p.add_argument(
         "--backend",
         choices=("casadi", "generated"),
-        default="casadi",
+        default=S.DEFAULT_BACKEND,
         help="right-hand side: in-process casadi, or the compiled generated code",
     )
     p.add_argument(

@@ -58,8 +58,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from symhyd.paths import writable_dir
     from symhyd.report.builder import reproduce
 
+    writable_dir(args.out, "--out")
     path = reproduce(
         args.out,
         quick=args.quick,

@@ -29,6 +29,10 @@ examples:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    # Light modules: the defaults live there.
+    from symhyd.experiment.executors import DASK_WORKER_TIMEOUT
+    from symhyd.experiment.settings import SweepSettings as S
+
     p = subparsers.add_parser(
         "sweep",
         help="run the experiment over a D*A*P* grid (Figure 3 data, Table I)",
@@ -60,13 +64,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "(M, A+, L, b, C), or both and write Table I (default: nondimensional)",
     )
     e.add_argument(
-        "--amplitude", type=float, default=0.01, help="input amplitude A_u* (default 0.01)"
+        "--amplitude",
+        type=float,
+        default=S.amplitude,
+        help=f"input amplitude A_u* (default {S.amplitude:g})",
     )
     e.add_argument(
         "--periods",
         type=float,
-        default=5.0,
-        help="test period in input periods, T_u* = N/f* (default 5)",
+        default=S.periods,
+        help=f"test period in input periods, T_u* = N/f* (default {S.periods:g})",
     )
     e.add_argument(
         "--rtol", type=float, help="integrator relative tolerance (default: the experiment's)"
@@ -77,7 +84,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     e.add_argument(
         "--boundary",
         choices=("closed", "open", "paper"),
-        help="boundary convention of Omega (READING-NOTES section 3; default: the experiment's)",
+        default=S.boundary,
+        help=f"boundary convention of Omega (READING-NOTES section 3; default {S.boundary})",
     )
     e.add_argument(
         "--backend",
@@ -98,6 +106,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--scheduler",
         metavar="ADDR",
         help="Dask distributed scheduler to send the work to, e.g. tcp://host:8786",
+    )
+    r.add_argument(
+        "--worker-timeout",
+        type=float,
+        default=DASK_WORKER_TIMEOUT,
+        metavar="SECONDS",
+        help="with --scheduler: give up when no Dask worker is connected for this long; "
+        f"finished chunks stay checkpointed (default {DASK_WORKER_TIMEOUT:g})",
     )
     r.add_argument("--chunk-size", type=int, help="simulations per task (default: automatic)")
     r.add_argument(
@@ -125,6 +141,7 @@ def run(args) -> int:
     from symhyd.experiment.grid import make_grid
     from symhyd.experiment.sweep import (
         SweepSettings,
+        check_sweep_inputs,
         checkpoint_dir,
         compare_representations,
         format_table_one,
@@ -140,10 +157,9 @@ def run(args) -> int:
     reps = (
         ("nondimensional", "original") if args.representation == "both" else (args.representation,)
     )
-    print(grid.describe())
-    results = {}
+    all_settings = {}
     for rep in reps:
-        settings = SweepSettings(
+        all_settings[rep] = settings = SweepSettings(
             representation=rep,
             amplitude=args.amplitude,
             periods=args.periods,
@@ -153,6 +169,19 @@ def run(args) -> int:
             backend=args.backend,
             method=args.method,
         )
+        out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
+        check_sweep_inputs(
+            grid,
+            settings,
+            out=out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            chunk_size=args.chunk_size,
+            worker_timeout=args.worker_timeout,
+        )
+    print(grid.describe())
+    results = {}
+    for rep, settings in all_settings.items():
         out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
         try:
             ds = run_sweep(
@@ -164,6 +193,7 @@ def run(args) -> int:
                 resume=args.resume,
                 chunk_size=args.chunk_size,
                 progress=not args.no_progress,
+                worker_timeout=args.worker_timeout,
             )
         except KeyboardInterrupt:
             print(

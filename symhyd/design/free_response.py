@@ -52,13 +52,13 @@ tie-break must fix P* (see :mod:`symhyd.design.workflow`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cache
 
 import casadi as ca
 import numpy as np
 import sympy as sp
 
+from symhyd.design.settings import AGGREGATES, REFERENCES, ObjectiveSettings  # noqa: F401
 from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.model import nominal_model
 from symhyd.numeric.translate import sympy_function, to_casadi
@@ -73,80 +73,6 @@ __all__ = [
     "REFERENCES",
     "AGGREGATES",
 ]
-
-REFERENCES = ("equilibrium", "origin")
-AGGREGATES = ("mean", "max")
-
-
-@dataclass(frozen=True)
-class ObjectiveSettings:
-    """Options of the Step 1 objective (see the module docstring).
-
-    Parameters
-    ----------
-    Q : 4 floats
-        Weights on (s*, v*, p+*, p-*). Default (1, 1, 0.1, 0.1) as in Remark 3.
-    n_initial_states : int
-        K, the number of seeded random initial states.
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    s_half_width : float
-        s*(0) is drawn from [-w, w] with 0 < w < 1/2.
-    velocity_scale : float
-        v*(0) is drawn from [-c P*, c P*] (c >= 0; 0 starts at rest).
-    reference : {"equilibrium", "origin"}
-        Point the overshoot is measured from.
-    aggregate : {"mean", "max"}
-        Combine the K starts by their mean or by the worst one.
-    horizon : float
-        Simulated nondimensional time t*.
-    n_time : int
-        Number of time samples on [0, horizon].
-    beta : float
-        Sharpness of the smooth max used by the NLP.
-    rtol, atol : float
-        CVODES tolerances.
-    """
-
-    Q: tuple[float, float, float, float] = (1.0, 1.0, 0.1, 0.1)
-    n_initial_states: int = 16
-    seed: int = 0
-    s_half_width: float = 0.45
-    velocity_scale: float = 0.0
-    reference: str = "equilibrium"
-    aggregate: str = "mean"
-    horizon: float = 40.0
-    n_time: int = 801
-    beta: float = 400.0
-    rtol: float = 1e-9
-    atol: float = 1e-12
-
-    def __post_init__(self) -> None:
-        if len(self.Q) != 4 or any(not np.isfinite(q) or q < 0 for q in self.Q) or sum(self.Q) == 0:
-            raise ParameterError(f"Q = {self.Q!r} is out of range: 4 weights >= 0, not all 0")
-        if int(self.n_initial_states) < 1:
-            raise ParameterError(
-                f"n_initial_states = {self.n_initial_states!r} is out of range: need >= 1"
-            )
-        if not 0 < self.s_half_width < 0.5:
-            raise ParameterError(
-                f"s_half_width = {self.s_half_width!r} is out of range: need 0 < w < 1/2"
-            )
-        if not self.velocity_scale >= 0:
-            raise ParameterError(
-                f"velocity_scale = {self.velocity_scale!r} is out of range: need >= 0"
-            )
-        if self.reference not in REFERENCES:
-            raise ParameterError(f"reference = {self.reference!r}: allowed {REFERENCES}")
-        if self.aggregate not in AGGREGATES:
-            raise ParameterError(f"aggregate = {self.aggregate!r}: allowed {AGGREGATES}")
-        if not self.horizon > 0 or int(self.n_time) < 3:
-            raise ParameterError(
-                f"horizon = {self.horizon!r}, n_time = {self.n_time!r}: need horizon > 0 "
-                "and n_time >= 3"
-            )
-        if not self.beta > 0:
-            raise ParameterError(f"beta = {self.beta!r} is out of range: need > 0")
 
 
 # --------------------------------------------------------------------------------------

@@ -46,8 +46,17 @@ from functools import cache
 
 import sympy as sp
 
+from symhyd.design.settings import (  # noqa: E402 F401 - re-exported
+    GIVEN,
+    GROUPS,
+    UNKNOWNS,
+    DesignProblem,
+    InfeasibleDesign,
+    _label,
+    _positive,
+)
 from symhyd.models.hydraulic_cylinder.model import nominal_model
-from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS, ParameterError
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS
 from symhyd.symbolic.linearization import group_symbols, test_initial_state
 from symhyd.symbolic.scaling import proposition1
 
@@ -69,144 +78,6 @@ __all__ = [
     "holding_margins",
     "disturbance_star",
 ]
-
-#: Parameters given in Remark 3.
-GIVEN: tuple[str, ...] = ("D", "A+", "b")
-#: Unknown parameters of Remark 3 (the gain F is handled in Step 2).
-UNKNOWNS: tuple[str, ...] = ("M", "L", "A-", "C", "P")
-#: Nondimensional groups (the search space).
-GROUPS: tuple[str, ...] = ("D*", "A*", "P*")
-
-_FIELD = {"M": "M", "L": "L", "A-": "A_minus", "C": "C", "P": "P"}
-
-
-class InfeasibleDesign(ParameterError):
-    """The constraints admit no design. The message names the binding constraint(s)."""
-
-
-@dataclass(frozen=True)
-class DesignProblem:
-    """Remark 3's design problem; every number is an option (paper's values by default).
-
-    Parameters
-    ----------
-    D : float
-        Given damping constant [N s/m].
-    A_plus : float
-        Given cap-side area A+ [m^2].
-    b : float
-        Given bulk modulus [Pa].
-    M_min, M_max, L_min, L_max, A_minus_min, A_minus_max, C_min, C_max, P_min, P_max :
-        float or None
-        Working constraints on the unknowns [kg, m, m^2, sqrt(m^5/kg), Pa]. None means
-        no bound. Paper: L_min = 5 m (L/2 >= 2.5 m), A_minus_max = 0.0016 m^2,
-        P_max = 21e6 Pa.
-    require_operating_point_in_omega : bool
-        Require the test initial state (0, 0, P/2, (A+/A-)P/2) to lie in Ω, which gives
-        A* >= 1/2 (derived in :func:`operating_point_Astar_bound`).
-    disturbance : float
-        The step force on the piston of Step 2 [N] (paper: 20000 N).
-    require_disturbance_holding : bool
-        Require the cylinder to hold the disturbance at rest with both pressures in
-        [0, P] (A- P >= F_d for F_d > 0). The loop's steady state needs this, because it
-        returns to s = 0 with the valve closed. This constraint is ours, not the paper's;
-        see :func:`holding_constraints`.
-    search_Dstar, search_Astar, search_Pstar : (float, float)
-        Search range used where the mapped bounds leave a side open; it is intersected
-        with the mapped bounds. Default: the paper's Section IV-B ranges.
-    """
-
-    D: float = 11000.0
-    A_plus: float = 0.0021
-    b: float = 5.3e8
-    M_min: float | None = None
-    M_max: float | None = None
-    L_min: float | None = 5.0
-    L_max: float | None = None
-    A_minus_min: float | None = None
-    A_minus_max: float | None = 0.0016
-    C_min: float | None = None
-    C_max: float | None = None
-    P_min: float | None = None
-    P_max: float | None = 21e6
-    require_operating_point_in_omega: bool = True
-    disturbance: float = 20000.0
-    require_disturbance_holding: bool = True
-    search_Dstar: tuple[float, float] = (0.0006, 11.2006)
-    search_Astar: tuple[float, float] = (0.5, 1.0)
-    search_Pstar: tuple[float, float] = (1.4e-5, 0.070014)
-
-    def __post_init__(self) -> None:
-        for name, v in (("D", self.D), ("A+", self.A_plus), ("b", self.b)):
-            _positive(name, v, PARAMETER_UNITS[name])
-        for name in UNKNOWNS:
-            lo, hi = self.bound(name)
-            unit = PARAMETER_UNITS[name]
-            if lo is not None:
-                _positive(f"{name} lower bound", lo, unit)
-            if hi is not None:
-                _positive(f"{name} upper bound", hi, unit)
-            if lo is not None and hi is not None and lo > hi:
-                raise InfeasibleDesign(
-                    f"infeasible design problem: the constraints {name} >= {lo:g} and "
-                    f"{name} <= {hi:g} [{unit}] contradict each other"
-                )
-        if not (math.isfinite(float(self.disturbance)) and float(self.disturbance) != 0):
-            raise ParameterError(
-                f"disturbance = {self.disturbance!r} is out of range: a nonzero force [N]"
-            )
-        for gname, rng in zip(
-            GROUPS, (self.search_Dstar, self.search_Astar, self.search_Pstar), strict=True
-        ):
-            lo, hi = (float(v) for v in rng)
-            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-                raise ParameterError(
-                    f"search range of {gname} = {rng!r} is out of range: need 0 < lo < hi"
-                )
-
-    def bound(self, name: str) -> tuple[float | None, float | None]:
-        """(lower, upper) constraint on an unknown ("M", "L", "A-", "C", "P")."""
-        f = _FIELD[name]
-        return getattr(self, f"{f}_min"), getattr(self, f"{f}_max")
-
-    def given(self) -> dict[str, float]:
-        """The given parameters {"D": ..., "A+": ..., "b": ...} [SI]."""
-        return {"D": float(self.D), "A+": float(self.A_plus), "b": float(self.b)}
-
-    def search_range(self, group: str) -> tuple[float, float]:
-        return {"D*": self.search_Dstar, "A*": self.search_Astar, "P*": self.search_Pstar}[group]
-
-    def constraint_labels(self) -> list[str]:
-        """The working constraints as readable strings, e.g. ``'L >= 5 m'``."""
-        out = []
-        for name in UNKNOWNS:
-            lo, hi = self.bound(name)
-            unit = PARAMETER_UNITS[name]
-            if lo is not None:
-                out.append(_label(name, ">=", lo, unit))
-            if hi is not None:
-                out.append(_label(name, "<=", hi, unit))
-        return out
-
-    def as_dict(self) -> dict:
-        d = asdict(self)
-        d["constraints"] = self.constraint_labels()
-        return d
-
-
-def _label(name, op, value, unit) -> str:
-    if name == "L" and op == ">=":
-        return f"L/2 >= {value / 2:g} m (L >= {value:g} m)"
-    return f"{name} {op} {value:g} {unit}"
-
-
-def _positive(name, v, unit) -> None:
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(f) or f <= 0:
-        raise ParameterError(f"{name} = {v!r} is out of range: it must be finite and > 0 [{unit}]")
 
 
 # --------------------------------------------------------------------------------------

@@ -156,6 +156,34 @@ def _close_pools(wait_for_workers: bool = True) -> None:
         pool.shutdown(wait=wait_for_workers, cancel_futures=True)
 
 
+def _terminate_workers(pool: ProcessPoolExecutor, timeout: float = 5.0) -> None:
+    # The workers ignore SIGINT and would finish their chunk first; SIGTERM ends them now.
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout)
+
+
+def stop_helper_processes() -> None:
+    """End every child process the pools started: workers, the forkserver, the resource tracker.
+
+    Called on an interrupt (Ctrl-C, SIGTERM), so that no process outlives the sweep. A
+    later pool starts them again.
+    """
+    while _POOLS:
+        _, pool = _POOLS.popitem()
+        _terminate_workers(pool)
+        pool.shutdown(wait=False, cancel_futures=True)
+    from multiprocessing import forkserver, resource_tracker
+
+    for helper in (forkserver._forkserver, resource_tracker._resource_tracker):
+        with contextlib.suppress(Exception):
+            helper._stop()  # private but stable since 3.8; the public API has no stop
+
+
 def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
     pool = _pool(n_workers, fn.__module__)
     # Keep at most ~2 chunks queued per worker: an interrupt then loses little work in flight.
@@ -168,8 +196,15 @@ def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
             finished, running = wait(running, return_when=FIRST_COMPLETED)
             for fut in finished:
                 finish(fut.result())
+    except KeyboardInterrupt:
+        # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): the finished chunks
+        # are checkpointed; end every child now rather than after its chunk.
+        for fut in running:
+            fut.cancel()
+        stop_helper_processes()
+        raise
     except BaseException:
-        # Interrupted or a worker died: drop this pool, the next sweep starts a fresh one.
+        # A worker died: drop this pool, the next sweep starts a fresh one.
         for fut in running:
             fut.cancel()
         _POOLS.pop(n_workers, None)
@@ -177,25 +212,137 @@ def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
         raise
 
 
-def _run_dask(address, fn, kwargs, chunks, finish) -> None:
+#: How long a Dask sweep waits while the scheduler has no worker before it gives up [s]
+#: (``symhyd sweep --worker-timeout``). Finished chunks stay checkpointed.
+DASK_WORKER_TIMEOUT = 300.0
+#: How often the Dask client checks the workers while it waits for results [s].
+_DASK_POLL = 1.0
+_DASK_SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+
+
+def check_scheduler_address(address: str) -> str:
+    """Refuse a ``--scheduler`` that is not ``SCHEME://HOST:PORT`` (before any connection)."""
+    import re
+
+    m = re.fullmatch(r"([a-z]+)://(\[[^\]]+\]|[^:/\s]+)(?::(\d+))?/?", str(address))
+    if not m or m.group(1) not in _DASK_SCHEMES or (m.group(1) != "inproc" and not m.group(3)):
+        raise ParameterError(
+            f"--scheduler {address!r} is not a Dask scheduler address: allowed "
+            f"SCHEME://HOST:PORT with SCHEME in {', '.join(_DASK_SCHEMES)}, "
+            f"e.g. tcp://127.0.0.1:8786"
+        )
+    return address
+
+
+def _reachable(address: str, timeout: float) -> str | None:
+    # A plain socket first: a distributed.Client that cannot connect leaves a half-built
+    # object whose __del__ prints "Exception ignored in Client.__del__".
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    if parts.scheme not in ("tcp", "tls"):
+        return None
     try:
-        from distributed import Client, as_completed
+        with socket.create_connection((parts.hostname, parts.port), timeout=timeout):
+            return None
+    except OSError as exc:
+        return exc.strerror or str(exc) or type(exc).__name__
+
+
+class WorkerTimeout(RuntimeError):
+    """A Dask sweep waited longer than the timeout with no worker connected."""
+
+
+def _threaded_workers(info: dict) -> list[str]:
+    return [
+        f"{addr} ({w.get('nthreads')} threads)"
+        for addr, w in info.get("workers", {}).items()
+        if int(w.get("nthreads", 1)) > 1
+    ]
+
+
+def _run_dask(
+    address, fn, kwargs, chunks, finish, *, worker_timeout=DASK_WORKER_TIMEOUT, log=None
+) -> None:
+    """Run the chunks on a Dask cluster; ``finish`` checkpoints each result as it arrives.
+
+    A finished future is released at once: if the worker that holds it dies, the
+    scheduler then has nothing to recompute (the client already saved it). With no worker
+    connected, ``log`` reports the wait; after ``worker_timeout`` s :class:`WorkerTimeout`.
+    """
+    import warnings
+
+    check_scheduler_address(address)
+    try:
+        from distributed import Client
+        from distributed import wait as dask_wait
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise ParameterError(f"--scheduler needs dask.distributed: {exc}") from None
+    log = log or (lambda msg: None)
+    why = _reachable(address, 10.0)
+    if why is not None:
+        raise ParameterError(
+            f"--scheduler {address!r}: cannot connect to the Dask scheduler ({why}); start it "
+            f"(dask scheduler) or drop --scheduler to run on local processes"
+        )
     try:
         client = Client(address, timeout="10s", set_as_default=False)
     except (OSError, TimeoutError) as exc:
         raise ParameterError(
-            f"cannot connect to the Dask scheduler at {address!r}: {exc}"
+            f"--scheduler {address!r}: cannot connect to the Dask scheduler: {exc}"
         ) from None
+    warned: set = set()
     try:
-        futures = [client.submit(_run_chunk, fn, kwargs, chunk, pure=False) for chunk in chunks]
+        pending = {
+            client.submit(_run_chunk, fn, kwargs, chunk, pure=False): i
+            for i, chunk in enumerate(chunks)
+        }
+        idle_since = None
         try:
-            with client.as_current():  # as_completed looks up the current client
-                for fut in as_completed(futures):
-                    finish(fut.result())
+            while pending:
+                info = client.scheduler_info()
+                threaded = [w for w in _threaded_workers(info) if w not in warned]
+                if threaded:
+                    warned.update(threaded)
+                    warnings.warn(
+                        f"Dask worker(s) {', '.join(threaded)}: a worker process runs one chunk "
+                        f"at a time (the numerics are not thread-safe), so extra threads idle; "
+                        f"start workers with --nthreads 1 and --nworkers N",
+                        RuntimeWarning,
+                        stacklevel=2,
+                    )
+                if not info.get("workers"):
+                    now = time.monotonic()
+                    if idle_since is None:
+                        idle_since = now
+                        log(
+                            f"waiting for a Dask worker at {address} ({len(pending)} chunks to "
+                            f"go; giving up after {worker_timeout:g} s)"
+                        )
+                    elif now - idle_since > worker_timeout:
+                        raise WorkerTimeout(
+                            f"no Dask worker connected to --scheduler {address} for "
+                            f"{worker_timeout:g} s; start one (dask worker {address} --nthreads 1) "
+                            f"and rerun the same command to resume, or drop --scheduler"
+                        )
+                elif idle_since is not None:
+                    idle_since = None
+                    log(f"a Dask worker joined {address}; continuing")
+                try:
+                    with client.as_current():  # dask's wait looks up the current client
+                        done, _ = dask_wait(
+                            list(pending), timeout=_DASK_POLL, return_when="FIRST_COMPLETED"
+                        )
+                except TimeoutError:  # nothing finished within the poll interval
+                    continue
+                for fut in done:
+                    pending.pop(fut)
+                    result = fut.result()
+                    fut.release()  # the client has it now: never recompute it
+                    finish(result)
         except BaseException:
-            client.cancel(futures)
+            client.cancel(list(pending))
             raise
     finally:
         client.close()

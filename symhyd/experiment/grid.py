@@ -96,7 +96,7 @@ def validate_axis(name: str, values: Iterable[float]) -> tuple[float, ...]:
             raise ParameterError(f"{sym} must be a number, got {v!r}") from None
         bad = not math.isfinite(f) or f <= 0.0 or (name == "Astar" and f > 1.0)
         if bad:
-            raise ParameterError(f"{sym} = {v!r} is out of range: allowed {AXIS_RANGES[name]}")
+            raise ParameterError(f"{sym} = {f:g} is out of range: allowed {AXIS_RANGES[name]}")
         vals.append(_clean(f))
     if not vals:
         raise ParameterError(

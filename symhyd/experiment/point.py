@@ -34,6 +34,14 @@ from functools import cache
 
 import numpy as np
 
+from symhyd.experiment.settings import (
+    DEFAULT_AMPLITUDE,
+    DEFAULT_BACKEND,
+    DEFAULT_BOUNDARY,
+    DEFAULT_PERIODS,
+    REPRESENTATIONS,
+)
+from symhyd.limits import BYTES_PER_TIME_SAMPLE, MAX_TIME_SAMPLES, check_samples
 from symhyd.models.hydraulic_cylinder.parameters import (
     FIGURE2_THETA,
     ParameterError,
@@ -63,11 +71,9 @@ __all__ = [
     "test_setup",
     "DEFAULT_AMPLITUDE",
     "DEFAULT_PERIODS",
+    "DEFAULT_BOUNDARY",
+    "check_time_grid",
 ]
-
-REPRESENTATIONS = ("nondimensional", "original")
-DEFAULT_AMPLITUDE = 0.01
-DEFAULT_PERIODS = 5.0
 
 
 @dataclass
@@ -153,6 +159,27 @@ def _initial_state_functions():
     return nd, orig
 
 
+def _reject_bools(**values) -> None:
+    # float(True) == 1.0: without this run_point(True, ...) would silently run D* = 1.
+    for name, v in values.items():
+        if isinstance(v, bool | np.bool_):
+            raise ParameterError(f"{name} = {v!r} is a bool: allowed a number")
+
+
+def check_time_grid(n_samples: float) -> int:
+    """Refuse an experiment whose time grid exceeds :data:`symhyd.limits.MAX_TIME_SAMPLES`.
+
+    ``n_samples`` = periods / (f* h*), estimated before any array is allocated.
+    """
+    return check_samples(
+        round(n_samples),
+        limit=MAX_TIME_SAMPLES,
+        bytes_each=BYTES_PER_TIME_SAMPLE,
+        what="the time grid of one experiment (periods / (f* h*), h* = min(1/(200 f*), 0.05))",
+        options="--freq / --periods",
+    )
+
+
 def _check_representation(representation):
     if representation not in REPRESENTATIONS:
         raise ParameterError(
@@ -181,6 +208,7 @@ def test_setup(
         ``T_s``, ``X_s`` (array of 4; ones for the nondimensional representation),
         ``theta_special``, ``fit_step``.
     """
+    _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
     D, A, P = validate_groups(Dstar, Astar, Pstar)
     f = _check_positive("freq (f*)", freq)
     amp = _check_positive("amplitude", amplitude)
@@ -188,7 +216,7 @@ def test_setup(
     _check_representation(representation)
     h = fit_step(f) if step is None else _check_positive("fit_step", step)
     T_u = per / f
-    n = max(1, int(round(T_u / h)))
+    n = max(1, check_time_grid(T_u / h))
     t_star = np.linspace(0.0, T_u, n + 1)
     th_sp = theta_special(D, A, P)
     nd_x0, orig_x0 = _initial_state_functions()
@@ -267,7 +295,7 @@ def _run(
         setup["t"],
         rtol=DEFAULT_RTOL if rtol is None else rtol,
         atol=DEFAULT_ATOL if atol is None else atol,
-        boundary="closed" if boundary is None else boundary,
+        boundary=DEFAULT_BOUNDARY if boundary is None else boundary,
         boundary_tol=DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol,
         backend=backend,
         method=method,
@@ -358,7 +386,7 @@ _RUN_DEFAULTS = {
     "boundary": None,
     "boundary_tol": None,
     "fit_step": None,
-    "backend": "casadi",
+    "backend": DEFAULT_BACKEND,
     "method": None,
 }
 
@@ -378,7 +406,7 @@ def run_point(
     boundary=None,
     boundary_tol=None,
     fit_step=None,
-    backend="casadi",
+    backend=DEFAULT_BACKEND,
     method=None,
 ) -> PointResult:
     """Run the paper's experiment at one point (D*, A*, P*) and frequency f*.

@@ -10,8 +10,16 @@ from dataclasses import asdict, dataclass
 from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
 
-#: Representations the sweep can run in.
+#: Representations the experiment can run in.
 REPRESENTATIONS = ("nondimensional", "original")
+#: Input amplitude A_u* of the paper's test signal.
+DEFAULT_AMPLITUDE = 0.01
+#: Test period in input periods, T_u* = periods / f* (paper: 5).
+DEFAULT_PERIODS = 5.0
+#: Boundary convention of Ω (READING-NOTES §3) when none is given.
+DEFAULT_BOUNDARY = "closed"
+#: Right-hand-side backend of the point experiment.
+DEFAULT_BACKEND = "casadi"
 
 
 @dataclass(frozen=True)
@@ -47,11 +55,11 @@ class SweepSettings:
     """
 
     representation: str = "nondimensional"
-    amplitude: float = 0.01
-    periods: float = 5.0
+    amplitude: float = DEFAULT_AMPLITUDE
+    periods: float = DEFAULT_PERIODS
     rtol: float | None = None
     atol: float | None = None
-    boundary: str | None = "closed"
+    boundary: str | None = DEFAULT_BOUNDARY
     base_theta: tuple[float, ...] = FIGURE2_THETA
     backend: str | None = None
     method: str | None = None
@@ -97,6 +105,12 @@ class SweepSettings:
                 out[name] = None if default is inspect.Parameter.empty else default
             if out[name] is None:  # e.g. rtol=None meaning "the simulator's DEFAULT_RTOL"
                 out[name] = getattr(module, f"DEFAULT_{name.upper()}", None)
+        if out["method"] is None and out.get("backend") in (None, DEFAULT_BACKEND):
+            # run_point picks its method at run time (compiled Rosenbrock, or CVODES where
+            # no compiler is found): record that choice, so that an explicit --method
+            # equal to it is the same setting (same checkpoint key).
+            pick = getattr(module, "default_point_method", None)
+            out["method"] = pick() if callable(pick) else None
         out["base_theta"] = list(self.base_theta)
         return out
 

@@ -256,24 +256,52 @@ def write_results(ds, out: str | os.PathLike) -> Path:
     return out
 
 
-def open_results(path: str | os.PathLike):
+class UnreadableResults(ParameterError):
+    """A results file exists but is not a readable symhyd sweep (truncated, corrupt, other)."""
+
+
+def open_results(path: str | os.PathLike, option: str = "results file"):
     """Load a sweep NetCDF file fully into memory (the file is closed on return).
+
+    Parameters
+    ----------
+    path : path
+        The ``.nc`` file.
+    option : str
+        How the caller named it (e.g. ``"--results"``), for the messages.
 
     Returns
     -------
     xarray.Dataset
         With ``exists`` as bool and ``escape_reason`` as str.
+
+    Raises
+    ------
+    ParameterError
+        If ``path`` does not exist.
+    UnreadableResults
+        If it is a folder, not NetCDF, truncated, or not a sweep.
     """
     import xarray as xr
 
     path = Path(path)
     if not path.exists():
-        raise ParameterError(f"results file {str(path)!r} does not exist")
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds = ds.load()
+        raise ParameterError(f"{option} {str(path)!r} does not exist")
+    if path.is_dir():
+        raise UnreadableResults(f"{option} {str(path)!r} is a folder, not a NetCDF file")
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            ds = ds.load()
+    except Exception as exc:  # netCDF4/HDF5 raise OSError, ValueError, RuntimeError, ...
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UnreadableResults(
+            f"{option} {str(path)!r} is not a readable NetCDF file (truncated or corrupt? {reason})"
+        ) from None
     missing = [v for v in DATA_VARS if v not in ds.data_vars and v not in ("steps", "cpu_time")]
     if missing or any(a not in ds.coords for a in AXES):
-        raise ParameterError(f"{str(path)!r} is not a symhyd sweep file (missing {missing})")
+        raise UnreadableResults(
+            f"{option} {str(path)!r} is not a symhyd sweep file (missing {missing})"
+        )
     ds["exists"] = ds["exists"].astype(bool)
     ds["escape_reason"] = ds["escape_reason"].astype(str)
     return ds
@@ -291,3 +319,62 @@ def _records_from_dataset(ds) -> list[dict]:
         rec.update({a: float(g[i]) for a, g, i in zip(AXES, grid_vals, idx, strict=True)})
         recs.append(rec)
     return recs
+
+
+def lock_path(out: str | os.PathLike) -> Path:
+    """The lock file ``<out>.lock`` that a running sweep holds on ``out``."""
+    out = Path(out)
+    return out.with_name(out.name + ".lock")
+
+
+class OutputLock:
+    """An exclusive lock on a sweep's output (``<out>.lock``), held while the sweep runs.
+
+    ``fcntl.flock``: the kernel drops the lock when the holder dies, even by SIGKILL, so
+    a stale lock file never blocks a rerun. A second sweep on the same ``out`` is refused
+    with a :class:`~symhyd.errors.ParameterError` naming the holder's process id.
+    """
+
+    def __init__(self, out: str | os.PathLike):
+        self.path = lock_path(out)
+        self._fh = None
+
+    def acquire(self) -> OutputLock:
+        import fcntl
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fh = open(self.path, "a+")  # noqa: SIM115 - held open for the life of the lock
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "?"
+            fh.close()
+            raise ParameterError(
+                f"--out {str(self.path.with_suffix(''))!r} is being written by another sweep "
+                f"(process {holder}, lock {str(self.path)!r}); wait for it to finish, or "
+                f"choose another --out"
+            ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        self._fh = fh
+        return self
+
+    def release(self) -> None:
+        if self._fh is None:
+            return
+        import fcntl
+
+        with contextlib.suppress(OSError):
+            self.path.unlink()
+        fcntl.flock(self._fh.fileno(), fcntl.LOCK_UN)
+        self._fh.close()
+        self._fh = None
+
+    def __enter__(self) -> OutputLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()

@@ -54,10 +54,13 @@ from symhyd.experiment.compare import (
     write_table_one,
 )
 from symhyd.experiment.executors import (
+    DASK_WORKER_TIMEOUT,
+    WorkerTimeout,
     _function_name,
     _run_chunk,
     _run_dask,
     _run_pool,
+    check_scheduler_address,
 )
 from symhyd.experiment.grid import AXES, SweepGrid
 from symhyd.experiment.settings import REPRESENTATIONS, SweepSettings, _default_point_function
@@ -65,6 +68,8 @@ from symhyd.experiment.store import (
     DATA_VARS,
     FIT_OUTPUTS,
     INITIAL_STATE_CONVENTION,
+    OutputLock,
+    UnreadableResults,
     _Checkpoint,
     _jsonable,
     _records_from_dataset,
@@ -74,6 +79,8 @@ from symhyd.experiment.store import (
     open_results,
     write_results,
 )
+from symhyd.limits import BYTES_PER_SWEEP_POINT, MAX_SWEEP_POINTS, check_samples
+from symhyd.paths import writable_file
 
 __all__ = [
     "DATA_VARS",
@@ -81,6 +88,7 @@ __all__ = [
     "PAPER_TABLE_I",
     "REPRESENTATIONS",
     "SweepSettings",
+    "WorkerTimeout",
     "run_sweep",
     "open_results",
     "write_results",
@@ -182,6 +190,8 @@ def run_sweep(
     progress: bool = True,
     point_function: Callable | None = None,
     on_chunk: Callable[[int, int], None] | None = None,
+    worker_timeout: float = DASK_WORKER_TIMEOUT,
+    log: Callable[[str], None] | None = None,
 ):
     """Run the experiment at every (D*, A*, P*, f*) of ``grid``.
 
@@ -216,6 +226,11 @@ def run_sweep(
         (a module-level function) for the process pool and Dask.
     on_chunk : callable, optional
         Called as ``on_chunk(done, total)`` after each finished chunk is checkpointed.
+    worker_timeout : float
+        With ``scheduler``: give up after this many seconds with no worker connected
+        (default :data:`symhyd.experiment.executors.DASK_WORKER_TIMEOUT`).
+    log : callable, optional
+        Messages about the run (waiting for Dask workers); default: stderr.
 
     Returns
     -------
@@ -228,22 +243,129 @@ def run_sweep(
     Raises
     ------
     ParameterError
-        If ``out`` holds results or a checkpoint made with different settings and
-        ``resume`` is true (rerun with ``resume=False`` or another ``out``).
+        If ``out`` holds results or a checkpoint made with different settings, or points
+        outside ``grid`` (which the new file would drop), and ``resume`` is true (rerun
+        with ``resume=False`` or another ``out``); if ``out`` is not writable or another
+        sweep holds its lock (``<out>.lock``); if the grid or one experiment's time grid
+        exceeds :mod:`symhyd.limits`.
+    WorkerTimeout
+        With ``scheduler``, when no Dask worker is connected for ``worker_timeout`` s.
     KeyboardInterrupt
         On Ctrl-C; the finished chunks stay checkpointed, so a rerun resumes.
     """
-    from symhyd import __version__
-
     settings = settings or SweepSettings()
     fn = point_function or _default_point_function()
-    resolved = settings.resolved(fn)
-    key = _settings_key(resolved, fn)
-    kwargs = settings.point_kwargs()
+    check_sweep_inputs(
+        grid,
+        settings,
+        out=out,
+        workers=workers,
+        scheduler=scheduler,
+        chunk_size=chunk_size,
+        worker_timeout=worker_timeout,
+        point_function=fn,
+    )
+    if out is None:
+        return _run_sweep(
+            grid,
+            settings,
+            fn,
+            None,
+            workers,
+            scheduler,
+            resume,
+            chunk_size,
+            progress,
+            on_chunk,
+            worker_timeout,
+            log,
+        )
+    out = writable_file(out, "--out")
+    with OutputLock(out):
+        return _run_sweep(
+            grid,
+            settings,
+            fn,
+            out,
+            workers,
+            scheduler,
+            resume,
+            chunk_size,
+            progress,
+            on_chunk,
+            worker_timeout,
+            log,
+        )
+
+
+def check_sweep_inputs(
+    grid: SweepGrid,
+    settings: SweepSettings,
+    *,
+    out=None,
+    workers=None,
+    scheduler=None,
+    chunk_size=None,
+    worker_timeout: float = DASK_WORKER_TIMEOUT,
+    point_function: Callable | None = None,
+) -> None:
+    """Every check :func:`run_sweep` makes before it starts work (same arguments).
+
+    The command line calls it before it prints anything, so that bad input gives one line.
+
+    Raises
+    ------
+    ParameterError
+        Naming the option and the allowed range.
+    """
+    fn = point_function or _default_point_function()
     if workers is not None and int(workers) < 1:
         raise ParameterError(f"workers = {workers!r} is out of range: allowed workers >= 1")
     if chunk_size is not None and int(chunk_size) < 1:
         raise ParameterError(f"chunk_size = {chunk_size!r} is out of range: allowed >= 1")
+    if scheduler is not None:
+        check_scheduler_address(scheduler)
+    if not (math.isfinite(float(worker_timeout)) and float(worker_timeout) > 0):
+        raise ParameterError(
+            f"worker_timeout = {worker_timeout!r} is out of range: allowed > 0 [s]"
+        )
+    if out is not None:
+        writable_file(out, "--out")
+    # Memory is estimated before anything is allocated (symhyd/limits.py holds the limits).
+    check_samples(
+        grid.size,
+        limit=MAX_SWEEP_POINTS,
+        bytes_each=BYTES_PER_SWEEP_POINT,
+        what="the sweep grid (D* x A* x P* x f* points)",
+        options="--dstar / --astar / --pstar / --freq",
+    )
+    if fn is _default_point_function():
+        from symhyd.experiment.point import check_time_grid
+        from symhyd.numeric.fit import fit_step
+
+        f_min = min(grid.freq)
+        check_time_grid(settings.periods / f_min / fit_step(f_min))
+
+
+def _run_sweep(
+    grid,
+    settings,
+    fn,
+    out,
+    workers,
+    scheduler,
+    resume,
+    chunk_size,
+    progress,
+    on_chunk,
+    worker_timeout,
+    log,
+):
+    from symhyd import __version__
+
+    resolved = settings.resolved(fn)
+    key = _settings_key(resolved, fn)
+    kwargs = settings.point_kwargs()
     n_workers = int(workers or os.cpu_count() or 1)
 
     # ---- what is already done ---------------------------------------------------------
@@ -257,7 +379,12 @@ def run_sweep(
             ckpt.discard()
         else:
             if out.exists():
-                previous = open_results(out)
+                try:
+                    previous = open_results(out, "--out")
+                except UnreadableResults as exc:
+                    raise UnreadableResults(
+                        f"{exc}; rerun with --no-resume to overwrite it, or choose another --out"
+                    ) from None
                 if previous.attrs.get("settings_key") != key:
                     raise ParameterError(
                         f"{str(out)!r} holds results made with other settings "
@@ -284,6 +411,9 @@ def run_sweep(
         else:
             pending.append(task)
 
+    if previous is not None:
+        _refuse_dropping(previous, grid, out)
+
     stats = _SweepStats(total=grid.size, reused=len(records), workers=n_workers)
     size = int(chunk_size or _default_chunk_size(len(pending), 1 if scheduler else n_workers))
     chunks = _chunks(pending, size)
@@ -309,7 +439,15 @@ def run_sweep(
         try:
             if scheduler:
                 stats.executor = f"dask {scheduler}"
-                _run_dask(scheduler, fn, kwargs, chunks, finish)
+                _run_dask(
+                    scheduler,
+                    fn,
+                    kwargs,
+                    chunks,
+                    finish,
+                    worker_timeout=worker_timeout,
+                    log=log or _stderr,
+                )
             elif n_workers == 1 or len(chunks) == 1:
                 stats.executor, stats.workers = "serial", 1
                 for chunk in chunks:
@@ -362,6 +500,33 @@ def run_sweep(
         if ckpt is not None:
             ckpt.discard()
     return ds
+
+
+def _stderr(msg: str) -> None:
+    import sys
+
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _refuse_dropping(previous, grid: SweepGrid, out: Path) -> None:
+    """Refuse to rewrite ``out`` on a grid that lacks some of the points it holds."""
+    wanted = {_value_key(*t[1:]) for t in grid.tasks()}
+    coords = [previous[a].values for a in AXES]
+    dropped = [
+        p
+        for p in (
+            tuple(float(c[i]) for c, i in zip(coords, idx, strict=True))
+            for idx in np.ndindex(*previous["exists"].shape)
+        )
+        if _value_key(*p) not in wanted
+    ]
+    if dropped:
+        ex = ", ".join(f"{v:g}" for v in dropped[0])
+        raise ParameterError(
+            f"--out {str(out)!r} holds {len(dropped)} points outside this grid (e.g. "
+            f"(D*, A*, P*, f*) = ({ex})) that the new file would drop; include them in the "
+            f"grid, rerun with --no-resume to replace the file, or choose another --out"
+        )
 
 
 def _same_grid(ds, grid: SweepGrid) -> bool:

@@ -23,7 +23,6 @@ context)`` in :mod:`symhyd.design.workflow` (picked up automatically), appends t
 
 from __future__ import annotations
 
-import importlib
 import json
 import math
 import time
@@ -32,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from symhyd.design.outputs import add_report_section as add_design_section
 
 __all__ = [
     "HIGH_FIT",
@@ -562,7 +563,7 @@ def register_report_hook(hook: Callable) -> Callable:
     """Register ``hook(builder, context)`` to append sections to the reproduction report.
 
     Returns ``hook``, so it works as a decorator. Hooks run in registration order, after
-    the built-in sections, followed by ``symhyd.design.workflow.add_report_section`` if it exists.
+    the built-in sections, followed by ``symhyd.design.outputs.add_report_section``.
     """
     if hook not in _HOOKS:
         _HOOKS.append(hook)
@@ -570,17 +571,10 @@ def register_report_hook(hook: Callable) -> Callable:
 
 
 def report_hooks() -> list[Callable]:
-    """Registered hooks plus the optional ones found in symhyd.design.workflow."""
+    """Registered hooks, then the design section (:func:`symhyd.design.outputs.add_report_section`)."""
     hooks = list(_HOOKS)
-    try:
-        design = importlib.import_module("symhyd.design.workflow")
-    except ModuleNotFoundError as exc:
-        if exc.name != "symhyd.design.workflow":
-            raise
-        design = None
-    fn = getattr(design, "add_report_section", None)
-    if callable(fn) and fn not in hooks:
-        hooks.append(fn)
+    if add_design_section not in hooks:
+        hooks.append(add_design_section)
     return hooks
 
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 from symhyd.experiment.sweep import FIT_OUTPUTS
+from symhyd.plotting import pyplot, save_figure
 
 __all__ = [
     "CASES",
@@ -78,13 +79,7 @@ _CASE_COLORS = {
 }
 
 
-def _agg():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
+_agg = pyplot
 
 
 def _check_output(output: str) -> str:
@@ -396,20 +391,6 @@ def figure_time_responses(
     fig.suptitle(title, fontsize=12, y=0.998)
     fig.tight_layout(rect=(0, 0, 1, 0.965))
     return fig
-
-
-def save_figure(fig, out_dir: str | os.PathLike, stem: str, dpi: int = 110) -> list[Path]:
-    """Save ``fig`` as ``<stem>.png`` and ``<stem>.pdf`` in ``out_dir``; close it."""
-    plt = _agg()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "pdf"):
-        path = out_dir / f"{stem}.{ext}"
-        fig.savefig(path, dpi=dpi)
-        paths.append(path)
-    plt.close(fig)
-    return paths
 
 
 class PlotlyMissing(ImportError):
