@@ -106,12 +106,22 @@ def test_report_builder_and_hook(tmp_path, monkeypatch):
     assert "## Design (Remark 3)" in text and "quick=True" in text
 
 
-def test_reproduce_quick_end_to_end(tmp_path):
+def test_reproduce_quick_end_to_end(tmp_path, capsys):
     pytest.importorskip("symhyd.experiment.point")
-    from symhyd.cli import main
+    import re
+
+    from symhyd.cli import build_parser, main
 
     out = tmp_path / "out"
     assert main(["reproduce", "--quick", "--out", str(out), "--no-progress"]) == 0
+    # The log numbers its steps as --help does: [k/N] for the N items of the help's list.
+    log = capsys.readouterr().out
+    help_text = build_parser()._subparsers._group_actions[0].choices["reproduce"].format_help()
+    n = len(re.findall(r"^\s+\d+\. ", help_text, flags=re.M))
+    assert n >= 5
+    assert re.findall(r"^\[(\d+)/(\d+)\]", log, flags=re.M) == [
+        (str(k), str(n)) for k in range(1, n + 1)
+    ]
     report = (out / "report.md").read_text()
     for heading in ("Figure 3", "Figures 4 and 5", "Table I", "Section IV-C", "Theorem 1"):
         assert heading in report, heading
@@ -128,7 +138,7 @@ def test_reproduce_quick_end_to_end(tmp_path):
 @pytest.mark.slow
 def test_reproduce_paper_grid(tmp_path):
     pytest.importorskip("symhyd.experiment.point")
-    from symhyd.report.builder import reproduce
+    from symhyd.report.reproduce import reproduce
 
     path = reproduce(tmp_path / "full", progress=False)
     assert "10648 simulations" in path.read_text()

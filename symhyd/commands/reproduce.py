@@ -5,18 +5,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-DESCRIPTION = """\
-Reproduce the paper end to end and write a report:
+from symhyd.report.steps import steps_help
 
-  1. derive and check the scalings (Proposition 1, Examples 1 and 2, fewest groups);
-  2. verify Theorem 1 numerically (original vs nondimensional simulation);
-  3. run the sweep of Section IV in the proposed and the original representation;
-  4. draw Figures 3-5 (PNG, PDF) and an interactive 3-D view (HTML);
-  5. set the statements of Section IV-C beside what was measured, and write Table I.
+DESCRIPTION = f"""\
+Reproduce the paper end to end and write a report (the log numbers the same steps):
+
+{steps_help()}
 
 Output (in --out): report.md, figures/, results.nc, results-original.nc,
-results-open-boundary.nc (the A* = 0.5 slice, open boundary), table1.{json,md},
-findings.json, summary.json. Rerunning reuses the sweep results already there.
+results-open-boundary.nc (the A* = 0.5 slice, open boundary), table1.{{json,md}},
+findings.json, summary.json. Rerunning reuses the sweep results already there; an
+unreadable (truncated) results file is moved aside to <name>.unreadable and recomputed.
 """
 
 
@@ -59,7 +58,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from symhyd.paths import writable_dir
-    from symhyd.report.builder import reproduce
+    from symhyd.report.reproduce import reproduce
 
     writable_dir(args.out, "--out")
     path = reproduce(
