@@ -230,7 +230,13 @@ def test_paper_undershoots_and_region():
     assert r[(0.0128, "nominal")].undershoot < 1e-9
     assert r[(0.0128, "linear")].undershoot < 1e-9
     assert r[(0.0345, "nominal")].undershoot < 1e-9
-    assert 0.15e-3 < r[(0.0345, "linear")].undershoot < 0.25e-3  # about 0.2 mm
+    # The paper's ~0.2 mm undershoot of the linearized loop at the higher gain, over the
+    # whole response (computed here from the samples) ...
+    lin = r[(0.0345, "linear")]
+    assert 0.15e-3 < max(0.0, float(np.max(-(lin.x[:, 0] - lin.x[0, 0])))) < 0.25e-3
+    # ... happens after that response has left Omega (p- > P): up to the escape, none.
+    assert lin.region.exit_face == "p_minus_high" and lin.undershoot < 1e-9
+    assert "escape" in lin.undershoot_span
     # +20000 N compresses the rod side: p- exceeds P, the nominal model leaves Omega.
     rn = r[(0.0128, "nominal")].region
     assert not rn.stays_in_omega and rn.exit_face == "p_minus_high"
@@ -290,6 +296,13 @@ def test_cli_json_keys(tmp_path, capsys):
             assert k in c
     for k in ("M", "L", "A_minus", "C", "P", "F"):
         assert k in d["small_scale"]
+    # The quick optimum sits on the D* search limit and its free response leaves Omega:
+    # the JSON and design.md say both (issue 13, item 7).
+    assert d["theta_star"][0] == pytest.approx(11.2006, rel=1e-4)
+    assert d["box_edge"] and d["box_edge"][0].startswith("D* = 11.2")
+    assert d["is_design"] is False and d["existence"]["optimum_p_max_over_P"] > 1
+    md = (tmp_path / "design.md").read_text()
+    assert "NOT A DESIGN" in md and "search-box edge" in md
     assert (tmp_path / "figure6.png").stat().st_size > 10000
     assert (tmp_path / "figure6.pdf").exists() and (tmp_path / "design.md").exists()
 
@@ -315,4 +328,9 @@ def test_run_design_quick_matches_paper_step2():
     assert all(lo[i] <= d["theta_star"][i] <= hi[i] for i in range(3))
     c1, c2 = d["cases"]
     assert not c1["undershoots_nominal"] and not c1["undershoots_linear"]
-    assert c2["undershoots_linear"] and not c2["undershoots_nominal"]
+    # Under +20 kN every response leaves Omega before it could undershoot (p- > P): the
+    # undershoot is measured up to the escape, and the span says so.
+    assert not c2["undershoots_linear"] and not c2["undershoots_nominal"]
+    for c in (c1, c2):
+        assert not c["region_nominal"]["stays_in_omega"]
+        assert "escape" in c["undershoot_nominal_span"]

@@ -242,6 +242,11 @@ def _summary(result) -> str:
         f"{nlp['spread']:.1e}): theta* = ({d['theta_star'][0]:.5g}, {d['theta_star'][1]:.5g}, "
         f"{d['theta_star'][2]:.5g}), J = {d['J']:.6f}; active: {nlp['active']}"
     )
+    from symhyd.design.outputs import existence_text
+
+    lines.append(
+        "  " + existence_text(d).replace("**", "").replace("θ*", "theta*").replace("Ω", "Omega")
+    )
     lines.append(
         f"  implies L = {ph['L']}, A- = {ph['A_minus']:.4g} m^2, P = {ph['P']:.4g} Pa, "
         f"M and C free (M >= {ph['M_range'][0]:.4g} kg for L/2 >= 2.5 m)"
@@ -271,7 +276,8 @@ def _summary(result) -> str:
         o = c["opposite_direction"]
         lines.append(
             f"  F = {c['F']:.4g} (F* = {c['Fstar']:.4g}): undershoot nominal "
-            f"{c['undershoot_nominal_mm']:.3g} mm, linear {c['undershoot_linear_mm']:.3g} mm; "
+            f"{c['undershoot_nominal_mm']:.3g} mm ({c['undershoot_nominal_span']}), linear "
+            f"{c['undershoot_linear_mm']:.3g} mm ({c['undershoot_linear_span']}); "
             f"+F_d: nominal in Omega {c['region_nominal']['stays_in_omega']} "
             f"(max p-/P = {c['region_nominal']['p_minus_max_over_P']:.4f}), linear in Omega "
             f"{c['region_linear']['stays_in_omega']}; -F_d: nominal in Omega "

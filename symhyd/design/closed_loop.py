@@ -371,9 +371,11 @@ class ClosedLoopResponse:
     x_star : array (N, 4)
         X_s⁻¹ x.
     undershoot : float
-        [m] (see :func:`undershoot`); ``undershoot_star`` = undershoot / L.
+        [m] (see :func:`undershoot`); ``undershoot_star`` = undershoot / L. Measured only
+        while the state is in Ω: up to the escape (``region.exit_time``) when it leaves,
+        since the model means nothing outside Ω.
     peak : float
-        Largest excursion in the push direction [m].
+        Largest excursion in the push direction [m], over the same span.
     region : RegionCheck
     """
 
@@ -395,6 +397,13 @@ class ClosedLoopResponse:
     def undershoot_star(self) -> float:
         return self.undershoot / self.theta[2]
 
+    @property
+    def undershoot_span(self) -> str:
+        """Over which span the undershoot was measured, for labels ("up to the escape ...")."""
+        if self.region.stays_in_omega:
+            return "whole response"
+        return f"up to the escape at t = {self.region.exit_time:.3g} s"
+
     def summary(self) -> dict:
         return {
             "model": self.model,
@@ -404,6 +413,7 @@ class ClosedLoopResponse:
             "undershoot": self.undershoot,
             "undershoot_mm": 1e3 * self.undershoot,
             "undershoot_star": self.undershoot_star,
+            "undershoot_span": self.undershoot_span,
             "peak_mm": 1e3 * self.peak,
             "region": self.region.as_dict(),
         }
@@ -465,6 +475,10 @@ def disturbance_response(
     x = np.vstack([x0, (zf * xs[:, None]).T])
     t = np.linspace(0.0, t_end, int(n_time))
     sig = float(np.sign(F_d))
+    region = region_check(t, x, th)
+    # Undershoot and peak only while in Ω: past the escape the model is meaningless.
+    n_in = len(t) if region.stays_in_omega else max(2, int(np.searchsorted(t, region.exit_time)))
+    s_in = x[:n_in, 0]
     return ClosedLoopResponse(
         model=model,
         theta=th,
@@ -476,9 +490,9 @@ def disturbance_response(
         x=x,
         t_star=t / sc["T_s"],
         x_star=x / sc["X_s"][None, :],
-        undershoot=undershoot(x[:, 0], sig),
-        peak=float(max(0.0, np.max(sig * (x[:, 0] - x[0, 0])))),
-        region=region_check(t, x, th),
+        undershoot=undershoot(s_in, sig),
+        peak=float(max(0.0, np.max(sig * (s_in - s_in[0])))),
+        region=region,
     )
 
 

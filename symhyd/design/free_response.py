@@ -74,6 +74,10 @@ __all__ = [
     "AGGREGATES",
 ]
 
+#: Sharpness of the smooth max/min of p±*/P* in the existence constraint (conservative by
+#: at most log(2 K N)/OMEGA_BETA: 0.5 % of P* for K = 16, N = 801).
+OMEGA_BETA = 2000.0
+
 
 # --------------------------------------------------------------------------------------
 # Symbolic pieces, derived from the model
@@ -289,6 +293,18 @@ class FreeResponseObjective:
             mm = ca.mmax(sm)
             J_sm = mm + ca.log(ca.sum1(ca.exp(st.beta * (sm - mm)))) / st.beta
         prange = ca.vertcat(ca.mmin(ca.vertcat(*pmin)), ca.mmax(ca.vertcat(*pmax)))
+        # Numerical existence as a smooth constraint for the NLP: the pressures of every
+        # start, divided by P*, stay in [0, 1]. Log-sum-exp over all samples over-estimates
+        # the max (and under-estimates the min) by at most log(2 K N)/OMEGA_BETA, so the
+        # smooth constraint is conservative; the optimum is re-checked with the exact one.
+        pn = ca.vec(ca.vertcat(*[traj[4 * k + 2 : 4 * k + 4, :] for k in range(K)])) / thm[2]
+        hi, lo = ca.mmax(pn), ca.mmin(pn)
+        b = OMEGA_BETA
+        smax = hi + ca.log(ca.sum1(ca.exp(b * (pn - hi)))) / b
+        smin = lo - ca.log(ca.sum1(ca.exp(-b * (pn - lo)))) / b
+        self.omega_margins = ca.Function(
+            "omega_margins", [thm], [ca.vertcat(smin, 1 - smax)], ["theta_star"], ["g"]
+        )
         self.exact = ca.Function(
             "J_exact", [thm], [J_ex, ex, prange], ["theta_star"], ["J", "overshoot", "p_range"]
         )
@@ -298,6 +314,16 @@ class FreeResponseObjective:
     def __call__(self, theta_star) -> float:
         """J(θ*) with the exact max over the time grid."""
         return float(self.exact(_as_theta_star(theta_star))[0])
+
+    def stays_in_omega(self, theta_star) -> tuple[bool, float, float]:
+        """Numerical existence of every free response: (ok, min p±*/P*, max p±*/P*).
+
+        Exact over the time grid; Ω bounds the pressures to [0, P*] (s cannot reach the
+        end stops first: a closed chamber's pressure grows without bound there).
+        """
+        th = _as_theta_star(theta_star)
+        pr = np.asarray(self.exact(th)[2], dtype=float).ravel() / th[2]
+        return bool(pr[0] >= 0 and pr[1] <= 1), float(pr[0]), float(pr[1])
 
     def details(self, theta_star) -> dict:
         """J, the overshoot of every start and the pressure range (Ω check) at θ*."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from symhyd.design.closed_loop import (
     MODELS,
 )
@@ -15,13 +17,41 @@ from symhyd.design.workflow import DesignResult, run_design
 # --------------------------------------------------------------------------------------
 # Figure 6, the report section, files
 # --------------------------------------------------------------------------------------
+def _escape_index(r) -> int:
+    # First sample outside Ω (len(t) if the response stays in Ω).
+    if r.region.stays_in_omega:
+        return len(r.t)
+    return int(np.searchsorted(r.t, r.region.exit_time))
+
+
+def _plot_response(ax, t, y, r, style, color, lw, label=None) -> None:
+    """Plot a response; past its escape from Ω faded, the escape marked with a cross."""
+    k = _escape_index(r)
+    ax.plot(t[:k], y[:k], style, color=color, lw=lw, label=label)
+    if k < len(t):
+        ax.plot(t[k - 1 :], y[k - 1 :], style, color=color, lw=lw * 0.7, alpha=0.3)
+        ax.plot([t[k]], [y[k]], "x", color=color, ms=8, mew=2)
+        ax.axvline(t[k], color=color, lw=0.6, ls=":", alpha=0.7)
+
+
+def _response_label(prefix: str, r) -> str:
+    if r.region.stays_in_omega:
+        return f"{prefix}: undershoot {1e3 * r.undershoot:.3g} mm"
+    return (
+        f"{prefix}: leaves Ω at t = {r.region.exit_time:.3g} s (x), "
+        f"undershoot {1e3 * r.undershoot:.3g} mm up to the escape"
+    )
+
+
 def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
     """Figure 6: disturbance responses at large (left) and small (right) scale.
 
     Top row: s(t) [mm] for both models (black: nominal, red: linearized) and both gains
     (solid: lower gain, dashed: higher gain), in physical units. Bottom row: s*(t*) of
     both scales overlaid (lines: large, dots: small), which shows Theorem 1 in closed
-    loop. Saved as PNG and PDF.
+    loop. A response that leaves Ω is drawn faded past the escape, which a cross and a
+    dotted line mark; its undershoot is measured up to the escape, and labelled so.
+    Saved as PNG and PDF.
     """
     from symhyd.plotting import pyplot, save_figure
 
@@ -29,7 +59,9 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
     s2, s3 = result.step2, result.step3
     gains = [c["F"] for c in s2["cases"]]
     small_gains = s3["small_scale"]["gains"]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    fig, axes = plt.subplots(
+        2, 2, figsize=(12, 9.5), layout="constrained", gridspec_kw={"height_ratios": [1.25, 1]}
+    )
     colors = {"nominal": "black", "linear": "tab:red"}
     styles = ["-", "--", ":", "-."]
     labels = {"nominal": "nominal", "linear": "linearized (12)"}
@@ -41,14 +73,15 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
                     r = s2["responses"][(F_large, model, 1)]
                 else:
                     r = s3["responses"][(F_large, model)]
-                ax.plot(
+                _plot_response(
+                    ax,
                     r.t,
                     1e3 * r.x[:, 0],
+                    r,
                     styles[gi % 4],
-                    color=colors[model],
-                    lw=1.4,
-                    label=f"{labels[model]}, F = {F:.4g} (F* = {r.Fstar:.3g}), "
-                    f"undershoot {1e3 * r.undershoot:.3g} mm",
+                    colors[model],
+                    1.4,
+                    _response_label(f"{labels[model]}, F = {F:.3g}", r),
                 )
         ax.axhline(0.0, color="0.6", lw=0.7)
         th = s2["theta"] if col == 0 else None
@@ -60,7 +93,8 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
         ax.set_title(f"{title}: {sub}, step force {s2['cases'][0]['F_d']:g} N", fontsize=10)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("s [mm]")
-        ax.legend(fontsize=7.5, loc="upper right")
+        # Below the axes: the labels are long (escape times), the curves need the room.
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
         ax.grid(alpha=0.3)
         # Zoom on the undershoot region in an inset.
         ins = ax.inset_axes([0.45, 0.15, 0.5, 0.35])
@@ -71,7 +105,7 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
                     if col == 0
                     else s3["responses"][(F_large, model)]
                 )
-                ins.plot(r.t, 1e3 * r.x[:, 0], styles[gi % 4], color=colors[model], lw=1.1)
+                _plot_response(ins, r.t, 1e3 * r.x[:, 0], r, styles[gi % 4], colors[model], 1.1)
         r0 = (
             s2["responses"][(gains[0], "nominal", 1)]
             if col == 0
@@ -97,13 +131,16 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
                 for e in s3["similarity"]
                 if e["F_large"] == F_large and e["model"] == model
             )
-            ax.plot(
+            _plot_response(
+                ax,
                 a.t_star,
                 a.x_star[:, 0],
+                a,
                 styles[gi % 4],
-                color=colors[model],
-                lw=1.4,
-                label=f"large, F* = {a.Fstar:.3g}",
+                colors[model],
+                1.4,
+                f"large, F* = {a.Fstar:.3g}"
+                + ("" if a.region.stays_in_omega else " (leaves Ω at x)"),
             )
             step = max(1, len(b.t_star) // 60)
             ax.plot(
@@ -124,7 +161,6 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
         "Figure 6: disturbance responses of u = -F s (left: large scale, right: small scale)",
         fontsize=11,
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
     return save_figure(fig, out_dir, stem)
 
 
@@ -134,6 +170,43 @@ def _fmt(v, digits=4) -> str:
     if isinstance(v, str):
         return v
     return f"{v:.{digits}g}"
+
+
+def existence_text(d: dict, markdown: bool = True) -> str:
+    """Numerical existence and box edges of the Step 1 optimum, one paragraph (JSON dict in).
+
+    Used by the report, ``design.md`` and the command line, so that the three agree.
+    """
+    ex = d["existence"]
+    parts = []
+    if not ex["constraint"]:
+        parts.append("Numerical existence was not required (require_existence = False).")
+    if ex["optimum_stays_in_omega"]:
+        parts.append(
+            "Numerical existence (a Step 1 constraint): every free response at θ* stays in Ω "
+            f"(p±*/P* in [{ex['optimum_p_min_over_P']:.4g}, {ex['optimum_p_max_over_P']:.4g}])."
+        )
+    else:
+        parts.append(
+            "**NOT A DESIGN: a free response at θ* leaves Ω** (max p±*/P* = "
+            f"{ex['optimum_p_max_over_P']:.4g} > 1). No grid point of the searched box keeps "
+            f"every free response in Ω (least max p±*/P* = "
+            f"{ex['least_p_max_over_P_on_grid']:.4g}), so numerical existence is infeasible "
+            "there; θ* is only the objective's minimum."
+            if not ex["feasible_in_box"]
+            else "**NOT A DESIGN: a free response at θ* leaves Ω** "
+            f"(max p±*/P* = {ex['optimum_p_max_over_P']:.4g} > 1)."
+        )
+    if d["box_edge"]:
+        parts.append(
+            "**On the search-box edge** (the optimum moves with the box, e.g. --dstar-range): "
+            + "; ".join(d["box_edge"])
+            + "."
+        )
+    text = " ".join(parts)
+    if not markdown:  # the terminal: plain ASCII words
+        text = text.replace("**", "").replace("θ*", "theta*").replace("Ω", "Omega")
+    return text
 
 
 def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
@@ -175,6 +248,7 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
         f"(spread {nlp['spread']:.1e} of the box). Active: {nlp['active']}. "
         f"Gradient at the optimum: {', '.join(f'{k} = {v:.2e}' for k, v in nlp['gradient'].items())}."
     )
+    lines.append(existence_text(d))
     lines.append(
         f"Physical design: L = {ph['L']}, A- = {_fmt(ph['A_minus'])} m^2, P = "
         f"{_fmt(ph['P'])} Pa, M and C free (M in [{_fmt(ph['M_range'][0])}, "
@@ -232,7 +306,9 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
         f"({', '.join(_fmt(v) for v in s2d['theta_star'])}): F*_max = {_fmt(d['Fstar_max'])} "
         f"(at the paper's (4.1, 0.75, 0.028): {_fmt(d['Fstar_max_by_point']['paper_theta_star'])}; "
         f"printed 'about 1.82'), i.e. F_max = {_fmt(s2d['F_max'])}. "
-        "Undershoot U = the largest excursion of s past its start opposite to the push."
+        "Undershoot U = the largest excursion of s past its start opposite to the push, "
+        "measured while the state is in Ω: a response that leaves Ω has U only up to its "
+        "escape (marked *)."
     )
     rows = [
         "| F | F* | F* < F*_max | U nominal [mm] | U linear [mm] | nominal in Omega (+F_d) | "
@@ -244,7 +320,9 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
         rn = c["region_nominal"]
         rows.append(
             f"| {_fmt(c['F'])} | {_fmt(c['Fstar'])} | {c['Fstar_below_bound']} | "
-            f"{c['undershoot_nominal_mm']:.4g} | {c['undershoot_linear_mm']:.4g} | "
+            f"{c['undershoot_nominal_mm']:.4g}{'' if rn['stays_in_omega'] else ' *'} | "
+            f"{c['undershoot_linear_mm']:.4g}"
+            f"{'' if c['region_linear']['stays_in_omega'] else ' *'} | "
             f"{rn['stays_in_omega']} ({rn['exit_face'] or '-'}) | "
             f"{c['region_linear']['stays_in_omega']} ({c['region_linear']['exit_face'] or '-'}) | "
             f"{rn['p_minus_max_over_P']:.4f} | {o['region_nominal']['stays_in_omega']} | "

@@ -36,27 +36,61 @@ def _tiebreak(theta_star, bounds: MappedBounds, weight: float) -> float:
     return weight * theta_star[2] / bounds.Pstar.search_upper
 
 
+def search_box_edges(theta_star, bounds: MappedBounds, rtol: float = 1e-6) -> list[str]:
+    """The groups whose optimum sits on a search-box edge that no constraint sets.
+
+    Such an optimum moves with the box (e.g. ``--dstar-range``): it is an artefact of the
+    search range, not a property of the design problem. Returns readable entries like
+    ``"D* = 11.2 at the upper search limit (the constraints allow up to inf)"``.
+    """
+    out = []
+    for b, v in zip(bounds, theta_star, strict=True):
+        width = b.search_upper - b.search_lower
+        hi_cut = b.search_upper < b.mapped_upper * (1 - 1e-12)
+        lo_cut = b.search_lower > b.mapped_lower * (1 + 1e-12)
+        if hi_cut and v >= b.search_upper - rtol * width:
+            out.append(
+                f"{b.name} = {v:.6g} at the upper search limit (the constraints allow up to "
+                f"{b.mapped_upper:.6g})"
+            )
+        if lo_cut and v <= b.search_lower + rtol * width:
+            out.append(
+                f"{b.name} = {v:.6g} at the lower search limit (the constraints allow down to "
+                f"{b.mapped_lower:.6g})"
+            )
+    return out
+
+
 def grid_search(
     objective: FreeResponseObjective,
     bounds: MappedBounds,
     n: int = 10,
     pressure_tiebreak: float = 1e-3,
     log: Callable | None = None,
+    require_existence: bool = True,
 ) -> dict:
     """Direct search of J on the (n+1)³ grid spanning the searched box.
 
-    Points that violate the disturbance-holding constraint are skipped (NaN).
+    Points that violate the disturbance-holding constraint are skipped (NaN). With
+    ``require_existence``, so are the points where a free response leaves Ω (numerical
+    existence is a constraint); if no point keeps every response in Ω, the best point
+    without it is returned with ``existence_feasible = False``.
 
     Returns
     -------
     dict
         ``axes`` (3 arrays), ``J`` ((n+1)³ array), ``theta_star`` (best point by
-        J + tie-break), ``J_best``, ``evaluations``, ``seconds``, and
-        ``J_spread_over_Pstar``, the range of J over P* at the best (D*, A*).
+        J + tie-break), ``J_best``, ``evaluations``, ``seconds``,
+        ``J_spread_over_Pstar`` (the range of J over P* at the best (D*, A*)),
+        ``p_max_over_P`` ((n+1)³: the largest p±*/P* of the free responses),
+        ``existence_feasible`` (some point keeps every response in Ω) and
+        ``existence_points`` (how many).
     """
     t0 = time.perf_counter()
     axes = [np.linspace(b.search_lower, b.search_upper, int(n) + 1) for b in bounds]
     J = np.full((len(axes[0]), len(axes[1]), len(axes[2])), np.nan)
+    p_hi = np.full_like(J, np.nan)
+    inside = np.zeros(J.shape, dtype=bool)
     count = 0
     for i, Ds in enumerate(axes[0]):
         for j, As in enumerate(axes[1]):
@@ -64,12 +98,16 @@ def grid_search(
                 th = (Ds, As, Ps)
                 if bounds.feasible(th):
                     J[i, j, k] = objective(th)
+                    inside[i, j, k], _, p_hi[i, j, k] = objective.stays_in_omega(th)
                     count += 1
         if log:
             log(f"  grid: D* = {Ds:.4g} done ({i + 1}/{len(axes[0])})")
     if count == 0:
         raise InfeasibleDesign("no grid point satisfies the constraints (disturbance holding)")
     score = J + pressure_tiebreak * axes[2][None, None, :] / bounds.Pstar.search_upper
+    feasible = bool(inside.any()) if require_existence else True
+    if require_existence and feasible:
+        score = np.where(inside, score, np.nan)
     i, j, k = np.unravel_index(np.nanargmin(score), score.shape)
     column = J[i, j, :]
     return {
@@ -80,6 +118,10 @@ def grid_search(
         "evaluations": count,
         "seconds": time.perf_counter() - t0,
         "J_spread_over_Pstar": float(np.nanmax(column) - np.nanmin(column)),
+        "p_max_over_P": p_hi,
+        "existence_feasible": feasible,
+        "existence_points": int(inside.sum()),
+        "least_p_max_over_P": float(np.nanmin(p_hi)),
     }
 
 
@@ -98,6 +140,7 @@ def refine_nlp(
     pressure_tiebreak: float = 1e-3,
     tol: float = 1e-10,
     max_iter: int = 200,
+    require_existence: bool = False,
 ) -> dict:
     """Refine with IPOPT from several starts; J_smooth is differentiated through CVODES.
 
@@ -127,9 +170,14 @@ def refine_nlp(
     J = objective.smooth(th)
     f = J + pressure_tiebreak * th[2] / hi[2]
     nlp = {"x": y, "f": f}
+    rows = []
     if bounds.fstar_d is not None:
-        g = _holding_casadi()(th[1:3], bounds.fstar_d) / abs(bounds.fstar_d)
-        nlp["g"] = g
+        rows.append(_holding_casadi()(th[1:3], bounds.fstar_d) / abs(bounds.fstar_d))
+    if require_existence:
+        # Numerical existence: every free response keeps p±*/P* in [0, 1] (smooth, >= 0).
+        rows.append(objective.omega_margins(th))
+    if rows:
+        nlp["g"] = ca.vertcat(*rows)
     opts = {
         "ipopt.hessian_approximation": "limited-memory",
         "ipopt.tol": tol,
@@ -180,6 +228,12 @@ def refine_nlp(
             active["holding"] = "active"
         else:
             active["holding"] = "inactive"
+    if require_existence:
+        ok, _, _ = objective.stays_in_omega(best["theta_star"])
+        margins = np.asarray(objective.omega_margins(best["theta_star"]), dtype=float).ravel()
+        # IPOPT stops within its tolerance of the (smooth) constraint: 1e-4 of P*.
+        active["existence"] = "active" if float(margins.min()) < 1e-4 else "inactive"
+        active["existence_exact"] = "satisfied" if ok else "violated"
     g_opt = np.asarray(grad(best["y"]), dtype=float).ravel()
     for r in runs:
         r.pop("y")
@@ -294,7 +348,21 @@ def step1(settings: DesignSettings, log: Callable | None = None) -> dict:
     build = time.perf_counter() - t0
     if log:
         log(f"Step 1: grid search on {settings.grid_n + 1}^3 points ...")
-    grid = grid_search(objective, bounds, settings.grid_n, settings.pressure_tiebreak)
+    grid = grid_search(
+        objective,
+        bounds,
+        settings.grid_n,
+        settings.pressure_tiebreak,
+        require_existence=settings.require_existence,
+    )
+    # Existence is a constraint of the NLP only where some grid point satisfies it; else
+    # the objective's own optimum is reported, marked as leaving Ω (not a design).
+    constrain = settings.require_existence and grid["existence_feasible"]
+    if settings.require_existence and not grid["existence_feasible"] and log:
+        log(
+            "Step 1: no grid point keeps every free response in Omega (least max p*/P* = "
+            f"{grid['least_p_max_over_P']:.4g}); the optimum below is NOT a design"
+        )
     starts = [grid["theta_star"], *_random_starts(bounds, settings.n_starts, settings.start_seed)]
     if log:
         log(f"Step 1: IPOPT from {len(starts)} starts ...")
@@ -306,9 +374,26 @@ def step1(settings: DesignSettings, log: Callable | None = None) -> dict:
         pressure_tiebreak=settings.pressure_tiebreak,
         tol=settings.nlp_tol,
         max_iter=settings.nlp_max_iter,
+        require_existence=constrain,
     )
     nlp_seconds = time.perf_counter() - t1
     th = nlp["theta_star"]
+    if constrain and nlp["active"].get("existence_exact") == "violated":
+        # The smooth constraint is conservative, so this is rare: fall back to the best
+        # grid point that keeps every response in Ω.
+        th = grid["theta_star"]
+        nlp = {**nlp, "theta_star": th, "J": objective(th), "fallback": "grid optimum"}
+    inside, p_lo, p_hi = objective.stays_in_omega(th)
+    existence = {
+        "constraint": bool(settings.require_existence),
+        "feasible_in_box": bool(grid["existence_feasible"]),
+        "grid_points_in_omega": grid["existence_points"],
+        "least_p_max_over_P_on_grid": grid["least_p_max_over_P"],
+        "optimum_stays_in_omega": inside,
+        "optimum_p_min_over_P": p_lo,
+        "optimum_p_max_over_P": p_hi,
+    }
+    box_edge = search_box_edges(th, bounds)
     m_lo, m_hi = mass_range(th, pr)
     des = physical_design(th, max(m_lo, 1.0), settings.C, pr, check=False)
     physical = {
@@ -329,6 +414,8 @@ def step1(settings: DesignSettings, log: Callable | None = None) -> dict:
         "theta_star": th,
         "J": nlp["J"],
         "details": objective.details(th),
+        "existence": existence,
+        "box_edge": box_edge,
         "physical": physical,
         "explanation": explanation,
         "seconds": {

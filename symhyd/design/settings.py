@@ -299,6 +299,11 @@ class DesignSettings:
     undershoot_rtol : float
         A response counts as undershooting when U > undershoot_rtol · peak. This keeps
         integration noise (~1e-12 m) out of the verdict; U itself is always reported.
+    require_existence : bool
+        Numerical existence is a constraint of Step 1: every free response must keep
+        p±* in [0, P*] (grid search and NLP). Where no point of the box satisfies it, the
+        objective's optimum is reported marked "leaves Ω" (not a design), and
+        ``step2_design="optimum"`` is refused.
     """
 
     problem: DesignProblem = field(default_factory=DesignProblem)
@@ -319,6 +324,7 @@ class DesignSettings:
     n_time: int = 4001
 
     undershoot_rtol: float = 1e-6
+    require_existence: bool = True
 
     def __post_init__(self) -> None:
         if int(self.grid_n) < 1:

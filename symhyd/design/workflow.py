@@ -151,6 +151,9 @@ def step2(settings: DesignSettings, theta, log: Callable | None = None) -> dict:
                 "undershoot_linear": rl.undershoot,
                 "undershoot_nominal_mm": 1e3 * rn.undershoot,
                 "undershoot_linear_mm": 1e3 * rl.undershoot,
+                # Undershoots are measured while in Ω only: up to the escape, if any.
+                "undershoot_nominal_span": rn.undershoot_span,
+                "undershoot_linear_span": rl.undershoot_span,
                 "undershoots_nominal": _verdict(rn, settings.undershoot_rtol),
                 "undershoots_linear": _verdict(rl, settings.undershoot_rtol),
                 "peak_nominal_mm": 1e3 * rn.peak,
@@ -286,6 +289,9 @@ class DesignResult:
                 },
                 "nlp": {k: v for k, v in s1["nlp"].items()},
                 "free_response_at_optimum": s1["details"],
+                "existence": s1["existence"],
+                "box_edge": s1["box_edge"],
+                "is_design": bool(s1["existence"]["optimum_stays_in_omega"]),
                 "explanation": s1["explanation"],
                 "Fstar_max": s2["Fstar_max"],
                 "Fstar_max_by_point": {
@@ -357,6 +363,14 @@ def run_design(settings: DesignSettings | None = None, log: Callable | None = No
     if st.step2_design == "paper":
         theta = paper_theta(st)
     else:
+        ex = s1["existence"]
+        if ex["constraint"] and not ex["optimum_stays_in_omega"]:
+            raise InfeasibleDesign(
+                "numerical existence (Step 1 constraint): no theta* in the searched box keeps "
+                f"every free response in Omega (least max p*/P* on the grid "
+                f"{ex['least_p_max_over_P_on_grid']:.4g} > 1); Step 2 at the optimum is "
+                "refused: use --step2-design paper, other initial states, or another box"
+            )
         theta = physical_design(s1["theta_star"], st.M, st.C, st.problem).theta()
     s2 = step2(st, theta, log)
     t2 = time.perf_counter()

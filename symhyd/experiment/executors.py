@@ -250,6 +250,16 @@ def _reachable(address: str, timeout: float) -> str | None:
         return exc.strerror or str(exc) or type(exc).__name__
 
 
+def check_scheduler_reachable(address: str, timeout: float = 10.0) -> None:
+    """Refuse a ``--scheduler`` that nothing listens on (one line, before any work)."""
+    why = _reachable(check_scheduler_address(address), timeout)
+    if why is not None:
+        raise ParameterError(
+            f"--scheduler {address!r}: cannot connect to the Dask scheduler ({why}); start it "
+            f"(dask scheduler) or drop --scheduler to run on local processes"
+        )
+
+
 class WorkerTimeout(RuntimeError):
     """A Dask sweep waited longer than the timeout with no worker connected."""
 
@@ -280,12 +290,7 @@ def _run_dask(
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise ParameterError(f"--scheduler needs dask.distributed: {exc}") from None
     log = log or (lambda msg: None)
-    why = _reachable(address, 10.0)
-    if why is not None:
-        raise ParameterError(
-            f"--scheduler {address!r}: cannot connect to the Dask scheduler ({why}); start it "
-            f"(dask scheduler) or drop --scheduler to run on local processes"
-        )
+    check_scheduler_reachable(address)
     try:
         client = Client(address, timeout="10s", set_as_default=False)
     except (OSError, TimeoutError) as exc:

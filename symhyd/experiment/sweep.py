@@ -60,7 +60,7 @@ from symhyd.experiment.executors import (
     _run_chunk,
     _run_dask,
     _run_pool,
-    check_scheduler_address,
+    check_scheduler_reachable,
 )
 from symhyd.experiment.grid import AXES, SweepGrid
 from symhyd.experiment.settings import REPRESENTATIONS, SweepSettings, _default_point_function
@@ -324,7 +324,7 @@ def check_sweep_inputs(
     if chunk_size is not None and int(chunk_size) < 1:
         raise ParameterError(f"chunk_size = {chunk_size!r} is out of range: allowed >= 1")
     if scheduler is not None:
-        check_scheduler_address(scheduler)
+        check_scheduler_reachable(scheduler)
     if not (math.isfinite(float(worker_timeout)) and float(worker_timeout) > 0):
         raise ParameterError(
             f"worker_timeout = {worker_timeout!r} is out of range: allowed > 0 [s]"
