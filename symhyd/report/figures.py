@@ -394,7 +394,7 @@ def figure_time_responses(
 
 
 class PlotlyMissing(ImportError):
-    """The interactive view needs plotly: ``pip install 'symhyd[interactive]'``."""
+    """plotly is missing (a dependency of symhyd since issue 13; a broken install)."""
 
 
 def interactive_figure3(ds, path: str | os.PathLike) -> Path:
@@ -413,7 +413,7 @@ def interactive_figure3(ds, path: str | os.PathLike) -> Path:
         import plotly.graph_objects as go
     except ImportError:
         raise PlotlyMissing(
-            "the interactive 3-D view needs plotly: pip install 'symhyd[interactive]'"
+            "the interactive 3-D view needs plotly (a dependency of symhyd): pip install plotly"
         ) from None
     D, A, P = np.meshgrid(ds["Dstar"].values, ds["Astar"].values, ds["Pstar"].values, indexing="ij")
     traces, labels = [], []
@@ -439,7 +439,11 @@ def interactive_figure3(ds, path: str | os.PathLike) -> Path:
                         colorscale="Viridis",
                         cmin=FIT_LOWER_BOUND,
                         cmax=FIT_UPPER_BOUND,
-                        colorbar=dict(title=f"FIT [%]<br>(clipped at {FIT_LOWER_BOUND:g})"),
+                        colorbar=dict(
+                            title=dict(text=f"FIT [%]<br>(clipped at {FIT_LOWER_BOUND:g})"),
+                            len=0.85,
+                            x=0.9,
+                        ),
                     ),
                     text=text,
                     hoverinfo="text",
@@ -465,31 +469,76 @@ def interactive_figure3(ds, path: str | os.PathLike) -> Path:
     for i, label in enumerate(labels):
         vis = [False] * (2 * n)
         vis[2 * i] = vis[2 * i + 1] = True
+        # The title goes as a full dict: plotly.js drops a plain-string "title" in
+        # relayout/update (its layout.title is an object since v2), which deleted it.
         buttons.append(
-            dict(
-                label=label, method="update", args=[{"visible": vis}, {"title": _html_title(label)}]
-            )
+            dict(label=label, method="update", args=[{"visible": vis}, {"title": _title(label)}])
         )
     traces[0].visible = traces[1].visible = True
     fig = go.Figure(traces)
     fig.update_layout(
-        title=_html_title(labels[0]),
+        title=_title(labels[0]),
+        # The menu sits in the top margin, left, below the centred title: it covers nothing.
         updatemenus=[
-            dict(buttons=buttons, direction="down", x=0.0, xanchor="left", y=1.08, yanchor="top")
+            dict(
+                buttons=buttons,
+                direction="down",
+                x=0.0,
+                xanchor="left",
+                y=1.0,
+                yanchor="bottom",
+                pad=dict(b=6),
+                showactive=True,
+            )
         ],
-        scene=dict(xaxis_title="D*", yaxis_title="A*", zaxis_title="P*"),
-        legend=dict(x=0.8, y=0.95),
-        margin=dict(l=0, r=0, t=70, b=0),
+        annotations=[
+            dict(
+                text="f* and output:",
+                x=0.0,
+                xanchor="left",
+                y=1.0,
+                yanchor="bottom",
+                yshift=40,
+                xref="paper",
+                yref="paper",
+                showarrow=False,
+                font=dict(size=12),
+            )
+        ],
+        scene=dict(
+            xaxis_title="D*",
+            yaxis_title="A*",
+            zaxis_title="P*",
+            aspectmode="cube",
+            # Far enough out that the whole cube fits a 1400 x 1000 window.
+            camera=dict(eye=dict(x=1.7, y=1.7, z=1.1)),
+            domain=dict(x=[0.0, 0.88], y=[0.0, 1.0]),
+        ),
+        legend=dict(orientation="h", x=1.0, xanchor="right", y=1.0, yanchor="bottom"),
+        margin=dict(l=10, r=10, t=120, b=10),
     )
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.write_html(path, include_plotlyjs=True, full_html=True)
+    # The plot fills the window without scrolling: the default 100 % height plus the
+    # page's margin made the window scroll and clipped the scene at 1400 x 1000.
+    html = fig.to_html(
+        include_plotlyjs=True, full_html=True, default_height="96vh", default_width="100%"
+    )
+    html = html.replace("<body>", '<body style="margin:0">', 1)
+    path.write_text(html, encoding="utf-8")
     return path
 
 
 def _html_title(label: str) -> str:
     return (
         f"Numerical existence and {label.split(', ')[1]} in D*A*P* space at {label.split(', ')[0]}"
+    )
+
+
+def _title(label: str) -> dict:
+    """The layout title as plotly.js wants it in update(): an object, centred at the top."""
+    return dict(
+        text=_html_title(label), x=0.5, xanchor="center", y=0.985, yanchor="top", yref="container"
     )
 
 
