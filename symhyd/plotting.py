@@ -29,7 +29,8 @@ def save_figure(fig, out_dir: str | os.PathLike, stem: str, dpi: int = 110) -> l
     paths = []
     for ext in ("png", "pdf"):
         path = out_dir / f"{stem}.{ext}"
-        fig.savefig(path, dpi=dpi)
+        # Tight: no label (a colour bar's, a legend below the panels) is cut at the edge.
+        fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
         paths.append(path)
     plt.close(fig)
     return paths

@@ -12,10 +12,10 @@ from symhyd.report.figures import (
     figure3,
     figure_time_responses,
     fit_cells,
-    interactive_figure3,
     save_figure,
     write_figures,
 )
+from symhyd.report.interactive import interactive_figure3
 
 
 def synthetic_point(D, A, P, f, **kwargs):
@@ -119,13 +119,13 @@ def test_html_without_plotly_says_how(tmp_path, ds, monkeypatch):
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", no_plotly)
-    from symhyd.report.figures import PlotlyMissing
+    from symhyd.report.interactive import PlotlyMissing
 
-    with pytest.raises(PlotlyMissing, match=r"symhyd\[interactive\]"):
+    with pytest.raises(PlotlyMissing, match=r"pip install plotly"):
         interactive_figure3(ds, tmp_path / "x.html")
     messages = []
     written = write_figures(ds, tmp_path, time_responses=False, log=messages.append)
-    assert "figure3_interactive" not in written and "symhyd[interactive]" in messages[0]
+    assert "figure3_interactive" not in written and "pip install plotly" in messages[0]
 
 
 def test_cli_figures(tmp_path, ds, capsys):

@@ -61,7 +61,7 @@ def browser():
 
 @pytest.fixture(scope="module")
 def html(tmp_path_factory):
-    from symhyd.report.figures import interactive_figure3
+    from symhyd.report.interactive import interactive_figure3
 
     ds = run_sweep(
         make_grid("small", freq=["0.001", "10"]),

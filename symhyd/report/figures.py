@@ -22,13 +22,12 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.sweep import FIT_OUTPUTS
+from symhyd.experiment.store import FIT_OUTPUTS
 from symhyd.plotting import pyplot, save_figure
 
 __all__ = [
@@ -41,10 +40,8 @@ __all__ = [
     "fit_cells",
     "figure3",
     "figure_time_responses",
-    "interactive_figure3",
     "save_figure",
     "write_figures",
-    "PlotlyMissing",
 ]
 
 #: Lower end of the shared FIT color scale [%]. FIT below it is clipped to it: at -100 %
@@ -55,28 +52,7 @@ FIT_UPPER_BOUND = 100.0
 #: Colormap of FIT (perceptually uniform; low = dark).
 FIT_CMAP = "viridis"
 
-#: Output key -> label with the paper's symbols.
-OUTPUT_LABELS: dict[str, str] = {
-    "p_plus": r"$p_+^*$",
-    "p_minus": r"$p_-^*$",
-    "force": r"$f^*$",
-    "s": r"$s^*$",
-}
 _PLAIN = {"p_plus": "p+*", "p_minus": "p-*", "force": "f*", "s": "s*"}
-
-#: The four cases of Section IV-C: name -> (D*, A*, P*).
-CASES: dict[str, tuple[float, float, float]] = {
-    "CASE-a": (0.0006, 0.5, 0.07),
-    "CASE-b": (0.0006, 0.9, 0.07),
-    "CASE-c": (6.0, 0.5, 0.07),
-    "CASE-d": (6.0, 0.9, 0.07),
-}
-_CASE_COLORS = {
-    "CASE-a": "tab:blue",
-    "CASE-b": "tab:orange",
-    "CASE-c": "tab:green",
-    "CASE-d": "tab:red",
-}
 
 
 _agg = pyplot
@@ -205,6 +181,7 @@ def figure3(
     """
     plt = _agg()
     from matplotlib.colors import Normalize
+    from matplotlib.ticker import MaxNLocator
 
     freqs = list(ds["freq"].values if freqs is None else freqs)
     outputs = [_check_output(o) for o in outputs]
@@ -235,16 +212,20 @@ def figure3(
             ax.set_ylabel(r"$A^*$", labelpad=-2)
             ax.set_zlabel(r"$P^*$", labelpad=-1)
             ax.tick_params(labelsize=7, pad=0)
+            for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # fewer ticks: no crowded labels
+                axis.set_major_locator(MaxNLocator(4))
             ax.view_init(elev=22, azim=-58)
+    # Room at the top for the two-line suptitle above the two-line panel titles (1.5 in),
+    # and at the right for the colour bar and its label.
     fig.subplots_adjust(
         left=0.0,
-        right=0.86,
+        right=0.84,
         bottom=0.02,
-        top=1 - 0.95 / fig.get_figheight(),
+        top=1 - 1.5 / fig.get_figheight(),
         wspace=0.12,
-        hspace=0.18,
+        hspace=0.3,
     )
-    cax = fig.add_axes((0.91, 0.25, 0.015, 0.5))
+    cax = fig.add_axes((0.88, 0.25, 0.015, 0.5))
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     cb = fig.colorbar(sm, cax=cax, extend="min")
     cb.set_label(f"FIT [%] (clipped at {FIT_LOWER_BOUND:g}; colorless: no existence)")
@@ -256,290 +237,10 @@ def figure3(
         + f"\n{rep} representation, boundary convention: {bnd}; "
         f"P* planes shown: {len(slices)} of {ds.sizes['Pstar']}",
         fontsize=11,
-        y=1 - 0.1 / fig.get_figheight(),
+        y=1 - 0.15 / fig.get_figheight(),
+        va="top",
     )
     return fig
-
-
-@dataclass
-class CaseResponse:
-    """Time responses of one case at one frequency, nondimensional.
-
-    Attributes
-    ----------
-    t : ndarray
-        t* of the nominal model, up to the escape time T_e.
-    y : ndarray, shape (n, 4)
-        Nominal outputs (p+*, p-*, f*, s*).
-    t_lin, y_lin : ndarray
-        The same for the linearized model (12), on [0, T_u*].
-    escape_time : float or None
-        t*_e, where the nominal state leaves Ω.
-    escape_reason : str or None
-        Face of Ω crossed.
-    """
-
-    t: np.ndarray
-    y: np.ndarray
-    t_lin: np.ndarray
-    y_lin: np.ndarray
-    escape_time: float | None
-    escape_reason: str | None
-
-
-def case_responses(freqs: Sequence[float], cases: dict = CASES, **kwargs) -> dict:
-    """Simulate CASE-a..d at each frequency: {(case, f*): CaseResponse}.
-
-    Uses :func:`symhyd.experiment.point.time_responses` (nominal model, stopped at the escape,
-    and the exact solution of the linearized model). ``kwargs`` go to it (amplitude,
-    periods, rtol, atol, boundary).
-    """
-    from symhyd.experiment.point import time_responses
-
-    out = {}
-    for name, (D, A, P) in cases.items():
-        for f in freqs:
-            r = time_responses(D, A, P, f, **kwargs)
-            out[(name, float(f))] = CaseResponse(**r)
-    return out
-
-
-def figure_time_responses(
-    responses: dict,
-    *,
-    linearized: bool = False,
-    cases: Sequence[str] = tuple(CASES),
-):
-    """Figures 4 and 5: nondimensional time responses of CASE-a..d.
-
-    Parameters
-    ----------
-    responses : dict
-        ``{(case, f*): CaseResponse}``, e.g. from :func:`case_responses`.
-    linearized : bool
-        ``False``: the nominal model (Figure 4); ``True``: the linearized model (12)
-        (Figure 5). Both mark the nominal escape point t*_e.
-    cases : sequence of str
-        Cases to draw (colors as in the legend).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        One row per frequency (panels (a), (b), ...), one column per output.
-    """
-    plt = _agg()
-    freqs = sorted({f for (_, f) in responses})
-    letters = "abcdefghijklmnopqrstuvwxyz"
-    keys = list(FIT_OUTPUTS)
-    fig, axes = plt.subplots(len(freqs), 4, figsize=(15, 2.3 * len(freqs) + 0.8), squeeze=False)
-    for r, f in enumerate(freqs):
-        for c, key in enumerate(keys):
-            ax = axes[r, c]
-            for case in cases:
-                resp = responses.get((case, f))
-                if resp is None:
-                    continue
-                t, y = (resp.t_lin, resp.y_lin) if linearized else (resp.t, resp.y)
-                color = _CASE_COLORS.get(case)
-                ax.plot(t, y[:, c], color=color, lw=0.9, label=case)
-                te = resp.escape_time
-                if te is not None and np.isfinite(te):
-                    if linearized:
-                        ax.axvline(te, color=color, lw=0.7, ls=":")
-                    else:
-                        ax.plot(
-                            resp.t[-1],
-                            resp.y[-1, c],
-                            marker="x",
-                            color=color,
-                            ms=7,
-                            mew=1.8,
-                            zorder=5,
-                        )
-            ax.set_title(
-                f"({letters[r % 26]}) $f^*$ = {f:g}: {OUTPUT_LABELS[key]}"
-                + (" (linearized)" if linearized else ""),
-                fontsize=9,
-            )
-            ax.tick_params(labelsize=7)
-            ax.grid(alpha=0.3)
-            if r == len(freqs) - 1:
-                ax.set_xlabel(r"$t^*$")
-            if c == 0:
-                ax.set_ylabel("output")
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    from matplotlib.lines import Line2D
-
-    if linearized:
-        handles.append(Line2D([], [], color="k", ls=":", lw=0.9))
-    else:
-        handles.append(Line2D([], [], color="k", marker="x", ls="", mew=1.8))
-    labels.append("escape from Ω (t*_e)" if not linearized else "nominal escape time t*_e")
-    fig.legend(
-        handles,
-        labels,
-        loc="upper center",
-        ncol=len(handles),
-        fontsize=9,
-        bbox_to_anchor=(0.5, 0.985),
-    )
-    title = (
-        "Fig. 5: nondimensional time response (linearized model (12))"
-        if linearized
-        else "Fig. 4: nondimensional time response (nominal model (3)(4))"
-    )
-    fig.suptitle(title, fontsize=12, y=0.998)
-    fig.tight_layout(rect=(0, 0, 1, 0.965))
-    return fig
-
-
-class PlotlyMissing(ImportError):
-    """plotly is missing (a dependency of symhyd since issue 13; a broken install)."""
-
-
-def interactive_figure3(ds, path: str | os.PathLike) -> Path:
-    """Write Figure 3 as a self-contained, rotatable HTML file (plotly inlined).
-
-    One 3-D scatter of the grid per (f*, output); a drop-down menu picks it. Points with
-    numerical existence are colored by FIT on the same clipped scale as :func:`figure3`;
-    the others are drawn as small hollow grey markers.
-
-    Raises
-    ------
-    PlotlyMissing
-        If plotly is not installed (the optional extra ``symhyd[interactive]``).
-    """
-    try:
-        import plotly.graph_objects as go
-    except ImportError:
-        raise PlotlyMissing(
-            "the interactive 3-D view needs plotly (a dependency of symhyd): pip install plotly"
-        ) from None
-    D, A, P = np.meshgrid(ds["Dstar"].values, ds["Astar"].values, ds["Pstar"].values, indexing="ij")
-    traces, labels = [], []
-    for f in ds["freq"].values:
-        for out in FIT_OUTPUTS:
-            fit = fit_cells(ds, out, f)
-            ok = np.isfinite(fit)
-            raw = ds[FIT_OUTPUTS[out]].sel(freq=f).transpose("Dstar", "Astar", "Pstar").values
-            text = [
-                f"D*={d:g}<br>A*={a:g}<br>P*={p:g}<br>FIT={v:.1f} %"
-                for d, a, p, v in zip(D[ok], A[ok], P[ok], raw[ok], strict=True)
-            ]
-            traces.append(
-                go.Scatter3d(
-                    x=D[ok],
-                    y=A[ok],
-                    z=P[ok],
-                    mode="markers",
-                    marker=dict(
-                        size=5,
-                        symbol="square",
-                        color=fit[ok],
-                        colorscale="Viridis",
-                        cmin=FIT_LOWER_BOUND,
-                        cmax=FIT_UPPER_BOUND,
-                        colorbar=dict(
-                            title=dict(text=f"FIT [%]<br>(clipped at {FIT_LOWER_BOUND:g})"),
-                            len=0.85,
-                            x=0.9,
-                        ),
-                    ),
-                    text=text,
-                    hoverinfo="text",
-                    name="existence",
-                    visible=False,
-                )
-            )
-            traces.append(
-                go.Scatter3d(
-                    x=D[~ok],
-                    y=A[~ok],
-                    z=P[~ok],
-                    mode="markers",
-                    marker=dict(size=2, color="rgba(150,150,150,0.35)", symbol="circle-open"),
-                    hoverinfo="skip",
-                    name="no existence",
-                    visible=False,
-                )
-            )
-            labels.append(f"f* = {f:g}, FIT({_PLAIN[out]})")
-    n = len(labels)
-    buttons = []
-    for i, label in enumerate(labels):
-        vis = [False] * (2 * n)
-        vis[2 * i] = vis[2 * i + 1] = True
-        # The title goes as a full dict: plotly.js drops a plain-string "title" in
-        # relayout/update (its layout.title is an object since v2), which deleted it.
-        buttons.append(
-            dict(label=label, method="update", args=[{"visible": vis}, {"title": _title(label)}])
-        )
-    traces[0].visible = traces[1].visible = True
-    fig = go.Figure(traces)
-    fig.update_layout(
-        title=_title(labels[0]),
-        # The menu sits in the top margin, left, below the centred title: it covers nothing.
-        updatemenus=[
-            dict(
-                buttons=buttons,
-                direction="down",
-                x=0.0,
-                xanchor="left",
-                y=1.0,
-                yanchor="bottom",
-                pad=dict(b=6),
-                showactive=True,
-            )
-        ],
-        annotations=[
-            dict(
-                text="f* and output:",
-                x=0.0,
-                xanchor="left",
-                y=1.0,
-                yanchor="bottom",
-                yshift=40,
-                xref="paper",
-                yref="paper",
-                showarrow=False,
-                font=dict(size=12),
-            )
-        ],
-        scene=dict(
-            xaxis_title="D*",
-            yaxis_title="A*",
-            zaxis_title="P*",
-            aspectmode="cube",
-            # Far enough out that the whole cube fits a 1400 x 1000 window.
-            camera=dict(eye=dict(x=1.7, y=1.7, z=1.1)),
-            domain=dict(x=[0.0, 0.88], y=[0.0, 1.0]),
-        ),
-        legend=dict(orientation="h", x=1.0, xanchor="right", y=1.0, yanchor="bottom"),
-        margin=dict(l=10, r=10, t=120, b=10),
-    )
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # The plot fills the window without scrolling: the default 100 % height plus the
-    # page's margin made the window scroll and clipped the scene at 1400 x 1000.
-    html = fig.to_html(
-        include_plotlyjs=True, full_html=True, default_height="96vh", default_width="100%"
-    )
-    html = html.replace("<body>", '<body style="margin:0">', 1)
-    path.write_text(html, encoding="utf-8")
-    return path
-
-
-def _html_title(label: str) -> str:
-    return (
-        f"Numerical existence and {label.split(', ')[1]} in D*A*P* space at {label.split(', ')[0]}"
-    )
-
-
-def _title(label: str) -> dict:
-    """The layout title as plotly.js wants it in update(): an object, centred at the top."""
-    return dict(
-        text=_html_title(label), x=0.5, xanchor="center", y=0.985, yanchor="top", yref="container"
-    )
 
 
 def write_figures(
@@ -560,7 +261,8 @@ def write_figures(
         A sweep dataset.
     out_dir : path
         Directory for ``figure3.{png,pdf}``, ``figure3_f<f*>.{png,pdf}``,
-        ``figure4.{png,pdf}``, ``figure5.{png,pdf}`` and ``figure3_interactive.html``.
+        ``figure3_planes_f<f*>.{png,pdf}`` (every P* plane flat), ``figure4.{png,pdf}``,
+        ``figure5.{png,pdf}`` and ``figure3_interactive.html``.
     responses : dict, optional
         Precomputed :func:`case_responses`; computed at the dataset's frequencies if
         ``None`` and ``time_responses`` is true.
@@ -579,9 +281,15 @@ def write_figures(
     out_dir = Path(out_dir)
     written: dict[str, list[Path]] = {}
     written["figure3"] = save_figure(figure3(ds), out_dir, "figure3", dpi=min(dpi, 90))
+    from symhyd.report.planes import figure3_planes
+
     for f in ds["freq"].values:
         fig = figure3(ds, freqs=[f], max_slices=11, panel_size=4.2)
         written[f"figure3_f{f:g}"] = save_figure(fig, out_dir, f"figure3_f{f:g}", dpi=dpi)
+        # Every P* plane flat, side by side: the stacked 3-D view hides the lower ones.
+        written[f"figure3_planes_f{f:g}"] = save_figure(
+            figure3_planes(ds, f), out_dir, f"figure3_planes_f{f:g}", dpi=dpi
+        )
     if time_responses:
         if responses is None:
             kw = {}
@@ -596,6 +304,8 @@ def write_figures(
             figure_time_responses(responses, linearized=True), out_dir, "figure5", dpi=dpi
         )
     if interactive:
+        from symhyd.report.interactive import PlotlyMissing, interactive_figure3
+
         try:
             written["figure3_interactive"] = [
                 interactive_figure3(ds, out_dir / "figure3_interactive.html")
@@ -603,3 +313,12 @@ def write_figures(
         except PlotlyMissing as exc:
             log(f"skipped the interactive view: {exc}")
     return written
+
+
+from symhyd.report.time_responses import (  # noqa: E402 - re-exported
+    CASES,
+    OUTPUT_LABELS,
+    CaseResponse,
+    case_responses,
+    figure_time_responses,
+)

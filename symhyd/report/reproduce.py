@@ -379,12 +379,17 @@ def reproduce(
     )
     for f in grid.freq:
         builder.add_figure(written[f"figure3_f{f:g}"][0], f"Fig. 3 at f* = {f:g}, every P* plane")
+        builder.add_figure(
+            written[f"figure3_planes_f{f:g}"][0],
+            f"Fig. 3 at f* = {f:g}, every P* plane flat (D* across, A* up; white: no existence)",
+        )
     sec = builder.section("Figures 4 and 5: time responses of CASE-a..d")
     sec.append(
         "Cases (D*, A*, P*): "
         + "; ".join(f"{k} = {v}" for k, v in CASES.items())
-        + ". Crosses mark the escape point, where the nominal state leaves Ω; in Figure 5 the "
-        "dotted lines mark the nominal escape time."
+        + ". Each case has its own colour and line style; grey dashed lines are the faces of Ω "
+        "(s* = ±1/2, p* = 0, p* = P*). Crosses mark the escape point, where the nominal state "
+        "leaves Ω; the dashed vertical lines, in both figures, the nominal escape time."
     )
     builder.add_figure(
         written["figure4"][0], "Fig. 4: nondimensional time response (nominal model)"
