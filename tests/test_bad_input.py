@@ -257,3 +257,33 @@ def test_design_quick_does_not_override_explicit_options(extra, grid_n, k):
     assert st.objective.n_initial_states == (quick.objective.n_initial_states if k is None else k)
     full = _settings(build_parser().parse_args(["design", *extra]))
     assert full.grid_n == (DesignSettings().grid_n if grid_n is None else grid_n)
+
+
+# ---- B. each default written once: the command line reads the dataclasses ---------------
+def test_cli_defaults_are_the_dataclass_defaults():
+    from symhyd.cli import build_parser
+    from symhyd.commands.design import _settings
+    from symhyd.design.settings import DesignSettings
+    from symhyd.experiment.settings import DEFAULT_BOUNDARY, SweepSettings
+
+    st = _settings(build_parser().parse_args(["design"]))
+    ref = DesignSettings()
+    assert st.problem == ref.problem and st.objective == ref.objective
+    assert (st.grid_n, st.n_starts, st.gains, st.M, st.C, st.small_M) == (
+        ref.grid_n,
+        ref.n_starts,
+        ref.gains,
+        ref.M,
+        ref.C,
+        ref.small_M,
+    )
+    a = build_parser().parse_args(["sweep"])
+    assert (a.amplitude, a.periods, a.boundary) == (
+        SweepSettings().amplitude,
+        SweepSettings().periods,
+        DEFAULT_BOUNDARY,
+    )
+    p = build_parser().parse_args(
+        ["point", "--dstar", "1", "--astar", "0.9", "--pstar", "0.03", "--freq", "1"]
+    )
+    assert (p.amplitude, p.periods, p.boundary) == (a.amplitude, a.periods, a.boundary)

@@ -31,6 +31,8 @@ def _opt_float(s: str):
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     # The defaults live in the settings dataclasses (a light module: no sympy, no casadi).
+    from symhyd.design.settings import AGGREGATES, REFERENCES
+    from symhyd.design.settings import DesignProblem as DP
     from symhyd.design.settings import DesignSettings as DS
     from symhyd.design.settings import ObjectiveSettings as OS
 
@@ -41,16 +43,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     g = p.add_argument_group("problem (defaults: the paper's)")
-    g.add_argument("--D", type=float, default=11000.0, help="given damping D [N s/m]")
-    g.add_argument("--A-plus", type=float, default=0.0021, help="given cap area A+ [m^2]")
-    g.add_argument("--b", type=float, default=5.3e8, help="given bulk modulus b [Pa]")
-    for name, unit, lo, hi in (
-        ("M", "kg", None, None),
-        ("L", "m", 5.0, None),
-        ("A-minus", "m^2", None, 0.0016),
-        ("C", "sqrt(m^5/kg)", None, None),
-        ("P", "Pa", None, 21e6),
+    g.add_argument("--D", type=float, default=DP.D, help=f"given damping D [N s/m] ({DP.D:g})")
+    g.add_argument(
+        "--A-plus", type=float, default=DP.A_plus, help=f"given cap area A+ [m^2] ({DP.A_plus:g})"
+    )
+    g.add_argument("--b", type=float, default=DP.b, help=f"given bulk modulus b [Pa] ({DP.b:g})")
+    for name, unit, field in (
+        ("M", "kg", "M"),
+        ("L", "m", "L"),
+        ("A-minus", "m^2", "A_minus"),
+        ("C", "sqrt(m^5/kg)", "C"),
+        ("P", "Pa", "P"),
     ):
+        lo, hi = getattr(DP, f"{field}_min"), getattr(DP, f"{field}_max")
         g.add_argument(
             f"--{name}-min",
             type=_opt_float,
@@ -64,7 +69,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
             help=f"upper bound [{unit}] (default {hi})",
         )
     g.add_argument(
-        "--disturbance", type=float, default=20000.0, help="step force on the piston [N]"
+        "--disturbance",
+        type=float,
+        default=DP.disturbance,
+        help=f"step force on the piston [N] (default {DP.disturbance:g})",
     )
     g.add_argument(
         "--no-holding",
@@ -76,8 +84,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         nargs=2,
         type=float,
         metavar=("LO", "HI"),
-        default=(0.0006, 11.2006),
-        help="search range of D* (the constraints leave D* unbounded; default 0.0006 11.2006)",
+        default=DP.search_Dstar,
+        help="search range of D* (the constraints leave D* unbounded; default "
+        f"{DP.search_Dstar[0]:g} {DP.search_Dstar[1]:g})",
     )
     o = p.add_argument_group("Step 1 objective")
     o.add_argument(
@@ -88,7 +97,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         f"{DS.quick().grid_n})",
     )
     o.add_argument(
-        "--starts", type=int, default=3, help="random NLP starts besides the grid optimum"
+        "--starts",
+        type=int,
+        default=DS.n_starts,
+        help=f"random NLP starts besides the grid optimum (default {DS.n_starts})",
     )
     o.add_argument(
         "--initial-states",
@@ -97,30 +109,41 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help=f"random free-response starts K (default {OS.n_initial_states}; --quick: "
         f"{DS.quick().objective.n_initial_states})",
     )
-    o.add_argument("--seed", type=int, default=0, help="seed of the random initial states")
+    o.add_argument(
+        "--seed", type=int, default=OS.seed, help=f"seed of the random initial states ({OS.seed})"
+    )
     o.add_argument(
         "--reference",
-        choices=("equilibrium", "origin"),
-        default="equilibrium",
+        choices=REFERENCES,
+        default=OS.reference,
         help="measure the overshoot from the free response's rest point or from 0",
     )
     o.add_argument(
-        "--aggregate", choices=("mean", "max"), default="mean", help="combine the starts"
+        "--aggregate", choices=AGGREGATES, default=OS.aggregate, help="combine the starts"
     )
     s = p.add_argument_group("Steps 2 and 3")
     s.add_argument(
         "--step2-design",
         choices=("paper", "optimum"),
-        default="paper",
+        default=DS.step2_design,
         help="physical design of Steps 2-3: the paper's choice (M=100, L=14.4, A-=0.0016, "
         "C=1.8e-4, P=14e6) or our optimum with --mass and --flow-gain",
     )
-    s.add_argument("--mass", type=float, default=100.0, help="free mass M for 'optimum' [kg]")
     s.add_argument(
-        "--flow-gain", type=float, default=1.8e-4, help="free flow gain C [sqrt(m^5/kg)]"
+        "--mass", type=float, default=DS.M, help=f"free mass M for 'optimum' [kg] ({DS.M:g})"
     )
-    s.add_argument("--gains", type=float, nargs="+", default=[0.0128, 0.0345], help="gains F [m/m]")
-    s.add_argument("--small-mass", type=float, default=25.0, help="small-scale mass [kg]")
+    s.add_argument(
+        "--flow-gain", type=float, default=DS.C, help=f"free flow gain C [sqrt(m^5/kg)] ({DS.C:g})"
+    )
+    s.add_argument(
+        "--gains", type=float, nargs="+", default=list(DS.gains), help=f"gains F [m/m] {DS.gains}"
+    )
+    s.add_argument(
+        "--small-mass",
+        type=float,
+        default=DS.small_M,
+        help=f"small-scale mass [kg] ({DS.small_M:g})",
+    )
     r = p.add_argument_group("output")
     r.add_argument("--quick", action="store_true", help="small grid and few starts (seconds)")
     r.add_argument("--json", action="store_true", help="print the result as one JSON object")
