@@ -18,8 +18,15 @@ from symhyd.errors import ParameterError
 COMMANDS = ("derive", "point", "sweep", "figures", "reproduce", "design", "codegen")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with bad input on one line (no usage block), exit code 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="symhyd",
         description=(
             "Symbolic modeling, structure-preserving nondimensionalization (D*, A*, P*) "
