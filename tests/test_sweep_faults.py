@@ -265,16 +265,10 @@ def test_dask_without_workers_reports_and_gives_up(tmp_path, fake_log):
 
 def test_dask_threaded_worker_is_warned_about():
     distributed = pytest.importorskip("distributed")
+    from test_sweep import _loopback_cluster  # one in-process worker with two threads
+
     grid = make_grid("small", freq=["10"])
-    with distributed.LocalCluster(
-        n_workers=1,
-        threads_per_worker=2,
-        processes=False,
-        protocol="tcp",
-        host="127.0.0.1",
-        scheduler_port=0,
-        dashboard_address=None,
-    ) as cluster:
+    with _loopback_cluster(distributed) as cluster:
         with pytest.warns(RuntimeWarning, match=r"2 threads.*--nthreads 1"):
             run_sweep(
                 grid, scheduler=cluster.scheduler_address, progress=False, point_function=fake_point

@@ -157,9 +157,9 @@ def run(args) -> int:
     reps = (
         ("nondimensional", "original") if args.representation == "both" else (args.representation,)
     )
-    all_settings = {}
+    runs = {}  # representation -> (settings, output file), all checked before any work
     for rep in reps:
-        all_settings[rep] = settings = SweepSettings(
+        settings = SweepSettings(
             representation=rep,
             amplitude=args.amplitude,
             periods=args.periods,
@@ -170,6 +170,7 @@ def run(args) -> int:
             method=args.method,
         )
         out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
+        runs[rep] = (settings, out)
         check_sweep_inputs(
             grid,
             settings,
@@ -181,8 +182,7 @@ def run(args) -> int:
         )
     print(grid.describe())
     results = {}
-    for rep, settings in all_settings.items():
-        out = original_path(args.out) if (rep == "original" and len(reps) == 2) else args.out
+    for rep, (settings, out) in runs.items():
         try:
             ds = run_sweep(
                 grid,

@@ -31,6 +31,7 @@ existence and FIT.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -265,28 +266,14 @@ def run_sweep(
         worker_timeout=worker_timeout,
         point_function=fn,
     )
-    if out is None:
+    # A lock on the output for the whole run: a second sweep on it is refused.
+    lock = contextlib.nullcontext() if out is None else OutputLock(writable_file(out, "--out"))
+    with lock:
         return _run_sweep(
             grid,
             settings,
             fn,
-            None,
-            workers,
-            scheduler,
-            resume,
-            chunk_size,
-            progress,
-            on_chunk,
-            worker_timeout,
-            log,
-        )
-    out = writable_file(out, "--out")
-    with OutputLock(out):
-        return _run_sweep(
-            grid,
-            settings,
-            fn,
-            out,
+            None if out is None else Path(out),
             workers,
             scheduler,
             resume,
