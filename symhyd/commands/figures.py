@@ -12,7 +12,8 @@ Draw, from a sweep file (symhyd sweep --out results.nc):
   figure3_f<f*>.{png,pdf}      the same, one frequency per file, every P* plane
   figure4.{png,pdf}            time responses of the nominal model, CASE-a..d
   figure5.{png,pdf}            time responses of the linearized model (12), CASE-a..d
-  figure3_interactive.html     rotatable 3-D view (needs plotly: symhyd[interactive])
+  figure3_planes_f<f*>.{png,pdf}  every P* plane flat, side by side (D* across, A* up)
+  figure3_interactive.html     rotatable 3-D view (plotly)
 
 Points without numerical existence are colorless; FIT is clipped at -100 % on one shared
 color scale. Figures 4 and 5 simulate the four cases at the file's frequencies.

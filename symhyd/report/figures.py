@@ -13,7 +13,7 @@
   paper's panel frequencies; the escape point, where the nominal state leaves Ω, is
   marked with a cross.
 * :func:`interactive_figure3`: the same data as a self-contained, rotatable HTML file
-  (plotly, the optional extra ``symhyd[interactive]``).
+  (plotly, a dependency of symhyd).
 
 Rendering uses matplotlib's Agg backend (no display needed).
 """

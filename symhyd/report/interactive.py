@@ -27,7 +27,7 @@ def interactive_figure3(ds, path: str | os.PathLike) -> Path:
     Raises
     ------
     PlotlyMissing
-        If plotly is not installed (the optional extra ``symhyd[interactive]``).
+        If plotly is not installed (a dependency of symhyd: a broken install).
     """
     try:
         import plotly.graph_objects as go
