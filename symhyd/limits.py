@@ -40,7 +40,9 @@ def _gb(n_bytes: float) -> str:
     return f"{n_bytes / 1e9:.3g} GB"
 
 
-def check_samples(n: float, *, limit: int, bytes_each: int, what: str, options: str) -> int:
+def check_samples(
+    n: float, *, limit: int, bytes_each: int, what: str, options: str, unit: str = "samples"
+) -> int:
     """Refuse a grid of ``n`` samples above ``limit``; return ``int(n)`` otherwise.
 
     Parameters
@@ -55,6 +57,8 @@ def check_samples(n: float, *, limit: int, bytes_each: int, what: str, options: 
         What is sampled, e.g. ``"the time grid of one experiment"``.
     options : str
         The options that set ``n``, e.g. ``"--freq / --periods"``.
+    unit : str
+        What one sample is called in the message (``"samples"``, ``"points"``).
 
     Raises
     ------
@@ -63,8 +67,8 @@ def check_samples(n: float, *, limit: int, bytes_each: int, what: str, options: 
     """
     if not n <= limit:  # also catches NaN
         raise ParameterError(
-            f"{options}: {what} would need {n:.3g} samples (about {_gb(n * bytes_each)}), "
+            f"{options}: {what} would need {n:.3g} {unit} (about {_gb(n * bytes_each)}), "
             f"above the limit {limit:.3g} (about {_gb(limit * bytes_each)}, symhyd/limits.py); "
-            f"choose values that give fewer samples"
+            f"choose values that give fewer {unit}"
         )
     return int(n)

@@ -323,8 +323,9 @@ def check_sweep_inputs(
         grid.size,
         limit=MAX_SWEEP_POINTS,
         bytes_each=BYTES_PER_SWEEP_POINT,
-        what="the sweep grid (D* x A* x P* x f* points)",
+        what="the sweep grid (D* x A* x P* x f*)",
         options="--dstar / --astar / --pstar / --freq",
+        unit="points",
     )
     if fn is _default_point_function():
         from symhyd.experiment.point import check_time_grid
