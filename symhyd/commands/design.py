@@ -30,6 +30,12 @@ def _opt_float(s: str):
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    # The defaults live in the settings dataclasses (a light module: no sympy, no casadi).
+    from symhyd.design.settings import AGGREGATES, REFERENCES
+    from symhyd.design.settings import DesignProblem as DP
+    from symhyd.design.settings import DesignSettings as DS
+    from symhyd.design.settings import ObjectiveSettings as OS
+
     p = subparsers.add_parser(
         "design",
         help="Remark 3 scaling design: D*A*P* search, zero-undershoot gain, similarity, Figure 6",
@@ -37,16 +43,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     g = p.add_argument_group("problem (defaults: the paper's)")
-    g.add_argument("--D", type=float, default=11000.0, help="given damping D [N s/m]")
-    g.add_argument("--A-plus", type=float, default=0.0021, help="given cap area A+ [m^2]")
-    g.add_argument("--b", type=float, default=5.3e8, help="given bulk modulus b [Pa]")
-    for name, unit, lo, hi in (
-        ("M", "kg", None, None),
-        ("L", "m", 5.0, None),
-        ("A-minus", "m^2", None, 0.0016),
-        ("C", "sqrt(m^5/kg)", None, None),
-        ("P", "Pa", None, 21e6),
+    g.add_argument("--D", type=float, default=DP.D, help=f"given damping D [N s/m] ({DP.D:g})")
+    g.add_argument(
+        "--A-plus", type=float, default=DP.A_plus, help=f"given cap area A+ [m^2] ({DP.A_plus:g})"
+    )
+    g.add_argument("--b", type=float, default=DP.b, help=f"given bulk modulus b [Pa] ({DP.b:g})")
+    for name, unit, field in (
+        ("M", "kg", "M"),
+        ("L", "m", "L"),
+        ("A-minus", "m^2", "A_minus"),
+        ("C", "sqrt(m^5/kg)", "C"),
+        ("P", "Pa", "P"),
     ):
+        lo, hi = getattr(DP, f"{field}_min"), getattr(DP, f"{field}_max")
         g.add_argument(
             f"--{name}-min",
             type=_opt_float,
@@ -60,7 +69,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
             help=f"upper bound [{unit}] (default {hi})",
         )
     g.add_argument(
-        "--disturbance", type=float, default=20000.0, help="step force on the piston [N]"
+        "--disturbance",
+        type=float,
+        default=DP.disturbance,
+        help=f"step force on the piston [N] (default {DP.disturbance:g})",
     )
     g.add_argument(
         "--no-holding",
@@ -72,39 +84,66 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         nargs=2,
         type=float,
         metavar=("LO", "HI"),
-        default=(0.0006, 11.2006),
-        help="search range of D* (the constraints leave D* unbounded; default 0.0006 11.2006)",
+        default=DP.search_Dstar,
+        help="search range of D* (the constraints leave D* unbounded; default "
+        f"{DP.search_Dstar[0]:g} {DP.search_Dstar[1]:g})",
     )
     o = p.add_argument_group("Step 1 objective")
-    o.add_argument("--grid-n", type=int, default=10, help="grid intervals per axis (paper: 10)")
     o.add_argument(
-        "--starts", type=int, default=3, help="random NLP starts besides the grid optimum"
+        "--grid-n",
+        type=int,
+        default=None,
+        help=f"grid intervals per axis (default {DS.grid_n}, the paper's; --quick: "
+        f"{DS.quick().grid_n})",
     )
-    o.add_argument("--initial-states", type=int, default=16, help="random free-response starts K")
-    o.add_argument("--seed", type=int, default=0, help="seed of the random initial states")
+    o.add_argument(
+        "--starts",
+        type=int,
+        default=DS.n_starts,
+        help=f"random NLP starts besides the grid optimum (default {DS.n_starts})",
+    )
+    o.add_argument(
+        "--initial-states",
+        type=int,
+        default=None,
+        help=f"random free-response starts K (default {OS.n_initial_states}; --quick: "
+        f"{DS.quick().objective.n_initial_states})",
+    )
+    o.add_argument(
+        "--seed", type=int, default=OS.seed, help=f"seed of the random initial states ({OS.seed})"
+    )
     o.add_argument(
         "--reference",
-        choices=("equilibrium", "origin"),
-        default="equilibrium",
+        choices=REFERENCES,
+        default=OS.reference,
         help="measure the overshoot from the free response's rest point or from 0",
     )
     o.add_argument(
-        "--aggregate", choices=("mean", "max"), default="mean", help="combine the starts"
+        "--aggregate", choices=AGGREGATES, default=OS.aggregate, help="combine the starts"
     )
     s = p.add_argument_group("Steps 2 and 3")
     s.add_argument(
         "--step2-design",
         choices=("paper", "optimum"),
-        default="paper",
+        default=DS.step2_design,
         help="physical design of Steps 2-3: the paper's choice (M=100, L=14.4, A-=0.0016, "
         "C=1.8e-4, P=14e6) or our optimum with --mass and --flow-gain",
     )
-    s.add_argument("--mass", type=float, default=100.0, help="free mass M for 'optimum' [kg]")
     s.add_argument(
-        "--flow-gain", type=float, default=1.8e-4, help="free flow gain C [sqrt(m^5/kg)]"
+        "--mass", type=float, default=DS.M, help=f"free mass M for 'optimum' [kg] ({DS.M:g})"
     )
-    s.add_argument("--gains", type=float, nargs="+", default=[0.0128, 0.0345], help="gains F [m/m]")
-    s.add_argument("--small-mass", type=float, default=25.0, help="small-scale mass [kg]")
+    s.add_argument(
+        "--flow-gain", type=float, default=DS.C, help=f"free flow gain C [sqrt(m^5/kg)] ({DS.C:g})"
+    )
+    s.add_argument(
+        "--gains", type=float, nargs="+", default=list(DS.gains), help=f"gains F [m/m] {DS.gains}"
+    )
+    s.add_argument(
+        "--small-mass",
+        type=float,
+        default=DS.small_M,
+        help=f"small-scale mass [kg] ({DS.small_M:g})",
+    )
     r = p.add_argument_group("output")
     r.add_argument("--quick", action="store_true", help="small grid and few starts (seconds)")
     r.add_argument("--json", action="store_true", help="print the result as one JSON object")
@@ -114,9 +153,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _settings(args):
-    from symhyd.design.free_response import ObjectiveSettings
-    from symhyd.design.problem import DesignProblem
-    from symhyd.design.workflow import DesignSettings
+    from symhyd.design.settings import DesignProblem, DesignSettings, ObjectiveSettings
 
     problem = DesignProblem(
         D=args.D,
@@ -145,16 +182,16 @@ def _settings(args):
         "gains": tuple(args.gains),
         "small_M": args.small_mass,
     }
-    if args.quick:
-        base = DesignSettings.quick()
-        obj = base.objective
-        grid_n = base.grid_n if args.grid_n == 10 else args.grid_n
-    else:
-        obj = ObjectiveSettings(n_initial_states=args.initial_states)
-        grid_n = args.grid_n
-        base = None
     from dataclasses import replace
 
+    # --quick sets small defaults; an explicit --grid-n or --initial-states always wins.
+    base = DesignSettings.quick() if args.quick else None
+    obj = base.objective if base is not None else ObjectiveSettings()
+    grid_n = base.grid_n if base is not None else DesignSettings.grid_n
+    if args.grid_n is not None:
+        grid_n = args.grid_n
+    if args.initial_states is not None:
+        obj = replace(obj, n_initial_states=args.initial_states)
     obj = replace(obj, seed=args.seed, reference=args.reference, aggregate=args.aggregate)
     if base is not None:
         return replace(base, objective=obj, grid_n=grid_n, **common)
@@ -165,9 +202,14 @@ def run(args) -> int:
     import json
     import sys
 
-    from symhyd.design.workflow import run_design, write_design_outputs
+    from symhyd.design.outputs import write_design_outputs
+    from symhyd.design.workflow import run_design
 
     settings = _settings(args)
+    if args.out:
+        from symhyd.paths import writable_dir
+
+        writable_dir(args.out, "--out")
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
     result = run_design(settings, log=log)
     files = None
@@ -197,7 +239,7 @@ def _g(v) -> str:
 
 
 def _summary(result) -> str:
-    from symhyd.design.workflow import PAPER_THETA_STAR
+    from symhyd.design.settings import PAPER_THETA_STAR
 
     d = result.as_dict()
     ph = d["physical"]
@@ -222,6 +264,11 @@ def _summary(result) -> str:
         f"  IPOPT ({len(nlp['runs'])} starts, same optimum: {nlp['same_optimum']}, spread "
         f"{nlp['spread']:.1e}): theta* = ({d['theta_star'][0]:.5g}, {d['theta_star'][1]:.5g}, "
         f"{d['theta_star'][2]:.5g}), J = {d['J']:.6f}; active: {nlp['active']}"
+    )
+    from symhyd.design.outputs import existence_text
+
+    lines.append(
+        "  " + existence_text(d).replace("**", "").replace("θ*", "theta*").replace("Ω", "Omega")
     )
     lines.append(
         f"  implies L = {ph['L']}, A- = {ph['A_minus']:.4g} m^2, P = {ph['P']:.4g} Pa, "
@@ -252,7 +299,8 @@ def _summary(result) -> str:
         o = c["opposite_direction"]
         lines.append(
             f"  F = {c['F']:.4g} (F* = {c['Fstar']:.4g}): undershoot nominal "
-            f"{c['undershoot_nominal_mm']:.3g} mm, linear {c['undershoot_linear_mm']:.3g} mm; "
+            f"{c['undershoot_nominal_mm']:.3g} mm ({c['undershoot_nominal_span']}), linear "
+            f"{c['undershoot_linear_mm']:.3g} mm ({c['undershoot_linear_span']}); "
             f"+F_d: nominal in Omega {c['region_nominal']['stays_in_omega']} "
             f"(max p-/P = {c['region_nominal']['p_minus_max_over_P']:.4f}), linear in Omega "
             f"{c['region_linear']['stays_in_omega']}; -F_d: nominal in Omega "
