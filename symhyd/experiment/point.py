@@ -510,11 +510,14 @@ def _run_compiled(
     from symhyd.experiment.chunk import run_chunk
 
     t_start = time.perf_counter()
+    _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
     D, A, P = validate_groups(Dstar, Astar, Pstar)
     f = _check_positive("freq (f*)", freq)
     amp = _check_positive("amplitude", amplitude)
     per = _check_positive("periods", periods)
     h = None if step is None else _check_positive("fit_step", step)
+    # The C loop streams the grid, but its length still bounds the run time: same limit.
+    check_time_grid(per / f / (fit_step(f) if h is None else h))
     boundary = "closed" if boundary is None else boundary
     tol = _check_positive(
         "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
