@@ -1,0 +1,311 @@
+"""Structural identifiability as a log-linear problem (sympy only, no casadi).
+
+Which diagonal changes of the parameters θ → θ' = θ·exp(δ) leave the map from the input
+u(t) to the measured outputs y(t) unchanged? If the model at θ' with the state x* has
+the same input-output map as the model at θ with x = X x*, then t and u are not rescaled
+(they are measured: T = 1, U = 1) and every measured output must come out the same
+(X = 1 on the measured states). That is exactly the log-linear problem
+:func:`symhyd.symbolic.scaling.derive_scaling` solves, with those scales pinned:
+
+* the equations of the scaled model must equal the model at θ' term by term
+  (the rows of :mod:`symhyd.symbolic.scaling`, linear in log θ, log X, δ);
+* T = 1, U = 1;
+* every measured output expression y(X x*; θ) equals y(x*; θ') term by term
+  (for a state output s this is X_s = 1; for the force A+p+ − A−p− it ties the areas
+  to the pressure scales);
+* δ_j = 0 for every parameter fixed by the user.
+
+Each direction of the solution space, projected on δ, is an *unidentifiable family*:
+moving θ along exp(λ·δ) changes nothing that is measured. Only the equations (not the
+energy) take part: the input-output map is the ODE's. Diagonal symmetries are what the
+monomial structure can express; that no other (non-diagonal) symmetry exists is checked
+numerically beside it, by the rank of the Fisher information (``symhyd identify``).
+
+A monomial g = Π θ_j^{e_j} (a group such as D*, a scale such as T_s) is identifiable
+exactly when e·δ = 0 for every family.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+
+import sympy as sp
+
+from symhyd.errors import ParameterError
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES
+from symhyd.symbolic.monomial import monomial
+
+__all__ = [
+    "OUTPUT_NAMES",
+    "Identifiability",
+    "structural_identifiability",
+    "output_expressions",
+    "monomial_exponents",
+    "fix_candidates",
+]
+
+#: Outputs the cylinder can be measured through (CSV column names).
+OUTPUT_NAMES: tuple[str, ...] = ("s", "p_plus", "p_minus", "force")
+
+
+# --------------------------------------------------------------------------------------
+# The one place that reads the model (symbolic side)
+# --------------------------------------------------------------------------------------
+def _model(model):
+    return nominal_model() if model is None else model
+
+
+def output_expressions(model=None) -> dict[str, sp.Expr]:
+    """Measurable outputs of the model as sympy expressions of (x, θ), by name.
+
+    For the cylinder: ``s``, ``p_plus``, ``p_minus`` (states) and ``force`` = A+p+ − A−p−.
+    """
+    m = _model(model)
+    outs = getattr(m, "outputs", None)
+    if outs and isinstance(outs, tuple):  # the generic PortHamiltonianModel
+        return {name: expr for name, expr, *_ in outs}
+    return {"s": m.x[0], "p_plus": m.x[2], "p_minus": m.x[3], "force": m.force()}
+
+
+def _parameter_names(model) -> tuple[str, ...]:
+    return tuple(getattr(_model(model), "parameter_names", PARAMETER_NAMES))
+
+
+@cache
+def _equation_rows():
+    # Rows of the scaled equations with unknown scales and a fully primed θ': the same
+    # rows derive_scaling solves (only the equations, not H, F, g; see module docstring).
+    from symhyd.symbolic.scaling import _comparison_rows, _scale_placeholders, primed_symbols
+
+    return list(_comparison_rows(*_scale_placeholders(), primed_symbols(), with_energy=False))
+
+
+def _output_rows(names: Sequence[str]):
+    from symhyd.symbolic.scaling import _Atoms, _match, primed_symbols, scale_symbols
+
+    m = nominal_model()
+    exprs = output_expressions(m)
+    X = scale_symbols()[1:5]
+    sub_x = {xi: Xi * xi for xi, Xi in zip(m.x, X, strict=True)}
+    sub_th = dict(zip(m.theta, primed_symbols(), strict=True))
+    atoms = _Atoms(m.x, (m.u,))
+    rows = []
+    for n in names:
+        y = exprs[n]
+        rows.extend(_match(f"output {n}", y.xreplace(sub_x), y.xreplace(sub_th), atoms, tuple(m.x)))
+    return rows
+
+
+# --------------------------------------------------------------------------------------
+# Result
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Identifiability:
+    """Structural answer for one set of measured outputs and fixed parameters.
+
+    Attributes
+    ----------
+    measured : tuple of str
+        Output names measured.
+    fixed : tuple of str
+        Parameters held at known values.
+    families : tuple of dict
+        One mapping parameter name -> rational exponent per unidentifiable family:
+        θ_j → θ_j λ^{e_j} leaves the measured input-output map unchanged for every λ > 0.
+        Empty when θ is identifiable.
+    unidentifiable : tuple of str
+        Parameters that move in some family (no interval may be reported for them).
+    identifiable : tuple of str
+        The others.
+    must_fix : tuple of tuple of str
+        Minimal sets of parameters whose fixing makes θ identifiable (each set has one
+        parameter per family); empty when nothing needs fixing.
+    parameter_names : tuple of str
+    """
+
+    measured: tuple
+    fixed: tuple
+    families: tuple
+    unidentifiable: tuple
+    identifiable: tuple
+    must_fix: tuple
+    parameter_names: tuple = field(default=PARAMETER_NAMES)
+
+    @property
+    def identifiable_theta(self) -> bool:
+        return not self.families
+
+    def family_vectors(self) -> list[list[sp.Rational]]:
+        """Families as exponent vectors in the order of ``parameter_names``."""
+        return [[f.get(n, sp.Integer(0)) for n in self.parameter_names] for f in self.families]
+
+    def is_identifiable(self, exponents: dict) -> bool:
+        """Whether Π θ_j^{e_j} (``exponents``: name -> exponent) is identifiable."""
+        return all(
+            sum(sp.Rational(e) * f.get(n, 0) for n, e in exponents.items()) == 0
+            for f in self.families
+        )
+
+    def as_dict(self) -> dict:
+        return {
+            "measured": list(self.measured),
+            "fixed": list(self.fixed),
+            "unidentifiable": [{n: _num(e) for n, e in f.items()} for f in self.families],
+            "unidentifiable_parameters": list(self.unidentifiable),
+            "must_fix_one_of": [list(s) for s in self.must_fix],
+        }
+
+    def describe(self) -> str:
+        """One plain sentence per family."""
+        if not self.families:
+            return f"θ is structurally identifiable from {', '.join(self.measured)}."
+        out = []
+        for f in self.families:
+            terms = " ".join(f"{n}^{_fmt(e)}" for n, e in f.items())
+            out.append(f"θ → θ·λ^e with ({terms}) leaves {', '.join(self.measured)} unchanged")
+        fix = "; or ".join("fix " + " and ".join(s) for s in self.must_fix[:6])
+        return "; ".join(out) + f". To determine the rest: {fix}."
+
+
+def _num(e):
+    e = sp.Rational(e)
+    return int(e) if e.q == 1 else float(e)
+
+
+def _fmt(e):
+    e = sp.Rational(e)
+    return str(e) if e.q == 1 else f"({e})"
+
+
+# --------------------------------------------------------------------------------------
+# The solver
+# --------------------------------------------------------------------------------------
+def structural_identifiability(
+    measured: Iterable[str] = ("s", "p_plus", "p_minus"),
+    fixed: Iterable[str] = (),
+    model=None,
+) -> Identifiability:
+    """Unidentifiable families of θ for the given measured outputs (exact, rational).
+
+    Parameters
+    ----------
+    measured : iterable of str
+        Output names from :data:`OUTPUT_NAMES` (default s, p_plus, p_minus).
+    fixed : iterable of str
+        Parameter names held at known values (e.g. ``("A+",)`` from the drawing).
+    model : optional
+        The model (default: the paper's cylinder).
+
+    Returns
+    -------
+    Identifiability
+
+    Raises
+    ------
+    ParameterError
+        Unknown output or parameter names, or no output at all.
+    """
+    measured = tuple(dict.fromkeys(measured))
+    fixed = tuple(dict.fromkeys(fixed))
+    names = _parameter_names(model)
+    outs = output_expressions(model)
+    if not measured:
+        raise ParameterError(f"outputs: at least one of {list(outs)} must be measured")
+    bad = [n for n in measured if n not in outs]
+    if bad:
+        raise ParameterError(f"outputs: unknown name(s) {bad}; allowed {list(outs)}")
+    bad = [n for n in fixed if n not in names]
+    if bad:
+        raise ParameterError(f"fix: unknown parameter name(s) {bad}; allowed {list(names)}")
+    families = _families(tuple(sorted(measured)), tuple(sorted(fixed)))
+    moving = tuple(n for n in names if any(f.get(n, 0) != 0 for f in families))
+    return Identifiability(
+        measured=measured,
+        fixed=fixed,
+        families=families,
+        unidentifiable=moving,
+        identifiable=tuple(n for n in names if n not in moving),
+        must_fix=fix_candidates(families, names) if families else (),
+        parameter_names=names,
+    )
+
+
+@cache
+def _families(measured: tuple, fixed: tuple) -> tuple:
+    from symhyd.symbolic.scaling import primed_symbols, scale_symbols
+
+    th_p = primed_symbols()
+    scales = scale_symbols()
+    # Unknowns: log σ for σ = (T, X_s, X_pm, X_p+, X_p-, U, E), then δ = log θ' − log θ.
+    unknown = list(scales) + list(th_p)
+    index = {s: i for i, s in enumerate(unknown)}
+    rows = []
+
+    def add(row):
+        a = [0] * len(unknown)
+        for mono, sgn in ((row.lhs, 1), (row.rhs, -1)):
+            for s, k in mono.exponents().items():
+                if s in index:
+                    a[index[s]] += sgn * k
+            # θ itself cancels against θ' = θ e^δ (the rows are homogeneous in log θ).
+        if row.lhs.prime_exponents() != row.rhs.prime_exponents():
+            raise AssertionError(f"numeric factors differ in {row}")
+        rows.append(a)
+
+    for _label, rs in _equation_rows():
+        for row in rs:
+            add(row)
+    for row in _output_rows(measured):
+        add(row)
+    n = len(unknown)
+    for s in (scales[0], scales[5]):  # T = 1 (time measured), U = 1 (input measured)
+        rows.append([1 if i == index[s] else 0 for i in range(n)])
+    for name in fixed:
+        j = PARAMETER_NAMES.index(name)
+        rows.append([1 if i == index[th_p[j]] else 0 for i in range(n)])
+    K = sp.Matrix(rows)
+    null = K.nullspace()
+    if not null:
+        return ()
+    delta = sp.Matrix.hstack(*null)[len(scales) :, :]
+    # Column space of the δ-projection, in reduced echelon form: a canonical basis.
+    basis = delta.T.rref()[0]
+    fams = []
+    for i in range(basis.rows):
+        v = list(basis.row(i))
+        if all(e == 0 for e in v):
+            continue
+        den = sp.ilcm(*[sp.Rational(e).q for e in v])
+        v = [sp.Rational(e) * den for e in v]
+        g = sp.igcd(*[int(e) for e in v if e != 0])
+        v = [e / g for e in v]
+        fams.append({PARAMETER_NAMES[j]: v[j] for j in range(len(v)) if v[j] != 0})
+    return tuple(fams)
+
+
+def fix_candidates(families: Sequence[dict], names: Sequence[str] = PARAMETER_NAMES) -> tuple:
+    """Minimal parameter sets whose fixing removes every family (sorted by size, then order).
+
+    A set S works when the families' exponent matrix restricted to S has full rank.
+    """
+    k = len(families)
+    if k == 0:
+        return ()
+    import itertools
+
+    out = []
+    for combo in itertools.combinations(names, k):
+        M = sp.Matrix([[f.get(n, 0) for n in combo] for f in families])
+        if M.rank() == k:
+            out.append(combo)
+    return tuple(out)
+
+
+def monomial_exponents(expr, model=None) -> dict[str, sp.Rational]:
+    """Exponents of a monomial in θ (a group or a scale), by parameter name."""
+    m = _model(model)
+    ex = monomial(expr).exponents()
+    return {n: sp.Rational(ex.get(s, 0)) for n, s in zip(PARAMETER_NAMES, m.theta, strict=True)}
