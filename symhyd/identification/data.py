@@ -19,7 +19,14 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["MeasuredData", "load_data", "MAX_SAMPLES", "MAX_FILE_BYTES", "from_arrays"]
+__all__ = [
+    "MeasuredData",
+    "load_data",
+    "from_arrays",
+    "parse_assignments",
+    "MAX_SAMPLES",
+    "MAX_FILE_BYTES",
+]
 
 #: Largest record accepted (samples). The fit's memory grows linearly with it, about
 #: 25 kB per sample for three outputs; 200,000 samples stay below ~5 GB.
@@ -216,3 +223,26 @@ def _validate(cols, outputs, source, allowed) -> MeasuredData:
     return MeasuredData(
         t=t.copy(), u=cols["u"].copy(), y={k: cols[k].copy() for k in outputs}, source=source
     )
+
+
+def parse_assignments(text: str | None, option: str) -> dict[str, float]:
+    """``"A+=8e-4,L=0.1"`` -> ``{"A+": 8e-4, "L": 0.1}``; a bad item names the option."""
+    out: dict[str, float] = {}
+    if not text:
+        return out
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(f"{option}: {item!r} is not NAME=VALUE")
+        try:
+            v = float(value)
+        except ValueError:
+            raise ParameterError(f"{option}: {name} = {value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ParameterError(f"{option}: {name} = {value!r} must be finite")
+        out[name] = v
+    return out

@@ -1,0 +1,162 @@
+"""``symhyd identify``: fit the model to measured data and say what the data determine."""
+
+from __future__ import annotations
+
+import argparse
+
+DESCRIPTION = """\
+Fit the cylinder to a measured record by multiple shooting (casadi + IPOPT, Gauss-Newton
+Hessian; parameters positive in log space; decision variables in the model's own
+scaling; the initial state estimated) from several starts. Reports the estimates with
+standard errors and 95 % intervals, the groups (D*, A*, P*) and scales T_s, X_s, U_s
+with intervals, the unidentifiable parameter families (structural, from the same
+log-linear problem as the scaling, with T = U = 1 and X = 1 on the measured outputs),
+the rank and condition of the Fisher information, the residuals, and a plot.
+
+Data: CSV with a header t,u,<outputs> (SI units: s, m, m, Pa, Pa) or NetCDF with the
+same variable names; outputs any of s, p_plus, p_minus, force.
+
+Example:
+  symhyd identify --data rig.csv --fix A+=8e-4 --out fit/ --json
+"""
+
+
+def add_parser(sub) -> None:
+    from symhyd.identification.fit import DEFAULT_SAMPLES_PER_INTERVAL, DEFAULT_STARTS
+
+    p = sub.add_parser(
+        "identify",
+        help="fit theta to measured data: estimates, intervals, groups, identifiability",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--data", required=True, help="CSV (header t,u,...) or NetCDF file")
+    p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
+    p.add_argument("--fix", default=None, help="known parameters NAME=VALUE,... (SI)")
+    p.add_argument("--guess", default=None, help="first guess NAME=VALUE,... (SI)")
+    p.add_argument(
+        "--outputs", default=None, help="outputs to fit, e.g. s,p_plus,p_minus (default: all)"
+    )
+    p.add_argument(
+        "--sigma", default=None, help="noise std per output NAME=VALUE,... (default: estimated)"
+    )
+    p.add_argument("--starts", type=int, default=DEFAULT_STARTS, help="number of starts")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random starts")
+    p.add_argument(
+        "--samples-per-interval",
+        type=int,
+        default=DEFAULT_SAMPLES_PER_INTERVAL,
+        help="samples per shooting interval",
+    )
+    p.add_argument("--locate", action="store_true", help="also place the result on the map")
+    p.add_argument("--out", default=None, help="directory for identify.json, fit.png, fitted.csv")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+
+    from symhyd.errors import ParameterError
+    from symhyd.identification.adapter import adapter_for
+    from symhyd.identification.data import load_data, parse_assignments
+    from symhyd.identification.fit import identify
+
+    def say(msg):
+        if not args.quiet:
+            print(msg, file=sys.stderr, flush=True)
+
+    adapter = adapter_for(args.model)
+    outputs = (
+        None if args.outputs is None else [o.strip() for o in args.outputs.split(",") if o.strip()]
+    )
+    data = load_data(args.data, outputs)
+    out = None
+    if args.out is not None:
+        out = Path(args.out)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ParameterError(f"--out: cannot create {str(out)!r} ({exc.strerror})") from None
+    res = identify(
+        data,
+        model=adapter,
+        fix=parse_assignments(args.fix, "--fix"),
+        guess=parse_assignments(args.guess, "--guess") or None,
+        starts=args.starts,
+        seed=args.seed,
+        samples_per_interval=args.samples_per_interval,
+        sigma=parse_assignments(args.sigma, "--sigma") or None,
+        progress=say,
+    )
+    if args.locate:
+        from symhyd.identification.locate import locate
+
+        res.locate = locate(res.theta_point(), model=adapter, progress=say)
+    if out is not None:
+        from symhyd.identification.plot import plot_fit
+
+        (out / "identify.json").write_text(res.to_json(indent=2) + "\n")
+        plot_fit(res, out / "fit.png")
+        cols = (
+            ["t", "u"]
+            + [f"{k}_measured" for k in res.outputs]
+            + [f"{k}_fitted" for k in res.outputs]
+        )
+        np.savetxt(
+            out / "fitted.csv",
+            np.column_stack([res.t, res.u, res.y_measured, res.y_fitted]),
+            delimiter=",",
+            header=",".join(cols),
+            comments="",
+        )
+        say(f"identify: wrote {out / 'identify.json'}, {out / 'fit.png'}, {out / 'fitted.csv'}")
+    if args.json:
+        print(res.to_json())
+        return 0
+    print(_text(res))
+    return 0
+
+
+def _text(res) -> str:
+    lines = [f"identified from {res.settings['samples']} samples of {', '.join(res.outputs)}"]
+    lines.append(
+        f"{'parameter':>10} {'estimate':>12} {'std err':>10} {'95 % interval':>27}  status"
+    )
+    for n, e in res.theta.items():
+        if e.value is None:
+            lines.append(f"{n:>10} {'-':>12} {'-':>10} {'-':>27}  unidentifiable")
+            continue
+        ci = f"[{e.ci95[0]:.5g}, {e.ci95[1]:.5g}]"
+        lines.append(f"{n:>10} {e.value:12.5g} {e.stderr:10.3g} {ci:>27}  {e.status} [{e.unit}]")
+    for title, block in (("groups", res.groups), ("scales", res.scales)):
+        lines.append(title + ":")
+        for n, e in block.items():
+            if e.value is None:
+                lines.append(f"{n:>12}  unidentifiable")
+            else:
+                lines.append(
+                    f"{n:>12} {e.value:12.5g} ± {e.stderr:.3g}  "
+                    f"[{e.ci95[0]:.5g}, {e.ci95[1]:.5g}] {e.unit}"
+                )
+    lines.append(res.identifiability.describe())
+    f = res.fisher
+    lines.append(
+        f"Fisher information: rank {f.all_rank} of {f.all_size} over all parameters; "
+        f"rank {f.free_rank} of {f.free_size}, condition {f.free_condition:.3g} over the "
+        "estimated ones"
+    )
+    for k, r in res.residuals.items():
+        lines.append(
+            f"residual {k}: RMS {r.rms:.4g} {r.unit} (sigma {r.sigma:.4g}), FIT {r.fit_percent:.2f} %"
+        )
+    lines.append(
+        f"starts agree: {res.starts_agree} ({len(res.starts)} starts); wall time {res.wall_time:.2f} s"
+    )
+    if res.locate is not None:
+        lines.append(res.locate.text())
+    return "\n".join(lines)
