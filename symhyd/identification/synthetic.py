@@ -44,7 +44,7 @@ class Multisine:
         return out
 
 
-def multisine_for(theta, *, amplitude_star=0.03, f_min=3.0, f_max=40.0, n=8) -> Multisine:
+def multisine_for(theta, *, amplitude_star=0.04, f_min=1.0, f_max=40.0, n=8) -> Multisine:
     """A multisine whose displacement stays well inside the stroke.
 
     Each component's amplitude is chosen so that the piston travel it causes,
@@ -81,7 +81,7 @@ def synthetic_record(
     noise: dict | None = None,
     seed: int = 0,
     signal: Multisine | None = None,
-    oversample: int = 4,
+    oversample: int = 16,
     x0=None,
 ) -> tuple[MeasuredData, np.ndarray]:
     """Simulate the cylinder at ``theta`` under a multisine and add Gaussian sensor noise.
