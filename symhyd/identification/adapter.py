@@ -118,7 +118,7 @@ class ModelAdapter:
 
     def region_text(self, theta) -> str:
         th = self.validate_theta(theta)
-        return f"Ω: -L/2 < s < L/2 with L = {th[2]:.4g} m, 0 <= p± <= P = {th[7]:.4g} Pa"
+        return f"-L/2 < s < L/2 with L = {th[2]:.4g} m and 0 <= p± <= P = {th[7]:.4g} Pa"
 
     @cached_property
     def _scaling(self):

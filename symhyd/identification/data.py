@@ -205,8 +205,8 @@ def _validate(cols, outputs, source, allowed) -> MeasuredData:
         if nonfinite.size:
             i = int(nonfinite[0])
             raise ParameterError(
-                f"--data: column {name!r} has {nonfinite.size} NaN/infinite value(s), first at "
-                f"sample {i} (t row {i}); every value must be finite"
+                f"--data: column {name!r} has {nonfinite.size} NaN/infinite value(s), the first "
+                f"at sample index {i}; every value must be finite"
             )
     t = cols["t"]
     if n < 2:
@@ -215,8 +215,8 @@ def _validate(cols, outputs, source, allowed) -> MeasuredData:
     if np.any(dt <= 0):
         i = int(np.flatnonzero(dt <= 0)[0])
         raise ParameterError(
-            f"--data: time is not strictly increasing: t[{i + 1}] = {t[i + 1]!r} <= "
-            f"t[{i}] = {t[i]!r}"
+            f"--data: time is not strictly increasing: t[{i + 1}] = {float(t[i + 1])!r} <= "
+            f"t[{i}] = {float(t[i])!r} (sample indices)"
         )
     if not math.isfinite(float(t[-1] - t[0])):
         raise ParameterError("--data: time span is not finite")

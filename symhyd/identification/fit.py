@@ -140,9 +140,10 @@ def identify(
     th0 = _guess(ad, guess, fix, data)
     bad_faces = ad.outside_faces(_first_state(ad, data, th0), th0)
     if bad_faces:
+        first = ", ".join(f"{k} = {float(v[0]):.4g} {ad.output_unit(k)}" for k, v in data.y.items())
         raise ParameterError(
-            f"--data: the first sample is outside Ω ({', '.join(bad_faces)}): "
-            f"{ad.region_text(th0)} (L, P from --guess/--fix)"
+            f"--data: the first sample ({first}) is outside Ω ({', '.join(bad_faces)}); "
+            f"allowed {ad.region_text(th0)} (L, P from --guess/--fix or enclosing the data)"
         )
     logth0 = np.log(np.asarray(th0, dtype=float))
     xs = ad.state_scale(th0)
