@@ -195,7 +195,10 @@ def identify(
         sig = dict(zip(outputs, np.maximum(rms, 1e-300), strict=True))
         W = _weights(sig, outputs, data.n_samples, pad)
         best = _solve(prob, ad, data, None, logth0, xs, u, du, hp, Ym, W, free, K, warm=best)
-        say(f"identify: re-weighted by the residuals: cost {best['cost']:.6g}, {best['status']}")
+        say(
+            f"identify: re-weighted by the residuals: cost {best['cost']:.6g}, {best['status']}, "
+            f"{best['iterations']} iterations, {best['wall_time']:.2f} s"
+        )
 
     logth = best["logth"]
     Jrows = _sensitivities(prob, ad, best["Z"], logth, xs, u, du, hp, W)

@@ -13,7 +13,10 @@ per period of the fastest input component); each sample interval is integrated b
 ``substeps`` classical Runge-Kutta steps. The residuals are (y(x(t_i)) − y_i)/σ_i per
 output, the objective ½‖r‖², the continuity z_{k+1} = Φ(z_k) the equality constraints.
 IPOPT gets the Gauss-Newton Hessian JᵀJ of the residuals (constraint curvature dropped),
-through nlpsol's ``hess_lag`` option.
+through nlpsol's ``hess_lag`` option, and the constraint Jacobian through ``jac_g``: both
+are assembled from per-interval blocks (dΦ/dz_k, dΦ/dq and JᵀJ of the interval's
+residuals, which depend on z_k and q only), evaluated once per iterate and shared
+(about 2.5x fewer operations per iteration than casadi's AD of the assembled problem).
 
 Everything that depends on the data (samples, input, weights, θ0, x_s) is an NLP
 *parameter*, so the solver is built once per (intervals, K, substeps, outputs, free set)
@@ -28,7 +31,11 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-__all__ = ["ShootingProblem", "shooting_problem", "sample_step"]
+__all__ = ["ShootingProblem", "shooting_problem", "sample_step", "interval_function"]
+
+#: IPOPT tolerance (on its scaled KKT error); the estimates move by far less than their
+#: standard errors below it.
+IPOPT_TOL = 1e-8
 
 
 @lru_cache(maxsize=8)
@@ -91,11 +98,71 @@ def interval_function(adapter, K: int, substeps: int, outputs: tuple) -> ca.Func
     return ca.Function("interval", [z, th, xs, u, du, h], [zz, ca.horzcat(*ys)])
 
 
+def _theta_of(q, logth0, free):
+    sel = np.zeros((len(free), sum(free)))
+    sel[np.flatnonzero(free), np.arange(sum(free))] = 1.0
+    return ca.exp(logth0 + (ca.mtimes(ca.DM(sel), q) if sum(free) else 0))
+
+
+@lru_cache(maxsize=8)
+def _block_function(adapter, K: int, substeps: int, outputs: tuple, free: tuple) -> ca.Function:
+    """One interval's residuals, end state and Gauss-Newton blocks (SX, then mapped).
+
+    ``(z, q, logth0, xs, u, du, h, Ym, W) -> (R, z_end, dz_end/dz, dz_end/dq, Jzᵀ Jz,
+    Jqᵀ Jz, Jqᵀ Jq)`` with R = vec(W (Y − Ym)), Jz = dR/dz, Jq = dR/dq.
+    """
+    nx, npar, ny = adapter.n_states, adapter.n_params, len(outputs)
+    nf = int(sum(free))
+    z, q = ca.SX.sym("z", nx), ca.SX.sym("q", nf)
+    logth0, xs = ca.SX.sym("logth0", npar), ca.SX.sym("xs", nx)
+    u, du, h = ca.SX.sym("u", K + 1), ca.SX.sym("du", K + 1), ca.SX.sym("h", K)
+    Ym, W = ca.SX.sym("Ym", ny * K), ca.SX.sym("W", ny * K)
+    ze, Y = interval_function(adapter, K, substeps, outputs)(
+        z, _theta_of(q, logth0, free), xs, u, du, h
+    )
+    R = W * (ca.vec(Y) - Ym)
+    Jz, Jq = ca.jacobian(R, z), ca.jacobian(R, q)
+    return ca.Function(
+        "interval_blocks",
+        [z, q, logth0, xs, u, du, h, Ym, W],
+        [R, ze, ca.jacobian(ze, z), ca.jacobian(ze, q), Jz.T @ Jz, Jq.T @ Jz, Jq.T @ Jq],
+    )
+
+
+@lru_cache(maxsize=8)
+def _residual_function(adapter, K: int, substeps: int, outputs: tuple, free: tuple) -> ca.Function:
+    """``(z, q, logth0, xs, u, du, h, Ym, W) -> (R, z_end)`` of one interval (no derivatives)."""
+    F = _block_function(adapter, K, substeps, outputs, free)
+    ins = [ca.SX.sym(F.name_in(i), F.sparsity_in(i)) for i in range(F.n_in())]
+    z, q, logth0, xs, u, du, h, Ym, W = ins
+    ze, Y = interval_function(adapter, K, substeps, outputs)(
+        z, _theta_of(q, logth0, free), xs, u, du, h
+    )
+    return ca.Function("interval_residual", ins, [W * (ca.vec(Y) - Ym), ze])
+
+
+@lru_cache(maxsize=8)
+def _last_node_function(adapter, outputs: tuple, free: tuple) -> ca.Function:
+    """The last node's residual and its Gauss-Newton blocks."""
+    nx, npar, ny = adapter.n_states, adapter.n_params, len(outputs)
+    nf = int(sum(free))
+    z, q = ca.SX.sym("z", nx), ca.SX.sym("q", nf)
+    logth0, xs = ca.SX.sym("logth0", npar), ca.SX.sym("xs", nx)
+    Ym, W = ca.SX.sym("Ym", ny), ca.SX.sym("W", ny)
+    y = adapter.output_function(outputs)(z * xs, _theta_of(q, logth0, free))
+    R = W * (y - Ym)
+    Jz, Jq = ca.jacobian(R, z), ca.jacobian(R, q)
+    return ca.Function(
+        "last_blocks", [z, q, logth0, xs, Ym, W], [R, Jz.T @ Jz, Jq.T @ Jz, Jq.T @ Jq]
+    )
+
+
 @dataclass
 class ShootingProblem:
     """A built multiple-shooting NLP (see the module docstring)."""
 
     solver: ca.Function
+    callbacks: tuple  # keep the casadi Callbacks alive as long as the solver
     n_int: int
     K: int
     n_free: int
@@ -127,6 +194,87 @@ class ShootingProblem:
         return q, Z
 
 
+class _BlockCache:
+    """The derivative blocks at the last (w, p) asked for (one evaluation per iterate)."""
+
+    def __init__(self, fn: ca.Function):
+        self.fn = fn
+        self.key = None
+        self.values = None
+
+    def get(self, w, p):
+        key = (np.asarray(w).tobytes(), np.asarray(p).tobytes())
+        if key != self.key:
+            self.values = self.fn(w, p)
+            self.key = key
+        return self.values
+
+
+class _JacG(ca.Callback):
+    """``(x, p) -> (g, jac_g_x)`` from the cached blocks."""
+
+    def __init__(self, cache, assemble, g_fn, sp_w, sp_p):
+        ca.Callback.__init__(self)
+        self.cache, self.assemble, self.g_fn = cache, assemble, g_fn
+        self.sp_in = [sp_w, sp_p]
+        self.sp_out = [g_fn.sparsity_out(0), assemble.sparsity_out(0)]
+        self.construct("nlp_jac_g", {})
+
+    def get_n_in(self):
+        return 2
+
+    def get_n_out(self):
+        return 2
+
+    def get_name_in(self, i):
+        return ("x", "p")[i]
+
+    def get_name_out(self, i):
+        return ("g", "jac_g_x")[i]
+
+    def get_sparsity_in(self, i):
+        return self.sp_in[i]
+
+    def get_sparsity_out(self, i):
+        return self.sp_out[i]
+
+    def eval(self, arg):
+        b = self.cache.get(arg[0], arg[1])
+        return [self.g_fn(arg[0], arg[1]), self.assemble(b[0], b[1])]
+
+
+class _HessL(ca.Callback):
+    """``(x, p, lam_f, lam_g) -> triu(lam_f JᵀJ)`` from the cached blocks."""
+
+    def __init__(self, cache, assemble, sp_w, sp_p, ng):
+        ca.Callback.__init__(self)
+        self.cache, self.assemble = cache, assemble
+        self.sp_in = [sp_w, sp_p, ca.Sparsity.dense(1, 1), ca.Sparsity.dense(ng, 1)]
+        self.construct("nlp_hess_l", {})
+
+    def get_n_in(self):
+        return 4
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ("x", "p", "lam_f", "lam_g")[i]
+
+    def get_name_out(self, i):
+        return "triu_hess_gamma_x_x"
+
+    def get_sparsity_in(self, i):
+        return self.sp_in[i]
+
+    def get_sparsity_out(self, i):
+        return self.assemble.sparsity_out(0)
+
+    def eval(self, arg):
+        b = self.cache.get(arg[0], arg[1])
+        return [self.assemble(*b, arg[2])]
+
+
 @lru_cache(maxsize=4)
 def shooting_problem(
     adapter, n_int: int, K: int, substeps: int, outputs: tuple, free: tuple, ipopt: tuple = ()
@@ -156,45 +304,58 @@ def shooting_problem(
     h = ca.MX.sym("h", N)
     Ym = ca.MX.sym("Ym", ny, N + 1)
     W = ca.MX.sym("W", ny, N + 1)
-    sel = np.zeros((npar, max(n_free, 1)))
-    j = 0
-    for i, fr in enumerate(free):
-        if fr:
-            sel[i, j] = 1.0
-            j += 1
-    logth = logth0 + (ca.mtimes(ca.DM(sel[:, :n_free]), q) if n_free else 0)
-    th = ca.exp(logth)
-    F = interval_function(adapter, K, substeps, outputs).map(n_int, "serial")
     Uk = ca.horzcat(*[u[k * K : (k + 1) * K + 1] for k in range(n_int)])
     dUk = ca.horzcat(*[du[k * K : (k + 1) * K + 1] for k in range(n_int)])
     Hk = ca.reshape(h, K, n_int)
-    Zend, Yk = F(Z[:, :n_int], ca.repmat(th, 1, n_int), ca.repmat(xs, 1, n_int), Uk, dUk, Hk)
-    # Yk is ny x (K n_int), interval by interval: samples 0..N-1; the last node adds N.
-    yf = adapter.output_function(outputs)
-    Ylast = yf(Z[:, n_int] * xs, th)
-    Ypred = ca.horzcat(Yk, Ylast)
-    r = ca.vec(W * (Ypred - Ym))
+    Ymk = ca.reshape(Ym[:, :N], ny * K, n_int)
+    Wk = ca.reshape(W[:, :N], ny * K, n_int)
+    rep = (ca.repmat(q, 1, n_int), ca.repmat(logth0, 1, n_int), ca.repmat(xs, 1, n_int))
+    args = (Z[:, :n_int], *rep, Uk, dUk, Hk, Ymk, Wk)
+    # Value path (objective, constraints, and casadi's gradient of the objective).
+    Rk, Zend = _residual_function(adapter, K, substeps, outputs, free).map(n_int, "serial")(*args)
+    # Derivative blocks: per interval, dΦ/dz, dΦ/dq and the Gauss-Newton blocks JᵀJ of
+    # its residuals (which depend on z_k and q only). IPOPT asks for the constraint
+    # Jacobian and the Hessian at the same point; one cached evaluation serves both.
+    _, _, Az, Aq, Hzz, Hqz, Hqq = _block_function(adapter, K, substeps, outputs, free).map(
+        n_int, "serial"
+    )(*args)
+    Rl, Hzz_l, Hqz_l, Hqq_l = _last_node_function(adapter, outputs, free)(
+        Z[:, n_int], q, logth0, xs, Ym[:, N], W[:, N]
+    )
+    # Residuals in (sample, output) order, the last node's sample at the end.
+    r = ca.vertcat(ca.vec(Rk), Rl)
     g = ca.vec(Z[:, 1:] - Zend)
     w = ca.vertcat(q, ca.vec(Z))
     p = ca.vertcat(logth0, xs, u, du, h, ca.vec(Ym), ca.vec(W))
     f = 0.5 * ca.sumsqr(r)
-    J = ca.jacobian(r, w)
+    block_values = ca.Function("blocks", [w, p], [Az, Aq, Hzz, Hqz, Hqq, Hzz_l, Hqz_l, Hqq_l])
+    bs = [ca.MX.sym(f"b{i}", block_values.sparsity_out(i)) for i in range(block_values.n_out())]
+    bAz, bAq, bHzz, bHqz, bHqq, bHzz_l, bHqz_l, bHqq_l = bs
+    Hqq_sum = ca.mtimes(bHqq, ca.DM(np.kron(np.ones((n_int, 1)), np.eye(n_free)))) + bHqq_l
+    Hqz_all = ca.horzcat(bHqz, bHqz_l)
+    Hzz_all = ca.diagcat(*ca.horzsplit(bHzz, nx), bHzz_l)
     lam_f = ca.MX.sym("lam_f")
-    lam_g = ca.MX.sym("lam_g", g.numel())
-    hess = ca.Function(
-        "nlp_hess_l",
-        [w, p, lam_f, lam_g],
-        [ca.triu(lam_f * ca.mtimes(J.T, J))],
-        ["x", "p", "lam_f", "lam_g"],
-        ["triu_hess_gamma_x_x"],
+    H = ca.triu(lam_f * ca.blockcat([[Hqq_sum, Hqz_all], [Hqz_all.T, Hzz_all]]))
+    assemble_H = ca.Function("assemble_H", [*bs, lam_f], [H])
+    # Constraint Jacobian: row block k is [-dΦ/dq, ..., -dΦ/dz_k, I, ...].
+    ng = nx * n_int
+    Jq = -ca.vertcat(*ca.horzsplit(bAq, n_free)) if n_free else ca.MX(ng, 0)
+    Jz = ca.horzcat(-ca.diagcat(*ca.horzsplit(bAz, nx)), ca.MX(ng, nx)) + ca.horzcat(
+        ca.MX(ng, nx), ca.MX(ca.DM.eye(ng))
     )
+    assemble_J = ca.Function("assemble_J", [bAz, bAq], [ca.horzcat(Jq, Jz)])
+    g_fn = ca.Function("g", [w, p], [g])
+    cache = _BlockCache(block_values)
+    jac_g = _JacG(cache, assemble_J, g_fn, w.sparsity(), p.sparsity())
+    hess = _HessL(cache, assemble_H, w.sparsity(), p.sparsity(), g.numel())
     opts = {
         "hess_lag": hess,
+        "jac_g": jac_g,
         "print_time": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
-        "ipopt.tol": 1e-10,
-        "ipopt.acceptable_tol": 1e-7,
+        "ipopt.tol": IPOPT_TOL,
+        "ipopt.acceptable_tol": 100 * IPOPT_TOL,
         "ipopt.max_iter": 200,
         "ipopt.mu_strategy": "adaptive",
     }
@@ -202,6 +363,7 @@ def shooting_problem(
     solver = ca.nlpsol("shooting", "ipopt", {"x": w, "p": p, "f": f, "g": g}, opts)
     return ShootingProblem(
         solver=solver,
+        callbacks=(jac_g, hess),
         n_int=n_int,
         K=K,
         n_free=n_free,

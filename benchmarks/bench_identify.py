@@ -1,0 +1,145 @@
+"""Benchmark of ``symhyd identify``: 8,000 samples of 3 outputs (issue 11: under a minute).
+
+The record: the cylinder at θ = (20, 2500, 0.1, 8e-4, 5e-4, 7e8, 1.4e-4, 9e6) (not
+Figure 2's), 4 s at 2 kHz, multisine spool input inside Ω, noise 0.2 bar / 2 µm.
+
+Measured side by side in this process, from the same first guess (Figure 2's θ with L, P
+enclosing the data), the same free parameters (A+ pinned, as identify does for the
+unidentifiable family), the same weights and the same RK4 discretization of the same
+casadi right-hand side:
+
+* ours: :func:`symhyd.identification.fit.identify` (multiple shooting, IPOPT with the
+  Gauss-Newton Hessian), with one start and with the default three starts;
+* baseline: single shooting with ``scipy.optimize.least_squares`` (trust-region
+  reflective), residuals and the exact Jacobian from casadi AD of the same integrator.
+
+Accuracy is printed for both (relative errors of D*, A*, P*). The last line is the
+ratio baseline time / our one-start time.
+
+    python benchmarks/bench_identify.py [--duration 4.0] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from symhyd.identification.adapter import adapter_for
+from symhyd.identification.fit import identify, input_slopes
+from symhyd.identification.shooting import sample_step
+from symhyd.identification.synthetic import synthetic_record
+
+THETA = (20.0, 2500.0, 0.1, 8e-4, 5e-4, 7e8, 1.4e-4, 9e6)
+NAMES = ("M", "D", "L", "A+", "A-", "b", "C", "P")
+
+
+def truth_groups(t):
+    M, D, L, Ap, Am, b, C, P = t
+    return {"D*": D * math.sqrt(L / (M * b * Ap)), "A*": Am / Ap, "P*": P / b}
+
+
+def errors(groups: dict) -> str:
+    tg = truth_groups(THETA)
+    return ", ".join(f"{g} {100 * (groups[g] / tg[g] - 1):+.3f} %" for g in tg)
+
+
+def baseline(data, res):
+    """Single shooting + scipy least_squares on the problem identify solved."""
+    from scipy.optimize import least_squares
+
+    ad = adapter_for(None)
+    st = res.settings
+    th0 = np.array([st["guess"][n] for n in NAMES])
+    free = np.array([n not in st["pinned"] and n not in st["fixed"] for n in NAMES])
+    xs = ad.state_scale(th0)
+    n = data.n_samples
+    step = sample_step(ad, st["rk4_substeps"]).mapaccum("ss", n - 1)
+    yfun = ad.output_function(data.outputs).map(n, "serial")
+    du = input_slopes(data.t, data.u)
+    sig = np.array([res.residuals[k].sigma for k in data.outputs])
+    Ym = data.Y()
+
+    q = ca.MX.sym("q", int(free.sum()))
+    z0 = ca.MX.sym("z0", 4)
+    sel = np.zeros((8, int(free.sum())))
+    sel[np.flatnonzero(free), np.arange(int(free.sum()))] = 1.0
+    th = ca.exp(np.log(th0) + ca.mtimes(ca.DM(sel), q))
+    Z = step(
+        z0,
+        ca.repmat(th, 1, n - 1),
+        np.tile(xs[:, None], n - 1),
+        data.u[:-1][None, :],
+        data.u[1:][None, :],
+        du[:-1][None, :],
+        du[1:][None, :],
+        np.diff(data.t)[None, :],
+    )
+    X = ca.horzcat(z0, Z) * ca.repmat(ca.DM(xs), 1, n)
+    Y = yfun(X, ca.repmat(th, 1, n))
+    r = ca.vec((Y - ca.DM(Ym.T)) / ca.repmat(ca.DM(sig), 1, n))
+    w = ca.vertcat(q, z0)
+    fr = ca.Function("r", [w], [r])
+    fj = ca.Function("J", [w], [ca.jacobian(r, w)])
+    x_init = ad.initial_states(data.t, data.y, th0)[0] / xs
+    w0 = np.concatenate([np.zeros(int(free.sum())), x_init])
+    t0 = time.perf_counter()
+    sol = least_squares(
+        lambda v: np.array(fr(v)).ravel(),
+        w0,
+        jac=lambda v: np.array(fj(v).full()),
+        method="trf",
+        x_scale="jac",
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-10,
+        max_nfev=200,
+    )
+    wall = time.perf_counter() - t0
+    logth = np.log(th0)
+    logth[free] += sol.x[: int(free.sum())]
+    tht = np.exp(logth)
+    return wall, truth_groups(tht), 0.5 * float(sol.fun @ sol.fun), sol.status, sol.nfev
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=4.0, help="record length [s] at 2 kHz")
+    ap.add_argument("--quick", action="store_true", help="0.5 s record (smoke run)")
+    args = ap.parse_args()
+    dur = 0.5 if args.quick else args.duration
+    t0 = time.perf_counter()
+    data, _ = synthetic_record(THETA, duration=dur, seed=0)
+    print(
+        f"record: {data.n_samples} samples x {len(data.outputs)} outputs "
+        f"(simulated in {time.perf_counter() - t0:.1f} s)"
+    )
+
+    r1 = identify(data, starts=1)
+    g1 = {k: e.value for k, e in r1.groups.items()}
+    print(f"ours, 1 start:   {r1.wall_time:7.2f} s  cost {r1.starts[0].cost:.6g}  {errors(g1)}")
+    r3 = identify(data)
+    g3 = {k: e.value for k, e in r3.groups.items()}
+    print(f"ours, 3 starts:  {r3.wall_time:7.2f} s  starts agree {r3.starts_agree}  {errors(g3)}")
+    ci = {k: (e.ci95[0], e.ci95[1]) for k, e in r3.groups.items()}
+    tg = truth_groups(THETA)
+    print(
+        "95 % intervals cover the truth: "
+        + ", ".join(f"{k} {lo <= tg[k] <= hi}" for k, (lo, hi) in ci.items())
+    )
+
+    # Baseline on the weights of the one-start fit (sigma from its residuals).
+    wb, gb, cost_b, status_b, nfev = baseline(data, r1)
+    print(
+        f"baseline (single shooting, scipy least_squares): {wb:7.2f} s  cost {cost_b:.6g}  "
+        f"status {status_b}, {nfev} evaluations  {errors(gb)}"
+    )
+    print(f"under a minute (3 starts): {r3.wall_time < 60}")
+    print(f"ratio baseline / ours (1 start): {wb / r1.wall_time:.2f}")
+
+
+if __name__ == "__main__":
+    main()
