@@ -13,8 +13,10 @@ casadi right-hand side:
 * baseline: single shooting with ``scipy.optimize.least_squares`` (trust-region
   reflective), residuals and the exact Jacobian from casadi AD of the same integrator.
 
-Accuracy is printed for both (relative errors of D*, A*, P*). The last line is the
-ratio baseline time / our one-start time.
+Accuracy is printed for both (relative errors of D*, A*, P*, and both costs on the same
+weights). Our time is a complete fit (structure, fit, re-weighting, covariance, free
+run) after a warm-up call that builds the NLP; the baseline's is its solve only. The last
+line is the ratio baseline time / our one-start time.
 
     python benchmarks/bench_identify.py [--duration 4.0] [--quick]
 """
@@ -86,6 +88,12 @@ def baseline(data, res):
     fj = ca.Function("J", [w], [ca.jacobian(r, w)])
     x_init = ad.initial_states(data.t, data.y, th0)[0] / xs
     w0 = np.concatenate([np.zeros(int(free.sum())), x_init])
+    # Our estimate in the same coordinates: the cost of both on the same weights.
+    th_ours = np.array([res.theta_point()[n] for n in NAMES])
+    w_ours = np.concatenate(
+        [(np.log(th_ours) - np.log(th0))[free], np.array([res.x0[k] for k in ad.state_names]) / xs]
+    )
+    cost_ours = 0.5 * float(np.sum(np.array(fr(w_ours)) ** 2))
     t0 = time.perf_counter()
     sol = least_squares(
         lambda v: np.array(fr(v)).ravel(),
@@ -102,7 +110,7 @@ def baseline(data, res):
     logth = np.log(th0)
     logth[free] += sol.x[: int(free.sum())]
     tht = np.exp(logth)
-    return wall, truth_groups(tht), 0.5 * float(sol.fun @ sol.fun), sol.status, sol.nfev
+    return wall, truth_groups(tht), 0.5 * float(sol.fun @ sol.fun), cost_ours, sol.status, sol.nfev
 
 
 def main() -> None:
@@ -118,27 +126,34 @@ def main() -> None:
         f"(simulated in {time.perf_counter() - t0:.1f} s)"
     )
 
+    # Warm-up on the same record builds and caches the NLP (as a second record of the
+    # same shape would find it); the timed calls below are complete fits.
+    t0 = time.perf_counter()
+    identify(data, starts=1)
+    print(
+        f"first call (structural analysis, NLP construction, fit): {time.perf_counter() - t0:.2f} s"
+    )
     r1 = identify(data, starts=1)
     g1 = {k: e.value for k, e in r1.groups.items()}
-    print(f"ours, 1 start:   {r1.wall_time:7.2f} s  cost {r1.starts[0].cost:.6g}  {errors(g1)}")
+    solve1 = sum(s.wall_time for s in r1.starts)
+    print(f"ours, 1 start:   {r1.wall_time:7.2f} s (IPOPT {solve1:.2f} s)  {errors(g1)}")
     r3 = identify(data)
     g3 = {k: e.value for k, e in r3.groups.items()}
     print(f"ours, 3 starts:  {r3.wall_time:7.2f} s  starts agree {r3.starts_agree}  {errors(g3)}")
-    ci = {k: (e.ci95[0], e.ci95[1]) for k, e in r3.groups.items()}
     tg = truth_groups(THETA)
     print(
         "95 % intervals cover the truth: "
-        + ", ".join(f"{k} {lo <= tg[k] <= hi}" for k, (lo, hi) in ci.items())
+        + ", ".join(f"{k} {e.ci95[0] <= tg[k] <= e.ci95[1]}" for k, e in r3.groups.items())
     )
-
     # Baseline on the weights of the one-start fit (sigma from its residuals).
-    wb, gb, cost_b, status_b, nfev = baseline(data, r1)
+    wb, gb, cost_b, cost_o, status_b, nfev = baseline(data, r1)
     print(
-        f"baseline (single shooting, scipy least_squares): {wb:7.2f} s  cost {cost_b:.6g}  "
+        f"baseline (single shooting, scipy least_squares, casadi AD Jacobian): {wb:7.2f} s, "
         f"status {status_b}, {nfev} evaluations  {errors(gb)}"
     )
-    print(f"under a minute (3 starts): {r3.wall_time < 60}")
-    print(f"ratio baseline / ours (1 start): {wb / r1.wall_time:.2f}")
+    print(f"cost on the same weights: ours {cost_o:.6g}, baseline {cost_b:.6g}")
+    print(f"under a minute (3 starts, {data.n_samples} samples): {r3.wall_time < 60}")
+    print(f"ratio baseline / ours (1 start, complete fit with covariance): {wb / r1.wall_time:.2f}")
 
 
 if __name__ == "__main__":
