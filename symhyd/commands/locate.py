@@ -38,6 +38,11 @@ def add_parser(sub) -> None:
         "--fit-threshold", type=float, default=DEFAULT_FIT_THRESHOLD, help="FIT [%%] of the verdict"
     )
     p.add_argument("--results", default=None, help="sweep NetCDF file: show neighbouring points")
+    p.add_argument(
+        "--verdict-outputs",
+        default=None,
+        help="outputs the verdict is judged on, e.g. force,s (default: all four)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=run)
@@ -70,6 +75,9 @@ def run(args) -> int:
         amplitude=args.amplitude,
         fit_threshold=args.fit_threshold,
         results=args.results,
+        verdict_outputs=None
+        if args.verdict_outputs is None
+        else [o.strip() for o in args.verdict_outputs.split(",") if o.strip()],
         progress=say,
     )
     print(res.to_json() if args.json else res.text())

@@ -73,8 +73,12 @@ class FrequencyRow:
     escape_reason: str | None
     fit: dict
 
-    def min_fit(self) -> float:
-        vals = [v for v in self.fit.values() if v is not None and math.isfinite(v)]
+    def min_fit(self, outputs=None) -> float:
+        vals = [
+            v
+            for k, v in self.fit.items()
+            if (outputs is None or k in outputs) and v is not None and math.isfinite(v)
+        ]
         return min(vals) if vals else -math.inf
 
     def as_dict(self) -> dict:
@@ -191,6 +195,7 @@ def locate(
     amplitude: float = DEFAULT_AMPLITUDE,
     fit_threshold: float = DEFAULT_FIT_THRESHOLD,
     results=None,
+    verdict_outputs: Sequence[str] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> LocateResult:
     """Place a physical cylinder on the map (see the module docstring).
@@ -209,6 +214,8 @@ def locate(
         FIT [%] for the verdict (default 80).
     results : path-like, optional
         A sweep NetCDF file (``symhyd sweep``); its neighbouring grid points are listed.
+    verdict_outputs : sequence of str, optional
+        Outputs the verdict's band is judged on (default all: p_plus, p_minus, force, s).
     progress : callable, optional
 
     Returns
@@ -233,6 +240,14 @@ def locate(
         raise ParameterError(f"--freq: every f* must be finite and > 0, got {frequencies!r}")
     if not (math.isfinite(fit_threshold) and -1e6 < fit_threshold <= 100):
         raise ParameterError(f"--fit-threshold = {fit_threshold!r} is out of range: <= 100")
+    allowed = ("p_plus", "p_minus", "force", "s")
+    if verdict_outputs is not None:
+        verdict_outputs = tuple(verdict_outputs)
+        bad = [o for o in verdict_outputs if o not in allowed]
+        if bad or not verdict_outputs:
+            raise ParameterError(
+                f"--verdict-outputs: unknown or empty {bad}; allowed {list(allowed)}"
+            )
     groups, scales = groups_and_scales(th, model)
     Ts, Us = scales["T_s"], scales["U_s"]
     rows = []
@@ -257,7 +272,7 @@ def locate(
         amplitude_m=float(amplitude) * Us,
         fit_threshold=float(fit_threshold),
         frequencies=rows,
-        verdict=verdict(rows, fit_threshold, amplitude, amplitude * Us)
+        verdict=verdict(rows, fit_threshold, amplitude, amplitude * Us, verdict_outputs)
         + " "
         + per_output_bands(rows, fit_threshold),
     )
@@ -278,7 +293,7 @@ def _hz(f):
     return f"{f:.3g}"
 
 
-def _why(rows) -> str:
+def _why(rows, outputs=None) -> str:
     """The reason for failing rows: the escape face if any, else the worst FIT."""
     esc = [r for r in rows if not r.exists]
     if esc:
@@ -286,20 +301,26 @@ def _why(rows) -> str:
             dict.fromkeys(REASON_TEXT.get(r.escape_reason, str(r.escape_reason)) for r in esc)
         )
         return " / ".join(reasons)
-    worst = min(rows, key=lambda r: r.min_fit())
-    out = min(worst.fit, key=lambda k: worst.fit[k] if worst.fit[k] is not None else math.inf)
-    return f"the nonlinearity is strong (FIT of {out} down to {worst.min_fit():.0f} %)"
+    worst = min(rows, key=lambda r: r.min_fit(outputs))
+    keys = [k for k in worst.fit if outputs is None or k in outputs]
+    out = min(keys, key=lambda k: worst.fit[k] if worst.fit[k] is not None else math.inf)
+    return f"the linearization is poor (FIT of {out} down to {worst.min_fit(outputs):.0f} %)"
 
 
-def verdict(rows: Sequence[FrequencyRow], threshold: float, amp_star: float, amp_m: float) -> str:
-    """One plain sentence from the per-frequency rows (sorted by f*)."""
-    good = [r.exists and r.min_fit() >= threshold for r in rows]
+def verdict(
+    rows: Sequence[FrequencyRow], threshold: float, amp_star: float, amp_m: float, outputs=None
+) -> str:
+    """One plain sentence from the per-frequency rows (sorted by f*), judged on ``outputs``
+    (default all)."""
+    good = [r.exists and r.min_fit(outputs) >= threshold for r in rows]
     amp = f"at this input amplitude (A_u* = {amp_star:g}, A_u = {amp_m:.3g} m)"
+    if outputs is not None:
+        amp += f" for {', '.join(outputs)}"
     if not any(good):
         return (
             f"The linearized model does not reach FIT >= {threshold:g} % at any tested "
             f"frequency ({_hz(rows[0].f_hz)}-{_hz(rows[-1].f_hz)} Hz) {amp}: "
-            f"{_why(rows)}."
+            f"{_why(rows, outputs)}."
         )
     i0 = good.index(True)
     i1 = len(good) - 1 - good[::-1].index(True)
@@ -311,13 +332,17 @@ def verdict(rows: Sequence[FrequencyRow], threshold: float, amp_star: float, amp
         f"{rows[i1].fstar:g}) {amp}"
     )
     if holes:
-        s += " except at " + ", ".join(f"{_hz(r.f_hz)} Hz" for r in holes) + f" ({_why(holes)})"
+        s += (
+            " except at "
+            + ", ".join(f"{_hz(r.f_hz)} Hz" for r in holes)
+            + f", where {_why(holes, outputs)}"
+        )
     below, above = rows[:i0], rows[i1 + 1 :]
     parts = []
     if below:
-        parts.append(f"it fails below {_hz(rows[i0].f_hz)} Hz, where {_why(below)}")
+        parts.append(f"it fails below {_hz(rows[i0].f_hz)} Hz, where {_why(below, outputs)}")
     if above:
-        parts.append(f"it fails above {_hz(rows[i1].f_hz)} Hz, where {_why(above)}")
+        parts.append(f"it fails above {_hz(rows[i1].f_hz)} Hz, where {_why(above, outputs)}")
     if parts:
         s += "; " + "; ".join(parts)
     return s + "."
