@@ -152,6 +152,11 @@ def main() -> None:
         f"status {status_b}, {nfev} evaluations  {errors(gb)}"
     )
     print(f"cost on the same weights: ours {cost_o:.6g}, baseline {cost_b:.6g}")
+    matched = cost_b <= cost_o * (1 + 1e-6) + 1e-9 or all(abs(gb[k] / g1[k] - 1) < 1e-4 for k in g1)
+    print(
+        f"baseline accuracy matched: {matched}"
+        + ("" if matched else " (single shooting stopped in a worse local minimum)")
+    )
     print(f"under a minute (3 starts, {data.n_samples} samples): {r3.wall_time < 60}")
     print(f"ratio baseline / ours (1 start, complete fit with covariance): {wb / r1.wall_time:.2f}")
 
