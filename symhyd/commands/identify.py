@@ -55,8 +55,23 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def progress_printer(quiet: bool):
+    """A callable printing progress lines on stderr (nothing when ``quiet``)."""
     import sys
+
+    def say(msg: str) -> None:
+        if not quiet:
+            print(msg, file=sys.stderr, flush=True)
+
+    return say
+
+
+def split_names(text: str | None) -> list[str] | None:
+    """``"s, p_plus"`` -> ``["s", "p_plus"]``; None stays None (the default)."""
+    return None if text is None else [o.strip() for o in text.split(",") if o.strip()]
+
+
+def run(args) -> int:
     from pathlib import Path
 
     import numpy as np
@@ -66,14 +81,9 @@ def run(args) -> int:
     from symhyd.identification.data import load_data, parse_assignments
     from symhyd.identification.fit import identify
 
-    def say(msg):
-        if not args.quiet:
-            print(msg, file=sys.stderr, flush=True)
-
+    say = progress_printer(args.quiet)
     adapter = adapter_for(args.model)
-    outputs = (
-        None if args.outputs is None else [o.strip() for o in args.outputs.split(",") if o.strip()]
-    )
+    outputs = split_names(args.outputs)
     data = load_data(args.data, outputs)
     out = None
     if args.out is not None:

@@ -49,18 +49,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    import sys
-
+    from symhyd.commands.identify import progress_printer, split_names
     from symhyd.errors import ParameterError
     from symhyd.experiment.grid import PAPER_FREQUENCIES
     from symhyd.identification.adapter import adapter_for
     from symhyd.identification.data import parse_assignments
     from symhyd.identification.locate import locate
 
-    def say(msg):
-        if not args.quiet:
-            print(msg, file=sys.stderr, flush=True)
-
+    say = progress_printer(args.quiet)
     adapter = adapter_for(args.model)
     freqs = PAPER_FREQUENCIES
     if args.freq is not None:
@@ -75,9 +71,7 @@ def run(args) -> int:
         amplitude=args.amplitude,
         fit_threshold=args.fit_threshold,
         results=args.results,
-        verdict_outputs=None
-        if args.verdict_outputs is None
-        else [o.strip() for o in args.verdict_outputs.split(",") if o.strip()],
+        verdict_outputs=split_names(args.verdict_outputs),
         progress=say,
     )
     print(res.to_json() if args.json else res.text())

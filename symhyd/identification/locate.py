@@ -22,6 +22,7 @@ from symhyd.errors import ParameterError
 from symhyd.experiment.grid import PAPER_FREQUENCIES
 from symhyd.experiment.point import DEFAULT_AMPLITUDE, run_point
 from symhyd.identification.adapter import adapter_for
+from symhyd.identification.results import jsonable
 
 __all__ = [
     "locate",
@@ -127,7 +128,7 @@ class LocateResult:
         return d
 
     def to_json(self, **kw) -> str:
-        return json.dumps(_clean(self.as_dict()), allow_nan=False, **kw)
+        return json.dumps(jsonable(self.as_dict()), allow_nan=False, **kw)
 
     def text(self) -> str:
         """A short human-readable table and the verdict."""
@@ -157,20 +158,6 @@ class LocateResult:
                 )
         lines.append(self.verdict)
         return "\n".join(lines)
-
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 def groups_and_scales(theta, model=None) -> tuple[dict, dict]:

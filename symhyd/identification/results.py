@@ -17,6 +17,7 @@ __all__ = [
     "Residual",
     "IdentificationResult",
     "Z95",
+    "jsonable",
 ]
 
 #: Two-sided 95 % quantile of the standard normal distribution.
@@ -216,7 +217,7 @@ class IdentificationResult:
         return d
 
     def to_json(self, **kw) -> str:
-        return json.dumps(_clean(self.as_dict()), allow_nan=False, **kw)
+        return json.dumps(jsonable(self.as_dict()), allow_nan=False, **kw)
 
 
 def _exp(e):
@@ -229,11 +230,12 @@ def _finite(v):
     return v if math.isfinite(v) else None
 
 
-def _clean(obj):
+def jsonable(obj):
+    """Plain JSON-ready values: numpy scalars to Python, NaN/inf to None (recursively)."""
     if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
+        return {k: jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, float | np.floating):
         return float(obj) if math.isfinite(obj) else None
     if isinstance(obj, np.integer):
