@@ -141,7 +141,9 @@ def test_outputs_written(cli_free):
     assert (d / "fit.png").stat().st_size > 10_000
     assert json.loads((d / "identify.json").read_text())["groups"]
     header = (d / "fitted.csv").read_text().splitlines()[0]
-    assert header.startswith("t,u,s_measured")
+    cols = header.split(",")
+    assert cols[:2] == ["t", "u"]
+    assert {f"{k}_{w}" for k in NOISE for w in ("measured", "fitted")} <= set(cols)
 
 
 def test_one_area_fixed_recovers_every_parameter(fixed_area):
