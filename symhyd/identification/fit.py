@@ -40,7 +40,12 @@ from symhyd.identification.results import (
     Residual,
     StartResult,
 )
-from symhyd.identification.shooting import interval_function, sample_step, shooting_problem
+from symhyd.identification.shooting import (
+    interval_function,
+    interval_sensitivity,
+    sample_step,
+    shooting_problem,
+)
 from symhyd.numeric.fit import fit as fit_ratio
 from symhyd.symbolic.identifiability import structural_identifiability
 
@@ -390,20 +395,7 @@ def _sensitivities(prob, ad, Z, logth, xs, u, du, hp, W) -> np.ndarray:
     """Weighted residual Jacobian wrt (log θ [all], z0), propagated through the intervals."""
     nx, npar = ad.n_states, ad.n_params
     K, n_int, outputs = prob.K, prob.n_int, prob.outputs
-    F = interval_function(ad, K, prob.substeps, outputs)
-    z = ca.SX.sym("z", nx)
-    lt = ca.SX.sym("lt", npar)
-    xs_ = ca.SX.sym("xs", nx)
-    uu = ca.SX.sym("u", K + 1)
-    duu = ca.SX.sym("du", K + 1)
-    hh = ca.SX.sym("h", K)
-    ze, Y = F(z, ca.exp(lt), xs_, uu, duu, hh)
-    y = ca.vec(Y)
-    S = ca.Function(
-        "interval_sens",
-        [z, lt, xs_, uu, duu, hh],
-        [ca.jacobian(ze, z), ca.jacobian(ze, lt), ca.jacobian(y, z), ca.jacobian(y, lt)],
-    )
+    S = interval_sensitivity(ad, K, prob.substeps, outputs)
     Sm = S.map(n_int, "serial")
     Uk, dUk, Hk = _interval_inputs(u, du, hp, K, n_int)
     tiles = (np.tile(logth[:, None], n_int), np.tile(xs[:, None], n_int))

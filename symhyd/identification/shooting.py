@@ -31,7 +31,13 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-__all__ = ["ShootingProblem", "shooting_problem", "sample_step", "interval_function"]
+__all__ = [
+    "ShootingProblem",
+    "shooting_problem",
+    "sample_step",
+    "interval_function",
+    "interval_sensitivity",
+]
 
 #: IPOPT tolerance (on its scaled KKT error); the estimates move by far less than their
 #: standard errors below it.
@@ -96,6 +102,23 @@ def interval_function(adapter, K: int, substeps: int, outputs: tuple) -> ca.Func
         ys.append(yf(zz * xs, th))
         zz = step(zz, th, xs, u[j], u[j + 1], du[j], du[j + 1], h[j])
     return ca.Function("interval", [z, th, xs, u, du, h], [zz, ca.horzcat(*ys)])
+
+
+@lru_cache(maxsize=8)
+def interval_sensitivity(adapter, K: int, substeps: int, outputs: tuple) -> ca.Function:
+    """``(z, log θ, xs, u, du, h) -> (dz_end/dz, dz_end/dlog θ, dY/dz, dY/dlog θ)``: the
+    sensitivities of one interval with respect to every parameter (for the covariance)."""
+    F = interval_function(adapter, K, substeps, outputs)
+    nx, npar = adapter.n_states, adapter.n_params
+    z, lt, xs = ca.SX.sym("z", nx), ca.SX.sym("logtheta", npar), ca.SX.sym("xs", nx)
+    u, du, h = ca.SX.sym("u", K + 1), ca.SX.sym("du", K + 1), ca.SX.sym("h", K)
+    ze, Y = F(z, ca.exp(lt), xs, u, du, h)
+    y = ca.vec(Y)
+    return ca.Function(
+        "interval_sens",
+        [z, lt, xs, u, du, h],
+        [ca.jacobian(ze, z), ca.jacobian(ze, lt), ca.jacobian(y, z), ca.jacobian(y, lt)],
+    )
 
 
 def _theta_of(q, logth0, free):
