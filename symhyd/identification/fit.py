@@ -24,7 +24,6 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 
-import casadi as ca
 import numpy as np
 
 from symhyd.errors import ParameterError
@@ -43,6 +42,7 @@ from symhyd.identification.results import (
 from symhyd.identification.shooting import (
     interval_function,
     interval_sensitivity,
+    node_sensitivity,
     sample_step,
     shooting_problem,
 )
@@ -400,10 +400,7 @@ def _sensitivities(prob, ad, Z, logth, xs, u, du, hp, W) -> np.ndarray:
     Uk, dUk, Hk = _interval_inputs(u, du, hp, K, n_int)
     tiles = (np.tile(logth[:, None], n_int), np.tile(xs[:, None], n_int))
     A, B, Cy, Dy = (np.array(m) for m in Sm(Z[:, :n_int], *tiles, Uk, dUk, Hk))
-    yl = ad.output_function(outputs)
-    zl = ca.SX.sym("z", nx)
-    ylast = yl(zl * xs_, ca.exp(lt))
-    last = ca.Function("last", [zl, lt, xs_], [ca.jacobian(ylast, zl), ca.jacobian(ylast, lt)])
+    last = node_sensitivity(ad, outputs)
     Cl, Dl = (np.array(m) for m in last(Z[:, n_int], logth, xs))
     ncol = npar + nx
     Sk = np.zeros((nx, ncol))

@@ -37,6 +37,7 @@ __all__ = [
     "sample_step",
     "interval_function",
     "interval_sensitivity",
+    "node_sensitivity",
 ]
 
 #: IPOPT tolerance (on its scaled KKT error); the estimates move by far less than their
@@ -119,6 +120,15 @@ def interval_sensitivity(adapter, K: int, substeps: int, outputs: tuple) -> ca.F
         [z, lt, xs, u, du, h],
         [ca.jacobian(ze, z), ca.jacobian(ze, lt), ca.jacobian(y, z), ca.jacobian(y, lt)],
     )
+
+
+@lru_cache(maxsize=8)
+def node_sensitivity(adapter, outputs: tuple) -> ca.Function:
+    """``(z, log θ, xs) -> (dy/dz, dy/dlog θ)`` of the outputs at one node."""
+    nx, npar = adapter.n_states, adapter.n_params
+    z, lt, xs = ca.SX.sym("z", nx), ca.SX.sym("logtheta", npar), ca.SX.sym("xs", nx)
+    y = adapter.output_function(outputs)(z * xs, ca.exp(lt))
+    return ca.Function("node_sens", [z, lt, xs], [ca.jacobian(y, z), ca.jacobian(y, lt)])
 
 
 def _theta_of(q, logth0, free):
