@@ -227,3 +227,23 @@ def test_missing_file_and_bad_fix(tmp_path, capsys):
     assert main(["identify", "--data", str(p), "--fix", "Q=1", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "does not exist" in err and "--fix" in err
+
+
+def test_netcdf_and_csv_load_the_same_record(record, tmp_path):
+    import xarray as xr
+
+    from symhyd.identification.data import load_data
+
+    data = record[0]
+    ds = xr.Dataset(
+        {k: ("t", v, {"units": "SI"}) for k, v in {"u": data.u, **data.y}.items()},
+        coords={"t": ("t", data.t, {"units": "s"})},
+    )
+    ds.to_netcdf(tmp_path / "rig.nc", engine="netcdf4")
+    write_csv(data, tmp_path / "rig.csv")
+    a = load_data(tmp_path / "rig.nc")
+    b = load_data(tmp_path / "rig.csv", outputs=["s", "p_plus"])
+    np.testing.assert_array_equal(a.t, data.t)
+    np.testing.assert_array_equal(a.Y(), data.Y())
+    assert b.outputs == ("s", "p_plus")
+    np.testing.assert_allclose(b.y["p_plus"], data.y["p_plus"], rtol=1e-15)
