@@ -385,6 +385,8 @@ def shooting_problem(
         "hess_lag": hess,
         "jac_g": jac_g,
         "print_time": False,
+        # A trial step can leave Ω and give NaN; IPOPT backtracks, no warning needed.
+        "show_eval_warnings": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "ipopt.tol": IPOPT_TOL,
