@@ -28,8 +28,9 @@ __all__ = [
     "MAX_FILE_BYTES",
 ]
 
-#: Largest record accepted (samples). The fit's memory grows linearly with it, about
-#: 25 kB per sample for three outputs; 200,000 samples stay below ~5 GB.
+#: Largest record accepted (samples). The fit's memory grows linearly with it: measured
+#: peak RSS 176 MB at 1,001 and 213 MB at 8,001 samples of three outputs (about 5 kB per
+#: sample), so the limit keeps a fit near 1-2 GB (and about ten minutes).
 MAX_SAMPLES = 200_000
 #: Largest file read (bytes), checked before reading.
 MAX_FILE_BYTES = 200 * 1024 * 1024
