@@ -21,6 +21,7 @@ COMMANDS = (
     "reproduce",
     "design",
     "codegen",
+    "models",
     "identify",
     "locate",
 )
@@ -49,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from symhyd import __version__
+    from symhyd._version import __version__
 
     return f"symhyd {__version__}"
 

@@ -1,0 +1,484 @@
+"""The paper's experiment on a chunk of points in ONE C call (nondimensional representation).
+
+:func:`run_chunk` prepares, per point of (D*, A*, P*, f*), the numbers the experiment
+needs (θ_special, the test initial state, the integrator parameters, the sine's zeros,
+the linearized model (12) at θ_special with the input's generator, the output matrix),
+and calls ``ros_experiment`` of the compiled Rosenbrock library once for the whole chunk
+(:mod:`symhyd.numeric.rosenbrock`, ``experiment.c``). In C, per point: the nominal
+integration with escape detection, the exact linearized response stepped with its
+transition matrix Φ = expm(Ā h) on the same grid, and the FIT sums accumulated in the
+dense-output loop. Out come the status, the escape data and the four FITs, not N×4
+arrays (the states of a single point are kept on request, for figures).
+
+It computes what :func:`symhyd.experiment.point.run_point` computes with
+``representation="nondimensional"`` and the compiled method, with the same model
+functions (the casadi translation of the sympy model), the same grid, the same
+tolerances and the same escape test. The symbolic inputs (the initial-state function,
+the linearization, the output map) come from :mod:`symhyd.cache`, so a warm process
+imports no sympy.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from symhyd.errors import ParameterError
+from symhyd.models.hydraulic_cylinder.parameters import theta_special, validate_groups
+from symhyd.numeric.defaults import (
+    DEFAULT_ATOL,
+    DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+)
+from symhyd.numeric.fit import FIT_KEYS, fit_step
+from symhyd.numeric.signals import Sine
+
+__all__ = ["ChunkResult", "run_chunk", "initial_state_function", "MODEL", "STATUS"]
+
+#: The library model of the paper's experiment (its groups D*, A*, P* and test state).
+MODEL = "cylinder"
+
+#: Status names by code of the C experiment (0, 1, then failures).
+STATUS = {0: "inside", 1: "escaped"}
+_NA_MAX_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (room for the input's generator)
+
+
+@dataclass
+class ChunkResult:
+    """Results of :func:`run_chunk`, one entry per point (times in t*).
+
+    Attributes
+    ----------
+    points : ndarray (n, 4)
+        (D*, A*, P*, f*).
+    status : ndarray of int
+        0 inside, 1 escaped, >= 2 the integrator's failure code.
+    escape_time : ndarray
+        t*_e, NaN where the state stays in Ω.
+    escape_face : ndarray of int
+        Index into :attr:`face_names`, -1 if none.
+    x_escape : ndarray (n, nz)
+        State at the escape (NaN if none).
+    fit : ndarray (n, 4)
+        FIT [%] of (p+, p-, f, s), NaN where undefined.
+    n_fit, steps, rhs_evals : ndarray of int
+        Grid points in the FIT sums; integrator steps and right-hand-side evaluations.
+    fit_step : ndarray
+        FIT grid step [t*].
+    messages : tuple of str
+        The simulator's message per point.
+    face_names : tuple of str
+        The faces of Ω (escape reasons), in margin order.
+    x, x_hat : ndarray (n_fit, nz) or None
+        With ``keep_states=True`` (one point): nominal and linearized states on the grid.
+    """
+
+    points: np.ndarray
+    status: np.ndarray
+    escape_time: np.ndarray
+    escape_face: np.ndarray
+    x_escape: np.ndarray
+    fit: np.ndarray
+    n_fit: np.ndarray
+    steps: np.ndarray
+    rhs_evals: np.ndarray
+    fit_step: np.ndarray
+    messages: tuple[str, ...]
+    face_names: tuple[str, ...]
+    x: np.ndarray | None = None
+    x_hat: np.ndarray | None = None
+
+    @property
+    def exists(self) -> np.ndarray:
+        """Numerical existence per point."""
+        return self.status == 0
+
+    def escape_reason(self, i: int) -> str | None:
+        """The face crossed at point ``i``, or None."""
+        k = int(self.escape_face[i])
+        return self.face_names[k] if k >= 0 and self.status[i] == 1 else None
+
+    def status_name(self, i: int) -> str:
+        """``"inside"``, ``"escaped"`` or ``"integrator_failure"``."""
+        return STATUS.get(int(self.status[i]), "integrator_failure")
+
+    def fit_dict(self, i: int) -> dict[str, float]:
+        """FITs of point ``i`` by output name (:data:`symhyd.numeric.fit.FIT_KEYS`)."""
+        return {k: float(v) for k, v in zip(FIT_KEYS, self.fit[i], strict=True)}
+
+
+# ---------------------------------------------------------------------------------------
+# Symbolic inputs, from the disk cache
+# ---------------------------------------------------------------------------------------
+
+
+def _lambdify_source(args_fn, exprs_fn) -> str:
+    import sympy as sp
+
+    return inspect.getsource(sp.lambdify(list(args_fn()), list(exprs_fn()), "math"))
+
+
+def _exec_source(src: str):
+    ns = {"math": math, **{k: v for k, v in vars(math).items() if not k.startswith("_")}}
+    exec(compile(src, "<symhyd cached lambdify>", "exec"), ns)  # noqa: S102 - our own cache
+    return next(v for k, v in ns.items() if k.startswith("_lambdifygenerated"))
+
+
+def _symbolic_initial_state(representation: str):
+    # (arguments, expressions) of the test initial state, derived from the scaling.
+    try:
+        from symhyd.models.hydraulic_cylinder import linear as lin
+    except ImportError:  # the symbolic layer's older home of the same functions
+        from symhyd.symbolic import linearization as lin
+    if representation == "nondimensional":
+        return lin.group_symbols(), lin.test_initial_state_nondimensional()
+    from symhyd.models import get
+
+    return [v.symbol for v in get(MODEL).parameters], lin.test_initial_state()
+
+
+@cache
+def initial_state_function(representation: str = "nondimensional"):
+    """The test initial state as a plain function: (D*, A*, P*) -> x*(0) or θ -> x(0).
+
+    Derived symbolically (``test_initial_state_nondimensional``, ``test_initial_state``
+    of the cylinder's paper functions) on the first call ever and kept on disk as the
+    Python source that ``sympy.lambdify`` printed.
+    """
+    from symhyd.cache import cached
+
+    def compute():
+        args, exprs = _symbolic_initial_state(representation)
+        return _lambdify_source(lambda: args, lambda: exprs)
+
+    return _exec_source(cached("initial_state", (MODEL, representation), compute))
+
+
+@dataclass(frozen=True)
+class _Pieces:
+    """The casadi Functions and sizes of the library cylinder that the chunk needs."""
+
+    linearized: object  # theta -> (A, B, C, D) of (12)
+    output_matrix: object  # theta -> C (y = C x)
+    x_scale: object  # theta -> natural state scale
+    margins: object  # (x, theta, x_scale, eps) -> face margins
+    open_faces: tuple[bool, ...]
+    face_names: tuple[str, ...]
+    nz: int
+    ny: int
+    n_theta: int
+
+
+def _problem():
+    from symhyd.models import get
+    from symhyd.numeric.problem import scaled_problem
+
+    return scaled_problem(get(MODEL), Sine)
+
+
+@cache
+def _pieces() -> _Pieces:
+    """From the disk cache: the model is built (sympy) only the first time ever."""
+    import casadi as ca
+
+    from symhyd.cache import cached
+
+    def compute():
+        from symhyd.numeric import functions
+        from symhyd.numeric import problem as prob
+
+        P = _problem()
+        m = P.model
+        fns = (
+            functions.linearized_function(m),
+            functions.output_matrix_function(m),
+            prob.scale_function(m),
+            prob.margin_function(m),
+        )
+        return (
+            tuple(f.serialize() for f in fns),
+            tuple(P.open_faces),
+            tuple(P.face_names),
+            P.n_x,
+            functions.output_function(m).numel_out(0),
+            len(m.parameters),
+        )
+
+    ser, *rest = cached("chunk_pieces", (f"library:{MODEL}",), compute)
+    return _Pieces(*(ca.Function.deserialize(x) for x in ser), *rest)
+
+
+#: θ entries that θ_special fixes at 1 (the unity parameters M, L, A+, b, C): the C
+#: experiment's model functions are specialised to them (issue 14). Read off
+#: :func:`~symhyd.models.hydraulic_cylinder.parameters.theta_special` at generic groups,
+#: so the choice is written once, there.
+UNITY: tuple[int, ...] = tuple(i for i, v in enumerate(theta_special(0.3, 0.7, 0.9)) if v == 1.0)
+
+
+class _Buffered:
+    """A casadi Function mapped over k points, called through preallocated buffers.
+
+    casadi's ``FunctionBuffer`` evaluates without converting arguments (a plain call
+    costs ~20 µs of conversions; this ~2 µs). Inputs and outputs are numpy arrays of
+    shape (k, entries per point), each point's block in casadi's column-major order.
+    """
+
+    def __init__(self, f, k: int):
+        import casadi as ca
+
+        # Dense outputs (a Jacobian is sparse), so every entry has its place.
+        sx = f.sx_in()
+        dense = ca.Function(f.name() + "_dense", sx, [ca.densify(o) for o in f.call(sx)])
+        g = dense if k == 1 else dense.map(k)
+        self.ins = [np.zeros((k, dense.numel_in(i))) for i in range(dense.n_in())]
+        self.outs = [np.zeros((k, dense.numel_out(i))) for i in range(dense.n_out())]
+        self.shapes = [dense.size_out(i) for i in range(dense.n_out())]
+        self._buf, self._eval = g.buffer()
+        for i, a in enumerate(self.ins):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(self.outs):
+            self._buf.set_res(i, memoryview(a))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for a, v in zip(self.ins, args, strict=True):
+            a[...] = np.reshape(v, (len(a), -1)) if np.ndim(v) else v
+        self._eval()
+        # Per point (rows, cols) from its column-major block.
+        k = len(self.outs[0])
+        return [
+            o.reshape(k, c, r).transpose(0, 2, 1)
+            for o, (r, c) in zip(self.outs, self.shapes, strict=True)
+        ]
+
+
+@cache
+def _mapped(name: str, k: int) -> _Buffered:
+    return _Buffered(getattr(_pieces(), name), k)
+
+
+# ---------------------------------------------------------------------------------------
+# The chunk
+# ---------------------------------------------------------------------------------------
+
+
+def _check_points(points) -> np.ndarray:
+    try:
+        pts = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("points must be an (n, 4) array of (D*, A*, P*, f*)") from None
+    if pts.ndim == 1:
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 4:
+        raise ParameterError(f"points must have shape (n, 4) (D*, A*, P*, f*), got {pts.shape}")
+    for D, A, P, f in pts:
+        validate_groups(D, A, P)
+        if not math.isfinite(f) or f <= 0:
+            raise ParameterError(f"freq (f*) = {f!r} is out of range: allowed freq (f*) > 0")
+    return pts
+
+
+def run_chunk(
+    points,
+    *,
+    amplitude: float,
+    periods: float,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    boundary_eps: float = DEFAULT_BOUNDARY_TOL,
+    escape_rtol: float = DEFAULT_ESCAPE_RTOL,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    step: float | None = None,
+    keep_states: bool = False,
+) -> ChunkResult:
+    """The experiment at every point of a chunk, in one C call.
+
+    Parameters
+    ----------
+    points : array (n, 4)
+        (D*, A*, P*, f*): D* > 0, 0 < A* <= 1, P* > 0, f* > 0 [1/t*].
+    amplitude, periods : float
+        A_u* and the test period in input periods (T_u* = periods/f*).
+    rtol, atol, escape_rtol, max_steps
+        As :func:`symhyd.numeric.simulation.simulate` (defaults of :mod:`symhyd.numeric.defaults`).
+    boundary_eps : float
+        Signed boundary tolerance (+tol: closed Ω, -tol: open;
+        :func:`symhyd.numeric.defaults.boundary_eps`); default the closed convention.
+    step : float, optional
+        FIT grid step [t*]; default :func:`symhyd.numeric.fit.fit_step` (f*), rounded so
+        that the grid ends at T_u*.
+    keep_states : bool
+        Keep the nominal and linearized states of the (single) point (figures).
+
+    Returns
+    -------
+    ChunkResult
+
+    Raises
+    ------
+    ParameterError
+        A point out of range (named), or ``keep_states`` with more than one point.
+    symhyd.toolchain.BuildError
+        The compiled library cannot be built.
+    """
+    from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, load_library
+    from symhyd.numeric.rosenbrock import input_breakpoints as breakpoints
+    from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
+
+    pts = _check_points(points)
+    n = len(pts)
+    if keep_states and n != 1:
+        raise ParameterError(f"keep_states needs a chunk of one point, got {n}")
+    pc = _pieces()
+    nz, ny = pc.nz, pc.ny
+    na_max = nz + _NA_MAX_EXTRA
+    x0_of = initial_state_function("nondimensional")
+
+    status = np.full(n, -1, dtype=np.int_)
+    face = np.full(n, -1, dtype=np.int_)
+    res = np.full((n, 2 + nz), np.nan)
+    counts = np.zeros((n, 8), dtype=np.int_)
+    n_fit = np.zeros(n, dtype=np.int_)
+    fit = np.full((n, ny), np.nan)
+    f_all = pts[:, 3]
+    h_all = np.array([fit_step(f) for f in f_all]) if step is None else np.full(n, step)
+    T = periods / f_all
+    m_all = np.maximum(1, np.round(T / h_all).astype(np.int_))
+    hs = T / m_all
+    thetas = np.array([theta_special(D, A, P) for D, A, P, _ in pts])
+    x0_start = np.array([x0_of(D, A, P) for D, A, P, _ in pts], dtype=float)
+    xs_all = _mapped("x_scale", n)(thetas)[0].reshape(n, nz).copy()
+    m0 = _mapped("margins", n)(x0_start, thetas, xs_all, boundary_eps)[0].reshape(n, -1)
+    opened = np.array(pc.open_faces)
+    run = np.all(np.where(opened, m0 > 0, m0 >= 0), axis=1)
+    # A start outside Ω (or on it, open convention) escapes at t = 0, as in simulate().
+    out0 = np.flatnonzero(~run)
+    status[out0], face[out0] = 1, np.argmin(m0[out0], axis=1)
+    res[out0, 1], res[out0, 2:] = 0.0, x0_start[out0]
+    n_fit[out0] = 1
+    z0s, ps, n_out, brks, zh0 = [], [], [], [], []
+    for i in np.flatnonzero(run):
+        sig = Sine(amplitude, f_all[i])
+        z0s.append(x0_start[i] / xs_all[i])
+        ps.append(
+            np.concatenate([thetas[i], xs_all[i], [0.0, T[i], boundary_eps, 1.0], sig.parameters()])
+        )
+        n_out.append(m_all[i] + 1)
+        brks.append(breakpoints(sig, 0.0, T[i]))
+        S, w0, c = sig.generator()
+        zh0.append((x0_start[i], w0, c, S))
+    idx = np.flatnonzero(run)
+    k = len(idx)
+    x_keep = xh_keep = None
+    if k:
+        # The linearized model (12) and the output matrix at every θ_special of the chunk.
+        A_all, B_all, _, D_all = _mapped("linearized", k)(thetas[idx])
+        B_all = B_all.reshape(k, nz)
+        if np.any(D_all):
+            raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
+        Cy = np.ascontiguousarray(_mapped("output_matrix", k)(thetas[idx])[0])
+        Abar = np.zeros((k, na_max, na_max))
+        zh = np.zeros((k, na_max))
+        na = np.empty(k, dtype=np.int_)
+        for j, (x0, w0, c, S) in enumerate(zh0):
+            nw = len(w0)
+            na[j] = nz + nw
+            Ab = np.zeros((na[j], na[j]))
+            Ab[:nz, :nz] = A_all[j]
+            Ab[:nz, nz:] = np.outer(B_all[j], c)
+            Ab[nz:, nz:] = S
+            Abar[j].flat[: na[j] * na[j]] = Ab.ravel()  # experiment.c reads it as na x na
+            zh[j, :nz], zh[j, nz : nz + nw] = x0, w0
+        boff = np.zeros(k + 1, dtype=np.int_)
+        boff[1:] = np.cumsum([len(b) for b in brks])
+        brk = np.concatenate(brks) if boff[-1] else np.zeros(1)
+        P = np.ascontiguousarray(np.array(ps))
+        Z0 = np.ascontiguousarray(np.array(z0s))
+        NO = np.array(n_out, dtype=np.int_)
+        H = np.ascontiguousarray(hs[idx])
+        st, fc = np.empty(k, dtype=np.int_), np.empty(k, dtype=np.int_)
+        rs = np.empty((k, 2 + nz))
+        cn = np.zeros((k, 8), dtype=np.int_)
+        nf = np.zeros(k, dtype=np.int_)
+        ft = np.empty((k, ny))
+        if keep_states:
+            x_keep, xh_keep = np.empty((NO[0], nz)), np.empty((NO[0], nz))
+        if not np.all(thetas[:, list(UNITY)] == 1.0):
+            raise ValueError("theta_special must fix the unity parameters at 1")
+        lib, _ = load_library(f"library:{MODEL}", Sine, None, _problem, UNITY)
+        ptr = lambda a: None if a is None else a.ctypes.data  # noqa: E731
+        lib.ros_experiment(
+            k,
+            P.shape[1],
+            ptr(Z0),
+            ptr(P),
+            ptr(NO),
+            ptr(boff),
+            ptr(brk),
+            ptr(na),
+            ptr(Abar),
+            ptr(zh),
+            ptr(H),
+            ptr(Cy),
+            rtol,
+            atol,
+            int(max_steps),
+            escape_rtol,
+            ptr(st),
+            ptr(fc),
+            ptr(rs),
+            ptr(cn),
+            ptr(nf),
+            ptr(ft),
+            ptr(x_keep),
+            ptr(xh_keep),
+        )
+        status[idx], face[idx], res[idx], counts[idx] = st, fc, rs, cn
+        n_fit[idx], fit[idx] = nf, ft
+        if keep_states:
+            x_keep, xh_keep = x_keep[: nf[0]], xh_keep[: nf[0]]
+    te = np.where(status == 1, res[:, 1] * T, np.nan)
+    messages = []
+    name = TABLEAUS[DEFAULT_TABLEAU]["name"]
+    names = pc.face_names
+    for i in range(n):
+        s = int(status[i])
+        if s == 0:
+            messages.append("stayed inside Omega")
+        elif s == 1 and not run[i]:
+            messages.append(
+                "initial state is not inside Omega "
+                f"({'closed' if boundary_eps > 0 else 'open'} boundary): {names[face[i]]}"
+            )
+        elif s == 1:
+            messages.append(f"left Omega through {names[face[i]]} at t = {te[i]:.12g}")
+        else:
+            t_last = (n_fit[i] - 1) * hs[i]
+            messages.append(
+                f"{name} failed: {FAILURES.get(s, s)} at normalized time tau = "
+                f"{res[i, 0]:.9g} (last output time reached: t = {t_last:.9g})"
+            )
+    x_e = np.where((status == 1)[:, None], res[:, 2:], np.nan)
+    if keep_states and not run[0]:
+        x_keep = xh_keep = x0_start[:1]
+    return ChunkResult(
+        points=pts,
+        status=status,
+        escape_time=te,
+        escape_face=face,
+        x_escape=x_e,
+        fit=fit,
+        n_fit=n_fit,
+        steps=counts[:, 1].copy(),
+        rhs_evals=counts[:, 2].copy(),
+        fit_step=hs,
+        messages=tuple(messages),
+        face_names=names,
+        x=x_keep,
+        x_hat=xh_keep,
+    )

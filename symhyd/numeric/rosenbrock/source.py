@@ -1,0 +1,230 @@
+"""C source of the compiled Rosenbrock integrator: casadi's model functions + driver.c.
+
+The model functions are *not* retyped: they are the casadi Functions of the scaled,
+frozen-outside-Ω problem that the CVODES path integrates
+(:meth:`symhyd.numeric.problem.ScaledProblem.scaled_functions`). From them casadi's AD gives
+the Jacobian ∂f/∂z and ∂f/∂τ; casadi's CodeGenerator writes rhs, jac and the face
+margins to C. A header generated here from the problem's sizes (states, faces, the
+parameter layout, the open faces) and the tableau precedes ``driver.c``, which is a
+real C file shipped as package data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+
+from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS, tableau_source
+
+__all__ = [
+    "PREFIX",
+    "LibrarySource",
+    "ModelFunctions",
+    "driver_source",
+    "generated_source",
+    "library_source",
+    "library_source_for",
+    "model_functions",
+    "model_key",
+]
+
+PREFIX = "symhyd_ros"
+
+
+@dataclass(frozen=True)
+class ModelFunctions:
+    """The compiled integrator's model functions and the sizes the driver needs.
+
+    Attributes
+    ----------
+    rhs, jac, margins : casadi.Function
+        ``rhs(z[nz], tau, p) -> dz/dtau``; ``jac(z, tau, p) -> (dz/dtau, d/dz (nz x nz,
+        dense, column-major), d/dtau)``; ``margins(z, p) -> m[nm]`` (face order).
+    nz, nm : int
+        States and faces of Ω.
+    x_scale_offset : int
+        Where x_scale starts in the parameter vector p.
+    strict : tuple of bool
+        Per face: open (margin > 0 inside) or closed (>= 0).
+    ny : int
+        Measured outputs (the FIT's y = C x).
+    """
+
+    rhs: object
+    jac: object
+    margins: object
+    nz: int
+    nm: int
+    x_scale_offset: int
+    strict: tuple[bool, ...]
+    ny: int
+
+
+@cache
+def model_key(model) -> str:
+    """A stable text key of a model for the disk cache: ``model:<sha256>`` of its full
+    sympy declaration (:func:`symhyd.cache.model_fingerprint`).
+
+    The numeric layer does not consult the models registry; a caller that knows it holds
+    a library model may key its library by name instead (``library:<name>``, as
+    :mod:`symhyd.experiment.chunk` does), which :func:`symhyd.cache.code_fingerprint`
+    keeps fresh.
+    """
+    from symhyd.cache import model_fingerprint
+
+    return f"model:{model_fingerprint(model)}"
+
+
+@cache
+def model_functions(problem, unity: tuple[int, ...] = ()) -> ModelFunctions:
+    """The :class:`ModelFunctions` of a :class:`symhyd.numeric.problem.ScaledProblem`.
+
+    ``unity``: indices of θ (in the parameter vector) fixed at 1, as θ_special fixes the
+    unity parameters of a scaling. casadi folds them into the expressions before code
+    generation (x·1 → x, constants combined), so the specialised functions compute less;
+    nothing is retyped. The library built from them ignores those entries of p.
+    """
+    import casadi as ca
+
+    from symhyd.numeric.functions import output_function
+
+    _, jac0, marg0 = problem.scaled_functions()
+    lay = problem.layout
+    z = ca.SX.sym("z", problem.n_x)
+    tau = ca.SX.sym("tau")
+    p = ca.SX.sym("p", lay.size)
+    # jac0 gives (f, df/dz, df/dtau); rhs0's f is the same expression.
+    outs = [*jac0(z, tau, p), marg0(z, p)]
+    if unity:
+        th = p[lay.theta]
+        fixed = ca.vertcat(*[th[i] for i in unity])
+        outs = ca.substitute(outs, [fixed], [ca.DM.ones(len(unity))])
+    f, fz, ft, m = outs[0], outs[1], outs[2], outs[3]
+    rhs = ca.Function(f"{PREFIX}_rhs", [z, tau, p], [f], ["z", "tau", "p"], ["f"])
+    jac = ca.Function(
+        f"{PREFIX}_jac", [z, tau, p], [f, fz, ft], ["z", "tau", "p"], ["f", "dfdz", "dfdtau"]
+    )
+    marg = ca.Function(f"{PREFIX}_margins", [z, p], [m], ["z", "p"], ["m"])
+    return ModelFunctions(
+        rhs,
+        jac,
+        marg,
+        problem.n_x,
+        len(problem.face_names),
+        lay.x_scale.start,
+        tuple(problem.open_faces),
+        output_function(problem.model).numel_out(0),
+    )
+
+
+def driver_source() -> str:
+    """The text of ``driver.c`` and ``experiment.c`` (package data)."""
+    pkg = resources.files("symhyd.numeric.rosenbrock")
+    return pkg.joinpath("driver.c").read_text() + pkg.joinpath("experiment.c").read_text()
+
+
+def _generator_size(signal_cls: type) -> int:
+    # The linear experiment augments the state with the input's exact linear generator.
+    try:  # a signal of the class with every constructor argument 1 (Sine(1, 1, 1), ...)
+        gen = signal_cls(*([1.0] * signal_cls.n_params)).generator()
+    except (TypeError, ValueError, AttributeError):
+        gen = None
+    return 0 if gen is None else len(gen[1])
+
+
+def _header(mf: ModelFunctions, tableau: str, nw: int) -> str:
+    fns = (mf.rhs, mf.jac, mf.margins)
+    lines = [
+        "/* ---- generated by symhyd.numeric.rosenbrock.source from the model's sizes ---- */",
+        f"#define NZ {mf.nz}",
+        f"#define NM {mf.nm}",
+        f"#define NY {mf.ny}",
+        f"#define NW {nw}",
+        f"#define P_XSCALE {mf.x_scale_offset}",
+        f"#define SZ_ARG {max(f.sz_arg() for f in fns)}",
+        f"#define SZ_RES {max(f.sz_res() for f in fns)}",
+        f"#define SZ_IW {max(f.sz_iw() for f in fns)}",
+        f"#define SZ_W {max(f.sz_w() for f in fns)}",
+        f"#define ROS_RHS {PREFIX}_rhs",
+        f"#define ROS_JAC {PREFIX}_jac",
+        f"#define ROS_MARGINS {PREFIX}_margins",
+        "static const int FACE_STRICT[NM] = {" + ", ".join(str(int(s)) for s in mf.strict) + "};",
+        tableau_source(TABLEAUS[tableau]),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+@cache
+def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...] = ()) -> str:
+    """C source of the compiled integrator of a scaled problem (model code + driver).
+
+    ``unity``: θ entries fixed at 1 (:func:`model_functions`).
+    """
+    import casadi as ca
+
+    tableau = tableau or DEFAULT_TABLEAU
+    mf = model_functions(problem, unity)
+    cg = ca.CodeGenerator(
+        f"{PREFIX}.c",
+        {
+            "casadi_int": "long long int",
+            "casadi_real": "double",
+            "main": False,
+            "mex": False,
+            "with_header": False,
+            "with_export": True,
+            "verbose": False,
+        },
+    )
+    for f in (mf.rhs, mf.jac, mf.margins):
+        cg.add(f)
+    return cg.dump() + _header(mf, tableau, _generator_size(problem.signal_cls)) + driver_source()
+
+
+@dataclass(frozen=True)
+class LibrarySource:
+    """The C source of one library and the sizes its caller needs (plain data)."""
+
+    text: str
+    nz: int
+    nm: int
+    ny: int
+    face_names: tuple[str, ...]
+
+
+_SOURCES: dict = {}
+
+
+def library_source_for(
+    key: str, signal_cls: type, tableau: str, problem_factory, unity: tuple[int, ...] = ()
+) -> LibrarySource:
+    """The :class:`LibrarySource` of the model keyed ``key`` (:func:`model_key`).
+
+    From the disk cache (:mod:`symhyd.cache`) when it was generated before, so a warm
+    process loads the library without building the model (no sympy import);
+    ``problem_factory()`` builds the :class:`~symhyd.numeric.problem.ScaledProblem` on a miss.
+    """
+    from symhyd.cache import cached
+
+    memo = (key, signal_cls.kind, tableau, unity)
+    if memo not in _SOURCES:
+
+        def compute():
+            problem = problem_factory()
+            mf = model_functions(problem, unity)
+            text = generated_source(problem, tableau, unity)
+            return (text, mf.nz, mf.nm, mf.ny, tuple(problem.face_names))
+
+        _SOURCES[memo] = LibrarySource(
+            *cached("rosenbrock_source", (key, signal_cls.kind, tableau, unity), compute)
+        )
+    return _SOURCES[memo]
+
+
+def library_source(problem, tableau: str | None = None) -> LibrarySource:
+    """:func:`library_source_for` a scaled problem."""
+    tableau = tableau or DEFAULT_TABLEAU
+    return library_source_for(
+        model_key(problem.model), problem.signal_cls, tableau, lambda: problem
+    )
