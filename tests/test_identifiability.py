@@ -95,7 +95,7 @@ def test_groups_and_scales_invariant_along_the_family():
 
 
 def test_monomial_exponents_of_a_group():
-    from symhyd.symbolic.scaling import proposition1
+    from symhyd.models.hydraulic_cylinder.paper import proposition1
 
     e = monomial_exponents(proposition1().groups["D*"])
     assert e == {
@@ -112,8 +112,11 @@ def test_monomial_exponents_of_a_group():
 
 def test_family_leaves_the_simulated_outputs_unchanged():
     """Independent check by the simulator: θ·λ^e with p_m(0)·λ gives the same s, p+, p-."""
+    from symhyd.models import get
     from symhyd.numeric.signals import sine
     from symhyd.numeric.simulation import simulate
+
+    cyl = get("cylinder")
 
     lam = 1.7
     th = np.array(THETA)
@@ -123,13 +126,13 @@ def test_family_leaves_the_simulated_outputs_unchanged():
     x0 = np.array([0.0, 0.3, P / 2, Ap / Am * P / 2])
     t = np.linspace(0.0, 0.05, 201)
     u = sine(3e-4, 30.0)
-    a = simulate(th, x0, u, t, rtol=1e-11, atol=1e-13)
-    b = simulate(th2, x0 * [1, lam, 1, 1], u, t, rtol=1e-11, atol=1e-13)
+    a = simulate(cyl, th, x0, u, t, rtol=1e-11, atol=1e-13)
+    b = simulate(cyl, th2, x0 * [1, lam, 1, 1], u, t, rtol=1e-11, atol=1e-13)
     for k, scale in ((0, th[2]), (2, P), (3, P)):
         np.testing.assert_allclose(a.x[:, k], b.x[:, k], rtol=0, atol=1e-8 * scale)
     # A change that is not in the family (b alone) does change them.
     th3 = th * np.where(np.arange(8) == 5, lam, 1.0)
-    c = simulate(th3, x0, u, t, rtol=1e-11, atol=1e-13)
+    c = simulate(cyl, th3, x0, u, t, rtol=1e-11, atol=1e-13)
     assert np.max(np.abs(c.x[:, 2] - a.x[:, 2])) > 1e-3 * P
 
 

@@ -14,7 +14,8 @@ log-linear problem as the scaling, with T = U = 1 and X = 1 on the measured outp
 the rank and condition of the Fisher information, the residuals, and a plot.
 
 Data: CSV with a header t,u,<outputs> (SI units: s, m, m, Pa, Pa) or NetCDF with the
-same variable names; outputs any of s, p_plus, p_minus, force.
+same variable names; outputs any of the model's outputs (the cylinder: s, p_plus,
+p_minus, f).
 
 Example:
   symhyd identify --data rig.csv --fix A+=8e-4 --out fit/ --json
@@ -84,7 +85,7 @@ def run(args) -> int:
     say = progress_printer(args.quiet)
     adapter = adapter_for(args.model)
     outputs = split_names(args.outputs)
-    data = load_data(args.data, outputs)
+    data = load_data(args.data, outputs, model=adapter)
     out = None
     if args.out is not None:
         out = Path(args.out)

@@ -18,46 +18,40 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["ModelAdapter", "adapter_for", "OUTPUT_UNITS"]
+__all__ = ["ModelAdapter", "adapter_for"]
 
-#: SI units of the measurable outputs (CSV columns).
-OUTPUT_UNITS = {"s": "m", "p_plus": "Pa", "p_minus": "Pa", "force": "N"}
-_OUTPUT_LABELS = {"s": "s", "p_plus": "p+", "p_minus": "p−", "force": "f"}
+_OUTPUT_LABELS = {"s": "s", "p_plus": "p+", "p_minus": "p−", "f": "f"}
 
 
 @dataclass(frozen=True, eq=False)
 class ModelAdapter:
-    """View of a model for identification (default: the paper's cylinder)."""
+    """View of a ``PortHamiltonianModel`` for identification (default: the cylinder)."""
 
     model: object
 
     # ---- names and units ----------------------------------------------------------
-    @cached_property
+    @property
     def parameter_names(self) -> tuple[str, ...]:
-        from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES
-
-        return PARAMETER_NAMES
+        return tuple(self.model.parameter_names)
 
     @cached_property
     def parameter_units(self) -> dict[str, str]:
-        from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS
-
-        return dict(PARAMETER_UNITS)
+        return {v.name: v.unit for v in self.model.parameters}
 
     @property
     def state_names(self) -> tuple[str, ...]:
-        return ("s", "p_m", "p_plus", "p_minus")
+        return tuple(self.model.state_names)
 
     @property
     def state_units(self) -> tuple[str, ...]:
-        return ("m", "kg*m/s", "Pa", "Pa")
+        return tuple(v.unit for v in self.model.states)
 
     @property
     def output_names(self) -> tuple[str, ...]:
-        return tuple(OUTPUT_UNITS)
+        return tuple(name for name, *_ in self.model.outputs)
 
     def output_unit(self, name: str) -> str:
-        return OUTPUT_UNITS[name]
+        return {n: unit for n, _, unit in self.model.outputs}[name]
 
     def output_label(self, name: str) -> str:
         return _OUTPUT_LABELS.get(name, name)
@@ -70,59 +64,70 @@ class ModelAdapter:
     def n_params(self) -> int:
         return len(self.parameter_names)
 
+    @property
+    def is_cylinder(self) -> bool:
+        return self.model.name == "cylinder"
+
     def nominal_theta(self) -> tuple[float, ...]:
-        """A default first guess: Figure 2's θ for the cylinder."""
+        """A default first guess: Figure 2's θ for the cylinder (other models need --guess)."""
+        if not self.is_cylinder:
+            raise ParameterError(
+                f"--guess: model {self.model.name!r} has no nominal θ; give all of "
+                f"{list(self.parameter_names)}"
+            )
         from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
 
         return FIGURE2_THETA
 
     def validate_theta(self, theta) -> tuple[float, ...]:
-        from symhyd.models.hydraulic_cylinder.parameters import validate_theta
+        th = self.model.theta_values(theta)
+        if self.is_cylinder:
+            from symhyd.models.hydraulic_cylinder.parameters import validate_theta
 
-        return validate_theta(theta)
+            return validate_theta(th)
+        return th
 
     # ---- casadi functions -----------------------------------------------------------
     def rhs(self) -> ca.Function:
         """``(x, u, theta) -> xdot`` with guarded square roots (finite outside Ω)."""
         from symhyd.numeric.functions import guarded_rhs_function
 
-        return guarded_rhs_function()
+        return guarded_rhs_function(self.model)
 
     def output_function(self, names: tuple[str, ...]) -> ca.Function:
         """``(x, theta) -> y`` for the named outputs, in that order."""
-        return _output_function(tuple(names))
+        return _output_function(self.model, tuple(names))
 
     def linear_matrices(self, theta):
         from symhyd.numeric.functions import linear_matrices
 
-        return linear_matrices(theta)
+        return linear_matrices(self.model, theta)
 
     # ---- scales, region, groups -----------------------------------------------------
     def state_scale(self, theta) -> np.ndarray:
         """Per-state scale of the decision variables (transforms like the state)."""
-        from symhyd.numeric.simulation import natural_state_scale
+        from symhyd.numeric.problem import natural_state_scale
 
-        return natural_state_scale(theta)
+        return np.asarray(natural_state_scale(self.model, theta), dtype=float)
 
     def outside_faces(self, x, theta) -> list[str]:
-        """Names of the faces of Ω that the state ``x`` violates (closed convention)."""
-        from symhyd.numeric.simulation import ESCAPE_REASONS, region_margins
+        """Names of the faces of Ω that the state ``x`` violates."""
+        from symhyd.numeric.functions import face_function
 
-        th = self.validate_theta(theta)
-        m = region_margins(x[0], x[2], x[3], th[2], th[7], 0.0)
-        bad = []
-        for k, (face, v) in enumerate(zip(ESCAPE_REASONS, m, strict=True)):
-            if (v <= 0) if k < 2 else (v < 0):
-                bad.append(face)
-        return bad
+        m = np.array(face_function(self.model)(np.asarray(x, float), self.validate_theta(theta)))
+        return [f for f, v in zip(self.model.face_names, m.ravel(), strict=True) if v < 0]
 
     def region_text(self, theta) -> str:
         th = self.validate_theta(theta)
-        return f"-L/2 < s < L/2 with L = {th[2]:.4g} m and 0 <= p± <= P = {th[7]:.4g} Pa"
+        if self.is_cylinder:
+            return f"-L/2 < s < L/2 with L = {th[2]:.4g} m and 0 <= p± <= P = {th[7]:.4g} Pa"
+        return "every face of Ω >= 0: " + ", ".join(self.model.face_names)
 
     @cached_property
     def _scaling(self):
-        from symhyd.symbolic.scaling import proposition1
+        if not self.is_cylinder:
+            return None
+        from symhyd.models.hydraulic_cylinder.paper import proposition1
 
         return proposition1()
 
@@ -130,17 +135,23 @@ class ModelAdapter:
         """(D*, A*, P*) as exponent vectors: name -> {parameter: exponent}."""
         from symhyd.symbolic.identifiability import monomial_exponents
 
-        return {g: _floats(monomial_exponents(e)) for g, e in self._scaling.groups.items()}
+        sc = self._scaling
+        if sc is None:
+            return {}
+        return {g: _floats(monomial_exponents(e, self.model)) for g, e in sc.groups.items()}
 
     def scale_exponents(self) -> dict[str, dict[str, float]]:
         """T_s, X_s (per state) and U_s as exponent vectors."""
         from symhyd.symbolic.identifiability import monomial_exponents
 
         sc = self._scaling
-        out = {"T_s": _floats(monomial_exponents(sc.T))}
+        if sc is None:
+            return {}
+        out = {"T_s": _floats(monomial_exponents(sc.T, self.model))}
         for n, e in zip(self.state_names, sc.X, strict=True):
-            out[f"X_s[{n}]"] = _floats(monomial_exponents(e))
-        out["U_s"] = _floats(monomial_exponents(sc.U))
+            out[f"X_s[{n}]"] = _floats(monomial_exponents(e, self.model))
+        U = sc.U[0] if isinstance(sc.U, tuple) else sc.U
+        out["U_s"] = _floats(monomial_exponents(U, self.model))
         return out
 
     def scale_units(self) -> dict[str, str]:
@@ -151,15 +162,21 @@ class ModelAdapter:
 
     # ---- first guess of the trajectory ---------------------------------------------
     def initial_states(self, t, y: dict[str, np.ndarray], theta) -> np.ndarray:
-        """A state trajectory (N, 4) to start the shooting nodes from.
+        """A state trajectory (N, n) to start the shooting nodes from.
 
-        Measured states are taken from the data; the momentum is M ds/dt (smoothed finite
-        differences) when s is measured, else 0; unmeasured pressures hold the static
-        balance A+ p+ = A- p- around P/2.
+        Measured states are taken from the data. For the cylinder the momentum is
+        M ds/dt (smoothed finite differences) when s is measured, and unmeasured pressures
+        hold the static balance A+ p+ = A- p- around P/2; other models start the
+        unmeasured states at 0.
         """
-        M, D, L, Ap, Am, b, C, P = self.validate_theta(theta)
         n = len(t)
-        X = np.zeros((n, 4))
+        X = np.zeros((n, self.n_states))
+        if not self.is_cylinder:
+            for i, name in enumerate(self.state_names):
+                if name in y:
+                    X[:, i] = y[name]
+            return X
+        M, D, L, Ap, Am, b, C, P = self.validate_theta(theta)
         if "s" in y:
             s = np.asarray(y["s"], float)
             X[:, 0] = s
@@ -176,9 +193,11 @@ class ModelAdapter:
         return X
 
     def data_bounds_guess(self, theta, y: dict[str, np.ndarray], free: set[str]):
-        """Adjust a default guess so that the data lie inside Ω (L above the stroke used,
-        P above the largest pressure); only parameters in ``free`` move."""
+        """Adjust a default guess so that the data lie inside Ω (the cylinder: L above the
+        stroke used, P above the largest pressure); only parameters in ``free`` move."""
         th = list(self.validate_theta(theta))
+        if not self.is_cylinder:
+            return tuple(th)
         if "s" in y and "L" in free:
             th[2] = max(th[2], 2.5 * float(np.max(np.abs(y["s"]))))
         pmax = max((float(np.max(y[k])) for k in ("p_plus", "p_minus") if k in y), default=0)
@@ -192,21 +211,20 @@ def _floats(d) -> dict[str, float]:
 
 
 @cache
-def _output_function(names: tuple[str, ...]) -> ca.Function:
-    from symhyd.models.hydraulic_cylinder.model import nominal_model
-    from symhyd.numeric.translate import sympy_function
-    from symhyd.symbolic.identifiability import output_expressions
+def _output_function(model, names: tuple[str, ...]) -> ca.Function:
+    import sympy as sp
 
-    m = nominal_model()
-    exprs = output_expressions(m)
+    from symhyd.numeric.translate import sympy_function
+
+    exprs = {name: expr for name, expr, *_ in model.outputs}
     unknown = [n for n in names if n not in exprs]
     if unknown:
         raise ParameterError(f"outputs: unknown name(s) {unknown}; allowed {list(exprs)}")
-    import sympy as sp
-
     y = sp.Matrix([exprs[n] for n in names])
     return sympy_function(
-        "outputs_" + "_".join(names), [("x", list(m.x)), ("theta", list(m.theta))], [("y", y)]
+        "outputs_" + "_".join(names),
+        [("x", list(model.x)), ("theta", list(model.theta))],
+        [("y", y)],
     )
 
 
@@ -218,16 +236,15 @@ def adapter_for(model=None) -> ModelAdapter:
     if isinstance(model, ModelAdapter):
         return model
     if model is None or isinstance(model, str):
-        if isinstance(model, str) and model not in ("cylinder", "hydraulic_cylinder"):
-            raise ParameterError(f"--model {model!r} is not known: allowed ['cylinder']")
-        from symhyd.models.hydraulic_cylinder.model import nominal_model
+        from symhyd.models import get, names
 
-        model = nominal_model()
-    # Keyed by identity: the cylinder's sympy model is not hashable.
-    ad = _ADAPTERS.get(id(model))
-    if ad is None or ad.model is not model:
-        ad = _ADAPTERS[id(model)] = ModelAdapter(model)
-    return ad
+        name = model or "cylinder"
+        if name not in names():
+            raise ParameterError(f"--model {name!r} is not known: allowed {list(names())}")
+        model = get(name)
+    return _adapter(model)
 
 
-_ADAPTERS: dict[int, ModelAdapter] = {}
+@cache
+def _adapter(model) -> ModelAdapter:
+    return ModelAdapter(model)

@@ -1,7 +1,8 @@
 """Measured data for identification: loading (CSV, NetCDF) and validation.
 
 A record has a time column ``t`` [s], the input ``u`` [m] (spool displacement) and any
-subset of the outputs ``s`` [m], ``p_plus`` [Pa], ``p_minus`` [Pa] (``force`` [N] too),
+subset of the model's outputs (the cylinder: ``s`` [m], ``p_plus`` [Pa], ``p_minus`` [Pa],
+``f`` [N]),
 all in SI units. Bad data raise :class:`symhyd.errors.ParameterError` with one line that
 names the column, the row and what is allowed; the command line turns it into exit 2.
 """
@@ -70,16 +71,18 @@ class MeasuredData:
         return np.column_stack([self.y[k] for k in self.outputs])
 
 
-def from_arrays(t, u, y: Mapping[str, Sequence[float]], *, outputs=None, source="arrays"):
+def from_arrays(
+    t, u, y: Mapping[str, Sequence[float]], *, outputs=None, source="arrays", model=None
+):
     """Validate arrays into :class:`MeasuredData` (the checks of :func:`load_data`)."""
-    from symhyd.identification.adapter import OUTPUT_UNITS
+    from symhyd.identification.adapter import adapter_for
 
     cols = {"t": np.asarray(t, float), "u": np.asarray(u, float)}
     cols.update({k: np.asarray(v, float) for k, v in y.items()})
-    return _validate(cols, outputs, source, tuple(OUTPUT_UNITS))
+    return _validate(cols, outputs, source, adapter_for(model).output_names)
 
 
-def load_data(path, outputs: Sequence[str] | None = None) -> MeasuredData:
+def load_data(path, outputs: Sequence[str] | None = None, model=None) -> MeasuredData:
     """Read and validate a CSV (header ``t,u,<outputs>``) or NetCDF file.
 
     Parameters
@@ -95,9 +98,9 @@ def load_data(path, outputs: Sequence[str] | None = None) -> MeasuredData:
         Missing file or columns, unknown output names, non-numeric entries, NaN or
         infinite values, non-increasing time, too many samples.
     """
-    from symhyd.identification.adapter import OUTPUT_UNITS
+    from symhyd.identification.adapter import adapter_for
 
-    allowed = tuple(OUTPUT_UNITS)
+    allowed = adapter_for(model).output_names
     p = Path(path)
     if not p.is_file():
         raise ParameterError(f"--data: file {str(p)!r} does not exist")

@@ -128,7 +128,7 @@ def identify(
         )
     outputs = data.outputs
 
-    ident = structural_identifiability(outputs, tuple(fix), model=None)
+    ident = structural_identifiability(outputs, tuple(fix), model=ad.model)
     pinned = _pins(ident)
     free = tuple(n not in fix and n not in pinned for n in names)
     n_free = sum(free)

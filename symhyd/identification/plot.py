@@ -15,13 +15,13 @@ DISPLAY_UNITS = {
     "s": ("mm", 1e3),
     "p_plus": ("MPa", 1e-6),
     "p_minus": ("MPa", 1e-6),
-    "force": ("kN", 1e-3),
+    "f": ("kN", 1e-3),
 }
 _QUANTITY = {
     "s": "displacement $s$",
     "p_plus": "cap pressure $p_+$",
     "p_minus": "rod pressure $p_-$",
-    "force": "driving force $f$",
+    "f": "driving force $f$",
 }
 
 

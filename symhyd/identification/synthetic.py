@@ -21,7 +21,7 @@ from symhyd.identification.data import MeasuredData, from_arrays
 __all__ = ["Multisine", "multisine_for", "synthetic_record", "write_csv", "SENSOR_NOISE"]
 
 #: Default sensor noise (standard deviations, SI): 0.2 bar on pressures, 2 µm on s.
-SENSOR_NOISE = {"s": 2e-6, "p_plus": 0.2e5, "p_minus": 0.2e5, "force": 20.0}
+SENSOR_NOISE = {"s": 2e-6, "p_plus": 0.2e5, "p_minus": 0.2e5, "f": 20.0}
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,7 @@ def multisine_for(theta, *, amplitude_star=0.04, f_min=1.0, f_max=40.0, n=8) -> 
     n : int
         Number of components.
     """
-    from symhyd.symbolic.scaling import numeric_scales
+    from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 
     sc = numeric_scales(theta)
     freqs = np.geomspace(f_min, f_max, n)
@@ -128,7 +128,7 @@ def synthetic_record(
     x0 = (0.0, 0.0, P / 2, Ap / Am * P / 2) if x0 is None else x0
 
     def run(sg):
-        return simulate(th, x0, sg, t_fine, rtol=1e-10, atol=1e-12)
+        return simulate(ad.model, th, x0, sg, t_fine, rtol=1e-10, atol=1e-12)
 
     sim = run(sig)
     if signal is None and duration > 1.0:

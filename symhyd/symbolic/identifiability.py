@@ -34,12 +34,9 @@ from functools import cache
 import sympy as sp
 
 from symhyd.errors import ParameterError
-from symhyd.models.hydraulic_cylinder.model import nominal_model
-from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES
 from symhyd.symbolic.monomial import monomial
 
 __all__ = [
-    "OUTPUT_NAMES",
     "Identifiability",
     "structural_identifiability",
     "output_expressions",
@@ -47,55 +44,51 @@ __all__ = [
     "fix_candidates",
 ]
 
-#: Outputs the cylinder can be measured through (CSV column names).
-OUTPUT_NAMES: tuple[str, ...] = ("s", "p_plus", "p_minus", "force")
-
 
 # --------------------------------------------------------------------------------------
 # The one place that reads the model (symbolic side)
 # --------------------------------------------------------------------------------------
 def _model(model):
-    return nominal_model() if model is None else model
+    """The model value (default: the library cylinder; a registered name is looked up)."""
+    if model is None or isinstance(model, str):
+        from symhyd.models import get
+
+        return get(model or "cylinder")
+    return model
 
 
 def output_expressions(model=None) -> dict[str, sp.Expr]:
-    """Measurable outputs of the model as sympy expressions of (x, θ), by name.
-
-    For the cylinder: ``s``, ``p_plus``, ``p_minus`` (states) and ``force`` = A+p+ − A−p−.
-    """
-    m = _model(model)
-    outs = getattr(m, "outputs", None)
-    if outs and isinstance(outs, tuple):  # the generic PortHamiltonianModel
-        return {name: expr for name, expr, *_ in outs}
-    return {"s": m.x[0], "p_plus": m.x[2], "p_minus": m.x[3], "force": m.force()}
-
-
-def _parameter_names(model) -> tuple[str, ...]:
-    return tuple(getattr(_model(model), "parameter_names", PARAMETER_NAMES))
+    """Measurable outputs of the model as sympy expressions of (x, θ), by name
+    (the cylinder: p_plus, p_minus, f = A+p+ − A−p−, s)."""
+    return {name: expr for name, expr, *_ in _model(model).outputs}
 
 
 @cache
-def _equation_rows():
+def _equation_rows(model):
     # Rows of the scaled equations with unknown scales and a fully primed θ': the same
     # rows derive_scaling solves (only the equations, not H, F, g; see module docstring).
-    from symhyd.symbolic.scaling import _comparison_rows, _scale_placeholders, primed_symbols
+    from symhyd.symbolic.matching import comparison_rows, scale_symbols
+    from symhyd.symbolic.scaling import primed_symbols
 
-    return list(_comparison_rows(*_scale_placeholders(), primed_symbols(), with_energy=False))
+    S = scale_symbols(model)
+    return list(comparison_rows(model, S.T, S.X, S.U, primed_symbols(model), with_energy=False))
 
 
-def _output_rows(names: Sequence[str]):
-    from symhyd.symbolic.scaling import _Atoms, _match, primed_symbols, scale_symbols
+def _output_rows(model, names: Sequence[str]):
+    from symhyd.symbolic.matching import _Atoms, _match, scale_symbols
+    from symhyd.symbolic.scaling import primed_symbols
 
-    m = nominal_model()
-    exprs = output_expressions(m)
-    X = scale_symbols()[1:5]
-    sub_x = {xi: Xi * xi for xi, Xi in zip(m.x, X, strict=True)}
-    sub_th = dict(zip(m.theta, primed_symbols(), strict=True))
-    atoms = _Atoms(m.x, (m.u,))
+    exprs = output_expressions(model)
+    X = scale_symbols(model).X
+    sub_x = {xi: Xi * xi for xi, Xi in zip(model.x, X, strict=True)}
+    sub_th = dict(zip(model.theta, primed_symbols(model), strict=True))
+    atoms = _Atoms(model.x, tuple(model.u))
     rows = []
     for n in names:
         y = exprs[n]
-        rows.extend(_match(f"output {n}", y.xreplace(sub_x), y.xreplace(sub_th), atoms, tuple(m.x)))
+        rows.extend(
+            _match(f"output {n}", y.xreplace(sub_x), y.xreplace(sub_th), atoms, tuple(model.x))
+        )
     return rows
 
 
@@ -132,7 +125,7 @@ class Identifiability:
     unidentifiable: tuple
     identifiable: tuple
     must_fix: tuple
-    parameter_names: tuple = field(default=PARAMETER_NAMES)
+    parameter_names: tuple = field(default=())
 
     @property
     def identifiable_theta(self) -> bool:
@@ -193,7 +186,7 @@ def structural_identifiability(
     Parameters
     ----------
     measured : iterable of str
-        Output names from :data:`OUTPUT_NAMES` (default s, p_plus, p_minus).
+        Output names of the model (default s, p_plus, p_minus).
     fixed : iterable of str
         Parameter names held at known values (e.g. ``("A+",)`` from the drawing).
     model : optional
@@ -208,9 +201,10 @@ def structural_identifiability(
     ParameterError
         Unknown output or parameter names, or no output at all.
     """
+    model = _model(model)
     measured = tuple(dict.fromkeys(measured))
     fixed = tuple(dict.fromkeys(fixed))
-    names = _parameter_names(model)
+    names = tuple(model.parameter_names)
     outs = output_expressions(model)
     if not measured:
         raise ParameterError(f"outputs: at least one of {list(outs)} must be measured")
@@ -220,7 +214,7 @@ def structural_identifiability(
     bad = [n for n in fixed if n not in names]
     if bad:
         raise ParameterError(f"fix: unknown parameter name(s) {bad}; allowed {list(names)}")
-    families = _families(tuple(sorted(measured)), tuple(sorted(fixed)))
+    families = _families(model, tuple(sorted(measured)), tuple(sorted(fixed)))
     moving = tuple(n for n in names if any(f.get(n, 0) != 0 for f in families))
     return Identifiability(
         measured=measured,
@@ -234,12 +228,16 @@ def structural_identifiability(
 
 
 @cache
-def _families(measured: tuple, fixed: tuple) -> tuple:
-    from symhyd.symbolic.scaling import primed_symbols, scale_symbols
+def _families(model, measured: tuple, fixed: tuple) -> tuple:
+    from symhyd.symbolic.matching import scale_symbols
+    from symhyd.symbolic.scaling import primed_symbols
 
-    th_p = primed_symbols()
-    scales = scale_symbols()
-    # Unknowns: log σ for σ = (T, X_s, X_pm, X_p+, X_p-, U, E), then δ = log θ' − log θ.
+    names = tuple(model.parameter_names)
+    th_p = primed_symbols(model)
+    S = scale_symbols(model)
+    scales = tuple(S.all)
+    # Unknowns: log σ for the scales (T, X per state, U per input, E), then
+    # δ = log θ' − log θ.
     unknown = list(scales) + list(th_p)
     index = {s: i for i, s in enumerate(unknown)}
     rows = []
@@ -255,16 +253,16 @@ def _families(measured: tuple, fixed: tuple) -> tuple:
             raise AssertionError(f"numeric factors differ in {row}")
         rows.append(a)
 
-    for _label, rs in _equation_rows():
+    for _label, rs in _equation_rows(model):
         for row in rs:
             add(row)
-    for row in _output_rows(measured):
+    for row in _output_rows(model, measured):
         add(row)
     n = len(unknown)
-    for s in (scales[0], scales[5]):  # T = 1 (time measured), U = 1 (input measured)
+    for s in (S.T, *S.U):  # T = 1 (time measured), U = 1 (inputs measured)
         rows.append([1 if i == index[s] else 0 for i in range(n)])
     for name in fixed:
-        j = PARAMETER_NAMES.index(name)
+        j = names.index(name)
         rows.append([1 if i == index[th_p[j]] else 0 for i in range(n)])
     K = sp.Matrix(rows)
     null = K.nullspace()
@@ -282,11 +280,11 @@ def _families(measured: tuple, fixed: tuple) -> tuple:
         v = [sp.Rational(e) * den for e in v]
         g = sp.igcd(*[int(e) for e in v if e != 0])
         v = [e / g for e in v]
-        fams.append({PARAMETER_NAMES[j]: v[j] for j in range(len(v)) if v[j] != 0})
+        fams.append({names[j]: v[j] for j in range(len(v)) if v[j] != 0})
     return tuple(fams)
 
 
-def fix_candidates(families: Sequence[dict], names: Sequence[str] = PARAMETER_NAMES) -> tuple:
+def fix_candidates(families: Sequence[dict], names: Sequence[str]) -> tuple:
     """Minimal parameter sets whose fixing removes every family (sorted by size, then order).
 
     A set S works when the families' exponent matrix restricted to S has full rank.
@@ -308,4 +306,4 @@ def monomial_exponents(expr, model=None) -> dict[str, sp.Rational]:
     """Exponents of a monomial in θ (a group or a scale), by parameter name."""
     m = _model(model)
     ex = monomial(expr).exponents()
-    return {n: sp.Rational(ex.get(s, 0)) for n, s in zip(PARAMETER_NAMES, m.theta, strict=True)}
+    return {n: sp.Rational(ex.get(s, 0)) for n, s in zip(m.parameter_names, m.theta, strict=True)}
