@@ -283,7 +283,8 @@ def _guess(ad: ModelAdapter, guess, fix, data) -> tuple:
         unknown = [n for n in guess if n not in names]
         if unknown:
             raise ParameterError(f"--guess: unknown parameter(s) {unknown}; allowed {list(names)}")
-        base = dict(zip(names, ad.nominal_theta(), strict=True))
+        complete = all(n in guess or n in fix for n in names)
+        base = {} if complete else dict(zip(names, ad.nominal_theta(), strict=True))
         base.update(guess)
         base.update(fix)
         return ad.validate_theta(tuple(base[n] for n in names))
