@@ -15,7 +15,18 @@ import sys
 from symhyd.errors import ParameterError
 
 #: Command name -> module in symhyd.commands. A module that is not there yet is skipped.
-COMMANDS = ("derive", "point", "sweep", "figures", "reproduce", "design", "codegen", "models")
+COMMANDS = (
+    "derive",
+    "point",
+    "sweep",
+    "figures",
+    "reproduce",
+    "design",
+    "codegen",
+    "models",
+    "identify",
+    "locate",
+)
 
 
 class _Parser(argparse.ArgumentParser):
