@@ -28,6 +28,7 @@ __all__ = [
     "fmi_unit",
     "parse_quantity",
     "parse_theta",
+    "theta_with_units",
     "to_si",
     "unit_registry",
 ]
@@ -172,6 +173,35 @@ def parse_theta(text_or_values, names: Sequence[str], units: Mapping[str, str]) 
             f"theta needs exactly {len(names)} values ({', '.join(names)}), got {len(vals)}"
         )
     return tuple(to_si(n, v, units[n]) for n, v in zip(names, vals, strict=True))
+
+
+def theta_with_units(value, model=None) -> tuple[float, ...]:
+    """A validated parameter vector of ``model`` from text, a mapping or a sequence with units.
+
+    Parameters
+    ----------
+    value : str, mapping or sequence
+        See :func:`parse_theta`: ``"M=14 kg,L=75 mm,..."`` or ``"14,3200,..."`` (SI).
+    model : optional
+        None: the paper's cylinder. Otherwise an object with ``parameters`` (each with
+        ``name`` and ``unit``) and ``theta_values(theta)``.
+
+    Returns
+    -------
+    tuple of float
+        SI values, range-checked by the model (ParameterError naming the parameter).
+    """
+    if model is None:
+        from symhyd.models.hydraulic_cylinder.parameters import (
+            PARAMETER_NAMES,
+            PARAMETER_UNITS,
+            validate_theta,
+        )
+
+        return validate_theta(parse_theta(value, PARAMETER_NAMES, PARAMETER_UNITS))
+    names = [p.name for p in model.parameters]
+    units = {p.name: p.unit for p in model.parameters}
+    return tuple(model.theta_values(parse_theta(value, names, units)))
 
 
 @dataclass(frozen=True)

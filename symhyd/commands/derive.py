@@ -24,9 +24,11 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument(
         "--theta",
-        metavar="M,D,L,A+,A-,b,C,P",
-        help="physical parameters in SI units; adds numeric T_s, U_s, X_s, D*, A*, P* "
-        "(e.g. Figure 2: 14,3200,0.075,7e-4,5.4e-4,5.3e8,1.6e-4,7e6)",
+        metavar="THETA",
+        help="physical parameters, 8 SI numbers M,D,L,A+,A-,b,C,P or name=value with units "
+        "(e.g. Figure 2: 14,3200,0.075,7e-4,5.4e-4,5.3e8,1.6e-4,7e6 or "
+        "'M=14 kg,D=3200 N*s/m,L=75 mm,A+=7 cm^2,A-=5.4 cm^2,b=5300 bar,C=1.6e-4,P=70 bar'); "
+        "adds numeric T_s, U_s, X_s, D*, A*, P*",
     )
     p.add_argument(
         "--no-enumeration", action="store_true", help="skip the 56-set enumeration (about 7 s)"
@@ -35,25 +37,11 @@ def add_parser(sub) -> None:
 
 
 def parse_theta(text: str) -> tuple[float, ...]:
-    """Parse ``M,D,L,A+,A-,b,C,P``; errors name the offending parameter."""
-    from symhyd.models.hydraulic_cylinder.parameters import (
-        PARAMETER_NAMES,
-        ParameterError,
-        validate_theta,
-    )
+    """Parse ``M,D,L,A+,A-,b,C,P`` (SI) or ``M=14 kg,L=75 mm,...`` (units, via pint);
+    errors name the offending parameter."""
+    from symhyd.quantities import theta_with_units
 
-    parts = [t.strip() for t in text.split(",") if t.strip()]
-    if len(parts) != len(PARAMETER_NAMES):
-        raise ParameterError(
-            f"--theta needs 8 comma-separated values (M,D,L,A+,A-,b,C,P), got {len(parts)}"
-        )
-    vals = []
-    for name, t in zip(PARAMETER_NAMES, parts, strict=True):
-        try:
-            vals.append(float(t))
-        except ValueError:
-            raise ParameterError(f"parameter {name} must be a number, got {t!r}") from None
-    return validate_theta(vals)
+    return theta_with_units(text)
 
 
 def derivation_summary(theta=None, enumeration: bool = True) -> dict:

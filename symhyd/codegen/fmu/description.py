@@ -129,9 +129,7 @@ def model_description(layout: FmuLayout, kind: str = "both", generation_time=Non
         ET.SubElement(ed, "Unknown", {"index": str(index[(v.type, v.vr)])})
     ei = ET.SubElement(ms, "InitialUnknowns")
     init = sorted(
-        (index[(v.type, v.vr)] for v in layout.variables if v in outs or v in ders)
-        if True
-        else []
+        (index[(v.type, v.vr)] for v in layout.variables if v in outs or v in ders) if True else []
     )
     for i in init:
         ET.SubElement(ei, "Unknown", {"index": str(i)})

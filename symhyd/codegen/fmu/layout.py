@@ -123,7 +123,9 @@ def fmu_layout(model: ModelAccess, representation: str = "original", theta=None)
         par_units = ["1"] * len(par_names)
         par_desc = [f"structure-preserving group {g} (Proposition 1)" for g in par_names]
         theta_map = model.group_theta_map()
-        theta_source = tuple(par_names.index(e) if isinstance(e, str) else float(e) for e in theta_map)
+        theta_source = tuple(
+            par_names.index(e) if isinstance(e, str) else float(e) for e in theta_map
+        )
         th_model = tuple(groups[e] if isinstance(e, str) else float(e) for e in theta_map)
     else:
         par_names = model.parameter_names
@@ -208,7 +210,9 @@ def fmu_layout(model: ModelAccess, representation: str = "original", theta=None)
                 name, ref, "Real", "parameter", "fixed", desc, unit=un, start=start, initial="exact"
             )
         )
-    for i, (n, st, un, desc) in enumerate(zip(par_names, par_start, par_units, par_desc, strict=True)):
+    for i, (n, st, un, desc) in enumerate(
+        zip(par_names, par_start, par_units, par_desc, strict=True)
+    ):
         V.append(
             FmuVariable(
                 _plain(n),

@@ -1,0 +1,81 @@
+"""``symhyd fmu``: export a model as an FMU (FMI 2.0 Model Exchange and/or Co-Simulation)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+DESCRIPTION = """\
+Write an FMU of the model: modelDescription.xml (SI units with unit definitions,
+parameters with the start values of the paper's Figure 2, states and derivatives, the
+faces of Omega as event indicators, outputs p+, p-, force, s, escaped, escape_face,
+escape_time), the C sources and a binary compiled for this platform with the system
+C compiler ($CC or cc). Co-Simulation carries symhyd's compiled Rosenbrock integrator and
+stops at the escape from Omega (doStep returns fmi2Discard, fmi2Terminated = true).
+The spool input is the input u plus a built-in test sine (parameters u_amplitude,
+u_frequency, u_phase; amplitude 0 by default), so the paper's experiments run without
+an input signal from the importer.
+"""
+
+
+def add_parser(sub) -> None:
+    from symhyd.codegen.fmu.description import KINDS
+    from symhyd.codegen.fmu.layout import REPRESENTATIONS
+
+    p = sub.add_parser(
+        "fmu",
+        help="export the model as an FMU (FMI 2.0 ME and/or CS) with units and escape events",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
+    p.add_argument(
+        "--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default 2; 3: not yet)"
+    )
+    p.add_argument("--kind", default="both", choices=KINDS, help="interfaces (default both)")
+    p.add_argument(
+        "--representation",
+        default="original",
+        choices=REPRESENTATIONS,
+        help="SI parameters, or the groups D*, A*, P* (default original)",
+    )
+    p.add_argument(
+        "--theta",
+        default=None,
+        metavar="THETA",
+        help="parameter start values, e.g. 'M=14 kg,L=75 mm,...' or 8 SI numbers "
+        "(default: Figure 2)",
+    )
+    p.add_argument("--out", type=Path, required=True, metavar="FILE.fmu", help="FMU to write")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from symhyd.codegen.fmu import build_fmu
+    from symhyd.quantities import theta_with_units
+
+    theta = theta_with_units(args.theta) if args.theta else None
+    b = build_fmu(
+        args.out,
+        args.model,
+        fmi=args.fmi,
+        kind=args.kind,
+        representation=args.representation,
+        theta=theta,
+    )
+    summary = {
+        "path": str(b.path),
+        "fmi_version": f"{b.fmi_version}.0",
+        "kind": b.kind,
+        "model_identifier": b.model_identifier,
+        "guid": b.guid,
+        "platform": b.platform,
+        "representation": args.representation,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"wrote {b.path} (FMI {b.fmi_version}.0, {b.kind}, binaries/{b.platform})")
+    return 0
