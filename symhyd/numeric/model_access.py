@@ -128,6 +128,12 @@ class ModelAccess:
         """The paper's test initial state x(0) = (0, 0, P/2, (A+/A-) P/2) at θ."""
         return np.array(_initial_state()(*self.theta(theta)), dtype=float)
 
+    def linearization_point(self, theta) -> np.ndarray:
+        """The point of the paper's linearization (12): s = 0, v = 0, p+ = p- = P/2."""
+        from symhyd.symbolic.linearization import linearized_model
+
+        return _lambdified_point(tuple(linearized_model().x_op))(*self.theta(theta))
+
     def simulate(self, theta, x0, u, t_grid, **options):
         """:func:`symhyd.numeric.simulation.simulate` for this model."""
         from symhyd.numeric.simulation import simulate
@@ -198,6 +204,16 @@ def _state_scale_function() -> ca.Function:
     M, L, Ap, P = th[0], th[2], th[3], th[7]
     xs = ca.vertcat(L, ca.sqrt(M * L * Ap * P), P, P)
     return ca.Function("xscale", [th], [xs], ["theta"], ["x_scale"])
+
+
+@cache
+def _lambdified_point(expr: tuple):
+    import sympy as sp
+
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
+
+    f = sp.lambdify(list(nominal_model().theta), list(expr), "math")
+    return lambda *th: np.array(f(*th), dtype=float)
 
 
 @cache

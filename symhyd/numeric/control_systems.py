@@ -1,0 +1,372 @@
+"""python-control as a first-class target: nonlinear systems, operating points, linearizations.
+
+- :func:`to_nlsys` — the nonlinear model as a ``control.NonlinearIOSystem`` with named
+  states, input and outputs (``control.input_output_response`` simulates it).
+- :func:`operating_point` — an equilibrium f(x, u) = 0 near a guess, with chosen states
+  pinned (e.g. the piston at s0 with the valve closed).
+- :func:`linearize` — ``control.StateSpace`` at any (x_op, u_op), with named signals.
+- :func:`bode_gains` / :func:`bode_figure` — |G(jω)| of a linearization, as numbers and as
+  a figure with units on the axes.
+
+The valve at u = 0 (READING-NOTES §4): the flows are B(r, u)·u with B depending on the
+sign of u only, and B(r, 0) = 0, so the automatic derivative ∂f/∂u *at* u = 0 is 0 and
+the linearization would lose its input. :func:`linearize` keeps the one-sided limit
+lim_{u→0±} (f(x, u) − f(x, 0))/u instead, which is the derivative on the branch taken
+at u = ±tiny. The branch is an explicit argument: ``branch="pos"`` (spool opening
+towards u > 0), ``"neg"``, or ``None``, which is accepted only where both one-sided
+limits agree (as at p± = P/2, the point of the paper's (12)).
+
+All model access goes through :func:`symhyd.numeric.model_access.model_access`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from symhyd.errors import ParameterError
+from symhyd.numeric.model_access import ModelAccess, model_access
+
+__all__ = [
+    "BRANCHES",
+    "OperatingPoint",
+    "bode_figure",
+    "bode_gains",
+    "input_gain",
+    "linearize",
+    "operating_point",
+    "to_nlsys",
+]
+
+#: Valve branches of the one-sided input gain at u = 0 (None: both, if they agree).
+BRANCHES = ("pos", "neg", None)
+#: Where a one-sided derivative is taken: far below any physical spool displacement, far
+#: above underflow (the valve term is linear in u on each side, so its value is exact).
+_U_SIDE = 1e-200
+
+
+def _evaluator(acc: ModelAccess):
+    f, y = acc.rhs_function(), acc.output_function()
+    return (
+        lambda x, u, th: np.asarray(f(x, u, th), dtype=float).ravel(),
+        lambda x, th: np.asarray(y(x, th), dtype=float).ravel(),
+    )
+
+
+def to_nlsys(model=None, theta=None, *, name: str | None = None):
+    """The nonlinear model as a python-control ``NonlinearIOSystem``.
+
+    Parameters
+    ----------
+    model : optional
+        Default: the paper's cylinder.
+    theta : optional
+        Parameters (SI numbers, a mapping with units, or None for Figure 2).
+    name : str, optional
+        System name (default: the model's).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        States ``s, p_m, p+, p-`` [m, kg m/s, Pa, Pa], input ``u`` [m], outputs
+        ``p+, p-, f, s`` [Pa, Pa, N, m] for the cylinder. The right-hand side is the
+        simulator's (guarded square roots); it is not frozen outside Ω, so check the
+        region yourself (``symhyd.simulate`` reports the escape).
+    """
+    import control
+
+    acc = model_access(model)
+    th = np.asarray(_theta(acc, theta), dtype=float)
+    f, y = _evaluator(acc)
+
+    def updfcn(t, x, u, params):
+        return f(x, np.atleast_1d(u)[0], th)
+
+    def outfcn(t, x, u, params):
+        return y(x, th)
+
+    return control.nlsys(
+        updfcn,
+        outfcn,
+        states=list(acc.state_names),
+        inputs=[acc.input.name],
+        outputs=list(acc.output_names),
+        name=name or acc.name,
+    )
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """An equilibrium of the model.
+
+    Attributes
+    ----------
+    x : ndarray
+        State [SI], in the model's state order.
+    u : float
+        Input [m].
+    theta : tuple
+        Parameters [SI].
+    residual : float
+        max_i |f_i(x, u)| / x_scale_i [1/s]: how far from an equilibrium.
+    inside : bool
+        x is inside Ω (closed boundary).
+    state_names : tuple of str
+    """
+
+    x: np.ndarray
+    u: float
+    theta: tuple
+    residual: float
+    inside: bool
+    state_names: tuple
+
+    def as_dict(self) -> dict:
+        return {
+            "x": dict(zip(self.state_names, map(float, self.x), strict=True)),
+            "u": self.u,
+            "residual": self.residual,
+            "inside": self.inside,
+        }
+
+
+def operating_point(
+    model=None,
+    theta=None,
+    *,
+    s0: float | None = None,
+    u: float = 0.0,
+    fix: dict | None = None,
+    guess=None,
+    tol: float = 1e-12,
+    max_iter: int = 50,
+) -> OperatingPoint:
+    """An equilibrium f(x, u) = 0 near ``guess``, with some states pinned.
+
+    The equilibria of a closed valve form a family (the chamber pressures only need the
+    force balance A+ p+ = A- p-), so the solution is the one a minimum-norm Newton
+    iteration (Gauss-Newton with the pseudo-inverse, in scaled states) reaches from the
+    guess: the nearest equilibrium to first order.
+
+    Parameters
+    ----------
+    model, theta : optional
+        Default: the cylinder at Figure 2.
+    s0 : float, optional
+        Piston position [m]: shorthand for ``fix={"s": s0}``.
+    u : float
+        Input [m] held at the equilibrium (default 0: the valve closed).
+    fix : dict, optional
+        State name -> value [SI] kept fixed.
+    guess : sequence, optional
+        Start of the iteration (default: the paper's test state x(0), with the fixed
+        states set).
+    tol : float
+        Convergence: residual (scaled by the state scales, per unit time) below tol.
+
+    Returns
+    -------
+    OperatingPoint
+
+    Raises
+    ------
+    ParameterError
+        Unknown state names, or no convergence (the message says how far it got).
+    """
+    acc = model_access(model)
+    th = np.asarray(_theta(acc, theta), dtype=float)
+    fix = dict(fix or {})
+    if s0 is not None:
+        fix[acc.state_names[0]] = float(s0)
+    unknown = sorted(set(fix) - set(acc.state_names))
+    if unknown:
+        raise ParameterError(f"fix: unknown state name(s) {unknown}; allowed {acc.state_names}")
+    x = np.array(acc.test_initial_state(th) if guess is None else guess, dtype=float)
+    idx = {n: i for i, n in enumerate(acc.state_names)}
+    for n, v in fix.items():
+        x[idx[n]] = float(v)
+    free = [i for i, n in enumerate(acc.state_names) if n not in fix]
+    xs = acc.state_scale(th)
+    F = acc.rhs_function()
+    xsym = ca.SX.sym("x", len(x))
+    J = ca.Function("state_jacobian", [xsym], [ca.jacobian(F(xsym, u, th), xsym)])
+    res = math.inf
+    for _ in range(max_iter):
+        fx = np.asarray(F(x, u, th), dtype=float).ravel()
+        res = float(np.max(np.abs(fx / xs)))
+        if res <= tol:
+            break
+        # Scaled Gauss-Newton step on the free states (minimum norm: lstsq).
+        Jx = np.asarray(J(x), dtype=float)[:, free] * xs[free] / xs[:, None]
+        dz = np.linalg.lstsq(Jx, -fx / xs, rcond=1e-12)[0]
+        x[free] += dz * xs[free]
+    else:
+        raise ParameterError(
+            f"operating_point did not converge in {max_iter} iterations "
+            f"(scaled residual {res:.3g} > tol = {tol}); give another guess or fix"
+        )
+    m = np.asarray(acc.margins_function()(x, th, 1e-9), dtype=float).ravel()
+    inside = bool(np.all(m[:2] > 0) and np.all(m[2:] >= 0))
+    return OperatingPoint(x.copy(), float(u), tuple(map(float, th)), res, inside, acc.state_names)
+
+
+def input_gain(model, theta, x_op, u_op: float = 0.0, branch: str | None = None) -> np.ndarray:
+    """∂f/∂u at (x_op, u_op); at u_op = 0 the one-sided limit of the chosen branch.
+
+    Raises
+    ------
+    ParameterError
+        ``branch`` not in :data:`BRANCHES`; a branch given at u_op ≠ 0 that is not the
+        sign of u_op; or ``branch=None`` at u_op = 0 where the two one-sided limits differ
+        (the message gives both).
+    """
+    acc = model_access(model)
+    th = np.asarray(_theta(acc, theta), dtype=float)
+    if branch not in BRANCHES:
+        raise ParameterError(f"branch = {branch!r} is not known: allowed {list(BRANCHES)}")
+    usym = ca.SX.sym("u")
+    x = np.asarray(x_op, dtype=float)
+    dfdu = ca.Function("dfdu", [usym], [ca.jacobian(acc.rhs_function()(x, usym, th), usym)])
+
+    def at(v):
+        return np.asarray(dfdu(v), dtype=float).ravel()
+
+    if u_op != 0.0:
+        if branch is not None and (branch == "pos") != (u_op > 0):
+            raise ParameterError(
+                f"branch = {branch!r} contradicts u_op = {u_op!r}: away from u = 0 the "
+                "branch is the sign of u (leave branch=None)"
+            )
+        return at(float(u_op))
+    pos, neg = at(_U_SIDE), at(-_U_SIDE)
+    if branch == "pos":
+        return pos
+    if branch == "neg":
+        return neg
+    scale = np.maximum(np.abs(pos), np.abs(neg))
+    if np.all(np.abs(pos - neg) <= 1e-12 * np.where(scale > 0, scale, 1.0)):
+        return 0.5 * (pos + neg)
+    raise ParameterError(
+        "branch = None at u_op = 0, but the one-sided input gains differ here "
+        f"(u -> 0+: {pos.tolist()}, u -> 0-: {neg.tolist()}); choose branch='pos' or 'neg'"
+    )
+
+
+def linearize(model=None, theta=None, x_op=None, u_op: float = 0.0, *, branch: str | None = None):
+    """The linearization at (x_op, u_op) as a python-control ``StateSpace``.
+
+    d(δx)/dt = A δx + B δu, δy = C δx + D δu with A = ∂f/∂x, C = ∂y/∂x, D = ∂y/∂u and
+    B = ∂f/∂u (at u_op = 0: the one-sided limit of ``branch``; see the module docstring).
+
+    Parameters
+    ----------
+    model, theta : optional
+        Default: the cylinder at Figure 2.
+    x_op : sequence or OperatingPoint, optional
+        Default: (0, 0, P/2, P/2) for the cylinder at θ, the point of the paper's (12).
+        An :class:`OperatingPoint` supplies its input too.
+    u_op : float
+        Input at the operating point [m].
+    branch : {None, "pos", "neg"}
+
+    Returns
+    -------
+    control.StateSpace
+        Named states, input and outputs as :func:`to_nlsys`; ``sys.name`` is
+        ``"<model>_linearized[_<branch>]"``.
+    """
+    import control
+
+    acc = model_access(model)
+    if isinstance(x_op, OperatingPoint):
+        theta = x_op.theta if theta is None else theta
+        u_op = x_op.u
+        x_op = x_op.x
+    th = np.asarray(_theta(acc, theta), dtype=float)
+    if x_op is None:
+        x_op = acc.linearization_point(th)
+    x = np.asarray(x_op, dtype=float)
+    n = len(acc.states)
+    if x.shape != (n,) or not np.all(np.isfinite(x)):
+        raise ParameterError(f"x_op must be {n} finite numbers {acc.state_names}, got {x_op!r}")
+    xsym = ca.SX.sym("x", n)
+    F, Y = acc.rhs_function(), acc.output_function()
+    # A at u_op itself: the valve terms B(x, u) u and their x-derivatives vanish as u -> 0.
+    jac = ca.Function(
+        "linearization",
+        [xsym],
+        [ca.jacobian(F(xsym, float(u_op), th), xsym), ca.jacobian(Y(xsym, th), xsym)],
+    )
+    A, C = (np.asarray(M, dtype=float) for M in jac(x))
+    B = input_gain(acc, th, x, float(u_op), branch).reshape(n, 1)
+    D = np.zeros((len(acc.outputs), 1))  # the outputs do not depend on u
+    return control.ss(
+        A,
+        B,
+        C,
+        D,
+        states=list(acc.state_names),
+        inputs=[acc.input.name],
+        outputs=list(acc.output_names),
+        name=f"{acc.name}_linearized" + (f"_{branch}" if branch else ""),
+    )
+
+
+def bode_gains(sys, frequencies) -> np.ndarray:
+    """|G(j 2π f)| of a StateSpace per output, shape (n_freq, n_outputs).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    frequencies : array
+        f [Hz] (or [1/t*] for a nondimensional system), > 0.
+    """
+    f = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise ParameterError("frequencies must be finite and > 0 [Hz or 1/t*]")
+    resp = sys.frequency_response(2.0 * math.pi * f)
+    mag = np.asarray(resp.magnitude)  # (n_out, n_in, n_freq)
+    return mag[:, 0, :].T
+
+
+def bode_figure(sys, frequencies, *, units=None, title: str | None = None):
+    """A Bode magnitude/phase figure of every output of ``sys`` (matplotlib Figure).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    frequencies : array
+        f [Hz] or [1/t*].
+    units : sequence of str, optional
+        Unit of each output per unit input (axis labels), e.g. ``("Pa/m", ...)``.
+    """
+    import matplotlib.pyplot as plt
+
+    f = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    resp = sys.frequency_response(2.0 * math.pi * f)
+    mag, phase = np.asarray(resp.magnitude)[:, 0, :], np.asarray(resp.phase)[:, 0, :]
+    names = sys.output_labels
+    units = list(units) if units is not None else ["1"] * len(names)
+    fig, axes = plt.subplots(2, len(names), figsize=(3.2 * len(names), 5), squeeze=False)
+    for k, name in enumerate(names):
+        axes[0, k].loglog(f, mag[k])
+        axes[0, k].set_ylabel(f"|G_{name}| [{units[k]}]")
+        axes[1, k].semilogx(f, np.degrees(np.unwrap(phase[k])))
+        axes[1, k].set_ylabel(f"arg G_{name} [deg]")
+        axes[1, k].set_xlabel("frequency f [Hz]")
+        axes[0, k].grid(True, which="both", alpha=0.3)
+        axes[1, k].grid(True, which="both", alpha=0.3)
+    fig.suptitle(title or sys.name)
+    fig.tight_layout()
+    return fig
+
+
+def _theta(acc: ModelAccess, theta):
+    if theta is None or isinstance(theta, (str, dict)):
+        from symhyd.quantities import theta_with_units
+
+        return acc.theta(None) if theta is None else theta_with_units(theta)
+    return acc.theta(theta)

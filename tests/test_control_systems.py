@@ -1,0 +1,161 @@
+"""python-control targets: NonlinearIOSystem, operating points, linearization, Bode gains.
+
+Truths: the symbolic linearized model (12) (sympy, symhyd.symbolic.linearization); the
+paper's equations (1)(2), typed in below and differentiated by central differences; the
+transfer-function matrix printed in the paper (READING-NOTES §4), typed in below; the
+equilibrium conditions of (1) with a closed valve (v = 0, A+ p+ = A- p-); and
+symhyd.simulate (CVODES) for the nonlinear response.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+control = pytest.importorskip("control")
+
+from symhyd.errors import ParameterError  # noqa: E402
+from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, theta_special  # noqa: E402
+from symhyd.numeric.control_systems import (  # noqa: E402
+    bode_figure,
+    bode_gains,
+    linearize,
+    operating_point,
+    to_nlsys,
+)
+from symhyd.numeric.simulation import natural_state_scale, simulate  # noqa: E402
+
+
+def paper_rhs(x, u, th):
+    """Equations (1)(2) of the paper as printed, x = (s, p_m, p+, p-), v = p_m / M."""
+    M, D, L, Ap, Am, b, C, P = th
+    s, pm, pp, pn = x
+    v = pm / M
+    Bp = C * math.sqrt(P - pp) if u > 0 else C * math.sqrt(pp)  # B(p+, +u)
+    Bn = C * math.sqrt(P - pn) if -u > 0 else C * math.sqrt(pn)  # B(p-, -u)
+    Qp, Qn = Bp * u, Bn * u
+    return np.array(
+        [
+            v,
+            -D * v + Ap * pp - Am * pn,
+            b / (Ap * (L / 2 + s)) * (-Ap * v + Qp),
+            b / (Am * (L / 2 - s)) * (Am * v - Qn),
+        ]
+    )
+
+
+def central_jacobian(x, u, th):
+    xs = natural_state_scale(th)
+    A = np.empty((4, 4))
+    for j in range(4):
+        h = 1e-6 * xs[j]
+        e = np.zeros(4)
+        e[j] = h
+        A[:, j] = (paper_rhs(x + e, u, th) - paper_rhs(x - e, u, th)) / (2 * h)
+    return A
+
+
+def test_paper_point_equals_symbolic_model_12():
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
+    from symhyd.symbolic.linearization import linearized_model
+
+    lm, th_sym = linearized_model(), nominal_model().theta
+    for th in (FIGURE2_THETA, theta_special(0.0006, 0.5, 0.07)):
+        sys = linearize(None, th)  # default point (0, 0, P/2, P/2), u = 0, both branches agree
+        for name in "ABCD":
+            want = np.array(sp.Matrix(getattr(lm, name)).subs(dict(zip(th_sym, th))), dtype=float)
+            got = np.asarray(getattr(sys, name))
+            assert np.allclose(got, want, rtol=1e-12, atol=0), name
+        assert sys.state_labels == ["s", "p_m", "p+", "p-"]
+        assert sys.input_labels == ["u"] and sys.output_labels == ["p+", "p-", "f", "s"]
+
+
+@pytest.mark.parametrize("D,A,P", [(4.1, 0.75, 0.028), (6.0, 0.5, 0.07), (0.0006, 0.9, 0.07)])
+def test_bode_gains_reproduce_the_printed_transfer_matrix(D, A, P):
+    sys = linearize(None, theta_special(D, A, P), [0.0, 0.0, P / 2, P / 2])
+    f = np.array([0.003, 0.02, 0.1, 0.3, 1.0, 10.0])
+    p = 2j * np.pi * f
+    k = np.sqrt(8 * P) / (p**2 + D * p + 2 * (1 + A))
+    printed = np.column_stack(
+        [
+            k * (p**2 + D * p - 2 * (1 - A)) / (2 * p),
+            k * (-(p**2) - D * p - 2 * (1 - A)) / (2 * A * p),
+            k * (p + D),
+            k / p,
+        ]
+    )
+    assert np.allclose(bode_gains(sys, f), np.abs(printed), rtol=1e-10, atol=0)
+
+
+def test_closed_valve_equilibrium_at_s0_and_its_linearization():
+    th = FIGURE2_THETA
+    M, D, L, Ap, Am, b, C, P = th
+    s0 = 0.2 * L
+    op = operating_point(None, th, s0=s0, guess=[0.0, 1.0, 0.4 * P, 0.4 * P])
+    s, pm, pp, pn = op.x
+    assert s == s0 and op.inside and op.u == 0.0
+    assert abs(pm) <= 1e-9 * math.sqrt(M * L * Ap * P)  # v = 0
+    assert abs(Ap * pp - Am * pn) <= 1e-9 * Ap * P  # force balance of (1)
+    assert np.max(np.abs(paper_rhs(op.x, 0.0, th))) <= 1e-6
+    Vp, Vm = Ap * (L / 2 + s0), Am * (L / 2 - s0)
+    for branch in ("pos", "neg"):
+        sys = linearize(None, th, op, branch=branch)
+        assert np.allclose(sys.A, central_jacobian(op.x, 0.0, th), rtol=1e-6, atol=1e-9)
+        # One-sided limits of (2): u -> 0+ opens P -> chamber +, chamber - -> tank; u -> 0-
+        # the other way.
+        if branch == "pos":
+            want = [0, 0, b / Vp * C * math.sqrt(P - pp), -b / Vm * C * math.sqrt(pn)]
+        else:
+            want = [0, 0, b / Vp * C * math.sqrt(pp), -b / Vm * C * math.sqrt(P - pn)]
+        assert np.allclose(np.asarray(sys.B).ravel(), want, rtol=1e-12, atol=0)
+    with pytest.raises(ParameterError, match="branch"):
+        linearize(None, th, op)  # p+ != P - p+ here: the two limits differ
+
+
+def test_linearization_with_the_valve_open_matches_central_differences():
+    th = FIGURE2_THETA
+    P = th[7]
+    x = np.array([-0.01, 0.3, 0.45 * P, 0.55 * P])
+    u = 2e-4
+    sys = linearize(None, th, x, u)
+    assert np.allclose(sys.A, central_jacobian(x, u, th), rtol=1e-6, atol=1e-9)
+    h = 1e-9
+    B_fd = (paper_rhs(x, u + h, th) - paper_rhs(x, u - h, th)) / (2 * h)
+    assert np.allclose(np.asarray(sys.B).ravel(), B_fd, rtol=1e-6, atol=1e-9)
+    with pytest.raises(ParameterError, match="contradicts"):
+        linearize(None, th, x, u, branch="neg")
+
+
+def test_nlsys_input_output_response_matches_simulate():
+    th = FIGURE2_THETA
+    P, Ap, Am = th[7], th[3], th[4]
+    x0 = np.array([0.0, 0.0, P / 2, Ap / Am * P / 2])
+    t = np.linspace(0.0, 0.05, 501)
+    u = 2e-4 * np.sin(2 * np.pi * 10.0 * t)
+    sys = to_nlsys(None, th)
+    assert sys.state_labels == ["s", "p_m", "p+", "p-"] and sys.output_labels[2] == "f"
+    xs = natural_state_scale(th)
+    resp = control.input_output_response(
+        sys,
+        t,
+        u,
+        x0,
+        solve_ivp_method="LSODA",
+        solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12 * xs},
+    )
+    # simulate with the same input: sampled on the grid, linear in between.
+    ref = simulate(th, x0, lambda tt: np.interp(tt, t, u), t)
+    assert ref.status == "inside"
+    err = np.max(np.abs(resp.states.T - ref.x) / xs)
+    assert err < 1e-6, err
+    assert np.allclose(resp.outputs[2], Ap * resp.states[2] - Am * resp.states[3])
+
+
+def test_bode_figure_has_units(tmp_path):
+    sys = linearize()
+    fig = bode_figure(sys, np.logspace(0, 3, 50), units=["Pa/m", "Pa/m", "N/m", "m/m"])
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert "|G_p+| [Pa/m]" in labels and any("[deg]" in lab for lab in labels)
+    assert fig.axes[-1].get_xlabel() == "frequency f [Hz]"
+    fig.savefig(tmp_path / "bode.png")
