@@ -64,7 +64,9 @@ def test_paper_point_equals_symbolic_model_12():
     for th in (FIGURE2_THETA, theta_special(0.0006, 0.5, 0.07)):
         sys = linearize(None, th)  # default point (0, 0, P/2, P/2), u = 0, both branches agree
         for name in "ABCD":
-            want = np.array(sp.Matrix(getattr(lm, name)).subs(dict(zip(th_sym, th))), dtype=float)
+            want = np.array(
+                sp.Matrix(getattr(lm, name)).subs(dict(zip(th_sym, th, strict=True))), dtype=float
+            )
             got = np.asarray(getattr(sys, name))
             assert np.allclose(got, want, rtol=1e-12, atol=0), name
         assert sys.state_labels == ["s", "p_m", "p+", "p-"]
