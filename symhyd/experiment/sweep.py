@@ -492,7 +492,9 @@ def write_results(ds, out: str | os.PathLike) -> Path:
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex}.tmp")
-    ds = ds.copy()
+    from symhyd.experiment.cf import with_cf_attributes
+
+    ds = with_cf_attributes(ds)  # CF units and long_name on every variable and coordinate
     ds.attrs = _netcdf_attrs(ds.attrs)
     encoding = {
         name: {"zlib": True, "complevel": 4} for name in DATA_VARS if name != "escape_reason"
