@@ -365,8 +365,4 @@ def bode_figure(sys, frequencies, *, units=None, title: str | None = None):
 
 
 def _theta(acc: ModelAccess, theta):
-    if theta is None or isinstance(theta, (str, dict)):
-        from symhyd.quantities import theta_with_units
-
-        return acc.theta(None) if theta is None else theta_with_units(theta)
     return acc.theta(theta)

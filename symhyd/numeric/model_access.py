@@ -87,10 +87,17 @@ class ModelAccess:
         return tuple(v.name for v in self.outputs)
 
     def theta(self, values=None) -> tuple[float, ...]:
-        """Validated θ (SI floats) from a mapping, a sequence or None (the default)."""
-        from symhyd.models.hydraulic_cylinder.parameters import as_theta
+        """Validated θ (SI floats) from None (the default), a ``Theta``, or text, a mapping
+        or a sequence whose entries may carry units (:func:`symhyd.quantities.theta_with_units`).
+        """
+        from symhyd.models.hydraulic_cylinder.parameters import Theta
+        from symhyd.quantities import theta_with_units
 
-        return as_theta(self.default_theta if values is None else values)
+        if values is None:
+            values = self.default_theta
+        if isinstance(values, Theta):
+            return values.as_tuple()
+        return theta_with_units(values)
 
     # ---- casadi Functions -----------------------------------------------------------
     def rhs_function(self) -> ca.Function:

@@ -217,8 +217,8 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
     return "\n".join(lines)
 
 
-def _wrapper_template() -> str:
-    return resources.files("symhyd.codegen.fmu").joinpath("fmi2_wrapper.c").read_text()
+def _template(name: str) -> str:
+    return resources.files("symhyd.codegen.fmu").joinpath(name).read_text()
 
 
 def _compile(sources: dict[str, str], target: Path, compiler: str | None = None) -> None:
@@ -287,7 +287,9 @@ def build_fmu(
     plat, ext = _platform()
     model_c, sizes = _model_source(acc)
     sources = {
-        "fmi2_wrapper.c": _wrapper_template(),
+        f"fmi{fmi}_wrapper.c": _template(f"fmi{fmi}_wrapper.c"),
+        "fmu_core.c": _template("fmu_core.c"),
+        "fmu_core.h": _template("fmu_core.h"),
         "model.c": model_c,
         "integrator.c": acc.integrator_source(FmuInput),
         "symhyd_fmu_config.h": _config_header(layout, sizes, kind),

@@ -54,7 +54,7 @@ def model_description(layout: FmuLayout, kind: str = "both", generation_time=Non
             "numberOfEventIndicators": str(len(m.faces)),
         },
     )
-    sources = ["fmi2_wrapper.c", "model.c", "integrator.c"]
+    sources = ["fmi2_wrapper.c", "fmu_core.c", "model.c", "integrator.c"]
     if kind in ("me", "both"):
         me = ET.SubElement(
             root,

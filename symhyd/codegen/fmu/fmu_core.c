@@ -1,0 +1,240 @@
+/* The FMI-version-independent core of a symhyd FMU; see fmu_core.h. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fmu_core.h"
+
+/* Generated model functions (casadi calling convention). */
+int symhyd_fmu_ode(const double** arg, double** res, casadi_int* iw, double* w, int mem);
+int symhyd_fmu_out(const double** arg, double** res, casadi_int* iw, double* w, int mem);
+int symhyd_fmu_margins(const double** arg, double** res, casadi_int* iw, double* w, int mem);
+int symhyd_fmu_xscale(const double** arg, double** res, casadi_int* iw, double* w, int mem);
+/* symhyd's compiled Rosenbrock integrator (integrator.c). */
+int symhyd_ros_integrate(const double* z0, const double* p, long n_out, const double* tau_out,
+                         long n_break, const double* tau_break, double rtol, double atol,
+                         long max_steps, double escape_rtol, double h0, double* x_out,
+                         double* result, long* counts);
+
+void core_init(inst_t* c, int type, const char* name, int logging) {
+  memset(c->r, 0, sizeof c->r);
+  memcpy(c->r, R_START, sizeof c->r);
+  snprintf(c->name, sizeof c->name, "%s", name ? name : "symhyd");
+  c->type = type;
+  c->logging = logging;
+  c->initialized = 0;
+  c->time = 0.0;
+  c->tol = DEFAULT_RTOL;
+  c->escaped = 0;
+  c->face = 0;
+  c->dirty = 1;
+  c->steps = 0;
+  c->rhs_evals = 0;
+}
+
+void core_log(inst_t* c, int status, const char* category, const char* fmt, ...) {
+  char buf[1024];
+  va_list ap;
+  if (!c || !c->log) return;
+  if (status == CORE_OK && !c->logging) return;
+  va_start(ap, fmt);
+  vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  c->log(c, status, category, buf);
+}
+
+/* θ (the model's parameter vector) from the FMU parameters. */
+static void theta_of(const inst_t* c, double* th) {
+  for (int i = 0; i < NTH; i++)
+    th[i] = THETA_SRC[i] >= 0 ? c->r[VR_PAR + THETA_SRC[i]] : THETA_CONST[i];
+}
+
+/* Spool displacement: the input plus the built-in test sine. */
+static double input_at(const inst_t* c, double t) {
+  return c->r[VR_U] + c->r[VR_AMP] * sin(2.0 * M_PI * c->r[VR_FREQ] * t + c->r[VR_PHASE]);
+}
+
+static void call(int (*f)(const double**, double**, casadi_int*, double*, int), inst_t* c,
+                 const double* a0, const double* a1, const double* a2, double* out) {
+  const double* arg[SZ_ARG + 1];
+  double* res[SZ_RES + 1];
+  arg[0] = a0;
+  arg[1] = a1;
+  arg[2] = a2;
+  res[0] = out;
+  f(arg, res, c->iw, c->w, 0);
+}
+
+void core_update(inst_t* c) {
+  double th[NTH], u, eps;
+  if (!c->dirty) return;
+  theta_of(c, th);
+  u = input_at(c, c->time);
+  eps = c->r[VR_TOL];
+  call(symhyd_fmu_ode, c, c->r + VR_X, &u, th, c->r + VR_DX);
+  call(symhyd_fmu_out, c, c->r + VR_X, th, 0, c->r + VR_Y);
+  call(symhyd_fmu_margins, c, c->r + VR_X, th, &eps, c->r + VR_M);
+  c->rhs_evals++;
+  c->dirty = 0;
+}
+
+void core_nominals(inst_t* c, double* out) {
+  double th[NTH];
+  theta_of(c, th);
+  call(symhyd_fmu_xscale, c, th, 0, 0, out);
+}
+
+int core_set_real(inst_t* c, unsigned int vr, double value) {
+  if (!R_SETTABLE(vr)) {
+    core_log(c, CORE_ERROR, "logStatusError", "Real value reference %u cannot be set", vr);
+    return CORE_ERROR;
+  }
+  if (c->initialized && vr != VR_U) {
+    core_log(c, CORE_ERROR, "logStatusError",
+             "value reference %u can only be set before initialization ends", vr);
+    return CORE_ERROR;
+  }
+  c->r[vr] = value;
+  c->dirty = 1;
+  return CORE_OK;
+}
+
+int core_check_parameters(inst_t* c) {
+  for (int i = 0; i < NPAR; i++) {
+    double v = c->r[VR_PAR + i];
+    if (!(v > 0) || !isfinite(v)) {
+      core_log(c, CORE_ERROR, "logStatusError",
+               "parameter %s = %g is out of range: it must be finite and > 0", PAR_NAMES[i], v);
+      return CORE_ERROR;
+    }
+  }
+  return CORE_OK;
+}
+
+/* Inside Ω: s margins > 0, pressure margins >= 0 (as symhyd.simulate). The first face
+   left (0-based), or -1. */
+static int face_left(const double* m) {
+  for (int k = 0; k < NF; k++)
+    if (FACE_STRICT[k] ? !(m[k] > 0) : !(m[k] >= 0)) return k;
+  return -1;
+}
+
+static void mark_escape(inst_t* c, int k, double t) {
+  c->escaped = 1;
+  c->face = k + 1;
+  c->r[VR_TE] = t;
+  core_log(c, CORE_OK, "logEvents", "left Omega through %s at t = %.17g", FACE_NAMES[k], t);
+}
+
+void core_exit_initialization(inst_t* c) {
+  int k;
+  c->dirty = 1;
+  core_update(c);
+  k = face_left(c->r + VR_M);
+  if (k >= 0) mark_escape(c, k, c->time); /* a start outside Ω escapes at t0 */
+  c->initialized = 1;
+}
+
+/* At a Model Exchange event: has the state reached a face? The importer's root finder
+   stops within its time tolerance on either side of the face, so a face whose margin
+   is within EVENT_ZTOL of 0 and falling counts as reached. */
+void core_event_update(inst_t* c) {
+  int k;
+  core_update(c);
+  if (c->escaped) return;
+  k = face_left(c->r + VR_M);
+  if (k < 0) {
+    /* The margins are affine in x, so m(x + dx) - m(x) is their rate dm/dt. */
+    double th[NTH], m1[NF], x1[NX], eps = c->r[VR_TOL];
+    theta_of(c, th);
+    for (int i = 0; i < NX; i++) x1[i] = c->r[VR_X + i] + c->r[VR_DX + i];
+    call(symhyd_fmu_margins, c, x1, th, &eps, m1);
+    for (int j = 0; j < NF && k < 0; j++)
+      if (fabs(c->r[VR_M + j]) <= EVENT_ZTOL && m1[j] < c->r[VR_M + j]) k = j;
+  }
+  if (k >= 0) mark_escape(c, k, c->time);
+}
+
+/* Zeros of u + a sin(w t + phi) in (t0, t0 + h), as normalized times: the valve flows
+   switch branch with the sign of the spool displacement, so steps end there. */
+static long breakpoints(const inst_t* c, double t0, double h, double* out, long cap) {
+  double a = c->r[VR_AMP], u0 = c->r[VR_U], w = 2.0 * M_PI * c->r[VR_FREQ], ph = c->r[VR_PHASE];
+  double base[2], lo, hi;
+  long n = 0, k0, k1;
+  if (a == 0.0 || w <= 0.0 || fabs(u0) > fabs(a)) return 0;
+  base[0] = asin(-u0 / a);
+  base[1] = M_PI - base[0];
+  lo = w * t0 + ph;
+  hi = w * (t0 + h) + ph;
+  k0 = (long)floor((lo - M_PI) / (2.0 * M_PI)) - 1;
+  k1 = (long)ceil((hi + M_PI) / (2.0 * M_PI)) + 1;
+  for (long k = k0; k <= k1; k++)
+    for (int j = 0; j < 2; j++) {
+      double tau = (((base[j] + 2.0 * M_PI * k) - ph) / w - t0) / h;
+      if (tau > 0.0 && tau < 1.0 && n < cap) out[n++] = tau;
+    }
+  for (long i = 1; i < n; i++) /* insertion sort: few entries */
+    for (long j = i; j > 0 && out[j - 1] > out[j]; j--) {
+      double t = out[j];
+      out[j] = out[j - 1];
+      out[j - 1] = t;
+    }
+  return n;
+}
+
+/* One communication step [t, t + h] with the input held. Returns CORE_OK, CORE_DISCARD
+   (the state left Ω at *t_reached; the FMU is terminated) or CORE_ERROR. */
+int core_do_step(inst_t* c, double t, double h, double* t_reached) {
+  double th[NTH], xs[NX], p[NP_INT], z0[NX], tau_out[2] = {0.0, 1.0};
+  double x_out[2 * NX], result[2 + NX], brk[MAX_BREAKS];
+  long counts[8] = {0}, nb;
+  int status;
+  *t_reached = t;
+  if (c->escaped) {
+    core_log(c, CORE_ERROR, "logStatusError",
+             "the state left Omega at t = %.17g; the FMU cannot step further", c->r[VR_TE]);
+    return CORE_ERROR;
+  }
+  if (h == 0.0) return CORE_OK;
+  if (!(h > 0.0)) return CORE_ERROR;
+  theta_of(c, th);
+  call(symhyd_fmu_xscale, c, th, 0, 0, xs);
+  for (int i = 0; i < NTH; i++) p[P_THETA + i] = th[i];
+  for (int i = 0; i < NX; i++) {
+    p[P_XSCALE + i] = xs[i];
+    z0[i] = c->r[VR_X + i] / xs[i];
+  }
+  p[P_T0] = t;
+  p[P_T] = h;
+  p[P_EPS] = c->r[VR_TOL];
+  p[P_FREEZE] = 1.0; /* stages beyond a face see zero, as in symhyd.simulate */
+  p[P_SIG + 0] = c->r[VR_U];
+  p[P_SIG + 1] = c->r[VR_AMP];
+  p[P_SIG + 2] = 2.0 * M_PI * c->r[VR_FREQ];
+  p[P_SIG + 3] = c->r[VR_PHASE];
+  nb = breakpoints(c, t, h, brk, MAX_BREAKS);
+  status = symhyd_ros_integrate(z0, p, 2, tau_out, nb, brk, c->tol, DEFAULT_ATOL, MAX_STEPS,
+                                ESCAPE_RTOL, 0.0, x_out, result, counts);
+  c->steps += counts[1];
+  c->rhs_evals += counts[2];
+  if (status == 0) {
+    memcpy(c->r + VR_X, x_out + NX, NX * sizeof(double));
+    c->time = t + h;
+    c->dirty = 1;
+    *t_reached = c->time;
+    return CORE_OK;
+  }
+  if (status == 1) {
+    double te = t + result[1] * h;
+    memcpy(c->r + VR_X, result + 2, NX * sizeof(double));
+    c->time = te;
+    c->dirty = 1;
+    mark_escape(c, (int)counts[6], te);
+    *t_reached = te;
+    return CORE_DISCARD;
+  }
+  core_log(c, CORE_ERROR, "logStatusError",
+           "the integrator failed (status %d) in the step from t = %.17g", status, t);
+  return CORE_ERROR;
+}
