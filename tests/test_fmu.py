@@ -29,7 +29,8 @@ KINDS = {"me": "ModelExchange", "cs": "CoSimulation"}
 def fmus(tmp_path_factory):
     d = tmp_path_factory.mktemp("fmu")
     return {
-        rep: build_fmu(d / f"cyl_{rep}.fmu", representation=rep).path
+        (fmi, rep): build_fmu(d / f"cyl{fmi}_{rep}.fmu", representation=rep, fmi=fmi).path
+        for fmi in (2, 3)
         for rep in ("original", "nondimensional")
     }
 
@@ -44,6 +45,7 @@ def _run(path, kind, start_values, t):
         # FMPy's CVode: rtol 1e-10 with absolute tolerances rtol * nominal (the state scales)
         relative_tolerance=1e-10 if kind == "me" else 1e-9,
         output=[*STATES, "escaped", "escape_face", "escape_time", "force"],
+        early_return_allowed=True,  # FMI 3 CS: the step that meets the face returns early
     )
     return r, np.column_stack([r[n] for n in STATES])
 
@@ -54,10 +56,12 @@ def _state_error(r, X, ref, xs):
     return float(np.max(np.abs(Xi - ref.x) / xs))
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("rep", ["original", "nondimensional"])
-def test_model_description_validates(fmus, rep):
-    assert validate_fmu(str(fmus[rep])) == []
-    md = read_model_description(str(fmus[rep]))
+def test_model_description_validates(fmus, fmi, rep):
+    assert validate_fmu(str(fmus[fmi, rep])) == []
+    md = read_model_description(str(fmus[fmi, rep]))
+    assert md.fmiVersion == f"{fmi}.0"
     assert md.numberOfEventIndicators == 6
     assert md.modelExchange is not None and md.coSimulation is not None
     assert [v.name for v in md.modelVariables if v.derivative is not None] == [
@@ -65,8 +69,9 @@ def test_model_description_validates(fmus, rep):
     ]
 
 
-def test_units_and_figure2_start_values(fmus):
-    md = read_model_description(str(fmus["original"]))
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_units_and_figure2_start_values(fmus, fmi):
+    md = read_model_description(str(fmus[fmi, "original"]))
     units = {u.name: u.baseUnit for u in md.unitDefinitions}
     # SI definitions: Pa = kg m^-1 s^-2, N = kg m s^-2, N s/m = kg s^-1.
     assert (units["Pa"].kg, units["Pa"].m, units["Pa"].s) == (1, -1, -2)
@@ -75,7 +80,7 @@ def test_units_and_figure2_start_values(fmus):
     assert units["m2"].m == 2
     var = {v.name: v for v in md.modelVariables}
     for v in md.modelVariables:
-        if v.type == "Real":
+        if v.type in ("Real", "Float64"):
             assert v.unit, f"{v.name} has no unit"
     # The paper's Figure 2, as printed.
     fig2 = {"M": 14, "D": 3200, "L": 0.075, "A_plus": 7.0e-4, "A_minus": 5.4e-4}
@@ -87,8 +92,9 @@ def test_units_and_figure2_start_values(fmus):
     assert var["der(state.p_plus)"].unit == "Pa/s"
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("kind", ["me", "cs"])
-def test_figure2_sine_matches_simulate(fmus, kind):
+def test_figure2_sine_matches_simulate(fmus, fmi, kind):
     acc = model_access()
     th = acc.default_theta
     x0 = acc.test_initial_state(th)
@@ -96,17 +102,18 @@ def test_figure2_sine_matches_simulate(fmus, kind):
     t = np.linspace(0.0, 0.3, 301)
     ref = acc.simulate(th, x0, sine(amp, f), t)
     assert ref.status == "inside"
-    r, X = _run(fmus["original"], kind, {"u_amplitude": amp, "u_frequency": f}, t)
+    r, X = _run(fmus[fmi, "original"], kind, {"u_amplitude": amp, "u_frequency": f}, t)
     assert r["time"][-1] == pytest.approx(0.3)
     assert _state_error(r, X, ref, acc.state_scale(th)) < 1e-6
     assert not r["escaped"][-1]
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("kind", ["me", "cs"])
 @pytest.mark.parametrize(
     "rep,freq,face", [("nondimensional", 0.3, "p_minus_high"), ("original", 0.001, "s_upper")]
 )
-def test_case_a_escape_matches_simulate(fmus, kind, rep, freq, face):
+def test_case_a_escape_matches_simulate(fmus, fmi, kind, rep, freq, face):
     acc = model_access()
     st = experiment_setup(0.0006, 0.5, 0.07, freq, representation=rep)
     th, x0, u, t = st["theta"], st["x0"], st["u"], st["t"]
@@ -119,7 +126,7 @@ def test_case_a_escape_matches_simulate(fmus, kind, rep, freq, face):
     else:
         names = ["M", "D", "L", "A_plus", "A_minus", "b", "C", "P"]
         sv.update(dict(zip(names, th, strict=True)))
-    r, X = _run(fmus[rep], kind, sv, t)
+    r, X = _run(fmus[fmi, rep], kind, sv, t)
     t_end = float(r["time"][-1])
     assert abs(t_end - ref.escape_time) <= 1e-6 * ref.escape_time
     assert _state_error(r, X, ref, acc.state_scale(th)) < 1e-6
@@ -141,7 +148,9 @@ def test_cli_fmu_cs_and_unit_error(tmp_path, capsys):
     assert main(["fmu", "--theta", bad, "--out", str(tmp_path / "x.fmu")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "parameter L" in err[0] and "expected a value in m" in err[0]
-    assert main(["fmu", "--fmi", "3", "--out", str(tmp_path / "y.fmu")]) == 2
+    assert main(["fmu", "--fmi", "3", "--kind", "me", "--out", str(tmp_path / "y.fmu")]) == 0
+    md3 = read_model_description(str(tmp_path / "y.fmu"))
+    assert md3.fmiVersion == "3.0" and md3.coSimulation is None
 
 
 def test_state_scale_function_equals_natural_state_scale():

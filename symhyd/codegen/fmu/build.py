@@ -13,8 +13,11 @@ input plus the built-in test sine; Co-Simulation's ``fmi2DoStep`` calls it.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 import platform
+import re
 import shutil
 import subprocess
 import tempfile
@@ -36,8 +39,8 @@ from symhyd.numeric.signals import Signal
 
 __all__ = ["FmuInput", "FmuBuild", "build_fmu", "FMI_VERSIONS"]
 
-#: FMI versions ``symhyd fmu --fmi`` accepts (3 is not implemented yet: refused clearly).
-FMI_VERSIONS: tuple[int, ...] = (2,)
+#: FMI versions ``symhyd fmu --fmi`` accepts.
+FMI_VERSIONS: tuple[int, ...] = (2, 3)
 
 #: Integrator settings of Co-Simulation (symhyd.simulate's defaults); rtol is the
 #: experiment's tolerance when the importer sets one.
@@ -103,15 +106,17 @@ class FmuBuild:
     layout: FmuLayout = field(repr=False)
 
 
-def _platform() -> tuple[str, str]:
-    system, bits = platform.system(), "64" if math.log2(2**63) == 63 else "32"
-    if system == "Linux":
-        return f"linux{bits}", ".so"
-    if system == "Darwin":
-        return f"darwin{bits}", ".dylib"
-    if system == "Windows":
-        return f"win{bits}", ".dll"
-    raise CodegenBuildError(f"no FMU binary platform name for {system}")
+def _platform() -> tuple[str, str, str]:
+    # FMI 2 names (linux64) and FMI 3 platform tuples (x86_64-linux).
+    system, machine = platform.system(), platform.machine().lower()
+    arch = {"amd64": "x86_64", "arm64": "aarch64"}.get(machine, machine)
+    bits = "64" if arch in ("x86_64", "aarch64") else "32"
+    names = {"Linux": ("linux", ".so"), "Darwin": ("darwin", ".dylib"), "Windows": ("win", ".dll")}
+    if system not in names:
+        raise CodegenBuildError(f"no FMU binary platform name for {system}")
+    short, ext = names[system]
+    tuple3 = f"{arch}-{ {'win': 'windows'}.get(short, short) }"
+    return f"{short}{bits}", tuple3, ext
 
 
 def _model_source(model) -> tuple[str, dict]:
@@ -179,9 +184,14 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
         f"#define NF {len(m.faces)}",
         f"#define NPAR {len(layout.parameter_names)}",
         f"#define NR {vr['n_real']}",
-        *(f"#define VR_{k.upper()} {v}" for k, v in vr.items() if k != "n_real"),
-        "#define VRI_FACE 0",
-        "#define VRB_ESCAPED 0",
+        *(
+            f"#define VR_{k.upper()} {v}"
+            for k, v in vr.items()
+            if k not in ("n_real", "face", "escaped", "time")
+        ),
+        f"#define VRI_FACE {vr['face']}",
+        f"#define VRB_ESCAPED {vr['escaped']}",
+        f"#define VR_TIME {vr['time']}",
         f"#define R_SETTABLE(vr) ({settable_expr})",
         f"#define SZ_ARG {sizes['SZ_ARG']}",
         f"#define SZ_RES {sizes['SZ_RES']}",
@@ -221,24 +231,62 @@ def _template(name: str) -> str:
     return resources.files("symhyd.codegen.fmu").joinpath(name).read_text()
 
 
-def _compile(sources: dict[str, str], target: Path, compiler: str | None = None) -> None:
+def _cache_dir() -> Path:
+    env = os.environ.get("SYMHYD_BUILD_DIR")
+    if env:
+        return Path(env) / "fmu"
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "symhyd" / "fmu"
+
+
+def _compile(sources: dict[str, str], suffix: str, compiler: str | None = None) -> Path:
+    """Compile the C sources into one shared library.
+
+    Each object file is cached under the hash of its source, the local headers it
+    includes and the command, so the large generated integrator is compiled once for
+    all FMUs; the library is cached the same way (an FMU of the same layout reuses it).
+    """
     compiler = compiler or default_compiler()
+    cache = _cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
     if shutil.which(compiler) is None:
         raise CodegenBuildError(
             f"C compiler {compiler!r} not found: building an FMU needs one (set $CC)"
         )
+    objects = []
     with tempfile.TemporaryDirectory(prefix="symhyd_fmu_") as tmp:
         d = Path(tmp)
         for name, text in sources.items():
             (d / name).write_text(text)
-        cfiles = [str(d / n) for n in sources if n.endswith(".c")]
-        cmd = [compiler, *CFLAGS, *SHARED_FLAGS, f"-I{d}", "-o", str(target), *cfiles, *LDLIBS]
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-        if proc.returncode != 0:
-            raise CodegenBuildError(
-                f"compiling the FMU failed (exit code {proc.returncode}): {' '.join(cmd)}\n"
-                + (proc.stderr or proc.stdout)[:4000]
-            )
+        for name in sorted(n for n in sources if n.endswith(".c")):
+            h = hashlib.sha256(" ".join([compiler, *CFLAGS]).encode())
+            h.update(sources[name].encode())
+            if re.search(r'#include "', sources[name]):
+                # A local include may include others: key on every header.
+                for inc in sorted(n for n in sources if n.endswith(".h")):
+                    h.update(inc.encode() + sources[inc].encode())
+            obj = cache / f"{Path(name).stem}-{h.hexdigest()[:20]}.o"
+            if not obj.is_file():
+                _run([compiler, *CFLAGS, f"-I{d}", "-c", "-o", str(d / "o.tmp"), str(d / name)])
+                os.replace(d / "o.tmp", obj)  # atomic: a concurrent build sees all or nothing
+            objects.append(obj)
+        h = hashlib.sha256(" ".join([compiler, *SHARED_FLAGS, *LDLIBS]).encode())
+        for obj in objects:
+            h.update(obj.name.encode())
+        target = cache / f"fmu-{h.hexdigest()[:20]}{suffix}"
+        if not target.is_file():
+            lib = d / f"lib{suffix}"
+            _run([compiler, *SHARED_FLAGS, "-o", str(lib), *map(str, objects), *LDLIBS])
+            os.replace(lib, target)
+    return target
+
+
+def _run(cmd: list[str]) -> None:
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0:
+        raise CodegenBuildError(
+            f"compiling the FMU failed (exit code {proc.returncode}): {' '.join(cmd)}\n"
+            + (proc.stderr or proc.stdout)[:4000]
+        )
 
 
 def build_fmu(
@@ -259,8 +307,8 @@ def build_fmu(
         The ``.fmu`` file to write (parent folders are created).
     model : None, str or model
         Default: the paper's cylinder (see :func:`symhyd.numeric.model_access.model_access`).
-    fmi : {2}
-        FMI version. FMI 3.0 is not implemented yet (ParameterError).
+    fmi : {2, 3}
+        FMI version (2.0 or 3.0).
     kind : {"me", "cs", "both"}
         Model Exchange, Co-Simulation, or both interfaces in one FMU.
     representation : {"original", "nondimensional"}
@@ -275,16 +323,14 @@ def build_fmu(
     FmuBuild
     """
     if fmi not in FMI_VERSIONS:
-        raise ParameterError(
-            f"fmi = {fmi!r} is not supported: allowed {list(FMI_VERSIONS)} "
-            "(FMI 3.0 export is not implemented yet)"
-        )
+        raise ParameterError(f"fmi = {fmi!r} is not supported: allowed {list(FMI_VERSIONS)}")
     if kind not in KINDS:
         raise ParameterError(f"kind = {kind!r} is not known: allowed {list(KINDS)}")
     acc = model_access(model)
-    layout = fmu_layout(acc, representation, theta)
+    layout = fmu_layout(acc, representation, theta, fmi)
     out = Path(out)
-    plat, ext = _platform()
+    plat2, plat3, ext = _platform()
+    plat = plat2 if fmi == 2 else plat3
     model_c, sizes = _model_source(acc)
     sources = {
         f"fmi{fmi}_wrapper.c": _template(f"fmi{fmi}_wrapper.c"),
@@ -294,16 +340,14 @@ def build_fmu(
         "integrator.c": acc.integrator_source(FmuInput),
         "symhyd_fmu_config.h": _config_header(layout, sizes, kind),
     }
-    xml = model_description(layout, kind)
-    with tempfile.TemporaryDirectory(prefix="symhyd_fmu_bin_") as tmp:
-        lib = Path(tmp) / f"{layout.model_identifier}{ext}"
-        _compile(sources, lib, compiler)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        part = out.with_name(out.name + ".part")
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", xml)
-            for name, text in sources.items():
-                z.writestr(f"sources/{name}", text)
-            z.write(lib, f"binaries/{plat}/{lib.name}")
-        part.replace(out)
+    xml = model_description(layout, kind, fmi=fmi)
+    lib = _compile(sources, ext, compiler)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    part = out.with_name(out.name + ".part")
+    with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", xml)
+        for name, text in sources.items():
+            z.writestr(f"sources/{name}", text)
+        z.write(lib, f"binaries/{plat}/{layout.model_identifier}{ext}")
+    part.replace(out)
     return FmuBuild(out, layout.model_identifier, layout.guid(), kind, fmi, plat, layout)

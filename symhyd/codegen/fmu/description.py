@@ -24,7 +24,9 @@ def _fmt(v: float) -> str:
     return repr(float(v))
 
 
-def model_description(layout: FmuLayout, kind: str = "both", generation_time=None) -> bytes:
+def model_description(
+    layout: FmuLayout, kind: str = "both", generation_time=None, fmi: int = 2
+) -> bytes:
     """The model description XML (UTF-8 bytes).
 
     Parameters
@@ -34,26 +36,18 @@ def model_description(layout: FmuLayout, kind: str = "both", generation_time=Non
         Which interfaces the FMU declares.
     generation_time : datetime, optional
         Recorded as ``generationDateAndTime`` (default: now, UTC).
+    fmi : {2, 3}
+        FMI version of the description.
     """
+    if fmi == 3:
+        from symhyd.codegen.fmu.description3 import model_description_3
+
+        return model_description_3(layout, kind, generation_time)
     m = layout.model
     ident = layout.model_identifier
-    when = generation_time or datetime.datetime.now(datetime.UTC)
-    root = ET.Element(
-        "fmiModelDescription",
-        {
-            "fmiVersion": "2.0",
-            "modelName": f"symhyd {m.name} ({layout.representation} representation)",
-            "guid": layout.guid(),
-            "description": (
-                f"symhyd {m.name} in port-Hamiltonian form, exported by symhyd; "
-                "the faces of Omega are event indicators, leaving Omega terminates"
-            ),
-            "generationTool": f"symhyd {__version__}",
-            "generationDateAndTime": when.strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "variableNamingConvention": "flat",
-            "numberOfEventIndicators": str(len(m.faces)),
-        },
-    )
+    root = ET.Element("fmiModelDescription", _header(layout, 2, generation_time))
+    root.set("guid", layout.guid())
+    root.set("numberOfEventIndicators", str(len(m.faces)))
     sources = ["fmi2_wrapper.c", "fmu_core.c", "model.c", "integrator.c"]
     if kind in ("me", "both"):
         me = ET.SubElement(
@@ -76,22 +70,8 @@ def model_description(layout: FmuLayout, kind: str = "both", generation_time=Non
             },
         )
         _sources(cs, sources)
-    units = ET.SubElement(root, "UnitDefinitions")
-    seen = {}
-    for v in layout.variables:
-        if v.unit is not None:
-            u = fmi_unit(v.unit)
-            seen.setdefault(u.name, u)
-    for name in sorted(seen):
-        u = seen[name]
-        ue = ET.SubElement(units, "Unit", {"name": name})
-        if u.exponents is not None:
-            attrs = {k: str(e) for k, e in u.exponents.items() if e}
-            if u.factor != 1.0:
-                attrs["factor"] = _fmt(u.factor)
-            ET.SubElement(ue, "BaseUnit", attrs)
-    de = ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "tolerance": "1e-09"})
-    de.set("stopTime", "1000.0" if layout.representation != "original" else "1.0")
+    _unit_definitions(root, layout)
+    _default_experiment(root, layout)
 
     mv = ET.SubElement(root, "ModelVariables")
     index = {}  # (type, vr) -> 1-based index in ModelVariables
@@ -135,6 +115,46 @@ def model_description(layout: FmuLayout, kind: str = "both", generation_time=Non
         ET.SubElement(ei, "Unknown", {"index": str(i)})
     ET.indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def _unit_definitions(root, layout: FmuLayout) -> None:
+    """``<UnitDefinitions>``: each unit used, with its SI base-unit exponents."""
+    units = ET.SubElement(root, "UnitDefinitions")
+    seen = {}
+    for v in layout.variables:
+        if v.unit is not None:
+            u = fmi_unit(v.unit)
+            seen.setdefault(u.name, u)
+    for name in sorted(seen):
+        u = seen[name]
+        ue = ET.SubElement(units, "Unit", {"name": name})
+        if u.exponents is not None:
+            attrs = {k: str(e) for k, e in u.exponents.items() if e}
+            if u.factor != 1.0:
+                attrs["factor"] = _fmt(u.factor)
+            ET.SubElement(ue, "BaseUnit", attrs)
+
+
+def _default_experiment(root, layout: FmuLayout) -> None:
+    de = ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "tolerance": "1e-09"})
+    de.set("stopTime", "1000.0" if layout.representation != "original" else "1.0")
+
+
+def _header(layout: FmuLayout, fmi: int, generation_time) -> dict:
+    """Attributes of ``<fmiModelDescription>`` common to FMI 2 and 3."""
+    m = layout.model
+    when = generation_time or datetime.datetime.now(datetime.UTC)
+    return {
+        "fmiVersion": f"{fmi}.0",
+        "modelName": f"symhyd {m.name} ({layout.representation} representation)",
+        "description": (
+            f"symhyd {m.name} in port-Hamiltonian form, exported by symhyd; "
+            "the faces of Omega are event indicators, leaving Omega terminates"
+        ),
+        "generationTool": f"symhyd {__version__}",
+        "generationDateAndTime": when.strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "variableNamingConvention": "flat",
+    }
 
 
 def _sources(parent, files) -> None:

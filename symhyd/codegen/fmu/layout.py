@@ -89,7 +89,7 @@ class FmuLayout:
             if v.type == "Real" and v.start is not None:
                 out[v.vr] = float(v.start)
         out[self.vr["te"]] = -1.0
-        return out
+        return out[: self.vr["n_real"]]
 
     def by_name(self, name: str) -> FmuVariable:
         for v in self.variables:
@@ -98,7 +98,9 @@ class FmuLayout:
         raise KeyError(name)
 
 
-def fmu_layout(model: ModelAccess, representation: str = "original", theta=None) -> FmuLayout:
+def fmu_layout(
+    model: ModelAccess, representation: str = "original", theta=None, fmi: int = 2
+) -> FmuLayout:
     """Lay out the FMU variables of ``model``.
 
     Parameters
@@ -109,6 +111,9 @@ def fmu_layout(model: ModelAccess, representation: str = "original", theta=None)
         is then (3)(4) with θ_special, states and time in scaled units (``"1"``).
     theta : optional
         Parameter start values (default: the model's, Figure 2 for the cylinder).
+    fmi : {2, 3}
+        FMI 2 numbers value references per type (Integer 0, Boolean 0); FMI 3 needs them
+        unique over all types and declares the independent variable ``time``.
     """
     if representation not in REPRESENTATIONS:
         raise ParameterError(
@@ -144,12 +149,21 @@ def fmu_layout(model: ModelAccess, representation: str = "original", theta=None)
     vr["m"] = vr["y"] + ny
     vr["te"] = vr["m"] + nf
     vr["n_real"] = vr["te"] + 1
+    # FMI 2: one value-reference space per type; FMI 3: one space for all (and a time).
+    vr["face"], vr["escaped"] = (0, 0) if fmi == 2 else (vr["n_real"], vr["n_real"] + 1)
+    vr["time"] = vr["n_real"] + 2
 
     def unit(u: str) -> str:
         return "1" if nd else u
 
     time_unit = "1" if nd else "s"
     V: list[FmuVariable] = []
+    if fmi == 3:
+        V.append(
+            FmuVariable(
+                "time", vr["time"], "Real", "independent", "continuous", "time", unit=time_unit
+            )
+        )
     for i, s in enumerate(model.states):
         V.append(
             FmuVariable(
@@ -268,7 +282,7 @@ def fmu_layout(model: ModelAccess, representation: str = "original", theta=None)
     V.append(
         FmuVariable(
             "escape_face",
-            0,
+            vr["face"],
             "Integer",
             "output",
             "discrete",
@@ -279,7 +293,7 @@ def fmu_layout(model: ModelAccess, representation: str = "original", theta=None)
     V.append(
         FmuVariable(
             "escaped",
-            0,
+            vr["escaped"],
             "Boolean",
             "output",
             "discrete",
