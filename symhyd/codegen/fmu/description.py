@@ -77,25 +77,10 @@ def model_description(
     index = {}  # (type, vr) -> 1-based index in ModelVariables
     for i, v in enumerate(layout.variables, start=1):
         index[(v.type, v.vr)] = i
-        attrs = {
-            "name": v.name,
-            "valueReference": str(v.vr),
-            "description": v.description,
-            "causality": v.causality,
-            "variability": v.variability,
-        }
-        if v.initial is not None:
-            attrs["initial"] = v.initial
+        attrs, ta = variable_attributes(v)
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
-        ta = {}
-        if v.type == "Real" and v.unit is not None:
-            ta["unit"] = fmi_unit(v.unit).name
         if v.derivative is not None:
             ta["derivative"] = str(index[("Real", v.derivative)])
-        if v.nominal is not None:
-            ta["nominal"] = _fmt(v.nominal)
-        if v.start is not None:
-            ta["start"] = _fmt(v.start)
         ET.SubElement(sv, v.type, ta)
 
     ms = ET.SubElement(root, "ModelStructure")
@@ -115,6 +100,29 @@ def model_description(
         ET.SubElement(ei, "Unknown", {"index": str(i)})
     ET.indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def variable_attributes(v) -> tuple[dict, dict]:
+    """(variable attributes, type attributes) of an :class:`FmuVariable`, in FMI 2.0 and
+    3.0 alike (the caller adds ``derivative``, which the two versions number differently).
+    """
+    attrs = {
+        "name": v.name,
+        "valueReference": str(v.vr),
+        "description": v.description,
+        "causality": v.causality,
+        "variability": v.variability,
+    }
+    if v.initial is not None:
+        attrs["initial"] = v.initial
+    typed = {}
+    if v.type == "Real" and v.unit is not None:
+        typed["unit"] = fmi_unit(v.unit).name
+    if v.nominal is not None:
+        typed["nominal"] = _fmt(v.nominal)
+    if v.start is not None:
+        typed["start"] = _fmt(v.start)
+    return attrs, typed
 
 
 def _unit_definitions(root, layout: FmuLayout) -> None:

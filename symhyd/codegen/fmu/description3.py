@@ -13,12 +13,11 @@ import xml.etree.ElementTree as ET
 
 from symhyd.codegen.fmu.description import (
     _default_experiment,
-    _fmt,
     _header,
     _unit_definitions,
+    variable_attributes,
 )
 from symhyd.codegen.fmu.layout import FmuLayout
-from symhyd.quantities import fmi_unit
 
 __all__ = ["model_description_3"]
 
@@ -51,23 +50,10 @@ def model_description_3(layout: FmuLayout, kind: str = "both", generation_time=N
     _default_experiment(root, layout)
     mv = ET.SubElement(root, "ModelVariables")
     for v in layout.variables:
-        attrs = {
-            "name": v.name,
-            "valueReference": str(v.vr),
-            "description": v.description,
-            "causality": v.causality,
-            "variability": v.variability,
-        }
-        if v.initial is not None:
-            attrs["initial"] = v.initial
-        if v.type == "Real" and v.unit is not None:
-            attrs["unit"] = fmi_unit(v.unit).name
+        attrs, typed = variable_attributes(v)
+        attrs.update(typed)  # FMI 3: one element per variable
         if v.derivative is not None:
             attrs["derivative"] = str(v.derivative)
-        if v.nominal is not None:
-            attrs["nominal"] = _fmt(v.nominal)
-        if v.start is not None:
-            attrs["start"] = _fmt(v.start)
         ET.SubElement(mv, _TYPES[v.type], attrs)
     ms = ET.SubElement(root, "ModelStructure")
     outs = [v for v in layout.variables if v.causality == "output"]
