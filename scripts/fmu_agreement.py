@@ -1,0 +1,101 @@
+"""FMPy against symhyd.simulate: the exported FMUs (FMI 2.0 and 3.0, ME and CS).
+
+For each case, the FMU is simulated by FMPy (Model Exchange with FMPy's own CVode at
+rtol 1e-10, absolute tolerances rtol * the state nominals; Co-Simulation with symhyd's
+compiled Rosenbrock inside at rtol 1e-9) and compared with ``symhyd.simulate`` (CVODES,
+rtol 1e-9) on the same grid:
+
+- state error: max over the grid and the states of |x_FMU - x_simulate| / x_scale,
+  x_scale = (L, sqrt(M L A+ P), P, P) (the FMU's nominal values);
+- escape time: |t_e,FMU - t_e,simulate| / t_e,simulate (t_e,FMU: FMPy's last time).
+
+Usage::
+
+    python scripts/fmu_agreement.py
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from fmpy import simulate_fmu  # noqa: E402
+
+from symhyd.codegen.fmu import build_fmu  # noqa: E402
+from symhyd.experiment.point import test_setup  # noqa: E402
+from symhyd.numeric.model_access import model_access  # noqa: E402
+from symhyd.numeric.signals import sine  # noqa: E402
+
+STATES = ["state.s", "state.p_m", "state.p_plus", "state.p_minus"]
+NAMES = ["M", "D", "L", "A_plus", "A_minus", "b", "C", "P"]
+
+
+def cases(acc):
+    th = acc.default_theta
+    t = np.linspace(0.0, 0.3, 301)
+    yield (
+        "Figure 2, 0.2 mm at 10 Hz",
+        "original",
+        th,
+        acc.test_initial_state(th),
+        sine(2e-4, 10.0),
+        t,
+    )
+    for rep, f in (("nondimensional", 0.3), ("original", 0.3), ("original", 0.001)):
+        st = test_setup(0.0006, 0.5, 0.07, f, representation=rep)
+        yield f"CASE-a f*={f} ({rep})", rep, st["theta"], st["x0"], st["u"], st["t"]
+
+
+def main() -> None:
+    acc = model_access()
+    print(f"{'case':34s} {'FMI':>3s} {'kind':>4s} {'state error':>12s} {'t_e rel. error':>15s}")
+    with tempfile.TemporaryDirectory() as tmp:
+        fmus = {
+            (fmi, rep): build_fmu(Path(tmp) / f"c{fmi}{rep}.fmu", fmi=fmi, representation=rep).path
+            for fmi in (2, 3)
+            for rep in ("original", "nondimensional")
+        }
+        worst = [0.0, 0.0]
+        for label, rep, th, x0, u, t in cases(acc):
+            ref = acc.simulate(th, x0, u, t)
+            sv = dict(zip(STATES, x0, strict=True))
+            sv.update(u_amplitude=u.amplitude, u_frequency=u.frequency)
+            if rep == "nondimensional":
+                sv.update(D_star=th[1], A_star=th[4], P_star=th[7])
+            else:
+                sv.update(dict(zip(NAMES, th, strict=True)))
+            xs = acc.state_scale(th)
+            for fmi in (2, 3):
+                for kind, fmi_type in (("me", "ModelExchange"), ("cs", "CoSimulation")):
+                    r = simulate_fmu(
+                        str(fmus[fmi, rep]),
+                        fmi_type=fmi_type,
+                        start_values=sv,
+                        stop_time=float(t[-1]),
+                        output_interval=float(t[1] - t[0]),
+                        relative_tolerance=1e-10 if kind == "me" else 1e-9,
+                        output=STATES,
+                        early_return_allowed=True,
+                    )
+                    X = np.column_stack([r[n] for n in STATES])
+                    Xi = np.column_stack([np.interp(ref.t, r["time"], X[:, i]) for i in range(4)])
+                    err = float(np.max(np.abs(Xi - ref.x) / xs))
+                    worst[0] = max(worst[0], err)
+                    te = "inside" if ref.escape_time is None else ""
+                    if ref.escape_time is not None:
+                        e = abs(float(r["time"][-1]) - ref.escape_time) / ref.escape_time
+                        worst[1] = max(worst[1], e)
+                        te = f"{e:.2e}"
+                    print(f"{label:34s} {fmi:>3d} {kind:>4s} {err:12.2e} {te:>15s}")
+    print(
+        f"worst state error {worst[0]:.2e}, worst escape-time error {worst[1]:.2e} (tolerance 1e-6)"
+    )
+
+
+if __name__ == "__main__":
+    main()
