@@ -92,6 +92,13 @@ def test_units_and_figure2_start_values(fmus, fmi):
     assert var["der(state.p_plus)"].unit == "Pa/s"
 
 
+def test_fmpy_dump_shows_the_units(fmus, capsys):
+    fmpy.dump(str(fmus[2, "original"]))
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.strip().startswith("force "))
+    assert " N " in line and "output" in line
+
+
 @pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("kind", ["me", "cs"])
 def test_figure2_sine_matches_simulate(fmus, fmi, kind):
