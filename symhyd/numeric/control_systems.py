@@ -52,7 +52,7 @@ def _evaluator(acc: ModelAccess):
     f, y = acc.rhs_function(), acc.output_function()
     return (
         lambda x, u, th: np.asarray(f(x, u, th), dtype=float).ravel(),
-        lambda x, th: np.asarray(y(x, th), dtype=float).ravel(),
+        lambda x, u, th: np.asarray(y(x, u, th), dtype=float).ravel(),
     )
 
 
@@ -86,7 +86,7 @@ def to_nlsys(model=None, theta=None, *, name: str | None = None):
         return f(x, np.atleast_1d(u)[0], th)
 
     def outfcn(t, x, u, params):
-        return y(x, th)
+        return y(x, np.atleast_1d(u)[0], th)
 
     return control.nlsys(
         updfcn,
@@ -292,17 +292,17 @@ def linearize(model=None, theta=None, x_op=None, u_op: float = 0.0, *, branch: s
     n = len(acc.states)
     if x.shape != (n,) or not np.all(np.isfinite(x)):
         raise ParameterError(f"x_op must be {n} finite numbers {acc.state_names}, got {x_op!r}")
-    xsym = ca.SX.sym("x", n)
+    xsym, usym = ca.SX.sym("x", n), ca.SX.sym("u")
     F, Y = acc.rhs_function(), acc.output_function()
+    y = Y(xsym, usym, th)
     # A at u_op itself: the valve terms B(x, u) u and their x-derivatives vanish as u -> 0.
     jac = ca.Function(
         "linearization",
-        [xsym],
-        [ca.jacobian(F(xsym, float(u_op), th), xsym), ca.jacobian(Y(xsym, th), xsym)],
+        [xsym, usym],
+        [ca.jacobian(F(xsym, usym, th), xsym), ca.jacobian(y, xsym), ca.jacobian(y, usym)],
     )
-    A, C = (np.asarray(M, dtype=float) for M in jac(x))
+    A, C, D = (np.asarray(M, dtype=float) for M in jac(x, float(u_op)))
     B = input_gain(acc, th, x, float(u_op), branch).reshape(n, 1)
-    D = np.zeros((len(acc.outputs), 1))  # the outputs do not depend on u
     return control.ss(
         A,
         B,

@@ -61,6 +61,11 @@ class ModelAccess:
         The single input (the spool displacement u [m] for the cylinder).
     faces : tuple of str
         Names of the domain faces of Ω, in the order of :meth:`margins_function`.
+    open_faces : tuple of bool
+        Per face: inside needs margin > 0 (open, where the right-hand side is singular:
+        the cylinder's walls) or margin >= 0 (closed).
+    integrator_entry : str
+        C name of the compiled Rosenbrock integrator's entry point.
     default_theta : tuple of float
         Default parameter values [SI] (Figure 2 of the paper for the cylinder).
     """
@@ -71,7 +76,9 @@ class ModelAccess:
     input: Variable
     outputs: tuple[Variable, ...]
     faces: tuple[str, ...]
+    open_faces: tuple[bool, ...]
     default_theta: tuple[float, ...]
+    integrator_entry: str = "symhyd_ros_integrate"
 
     # ---- names --------------------------------------------------------------------
     @property
@@ -107,10 +114,8 @@ class ModelAccess:
         return guarded_rhs_function()
 
     def output_function(self) -> ca.Function:
-        """``(x, theta) -> y``: the measured outputs."""
-        from symhyd.numeric.functions import output_function
-
-        return output_function()
+        """``(x, u, theta) -> y``: the measured outputs (u unused where they do not need it)."""
+        return _output_function()
 
     def margins_function(self) -> ca.Function:
         """``(x, theta, eps) -> m``: normalized face margins, > 0 (s) / >= 0 (p) inside."""
@@ -204,6 +209,15 @@ def _initial_state():
 
 
 @cache
+def _output_function() -> ca.Function:
+    from symhyd.numeric.functions import output_function
+
+    f = output_function()
+    x, u, th = ca.SX.sym("x", 4), ca.SX.sym("u"), ca.SX.sym("theta", 8)
+    return ca.Function("outputs", [x, u, th], [f(x, th)], ["x", "u", "theta"], ["y"])
+
+
+@cache
 def _state_scale_function() -> ca.Function:
     # natural_state_scale (L, sqrt(M L A+ P), P, P) for casadi arguments; a test checks
     # that the two agree.
@@ -264,6 +278,7 @@ def _cylinder() -> ModelAccess:
         input=Variable("u", "m", "spool displacement of the servo valve"),
         outputs=outputs,
         faces=ESCAPE_REASONS,
+        open_faces=tuple(f.startswith("s_") for f in ESCAPE_REASONS),
         default_theta=tuple(FIGURE2_THETA),
     )
 

@@ -165,7 +165,7 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
     n_sig = FmuInput.n_params
     th_src = [s if isinstance(s, int) else -1 for s in layout.theta_source]
     th_const = [0.0 if isinstance(s, int) else float(s) for s in layout.theta_source]
-    strict = [1 if f.startswith("s_") else 0 for f in m.faces]
+    strict = [int(o) for o in m.open_faces]
     settable = [vr["x"] + i for i in range(len(m.states))] + list(range(vr["u"], vr["y"]))
     settable_expr = " || ".join(f"(vr) == {v}" for v in settable)
     lines = [
@@ -177,6 +177,7 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
         "#define M_PI 3.14159265358979323846",
         "#endif",
         f'#define FMU_GUID "{layout.guid()}"',
+        f"#define ROS_INTEGRATE {m.integrator_entry}",
         f"#define HAS_ME {int(kind in ('me', 'both'))}",
         f"#define HAS_CS {int(kind in ('cs', 'both'))}",
         f"#define NX {len(m.states)}",

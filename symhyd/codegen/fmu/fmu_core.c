@@ -11,8 +11,9 @@ int symhyd_fmu_ode(const double** arg, double** res, casadi_int* iw, double* w, 
 int symhyd_fmu_out(const double** arg, double** res, casadi_int* iw, double* w, int mem);
 int symhyd_fmu_margins(const double** arg, double** res, casadi_int* iw, double* w, int mem);
 int symhyd_fmu_xscale(const double** arg, double** res, casadi_int* iw, double* w, int mem);
-/* symhyd's compiled Rosenbrock integrator (integrator.c). */
-int symhyd_ros_integrate(const double* z0, const double* p, long n_out, const double* tau_out,
+/* symhyd's compiled Rosenbrock integrator (integrator.c; its entry point's name is
+   ROS_INTEGRATE, from the configuration header). */
+int ROS_INTEGRATE(const double* z0, const double* p, long n_out, const double* tau_out,
                          long n_break, const double* tau_break, double rtol, double atol,
                          long max_steps, double escape_rtol, double h0, double* x_out,
                          double* result, long* counts);
@@ -73,7 +74,7 @@ void core_update(inst_t* c) {
   u = input_at(c, c->time);
   eps = c->r[VR_TOL];
   call(symhyd_fmu_ode, c, c->r + VR_X, &u, th, c->r + VR_DX);
-  call(symhyd_fmu_out, c, c->r + VR_X, th, 0, c->r + VR_Y);
+  call(symhyd_fmu_out, c, c->r + VR_X, &u, th, c->r + VR_Y);
   call(symhyd_fmu_margins, c, c->r + VR_X, th, &eps, c->r + VR_M);
   c->rhs_evals++;
   c->dirty = 0;
@@ -214,7 +215,7 @@ int core_do_step(inst_t* c, double t, double h, double* t_reached) {
   p[P_SIG + 2] = 2.0 * M_PI * c->r[VR_FREQ];
   p[P_SIG + 3] = c->r[VR_PHASE];
   nb = breakpoints(c, t, h, brk, MAX_BREAKS);
-  status = symhyd_ros_integrate(z0, p, 2, tau_out, nb, brk, c->tol, DEFAULT_ATOL, MAX_STEPS,
+  status = ROS_INTEGRATE(z0, p, 2, tau_out, nb, brk, c->tol, DEFAULT_ATOL, MAX_STEPS,
                                 ESCAPE_RTOL, 0.0, x_out, result, counts);
   c->steps += counts[1];
   c->rhs_evals += counts[2];
