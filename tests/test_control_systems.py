@@ -24,7 +24,9 @@ from symhyd.numeric.control_systems import (  # noqa: E402
     operating_point,
     to_nlsys,
 )
-from symhyd.numeric.simulation import natural_state_scale, simulate  # noqa: E402
+from symhyd.numeric.model_access import model_access  # noqa: E402
+
+ACC = model_access()  # the cylinder: names, scales and simulate, whatever the model API
 
 
 def paper_rhs(x, u, th):
@@ -46,7 +48,7 @@ def paper_rhs(x, u, th):
 
 
 def central_jacobian(x, u, th):
-    xs = natural_state_scale(th)
+    xs = ACC.state_scale(th)
     A = np.empty((4, 4))
     for j in range(4):
         h = 1e-6 * xs[j]
@@ -69,8 +71,9 @@ def test_paper_point_equals_symbolic_model_12():
             )
             got = np.asarray(getattr(sys, name))
             assert np.allclose(got, want, rtol=1e-12, atol=0), name
-        assert sys.state_labels == ["s", "p_m", "p+", "p-"]
-        assert sys.input_labels == ["u"] and sys.output_labels == ["p+", "p-", "f", "s"]
+        assert sys.state_labels == list(ACC.state_names) and len(sys.state_labels) == 4
+        assert sys.input_labels == ["u"] and sys.output_labels == list(ACC.output_names)
+        assert sys.output_labels[2:] == ["f", "s"]
 
 
 @pytest.mark.parametrize("D,A,P", [(4.1, 0.75, 0.028), (6.0, 0.5, 0.07), (0.0006, 0.9, 0.07)])
@@ -136,8 +139,8 @@ def test_nlsys_input_output_response_matches_simulate():
     t = np.linspace(0.0, 0.05, 501)
     u = 2e-4 * np.sin(2 * np.pi * 10.0 * t)
     sys = to_nlsys(None, th)
-    assert sys.state_labels == ["s", "p_m", "p+", "p-"] and sys.output_labels[2] == "f"
-    xs = natural_state_scale(th)
+    assert sys.state_labels == list(ACC.state_names) and sys.output_labels[2] == "f"
+    xs = ACC.state_scale(th)
     resp = control.input_output_response(
         sys,
         t,
@@ -147,7 +150,7 @@ def test_nlsys_input_output_response_matches_simulate():
         solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12 * xs},
     )
     # simulate with the same input: sampled on the grid, linear in between.
-    ref = simulate(th, x0, lambda tt: np.interp(tt, t, u), t)
+    ref = ACC.simulate(th, x0, lambda tt: np.interp(tt, t, u), t)
     assert ref.status == "inside"
     err = np.max(np.abs(resp.states.T - ref.x) / xs)
     assert err < 1e-6, err
@@ -158,6 +161,7 @@ def test_bode_figure_has_units(tmp_path):
     sys = linearize()
     fig = bode_figure(sys, np.logspace(0, 3, 50), units=["Pa/m", "Pa/m", "N/m", "m/m"])
     labels = [ax.get_ylabel() for ax in fig.axes]
-    assert "|G_p+| [Pa/m]" in labels and any("[deg]" in lab for lab in labels)
+    assert f"|G_{ACC.output_names[0]}| [Pa/m]" in labels
+    assert any("[deg]" in lab for lab in labels)
     assert fig.axes[-1].get_xlabel() == "frequency f [Hz]"
     fig.savefig(tmp_path / "bode.png")

@@ -161,10 +161,8 @@ def test_cli_fmu_cs_and_unit_error(tmp_path, capsys):
 
 
 def test_state_scale_function_equals_natural_state_scale():
-    # The C side's nominal values and error weights: one formula in two notations.
-    from symhyd.numeric.simulation import natural_state_scale
-
+    # The C side's nominal values and error weights equal the simulator's.
     acc = model_access()
     for th in (acc.default_theta, (1.0, 0.0006, 1.0, 1.0, 0.5, 1.0, 1.0, 0.07)):
         got = np.asarray(acc.state_scale_function()(th), dtype=float).ravel()
-        assert np.allclose(got, natural_state_scale(th), rtol=1e-15)
+        assert np.allclose(got, acc.state_scale(th), rtol=1e-15)
