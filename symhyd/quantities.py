@@ -28,6 +28,7 @@ __all__ = [
     "fmi_unit",
     "parse_quantity",
     "parse_theta",
+    "split_theta_text",
     "theta_with_units",
     "to_si",
     "unit_registry",
@@ -116,6 +117,31 @@ def parse_quantity(name: str, text: str, unit: str) -> float:
     return to_si(name, text, unit)
 
 
+def split_theta_text(text: str, count: int, names: Sequence[str]) -> dict | list:
+    """``"M=14 kg,L=75 mm"`` -> ``{"M": "14 kg", "L": "75 mm"}``; ``"14,3200,..."`` -> a list.
+
+    Raises
+    ------
+    ParameterError
+        A name given twice, or name=value mixed with bare values.
+    """
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    if parts and all("=" in p for p in parts):
+        mapping: dict = {}
+        for p in parts:
+            key, val = (s.strip() for s in p.split("=", 1))
+            if key in mapping:
+                raise ParameterError(f"parameter {key} is given twice in theta")
+            mapping[key] = val
+        return mapping
+    if any("=" in p for p in parts):
+        raise ParameterError(
+            "theta mixes name=value and bare values: give every parameter as name=value, "
+            f"or {count} bare SI numbers in the order {', '.join(names)}"
+        )
+    return parts
+
+
 def parse_theta(text_or_values, names: Sequence[str], units: Mapping[str, str]) -> tuple:
     """A parameter vector from ``"M=14 kg,L=75 mm,..."``, a comma list of numbers, a mapping
     or a sequence.
@@ -144,21 +170,7 @@ def parse_theta(text_or_values, names: Sequence[str], units: Mapping[str, str]) 
     """
     names = tuple(names)
     if isinstance(text_or_values, str):
-        parts = [p.strip() for p in text_or_values.split(",") if p.strip()]
-        if parts and all("=" in p for p in parts):
-            mapping: dict = {}
-            for p in parts:
-                key, val = (s.strip() for s in p.split("=", 1))
-                if key in mapping:
-                    raise ParameterError(f"parameter {key} is given twice in theta")
-                mapping[key] = val
-            return parse_theta(mapping, names, units)
-        if any("=" in p for p in parts):
-            raise ParameterError(
-                "theta mixes name=value and bare values: give every parameter as name=value, "
-                f"or {len(names)} bare SI numbers in the order {', '.join(names)}"
-            )
-        return parse_theta(parts, names, units)
+        return parse_theta(split_theta_text(text_or_values, len(names), names), names, units)
     if isinstance(text_or_values, Mapping):
         unknown = sorted(set(text_or_values) - set(names))
         if unknown:

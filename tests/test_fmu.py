@@ -151,6 +151,11 @@ def test_cli_fmu_cs_and_unit_error(tmp_path, capsys):
     md = read_model_description(str(out))
     assert md.coSimulation is not None and md.modelExchange is None
     assert {v.name: float(v.start) for v in md.modelVariables if v.name == "L"} == {"L": 0.075}
+    # Only some parameters: the others keep Figure 2's values.
+    assert main(["fmu", "--kind", "cs", "--theta", "b=5000 bar", "--out", str(out)]) == 0
+    start = {v.name: float(v.start) for v in read_model_description(str(out)).modelVariables
+             if v.causality == "parameter"}  # fmt: skip
+    assert start["b"] == 5e8 and start["P"] == 7e6
     bad = theta.replace("L=75 mm", "L=70 bar")
     assert main(["fmu", "--theta", bad, "--out", str(tmp_path / "x.fmu")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

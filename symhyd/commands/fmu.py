@@ -44,8 +44,8 @@ def add_parser(sub) -> None:
         "--theta",
         default=None,
         metavar="THETA",
-        help="parameter start values, e.g. 'M=14 kg,L=75 mm,...' or 8 SI numbers "
-        "(default: Figure 2)",
+        help="parameter start values with units, e.g. 'L=75 mm,b=5300 bar' (the others keep "
+        "their defaults: Figure 2), or one SI number per parameter in order",
     )
     p.add_argument("--out", type=Path, required=True, metavar="FILE.fmu", help="FMU to write")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -54,9 +54,9 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from symhyd.codegen.fmu import build_fmu
-    from symhyd.quantities import theta_with_units
 
-    theta = theta_with_units(args.theta) if args.theta else None
+    # The model parses and checks the text (its parameter names and units).
+    theta = args.theta or None
     b = build_fmu(
         args.out,
         args.model,

@@ -96,14 +96,21 @@ class ModelAccess:
     def theta(self, values=None) -> tuple[float, ...]:
         """Validated θ (SI floats) from None (the default), a ``Theta``, or text, a mapping
         or a sequence whose entries may carry units (:func:`symhyd.quantities.theta_with_units`).
+        Text ``name=value`` or a mapping may name only some parameters: the others keep
+        their defaults.
         """
         from symhyd.models.hydraulic_cylinder.parameters import Theta
-        from symhyd.quantities import theta_with_units
+        from symhyd.quantities import split_theta_text, theta_with_units
 
         if values is None:
             values = self.default_theta
         if isinstance(values, Theta):
             return values.as_tuple()
+        if isinstance(values, str):
+            values = split_theta_text(values, len(self.parameters), self.parameter_names)
+        if isinstance(values, dict):
+            # Parameters not given keep their defaults (Figure 2).
+            values = {**dict(zip(self.parameter_names, self.default_theta, strict=True)), **values}
         return theta_with_units(values)
 
     # ---- casadi Functions -----------------------------------------------------------
