@@ -13,7 +13,7 @@ import pytest
 fmpy = pytest.importorskip("fmpy")
 
 from fmpy import read_model_description, simulate_fmu  # noqa: E402
-from fmpy.validation import validate_fmu  # noqa: E402
+from fmpy.validation import validate_fmu, validate_model_description  # noqa: E402
 
 from symhyd.cli import main  # noqa: E402
 from symhyd.codegen.fmu import build_fmu  # noqa: E402
@@ -61,6 +61,11 @@ def _state_error(r, X, ref, xs):
 def test_model_description_validates(fmus, fmi, rep):
     assert validate_fmu(str(fmus[fmi, rep])) == []
     md = read_model_description(str(fmus[fmi, rep]))
+    # The stricter checks too: variable names and the model structure (dependencies).
+    assert (
+        validate_model_description(md, validate_variable_names=True, validate_model_structure=True)
+        == []
+    )
     assert md.fmiVersion == f"{fmi}.0"
     assert md.numberOfEventIndicators == 6
     assert md.modelExchange is not None and md.coSimulation is not None
