@@ -13,7 +13,17 @@ import sys
 from symhyd.errors import ParameterError
 
 #: Command name -> module in symhyd.commands. A module that is not there yet is skipped.
-COMMANDS = ("derive", "point", "sweep", "figures", "reproduce", "design", "codegen", "fmu")
+COMMANDS = (
+    "derive",
+    "point",
+    "sweep",
+    "figures",
+    "reproduce",
+    "design",
+    "codegen",
+    "models",
+    "fmu",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from symhyd import __version__
+    from symhyd._version import __version__
 
     return f"symhyd {__version__}"
 

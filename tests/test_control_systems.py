@@ -59,8 +59,8 @@ def central_jacobian(x, u, th):
 
 
 def test_paper_point_equals_symbolic_model_12():
+    from symhyd.models.hydraulic_cylinder.linear import linearized_model
     from symhyd.models.hydraulic_cylinder.model import nominal_model
-    from symhyd.symbolic.linearization import linearized_model
 
     lm, th_sym = linearized_model(), nominal_model().theta
     for th in (FIGURE2_THETA, theta_special(0.0006, 0.5, 0.07)):

@@ -176,3 +176,38 @@ def test_state_scale_function_equals_natural_state_scale():
     for th in (acc.default_theta, (1.0, 0.0006, 1.0, 1.0, 0.5, 1.0, 1.0, 0.07)):
         got = np.asarray(acc.state_scale_function()(th), dtype=float).ravel()
         assert np.allclose(got, acc.state_scale(th), rtol=1e-15)
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_library_model_fmu_matches_simulate(tmp_path, fmi):
+    # A library model other than the paper's: the cylinder with a first-order servo valve
+    # (a fifth state x_v, input u_ref, parameter tau), the same export path.
+    acc = model_access("cylinder-servo-valve")
+    th = acc.theta({"tau": "5 ms"})  # the other parameters: Figure 2
+    path = build_fmu(tmp_path / "servo.fmu", acc, fmi=fmi, theta={"tau": "5 ms"}).path
+    assert validate_fmu(str(path)) == []
+    md = read_model_description(str(path))
+    var = {v.name: v for v in md.modelVariables}
+    assert var["tau"].unit == "s" and float(var["tau"].start) == 0.005
+    assert var["u_ref"].causality == "input"
+    states = [f"state.{acc.fmu_name(s)}" for s in acc.states]
+    assert len(states) == 5
+    amp, f = 2e-3, 5.0  # 2 mm of spool demand at 5 Hz: leaves Omega
+    t = np.linspace(0.0, 0.3, 301)
+    ref = acc.simulate(th, acc.test_initial_state(th), sine(amp, f), t)
+    assert ref.status == "escaped"
+    for kind in ("me", "cs"):
+        r = simulate_fmu(
+            str(path),
+            fmi_type=KINDS[kind],
+            start_values={"u_amplitude": amp, "u_frequency": f},
+            stop_time=0.3,
+            output_interval=0.001,
+            relative_tolerance=1e-10 if kind == "me" else 1e-9,
+            output=states,
+            early_return_allowed=True,
+        )
+        X = np.column_stack([r[n] for n in states])
+        Xi = np.column_stack([np.interp(ref.t, r["time"], X[:, i]) for i in range(5)])
+        assert float(np.max(np.abs(Xi - ref.x) / acc.state_scale(th))) < 1e-6
+        assert abs(float(r["time"][-1]) - ref.escape_time) <= 1e-6 * ref.escape_time

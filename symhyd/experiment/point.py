@@ -40,18 +40,21 @@ from symhyd.models.hydraulic_cylinder.parameters import (
     theta_special,
     validate_groups,
 )
-from symhyd.numeric.fit import FIT_KEYS, fit_linear_outputs, fit_step
-from symhyd.numeric.signals import sine
-from symhyd.numeric.simulation import (
+
+# The defaults without the simulator: a warm compiled run imports no sympy.
+from symhyd.numeric.defaults import (
     DEFAULT_ATOL,
     DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
-    SimulationResult,
-    simulate,
+    boundary_eps,
 )
-from symhyd.numeric.simulation import (
+from symhyd.numeric.defaults import (
     check_positive as _check_positive,
 )
+from symhyd.numeric.fit import FIT_KEYS, fit_linear_outputs, fit_step
+from symhyd.numeric.signals import sine
 
 __all__ = [
     "REPRESENTATIONS",
@@ -137,20 +140,10 @@ def _none_if_nan(v):
     return None if math.isnan(v) else v
 
 
-@cache
 def _initial_state_functions():
-    import sympy as sp
+    from symhyd.experiment.chunk import initial_state_function
 
-    from symhyd.models.hydraulic_cylinder.model import nominal_model
-    from symhyd.symbolic.linearization import (
-        group_symbols,
-        test_initial_state,
-        test_initial_state_nondimensional,
-    )
-
-    nd = sp.lambdify(list(group_symbols()), list(test_initial_state_nondimensional()), "math")
-    orig = sp.lambdify(list(nominal_model().theta), list(test_initial_state()), "math")
-    return nd, orig
+    return initial_state_function("nondimensional"), initial_state_function("original")
 
 
 def _check_representation(representation):
@@ -205,7 +198,7 @@ def test_setup(
             "theta_special": th_sp,
             "fit_step": T_u / n,
         }
-    from symhyd.symbolic.scaling import numeric_scales, physical_from_groups
+    from symhyd.models.hydraulic_cylinder.paper import numeric_scales, physical_from_groups
 
     th = physical_from_groups(D, A, P, base_theta=base_theta)
     sc = numeric_scales(th)
@@ -241,10 +234,18 @@ def _run(
     backend,
     method,
 ):
+    from symhyd.models import get
     from symhyd.numeric.functions import linear_matrices, output_matrix
     from symhyd.numeric.linear_response import linear_response
+    from symhyd.numeric.simulation import SimulationResult, simulate
 
     t_start = time.perf_counter()
+    model = get("cylinder")
+    rhs = backend
+    if backend == "generated":
+        from symhyd.codegen import load_generated_rhs
+
+        rhs = load_generated_rhs()
     if method is None:
         # The compiled method brings its own (casadi-translated) right-hand side.
         method = default_point_method() if backend == "casadi" else "cvodes"
@@ -261,6 +262,7 @@ def _run(
     )
     t_setup = time.perf_counter()
     sim: SimulationResult = simulate(
+        model,
         setup["theta"],
         setup["x0"],
         setup["u"],
@@ -269,7 +271,7 @@ def _run(
         atol=DEFAULT_ATOL if atol is None else atol,
         boundary="closed" if boundary is None else boundary,
         boundary_tol=DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol,
-        backend=backend,
+        backend=rhs,
         method=method,
     )
     t_sim = time.perf_counter()
@@ -277,15 +279,16 @@ def _run(
     Xs, th_sp = setup["X_s"], setup["theta_special"]
     nondim = representation == "nondimensional"
     x_star = sim.x if nondim else sim.x / Xs
-    C_star = output_matrix(th_sp)
+    C_star = output_matrix(model, th_sp)
     lin = None
     if n >= 2:
         lin = linear_response(
+            model,
             setup["theta"],
             setup["x0"],
             setup["u"],
             setup["t"][:n],
-            matrices=linear_matrices(setup["theta"]),
+            matrices=linear_matrices(model, setup["theta"]),
         )
         t_lin = time.perf_counter()
         xhat_star = lin.x if nondim else lin.x / Xs
@@ -307,7 +310,7 @@ def _run(
 
 
 #: Integration method of :func:`run_point` (and so of the sweep and ``symhyd point``):
-#: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.numeric.compiled_integrator`. Measured with
+#: the compiled Rosenbrock (Rodas5P) of :mod:`symhyd.numeric.rosenbrock`. Measured with
 #: ``python benchmarks/bench_point.py`` (40 points, rtol 1e-9, atol 1e-11, shared 2-core
 #: machine, final runs): 3.2-3.3 ms per experiment against 12.8-12.9 ms with CVODES;
 #: median ratio vs scipy odeint 5.2-5.8 against 1.4 (vs solve_ivp 35 against 8). The
@@ -330,13 +333,15 @@ def default_point_method() -> str:
     """
     if DEFAULT_POINT_METHOD != "rosenbrock":
         return DEFAULT_POINT_METHOD
-    from symhyd.codegen.build import CodegenBuildError
-    from symhyd.numeric.compiled_integrator import library_for
+    from symhyd.experiment.chunk import MODEL, UNITY, _problem
+    from symhyd.numeric.rosenbrock import load_library
     from symhyd.numeric.signals import Sine
+    from symhyd.toolchain import BuildError
 
     try:
-        library_for(Sine)
-    except CodegenBuildError as exc:
+        # The library run_point's compiled path uses (specialised to theta_special).
+        load_library(f"library:{MODEL}", Sine, None, _problem, UNITY)
+    except BuildError as exc:
         reason = str(exc).splitlines()[0]
         warnings.warn(
             f"the compiled integrator is not available ({reason}); using CVODES",
@@ -415,6 +420,22 @@ def run_point(
     -------
     PointResult
     """
+    if method is None and backend == "casadi":
+        method = default_point_method()
+    if method == "rosenbrock" and representation == "nondimensional" and backend == "casadi":
+        return _run_compiled(
+            Dstar,
+            Astar,
+            Pstar,
+            freq,
+            amplitude,
+            periods,
+            rtol,
+            atol,
+            boundary,
+            boundary_tol,
+            fit_step,
+        )
     setup, sim, _, _, _, fits, te, timings, wall = _run(
         Dstar,
         Astar,
@@ -451,6 +472,57 @@ def run_point(
         n_fit=len(sim.t),
         fit_step=setup["fit_step"],
         timings=timings,
+    )
+
+
+def _run_compiled(
+    Dstar, Astar, Pstar, freq, amplitude, periods, rtol, atol, boundary, boundary_tol, step
+) -> PointResult:
+    """The whole experiment in C (:func:`symhyd.experiment.chunk.run_chunk`, one point)."""
+    from symhyd.experiment.chunk import run_chunk
+
+    t_start = time.perf_counter()
+    D, A, P = validate_groups(Dstar, Astar, Pstar)
+    f = _check_positive("freq (f*)", freq)
+    amp = _check_positive("amplitude", amplitude)
+    per = _check_positive("periods", periods)
+    h = None if step is None else _check_positive("fit_step", step)
+    boundary = "closed" if boundary is None else boundary
+    tol = _check_positive(
+        "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
+    )
+    r = run_chunk(
+        [(D, A, P, f)],
+        amplitude=amp,
+        periods=per,
+        rtol=_check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0),
+        atol=_check_positive("atol", DEFAULT_ATOL if atol is None else atol),
+        boundary_eps=boundary_eps(boundary, tol),
+        escape_rtol=DEFAULT_ESCAPE_RTOL,
+        max_steps=DEFAULT_MAX_STEPS,
+        step=h,
+    )
+    wall = time.perf_counter() - t_start
+    te = r.escape_time[0]
+    return PointResult(
+        Dstar=float(Dstar),
+        Astar=float(Astar),
+        Pstar=float(Pstar),
+        freq=float(freq),
+        exists=bool(r.exists[0]),
+        escape_time=None if math.isnan(te) else float(te),
+        escape_reason=r.escape_reason(0),
+        fit=r.fit_dict(0),
+        steps=int(r.steps[0]),
+        rhs_evals=int(r.rhs_evals[0]),
+        wall_time=wall,
+        status=r.status_name(0),
+        message=r.messages[0],
+        representation="nondimensional",
+        boundary=boundary,
+        n_fit=int(r.n_fit[0]),
+        fit_step=float(r.fit_step[0]),
+        timings={"experiment": wall},
     )
 
 
