@@ -3,7 +3,8 @@
 For each case, the FMU is simulated by FMPy (Model Exchange with FMPy's own CVode at
 rtol 1e-10, absolute tolerances rtol * the state nominals; Co-Simulation with symhyd's
 compiled Rosenbrock inside at rtol 1e-9) and compared with ``symhyd.simulate`` (CVODES,
-rtol 1e-9) on the same grid:
+rtol 1e-9) on the same grid, for the paper's cylinder and for a library model (the
+cylinder with a first-order servo valve, ``cylinder-servo-valve``):
 
 - state error: max over the grid and the states of |x_FMU - x_simulate| / x_scale,
   x_scale = (L, sqrt(M L A+ P), P, P) (the FMU's nominal values);
@@ -31,28 +32,24 @@ from symhyd.experiment.point import test_setup  # noqa: E402
 from symhyd.numeric.model_access import model_access  # noqa: E402
 from symhyd.numeric.signals import sine  # noqa: E402
 
-STATES = ["state.s", "state.p_m", "state.p_plus", "state.p_minus"]
 NAMES = ["M", "D", "L", "A_plus", "A_minus", "b", "C", "P"]
 
 
-def cases(acc):
+def cases(acc, servo):
     th = acc.default_theta
     t = np.linspace(0.0, 0.3, 301)
-    yield (
-        "Figure 2, 0.2 mm at 10 Hz",
-        "original",
-        th,
-        acc.test_initial_state(th),
-        sine(2e-4, 10.0),
-        t,
-    )
+    x0 = acc.test_initial_state(th)
+    yield "Figure 2, 0.2 mm at 10 Hz", acc, "original", th, x0, sine(2e-4, 10.0), t
     for rep, f in (("nondimensional", 0.3), ("original", 0.3), ("original", 0.001)):
         st = test_setup(0.0006, 0.5, 0.07, f, representation=rep)
-        yield f"CASE-a f*={f} ({rep})", rep, st["theta"], st["x0"], st["u"], st["t"]
+        yield f"CASE-a f*={f} ({rep})", acc, rep, st["theta"], st["x0"], st["u"], st["t"]
+    th = servo.theta({"tau": "5 ms"})
+    x0 = servo.test_initial_state(th)
+    yield "servo valve tau 5 ms, 2 mm 5 Hz", servo, "original", th, x0, sine(2e-3, 5.0), t
 
 
 def main() -> None:
-    acc = model_access()
+    acc, servo = model_access(), model_access("cylinder-servo-valve")
     print(f"{'case':34s} {'FMI':>3s} {'kind':>4s} {'state error':>12s} {'t_e rel. error':>15s}")
     with tempfile.TemporaryDirectory() as tmp:
         fmus = {
@@ -60,30 +57,38 @@ def main() -> None:
             for fmi in (2, 3)
             for rep in ("original", "nondimensional")
         }
+        for fmi in (2, 3):
+            fmus[fmi, "servo"] = build_fmu(
+                Path(tmp) / f"servo{fmi}.fmu", servo, fmi=fmi, theta={"tau": "5 ms"}
+            ).path
         worst = [0.0, 0.0]
-        for label, rep, th, x0, u, t in cases(acc):
-            ref = acc.simulate(th, x0, u, t)
-            sv = dict(zip(STATES, x0, strict=True))
+        for label, model, rep, th, x0, u, t in cases(acc, servo):
+            ref = model.simulate(th, x0, u, t)
+            states = [f"state.{model.fmu_name(v)}" for v in model.states]
+            sv = dict(zip(states, x0, strict=True))
             sv.update(u_amplitude=u.amplitude, u_frequency=u.frequency)
             if rep == "nondimensional":
                 sv.update(D_star=th[1], A_star=th[4], P_star=th[7])
             else:
-                sv.update(dict(zip(NAMES, th, strict=True)))
-            xs = acc.state_scale(th)
+                sv.update(dict(zip(NAMES, th, strict=False)))
+            xs = model.state_scale(th)
+            key = "servo" if model is servo else rep
             for fmi in (2, 3):
                 for kind, fmi_type in (("me", "ModelExchange"), ("cs", "CoSimulation")):
                     r = simulate_fmu(
-                        str(fmus[fmi, rep]),
+                        str(fmus[fmi, key]),
                         fmi_type=fmi_type,
                         start_values=sv,
                         stop_time=float(t[-1]),
                         output_interval=float(t[1] - t[0]),
                         relative_tolerance=1e-10 if kind == "me" else 1e-9,
-                        output=STATES,
+                        output=states,
                         early_return_allowed=True,
                     )
-                    X = np.column_stack([r[n] for n in STATES])
-                    Xi = np.column_stack([np.interp(ref.t, r["time"], X[:, i]) for i in range(4)])
+                    X = np.column_stack([r[n] for n in states])
+                    Xi = np.column_stack(
+                        [np.interp(ref.t, r["time"], X[:, i]) for i in range(X.shape[1])]
+                    )
                     err = float(np.max(np.abs(Xi - ref.x) / xs))
                     worst[0] = max(worst[0], err)
                     te = "inside" if ref.escape_time is None else ""
