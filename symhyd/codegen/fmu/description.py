@@ -49,27 +49,14 @@ def model_description(
     root.set("guid", layout.guid())
     root.set("numberOfEventIndicators", str(len(m.faces)))
     sources = ["fmi2_wrapper.c", "fmu_core.c", "model.c", "integrator.c"]
-    if kind in ("me", "both"):
-        me = ET.SubElement(
-            root,
-            "ModelExchange",
-            {
-                "modelIdentifier": ident,
-                "canNotUseMemoryManagementFunctions": "true",
-            },
-        )
-        _sources(me, sources)
-    if kind in ("cs", "both"):
-        cs = ET.SubElement(
-            root,
-            "CoSimulation",
-            {
-                "modelIdentifier": ident,
-                "canHandleVariableCommunicationStepSize": "true",
-                "canNotUseMemoryManagementFunctions": "true",
-            },
-        )
-        _sources(cs, sources)
+    common = {"modelIdentifier": ident, "canNotUseMemoryManagementFunctions": "true"}
+    interfaces = (
+        ("me", "ModelExchange", {}),
+        ("cs", "CoSimulation", {"canHandleVariableCommunicationStepSize": "true"}),
+    )
+    for short, element, extra in interfaces:
+        if kind in (short, "both"):
+            _sources(ET.SubElement(root, element, {**common, **extra}), sources)
     _unit_definitions(root, layout)
     _default_experiment(root, layout)
 
