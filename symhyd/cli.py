@@ -26,6 +26,7 @@ COMMANDS = (
     "models",
     "identify",
     "locate",
+    "fmu",
 )
 
 
