@@ -13,7 +13,7 @@ import sys
 from symhyd.errors import ParameterError
 
 #: Command name -> module in symhyd.commands. A module that is not there yet is skipped.
-COMMANDS = ("derive", "point", "sweep", "figures", "reproduce", "design", "codegen")
+COMMANDS = ("derive", "point", "sweep", "figures", "reproduce", "design", "codegen", "tolerance")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,289 @@
+"""The one adapter between the map tools (design region, tolerance) and a model.
+
+``symhyd design-region`` and ``symhyd tolerance`` read a sweep map of the
+nondimensional groups and translate between physical parameters and groups. Everything
+they need from the model goes through :class:`MapModel`:
+
+* the parameter names, units and nominal order;
+* the groups and scales as monomials (exponent tables), read off the model's scaling;
+* θ -> groups and scales, groups (+ some fixed parameters) -> physical θ;
+* the one-point experiment (:func:`symhyd.experiment.point.run_point`) at a group point,
+  used to confirm what the map says by direct simulation.
+
+Today :func:`map_model` wraps the paper's cylinder (Proposition 1). The generic model type
+(issue 9) plugs in here, and only here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import cache
+
+from symhyd.errors import ParameterError
+
+__all__ = ["MapModel", "map_model", "parse_assignments", "monomial_value", "monomial_label"]
+
+
+@dataclass(frozen=True)
+class MapModel:
+    """What the map tools know about a model (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        Model name (for outputs).
+    parameters : tuple of str
+        Parameter names in the model's order, e.g. ``("M", "D", ..., "P")``.
+    units : dict
+        Parameter name -> SI unit string.
+    groups : dict
+        Group name (``"Dstar"``, ...) -> {parameter: exponent}; each group is the monomial
+        Π θ_j^e_j.
+    group_symbols : dict
+        Group name -> printed symbol (``"D*"``).
+    group_axes : tuple of str
+        Group names in the order of the sweep axes.
+    scales : dict
+        Scale name (``"T_s"``, ``"X_s[s]"``, ..., ``"U_s"``) -> {parameter: exponent}
+        (a constant factor, if any, in ``scale_factors``).
+    scale_units : dict
+        Scale name -> SI unit.
+    scale_factors : dict
+        Scale name -> constant factor of the monomial (1 for Proposition 1).
+    point_function : callable
+        ``f(*groups, freq, **options) -> PointResult``: the one-point experiment.
+    model : object
+        The wrapped model value.
+    """
+
+    name: str
+    parameters: tuple[str, ...]
+    units: dict
+    groups: dict
+    group_symbols: dict
+    group_axes: tuple[str, ...]
+    scales: dict
+    scale_units: dict
+    scale_factors: dict = field(default_factory=dict)
+    point_function: object = None
+    model: object = None
+
+    # ---- parameters --------------------------------------------------------------
+    def check_names(self, names, what: str = "parameter") -> None:
+        """Raise a one-line ParameterError for names the model does not have."""
+        bad = [n for n in names if n not in self.parameters]
+        if bad:
+            raise ParameterError(
+                f"unknown {what} {', '.join(repr(b) for b in bad)}; the {self.name} has "
+                f"{', '.join(self.parameters)}"
+            )
+
+    def theta_mapping(self, theta) -> dict[str, float]:
+        """θ as {name: value}, validated: every parameter given, finite and > 0."""
+        if not isinstance(theta, Mapping):
+            vals = list(theta)
+            if len(vals) != len(self.parameters):
+                raise ParameterError(
+                    f"theta needs {len(self.parameters)} values ({', '.join(self.parameters)}), "
+                    f"got {len(vals)}"
+                )
+            theta = dict(zip(self.parameters, vals, strict=True))
+        self.check_names(theta)
+        missing = [n for n in self.parameters if n not in theta]
+        if missing:
+            raise ParameterError(
+                f"theta is missing {', '.join(missing)}: give all of {', '.join(self.parameters)}"
+            )
+        out = {}
+        for n in self.parameters:
+            v = _positive_float(n, theta[n], self.units[n])
+            out[n] = v
+        return out
+
+    def theta_tuple(self, theta) -> tuple[float, ...]:
+        m = self.theta_mapping(theta)
+        return tuple(m[n] for n in self.parameters)
+
+    # ---- groups and scales -------------------------------------------------------
+    def group_values(self, theta) -> dict[str, float]:
+        """The groups of a physical θ (mapping or sequence)."""
+        m = self.theta_mapping(theta)
+        return {g: monomial_value(e, m) for g, e in self.groups.items()}
+
+    def scale_values(self, theta) -> dict[str, float]:
+        """The scales of a physical θ [SI]."""
+        m = self.theta_mapping(theta)
+        return {
+            s: self.scale_factors.get(s, 1.0) * monomial_value(e, m) for s, e in self.scales.items()
+        }
+
+    def group_determines(self, fixed) -> dict[str, dict[str, Fraction]]:
+        """For each group, the monomial in the *free* parameters it fixes.
+
+        With the parameters in ``fixed`` given, group g = c · Π_free θ_j^e_j, so a value
+        of g fixes the free monomial Π_free θ_j^e_j. It is normalized so that its
+        leading exponent is +1 (D* with D, A+, b fixed fixes L/M, not (L/M)^(1/2)).
+        """
+        self.check_names(fixed, "fixed parameter")
+        out = {}
+        for g, e in self.groups.items():
+            free = {n: x for n, x in e.items() if n not in fixed}
+            if free:
+                lead = next(iter(free.values()))
+                out[g] = {n: x / lead for n, x in free.items()}
+            else:
+                out[g] = {}
+        return out
+
+    def physical_family(self, group_point: Mapping[str, float], fixed: Mapping[str, float]):
+        """Values of the free monomials (see :meth:`group_determines`) at a group point."""
+        det = self.group_determines(fixed)
+        out = {}
+        for g, mono in det.items():
+            if not mono:
+                continue
+            e = self.groups[g]
+            lead = e[next(iter(mono))]
+            const = monomial_value({n: x for n, x in e.items() if n in fixed}, fixed)
+            out[monomial_label(mono)] = (group_point[g] / const) ** (1.0 / float(lead))
+        return out
+
+    def physical_from_groups(self, group_point: Mapping[str, float], base_theta) -> dict:
+        """A physical θ with the given groups, keeping ``base_theta`` where possible."""
+        base = self.theta_tuple(base_theta)
+        th = _cylinder_physical(self, group_point, base)
+        return dict(zip(self.parameters, th, strict=True))
+
+    # ---- experiment --------------------------------------------------------------
+    def run_point(self, group_point: Mapping[str, float], freq: float, **options):
+        """The one-point experiment at a group point (direct simulation)."""
+        args = [float(group_point[g]) for g in self.group_axes]
+        return self.point_function(*args, float(freq), **options)
+
+
+def monomial_value(exponents: Mapping[str, Fraction], values: Mapping[str, float]) -> float:
+    """Π values[n]^e over the exponent table (log form: no overflow for tiny areas)."""
+    s = sum(float(e) * math.log(values[n]) for n, e in exponents.items())
+    return math.exp(s)
+
+
+def monomial_label(exponents: Mapping[str, Fraction]) -> str:
+    """A readable monomial: ``{"L": 1, "M": -1}`` -> ``"L/M"``."""
+    num, den = [], []
+    for n, e in exponents.items():
+        e = Fraction(e)
+        a = abs(e)
+        term = n if a == 1 else f"{n}^({a})" if a.denominator != 1 else f"{n}^{a}"
+        (num if e > 0 else den).append(term)
+    top = "*".join(num) or "1"
+    if not den:
+        return top
+    return f"{top}/{den[0]}" if len(den) == 1 else f"{top}/({'*'.join(den)})"
+
+
+def parse_assignments(text: str, what: str = "--theta") -> dict[str, str]:
+    """Parse ``NAME=VALUE,NAME=VALUE`` (values kept as strings); errors name the item."""
+    out = {}
+    for item in (t.strip() for t in str(text).split(",")):
+        if not item:
+            continue
+        if "=" not in item:
+            raise ParameterError(f"{what}: {item!r} is not NAME=VALUE")
+        k, v = (s.strip() for s in item.split("=", 1))
+        if not k:
+            raise ParameterError(f"{what}: {item!r} has no parameter name")
+        if k in out:
+            raise ParameterError(f"{what}: parameter {k!r} given twice")
+        out[k] = v
+    if not out:
+        raise ParameterError(f"{what}: no NAME=VALUE given")
+    return out
+
+
+def _positive_float(name: str, v, unit: str) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ParameterError(f"parameter {name} must be a number, got {v!r}") from None
+    if not math.isfinite(f) or f <= 0:
+        raise ParameterError(f"parameter {name} = {v!r} is out of range: need > 0 [{unit}]")
+    return f
+
+
+def _exponent_table(expr, symbols_by_name) -> dict[str, Fraction]:
+    from symhyd.symbolic.monomial import monomial
+
+    mono = monomial(expr)
+    by_symbol = {s: n for n, s in symbols_by_name.items()}
+    out = {by_symbol[s]: Fraction(int(e.p), int(e.q)) for s, e in mono.symbols}
+    factor = mono.sign * math.prod(float(p) ** float(c) for p, c in mono.primes)
+    return out, factor
+
+
+def _cylinder_physical(mm: MapModel, group_point, base) -> tuple:
+    from symhyd.symbolic.scaling import physical_from_groups
+
+    return physical_from_groups(*(float(group_point[g]) for g in mm.group_axes), base)
+
+
+@cache
+def _cylinder() -> MapModel:
+    from symhyd.experiment.point import run_point
+    from symhyd.models.hydraulic_cylinder.model import nominal_model
+    from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, PARAMETER_UNITS
+    from symhyd.symbolic.scaling import proposition1
+
+    m = nominal_model()
+    sc = proposition1()
+    syms = {n: m.params[n] for n in PARAMETER_NAMES}
+    groups = {}
+    for key, name in (("D*", "Dstar"), ("A*", "Astar"), ("P*", "Pstar")):
+        groups[name], _ = _exponent_table(sc.groups[key], syms)
+    scales, factors = {}, {}
+    exprs = {"T_s": sc.T, **{f"X_s[{s}]": x for s, x in zip(STATES, sc.X, strict=True)}}
+    exprs["U_s"] = sc.U
+    for k, e in exprs.items():
+        scales[k], factors[k] = _exponent_table(e, syms)
+    return MapModel(
+        name="hydraulic cylinder (paper)",
+        parameters=tuple(PARAMETER_NAMES),
+        units=dict(PARAMETER_UNITS),
+        groups=groups,
+        group_symbols={"Dstar": "D*", "Astar": "A*", "Pstar": "P*"},
+        group_axes=("Dstar", "Astar", "Pstar"),
+        scales=scales,
+        scale_units=dict(SCALE_UNITS),
+        scale_factors=factors,
+        point_function=run_point,
+        model=m,
+    )
+
+
+#: State names of the cylinder, in the order of X_s.
+STATES = ("s", "p_m", "p_plus", "p_minus")
+SCALE_UNITS = {
+    "T_s": "s",
+    "X_s[s]": "m",
+    "X_s[p_m]": "kg*m/s",
+    "X_s[p_plus]": "Pa",
+    "X_s[p_minus]": "Pa",
+    "U_s": "m",
+}
+
+
+def map_model(model=None) -> MapModel:
+    """The :class:`MapModel` of ``model`` (default: the paper's cylinder).
+
+    Parameters
+    ----------
+    model : MapModel, str or None
+        ``None`` or ``"cylinder"`` for the paper's cylinder; a MapModel is returned as is.
+    """
+    if model is None or (isinstance(model, str) and model in ("cylinder", "hydraulic_cylinder")):
+        return _cylinder()
+    if isinstance(model, MapModel):
+        return model
+    raise ParameterError(f"model {model!r} is not supported by the map tools; allowed: 'cylinder'")

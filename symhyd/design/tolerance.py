@@ -1,0 +1,712 @@
+"""Tolerances through the scaling: parameter intervals -> a box of groups -> the map.
+
+Remark 2: any change of the physical parameters is exactly a move in (D*, A*, P*). Each
+group and each scale is a monomial Π θ_j^e_j (exponents read off the scaling by
+:class:`symhyd.design.map_model.MapModel`), so over a box of parameter intervals
+
+* its exact extremes sit at corners: the lower end takes lo_j where e_j > 0 and hi_j where
+  e_j < 0, the upper end the opposite (:func:`monomial_range`);
+* its log-spread is Σ |e_j| ln(hi_j/lo_j); the parameter with the largest term dominates.
+
+With a sweep map (:class:`symhyd.design.group_map.GroupMap`), existence and FIT over the box
+are read without re-simulating:
+
+* the worst case over the group box, exact for the interpolated map (its extremes lie on a
+  finite candidate set), and the worst of the 2^k parameter corners;
+* the probability of existence (and of FIT >= a threshold) under independent uniform, or
+  truncated normal, parameter distributions, by sampling the parameters and reading the
+  interpolated map at their groups;
+* the worst corners, confirmed by direct simulation of those physical cylinders.
+
+:func:`brute_force` is the baseline a Monte-Carlo tool would run: one direct simulation
+per sample.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from symhyd.design.group_map import GroupMap, quantity_variable
+from symhyd.design.map_model import MapModel, map_model, monomial_value
+from symhyd.errors import ParameterError
+
+__all__ = [
+    "DISTRIBUTIONS",
+    "ParameterBox",
+    "MonomialRange",
+    "DirectCheck",
+    "FrequencyVerdict",
+    "ToleranceResult",
+    "make_box",
+    "parse_intervals",
+    "monomial_range",
+    "tolerance",
+    "brute_force",
+    "refine_command",
+]
+
+DISTRIBUTIONS = ("uniform", "normal")
+#: A normal distribution spans its interval with +-3 standard deviations (truncated there).
+NORMAL_SIGMAS = 3.0
+
+
+@dataclass(frozen=True)
+class ParameterBox:
+    """Intervals of the uncertain parameters around a nominal θ.
+
+    Attributes
+    ----------
+    nominal : dict
+        Parameter name -> nominal value [SI].
+    intervals : dict
+        Uncertain parameter -> (lo, hi) [SI]; the others are fixed at their nominal value.
+    distribution : {"uniform", "normal"}
+        Independent uniform on [lo, hi], or normal with mean (lo+hi)/2 and standard
+        deviation (hi-lo)/6, truncated to [lo, hi].
+    """
+
+    nominal: dict
+    intervals: dict
+    distribution: str = "uniform"
+
+    def lo(self, name: str) -> float:
+        return self.intervals.get(name, (self.nominal[name],) * 2)[0]
+
+    def hi(self, name: str) -> float:
+        return self.intervals.get(name, (self.nominal[name],) * 2)[1]
+
+    def corners(self) -> list[dict]:
+        """The 2^k corners of the box (k uncertain parameters) as full θ mappings."""
+        names = [n for n, (lo, hi) in self.intervals.items() if hi > lo]
+        out = []
+        for ends in itertools.product((0, 1), repeat=len(names)):
+            th = dict(self.nominal)
+            for n, e in zip(names, ends, strict=True):
+                th[n] = self.intervals[n][e]
+            out.append(th)
+        return out
+
+    def sample(self, n: int, seed: int, order) -> np.ndarray:
+        """n independent samples (rows) of θ in the parameter order ``order``."""
+        rng = np.random.default_rng(seed)
+        cols = []
+        for name in order:
+            lo, hi = self.lo(name), self.hi(name)
+            if hi == lo:
+                cols.append(np.full(n, lo))
+            elif self.distribution == "uniform":
+                cols.append(rng.uniform(lo, hi, n))
+            else:
+                cols.append(_truncated_normal(rng, lo, hi, n))
+        return np.column_stack(cols)
+
+    def as_dict(self) -> dict:
+        return {
+            "nominal": dict(self.nominal),
+            "intervals": {k: list(v) for k, v in self.intervals.items()},
+            "distribution": self.distribution,
+        }
+
+
+def _truncated_normal(rng, lo, hi, n) -> np.ndarray:
+    mu, sd = 0.5 * (lo + hi), (hi - lo) / (2 * NORMAL_SIGMAS)
+    out = np.empty(0)
+    while out.size < n:  # rejection: 99.7 % are accepted
+        x = rng.normal(mu, sd, 2 * n)
+        out = np.concatenate([out, x[(x >= lo) & (x <= hi)]])
+    return out[:n]
+
+
+def parse_intervals(text: str) -> dict[str, tuple[float, float]]:
+    """Parse ``NAME=LO:HI,NAME=LO:HI`` (SI units); errors name the parameter."""
+    from symhyd.design.map_model import parse_assignments
+
+    out = {}
+    for name, spec in parse_assignments(text, "--interval").items():
+        parts = spec.split(":")
+        if len(parts) != 2:
+            raise ParameterError(f"--interval {name}={spec!r}: expected {name}=LO:HI")
+        try:
+            lo, hi = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise ParameterError(f"--interval {name}={spec!r}: LO and HI must be numbers") from None
+        out[name] = (lo, hi)
+    return out
+
+
+def make_box(
+    theta,
+    *,
+    rel: float | Mapping[str, float] | None = None,
+    intervals: Mapping[str, tuple[float, float]] | None = None,
+    distribution: str = "uniform",
+    model: MapModel | str | None = None,
+) -> ParameterBox:
+    """The parameter box of a nominal θ with relative tolerances or explicit intervals.
+
+    Parameters
+    ----------
+    theta : mapping or sequence
+        Nominal parameters [SI] (all of the model's parameters).
+    rel : float or mapping, optional
+        Relative half-width: θ_j in [θ_j (1 - rel), θ_j (1 + rel)], 0 <= rel < 1; one value
+        for every parameter, or per parameter name.
+    intervals : mapping, optional
+        name -> (lo, hi) [SI], 0 < lo <= hi. Parameters not named stay fixed. Given with
+        ``rel``, these override it.
+    distribution : {"uniform", "normal"}
+
+    Raises
+    ------
+    ParameterError
+        Unknown parameter, lo > hi, lo <= 0, rel outside [0, 1), or a box that lets
+        A- exceed A+ (the model needs A* <= 1).
+    """
+    mm = map_model(model)
+    nominal = mm.theta_mapping(theta)
+    if distribution not in DISTRIBUTIONS:
+        raise ParameterError(f"distribution {distribution!r} is unknown: allowed {DISTRIBUTIONS}")
+    if rel is None and not intervals:
+        raise ParameterError("give the tolerances: --rel REL or --interval NAME=LO:HI,...")
+    box: dict[str, tuple[float, float]] = {}
+    if rel is not None:
+        rels = rel if isinstance(rel, Mapping) else {n: rel for n in mm.parameters}
+        mm.check_names(rels)
+        for n, r in rels.items():
+            r = float(r)
+            if not (math.isfinite(r) and 0 <= r < 1):
+                what = f"--rel for {n}" if isinstance(rel, Mapping) else "--rel"
+                raise ParameterError(f"{what} = {r!r} is out of range: need 0 <= rel < 1")
+            box[n] = (nominal[n] * (1 - r), nominal[n] * (1 + r))
+    for n, (lo, hi) in (intervals or {}).items():
+        mm.check_names([n])
+        lo, hi = float(lo), float(hi)
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ParameterError(f"interval of {n} = [{lo!r}, {hi!r}] must be finite")
+        if lo > hi:
+            raise ParameterError(
+                f"interval of {n}: lo = {lo:g} > hi = {hi:g} [{mm.units[n]}]; need lo <= hi"
+            )
+        if lo <= 0:
+            raise ParameterError(
+                f"interval of {n}: lo = {lo:g} is out of range: need 0 < lo [{mm.units[n]}]"
+            )
+        box[n] = (lo, hi)
+    out = ParameterBox(nominal, box, distribution)
+    _check_area_ratio(out, mm)
+    return out
+
+
+def _check_area_ratio(box: ParameterBox, mm: MapModel) -> None:
+    # The cylinder needs A- <= A+; a box that reaches past it leaves the model.
+    if "A-" in mm.parameters and "A+" in mm.parameters:
+        worst = box.hi("A-") / box.lo("A+")
+        if worst > 1 + 1e-12:
+            raise ParameterError(
+                f"the intervals allow A- > A+ (A* up to {worst:.4g}); the model needs "
+                "A- <= A+: narrow the interval of A- or A+"
+            )
+
+
+@dataclass(frozen=True)
+class MonomialRange:
+    """Exact range of one group or scale over the parameter box.
+
+    Attributes
+    ----------
+    name, unit : str
+    exponents : dict
+        Parameter -> exponent (as a string fraction).
+    nominal, lo, hi : float
+        At the nominal θ, and the exact extremes over the box.
+    lo_corner, hi_corner : dict
+        The uncertain parameters' ends that give lo and hi ("lo"/"hi" per name).
+    spread_share : dict
+        Parameter -> share of the log-spread Σ|e_j| ln(hi_j/lo_j) [0..1].
+    dominant : str or None
+        The parameter with the largest share, or the tied ones joined by ", " (None: the box
+        does not move this monomial).
+    """
+
+    name: str
+    unit: str
+    exponents: dict
+    nominal: float
+    lo: float
+    hi: float
+    lo_corner: dict
+    hi_corner: dict
+    spread_share: dict
+    dominant: str | None
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def monomial_range(name: str, exponents, box: ParameterBox, unit: str = "1") -> MonomialRange:
+    """The exact extremes of Π θ_j^e_j over the box, and which parameter drives its spread."""
+    lo_th, hi_th, lo_c, hi_c, widths = {}, {}, {}, {}, {}
+    for n, e in exponents.items():
+        a, b = box.lo(n), box.hi(n)
+        up = float(e) > 0
+        lo_th[n], hi_th[n] = (a, b) if up else (b, a)
+        if b > a:
+            lo_c[n], hi_c[n] = ("lo", "hi") if up else ("hi", "lo")
+            widths[n] = abs(float(e)) * math.log(b / a)
+    total = sum(widths.values())
+    share = {n: w / total for n, w in widths.items()} if total > 0 else {}
+    top = max(share.values(), default=0.0)
+    # Equal shares (e.g. four parameters with exponent 1/2 and the same rel) are a tie.
+    dominant = ", ".join(n for n, v in share.items() if v >= top * (1 - 1e-9)) if share else None
+    return MonomialRange(
+        name=name,
+        unit=unit,
+        exponents={n: str(e) for n, e in exponents.items()},
+        nominal=monomial_value(exponents, box.nominal),
+        lo=monomial_value(exponents, lo_th),
+        hi=monomial_value(exponents, hi_th),
+        lo_corner=lo_c,
+        hi_corner=hi_c,
+        spread_share=share,
+        dominant=dominant,
+    )
+
+
+@dataclass
+class DirectCheck:
+    """One point read from the map and simulated directly.
+
+    ``label`` says why it was chosen; ``theta`` is the physical cylinder when the point is
+    a parameter corner (simulated in physical units), else None (simulated at the groups).
+    """
+
+    label: str
+    groups: dict
+    theta: dict | None
+    exists_map: bool | None
+    exists_direct: bool
+    fit_map: float | None
+    fit_direct: float | None
+    escape_reason: str | None
+    agrees: bool | None = None  # None: the point lies outside the map
+
+
+@dataclass
+class FrequencyVerdict:
+    """Existence and FIT over the box at one test frequency f*.
+
+    Attributes
+    ----------
+    freq : float
+    coverage : float
+        Fraction of the samples whose groups lie inside the map (the rest are not counted).
+    exists_probability, exists_probability_se : float
+        P(exists) under the distribution, from the interpolated map, and its sampling error.
+    exists_everywhere : bool
+        The interpolated existence holds on the whole group box (worst case).
+    worst_fit, worst_fit_point : float, dict
+        Smallest interpolated FIT over the group box (exact for the interpolant) and where.
+    worst_corner_fit, worst_corner : float, dict
+        Smallest interpolated FIT over the 2^k parameter corners, and that corner.
+    fit_mean, fit_probability : float
+        Mean FIT over the samples; P(FIT >= fit_min) if a threshold is given.
+    checks : list of DirectCheck
+        Worst corner and worst group-box point, simulated directly.
+    map_confirmed : bool or None
+        Every check agrees with the map (same existence, FIT within ``fit_tol``).
+    """
+
+    freq: float
+    coverage: float
+    exists_probability: float | None
+    exists_probability_se: float | None
+    exists_everywhere: bool | None
+    worst_fit: float | None
+    worst_fit_point: dict | None
+    worst_corner_fit: float | None
+    worst_corner: dict | None
+    fit_mean: float | None
+    fit_probability: float | None
+    checks: list = field(default_factory=list)
+    map_confirmed: bool | None = None
+
+
+@dataclass
+class ToleranceResult:
+    """What :func:`tolerance` computed (``as_dict`` is the JSON form of the CLI)."""
+
+    model: str
+    box: ParameterBox
+    groups: dict
+    scales: dict
+    results: str | None = None
+    output: str = "force"
+    fit_min: float | None = None
+    samples: int = 0
+    per_freq: list = field(default_factory=list)
+    seconds: dict = field(default_factory=dict)
+    refine_command: str | None = None
+
+    def as_dict(self) -> dict:
+        d = {
+            "model": self.model,
+            "parameters": self.box.as_dict(),
+            "groups": {k: [r.lo, r.hi] for k, r in self.groups.items()},
+            "groups_nominal": {k: r.nominal for k, r in self.groups.items()},
+            "group_details": {k: r.as_dict() for k, r in self.groups.items()},
+            "scales": {k: [r.lo, r.hi] for k, r in self.scales.items()},
+            "scale_details": {k: r.as_dict() for k, r in self.scales.items()},
+        }
+        if self.results is not None:
+            key = _freq_key
+            d.update(
+                {
+                    "results": self.results,
+                    "output": self.output,
+                    "fit_min": self.fit_min,
+                    "samples": self.samples,
+                    "exists_probability": {
+                        key(v.freq): v.exists_probability for v in self.per_freq
+                    },
+                    "worst_fit": {key(v.freq): v.worst_fit for v in self.per_freq},
+                    "map_confirmed": all(v.map_confirmed is not False for v in self.per_freq),
+                    "per_freq": [_clean(asdict(v)) for v in self.per_freq],
+                    "refine_command": self.refine_command,
+                }
+            )
+        d["seconds"] = self.seconds
+        return _clean(d)
+
+
+def _freq_key(f: float) -> str:
+    return f"{f:g}"
+
+
+def _clean(v):
+    if isinstance(v, dict):
+        return {str(k): _clean(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_clean(x) for x in v]
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, float | np.floating):
+        return float(v) if math.isfinite(float(v)) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+def _fit_or_none(v) -> float | None:
+    return None if v is None or not math.isfinite(float(v)) else float(v)
+
+
+def tolerance(
+    box: ParameterBox,
+    results: GroupMap | str | None = None,
+    *,
+    samples: int = 4096,
+    seed: int = 0,
+    output: str = "force",
+    fit_min: float | None = None,
+    freqs=None,
+    confirm: bool = True,
+    fit_tol: float = 5.0,
+    model: MapModel | str | None = None,
+    log: Callable | None = None,
+) -> ToleranceResult:
+    """Groups, scales and (with a map) existence and FIT over a parameter box.
+
+    Parameters
+    ----------
+    box : ParameterBox
+        From :func:`make_box`.
+    results : GroupMap or path, optional
+        A sweep file (or its map). Without it only the boxes are computed.
+    samples : int
+        Parameter samples for the probabilities (read from the map, no simulation).
+    seed : int
+        Seed of the samples.
+    output : {"force", "p_plus", "p_minus", "s"}
+        Output whose FIT is reported.
+    fit_min : float, optional
+        FIT threshold [%] for ``fit_probability``.
+    freqs : sequence of float, optional
+        Test frequencies (default: all of the map's).
+    confirm : bool
+        Simulate the worst corner and the worst group-box point directly.
+    fit_tol : float
+        A direct FIT within this many percentage points of the map's confirms it.
+    """
+    mm = map_model(model)
+    t0 = time.perf_counter()
+    groups = {g: monomial_range(g, e, box) for g, e in mm.groups.items()}
+    scales = {
+        s: _scaled(monomial_range(s, e, box, mm.scale_units.get(s, "")), mm.scale_factors.get(s))
+        for s, e in mm.scales.items()
+    }
+    res = ToleranceResult(mm.name, box, groups, scales, output=output, fit_min=fit_min)
+    if results is None:
+        res.seconds = {"total": time.perf_counter() - t0}
+        return res
+    gmap = results if isinstance(results, GroupMap) else GroupMap.open(results)
+    fit_var = quantity_variable(output)
+    if fit_var == "exists":
+        raise ParameterError("--output must be a FIT output: p_plus, p_minus, force or s")
+    if int(samples) < 1:
+        raise ParameterError(f"--samples = {samples!r} is out of range: need >= 1")
+    freq_list = (
+        list(gmap.freqs) if freqs is None else [gmap.freqs[gmap.freq_index(f)] for f in freqs]
+    )
+    res.results, res.samples = gmap.source or "<dataset>", int(samples)
+    lo = [groups[g].lo for g in mm.group_axes]
+    hi = [groups[g].hi for g in mm.group_axes]
+    cand = gmap.box_candidates(lo, hi)
+    corners = box.corners()
+    corner_pts = np.array([[mm.group_values(c)[g] for g in mm.group_axes] for c in corners])
+    thetas = box.sample(int(samples), seed, mm.parameters)
+    pts = _groups_of_samples(mm, thetas)
+    inside = gmap.inside(pts)
+    settings = gmap.settings()
+    t_map = time.perf_counter()
+    direct = 0.0
+    for f in freq_list:
+        f = float(f)
+        ex = gmap.exists(f, pts)[inside]
+        fit = gmap.value(fit_var, f, pts)[inside]
+        n_in = int(inside.sum())
+        p = float(ex.mean()) if n_in else None
+        se = math.sqrt(p * (1 - p) / n_in) if n_in else None
+        cand_in = cand[gmap.inside(cand)]
+        ev = gmap.value("exists", f, cand_in)
+        fv = gmap.value(fit_var, f, cand_in)
+        everywhere = bool(np.all(ev >= 0.5)) if cand_in.size and len(cand_in) == len(cand) else None
+        wi = _nanargmin(fv)
+        cf = gmap.value(fit_var, f, corner_pts)
+        ci = _nanargmin(cf)
+        verdict = FrequencyVerdict(
+            freq=f,
+            coverage=n_in / len(pts),
+            exists_probability=p,
+            exists_probability_se=se,
+            exists_everywhere=everywhere,
+            worst_fit=None if wi is None else float(fv[wi]),
+            worst_fit_point=None if wi is None else _gdict(mm, cand_in[wi]),
+            worst_corner_fit=None if ci is None else float(cf[ci]),
+            worst_corner=None if ci is None else _corner_label(box, corners[ci]),
+            fit_mean=_fit_or_none(np.nanmean(fit)) if n_in and np.isfinite(fit).any() else None,
+            fit_probability=(
+                float(np.mean(np.nan_to_num(fit, nan=-np.inf) >= fit_min))
+                if fit_min is not None and n_in
+                else None
+            ),
+        )
+        if confirm:
+            t1 = time.perf_counter()
+            if ci is not None:
+                verdict.checks.append(
+                    _check(
+                        mm,
+                        gmap,
+                        "worst parameter corner",
+                        corner_pts[ci],
+                        corners[ci],
+                        f,
+                        fit_var,
+                        settings,
+                    )
+                )
+            ei = int(np.argmin(gmap.value("exists", f, corner_pts)))
+            if ci is None or ei != ci:
+                verdict.checks.append(
+                    _check(
+                        mm,
+                        gmap,
+                        "corner of least existence",
+                        corner_pts[ei],
+                        corners[ei],
+                        f,
+                        fit_var,
+                        settings,
+                    )
+                )
+            if wi is not None:
+                verdict.checks.append(
+                    _check(
+                        mm,
+                        gmap,
+                        "worst point of the group box",
+                        cand_in[wi],
+                        None,
+                        f,
+                        fit_var,
+                        settings,
+                    )
+                )
+            for c in verdict.checks:
+                c.agrees = (
+                    None
+                    if c.exists_map is None
+                    else bool(
+                        c.exists_map == c.exists_direct
+                        and (
+                            c.fit_map is None
+                            or c.fit_direct is None
+                            or abs(c.fit_map - c.fit_direct) <= fit_tol
+                        )
+                    )
+                )
+            covered = [c.agrees for c in verdict.checks if c.agrees is not None]
+            verdict.map_confirmed = all(covered) if covered else None
+            direct += time.perf_counter() - t1
+        res.per_freq.append(verdict)
+        if log:
+            log(f"  f* = {f:g}: P(exists) = {p}, worst FIT = {verdict.worst_fit}")
+    if any(v.map_confirmed is False for v in res.per_freq):
+        res.refine_command = refine_command(lo, hi, freq_list)
+    t_end = time.perf_counter()
+    res.seconds = {
+        "total": t_end - t0,
+        "map_reading": t_end - t_map - direct,
+        "direct_checks": direct,
+    }
+    return res
+
+
+def refine_command(lo, hi, freqs, points: int = 9) -> str:
+    """A ``symhyd sweep`` command for a local map spanning the group box [lo, hi]."""
+    axes = []
+    for flag, a, b in zip(("--dstar", "--astar", "--pstar"), lo, hi, strict=True):
+        a, b = _round_out(a, -1), _round_out(b, +1)
+        if flag == "--astar":
+            b = min(b, 1.0)
+        axes.append(f"{flag} {a:.6g}:{b:.6g}:{points}" if b > a else f"{flag} {a:.6g}")
+    fl = " ".join(f"{f:g}" for f in freqs)
+    return f"symhyd sweep {' '.join(axes)} --freq {fl} --out local.nc"
+
+
+def _round_out(v: float, direction: int) -> float:
+    # 6 significant digits, rounded away from the box so the local map covers it.
+    r = float(f"{v:.6g}")
+    step = 10 ** (math.floor(math.log10(abs(v))) - 5)
+    if direction < 0 and r > v:
+        r -= step
+    elif direction > 0 and r < v:
+        r += step
+    return float(f"{r:.6g}")
+
+
+def _scaled(r: MonomialRange, factor) -> MonomialRange:
+    if factor in (None, 1, 1.0):
+        return r
+    k = float(factor)
+    return MonomialRange(
+        r.name, r.unit, r.exponents, k * r.nominal, k * r.lo, k * r.hi,
+        r.lo_corner, r.hi_corner, r.spread_share, r.dominant,
+    )  # fmt: skip
+
+
+def _nanargmin(v) -> int | None:
+    v = np.asarray(v, dtype=float)
+    if not np.isfinite(v).any():
+        return None
+    return int(np.nanargmin(v))
+
+
+def _gdict(mm: MapModel, p) -> dict:
+    return {g: float(v) for g, v in zip(mm.group_axes, p, strict=True)}
+
+
+def _corner_label(box: ParameterBox, th: dict) -> dict:
+    return {n: float(th[n]) for n in box.intervals}
+
+
+def _groups_of_samples(mm: MapModel, thetas: np.ndarray) -> np.ndarray:
+    # log g = E log θ: one matrix product for all samples.
+    E = np.array([[float(mm.groups[g].get(n, 0)) for n in mm.parameters] for g in mm.group_axes])
+    return np.exp(np.log(thetas) @ E.T)
+
+
+def _check(mm, gmap, label, point, theta, f, fit_var, settings) -> DirectCheck:
+    g = _gdict(mm, point)
+    opts = dict(settings)
+    if theta is not None:
+        # A parameter corner is a physical cylinder: simulate it in physical units.
+        opts.update(representation="original", base_theta=mm.theta_tuple(theta))
+    r = mm.run_point(g, f, **opts)
+    inside = bool(gmap.inside([point])[0])
+    key = fit_var[4:]
+    return DirectCheck(
+        label=label,
+        groups=g,
+        theta=None if theta is None else {n: float(theta[n]) for n in mm.parameters},
+        exists_map=bool(gmap.exists(f, [point])[0]) if inside else None,
+        exists_direct=bool(r.exists),
+        fit_map=_fit_or_none(gmap.value(fit_var, f, [point])[0]),
+        fit_direct=_fit_or_none(r.fit.get(key)),
+        escape_reason=r.escape_reason,
+    )
+
+
+@dataclass
+class BruteForceResult:
+    """Monte Carlo by direct simulation at one f* (the baseline)."""
+
+    freq: float
+    samples: int
+    exists_probability: float
+    exists_probability_se: float
+    fit_mean: float | None
+    fit_min: float | None
+    fit_probability: float | None
+    seconds: float
+
+
+def brute_force(
+    box: ParameterBox,
+    freq: float,
+    *,
+    samples: int = 256,
+    seed: int = 1,
+    output: str = "force",
+    fit_min: float | None = None,
+    settings: Mapping | None = None,
+    model: MapModel | str | None = None,
+) -> BruteForceResult:
+    """Monte Carlo by direct simulation: each sampled cylinder simulated in physical units."""
+    mm = map_model(model)
+    key = quantity_variable(output)[4:]
+    thetas = box.sample(int(samples), seed, mm.parameters)
+    pts = _groups_of_samples(mm, thetas)
+    opts = dict(settings or {})
+    t0 = time.perf_counter()
+    ex, fits = [], []
+    for th, p in zip(thetas, pts, strict=True):
+        g = _gdict(mm, p)
+        r = mm.run_point(g, freq, **opts, representation="original", base_theta=tuple(th))
+        ex.append(bool(r.exists))
+        v = r.fit.get(key)
+        fits.append(np.nan if v is None else float(v))
+    secs = time.perf_counter() - t0
+    ex = np.array(ex)
+    fits = np.array(fits)
+    p = float(ex.mean())
+    return BruteForceResult(
+        freq=float(freq),
+        samples=len(ex),
+        exists_probability=p,
+        exists_probability_se=math.sqrt(p * (1 - p) / len(ex)),
+        fit_mean=_fit_or_none(np.nanmean(fits)) if np.isfinite(fits).any() else None,
+        fit_min=_fit_or_none(np.nanmin(fits)) if np.isfinite(fits).any() else None,
+        fit_probability=(
+            float(np.mean(np.nan_to_num(fits, nan=-np.inf) >= fit_min))
+            if fit_min is not None
+            else None
+        ),
+        seconds=secs,
+    )
