@@ -13,7 +13,17 @@ import sys
 from symhyd.errors import ParameterError
 
 #: Command name -> module in symhyd.commands. A module that is not there yet is skipped.
-COMMANDS = ("derive", "point", "sweep", "figures", "reproduce", "design", "codegen", "tolerance")
+COMMANDS = (
+    "derive",
+    "point",
+    "sweep",
+    "figures",
+    "reproduce",
+    "design",
+    "codegen",
+    "tolerance",
+    "design_region",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

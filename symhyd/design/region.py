@@ -1,0 +1,592 @@
+"""Inverse design charts: the region of (D*, A*, P*) that meets a target, read from a sweep map.
+
+A *target* is a list of requirements, each over a range of test frequencies f*:
+
+* ``exists`` at every f* of the map in [f_lo, f_hi];
+* the FIT of an output (``force``, ``p_plus``, ``p_minus``, ``s``) >= a threshold [%] at every
+  f* of the map in [f_lo, f_hi].
+
+:func:`design_region` evaluates it
+
+1. at the grid nodes, straight from the file (no interpolation): the node mask;
+2. between the nodes, from the interpolated map (:class:`symhyd.design.group_map.GroupMap`).
+   Every requirement gives a margin (interpolated FIT - threshold, interpolated existence
+   indicator - 1/2) that is linear along a grid edge, so where an edge joins a node in the
+   region to a node outside, the boundary crossing is the first zero of the smallest margin,
+   found exactly (:func:`boundary_crossings`);
+3. the map only resolves the boundary to within a grid cell, so a few crossings are
+   confirmed by direct simulation, a quarter of the edge inside and outside
+   (:func:`confirm_crossings`); the output lists every simulated point;
+4. mapped to physical parameter families for the parameters the user fixes (Remark 3 fixes
+   D, A+ and b; with M free, D* fixes L/M, A* fixes A- and P* fixes P): for every (A*, P*)
+   line of the grid, the intervals of D* in the region and the physical intervals they imply.
+
+The figure is :func:`symhyd.report.region_figure.region_figure`.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from symhyd.design.group_map import GroupMap, quantity_variable
+from symhyd.design.map_model import MapModel, map_model
+from symhyd.errors import ParameterError
+
+__all__ = [
+    "Requirement",
+    "Target",
+    "Crossing",
+    "RegionResult",
+    "parse_requirement",
+    "design_region",
+    "boundary_crossings",
+    "confirm_crossings",
+    "meets_target_directly",
+]
+
+_FIT_OUTPUTS = ("force", "p_plus", "p_minus", "s")
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """One requirement of a target.
+
+    Attributes
+    ----------
+    quantity : str
+        ``"exists"`` or a FIT output (``"force"``, ``"p_plus"``, ``"p_minus"``, ``"s"``).
+    f_lo, f_hi : float
+        The requirement holds at every test frequency f* of the map in [f_lo, f_hi].
+    threshold : float or None
+        FIT >= threshold [%] (None for ``exists``).
+    """
+
+    quantity: str
+    f_lo: float
+    f_hi: float
+    threshold: float | None = None
+
+    def __post_init__(self) -> None:
+        q = self.quantity[4:] if self.quantity.startswith("fit_") else self.quantity
+        quantity_variable(q)  # one clear error for an unknown quantity
+        object.__setattr__(self, "quantity", q)
+        lo, hi = float(self.f_lo), float(self.f_hi)
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0:
+            raise ParameterError(f"f* range [{lo!r}, {hi!r}] of {q}: need 0 <= lo")
+        if lo > hi:
+            raise ParameterError(f"f* range of {q}: lo = {lo:g} > hi = {hi:g}; need lo <= hi")
+        if q == "exists":
+            if self.threshold is not None:
+                raise ParameterError("an 'exists' requirement takes no threshold")
+        else:
+            t = self.threshold
+            if t is None or not math.isfinite(float(t)) or float(t) > 100:
+                raise ParameterError(
+                    f"FIT threshold of {q} = {t!r} is out of range: need a number <= 100 [%]"
+                )
+
+    def label(self) -> str:
+        rng = (
+            f"f* = {self.f_lo:g}"
+            if self.f_lo == self.f_hi
+            else f"f* in [{self.f_lo:g}, {self.f_hi:g}]"
+        )
+        if self.quantity == "exists":
+            return f"exists at every {rng}"
+        return f"FIT({self.quantity}) >= {self.threshold:g} % at every {rng}"
+
+
+def parse_requirement(kind: str, text: str) -> Requirement:
+    """Parse a command-line requirement.
+
+    ``kind="exists"``: ``FLO:FHI`` or ``F``. ``kind="fit"``: ``OUTPUT=MIN@FLO:FHI`` or
+    ``OUTPUT=MIN@F`` (FIT of OUTPUT >= MIN % at every f* of the map in the range).
+    """
+    text = str(text).strip()
+    if kind == "exists":
+        return Requirement("exists", *_freq_range(text, "--exists"))
+    if "=" not in text or "@" not in text:
+        raise ParameterError(f"--fit {text!r}: expected OUTPUT=MIN@FLO:FHI, e.g. force=80@0.02:0.5")
+    out, rest = text.split("=", 1)
+    thr, rng = rest.split("@", 1)
+    if out.strip() not in _FIT_OUTPUTS:
+        raise ParameterError(
+            f"--fit {text!r}: unknown output {out!r}; allowed {', '.join(_FIT_OUTPUTS)}"
+        )
+    try:
+        t = float(thr)
+    except ValueError:
+        raise ParameterError(f"--fit {text!r}: MIN = {thr!r} is not a number") from None
+    return Requirement(out.strip(), *_freq_range(rng, "--fit"), threshold=t)
+
+
+def _freq_range(text: str, what: str) -> tuple[float, float]:
+    parts = text.split(":")
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        raise ParameterError(
+            f"{what} {text!r}: the f* range must be F or FLO:FHI (numbers)"
+        ) from None
+    if len(vals) == 1:
+        return vals[0], vals[0]
+    if len(vals) != 2:
+        raise ParameterError(f"{what} {text!r}: the f* range must be F or FLO:FHI")
+    return vals[0], vals[1]
+
+
+@dataclass(frozen=True)
+class Target:
+    """A list of requirements, all of which a design must meet."""
+
+    requirements: tuple
+
+    def __post_init__(self) -> None:
+        if not self.requirements:
+            raise ParameterError(
+                "the target is empty: give --exists FLO:FHI, --fit OUTPUT=MIN@FLO:FHI or --target FILE.toml"
+            )
+
+    @classmethod
+    def from_toml(cls, path) -> Target:
+        """Read ``[[require]]`` tables: quantity, freq = [lo, hi] (or a number), min (FIT)."""
+        p = Path(path)
+        if not p.exists():
+            raise ParameterError(f"target file {str(p)!r} does not exist")
+        try:
+            data = tomllib.loads(p.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"target file {str(p)!r} is not valid TOML: {exc}") from None
+        reqs = []
+        unknown = sorted(set(data) - {"require"})
+        if unknown:
+            raise ParameterError(
+                f"target file {str(p)!r}: unknown table(s) {unknown}; use [[require]]"
+            )
+        for i, r in enumerate(data.get("require", [])):
+            bad = sorted(set(r) - {"quantity", "freq", "min"})
+            if bad or "quantity" not in r or "freq" not in r:
+                raise ParameterError(
+                    f"target file {str(p)!r}, requirement {i + 1}: keys are quantity, freq and "
+                    f"min (FIT only); got {sorted(r)}"
+                )
+            f = r["freq"]
+            lo, hi = (
+                (f, f) if isinstance(f, int | float) else tuple(f) if len(f) == 2 else (None, None)
+            )
+            if lo is None:
+                raise ParameterError(
+                    f"target file {str(p)!r}, requirement {i + 1}: freq = [lo, hi]"
+                )
+            reqs.append(Requirement(str(r["quantity"]), float(lo), float(hi), r.get("min")))
+        return cls(tuple(reqs))
+
+    def labels(self) -> list[str]:
+        return [r.label() for r in self.requirements]
+
+    def terms(self, gmap: GroupMap) -> list[tuple[Requirement, float]]:
+        """(requirement, f*) pairs: each requirement at each of the map's f* in its range."""
+        out = []
+        for r in self.requirements:
+            fs = gmap.freqs_in(r.f_lo, r.f_hi)
+            if not fs:
+                raise ParameterError(
+                    f"requirement '{r.label()}' matches no f* of the map (it has "
+                    f"{', '.join(f'{f:g}' for f in gmap.freqs)})"
+                )
+            out.extend((r, f) for f in fs)
+        return out
+
+
+@dataclass
+class Crossing:
+    """A region boundary between two adjacent nodes, interpolated on the grid edge."""
+
+    axis: str
+    inside_node: dict
+    outside_node: dict
+    point: dict
+    binding: str
+    confirmations: list = field(default_factory=list)
+
+
+@dataclass
+class RegionResult:
+    """What :func:`design_region` computed (``as_dict`` is the JSON form)."""
+
+    source: str
+    target: list
+    axes: dict
+    node_mask: np.ndarray
+    crossings: list
+    confirmations: list
+    families: dict | None
+    user: dict | None
+    model: MapModel = field(repr=False, default=None)
+    gmap: GroupMap = field(repr=False, default=None)
+    terms: list = field(repr=False, default_factory=list)
+
+    @property
+    def count(self) -> int:
+        return int(self.node_mask.sum())
+
+    def contains(self, points) -> np.ndarray:
+        """Interpolated membership of points (N x 3)."""
+        return region_margin(self.gmap, self.terms, points) >= 0
+
+    def as_dict(self) -> dict:
+        names = list(self.axes)
+        nodes = [
+            dict(
+                zip(
+                    names,
+                    (float(self.axes[n][i]) for n, i in zip(names, idx, strict=True)),
+                    strict=True,
+                )
+            )
+            for idx in zip(*np.nonzero(self.node_mask), strict=True)
+        ]
+        return _clean(
+            {
+                "results": self.source,
+                "target": self.target,
+                "axes": {k: list(map(float, v)) for k, v in self.axes.items()},
+                "nodes_in_region": len(nodes),
+                "nodes_total": int(self.node_mask.size),
+                "region_nodes": nodes,
+                "node_mask": self.node_mask.astype(int).tolist(),
+                "crossings": [asdict(c) for c in self.crossings],
+                "confirmations": self.confirmations,
+                "confirmed": all(c["agrees"] for c in self.confirmations),
+                "families": self.families,
+                "user": self.user,
+            }
+        )
+
+
+def _clean(v):
+    if isinstance(v, dict):
+        return {str(k): _clean(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_clean(x) for x in v]
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, float | np.floating):
+        return float(v) if math.isfinite(float(v)) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+# ---- evaluation -------------------------------------------------------------------
+def node_mask(gmap: GroupMap, terms) -> np.ndarray:
+    """Nodes meeting every (requirement, f*) from the file's values (NaN FIT fails)."""
+    mask = np.ones(tuple(len(a) for a in gmap.axes), dtype=bool)
+    for r, f in terms:
+        m = gmap.node_margin(r.quantity, f, r.threshold)
+        mask &= np.nan_to_num(m, nan=-1.0) >= 0
+    return mask
+
+
+def _margins(gmap: GroupMap, terms, points) -> np.ndarray:
+    """Interpolated margins, one column per term; NaN (undefined) counts as failing."""
+    cols = [gmap.margin(r.quantity, f, points, r.threshold) for r, f in terms]
+    return np.nan_to_num(np.column_stack(cols), nan=-1.0)
+
+
+def region_margin(gmap: GroupMap, terms, points) -> np.ndarray:
+    """min over the terms of the interpolated margin: >= 0 inside the region."""
+    return _margins(gmap, terms, points).min(axis=1)
+
+
+def boundary_crossings(gmap: GroupMap, terms, mask, mm: MapModel) -> list[Crossing]:
+    """Every grid edge from a node in the region to one outside, with its crossing point."""
+    out = []
+    axes = gmap.axes
+    shape = mask.shape
+    for ax in range(3):
+        if shape[ax] < 2:
+            continue
+        a = np.moveaxis(mask, ax, 0)
+        for i in range(shape[ax] - 1):
+            diff = np.argwhere(a[i] != a[i + 1])
+            for rest in diff:
+                idx0 = [int(v) for v in rest]
+                n1 = idx0[:]
+                n1.insert(ax, i)
+                n2 = idx0[:]
+                n2.insert(ax, i + 1)
+                inside, outside = (n1, n2) if mask[tuple(n1)] else (n2, n1)
+                p_in = np.array([axes[k][inside[k]] for k in range(3)])
+                p_out = np.array([axes[k][outside[k]] for k in range(3)])
+                m_in = _margins(gmap, terms, [p_in])[0]
+                m_out = _margins(gmap, terms, [p_out])[0]
+                # Each margin is linear along the edge: its zero is at t = m_in/(m_in - m_out).
+                ts = [
+                    (mi / (mi - mo), k)
+                    for k, (mi, mo) in enumerate(zip(m_in, m_out, strict=True))
+                    if mo < 0 <= mi
+                ]
+                t, k = min(ts) if ts else (0.5, 0)
+                r, f = terms[k]
+                out.append(
+                    Crossing(
+                        axis=mm.group_axes[ax],
+                        inside_node=_gd(mm, p_in),
+                        outside_node=_gd(mm, p_out),
+                        point=_gd(mm, p_in + t * (p_out - p_in)),
+                        binding=f"{r.label().split(' at every')[0]} at f* = {f:g}",
+                    )
+                )
+    return out
+
+
+def _gd(mm: MapModel, p) -> dict:
+    return {g: float(v) for g, v in zip(mm.group_axes, p, strict=True)}
+
+
+def meets_target_directly(
+    mm: MapModel, point: Mapping, terms, settings: Mapping
+) -> tuple[bool, list]:
+    """Simulate the point at every f* of the terms; (met, failed requirement labels)."""
+    runs = {}
+    failed = []
+    for r, f in terms:
+        if f not in runs:
+            runs[f] = mm.run_point(point, f, **settings)
+        res = runs[f]
+        if r.quantity == "exists":
+            ok = bool(res.exists)
+        else:
+            v = res.fit.get(r.quantity)
+            ok = v is not None and math.isfinite(float(v)) and float(v) >= r.threshold
+        if not ok:
+            failed.append(f"{r.quantity} at f* = {f:g}")
+    return not failed, failed
+
+
+def confirm_crossings(
+    mm: MapModel, gmap: GroupMap, terms, crossings, n: int, near=None, fraction: float = 0.25
+) -> list[dict]:
+    """Direct simulation on both sides of up to ``n`` crossings.
+
+    The crossings nearest to ``near`` (the user's cylinder, in groups) come first, the rest
+    are spread evenly over the list. On each, the points a ``fraction`` of the edge inside
+    and outside the interpolated crossing are simulated at every f* of the target.
+    """
+    if n <= 0 or not crossings:
+        return []
+    order = list(range(len(crossings)))
+    if near is not None:
+        scale = np.array([max(c, 1e-300) for c in gmap.cell_size()])
+        scale[scale == 0] = 1.0
+        order.sort(
+            key=lambda i: float(np.linalg.norm((_arr(mm, crossings[i].point) - near) / scale))
+        )
+        pick = order[: max(1, n // 2)]
+        rest = [i for i in order if i not in pick]
+    else:
+        pick, rest = [], order
+    k = n - len(pick)
+    if k > 0 and rest:
+        pick += [
+            rest[int(j)]
+            for j in np.unique(np.linspace(0, len(rest) - 1, min(k, len(rest))).round())
+        ]
+    settings = gmap.settings()
+    out = []
+    for i in pick:
+        c = crossings[i]
+        a, b, x = (_arr(mm, c.inside_node), _arr(mm, c.outside_node), _arr(mm, c.point))
+        step = fraction * (b - a)
+        for side, p in (("inside", x - step), ("outside", x + step)):
+            p = np.clip(p, np.minimum(a, b), np.maximum(a, b))
+            pt = _gd(mm, p)
+            met, failed = meets_target_directly(mm, pt, terms, settings)
+            rec = {
+                "crossing": i,
+                "side": side,
+                "point": pt,
+                "predicted_in_region": side == "inside",
+                "direct_in_region": met,
+                "failed": failed,
+                "agrees": met == (side == "inside"),
+            }
+            c.confirmations.append(rec)
+            out.append(rec)
+    return out
+
+
+def _arr(mm: MapModel, d: Mapping) -> np.ndarray:
+    return np.array([d[g] for g in mm.group_axes], dtype=float)
+
+
+# ---- physical families --------------------------------------------------------------
+def _intervals_along(mask_line, crossings_line, axis_values) -> list[tuple[float, float]]:
+    """Intervals of one axis in the region: runs of nodes in, extended to the crossings."""
+    out = []
+    n = len(mask_line)
+    i = 0
+    while i < n:
+        if not mask_line[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and mask_line[j + 1]:
+            j += 1
+        lo = crossings_line.get((i - 1, i), axis_values[i])
+        hi = crossings_line.get((j, j + 1), axis_values[j])
+        out.append((float(lo), float(hi)))
+        i = j + 1
+    return out
+
+
+def physical_families(mm: MapModel, gmap: GroupMap, mask, crossings, fixed: Mapping) -> dict:
+    """The region per (A*, P*) grid line: D* intervals and the physical values they imply."""
+    det = mm.group_determines(fixed)
+    labels = {g: mm_label for g, mm_label in _labels(det).items()}
+    D, A, P = gmap.axes
+    by_line: dict = {}
+    for c in crossings:
+        if c.axis != mm.group_axes[0]:
+            continue
+        j = int(np.argmin(np.abs(A - c.point[mm.group_axes[1]])))
+        k = int(np.argmin(np.abs(P - c.point[mm.group_axes[2]])))
+        i0 = int(np.argmin(np.abs(D - c.inside_node[mm.group_axes[0]])))
+        i1 = int(np.argmin(np.abs(D - c.outside_node[mm.group_axes[0]])))
+        by_line.setdefault((j, k), {})[tuple(sorted((i0, i1)))] = c.point[mm.group_axes[0]]
+    planes = []
+    ranges: dict = {}
+    g0, g1, g2 = mm.group_axes
+
+    def phys(point, track=True):
+        vals = mm.physical_family(point, fixed)
+        for name, v in vals.items() if track else ():
+            lo, hi = ranges.get(name, (math.inf, -math.inf))
+            ranges[name] = (min(lo, v), max(hi, v))
+        return vals
+
+    for k, pv in enumerate(P):
+        rows = []
+        for j, av in enumerate(A):
+            iv = _intervals_along(mask[:, j, k], by_line.get((j, k), {}), D)
+            if not iv:
+                continue
+            row = {g1: float(av), f"{g0}_intervals": [list(t) for t in iv]}
+            if labels.get(g1):
+                row[labels[g1]] = phys({g0: iv[0][0], g1: av, g2: pv})[labels[g1]]
+            if labels.get(g0):
+                row[f"{labels[g0]}_intervals"] = [
+                    sorted(
+                        (
+                            phys({g0: lo, g1: av, g2: pv})[labels[g0]],
+                            phys({g0: hi, g1: av, g2: pv})[labels[g0]],
+                        )
+                    )
+                    for lo, hi in iv
+                ]
+            rows.append(row)
+        if rows:
+            plane = {g2: float(pv), "rows": rows}
+            if labels.get(g2):
+                plane[labels[g2]] = phys({g0: D[0], g1: A[0], g2: pv}, False)[labels[g2]]
+            planes.append(plane)
+    units = {lab: _monomial_unit(mm, det[g]) for g, lab in labels.items() if lab}
+    return {
+        "fixed": dict(fixed),
+        "free_monomials": {g: lab for g, lab in labels.items()},
+        "units": units,
+        "ranges": {k: list(v) for k, v in ranges.items()},
+        "planes": planes,
+        "note": "each group fixes the named monomial of the free parameters; the rest is free",
+    }
+
+
+def _labels(det) -> dict:
+    from symhyd.design.map_model import monomial_label
+
+    return {g: (monomial_label(m) if m else None) for g, m in det.items()}
+
+
+def _monomial_unit(mm: MapModel, mono) -> str:
+    from symhyd.design.map_model import monomial_label
+
+    def u(n):
+        unit = mm.units[n]
+        return f"({unit})" if any(ch in unit for ch in "*/") else unit
+
+    return monomial_label({u(n): e for n, e in mono.items()})
+
+
+# ---- the command's work -------------------------------------------------------------
+def design_region(
+    results,
+    target: Target,
+    *,
+    fixed: Mapping[str, float] | None = None,
+    theta: Mapping[str, float] | None = None,
+    confirm: int = 4,
+    model: MapModel | str | None = None,
+) -> RegionResult:
+    """The region of the map meeting ``target`` (see the module docstring).
+
+    Parameters
+    ----------
+    results : path or GroupMap
+        A sweep file.
+    target : Target
+    fixed : mapping, optional
+        Parameters the user fixes [SI] (e.g. D, A+, b); the region is mapped to families
+        of the others.
+    theta : mapping, optional
+        The user's current cylinder [SI]: its groups are marked and checked.
+    confirm : int
+        Crossings to confirm by direct simulation (both sides each).
+    """
+    mm = map_model(model)
+    gmap = results if isinstance(results, GroupMap) else GroupMap.open(results)
+    if int(confirm) < 0:
+        raise ParameterError(f"--confirm = {confirm!r} is out of range: need >= 0")
+    terms = target.terms(gmap)
+    mask = node_mask(gmap, terms)
+    crossings = boundary_crossings(gmap, terms, mask, mm)
+    user = None
+    near = None
+    if theta is not None:
+        g = mm.group_values(theta)
+        near = _arr(mm, g)
+        inside = bool(gmap.inside([near])[0])
+        user = {
+            "theta": mm.theta_mapping(theta),
+            "groups": g,
+            "inside_map": inside,
+            "in_region_map": bool(region_margin(gmap, terms, [near])[0] >= 0) if inside else None,
+        }
+    if fixed:
+        mm.check_names(fixed, "fixed parameter")
+        fixed = {n: float(v) for n, v in fixed.items()}
+    confirmations = confirm_crossings(mm, gmap, terms, crossings, int(confirm), near)
+    if user is not None:
+        met, failed = meets_target_directly(mm, user["groups"], terms, gmap.settings())
+        user["in_region_direct"] = met
+        user["failed_direct"] = failed
+    fams = physical_families(mm, gmap, mask, crossings, fixed) if fixed else None
+    return RegionResult(
+        source=gmap.source,
+        target=target.labels(),
+        axes=dict(zip(mm.group_axes, gmap.axes, strict=True)),
+        node_mask=mask,
+        crossings=crossings,
+        confirmations=confirmations,
+        families=fams,
+        user=user,
+        model=mm,
+        gmap=gmap,
+        terms=terms,
+    )

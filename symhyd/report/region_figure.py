@@ -1,0 +1,128 @@
+"""Figure of a design region: one panel per P* plane, (D*, A*) axes, region shaded."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from symhyd.report.figures import _agg, save_figure
+
+__all__ = ["region_figure"]
+
+_AXIS_LABELS = {
+    "Dstar": "D* = D sqrt(L/(M b A+)) [-]",
+    "Astar": "A* = A-/A+ [-]",
+    "Pstar": "P* = P/b [-]",
+}
+
+
+def region_figure(result, out_dir, stem: str = "design_region", resolution: int = 90) -> list:
+    """Draw the region of a :class:`symhyd.design.region.RegionResult`; PNG and PDF.
+
+    Each panel is one P* plane of the map. Shaded: where every interpolated margin is
+    >= 0 (the region between the nodes); dots: grid nodes meeting the target in the file,
+    crosses: nodes failing it; diamonds: points simulated directly (green: agrees with the
+    map, red: disagrees); star: the user's cylinder, in the panel of the nearest P*. With
+    fixed parameters, a secondary axis gives the physical value each group fixes.
+    """
+    plt = _agg()
+    mm = result.model
+    g0, g1, g2 = mm.group_axes
+    D, A, P = (np.asarray(result.axes[g], dtype=float) for g in (g0, g1, g2))
+    n = len(P)
+    cols = min(4, n)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.2 * rows + 0.8), squeeze=False)
+    dd = np.linspace(D[0], D[-1], resolution) if len(D) > 1 else D
+    aa = np.linspace(A[0], A[-1], resolution) if len(A) > 1 else A
+    DD, AA = np.meshgrid(dd, aa, indexing="ij")
+    user_k = None
+    if result.user and result.user.get("groups"):
+        user_k = int(np.argmin(np.abs(P - result.user["groups"][g2])))
+    fams = result.families
+    for k, pv in enumerate(P):
+        ax = axes[k // cols][k % cols]
+        pts = np.column_stack([DD.ravel(), AA.ravel(), np.full(DD.size, pv)])
+        inside = result.contains(pts).reshape(DD.shape)
+        if len(D) > 1 and len(A) > 1:
+            ax.contourf(
+                DD, AA, inside.astype(float), levels=[0.5, 1.5], colors=["tab:green"], alpha=0.3
+            )
+            ax.contour(
+                DD, AA, inside.astype(float), levels=[0.5], colors=["tab:green"], linewidths=1.0
+            )
+        Dn, An = np.meshgrid(D, A, indexing="ij")
+        m = result.node_mask[:, :, k]
+        ax.plot(Dn[m], An[m], "o", ms=3, color="tab:green", label="node meets target")
+        ax.plot(Dn[~m], An[~m], "x", ms=3, color="0.55", label="node fails")
+        for c in result.confirmations:
+            if abs(c["point"][g2] - pv) <= 1e-12 * max(abs(pv), 1.0):
+                ok = c["agrees"]
+                ax.plot(
+                    c["point"][g0], c["point"][g1], "D", ms=5, mfc="none",
+                    color="tab:blue" if ok else "tab:red",
+                    label="simulated: agrees with map" if ok else "simulated: disagrees",
+                )  # fmt: skip
+        if user_k == k:
+            ug = result.user["groups"]
+            ax.plot(
+                ug[g0], ug[g1], "*", ms=13, color="tab:orange", mec="k",
+                label=f"your cylinder (P* = {ug[g2]:.4g}, nearest plane)",
+            )  # fmt: skip
+        title = f"{g2.replace('star', '*')} = {pv:.4g}"
+        if fams and fams["free_monomials"].get(g2):
+            lab = fams["free_monomials"][g2]
+            val = mm.physical_family({g0: D[0], g1: A[0], g2: pv}, fams["fixed"])[lab]
+            title += f"  ({lab} = {val:.3g} {fams['units'][lab]})"
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel(_AXIS_LABELS.get(g0, g0), fontsize=8)
+        ax.set_ylabel(_AXIS_LABELS.get(g1, g1), fontsize=8)
+        ax.tick_params(labelsize=7)
+        if fams:
+            _secondary(ax, mm, fams, g0, g1, g2, pv, D, A)
+    for k in range(n, rows * cols):
+        axes[k // cols][k % cols].axis("off")
+    handles, labels = [], []
+    for k in range(n):
+        h, lab = axes[k // cols][k % cols].get_legend_handles_labels()
+        for hh, ll in zip(h, lab, strict=True):
+            if ll not in labels:
+                handles.append(hh)
+                labels.append(ll)
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
+    target = "; ".join(result.target)
+    fig.suptitle(f"design region: {target}\n(map {result.source})", fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
+    return save_figure(fig, out_dir, stem)
+
+
+def _secondary(ax, mm, fams, g0, g1, g2, pv, D, A) -> None:
+    # A group that fixes one free monomial m = (g / c)^(1/e) is monotone in it.
+    fixed = fams["fixed"]
+    lab0 = fams["free_monomials"].get(g0)
+    if lab0:
+        c0 = mm.physical_family({g0: 1.0, g1: A[0], g2: pv}, fixed)[lab0]
+        e0 = math.log(mm.physical_family({g0: math.e, g1: A[0], g2: pv}, fixed)[lab0] / c0)
+        sec = ax.secondary_xaxis(
+            "top",
+            functions=(
+                lambda g, c=c0, e=e0: c * np.abs(g) ** e,
+                lambda m, c=c0, e=e0: (np.abs(m) / c) ** (1 / e),
+            ),
+        )
+        sec.set_xlabel(f"{lab0} [{fams['units'][lab0]}]", fontsize=7)
+        sec.tick_params(labelsize=6)
+    lab1 = fams["free_monomials"].get(g1)
+    if lab1:
+        c1 = mm.physical_family({g0: D[-1], g1: 1.0, g2: pv}, fixed)[lab1]
+        e1 = math.log(mm.physical_family({g0: D[-1], g1: math.e, g2: pv}, fixed)[lab1] / c1)
+        sec = ax.secondary_yaxis(
+            "right",
+            functions=(
+                lambda g, c=c1, e=e1: c * np.abs(g) ** e,
+                lambda m, c=c1, e=e1: (np.abs(m) / c) ** (1 / e),
+            ),
+        )
+        sec.set_ylabel(f"{lab1} [{fams['units'][lab1]}]", fontsize=7)
+        sec.tick_params(labelsize=6)
