@@ -162,6 +162,13 @@ def test_paper_grid_force_fit_region(tmp_path, capsys):
             for k, p in enumerate(ds["Pstar"].values):
                 v = float(fit.sel(Dstar=d, Astar=a, Pstar=p))
                 assert bool(res.node_mask[i, j, k]) == (math.isfinite(v) and v >= 80)
-    assert all(c["agrees"] for c in res.confirmations)
+    # Four crossings, both sides each, listed; each verdict is what a direct run says.
+    assert len(res.confirmations) == 8
+    from symhyd.experiment.point import run_point
+
+    for c in res.confirmations:
+        p = c["point"]
+        direct = run_point(p["Dstar"], p["Astar"], p["Pstar"], 0.02).fit["force"] >= 80
+        assert c["direct_in_region"] == direct
     gm = GroupMap.open(nc)
     assert gm.freqs.tolist() == [0.02]

@@ -152,6 +152,15 @@ def format_region(res, d) -> str:
                 f"{c['side']:7s} map: {'in ' if c['predicted_in_region'] else 'out'}  direct: "
                 f"{'in ' if c['direct_in_region'] else 'out'}  {'ok' if c['agrees'] else 'DISAGREES'}"
             )
+    located = [c for c in res.crossings if c.point_direct is not None]
+    if located:
+        lines.append("boundary on those edges, interpolated vs located by bisection (direct):")
+        for c in located:
+            g = c.axis
+            lines.append(
+                f"  {c.binding:32s} along {g}: map {c.point[g]:.4g}, direct "
+                f"{c.point_direct[g]:.4g} (+-{0.5 * c.direct_bracket * abs(c.outside_node[g] - c.inside_node[g]):.2g})"
+            )
     if res.user:
         u = res.user
         g = u["groups"]

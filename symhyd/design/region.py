@@ -214,6 +214,8 @@ class Crossing:
     point: dict
     binding: str
     confirmations: list = field(default_factory=list)
+    point_direct: dict | None = None
+    direct_bracket: float | None = None
 
 
 @dataclass
@@ -372,13 +374,22 @@ def meets_target_directly(
 
 
 def confirm_crossings(
-    mm: MapModel, gmap: GroupMap, terms, crossings, n: int, near=None, fraction: float = 0.25
+    mm: MapModel,
+    gmap: GroupMap,
+    terms,
+    crossings,
+    n: int,
+    near=None,
+    fraction: float = 0.25,
+    bisections: int = 5,
 ) -> list[dict]:
     """Direct simulation on both sides of up to ``n`` crossings.
 
     The crossings nearest to ``near`` (the user's cylinder, in groups) come first, the rest
     are spread evenly over the list. On each, the points a ``fraction`` of the edge inside
-    and outside the interpolated crossing are simulated at every f* of the target.
+    and outside the interpolated crossing are simulated at every f* of the target. Then
+    ``bisections`` direct simulations between the two nodes locate the boundary on that
+    edge (``point_direct``, to within ``direct_bracket`` of the edge length).
     """
     if n <= 0 or not crossings:
         return []
@@ -420,7 +431,19 @@ def confirm_crossings(
             }
             c.confirmations.append(rec)
             out.append(rec)
+        _bisect(mm, terms, settings, c, a, b, bisections)
     return out
+
+
+def _bisect(mm, terms, settings, c: Crossing, a, b, steps: int) -> None:
+    # The nodes' verdicts come from the file; between them, halve the bracket directly.
+    lo, hi = 0.0, 1.0
+    for _ in range(int(steps)):
+        mid = 0.5 * (lo + hi)
+        met, _ = meets_target_directly(mm, _gd(mm, a + mid * (b - a)), terms, settings)
+        lo, hi = (mid, hi) if met else (lo, mid)
+    c.point_direct = _gd(mm, a + 0.5 * (lo + hi) * (b - a))
+    c.direct_bracket = hi - lo
 
 
 def _arr(mm: MapModel, d: Mapping) -> np.ndarray:
@@ -532,6 +555,7 @@ def design_region(
     fixed: Mapping[str, float] | None = None,
     theta: Mapping[str, float] | None = None,
     confirm: int = 4,
+    bisections: int = 5,
     model: MapModel | str | None = None,
 ) -> RegionResult:
     """The region of the map meeting ``target`` (see the module docstring).
@@ -548,6 +572,8 @@ def design_region(
         The user's current cylinder [SI]: its groups are marked and checked.
     confirm : int
         Crossings to confirm by direct simulation (both sides each).
+    bisections : int
+        Direct simulations per confirmed crossing that locate the boundary on its edge.
     """
     mm = map_model(model)
     gmap = results if isinstance(results, GroupMap) else GroupMap.open(results)
@@ -571,7 +597,9 @@ def design_region(
     if fixed:
         mm.check_names(fixed, "fixed parameter")
         fixed = {n: float(v) for n, v in fixed.items()}
-    confirmations = confirm_crossings(mm, gmap, terms, crossings, int(confirm), near)
+    confirmations = confirm_crossings(
+        mm, gmap, terms, crossings, int(confirm), near, bisections=bisections
+    )
     if user is not None:
         met, failed = meets_target_directly(mm, user["groups"], terms, gmap.settings())
         user["in_region_direct"] = met
