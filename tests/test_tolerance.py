@@ -178,3 +178,14 @@ def test_normal_distribution_stays_in_the_box():
 def test_bad_distribution():
     with pytest.raises(ParameterError, match="distribution"):
         make_box(FIG2, rel=0.1, distribution="cauchy")
+
+
+def test_physical_from_groups_matches_the_symbolic_solve():
+    from symhyd.design.map_model import map_model
+    from symhyd.symbolic.scaling import physical_from_groups
+
+    mm = map_model()
+    assert mm.own_parameters() == {"Dstar": "D", "Astar": "A-", "Pstar": "P"}
+    got = mm.physical_from_groups({"Dstar": 4.1, "Astar": 0.75, "Pstar": 0.028}, FIG2)
+    want = physical_from_groups(4.1, 0.75, 0.028, tuple(FIG2[n] for n in NAMES))
+    assert [got[n] for n in NAMES] == pytest.approx(list(want), rel=1e-12)

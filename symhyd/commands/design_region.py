@@ -170,6 +170,15 @@ def format_region(res, d) -> str:
             f"direct simulation says {'in' if u['in_region_direct'] else 'out'}"
             + (f" (fails {', '.join(u['failed_direct'])})" if u["failed_direct"] else "")
         )
+        near = u.get("nearest_in_region")
+        if near:
+            g = near["groups"]
+            what = near.get("physical_family") or near.get("change") or {}
+            lines.append(
+                f"  nearest point of the region: D* = {g['Dstar']:.4g}, A* = {g['Astar']:.4g}, "
+                f"P* = {g['Pstar']:.4g} (direct: {'in' if near['direct_in_region'] else 'out'}): "
+                + ", ".join(f"{k} = {v:.4g}" for k, v in what.items())
+            )
     f = d.get("families")
     if f:
         lines.append(

@@ -151,11 +151,28 @@ class MapModel:
             out[monomial_label(mono)] = (group_point[g] / const) ** (1.0 / float(lead))
         return out
 
+    def own_parameters(self) -> dict[str, str]:
+        """For each group, a parameter that enters no other group (D for D*, A- for A*, P for
+        P*): changing it moves that group alone."""
+        out = {}
+        for g, e in self.groups.items():
+            others = {n for h, f in self.groups.items() if h != g for n in f}
+            own = [n for n in e if n not in others]
+            if not own:
+                raise ParameterError(f"group {g} has no parameter of its own; cannot solve for it")
+            # Prefer the parameter with exponent +1 (then the solve is a plain ratio).
+            out[g] = sorted(own, key=lambda n: (e[n] != 1, self.parameters.index(n)))[0]
+        return out
+
     def physical_from_groups(self, group_point: Mapping[str, float], base_theta) -> dict:
-        """A physical θ with the given groups, keeping ``base_theta`` where possible."""
-        base = self.theta_tuple(base_theta)
-        th = _cylinder_physical(self, group_point, base)
-        return dict(zip(self.parameters, th, strict=True))
+        """A physical θ with the given groups: each group's own parameter is solved from its
+        monomial, every other parameter is kept from ``base_theta``."""
+        th = self.theta_mapping(base_theta)
+        for g, own in self.own_parameters().items():
+            e = self.groups[g]
+            rest = monomial_value({n: x for n, x in e.items() if n != own}, th)
+            th[own] = (float(group_point[g]) / rest) ** (1.0 / float(e[own]))
+        return th
 
     # ---- experiment --------------------------------------------------------------
     def run_point(self, group_point: Mapping[str, float], freq: float, **options):
@@ -221,12 +238,6 @@ def _exponent_table(expr, symbols_by_name) -> dict[str, Fraction]:
     out = {by_symbol[s]: Fraction(int(e.p), int(e.q)) for s, e in mono.symbols}
     factor = mono.sign * math.prod(float(p) ** float(c) for p, c in mono.primes)
     return out, factor
-
-
-def _cylinder_physical(mm: MapModel, group_point, base) -> tuple:
-    from symhyd.symbolic.scaling import physical_from_groups
-
-    return physical_from_groups(*(float(group_point[g]) for g in mm.group_axes), base)
 
 
 @cache

@@ -26,6 +26,7 @@ The figure is :func:`symhyd.report.region_figure.region_figure`.
 
 from __future__ import annotations
 
+import itertools
 import math
 import tomllib
 from collections.abc import Mapping
@@ -547,6 +548,33 @@ def _monomial_unit(mm: MapModel, mono) -> str:
     return monomial_label({u(n): e for n, e in mono.items()})
 
 
+def _nearest(mm, gmap, terms, mask, crossings, near, theta, fixed) -> dict | None:
+    """The region point nearest to the user's groups (in grid cells), and what it means.
+
+    Candidates are the nodes in the region and the inside ends of the crossings' located
+    boundaries; the nearest is simulated directly. Physically: with fixed parameters, the
+    free monomials it fixes; without, the user's cylinder with each group's own parameter
+    re-solved (:meth:`MapModel.physical_from_groups`).
+    """
+    cand = [np.array(p) for p in itertools.product(*gmap.axes)]
+    cand = [p for p, m in zip(cand, mask.ravel(), strict=True) if m]
+    cand += [_arr(mm, c.point_direct) for c in crossings if c.point_direct]
+    if not cand:
+        return None
+    scale = np.array([c if c > 0 else 1.0 for c in gmap.cell_size()])
+    best = min(cand, key=lambda p: float(np.linalg.norm((p - near) / scale)))
+    g = _gd(mm, best)
+    met, failed = meets_target_directly(mm, g, terms, gmap.settings())
+    out = {"groups": g, "direct_in_region": met, "failed_direct": failed}
+    if fixed:
+        out["physical_family"] = mm.physical_family(g, fixed)
+    else:
+        own = mm.own_parameters()
+        th = mm.physical_from_groups(g, theta)
+        out["change"] = {own[k]: th[own[k]] for k in mm.group_axes}
+    return out
+
+
 # ---- the command's work -------------------------------------------------------------
 def design_region(
     results,
@@ -604,6 +632,10 @@ def design_region(
         met, failed = meets_target_directly(mm, user["groups"], terms, gmap.settings())
         user["in_region_direct"] = met
         user["failed_direct"] = failed
+        if not met:
+            user["nearest_in_region"] = _nearest(
+                mm, gmap, terms, mask, crossings, near, theta, fixed
+            )
     fams = physical_families(mm, gmap, mask, crossings, fixed) if fixed else None
     return RegionResult(
         source=gmap.source,
