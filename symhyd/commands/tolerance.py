@@ -140,6 +140,12 @@ def format_result(res) -> str:
             f"{_g(corner.fit_direct, 3) if corner else 'n/a':>8s} {_g(v.fit_mean, 3):>9s} "
             f"{str(v.map_confirmed):>9s}"
         )
+    partial = [v for v in res.per_freq if v.coverage < 1]
+    if partial:
+        lines.append(
+            f"note: only {min(v.coverage for v in partial):.0%} of the samples lie inside the map; "
+            "the probabilities count those only"
+        )
     if res.refine_command:
         lines.append("")
         lines.append(
