@@ -189,3 +189,17 @@ def test_physical_from_groups_matches_the_symbolic_solve():
     got = mm.physical_from_groups({"Dstar": 4.1, "Astar": 0.75, "Pstar": 0.028}, FIG2)
     want = physical_from_groups(4.1, 0.75, 0.028, tuple(FIG2[n] for n in NAMES))
     assert [got[n] for n in NAMES] == pytest.approx(list(want), rel=1e-12)
+
+
+def test_refine_command_covers_the_box():
+    from symhyd.design.tolerance import refine_command
+    from symhyd.experiment.grid import parse_axis
+
+    lo, hi = [0.3309261575, 0.77142857142857, 0.0119496855], [0.44681544, 0.77142857142857, 0.0146]
+    cmd = refine_command(lo, hi, [0.02, 0.3]).split()
+    for flag, name, a, b in zip(
+        ("--dstar", "--astar", "--pstar"), ("Dstar", "Astar", "Pstar"), lo, hi, strict=True
+    ):
+        ax = parse_axis(name, cmd[cmd.index(flag) + 1])
+        assert ax[0] <= a * (1 + 1e-9) and ax[-1] >= b * (1 - 1e-9)
+        assert (len(ax) == 1) == (a == b)

@@ -582,6 +582,9 @@ def refine_command(lo, hi, freqs, points: int = 9) -> str:
     """A ``symhyd sweep`` command for a local map spanning the group box [lo, hi]."""
     axes = []
     for flag, a, b in zip(("--dstar", "--astar", "--pstar"), lo, hi, strict=True):
+        if b - a <= 1e-12 * abs(b):
+            axes.append(f"{flag} {a:.12g}")  # a fixed group: one value, as precise as the grid
+            continue
         a, b = _round_out(a, -1), _round_out(b, +1)
         if flag == "--astar":
             b = min(b, 1.0)
