@@ -31,11 +31,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import numpy as np  # noqa: E402
 
 from symhyd.design.group_map import GroupMap  # noqa: E402
-from symhyd.design.tolerance import brute_force, make_box, tolerance  # noqa: E402
-from symhyd.experiment.grid import SweepGrid  # noqa: E402
+from symhyd.design.tolerance import brute_force, local_grid, make_box, tolerance  # noqa: E402
 from symhyd.experiment.sweep import run_sweep  # noqa: E402
 
 THETA = {"M": 14.0, "D": 1170.0, "L": 0.075, "A+": 7e-4, "A-": 5.4e-4, "b": 5.3e8}
@@ -52,13 +50,7 @@ def main(argv=None) -> int:
     n = args.samples
     box = make_box(THETA, intervals=INTERVALS)
     g = tolerance(box).groups
-    grid = SweepGrid(
-        tuple(np.linspace(g["Dstar"].lo * 0.999, g["Dstar"].hi * 1.001, 25)),
-        (g["Astar"].lo,),
-        tuple(np.linspace(g["Pstar"].lo * 0.999, g["Pstar"].hi * 1.001, 4)),
-        (FREQ,),
-        "local",
-    )
+    grid = local_grid(g, (FREQ,), points=(25, 1, 4))
     # Warm up both paths (build caches and the compiled integrator) before timing.
     brute_force(box, FREQ, samples=2, seed=99)
     t0 = time.perf_counter()

@@ -12,9 +12,8 @@ from map_fixtures import synthetic_dataset
 
 from symhyd.cli import main
 from symhyd.design.group_map import GroupMap
-from symhyd.design.tolerance import brute_force, make_box, tolerance
+from symhyd.design.tolerance import brute_force, local_grid, make_box, tolerance
 from symhyd.errors import ParameterError
-from symhyd.experiment.grid import SweepGrid
 from symhyd.experiment.sweep import run_sweep, write_results
 from symhyd.symbolic.scaling import numeric_scales
 
@@ -139,13 +138,7 @@ def test_probability_agrees_with_brute_force_monte_carlo():
     box = _local_case()
     g = tolerance(box).groups
     f = 0.3
-    grid = SweepGrid(
-        tuple(np.linspace(g["Dstar"].lo * 0.999, g["Dstar"].hi * 1.001, 25)),
-        (g["Astar"].lo,),
-        tuple(np.linspace(g["Pstar"].lo * 0.999, g["Pstar"].hi * 1.001, 4)),
-        (f,),
-        "local",
-    )
+    grid = local_grid(g, (f,), points=(25, 1, 4))
     gm = GroupMap.from_dataset(run_sweep(grid, workers=1, progress=False), "local")
     res = tolerance(box, gm, samples=20000, seed=0, fit_min=57.0)
     v = res.per_freq[0]

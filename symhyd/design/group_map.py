@@ -25,7 +25,7 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["GroupMap", "QUANTITIES", "quantity_variable"]
+__all__ = ["GroupMap", "QUANTITIES", "quantity_variable", "json_ready"]
 
 #: Quantities the map can be asked for, and the sweep data variable of each.
 QUANTITIES = {
@@ -204,6 +204,21 @@ class GroupMap:
         if a.get("integration_method") in ("rosenbrock", "cvodes"):
             out["method"] = str(a["integration_method"])
         return out
+
+
+def json_ready(v):
+    """Plain JSON data: numpy scalars to Python, non-finite floats to None (nested)."""
+    if isinstance(v, dict):
+        return {str(k): json_ready(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [json_ready(x) for x in v]
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, float | np.floating):
+        return float(v) if math.isfinite(float(v)) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
 
 
 def _finite(v) -> bool:

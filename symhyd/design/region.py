@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from symhyd.design.group_map import GroupMap, quantity_variable
+from symhyd.design.group_map import GroupMap, json_ready, quantity_variable
 from symhyd.design.map_model import MapModel, map_model
 from symhyd.errors import ParameterError
 
@@ -255,7 +255,7 @@ class RegionResult:
             )
             for idx in zip(*np.nonzero(self.node_mask), strict=True)
         ]
-        return _clean(
+        return json_ready(
             {
                 "results": self.source,
                 "target": self.target,
@@ -271,20 +271,6 @@ class RegionResult:
                 "user": self.user,
             }
         )
-
-
-def _clean(v):
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_clean(x) for x in v]
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, float | np.floating):
-        return float(v) if math.isfinite(float(v)) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    return v
 
 
 # ---- evaluation -------------------------------------------------------------------

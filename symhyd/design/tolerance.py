@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from symhyd.design.group_map import GroupMap, quantity_variable
+from symhyd.design.group_map import GroupMap, json_ready, quantity_variable
 from symhyd.design.map_model import MapModel, map_model, monomial_value
 from symhyd.errors import ParameterError
 
@@ -49,6 +49,7 @@ __all__ = [
     "tolerance",
     "brute_force",
     "refine_command",
+    "local_grid",
 ]
 
 DISTRIBUTIONS = ("uniform", "normal")
@@ -376,30 +377,16 @@ class ToleranceResult:
                     },
                     "worst_fit": {key(v.freq): v.worst_fit for v in self.per_freq},
                     "map_confirmed": all(v.map_confirmed is not False for v in self.per_freq),
-                    "per_freq": [_clean(asdict(v)) for v in self.per_freq],
+                    "per_freq": [json_ready(asdict(v)) for v in self.per_freq],
                     "refine_command": self.refine_command,
                 }
             )
         d["seconds"] = self.seconds
-        return _clean(d)
+        return json_ready(d)
 
 
 def _freq_key(f: float) -> str:
     return f"{f:g}"
-
-
-def _clean(v):
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_clean(x) for x in v]
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, float | np.floating):
-        return float(v) if math.isfinite(float(v)) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    return v
 
 
 def _fit_or_none(v) -> float | None:
@@ -576,6 +563,23 @@ def tolerance(
         "direct_checks": direct,
     }
     return res
+
+
+def local_grid(groups: Mapping[str, MonomialRange], freqs, points=(9, 9, 9), pad: float = 1e-3):
+    """A sweep grid spanning a group box (each end padded by ``pad``, relative).
+
+    ``groups`` is ``ToleranceResult.groups``; a group the box does not move gets one value.
+    """
+    from symhyd.experiment.grid import SweepGrid
+
+    axes = []
+    for (name, r), n in zip(groups.items(), points, strict=True):
+        if r.hi - r.lo <= 1e-12 * abs(r.hi):
+            axes.append((r.lo,))
+        else:
+            hi = min(r.hi * (1 + pad), 1.0) if name == "Astar" else r.hi * (1 + pad)
+            axes.append(tuple(np.linspace(r.lo * (1 - pad), hi, int(n))))
+    return SweepGrid(*axes, tuple(float(f) for f in freqs), "local")
 
 
 def refine_command(lo, hi, freqs, points: int = 9) -> str:

@@ -98,31 +98,22 @@ def region_figure(result, out_dir, stem: str = "design_region", resolution: int 
 
 
 def _secondary(ax, mm, fams, g0, g1, g2, pv, D, A) -> None:
-    # A group that fixes one free monomial m = (g / c)^(1/e) is monotone in it.
+    # A group g that fixes one free monomial m = c g^e (the rest held) is monotone in it.
     fixed = fams["fixed"]
-    lab0 = fams["free_monomials"].get(g0)
-    if lab0:
-        c0 = mm.physical_family({g0: 1.0, g1: A[0], g2: pv}, fixed)[lab0]
-        e0 = math.log(mm.physical_family({g0: math.e, g1: A[0], g2: pv}, fixed)[lab0] / c0)
-        sec = ax.secondary_xaxis(
-            "top",
-            functions=(
-                lambda g, c=c0, e=e0: c * np.abs(g) ** e,
-                lambda m, c=c0, e=e0: (np.abs(m) / c) ** (1 / e),
-            ),
+    for axis, g, point in (("x", g0, {g1: A[0], g2: pv}), ("y", g1, {g0: D[-1], g2: pv})):
+        lab = fams["free_monomials"].get(g)
+        if not lab:
+            continue
+        c = mm.physical_family({**point, g: 1.0}, fixed)[lab]
+        e = math.log(mm.physical_family({**point, g: math.e}, fixed)[lab] / c)
+        funcs = (
+            lambda v, c=c, e=e: c * np.abs(v) ** e,
+            lambda m, c=c, e=e: (np.abs(m) / c) ** (1 / e),
         )
-        sec.set_xlabel(f"{lab0} [{fams['units'][lab0]}]", fontsize=7)
-        sec.tick_params(labelsize=6)
-    lab1 = fams["free_monomials"].get(g1)
-    if lab1:
-        c1 = mm.physical_family({g0: D[-1], g1: 1.0, g2: pv}, fixed)[lab1]
-        e1 = math.log(mm.physical_family({g0: D[-1], g1: math.e, g2: pv}, fixed)[lab1] / c1)
-        sec = ax.secondary_yaxis(
-            "right",
-            functions=(
-                lambda g, c=c1, e=e1: c * np.abs(g) ** e,
-                lambda m, c=c1, e=e1: (np.abs(m) / c) ** (1 / e),
-            ),
-        )
-        sec.set_ylabel(f"{lab1} [{fams['units'][lab1]}]", fontsize=7)
+        if axis == "x":
+            sec = ax.secondary_xaxis("top", functions=funcs)
+            sec.set_xlabel(f"{lab} [{fams['units'][lab]}]", fontsize=7)
+        else:
+            sec = ax.secondary_yaxis("right", functions=funcs)
+            sec.set_ylabel(f"{lab} [{fams['units'][lab]}]", fontsize=7)
         sec.tick_params(labelsize=6)
