@@ -142,6 +142,11 @@ def test_small_real_sweep_confirmed_and_figure(tmp_path, capsys):
     assert np.array_equal(np.array(d["node_mask"], dtype=bool), truth)
     assert (tmp_path / "out" / "design_region.png").stat().st_size > 10_000
     # The user's cylinder: its groups from Proposition 1, D* = D sqrt(L/(M b A+)).
+    u = d["user"]
+    assert u["in_region_direct"] in (True, False)
+    if not u["in_region_direct"]:
+        # The nearest region point keeps D, A+, b and names L/M, A- and P.
+        assert set(u["nearest_in_region"]["physical_family"]) == {"L/M", "A-", "P"}
     g = d["user"]["groups"]
     assert g["Dstar"] == pytest.approx(11000 * math.sqrt(14.4 / (100 * 5.3e8 * 0.0021)))
 

@@ -64,6 +64,15 @@ def region_figure(result, out_dir, stem: str = "design_region", resolution: int 
                     color="tab:blue" if ok else "tab:red",
                     label="simulated: agrees with map" if ok else "simulated: disagrees",
                 )  # fmt: skip
+        for c in result.crossings:
+            q = c.point_direct
+            if q and abs(q[g2] - pv) <= 1e-12 * max(abs(pv), 1.0):
+                ax.plot(q[g0], q[g1], "+", ms=8, mew=1.5, color="k",
+                        label="boundary located by direct simulation")  # fmt: skip
+        near = (result.user or {}).get("nearest_in_region")
+        if near and abs(near["groups"][g2] - pv) <= 1e-12 * max(abs(pv), 1.0):
+            ax.plot(near["groups"][g0], near["groups"][g1], "*", ms=11, mfc="none", mec="tab:orange",
+                    mew=1.5, label="nearest point of the region")  # fmt: skip
         if user_k == k:
             ug = result.user["groups"]
             ax.plot(
