@@ -157,15 +157,25 @@ def test_probability_agrees_with_brute_force_monte_carlo():
     assert v.checks and v.map_confirmed
 
 
-def test_normal_distribution_stays_in_the_box():
-    box = make_box(FIG2, rel=0.1, distribution="normal")
-    x = box.sample(5000, 0, NAMES)
+@pytest.mark.parametrize("k", [3.0, 2.0])
+def test_normal_distribution_is_truncated_at_k_sigma(k):
+    box = make_box(FIG2, rel=0.1, distribution="normal", sigmas=k)
+    x = box.sample(20000, 0, NAMES)
     lo = np.array([box.lo(n) for n in NAMES])
     hi = np.array([box.hi(n) for n in NAMES])
     assert np.all(x >= lo) and np.all(x <= hi)
-    # sigma = half-width / 3: the standard deviation of the truncated normal is close to it.
-    sd = x[:, 1].std()
-    assert sd == pytest.approx(0.1 * 3200 / 3, rel=0.05)
+    # Standard deviation of a normal truncated at +-k sigma: sigma sqrt(1 - 2k phi(k)/(2 Phi(k) - 1)).
+    phi = math.exp(-k * k / 2) / math.sqrt(2 * math.pi)
+    Phi2 = math.erf(k / math.sqrt(2))
+    sigma = 0.1 * 3200 / k
+    assert x[:, 1].std() == pytest.approx(sigma * math.sqrt(1 - 2 * k * phi / Phi2), rel=0.02)
+
+
+def test_cli_unknown_model_and_bad_sigmas(capsys):
+    assert main(["tolerance", "--theta", THETA_ARG, "--rel", "0.1", "--model", "pump"]) == 2
+    assert "model 'pump' is not supported" in capsys.readouterr().err
+    assert main(["tolerance", "--theta", THETA_ARG, "--rel", "0.1", "--sigmas", "0.5"]) == 2
+    assert "--sigmas = 0.5" in capsys.readouterr().err
 
 
 def test_bad_distribution():

@@ -70,6 +70,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default=4,
         help="boundary crossings to confirm by direct simulation (default 4)",
     )
+    p.add_argument(
+        "--model", default="cylinder", help="model of the map (default: the paper's cylinder)"
+    )
     p.add_argument("--out", metavar="DIR", help="write design_region.json and .png/.pdf here")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -120,7 +123,9 @@ def run(args) -> int:
     target = _target(args)
     theta = parse_assignments(args.theta, "--theta") if args.theta else None
     fixed = _fixed(args, theta)
-    res = design_region(args.results, target, fixed=fixed, theta=theta, confirm=args.confirm)
+    res = design_region(
+        args.results, target, fixed=fixed, theta=theta, confirm=args.confirm, model=args.model
+    )
     d = res.as_dict()
     if args.out:
         from symhyd.report.region_figure import region_figure

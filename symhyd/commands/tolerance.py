@@ -63,6 +63,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="independent distribution of each parameter on its interval",
     )
     p.add_argument(
+        "--sigmas",
+        type=float,
+        default=3.0,
+        help="normal: the interval is the mean +- this many standard deviations (default 3)",
+    )
+    p.add_argument(
+        "--model", default="cylinder", help="model of the map (default: the paper's cylinder)"
+    )
+    p.add_argument(
         "--output",
         choices=("force", "p_plus", "p_minus", "s"),
         default="force",
@@ -89,7 +98,14 @@ def run(args) -> int:
 
     theta = parse_assignments(args.theta, "--theta")
     intervals = parse_intervals(args.interval) if args.interval else None
-    box = make_box(theta, rel=args.rel, intervals=intervals, distribution=args.distribution)
+    box = make_box(
+        theta,
+        rel=args.rel,
+        intervals=intervals,
+        distribution=args.distribution,
+        sigmas=args.sigmas,
+        model=args.model,
+    )
     log = (lambda m: print(m, file=sys.stderr)) if args.json else None
     res = tolerance(
         box,
@@ -100,6 +116,7 @@ def run(args) -> int:
         fit_min=args.fit_min,
         freqs=args.freq,
         confirm=not args.no_confirm,
+        model=args.model,
         log=log,
     )
     if args.json:
@@ -115,7 +132,10 @@ def _g(v, digits: int = 4) -> str:
 
 def format_result(res) -> str:
     """The tolerance result as a readable table."""
-    lines = ["parameter intervals (" + res.box.distribution + "):"]
+    dist = res.box.distribution
+    if dist == "normal":
+        dist += f", interval = mean +- {res.box.sigmas:g} sigma, truncated"
+    lines = [f"parameter intervals ({dist}):"]
     for n, (lo, hi) in res.box.intervals.items():
         lines.append(f"  {n:3s} [{lo:.5g}, {hi:.5g}]  (nominal {res.box.nominal[n]:.5g})")
     lines.append("")

@@ -53,7 +53,8 @@ __all__ = [
 ]
 
 DISTRIBUTIONS = ("uniform", "normal")
-#: A normal distribution spans its interval with +-3 standard deviations (truncated there).
+#: By default a normal distribution spans its interval with +-3 standard deviations
+#: (truncated there).
 NORMAL_SIGMAS = 3.0
 
 
@@ -69,12 +70,15 @@ class ParameterBox:
         Uncertain parameter -> (lo, hi) [SI]; the others are fixed at their nominal value.
     distribution : {"uniform", "normal"}
         Independent uniform on [lo, hi], or normal with mean (lo+hi)/2 and standard
-        deviation (hi-lo)/6, truncated to [lo, hi].
+        deviation (hi-lo)/(2 sigmas), truncated to [lo, hi].
+    sigmas : float
+        Half-width of the interval in standard deviations (normal only).
     """
 
     nominal: dict
     intervals: dict
     distribution: str = "uniform"
+    sigmas: float = NORMAL_SIGMAS
 
     def lo(self, name: str) -> float:
         return self.intervals.get(name, (self.nominal[name],) * 2)[0]
@@ -104,7 +108,7 @@ class ParameterBox:
             elif self.distribution == "uniform":
                 cols.append(rng.uniform(lo, hi, n))
             else:
-                cols.append(_truncated_normal(rng, lo, hi, n))
+                cols.append(_truncated_normal(rng, lo, hi, n, self.sigmas))
         return np.column_stack(cols)
 
     def as_dict(self) -> dict:
@@ -112,13 +116,14 @@ class ParameterBox:
             "nominal": dict(self.nominal),
             "intervals": {k: list(v) for k, v in self.intervals.items()},
             "distribution": self.distribution,
+            "sigmas": self.sigmas if self.distribution == "normal" else None,
         }
 
 
-def _truncated_normal(rng, lo, hi, n) -> np.ndarray:
-    mu, sd = 0.5 * (lo + hi), (hi - lo) / (2 * NORMAL_SIGMAS)
+def _truncated_normal(rng, lo, hi, n, sigmas) -> np.ndarray:
+    mu, sd = 0.5 * (lo + hi), (hi - lo) / (2 * sigmas)
     out = np.empty(0)
-    while out.size < n:  # rejection: 99.7 % are accepted
+    while out.size < n:  # rejection: at least 68 % are accepted (sigmas >= 1)
         x = rng.normal(mu, sd, 2 * n)
         out = np.concatenate([out, x[(x >= lo) & (x <= hi)]])
     return out[:n]
@@ -147,6 +152,7 @@ def make_box(
     rel: float | Mapping[str, float] | None = None,
     intervals: Mapping[str, tuple[float, float]] | None = None,
     distribution: str = "uniform",
+    sigmas: float = NORMAL_SIGMAS,
     model: MapModel | str | None = None,
 ) -> ParameterBox:
     """The parameter box of a nominal θ with relative tolerances or explicit intervals.
@@ -162,6 +168,8 @@ def make_box(
         name -> (lo, hi) [SI], 0 < lo <= hi. Parameters not named stay fixed. Given with
         ``rel``, these override it.
     distribution : {"uniform", "normal"}
+    sigmas : float
+        For "normal": the interval is mean +- sigmas standard deviations (>= 1).
 
     Raises
     ------
@@ -173,6 +181,8 @@ def make_box(
     nominal = mm.theta_mapping(theta)
     if distribution not in DISTRIBUTIONS:
         raise ParameterError(f"distribution {distribution!r} is unknown: allowed {DISTRIBUTIONS}")
+    if not (math.isfinite(float(sigmas)) and float(sigmas) >= 1):
+        raise ParameterError(f"--sigmas = {sigmas!r} is out of range: need >= 1")
     if rel is None and not intervals:
         raise ParameterError("give the tolerances: --rel REL or --interval NAME=LO:HI,...")
     box: dict[str, tuple[float, float]] = {}
@@ -199,7 +209,7 @@ def make_box(
                 f"interval of {n}: lo = {lo:g} is out of range: need 0 < lo [{mm.units[n]}]"
             )
         box[n] = (lo, hi)
-    out = ParameterBox(nominal, box, distribution)
+    out = ParameterBox(nominal, box, distribution, float(sigmas))
     _check_area_ratio(out, mm)
     return out
 
