@@ -11,7 +11,8 @@ from map_fixtures import synthetic_dataset
 
 from symhyd.cli import main
 from symhyd.design.group_map import GroupMap
-from symhyd.design.region import Target, design_region, parse_requirement
+from symhyd.design.region import design_region
+from symhyd.design.target import Target, parse_requirement
 from symhyd.experiment.sweep import open_results, write_results
 
 PAPER_FIXED = {"D": 11000.0, "A+": 0.0021, "b": 5.3e8}

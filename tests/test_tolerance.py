@@ -12,7 +12,8 @@ from map_fixtures import synthetic_dataset
 
 from symhyd.cli import main
 from symhyd.design.group_map import GroupMap
-from symhyd.design.tolerance import brute_force, local_grid, make_box, tolerance
+from symhyd.design.parameter_box import make_box
+from symhyd.design.tolerance import brute_force, local_grid, tolerance
 from symhyd.errors import ParameterError
 from symhyd.experiment.sweep import run_sweep, write_results
 from symhyd.symbolic.scaling import numeric_scales

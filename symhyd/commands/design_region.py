@@ -33,6 +33,8 @@ examples:
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from symhyd.design.region import DEFAULT_BISECTIONS, DEFAULT_CONFIRM
+
     p = sub.add_parser(
         "design-region",
         help="inverse design chart: the (D*, A*, P*) region meeting a target, physical families",
@@ -67,8 +69,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--confirm",
         type=int,
-        default=4,
-        help="boundary crossings to confirm by direct simulation (default 4)",
+        default=DEFAULT_CONFIRM,
+        help=f"boundary crossings to confirm by direct simulation (default {DEFAULT_CONFIRM})",
+    )
+    p.add_argument(
+        "--bisections",
+        type=int,
+        default=DEFAULT_BISECTIONS,
+        help=f"direct simulations locating the boundary on each confirmed edge (default {DEFAULT_BISECTIONS})",
     )
     p.add_argument(
         "--model", default="cylinder", help="model of the map (default: the paper's cylinder)"
@@ -80,7 +88,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _target(args):
-    from symhyd.design.region import Target, parse_requirement
+    from symhyd.design.target import Target, parse_requirement
 
     reqs = [parse_requirement("exists", s) for s in args.exists]
     reqs += [parse_requirement("fit", s) for s in args.fit]
@@ -124,7 +132,13 @@ def run(args) -> int:
     theta = parse_assignments(args.theta, "--theta") if args.theta else None
     fixed = _fixed(args, theta)
     res = design_region(
-        args.results, target, fixed=fixed, theta=theta, confirm=args.confirm, model=args.model
+        args.results,
+        target,
+        fixed=fixed,
+        theta=theta,
+        confirm=args.confirm,
+        bisections=args.bisections,
+        model=args.model,
     )
     d = res.as_dict()
     if args.out:

@@ -27,6 +27,9 @@ examples:
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from symhyd.design.parameter_box import NORMAL_SIGMAS
+    from symhyd.design.tolerance import DEFAULT_FIT_TOL, DEFAULT_SAMPLES
+
     p = sub.add_parser(
         "tolerance",
         help="parameter tolerances -> exact box of D*, A*, P* and scales; existence/FIT from the map",
@@ -53,7 +56,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--results", metavar="FILE.nc", help="sweep file to read existence and FIT from")
     p.add_argument(
-        "--samples", type=int, default=4096, help="parameter samples for the probabilities"
+        "--samples",
+        type=int,
+        default=DEFAULT_SAMPLES,
+        help=f"parameter samples for the probabilities (default {DEFAULT_SAMPLES})",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the samples")
     p.add_argument(
@@ -65,8 +71,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--sigmas",
         type=float,
-        default=3.0,
-        help="normal: the interval is the mean +- this many standard deviations (default 3)",
+        default=NORMAL_SIGMAS,
+        help=f"normal: the interval is the mean +- this many standard deviations (default {NORMAL_SIGMAS:g})",
     )
     p.add_argument(
         "--model", default="cylinder", help="model of the map (default: the paper's cylinder)"
@@ -84,6 +90,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--no-confirm", action="store_true", help="skip the direct simulation of the worst corners"
     )
+    p.add_argument(
+        "--fit-tol",
+        type=float,
+        default=DEFAULT_FIT_TOL,
+        help=f"a direct FIT within this many points of the map's confirms it (default {DEFAULT_FIT_TOL:g})",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
     return p
@@ -94,7 +106,8 @@ def run(args) -> int:
     import sys
 
     from symhyd.design.map_model import parse_assignments
-    from symhyd.design.tolerance import make_box, parse_intervals, tolerance
+    from symhyd.design.parameter_box import make_box, parse_intervals
+    from symhyd.design.tolerance import tolerance
 
     theta = parse_assignments(args.theta, "--theta")
     intervals = parse_intervals(args.interval) if args.interval else None
@@ -116,6 +129,7 @@ def run(args) -> int:
         fit_min=args.fit_min,
         freqs=args.freq,
         confirm=not args.no_confirm,
+        fit_tol=args.fit_tol,
         model=args.model,
         log=log,
     )

@@ -1,6 +1,6 @@
 """Inverse design charts: the region of (D*, A*, P*) that meets a target, read from a sweep map.
 
-A *target* is a list of requirements, each over a range of test frequencies f*:
+A *target* (:mod:`symhyd.design.target`) is a list of requirements over ranges of f*:
 
 * ``exists`` at every f* of the map in [f_lo, f_hi];
 * the FIT of an output (``force``, ``p_plus``, ``p_minus``, ``s``) >= a threshold [%] at every
@@ -28,181 +28,30 @@ from __future__ import annotations
 
 import itertools
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from symhyd.design.group_map import GroupMap, json_ready, quantity_variable
+from symhyd.design.group_map import GroupMap, json_ready
 from symhyd.design.map_model import MapModel, map_model
+from symhyd.design.target import Target
 from symhyd.errors import ParameterError
 
 __all__ = [
-    "Requirement",
-    "Target",
+    "DEFAULT_CONFIRM",
+    "DEFAULT_BISECTIONS",
     "Crossing",
     "RegionResult",
-    "parse_requirement",
     "design_region",
     "boundary_crossings",
     "confirm_crossings",
     "meets_target_directly",
 ]
 
-_FIT_OUTPUTS = ("force", "p_plus", "p_minus", "s")
-
-
-@dataclass(frozen=True)
-class Requirement:
-    """One requirement of a target.
-
-    Attributes
-    ----------
-    quantity : str
-        ``"exists"`` or a FIT output (``"force"``, ``"p_plus"``, ``"p_minus"``, ``"s"``).
-    f_lo, f_hi : float
-        The requirement holds at every test frequency f* of the map in [f_lo, f_hi].
-    threshold : float or None
-        FIT >= threshold [%] (None for ``exists``).
-    """
-
-    quantity: str
-    f_lo: float
-    f_hi: float
-    threshold: float | None = None
-
-    def __post_init__(self) -> None:
-        q = self.quantity[4:] if self.quantity.startswith("fit_") else self.quantity
-        quantity_variable(q)  # one clear error for an unknown quantity
-        object.__setattr__(self, "quantity", q)
-        lo, hi = float(self.f_lo), float(self.f_hi)
-        if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0:
-            raise ParameterError(f"f* range [{lo!r}, {hi!r}] of {q}: need 0 <= lo")
-        if lo > hi:
-            raise ParameterError(f"f* range of {q}: lo = {lo:g} > hi = {hi:g}; need lo <= hi")
-        if q == "exists":
-            if self.threshold is not None:
-                raise ParameterError("an 'exists' requirement takes no threshold")
-        else:
-            t = self.threshold
-            if t is None or not math.isfinite(float(t)) or float(t) > 100:
-                raise ParameterError(
-                    f"FIT threshold of {q} = {t!r} is out of range: need a number <= 100 [%]"
-                )
-
-    def label(self) -> str:
-        rng = (
-            f"f* = {self.f_lo:g}"
-            if self.f_lo == self.f_hi
-            else f"f* in [{self.f_lo:g}, {self.f_hi:g}]"
-        )
-        if self.quantity == "exists":
-            return f"exists at every {rng}"
-        return f"FIT({self.quantity}) >= {self.threshold:g} % at every {rng}"
-
-
-def parse_requirement(kind: str, text: str) -> Requirement:
-    """Parse a command-line requirement.
-
-    ``kind="exists"``: ``FLO:FHI`` or ``F``. ``kind="fit"``: ``OUTPUT=MIN@FLO:FHI`` or
-    ``OUTPUT=MIN@F`` (FIT of OUTPUT >= MIN % at every f* of the map in the range).
-    """
-    text = str(text).strip()
-    if kind == "exists":
-        return Requirement("exists", *_freq_range(text, "--exists"))
-    if "=" not in text or "@" not in text:
-        raise ParameterError(f"--fit {text!r}: expected OUTPUT=MIN@FLO:FHI, e.g. force=80@0.02:0.5")
-    out, rest = text.split("=", 1)
-    thr, rng = rest.split("@", 1)
-    if out.strip() not in _FIT_OUTPUTS:
-        raise ParameterError(
-            f"--fit {text!r}: unknown output {out!r}; allowed {', '.join(_FIT_OUTPUTS)}"
-        )
-    try:
-        t = float(thr)
-    except ValueError:
-        raise ParameterError(f"--fit {text!r}: MIN = {thr!r} is not a number") from None
-    return Requirement(out.strip(), *_freq_range(rng, "--fit"), threshold=t)
-
-
-def _freq_range(text: str, what: str) -> tuple[float, float]:
-    parts = text.split(":")
-    try:
-        vals = [float(p) for p in parts]
-    except ValueError:
-        raise ParameterError(
-            f"{what} {text!r}: the f* range must be F or FLO:FHI (numbers)"
-        ) from None
-    if len(vals) == 1:
-        return vals[0], vals[0]
-    if len(vals) != 2:
-        raise ParameterError(f"{what} {text!r}: the f* range must be F or FLO:FHI")
-    return vals[0], vals[1]
-
-
-@dataclass(frozen=True)
-class Target:
-    """A list of requirements, all of which a design must meet."""
-
-    requirements: tuple
-
-    def __post_init__(self) -> None:
-        if not self.requirements:
-            raise ParameterError(
-                "the target is empty: give --exists FLO:FHI, --fit OUTPUT=MIN@FLO:FHI or --target FILE.toml"
-            )
-
-    @classmethod
-    def from_toml(cls, path) -> Target:
-        """Read ``[[require]]`` tables: quantity, freq = [lo, hi] (or a number), min (FIT)."""
-        p = Path(path)
-        if not p.exists():
-            raise ParameterError(f"target file {str(p)!r} does not exist")
-        try:
-            data = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"target file {str(p)!r} is not valid TOML: {exc}") from None
-        reqs = []
-        unknown = sorted(set(data) - {"require"})
-        if unknown:
-            raise ParameterError(
-                f"target file {str(p)!r}: unknown table(s) {unknown}; use [[require]]"
-            )
-        for i, r in enumerate(data.get("require", [])):
-            bad = sorted(set(r) - {"quantity", "freq", "min"})
-            if bad or "quantity" not in r or "freq" not in r:
-                raise ParameterError(
-                    f"target file {str(p)!r}, requirement {i + 1}: keys are quantity, freq and "
-                    f"min (FIT only); got {sorted(r)}"
-                )
-            f = r["freq"]
-            lo, hi = (
-                (f, f) if isinstance(f, int | float) else tuple(f) if len(f) == 2 else (None, None)
-            )
-            if lo is None:
-                raise ParameterError(
-                    f"target file {str(p)!r}, requirement {i + 1}: freq = [lo, hi]"
-                )
-            reqs.append(Requirement(str(r["quantity"]), float(lo), float(hi), r.get("min")))
-        return cls(tuple(reqs))
-
-    def labels(self) -> list[str]:
-        return [r.label() for r in self.requirements]
-
-    def terms(self, gmap: GroupMap) -> list[tuple[Requirement, float]]:
-        """(requirement, f*) pairs: each requirement at each of the map's f* in its range."""
-        out = []
-        for r in self.requirements:
-            fs = gmap.freqs_in(r.f_lo, r.f_hi)
-            if not fs:
-                raise ParameterError(
-                    f"requirement '{r.label()}' matches no f* of the map (it has "
-                    f"{', '.join(f'{f:g}' for f in gmap.freqs)})"
-                )
-            out.extend((r, f) for f in fs)
-        return out
+#: Boundary crossings confirmed by direct simulation, and bisection steps on each.
+DEFAULT_CONFIRM = 4
+DEFAULT_BISECTIONS = 5
 
 
 @dataclass
@@ -368,7 +217,7 @@ def confirm_crossings(
     n: int,
     near=None,
     fraction: float = 0.25,
-    bisections: int = 5,
+    bisections: int = DEFAULT_BISECTIONS,
 ) -> list[dict]:
     """Direct simulation on both sides of up to ``n`` crossings.
 
@@ -568,8 +417,8 @@ def design_region(
     *,
     fixed: Mapping[str, float] | None = None,
     theta: Mapping[str, float] | None = None,
-    confirm: int = 4,
-    bisections: int = 5,
+    confirm: int = DEFAULT_CONFIRM,
+    bisections: int = DEFAULT_BISECTIONS,
     model: MapModel | str | None = None,
 ) -> RegionResult:
     """The region of the map meeting ``target`` (see the module docstring).
@@ -593,6 +442,8 @@ def design_region(
     gmap = results if isinstance(results, GroupMap) else GroupMap.open(results)
     if int(confirm) < 0:
         raise ParameterError(f"--confirm = {confirm!r} is out of range: need >= 0")
+    if int(bisections) < 0:
+        raise ParameterError(f"--bisections = {bisections!r} is out of range: need >= 0")
     terms = target.terms(gmap)
     mask = node_mask(gmap, terms)
     crossings = boundary_crossings(gmap, terms, mask, mm)
