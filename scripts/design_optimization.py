@@ -213,6 +213,12 @@ def solve(problem: Problem, search: Search, model=None, log=print):
     s1 = step1(st, log)
     t1 = time.perf_counter()
     th_star = s1["theta_star"]
+    ex = s1.get("existence") or {}  # newer symhyd: is the optimum's free response in Omega?
+    if problem.step2 == "optimum" and ex.get("constraint") and not ex.get("optimum_stays_in_omega"):
+        raise SystemExit(
+            f"{problem.name}: no design in the searched box keeps every free response in Omega; "
+            "Step 2 at the optimum is refused (widen the bounds or use step2='reference')"
+        )
     if problem.step2 == "reference":
         ph = st.paper_physical
         theta = (ph["M"], st.problem.D, ph["L"], st.problem.A_plus, ph["A_minus"], st.problem.b)
@@ -321,7 +327,10 @@ def table(problem: Problem, result) -> str:
 
 def write_outputs(problem: Problem, result, out_dir) -> list[Path]:
     """design.json, design.md and Figure 6 (PNG, PDF) in out_dir/<problem>/."""
-    from symhyd.design.workflow import write_design_outputs
+    try:  # symhyd's design outputs module (after the design split)
+        from symhyd.design.outputs import write_design_outputs
+    except ImportError:
+        from symhyd.design.workflow import write_design_outputs
 
     files = write_design_outputs(result, Path(out_dir) / problem.name)
     return [files["json"], files["markdown"], *files["figures"]]
