@@ -155,7 +155,8 @@ def format_result(res) -> str:
     lines.append("")
     lines.append(f"{'':10s} {'nominal':>11s} {'lo':>11s} {'hi':>11s}  dominant (share of spread)")
     for r in (*res.groups.values(), *res.scales.values()):
-        share = f"{r.dominant} ({max(r.spread_share.values()):.0%} each)" if r.dominant else "fixed"
+        tie = " each" if r.dominant and ", " in r.dominant else ""
+        share = f"{r.dominant} ({max(r.spread_share.values()):.0%}{tie})" if r.dominant else "fixed"
         unit = "" if r.unit in ("1", "") else f" [{r.unit}]"
         lines.append(f"{r.name:10s} {r.nominal:11.5g} {r.lo:11.5g} {r.hi:11.5g}  {share}{unit}")
     if res.results is None:

@@ -88,6 +88,14 @@ class GroupMap:
 
         return cls.from_dataset(open_results(path), str(path))
 
+    def check_model(self, group_axes) -> None:
+        """The map's axes must be the model's groups (a (D*, A*, P*) map for the cylinder)."""
+        if len(group_axes) != len(self.axes):
+            raise ParameterError(
+                f"the map {self.source!r} has the axes D*, A*, P*; the model's groups are "
+                f"{', '.join(group_axes)}: sweep that model's groups to read it from a map"
+            )
+
     # ---- frequencies -------------------------------------------------------------
     def freq_index(self, f: float) -> int:
         hit = np.flatnonzero(np.isclose(self.freqs, f, rtol=1e-9, atol=0))

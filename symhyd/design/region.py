@@ -440,6 +440,7 @@ def design_region(
     """
     mm = map_model(model)
     gmap = results if isinstance(results, GroupMap) else GroupMap.open(results)
+    gmap.check_model(mm.group_axes)
     if int(confirm) < 0:
         raise ParameterError(f"--confirm = {confirm!r} is out of range: need >= 0")
     if int(bisections) < 0:

@@ -213,6 +213,7 @@ def tolerance(
         res.seconds = {"total": time.perf_counter() - t0}
         return res
     gmap = results if isinstance(results, GroupMap) else GroupMap.open(results)
+    gmap.check_model(mm.group_axes)
     fit_var = quantity_variable(output)
     if fit_var == "exists":
         raise ParameterError("--output must be a FIT output: p_plus, p_minus, force or s")
