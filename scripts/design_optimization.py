@@ -297,21 +297,27 @@ def table(problem: Problem, result) -> str:
     )
     lines.append(
         f"  {'F':>8s} {'F*':>7s} {'F*<max':>6s} {'undershoot [mm]':>20s} "
-        f"{'in Omega at +F_d':>17s} {'at -F_d':>12s}"
+        f"{'in Omega at +F_d (max p-/P)':>30s} {'at -F_d':>12s}"
     )
     lines.append(
-        f"  {'':8s} {'':7s} {'':6s} {'nominal':>10s} {'linear':>9s} {'nom':>8s} {'lin':>8s} {'nom':>6s} {'lin':>5s}"
+        f"  {'':8s} {'':7s} {'':6s} {'nominal':>10s} {'linear':>9s} {'nominal':>17s} "
+        f"{'linear':>12s} {'nom':>6s} {'lin':>5s}"
     )
     for c in d["cases"]:
         o = c["opposite_direction"]
+        rn, rl = c["region_nominal"], c["region_linear"]
         lines.append(
             f"  {c['F']:8.4g} {c['Fstar']:7.4g} {str(c['Fstar_below_bound']):>6s} "
             f"{c['undershoot_nominal_mm']:10.3g} {c['undershoot_linear_mm']:9.3g} "
-            f"{str(c['region_nominal']['stays_in_omega']):>8s} "
-            f"{str(c['region_linear']['stays_in_omega']):>8s} "
+            f"{str(rn['stays_in_omega']):>8s} ({rn['p_minus_max_over_P']:6.4f}) "
+            f"{str(rl['stays_in_omega']):>3s} ({rl['p_minus_max_over_P']:6.4f}) "
             f"{str(o['region_nominal']['stays_in_omega']):>6s} "
             f"{str(o['region_linear']['stays_in_omega']):>5s}"
         )
+    lines.append(
+        "  (+F_d pushes s up and compresses the rod side: p- above P leaves Omega; a design on "
+        "the holding limit A* P* = f*_d reaches P at rest)"
+    )
     ss = d["small_scale"]
     lines.append("")
     lines.append(
