@@ -152,8 +152,10 @@ def test_probability_agrees_with_brute_force_monte_carlo():
     p, q = v.fit_probability, mc.fit_probability
     sigma = math.sqrt(p * (1 - p) / 20000 + q * (1 - q) / 400)
     assert abs(p - q) < 3.5 * sigma + 0.01
-    # The worst of the box bounds every sampled cylinder from below (up to the map's error).
+    # The worst of the box bounds every sampled cylinder from below (up to the map's error),
+    # and the samples' worst brackets it from above.
     assert v.worst_fit <= mc.fit_min + 0.5
+    assert v.worst_fit <= min(v.sample_worst_fit, v.worst_corner_fit) + 1e-9
     # The worst corner was simulated directly and agrees with the map.
     assert v.checks and v.map_confirmed
 

@@ -165,13 +165,15 @@ def format_result(res) -> str:
     lines.append(f"from the map {res.results} ({res.samples} samples; FIT of {res.output} [%]):")
     lines.append(
         f"{'f*':>7s} {'P(exists)':>10s} {'everywhere':>10s} {'worst FIT':>10s} "
-        f"{'worst corner':>12s} {'direct':>8s} {'mean FIT':>9s} {'confirmed':>9s}"
+        f"{'of samples':>10s} {'worst corner':>12s} {'direct':>8s} {'mean FIT':>9s} "
+        f"{'confirmed':>9s}"
     )
     for v in res.per_freq:
         corner = next((c for c in v.checks if c.label == "worst parameter corner"), None)
         lines.append(
             f"{v.freq:7g} {_g(v.exists_probability, 3):>10s} {str(v.exists_everywhere):>10s} "
-            f"{_g(v.worst_fit, 3):>10s} {_g(v.worst_corner_fit, 3):>12s} "
+            f"{_g(v.worst_fit, 3):>10s} {_g(v.sample_worst_fit, 3):>10s} "
+            f"{_g(v.worst_corner_fit, 3):>12s} "
             f"{_g(corner.fit_direct, 3) if corner else 'n/a':>8s} {_g(v.fit_mean, 3):>9s} "
             f"{str(v.map_confirmed):>9s}"
         )

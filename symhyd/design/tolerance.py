@@ -84,6 +84,11 @@ class FrequencyVerdict:
         The interpolated existence holds on the whole group box (worst case).
     worst_fit, worst_fit_point : float, dict
         Smallest interpolated FIT over the group box (exact for the interpolant) and where.
+        The groups of the parameter box fill only part of their bounding box (they share
+        parameters), so this bounds the worst cylinder from below.
+    sample_worst_fit : float
+        Smallest interpolated FIT over the samples (real cylinders): with ``worst_fit`` it
+        brackets the map's worst case over the parameter box.
     worst_corner_fit, worst_corner : float, dict
         Smallest interpolated FIT over the 2^k parameter corners, and that corner.
     fit_mean, fit_probability : float
@@ -103,6 +108,7 @@ class FrequencyVerdict:
     worst_fit_point: dict | None
     worst_corner_fit: float | None
     worst_corner: dict | None
+    sample_worst_fit: float | None
     fit_mean: float | None
     fit_probability: float | None
     checks: list = field(default_factory=list)
@@ -258,7 +264,8 @@ def tolerance(
             worst_fit_point=None if wi is None else _gdict(mm, cand_in[wi]),
             worst_corner_fit=None if ci is None else float(cf[ci]),
             worst_corner=None if ci is None else _corner_label(box, corners[ci]),
-            fit_mean=_fit_or_none(np.nanmean(fit)) if n_in and np.isfinite(fit).any() else None,
+            sample_worst_fit=_fit_or_none(np.nanmin(fit)) if np.isfinite(fit).any() else None,
+            fit_mean=_fit_or_none(np.nanmean(fit)) if np.isfinite(fit).any() else None,
             fit_probability=(
                 float(np.mean(np.nan_to_num(fit, nan=-np.inf) >= fit_min))
                 if fit_min is not None and n_in
