@@ -198,7 +198,7 @@ def test_physical_from_groups_matches_the_symbolic_solve():
 
 
 def test_refine_command_covers_the_box():
-    from symhyd.design.tolerance import refine_command
+    from symhyd.design.group_map import refine_command
     from symhyd.experiment.grid import parse_axis
 
     lo, hi = [0.3309261575, 0.77142857142857, 0.0119496855], [0.44681544, 0.77142857142857, 0.0146]

@@ -227,6 +227,9 @@ def format_region(res, d) -> str:
                     )
                     s += f" -> {labs['Dstar']} in {pv}"
                 lines.append(s)
+    if res.refine_command:
+        lines.append("the map misplaces the boundary there; a denser local map:")
+        lines.append("  " + res.refine_command)
     if d.get("files"):
         lines.append("wrote " + ", ".join(d["files"]))
     return "\n".join(lines)

@@ -25,7 +25,7 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["GroupMap", "QUANTITIES", "quantity_variable", "json_ready"]
+__all__ = ["GroupMap", "QUANTITIES", "quantity_variable", "json_ready", "refine_command"]
 
 #: Quantities the map can be asked for, and the sweep data variable of each.
 QUANTITIES = {
@@ -212,6 +212,32 @@ class GroupMap:
         if a.get("integration_method") in ("rosenbrock", "cvodes"):
             out["method"] = str(a["integration_method"])
         return out
+
+
+def refine_command(lo, hi, freqs, points: int = 9) -> str:
+    """A ``symhyd sweep`` command for a local map spanning the group box [lo, hi]."""
+    axes = []
+    for flag, a, b in zip(("--dstar", "--astar", "--pstar"), lo, hi, strict=True):
+        if b - a <= 1e-12 * abs(b):
+            axes.append(f"{flag} {a:.12g}")  # a fixed group: one value, as precise as the grid
+            continue
+        a, b = _round_out(a, -1), _round_out(b, +1)
+        if flag == "--astar":
+            b = min(b, 1.0)
+        axes.append(f"{flag} {a:.6g}:{b:.6g}:{points}" if b > a else f"{flag} {a:.6g}")
+    fl = " ".join(f"{f:g}" for f in freqs)
+    return f"symhyd sweep {' '.join(axes)} --freq {fl} --out local.nc"
+
+
+def _round_out(v: float, direction: int) -> float:
+    # 6 significant digits, rounded away from the box so the local map covers it.
+    r = float(f"{v:.6g}")
+    step = 10 ** (math.floor(math.log10(abs(v))) - 5)
+    if direction < 0 and r > v:
+        r -= step
+    elif direction > 0 and r < v:
+        r += step
+    return float(f"{r:.6g}")
 
 
 def json_ready(v):

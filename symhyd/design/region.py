@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from symhyd.design.group_map import GroupMap, json_ready
+from symhyd.design.group_map import GroupMap, json_ready, refine_command
 from symhyd.design.map_model import MapModel, map_model
 from symhyd.design.target import Target
 from symhyd.errors import ParameterError
@@ -80,6 +80,7 @@ class RegionResult:
     confirmations: list
     families: dict | None
     user: dict | None
+    refine_command: str | None = None
     model: MapModel = field(repr=False, default=None)
     gmap: GroupMap = field(repr=False, default=None)
     terms: list = field(repr=False, default_factory=list)
@@ -118,6 +119,7 @@ class RegionResult:
                 "confirmed": all(c["agrees"] for c in self.confirmations),
                 "families": self.families,
                 "user": self.user,
+                "refine_command": self.refine_command,
             }
         )
 
@@ -475,6 +477,12 @@ def design_region(
                 mm, gmap, terms, mask, crossings, near, theta, fixed
             )
     fams = physical_families(mm, gmap, mask, crossings, fixed) if fixed else None
+    refine = None
+    bad = [crossings[c["crossing"]] for c in confirmations if not c["agrees"]]
+    if bad:
+        # A denser map over the cells whose boundary the map misplaces.
+        pts = np.array([_arr(mm, n) for c in bad for n in (c.inside_node, c.outside_node)])
+        refine = refine_command(pts.min(axis=0), pts.max(axis=0), sorted({f for _, f in terms}))
     return RegionResult(
         source=gmap.source,
         target=target.labels(),
@@ -484,6 +492,7 @@ def design_region(
         confirmations=confirmations,
         families=fams,
         user=user,
+        refine_command=refine,
         model=mm,
         gmap=gmap,
         terms=terms,

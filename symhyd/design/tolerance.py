@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from symhyd.design.group_map import GroupMap, json_ready, quantity_variable
+from symhyd.design.group_map import GroupMap, json_ready, quantity_variable, refine_command
 from symhyd.design.map_model import MapModel, map_model
 from symhyd.design.parameter_box import MonomialRange, ParameterBox, monomial_range
 from symhyd.errors import ParameterError
@@ -40,7 +40,6 @@ __all__ = [
     "BruteForceResult",
     "tolerance",
     "brute_force",
-    "refine_command",
     "local_grid",
 ]
 
@@ -359,32 +358,6 @@ def local_grid(groups: Mapping[str, MonomialRange], freqs, points=(9, 9, 9), pad
             hi = min(r.hi * (1 + pad), 1.0) if name == "Astar" else r.hi * (1 + pad)
             axes.append(tuple(np.linspace(r.lo * (1 - pad), hi, int(n))))
     return SweepGrid(*axes, tuple(float(f) for f in freqs), "local")
-
-
-def refine_command(lo, hi, freqs, points: int = 9) -> str:
-    """A ``symhyd sweep`` command for a local map spanning the group box [lo, hi]."""
-    axes = []
-    for flag, a, b in zip(("--dstar", "--astar", "--pstar"), lo, hi, strict=True):
-        if b - a <= 1e-12 * abs(b):
-            axes.append(f"{flag} {a:.12g}")  # a fixed group: one value, as precise as the grid
-            continue
-        a, b = _round_out(a, -1), _round_out(b, +1)
-        if flag == "--astar":
-            b = min(b, 1.0)
-        axes.append(f"{flag} {a:.6g}:{b:.6g}:{points}" if b > a else f"{flag} {a:.6g}")
-    fl = " ".join(f"{f:g}" for f in freqs)
-    return f"symhyd sweep {' '.join(axes)} --freq {fl} --out local.nc"
-
-
-def _round_out(v: float, direction: int) -> float:
-    # 6 significant digits, rounded away from the box so the local map covers it.
-    r = float(f"{v:.6g}")
-    step = 10 ** (math.floor(math.log10(abs(v))) - 5)
-    if direction < 0 and r > v:
-        r -= step
-    elif direction > 0 and r < v:
-        r += step
-    return float(f"{r:.6g}")
 
 
 def _scaled(r: MonomialRange, factor) -> MonomialRange:
