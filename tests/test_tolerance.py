@@ -16,7 +16,7 @@ from symhyd.design.parameter_box import make_box
 from symhyd.design.tolerance import brute_force, local_grid, tolerance
 from symhyd.errors import ParameterError
 from symhyd.experiment.sweep import run_sweep, write_results
-from symhyd.symbolic.scaling import numeric_scales
+from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 
 NAMES = ("M", "D", "L", "A+", "A-", "b", "C", "P")
 FIG2 = dict(zip(NAMES, (14.0, 3200.0, 0.075, 7e-4, 5.4e-4, 5.3e8, 1.6e-4, 7e6), strict=True))
@@ -188,7 +188,7 @@ def test_bad_distribution():
 
 def test_physical_from_groups_matches_the_symbolic_solve():
     from symhyd.design.map_model import map_model
-    from symhyd.symbolic.scaling import physical_from_groups
+    from symhyd.models.hydraulic_cylinder.paper import physical_from_groups
 
     mm = map_model()
     assert mm.own_parameters() == {"Dstar": "D", "Astar": "A-", "Pstar": "P"}

@@ -24,7 +24,14 @@ from functools import cache
 
 from symhyd.errors import ParameterError
 
-__all__ = ["MapModel", "map_model", "parse_assignments", "monomial_value", "monomial_label"]
+__all__ = [
+    "MapModel",
+    "map_model",
+    "from_scaling",
+    "parse_assignments",
+    "monomial_value",
+    "monomial_label",
+]
 
 
 @dataclass(frozen=True)
@@ -240,49 +247,87 @@ def _exponent_table(expr, symbols_by_name) -> dict[str, Fraction]:
     return out, factor
 
 
-@cache
-def _cylinder() -> MapModel:
-    from symhyd.experiment.point import run_point
-    from symhyd.models.hydraulic_cylinder.model import nominal_model
-    from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_NAMES, PARAMETER_UNITS
-    from symhyd.symbolic.scaling import proposition1
+def _axis_name(group: str) -> str:
+    """The sweep coordinate of a group: ``"D*"`` -> ``"Dstar"``."""
+    return group.replace("*", "star")
 
-    m = nominal_model()
-    sc = proposition1()
-    syms = {n: m.params[n] for n in PARAMETER_NAMES}
-    groups = {}
-    for key, name in (("D*", "Dstar"), ("A*", "Astar"), ("P*", "Pstar")):
-        groups[name], _ = _exponent_table(sc.groups[key], syms)
+
+def from_scaling(model, scaling, *, name: str, point_function=None) -> MapModel:
+    """A :class:`MapModel` of a PortHamiltonianModel and one of its scalings.
+
+    The exponent tables are read off the scaling's monomials; the units off the model's
+    declaration (time scale in s, one state scale per state, one input scale per input).
+    """
+    syms = {v.name: v.symbol for v in model.parameters}
+    groups = {_axis_name(g): _exponent_table(e, syms)[0] for g, e in scaling.groups.items()}
+    exprs = {"T_s": scaling.T}
+    units = {"T_s": "s"}
+    for v, x in zip(model.states, scaling.X, strict=True):
+        exprs[f"X_s[{v.name}]"], units[f"X_s[{v.name}]"] = x, v.unit
+    for v, u in zip(model.inputs, scaling.U, strict=True):
+        key = "U_s" if len(model.inputs) == 1 else f"U_s[{v.name}]"
+        exprs[key], units[key] = u, v.unit
     scales, factors = {}, {}
-    exprs = {"T_s": sc.T, **{f"X_s[{s}]": x for s, x in zip(STATES, sc.X, strict=True)}}
-    exprs["U_s"] = sc.U
     for k, e in exprs.items():
         scales[k], factors[k] = _exponent_table(e, syms)
     return MapModel(
-        name="hydraulic cylinder (paper)",
-        parameters=tuple(PARAMETER_NAMES),
-        units=dict(PARAMETER_UNITS),
+        name=name,
+        parameters=tuple(v.name for v in model.parameters),
+        units={v.name: v.unit for v in model.parameters},
         groups=groups,
-        group_symbols={"Dstar": "D*", "Astar": "A*", "Pstar": "P*"},
-        group_axes=("Dstar", "Astar", "Pstar"),
+        group_symbols={_axis_name(g): g for g in scaling.groups},
+        group_axes=tuple(groups),
         scales=scales,
-        scale_units=dict(SCALE_UNITS),
+        scale_units=units,
         scale_factors=factors,
-        point_function=run_point,
-        model=m,
+        point_function=point_function,
+        model=model,
     )
 
 
-#: State names of the cylinder, in the order of X_s.
-STATES = ("s", "p_m", "p_plus", "p_minus")
-SCALE_UNITS = {
-    "T_s": "s",
-    "X_s[s]": "m",
-    "X_s[p_m]": "kg*m/s",
-    "X_s[p_plus]": "Pa",
-    "X_s[p_minus]": "Pa",
-    "U_s": "m",
-}
+@cache
+def _cylinder() -> MapModel:
+    from symhyd.experiment.point import run_point
+    from symhyd.models import get
+    from symhyd.models.hydraulic_cylinder.paper import proposition1
+
+    return from_scaling(
+        get("cylinder"), proposition1(), name="hydraulic cylinder (paper)", point_function=run_point
+    )
+
+
+@dataclass(frozen=True)
+class _VariantPoint:
+    """The paper's experiment on a library variant, called with the groups in axis order."""
+
+    name: str
+    extra: tuple  # extra group names (without the star), after D*, A*, P*
+
+    def __call__(self, Dstar, Astar, Pstar, *rest, **options):
+        from symhyd.experiment.variants import run_variant_point
+
+        *groups, freq = rest
+        keep = {
+            k: v
+            for k, v in options.items()
+            if k in ("amplitude", "periods", "rtol", "atol", "boundary")
+        }
+        return run_variant_point(
+            self.name, Dstar, Astar, Pstar, freq, dict(zip(self.extra, groups, strict=True)), **keep
+        )
+
+
+@cache
+def _library(name: str) -> MapModel:
+    from symhyd.models import get
+    from symhyd.models.hydraulic_cylinder.paper import PROPOSITION1_UNITY
+    from symhyd.symbolic.scaling import derive_scaling
+
+    model = get(name)
+    # Proposition 1's unity set: D*, A*, P* as for the cylinder, one group per added parameter.
+    sc = derive_scaling(model, PROPOSITION1_UNITY)
+    extra = tuple(g.rstrip("*") for g in sc.groups if g not in ("D*", "A*", "P*"))
+    return from_scaling(model, sc, name=name, point_function=_VariantPoint(name, extra))
 
 
 def map_model(model=None) -> MapModel:
@@ -297,4 +342,10 @@ def map_model(model=None) -> MapModel:
         return _cylinder()
     if isinstance(model, MapModel):
         return model
-    raise ParameterError(f"model {model!r} is not supported by the map tools; allowed: 'cylinder'")
+    from symhyd.models import names
+
+    if isinstance(model, str) and model in names():
+        return _library(model)
+    raise ParameterError(
+        f"model {model!r} is not supported by the map tools; allowed: {', '.join(names())}"
+    )
