@@ -74,6 +74,21 @@ class Objective:
 
 
 @dataclass(frozen=True)
+class Leakage:
+    """Check the design with a library model that adds internal leakage (Remark 1).
+
+    The Step 2 design, with a cross-piston leakage coefficient C_i, is run through the
+    paper's experiment (existence over 5/f*, FIT of the linearized model) with the library
+    model ``cylinder-internal-leakage`` (its groups: D*, A*, P* and C_i* =
+    C_i sqrt(M b/(A+^3 L))), beside the same groups without leakage.
+    """
+
+    model: str = "cylinder-internal-leakage"
+    C_i: float = 2e-11  # [m^3/(s Pa)]: a worn piston seal
+    freqs: tuple = (0.02, 0.1, 0.5)
+
+
+@dataclass(frozen=True)
 class Problem:
     """One design problem: given parameters, bounds on unknowns, disturbance, objective.
 
@@ -95,6 +110,7 @@ class Problem:
     flow_gain: float = 1.8e-4  # free valve flow gain C
     gains: tuple | None = None  # gains F to try; None: 0.5 and 1.5 x F_max of the design
     small_mass: float = 25.0  # Step 3: mass of the similar cylinder [kg]
+    leakage: Leakage | None = None  # then also check the design with internal leakage
 
 
 PAPER = Problem(
@@ -123,7 +139,28 @@ LAB = Problem(
     small_mass=1.0,  # a half-size demonstrator: half the mass, same groups
 )
 
-PROBLEMS = {p.name: p for p in (PAPER, LAB)}
+# The lab cylinder again, checked with a worn seal (internal leakage) after Steps 1-3.
+LAB_LEAKAGE = replace(
+    LAB,
+    name="lab-leakage",
+    title="the laboratory cylinder with a worn piston seal (internal leakage C_i = 2e-11)",
+    leakage=Leakage(),
+)
+
+
+def _library_has(name: str) -> bool:
+    try:
+        from symhyd.models import names
+    except ImportError:
+        return False
+    return name in names()
+
+
+PROBLEMS = {
+    p.name: p
+    for p in (PAPER, LAB, LAB_LEAKAGE)
+    if p.leakage is None or _library_has(p.leakage.model)
+}
 
 
 # ------------------------------------------------------------------------------------------
@@ -239,6 +276,40 @@ def solve(problem: Problem, search: Search, model=None, log=print):
     t3 = time.perf_counter()
     seconds = {"step1": t1 - t0, "step2": t2 - t1, "step3": t3 - t2, "total": t3 - t0}
     return DesignResult(st, s1, s2, s3, seconds)
+
+
+def leakage_check(problem: Problem, result) -> list[dict]:
+    """The Step 2 design with and without internal leakage, through the paper's experiment."""
+    from symhyd.design.map_model import map_model
+
+    lk = problem.leakage
+    cyl, leaky = map_model(), map_model(lk.model)
+    theta = dict(zip(cyl.parameters, result.as_dict()["step2_design"]["theta"], strict=True))
+    groups = leaky.group_values({**theta, "C_i": lk.C_i})
+    rows = []
+    for f in lk.freqs:
+        row = {"freq": f, "groups": groups}
+        for key, g in (("leak", groups), ("no_leak", {**groups, "C_istar": 0.0})):
+            r = leaky.run_point(g, f)
+            row[key] = {"exists": bool(r.exists), "escape_reason": r.escape_reason, "fit": r.fit}
+        rows.append(row)
+    return rows
+
+
+def leakage_table(rows) -> str:
+    g = rows[0]["groups"]
+    lines = [
+        f"Leakage check (library model, C_i* = {g['C_istar']:.4g} at the Step 2 design): "
+        "the paper's experiment, FIT of the linearized model [%]",
+        f"  {'f*':>6s} {'exists':>13s} {'FIT force':>17s} {'FIT p+':>17s} {'FIT s':>17s}",
+        f"  {'':6s} {'no leak':>7s} {'leak':>5s} {'no leak':>9s} {'leak':>7s} {'no leak':>9s} "
+        f"{'leak':>7s} {'no leak':>9s} {'leak':>7s}",
+    ]
+    for r in rows:
+        a, b = r["no_leak"], r["leak"]
+        fits = " ".join(f"{a['fit'][k]:9.1f} {b['fit'][k]:7.1f}" for k in ("force", "p_plus", "s"))
+        lines.append(f"  {r['freq']:6g} {str(a['exists']):>7s} {str(b['exists']):>5s} {fits}")
+    return "\n".join(lines)
 
 
 # ------------------------------------------------------------------------------------------
@@ -375,11 +446,19 @@ def main(argv=None) -> int:
             )
         result = solve(problem, search, log=log)
         out[name] = result.as_dict()
+        leak = leakage_check(problem, result) if problem.leakage else None
+        if leak:
+            out[name]["leakage_check"] = leak
         if args.out:
             files = write_outputs(problem, result, args.out)
+            if leak:
+                (Path(args.out) / name / "leakage.json").write_text(json.dumps(leak, indent=2))
+                files.append(Path(args.out) / name / "leakage.json")
             out[name]["files"] = [str(f) for f in files]
         if not args.json:
             print("\n" + table(problem, result))
+            if leak:
+                print("\n" + leakage_table(leak))
             if args.out:
                 print("wrote " + ", ".join(out[name]["files"]))
     if args.json:

@@ -37,7 +37,7 @@ def both(tmp_path_factory):
 
 def test_tables_and_files(both):
     out, text = both
-    for name in ("paper", "lab"):
+    for name in ("paper", "lab", "lab-leakage"):
         assert f"== {name}:" in text
         for f in ("design.json", "figure6.png", "figure6.pdf"):
             assert (out / name / f).stat().st_size > 1000
@@ -76,3 +76,27 @@ def test_lab_problem_numbers(both):
     # Holding the 1 kN push at rest needs A- P >= F_d.
     assert d["physical"]["A_minus"] * d["physical"]["P"] >= 1000.0 * (1 - 1e-6)
     assert d["similarity_max_error"] < 1e-4  # Theorem 1, to the integrator's tolerance
+
+
+def test_leakage_problem_uses_the_library_model(both):
+    """The third problem checks the lab design with cylinder-internal-leakage."""
+    from symhyd.experiment.point import run_point
+
+    out, text = both
+    assert "Leakage check" in text
+    rows = json.loads((out / "lab-leakage" / "leakage.json").read_text())
+    th = json.loads((out / "lab-leakage" / "design.json").read_text())["step2_design"]["theta"]
+    M, D, L, Ap, Am, b, C, P = th
+    g = rows[0]["groups"]
+    # C_i* = C_i sqrt(M b/(A+^3 L)) (Proposition 1's scaling of the leak flow C_i (p+ - p-)).
+    assert g["C_istar"] == pytest.approx(2e-11 * math.sqrt(M * b / (Ap**3 * L)))
+    assert g["Dstar"] == pytest.approx(D * math.sqrt(L / (M * b * Ap)))
+    for r in rows:
+        # Without leakage the library model is the paper's cylinder: same experiment.
+        ref = run_point(g["Dstar"], g["Astar"], g["Pstar"], r["freq"])
+        assert r["no_leak"]["exists"] == ref.exists
+        # (the variant runs CVODES, the cylinder the compiled Rosenbrock: agree to ~1e-5)
+        assert r["no_leak"]["fit"]["force"] == pytest.approx(ref.fit["force"], abs=1e-3)
+    assert any(
+        abs(r["leak"]["fit"]["force"] - r["no_leak"]["fit"]["force"]) > 1 for r in rows
+    )  # the leak changes the response
