@@ -38,9 +38,13 @@ explicit:
   by their mean or worst case (``aggregate``); existence of the design's own response is
   a constraint (the holding condition), since some random starts leave Omega everywhere.
 
+The problems declared here: ``paper`` (Remark 3 as printed), ``lab`` (a small laboratory
+cylinder with given (D, A+, b)) and, when the model library has it, ``lab-leakage``: the lab
+design checked with the library model ``cylinder-internal-leakage`` (a worn piston seal).
+
 Usage::
 
-    python scripts/design_optimization.py                    # both problems, full search
+    python scripts/design_optimization.py                    # all problems, full search
     python scripts/design_optimization.py --problem lab --quick
     python scripts/design_optimization.py --out design-out   # figure6.png/pdf + JSON per problem
 

@@ -209,3 +209,23 @@ def test_refine_command_covers_the_box():
         ax = parse_axis(name, cmd[cmd.index(flag) + 1])
         assert ax[0] <= a * (1 + 1e-9) and ax[-1] >= b * (1 - 1e-9)
         assert (len(ax) == 1) == (a == b)
+
+
+def test_library_model_with_internal_leakage(tmp_path, capsys):
+    """--model takes a library model: its extra group C_i* = C_i sqrt(M b/(A+^3 L)) gets an
+    exact box too; a (D*, A*, P*) map cannot answer for it."""
+    arg = THETA_ARG + ",C_i=1e-12"
+    base = ["tolerance", "--model", "cylinder-internal-leakage", "--theta", arg]
+    assert main([*base, "--interval", "C_i=1e-12:3e-12,M=10:20", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    b, Ap, L = FIG2["b"], FIG2["A+"], FIG2["L"]
+    lo = 1e-12 * math.sqrt(10 * b / (Ap**3 * L))
+    hi = 3e-12 * math.sqrt(20 * b / (Ap**3 * L))
+    assert d["groups"]["C_istar"] == pytest.approx([lo, hi], rel=1e-12)
+    assert d["groups"]["Astar"] == pytest.approx([5.4e-4 / 7e-4] * 2)
+    nc = write_results(
+        synthetic_dataset((0.2, 0.6), (0.6, 1.0), (0.005, 0.02), (0.02,), lambda *a: None),
+        tmp_path / "m.nc",
+    )
+    assert main([*base, "--rel", "0.05", "--results", str(nc)]) == 2
+    assert "the model's groups are Dstar, Astar, Pstar, C_istar" in capsys.readouterr().err
