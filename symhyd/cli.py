@@ -27,6 +27,8 @@ COMMANDS = (
     "identify",
     "locate",
     "fmu",
+    "tolerance",
+    "design_region",
 )
 
 
