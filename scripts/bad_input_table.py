@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_OUT = Path("/work/wt/notes/harden-table.md")
+DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "bad-input-table.md"
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
 SYMHYD = [sys.executable, "-m", "symhyd.cli"]
 POINT = ["point", "--dstar", "0.6", "--astar", "0.9", "--pstar", "0.07"]

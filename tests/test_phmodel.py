@@ -13,6 +13,7 @@ With 5 scales (T, X_q, X_p, U, E) tied by the two unit entries J12 and g2, only 
 4 parameters can be made 1: one group at least.
 """
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -28,8 +29,10 @@ from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable
 from symhyd.symbolic.scaling import check_structure_preservation, derive_scaling
 
 ROOT = Path(__file__).resolve().parents[1]
-# CI clones the project with shared/ beside it, as on the developers' machines.
-USER_MODEL = ROOT.parent / "shared" / "examples" / "user_model.py"
+# CI clones the project with shared/ beside it, as on the developers' machines;
+# SYMHYD_SHARED points elsewhere (a git worktree, for instance).
+SHARED = Path(os.environ.get("SYMHYD_SHARED", ROOT.parent / "shared"))
+USER_MODEL = SHARED / "examples" / "user_model.py"
 
 m, c, k, k3 = sp.symbols("m c k k3", positive=True)
 q, p, F = sp.symbols("q p F", real=True)
@@ -121,6 +124,7 @@ def test_a_non_preserving_scaling_names_its_equation_and_term():
     assert chk.failing_term == "F"
 
 
+@pytest.mark.skipif(not USER_MODEL.exists(), reason="shared example not present")
 def test_example1_like_scaling_fails_for_the_user_cylinder_with_spring():
     # user_model.py's cylinder + load spring with Example 1's X_p- = b A+/A-: the third
     # pressure equation loses the form (the same break as the paper's Example 1).
