@@ -31,7 +31,7 @@ def _opt_float(s: str):
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     # The defaults live in the settings dataclasses (a light module: no sympy, no casadi).
-    from symhyd.design.settings import AGGREGATES, REFERENCES
+    from symhyd.design.settings import AGGREGATES, EXISTENCE_MODES, READINGS, REFERENCES
     from symhyd.design.settings import DesignProblem as DP
     from symhyd.design.settings import DesignSettings as DS
     from symhyd.design.settings import ObjectiveSettings as OS
@@ -121,6 +121,33 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     o.add_argument(
         "--aggregate", choices=AGGREGATES, default=OS.aggregate, help="combine the starts"
     )
+    o.add_argument(
+        "--existence",
+        choices=EXISTENCE_MODES,
+        default=DS.existence,
+        help="numerical existence as a Step 1 constraint: 'design' = the design's own test "
+        "response (Section IV-A at theta*, test input at --existence-freqs) stays in Omega; "
+        "'all-samples' = every sampled free response (infeasible everywhere, READING-NOTES "
+        f"section 6); 'off' (default {DS.existence})",
+    )
+    o.add_argument(
+        "--existence-freqs",
+        type=float,
+        nargs="+",
+        default=list(DS.existence_freqs),
+        metavar="F",
+        help="test frequencies f* of --existence design (default "
+        f"{' '.join(f'{f:g}' for f in DS.existence_freqs)}: the paper's without 0.001, whose "
+        "test input reaches the end stop everywhere in the box)",
+    )
+    o.add_argument(
+        "--reading",
+        choices=READINGS,
+        default=DS.reading,
+        help="Step 1 reading: 'objective' = the constrained optimum of the objective; "
+        "'paper' = READING-NOTES section 6's rule, about (4.1, 0.75, 0.028) "
+        f"(default {DS.reading})",
+    )
     s = p.add_argument_group("Steps 2 and 3")
     s.add_argument(
         "--step2-design",
@@ -181,6 +208,9 @@ def _settings(args):
         "C": args.flow_gain,
         "gains": tuple(args.gains),
         "small_M": args.small_mass,
+        "existence": args.existence,
+        "existence_freqs": tuple(args.existence_freqs),
+        "reading": args.reading,
     }
     from dataclasses import replace
 
@@ -262,9 +292,16 @@ def _summary(result) -> str:
     nlp = d["nlp"]
     lines.append(
         f"  IPOPT ({len(nlp['runs'])} starts, same optimum: {nlp['same_optimum']}, spread "
-        f"{nlp['spread']:.1e}): theta* = ({d['theta_star'][0]:.5g}, {d['theta_star'][1]:.5g}, "
-        f"{d['theta_star'][2]:.5g}), J = {d['J']:.6f}; active: {nlp['active']}"
+        f"{nlp['spread']:.1e}): theta* = {_g(list(nlp['theta_star']))}, J = {nlp['J']:.6f}; "
+        f"active: {nlp['active']}" + (f" ({nlp['fallback']})" if nlp.get("fallback") else "")
     )
+    rd = d["reading"]
+    if rd["name"] == "paper":
+        lines.append(
+            f"  paper reading (READING-NOTES section 6): theta* = {_g(list(rd['theta_star']))} "
+            f"(P* limit {rd['Pstar_limit']:.4g} rounded up on the paper's grid); the "
+            f"objective's optimum above is {_g(rd['objective_theta_star'])}"
+        )
     from symhyd.design.outputs import existence_text
 
     lines.append(

@@ -178,24 +178,41 @@ def existence_text(d: dict, markdown: bool = True) -> str:
     Used by the report, ``design.md`` and the command line, so that the three agree.
     """
     ex = d["existence"]
+    dr, sm = ex["design_response"], ex["samples"]
     parts = []
-    if not ex["constraint"]:
-        parts.append("Numerical existence was not required (require_existence = False).")
-    if ex["optimum_stays_in_omega"]:
+    if d.get("reading", {}).get("name") == "paper":
         parts.append(
-            "Numerical existence (a Step 1 constraint): every free response at θ* stays in Ω "
-            f"(p±*/P* in [{ex['optimum_p_min_over_P']:.4g}, {ex['optimum_p_max_over_P']:.4g}])."
+            "θ* follows the paper reading (READING-NOTES §6: origin reference, D* plateau "
+            "onset, largest grid A*, holding limit of P* rounded up on the paper's grid)."
         )
+    failed = [
+        f"f* = {r['freq']:g} ({r['escape_reason']})" for r in dr["per_frequency"] if not r["exists"]
+    ]
+    own = (
+        "the design's own test response (Section IV-A: X_s⁻¹x(0) under the test input, "
+        f"f* in {{{', '.join(f'{f:g}' for f in ex['frequencies'])}}}) "
+        + ("stays in Ω" if dr["exists"] else f"leaves Ω at {', '.join(failed)}")
+    )
+    samples = (
+        f"{sm['n_escaped']} of {sm['n_samples']} sampled free responses "
+        f"({100 * sm['fraction']:.0f} %) leave Ω (max p±*/P* = {sm['p_max_over_P']:.4g}; "
+        "reported, not a constraint)"
+    )
+    if ex["mode"] == "all-samples":
+        samples = samples.replace("reported, not a constraint", "the constraint")
+    if ex["optimum_stays_in_omega"]:
+        label = "a Step 1 constraint" if ex["constraint"] else "not a constraint (--existence off)"
+        parts.append(f"Numerical existence ({label}, mode {ex['mode']}): {own}; {samples}.")
     else:
-        parts.append(
-            "**NOT A DESIGN: a free response at θ* leaves Ω** (max p±*/P* = "
-            f"{ex['optimum_p_max_over_P']:.4g} > 1). No grid point of the searched box keeps "
-            f"every free response in Ω (least max p±*/P* = "
-            f"{ex['least_p_max_over_P_on_grid']:.4g}), so numerical existence is infeasible "
-            "there; θ* is only the objective's minimum."
+        why = (
+            f" No grid point of the searched box satisfies it ({ex['criterion']}), so "
+            "numerical existence is infeasible there; θ* is only the objective's minimum."
             if not ex["feasible_in_box"]
-            else "**NOT A DESIGN: a free response at θ* leaves Ω** "
-            f"(max p±*/P* = {ex['optimum_p_max_over_P']:.4g} > 1)."
+            else ""
+        )
+        parts.append(
+            f"**NOT A DESIGN: θ* fails numerical existence (mode {ex['mode']})**: {own}; "
+            f"{samples}.{why}"
         )
     if d["box_edge"]:
         parts.append(

@@ -14,6 +14,11 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
+from symhyd.design.existence import (
+    bisect_feasible,
+    design_existence,
+    sample_escape,
+)
 from symhyd.design.free_response import FreeResponseObjective
 from symhyd.design.problem import (
     InfeasibleDesign,
@@ -23,7 +28,13 @@ from symhyd.design.problem import (
     mass_range,
     physical_design,
 )
-from symhyd.design.settings import PAPER_THETA_STAR, DesignSettings, paper_theta
+from symhyd.design.settings import (
+    EXISTENCE_FREQUENCIES,
+    PAPER_THETA_STAR,
+    DesignSettings,
+    paper_theta,
+)
+from symhyd.experiment.grid import paper_grid
 from symhyd.models.hydraulic_cylinder.linear import (
     closed_loop_polynomial,
     group_symbols,
@@ -71,14 +82,18 @@ def grid_search(
     n: int = 10,
     pressure_tiebreak: float = 1e-3,
     log: Callable | None = None,
-    require_existence: bool = True,
+    existence: str = "design",
+    existence_freqs=EXISTENCE_FREQUENCIES,
 ) -> dict:
     """Direct search of J on the (n+1)³ grid spanning the searched box.
 
-    Points that violate the disturbance-holding constraint are skipped (NaN). With
-    ``require_existence``, so are the points where a free response leaves Ω (numerical
-    existence is a constraint); if no point keeps every response in Ω, the best point
-    without it is returned with ``existence_feasible = False``.
+    Points that violate the disturbance-holding constraint are skipped (NaN). Numerical
+    existence (``existence``, see :class:`~symhyd.design.settings.DesignSettings`) masks
+    the points that fail it: ``"design"``, the design's own test response
+    (:func:`~symhyd.design.existence.design_existence` at ``existence_freqs``);
+    ``"all-samples"``, every sampled free response; ``"off"``, none. If no point
+    satisfies it, the best point without it is returned with
+    ``existence_feasible = False``.
 
     Returns
     -------
@@ -86,15 +101,17 @@ def grid_search(
         ``axes`` (3 arrays), ``J`` ((n+1)³ array), ``theta_star`` (best point by
         J + tie-break), ``J_best``, ``evaluations``, ``seconds``,
         ``J_spread_over_Pstar`` (the range of J over P* at the best (D*, A*)),
-        ``p_max_over_P`` ((n+1)³: the largest p±*/P* of the free responses),
-        ``existence_feasible`` (some point keeps every response in Ω) and
-        ``existence_points`` (how many).
+        ``p_max_over_P`` ((n+1)³: the largest p±*/P* of the sampled free responses),
+        ``existence_feasible`` (some point satisfies the constraint),
+        ``existence_points`` (how many), ``design_points`` and ``sample_points`` (how
+        many points pass each criterion; None where not evaluated).
     """
     t0 = time.perf_counter()
     axes = [np.linspace(b.search_lower, b.search_upper, int(n) + 1) for b in bounds]
     J = np.full((len(axes[0]), len(axes[1]), len(axes[2])), np.nan)
     p_hi = np.full_like(J, np.nan)
-    inside = np.zeros(J.shape, dtype=bool)
+    samples_in = np.zeros(J.shape, dtype=bool)
+    design_in = np.zeros(J.shape, dtype=bool)
     count = 0
     for i, Ds in enumerate(axes[0]):
         for j, As in enumerate(axes[1]):
@@ -102,15 +119,18 @@ def grid_search(
                 th = (Ds, As, Ps)
                 if bounds.feasible(th):
                     J[i, j, k] = objective(th)
-                    inside[i, j, k], _, p_hi[i, j, k] = objective.stays_in_omega(th)
+                    samples_in[i, j, k], _, p_hi[i, j, k] = objective.stays_in_omega(th)
+                    if existence == "design":
+                        design_in[i, j, k] = design_existence(th, existence_freqs).exists
                     count += 1
         if log:
             log(f"  grid: D* = {Ds:.4g} done ({i + 1}/{len(axes[0])})")
     if count == 0:
         raise InfeasibleDesign("no grid point satisfies the constraints (disturbance holding)")
     score = J + pressure_tiebreak * axes[2][None, None, :] / bounds.Pstar.search_upper
-    feasible = bool(inside.any()) if require_existence else True
-    if require_existence and feasible:
+    inside = {"design": design_in, "all-samples": samples_in}.get(existence)
+    feasible = bool(inside.any()) if inside is not None else True
+    if inside is not None and feasible:
         score = np.where(inside, score, np.nan)
     i, j, k = np.unravel_index(np.nanargmin(score), score.shape)
     column = J[i, j, :]
@@ -124,7 +144,9 @@ def grid_search(
         "J_spread_over_Pstar": float(np.nanmax(column) - np.nanmin(column)),
         "p_max_over_P": p_hi,
         "existence_feasible": feasible,
-        "existence_points": int(inside.sum()),
+        "existence_points": int(inside.sum()) if inside is not None else count,
+        "design_points": int(design_in.sum()) if existence == "design" else None,
+        "sample_points": int(samples_in.sum()),
         "least_p_max_over_P": float(np.nanmin(p_hi)),
     }
 
@@ -220,18 +242,7 @@ def refine_nlp(
         )
     best = min(runs, key=lambda r: r["objective_nlp"])
     spread = max(float(np.max(np.abs(r["y"] - best["y"]))) for r in runs)
-    active = {}
-    for name, yi in zip(("D*", "A*", "P*"), best["y"], strict=True):
-        active[name] = "lower" if yi < 1e-6 else "upper" if yi > 1 - 1e-6 else "interior"
-    if bounds.fstar_d is not None:
-        gval = np.asarray(
-            _holding_casadi()(best["theta_star"][1:3], bounds.fstar_d), dtype=float
-        ).ravel() / abs(bounds.fstar_d)
-        if float(gval[0]) < 1e-6:
-            active["P*"] = active["P*"] if active["P*"] != "interior" else "holding"
-            active["holding"] = "active"
-        else:
-            active["holding"] = "inactive"
+    active = active_set(best["theta_star"], bounds)
     if require_existence:
         ok, _, _ = objective.stays_in_omega(best["theta_star"])
         margins = np.asarray(objective.omega_margins(best["theta_star"]), dtype=float).ravel()
@@ -250,6 +261,25 @@ def refine_nlp(
         "active": active,
         "gradient": {"dJ/dD*": g_opt[0], "dJ/dA*": g_opt[1], "dJ/dP*": g_opt[2]},
     }
+
+
+def active_set(theta_star, bounds: MappedBounds) -> dict:
+    """Which bound binds each group at θ* (lower / upper / interior / holding)."""
+    lo, hi = np.array(bounds.lower()), np.array(bounds.upper())
+    y = (np.asarray(theta_star, dtype=float) - lo) / (hi - lo)
+    active = {}
+    for name, yi in zip(("D*", "A*", "P*"), y, strict=True):
+        active[name] = "lower" if yi < 1e-6 else "upper" if yi > 1 - 1e-6 else "interior"
+    if bounds.fstar_d is not None:
+        gval = np.asarray(
+            _holding_casadi()(list(theta_star)[1:3], bounds.fstar_d), dtype=float
+        ).ravel() / abs(bounds.fstar_d)
+        if float(gval[0]) < 1e-6:
+            active["P*"] = active["P*"] if active["P*"] != "interior" else "holding"
+            active["holding"] = "active"
+        else:
+            active["holding"] = "inactive"
+    return active
 
 
 def _random_starts(bounds: MappedBounds, n: int, seed: int) -> list[tuple]:
@@ -272,8 +302,58 @@ def critical_damping(Astar: float) -> float:
     return float(sol[0].subs(As, Astar))
 
 
+def plateau_onset(origin: FreeResponseObjective, Astar, Pstar, D_upper, tol=1e-5) -> tuple:
+    """First D* of a 0.05 scan from 0.5 where the origin-referenced J is within ``tol``
+    (relative) of its value at ``D_upper``: the onset of its D* plateau.
+
+    Returns (onset, D_scan, J_scan).
+    """
+    D_scan = np.arange(0.5, D_upper + 1e-12, 0.05)
+    J_scan = np.array([origin((d, Astar, Pstar)) for d in D_scan])
+    tail = J_scan[-1]
+    onset = float(D_scan[np.argmax(np.abs(J_scan - tail) < tol * max(abs(tail), 1.0))])
+    return onset, D_scan, J_scan
+
+
+def paper_reading(bounds: MappedBounds, origin: FreeResponseObjective) -> dict:
+    """READING-NOTES §6's "paper" reading of Step 1, which reproduces (4.1, 0.75, 0.028).
+
+    * A* is the largest value of the paper's A* grid (0.5 + 0.05 k) inside the mapped
+      bounds (A- <= 0.0016 m² gives A* <= 0.762, so 0.75).
+    * P* is the disturbance-holding limit f*_d/A* (the lowest mapped P* without a
+      disturbance), rounded up on the paper's P* grid (1.4e-5 + 0.007 k): 0.024 -> 0.028.
+    * D* is the onset of the D* plateau of the origin-referenced overshoot (x̄ measured
+      from 0) at that (A*, P*): ties on the plateau break toward the smaller D*.
+
+    Returns
+    -------
+    dict
+        ``theta_star``, ``Pstar_limit`` (before rounding), ``J_origin`` at θ*.
+    """
+    grid = paper_grid()
+    A_ok = [a for a in grid.Astar if bounds.Astar.mapped_lower <= a <= bounds.Astar.mapped_upper]
+    if not A_ok:
+        raise InfeasibleDesign("paper reading: no A* of the paper's grid is inside the bounds")
+    As = float(max(A_ok))
+    P_lim = max(bounds.Pstar.mapped_lower, (bounds.fstar_d or 0.0) / As)
+    P_ok = [q for q in grid.Pstar if P_lim * (1 - 1e-12) <= q <= bounds.Pstar.mapped_upper]
+    if not P_ok:
+        raise InfeasibleDesign(
+            f"paper reading: no P* of the paper's grid is in [{P_lim:.4g}, "
+            f"{bounds.Pstar.mapped_upper:.4g}] at A* = {As:g}"
+        )
+    Ps = float(min(P_ok))
+    Ds, _, _ = plateau_onset(origin, As, Ps, bounds.Dstar.search_upper)
+    Ds = min(max(Ds, bounds.Dstar.search_lower), bounds.Dstar.search_upper)
+    th = (Ds, As, Ps)
+    return {"theta_star": th, "Pstar_limit": P_lim, "J_origin": origin(th)}
+
+
 def explain_paper_optimum(
-    settings: DesignSettings, bounds: MappedBounds, objective: FreeResponseObjective
+    settings: DesignSettings,
+    bounds: MappedBounds,
+    objective: FreeResponseObjective,
+    origin: FreeResponseObjective | None = None,
 ) -> dict:
     """Numbers that place the paper's (4.1, 0.75, 0.028) relative to our objective.
 
@@ -292,11 +372,9 @@ def explain_paper_optimum(
     th_choice = paper_theta(settings)
     sc = numeric_scales(th_choice)
     choice_groups = (sc["Dstar"], sc["Astar"], sc["Pstar"])
-    origin = FreeResponseObjective(replace(objective.settings, reference="origin"))
-    D_scan = np.arange(0.5, bounds.Dstar.search_upper + 1e-12, 0.05)
-    J_scan = np.array([origin((d, Ap, Pp)) for d in D_scan])
-    tail = J_scan[-1]
-    onset = float(D_scan[np.argmax(np.abs(J_scan - tail) < 1e-5 * max(abs(tail), 1.0))])
+    if origin is None:
+        origin = FreeResponseObjective(replace(objective.settings, reference="origin"))
+    onset, D_scan, J_scan = plateau_onset(origin, Ap, Pp, bounds.Dstar.search_upper)
     eq_scan = np.array([objective((d, Ap, Pp)) for d in D_scan])
     # Under the origin reading, which (A*, P*) wins at the plateau onset?
     best_AP, best_J = None, math.inf
@@ -343,34 +421,99 @@ def explain_paper_optimum(
     }
 
 
+_CRITERIA = {
+    "design": "the design's own response: the test state X_s^-1 x(0) under the test input "
+    "stays in Omega over [0, 5/f*] at every f* listed (Section IV-A, run_point)",
+    "all-samples": "every sampled free response (random x(0), u = 0) keeps p* in [0, P*]",
+    "off": "none (the design-response verdict is reported)",
+}
+
+
+#: Back-off from the bisected existence boundary, as a fraction of the way to the grid point.
+BACKOFF = 0.01
+
+
+def _existence_on_nlp(settings, objective, objective_bounds, grid, nlp) -> dict:
+    """Impose the "design" existence on the NLP result (see :func:`step1`)."""
+    freqs = tuple(settings.existence_freqs)
+    th = nlp["theta_star"]
+    active = dict(nlp["active"])
+    if design_existence(th, freqs).exists:
+        active["existence"] = "inactive"
+        return {**nlp, "active": active}
+    # The test responses' existence is a yes/no of θ*, not smooth: the NLP refines J
+    # under the holding constraint only. Where its optimum fails, θ* is the last existing
+    # point on the segment from the grid's best existing point toward it.
+
+    def ok(x) -> bool:
+        return design_existence(x, freqs).exists
+
+    edge = np.asarray(bisect_feasible(grid["theta_star"], th, ok, n_iter=20))
+    # The bisected point clears the failing face by ~1e-7 only; back off 1 % toward the
+    # grid point so that another integrator (CVODES vs the compiled Rodas5P) agrees.
+    inner = tuple(edge + BACKOFF * (np.asarray(grid["theta_star"]) - edge))
+    cand = inner if ok(inner) else tuple(float(v) for v in edge)
+    tb = settings.pressure_tiebreak / settings.problem.search_Pstar[1]
+    if objective(cand) + tb * cand[2] > grid["J_best"] + tb * grid["theta_star"][2]:
+        cand = tuple(grid["theta_star"])
+    active.update(active_set(cand, objective_bounds), existence="active")
+    return {
+        **nlp,
+        "theta_star": cand,
+        "J": objective(cand),
+        "active": active,
+        "unconstrained_theta_star": list(th),
+        "fallback": "existence boundary: bisection from the grid optimum toward the NLP "
+        "optimum, whose test response leaves Omega (not a KKT point)",
+    }
+
+
 def step1(settings: DesignSettings, log: Callable | None = None) -> dict:
-    """Step 1: map the bounds, grid search, NLP refinement and the physical design."""
+    """Step 1: map the bounds, grid search, NLP refinement and the physical design.
+
+    Numerical existence (``settings.existence``) constrains the grid search. In the NLP,
+    ``"all-samples"`` is a smooth constraint (:meth:`FreeResponseObjective.omega_margins`).
+    ``"design"`` is a yes/no of θ*: the NLP runs without it, and if its optimum fails,
+    θ* is found by bisection toward it from the best existing grid point. With
+    ``reading="paper"``, θ* is :func:`paper_reading`'s point, and the objective's optimum
+    is reported beside it. Both existence verdicts (the design's own response and the
+    fraction of sampled free responses that leave Ω) are reported at θ*.
+    """
     pr = settings.problem
+    mode = settings.existence
+    freqs = tuple(settings.existence_freqs)
     bounds = map_constraints(pr)
     t0 = time.perf_counter()
     objective = FreeResponseObjective(settings.objective)
+    origin = (
+        objective
+        if settings.objective.reference == "origin"
+        else FreeResponseObjective(replace(settings.objective, reference="origin"))
+    )
     build = time.perf_counter() - t0
     if log:
-        log(f"Step 1: grid search on {settings.grid_n + 1}^3 points ...")
+        log(f"Step 1: grid search on {settings.grid_n + 1}^3 points (existence: {mode}) ...")
     grid = grid_search(
         objective,
         bounds,
         settings.grid_n,
         settings.pressure_tiebreak,
-        require_existence=settings.require_existence,
+        existence=mode,
+        existence_freqs=freqs,
     )
-    # Existence is a constraint of the NLP only where some grid point satisfies it; else
-    # the objective's own optimum is reported, marked as leaving Ω (not a design).
-    constrain = settings.require_existence and grid["existence_feasible"]
-    if settings.require_existence and not grid["existence_feasible"] and log:
+    # Existence constrains the NLP only where some grid point satisfies it; else the
+    # objective's own optimum is reported, marked as leaving Ω (not a design).
+    feasible = grid["existence_feasible"]
+    if mode != "off" and not feasible and log:
         log(
-            "Step 1: no grid point keeps every free response in Omega (least max p*/P* = "
-            f"{grid['least_p_max_over_P']:.4g}); the optimum below is NOT a design"
+            f"Step 1: no grid point satisfies the existence constraint ({mode}); the optimum "
+            "below is NOT a design"
         )
     starts = [grid["theta_star"], *_random_starts(bounds, settings.n_starts, settings.start_seed)]
     if log:
         log(f"Step 1: IPOPT from {len(starts)} starts ...")
     t1 = time.perf_counter()
+    constrain = mode == "all-samples" and feasible
     nlp = refine_nlp(
         objective,
         bounds,
@@ -380,22 +523,38 @@ def step1(settings: DesignSettings, log: Callable | None = None) -> dict:
         max_iter=settings.nlp_max_iter,
         require_existence=constrain,
     )
-    nlp_seconds = time.perf_counter() - t1
-    th = nlp["theta_star"]
     if constrain and nlp["active"].get("existence_exact") == "violated":
         # The smooth constraint is conservative, so this is rare: fall back to the best
         # grid point that keeps every response in Ω.
         th = grid["theta_star"]
         nlp = {**nlp, "theta_star": th, "J": objective(th), "fallback": "grid optimum"}
-    inside, p_lo, p_hi = objective.stays_in_omega(th)
+    if mode == "design" and feasible:
+        nlp = _existence_on_nlp(settings, objective, bounds, grid, nlp)
+    nlp_seconds = time.perf_counter() - t1
+    th = tuple(nlp["theta_star"])
+    reading = {"name": settings.reading}
+    if settings.reading == "paper":
+        rd = paper_reading(bounds, origin)
+        reading.update(rd, objective_theta_star=list(th), objective_J=nlp["J"])
+        th = tuple(rd["theta_star"])
+    dex = design_existence(th, freqs)
+    samples = sample_escape(objective, th)
     existence = {
-        "constraint": bool(settings.require_existence),
-        "feasible_in_box": bool(grid["existence_feasible"]),
+        "mode": mode,
+        "constraint": mode != "off",
+        "criterion": _CRITERIA[mode],
+        "frequencies": list(freqs),
+        "feasible_in_box": bool(feasible),
         "grid_points_in_omega": grid["existence_points"],
+        "grid_points_design_exists": grid["design_points"],
+        "grid_points_samples_in_omega": grid["sample_points"],
         "least_p_max_over_P_on_grid": grid["least_p_max_over_P"],
-        "optimum_stays_in_omega": inside,
-        "optimum_p_min_over_P": p_lo,
-        "optimum_p_max_over_P": p_hi,
+        # The verdict: the constrained criterion ("off": the design's own response).
+        "optimum_stays_in_omega": samples.all_in_omega if mode == "all-samples" else dex.exists,
+        "design_response": dex.as_dict(),
+        "samples": samples.as_dict(),
+        "optimum_p_min_over_P": samples.p_min_over_P,
+        "optimum_p_max_over_P": samples.p_max_over_P,
     }
     box_edge = search_box_edges(th, bounds)
     m_lo, m_hi = mass_range(th, pr)
@@ -409,14 +568,15 @@ def step1(settings: DesignSettings, log: Callable | None = None) -> dict:
         "C": "free",
         "M_range": [m_lo, m_hi if math.isfinite(m_hi) else "inf"],
     }
-    explanation = explain_paper_optimum(settings, bounds, objective)
+    explanation = explain_paper_optimum(settings, bounds, objective, origin)
     return {
         "bounds": bounds,
         "objective": objective,
         "grid": grid,
         "nlp": nlp,
         "theta_star": th,
-        "J": nlp["J"],
+        "J": objective(th),
+        "reading": reading,
         "details": objective.details(th),
         "existence": existence,
         "box_edge": box_edge,

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.grid import PAPER_FREQUENCIES
 from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS
 
 __all__ = [
@@ -27,6 +28,9 @@ __all__ = [
     "PAPER_GAINS",
     "PAPER_SMALL_M",
     "PAPER_FSTAR_MAX",
+    "EXISTENCE_MODES",
+    "EXISTENCE_FREQUENCIES",
+    "READINGS",
     "InfeasibleDesign",
     "DesignProblem",
     "ObjectiveSettings",
@@ -35,6 +39,16 @@ __all__ = [
 
 REFERENCES = ("equilibrium", "origin")
 AGGREGATES = ("mean", "max")
+#: What numerical existence constrains in Step 1 (see :class:`DesignSettings`).
+EXISTENCE_MODES = ("design", "all-samples", "off")
+#: Readings of Step 1 (READING-NOTES §6): our objective's optimum, or the paper's rule.
+READINGS = ("objective", "paper")
+#: Test frequencies f* of the "design" existence check: the paper's, without 0.001. At
+#: f* = 0.001 the open-loop test input itself (A_u* = 0.01 for 5000 t*) drives the piston
+#: into the end stop s* = +1/2 at every point of the mapped box of Remark 3 (0 of the 88
+#: admissible points of the n = 10 grid; the paper's own (4.1, 0.75, 0.028) escapes at
+#: t* = 2417). That is a stroke limit of the test signal, not a property of the design.
+EXISTENCE_FREQUENCIES: tuple[float, ...] = tuple(f for f in PAPER_FREQUENCIES if f > 0.001)
 
 #: Parameters given in Remark 3.
 GIVEN: tuple[str, ...] = ("D", "A+", "b")
@@ -299,11 +313,38 @@ class DesignSettings:
     undershoot_rtol : float
         A response counts as undershooting when U > undershoot_rtol · peak. This keeps
         integration noise (~1e-12 m) out of the verdict; U itself is always reported.
-    require_existence : bool
-        Numerical existence is a constraint of Step 1: every free response must keep
-        p±* in [0, P*] (grid search and NLP). Where no point of the box satisfies it, the
-        objective's optimum is reported marked "leaves Ω" (not a design), and
-        ``step2_design="optimum"`` is refused.
+    existence : {"design", "all-samples", "off"}
+        Numerical existence as a Step 1 constraint (grid search and NLP).
+
+        * ``"design"`` (default): the design's own response. θ* must have the numerical
+          existence of Section IV-A: the paper's experiment at θ*, i.e. the test initial
+          state X_s⁻¹x(0) = (0, 0, P*/2, P*/(2A*)) driven by the test input
+          u* = 0.01 sin(2π f* t*) over [0, 5/f*], stays in Ω
+          (:func:`symhyd.experiment.point.run_point`) at every frequency of
+          ``existence_freqs``. This is the existence that Figure 3 maps over D*A*P*,
+          which the Step 1 search scans, and it is feasible (READING-NOTES §6). The
+          free response from the test state alone is no test: it is an equilibrium
+          (zero force, valve closed), inside Ω whenever A* >= 1/2.
+        * ``"all-samples"``: every sampled free response of the objective keeps p±* in
+          [0, P*]. READING-NOTES §6: infeasible everywhere (6-30 % of the samples
+          leave Ω at every grid point); then the objective's optimum is reported as
+          "NOT A DESIGN" and ``step2_design="optimum"`` is refused.
+        * ``"off"``: no constraint; the design-response verdict is still reported.
+
+        The fraction of sampled free responses that leave Ω is reported in every mode.
+    existence_freqs : tuple of float
+        Test frequencies f* of the ``"design"`` check (default
+        :data:`EXISTENCE_FREQUENCIES`: the paper's eight without 0.001, whose test input
+        reaches the end stop everywhere in the mapped box).
+    reading : {"objective", "paper"}
+        How Step 1 picks θ*. ``"objective"`` (default): the constrained minimum of the
+        objective (grid search, then IPOPT). ``"paper"``: READING-NOTES §6's reading,
+        which reproduces the paper's triple: x̄ measured from the origin, ties on its D*
+        plateau broken toward the smaller D* (the plateau onset), A* the largest value
+        of the paper's grid under the mapped bound (A- <= 0.0016 m² gives A* <= 0.762),
+        and P* the disturbance-holding limit f*_d/A* rounded up on the paper's P* grid:
+        about (4.1, 0.75, 0.028). The objective's optimum is still computed and
+        reported beside it.
     """
 
     problem: DesignProblem = field(default_factory=DesignProblem)
@@ -324,7 +365,9 @@ class DesignSettings:
     n_time: int = 4001
 
     undershoot_rtol: float = 1e-6
-    require_existence: bool = True
+    existence: str = "design"
+    existence_freqs: tuple = EXISTENCE_FREQUENCIES
+    reading: str = "objective"
 
     def __post_init__(self) -> None:
         if int(self.grid_n) < 1:
@@ -339,6 +382,15 @@ class DesignSettings:
             raise ParameterError(f"gains = {self.gains!r} are out of range: need F > 0 [m/m]")
         if not (math.isfinite(self.small_M) and self.small_M > 0):
             raise ParameterError(f"small_M = {self.small_M!r} is out of range: need > 0 [kg]")
+        if self.existence not in EXISTENCE_MODES:
+            raise ParameterError(f"existence = {self.existence!r}: allowed {EXISTENCE_MODES}")
+        if self.reading not in READINGS:
+            raise ParameterError(f"reading = {self.reading!r}: allowed {READINGS}")
+        fr = tuple(self.existence_freqs)
+        if not fr or any(not (math.isfinite(f) and f > 0) for f in fr):
+            raise ParameterError(
+                f"existence_freqs = {self.existence_freqs!r} are out of range: need f* > 0"
+            )
         if self.pressure_tiebreak < 0:
             raise ParameterError(
                 f"pressure_tiebreak = {self.pressure_tiebreak!r} is out of range: need >= 0"

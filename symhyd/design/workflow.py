@@ -33,7 +33,13 @@ contains no P*, which enters only through the starts and is scaled out. The opti
 therefore lies on the D* search limit, at the smallest admissible A*, and, after a
 documented tie-break toward the lowest supply pressure, on the disturbance-holding
 limit of P*. :func:`explain_paper_optimum` quantifies the paper's (4.1, 0.75, 0.028)
-against this.
+against this, and ``reading="paper"`` (READING-NOTES §6) picks it by the paper's rule.
+
+Numerical existence is a Step 1 constraint (``existence``, default ``"design"``): the
+design's own response, the paper's Section IV-A experiment at θ*, must stay in Ω at the
+test frequencies. Requiring every sampled free response to stay in Ω
+(``"all-samples"``) is infeasible everywhere (READING-NOTES §6); the fraction of samples
+that leave Ω is reported instead.
 """
 
 from __future__ import annotations
@@ -292,6 +298,7 @@ class DesignResult:
                 "existence": s1["existence"],
                 "box_edge": s1["box_edge"],
                 "is_design": bool(s1["existence"]["optimum_stays_in_omega"]),
+                "reading": s1["reading"],
                 "explanation": s1["explanation"],
                 "Fstar_max": s2["Fstar_max"],
                 "Fstar_max_by_point": {
@@ -366,10 +373,9 @@ def run_design(settings: DesignSettings | None = None, log: Callable | None = No
         ex = s1["existence"]
         if ex["constraint"] and not ex["optimum_stays_in_omega"]:
             raise InfeasibleDesign(
-                "numerical existence (Step 1 constraint): no theta* in the searched box keeps "
-                f"every free response in Omega (least max p*/P* on the grid "
-                f"{ex['least_p_max_over_P_on_grid']:.4g} > 1); Step 2 at the optimum is "
-                "refused: use --step2-design paper, other initial states, or another box"
+                f"numerical existence (Step 1 constraint, --existence {ex['mode']}): theta* "
+                f"fails it ({ex['criterion']}); Step 2 at the optimum is refused: use "
+                "--step2-design paper, --existence design, other initial states, or another box"
             )
         theta = physical_design(s1["theta_star"], st.M, st.C, st.problem).theta()
     s2 = step2(st, theta, log)

@@ -1,0 +1,127 @@
+"""Numerical existence in Step 1 of Remark 3: the design's own response, and the samples.
+
+Two checks, both reported at the Step 1 optimum; :class:`~symhyd.design.settings.DesignSettings`
+``existence`` says which one is the constraint.
+
+* :func:`design_existence`: the design's own response, the numerical existence of Section
+  IV-A at θ*. The paper's experiment (:func:`symhyd.experiment.point.run_point`): the test
+  initial state X_s⁻¹x(0) = (0, 0, P*/2, P*/(2A*)) driven by u* = A_u* sin(2π f* t*) over
+  [0, 5/f*] must stay in Ω at every test frequency. Feasible in Remark 3's box.
+* :func:`sample_escape`: the sampled free responses of the objective (random x(0) in Ω,
+  u ≡ 0). The fraction that leaves Ω is reported. Requiring it to be zero is infeasible
+  everywhere (READING-NOTES §6).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = [
+    "DesignExistence",
+    "SampleEscape",
+    "design_existence",
+    "sample_escape",
+    "bisect_feasible",
+]
+
+
+@dataclass(frozen=True)
+class DesignExistence:
+    """Numerical existence of Section IV-A at θ* (the design's own response).
+
+    Attributes
+    ----------
+    theta_star : tuple of 3 floats
+        (D*, A*, P*).
+    exists : bool
+        The test response stays in Ω at every frequency.
+    per_frequency : list of dict
+        ``freq`` (f*), ``exists``, ``escape_time`` (t*, None if none), ``escape_reason``
+        (the face crossed).
+    """
+
+    theta_star: tuple
+    exists: bool
+    per_frequency: list
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def design_existence(theta_star, freqs) -> DesignExistence:
+    """Run the paper's experiment at θ* at each f* in ``freqs`` (see the module docstring)."""
+    from symhyd.experiment.point import run_point
+
+    th = tuple(float(v) for v in theta_star)
+    rows = []
+    for f in freqs:
+        r = run_point(*th, float(f))
+        rows.append(
+            {
+                "freq": float(f),
+                "exists": bool(r.exists),
+                "escape_time": r.escape_time,
+                "escape_reason": r.escape_reason,
+            }
+        )
+    return DesignExistence(th, all(r["exists"] for r in rows), rows)
+
+
+@dataclass(frozen=True)
+class SampleEscape:
+    """How many sampled free responses of the Step 1 objective leave Ω at θ*.
+
+    Attributes
+    ----------
+    n_samples, n_escaped : int
+        K and how many of the K responses leave [0, P*] in a pressure.
+    fraction : float
+        n_escaped / n_samples.
+    p_min_over_P, p_max_over_P : float
+        Range of p±*/P* over all samples and times.
+    """
+
+    n_samples: int
+    n_escaped: int
+    fraction: float
+    p_min_over_P: float
+    p_max_over_P: float
+
+    @property
+    def all_in_omega(self) -> bool:
+        return self.n_escaped == 0
+
+    def as_dict(self) -> dict:
+        return {**asdict(self), "all_in_omega": self.all_in_omega}
+
+
+def sample_escape(objective, theta_star) -> SampleEscape:
+    """Count the sampled free responses (objective's K starts) that leave Ω at θ*."""
+    th = [float(v) for v in theta_star]
+    p = objective.trajectories(th)[:, 2:4, :] / th[2]  # (K, 2, n): p±*/P*
+    out = (p < 0).any(axis=(1, 2)) | (p > 1).any(axis=(1, 2))
+    K = int(p.shape[0])
+    return SampleEscape(K, int(out.sum()), float(out.sum()) / K, float(p.min()), float(p.max()))
+
+
+def bisect_feasible(
+    inside, outside, feasible: Callable[[np.ndarray], bool], n_iter: int = 30
+) -> tuple:
+    """The feasible end of a bisection on the segment from ``inside`` to ``outside``.
+
+    ``feasible(inside)`` is assumed true and ``feasible(outside)`` false. Returns the last
+    feasible point found, within 2^-n_iter of the segment length of the first change.
+    """
+    a = np.asarray(inside, dtype=float)
+    b = np.asarray(outside, dtype=float)
+    lo, hi = 0.0, 1.0
+    for _ in range(int(n_iter)):
+        mid = 0.5 * (lo + hi)
+        if feasible(a + mid * (b - a)):
+            lo = mid
+        else:
+            hi = mid
+    return tuple(float(v) for v in a + lo * (b - a))
