@@ -35,8 +35,12 @@ explicit:
   Together with the largest A* under A- <= 0.0016 m^2 and the holding limit rounded up to
   the paper's P* grid this reproduces (4.1, 0.75, 0.028) (reported as "paper reading").
 * the starts are K seeded random states at rest in Omega* (``n_initial_states``), combined
-  by their mean or worst case (``aggregate``); existence of the design's own response is
-  a constraint (the holding condition), since some random starts leave Omega everywhere.
+  by their mean or worst case (``aggregate``);
+* numerical existence is a Step 1 constraint on the design's own response (symhyd's
+  default ``existence="design"``: the paper's Section IV-A test of theta*, the test state
+  under the test input at f* = 0.002 ... 10, stays in Omega). Requiring every random start
+  to stay in Omega is infeasible (some leave Omega everywhere); their escape fraction is
+  reported. The holding condition A- P >= F_d is a separate constraint.
 
 The problems declared here: ``paper`` (Remark 3 as printed), ``lab`` (a small laboratory
 cylinder with given (D, A+, b)) and, when the model library has it, ``lab-leakage``: the lab
@@ -257,8 +261,9 @@ def solve(problem: Problem, search: Search, model=None, log=print):
     ex = s1.get("existence") or {}  # newer symhyd: is the optimum's free response in Omega?
     if problem.step2 == "optimum" and ex.get("constraint") and not ex.get("optimum_stays_in_omega"):
         raise SystemExit(
-            f"{problem.name}: no design in the searched box keeps every free response in Omega; "
-            "Step 2 at the optimum is refused (widen the bounds or use step2='reference')"
+            f"{problem.name}: the Step 1 optimum fails numerical existence "
+            f"({ex.get('criterion')}); Step 2 at the optimum is refused (widen the bounds or "
+            "use step2='reference')"
         )
     if problem.step2 == "reference":
         ph = st.paper_physical
@@ -347,6 +352,13 @@ def table(problem: Problem, result) -> str:
         mapped = f"[{_g(b['mapped'][0])}, {_g(b['mapped'][1])}]"
         srch = f"[{_g(b['search'][0])}, {_g(b['search'][1])}]"
         lines.append(f"  {g:5s} {mapped:>22s} {srch:>22s} {th:9.4g}  {d['nlp']['active'][g]}")
+    ex = d["existence"]
+    sm = ex["samples"]
+    lines.append(
+        f"  numerical existence ({ex['mode']}): design's own test response in Omega: "
+        f"{ex['design_response']['exists']}; sampled free responses leaving Omega: "
+        f"{sm['n_escaped']}/{sm['n_samples']} (reported); is a design: {d['is_design']}"
+    )
     ph = d["physical"]
     lines.append(
         f"  implies L/M = {ph['L_over_M']:.4g} m/kg, A- = {ph['A_minus']:.4g} m^2, "

@@ -296,13 +296,18 @@ def test_cli_json_keys(tmp_path, capsys):
             assert k in c
     for k in ("M", "L", "A_minus", "C", "P", "F"):
         assert k in d["small_scale"]
-    # The quick optimum sits on the D* search limit and its free response leaves Omega:
-    # the JSON and design.md say both (issue 13, item 7).
+    # The quick optimum sits on the D* search limit (the JSON and design.md say so, issue
+    # 13 item 7). Its own test response stays in Omega (the default existence constraint),
+    # so it is a design; some sampled free responses leave Omega, which is reported.
     assert d["theta_star"][0] == pytest.approx(11.2006, rel=1e-4)
     assert d["box_edge"] and d["box_edge"][0].startswith("D* = 11.2")
-    assert d["is_design"] is False and d["existence"]["optimum_p_max_over_P"] > 1
+    assert d["is_design"] is True and d["existence"]["mode"] == "design"
+    assert d["existence"]["design_response"]["exists"]
+    assert 0 < d["existence"]["samples"]["fraction"] < 1
+    assert d["existence"]["optimum_p_max_over_P"] > 1  # a sample leaves Omega
     md = (tmp_path / "design.md").read_text()
-    assert "NOT A DESIGN" in md and "search-box edge" in md
+    assert "NOT A DESIGN" not in md and "search-box edge" in md
+    assert "sampled free responses" in md
     assert (tmp_path / "figure6.png").stat().st_size > 10000
     assert (tmp_path / "figure6.pdf").exists() and (tmp_path / "design.md").exists()
 
