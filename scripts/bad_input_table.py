@@ -120,7 +120,11 @@ def cases(work: Path, ro: Path) -> list[tuple[str, list[str]]]:
         ("2 ranges", ["design", "--quick", "--gains", "-1"]),
         ("2 ranges", ["design", "--A-minus-max", "0.0008"]),
         ("5 dropped points", [*SMALL[:3], "--astar", "0.9:1:3", "--freq", "0.02", "--out", "g.nc"]),
-        ("7 existence", ["design", "--quick", "--step2-design", "optimum"]),
+        # The old constraint (every sampled free response in Omega) is infeasible: refused.
+        (
+            "7 existence",
+            ["design", "--quick", "--existence", "all-samples", "--step2-design", "optimum"],
+        ),
         ("0 a good input", ["--version"]),
     ]
     return rows

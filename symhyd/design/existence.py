@@ -20,12 +20,21 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 __all__ = [
+    "CRITERIA",
     "DesignExistence",
     "SampleEscape",
     "design_existence",
     "sample_escape",
     "bisect_feasible",
 ]
+
+#: What each ``existence`` mode requires, in words (recorded in the JSON).
+CRITERIA = {
+    "design": "the design's own response: the test state X_s^-1 x(0) under the test input "
+    "stays in Omega over [0, 5/f*] at every f* listed (Section IV-A, run_point)",
+    "all-samples": "every sampled free response (random x(0), u = 0) keeps p* in [0, P*]",
+    "off": "none (the design-response verdict is reported)",
+}
 
 
 @dataclass(frozen=True)

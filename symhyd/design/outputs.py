@@ -259,11 +259,20 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
     lines.append(
         f"**Step 1.** Grid search ({d['grid']['evaluations']} evaluations, n = "
         f"{d['grid']['n']}) gives {tuple(round(v, 4) for v in d['grid']['theta_star'])}; "
-        f"IPOPT from {len(nlp['runs'])} starts gives θ* = "
-        f"({_fmt(d['theta_star'][0])}, {_fmt(d['theta_star'][1])}, {_fmt(d['theta_star'][2])}), "
-        f"J = {_fmt(d['J'], 6)}, same optimum from all starts: {nlp['same_optimum']} "
+        f"IPOPT from {len(nlp['runs'])} starts"
+        + (
+            f" reaches {tuple(round(v, 4) for v in nlp['unconstrained_theta_star'])}, whose "
+            f"test response leaves Ω; {nlp['fallback']} gives"
+            if nlp.get("unconstrained_theta_star")
+            else " gives"
+        )
+        + f" ({', '.join(_fmt(v) for v in nlp['theta_star'])}), J = {_fmt(nlp['J'], 6)}, "
+        f"same optimum from all starts: {nlp['same_optimum']} "
         f"(spread {nlp['spread']:.1e} of the box). Active: {nlp['active']}. "
-        f"Gradient at the optimum: {', '.join(f'{k} = {v:.2e}' for k, v in nlp['gradient'].items())}."
+        f"Gradient at the IPOPT optimum: "
+        f"{', '.join(f'{k} = {v:.2e}' for k, v in nlp['gradient'].items())}. θ* = "
+        f"({', '.join(_fmt(v) for v in d['theta_star'])}), J = {_fmt(d['J'], 6)}"
+        + (" (paper reading)." if d["reading"]["name"] == "paper" else ".")
     )
     lines.append(existence_text(d))
     lines.append(
@@ -294,10 +303,13 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
             "from its rest point, normalized by its initial Q-norm, starts at rest) the "
             "overshoot falls monotonically with D* (more damping, less transient growth of "
             "the Q-norm). No constraint bounds D*, so the optimum sits on the D* search "
-            "limit. The overshoot rises with A*, so A* sits on its lower bound. It is flat in "
-            "P*, because the free response contains no P*, and the tie-break toward low "
-            "supply pressure puts P* on the disturbance-holding limit. The paper's point is "
-            "not a minimizer of this objective."
+            "limit. The overshoot rises with A*, so without existence A* sits on its lower "
+            "bound. It is flat in P*, because the free response contains no P*, and the "
+            "tie-break toward low supply pressure puts P* on the disturbance-holding limit. "
+            "There (A* = 1/2) the design's own test response reaches the end stop at "
+            "f* = 0.002, so the existence constraint moves A* up (the IPOPT line above gives "
+            "its unconstrained optimum). The paper's point is not a minimizer of this "
+            "objective."
         )
     op = ex["origin_reading"]
     lines.append(

@@ -15,6 +15,7 @@ import numpy as np
 import sympy as sp
 
 from symhyd.design.existence import (
+    CRITERIA,
     bisect_feasible,
     design_existence,
     sample_escape,
@@ -421,14 +422,6 @@ def explain_paper_optimum(
     }
 
 
-_CRITERIA = {
-    "design": "the design's own response: the test state X_s^-1 x(0) under the test input "
-    "stays in Omega over [0, 5/f*] at every f* listed (Section IV-A, run_point)",
-    "all-samples": "every sampled free response (random x(0), u = 0) keeps p* in [0, P*]",
-    "off": "none (the design-response verdict is reported)",
-}
-
-
 #: Back-off from the bisected existence boundary, as a fraction of the way to the grid point.
 BACKOFF = 0.01
 
@@ -463,8 +456,8 @@ def _existence_on_nlp(settings, objective, objective_bounds, grid, nlp) -> dict:
         "J": objective(cand),
         "active": active,
         "unconstrained_theta_star": list(th),
-        "fallback": "existence boundary: bisection from the grid optimum toward the NLP "
-        "optimum, whose test response leaves Omega (not a KKT point)",
+        "fallback": "the existence boundary, bisected from the best existing grid point "
+        "toward the NLP optimum and backed off 1 % (not a KKT point)",
     }
 
 
@@ -542,7 +535,7 @@ def step1(settings: DesignSettings, log: Callable | None = None) -> dict:
     existence = {
         "mode": mode,
         "constraint": mode != "off",
-        "criterion": _CRITERIA[mode],
+        "criterion": CRITERIA[mode],
         "frequencies": list(freqs),
         "feasible_in_box": bool(feasible),
         "grid_points_in_omega": grid["existence_points"],
