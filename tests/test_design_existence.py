@@ -116,6 +116,21 @@ def test_unconstrained_optimum_fails_the_design_existence_at_f_0002():
     assert not whole and s_max > 0.499  # stops on its way to s* = +1/2 (simulated here)
 
 
+def test_cli_all_samples_is_not_a_design_and_refused_for_step2(capsys):
+    import json
+
+    from symhyd.cli import main
+
+    fast = ["design", "--quick", "--grid-n", "2", "--starts", "0", "--existence", "all-samples"]
+    assert main([*fast, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["is_design"] is False and not d["existence"]["feasible_in_box"]
+    assert d["existence"]["grid_points_samples_in_omega"] == 0
+    rc = main([*fast, "--step2-design", "optimum"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "numerical existence" in err[0]
+
+
 def test_paper_reading_gives_the_paper_point():
     from symhyd.design.search import step1
     from symhyd.design.settings import DesignSettings

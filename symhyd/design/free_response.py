@@ -47,7 +47,9 @@ always happens first. The growth shrinks as D* increases and as A* decreases
 only through Ω* (the starts scale with P*) and the nonlinearity, so J is flat in P*
 to about 1e-4. With reference "equilibrium" the optimum therefore lies on the D* search
 limit (the constraints leave D* unbounded) and on the lowest admissible A*, and a
-tie-break must fix P* (see :mod:`symhyd.design.workflow`).
+tie-break must fix P* (see :mod:`symhyd.design.workflow`). The default existence
+constraint (:class:`~symhyd.design.settings.DesignSettings` ``existence="design"``) then
+moves A* up: at A* = 1/2 the design's own test response reaches s* = +1/2 at f* = 0.002.
 """
 
 from __future__ import annotations
