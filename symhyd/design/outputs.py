@@ -178,24 +178,41 @@ def existence_text(d: dict, markdown: bool = True) -> str:
     Used by the report, ``design.md`` and the command line, so that the three agree.
     """
     ex = d["existence"]
+    dr, sm = ex["design_response"], ex["samples"]
     parts = []
-    if not ex["constraint"]:
-        parts.append("Numerical existence was not required (require_existence = False).")
-    if ex["optimum_stays_in_omega"]:
+    if d.get("reading", {}).get("name") == "paper":
         parts.append(
-            "Numerical existence (a Step 1 constraint): every free response at θ* stays in Ω "
-            f"(p±*/P* in [{ex['optimum_p_min_over_P']:.4g}, {ex['optimum_p_max_over_P']:.4g}])."
+            "θ* follows the paper reading (READING-NOTES §6: origin reference, D* plateau "
+            "onset, largest grid A*, holding limit of P* rounded up on the paper's grid)."
         )
+    failed = [
+        f"f* = {r['freq']:g} ({r['escape_reason']})" for r in dr["per_frequency"] if not r["exists"]
+    ]
+    own = (
+        "the design's own test response (Section IV-A: X_s⁻¹x(0) under the test input, "
+        f"f* in {{{', '.join(f'{f:g}' for f in ex['frequencies'])}}}) "
+        + ("stays in Ω" if dr["exists"] else f"leaves Ω at {', '.join(failed)}")
+    )
+    samples = (
+        f"{sm['n_escaped']} of {sm['n_samples']} sampled free responses "
+        f"({100 * sm['fraction']:.0f} %) leave Ω (max p±*/P* = {sm['p_max_over_P']:.4g}; "
+        "reported, not a constraint)"
+    )
+    if ex["mode"] == "all-samples":
+        samples = samples.replace("reported, not a constraint", "the constraint")
+    if ex["optimum_stays_in_omega"]:
+        label = "a Step 1 constraint" if ex["constraint"] else "not a constraint (--existence off)"
+        parts.append(f"Numerical existence ({label}, mode {ex['mode']}): {own}; {samples}.")
     else:
-        parts.append(
-            "**NOT A DESIGN: a free response at θ* leaves Ω** (max p±*/P* = "
-            f"{ex['optimum_p_max_over_P']:.4g} > 1). No grid point of the searched box keeps "
-            f"every free response in Ω (least max p±*/P* = "
-            f"{ex['least_p_max_over_P_on_grid']:.4g}), so numerical existence is infeasible "
-            "there; θ* is only the objective's minimum."
+        why = (
+            f" No grid point of the searched box satisfies it ({ex['criterion']}), so "
+            "numerical existence is infeasible there; θ* is only the objective's minimum."
             if not ex["feasible_in_box"]
-            else "**NOT A DESIGN: a free response at θ* leaves Ω** "
-            f"(max p±*/P* = {ex['optimum_p_max_over_P']:.4g} > 1)."
+            else ""
+        )
+        parts.append(
+            f"**NOT A DESIGN: θ* fails numerical existence (mode {ex['mode']})**: {own}; "
+            f"{samples}.{why}"
         )
     if d["box_edge"]:
         parts.append(
@@ -242,11 +259,20 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
     lines.append(
         f"**Step 1.** Grid search ({d['grid']['evaluations']} evaluations, n = "
         f"{d['grid']['n']}) gives {tuple(round(v, 4) for v in d['grid']['theta_star'])}; "
-        f"IPOPT from {len(nlp['runs'])} starts gives θ* = "
-        f"({_fmt(d['theta_star'][0])}, {_fmt(d['theta_star'][1])}, {_fmt(d['theta_star'][2])}), "
-        f"J = {_fmt(d['J'], 6)}, same optimum from all starts: {nlp['same_optimum']} "
+        f"IPOPT from {len(nlp['runs'])} starts"
+        + (
+            f" reaches {tuple(round(v, 4) for v in nlp['unconstrained_theta_star'])}, whose "
+            f"test response leaves Ω; {nlp['fallback']} gives"
+            if nlp.get("unconstrained_theta_star")
+            else " gives"
+        )
+        + f" ({', '.join(_fmt(v) for v in nlp['theta_star'])}), J = {_fmt(nlp['J'], 6)}, "
+        f"same optimum from all starts: {nlp['same_optimum']} "
         f"(spread {nlp['spread']:.1e} of the box). Active: {nlp['active']}. "
-        f"Gradient at the optimum: {', '.join(f'{k} = {v:.2e}' for k, v in nlp['gradient'].items())}."
+        f"Gradient at the IPOPT optimum: "
+        f"{', '.join(f'{k} = {v:.2e}' for k, v in nlp['gradient'].items())}. θ* = "
+        f"({', '.join(_fmt(v) for v in d['theta_star'])}), J = {_fmt(d['J'], 6)}"
+        + (" (paper reading)." if d["reading"]["name"] == "paper" else ".")
     )
     lines.append(existence_text(d))
     lines.append(
@@ -277,10 +303,13 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
             "from its rest point, normalized by its initial Q-norm, starts at rest) the "
             "overshoot falls monotonically with D* (more damping, less transient growth of "
             "the Q-norm). No constraint bounds D*, so the optimum sits on the D* search "
-            "limit. The overshoot rises with A*, so A* sits on its lower bound. It is flat in "
-            "P*, because the free response contains no P*, and the tie-break toward low "
-            "supply pressure puts P* on the disturbance-holding limit. The paper's point is "
-            "not a minimizer of this objective."
+            "limit. The overshoot rises with A*, so without existence A* sits on its lower "
+            "bound. It is flat in P*, because the free response contains no P*, and the "
+            "tie-break toward low supply pressure puts P* on the disturbance-holding limit. "
+            "There (A* = 1/2) the design's own test response reaches the end stop at "
+            "f* = 0.002, so the existence constraint moves A* up (the IPOPT line above gives "
+            "its unconstrained optimum). The paper's point is not a minimizer of this "
+            "objective."
         )
     op = ex["origin_reading"]
     lines.append(
