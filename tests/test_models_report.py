@@ -50,3 +50,33 @@ def test_variants_report(tmp_path):
     data = json.loads((tmp_path / "variants.json").read_text())
     assert [m["name"] for m in data["models"]] == list(levels)
     assert "keeps the three-group simplicity" not in (tmp_path / "variants.md").read_text()
+
+
+def test_reproduce_models_section_lands_in_the_report(tmp_path):
+    # The wiring of `symhyd reproduce --models`, on one model and a one-point grid: the
+    # section, its verdict ("adds 1 group" for the load spring, as derived by hand in
+    # test_models_library) and its files.
+    from symhyd.report.builder import ReportBuilder
+    from symhyd.report.reproduce import add_variants_section
+
+    builder = ReportBuilder(tmp_path)
+    d = add_variants_section(
+        builder,
+        tmp_path / "variants",
+        log=lambda *_: None,
+        grid={"Dstar": [2.2406], "Astar": [0.75], "Pstar": [0.042014], "freq": [0.3]},
+        levels={"cylinder-spring-load": [0.0, 0.5]},
+        models=["cylinder-spring-load"],
+    )
+    text = builder.write().read_text()
+    assert "## Model variants (Remark 1)" in text
+    assert "adds 1 group" in text
+    assert (tmp_path / "variants" / "variants.png").exists()
+    assert [m["name"] for m in d["models"]] == ["cylinder-spring-load"]
+
+
+def test_reproduce_has_a_models_flag():
+    from symhyd.cli import build_parser
+
+    args = build_parser().parse_args(["reproduce", "--models", "--quick"])
+    assert args.models is True

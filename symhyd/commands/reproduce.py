@@ -51,6 +51,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         action="store_true",
         help="skip the original-representation sweep (no Table I)",
     )
+    p.add_argument(
+        "--models",
+        action="store_true",
+        help="add the section on Remark 1's library models: groups, verdicts, small sweeps "
+        "per model (variants/; a few minutes)",
+    )
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     p.set_defaults(func=run)
     return p
@@ -68,6 +74,7 @@ def run(args) -> int:
         progress=not args.no_progress,
         resume=args.resume,
         original=not args.no_original,
+        models=args.models,
     )
     print(f"report: {path}")
     return 0

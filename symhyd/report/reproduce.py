@@ -250,6 +250,7 @@ def reproduce(
     progress: bool = True,
     resume: bool = True,
     original: bool = True,
+    models: bool = False,
     log: Callable = print,
 ) -> Path:
     """Reproduce Section IV: scalings, Theorem 1, the sweep, Figures 3-5, Table I, report.
@@ -271,6 +272,9 @@ def reproduce(
         Reuse the sweep results already in ``out_dir`` (same settings).
     original : bool
         Also sweep in the original representation (Table I and the equality check).
+    models : bool
+        Add the section on Remark 1's library models (:func:`add_variants_section`): groups,
+        verdicts and small sweeps per model, in ``out_dir/variants/`` (a few minutes).
     log : callable
         Progress messages.
 
@@ -479,6 +483,9 @@ def reproduce(
     log(f"{step_label(6)} ...")
     for hook in report_hooks():
         hook(builder, ctx)
+    if models:
+        log(f"{step_label(6)}: model variants (Remark 1) ...")
+        ctx.results["variants"] = add_variants_section(builder, out_dir / "variants", log=log)
     ctx.results["elapsed_s"] = time.perf_counter() - t_start
     builder.section(
         "Timing", f"Total time of `symhyd reproduce`: {ctx.results['elapsed_s']:.1f} s."
@@ -490,6 +497,29 @@ def reproduce(
     path = builder.write()
     log(f"wrote {path} ({ctx.results['elapsed_s']:.1f} s)")
     return path
+
+
+def add_variants_section(
+    builder: ReportBuilder, out_dir: Path, log: Callable = print, **kw
+) -> dict:
+    """Compute and write the model-variants section (``symhyd reproduce --models``).
+
+    ``kw`` goes to :func:`symhyd.report.variants.build_variants_report` (grid, levels,
+    models). Files land in ``out_dir``; the section is added to ``builder``. Returns the
+    report as a dict (for summary.json).
+    """
+    from symhyd.report.variants import (
+        build_variants_report,
+        variants_section,
+        write_variants_report,
+    )
+
+    report = write_variants_report(build_variants_report(progress=log, **kw), out_dir)
+    rel = Path(out_dir).name
+    text = variants_section(report, f"{rel}/variants.png").split("\n", 1)[1]  # drop its heading
+    builder.section("Model variants (Remark 1): which additions keep the simplicity", text)
+    builder.add_figure(Path(out_dir) / "variants_map.png", "FIT of s on a D*-A* slice per model")
+    return report.as_dict()
 
 
 def _jsonable_summary(results: dict) -> dict:
