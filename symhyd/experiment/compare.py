@@ -20,7 +20,7 @@ import numpy as np
 from symhyd.errors import ParameterError
 from symhyd.experiment.executors import _record
 from symhyd.experiment.grid import AXES
-from symhyd.experiment.settings import REPRESENTATIONS, SweepSettings, _default_point_function
+from symhyd.experiment.settings import REPRESENTATIONS, SweepSettings
 from symhyd.experiment.store import FIT_OUTPUTS, _atomic_write_text, _jsonable
 
 #: Table I of the paper (20-sim): f* -> (seconds in original, seconds in proposed).
@@ -34,6 +34,13 @@ PAPER_TABLE_I: dict[float, tuple[float, float]] = {
     0.5: (695.0, 486.0),
     10.0: (374.0, 272.0),
 }
+
+
+def _default_point_function() -> Callable:
+    """The experiment a sweep runs when none is given (imported here, above point.py)."""
+    from symhyd.experiment.point import run_point
+
+    return run_point
 
 
 def fit_excess(fit_a, fit_b, fit_tol: float = 1e-3):

@@ -113,9 +113,3 @@ class SweepSettings:
             out["method"] = pick() if callable(pick) else None
         out["base_theta"] = list(self.base_theta)
         return out
-
-
-def _default_point_function() -> Callable:
-    from symhyd.experiment.point import run_point
-
-    return run_point

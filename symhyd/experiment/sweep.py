@@ -46,6 +46,7 @@ import numpy as np
 from symhyd.errors import ParameterError
 from symhyd.experiment.compare import (
     PAPER_TABLE_I,
+    _default_point_function,
     compare_representations,
     fit_excess,
     format_table_one,
@@ -64,7 +65,7 @@ from symhyd.experiment.executors import (
     check_scheduler_reachable,
 )
 from symhyd.experiment.grid import AXES, SweepGrid
-from symhyd.experiment.settings import REPRESENTATIONS, SweepSettings, _default_point_function
+from symhyd.experiment.settings import REPRESENTATIONS, SweepSettings
 from symhyd.experiment.store import (
     DATA_VARS,
     FIT_OUTPUTS,

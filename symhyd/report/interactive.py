@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.experiment.store import FIT_OUTPUTS
-from symhyd.report.figures import _PLAIN, FIT_LOWER_BOUND, FIT_UPPER_BOUND, fit_cells
+from symhyd.report.fit_cells import _PLAIN, FIT_LOWER_BOUND, FIT_UPPER_BOUND, fit_cells
 
 __all__ = ["PlotlyMissing", "interactive_figure3"]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from symhyd.report.figures import (
+from symhyd.report.fit_cells import (
     FIT_CMAP,
     FIT_LOWER_BOUND,
     FIT_UPPER_BOUND,

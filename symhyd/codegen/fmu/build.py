@@ -32,6 +32,7 @@ import numpy as np
 
 from symhyd.codegen.build import CFLAGS, LDLIBS, SHARED_FLAGS, CodegenBuildError, default_compiler
 from symhyd.codegen.fmu.description import KINDS, model_description
+from symhyd.codegen.fmu.description3 import model_description_3
 from symhyd.codegen.fmu.layout import FmuLayout, fmu_layout
 from symhyd.errors import ParameterError
 from symhyd.numeric.model_access import model_access
@@ -341,7 +342,7 @@ def build_fmu(
         "integrator.c": acc.integrator_source(FmuInput),
         "symhyd_fmu_config.h": _config_header(layout, sizes, kind),
     }
-    xml = model_description(layout, kind, fmi=fmi)
+    xml = model_description(layout, kind) if fmi == 2 else model_description_3(layout, kind)
     lib = _compile(sources, ext, compiler)
     out.parent.mkdir(parents=True, exist_ok=True)
     part = out.with_name(out.name + ".part")

@@ -24,10 +24,8 @@ def _fmt(v: float) -> str:
     return repr(float(v))
 
 
-def model_description(
-    layout: FmuLayout, kind: str = "both", generation_time=None, fmi: int = 2
-) -> bytes:
-    """The model description XML (UTF-8 bytes).
+def model_description(layout: FmuLayout, kind: str = "both", generation_time=None) -> bytes:
+    """The FMI 2.0 model description XML (UTF-8 bytes); FMI 3.0: :mod:`.description3`.
 
     Parameters
     ----------
@@ -36,13 +34,7 @@ def model_description(
         Which interfaces the FMU declares.
     generation_time : datetime, optional
         Recorded as ``generationDateAndTime`` (default: now, UTC).
-    fmi : {2, 3}
-        FMI version of the description.
     """
-    if fmi == 3:
-        from symhyd.codegen.fmu.description3 import model_description_3
-
-        return model_description_3(layout, kind, generation_time)
     m = layout.model
     ident = layout.model_identifier
     root = ET.Element("fmiModelDescription", _header(layout, 2, generation_time))
