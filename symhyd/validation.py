@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 from symhyd.errors import ParameterError
 
-__all__ = ["positive_values"]
+__all__ = ["name_value_pairs", "positive_values"]
 
 
 def positive_values(
@@ -52,3 +52,27 @@ def positive_values(
             )
         out.append(f)
     return tuple(out)
+
+
+def name_value_pairs(text: str | None, option: str, example: str = "NAME=VALUE") -> dict[str, str]:
+    """``"A+=8e-4, L=0.1"`` -> ``{"A+": "8e-4", "L": "0.1"}``: the one NAME=VALUE splitter.
+
+    Values stay strings: each caller converts them (numbers, groups, quantities with units)
+    and names the option in its own messages. Empty items are skipped.
+
+    Raises
+    ------
+    ParameterError
+        An item without ``=`` or without a name, naming ``option`` and showing ``example``.
+    """
+    out: dict[str, str] = {}
+    for item in (text or "").split(","):
+        item = item.strip()
+        if not item:
+            continue
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(f"{option}: {item!r} is not NAME=VALUE (e.g. {example})")
+        out[name] = value.strip()
+    return out

@@ -53,18 +53,10 @@ PROPOSITION1_UNITY = ("M", "L", "A+", "b", "C")
 
 def parse_named_theta(text: str, model) -> dict[str, float]:
     """``M=14,D=3200,...`` (SI numbers) -> validated mapping by name (all parameters)."""
-    from symhyd.errors import ParameterError
+    from symhyd.validation import name_value_pairs
 
-    out: dict[str, str] = {}
-    for item in (t.strip() for t in text.split(",")):
-        if not item:
-            continue
-        if "=" not in item:
-            raise ParameterError(
-                f"--theta {item!r}: with --model write NAME=VALUE pairs for {list(model.parameter_names)}"
-            )
-        name, value = (x.strip() for x in item.split("=", 1))
-        out[name] = value
+    example = ",".join(f"{n}=..." for n in model.parameter_names[:2])
+    out = name_value_pairs(text, "--theta", example)
     return dict(zip(model.parameter_names, model.theta_values(out), strict=True))
 
 

@@ -127,14 +127,10 @@ def resolve_groups(model, groups: Mapping[str, float] | None) -> dict[str, float
 
 def parse_groups(text: str | None) -> dict[str, float]:
     """``"K*=0.5,C_i*=0.01"`` -> ``{"K": 0.5, "C_i": 0.01}`` (values checked later)."""
+    from symhyd.validation import name_value_pairs
+
     out: dict[str, float] = {}
-    for item in (text or "").split(","):
-        item = item.strip()
-        if not item:
-            continue
-        if "=" not in item:
-            raise ParameterError(f"group {item!r}: write NAME=VALUE, e.g. K*=0.5")
-        name, value = (s.strip() for s in item.split("=", 1))
+    for name, value in name_value_pairs(text, "--group", "K*=0.5").items():
         try:
             out[group_key(name)] = float(value)
         except ValueError:

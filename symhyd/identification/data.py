@@ -231,9 +231,18 @@ def _validate(cols, outputs, source, allowed) -> MeasuredData:
 
 def parse_assignments(text: str | None, option: str) -> dict[str, float]:
     """``"A+=8e-4,L=0.1"`` -> ``{"A+": 8e-4, "L": 0.1}``; a bad item names the option."""
+    from symhyd.validation import name_value_pairs
+
     out: dict[str, float] = {}
-    if not text:
-        return out
+    for name, value in name_value_pairs(text, option, "A+=8e-4").items():
+        try:
+            v = float(value)
+        except ValueError:
+            raise ParameterError(f"{option}: {name} = {value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ParameterError(f"{option}: {name} = {value!r} must be finite")
+        out[name] = v
+    return out
     for item in text.split(","):
         item = item.strip()
         if not item:
