@@ -4,26 +4,41 @@ On a fixed, seeded set of points of the paper's grid (D* = 0.0006 + 1.12 k,
 A* = 0.5 + 0.05 k, P* = 1.4e-5 + 0.007 k, k = 0..10), spread evenly over all 8
 frequencies, in this process, side by side (interleaved, minimum of ``--repeats``):
 
-- ``toolkit``: :func:`symhyd.experiment.point.run_point`, the whole experiment in C
-  (:mod:`symhyd.experiment.chunk`: nominal integration with root-found escape, the exact
-  linearized response on the same grid, the four FITs), Python call included;
+- ``toolkit``: the whole experiment in C (:mod:`symhyd.experiment.chunk`: nominal
+  integration with root-found escape, the exact linearized response on the same grid,
+  the four FITs), timed two ways:
+
+  - *in chunk* (column ``tk_C``): all points in ONE
+    :func:`~symhyd.experiment.chunk.run_chunk` call per repeat, as a sweep worker calls
+    it, each point clocked inside the C loop (``ChunkResult.c_seconds``: CLOCK_MONOTONIC
+    around the point's expm, integration, linearized response and FIT). This is the
+    per-point cost a chunked sweep pays, without the chunk's Python (validation,
+    θ_special, linearization, result objects), whose share per point the same run prints;
+  - *per call* (column ``toolkit``): :func:`symhyd.experiment.point.run_point`, Python
+    included;
 - ``numbalsoda``: the strongest compiled baseline a user has: LSODA (compiled Fortran,
   PyPI ``numbalsoda``) with a numba ``cfunc`` right-hand side of equations (3)(4) typed
   from the paper, frozen outside Ω, the escape taken at the first grid point outside
   (numbalsoda's lsoda has no event location: this makes the baseline *cheaper*, not
-  dearer). Only its nominal integration is timed (no linear model, no FIT);
+  dearer). Only its nominal integration is timed (no linear model, no FIT). Against the
+  in-chunk toolkit its ``lsoda`` call is timed with its fixed cost of a call from Python
+  subtracted (a call on a 2-point grid of length 1e-9, minimum of 50), so that neither
+  side pays Python;
 - ``odeint``: scipy's ``odeint`` (LSODA) with a plain Python RHS of (3)(4) and of the
   linearized model (12), FIT on the same grid (what a user writes), whole experiment.
 
-Accuracy is matched and shown: each method's grid states are compared with a tight
+Columns ``x_nbsC``, ``x_nbs``, ``x_ode``: numbalsoda's / odeint's time over the toolkit's
+(in chunk; per call; per call). Accuracy is matched and shown: each method's grid states are compared with a tight
 reference (the toolkit at rtol 1e-12, atol 1e-14); the columns ``err_*`` are the worst
 error over the grid in units of the natural state scale (1, sqrt(P*), P*, P*).
 numbalsoda takes a scalar atol: it gets rtol = rtol/10 (the issue's matched setting) and
 atol = atol x min(1, P*) (the smallest per-state scale).
 
-The line before last is ``speedup_vs_odeint=<x>`` (median over points of odeint's whole
-experiment / the toolkit's), the last line ``speedup_vs_numbalsoda=<x>`` (median of
-numbalsoda's nominal integration alone / the toolkit's whole experiment).
+Printed at the end: ``speedup_vs_numbalsoda_per_call=<x>`` (median over points of
+numbalsoda's call / ``run_point``); the line before last ``speedup_vs_odeint=<x>`` (median
+of odeint's whole experiment / ``run_point``, both per call); the last line
+``speedup_vs_numbalsoda=<x>`` (median of numbalsoda's integration alone, call overhead
+subtracted / the toolkit's whole experiment in chunk).
 
 Install: ``pip install 'symhyd[bench]'`` (numba, numbalsoda). numbalsoda builds LSODA
 from Fortran: if its build fails, install gfortran first (Debian/Ubuntu:
@@ -230,10 +245,12 @@ def baseline_numbalsoda(point, rtol, atol):
     X, ok = lsoda(
         numbalsoda_rhs(), x0, t, data=data, rtol=rtol / 10, atol=atol * min(1.0, P), mxstep=500000
     )
+    t1 = time.perf_counter()
     k = _first_outside(X, P)
     total = time.perf_counter() - t0
     return {
         "total": total,
+        "call": t1 - t0,
         "exists": k is None and ok,
         "escape_time": None if k is None else float(t[k]),
         "x": X if k is None else X[:k],
@@ -247,6 +264,27 @@ def states(point, rtol, atol):
     """The toolkit's grid states (run_chunk keep_states), for the accuracy columns."""
     r = run_chunk([point], rtol=rtol, atol=atol, keep_states=True, **_OPTS)
     return r.x, r.escape_time[0]
+
+
+def numbalsoda_call_overhead(repeats: int = 50) -> float:
+    """numbalsoda's fixed cost of a call from Python [s]: a 2-point grid of length 1e-9."""
+    from numbalsoda import lsoda
+
+    data = np.array([1.0, 0.9, 0.07, 0.01, 1.0])
+    x0, t = np.array([0.0, 0.0, 0.035, 0.035 / 0.9]), np.array([0.0, 1e-9])
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        lsoda(numbalsoda_rhs(), x0, t, data=data, rtol=1e-10, atol=1e-13)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def toolkit_in_chunk(pts, rtol, atol):
+    """One run_chunk call over all points: (per-point C clock [s], the call's wall [s])."""
+    t0 = time.perf_counter()
+    r = run_chunk(pts, rtol=rtol, atol=atol, **_OPTS)
+    return r.c_seconds, time.perf_counter() - t0
 
 
 def toolkit(point, rtol, atol):
@@ -300,13 +338,28 @@ def main(argv=None) -> int:
     for f in PAPER_FREQUENCIES:
         toolkit((0.0006, 0.9, 0.007014, f), rtol, atol)
         baseline_numbalsoda((0.0006, 0.9, 0.007014, f), rtol, atol)
+    toolkit_in_chunk(pts, rtol, atol)
+    # In chunk: all points in one run_chunk call per repeat (what a sweep worker runs),
+    # each point clocked in C, interleaved with a numbalsoda pass over the same points.
+    nb_over = numbalsoda_call_overhead()
+    in_c = np.full(len(pts), np.inf)
+    nb_call = np.full(len(pts), np.inf)
+    chunk_py = math.inf
+    # At least 5 passes: both are cheap, and the minimum drops the 4 ms scheduler
+    # preemptions a loaded machine puts inside single points.
+    for _ in range(max(5, repeats)):
+        sec, wall = toolkit_in_chunk(pts, rtol, atol)
+        # The chunk's Python: its wall less its own points' C time (same run).
+        in_c, chunk_py = np.minimum(in_c, sec), min(chunk_py, wall - float(np.sum(sec)))
+        nb_call = np.minimum(nb_call, [baseline_numbalsoda(pt, rtol, atol)["call"] for pt in pts])
+    nb_c = np.maximum(nb_call - nb_over, 1e-9)
     print(
-        f"{'D*':>7} {'A*':>5} {'P*':>8} {'f*':>6} {'exists':>6} {'t*_e':>10} {'toolkit':>8} "
-        f"{'nbsoda':>8} {'odeint':>8} {'x_nbs':>6} {'x_ode':>6} {'err_tk':>8} {'err_nbs':>8} "
-        f"{'te_err_tk':>9} {'te_err_nbs':>10}"
+        f"{'D*':>7} {'A*':>5} {'P*':>8} {'f*':>6} {'exists':>6} {'t*_e':>10} {'tk_C':>8} "
+        f"{'toolkit':>8} {'nbsoda':>8} {'odeint':>8} {'x_nbsC':>6} {'x_nbs':>6} {'x_ode':>6} "
+        f"{'err_tk':>8} {'err_nbs':>8} {'te_err_tk':>9} {'te_err_nbs':>10}"
     )
     rows = []
-    for pt in pts:
+    for n, pt in enumerate(pts):
         best = {}
         for _ in range(repeats):
             for name, fn in (
@@ -324,6 +377,8 @@ def main(argv=None) -> int:
 
         row = {
             "best": best,
+            "in_c": float(in_c[n]),
+            "nb_c": float(nb_c[n]),
             "err_tk": e_tk,
             "err_nb": e_nb,
             "te_tk": _te_err(te_tk, te_ref),
@@ -334,8 +389,9 @@ def main(argv=None) -> int:
         te = "-" if tk["escape_time"] is None else f"{tk['escape_time']:.4g}"
         print(
             f"{pt[0]:7.4g} {pt[1]:5.3g} {pt[2]:8.3g} {pt[3]:6g} {str(tk['exists']):>6} "
-            f"{te:>10} {tk['total'] * 1e3:7.3f}m {nb['total'] * 1e3:7.3f}m "
-            f"{od['total'] * 1e3:7.2f}m {nb['total'] / tk['total']:6.2f} "
+            f"{te:>10} {row['in_c'] * 1e3:7.3f}m {tk['total'] * 1e3:7.3f}m "
+            f"{nb['total'] * 1e3:7.3f}m {od['total'] * 1e3:7.2f}m "
+            f"{row['nb_c'] / row['in_c']:6.2f} {nb['total'] / tk['total']:6.2f} "
             f"{od['total'] / tk['total']:6.1f} {e_tk:8.1e} {e_nb:8.1e} {row['te_tk']:9.1e} "
             f"{row['te_nb']:10.1e}"
         )
@@ -343,21 +399,27 @@ def main(argv=None) -> int:
             print("    note: existence differs for numbalsoda (grid-resolution escape test)")
 
     med = statistics.median
+    r_nbc = [r["nb_c"] / r["in_c"] for r in rows]
     r_nb = [r["best"]["numbalsoda"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
     r_od = [r["best"]["odeint"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
     tot = {k: sum(r["best"][k]["total"] for r in rows) for k in ("toolkit", "numbalsoda", "odeint")}
     print()
-    print("per frequency (median ratio vs numbalsoda, toolkit ms):")
+    print("per frequency (median: toolkit in chunk ms, ratios in chunk and per call):")
     for f in PAPER_FREQUENCIES:
         sel = [i for i, pt in enumerate(pts) if pt[3] == f]
         print(
-            f"  f* = {f:6g}: toolkit {med([rows[i]['best']['toolkit']['total'] for i in sel]) * 1e3:7.3f} ms, "
-            f"vs numbalsoda {med([r_nb[i] for i in sel]):5.2f}x, vs odeint {med([r_od[i] for i in sel]):6.1f}x"
+            f"  f* = {f:6g}: toolkit in chunk {med([rows[i]['in_c'] for i in sel]) * 1e3:7.3f} ms, "
+            f"vs numbalsoda {med([r_nbc[i] for i in sel]):5.2f}x in chunk, "
+            f"{med([r_nb[i] for i in sel]):5.2f}x per call; vs odeint "
+            f"{med([r_od[i] for i in sel]):6.1f}x per call"
         )
     print(
-        f"totals over {len(pts)} points: toolkit (whole experiment) {tot['toolkit'] * 1e3:.1f} ms, "
-        f"numbalsoda (integration only) {tot['numbalsoda'] * 1e3:.1f} ms, odeint (whole) "
-        f"{tot['odeint'] * 1e3:.1f} ms"
+        f"totals over {len(pts)} points: toolkit in chunk (whole experiment, C) "
+        f"{in_c.sum() * 1e3:.1f} ms (+ the chunk's Python {chunk_py / len(pts) * 1e3:.3f} ms "
+        "a point), per call "
+        f"{tot['toolkit'] * 1e3:.1f} ms; numbalsoda (integration only) {tot['numbalsoda'] * 1e3:.1f} ms "
+        f"per call, {nb_c.sum() * 1e3:.1f} ms without its call overhead "
+        f"({nb_over * 1e6:.1f} us a call); odeint (whole) {tot['odeint'] * 1e3:.1f} ms"
     )
     print(
         "accuracy vs the reference (rtol 1e-12): worst state error toolkit "
@@ -365,8 +427,9 @@ def main(argv=None) -> int:
         f"worst relative escape-time error toolkit {max(r['te_tk'] for r in rows):.1e}, "
         f"numbalsoda {max(r['te_nb'] for r in rows):.1e} (grid resolution)"
     )
+    print(f"speedup_vs_numbalsoda_per_call={med(r_nb):.2f}")
     print(f"speedup_vs_odeint={med(r_od):.2f}")
-    print(f"speedup_vs_numbalsoda={med(r_nb):.2f}")
+    print(f"speedup_vs_numbalsoda={med(r_nbc):.2f}")
     return 0
 
 

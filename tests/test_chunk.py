@@ -86,3 +86,15 @@ def test_chunk_rejects_bad_points():
         run_chunk([(1.0, 0.5, 0.07, -1.0)], **OPTS)
     with pytest.raises(ParameterError, match="keep_states"):
         run_chunk(POINTS[:2], keep_states=True, **OPTS)
+
+
+def test_chunk_clocks_each_point_inside_the_call():
+    # The per-point C clock (benchmarks' in-chunk cost) is positive and, summed, cannot
+    # exceed the wall time of the call that contains it.
+    import time
+
+    t0 = time.perf_counter()
+    r = run_chunk(POINTS[:3], **OPTS)
+    wall = time.perf_counter() - t0
+    assert np.all(r.c_seconds > 0)
+    assert float(np.sum(r.c_seconds)) <= wall

@@ -76,6 +76,10 @@ class ChunkResult:
         The faces of Ω (escape reasons), in margin order.
     x, x_hat : ndarray (n_fit, nz) or None
         With ``keep_states=True`` (one point): nominal and linearized states on the grid.
+    c_seconds : ndarray or None
+        Wall time [s] of each point's whole experiment inside the C call (clocked there,
+        without the chunk's Python); NaN for a point that did not reach C (a start
+        outside Ω). For benchmarks: the per-point cost a chunked sweep pays.
     """
 
     points: np.ndarray
@@ -92,6 +96,7 @@ class ChunkResult:
     face_names: tuple[str, ...]
     x: np.ndarray | None = None
     x_hat: np.ndarray | None = None
+    c_seconds: np.ndarray | None = None
 
     @property
     def exists(self) -> np.ndarray:
@@ -332,6 +337,7 @@ def run_chunk(
     counts = np.zeros((n, 8), dtype=np.int_)
     n_fit = np.zeros(n, dtype=np.int_)
     fit = np.full((n, ny), np.nan)
+    c_seconds = np.full(n, np.nan)
     f_all = pts[:, 3]
     h_all = np.array([fit_step(f) for f in f_all]) if step is None else np.full(n, step)
     T = periods / f_all
@@ -393,6 +399,7 @@ def run_chunk(
         cn = np.zeros((k, 8), dtype=np.int_)
         nf = np.zeros(k, dtype=np.int_)
         ft = np.empty((k, ny))
+        sec = np.empty(k)
         if keep_states:
             x_keep, xh_keep = np.empty((NO[0], nz)), np.empty((NO[0], nz))
         if not np.all(thetas[:, list(UNITY)] == 1.0):
@@ -424,7 +431,9 @@ def run_chunk(
             ptr(ft),
             ptr(x_keep),
             ptr(xh_keep),
+            ptr(sec),
         )
+        c_seconds[idx] = sec
         status[idx], face[idx], res[idx], counts[idx] = st, fc, rs, cn
         n_fit[idx], fit[idx] = nf, ft
         if keep_states:
@@ -468,4 +477,5 @@ def run_chunk(
         face_names=names,
         x=x_keep,
         x_hat=xh_keep,
+        c_seconds=c_seconds,
     )

@@ -14,6 +14,8 @@
    request (figures).
    NY (outputs) comes from the generated header. */
 
+#include <time.h>
+
 #define NA_MAX (NZ + 4)
 #define NA (NZ + NW) /* the linear state (xhat, w); NW: the signal generator's size */
 #define NG (NZ * (NZ + 1) / 2)
@@ -107,21 +109,26 @@ static void expm_scaled(long n, const double* M, double h, double* E) {
    Out per point: status[i], face[i], res[2 + NZ] (as ros_integrate's result: tau where
      it stopped, tau of the escape, x at the escape), counts[8] (as ros_integrate),
      n_fit[i], fit[NY] (NaN where undefined: fewer than 2 samples, or a constant output).
-   x_keep / xhat_keep (n_out[0] x NZ each, or NULL): the states of point 0 (figures). */
+   x_keep / xhat_keep (n_out[0] x NZ each, or NULL): the states of point 0 (figures).
+   seconds[i] (or NULL): the wall time of point i's whole experiment (expm, integration,
+     linearized response, FIT) on CLOCK_MONOTONIC, so that a benchmark can time the
+     per-point cost that a chunked sweep pays without the chunk's Python around it. */
 ROS_EXPORT long ros_experiment(
     long npts, long np, const double* z0, const double* p, const long* n_out,
     const long* boff, const double* brk, const long* na, const double* Abar,
     const double* zh0, const double* hstep, const double* Cy, double rtol, double atol,
     long max_steps, double escape_rtol, long* status, long* face, double* res,
     long* counts, long* n_fit, double* fit, double* x_keep,
-    double* xhat_keep) {
+    double* xhat_keep, double* seconds) {
   for (long i = 0; i < npts; i++) {
     ctx_t c;
     obs_t o;
+    struct timespec t_start, t_end;
+    if (seconds) clock_gettime(CLOCK_MONOTONIC, &t_start);
     double* result = res + (2 + NZ) * i;
     memset(&c, 0, sizeof c);
     memset(&o, 0, sizeof o);
-    if (na[i] != NA) { status[i] = -1; continue; } /* a generator of another size */
+    if (na[i] != NA) { status[i] = -1; if (seconds) seconds[i] = NAN; continue; } /* a generator of another size */
     expm_scaled(NA, Abar + NA_MAX * NA_MAX * i, hstep[i], o.Phi);
     memcpy(o.zh, zh0 + NA_MAX * i, NA * sizeof(double));
     o.Cy = Cy + NY * NZ * i;
@@ -143,6 +150,10 @@ ROS_EXPORT long ros_experiment(
       double ss = quad(o.gd, c) - s1 * s1 / (double)o.n;
       double den = sqrt(fmax(ss, 0.0)), num = sqrt(fmax(quad(o.ge, c), 0.0));
       fit[NY * i + j] = (o.n < 2 || den == 0.0) ? NAN : (1.0 - num / den) * 100.0;
+    }
+    if (seconds) {
+      clock_gettime(CLOCK_MONOTONIC, &t_end);
+      seconds[i] = (double)(t_end.tv_sec - t_start.tv_sec) + 1e-9 * (double)(t_end.tv_nsec - t_start.tv_nsec);
     }
   }
   return npts;
