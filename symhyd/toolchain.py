@@ -39,8 +39,15 @@ CFLAGS: tuple[str, ...] = ("-O2", "-fPIC")
 #: Added for the integrator: -O3 (measured ~10% faster stepping than -O2), no errno
 #: from sqrt (lets it inline), and hidden symbols except the entry points marked
 #: visible (local calls inline instead of going through the PLT: 2% in an A/B with
-#: identical results). None of them changes results.
-FAST_CFLAGS: tuple[str, ...] = ("-O3", "-fno-math-errno", "-fvisibility=hidden")
+#: identical results), and no floating-point traps (a library never enables them; lets
+#: the compiler compute both arms of a select without branching: 2% on the 8 A/B points
+#: of the experiment, identical results). None of them changes results.
+FAST_CFLAGS: tuple[str, ...] = (
+    "-O3",
+    "-fno-math-errno",
+    "-fno-trapping-math",
+    "-fvisibility=hidden",
+)
 #: Flags that make a shared library, and the libraries to link.
 SHARED_FLAGS: tuple[str, ...] = ("-shared",)
 LDLIBS: tuple[str, ...] = ("-lm",)

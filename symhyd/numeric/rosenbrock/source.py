@@ -179,7 +179,24 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
     )
     for f in (mf.rhs, mf.jac, mf.margins):
         cg.add(f)
-    return cg.dump() + _header(mf, tableau, _generator_size(problem.signal_cls)) + driver_source()
+    return (
+        _PRELUDE
+        + cg.dump()
+        + _header(mf, tableau, _generator_size(problem.signal_cls))
+        + driver_source()
+    )
+
+
+# casadi's fmax/fmin (the clamps and sqrt guards of the model code) call libm's through
+# the PLT: gcc inlines fmax only under -ffinite-math-only, which would also drop the
+# driver's isfinite tests. These inline versions keep C99's semantics (a NaN argument
+# yields the other one). 2-4% on the experiment in an A/B, identical results.
+_PRELUDE = """#include <math.h>
+static inline double symhyd_fmax(double x, double y) { return (x < y || x != x) ? y : x; }
+static inline double symhyd_fmin(double x, double y) { return (y < x || x != x) ? y : x; }
+#define fmax(x, y) symhyd_fmax(x, y)
+#define fmin(x, y) symhyd_fmin(x, y)
+"""
 
 
 @dataclass(frozen=True)
