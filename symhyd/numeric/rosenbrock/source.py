@@ -181,21 +181,28 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
         cg.add(f)
     return (
         _PRELUDE
+        + '#pragma GCC push_options\n#pragma GCC optimize ("reciprocal-math")\n'
         + cg.dump()
+        + "#pragma GCC pop_options\n"
         + _header(mf, tableau, _generator_size(problem.signal_cls))
         + driver_source()
     )
 
 
+# The model code (only) is compiled with -freciprocal-math: the model divides by the
+# same parameters (pressure bound, state scales, chamber volumes) several times, and
+# x / y -> x * (1 / y) shares one division (2-3% on the experiment in an A/B, both
+# orders; FITs within 4e-11 points). The driver keeps exact divisions: its grid times
+# k / n must be the same number wherever they are compared.
 # casadi's fmax/fmin (the clamps and sqrt guards of the model code) call libm's through
 # the PLT: gcc inlines fmax only under -ffinite-math-only, which would also drop the
 # driver's isfinite tests. These inline versions keep C99's semantics (a NaN argument
 # yields the other one). 2-4% on the experiment in an A/B, identical results.
+# Macros (GNU statement expressions, each argument evaluated once), not functions: an
+# inline function would not inline across the model code's optimize pragma.
 _PRELUDE = """#include <math.h>
-static inline double symhyd_fmax(double x, double y) { return (x < y || x != x) ? y : x; }
-static inline double symhyd_fmin(double x, double y) { return (y < x || x != x) ? y : x; }
-#define fmax(x, y) symhyd_fmax(x, y)
-#define fmin(x, y) symhyd_fmin(x, y)
+#define fmax(x, y) ({ double fx_ = (x), fy_ = (y); (fx_ < fy_ || fx_ != fx_) ? fy_ : fx_; })
+#define fmin(x, y) ({ double fx_ = (x), fy_ = (y); (fy_ < fx_ || fx_ != fx_) ? fy_ : fx_; })
 """
 
 
