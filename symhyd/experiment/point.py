@@ -420,22 +420,17 @@ def run_point(
     -------
     PointResult
     """
-    if method is None and backend == "casadi":
-        method = default_point_method()
-    if method == "rosenbrock" and representation == "nondimensional" and backend == "casadi":
-        return _run_compiled(
-            Dstar,
-            Astar,
-            Pstar,
-            freq,
-            amplitude,
-            periods,
-            rtol,
-            atol,
-            boundary,
-            boundary_tol,
-            fit_step,
-        )
+    if uses_compiled_experiment(representation, backend, method):
+        return run_points_compiled(
+            [(Dstar, Astar, Pstar, freq)],
+            amplitude=amplitude,
+            periods=periods,
+            rtol=rtol,
+            atol=atol,
+            boundary=boundary,
+            boundary_tol=boundary_tol,
+            fit_step=fit_step,
+        )[0]
     setup, sim, _, _, _, fits, te, timings, wall = _run(
         Dstar,
         Astar,
@@ -475,24 +470,55 @@ def run_point(
     )
 
 
-def _run_compiled(
-    Dstar, Astar, Pstar, freq, amplitude, periods, rtol, atol, boundary, boundary_tol, step
-) -> PointResult:
-    """The whole experiment in C (:func:`symhyd.experiment.chunk.run_chunk`, one point)."""
+def uses_compiled_experiment(
+    representation: str = "nondimensional", backend: str = "casadi", method: str | None = None
+) -> bool:
+    """True if :func:`run_point` with these options runs the whole experiment in C.
+
+    The nondimensional representation with the casadi backend and the compiled method
+    (the default where a C compiler is found, :func:`default_point_method`): then
+    :func:`run_points_compiled` gives the same results for many points in one C call.
+    """
+    if method is None and backend == "casadi":
+        method = default_point_method()
+    return method == "rosenbrock" and representation == "nondimensional" and backend == "casadi"
+
+
+def run_points_compiled(
+    points,
+    *,
+    amplitude=DEFAULT_AMPLITUDE,
+    periods=DEFAULT_PERIODS,
+    rtol=None,
+    atol=None,
+    boundary=None,
+    boundary_tol=None,
+    fit_step=None,
+) -> list[PointResult]:
+    """:func:`run_point` (compiled path) at every (D*, A*, P*, f*) of ``points``, in one C call.
+
+    :func:`symhyd.experiment.chunk.run_chunk` runs the chunk; each point's result is
+    the one :func:`run_point` gives alone (the C loop runs the points independently).
+    ``wall_time`` of a point: its experiment clocked in C plus an equal share of the
+    call's Python (validation, set-up, result objects), so the chunk's wall time is
+    the sum over its points. Options as :func:`run_point`.
+    """
     from symhyd.experiment.chunk import run_chunk
 
     t_start = time.perf_counter()
-    D, A, P = validate_groups(Dstar, Astar, Pstar)
-    f = _check_positive("freq (f*)", freq)
+    pts = []
+    for Dstar, Astar, Pstar, freq in points:
+        D, A, P = validate_groups(Dstar, Astar, Pstar)
+        pts.append((D, A, P, _check_positive("freq (f*)", freq)))
     amp = _check_positive("amplitude", amplitude)
     per = _check_positive("periods", periods)
-    h = None if step is None else _check_positive("fit_step", step)
+    h = None if fit_step is None else _check_positive("fit_step", fit_step)
     boundary = "closed" if boundary is None else boundary
     tol = _check_positive(
         "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
     )
     r = run_chunk(
-        [(D, A, P, f)],
+        pts,
         amplitude=amp,
         periods=per,
         rtol=_check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0),
@@ -502,28 +528,35 @@ def _run_compiled(
         max_steps=DEFAULT_MAX_STEPS,
         step=h,
     )
-    wall = time.perf_counter() - t_start
-    te = r.escape_time[0]
-    return PointResult(
-        Dstar=float(Dstar),
-        Astar=float(Astar),
-        Pstar=float(Pstar),
-        freq=float(freq),
-        exists=bool(r.exists[0]),
-        escape_time=None if math.isnan(te) else float(te),
-        escape_reason=r.escape_reason(0),
-        fit=r.fit_dict(0),
-        steps=int(r.steps[0]),
-        rhs_evals=int(r.rhs_evals[0]),
-        wall_time=wall,
-        status=r.status_name(0),
-        message=r.messages[0],
-        representation="nondimensional",
-        boundary=boundary,
-        n_fit=int(r.n_fit[0]),
-        fit_step=float(r.fit_step[0]),
-        timings={"experiment": wall},
-    )
+    in_c = np.nan_to_num(r.c_seconds, nan=0.0)
+    share = max(time.perf_counter() - t_start - float(in_c.sum()), 0.0) / max(len(pts), 1)
+    out = []
+    for i, (D, A, P, f) in enumerate(pts):
+        te = r.escape_time[i]
+        wall = float(in_c[i]) + share
+        out.append(
+            PointResult(
+                Dstar=float(D),
+                Astar=float(A),
+                Pstar=float(P),
+                freq=float(f),
+                exists=bool(r.exists[i]),
+                escape_time=None if math.isnan(te) else float(te),
+                escape_reason=r.escape_reason(i),
+                fit=r.fit_dict(i),
+                steps=int(r.steps[i]),
+                rhs_evals=int(r.rhs_evals[i]),
+                wall_time=wall,
+                status=r.status_name(i),
+                message=r.messages[i],
+                representation="nondimensional",
+                boundary=boundary,
+                n_fit=int(r.n_fit[i]),
+                fit_step=float(r.fit_step[i]),
+                timings={"experiment": wall},
+            )
+        )
+    return out
 
 
 def time_responses(Dstar, Astar, Pstar, freq, **options) -> dict:
