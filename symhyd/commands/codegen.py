@@ -72,7 +72,9 @@ def run(args) -> int:
         print(f"symhyd codegen --check: {out} is up to date")
     else:
         from symhyd.codegen.files import write_generated
+        from symhyd.paths import writable_dir
 
+        writable_dir(out, "--out")
         try:
             changed = write_generated(out, model)
         except OSError as exc:

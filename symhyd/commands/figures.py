@@ -12,11 +12,28 @@ Draw, from a sweep file (symhyd sweep --out results.nc):
   figure3_f<f*>.{png,pdf}      the same, one frequency per file, every P* plane
   figure4.{png,pdf}            time responses of the nominal model, CASE-a..d
   figure5.{png,pdf}            time responses of the linearized model (12), CASE-a..d
-  figure3_interactive.html     rotatable 3-D view (needs plotly: symhyd[interactive])
+  figure3_planes_f<f*>.{png,pdf}  every P* plane flat, side by side (D* across, A* up)
+  figure3_interactive.html     rotatable 3-D view (plotly)
 
 Points without numerical existence are colorless; FIT is clipped at -100 % on one shared
 color scale. Figures 4 and 5 simulate the four cases at the file's frequencies.
 """
+
+
+#: PNG resolution [dots per inch] of ``symhyd figures`` and the allowed range.
+DEFAULT_DPI = 110
+DPI_RANGE = (10, 1200)
+
+
+def check_dpi(dpi: int) -> int:
+    """Refuse a PNG resolution outside :data:`DPI_RANGE` (0 would crash matplotlib)."""
+    if not DPI_RANGE[0] <= dpi <= DPI_RANGE[1]:
+        from symhyd.errors import ParameterError
+
+        raise ParameterError(
+            f"--dpi {dpi} is out of range: allowed {DPI_RANGE[0]} <= dpi <= {DPI_RANGE[1]}"
+        )
+    return dpi
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -39,16 +56,24 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--no-time-responses", action="store_true", help="skip Figures 4 and 5 (no simulations)"
     )
     p.add_argument("--no-interactive", action="store_true", help="skip the HTML view")
-    p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
+    p.add_argument(
+        "--dpi",
+        type=int,
+        default=DEFAULT_DPI,
+        help=f"PNG resolution, {DPI_RANGE[0]}..{DPI_RANGE[1]} (default {DEFAULT_DPI})",
+    )
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
     from symhyd.experiment.sweep import open_results
+    from symhyd.paths import writable_dir
     from symhyd.report.figures import write_figures
 
-    ds = open_results(args.results)
+    check_dpi(args.dpi)
+    ds = open_results(args.results, "--results")
+    writable_dir(args.out, "--out")
     written = write_figures(
         ds,
         args.out,

@@ -52,13 +52,13 @@ tie-break must fix P* (see :mod:`symhyd.design.workflow`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cache
 
 import casadi as ca
 import numpy as np
 import sympy as sp
 
+from symhyd.design.settings import AGGREGATES, REFERENCES, ObjectiveSettings  # noqa: F401
 from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.linear import group_symbols
 from symhyd.models.hydraulic_cylinder.model import nominal_model
@@ -74,79 +74,9 @@ __all__ = [
     "AGGREGATES",
 ]
 
-REFERENCES = ("equilibrium", "origin")
-AGGREGATES = ("mean", "max")
-
-
-@dataclass(frozen=True)
-class ObjectiveSettings:
-    """Options of the Step 1 objective (see the module docstring).
-
-    Parameters
-    ----------
-    Q : 4 floats
-        Weights on (s*, v*, p+*, p-*). Default (1, 1, 0.1, 0.1) as in Remark 3.
-    n_initial_states : int
-        K, the number of seeded random initial states.
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    s_half_width : float
-        s*(0) is drawn from [-w, w] with 0 < w < 1/2.
-    velocity_scale : float
-        v*(0) is drawn from [-c P*, c P*] (c >= 0; 0 starts at rest).
-    reference : {"equilibrium", "origin"}
-        Point the overshoot is measured from.
-    aggregate : {"mean", "max"}
-        Combine the K starts by their mean or by the worst one.
-    horizon : float
-        Simulated nondimensional time t*.
-    n_time : int
-        Number of time samples on [0, horizon].
-    beta : float
-        Sharpness of the smooth max used by the NLP.
-    rtol, atol : float
-        CVODES tolerances.
-    """
-
-    Q: tuple[float, float, float, float] = (1.0, 1.0, 0.1, 0.1)
-    n_initial_states: int = 16
-    seed: int = 0
-    s_half_width: float = 0.45
-    velocity_scale: float = 0.0
-    reference: str = "equilibrium"
-    aggregate: str = "mean"
-    horizon: float = 40.0
-    n_time: int = 801
-    beta: float = 400.0
-    rtol: float = 1e-9
-    atol: float = 1e-12
-
-    def __post_init__(self) -> None:
-        if len(self.Q) != 4 or any(not np.isfinite(q) or q < 0 for q in self.Q) or sum(self.Q) == 0:
-            raise ParameterError(f"Q = {self.Q!r} is out of range: 4 weights >= 0, not all 0")
-        if int(self.n_initial_states) < 1:
-            raise ParameterError(
-                f"n_initial_states = {self.n_initial_states!r} is out of range: need >= 1"
-            )
-        if not 0 < self.s_half_width < 0.5:
-            raise ParameterError(
-                f"s_half_width = {self.s_half_width!r} is out of range: need 0 < w < 1/2"
-            )
-        if not self.velocity_scale >= 0:
-            raise ParameterError(
-                f"velocity_scale = {self.velocity_scale!r} is out of range: need >= 0"
-            )
-        if self.reference not in REFERENCES:
-            raise ParameterError(f"reference = {self.reference!r}: allowed {REFERENCES}")
-        if self.aggregate not in AGGREGATES:
-            raise ParameterError(f"aggregate = {self.aggregate!r}: allowed {AGGREGATES}")
-        if not self.horizon > 0 or int(self.n_time) < 3:
-            raise ParameterError(
-                f"horizon = {self.horizon!r}, n_time = {self.n_time!r}: need horizon > 0 "
-                "and n_time >= 3"
-            )
-        if not self.beta > 0:
-            raise ParameterError(f"beta = {self.beta!r} is out of range: need > 0")
+#: Sharpness of the smooth max/min of p±*/P* in the existence constraint (conservative by
+#: at most log(2 K N)/OMEGA_BETA: 0.5 % of P* for K = 16, N = 801).
+OMEGA_BETA = 2000.0
 
 
 # --------------------------------------------------------------------------------------
@@ -363,6 +293,18 @@ class FreeResponseObjective:
             mm = ca.mmax(sm)
             J_sm = mm + ca.log(ca.sum1(ca.exp(st.beta * (sm - mm)))) / st.beta
         prange = ca.vertcat(ca.mmin(ca.vertcat(*pmin)), ca.mmax(ca.vertcat(*pmax)))
+        # Numerical existence as a smooth constraint for the NLP: the pressures of every
+        # start, divided by P*, stay in [0, 1]. Log-sum-exp over all samples over-estimates
+        # the max (and under-estimates the min) by at most log(2 K N)/OMEGA_BETA, so the
+        # smooth constraint is conservative; the optimum is re-checked with the exact one.
+        pn = ca.vec(ca.vertcat(*[traj[4 * k + 2 : 4 * k + 4, :] for k in range(K)])) / thm[2]
+        hi, lo = ca.mmax(pn), ca.mmin(pn)
+        b = OMEGA_BETA
+        smax = hi + ca.log(ca.sum1(ca.exp(b * (pn - hi)))) / b
+        smin = lo - ca.log(ca.sum1(ca.exp(-b * (pn - lo)))) / b
+        self.omega_margins = ca.Function(
+            "omega_margins", [thm], [ca.vertcat(smin, 1 - smax)], ["theta_star"], ["g"]
+        )
         self.exact = ca.Function(
             "J_exact", [thm], [J_ex, ex, prange], ["theta_star"], ["J", "overshoot", "p_range"]
         )
@@ -372,6 +314,16 @@ class FreeResponseObjective:
     def __call__(self, theta_star) -> float:
         """J(θ*) with the exact max over the time grid."""
         return float(self.exact(_as_theta_star(theta_star))[0])
+
+    def stays_in_omega(self, theta_star) -> tuple[bool, float, float]:
+        """Numerical existence of every free response: (ok, min p±*/P*, max p±*/P*).
+
+        Exact over the time grid; Ω bounds the pressures to [0, P*] (s cannot reach the
+        end stops first: a closed chamber's pressure grows without bound there).
+        """
+        th = _as_theta_star(theta_star)
+        pr = np.asarray(self.exact(th)[2], dtype=float).ravel() / th[2]
+        return bool(pr[0] >= 0 and pr[1] <= 1), float(pr[0]), float(pr[1])
 
     def details(self, theta_star) -> dict:
         """J, the overshoot of every start and the pressure range (Ω check) at θ*."""

@@ -1,0 +1,353 @@
+"""Where the chunks of a sweep run: in process, on a local process pool, or on Dask.
+
+Each executor takes the chunks and a ``finish(records)`` callback that the sweep uses to
+checkpoint every finished chunk; the executors hold no results of their own.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from symhyd.errors import ParameterError
+from symhyd.experiment.store import FIT_OUTPUTS, _jsonable
+
+# --------------------------------------------------------------------------------------
+# Worker side
+# --------------------------------------------------------------------------------------
+
+
+def _get(result, name, default=None):
+    if isinstance(result, Mapping):
+        return result.get(name, default)
+    return getattr(result, name, default)
+
+
+def _num(v, default=math.nan) -> float:
+    if v is None:
+        return default
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return default
+    return f
+
+
+def _record(result, wall_time: float) -> dict:
+    """Flatten a PointResult (or its ``as_dict()``) into one record of DATA_VARS."""
+    fit = _get(result, "fit", None) or {}
+    exists = bool(_get(result, "exists", False))
+    reason = _get(result, "escape_reason", None)
+    rec = {
+        "exists": exists,
+        "escape_time": _num(_get(result, "escape_time", None)),
+        "escape_reason": "" if reason is None else str(reason),
+        "steps": int(_num(_get(result, "steps", None), -1)),
+        "rhs_evals": int(_num(_get(result, "rhs_evals", None), -1)),
+        "wall_time": _num(_get(result, "wall_time", None), wall_time),
+    }
+    for key, var in FIT_OUTPUTS.items():
+        rec[var] = _num(fit.get(key) if isinstance(fit, Mapping) else getattr(fit, key, None))
+    return rec
+
+
+#: A cheap point (f* = 10: t* in [0, 0.5]) run once per process and settings before any
+#: timed point, so that one-time set-up (building casadi functions, about 1 s) does not
+#: land in the first points' wall_time and skew Table I.
+WARMUP_POINT = (1.0, 0.9, 0.035, 10.0)
+_WARMED: set = set()
+
+
+def _warm_up(point_function: Callable, kwargs: dict) -> None:
+    key = (_function_name(point_function), json.dumps(_jsonable(kwargs), sort_keys=True))
+    if key in _WARMED:
+        return
+    _WARMED.add(key)
+    with contextlib.suppress(Exception):  # a failing warm-up shows again on a real point
+        point_function(*WARMUP_POINT, **kwargs)
+
+
+# The numerics are not thread-safe (cached casadi integrators hold work memory), and a
+# Dask worker may run several tasks in threads: one chunk at a time per process. For
+# parallelism on a cluster, start workers with one thread each (dask worker --nthreads 1).
+_CHUNK_LOCK = threading.Lock()
+
+
+def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:
+    """Run one chunk of (flat, D*, A*, P*, f*) tasks; return one record per task."""
+    with _CHUNK_LOCK:
+        return _run_chunk_unlocked(point_function, kwargs, tasks)
+
+
+def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
+    _warm_up(point_function, kwargs)
+    out = []
+    for flat, D, A, P, f in tasks:
+        t0, c0 = time.perf_counter(), time.process_time()
+        result = point_function(D, A, P, f, **kwargs)
+        c1 = time.process_time()
+        rec = _record(result, time.perf_counter() - t0)
+        rec["cpu_time"] = c1 - c0
+        rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
+        out.append(rec)
+    return out
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C is handled once, by the parent, which checkpoints and stops the pool.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _function_name(fn: Callable) -> str:
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+
+
+_POOLS: dict[int, ProcessPoolExecutor] = {}
+_SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
+    # One pool per worker count, kept for the life of the process: the workers' caches
+    # (compiled casadi functions) then serve every later sweep (e.g. both representations).
+    pool = _POOLS.get(n_workers)
+    if pool is not None:
+        return pool
+    import atexit
+    import multiprocessing as mp
+
+    # forkserver: workers fork from a clean server that already imported the numerics,
+    # not from this process (which may hold threads: tqdm, dask, a GUI).
+    # One BLAS/OpenMP thread per worker: the numerics multiply 4x4..6x6 matrices, where
+    # threads only add overhead, and n workers x n threads oversubscribe the cores
+    # (measured: a 3x3x3 sweep on 2 cores took 25 s with threaded BLAS, 6.5 s without).
+    # The variables must be set when the forkserver imports numpy; user settings win.
+    saved = {k: os.environ.get(k) for k in _SINGLE_THREAD_ENV}
+    os.environ.update({k: v for k, v in _SINGLE_THREAD_ENV.items() if saved[k] is None})
+    try:
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload([module, "symhyd.experiment.executors"])
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+    except ValueError:  # pragma: no cover - platforms without forkserver
+        ctx = mp.get_context("spawn")
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+    pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_ignore_sigint)
+    if not _POOLS:
+        atexit.register(_close_pools)
+    _POOLS[n_workers] = pool
+    return pool
+
+
+def _close_pools(wait_for_workers: bool = True) -> None:
+    """Shut down the cached worker pools (also registered with atexit)."""
+    while _POOLS:
+        _, pool = _POOLS.popitem()
+        pool.shutdown(wait=wait_for_workers, cancel_futures=True)
+
+
+def _terminate_workers(pool: ProcessPoolExecutor, timeout: float = 5.0) -> None:
+    # The workers ignore SIGINT and would finish their chunk first; SIGTERM ends them now.
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout)
+
+
+def stop_helper_processes() -> None:
+    """End every child process the pools started: workers, the forkserver, the resource tracker.
+
+    Called on an interrupt (Ctrl-C, SIGTERM), so that no process outlives the sweep. A
+    later pool starts them again.
+    """
+    while _POOLS:
+        _, pool = _POOLS.popitem()
+        _terminate_workers(pool)
+        pool.shutdown(wait=False, cancel_futures=True)
+    from multiprocessing import forkserver, resource_tracker
+
+    for helper in (forkserver._forkserver, resource_tracker._resource_tracker):
+        with contextlib.suppress(Exception):
+            helper._stop()  # private but stable since 3.8; the public API has no stop
+
+
+def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
+    pool = _pool(n_workers, fn.__module__)
+    # Keep at most ~2 chunks queued per worker: an interrupt then loses little work in flight.
+    todo = list(reversed(chunks))
+    running = set()
+    try:
+        while todo or running:
+            while todo and len(running) < 2 * n_workers:
+                running.add(pool.submit(_run_chunk, fn, kwargs, todo.pop()))
+            finished, running = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                finish(fut.result())
+    except KeyboardInterrupt:
+        # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): the finished chunks
+        # are checkpointed; end every child now rather than after its chunk.
+        for fut in running:
+            fut.cancel()
+        stop_helper_processes()
+        raise
+    except BaseException:
+        # A worker died: drop this pool, the next sweep starts a fresh one.
+        for fut in running:
+            fut.cancel()
+        _POOLS.pop(n_workers, None)
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+
+
+#: How long a Dask sweep waits while the scheduler has no worker before it gives up [s]
+#: (``symhyd sweep --worker-timeout``). Finished chunks stay checkpointed.
+DASK_WORKER_TIMEOUT = 300.0
+#: How often the Dask client checks the workers while it waits for results [s].
+_DASK_POLL = 1.0
+_DASK_SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+
+
+def check_scheduler_address(address: str) -> str:
+    """Refuse a ``--scheduler`` that is not ``SCHEME://HOST:PORT`` (before any connection)."""
+    import re
+
+    m = re.fullmatch(r"([a-z]+)://(\[[^\]]+\]|[^:/\s]+)(?::(\d+))?/?", str(address))
+    if not m or m.group(1) not in _DASK_SCHEMES or (m.group(1) != "inproc" and not m.group(3)):
+        raise ParameterError(
+            f"--scheduler {address!r} is not a Dask scheduler address: allowed "
+            f"SCHEME://HOST:PORT with SCHEME in {', '.join(_DASK_SCHEMES)}, "
+            f"e.g. tcp://127.0.0.1:8786"
+        )
+    return address
+
+
+def _reachable(address: str, timeout: float) -> str | None:
+    # A plain socket first: a distributed.Client that cannot connect leaves a half-built
+    # object whose __del__ prints "Exception ignored in Client.__del__".
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    if parts.scheme not in ("tcp", "tls"):
+        return None
+    try:
+        with socket.create_connection((parts.hostname, parts.port), timeout=timeout):
+            return None
+    except OSError as exc:
+        return exc.strerror or str(exc) or type(exc).__name__
+
+
+def check_scheduler_reachable(address: str, timeout: float = 10.0) -> None:
+    """Refuse a ``--scheduler`` that nothing listens on (one line, before any work)."""
+    why = _reachable(check_scheduler_address(address), timeout)
+    if why is not None:
+        raise ParameterError(
+            f"--scheduler {address!r}: cannot connect to the Dask scheduler ({why}); start it "
+            f"(dask scheduler) or drop --scheduler to run on local processes"
+        )
+
+
+class WorkerTimeout(RuntimeError):
+    """A Dask sweep waited longer than the timeout with no worker connected."""
+
+
+def _threaded_workers(info: dict) -> list[str]:
+    return [
+        f"{addr} ({w.get('nthreads')} threads)"
+        for addr, w in info.get("workers", {}).items()
+        if int(w.get("nthreads", 1)) > 1
+    ]
+
+
+def _run_dask(
+    address, fn, kwargs, chunks, finish, *, worker_timeout=DASK_WORKER_TIMEOUT, log=None
+) -> None:
+    """Run the chunks on a Dask cluster; ``finish`` checkpoints each result as it arrives.
+
+    A finished future is released at once: if the worker that holds it dies, the
+    scheduler then has nothing to recompute (the client already saved it). With no worker
+    connected, ``log`` reports the wait; after ``worker_timeout`` s :class:`WorkerTimeout`.
+    """
+    import warnings
+
+    check_scheduler_address(address)
+    try:
+        from distributed import Client
+        from distributed import wait as dask_wait
+    except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
+        raise ParameterError(f"--scheduler needs dask.distributed: {exc}") from None
+    log = log or (lambda msg: None)
+    check_scheduler_reachable(address)
+    try:
+        client = Client(address, timeout="10s", set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise ParameterError(
+            f"--scheduler {address!r}: cannot connect to the Dask scheduler: {exc}"
+        ) from None
+    warned: set = set()
+    try:
+        pending = {
+            client.submit(_run_chunk, fn, kwargs, chunk, pure=False): i
+            for i, chunk in enumerate(chunks)
+        }
+        idle_since = None
+        try:
+            while pending:
+                info = client.scheduler_info()
+                threaded = [w for w in _threaded_workers(info) if w not in warned]
+                if threaded:
+                    warned.update(threaded)
+                    warnings.warn(
+                        f"Dask worker(s) {', '.join(threaded)}: a worker process runs one chunk "
+                        f"at a time (the numerics are not thread-safe), so extra threads idle; "
+                        f"start workers with --nthreads 1 and --nworkers N",
+                        RuntimeWarning,
+                        stacklevel=2,
+                    )
+                if not info.get("workers"):
+                    now = time.monotonic()
+                    if idle_since is None:
+                        idle_since = now
+                        log(
+                            f"waiting for a Dask worker at {address} ({len(pending)} chunks to "
+                            f"go; giving up after {worker_timeout:g} s)"
+                        )
+                    elif now - idle_since > worker_timeout:
+                        raise WorkerTimeout(
+                            f"no Dask worker connected to --scheduler {address} for "
+                            f"{worker_timeout:g} s; start one (dask worker {address} --nthreads 1) "
+                            f"and rerun the same command to resume, or drop --scheduler"
+                        )
+                elif idle_since is not None:
+                    idle_since = None
+                    log(f"a Dask worker joined {address}; continuing")
+                try:
+                    with client.as_current():  # dask's wait looks up the current client
+                        done, _ = dask_wait(
+                            list(pending), timeout=_DASK_POLL, return_when="FIRST_COMPLETED"
+                        )
+                except TimeoutError:  # nothing finished within the poll interval
+                    continue
+                for fut in done:
+                    pending.pop(fut)
+                    result = fut.result()
+                    fut.release()  # the client has it now: never recompute it
+                    finish(result)
+        except BaseException:
+            client.cancel(list(pending))
+            raise
+    finally:
+        client.close()
