@@ -23,6 +23,7 @@ from symhyd.experiment.executors import WARMUP_POINT
 from symhyd.experiment.grid import SweepGrid, make_grid, small_grid
 from symhyd.experiment.sweep import (
     DATA_VARS,
+    FIT_OUTPUTS,
     SweepSettings,
     checkpoint_dir,
     compare_representations,
@@ -346,6 +347,45 @@ def test_original_equals_nondimensional_on_tiny_grid():
     assert cmp["ok"] and cmp["max_escape_time_rel_diff"] < 1e-6, cmp
     # Not trivially equal: the grid has both existing and escaping points.
     assert 0 < int(nd.exists.sum()) < grid.size
+
+
+def test_compiled_sweep_calls_c_once_per_chunk_and_equals_run_point(monkeypatch):
+    """The nondimensional compiled sweep runs each chunk in ONE run_chunk call, and each
+    point's record equals what run_point gives for that point alone (the per-point path
+    the sweep used before; the C loop runs the points independently, so equal exactly)."""
+    pytest.importorskip("symhyd.experiment.point")
+    from symhyd.experiment import chunk
+    from symhyd.experiment.point import run_point, uses_compiled_experiment
+
+    if not uses_compiled_experiment():
+        pytest.skip("no C compiler: the sweep runs CVODES per point")
+    calls = []
+    real = chunk.run_chunk
+
+    def counting(points, **kw):
+        calls.append(len(points))
+        return real(points, **kw)
+
+    monkeypatch.setattr(chunk, "run_chunk", counting)
+    # escapes (low damping, f* = 0.02) and stays; 8 points in chunks of 3, 3, 2
+    grid = SweepGrid((0.0006, 6.0), (0.5, 0.9), (0.035,), (0.02, 0.3))
+    ds = run_sweep(grid, workers=1, chunk_size=3, progress=False)
+    # the chunks, plus at most the executor's one-point warm-up (WARMUP_POINT)
+    assert sorted(c for c in calls if c > 1) == [2, 3, 3] and calls.count(1) <= 1
+    calls.clear()
+    for D in grid.Dstar:
+        for A in grid.Astar:
+            for f in grid.freq:
+                r = run_point(D, A, 0.035, f)
+                sel = ds.sel(Dstar=D, Astar=A, Pstar=0.035, freq=f)
+                assert bool(sel.exists) == r.exists
+                assert str(sel.escape_reason.values) == (r.escape_reason or "")
+                assert int(sel.steps) == r.steps
+                for key, var in FIT_OUTPUTS.items():
+                    assert float(sel[var]) == pytest.approx(r.fit[key], nan_ok=True, abs=0)
+    assert 0 < int(ds.exists.sum()) < grid.size
+    # wall_time: each point's C clock plus its share of the chunk's Python (> 0)
+    assert np.all(ds.wall_time.values > 0)
 
 
 def test_dask_threads_real_experiment_equals_serial():

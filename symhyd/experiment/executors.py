@@ -88,6 +88,8 @@ def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -
 
 def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
     _warm_up(point_function, kwargs)
+    if _runs_in_one_c_call(point_function, kwargs):
+        return _run_chunk_compiled(kwargs, tasks)
     out = []
     for flat, D, A, P, f in tasks:
         t0, c0 = time.perf_counter(), time.process_time()
@@ -95,6 +97,47 @@ def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
         c1 = time.process_time()
         rec = _record(result, time.perf_counter() - t0)
         rec["cpu_time"] = c1 - c0
+        rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
+        out.append(rec)
+    return out
+
+
+def _runs_in_one_c_call(point_function: Callable, kwargs: dict) -> bool:
+    # run_point in the nondimensional representation with the compiled method: the whole
+    # chunk in one C call (symhyd.experiment.chunk.run_chunk), the same result per point.
+    # The original representation, CVODES, the generated backend and custom point
+    # functions keep the per-point loop.
+    from symhyd.experiment import point
+
+    if point_function is not point.run_point:
+        return False
+    return point.uses_compiled_experiment(
+        kwargs.get("representation", "nondimensional"),
+        kwargs.get("backend", "casadi"),
+        kwargs.get("method"),
+    )
+
+
+#: run_point's options that run_points_compiled takes (base_theta only matters for the
+#: original representation; representation, backend and method chose the path).
+_COMPILED_OPTIONS = ("amplitude", "periods", "rtol", "atol", "boundary", "boundary_tol", "fit_step")
+
+
+def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:
+    from symhyd.experiment.point import run_points_compiled
+
+    c0 = time.process_time()
+    results = run_points_compiled(
+        [task[1:] for task in tasks], **{k: kwargs[k] for k in _COMPILED_OPTIONS if k in kwargs}
+    )
+    cpu = time.process_time() - c0
+    # wall_time per point: its C clock + a share of the call's Python (run_points_compiled);
+    # the chunk's CPU time is split in the same proportions.
+    total = sum(r.wall_time for r in results) or 1.0
+    out = []
+    for (flat, D, A, P, f), result in zip(tasks, results, strict=True):
+        rec = _record(result, result.wall_time)
+        rec["cpu_time"] = cpu * result.wall_time / total
         rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
         out.append(rec)
     return out
