@@ -4,7 +4,10 @@ Runs, in one process:
 
 0. the paper sweep through the chunk-level C entry point (:func:`symhyd.experiment.chunk.run_chunk`:
    one C call per chunk of points, the whole experiment in C) on ``--workers`` processes
-   (default 2): ``sweep_wall_s``; its ratio to a *floor estimate* from the step and grid
+   (default 2), twice: on a bare process pool (``chunked_pool_wall_s``, the step and grid
+   counts) and through :func:`~symhyd.experiment.sweep.run_sweep`, whose workers now call
+   run_chunk once per chunk (``sweep_wall_s``, what ``symhyd sweep`` and ``reproduce``
+   pay); its ratio to a *floor estimate* from the step and grid
    counts (:func:`floor_estimate`); and the full check against the reference, the
    original-representation sweep through the Python path (``simulate`` + exact linear
    response + numpy FIT): existence and escape faces identical, escape times within 1e-6
@@ -200,8 +203,20 @@ def main(argv=None) -> int:
             f"(the wall time on an otherwise idle machine); floor ratio on CPU "
             f"{ch['cpu'] / args.workers / floor:.2f}"
         )
-        print(f"sweep_wall_s={ch['wall']:.2f} (chunked C, {args.workers} workers)")
-        print(f"wall_over_floor={ch['wall'] / floor:.2f}")
+        print(
+            f"chunked_pool_wall_s={ch['wall']:.2f} (run_chunk on a bare pool, {args.workers} workers)"
+        )
+        # The real sweep (what `symhyd sweep` / `reproduce` run): run_sweep, whose workers
+        # call run_chunk once per chunk in this representation, with its executors,
+        # records and progress; no --out, so no checkpoint files.
+        t0 = time.perf_counter()
+        ds = run_sweep(grid, workers=args.workers, progress=False)
+        sweep_wall = time.perf_counter() - t0
+        same = check_against(ch, ds)
+        print(
+            f"run_sweep equals the bare-pool chunks: {'yes' if same['ok'] and same['max_fit_diff'] == 0 else 'NO'} "
+            f"(max |dFIT| {same['max_fit_diff']:.1e})"
+        )
         t0 = time.perf_counter()
         ref = run_sweep(
             grid, SweepSettings(representation="original"), workers=args.workers, progress=False
@@ -213,6 +228,8 @@ def main(argv=None) -> int:
             f"{chk['existence_mismatches']}, face mismatches {chk['face_mismatches']}, max "
             f"escape-time rel. diff {chk['max_te_rel']:.1e}, max |dFIT| {chk['max_fit_diff']:.3f})"
         )
+        print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
+        print(f"wall_over_floor={sweep_wall / floor:.2f}")
         if args.only_chunked:
             return 0 if chk["ok"] else 1
 

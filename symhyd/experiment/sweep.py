@@ -409,6 +409,8 @@ def _run_sweep(
     t0 = time.perf_counter()
 
     if chunks:
+        if len(chunks) > 1:
+            _prefetch_dataset_imports()
         if ckpt is not None:
             ckpt.create()
         desc = f"sweep {grid.name} ({settings.representation})"
@@ -488,6 +490,22 @@ def _run_sweep(
         if ckpt is not None:
             ckpt.discard()
     return ds
+
+
+def _prefetch_dataset_imports() -> None:
+    # The first Dataset of a process imports xarray and lets it probe for duck-array
+    # libraries (it imports dask): ~2 s that would follow the last chunk. A daemon thread
+    # pays them while this process only waits for the workers (the first run_sweep of
+    # the small grid on 2 workers, off/on/off/on: 4.1/3.4/2.9/2.2 s).
+    import threading
+
+    def load() -> None:
+        with contextlib.suppress(Exception):  # _to_dataset imports it again and reports
+            import xarray as xr
+
+            xr.Dataset({"x": ("d", np.zeros(1))}, coords={"d": [0.0]})
+
+    threading.Thread(target=load, name="symhyd-prefetch-xarray", daemon=True).start()
 
 
 def _stderr(msg: str) -> None:
