@@ -179,7 +179,31 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
     )
     for f in (mf.rhs, mf.jac, mf.margins):
         cg.add(f)
-    return cg.dump() + _header(mf, tableau, _generator_size(problem.signal_cls)) + driver_source()
+    return (
+        _PRELUDE
+        + '#pragma GCC push_options\n#pragma GCC optimize ("reciprocal-math")\n'
+        + cg.dump()
+        + "#pragma GCC pop_options\n"
+        + _header(mf, tableau, _generator_size(problem.signal_cls))
+        + driver_source()
+    )
+
+
+# The model code (only) is compiled with -freciprocal-math: the model divides by the
+# same parameters (pressure bound, state scales, chamber volumes) several times, and
+# x / y -> x * (1 / y) shares one division (2-3% on the experiment in an A/B, both
+# orders; FITs within 4e-11 points). The driver keeps exact divisions: its grid times
+# k / n must be the same number wherever they are compared.
+# casadi's fmax/fmin (the clamps and sqrt guards of the model code) call libm's through
+# the PLT: gcc inlines fmax only under -ffinite-math-only, which would also drop the
+# driver's isfinite tests. These inline versions keep C99's semantics (a NaN argument
+# yields the other one). 2-4% on the experiment in an A/B, identical results.
+# Macros (GNU statement expressions, each argument evaluated once), not functions: an
+# inline function would not inline across the model code's optimize pragma.
+_PRELUDE = """#include <math.h>
+#define fmax(x, y) ({ double fx_ = (x), fy_ = (y); (fx_ < fy_ || fx_ != fx_) ? fy_ : fx_; })
+#define fmin(x, y) ({ double fx_ = (x), fy_ = (y); (fy_ < fx_ || fx_ != fx_) ? fy_ : fx_; })
+"""
 
 
 @dataclass(frozen=True)
