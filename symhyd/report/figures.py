@@ -239,8 +239,9 @@ def write_figures(
         fig = figure3(ds, freqs=[f], max_slices=11, panel_size=4.2)
         written[f"figure3_f{f:g}"] = save_figure(fig, out_dir, f"figure3_f{f:g}", dpi=dpi)
         # Every P* plane flat, side by side: the stacked 3-D view hides the lower ones.
+        # PNG only: 44 panels make a slow PDF (seconds each), and Figure 3 itself has both.
         written[f"figure3_planes_f{f:g}"] = save_figure(
-            figure3_planes(ds, f), out_dir, f"figure3_planes_f{f:g}", dpi=dpi
+            figure3_planes(ds, f), out_dir, f"figure3_planes_f{f:g}", dpi=dpi, formats=("png",)
         )
     if time_responses:
         if responses is None:
