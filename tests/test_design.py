@@ -143,6 +143,17 @@ def test_cli_reports_infeasible_problem_in_one_line(capsys):
     assert len(err) == 1 and "binding constraints" in err[0] and "Traceback" not in err[0]
 
 
+def test_paper_step2_with_a_smaller_cap_area_is_refused_before_step1(capsys):
+    # The paper's physical choice has A- = 0.0016 m^2: with A+ = 0.0015 m^2 it is no
+    # cylinder (A- <= A+), so Step 2 at it is refused in one line, before the search.
+    from symhyd.cli import main
+
+    assert main(["design", "--A-plus", "0.0015"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "A+ = 0.0015" in err[0] and "A+ >= 0.0016" in err[0]
+    assert "--step2-design optimum" in err[0]
+
+
 def test_design_outside_constraints_is_refused():
     with pytest.raises(InfeasibleDesign, match="L/2 >= 2.5"):
         physical_design((4.1, 0.75, 0.028), 10.0, 1.8e-4)  # L = 1.5 m

@@ -35,6 +35,7 @@ from symhyd.design.settings import (
     DesignSettings,
     paper_theta,
 )
+from symhyd.errors import ParameterError
 from symhyd.experiment.grid import paper_grid
 from symhyd.models.hydraulic_cylinder.linear import (
     closed_loop_polynomial,
@@ -370,9 +371,15 @@ def explain_paper_optimum(
     pr = settings.problem
     Dp, Ap, Pp = PAPER_THETA_STAR
     phys = settings.paper_physical
-    th_choice = paper_theta(settings)
-    sc = numeric_scales(th_choice)
-    choice_groups = (sc["Dstar"], sc["Astar"], sc["Pstar"])
+    try:
+        sc = numeric_scales(paper_theta(settings))
+        choice_groups = (sc["Dstar"], sc["Astar"], sc["Pstar"])
+    except ParameterError as exc:
+        # The paper's physical choice (A- = 0.0016 m^2, ...) need not be a cylinder
+        # under another problem (A+ < A-): the explanation then says so instead.
+        choice_groups, choice_error = None, str(exc)
+    else:
+        choice_error = None
     if origin is None:
         origin = FreeResponseObjective(replace(objective.settings, reference="origin"))
     onset, D_scan, J_scan = plateau_onset(origin, Ap, Pp, bounds.Dstar.search_upper)
@@ -397,8 +404,9 @@ def explain_paper_optimum(
     return {
         "paper_theta_star": list(PAPER_THETA_STAR),
         "J_paper_point": objective(PAPER_THETA_STAR),
-        "J_paper_choice_groups": objective(choice_groups),
-        "paper_choice_groups": list(choice_groups),
+        "J_paper_choice_groups": None if choice_groups is None else objective(choice_groups),
+        "paper_choice_groups": None if choice_groups is None else list(choice_groups),
+        "paper_choice_not_applicable": choice_error,
         "paper_point_feasible": bounds.feasible(PAPER_THETA_STAR),
         "exact_mapping_of_paper_point": {
             "L_over_M": r.L_over_M,

@@ -82,6 +82,7 @@ from symhyd.design.settings import (  # noqa: F401 - re-exported
     DesignSettings,
     paper_theta,
 )
+from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 
 __all__ = [
@@ -119,6 +120,17 @@ def _responses(theta, gains, F_d, horizon, n_time) -> dict:
                     model, theta, F, sign * F_d, horizon_star=horizon, n_time=n_time
                 )
     return out
+
+
+def _check_paper_choice(settings: DesignSettings) -> None:
+    # Before Step 1 (minutes): Step 2 at the paper's physical choice needs it to be a
+    # cylinder of the given problem (its A- at most the given A+).
+    a_minus, a_plus = settings.paper_physical["A_minus"], settings.problem.A_plus
+    if a_minus > a_plus:
+        raise ParameterError(
+            f"A+ = {a_plus:g} m^2 is out of range for --step2-design paper: allowed "
+            f"A+ >= {a_minus:g} m^2 (the paper's A-); use --step2-design optimum"
+        )
 
 
 def step2(settings: DesignSettings, theta, log: Callable | None = None) -> dict:
@@ -364,6 +376,8 @@ def run_design(settings: DesignSettings | None = None, log: Callable | None = No
         If the constraints admit no design (the message names the binding one).
     """
     st = settings or DesignSettings()
+    if st.step2_design == "paper":
+        _check_paper_choice(st)
     t0 = time.perf_counter()
     s1 = step1(st, log)
     t1 = time.perf_counter()
