@@ -139,3 +139,22 @@ def test_derive_model_other_unity_sets(capsys):
     assert main([*base, "--unity", "M,D,L,A+,A-"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["structure_preserving"]["preserved"] is False and "theta_special" not in out
+
+
+def test_closed_pipe_ends_quietly():
+    # `symhyd models --json | head -c0`: the reader is gone before the first write; the
+    # writer stops without a traceback or an error line (exit 128 + SIGPIPE, as a
+    # pipeline's writer).
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "symhyd", "models", "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 128 + signal.SIGPIPE
+    assert err == ""
