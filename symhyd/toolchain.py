@@ -29,12 +29,15 @@ __all__ = [
     "compile_command",
     "compile_shared",
     "default_cache_dir",
+    "cpu_fingerprint",
     "default_compiler",
+    "integrator_flags",
     "library_name",
 ]
 
 #: Base flags. No -march=native and no fast-math: a library must give the same numbers
-#: on every machine.
+#: on every machine (the integrator adds :data:`NATIVE_CFLAGS`, which keep results:
+#: see there).
 CFLAGS: tuple[str, ...] = ("-O2", "-fPIC")
 #: Added for the integrator: -O3 (measured ~10% faster stepping than -O2), no errno
 #: from sqrt (lets it inline), and hidden symbols except the entry points marked
@@ -48,6 +51,13 @@ FAST_CFLAGS: tuple[str, ...] = (
     "-fno-trapping-math",
     "-fvisibility=hidden",
 )
+#: Added for the integrator on a CPU that :func:`cpu_fingerprint` identifies: code for
+#: this CPU's vector units (AVX2/AVX-512 on the 4-state steps and the grid-point
+#: observer), without contracting a*b+c into fused multiply-adds (which would change
+#: results: each product is still rounded as written). Measured 6% on the 40 bench
+#: points with bit-identical results. The CPU is part of the library's name, so a cache
+#: shared between machines never loads a library built for another CPU.
+NATIVE_CFLAGS: tuple[str, ...] = ("-march=native", "-ffp-contract=off")
 #: Flags that make a shared library, and the libraries to link.
 SHARED_FLAGS: tuple[str, ...] = ("-shared",)
 LDLIBS: tuple[str, ...] = ("-lm",)
@@ -60,6 +70,38 @@ class BuildError(RuntimeError):
 def default_compiler() -> str:
     """The C compiler: ``$CC`` if set, else ``cc``."""
     return os.environ.get("CC") or "cc"
+
+
+_CPU: list = []
+
+
+def cpu_fingerprint() -> str:
+    """16 hex digits of this CPU's model and feature flags (``/proc/cpuinfo``), or "".
+
+    Read once per process (the first processor's lines only: no compiler call, so a
+    warm load stays fast). "" where there is no ``/proc/cpuinfo`` (then the integrator
+    is built without :data:`NATIVE_CFLAGS`).
+    """
+    if not _CPU:
+        keep = []
+        try:
+            with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+                for line in fh:
+                    if not line.strip():
+                        break  # end of the first processor's block
+                    key = line.split(":", 1)[0].strip()
+                    if key in ("vendor_id", "cpu family", "model", "model name", "flags"):
+                        keep.append(line.strip())
+        except OSError:
+            keep = []
+        flags = any(line.startswith("flags") for line in keep)
+        _CPU.append(hashlib.sha256("\n".join(keep).encode()).hexdigest()[:16] if flags else "")
+    return _CPU[0]
+
+
+def integrator_flags() -> tuple[str, ...]:
+    """:data:`FAST_CFLAGS`, plus :data:`NATIVE_CFLAGS` where the CPU is identified."""
+    return FAST_CFLAGS + (NATIVE_CFLAGS if cpu_fingerprint() else ())
 
 
 def default_cache_dir(sub: str = "") -> Path:
@@ -94,10 +136,14 @@ def compile_command(
 def library_name(
     source: str, name: str, compiler: str | None = None, extra_flags: tuple[str, ...] = ()
 ) -> str:
-    """``lib<name>-<hash>.so``: the hash covers the source and the compile command."""
+    """``lib<name>-<hash>.so``: the hash covers the source and the compile command, and
+    the CPU (:func:`cpu_fingerprint`) when the command builds for it (``-march=native``).
+    """
     compiler = compiler or default_compiler()
     h = hashlib.sha256(source.encode())
     h.update(" ".join(compile_command(compiler, Path("SRC"), Path("LIB"), extra_flags)).encode())
+    if "-march=native" in extra_flags:
+        h.update(cpu_fingerprint().encode())
     return f"lib{name}-{h.hexdigest()[:16]}.so"
 
 

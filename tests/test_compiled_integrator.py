@@ -186,6 +186,26 @@ def test_library_name_follows_the_source(tmp_path):
     assert ci.build_shared_library("int f(void){return 1;}", "lib", build_dir=tmp_path) == a
 
 
+def test_a_library_built_for_this_cpu_is_named_after_the_cpu(monkeypatch):
+    # A cache shared between machines: the same source and flags built on another CPU
+    # (another /proc/cpuinfo) must get another name, portable flags the same name.
+    from symhyd import toolchain
+
+    native = toolchain.FAST_CFLAGS + toolchain.NATIVE_CFLAGS
+    names = []
+    for cpu in ("aaaa", "bbbb"):
+        monkeypatch.setattr(toolchain, "_CPU", [cpu])
+        names.append(
+            (
+                toolchain.library_name("int x;", "l", "cc", native),
+                toolchain.library_name("int x;", "l", "cc"),
+            )
+        )
+    assert names[0][0] != names[1][0] and names[0][1] == names[1][1]
+    monkeypatch.setattr(toolchain, "_CPU", [""])  # no /proc/cpuinfo: portable flags only
+    assert toolchain.integrator_flags() == toolchain.FAST_CFLAGS
+
+
 def test_rodas4_tableau_agrees_too(monkeypatch):
     # The second tableau of the table-driven driver (not the default).
     monkeypatch.setattr(ci, "DEFAULT_TABLEAU", "rodas4")

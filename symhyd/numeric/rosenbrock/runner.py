@@ -51,14 +51,15 @@ def build_shared_library(
     """Compile C ``source`` into ``<build_dir>/lib<name>-<hash>.so`` unless it exists.
 
     :func:`symhyd.toolchain.compile_shared` with the integrator's flags
-    (:data:`symhyd.toolchain.FAST_CFLAGS`); raises :class:`CompiledIntegratorBuildError`.
+    (:func:`symhyd.toolchain.integrator_flags`: built for this CPU where it is
+    identified, the CPU then part of the name); raises :class:`CompiledIntegratorBuildError`.
     """
     return toolchain.compile_shared(
         source,
         name,
         build_dir=default_cache_dir() if build_dir is None else build_dir,
         compiler=compiler,
-        extra_flags=toolchain.FAST_CFLAGS,
+        extra_flags=toolchain.integrator_flags(),
         error=CompiledIntegratorBuildError,
         what="the compiled integrator (method='rosenbrock'; or use method='cvodes')",
     )
