@@ -24,10 +24,22 @@
 /* Step size control (rodas.f defaults): h_new / h in [1/FAC1, 1/FAC2]. */
 static const double SAFE = 0.9, FAC1 = 5.0, FAC2 = 1.0 / 6.0;
 
+/* Grid points are buffered in blocks of NBLK, whatever the steps they fall in, the
+   states component-major (zb[i][b]): the scaling and the observer then run over whole
+   blocks in fixed-length loops that the compiler vectorizes (one partial block at the
+   end). */
+#define NBLK 32
+
+/* 4 doubles (GCC/clang vector extension; compiled to AVX or to pairs of SSE2
+   operations), and the comparison masks of such vectors. */
+typedef double v4d __attribute__((vector_size(32), may_alias));
+typedef long long v4l __attribute__((vector_size(32), may_alias));
+static inline v4d bcast(double x) { return (v4d){x, x, x, x}; }
+
 /* The experiment's observer (experiment.c): the linearized state stepped with its
    transition matrix on the same grid, and the FIT sums, updated at every grid point. */
 typedef struct obs_s obs_t;
-static void observe(obs_t* o, const double* x);
+static void observe_block(obs_t* o, double x[NZ][NBLK + 4], long nb);
 
 typedef struct {
   const double* p;
@@ -39,6 +51,8 @@ typedef struct {
   long n_out, n_uni, kout;
   double* x_out; /* NULL: the states are not kept (only observed) */
   obs_t* obs;    /* NULL: nothing observed */
+  long fill;     /* grid points kout - fill .. kout - 1 wait in zb (scaled states) */
+  double zb[NZ][NBLK + 4] __attribute__((aligned(32))); /* + 4: room for a last vector */
 } ctx_t;
 
 static double tau_at(const ctx_t* c, long k) {
@@ -236,13 +250,73 @@ static void store(const double* p, const double* z, double* x) {
   for (int i = 0; i < NZ; i++) x[i] = z[i] * p[P_XSCALE + i];  /* x = z * x_scale */
 }
 
-/* The next grid point's state z: kept (x_out) and observed (obs). */
+/* The buffered grid points: x = z * x_scale, kept (x_out) and observed (obs). */
+static void flush(ctx_t* c) {
+  const long nb = c->fill, k0 = c->kout - nb;
+  for (int i = 0; i < NZ; i++) {
+    const double xs = c->p[P_XSCALE + i];
+    for (long b = 0; b < NBLK; b++) c->zb[i][b] *= xs;
+  }
+  if (c->x_out)
+    for (long b = 0; b < nb; b++)
+      for (int i = 0; i < NZ; i++) c->x_out[NZ * (k0 + b) + i] = c->zb[i][b];
+  if (c->obs && nb) observe_block(c->obs, c->zb, nb);
+  c->fill = 0;
+}
+
+/* The next grid point's state z (scaled). */
 static void emit(ctx_t* c, const double* z) {
-  double x[NZ];
-  store(c->p, z, x);
-  if (c->x_out) memcpy(c->x_out + NZ * c->kout, x, sizeof x);
-  if (c->obs) observe(c->obs, x);
+  for (int i = 0; i < NZ; i++) c->zb[i][c->fill] = z[i];
   c->kout++;
+  if (++c->fill == NBLK) flush(c);
+}
+
+/* The first grid index k >= kout with tau_at(k) > t (>= t if strict), at most n_out. On
+   the uniform grid from k = floor(t n) (then corrected by the same comparisons), so
+   that the count costs O(1), not a division per grid point. */
+static long grid_end(const ctx_t* c, double t, int strict) {
+  long k = c->kout;
+  if (!c->tau_out) {
+    double g = floor(t * (double)c->n_uni);
+    if (g > (double)k) k = g < (double)c->n_out ? (long)g : c->n_out;
+    while (k > c->kout && (strict ? tau_at(c, k - 1) >= t : tau_at(c, k - 1) > t)) k--;
+  }
+  while (k < c->n_out && (strict ? tau_at(c, k) < t : tau_at(c, k) <= t)) k++;
+  return k;
+}
+
+/* The grid points before kend in the accepted step [tau, tau + h] (z0 -> z1, dense
+   coefficients q): the dense output at each (z1 itself at s >= 1), 4 grid points at a
+   time (the same operations as dense(), so the same numbers). */
+static void emit_dense(ctx_t* c, long kend, const double* z0, const double* z1,
+                       const double q[NQ][NZ], double tau, double h) {
+  while (c->kout < kend) {
+    const long room = NBLK - c->fill, nb = kend - c->kout < room ? kend - c->kout : room;
+    for (long b0 = 0; b0 < nb; b0 += 4) {
+      const long k = c->kout + b0;
+      v4d t;
+      if (!c->tau_out) {
+        const double n = (double)c->n_uni, kd = (double)k;
+        t = (v4d){kd, kd + 1.0, kd + 2.0, kd + 3.0} / n;  /* exactly tau_at(k + l) */
+      } else {
+        for (int l = 0; l < 4; l++) t[l] = c->tau_out[k + l < kend ? k + l : kend - 1];
+      }
+      const v4d sb = (t - tau) / h, s1 = 1.0 - sb;
+      const v4l at_end = sb >= 1.0;
+      for (int i = 0; i < NZ; i++) {
+        /* dense(): z0 (1 - s) + s (z1 + (1 - s) (q_0 + s (q_1 + s (...)))) */
+        v4d inner = bcast(q[NQ - 1][i]);
+        for (int m = NQ - 2; m >= 0; m--) inner = q[m][i] + sb * inner;
+        const v4d v = z0[i] * s1 + sb * (z1[i] + s1 * inner);
+        const v4d end = bcast(z1[i]);
+        const v4l r = ((v4l)end & at_end) | ((v4l)v & ~at_end);
+        __builtin_memcpy(&c->zb[i][c->fill + b0], &r, sizeof r);
+      }
+    }
+    c->kout += nb;
+    c->fill += nb;
+    if (c->fill == NBLK) flush(c);
+  }
 }
 
 /* Integrate from tau_at(&c, 0) to tau_out[n_out-1].
@@ -267,6 +341,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
   int reject = 0, have_jac = 0, after_break = 0;
   memcpy(z, z0, sizeof z);
   c.kout = 0;
+  c.fill = 0;
   emit(&c, z);
   result[0] = tau; result[1] = NAN;
   for (int i = 0; i < NZ; i++) result[2 + i] = NAN;
@@ -408,11 +483,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         }
         counts[7] = c.nfev - nf0;
         double tau_e = (b >= 1.0) ? tau_new : tau + b * h;
-        while (c.kout < n_out && tau_at(&c, c.kout) < tau_e) {
-          double zz[NZ];
-          dense(z, zn, q, (tau_at(&c, c.kout) - tau) / h, zz);
-          emit(&c, zz);
-        }
+        emit_dense(&c, grid_end(&c, tau_e, 1), z, zn, q, tau, h);
         double me[NM], fza[NZ];
         margins(&c, zb, me);
         face = escape_face(me);
@@ -426,14 +497,9 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         status = ST_ESCAPED;
         break;
       }
-      while (c.kout < n_out && tau_at(&c, c.kout) <= tau_new) {
-        double zz[NZ];
-        double s = (tau_at(&c, c.kout) - tau) / h;
-        if (s >= 1.0) memcpy(zz, zn, sizeof zz);
-        else dense(z, zn, q, s, zz);
-        emit(&c, zz);
-        since_out = 0;
-      }
+      const long kend = grid_end(&c, tau_new, 0);
+      if (kend > c.kout) since_out = 0;
+      emit_dense(&c, kend, z, zn, q, tau, h);
       memcpy(z, zn, sizeof z);
       tau = tau_new;
       have_jac = 0;
@@ -467,6 +533,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
     }
   }
   (void)hopt;
+  flush(&c);
   result[0] = tau;
   counts[0] = status; counts[1] = steps; counts[2] = c.nfev; counts[3] = c.kout;
   counts[4] = njac; counts[5] = nrej; counts[6] = face;

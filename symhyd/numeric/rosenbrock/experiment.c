@@ -20,9 +20,18 @@
 #define NA (NZ + NW) /* the linear state (xhat, w); NW: the signal generator's size */
 #define NG (NZ * (NZ + 1) / 2)
 
+/* The Gram sums in 4 independent lanes (v4d, driver.c), each added in the order of its
+   grid points. */
+#define NB4 (NBLK / 4)
+
 struct obs_s {
   long n;
   double Phi[NA * NA]; /* row-major; Phi[i][j] = 0 for i >= NZ > j (w does not see x) */
+  /* Pw[i][j][b] = (Phi^b)_ij for b <= npow (computed as far as a block needed; zero
+     beyond): the linearized states of a block of grid points are then independent
+     products zhat_{k+b} = Phi^b zhat_k instead of a chain of matrix-vector products. */
+  long npow;
+  double Pw[NA][NA][NBLK + 4] __attribute__((aligned(32)));
   double zh[NA];
   const double* Cy;    /* NY x NZ, row-major */
   double* xhat_out;    /* NULL: not kept */
@@ -31,32 +40,75 @@ struct obs_s {
   double ge[NG], gd[NG], sd[NZ], x0[NZ];
 };
 
-static void observe(obs_t* o, const double* x) {
-  double e[NZ], d[NZ], t[NA];
-  if (o->xhat_out) memcpy(o->xhat_out + NZ * o->n, o->zh, NZ * sizeof(double));
-  if (o->n == 0) memcpy(o->x0, x, sizeof e);
-  o->n++;
-  for (int i = 0; i < NZ; i++) {
-    e[i] = o->zh[i] - x[i];
-    d[i] = x[i] - o->x0[i];
-    o->sd[i] += d[i];
+static void powers_upto(obs_t* o, long nb) {
+  if (o->npow == 0) {
+    for (int i = 0; i < NA; i++)
+      for (int j = 0; j < NA; j++) {
+        o->Pw[i][j][0] = i == j ? 1.0 : 0.0;
+        o->Pw[i][j][1] = o->Phi[NA * i + j];
+      }
+    o->npow = 1;
   }
-  for (int i = 0, g = 0; i < NZ; i++)
-    for (int j = 0; j <= i; j++, g++) {
-      o->ge[g] += e[i] * e[j];
-      o->gd[g] += d[i] * d[j];
+  for (long b = o->npow + 1; b <= nb; b++)
+    for (int i = 0; i < NA; i++)
+      for (int j = 0; j < NA; j++) {
+        double a = 0.0;
+        for (int l = 0; l < NA; l++) a += o->Pw[i][l][b - 1] * o->Phi[NA * l + j];
+        o->Pw[i][j][b] = a;
+      }
+  if (nb > o->npow) o->npow = nb;
+}
+
+static inline double hsum(v4d a) { return (a[0] + a[1]) + (a[2] + a[3]); }
+
+/* The grid points of a block (x[i][b], b < nb; the rest of the block is ignored): their
+   linearized states, the Gram sums, and zhat stepped past the block. */
+static void observe_block(obs_t* o, double x[NZ][NBLK + 4], long nb) {
+  v4d e[NZ][NB4], d[NZ][NB4];
+  powers_upto(o, nb);
+  if (o->n == 0)
+    for (int i = 0; i < NZ; i++) o->x0[i] = x[i][0];
+  for (int i = 0; i < NZ; i++) {
+    v4d xh[NB4];
+    for (int b = 0; b < NB4; b++) xh[b] = (v4d){0.0, 0.0, 0.0, 0.0};
+    for (int j = 0; j < NA; j++) {
+      const double zj = o->zh[j];
+      const v4d* pw = (const v4d*)o->Pw[i][j];
+      for (int b = 0; b < NB4; b++) xh[b] += pw[b] * zj;
     }
-  for (int i = 0; i < NZ; i++) {
-    double a = 0.0;
-    for (int j = 0; j < NA; j++) a += o->Phi[NA * i + j] * o->zh[j];
-    t[i] = a;
+    if (o->xhat_out)
+      for (long b = 0; b < nb; b++) o->xhat_out[NZ * (o->n + b) + i] = xh[b / 4][b % 4];
+    const v4d* xi = (const v4d*)x[i];
+    const double x0 = o->x0[i];
+    for (int b = 0; b < NB4; b++) {
+      e[i][b] = xh[b] - xi[b];
+      d[i][b] = xi[b] - x0;
+    }
+    if (nb < NBLK)
+      for (long b = nb; b < NBLK; b++) e[i][b / 4][b % 4] = d[i][b / 4][b % 4] = 0.0;
   }
-  for (int i = NZ; i < NA; i++) {
+  for (int i = 0, g = 0; i < NZ; i++) {
+    v4d as = d[i][0];
+    for (int b = 1; b < NB4; b++) as += d[i][b];
+    o->sd[i] += hsum(as);
+    for (int j = 0; j <= i; j++, g++) {
+      v4d ae = e[i][0] * e[j][0], ad = d[i][0] * d[j][0];
+      for (int b = 1; b < NB4; b++) {
+        ae += e[i][b] * e[j][b];
+        ad += d[i][b] * d[j][b];
+      }
+      o->ge[g] += hsum(ae);
+      o->gd[g] += hsum(ad);
+    }
+  }
+  double t[NA];
+  for (int i = 0; i < NA; i++) {
     double a = 0.0;
-    for (int j = NZ; j < NA; j++) a += o->Phi[NA * i + j] * o->zh[j];
+    for (int j = 0; j < NA; j++) a += o->Pw[i][j][nb] * o->zh[j];
     t[i] = a;
   }
   memcpy(o->zh, t, sizeof t);
+  o->n += nb;
 }
 
 /* c^T G c for a symmetric G stored as its lower triangle. */
