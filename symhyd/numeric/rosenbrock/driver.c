@@ -176,37 +176,36 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
      16 independent products instead of a serial triangular solve. A/B against
      -DROS_STAGE_LU (40 bench points, process time): 2.5% faster, same existence,
      FITs within 3e-6 points. */
-  double Einv[NZ][NZ];
+  double EinvT[NZ][NZ]; /* transposed: column j of the inverse is EinvT[j] */
   for (int j = 0; j < NZ; j++) {
-    double e[NZ] = {0};
+    double* e = EinvT[j];
+    for (int i = 0; i < NZ; i++) e[i] = 0.0;
     e[j] = 1.0;
     lu_solve(E, piv, e);
-    for (int i = 0; i < NZ; i++) Einv[i][j] = e[i];
   }
 #endif
   const double hi = 1.0 / h;
+  /* The stages unrolled (the tableau's coefficients become constants) and every sum
+     over states innermost (one vector operation for a few states), each component
+     summed in the order written in rodas.f. A/B: 4% on the 40 bench points, the same
+     numbers. */
+#pragma GCC unroll 16
   for (int st = 0; st < NS; st++) {
-    for (int i = 0; i < NZ; i++) {
-      double acc = z[i];
-      for (int j = 0; j < st; j++) acc += RA[st][j] * k[j][i];
-      y[i] = acc;
-    }
+    memcpy(y, z, sizeof y);
+    for (int j = 0; j < st; j++)
+      for (int i = 0; i < NZ; i++) y[i] += RA[st][j] * k[j][i];
     if (st == 0) memcpy(dy, f0, sizeof dy);
     else if (f_eval(c, y, tau + RALPHA[st] * h, dy)) return 4;
-    for (int i = 0; i < NZ; i++) {
-      double acc = dy[i] + h * RD[st] * ft[i];
-      for (int j = 0; j < st; j++) acc += RC[st][j] * hi * k[j][i];
-      k[st][i] = acc;
-    }
+    double acc[NZ];
+    for (int i = 0; i < NZ; i++) acc[i] = dy[i] + h * RD[st] * ft[i];
+    for (int j = 0; j < st; j++)
+      for (int i = 0; i < NZ; i++) acc[i] += RC[st][j] * hi * k[j][i];
 #ifndef ROS_STAGE_LU
-    double r[NZ];
-    memcpy(r, k[st], sizeof r);
-    for (int i = 0; i < NZ; i++) {
-      double acc = 0.0;
-      for (int j = 0; j < NZ; j++) acc += Einv[i][j] * r[j];
-      k[st][i] = acc;
-    }
+    for (int i = 0; i < NZ; i++) k[st][i] = 0.0;
+    for (int j = 0; j < NZ; j++)
+      for (int i = 0; i < NZ; i++) k[st][i] += EinvT[j][i] * acc[j];
 #else
+    memcpy(k[st], acc, sizeof acc);
     lu_solve(E, piv, k[st]);
 #endif
   }
@@ -433,12 +432,11 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
       hacc = h;
       erracc = fmax(1.0e-2, err);
       perracc = erracc > err ? pow(erracc, ERR_EXP) : perr;
-      for (int mq = 0; mq < NQ; mq++)
-        for (int i = 0; i < NZ; i++) {
-          double acc = 0.0;
-          for (int j = 0; j < NS; j++) acc += RH[mq][j] * k[j][i];
-          q[mq][i] = acc;
-        }
+      for (int mq = 0; mq < NQ; mq++) {
+        for (int i = 0; i < NZ; i++) q[mq][i] = 0.0;
+        for (int j = 0; j < NS; j++)
+          for (int i = 0; i < NZ; i++) q[mq][i] += RH[mq][j] * k[j][i];
+      }
       double tau_new = last ? tend : (at_break ? tstop : tau + h);
       margins(&c, zn, m);
       if (!inside(m)) {
