@@ -179,6 +179,7 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
         "#endif",
         f'#define FMU_GUID "{layout.guid()}"',
         f"#define ROS_INTEGRATE {m.integrator_entry}",
+        f"#define ROS_INTEGRATE_SINCE {m.integrator_entry}_since",
         f"#define HAS_ME {int(kind in ('me', 'both'))}",
         f"#define HAS_CS {int(kind in ('cs', 'both'))}",
         f"#define NX {len(m.states)}",

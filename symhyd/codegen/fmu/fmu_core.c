@@ -12,11 +12,12 @@ int symhyd_fmu_out(const double** arg, double** res, casadi_int* iw, double* w, 
 int symhyd_fmu_margins(const double** arg, double** res, casadi_int* iw, double* w, int mem);
 int symhyd_fmu_xscale(const double** arg, double** res, casadi_int* iw, double* w, int mem);
 /* symhyd's compiled Rosenbrock integrator (integrator.c; its entry point's name is
-   ROS_INTEGRATE, from the configuration header). */
-int ROS_INTEGRATE(const double* z0, const double* p, long n_out, const double* tau_out,
-                         long n_break, const double* tau_break, double rtol, double atol,
-                         long max_steps, double escape_rtol, double h0, double* x_out,
-                         double* result, long* counts);
+   ROS_INTEGRATE_SINCE, from the configuration header): the escape tolerance relative to
+   the time since tau_origin. */
+int ROS_INTEGRATE_SINCE(const double* z0, const double* p, long n_out, const double* tau_out,
+                        long n_break, const double* tau_break, double rtol, double atol,
+                        long max_steps, double escape_rtol, double h0, double tau_origin,
+                        double* x_out, double* result, long* counts);
 
 void core_init(inst_t* c, int type, const char* name, int logging) {
   memset(c->r, 0, sizeof c->r);
@@ -215,8 +216,12 @@ int core_do_step(inst_t* c, double t, double h, double* t_reached) {
   p[P_SIG + 2] = 2.0 * M_PI * c->r[VR_FREQ];
   p[P_SIG + 3] = c->r[VR_PHASE];
   nb = breakpoints(c, t, h, brk, MAX_BREAKS);
-  status = ROS_INTEGRATE(z0, p, 2, tau_out, nb, brk, c->tol, DEFAULT_ATOL, MAX_STEPS,
-                                ESCAPE_RTOL, 0.0, x_out, result, counts);
+  /* The escape tolerance relative to the time since t = 0 (tau = -t/h), as in a
+     simulation of the whole horizon: relative to this step only, the window in which a
+     wall counts as the cause shrinks with the step, and the face reported at a wall
+     (where a chamber pressure leaves its range at once) turns on rounding. */
+  status = ROS_INTEGRATE_SINCE(z0, p, 2, tau_out, nb, brk, c->tol, DEFAULT_ATOL, MAX_STEPS,
+                               ESCAPE_RTOL, 0.0, -t / h, x_out, result, counts);
   c->steps += counts[1];
   c->rhs_evals += counts[2];
   if (status == 0) {

@@ -51,6 +51,10 @@ typedef struct {
   long n_out, n_uni, kout;
   double* x_out; /* NULL: the states are not kept (only observed) */
   obs_t* obs;    /* NULL: nothing observed */
+  /* The time the escape tolerance is relative to (escape_rtol x time since tau0): the
+     grid's start for a simulation from 0; the FMU's start when it integrates one
+     communication step [0, 1] at a time (else its windows shrink to the step). */
+  double tau0;
   long fill;     /* grid points kout - fill .. kout - 1 wait in zb (scaled states) */
   double zb[NZ][NBLK + 4] __attribute__((aligned(32))); /* + 4: room for a last vector */
 } ctx_t;
@@ -367,7 +371,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
       if (!finite) { status = 4; break; }
       njac++; have_jac = 1;
     }
-    if (h <= escape_rtol * fmax(tau - tau_at(&c, 0), 1e-300)) {
+    if (h <= escape_rtol * fmax(tau - c.tau0, 1e-300)) {
       /* Steps below the escape tolerance: the state is pinned against a face (at a wall
          the clamp of s at +-L/2 (1 - 1e-12) and the vanishing volume stall the steps).
          The margins are affine in z, so m(z + d f0) = m(z) + d (m(z + f0) - m(z)): if a
@@ -383,7 +387,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         dj[j] = rate < 0 ? m0[j] / -rate : INFINITY;
         if (dj[j] < dmin) { dmin = dj[j]; fk = j; }
       }
-      double window = escape_rtol * fmax(tau + dmin - tau_at(&c, 0), 1e-300);
+      double window = escape_rtol * fmax(tau + dmin - c.tau0, 1e-300);
       if (fk >= 0 && dmin <= window) {
         /* A wall reached within the window wins (the first open face, as escape_face). */
         for (int j = NM - 1; j >= 0; j--)
@@ -469,7 +473,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         memcpy(za, z, sizeof za);
         side = 0;
         for (int it = 0; it < 200; it++) {
-          double xtol = escape_rtol * fmax(tau + b * h - tau_at(&c, 0), 1e-300) / h;
+          double xtol = escape_rtol * fmax(tau + b * h - c.tau0, 1e-300) / h;
           if (b - a <= xtol) break;
           double s = (it == 0) ? s_dense : b - fb * (b - a) / (fb - fa);
           if (!(s > a && s < b)) s = 0.5 * (a + b);
@@ -486,7 +490,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         margins(&c, zb, me);
         face = escape_face(me);
         if (!FACE_STRICT[face] && !f_eval(&c, za, tau + a * h, fza)) {
-          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - tau_at(&c, 0)) + (b - a) * h);
+          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - c.tau0) + (b - a) * h);
           if (w >= 0) face = w;
         }
         result[1] = tau_e;
@@ -513,10 +517,10 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
          escape tolerance brackets the escape: at a wall (s -> +-L/2, volume -> 0) the
          dynamics are singular and the step size would otherwise collapse there. */
       margins(&c, zn, m);
-      if (!inside(m) && h <= escape_rtol * fmax(tau + h - tau_at(&c, 0), 1e-300)) {
+      if (!inside(m) && h <= escape_rtol * fmax(tau + h - c.tau0, 1e-300)) {
         face = escape_face(m);
         if (!FACE_STRICT[face]) {
-          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - tau_at(&c, 0)) + h);
+          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - c.tau0) + h);
           if (w >= 0) face = w;
         }
         while (c.kout < n_out && tau_at(&c, c.kout) < tau + h) emit(&c, z);
@@ -539,15 +543,28 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
   return (int)status;
 }
 
-/* One simulation: integrate_core on the grid tau_out (n_out), states kept in x_out. */
-ROS_EXPORT int ros_integrate(const double* z0, const double* p, long n_out,
-                                       const double* tau_out, long n_break,
-                                       const double* tau_break, double rtol, double atol,
-                                       long max_steps, double escape_rtol, double h0,
-                                       double* x_out, double* result, long* counts) {
+/* One simulation: integrate_core on the grid tau_out (n_out), states kept in x_out; the
+   escape tolerance relative to the time since tau_origin (ros_integrate: the grid's
+   start). */
+ROS_EXPORT int ros_integrate_since(const double* z0, const double* p, long n_out,
+                                   const double* tau_out, long n_break,
+                                   const double* tau_break, double rtol, double atol,
+                                   long max_steps, double escape_rtol, double h0,
+                                   double tau_origin, double* x_out, double* result,
+                                   long* counts) {
   ctx_t c;
   memset(&c, 0, sizeof c);
   c.p = p; c.tau_out = tau_out; c.n_out = n_out; c.n_uni = n_out - 1; c.x_out = x_out;
+  c.tau0 = tau_origin;
   return integrate_core(&c, z0, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0,
                         result, counts);
+}
+
+ROS_EXPORT int ros_integrate(const double* z0, const double* p, long n_out,
+                             const double* tau_out, long n_break, const double* tau_break,
+                             double rtol, double atol, long max_steps, double escape_rtol,
+                             double h0, double* x_out, double* result, long* counts) {
+  return ros_integrate_since(z0, p, n_out, tau_out, n_break, tau_break, rtol, atol,
+                             max_steps, escape_rtol, h0, tau_out ? tau_out[0] : 0.0, x_out, result,
+                             counts);
 }
