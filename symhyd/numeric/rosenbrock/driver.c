@@ -130,6 +130,7 @@ static int wall_within(ctx_t* c, const double* zi, const double* fi, double wind
   return -1;
 }
 
+#ifdef ROS_STAGE_LU
 /* LU with partial pivoting of E = I/(h gamma) - J (J column-major); 0 if singular. */
 static int lu_factor(double fac, const double* J, double E[NZ][NZ], int piv[NZ]) {
   for (int i = 0; i < NZ; i++)
@@ -165,6 +166,39 @@ static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
   }
 }
 
+#else
+
+/* The transposed inverse of E = I fac - J (J column-major): (E^T)^-1 by Gauss-Jordan
+   elimination with partial pivoting on [E^T | I], whole rows at a time (vector
+   operations; E^T's rows are J's columns). 0 if singular. */
+static int gj_inverse_t(double fac, const double* J, double Et[NZ][NZ]) {
+  double A[NZ][2 * NZ];
+  for (int i = 0; i < NZ; i++)
+    for (int j = 0; j < NZ; j++) {
+      A[i][j] = (i == j ? fac : 0.0) - J[NZ * i + j];
+      A[i][NZ + j] = i == j ? 1.0 : 0.0;
+    }
+  for (int k = 0; k < NZ; k++) {
+    int r = k; double big = fabs(A[k][k]);
+    for (int i = k + 1; i < NZ; i++) if (fabs(A[i][k]) > big) { big = fabs(A[i][k]); r = i; }
+    if (!(big > 0.0) || !isfinite(big)) return 0;
+    if (r != k)
+      for (int j = 0; j < 2 * NZ; j++) { double t = A[k][j]; A[k][j] = A[r][j]; A[r][j] = t; }
+    const double dinv = 1.0 / A[k][k];
+    for (int j = 0; j < 2 * NZ; j++) A[k][j] *= dinv;
+    for (int i = 0; i < NZ; i++) {
+      if (i == k) continue;
+      const double l = A[i][k];
+      for (int j = 0; j < 2 * NZ; j++) A[i][j] -= l * A[k][j];
+    }
+  }
+  for (int i = 0; i < NZ; i++)
+    for (int j = 0; j < NZ; j++) Et[i][j] = A[i][NZ + j];
+  return 1;
+}
+
+#endif
+
 /* One Rosenbrock step of size h from (tau, z) with f0, J, ft at (tau, z), in the form of
    rodas.f: (I/(h gamma) - J) k_s = f(tau + alpha_s h, z + sum_j A_sj k_j)
    + sum_j (C_sj / h) k_j + h d_s ft. The last stage's k is the error estimate, and
@@ -172,21 +206,18 @@ static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
    the matrix is singular, 4 on a non-finite value. */
 static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
                     const double* J, const double* ft, double k[NS][NZ], double* zn) {
-  double E[NZ][NZ]; int piv[NZ];
   double y[NZ], dy[NZ];
+#ifdef ROS_STAGE_LU
+  double E[NZ][NZ]; int piv[NZ];
   if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
-#ifndef ROS_STAGE_LU
-  /* The explicit inverse (4 solves once): each stage is then a matrix-vector product of
-     16 independent products instead of a serial triangular solve. A/B against
-     -DROS_STAGE_LU (40 bench points, process time): 2.5% faster, same existence,
-     FITs within 3e-6 points. */
+#else
+  /* The explicit inverse: each stage is then a matrix-vector product of 16 independent
+     products instead of a serial triangular solve. A/B against -DROS_STAGE_LU (40 bench
+     points, process time): 2.5% faster, same existence, FITs within 3e-6 points. By
+     Gauss-Jordan (vector row operations) instead of LU + NZ solves: 3% (43.0 -> 41.8 ms),
+     escape times within 4e-9, FITs within 1.1e-6 points. */
   double EinvT[NZ][NZ]; /* transposed: column j of the inverse is EinvT[j] */
-  for (int j = 0; j < NZ; j++) {
-    double* e = EinvT[j];
-    for (int i = 0; i < NZ; i++) e[i] = 0.0;
-    e[j] = 1.0;
-    lu_solve(E, piv, e);
-  }
+  if (!gj_inverse_t(1.0 / (h * GAMMA), J, EinvT)) return 5;
 #endif
   const double hi = 1.0 / h;
   /* The stages unrolled (the tableau's coefficients become constants) and every sum
