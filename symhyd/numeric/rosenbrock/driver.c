@@ -24,10 +24,22 @@
 /* Step size control (rodas.f defaults): h_new / h in [1/FAC1, 1/FAC2]. */
 static const double SAFE = 0.9, FAC1 = 5.0, FAC2 = 1.0 / 6.0;
 
+/* Grid points are buffered in blocks of NBLK, whatever the steps they fall in, the
+   states component-major (zb[i][b]): the scaling and the observer then run over whole
+   blocks in fixed-length loops that the compiler vectorizes (one partial block at the
+   end). */
+#define NBLK 32
+
+/* 4 doubles (GCC/clang vector extension; compiled to AVX or to pairs of SSE2
+   operations), and the comparison masks of such vectors. */
+typedef double v4d __attribute__((vector_size(32), may_alias));
+typedef long long v4l __attribute__((vector_size(32), may_alias));
+static inline v4d bcast(double x) { return (v4d){x, x, x, x}; }
+
 /* The experiment's observer (experiment.c): the linearized state stepped with its
    transition matrix on the same grid, and the FIT sums, updated at every grid point. */
 typedef struct obs_s obs_t;
-static void observe(obs_t* o, const double* x);
+static void observe_block(obs_t* o, double x[NZ][NBLK + 4], long nb);
 
 typedef struct {
   const double* p;
@@ -39,6 +51,12 @@ typedef struct {
   long n_out, n_uni, kout;
   double* x_out; /* NULL: the states are not kept (only observed) */
   obs_t* obs;    /* NULL: nothing observed */
+  /* The time the escape tolerance is relative to (escape_rtol x time since tau0): the
+     grid's start for a simulation from 0; the FMU's start when it integrates one
+     communication step [0, 1] at a time (else its windows shrink to the step). */
+  double tau0;
+  long fill;     /* grid points kout - fill .. kout - 1 wait in zb (scaled states) */
+  double zb[NZ][NBLK + 4] __attribute__((aligned(32))); /* + 4: room for a last vector */
 } ctx_t;
 
 static double tau_at(const ctx_t* c, long k) {
@@ -112,6 +130,7 @@ static int wall_within(ctx_t* c, const double* zi, const double* fi, double wind
   return -1;
 }
 
+#ifdef ROS_STAGE_LU
 /* LU with partial pivoting of E = I/(h gamma) - J (J column-major); 0 if singular. */
 static int lu_factor(double fac, const double* J, double E[NZ][NZ], int piv[NZ]) {
   for (int i = 0; i < NZ; i++)
@@ -147,6 +166,39 @@ static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
   }
 }
 
+#else
+
+/* The transposed inverse of E = I fac - J (J column-major): (E^T)^-1 by Gauss-Jordan
+   elimination with partial pivoting on [E^T | I], whole rows at a time (vector
+   operations; E^T's rows are J's columns). 0 if singular. */
+static int gj_inverse_t(double fac, const double* J, double Et[NZ][NZ]) {
+  double A[NZ][2 * NZ];
+  for (int i = 0; i < NZ; i++)
+    for (int j = 0; j < NZ; j++) {
+      A[i][j] = (i == j ? fac : 0.0) - J[NZ * i + j];
+      A[i][NZ + j] = i == j ? 1.0 : 0.0;
+    }
+  for (int k = 0; k < NZ; k++) {
+    int r = k; double big = fabs(A[k][k]);
+    for (int i = k + 1; i < NZ; i++) if (fabs(A[i][k]) > big) { big = fabs(A[i][k]); r = i; }
+    if (!(big > 0.0) || !isfinite(big)) return 0;
+    if (r != k)
+      for (int j = 0; j < 2 * NZ; j++) { double t = A[k][j]; A[k][j] = A[r][j]; A[r][j] = t; }
+    const double dinv = 1.0 / A[k][k];
+    for (int j = 0; j < 2 * NZ; j++) A[k][j] *= dinv;
+    for (int i = 0; i < NZ; i++) {
+      if (i == k) continue;
+      const double l = A[i][k];
+      for (int j = 0; j < 2 * NZ; j++) A[i][j] -= l * A[k][j];
+    }
+  }
+  for (int i = 0; i < NZ; i++)
+    for (int j = 0; j < NZ; j++) Et[i][j] = A[i][NZ + j];
+  return 1;
+}
+
+#endif
+
 /* One Rosenbrock step of size h from (tau, z) with f0, J, ft at (tau, z), in the form of
    rodas.f: (I/(h gamma) - J) k_s = f(tau + alpha_s h, z + sum_j A_sj k_j)
    + sum_j (C_sj / h) k_j + h d_s ft. The last stage's k is the error estimate, and
@@ -154,45 +206,41 @@ static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
    the matrix is singular, 4 on a non-finite value. */
 static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
                     const double* J, const double* ft, double k[NS][NZ], double* zn) {
-  double E[NZ][NZ]; int piv[NZ];
   double y[NZ], dy[NZ];
+#ifdef ROS_STAGE_LU
+  double E[NZ][NZ]; int piv[NZ];
   if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
-#ifndef ROS_STAGE_LU
-  /* The explicit inverse (4 solves once): each stage is then a matrix-vector product of
-     16 independent products instead of a serial triangular solve. A/B against
-     -DROS_STAGE_LU (40 bench points, process time): 2.5% faster, same existence,
-     FITs within 3e-6 points. */
-  double Einv[NZ][NZ];
-  for (int j = 0; j < NZ; j++) {
-    double e[NZ] = {0};
-    e[j] = 1.0;
-    lu_solve(E, piv, e);
-    for (int i = 0; i < NZ; i++) Einv[i][j] = e[i];
-  }
+#else
+  /* The explicit inverse: each stage is then a matrix-vector product of 16 independent
+     products instead of a serial triangular solve. A/B against -DROS_STAGE_LU (40 bench
+     points, process time): 2.5% faster, same existence, FITs within 3e-6 points. By
+     Gauss-Jordan (vector row operations) instead of LU + NZ solves: 3% (43.0 -> 41.8 ms),
+     escape times within 4e-9, FITs within 1.1e-6 points. */
+  double EinvT[NZ][NZ]; /* transposed: column j of the inverse is EinvT[j] */
+  if (!gj_inverse_t(1.0 / (h * GAMMA), J, EinvT)) return 5;
 #endif
   const double hi = 1.0 / h;
+  /* The stages unrolled (the tableau's coefficients become constants) and every sum
+     over states innermost (one vector operation for a few states), each component
+     summed in the order written in rodas.f. A/B: 4% on the 40 bench points, the same
+     numbers. */
+#pragma GCC unroll 16
   for (int st = 0; st < NS; st++) {
-    for (int i = 0; i < NZ; i++) {
-      double acc = z[i];
-      for (int j = 0; j < st; j++) acc += RA[st][j] * k[j][i];
-      y[i] = acc;
-    }
+    memcpy(y, z, sizeof y);
+    for (int j = 0; j < st; j++)
+      for (int i = 0; i < NZ; i++) y[i] += RA[st][j] * k[j][i];
     if (st == 0) memcpy(dy, f0, sizeof dy);
     else if (f_eval(c, y, tau + RALPHA[st] * h, dy)) return 4;
-    for (int i = 0; i < NZ; i++) {
-      double acc = dy[i] + h * RD[st] * ft[i];
-      for (int j = 0; j < st; j++) acc += RC[st][j] * hi * k[j][i];
-      k[st][i] = acc;
-    }
+    double acc[NZ];
+    for (int i = 0; i < NZ; i++) acc[i] = dy[i] + h * RD[st] * ft[i];
+    for (int j = 0; j < st; j++)
+      for (int i = 0; i < NZ; i++) acc[i] += RC[st][j] * hi * k[j][i];
 #ifndef ROS_STAGE_LU
-    double r[NZ];
-    memcpy(r, k[st], sizeof r);
-    for (int i = 0; i < NZ; i++) {
-      double acc = 0.0;
-      for (int j = 0; j < NZ; j++) acc += Einv[i][j] * r[j];
-      k[st][i] = acc;
-    }
+    for (int i = 0; i < NZ; i++) k[st][i] = 0.0;
+    for (int j = 0; j < NZ; j++)
+      for (int i = 0; i < NZ; i++) k[st][i] += EinvT[j][i] * acc[j];
 #else
+    memcpy(k[st], acc, sizeof acc);
     lu_solve(E, piv, k[st]);
 #endif
   }
@@ -236,13 +284,73 @@ static void store(const double* p, const double* z, double* x) {
   for (int i = 0; i < NZ; i++) x[i] = z[i] * p[P_XSCALE + i];  /* x = z * x_scale */
 }
 
-/* The next grid point's state z: kept (x_out) and observed (obs). */
+/* The buffered grid points: x = z * x_scale, kept (x_out) and observed (obs). */
+static void flush(ctx_t* c) {
+  const long nb = c->fill, k0 = c->kout - nb;
+  for (int i = 0; i < NZ; i++) {
+    const double xs = c->p[P_XSCALE + i];
+    for (long b = 0; b < NBLK; b++) c->zb[i][b] *= xs;
+  }
+  if (c->x_out)
+    for (long b = 0; b < nb; b++)
+      for (int i = 0; i < NZ; i++) c->x_out[NZ * (k0 + b) + i] = c->zb[i][b];
+  if (c->obs && nb) observe_block(c->obs, c->zb, nb);
+  c->fill = 0;
+}
+
+/* The next grid point's state z (scaled). */
 static void emit(ctx_t* c, const double* z) {
-  double x[NZ];
-  store(c->p, z, x);
-  if (c->x_out) memcpy(c->x_out + NZ * c->kout, x, sizeof x);
-  if (c->obs) observe(c->obs, x);
+  for (int i = 0; i < NZ; i++) c->zb[i][c->fill] = z[i];
   c->kout++;
+  if (++c->fill == NBLK) flush(c);
+}
+
+/* The first grid index k >= kout with tau_at(k) > t (>= t if strict), at most n_out. On
+   the uniform grid from k = floor(t n) (then corrected by the same comparisons), so
+   that the count costs O(1), not a division per grid point. */
+static long grid_end(const ctx_t* c, double t, int strict) {
+  long k = c->kout;
+  if (!c->tau_out) {
+    double g = floor(t * (double)c->n_uni);
+    if (g > (double)k) k = g < (double)c->n_out ? (long)g : c->n_out;
+    while (k > c->kout && (strict ? tau_at(c, k - 1) >= t : tau_at(c, k - 1) > t)) k--;
+  }
+  while (k < c->n_out && (strict ? tau_at(c, k) < t : tau_at(c, k) <= t)) k++;
+  return k;
+}
+
+/* The grid points before kend in the accepted step [tau, tau + h] (z0 -> z1, dense
+   coefficients q): the dense output at each (z1 itself at s >= 1), 4 grid points at a
+   time (the same operations as dense(), so the same numbers). */
+static void emit_dense(ctx_t* c, long kend, const double* z0, const double* z1,
+                       const double q[NQ][NZ], double tau, double h) {
+  while (c->kout < kend) {
+    const long room = NBLK - c->fill, nb = kend - c->kout < room ? kend - c->kout : room;
+    for (long b0 = 0; b0 < nb; b0 += 4) {
+      const long k = c->kout + b0;
+      v4d t;
+      if (!c->tau_out) {
+        const double n = (double)c->n_uni, kd = (double)k;
+        t = (v4d){kd, kd + 1.0, kd + 2.0, kd + 3.0} / n;  /* exactly tau_at(k + l) */
+      } else {
+        for (int l = 0; l < 4; l++) t[l] = c->tau_out[k + l < kend ? k + l : kend - 1];
+      }
+      const v4d sb = (t - tau) / h, s1 = 1.0 - sb;
+      const v4l at_end = sb >= 1.0;
+      for (int i = 0; i < NZ; i++) {
+        /* dense(): z0 (1 - s) + s (z1 + (1 - s) (q_0 + s (q_1 + s (...)))) */
+        v4d inner = bcast(q[NQ - 1][i]);
+        for (int m = NQ - 2; m >= 0; m--) inner = q[m][i] + sb * inner;
+        const v4d v = z0[i] * s1 + sb * (z1[i] + s1 * inner);
+        const v4d end = bcast(z1[i]);
+        const v4l r = ((v4l)end & at_end) | ((v4l)v & ~at_end);
+        __builtin_memcpy(&c->zb[i][c->fill + b0], &r, sizeof r);
+      }
+    }
+    c->kout += nb;
+    c->fill += nb;
+    if (c->fill == NBLK) flush(c);
+  }
 }
 
 /* Integrate from tau_at(&c, 0) to tau_out[n_out-1].
@@ -267,6 +375,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
   int reject = 0, have_jac = 0, after_break = 0;
   memcpy(z, z0, sizeof z);
   c.kout = 0;
+  c.fill = 0;
   emit(&c, z);
   result[0] = tau; result[1] = NAN;
   for (int i = 0; i < NZ; i++) result[2 + i] = NAN;
@@ -293,7 +402,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
       if (!finite) { status = 4; break; }
       njac++; have_jac = 1;
     }
-    if (h <= escape_rtol * fmax(tau - tau_at(&c, 0), 1e-300)) {
+    if (h <= escape_rtol * fmax(tau - c.tau0, 1e-300)) {
       /* Steps below the escape tolerance: the state is pinned against a face (at a wall
          the clamp of s at +-L/2 (1 - 1e-12) and the vanishing volume stall the steps).
          The margins are affine in z, so m(z + d f0) = m(z) + d (m(z + f0) - m(z)): if a
@@ -309,7 +418,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         dj[j] = rate < 0 ? m0[j] / -rate : INFINITY;
         if (dj[j] < dmin) { dmin = dj[j]; fk = j; }
       }
-      double window = escape_rtol * fmax(tau + dmin - tau_at(&c, 0), 1e-300);
+      double window = escape_rtol * fmax(tau + dmin - c.tau0, 1e-300);
       if (fk >= 0 && dmin <= window) {
         /* A wall reached within the window wins (the first open face, as escape_face). */
         for (int j = NM - 1; j >= 0; j--)
@@ -358,12 +467,11 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
       hacc = h;
       erracc = fmax(1.0e-2, err);
       perracc = erracc > err ? pow(erracc, ERR_EXP) : perr;
-      for (int mq = 0; mq < NQ; mq++)
-        for (int i = 0; i < NZ; i++) {
-          double acc = 0.0;
-          for (int j = 0; j < NS; j++) acc += RH[mq][j] * k[j][i];
-          q[mq][i] = acc;
-        }
+      for (int mq = 0; mq < NQ; mq++) {
+        for (int i = 0; i < NZ; i++) q[mq][i] = 0.0;
+        for (int j = 0; j < NS; j++)
+          for (int i = 0; i < NZ; i++) q[mq][i] += RH[mq][j] * k[j][i];
+      }
       double tau_new = last ? tend : (at_break ? tstop : tau + h);
       margins(&c, zn, m);
       if (!inside(m)) {
@@ -396,7 +504,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         memcpy(za, z, sizeof za);
         side = 0;
         for (int it = 0; it < 200; it++) {
-          double xtol = escape_rtol * fmax(tau + b * h - tau_at(&c, 0), 1e-300) / h;
+          double xtol = escape_rtol * fmax(tau + b * h - c.tau0, 1e-300) / h;
           if (b - a <= xtol) break;
           double s = (it == 0) ? s_dense : b - fb * (b - a) / (fb - fa);
           if (!(s > a && s < b)) s = 0.5 * (a + b);
@@ -408,16 +516,12 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         }
         counts[7] = c.nfev - nf0;
         double tau_e = (b >= 1.0) ? tau_new : tau + b * h;
-        while (c.kout < n_out && tau_at(&c, c.kout) < tau_e) {
-          double zz[NZ];
-          dense(z, zn, q, (tau_at(&c, c.kout) - tau) / h, zz);
-          emit(&c, zz);
-        }
+        emit_dense(&c, grid_end(&c, tau_e, 1), z, zn, q, tau, h);
         double me[NM], fza[NZ];
         margins(&c, zb, me);
         face = escape_face(me);
         if (!FACE_STRICT[face] && !f_eval(&c, za, tau + a * h, fza)) {
-          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - tau_at(&c, 0)) + (b - a) * h);
+          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - c.tau0) + (b - a) * h);
           if (w >= 0) face = w;
         }
         result[1] = tau_e;
@@ -426,14 +530,9 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
         status = ST_ESCAPED;
         break;
       }
-      while (c.kout < n_out && tau_at(&c, c.kout) <= tau_new) {
-        double zz[NZ];
-        double s = (tau_at(&c, c.kout) - tau) / h;
-        if (s >= 1.0) memcpy(zz, zn, sizeof zz);
-        else dense(z, zn, q, s, zz);
-        emit(&c, zz);
-        since_out = 0;
-      }
+      const long kend = grid_end(&c, tau_new, 0);
+      if (kend > c.kout) since_out = 0;
+      emit_dense(&c, kend, z, zn, q, tau, h);
       memcpy(z, zn, sizeof z);
       tau = tau_new;
       have_jac = 0;
@@ -449,10 +548,10 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
          escape tolerance brackets the escape: at a wall (s -> +-L/2, volume -> 0) the
          dynamics are singular and the step size would otherwise collapse there. */
       margins(&c, zn, m);
-      if (!inside(m) && h <= escape_rtol * fmax(tau + h - tau_at(&c, 0), 1e-300)) {
+      if (!inside(m) && h <= escape_rtol * fmax(tau + h - c.tau0, 1e-300)) {
         face = escape_face(m);
         if (!FACE_STRICT[face]) {
-          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - tau_at(&c, 0)) + h);
+          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - c.tau0) + h);
           if (w >= 0) face = w;
         }
         while (c.kout < n_out && tau_at(&c, c.kout) < tau + h) emit(&c, z);
@@ -467,6 +566,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
     }
   }
   (void)hopt;
+  flush(&c);
   result[0] = tau;
   counts[0] = status; counts[1] = steps; counts[2] = c.nfev; counts[3] = c.kout;
   counts[4] = njac; counts[5] = nrej; counts[6] = face;
@@ -474,15 +574,28 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
   return (int)status;
 }
 
-/* One simulation: integrate_core on the grid tau_out (n_out), states kept in x_out. */
-ROS_EXPORT int ros_integrate(const double* z0, const double* p, long n_out,
-                                       const double* tau_out, long n_break,
-                                       const double* tau_break, double rtol, double atol,
-                                       long max_steps, double escape_rtol, double h0,
-                                       double* x_out, double* result, long* counts) {
+/* One simulation: integrate_core on the grid tau_out (n_out), states kept in x_out; the
+   escape tolerance relative to the time since tau_origin (ros_integrate: the grid's
+   start). */
+ROS_EXPORT int ros_integrate_since(const double* z0, const double* p, long n_out,
+                                   const double* tau_out, long n_break,
+                                   const double* tau_break, double rtol, double atol,
+                                   long max_steps, double escape_rtol, double h0,
+                                   double tau_origin, double* x_out, double* result,
+                                   long* counts) {
   ctx_t c;
   memset(&c, 0, sizeof c);
   c.p = p; c.tau_out = tau_out; c.n_out = n_out; c.n_uni = n_out - 1; c.x_out = x_out;
+  c.tau0 = tau_origin;
   return integrate_core(&c, z0, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0,
                         result, counts);
+}
+
+ROS_EXPORT int ros_integrate(const double* z0, const double* p, long n_out,
+                             const double* tau_out, long n_break, const double* tau_break,
+                             double rtol, double atol, long max_steps, double escape_rtol,
+                             double h0, double* x_out, double* result, long* counts) {
+  return ros_integrate_since(z0, p, n_out, tau_out, n_break, tau_break, rtol, atol,
+                             max_steps, escape_rtol, h0, tau_out ? tau_out[0] : 0.0, x_out, result,
+                             counts);
 }
