@@ -27,17 +27,30 @@ frequencies, in this process, side by side (interleaved, minimum of ``--repeats`
 - ``odeint``: scipy's ``odeint`` (LSODA) with a plain Python RHS of (3)(4) and of the
   linearized model (12), FIT on the same grid (what a user writes), whole experiment.
 
-Columns ``x_nbsC``, ``x_nbs``, ``x_ode``: numbalsoda's / odeint's time over the toolkit's
-(in chunk; per call; per call). Accuracy is matched and shown: each method's grid states are compared with a tight
-reference (the toolkit at rtol 1e-12, atol 1e-14); the columns ``err_*`` are the worst
-error over the grid in units of the natural state scale (1, sqrt(P*), P*, P*).
-numbalsoda takes a scalar atol: it gets rtol = rtol/10 (the issue's matched setting) and
-atol = atol x min(1, P*) (the smallest per-state scale).
+Accuracy is matched per point, and shown. The reference is the toolkit at rtol 1e-12,
+atol 1e-14; a method's error is its worst grid-state error against it over the grid (up
+to the escape), in units of the natural state scale (1, sqrt(P*), P*, P*). For each point,
+before any timing, numbalsoda is run on a ladder of tolerances, rtol = the toolkit's rtol
+x (1, 1/2, 1/5, 1/10, 1/20, 1/50, 1/100, 1/200, 1/500) (1e-9 ... 2e-12 at the default),
+with the scalar atol = atol x min(1, P*) x 10 rtol_nbs / rtol (the smallest state scale,
+the atol/rtol ratio of the issue's fixed setting rtol/10); the LOOSEST (fastest) rung whose
+error is <= the toolkit's own error at its default tolerance on that point is the matched
+one (none: the tightest, flagged ``!``). numbalsoda is then timed at that rung. Printed per
+point: the chosen ``nb_rtol``, ``err_tk``, ``err_nbs`` (matched) and ``err_fix`` (at the
+fixed rtol/10); and the relative escape-time errors. The escape time is NOT matched:
+the toolkit root-finds it (error ~1e-10), numbalsoda can only report the first grid point
+outside Ω (error ~ the grid step / t*_e, ~1e-5), and no tolerance improves that; matching
+it would need a finer output grid, which would only make numbalsoda dearer.
 
-Printed at the end: ``speedup_vs_numbalsoda_per_call=<x>`` (median over points of
-numbalsoda's call / ``run_point``); the line before last ``speedup_vs_odeint=<x>`` (median
-of odeint's whole experiment / ``run_point``, both per call); the last line
-``speedup_vs_numbalsoda=<x>`` (median of numbalsoda's integration alone, call overhead
+Columns ``x_nbsC``, ``x_fixC``, ``x_nbs``, ``x_ode``: numbalsoda's (matched; fixed rtol/10)
+/ odeint's time over the toolkit's (in chunk; in chunk; per call; per call).
+
+Printed at the end, ratios are medians over the points:
+``speedup_vs_numbalsoda_fixed_rtol=<x>`` (numbalsoda at the fixed rtol/10, in chunk, for
+transparency), then the last three lines: ``speedup_vs_numbalsoda_per_call=<x>``
+(matched numbalsoda's call / ``run_point``), ``speedup_vs_odeint=<x>`` (odeint's whole
+experiment / ``run_point``, both per call; odeint at the toolkit's tolerances) and
+``speedup_vs_numbalsoda=<x>`` (matched numbalsoda's integration alone, call overhead
 subtracted / the toolkit's whole experiment in chunk).
 
 Install: ``pip install 'symhyd[bench]'`` (numba, numbalsoda). numbalsoda builds LSODA
@@ -234,17 +247,16 @@ def numbalsoda_rhs():
     return _NB_RHS
 
 
-def baseline_numbalsoda(point, rtol, atol):
+def baseline_numbalsoda(point, nb_rtol, nb_atol):
+    """numbalsoda's nominal integration at its own (rtol, scalar atol), escape on the grid."""
     from numbalsoda import lsoda
 
     D, A, P, f = point
-    t, x0, _ = _baseline_setup(point, atol)
+    t, x0, _ = _baseline_setup(point, nb_atol)
     data = np.array([D, A, P, 0.01, 2.0 * math.pi * f])
     x0 = np.array(x0)
     t0 = time.perf_counter()
-    X, ok = lsoda(
-        numbalsoda_rhs(), x0, t, data=data, rtol=rtol / 10, atol=atol * min(1.0, P), mxstep=500000
-    )
+    X, ok = lsoda(numbalsoda_rhs(), x0, t, data=data, rtol=nb_rtol, atol=nb_atol, mxstep=500000)
     t1 = time.perf_counter()
     k = _first_outside(X, P)
     total = time.perf_counter() - t0
@@ -255,6 +267,36 @@ def baseline_numbalsoda(point, rtol, atol):
         "escape_time": None if k is None else float(t[k]),
         "x": X if k is None else X[:k],
     }
+
+
+#: numbalsoda's rtol ladder, as fractions of the toolkit's rtol (loosest first).
+NB_LADDER = (1.0, 1 / 2, 1 / 5, 1 / 10, 1 / 20, 1 / 50, 1 / 100, 1 / 200, 1 / 500)
+#: The issue's fixed setting (rtol / 10), kept for transparency.
+NB_FIXED = 1 / 10
+
+
+def nb_tolerances(point, rtol, atol, frac):
+    """numbalsoda's (rtol, scalar atol) at ``frac`` x the toolkit's rtol.
+
+    The scalar atol is the toolkit's atol on the smallest state scale, min(1, P*), and
+    keeps the fixed setting's atol/rtol ratio: at frac = 1/10 it is atol x min(1, P*).
+    """
+    scale = frac / NB_FIXED
+    return rtol * frac, atol * min(1.0, point[2]) * scale
+
+
+def matched_numbalsoda(point, rtol, atol, x_ref, target):
+    """The loosest rung of :data:`NB_LADDER` whose grid-state error is <= ``target``.
+
+    Returns ``(frac, err, reached)``; if no rung reaches ``target``: the tightest rung,
+    ``reached=False``.
+    """
+    for frac in NB_LADDER:
+        r = baseline_numbalsoda(point, *nb_tolerances(point, rtol, atol, frac))
+        err = _err(r["x"], x_ref, point[2])
+        if err <= target:
+            return frac, err, True
+    return frac, err, False
 
 
 _OPTS = {"amplitude": 0.01, "periods": 5.0}  # tolerances: given; the rest: the defaults
@@ -317,6 +359,30 @@ def _err(X, Xref, P):
     return float(np.max(np.abs(X[:n] - Xref[:n]) / scale))
 
 
+def _accuracy(pts, rtol, atol):
+    """Per point: the reference, the toolkit's error, numbalsoda's matched rung (untimed)."""
+    acc = []
+    for pt in pts:
+        x_ref, te_ref = states(pt, 1e-12, 1e-14)
+        x_tk, te_tk = states(pt, rtol, atol)
+        e_tk = _err(x_tk, x_ref, pt[2])
+        frac, e_nb, reached = matched_numbalsoda(pt, rtol, atol, x_ref, e_tk)
+        fixed = baseline_numbalsoda(pt, *nb_tolerances(pt, rtol, atol, NB_FIXED))
+        matched = baseline_numbalsoda(pt, *nb_tolerances(pt, rtol, atol, frac))
+        acc.append(
+            {
+                "frac": frac,
+                "reached": reached,
+                "err_tk": e_tk,
+                "err_nb": e_nb,
+                "err_fix": _err(fixed["x"], x_ref, pt[2]),
+                "te_tk": _te_err(te_tk, te_ref),
+                "te_nb": _te_err(matched["escape_time"], te_ref),
+            }
+        )
+    return acc
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 points per frequency, 1 repeat")
@@ -329,21 +395,31 @@ def main(argv=None) -> int:
     per_freq, repeats = (2, 1) if args.quick else (args.per_freq, args.repeats)
     pts = grid_points(per_freq, args.seed)
     rtol, atol = args.rtol, args.atol
+    ladder = ", ".join(f"{rtol * f:.0e}" for f in NB_LADDER)
     print(
         f"bench_point: {len(pts)} points ({per_freq} per frequency), repeats={repeats}, "
-        f"rtol={rtol:g}, atol={atol:g}; numbalsoda rtol={rtol / 10:g}, atol={atol:g} min(1, P*)"
+        f"toolkit rtol={rtol:g}, atol={atol:g}; numbalsoda per point: the loosest rtol of "
+        f"[{ladder}] matching the toolkit's grid-state error (atol = {atol:g} min(1, P*) x "
+        f"rtol_nbs/{rtol * NB_FIXED:g}); fixed setting rtol={rtol * NB_FIXED:g}"
     )
     # Warm-up (not timed): build the library, JIT the cfunc, fill the caches.
     numbalsoda_rhs()
     for f in PAPER_FREQUENCIES:
-        toolkit((0.0006, 0.9, 0.007014, f), rtol, atol)
-        baseline_numbalsoda((0.0006, 0.9, 0.007014, f), rtol, atol)
+        warm = (0.0006, 0.9, 0.007014, f)
+        toolkit(warm, rtol, atol)
+        baseline_numbalsoda(warm, *nb_tolerances(warm, rtol, atol, NB_FIXED))
     toolkit_in_chunk(pts, rtol, atol)
+    # Accuracy first (untimed): it chooses numbalsoda's tolerance per point.
+    acc = _accuracy(pts, rtol, atol)
+    tol_m = [nb_tolerances(pt, rtol, atol, a["frac"]) for pt, a in zip(pts, acc, strict=True)]
+    tol_f = [nb_tolerances(pt, rtol, atol, NB_FIXED) for pt in pts]
     # In chunk: all points in one run_chunk call per repeat (what a sweep worker runs),
-    # each point clocked in C, interleaved with a numbalsoda pass over the same points.
+    # each point clocked in C, interleaved with numbalsoda passes over the same points
+    # (matched and fixed tolerance).
     nb_over = numbalsoda_call_overhead()
     in_c = np.full(len(pts), np.inf)
     nb_call = np.full(len(pts), np.inf)
+    nb_call_f = np.full(len(pts), np.inf)
     chunk_py = math.inf
     # At least 5 passes: both are cheap, and the minimum drops the 4 ms scheduler
     # preemptions a loaded machine puts inside single points.
@@ -351,65 +427,63 @@ def main(argv=None) -> int:
         sec, wall = toolkit_in_chunk(pts, rtol, atol)
         # The chunk's Python: its wall less its own points' C time (same run).
         in_c, chunk_py = np.minimum(in_c, sec), min(chunk_py, wall - float(np.sum(sec)))
-        nb_call = np.minimum(nb_call, [baseline_numbalsoda(pt, rtol, atol)["call"] for pt in pts])
+        calls = [baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_m, strict=True)]
+        nb_call = np.minimum(nb_call, calls)
+        calls = [baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_f, strict=True)]
+        nb_call_f = np.minimum(nb_call_f, calls)
     nb_c = np.maximum(nb_call - nb_over, 1e-9)
+    nb_c_f = np.maximum(nb_call_f - nb_over, 1e-9)
     print(
         f"{'D*':>7} {'A*':>5} {'P*':>8} {'f*':>6} {'exists':>6} {'t*_e':>10} {'tk_C':>8} "
-        f"{'toolkit':>8} {'nbsoda':>8} {'odeint':>8} {'x_nbsC':>6} {'x_nbs':>6} {'x_ode':>6} "
-        f"{'err_tk':>8} {'err_nbs':>8} {'te_err_tk':>9} {'te_err_nbs':>10}"
+        f"{'toolkit':>8} {'nbsoda':>8} {'odeint':>8} {'x_nbsC':>6} {'x_fixC':>6} {'x_nbs':>6} "
+        f"{'x_ode':>6} {'nb_rtol':>7} {'err_tk':>8} {'err_nbs':>8} {'err_fix':>8} "
+        f"{'te_err_tk':>9} {'te_err_nbs':>10}"
     )
     rows = []
     for n, pt in enumerate(pts):
         best = {}
         for _ in range(repeats):
-            for name, fn in (
-                ("toolkit", toolkit),
-                ("numbalsoda", baseline_numbalsoda),
-                ("odeint", baseline_odeint),
+            for name, fn, tl in (
+                ("toolkit", toolkit, (rtol, atol)),
+                ("numbalsoda", baseline_numbalsoda, tol_m[n]),
+                ("odeint", baseline_odeint, (rtol, atol)),
             ):
-                r = fn(pt, rtol, atol)
+                r = fn(pt, *tl)
                 if name not in best or r["total"] < best[name]["total"]:
                     best[name] = r
-        x_ref, te_ref = states(pt, 1e-12, 1e-14)
-        x_tk, te_tk = states(pt, rtol, atol)
-        nb = best["numbalsoda"]
-        e_tk, e_nb = _err(x_tk, x_ref, pt[2]), _err(nb["x"], x_ref, pt[2])
-
-        row = {
-            "best": best,
-            "in_c": float(in_c[n]),
-            "nb_c": float(nb_c[n]),
-            "err_tk": e_tk,
-            "err_nb": e_nb,
-            "te_tk": _te_err(te_tk, te_ref),
-            "te_nb": _te_err(nb["escape_time"], te_ref),
-        }
+        a = acc[n]
+        row = {"best": best, "in_c": float(in_c[n]), "nb_c": float(nb_c[n]), **a}
+        row["nb_c_f"] = float(nb_c_f[n])
         rows.append(row)
-        tk, od = best["toolkit"], best["odeint"]
+        tk, nb, od = best["toolkit"], best["numbalsoda"], best["odeint"]
         te = "-" if tk["escape_time"] is None else f"{tk['escape_time']:.4g}"
+        flag = "" if a["reached"] else "!"
         print(
             f"{pt[0]:7.4g} {pt[1]:5.3g} {pt[2]:8.3g} {pt[3]:6g} {str(tk['exists']):>6} "
             f"{te:>10} {row['in_c'] * 1e3:7.3f}m {tk['total'] * 1e3:7.3f}m "
             f"{nb['total'] * 1e3:7.3f}m {od['total'] * 1e3:7.2f}m "
-            f"{row['nb_c'] / row['in_c']:6.2f} {nb['total'] / tk['total']:6.2f} "
-            f"{od['total'] / tk['total']:6.1f} {e_tk:8.1e} {e_nb:8.1e} {row['te_tk']:9.1e} "
-            f"{row['te_nb']:10.1e}"
+            f"{row['nb_c'] / row['in_c']:6.2f} {row['nb_c_f'] / row['in_c']:6.2f} "
+            f"{nb['total'] / tk['total']:6.2f} {od['total'] / tk['total']:6.1f} "
+            f"{tol_m[n][0]:6.0e}{flag or ' '} {a['err_tk']:8.1e} {a['err_nb']:8.1e} "
+            f"{a['err_fix']:8.1e} {a['te_tk']:9.1e} {a['te_nb']:10.1e}"
         )
         if nb["exists"] != tk["exists"]:
             print("    note: existence differs for numbalsoda (grid-resolution escape test)")
 
     med = statistics.median
     r_nbc = [r["nb_c"] / r["in_c"] for r in rows]
+    r_nbc_f = [r["nb_c_f"] / r["in_c"] for r in rows]
     r_nb = [r["best"]["numbalsoda"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
     r_od = [r["best"]["odeint"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
     tot = {k: sum(r["best"][k]["total"] for r in rows) for k in ("toolkit", "numbalsoda", "odeint")}
     print()
-    print("per frequency (median: toolkit in chunk ms, ratios in chunk and per call):")
+    print("per frequency (median: toolkit in chunk ms, matched ratios in chunk and per call):")
     for f in PAPER_FREQUENCIES:
         sel = [i for i, pt in enumerate(pts) if pt[3] == f]
         print(
             f"  f* = {f:6g}: toolkit in chunk {med([rows[i]['in_c'] for i in sel]) * 1e3:7.3f} ms, "
-            f"vs numbalsoda {med([r_nbc[i] for i in sel]):5.2f}x in chunk, "
+            f"vs numbalsoda {med([r_nbc[i] for i in sel]):5.2f}x in chunk "
+            f"({med([r_nbc_f[i] for i in sel]):5.2f}x at the fixed rtol), "
             f"{med([r_nb[i] for i in sel]):5.2f}x per call; vs odeint "
             f"{med([r_od[i] for i in sel]):6.1f}x per call"
         )
@@ -417,16 +491,32 @@ def main(argv=None) -> int:
         f"totals over {len(pts)} points: toolkit in chunk (whole experiment, C) "
         f"{in_c.sum() * 1e3:.1f} ms (+ the chunk's Python {chunk_py / len(pts) * 1e3:.3f} ms "
         "a point), per call "
-        f"{tot['toolkit'] * 1e3:.1f} ms; numbalsoda (integration only) {tot['numbalsoda'] * 1e3:.1f} ms "
-        f"per call, {nb_c.sum() * 1e3:.1f} ms without its call overhead "
-        f"({nb_over * 1e6:.1f} us a call); odeint (whole) {tot['odeint'] * 1e3:.1f} ms"
+        f"{tot['toolkit'] * 1e3:.1f} ms; numbalsoda matched (integration only) "
+        f"{tot['numbalsoda'] * 1e3:.1f} ms per call, {nb_c.sum() * 1e3:.1f} ms without its "
+        f"call overhead ({nb_over * 1e6:.1f} us a call; at the fixed rtol "
+        f"{nb_c_f.sum() * 1e3:.1f} ms); odeint (whole) {tot['odeint'] * 1e3:.1f} ms"
+    )
+    unreached = sum(not r["reached"] for r in rows)
+    counts = {f: sum(r["frac"] == f for r in rows) for f in NB_LADDER}
+    chosen = ", ".join(f"{rtol * f:.0e}: {c}" for f, c in counts.items() if c)
+    print(
+        f"numbalsoda rtol chosen (points): {chosen}; not reaching the toolkit's error "
+        f"even at the tightest rung (flagged !): {unreached}"
     )
     print(
-        "accuracy vs the reference (rtol 1e-12): worst state error toolkit "
-        f"{max(r['err_tk'] for r in rows):.1e}, numbalsoda {max(r['err_nb'] for r in rows):.1e}; "
-        f"worst relative escape-time error toolkit {max(r['te_tk'] for r in rows):.1e}, "
-        f"numbalsoda {max(r['te_nb'] for r in rows):.1e} (grid resolution)"
+        "accuracy vs the reference (toolkit rtol 1e-12), worst grid-state error: toolkit "
+        f"{max(r['err_tk'] for r in rows):.1e}, numbalsoda matched "
+        f"{max(r['err_nb'] for r in rows):.1e}, at the fixed rtol "
+        f"{max(r['err_fix'] for r in rows):.1e}; points where matched numbalsoda is "
+        f"at least as accurate: {sum(r['err_nb'] <= r['err_tk'] for r in rows)}/{len(rows)}"
     )
+    print(
+        "escape time (not matched): worst relative error toolkit "
+        f"{max(r['te_tk'] for r in rows):.1e} (root-found), numbalsoda "
+        f"{max(r['te_nb'] for r in rows):.1e} (first grid point outside: grid resolution, "
+        "no tolerance improves it)"
+    )
+    print(f"speedup_vs_numbalsoda_fixed_rtol={med(r_nbc_f):.2f}")
     print(f"speedup_vs_numbalsoda_per_call={med(r_nb):.2f}")
     print(f"speedup_vs_odeint={med(r_od):.2f}")
     print(f"speedup_vs_numbalsoda={med(r_nbc):.2f}")
