@@ -39,7 +39,12 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``symhyd`` parser; ``only``: register that one command (a known name) alone.
+
+    Building one command's parser imports one command module: ``symhyd point`` then pays
+    no other command's imports (some import sympy for their defaults).
+    """
     parser = _Parser(
         prog="symhyd",
         description=(
@@ -50,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMANDS:
+    for name in (only,) if only in COMMANDS else COMMANDS:
         try:
             mod = importlib.import_module(f"symhyd.commands.{name}")
         except ModuleNotFoundError as exc:
@@ -88,7 +93,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ``prog`` renames the command's parser in usage and errors, for scripts that wrap one
     command (``scripts/design_optimization.py``).
     """
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # The command's module name: "design-region" lives in design_region.py.
+    parser = build_parser(argv[0].replace("-", "_") if argv else None)
     if prog is not None and argv:
         sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
         if argv[0] in sub.choices:

@@ -22,7 +22,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
-import casadi as ca
 import numpy as np
 
 from symhyd.errors import ParameterError
@@ -121,6 +120,8 @@ class Sine(Signal):
 
     @staticmethod
     def casadi_expr(t, p):
+        import casadi as ca  # here: a compiled run builds no casadi expression
+
         return p[0] * ca.sin(p[1] * t + p[2])
 
     def __call__(self, t):
