@@ -1,0 +1,23 @@
+"""A warm ``symhyd point`` imports none of the heavy layers it does not use."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CODE = """
+import sys
+from symhyd.cli import main
+main(["point", "--dstar", "1", "--astar", "0.9", "--pstar", "0.07", "--freq", "0.1", "--json"])
+heavy = ("sympy", "scipy", "matplotlib", "xarray", "netCDF4", "h5netcdf")
+print(sorted(m for m in heavy if m in sys.modules))
+"""
+
+
+def test_warm_point_imports_no_sympy_scipy_matplotlib():
+    # The first run fills the symbolic cache if it is empty (sympy then is expected).
+    run = [sys.executable, "-c", CODE]
+    subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
+    out = subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
