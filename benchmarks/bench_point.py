@@ -86,8 +86,6 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scipy.integrate import ODEintWarning, odeint  # noqa: E402
-
 from symhyd.experiment.chunk import run_chunk  # noqa: E402
 from symhyd.experiment.grid import PAPER_FREQUENCIES  # noqa: E402
 from symhyd.experiment.point import run_point, test_setup  # noqa: E402
@@ -166,6 +164,10 @@ def _baseline_setup(point, atol):
 
 
 def baseline_odeint(point, rtol, atol):
+    # Imported here: bench_sweep imports this module, and so does every worker of its
+    # process pools (the main module of a forkserver/spawn child), which need no scipy.
+    from scipy.integrate import ODEintWarning, odeint
+
     D, A, P, f = point
     t, x0, atol_v = _baseline_setup(point, atol)
     t0 = time.perf_counter()
