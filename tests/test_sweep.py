@@ -425,3 +425,26 @@ def test_cli_sweep_small_grid_and_resume(tmp_path, capsys):
     assert set(DATA_VARS) <= set(ds.data_vars)
     assert main(args) == 0
     assert "computed 0" in capsys.readouterr().out
+
+
+def test_default_chunks_partition_the_grid_by_equal_expected_cost():
+    # Default chunks: every task exactly once, the expensive ones first, about equal
+    # expected cost (~16 a worker), the cheap ones in long chunks (at most MAX_CHUNK_POINTS).
+    from symhyd.experiment.grid import paper_grid
+    from symhyd.experiment.sweep import MAX_CHUNK_POINTS, _chunks, _expected_cost
+
+    tasks = list(paper_grid().tasks())
+    chunks = _chunks(tasks, None, workers=2)
+    flat = sorted(t[0] for c in chunks for t in c)
+    assert flat == sorted(t[0] for t in tasks)
+    firsts = [_expected_cost(c[0]) for c in chunks]
+    assert firsts == sorted(firsts, reverse=True)
+    cost = [sum(map(_expected_cost, c)) for c in chunks]
+    target = sum(cost) / 32
+    assert 32 <= len(chunks) <= 48
+    assert max(cost) <= target + max(map(_expected_cost, tasks))
+    assert max(len(c) for c in chunks) == MAX_CHUNK_POINTS
+    # f* = 0.001 costs about 26x f* = 10 (mean steps on the paper grid: 3617 vs 137).
+    assert 20 < _expected_cost((0, 1, 1, 1, 0.001)) / _expected_cost((0, 1, 1, 1, 10.0)) < 35
+    # An explicit size is kept.
+    assert {len(c) for c in _chunks(tasks, 100)[:-1]} == {100}

@@ -149,20 +149,41 @@ def _settings_key(resolved: dict, fn: Callable) -> str:
 
 
 def _expected_cost(task) -> float:
-    # Cost grows with the simulated span 5/f* (lightly damped ringing at low f*).
-    return 1.0 / task[4]
+    # ~ the integration steps. On the paper grid the mean over (D*, A*, P*) is close to
+    # 120 + 90 sqrt(5/f*) up to 5/f* ~ 2500, then flat (measured: 137 steps at f* = 10,
+    # 838 at 0.1, 1663 at 0.02, 3365..3944 at 0.003..0.001): ~30x from f* = 10 to 0.001.
+    return 120.0 + 90.0 * math.sqrt(min(5.0 / task[4], 2500.0))
 
 
-def _chunks(tasks: list[tuple], size: int) -> list[list[tuple]]:
-    # Most expensive first, so that the pool ends on short chunks and idles little.
+#: Most points in one default chunk: past ~100 the chunk's fixed Python (~0.3 ms) is
+#: paid off (measured: 62 us of Python a point in chunks of 32, 27 us in chunks of 512).
+MAX_CHUNK_POINTS = 512
+
+
+def _chunks(tasks: list[tuple], size: int | None, workers: int = 1) -> list[list[tuple]]:
+    """The tasks in chunks, the most expensive first (the pool ends on short chunks).
+
+    ``size``: that many tasks a chunk. ``None``: chunks of about equal expected cost
+    (:func:`_expected_cost`), ~16 a worker (load balance; an interrupt loses at most
+    ~2 chunks a worker), at most :data:`MAX_CHUNK_POINTS` tasks each: cheap points go in
+    long chunks, whose fixed cost (a task, a checkpoint file, the chunk's set-up) is then
+    shared by many.
+    """
     tasks = sorted(tasks, key=_expected_cost, reverse=True)
-    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
-
-
-def _default_chunk_size(n_tasks: int, workers: int) -> int:
-    # Enough chunks per worker to balance load (~16), few enough that the per-chunk
-    # overhead (pickling, a checkpoint file) stays negligible against ms simulations.
-    return max(1, min(32, math.ceil(n_tasks / (16 * max(1, workers)))))
+    if size is not None:
+        return [tasks[i : i + size] for i in range(0, len(tasks), size)]
+    costs = [_expected_cost(t) for t in tasks]
+    target = sum(costs) / (16 * max(1, workers))
+    chunks, current, acc = [], [], 0.0
+    for task, cost in zip(tasks, costs, strict=True):
+        current.append(task)
+        acc += cost
+        if acc >= target or len(current) >= MAX_CHUNK_POINTS:
+            chunks.append(current)
+            current, acc = [], 0.0
+    if current:
+        chunks.append(current)
+    return chunks
 
 
 def _progress(total: int, initial: int, enabled: bool, desc: str):
@@ -219,7 +240,9 @@ def run_sweep(
         Reuse checkpointed chunks and the points of an existing ``out`` (made with the
         same settings). ``False`` discards them and starts afresh.
     chunk_size : int, optional
-        Simulations per task (default: about 16 chunks per worker, at most 32 each).
+        Simulations per task (default: chunks of about equal expected cost, about 16
+        per worker, at most :data:`MAX_CHUNK_POINTS` simulations each; with
+        ``scheduler``: at most 32 each).
     progress : bool
         Show a tqdm progress bar (points done, rate, ETA) on stderr.
     point_function : callable, optional
@@ -404,8 +427,11 @@ def _run_sweep(
         _refuse_dropping(previous, grid, out)
 
     stats = _SweepStats(total=grid.size, reused=len(records), workers=n_workers)
-    size = int(chunk_size or _default_chunk_size(len(pending), 1 if scheduler else n_workers))
-    chunks = _chunks(pending, size)
+    size = None if chunk_size is None else int(chunk_size)
+    if size is None and scheduler:
+        # A cluster of unknown size: many small chunks, as many workers as it has can share.
+        size = max(1, min(32, math.ceil(len(pending) / 16)))
+    chunks = _chunks(pending, size, n_workers)
     stats.chunks = len(chunks)
     t0 = time.perf_counter()
 
