@@ -93,16 +93,26 @@ def _chunk_worker(points):
     return r.exists, r.escape_time, reasons, r.fit, r.steps, r.n_fit
 
 
-def chunked_sweep(grid, workers: int, chunk_size: int = 48):
-    """The grid through run_chunk on a process pool: arrays in AXES order and the wall time."""
+def chunked_sweep(grid, workers: int, chunk_size: int | None = None):
+    """The grid through run_chunk on a process pool: arrays in AXES order and the wall time.
+
+    ``chunk_size=None``: run_sweep's own chunks (about equal expected cost, the most
+    expensive first), so that this pool and run_sweep differ only in their machinery;
+    a number: interleaved chunks of that size (each gets all frequencies).
+    """
     import multiprocessing as mp
+
+    from symhyd.experiment.sweep import _chunks
 
     axes = [np.asarray(getattr(grid, a)) for a in ("Dstar", "Astar", "Pstar", "freq")]
     mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 4)
     n = len(mesh)
-    # Interleaved chunks: every chunk gets all frequencies (the low ones cost the most).
-    n_chunks = max(1, n // chunk_size)
-    order = [np.arange(k, n, n_chunks) for k in range(n_chunks)]
+    if chunk_size is None:
+        # grid.tasks() numbers the points in the same (C, AXES) order as mesh.
+        order = [np.array([t[0] for t in c]) for c in _chunks(list(grid.tasks()), None, workers)]
+    else:
+        n_chunks = max(1, n // chunk_size)
+        order = [np.arange(k, n, n_chunks) for k in range(n_chunks)]
     import resource
 
     ctx = mp.get_context("fork")
@@ -167,7 +177,12 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--grid", choices=("paper", "small"), default="paper")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--chunk-size", type=int, default=48, help="points per C call (chunked sweep)")
+    ap.add_argument(
+        "--chunk-size",
+        type=int,
+        default=None,
+        help="points per C call on the bare pool (default: run_sweep's chunks)",
+    )
     ap.add_argument(
         "--only-chunked", action="store_true", help="only the chunked sweep and its full check"
     )
@@ -185,7 +200,10 @@ def main(argv=None) -> int:
     from symhyd.experiment.point import run_point
 
     grid = paper_grid() if args.grid == "paper" else small_grid()
-    print(f"# {grid.describe()}, {args.workers} workers, {os.cpu_count()} cores")
+    print(
+        f"# {grid.describe()}, {args.workers} workers, {os.cpu_count()} cores, load average "
+        f"{os.getloadavg()[0]:.2f}"
+    )
 
     # ---- 0. the chunked sweep and the full check against the Python path --------------
     if not args.no_sweep:
@@ -227,6 +245,10 @@ def main(argv=None) -> int:
             f"reference equality: {'PASS' if chk['ok'] else 'FAIL'} (existence mismatches "
             f"{chk['existence_mismatches']}, face mismatches {chk['face_mismatches']}, max "
             f"escape-time rel. diff {chk['max_te_rel']:.1e}, max |dFIT| {chk['max_fit_diff']:.3f})"
+        )
+        print(
+            f"run_sweep over the bare pool: {sweep_wall / ch['wall']:.2f} (store, progress, "
+            f"executor, worker start-up); load average now {os.getloadavg()[0]:.2f}"
         )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
         print(f"wall_over_floor={sweep_wall / floor:.2f}")
