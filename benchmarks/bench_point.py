@@ -407,7 +407,8 @@ def main(argv=None) -> int:
     # Warm-up (not timed): build the library, JIT the cfunc, fill the caches.
     numbalsoda_rhs()
     for f in PAPER_FREQUENCIES:
-        warm = (0.0006, 0.9, 0.007014, f)
+        # (At D* = 0.0006, P* = 0.007 and f* = 0.3 numbalsoda stops at mxstep: not here.)
+        warm = (1.0, 0.9, 0.035, f)
         toolkit(warm, rtol, atol)
         baseline_numbalsoda(warm, *nb_tolerances(warm, rtol, atol, NB_FIXED))
     toolkit_in_chunk(pts, rtol, atol)
