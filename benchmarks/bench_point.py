@@ -40,7 +40,10 @@ point: the chosen ``nb_rtol``, ``err_tk``, ``err_nbs`` (matched) and ``err_fix``
 fixed rtol/10); and the relative escape-time errors. The escape time is NOT matched:
 the toolkit root-finds it (error ~1e-10), numbalsoda can only report the first grid point
 outside Ω (error ~ the grid step / t*_e, ~1e-5), and no tolerance improves that; matching
-it would need a finer output grid, which would only make numbalsoda dearer.
+it would need a finer output grid, which would only make numbalsoda dearer. At a few
+escaping points lsoda fails (mxstep, or a step size underflow, on the right-hand side
+frozen outside Ω after the escape): such a point is timed as it is (it stops at the
+failure), noted in the table and counted; lsoda's own warnings are silenced.
 
 Columns ``x_nbsC``, ``x_fixC``, ``x_nbs``, ``x_ode``: numbalsoda's (matched; fixed rtol/10)
 / odeint's time over the toolkit's (in chunk; in chunk; per call; per call).
@@ -69,6 +72,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import statistics
@@ -209,6 +213,24 @@ def baseline_odeint(point, rtol, atol):
     }
 
 
+@contextlib.contextmanager
+def _quiet():
+    """Silence the C/Fortran stdout and stderr (lsoda's warnings on failing rungs)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        os.dup2(null.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+
+
 _NB_RHS = None
 
 
@@ -266,6 +288,7 @@ def baseline_numbalsoda(point, nb_rtol, nb_atol):
         "total": total,
         "call": t1 - t0,
         "exists": k is None and ok,
+        "ok": bool(ok),
         "escape_time": None if k is None else float(t[k]),
         "x": X if k is None else X[:k],
     }
@@ -294,7 +317,8 @@ def matched_numbalsoda(point, rtol, atol, x_ref, target):
     ``reached=False``.
     """
     for frac in NB_LADDER:
-        r = baseline_numbalsoda(point, *nb_tolerances(point, rtol, atol, frac))
+        with _quiet():
+            r = baseline_numbalsoda(point, *nb_tolerances(point, rtol, atol, frac))
         err = _err(r["x"], x_ref, point[2])
         if err <= target:
             return frac, err, True
@@ -369,8 +393,9 @@ def _accuracy(pts, rtol, atol):
         x_tk, te_tk = states(pt, rtol, atol)
         e_tk = _err(x_tk, x_ref, pt[2])
         frac, e_nb, reached = matched_numbalsoda(pt, rtol, atol, x_ref, e_tk)
-        fixed = baseline_numbalsoda(pt, *nb_tolerances(pt, rtol, atol, NB_FIXED))
-        matched = baseline_numbalsoda(pt, *nb_tolerances(pt, rtol, atol, frac))
+        with _quiet():
+            fixed = baseline_numbalsoda(pt, *nb_tolerances(pt, rtol, atol, NB_FIXED))
+            matched = baseline_numbalsoda(pt, *nb_tolerances(pt, rtol, atol, frac))
         acc.append(
             {
                 "frac": frac,
@@ -380,6 +405,7 @@ def _accuracy(pts, rtol, atol):
                 "err_fix": _err(fixed["x"], x_ref, pt[2]),
                 "te_tk": _te_err(te_tk, te_ref),
                 "te_nb": _te_err(matched["escape_time"], te_ref),
+                "nb_ok": matched["ok"],
             }
         )
     return acc
@@ -430,10 +456,15 @@ def main(argv=None) -> int:
         sec, wall = toolkit_in_chunk(pts, rtol, atol)
         # The chunk's Python: its wall less its own points' C time (same run).
         in_c, chunk_py = np.minimum(in_c, sec), min(chunk_py, wall - float(np.sum(sec)))
-        calls = [baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_m, strict=True)]
-        nb_call = np.minimum(nb_call, calls)
-        calls = [baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_f, strict=True)]
-        nb_call_f = np.minimum(nb_call_f, calls)
+        with _quiet():  # outside the timed lsoda calls
+            calls = [
+                baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_m, strict=True)
+            ]
+            nb_call = np.minimum(nb_call, calls)
+            calls = [
+                baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_f, strict=True)
+            ]
+            nb_call_f = np.minimum(nb_call_f, calls)
     nb_c = np.maximum(nb_call - nb_over, 1e-9)
     nb_c_f = np.maximum(nb_call_f - nb_over, 1e-9)
     print(
@@ -451,7 +482,8 @@ def main(argv=None) -> int:
                 ("numbalsoda", baseline_numbalsoda, tol_m[n]),
                 ("odeint", baseline_odeint, (rtol, atol)),
             ):
-                r = fn(pt, *tl)
+                with _quiet():
+                    r = fn(pt, *tl)
                 if name not in best or r["total"] < best[name]["total"]:
                     best[name] = r
         a = acc[n]
@@ -470,7 +502,12 @@ def main(argv=None) -> int:
             f"{tol_m[n][0]:6.0e}{flag or ' '} {a['err_tk']:8.1e} {a['err_nb']:8.1e} "
             f"{a['err_fix']:8.1e} {a['te_tk']:9.1e} {a['te_nb']:10.1e}"
         )
-        if nb["exists"] != tk["exists"]:
+        if not a["nb_ok"]:
+            print(
+                "    note: numbalsoda's lsoda fails here (mxstep or step underflow on the RHS "
+                "frozen outside Omega after the escape): timed as it is, it stops at the failure"
+            )
+        elif nb["exists"] != tk["exists"]:
             print("    note: existence differs for numbalsoda (grid-resolution escape test)")
 
     med = statistics.median
@@ -504,7 +541,8 @@ def main(argv=None) -> int:
     chosen = ", ".join(f"{rtol * f:.0e}: {c}" for f, c in counts.items() if c)
     print(
         f"numbalsoda rtol chosen (points): {chosen}; not reaching the toolkit's error "
-        f"even at the tightest rung (flagged !): {unreached}"
+        f"even at the tightest rung (flagged !): {unreached}; lsoda failing at the chosen "
+        f"rung: {sum(not r['nb_ok'] for r in rows)} (its warnings silenced)"
     )
     print(
         "accuracy vs the reference (toolkit rtol 1e-12), worst grid-state error: toolkit "
