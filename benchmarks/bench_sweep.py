@@ -5,11 +5,11 @@ Runs, in one process:
 0. the paper sweep through the chunk-level C entry point (:func:`symhyd.experiment.chunk.run_chunk`:
    one C call per chunk of points, the whole experiment in C) on ``--workers`` processes
    (default 2), twice: on a bare process pool forked from this warm process, with
-   run_sweep's own chunks (``chunked_pool_wall_s``, the step and grid counts) and through :func:`~symhyd.experiment.sweep.run_sweep`, whose workers now call
-   run_chunk once per chunk (``sweep_wall_s``, what ``symhyd sweep`` and ``reproduce``
-   pay; their ratio is the machinery's cost: worker start-up, records, the dataset);
-   its ratio to a *floor estimate* from the step and grid
-   counts (:func:`floor_estimate`); and the full check against the reference, the
+   run_sweep's own chunks (``chunked_pool_wall_s``, the step and grid counts), and
+   through :func:`~symhyd.experiment.sweep.run_sweep`, whose workers call run_chunk once
+   per chunk (``sweep_wall_s``, what ``symhyd sweep`` and ``reproduce`` pay; the ratio
+   of the two is the machinery's cost: worker start-up, records, the dataset); its
+   ratio to a *floor estimate* from the step and grid counts (:func:`floor_estimate`); and the full check against the reference, the
    original-representation sweep through the Python path (``simulate`` + exact linear
    response + numpy FIT): existence and escape faces identical, escape times within 1e-6
    relative, FITs within 0.05 points;
