@@ -28,7 +28,7 @@ POINTS = [
 OPTS = {"amplitude": 0.01, "periods": 5.0}  # the other options: the simulator's defaults
 
 
-def _python_path(D, A, P, f):
+def _python_path(D, A, P, f, method="rosenbrock"):
     setup, sim, *_, fits, te, _, _ = _run(
         D,
         A,
@@ -44,16 +44,19 @@ def _python_path(D, A, P, f):
         boundary_tol=None,
         fit_step=None,
         backend="casadi",
-        method="rosenbrock",
+        method=method,
     )
     return sim, fits, te
 
 
-def test_chunk_matches_the_python_path():
+# "cvodes": an independent integrator (SUNDIALS' BDF, its own step control and event
+# location), so that a change of the compiled integrator's numerics cannot pass unseen.
+@pytest.mark.parametrize("method", ["rosenbrock", "cvodes"])
+def test_chunk_matches_the_python_path(method):
     r = run_chunk(POINTS, **OPTS)
     n_escape = 0
     for i, p in enumerate(POINTS):
-        sim, fits, te = _python_path(*p)
+        sim, fits, te = _python_path(*p, method=method)
         assert bool(r.exists[i]) == sim.exists, p
         assert r.escape_reason(i) == sim.escape_reason, p
         if te is not None:
