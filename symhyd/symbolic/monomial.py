@@ -75,8 +75,15 @@ def monomial(expr) -> Monomial:
     )
 
 
-def solve_consistent(A: sp.Matrix, b: sp.Matrix):
+def solve_consistent(A, b):
     """Solve A z = b exactly (rational A; b may hold symbols linearly).
+
+    Parameters
+    ----------
+    A : sympy.Matrix or sequence of rows
+        Rational coefficients; rows as lists are cheaper (no sympy matrix of repeats).
+    b : sympy.Matrix or sequence
+        Right-hand side, one entry per row of ``A``.
 
     Returns
     -------
@@ -85,17 +92,22 @@ def solve_consistent(A: sp.Matrix, b: sp.Matrix):
         non-zero right-hand side. ``z`` is the minimum-norm particular solution and
         ``free`` has the null-space directions of A as columns (empty when unique).
     """
-    if A.rows == 0:
-        return True, sp.zeros(A.cols, 1), sp.eye(A.cols)
-    # Many rows repeat (the same monomial equation from several terms): drop repeats.
-    seen, keep = set(), []
-    for i in range(A.rows):
-        key = (tuple(A.row(i)), b[i])
+    if isinstance(A, sp.MatrixBase):
+        A, b, ncols = A.tolist(), list(b), A.cols
+    else:
+        ncols = len(A[0]) if len(A) else 0
+    if not A:
+        return True, sp.zeros(ncols, 1), sp.eye(ncols)
+    # Many rows repeat (the same monomial equation from several terms): drop repeats
+    # before building the sympy matrix (element access on a sympy matrix is slow).
+    seen, rows, rhs = set(), [], []
+    for row, bi in zip(A, b, strict=True):
+        key = (tuple(row), bi)
         if key not in seen:
             seen.add(key)
-            keep.append(i)
-    A = A.extract(keep, list(range(A.cols)))
-    b = b.extract(keep, [0])
+            rows.append(row)
+            rhs.append(bi)
+    A, b = sp.Matrix(rows), sp.Matrix(rhs)
     if all(e.is_Number for e in b):
         try:
             sol, params = A.gauss_jordan_solve(b)

@@ -165,7 +165,7 @@ def check_structure_preservation(model, T, X, U, labels=None) -> StructureCheck:
         for label, rows in comparison_rows(model, T, X, U, th_p, labels):
             for row in rows:
                 add(row)
-                ok, _, _ = solve_consistent(sp.Matrix(A_rows), sp.Matrix(b_rows))
+                ok, _, _ = solve_consistent(A_rows, b_rows)
                 if not ok:
                     return StructureCheck(
                         False,
@@ -181,7 +181,7 @@ def check_structure_preservation(model, T, X, U, labels=None) -> StructureCheck:
         return StructureCheck(
             False, None, None, getattr(br, "label", None), str(br.term), br.reason, shown
         )
-    ok, z, free = solve_consistent(sp.Matrix(A_rows), sp.Matrix(b_rows))
+    ok, z, free = solve_consistent(A_rows, b_rows)
     if free.cols:
         return StructureCheck(
             False, None, None, "all", None, "θ' is not determined uniquely", shown
@@ -294,6 +294,7 @@ def group_names(nonunity) -> dict:
     return out
 
 
+@cache  # the model is an immutable value; every unity set asks again
 def input_only_parameters(model) -> tuple[str, ...]:
     """Parameters that enter the model only as a power-law factor of g (like a valve gain C).
 
@@ -427,7 +428,7 @@ def _derive_scaling(model, unity: tuple) -> Scaling:
                 r[col[(s, n)]] = pdim[n][d]
             A_rows.append(r)
             b_rows.append(want[d])
-    ok, z, free = solve_consistent(sp.Matrix(A_rows), sp.Matrix(b_rows))
+    ok, z, free = solve_consistent(A_rows, b_rows)
     input_only = [n for n in input_only_parameters(model) if n in unity]
     if ok and free.cols and input_only:
         # Tie-break: T, X and E independent of the input-only parameters (see docstring).
@@ -437,7 +438,7 @@ def _derive_scaling(model, unity: tuple) -> Scaling:
                 r[col[(s, n)]] = 1
                 A_rows.append(r)
                 b_rows.append(0)
-        ok, z, free = solve_consistent(sp.Matrix(A_rows), sp.Matrix(b_rows))
+        ok, z, free = solve_consistent(A_rows, b_rows)
     if not ok:
         raise ScalingNotFound(f"no structure-preserving diagonal scaling makes {list(unity)} unity")
 
