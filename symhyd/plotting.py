@@ -8,7 +8,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["pyplot", "save_figure"]
+__all__ = ["pyplot", "save_figure", "tight_bbox"]
+
+#: Margin around the drawn artists in a saved figure [inch].
+PAD_INCHES = 0.15
 
 
 def pyplot():
@@ -28,16 +31,28 @@ def save_figure(
     plt = pyplot()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    if fig.get_layout_engine() is not None:
-        # Lay out once and keep it for both files: constrained layout runs again at every
-        # savefig (and twice with a tight bounding box), which dominated the figure step.
-        fig.canvas.draw()
-        fig.set_layout_engine("none")
+    # Lay out and measure once, for every file: constrained layout runs again at every
+    # savefig, and a tight bounding box costs one more layout pass per file.
+    bbox = tight_bbox(fig)
     paths = []
     for ext in formats:
         path = out_dir / f"{stem}.{ext}"
-        # Tight: no label (a colour bar's, a legend below the panels) is cut at the edge.
-        fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
+        fig.savefig(path, dpi=dpi, bbox_inches=bbox)
         paths.append(path)
     plt.close(fig)
     return paths
+
+
+def tight_bbox(fig, pad: float = PAD_INCHES):
+    """Lay ``fig`` out once (then freeze its layout) and return its tight box [inch].
+
+    The box holds every drawn artist plus ``pad``, as ``bbox_inches="tight"`` would
+    (no label, colour bar or legend below the panels is cut at the edge), but is
+    measured once instead of at every ``savefig``.
+    """
+    # As savefig's "tight": a draw without rendering (it runs the layout engine and places
+    # the 3-D axes' labels), then the box of what was placed.
+    fig.draw_without_rendering()
+    if fig.get_layout_engine() is not None:
+        fig.set_layout_engine("none")
+    return fig.get_tightbbox(fig.canvas.get_renderer()).padded(pad)
