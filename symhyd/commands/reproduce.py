@@ -38,7 +38,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="small 3x3x3 grid instead of the paper's 11x11x11 (a first look)",
     )
     p.add_argument(
-        "--workers", type=int, help="local worker processes for the sweep (default: all cores)"
+        "--workers",
+        type=int,
+        help="local worker processes for the sweep and the figures (default: all cores)",
     )
     p.add_argument(
         "--resume",

@@ -41,6 +41,7 @@ __all__ = [
     "figure3",
     "figure_time_responses",
     "save_figure",
+    "save_frequency_views",
     "write_figures",
 ]
 
@@ -146,20 +147,13 @@ def figure3(
     nc = len(outputs) if len(freqs) > 1 or len(outputs) < 4 else 2
     per_row = len(outputs) // nc if len(freqs) == 1 else 1
     nr = len(freqs) * per_row
-    n_points = ds.sizes["Dstar"] * ds.sizes["Astar"] * ds.sizes["Pstar"]
     fig = plt.figure(figsize=(panel_size * nc + 1.4, panel_size * nr + 0.9))
     panel = 0
     for f in freqs:
-        n_exist = int(ds["exists"].sel(freq=f, method="nearest").sum())
         for out in outputs:
             panel += 1
             ax = fig.add_subplot(nr, nc, panel, projection="3d")
-            _draw_slices(ax, ds, out, f, norm, cmap, slices)
-            ax.set_title(
-                f"FIT({OUTPUT_LABELS[out]}) at $f^*$ = {f:g}\n"
-                f"existence at {n_exist}/{n_points} points",
-                fontsize=9,
-            )
+            _fill_panel(ax, ds, out, f, norm, cmap, slices)
             ax.set_xlabel(r"$D^*$", labelpad=-2)
             ax.set_ylabel(r"$A^*$", labelpad=-2)
             ax.set_zlabel(r"$P^*$", labelpad=-1)
@@ -181,18 +175,81 @@ def figure3(
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     cb = fig.colorbar(sm, cax=cax, extend="min")
     cb.set_label(f"FIT [%] (clipped at {FIT_LOWER_BOUND:g}; colorless: no existence)")
-    rep = ds.attrs.get("representation", "nondimensional")
-    bnd = ds.attrs.get("boundary_convention", "?")
     fig.suptitle(
-        "Fig. 3: numerical existence and FIT in $D^*A^*P^*$ space"
-        + (f" at $f^*$ = {freqs[0]:g}" if len(freqs) == 1 else "")
-        + f"\n{rep} representation, boundary convention: {bnd}; "
-        f"P* planes shown: {len(slices)} of {ds.sizes['Pstar']}",
+        _figure3_title(ds, freqs, slices),
         fontsize=11,
         y=1 - 0.15 / fig.get_figheight(),
         va="top",
     )
     return fig
+
+
+def _figure3_title(ds, freqs, slices) -> str:
+    rep = ds.attrs.get("representation", "nondimensional")
+    bnd = ds.attrs.get("boundary_convention", "?")
+    return (
+        "Fig. 3: numerical existence and FIT in $D^*A^*P^*$ space"
+        + (f" at $f^*$ = {freqs[0]:g}" if len(freqs) == 1 else "")
+        + f"\n{rep} representation, boundary convention: {bnd}; "
+        f"P* planes shown: {len(slices)} of {ds.sizes['Pstar']}"
+    )
+
+
+def _fill_panel(ax, ds, out, f, norm, cmap, slices) -> None:
+    """The cells of one (output, f*) panel and its title (existence count at f*)."""
+    n_points = ds.sizes["Dstar"] * ds.sizes["Astar"] * ds.sizes["Pstar"]
+    n_exist = int(ds["exists"].sel(freq=f, method="nearest").sum())
+    _draw_slices(ax, ds, out, f, norm, cmap, slices)
+    ax.set_title(
+        f"FIT({OUTPUT_LABELS[out]}) at $f^*$ = {f:g}\nexistence at {n_exist}/{n_points} points",
+        fontsize=9,
+    )
+
+
+def save_frequency_views(
+    ds, out_dir, freqs, *, dpi: int = 110, formats=("png", "pdf"), max_slices: int = 11
+) -> dict[str, list[Path]]:
+    """Write ``figure3_f<f*>.{png,pdf}``: Figure 3 at one f*, every P* plane, per f*.
+
+    One figure is built and laid out once; each frequency only redraws the cells and
+    the titles (axes, ticks and colour bar do not depend on f*). Returns name -> paths.
+    """
+    from matplotlib.colors import Normalize
+    from matplotlib.transforms import Bbox
+
+    from symhyd.plotting import PAD_INCHES, tight_bbox
+
+    plt = _agg()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    freqs = [float(f) for f in freqs]
+    fig = figure3(ds, freqs=freqs[:1], max_slices=max_slices, panel_size=4.2)
+    panels = [ax for ax in fig.axes if ax.name == "3d"]
+    slices = _pstar_slices(ds["Pstar"].values, max_slices)
+    norm, cmap = Normalize(FIT_LOWER_BOUND, FIT_UPPER_BOUND), plt.get_cmap(FIT_CMAP)
+    written, box = {}, None
+    for k, f in enumerate(freqs):
+        if k:
+            for ax, out in zip(panels, FIT_OUTPUTS, strict=True):
+                for coll in list(ax.collections):
+                    coll.remove()
+                _fill_panel(ax, ds, out, f, norm, cmap, slices)
+            fig._suptitle.set_text(_figure3_title(ds, [f], slices))
+        if box is None:
+            box = tight_bbox(fig)
+        # Only the titles' texts change with f*: their boxes, added to the first one.
+        r = fig.canvas.get_renderer()
+        inches = fig.dpi_scale_trans.inverted()
+        texts = [fig._suptitle, *(ax.title for ax in panels)]
+        boxes = [t.get_window_extent(r).transformed(inches).padded(PAD_INCHES) for t in texts]
+        stem = f"figure3_f{f:g}"
+        written[stem] = []
+        for ext in formats:
+            path = out_dir / f"{stem}.{ext}"
+            fig.savefig(path, dpi=dpi, bbox_inches=Bbox.union([box, *boxes]))
+            written[stem].append(path)
+    plt.close(fig)
+    return written
 
 
 def write_figures(
@@ -213,7 +270,7 @@ def write_figures(
         A sweep dataset.
     out_dir : path
         Directory for ``figure3.{png,pdf}``, ``figure3_f<f*>.{png,pdf}``,
-        ``figure3_planes_f<f*>.{png,pdf}`` (every P* plane flat), ``figure4.{png,pdf}``,
+        ``figure3_planes_f<f*>.png`` (every P* plane flat), ``figure4.{png,pdf}``,
         ``figure5.{png,pdf}`` and ``figure3_interactive.html``.
     responses : dict, optional
         Precomputed :func:`case_responses`; computed at the dataset's frequencies if
@@ -230,41 +287,18 @@ def write_figures(
     dict
         Figure name -> written paths.
     """
-    out_dir = Path(out_dir)
+    from symhyd.report.render import figure_jobs, run_job
+
+    if time_responses and responses is None:
+        kw = {}
+        for name, attr in (("amplitude", "amplitude_Au_star"), ("periods", "test_periods")):
+            if attr in ds.attrs:
+                kw[name] = float(ds.attrs[attr])
+        responses = case_responses([float(f) for f in ds["freq"].values], **kw)
+    jobs = figure_jobs(ds["freq"].values, time_responses=time_responses, interactive=interactive)
     written: dict[str, list[Path]] = {}
-    written["figure3"] = save_figure(figure3(ds), out_dir, "figure3", dpi=min(dpi, 90))
-    from symhyd.report.planes import figure3_planes
-
-    for f in ds["freq"].values:
-        fig = figure3(ds, freqs=[f], max_slices=11, panel_size=4.2)
-        written[f"figure3_f{f:g}"] = save_figure(fig, out_dir, f"figure3_f{f:g}", dpi=dpi)
-        # Every P* plane flat, side by side: the stacked 3-D view hides the lower ones.
-        # PNG only: 44 panels make a slow PDF (seconds each), and Figure 3 itself has both.
-        written[f"figure3_planes_f{f:g}"] = save_figure(
-            figure3_planes(ds, f), out_dir, f"figure3_planes_f{f:g}", dpi=dpi, formats=("png",)
-        )
-    if time_responses:
-        if responses is None:
-            kw = {}
-            for name, attr in (("amplitude", "amplitude_Au_star"), ("periods", "test_periods")):
-                if attr in ds.attrs:
-                    kw[name] = float(ds.attrs[attr])
-            responses = case_responses([float(f) for f in ds["freq"].values], **kw)
-        written["figure4"] = save_figure(
-            figure_time_responses(responses), out_dir, "figure4", dpi=dpi
-        )
-        written["figure5"] = save_figure(
-            figure_time_responses(responses, linearized=True), out_dir, "figure5", dpi=dpi
-        )
-    if interactive:
-        from symhyd.report.interactive import PlotlyMissing, interactive_figure3
-
-        try:
-            written["figure3_interactive"] = [
-                interactive_figure3(ds, out_dir / "figure3_interactive.html")
-            ]
-        except PlotlyMissing as exc:
-            log(f"skipped the interactive view: {exc}")
+    for job in jobs:
+        written.update(run_job(job, ds, out_dir, responses=responses, dpi=dpi, log=log))
     return written
 
 

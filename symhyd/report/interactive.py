@@ -10,11 +10,18 @@ import numpy as np
 from symhyd.experiment.store import FIT_OUTPUTS
 from symhyd.report.fit_cells import _PLAIN, FIT_LOWER_BOUND, FIT_UPPER_BOUND, fit_cells
 
-__all__ = ["PlotlyMissing", "interactive_figure3"]
+__all__ = ["PlotlyMissing", "interactive_figure3", "plotly_available"]
 
 
 class PlotlyMissing(ImportError):
     """plotly is missing (a dependency of symhyd since issue 13; a broken install)."""
+
+
+def plotly_available() -> bool:
+    """True if plotly can be imported (the HTML view is written only then)."""
+    import importlib.util
+
+    return importlib.util.find_spec("plotly") is not None
 
 
 def interactive_figure3(ds, path: str | os.PathLike) -> Path:

@@ -20,7 +20,7 @@ from symhyd.report.fit_cells import (
 )
 from symhyd.report.time_responses import OUTPUT_LABELS
 
-__all__ = ["figure3_planes"]
+__all__ = ["figure3_planes", "save_planes"]
 
 
 def figure3_planes(ds, freq: float, outputs=("p_plus", "p_minus", "force", "s")):
@@ -39,6 +39,44 @@ def figure3_planes(ds, freq: float, outputs=("p_plus", "p_minus", "force", "s"))
     -------
     matplotlib.figure.Figure
     """
+    fig, meshes = _planes_figure(ds, outputs)
+    _show_frequency(fig, meshes, ds, freq)
+    return fig
+
+
+def save_planes(ds, out_dir, freqs, *, dpi: int = 110, outputs=("p_plus", "p_minus", "force", "s")):
+    """Write ``figure3_planes_f<f*>.png`` for every f* in ``freqs``; returns {f*: [path]}.
+
+    One figure is built and laid out once; each frequency only refills its cells and
+    title (the axes, ticks and colour bar do not depend on f*). PNG only: 44 panels
+    make a slow PDF, and Figure 3 itself has both.
+    """
+    from pathlib import Path
+
+    from symhyd.plotting import PAD_INCHES, pyplot, tight_bbox
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    from matplotlib.transforms import Bbox
+
+    fig, meshes = _planes_figure(ds, outputs)
+    written, box = {}, None
+    for f in freqs:
+        _show_frequency(fig, meshes, ds, f)
+        if box is None:
+            box = tight_bbox(fig)
+        # Only the title's text changes with f*: its box, added to the first one.
+        title = fig._suptitle.get_window_extent(fig.canvas.get_renderer())
+        title = title.transformed(fig.dpi_scale_trans.inverted()).padded(PAD_INCHES)
+        path = out_dir / f"figure3_planes_f{float(f):g}.png"
+        fig.savefig(path, dpi=dpi, bbox_inches=Bbox.union([box, title]))
+        written[float(f)] = [path]
+    pyplot().close(fig)
+    return written
+
+
+def _planes_figure(ds, outputs):
+    """The empty small multiples: {(output, P* index): mesh}, cells filled per f* later."""
     from matplotlib.colors import Normalize
 
     from symhyd.plotting import pyplot
@@ -50,22 +88,36 @@ def figure3_planes(ds, freq: float, outputs=("p_plus", "p_minus", "force", "s"))
     norm = Normalize(FIT_LOWER_BOUND, FIT_UPPER_BOUND)
     cmap = plt.get_cmap(FIT_CMAP).with_extremes(bad="white")
     nr, nc = len(P), len(outputs)
+    # A fixed layout in inches (constrained layout cost ~2 s per figure with 44 maps):
+    # left for the two-line P*/A* labels, right for the colour bar, top for the title.
+    left, right, top, bottom, cbar = 1.0, 0.35, 0.75, 0.55, 1.0
+    width, height = 2.3 * nc + left + right + cbar, 1.35 * nr + top + bottom
+    # Axes not shared: the same limits are set on each (sharing 44 axes makes every
+    # draw walk all siblings per axis); inner tick labels are hidden as shared ones would be.
     fig, axes = plt.subplots(
         nr,
         nc,
-        figsize=(2.6 * nc + 1.6, 1.55 * nr + 1.4),
+        figsize=(width, height),
         squeeze=False,
-        sharex=True,
-        sharey=True,
-        layout="constrained",
+        gridspec_kw=dict(
+            left=left / width,
+            right=1 - (right + cbar) / width,
+            top=1 - top / height,
+            bottom=bottom / height,
+            wspace=0.08,
+            hspace=0.12,
+        ),
     )
-    fits = {o: fit_cells(ds, o, freq) for o in outputs}
-    mesh = None
+    blank = np.ma.masked_all((len(A), len(D)))
+    meshes = {}
     for r, k in enumerate(range(nr - 1, -1, -1)):  # highest P* on top, as in the 3-D view
         for c, out in enumerate(outputs):
             ax = axes[r, c]
-            vals = np.ma.masked_invalid(fits[out][:, :, k].T)  # rows A*, columns D*
-            mesh = ax.pcolormesh(eD, eA, vals, cmap=cmap, norm=norm, edgecolors="0.85", lw=0.3)
+            # Rows A*, columns D*; filled by _show_frequency.
+            mesh = ax.pcolormesh(eD, eA, blank, cmap=cmap, norm=norm, edgecolors="0.85", lw=0.3)
+            meshes[(out, k)] = mesh
+            ax.set_xlim(eD[0], eD[-1])
+            ax.set_ylim(eA[0], eA[-1])
             ax.tick_params(labelsize=7)
             if r == 0:
                 ax.set_title(f"FIT({OUTPUT_LABELS[out]})", fontsize=10)
@@ -73,13 +125,32 @@ def figure3_planes(ds, freq: float, outputs=("p_plus", "p_minus", "force", "s"))
                 ax.set_ylabel(f"$P^*$ = {P[k]:.4g}\n$A^*$ [1]", fontsize=8)
             if r == nr - 1:
                 ax.set_xlabel("$D^*$ [1]", fontsize=8)
-    cb = fig.colorbar(mesh, ax=axes, extend="min", shrink=min(1.0, 6.0 / nr), aspect=30)
+            ax.tick_params(labelbottom=r == nr - 1, labelleft=c == 0)
+    cb_height = min(1.0, 6.0 / nr) * (1 - (top + bottom) / height)
+    cax = fig.add_axes(
+        (
+            1 - (right + 0.75) / width,
+            0.5 - cb_height / 2 + 0.5 * (bottom - top) / height,
+            0.15 / width,
+            cb_height,
+        )
+    )
+    cb = fig.colorbar(mesh, cax=cax, extend="min")
     cb.set_label(f"FIT [%] (clipped at {FIT_LOWER_BOUND:g}; white: no existence)")
+    fig.suptitle(" ", fontsize=11, y=1 - 0.2 / height, va="top")
+    return fig, meshes
+
+
+def _show_frequency(fig, meshes, ds, freq) -> None:
+    """Fill every map with the FIT at ``freq`` and name f* in the title."""
+    fits = {}
+    for (out, k), mesh in meshes.items():
+        if out not in fits:
+            fits[out] = fit_cells(ds, out, freq)
+        mesh.set_array(np.ma.masked_invalid(fits[out][:, :, k].T))
     f = float(ds["freq"].sel(freq=freq, method="nearest"))
-    fig.suptitle(
+    fig._suptitle.set_text(
         f"Fig. 3, every $P^*$ plane at $f^*$ = {f:g} "
         f"({ds.attrs.get('representation', 'nondimensional')} representation, "
-        f"boundary convention: {ds.attrs.get('boundary_convention', '?')})",
-        fontsize=11,
+        f"boundary convention: {ds.attrs.get('boundary_convention', '?')})"
     )
-    return fig

@@ -285,15 +285,10 @@ def reproduce(
     """
     from symhyd._version import __version__
     from symhyd.experiment.grid import SweepGrid, paper_grid, small_grid
-    from symhyd.experiment.sweep import (
-        SweepSettings,
-        compare_representations,
-        format_table_one,
-        recheck_mismatches,
-        table_one,
-        write_table_one,
-    )
-    from symhyd.report.figures import CASES, case_responses, write_figures
+    from symhyd.experiment.sweep import SweepSettings
+    from symhyd.report.figures import case_responses
+    from symhyd.report.interactive import plotly_available
+    from symhyd.report.render import BackgroundFigures
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -368,7 +363,51 @@ def reproduce(
 
     log(f"{step_label(4)} ...")
     responses = case_responses(list(grid.freq))
-    written = write_figures(ds, fig_dir, responses=responses, log=log, dpi=100)
+    # Drawn on worker processes while steps 5 and 6 go on (after the sweeps, so that the
+    # timings of Table I are not shared with them); the report links the files ahead.
+    with BackgroundFigures(
+        ds,
+        fig_dir,
+        responses=responses,
+        dpi=100,
+        workers=workers,
+        log=log,
+        interactive=plotly_available(),
+    ) as figures:
+        written = figures.expected()
+        _figure_sections(builder, grid, written, responses)
+        log(f"{step_label(5)} ...")
+        _findings_section(builder, ctx, ds, ds_open, grid)
+        _table_one_section(builder, ctx, ds, ds_orig, grid)
+        log(f"{step_label(6)} ...")
+        for hook in report_hooks():
+            hook(builder, ctx)
+        if models:
+            log(f"{step_label(6)}: model variants (Remark 1) ...")
+            ctx.results["variants"] = add_variants_section(builder, out_dir / "variants", log=log)
+        if not figures.done():
+            log("       waiting for the figures of step 4 ...")
+        drawn = figures.result()
+    missing = sorted(set(written) - set(drawn))
+    if missing:
+        raise RuntimeError(f"the figure workers did not write {missing}")
+    ctx.results["elapsed_s"] = time.perf_counter() - t_start
+    builder.section(
+        "Timing", f"Total time of `symhyd reproduce`: {ctx.results['elapsed_s']:.1f} s."
+    )
+    (out_dir / "findings.json").write_text(json.dumps(ctx.results.get("findings", []), indent=1))
+    (out_dir / "summary.json").write_text(
+        json.dumps(_jsonable_summary(ctx.results), indent=1, default=str)
+    )
+    path = builder.write()
+    log(f"wrote {path} ({ctx.results['elapsed_s']:.1f} s)")
+    return path
+
+
+def _figure_sections(builder: ReportBuilder, grid, written: dict, responses: dict) -> None:
+    """The sections of Figures 3-5 (``written``: figure name -> its files)."""
+    from symhyd.report.figures import CASES
+
     sec = builder.section("Figure 3: numerical existence and FIT in D*A*P* space")
     sec.append(
         "Colored cells: FIT of the linearized model (12) against the nominal model on [0, T_e], "
@@ -409,7 +448,10 @@ def reproduce(
         esc.append(f"| {case} | {f:g} | {te} | {r.escape_reason or 'none'} |")
     builder.add_table("\n".join(esc))
 
-    log(f"{step_label(5)} ...")
+
+def _findings_section(builder: ReportBuilder, ctx: ReproduceContext, ds, ds_open, grid) -> None:
+    """Section IV-C's statements beside the measurement (``findings.json``)."""
+    quick = ctx.quick
     findings = evaluate_findings(ds, ds_open_boundary=ds_open)
     ctx.results["findings"] = [f.as_dict() for f in findings]
     sec = builder.section("Section IV-C: the paper's statements beside the measurement")
@@ -426,6 +468,18 @@ def reproduce(
             "Quick mode: the 3 x 3 x 3 grid is coarse; the verdicts on the paper grid may differ."
         )
 
+
+def _table_one_section(builder: ReportBuilder, ctx: ReproduceContext, ds, ds_orig, grid) -> None:
+    """Table I and the equality of the two representations over the grid."""
+    from symhyd.experiment.sweep import (
+        compare_representations,
+        format_table_one,
+        recheck_mismatches,
+        table_one,
+        write_table_one,
+    )
+
+    out_dir, quick, log = ctx.out_dir, ctx.quick, ctx.log
     sec = builder.section("Table I: computation time per frequency")
     if ds_orig is not None:
         rows = table_one(ds, ds_orig)
@@ -479,24 +533,6 @@ def reproduce(
         sec.append(text + f": **{verdict}**.")
     else:
         sec.append("Skipped (the original-representation sweep was not run).")
-
-    log(f"{step_label(6)} ...")
-    for hook in report_hooks():
-        hook(builder, ctx)
-    if models:
-        log(f"{step_label(6)}: model variants (Remark 1) ...")
-        ctx.results["variants"] = add_variants_section(builder, out_dir / "variants", log=log)
-    ctx.results["elapsed_s"] = time.perf_counter() - t_start
-    builder.section(
-        "Timing", f"Total time of `symhyd reproduce`: {ctx.results['elapsed_s']:.1f} s."
-    )
-    (out_dir / "findings.json").write_text(json.dumps(ctx.results.get("findings", []), indent=1))
-    (out_dir / "summary.json").write_text(
-        json.dumps(_jsonable_summary(ctx.results), indent=1, default=str)
-    )
-    path = builder.write()
-    log(f"wrote {path} ({ctx.results['elapsed_s']:.1f} s)")
-    return path
 
 
 def add_variants_section(

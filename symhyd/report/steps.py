@@ -7,7 +7,11 @@ REPRODUCE_STEPS: tuple[tuple[str, str], ...] = (
     ("scalings", "derive and check the scalings (Proposition 1, Examples 1 and 2, fewest groups)"),
     ("Theorem 1", "verify Theorem 1 numerically (original vs nondimensional simulation)"),
     ("sweep", "run the sweep of Section IV in the proposed and the original representation"),
-    ("Figures 3-5", "draw Figures 3-5 (PNG, PDF) and an interactive 3-D view (HTML)"),
+    (
+        "Figures 3-5",
+        "draw Figures 3-5 (PNG, PDF) and an interactive 3-D view (HTML), on worker "
+        "processes while steps 5 and 6 run",
+    ),
     (
         "findings and Table I",
         "set the statements of Section IV-C beside what was measured, and write Table I",
