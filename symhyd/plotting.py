@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["pyplot", "save_figure", "tight_bbox"]
+__all__ = ["grid_in_inches", "pyplot", "save_figure", "tight_bbox"]
 
 #: Margin around the drawn artists in a saved figure [inch].
 PAD_INCHES = 0.15
@@ -56,3 +56,36 @@ def tight_bbox(fig, pad: float = PAD_INCHES):
     if fig.get_layout_engine() is not None:
         fig.set_layout_engine("none")
     return fig.get_tightbbox(fig.canvas.get_renderer()).padded(pad)
+
+
+def grid_in_inches(
+    size, shape, *, left: float, right: float, top: float, bottom: float, wgap: float, hgap: float
+) -> dict:
+    """``gridspec_kw`` of a fixed layout given in inches (margins and gaps between panels).
+
+    A fixed layout instead of constrained layout where the figure's texts are known in
+    advance: constrained layout measures every text of every panel at each draw (about
+    2 s for a figure of 32-44 panels).
+
+    Parameters
+    ----------
+    size : (float, float)
+        Figure width and height [inch].
+    shape : (int, int)
+        Rows and columns of panels.
+    left, right, top, bottom : float
+        Margins [inch].
+    wgap, hgap : float
+        Space between neighbouring panels [inch].
+    """
+    (width, height), (nr, nc) = size, shape
+    panel_w = (width - left - right - (nc - 1) * wgap) / nc
+    panel_h = (height - top - bottom - (nr - 1) * hgap) / nr
+    return dict(
+        left=left / width,
+        right=1 - right / width,
+        top=1 - top / height,
+        bottom=bottom / height,
+        wspace=wgap / panel_w,
+        hspace=hgap / panel_h,
+    )

@@ -79,7 +79,7 @@ def _planes_figure(ds, outputs):
     """The empty small multiples: {(output, P* index): mesh}, cells filled per f* later."""
     from matplotlib.colors import Normalize
 
-    from symhyd.plotting import pyplot
+    from symhyd.plotting import grid_in_inches, pyplot
 
     plt = pyplot()
     outputs = [_check_output(o) for o in outputs]
@@ -94,20 +94,17 @@ def _planes_figure(ds, outputs):
     width, height = 2.3 * nc + left + right + cbar, 1.35 * nr + top + bottom
     # Axes not shared: the same limits are set on each (sharing 44 axes makes every
     # draw walk all siblings per axis); inner tick labels are hidden as shared ones would be.
-    fig, axes = plt.subplots(
-        nr,
-        nc,
-        figsize=(width, height),
-        squeeze=False,
-        gridspec_kw=dict(
-            left=left / width,
-            right=1 - (right + cbar) / width,
-            top=1 - top / height,
-            bottom=bottom / height,
-            wspace=0.08,
-            hspace=0.12,
-        ),
+    layout = grid_in_inches(
+        (width, height),
+        (nr, nc),
+        left=left,
+        right=right + cbar,
+        top=top,
+        bottom=bottom,
+        wgap=0.18,
+        hgap=0.16,
     )
+    fig, axes = plt.subplots(nr, nc, figsize=(width, height), squeeze=False, gridspec_kw=layout)
     blank = np.ma.masked_all((len(A), len(D)))
     meshes = {}
     for r, k in enumerate(range(nr - 1, -1, -1)):  # highest P* on top, as in the 3-D view

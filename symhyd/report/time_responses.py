@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symhyd.experiment.store import FIT_OUTPUTS
-from symhyd.plotting import pyplot
+from symhyd.plotting import grid_in_inches, pyplot
 
 __all__ = [
     "CASES",
@@ -136,9 +136,13 @@ def figure_time_responses(
     freqs = sorted({f for (_, f) in responses})
     letters = "abcdefghijklmnopqrstuvwxyz"
     keys = list(FIT_OUTPUTS)
-    fig, axes = plt.subplots(
-        len(freqs), 4, figsize=(15, 2.4 * len(freqs) + 1.2), squeeze=False, layout="constrained"
+    size = (15.0, 2.4 * len(freqs) + 1.2)
+    # Fixed margins [inch]: left for the two-line y labels, top for the title, bottom for
+    # the x label and the legend (two rows), gaps for the next panel's labels and title.
+    layout = grid_in_inches(
+        size, (len(freqs), 4), left=0.75, right=0.15, top=0.6, bottom=1.3, wgap=0.78, hgap=0.5
     )
+    fig, axes = plt.subplots(len(freqs), 4, figsize=size, squeeze=False, gridspec_kw=layout)
     for r, f in enumerate(freqs):
         for c, key in enumerate(keys):
             ax = axes[r, c]
@@ -188,9 +192,17 @@ def figure_time_responses(
         if linearized
         else "Fig. 4: nondimensional time response (nominal model (3)(4))"
     )
-    fig.suptitle(title, fontsize=12)
+    fig.suptitle(title, fontsize=12, y=1 - 0.12 / size[1], va="top")
     # The legend goes below the panels: above them it collided with the title.
-    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=9, frameon=False)
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 0.05 / size[1]),
+        ncol=3,
+        fontsize=9,
+        frameon=False,
+    )
     return fig
 
 
