@@ -18,10 +18,12 @@ class PlotlyMissing(ImportError):
 
 
 def plotly_available() -> bool:
-    """True if plotly can be imported (the HTML view is written only then)."""
-    import importlib.util
-
-    return importlib.util.find_spec("plotly") is not None
+    """True if plotly imports (the HTML view is written only then; a broken install: False)."""
+    try:
+        import plotly.graph_objects  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def interactive_figure3(ds, path: str | os.PathLike) -> Path:
