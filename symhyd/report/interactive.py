@@ -10,11 +10,20 @@ import numpy as np
 from symhyd.experiment.store import FIT_OUTPUTS
 from symhyd.report.fit_cells import _PLAIN, FIT_LOWER_BOUND, FIT_UPPER_BOUND, fit_cells
 
-__all__ = ["PlotlyMissing", "interactive_figure3"]
+__all__ = ["PlotlyMissing", "interactive_figure3", "plotly_available"]
 
 
 class PlotlyMissing(ImportError):
     """plotly is missing (a dependency of symhyd since issue 13; a broken install)."""
+
+
+def plotly_available() -> bool:
+    """True if plotly imports (the HTML view is written only then; a broken install: False)."""
+    try:
+        import plotly.graph_objects  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def interactive_figure3(ds, path: str | os.PathLike) -> Path:
