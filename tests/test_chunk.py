@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+from symhyd.errors import ParameterError
 from symhyd.experiment.chunk import run_chunk
 from symhyd.experiment.point import _run
 
@@ -101,3 +102,43 @@ def test_chunk_clocks_each_point_inside_the_call():
     wall = time.perf_counter() - t0
     assert np.all(r.c_seconds > 0)
     assert float(np.sum(r.c_seconds)) <= wall
+
+
+def test_chunk_in_the_original_representation_matches_cvodes_and_theorem_1():
+    # The original representation runs the general model functions in SI units in the
+    # same C loop. Independent truths: CVODES on the Python path in SI units (existence,
+    # faces, t*_e within 1e-6, FITs within 0.05), and Theorem 1 (the nondimensional
+    # chunk gives the same experiment in t*).
+    from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
+
+    r = run_chunk(POINTS, representation="original", **OPTS)
+    rn = run_chunk(POINTS, **OPTS)
+    for i, p in enumerate(POINTS):
+        _, sim, *_, fits, te, _, _ = _run(
+            *p,
+            amplitude=0.01,
+            periods=5.0,
+            representation="original",
+            base_theta=FIGURE2_THETA,
+            rtol=None,
+            atol=None,
+            boundary=None,
+            boundary_tol=None,
+            fit_step=None,
+            backend="casadi",
+            method="cvodes",
+        )
+        assert bool(r.exists[i]) == sim.exists == bool(rn.exists[i]), p
+        assert r.escape_reason(i) == sim.escape_reason == rn.escape_reason(i), p
+        if te is not None:
+            assert abs(r.escape_time[i] - te) <= 1e-6 * te, p
+            assert abs(r.escape_time[i] - rn.escape_time[i]) <= 1e-6 * te, p
+        for k, v in fits.items():
+            w, wn = r.fit_dict(i)[k], rn.fit_dict(i)[k]
+            if math.isnan(v):
+                assert math.isnan(w) and math.isnan(wn), (p, k)
+            else:
+                assert abs(w - v) < 0.05 and abs(w - wn) < 0.05, (p, k, v, w, wn)
+        assert r.n_fit[i] == len(sim.t) == rn.n_fit[i]
+    with pytest.raises(ParameterError, match="representation"):
+        run_chunk(POINTS[:1], representation="physical", **OPTS)

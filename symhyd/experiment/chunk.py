@@ -287,6 +287,8 @@ def run_chunk(
     max_steps: int = DEFAULT_MAX_STEPS,
     step: float | None = None,
     keep_states: bool = False,
+    representation: str = "nondimensional",
+    base_theta=None,
 ) -> ChunkResult:
     """The experiment at every point of a chunk, in one C call.
 
@@ -306,6 +308,14 @@ def run_chunk(
         that the grid ends at T_u*.
     keep_states : bool
         Keep the nominal and linearized states of the (single) point (figures).
+    representation : {"nondimensional", "original"}
+        ``"original"``: each point mapped to a physical θ with ``base_theta``'s
+        (M, L, A+, b, C) (:func:`symhyd.experiment.setup.test_setup`), integrated in SI
+        units by the *general* model functions (nothing specialised), so that Table I
+        compares two genuinely different computations in the same C loop. Results are
+        reported in t* either way (t*_e = t_e / T_s).
+    base_theta : sequence of 8 floats, optional
+        For ``"original"`` (default Figure 2's θ).
 
     Returns
     -------
@@ -326,10 +336,15 @@ def run_chunk(
     n = len(pts)
     if keep_states and n != 1:
         raise ParameterError(f"keep_states needs a chunk of one point, got {n}")
+    if representation not in ("nondimensional", "original"):
+        raise ParameterError(
+            f"representation = {representation!r} is not known: allowed "
+            "['nondimensional', 'original']"
+        )
+    original = representation == "original"
     pc = _pieces()
     nz, ny = pc.nz, pc.ny
     na_max = nz + _NA_MAX_EXTRA
-    x0_of = initial_state_function("nondimensional")
 
     status = np.full(n, -1, dtype=np.int_)
     face = np.full(n, -1, dtype=np.int_)
@@ -339,12 +354,37 @@ def run_chunk(
     fit = np.full((n, ny), np.nan)
     c_seconds = np.full(n, np.nan)
     f_all = pts[:, 3]
-    h_all = np.array([fit_step(f) for f in f_all]) if step is None else np.full(n, step)
-    T = periods / f_all
-    m_all = np.maximum(1, np.round(T / h_all).astype(np.int_))
-    hs = T / m_all
-    thetas = np.array([theta_special(D, A, P) for D, A, P, _ in pts])
-    x0_start = np.array([x0_of(D, A, P) for D, A, P, _ in pts], dtype=float)
+    if original:
+        from symhyd.experiment.setup import test_setup
+        from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
+
+        setups = [
+            test_setup(
+                *pt,
+                amplitude=amplitude,
+                periods=periods,
+                representation="original",
+                base_theta=FIGURE2_THETA if base_theta is None else base_theta,
+                step=step,
+            )
+            for pt in pts
+        ]
+        thetas = np.array([st["theta"] for st in setups], dtype=float)
+        x0_start = np.array([st["x0"] for st in setups], dtype=float)
+        T_s = np.array([st["T_s"] for st in setups], dtype=float)
+        m_all = np.array([len(st["t"]) - 1 for st in setups], dtype=np.int_)
+        T = np.array([st["t"][-1] for st in setups], dtype=float)  # [s]
+        signals = [st["u"] for st in setups]
+    else:
+        h_all = np.array([fit_step(f) for f in f_all]) if step is None else np.full(n, step)
+        T = periods / f_all
+        m_all = np.maximum(1, np.round(T / h_all).astype(np.int_))
+        thetas = np.array([theta_special(D, A, P) for D, A, P, _ in pts])
+        x0_of = initial_state_function("nondimensional")
+        x0_start = np.array([x0_of(D, A, P) for D, A, P, _ in pts], dtype=float)
+        T_s = np.ones(n)
+        signals = [Sine(amplitude, f) for f in f_all]
+    hs = T / m_all  # the grid step in the representation's time unit
     xs_all = _mapped("x_scale", n)(thetas)[0].reshape(n, nz).copy()
     m0 = _mapped("margins", n)(x0_start, thetas, xs_all, boundary_eps)[0].reshape(n, -1)
     opened = np.array(pc.open_faces)
@@ -356,7 +396,7 @@ def run_chunk(
     n_fit[out0] = 1
     z0s, ps, n_out, brks, zh0 = [], [], [], [], []
     for i in np.flatnonzero(run):
-        sig = Sine(amplitude, f_all[i])
+        sig = signals[i]
         z0s.append(x0_start[i] / xs_all[i])
         ps.append(
             np.concatenate([thetas[i], xs_all[i], [0.0, T[i], boundary_eps, 1.0], sig.parameters()])
@@ -402,9 +442,12 @@ def run_chunk(
         sec = np.empty(k)
         if keep_states:
             x_keep, xh_keep = np.empty((NO[0], nz)), np.empty((NO[0], nz))
-        if not np.all(thetas[:, list(UNITY)] == 1.0):
+        # The nondimensional library is specialised to θ_special's unity parameters;
+        # the original representation runs the general functions.
+        unity = () if original else UNITY
+        if not np.all(thetas[:, list(unity)] == 1.0):
             raise ValueError("theta_special must fix the unity parameters at 1")
-        lib, _ = load_library(f"library:{MODEL}", Sine, None, _problem, UNITY)
+        lib, _ = load_library(f"library:{MODEL}", Sine, None, _problem, unity)
         ptr = lambda a: None if a is None else a.ctypes.data  # noqa: E731
         lib.ros_experiment(
             k,
@@ -438,7 +481,7 @@ def run_chunk(
         n_fit[idx], fit[idx] = nf, ft
         if keep_states:
             x_keep, xh_keep = x_keep[: nf[0]], xh_keep[: nf[0]]
-    te = np.where(status == 1, res[:, 1] * T, np.nan)
+    te = np.where(status == 1, res[:, 1] * T / T_s, np.nan)  # t*_e
     messages = []
     name = TABLEAUS[DEFAULT_TABLEAU]["name"]
     names = pc.face_names
@@ -454,7 +497,7 @@ def run_chunk(
         elif s == 1:
             messages.append(f"left Omega through {names[face[i]]} at t = {te[i]:.12g}")
         else:
-            t_last = (n_fit[i] - 1) * hs[i]
+            t_last = (n_fit[i] - 1) * hs[i] / T_s[i]
             messages.append(
                 f"{name} failed: {FAILURES.get(s, s)} at normalized time tau = "
                 f"{res[i, 0]:.9g} (last output time reached: t = {t_last:.9g})"
@@ -472,7 +515,7 @@ def run_chunk(
         n_fit=n_fit,
         steps=counts[:, 1].copy(),
         rhs_evals=counts[:, 2].copy(),
-        fit_step=hs,
+        fit_step=hs / T_s,
         messages=tuple(messages),
         face_names=names,
         x=x_keep,

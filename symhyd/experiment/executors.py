@@ -103,10 +103,9 @@ def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
 
 
 def _runs_in_one_c_call(point_function: Callable, kwargs: dict) -> bool:
-    # run_point in the nondimensional representation with the compiled method: the whole
-    # chunk in one C call (symhyd.experiment.chunk.run_chunk), the same result per point.
-    # The original representation, CVODES, the generated backend and custom point
-    # functions keep the per-point loop.
+    # run_point with the compiled method, in either representation: the whole chunk in
+    # one C call (symhyd.experiment.chunk.run_chunk), the same result per point. CVODES,
+    # the generated backend and custom point functions keep the per-point loop.
     from symhyd.experiment import point
 
     if point_function is not point.run_point:
@@ -119,8 +118,18 @@ def _runs_in_one_c_call(point_function: Callable, kwargs: dict) -> bool:
 
 
 #: run_point's options that run_points_compiled takes (base_theta only matters for the
-#: original representation; representation, backend and method chose the path).
-_COMPILED_OPTIONS = ("amplitude", "periods", "rtol", "atol", "boundary", "boundary_tol", "fit_step")
+#: original representation; backend and method chose the path).
+_COMPILED_OPTIONS = (
+    "amplitude",
+    "periods",
+    "rtol",
+    "atol",
+    "boundary",
+    "boundary_tol",
+    "fit_step",
+    "representation",
+    "base_theta",
+)
 
 
 def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:

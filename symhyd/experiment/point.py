@@ -364,6 +364,8 @@ def run_point(
             boundary=boundary,
             boundary_tol=boundary_tol,
             fit_step=fit_step,
+            representation=representation,
+            base_theta=base_theta,
         )[0]
     setup, sim, _, _, _, fits, te, timings, wall = _run(
         Dstar,
@@ -409,13 +411,15 @@ def uses_compiled_experiment(
 ) -> bool:
     """True if :func:`run_point` with these options runs the whole experiment in C.
 
-    The nondimensional representation with the casadi backend and the compiled method
-    (the default where a C compiler is found, :func:`default_point_method`): then
-    :func:`run_points_compiled` gives the same results for many points in one C call.
+    The casadi backend with the compiled method (the default where a C compiler is
+    found, :func:`default_point_method`), in either representation (the original one on
+    the general model functions, the nondimensional one on functions specialised to
+    θ_special): then :func:`run_points_compiled` gives the same results for many points
+    in one C call.
     """
     if method is None and backend == "casadi":
         method = default_point_method()
-    return method == "rosenbrock" and representation == "nondimensional" and backend == "casadi"
+    return method == "rosenbrock" and representation in REPRESENTATIONS and backend == "casadi"
 
 
 def run_points_compiled(
@@ -428,6 +432,8 @@ def run_points_compiled(
     boundary=None,
     boundary_tol=None,
     fit_step=None,
+    representation="nondimensional",
+    base_theta=FIGURE2_THETA,
 ) -> list[PointResult]:
     """:func:`run_point` (compiled path) at every (D*, A*, P*, f*) of ``points``, in one C call.
 
@@ -467,6 +473,8 @@ def run_points_compiled(
         escape_rtol=DEFAULT_ESCAPE_RTOL,
         max_steps=DEFAULT_MAX_STEPS,
         step=h,
+        representation=representation,
+        base_theta=base_theta,
     )
     in_c = np.nan_to_num(r.c_seconds, nan=0.0)
     share = max(time.perf_counter() - t_start - float(in_c.sum()), 0.0) / max(len(pts), 1)
@@ -489,7 +497,7 @@ def run_points_compiled(
                 wall_time=wall,
                 status=r.status_name(i),
                 message=r.messages[i],
-                representation="nondimensional",
+                representation=representation,
                 boundary=boundary,
                 n_fit=int(r.n_fit[i]),
                 fit_step=float(r.fit_step[i]),

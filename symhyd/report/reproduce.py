@@ -497,11 +497,14 @@ def _table_one_section(builder: ReportBuilder, ctx: ReproduceContext, ds, ds_ori
         total = rows[-1]
         sec.append(
             f"Measured ratio original/proposed over the grid: {total['ratio']:.2f} (paper: "
-            f"{total.get('paper_ratio', float('nan')):.2f}). Both representations run the same "
-            "compiled casadi right-hand side with θ as a runtime input, so the unity parameters "
-            "of θ_special save no arithmetic here; the paper's factor of about 2 came from its "
-            "20-sim models. Per-point work also differs slightly between the two (the physical "
-            "time grid, error scaling), which is what this ratio measures."
+            f"{total.get('paper_ratio', float('nan')):.2f}). Both representations run the whole "
+            "experiment in the same C loop (compiled Rodas5P, linearized response, FIT); the "
+            "proposed one's model functions are specialised to θ_special (casadi folds the unity "
+            "parameters M = L = A+ = b = C = 1 before code generation), the original one's are "
+            "the general functions with θ as a runtime input, integrated in SI units. The ratio "
+            "measures that difference and the per-point work that differs between the two (the "
+            "physical time grid, error scaling); the paper's factor of about 2 came from its "
+            "20-sim models."
         )
         text = (
             f"Same results in both representations (Theorem 1 over the grid), at the sweep's "
