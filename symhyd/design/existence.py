@@ -62,15 +62,21 @@ class DesignExistence:
 
 def design_existence(theta_star, freqs) -> DesignExistence:
     """Run the paper's experiment at θ* at each f* in ``freqs`` (see the module docstring)."""
-    from symhyd.experiment.point import run_point
+    from symhyd.experiment.point import run_point, run_points_compiled, uses_compiled_experiment
 
     th = tuple(float(v) for v in theta_star)
+    fs = [float(f) for f in freqs]
+    if uses_compiled_experiment():
+        # All frequencies in one C call (the same result per point as run_point alone;
+        # the design search asks this at every grid point).
+        results = run_points_compiled([(*th, f) for f in fs])
+    else:
+        results = [run_point(*th, f) for f in fs]
     rows = []
-    for f in freqs:
-        r = run_point(*th, float(f))
+    for f, r in zip(fs, results, strict=True):
         rows.append(
             {
-                "freq": float(f),
+                "freq": f,
                 "exists": bool(r.exists),
                 "escape_time": r.escape_time,
                 "escape_reason": r.escape_reason,
