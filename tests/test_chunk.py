@@ -29,7 +29,9 @@ POINTS = [
 OPTS = {"amplitude": 0.01, "periods": 5.0}  # the other options: the simulator's defaults
 
 
-def _python_path(D, A, P, f, method="rosenbrock"):
+def _python_path(D, A, P, f, method="rosenbrock", representation="nondimensional"):
+    from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
+
     setup, sim, *_, fits, te, _, _ = _run(
         D,
         A,
@@ -37,8 +39,8 @@ def _python_path(D, A, P, f, method="rosenbrock"):
         f,
         amplitude=0.01,
         periods=5.0,
-        representation="nondimensional",
-        base_theta=None,
+        representation=representation,
+        base_theta=FIGURE2_THETA,
         rtol=None,
         atol=None,
         boundary=None,
@@ -109,25 +111,10 @@ def test_chunk_in_the_original_representation_matches_cvodes_and_theorem_1():
     # same C loop. Independent truths: CVODES on the Python path in SI units (existence,
     # faces, t*_e within 1e-6, FITs within 0.05), and Theorem 1 (the nondimensional
     # chunk gives the same experiment in t*).
-    from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
-
     r = run_chunk(POINTS, representation="original", **OPTS)
     rn = run_chunk(POINTS, **OPTS)
     for i, p in enumerate(POINTS):
-        _, sim, *_, fits, te, _, _ = _run(
-            *p,
-            amplitude=0.01,
-            periods=5.0,
-            representation="original",
-            base_theta=FIGURE2_THETA,
-            rtol=None,
-            atol=None,
-            boundary=None,
-            boundary_tol=None,
-            fit_step=None,
-            backend="casadi",
-            method="cvodes",
-        )
+        sim, fits, te = _python_path(*p, method="cvodes", representation="original")
         assert bool(r.exists[i]) == sim.exists == bool(rn.exists[i]), p
         assert r.escape_reason(i) == sim.escape_reason == rn.escape_reason(i), p
         if te is not None:
