@@ -10,9 +10,10 @@ Runs, in one process:
    per chunk (``sweep_wall_s``, what ``symhyd sweep`` and ``reproduce`` pay; the ratio
    of the two is the machinery's cost: worker start-up, records, the dataset); its
    ratio to a *floor estimate* from the step and grid counts (:func:`floor_estimate`); and the full check against the reference, the
-   original-representation sweep through the Python path (``simulate`` + exact linear
-   response + numpy FIT): existence and escape faces identical, escape times within 1e-6
-   relative, FITs within 0.05 points;
+   original-representation sweep (physical θ in SI units on the *general* model
+   functions, in the same C loop; Theorem 1 says both give the same experiment):
+   existence and escape faces identical, escape times within 1e-6 relative, FITs within
+   0.05 points (tests/test_chunk.py also checks a sample against CVODES);
 1. the paper sweep (per-point ``run_point``), 11^3 points x 8 frequencies = 10,648 nominal simulations plus the
    linearized model and FIT, on all cores; wall time and per-frequency times (sum of
    per-point wall times) beside the paper's Table I (20-sim: 15710 s proposed, 31455 s
@@ -206,7 +207,7 @@ def main(argv=None) -> int:
         f"{os.getloadavg()[0]:.2f}"
     )
 
-    # ---- 0. the chunked sweep and the full check against the Python path --------------
+    # ---- 0. the chunked sweep and the full check against the original representation ---
     if not args.no_sweep:
         run_point(0.0006, 0.9, 0.035, 10.0)  # build and cache once, outside the timing
         ch = chunked_sweep(grid, args.workers, args.chunk_size)
@@ -240,7 +241,10 @@ def main(argv=None) -> int:
         ref = run_sweep(
             grid, SweepSettings(representation="original"), workers=args.workers, progress=False
         )
-        print(f"reference (original representation, Python path): {time.perf_counter() - t0:.1f} s")
+        print(
+            "reference (original representation, general functions in SI units): "
+            f"{time.perf_counter() - t0:.1f} s"
+        )
         chk = check_against(ch, ref)
         print(
             f"reference equality: {'PASS' if chk['ok'] else 'FAIL'} (existence mismatches "
