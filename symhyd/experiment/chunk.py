@@ -404,7 +404,7 @@ def run_chunk(
         n_out.append(m_all[i] + 1)
         brks.append(breakpoints(sig, 0.0, T[i]))
         S, w0, c = sig.generator()
-        zh0.append((x0_start[i], w0, c, S))
+        zh0.append((x0_start[i] / xs_all[i], w0, c, S))
     idx = np.flatnonzero(run)
     k = len(idx)
     x_keep = xh_keep = None
@@ -414,7 +414,14 @@ def run_chunk(
         B_all = B_all.reshape(k, nz)
         if np.any(D_all):
             raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
-        Cy = np.ascontiguousarray(_mapped("output_matrix", k)(thetas[idx])[0])
+        # The C observer works in the scaled states z = x / x_scale: the linear model
+        # and the outputs in the same coordinates (A_z = S^-1 A S, B_z = S^-1 B, C_z = C S).
+        xs_run = xs_all[idx]
+        A_all = A_all * xs_run[:, None, :] / xs_run[:, :, None]
+        B_all = B_all / xs_run
+        Cy = np.ascontiguousarray(
+            _mapped("output_matrix", k)(thetas[idx])[0] * xs_run[:, None, :]
+        )
         Abar = np.zeros((k, na_max, na_max))
         zh = np.zeros((k, na_max))
         na = np.empty(k, dtype=np.int_)
@@ -480,7 +487,7 @@ def run_chunk(
         status[idx], face[idx], res[idx], counts[idx] = st, fc, rs, cn
         n_fit[idx], fit[idx] = nf, ft
         if keep_states:
-            x_keep, xh_keep = x_keep[: nf[0]], xh_keep[: nf[0]]
+            x_keep, xh_keep = x_keep[: nf[0]], xh_keep[: nf[0]] * xs_run[0]
     te = np.where(status == 1, res[:, 1] * T / T_s, np.nan)  # t*_e
     messages = []
     name = TABLEAUS[DEFAULT_TABLEAU]["name"]

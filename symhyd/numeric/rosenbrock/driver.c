@@ -287,14 +287,18 @@ static void store(const double* p, const double* z, double* x) {
 /* The buffered grid points: x = z * x_scale, kept (x_out) and observed (obs). */
 static void flush(ctx_t* c) {
   const long nb = c->fill, k0 = c->kout - nb;
-  for (int i = 0; i < NZ; i++) {
-    const double xs = c->p[P_XSCALE + i];
-    for (long b = 0; b < NBLK; b++) c->zb[i][b] *= xs;
-  }
-  if (c->x_out)
+  /* The observer works in the scaled states z, its linearized model in the same
+     coordinates (balanced in either representation: in SI units the matrix norm that
+     expm's scaling and squaring reads is set by entries ~1e8 times the others). */
+  if (c->obs && nb) observe_block(c->obs, c->zb, nb);
+  if (c->x_out) {
+    for (int i = 0; i < NZ; i++) {
+      const double xs = c->p[P_XSCALE + i];
+      for (long b = 0; b < NBLK; b++) c->zb[i][b] *= xs;
+    }
     for (long b = 0; b < nb; b++)
       for (int i = 0; i < NZ; i++) c->x_out[NZ * (k0 + b) + i] = c->zb[i][b];
-  if (c->obs && nb) observe_block(c->obs, c->zb, nb);
+  }
   c->fill = 0;
 }
 

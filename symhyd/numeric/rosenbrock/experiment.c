@@ -1,7 +1,8 @@
 /* The whole experiment at a point, in C (symhyd/numeric/rosenbrock/experiment.c).
 
-   Appended after driver.c. At each grid point the nominal state x reaches inside Omega
-   (driver.c's emit), the observer
+   Appended after driver.c. At each grid point the nominal state reaches inside Omega
+   (driver.c's emit), the observer, in the scaled states z = x / x_scale (the caller
+   gives Abar, zhat(0) and Cy in those coordinates; written x below),
      - steps the exact linearized response: zhat_{k+1} = Phi zhat_k, Phi = expm(Abar h),
        where zhat = (xhat, w) is the linearized state augmented with the input's linear
        generator w' = S w, u = c.w (symhyd.numeric.linear_response, stepped instead of
