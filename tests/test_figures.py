@@ -13,9 +13,9 @@ from symhyd.report.figures import (
     figure_time_responses,
     fit_cells,
     save_figure,
-    write_figures,
 )
 from symhyd.report.interactive import interactive_figure3
+from symhyd.report.render import write_figures
 
 
 def synthetic_point(D, A, P, f, **kwargs):

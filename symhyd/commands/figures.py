@@ -69,7 +69,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args) -> int:
     from symhyd.experiment.sweep import open_results
     from symhyd.paths import writable_dir
-    from symhyd.report.figures import write_figures
+    from symhyd.report.render import write_figures
 
     check_dpi(args.dpi)
     ds = open_results(args.results, "--results")

@@ -27,6 +27,7 @@ from functools import cache
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.setup import MODEL, initial_state_function, test_setup
 from symhyd.models.hydraulic_cylinder.parameters import theta_special, validate_groups
 from symhyd.numeric.defaults import (
     DEFAULT_ATOL,
@@ -40,8 +41,6 @@ from symhyd.numeric.signals import Sine
 
 __all__ = ["ChunkResult", "run_chunk", "initial_state_function", "MODEL", "STATUS"]
 
-#: The library model of the paper's experiment (its groups D*, A*, P* and test state).
-MODEL = "cylinder"
 
 #: Status names by code of the C experiment (0, 1, then failures).
 STATUS = {0: "inside", 1: "escaped"}
@@ -120,36 +119,6 @@ class ChunkResult:
 # ---------------------------------------------------------------------------------------
 # Symbolic inputs, from the disk cache
 # ---------------------------------------------------------------------------------------
-
-
-def _symbolic_initial_state(representation: str):
-    # (arguments, expressions) of the test initial state, derived from the scaling.
-    try:
-        from symhyd.models.hydraulic_cylinder import linear as lin
-    except ImportError:  # the symbolic layer's older home of the same functions
-        from symhyd.symbolic import linearization as lin
-    if representation == "nondimensional":
-        return lin.group_symbols(), lin.test_initial_state_nondimensional()
-    from symhyd.models import get
-
-    return [v.symbol for v in get(MODEL).parameters], lin.test_initial_state()
-
-
-@cache
-def initial_state_function(representation: str = "nondimensional"):
-    """The test initial state as a plain function: (D*, A*, P*) -> x*(0) or θ -> x(0).
-
-    Derived symbolically (``test_initial_state_nondimensional``, ``test_initial_state``
-    of the cylinder's paper functions) on the first call ever and kept on disk as the
-    Python source that ``sympy.lambdify`` printed.
-    """
-    from symhyd.cache import cached_function
-
-    def build():
-        args, exprs = _symbolic_initial_state(representation)
-        return list(args), list(exprs)
-
-    return cached_function("initial_state", (MODEL, representation), build)
 
 
 @dataclass(frozen=True)
@@ -355,7 +324,6 @@ def run_chunk(
     c_seconds = np.full(n, np.nan)
     f_all = pts[:, 3]
     if original:
-        from symhyd.experiment.setup import test_setup
         from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
 
         setups = [
@@ -419,9 +387,7 @@ def run_chunk(
         xs_run = xs_all[idx]
         A_all = A_all * xs_run[:, None, :] / xs_run[:, :, None]
         B_all = B_all / xs_run
-        Cy = np.ascontiguousarray(
-            _mapped("output_matrix", k)(thetas[idx])[0] * xs_run[:, None, :]
-        )
+        Cy = np.ascontiguousarray(_mapped("output_matrix", k)(thetas[idx])[0] * xs_run[:, None, :])
         Abar = np.zeros((k, na_max, na_max))
         zh = np.zeros((k, na_max))
         na = np.empty(k, dtype=np.int_)

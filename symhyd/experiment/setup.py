@@ -11,6 +11,8 @@ The checks (:func:`check_time_grid`, bools refused) are shared with the compiled
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from symhyd.experiment.settings import (
@@ -29,12 +31,44 @@ from symhyd.numeric.defaults import check_positive as _check_positive
 from symhyd.numeric.fit import fit_step
 from symhyd.numeric.signals import sine
 
-__all__ = ["check_time_grid", "test_setup"]
+__all__ = ["MODEL", "check_time_grid", "initial_state_function", "test_setup"]
+
+
+#: The library model of the paper's experiment (its groups D*, A*, P* and test state).
+MODEL = "cylinder"
+
+
+def _symbolic_initial_state(representation: str):
+    # (arguments, expressions) of the test initial state, derived from the scaling.
+    try:
+        from symhyd.models.hydraulic_cylinder import linear as lin
+    except ImportError:  # the symbolic layer's older home of the same functions
+        from symhyd.symbolic import linearization as lin
+    if representation == "nondimensional":
+        return lin.group_symbols(), lin.test_initial_state_nondimensional()
+    from symhyd.models import get
+
+    return [v.symbol for v in get(MODEL).parameters], lin.test_initial_state()
+
+
+@cache
+def initial_state_function(representation: str = "nondimensional"):
+    """The test initial state as a plain function: (D*, A*, P*) -> x*(0) or θ -> x(0).
+
+    Derived symbolically (``test_initial_state_nondimensional``, ``test_initial_state``
+    of the cylinder's paper functions) on the first call ever and kept on disk as the
+    Python source that ``sympy.lambdify`` printed.
+    """
+    from symhyd.cache import cached_function
+
+    def build():
+        args, exprs = _symbolic_initial_state(representation)
+        return list(args), list(exprs)
+
+    return cached_function("initial_state", (MODEL, representation), build)
 
 
 def _initial_state_functions():
-    from symhyd.experiment.chunk import initial_state_function
-
     return initial_state_function("nondimensional"), initial_state_function("original")
 
 

@@ -20,7 +20,6 @@ Rendering uses matplotlib's Agg backend (no display needed).
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -42,7 +41,6 @@ __all__ = [
     "figure_time_responses",
     "save_figure",
     "save_frequency_views",
-    "write_figures",
 ]
 
 from symhyd.report.fit_cells import (  # noqa: E402 - re-exported
@@ -249,56 +247,6 @@ def save_frequency_views(
             fig.savefig(path, dpi=dpi, bbox_inches=Bbox.union([box, *boxes]))
             written[stem].append(path)
     plt.close(fig)
-    return written
-
-
-def write_figures(
-    ds,
-    out_dir: str | os.PathLike,
-    *,
-    responses: dict | None = None,
-    time_responses: bool = True,
-    interactive: bool = True,
-    dpi: int = 110,
-    log=print,
-) -> dict[str, list[Path]]:
-    """Write Figures 3 (overview and one file per frequency), 4, 5 and the HTML view.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A sweep dataset.
-    out_dir : path
-        Directory for ``figure3.{png,pdf}``, ``figure3_f<f*>.{png,pdf}``,
-        ``figure3_planes_f<f*>.png`` (every P* plane flat), ``figure4.{png,pdf}``,
-        ``figure5.{png,pdf}`` and ``figure3_interactive.html``.
-    responses : dict, optional
-        Precomputed :func:`case_responses`; computed at the dataset's frequencies if
-        ``None`` and ``time_responses`` is true.
-    time_responses : bool
-        Draw Figures 4 and 5 (they simulate CASE-a..d).
-    interactive : bool
-        Write the HTML view (skipped with a message if plotly is missing).
-    log : callable
-        Where progress messages go.
-
-    Returns
-    -------
-    dict
-        Figure name -> written paths.
-    """
-    from symhyd.report.render import figure_jobs, run_job
-
-    if time_responses and responses is None:
-        kw = {}
-        for name, attr in (("amplitude", "amplitude_Au_star"), ("periods", "test_periods")):
-            if attr in ds.attrs:
-                kw[name] = float(ds.attrs[attr])
-        responses = case_responses([float(f) for f in ds["freq"].values], **kw)
-    jobs = figure_jobs(ds["freq"].values, time_responses=time_responses, interactive=interactive)
-    written: dict[str, list[Path]] = {}
-    for job in jobs:
-        written.update(run_job(job, ds, out_dir, responses=responses, dpi=dpi, log=log))
     return written
 
 

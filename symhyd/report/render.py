@@ -16,7 +16,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["BackgroundFigures", "FigureJob", "expected_paths", "figure_jobs", "run_job"]
+__all__ = [
+    "BackgroundFigures",
+    "FigureJob",
+    "expected_paths",
+    "figure_jobs",
+    "run_job",
+    "write_figures",
+]
 
 #: File formats per job kind: Figure 3's per-plane maps are PNG only (44 panels make a
 #: slow PDF, and Figure 3 itself has both).
@@ -235,3 +242,53 @@ class BackgroundFigures:
             self.close()
         else:
             self._pool.shutdown(wait=True)
+
+
+def write_figures(
+    ds,
+    out_dir: str | os.PathLike,
+    *,
+    responses: dict | None = None,
+    time_responses: bool = True,
+    interactive: bool = True,
+    dpi: int = 110,
+    log=print,
+) -> dict[str, list[Path]]:
+    """Write Figures 3 (overview and one file per frequency), 4, 5 and the HTML view.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep dataset.
+    out_dir : path
+        Directory for ``figure3.{png,pdf}``, ``figure3_f<f*>.{png,pdf}``,
+        ``figure3_planes_f<f*>.png`` (every P* plane flat), ``figure4.{png,pdf}``,
+        ``figure5.{png,pdf}`` and ``figure3_interactive.html``.
+    responses : dict, optional
+        Precomputed :func:`case_responses`; computed at the dataset's frequencies if
+        ``None`` and ``time_responses`` is true.
+    time_responses : bool
+        Draw Figures 4 and 5 (they simulate CASE-a..d).
+    interactive : bool
+        Write the HTML view (skipped with a message if plotly is missing).
+    log : callable
+        Where progress messages go.
+
+    Returns
+    -------
+    dict
+        Figure name -> written paths.
+    """
+    from symhyd.report.time_responses import case_responses
+
+    if time_responses and responses is None:
+        kw = {}
+        for name, attr in (("amplitude", "amplitude_Au_star"), ("periods", "test_periods")):
+            if attr in ds.attrs:
+                kw[name] = float(ds.attrs[attr])
+        responses = case_responses([float(f) for f in ds["freq"].values], **kw)
+    jobs = figure_jobs(ds["freq"].values, time_responses=time_responses, interactive=interactive)
+    written: dict[str, list[Path]] = {}
+    for job in jobs:
+        written.update(run_job(job, ds, out_dir, responses=responses, dpi=dpi, log=log))
+    return written
