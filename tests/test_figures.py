@@ -108,6 +108,21 @@ def test_write_figures_and_html(tmp_path, ds):
     assert "FIT(p+*)" in html and "f* = 0.02" in html
 
 
+def test_figures_on_workers_are_the_same_files(tmp_path, ds):
+    # Drawn on 2 worker processes or in this one: the same files, byte for byte (PNG);
+    # workers < 1 is refused.
+    one = write_figures(ds, tmp_path / "one", time_responses=False, interactive=False)
+    two = write_figures(ds, tmp_path / "two", time_responses=False, interactive=False, workers=2)
+    assert one.keys() == two.keys()
+    for name in one:
+        for a, b in zip(one[name], two[name], strict=True):
+            assert a.name == b.name
+            if a.suffix == ".png":
+                assert a.read_bytes() == b.read_bytes(), a.name
+    with pytest.raises(ParameterError, match="workers"):
+        write_figures(ds, tmp_path / "z", time_responses=False, workers=0)
+
+
 def test_html_without_plotly_says_how(tmp_path, ds, monkeypatch):
     import builtins
 

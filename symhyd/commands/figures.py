@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 DESCRIPTION = """\
@@ -62,6 +63,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default=DEFAULT_DPI,
         help=f"PNG resolution, {DPI_RANGE[0]}..{DPI_RANGE[1]} (default {DEFAULT_DPI})",
     )
+    p.add_argument(
+        "--workers",
+        type=int,
+        help="processes that draw the figures (default: all cores; 1: this process)",
+    )
     p.set_defaults(func=run)
     return p
 
@@ -80,6 +86,7 @@ def run(args) -> int:
         time_responses=not args.no_time_responses,
         interactive=not args.no_interactive,
         dpi=args.dpi,
+        workers=(os.cpu_count() or 1) if args.workers is None else args.workers,
     )
     for name, paths in written.items():
         print(f"{name}: " + ", ".join(str(p) for p in paths))

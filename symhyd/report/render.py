@@ -16,6 +16,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from symhyd.errors import ParameterError
+
 __all__ = [
     "BackgroundFigures",
     "FigureJob",
@@ -253,6 +255,7 @@ def write_figures(
     interactive: bool = True,
     dpi: int = 110,
     log=print,
+    workers: int = 1,
 ) -> dict[str, list[Path]]:
     """Write Figures 3 (overview and one file per frequency), 4, 5 and the HTML view.
 
@@ -273,6 +276,9 @@ def write_figures(
         Write the HTML view (skipped with a message if plotly is missing).
     log : callable
         Where progress messages go.
+    workers : int
+        Processes that draw the figures (:class:`BackgroundFigures`; 1: this process).
+        The files are the same either way.
 
     Returns
     -------
@@ -281,12 +287,26 @@ def write_figures(
     """
     from symhyd.report.time_responses import case_responses
 
+    if int(workers) < 1:
+        raise ParameterError(f"workers = {workers!r} is out of range: allowed workers >= 1")
+
     if time_responses and responses is None:
         kw = {}
         for name, attr in (("amplitude", "amplitude_Au_star"), ("periods", "test_periods")):
             if attr in ds.attrs:
                 kw[name] = float(ds.attrs[attr])
         responses = case_responses([float(f) for f in ds["freq"].values], **kw)
+    if int(workers) > 1:
+        with BackgroundFigures(
+            ds,
+            out_dir,
+            responses=responses if time_responses else None,
+            dpi=dpi,
+            workers=int(workers),
+            interactive=interactive,
+            log=log,
+        ) as bg:
+            return bg.result()
     jobs = figure_jobs(ds["freq"].values, time_responses=time_responses, interactive=interactive)
     written: dict[str, list[Path]] = {}
     for job in jobs:
