@@ -334,14 +334,15 @@ def run_chunk(
                 representation="original",
                 base_theta=FIGURE2_THETA if base_theta is None else base_theta,
                 step=step,
+                grid=False,
             )
             for pt in pts
         ]
         thetas = np.array([st["theta"] for st in setups], dtype=float)
         x0_start = np.array([st["x0"] for st in setups], dtype=float)
         T_s = np.array([st["T_s"] for st in setups], dtype=float)
-        m_all = np.array([len(st["t"]) - 1 for st in setups], dtype=np.int_)
-        T = np.array([st["t"][-1] for st in setups], dtype=float)  # [s]
+        m_all = np.array([st["n_steps"] for st in setups], dtype=np.int_)
+        T = T_s * (periods / f_all)  # [s], as test_setup's grid ends
         signals = [st["u"] for st in setups]
     else:
         h_all = np.array([fit_step(f) for f in f_all]) if step is None else np.full(n, step)

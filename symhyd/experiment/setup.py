@@ -111,15 +111,19 @@ def test_setup(
     representation="nondimensional",
     base_theta=FIGURE2_THETA,
     step=None,
+    grid=True,
 ) -> dict:
     """The inputs of the experiment in the chosen representation.
+
+    ``grid=False`` leaves the time grid out (``t`` and ``t_star`` None; ``n_steps`` and
+    ``fit_step`` say what it would be): the compiled experiment makes its own.
 
     Returns
     -------
     dict
         ``theta``, ``x0``, ``u`` (Signal), ``t`` (grid), ``t_star`` (the same grid in t*),
         ``T_s``, ``X_s`` (array of 4; ones for the nondimensional representation),
-        ``theta_special``, ``fit_step``.
+        ``theta_special``, ``fit_step`` [t*] and ``n_steps`` (grid intervals).
     """
     _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
     D, A, P = validate_groups(Dstar, Astar, Pstar)
@@ -130,7 +134,7 @@ def test_setup(
     h = fit_step(f) if step is None else _check_positive("fit_step", step)
     T_u = per / f
     n = max(1, check_time_grid(T_u / h))
-    t_star = np.linspace(0.0, T_u, n + 1)
+    t_star = np.linspace(0.0, T_u, n + 1) if grid else None
     th_sp = theta_special(D, A, P)
     nd_x0, orig_x0 = _initial_state_functions()
     u_star = sine(amp, f)
@@ -145,6 +149,7 @@ def test_setup(
             "X_s": np.ones(4),
             "theta_special": th_sp,
             "fit_step": T_u / n,
+            "n_steps": n,
         }
     from symhyd.models.hydraulic_cylinder.paper import numeric_scales, physical_from_groups
 
@@ -155,12 +160,13 @@ def test_setup(
         "x0": np.array(orig_x0(*th), dtype=float),
         # u(t) = U_s u*(t / T_s): the inverse of Theorem 1's input scaling.
         "u": u_star.scaled(1.0 / sc["T_s"], 1.0 / sc["U_s"]),
-        "t": sc["T_s"] * t_star,
+        "t": None if t_star is None else sc["T_s"] * t_star,
         "t_star": t_star,
         "T_s": sc["T_s"],
         "X_s": sc["X_s"],
         "theta_special": th_sp,
         "fit_step": T_u / n,
+        "n_steps": n,
     }
 
 
