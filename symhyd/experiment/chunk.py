@@ -36,7 +36,7 @@ from symhyd.numeric.defaults import (
     DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
 )
-from symhyd.numeric.fit import FIT_KEYS, fit_step
+from symhyd.numeric.fit import FIT_KEYS
 from symhyd.numeric.signals import Sine
 
 __all__ = ["ChunkResult", "run_chunk", "initial_state_function", "MODEL", "STATUS"]
@@ -305,11 +305,6 @@ def run_chunk(
     n = len(pts)
     if keep_states and n != 1:
         raise ParameterError(f"keep_states needs a chunk of one point, got {n}")
-    if representation not in ("nondimensional", "original"):
-        raise ParameterError(
-            f"representation = {representation!r} is not known: allowed "
-            "['nondimensional', 'original']"
-        )
     original = representation == "original"
     pc = _pieces()
     nz, ny = pc.nz, pc.ny
@@ -323,36 +318,27 @@ def run_chunk(
     fit = np.full((n, ny), np.nan)
     c_seconds = np.full(n, np.nan)
     f_all = pts[:, 3]
-    if original:
-        from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
-
-        setups = [
-            test_setup(
-                *pt,
-                amplitude=amplitude,
-                periods=periods,
-                representation="original",
-                base_theta=FIGURE2_THETA if base_theta is None else base_theta,
-                step=step,
-                grid=False,
-            )
-            for pt in pts
-        ]
-        thetas = np.array([st["theta"] for st in setups], dtype=float)
-        x0_start = np.array([st["x0"] for st in setups], dtype=float)
-        T_s = np.array([st["T_s"] for st in setups], dtype=float)
-        m_all = np.array([st["n_steps"] for st in setups], dtype=np.int_)
-        T = T_s * (periods / f_all)  # [s], as test_setup's grid ends
-        signals = [st["u"] for st in setups]
-    else:
-        h_all = np.array([fit_step(f) for f in f_all]) if step is None else np.full(n, step)
-        T = periods / f_all
-        m_all = np.maximum(1, np.round(T / h_all).astype(np.int_))
-        thetas = np.array([theta_special(D, A, P) for D, A, P, _ in pts])
-        x0_of = initial_state_function("nondimensional")
-        x0_start = np.array([x0_of(D, A, P) for D, A, P, _ in pts], dtype=float)
-        T_s = np.ones(n)
-        signals = [Sine(amplitude, f) for f in f_all]
+    # θ, x(0), the input and the grid length of each point in its representation (the
+    # same set-up as the Python path; the C loop makes the grid itself).
+    theta_kw = {} if base_theta is None else {"base_theta": base_theta}
+    setups = [
+        test_setup(
+            *pt,
+            amplitude=amplitude,
+            periods=periods,
+            representation=representation,
+            step=step,
+            grid=False,
+            **theta_kw,
+        )
+        for pt in pts
+    ]
+    thetas = np.array([st["theta"] for st in setups], dtype=float)
+    x0_start = np.array([st["x0"] for st in setups], dtype=float)
+    T_s = np.array([st["T_s"] for st in setups], dtype=float)
+    m_all = np.array([st["n_steps"] for st in setups], dtype=np.int_)
+    T = T_s * (periods / f_all)  # where test_setup's grid ends [s or t*]
+    signals = [st["u"] for st in setups]
     hs = T / m_all  # the grid step in the representation's time unit
     xs_all = _mapped("x_scale", n)(thetas)[0].reshape(n, nz).copy()
     m0 = _mapped("margins", n)(x0_start, thetas, xs_all, boundary_eps)[0].reshape(n, -1)
