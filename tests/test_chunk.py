@@ -129,3 +129,49 @@ def test_chunk_in_the_original_representation_matches_cvodes_and_theorem_1():
         assert r.n_fit[i] == len(sim.t) == rn.n_fit[i]
     with pytest.raises(ParameterError, match="representation"):
         run_chunk(POINTS[:1], representation="physical", **OPTS)
+
+
+def test_two_lanes_give_the_same_numbers_as_one():
+    # ros_experiment integrates two points at a time, their steps computed together
+    # (ros_step2). Each lane's arithmetic is that of a point alone, so the results must
+    # be the same numbers, bit for bit, whatever the pairing: one point after the other
+    # (lanes=1), and the points in pairs in two different orders (every point then has
+    # another partner, and escapes end lanes at different steps).
+    one = run_chunk(POINTS, lanes=1, **OPTS)
+    for order in (list(range(len(POINTS))), [3, 0, 7, 1, 5, 2, 6, 4]):
+        two = run_chunk([POINTS[i] for i in order], lanes=2, **OPTS)
+        names = ("status", "escape_face", "escape_time", "x_escape", "fit", "n_fit", "steps")
+        for name in (*names, "rhs_evals"):
+            a, b = getattr(one, name)[order], getattr(two, name)
+            assert np.array_equal(a, b, equal_nan=True), (name, order)
+    # Each point that ran (x(0) inside Omega) has its share of the clock.
+    ran = np.isfinite(one.c_seconds[order])
+    assert ran.sum() >= 6 and np.array_equal(ran, np.isfinite(two.c_seconds))
+    assert np.all(two.c_seconds[ran] > 0)
+    with pytest.raises(ParameterError, match="lanes"):
+        run_chunk(POINTS[:1], lanes=3, **OPTS)
+
+
+def test_the_stage_functions_are_the_rhs_with_the_signal_apart():
+    # The compiled stages call rhs_u(z, input(tau, p), p) instead of rhs(z, tau, p): the
+    # same casadi expressions with the input as an argument. Independent truth: the
+    # Sine's own formula u = A sin(omega t + phi), t = t0 + tau T, fed to rhs_u, gives
+    # rhs exactly, at random states, times and parameters.
+    from symhyd.experiment.chunk import _problem
+    from symhyd.numeric.rosenbrock.source import model_functions
+
+    problem = _problem()
+    mf = model_functions(problem)
+    lay = problem.layout
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        z = rng.uniform(0.1, 0.9, problem.n_x)
+        tau = float(rng.uniform(0, 1))
+        p = rng.uniform(0.5, 2.0, lay.size)
+        p[lay.eps], p[lay.freeze] = 1e-9, 1.0
+        a, w, phi = p[lay.signal]
+        u = a * math.sin(w * (p[lay.t0] + tau * p[lay.T]) + phi)
+        assert abs(float(mf.input(tau, p)) - u) <= 1e-15 * max(1.0, abs(u))
+        f = np.array(mf.rhs(z, tau, p)).ravel()
+        fu = np.array(mf.rhs_u(z, mf.input(tau, p), p)).ravel()
+        assert np.array_equal(f, fu), (f, fu)

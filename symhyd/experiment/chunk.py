@@ -45,6 +45,8 @@ __all__ = ["ChunkResult", "run_chunk", "initial_state_function", "MODEL", "STATU
 #: Status names by code of the C experiment (0, 1, then failures).
 STATUS = {0: "inside", 1: "escaped"}
 _NA_MAX_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (room for the input's generator)
+#: Points integrated at a time by ros_experiment (1 or 2; the results are the same).
+LANES = 2
 
 
 @dataclass
@@ -258,6 +260,7 @@ def run_chunk(
     keep_states: bool = False,
     representation: str = "nondimensional",
     base_theta=None,
+    lanes: int = LANES,
 ) -> ChunkResult:
     """The experiment at every point of a chunk, in one C call.
 
@@ -285,6 +288,10 @@ def run_chunk(
         reported in t* either way (t*_e = t_e / T_s).
     base_theta : sequence of 8 floats, optional
         For ``"original"`` (default Figure 2's θ).
+    lanes : {1, 2}
+        Points integrated at a time by the C loop (:data:`LANES`): with 2, the steps of two
+        points are computed together, which fills the core while one step waits on its
+        chain of stages. The results are the same numbers with either.
 
     Returns
     -------
@@ -305,6 +312,8 @@ def run_chunk(
     n = len(pts)
     if keep_states and n != 1:
         raise ParameterError(f"keep_states needs a chunk of one point, got {n}")
+    if lanes not in (1, 2):
+        raise ParameterError(f"lanes must be 1 or 2, got {lanes!r}")
     original = representation == "original"
     pc = _pieces()
     nz, ny = pc.nz, pc.ny
@@ -434,6 +443,7 @@ def run_chunk(
             ptr(ft),
             ptr(x_keep),
             ptr(xh_keep),
+            lanes,
             ptr(sec),
         )
         c_seconds[idx] = sec

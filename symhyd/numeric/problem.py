@@ -210,6 +210,14 @@ class ScaledProblem:
         """
         return _scaled_functions(self)
 
+    def input_split_functions(self) -> tuple[ca.Function, ca.Function]:
+        """(rhs_u(z, u, p) -> f, input(tau, p) -> u): :meth:`scaled_functions`'s rhs with
+        the input u as an argument, and the signal apart: rhs(z, tau, p) =
+        rhs_u(z, input(tau, p), p), the same operations. A compiled integrator then
+        evaluates the signal at all stage times of a step up front, off the chain of
+        stages."""
+        return _input_split_functions(self)
+
     # ---- numpy --------------------------------------------------------------------
     def margins_numpy(self, X: np.ndarray, theta, x_scale, eps: float) -> np.ndarray:
         """Margins (N, f) of states X (N, n) (the same numbers as :meth:`margins`)."""
@@ -279,7 +287,9 @@ def _rhs_and_sym(problem: ScaledProblem):
 
 
 @cache
-def _dae(problem: ScaledProblem) -> dict:
+def _dae(problem: ScaledProblem, symbolic_input: bool = False) -> dict:
+    # symbolic_input: the input u stays a symbol (dae["u"]) and its signal expression is
+    # dae["input"], so that a compiled integrator can evaluate the signal apart.
     F, sym = _rhs_and_sym(problem)
     n, m, lay = problem.n_x, problem.n_u, problem.layout
     z = sym.sym("z", n + 1)
@@ -305,6 +315,9 @@ def _dae(problem: ScaledProblem) -> dict:
         u = ca.vertcat(
             *[problem.signal_cls.casadi_expr(t, p[s0 + j * k : s0 + (j + 1) * k]) for j in range(m)]
         )
+        if symbolic_input:
+            dae["input"], u = u, sym.sym("u", m)
+            dae["u"] = u
     f = F(x_c, u, th)
     rate = ca.vertcat(T * f / xs, 1.0)
     dae["ode"] = ca.if_else(alive, rate, sym.zeros(n + 1))
@@ -331,3 +344,17 @@ def _scaled_functions(problem: ScaledProblem):
     m = problem.margins(z * xs, th, xs, eps)
     marg = ca.Function("problem_margins", [z, p], [m], ["z", "p"], ["m"])
     return rhs, jac, marg
+
+
+@cache
+def _input_split_functions(problem: ScaledProblem):
+    if problem.function_input:
+        raise ParameterError("the scaled functions need a named signal (sine, constant)")
+    dae = _dae(problem, symbolic_input=True)
+    n = problem.n_x
+    z5, tau, p, u = dae["x"], dae["t"], dae["p"], dae["u"]
+    z = (ca.SX if isinstance(z5, ca.SX) else ca.MX).sym("z", n)
+    ode = ca.substitute(dae["ode"][0:n], z5, ca.vertcat(z, 0))
+    rhs_u = ca.Function("problem_rhs_u", [z, u, p], [ode], ["z", "u", "p"], ["f"])
+    inp = ca.Function("problem_input", [tau, p], [dae["input"]], ["tau", "p"], ["u"])
+    return rhs_u, inp

@@ -6,7 +6,8 @@
      P_XSCALE        offset of x_scale in the parameter vector p
      FACE_STRICT[NM] 1: the face is open (the margin must be > 0 inside), 0: closed (>= 0)
      SZ_ARG, SZ_RES, SZ_IW, SZ_W   casadi work sizes
-     ROS_RHS, ROS_JAC, ROS_MARGINS the generated functions
+     NU              inputs
+     ROS_RHS_U, ROS_INPUT, ROS_JAC, ROS_MARGINS the generated functions
      NS, NQ, GAMMA, RA, RC, RALPHA, RD, RH, ERR_EXP   the tableau
 */
 #include <math.h>
@@ -63,13 +64,33 @@ static double tau_at(const ctx_t* c, long k) {
   return c->tau_out ? c->tau_out[k] : (double)k / (double)c->n_uni;
 }
 
-static int f_eval(ctx_t* c, const double* z, double tau, double* f) {
+/* Room for the inputs u (NU may be 0). */
+#define NU_ROOM (NU > 0 ? NU : 1)
+
+/* The inputs u at tau (the signal). */
+static inline __attribute__((always_inline)) void u_eval(ctx_t* c, double tau, double* u) {
   const casadi_real* arg[SZ_ARG + 1];
   casadi_real* res[SZ_RES + 1];
-  arg[0] = z; arg[1] = &tau; arg[2] = c->p;
+  arg[0] = &tau; arg[1] = c->p;
+  res[0] = u;
+  ROS_INPUT(arg, res, c->iw, c->w, 0);
+}
+
+/* f at (z, u). */
+static inline __attribute__((always_inline)) int fu_eval(ctx_t* c, const double* z, const double* u, double* f) {
+  const casadi_real* arg[SZ_ARG + 1];
+  casadi_real* res[SZ_RES + 1];
+  arg[0] = z; arg[1] = u; arg[2] = c->p;
   res[0] = f;
   c->nfev++;
-  return ROS_RHS(arg, res, c->iw, c->w, 0);
+  return ROS_RHS_U(arg, res, c->iw, c->w, 0);
+}
+
+/* f at (z, tau). */
+static int f_eval(ctx_t* c, const double* z, double tau, double* f) {
+  double u[NU_ROOM];
+  u_eval(c, tau, u);
+  return fu_eval(c, z, u, f);
 }
 
 /* f, df/dz (column-major) and df/dtau at (z, tau) in one call. */
@@ -130,44 +151,6 @@ static int wall_within(ctx_t* c, const double* zi, const double* fi, double wind
   return -1;
 }
 
-#ifdef ROS_STAGE_LU
-/* LU with partial pivoting of E = I/(h gamma) - J (J column-major); 0 if singular. */
-static int lu_factor(double fac, const double* J, double E[NZ][NZ], int piv[NZ]) {
-  for (int i = 0; i < NZ; i++)
-    for (int j = 0; j < NZ; j++) E[i][j] = (i == j ? fac : 0.0) - J[i + NZ * j];
-  for (int k = 0; k < NZ; k++) {
-    int r = k; double big = fabs(E[k][k]);
-    for (int i = k + 1; i < NZ; i++) if (fabs(E[i][k]) > big) { big = fabs(E[i][k]); r = i; }
-    if (!(big > 0.0) || !isfinite(big)) return 0;
-    piv[k] = r;
-    if (r != k) for (int j = 0; j < NZ; j++) { double t = E[k][j]; E[k][j] = E[r][j]; E[r][j] = t; }
-    const double dinv = 1.0 / E[k][k];
-    for (int i = k + 1; i < NZ; i++) {
-      double l = E[i][k] * dinv;
-      E[i][k] = l;
-      for (int j = k + 1; j < NZ; j++) E[i][j] -= l * E[k][j];
-    }
-    E[k][k] = dinv;  /* lu_solve multiplies by the reciprocal pivot */
-  }
-  return 1;
-}
-
-/* Whole rows (multipliers included) were swapped: permute b first, then substitute. */
-static void lu_solve(double E[NZ][NZ], const int piv[NZ], double* b) {
-  for (int k = 0; k < NZ; k++) {
-    int r = piv[k];
-    if (r != k) { double t = b[k]; b[k] = b[r]; b[r] = t; }
-  }
-  for (int k = 0; k < NZ; k++)
-    for (int i = k + 1; i < NZ; i++) b[i] -= E[i][k] * b[k];
-  for (int k = NZ - 1; k >= 0; k--) {
-    for (int j = k + 1; j < NZ; j++) b[k] -= E[k][j] * b[j];
-    b[k] *= E[k][k];
-  }
-}
-
-#else
-
 /* The transposed inverse of E = I fac - J (J column-major): (E^T)^-1 by Gauss-Jordan
    elimination with partial pivoting on [E^T | I], whole rows at a time (vector
    operations; E^T's rows are J's columns). 0 if singular. */
@@ -197,58 +180,111 @@ static int gj_inverse_t(double fac, const double* J, double Et[NZ][NZ]) {
   return 1;
 }
 
-#endif
+/* The operands of one Rosenbrock step (a lane: steps of independent integrations are
+   computed together, stage by stage, see ros_step2). */
+typedef struct {
+  ctx_t* c;
+  const double *z, *f0, *J, *ft;
+  double tau, h;
+  double (*k)[NZ];
+  double* zn;
+} step_io;
 
-/* One Rosenbrock step of size h from (tau, z) with f0, J, ft at (tau, z), in the form of
-   rodas.f: (I/(h gamma) - J) k_s = f(tau + alpha_s h, z + sum_j A_sj k_j)
+/* The stages of nl independent steps, each lane's arithmetic exactly as a step alone
+   (rodas.f): (I/(h gamma) - J) k_s = f(tau + alpha_s h, z + sum_j A_sj k_j)
    + sum_j (C_sj / h) k_j + h d_s ft. The last stage's k is the error estimate, and
-   z_new = (last stage's argument) + k_last (stiffly accurate). Returns 0 on success, 5 if
-   the matrix is singular, 4 on a non-finite value. */
-static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
-                    const double* J, const double* ft, double k[NS][NZ], double* zn) {
-  double y[NZ], dy[NZ];
-#ifdef ROS_STAGE_LU
-  double E[NZ][NZ]; int piv[NZ];
-  if (!lu_factor(1.0 / (h * GAMMA), J, E, piv)) return 5;
-#else
-  /* The explicit inverse: each stage is then a matrix-vector product of 16 independent
-     products instead of a serial triangular solve. A/B against -DROS_STAGE_LU (40 bench
-     points, process time): 2.5% faster, same existence, FITs within 3e-6 points. By
-     Gauss-Jordan (vector row operations) instead of LU + NZ solves: 3% (43.0 -> 41.8 ms),
-     escape times within 4e-9, FITs within 1.1e-6 points. */
-  double EinvT[NZ][NZ]; /* transposed: column j of the inverse is EinvT[j] */
-  if (!gj_inverse_t(1.0 / (h * GAMMA), J, EinvT)) return 5;
-#endif
-  const double hi = 1.0 / h;
+   z_new = (last stage's argument) + k_last (stiffly accurate). EinvT[l]: lane l's
+   transposed inverse (gj_inverse_t). Returns the lanes with a non-finite value or a
+   failed evaluation (bit l set). Always inlined with a constant nl, so that each lane
+   count is compiled on its own. */
+static inline __attribute__((always_inline)) int ros_stages(const int nl, const step_io* s,
+                                                           double EinvT[][NZ][NZ]) {
+  double y[2][NZ], dy[2][NZ], hi[2];
+  /* The inputs at every stage's time first: they do not depend on the stages, so the
+     signal (a sin) is evaluated off their chain; a node repeated in the tableau (the
+     stiffly accurate stages at alpha = 1) reuses its value. */
+  double us[2][NS][NU_ROOM];
+  int bad = 0;
+  for (int l = 0; l < nl; l++) {
+    hi[l] = 1.0 / s[l].h;
+#pragma GCC unroll 16
+    for (int st = 1; st < NS; st++) {
+      int same = 0;
+      for (int j = 1; j < st; j++)
+        if (RALPHA[j] == RALPHA[st]) same = j;
+      if (same) memcpy(us[l][st], us[l][same], sizeof us[l][st]);
+      else u_eval(s[l].c, s[l].tau + RALPHA[st] * s[l].h, us[l][st]);
+    }
+  }
   /* The stages unrolled (the tableau's coefficients become constants) and every sum
      over states innermost (one vector operation for a few states), each component
      summed in the order written in rodas.f. A/B: 4% on the 40 bench points, the same
      numbers. */
 #pragma GCC unroll 16
   for (int st = 0; st < NS; st++) {
-    memcpy(y, z, sizeof y);
-    for (int j = 0; j < st; j++)
-      for (int i = 0; i < NZ; i++) y[i] += RA[st][j] * k[j][i];
-    if (st == 0) memcpy(dy, f0, sizeof dy);
-    else if (f_eval(c, y, tau + RALPHA[st] * h, dy)) return 4;
-    double acc[NZ];
-    for (int i = 0; i < NZ; i++) acc[i] = dy[i] + h * RD[st] * ft[i];
-    for (int j = 0; j < st; j++)
-      for (int i = 0; i < NZ; i++) acc[i] += RC[st][j] * hi * k[j][i];
-#ifndef ROS_STAGE_LU
-    for (int i = 0; i < NZ; i++) k[st][i] = 0.0;
-    for (int j = 0; j < NZ; j++)
-      for (int i = 0; i < NZ; i++) k[st][i] += EinvT[j][i] * acc[j];
-#else
-    memcpy(k[st], acc, sizeof acc);
-    lu_solve(E, piv, k[st]);
-#endif
+    for (int l = 0; l < nl; l++) {
+      double(*k)[NZ] = s[l].k;
+      memcpy(y[l], s[l].z, sizeof y[l]);
+      for (int j = 0; j < st; j++)
+        for (int i = 0; i < NZ; i++) y[l][i] += RA[st][j] * k[j][i];
+      if (st == 0) memcpy(dy[l], s[l].f0, sizeof dy[l]);
+      else if (fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
+    }
+    for (int l = 0; l < nl; l++) {
+      double(*k)[NZ] = s[l].k;
+      const double h = s[l].h, *ft = s[l].ft;
+      double acc[NZ];
+      for (int i = 0; i < NZ; i++) acc[i] = dy[l][i] + h * RD[st] * ft[i];
+      for (int j = 0; j < st; j++)
+        for (int i = 0; i < NZ; i++) acc[i] += RC[st][j] * hi[l] * k[j][i];
+      for (int i = 0; i < NZ; i++) k[st][i] = 0.0;
+      for (int j = 0; j < NZ; j++)
+        for (int i = 0; i < NZ; i++) k[st][i] += EinvT[l][j][i] * acc[j];
+    }
   }
-  for (int i = 0; i < NZ; i++) {
-    zn[i] = y[i] + k[NS - 1][i];
-    if (!isfinite(zn[i])) return 4;
+  for (int l = 0; l < nl; l++)
+    for (int i = 0; i < NZ; i++) {
+      s[l].zn[i] = y[l][i] + s[l].k[NS - 1][i];
+      if (!isfinite(s[l].zn[i])) bad |= 1 << l;
+    }
+  return bad;
+}
+
+/* One Rosenbrock step of size h from (tau, z) with f0, J, ft at (tau, z) (ros_stages).
+   Returns 0 on success, 5 if the matrix is singular, 4 on a non-finite value.
+   The explicit inverse: each stage is then a matrix-vector product of 16 independent
+   products instead of a serial triangular solve. A/B against LU (40 bench points,
+   process time): 2.5% faster, same existence, FITs within 3e-6 points. By Gauss-Jordan
+   (vector row operations) instead of LU + NZ solves: 3% (43.0 -> 41.8 ms), escape times
+   within 4e-9, FITs within 1.1e-6 points. */
+static int ros_step_io(const step_io* s) {
+  double EinvT[1][NZ][NZ]; /* transposed: column j of the inverse is EinvT[0][j] */
+  if (!gj_inverse_t(1.0 / (s->h * GAMMA), s->J, EinvT[0])) return 5;
+  return ros_stages(1, s, EinvT) ? 4 : 0;
+}
+
+static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
+                    const double* J, const double* ft, double k[NS][NZ], double* zn) {
+  const step_io s = {c, z, f0, J, ft, tau, h, k, zn};
+  return ros_step_io(&s);
+}
+
+/* Two independent steps at once (rc[l] as ros_step's). The stages of one step form a
+   chain (each needs the one before), so a lone step leaves most of the core idle while
+   it waits on divisions, square roots and sin; the two chains interleaved fill it:
+   ~250 instead of ~350 ns per step in a micro-benchmark, the same numbers. */
+static void ros_step2(const step_io s[2], int rc[2]) {
+  double EinvT[2][NZ][NZ];
+  const int ok0 = gj_inverse_t(1.0 / (s[0].h * GAMMA), s[0].J, EinvT[0]);
+  const int ok1 = gj_inverse_t(1.0 / (s[1].h * GAMMA), s[1].J, EinvT[1]);
+  if (!(ok0 && ok1)) { /* rare: the other lane alone */
+    rc[0] = ok0 ? ros_step_io(&s[0]) : 5;
+    rc[1] = ok1 ? ros_step_io(&s[1]) : 5;
+    return;
   }
-  return 0;
+  const int bad = ros_stages(2, s, EinvT);
+  rc[0] = bad & 1 ? 4 : 0;
+  rc[1] = bad & 2 ? 4 : 0;
 }
 
 /* Dense output of the last accepted step at s = (tau_q - tau)/h in [0, 1]:
@@ -357,225 +393,283 @@ static void emit_dense(ctx_t* c, long kend, const double* z0, const double* z1,
   }
 }
 
-/* Integrate from tau_at(&c, 0) to tau_out[n_out-1].
+/* An integration as a state machine, so that the steps of two integrations can be
+   computed together (ros_step2) while everything else stays per integration:
+     run_begin; while (run_prepare(r)) { rc = step(r); if (!run_after(r, rc)) break; }
+     status = run_end(r, cp);
+   integrates from tau_at(c, 0) to tau_out[n_out-1].
    tau_break (n_break, increasing): where the right-hand side is not smooth (the input
    changes sign); steps end exactly there instead of being rejected across them.
    x_out (n_out x NZ): states x at the grid times reached inside Omega.
    result: [tau where it stopped, tau_escape, x_escape (NZ)]
    counts: [status, steps, rhs evals, n_in, jacobians, rejected, face, polish evals]  */
+typedef struct {
+  ctx_t c;
+  long n_out, n_break, max_steps;
+  const double* tau_break;
+  double rtol, atol, escape_rtol;
+  double* result;
+  long* counts;
+  double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
+  double tau, tend, h, h_req, tstop;
+  /* perracc = erracc^ERR_EXP, kept from the previous accepted step: one pow per step. */
+  double hacc, erracc, perracc;
+  long steps, since_out, njac, nrej, n_bad, kb, status, face;
+  int reject, have_jac, after_break, last, at_break;
+} run_t;
+
+static void run_begin(run_t* r, const ctx_t* cp, const double* z0, long n_break,
+                      const double* tau_break, double rtol, double atol, long max_steps,
+                      double escape_rtol, double h0, double* result, long* counts) {
+  r->c = *cp;
+  ctx_t* c = &r->c;
+  r->n_out = c->n_out; r->n_break = n_break; r->tau_break = tau_break;
+  r->rtol = rtol; r->atol = atol; r->max_steps = max_steps; r->escape_rtol = escape_rtol;
+  r->result = result; r->counts = counts;
+  r->tau = tau_at(c, 0); r->tend = tau_at(c, r->n_out - 1);
+  r->h = h0 > 0 ? h0 : 1e-6 * (r->tend - r->tau);
+  r->hacc = r->erracc = r->perracc = 0.0;
+  r->steps = r->since_out = r->njac = r->nrej = r->n_bad = r->kb = 0;
+  r->status = ST_INSIDE; r->face = -1;
+  r->reject = r->have_jac = r->after_break = 0;
+  memcpy(r->z, z0, sizeof r->z);
+  c->kout = 0;
+  c->fill = 0;
+  emit(c, r->z);
+  result[0] = r->tau; result[1] = NAN;
+  for (int i = 0; i < NZ; i++) result[2 + i] = NAN;
+  counts[7] = 0;
+}
+
+/* Up to the next step: 1 if a step of size r->h from (r->tau, r->z) is to be taken (f0,
+   J, ft ready), 0 when the integration has ended (r->status). */
+static int run_prepare(run_t* r) {
+  ctx_t* c = &r->c;
+  const double* p = c->p;
+  double *z = r->z, *f0 = r->f0, *J = r->J, *ft = r->ft;
+  if (r->tau >= r->tend) { r->status = ST_INSIDE; return 0; }
+  if (r->since_out >= r->max_steps) { r->status = 2; return 0; }
+  if (!(0.1 * fabs(r->h) > fabs(r->tau) * 1e-14) || !(r->h > 1e-300)) { r->status = 3; return 0; }
+  r->last = 0; r->at_break = 0;
+  r->h_req = r->h; r->tstop = r->tend;
+  while (r->kb < r->n_break && r->tau_break[r->kb] <= r->tau) r->kb++;
+  if (r->kb < r->n_break && r->tau_break[r->kb] < r->tend) r->tstop = r->tau_break[r->kb];
+  if (r->tau + 1.0001 * r->h >= r->tstop) {
+    r->h = r->tstop - r->tau;
+    if (r->tstop == r->tend) r->last = 1; else r->at_break = 1;
+  }
+  if (!r->have_jac) {
+    /* Right after a breakpoint the input is ~0 with either sign: take J and df/dtau
+       from the side the step goes to (1e-12 in tau is far above sin's rounding). */
+    if (jac_eval(c, z, r->after_break ? r->tau + 1e-12 : r->tau, f0, J, ft)) { r->status = 4; return 0; }
+    int finite = 1;
+    for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
+    for (int i = 0; i < NZ * NZ; i++) finite &= isfinite(J[i]);
+    if (!finite) { r->status = 4; return 0; }
+    r->njac++; r->have_jac = 1;
+  }
+  if (r->h <= r->escape_rtol * fmax(r->tau - c->tau0, 1e-300)) {
+    /* Steps below the escape tolerance: the state is pinned against a face (at a wall
+       the clamp of s at +-L/2 (1 - 1e-12) and the vanishing volume stall the steps).
+       The margins are affine in z, so m(z + d f0) = m(z) + d (m(z + f0) - m(z)): if a
+       face is reached within the escape tolerance at the current rate, that is the
+       escape. */
+    double m0[NM], m1[NM], zf[NZ], ze[NZ];
+    for (int i = 0; i < NZ; i++) zf[i] = z[i] + f0[i];
+    margins(c, z, m0);
+    margins(c, zf, m1);
+    double dmin = INFINITY, dj[NM]; int fk = -1;
+    for (int j = 0; j < NM; j++) {
+      double rate = m1[j] - m0[j];
+      dj[j] = rate < 0 ? m0[j] / -rate : INFINITY;
+      if (dj[j] < dmin) { dmin = dj[j]; fk = j; }
+    }
+    double window = r->escape_rtol * fmax(r->tau + dmin - c->tau0, 1e-300);
+    if (fk >= 0 && dmin <= window) {
+      /* A wall reached within the window wins (the first open face, as escape_face). */
+      for (int j = NM - 1; j >= 0; j--)
+        if (FACE_STRICT[j] && dj[j] <= window) { fk = j; dmin = dj[j]; }
+      for (int i = 0; i < NZ; i++) ze[i] = z[i] + dmin * f0[i];
+      while (c->kout < r->n_out && tau_at(c, c->kout) < r->tau + dmin) emit(c, z);
+      r->face = fk;
+      r->result[1] = r->tau + dmin;
+      store(p, ze, r->result + 2);
+      r->tau = r->tau + dmin;
+      r->status = ST_ESCAPED;
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* After the step (ros_step's return code rc; k, zn filled): control, output, escape. 1 to
+   go on, 0 when the integration has ended. */
+static int run_after(run_t* r, int rc) {
+  ctx_t* c = &r->c;
+  const double* p = c->p;
+  double *z = r->z, *zn = r->zn, *f0 = r->f0, *J = r->J, *ft = r->ft, *m = r->m;
+  double(*k)[NZ] = r->k, (*q)[NZ] = r->q;
+  double err = INFINITY;
+  if (rc == 0) {
+    err = 0.0;
+    for (int i = 0; i < NZ; i++) {
+      double sk = r->atol + r->rtol * fmax(fabs(z[i]), fabs(zn[i]));
+      double e = k[NS - 1][i] / sk;
+      err += e * e;
+    }
+    err = sqrt(err / NZ);
+  }
+  if (rc == 5 || !isfinite(err)) {
+    /* Singular matrix or non-finite values: a much smaller step. */
+    if (++r->n_bad > 20) { r->status = rc == 5 ? 5 : 4; return 0; }
+    r->h *= 0.2; r->reject = 1; r->nrej++;
+    return 1;
+  }
+  const double perr = pow(err, ERR_EXP);
+  double fac = fmax(FAC2, fmin(FAC1, perr / SAFE));
+  double hnew = r->h / fac;
+  if (err <= 1.0) {
+    /* Accepted. Gustafsson's predictive controller. */
+    r->n_bad = 0;
+    r->steps++; r->since_out++;
+    if (r->steps > 1) {
+      /* (err^2 / erracc)^e = perr^2 / erracc^e */
+      double facgus = (r->hacc / r->h) * (perr * perr / r->perracc) / SAFE;
+      facgus = fmax(FAC2, fmin(FAC1, facgus));
+      fac = fmax(fac, facgus);
+      hnew = r->h / fac;
+    }
+    r->hacc = r->h;
+    r->erracc = fmax(1.0e-2, err);
+    r->perracc = r->erracc > err ? pow(r->erracc, ERR_EXP) : perr;
+    for (int mq = 0; mq < NQ; mq++) {
+      for (int i = 0; i < NZ; i++) q[mq][i] = 0.0;
+      for (int j = 0; j < NS; j++)
+        for (int i = 0; i < NZ; i++) q[mq][i] += RH[mq][j] * k[j][i];
+    }
+    double tau_new = r->last ? r->tend : (r->at_break ? r->tstop : r->tau + r->h);
+    margins(c, zn, m);
+    if (!inside(m)) {
+      /* Left Omega in (tau, tau + h]: bracket on the dense output. */
+      double sa = 0.0, sb = 1.0, ga, gb;
+      double mo[NM];
+      margins(c, z, mo);
+      ga = min_margin(mo, 0);
+      gb = min_margin(m, 0);
+      for (int j = 1; j < 8; j++) {
+        double s = j / 8.0, g = g_dense(c, z, zn, q, s);
+        if (g <= 0) { sb = s; gb = g; break; }
+        sa = s; ga = g;
+      }
+      /* Illinois on the dense output. */
+      int side = 0;
+      for (int it = 0; it < 100 && sb - sa > 1e-14; it++) {
+        double s = sb - gb * (sb - sa) / (gb - ga);
+        if (!(s > sa && s < sb)) s = 0.5 * (sa + sb);
+        double g = g_dense(c, z, zn, q, s);
+        if (g > 0) { sa = s; ga = g; if (side == 1) gb *= 0.5; side = 1; }
+        else { sb = s; gb = g; if (side == -1) ga *= 0.5; side = -1; }
+      }
+      double s_dense = sb;
+      /* Polish with exact sub-steps: Illinois on [0, 1], first trial at the dense root. */
+      long nf0 = c->nfev;
+      double zs[NZ], zb[NZ], za[NZ];
+      double a = 0.0, b = 1.0, fa = min_margin(mo, 0), fb = min_margin(m, 0);
+      memcpy(zb, zn, sizeof zb);
+      memcpy(za, z, sizeof za);
+      side = 0;
+      for (int it = 0; it < 200; it++) {
+        double xtol = r->escape_rtol * fmax(r->tau + b * r->h - c->tau0, 1e-300) / r->h;
+        if (b - a <= xtol) break;
+        double s = (it == 0) ? s_dense : b - fb * (b - a) / (fb - fa);
+        if (!(s > a && s < b)) s = 0.5 * (a + b);
+        int ok = 1;
+        double g = g_exact(c, z, r->tau, r->h, f0, J, ft, s, zs, &ok);
+        if (!ok) break;
+        if (g > 0) { a = s; fa = g; memcpy(za, zs, sizeof za); if (side == 1) fb *= 0.5; side = 1; }
+        else { b = s; fb = g; memcpy(zb, zs, sizeof zb); if (side == -1) fa *= 0.5; side = -1; }
+      }
+      r->counts[7] = c->nfev - nf0;
+      double tau_e = (b >= 1.0) ? tau_new : r->tau + b * r->h;
+      emit_dense(c, grid_end(c, tau_e, 1), z, zn, q, r->tau, r->h);
+      double me[NM], fza[NZ];
+      margins(c, zb, me);
+      r->face = escape_face(me);
+      if (!FACE_STRICT[r->face] && !f_eval(c, za, r->tau + a * r->h, fza)) {
+        int w = wall_within(c, za, fza, r->escape_rtol * (tau_e - c->tau0) + (b - a) * r->h);
+        if (w >= 0) r->face = w;
+      }
+      r->result[1] = tau_e;
+      store(p, zb, r->result + 2);
+      r->tau = tau_e;
+      r->status = ST_ESCAPED;
+      return 0;
+    }
+    const long kend = grid_end(c, tau_new, 0);
+    if (kend > c->kout) r->since_out = 0;
+    emit_dense(c, kend, z, zn, q, r->tau, r->h);
+    memcpy(z, zn, sizeof r->z);
+    r->tau = tau_new;
+    r->have_jac = 0;
+    r->after_break = r->at_break;
+    if (r->reject) hnew = fmin(hnew, r->h);
+    /* A step cut short at a breakpoint says nothing against the step size before. */
+    if (r->at_break) hnew = fmax(hnew, fmin(r->h_req, 6.0 * r->h));
+    r->reject = 0;
+    r->h = hnew;
+  } else {
+    /* Rejected. A step that ends outside Omega and is already shorter than the
+       escape tolerance brackets the escape: at a wall (s -> +-L/2, volume -> 0) the
+       dynamics are singular and the step size would otherwise collapse there. */
+    margins(c, zn, m);
+    if (!inside(m) && r->h <= r->escape_rtol * fmax(r->tau + r->h - c->tau0, 1e-300)) {
+      r->face = escape_face(m);
+      if (!FACE_STRICT[r->face]) {
+        int w = wall_within(c, z, f0, r->escape_rtol * (r->tau + r->h - c->tau0) + r->h);
+        if (w >= 0) r->face = w;
+      }
+      while (c->kout < r->n_out && tau_at(c, c->kout) < r->tau + r->h) emit(c, z);
+      r->result[1] = r->tau + r->h;
+      store(p, zn, r->result + 2);
+      r->tau = r->tau + r->h;
+      r->status = ST_ESCAPED;
+      return 0;
+    }
+    r->reject = 1; r->nrej++;
+    r->h = hnew;
+  }
+  return 1;
+}
+
+static step_io run_step_io(run_t* r) {
+  const step_io s = {&r->c, r->z, r->f0, r->J, r->ft, r->tau, r->h, r->k, r->zn};
+  return s;
+}
+
+/* The status; kout and nfev are copied back to cp. */
+static int run_end(run_t* r, ctx_t* cp) {
+  ctx_t* c = &r->c;
+  long* counts = r->counts;
+  flush(c);
+  r->result[0] = r->tau;
+  counts[0] = r->status; counts[1] = r->steps; counts[2] = c->nfev; counts[3] = c->kout;
+  counts[4] = r->njac; counts[5] = r->nrej; counts[6] = r->face;
+  cp->kout = c->kout; cp->nfev = c->nfev;
+  return (int)r->status;
+}
+
+/* One integration alone. */
 static int integrate_core(ctx_t* cp, const double* z0, long n_break, const double* tau_break,
                           double rtol, double atol, long max_steps, double escape_rtol,
                           double h0, double* result, long* counts) {
-  ctx_t c = *cp;  /* local copy (fast access); kout and nfev are copied back */
-  const double* p = c.p;
-  const long n_out = c.n_out;
-  double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
-  double tau = tau_at(&c, 0), tend = tau_at(&c, n_out - 1);
-  double h = h0 > 0 ? h0 : 1e-6 * (tend - tau);
-  /* perracc = erracc^ERR_EXP, kept from the previous accepted step: one pow per step. */
-  double hacc = 0.0, erracc = 0.0, perracc = 0.0, hopt = h;
-  long steps = 0, since_out = 0, njac = 0, nrej = 0, n_bad = 0;
-  long kb = 0, status = ST_INSIDE, face = -1;
-  int reject = 0, have_jac = 0, after_break = 0;
-  memcpy(z, z0, sizeof z);
-  c.kout = 0;
-  c.fill = 0;
-  emit(&c, z);
-  result[0] = tau; result[1] = NAN;
-  for (int i = 0; i < NZ; i++) result[2 + i] = NAN;
-  counts[7] = 0;
-  for (;;) {
-    if (tau >= tend) { status = ST_INSIDE; break; }
-    if (since_out >= max_steps) { status = 2; break; }
-    if (!(0.1 * fabs(h) > fabs(tau) * 1e-14) || !(h > 1e-300)) { status = 3; break; }
-    int last = 0, at_break = 0;
-    double h_req = h, tstop = tend;
-    while (kb < n_break && tau_break[kb] <= tau) kb++;
-    if (kb < n_break && tau_break[kb] < tend) tstop = tau_break[kb];
-    if (tau + 1.0001 * h >= tstop) {
-      h = tstop - tau;
-      if (tstop == tend) last = 1; else at_break = 1;
-    }
-    if (!have_jac) {
-      /* Right after a breakpoint the input is ~0 with either sign: take J and df/dtau
-         from the side the step goes to (1e-12 in tau is far above sin's rounding). */
-      if (jac_eval(&c, z, after_break ? tau + 1e-12 : tau, f0, J, ft)) { status = 4; break; }
-      int finite = 1;
-      for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
-      for (int i = 0; i < NZ * NZ; i++) finite &= isfinite(J[i]);
-      if (!finite) { status = 4; break; }
-      njac++; have_jac = 1;
-    }
-    if (h <= escape_rtol * fmax(tau - c.tau0, 1e-300)) {
-      /* Steps below the escape tolerance: the state is pinned against a face (at a wall
-         the clamp of s at +-L/2 (1 - 1e-12) and the vanishing volume stall the steps).
-         The margins are affine in z, so m(z + d f0) = m(z) + d (m(z + f0) - m(z)): if a
-         face is reached within the escape tolerance at the current rate, that is the
-         escape. */
-      double m0[NM], m1[NM], zf[NZ], ze[NZ];
-      for (int i = 0; i < NZ; i++) zf[i] = z[i] + f0[i];
-      margins(&c, z, m0);
-      margins(&c, zf, m1);
-      double dmin = INFINITY, dj[NM]; int fk = -1;
-      for (int j = 0; j < NM; j++) {
-        double rate = m1[j] - m0[j];
-        dj[j] = rate < 0 ? m0[j] / -rate : INFINITY;
-        if (dj[j] < dmin) { dmin = dj[j]; fk = j; }
-      }
-      double window = escape_rtol * fmax(tau + dmin - c.tau0, 1e-300);
-      if (fk >= 0 && dmin <= window) {
-        /* A wall reached within the window wins (the first open face, as escape_face). */
-        for (int j = NM - 1; j >= 0; j--)
-          if (FACE_STRICT[j] && dj[j] <= window) { fk = j; dmin = dj[j]; }
-        for (int i = 0; i < NZ; i++) ze[i] = z[i] + dmin * f0[i];
-        while (c.kout < n_out && tau_at(&c, c.kout) < tau + dmin) emit(&c, z);
-        face = fk;
-        result[1] = tau + dmin;
-        store(p, ze, result + 2);
-        tau = tau + dmin;
-        status = ST_ESCAPED;
-        break;
-      }
-    }
-    int rc = ros_step(&c, z, tau, h, f0, J, ft, k, zn);
-    double err = INFINITY;
-    if (rc == 0) {
-      err = 0.0;
-      for (int i = 0; i < NZ; i++) {
-        double sk = atol + rtol * fmax(fabs(z[i]), fabs(zn[i]));
-        double e = k[NS - 1][i] / sk;
-        err += e * e;
-      }
-      err = sqrt(err / NZ);
-    }
-    if (rc == 5 || !isfinite(err)) {
-      /* Singular matrix or non-finite values: a much smaller step. */
-      if (++n_bad > 20) { status = rc == 5 ? 5 : 4; break; }
-      h *= 0.2; reject = 1; nrej++;
-      continue;
-    }
-    const double perr = pow(err, ERR_EXP);
-    double fac = fmax(FAC2, fmin(FAC1, perr / SAFE));
-    double hnew = h / fac;
-    if (err <= 1.0) {
-      /* Accepted. Gustafsson's predictive controller. */
-      n_bad = 0;
-      steps++; since_out++;
-      if (steps > 1) {
-        /* (err^2 / erracc)^e = perr^2 / erracc^e */
-        double facgus = (hacc / h) * (perr * perr / perracc) / SAFE;
-        facgus = fmax(FAC2, fmin(FAC1, facgus));
-        fac = fmax(fac, facgus);
-        hnew = h / fac;
-      }
-      hacc = h;
-      erracc = fmax(1.0e-2, err);
-      perracc = erracc > err ? pow(erracc, ERR_EXP) : perr;
-      for (int mq = 0; mq < NQ; mq++) {
-        for (int i = 0; i < NZ; i++) q[mq][i] = 0.0;
-        for (int j = 0; j < NS; j++)
-          for (int i = 0; i < NZ; i++) q[mq][i] += RH[mq][j] * k[j][i];
-      }
-      double tau_new = last ? tend : (at_break ? tstop : tau + h);
-      margins(&c, zn, m);
-      if (!inside(m)) {
-        /* Left Omega in (tau, tau + h]: bracket on the dense output. */
-        double sa = 0.0, sb = 1.0, ga, gb;
-        double mo[NM];
-        margins(&c, z, mo);
-        ga = min_margin(mo, 0);
-        gb = min_margin(m, 0);
-        for (int j = 1; j < 8; j++) {
-          double s = j / 8.0, g = g_dense(&c, z, zn, q, s);
-          if (g <= 0) { sb = s; gb = g; break; }
-          sa = s; ga = g;
-        }
-        /* Illinois on the dense output. */
-        int side = 0;
-        for (int it = 0; it < 100 && sb - sa > 1e-14; it++) {
-          double s = sb - gb * (sb - sa) / (gb - ga);
-          if (!(s > sa && s < sb)) s = 0.5 * (sa + sb);
-          double g = g_dense(&c, z, zn, q, s);
-          if (g > 0) { sa = s; ga = g; if (side == 1) gb *= 0.5; side = 1; }
-          else { sb = s; gb = g; if (side == -1) ga *= 0.5; side = -1; }
-        }
-        double s_dense = sb;
-        /* Polish with exact sub-steps: Illinois on [0, 1], first trial at the dense root. */
-        long nf0 = c.nfev;
-        double zs[NZ], zb[NZ], za[NZ];
-        double a = 0.0, b = 1.0, fa = min_margin(mo, 0), fb = min_margin(m, 0);
-        memcpy(zb, zn, sizeof zb);
-        memcpy(za, z, sizeof za);
-        side = 0;
-        for (int it = 0; it < 200; it++) {
-          double xtol = escape_rtol * fmax(tau + b * h - c.tau0, 1e-300) / h;
-          if (b - a <= xtol) break;
-          double s = (it == 0) ? s_dense : b - fb * (b - a) / (fb - fa);
-          if (!(s > a && s < b)) s = 0.5 * (a + b);
-          int ok = 1;
-          double g = g_exact(&c, z, tau, h, f0, J, ft, s, zs, &ok);
-          if (!ok) break;
-          if (g > 0) { a = s; fa = g; memcpy(za, zs, sizeof za); if (side == 1) fb *= 0.5; side = 1; }
-          else { b = s; fb = g; memcpy(zb, zs, sizeof zb); if (side == -1) fa *= 0.5; side = -1; }
-        }
-        counts[7] = c.nfev - nf0;
-        double tau_e = (b >= 1.0) ? tau_new : tau + b * h;
-        emit_dense(&c, grid_end(&c, tau_e, 1), z, zn, q, tau, h);
-        double me[NM], fza[NZ];
-        margins(&c, zb, me);
-        face = escape_face(me);
-        if (!FACE_STRICT[face] && !f_eval(&c, za, tau + a * h, fza)) {
-          int w = wall_within(&c, za, fza, escape_rtol * (tau_e - c.tau0) + (b - a) * h);
-          if (w >= 0) face = w;
-        }
-        result[1] = tau_e;
-        store(p, zb, result + 2);
-        tau = tau_e;
-        status = ST_ESCAPED;
-        break;
-      }
-      const long kend = grid_end(&c, tau_new, 0);
-      if (kend > c.kout) since_out = 0;
-      emit_dense(&c, kend, z, zn, q, tau, h);
-      memcpy(z, zn, sizeof z);
-      tau = tau_new;
-      have_jac = 0;
-      after_break = at_break;
-      if (reject) hnew = fmin(hnew, h);
-      /* A step cut short at a breakpoint says nothing against the step size before. */
-      if (at_break) hnew = fmax(hnew, fmin(h_req, 6.0 * h));
-      reject = 0;
-      hopt = hnew;
-      h = hnew;
-    } else {
-      /* Rejected. A step that ends outside Omega and is already shorter than the
-         escape tolerance brackets the escape: at a wall (s -> +-L/2, volume -> 0) the
-         dynamics are singular and the step size would otherwise collapse there. */
-      margins(&c, zn, m);
-      if (!inside(m) && h <= escape_rtol * fmax(tau + h - c.tau0, 1e-300)) {
-        face = escape_face(m);
-        if (!FACE_STRICT[face]) {
-          int w = wall_within(&c, z, f0, escape_rtol * (tau + h - c.tau0) + h);
-          if (w >= 0) face = w;
-        }
-        while (c.kout < n_out && tau_at(&c, c.kout) < tau + h) emit(&c, z);
-        result[1] = tau + h;
-        store(p, zn, result + 2);
-        tau = tau + h;
-        status = ST_ESCAPED;
-        break;
-      }
-      reject = 1; nrej++;
-      h = hnew;
-    }
+  run_t r;
+  run_begin(&r, cp, z0, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0, result,
+            counts);
+  while (run_prepare(&r)) {
+    const step_io s = run_step_io(&r);
+    if (!run_after(&r, ros_step_io(&s))) break;
   }
-  (void)hopt;
-  flush(&c);
-  result[0] = tau;
-  counts[0] = status; counts[1] = steps; counts[2] = c.nfev; counts[3] = c.kout;
-  counts[4] = njac; counts[5] = nrej; counts[6] = face;
-  cp->kout = c.kout; cp->nfev = c.nfev;
-  return (int)status;
+  return run_end(&r, cp);
 }
 
 /* One simulation: integrate_core on the grid tau_out (n_out), states kept in x_out; the

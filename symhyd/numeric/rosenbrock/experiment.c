@@ -154,6 +154,100 @@ static void expm_scaled(long n, const double* M, double h, double* E) {
   }
 }
 
+/* The arguments of ros_experiment (below). */
+typedef struct {
+  long np;
+  const double *z0, *p, *brk, *Abar, *zh0, *hstep, *Cy;
+  const long *n_out, *boff, *na;
+  double rtol, atol, escape_rtol;
+  long max_steps;
+  long *status, *face, *counts, *n_fit;
+  double *res, *fit, *x_keep, *xhat_keep;
+} chunk_t;
+
+/* A point in progress: its integration (run_t), its observer and its share of the wall
+   time so far. */
+typedef struct {
+  long i;
+  run_t r;
+  obs_t o;
+  double sec;
+} lane_t;
+
+static double now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* Start point i in lane L: 0 if it cannot run (a generator of another size). */
+static int point_begin(const chunk_t* k, long i, lane_t* L) {
+  ctx_t c;
+  obs_t* o = &L->o;
+  memset(&c, 0, sizeof c);
+  memset(o, 0, sizeof *o);
+  L->i = i;
+  if (k->na[i] != NA) { k->status[i] = -1; return 0; }
+  expm_scaled(NA, k->Abar + NA_MAX * NA_MAX * i, k->hstep[i], o->Phi);
+  memcpy(o->zh, k->zh0 + NA_MAX * i, NA * sizeof(double));
+  o->Cy = k->Cy + NY * NZ * i;
+  o->xhat_out = i == 0 ? k->xhat_keep : 0;
+  c.p = k->p + k->np * i;
+  c.n_out = k->n_out[i];
+  c.n_uni = k->n_out[i] - 1;
+  c.x_out = i == 0 ? k->x_keep : 0;
+  c.obs = o; /* the lane's own observer (run_begin copies c, the pointer stays valid) */
+  run_begin(&L->r, &c, k->z0 + NZ * i, k->boff[i + 1] - k->boff[i], k->brk + k->boff[i],
+            k->rtol, k->atol, k->max_steps, k->escape_rtol, 0.0, k->res + (2 + NZ) * i,
+            k->counts + 8 * i);
+  return 1;
+}
+
+/* Point L->i has ended: its status, escape face and FITs. */
+static void point_end(const chunk_t* k, lane_t* L) {
+  const long i = L->i;
+  const obs_t* o = &L->o;
+  ctx_t c;
+  k->status[i] = run_end(&L->r, &c);
+  k->face[i] = k->counts[8 * i + 6];
+  k->n_fit[i] = o->n;
+  for (int j = 0; j < NY; j++) {
+    const double* cy = o->Cy + NZ * j;
+    double s1 = 0.0;
+    for (int l = 0; l < NZ; l++) s1 += cy[l] * o->sd[l];
+    double ss = quad(o->gd, cy) - s1 * s1 / (double)o->n;
+    double den = sqrt(fmax(ss, 0.0)), num = sqrt(fmax(quad(o->ge, cy), 0.0));
+    k->fit[NY * i + j] = (o->n < 2 || den == 0.0) ? NAN : (1.0 - num / den) * 100.0;
+  }
+}
+
+/* The wall time since *t_last shared equally by the active lanes. */
+static void share_time(lane_t* lanes, const int* active, int nl, double* t_last) {
+  const double t = now();
+  int n = 0;
+  for (int l = 0; l < nl; l++) n += active[l];
+  for (int l = 0; l < nl; l++)
+    if (active[l]) lanes[l].sec += (t - *t_last) / n;
+  *t_last = t;
+}
+
+/* The time since *t_last to lane L alone (its own set-up or FITs). */
+static void own_time(lane_t* L, double* t_last) {
+  const double t = now();
+  L->sec += t - *t_last;
+  *t_last = t;
+}
+
+/* Lane l's point has ended: its results and its time. */
+static void lane_end(const chunk_t* k, lane_t* L, int l, int* active, int nl, double* t_last,
+                     double* seconds) {
+  share_time(L, active, nl, t_last);
+  active[l] = 0;
+  point_end(k, &L[l]);
+  own_time(&L[l], t_last);
+  if (seconds) seconds[L[l].i] = L[l].sec;
+}
+
 /* A chunk of experiments. Per point i (arrays are point-major):
      z0[NZ] scaled initial state; p[np] the integrator parameters; n_out[i] uniform grid
      points on tau in [0, 1]; breaks brk[boff[i] .. boff[i+1]);
@@ -163,51 +257,58 @@ static void expm_scaled(long n, const double* M, double h, double* E) {
      it stopped, tau of the escape, x at the escape), counts[8] (as ros_integrate),
      n_fit[i], fit[NY] (NaN where undefined: fewer than 2 samples, or a constant output).
    x_keep / xhat_keep (n_out[0] x NZ each, or NULL): the states of point 0 (figures).
-   seconds[i] (or NULL): the wall time of point i's whole experiment (expm, integration,
-     linearized response, FIT) on CLOCK_MONOTONIC, so that a benchmark can time the
-     per-point cost that a chunked sweep pays without the chunk's Python around it. */
+   lanes: 1 (one point after the other) or 2 (two points at a time, their steps computed
+     together by ros_step2; everything else of a point is its own). The results are the
+     same numbers either way.
+   seconds[i] (or NULL): point i's share of the wall time on CLOCK_MONOTONIC: its own
+     set-up (expm) and FITs, plus, while it integrates, the time divided by the number
+     of points integrating then. They add up to the chunk's time, so that a benchmark
+     can time the per-point cost that a chunked sweep pays without the chunk's Python
+     around it. */
 ROS_EXPORT long ros_experiment(
     long npts, long np, const double* z0, const double* p, const long* n_out,
     const long* boff, const double* brk, const long* na, const double* Abar,
     const double* zh0, const double* hstep, const double* Cy, double rtol, double atol,
     long max_steps, double escape_rtol, long* status, long* face, double* res,
     long* counts, long* n_fit, double* fit, double* x_keep,
-    double* xhat_keep, double* seconds) {
-  for (long i = 0; i < npts; i++) {
-    ctx_t c;
-    obs_t o;
-    struct timespec t_start, t_end;
-    if (seconds) clock_gettime(CLOCK_MONOTONIC, &t_start);
-    double* result = res + (2 + NZ) * i;
-    memset(&c, 0, sizeof c);
-    memset(&o, 0, sizeof o);
-    if (na[i] != NA) { status[i] = -1; if (seconds) seconds[i] = NAN; continue; } /* a generator of another size */
-    expm_scaled(NA, Abar + NA_MAX * NA_MAX * i, hstep[i], o.Phi);
-    memcpy(o.zh, zh0 + NA_MAX * i, NA * sizeof(double));
-    o.Cy = Cy + NY * NZ * i;
-    o.xhat_out = i == 0 ? xhat_keep : 0;
-    c.p = p + np * i;
-    c.n_out = n_out[i];
-    c.n_uni = n_out[i] - 1;
-    c.x_out = i == 0 ? x_keep : 0;
-    c.obs = &o;
-    long* ci = counts + 8 * i;
-    status[i] = integrate_core(&c, z0 + NZ * i, boff[i + 1] - boff[i], brk + boff[i], rtol,
-                               atol, max_steps, escape_rtol, 0.0, result, ci);
-    face[i] = ci[6];
-    n_fit[i] = o.n;
-    for (int j = 0; j < NY; j++) {
-      const double* c = o.Cy + NZ * j;
-      double s1 = 0.0;
-      for (int l = 0; l < NZ; l++) s1 += c[l] * o.sd[l];
-      double ss = quad(o.gd, c) - s1 * s1 / (double)o.n;
-      double den = sqrt(fmax(ss, 0.0)), num = sqrt(fmax(quad(o.ge, c), 0.0));
-      fit[NY * i + j] = (o.n < 2 || den == 0.0) ? NAN : (1.0 - num / den) * 100.0;
+    double* xhat_keep, long lanes, double* seconds) {
+  const chunk_t k = {np,     z0,   p,     brk,       Abar,      zh0,    hstep,  Cy,
+                     n_out,  boff, na,    rtol,      atol,      escape_rtol, max_steps,
+                     status, face, counts, n_fit,    res,       fit,    x_keep, xhat_keep};
+  const int nl = lanes >= 2 ? 2 : 1;
+  lane_t L[2];
+  int active[2] = {0, 0}, want[2] = {0, 0};
+  long next = 0;
+  double t_last = now();
+  for (;;) {
+    /* Fill the free lanes with the next points. */
+    for (int l = 0; l < nl; l++) {
+      while (!active[l] && next < npts) {
+        share_time(L, active, nl, &t_last);
+        L[l].sec = 0.0;
+        active[l] = point_begin(&k, next++, &L[l]);
+        if (!active[l] && seconds) seconds[L[l].i] = NAN;
+        if (active[l]) own_time(&L[l], &t_last);
+      }
     }
-    if (seconds) {
-      clock_gettime(CLOCK_MONOTONIC, &t_end);
-      seconds[i] = (double)(t_end.tv_sec - t_start.tv_sec) + 1e-9 * (double)(t_end.tv_nsec - t_start.tv_nsec);
+    if (!active[0] && !active[1]) break;
+    for (int l = 0; l < nl; l++) {
+      want[l] = active[l] && run_prepare(&L[l].r);
+      if (active[l] && !want[l]) lane_end(&k, L, l, active, nl, &t_last, seconds);
     }
+    int rc[2] = {0, 0};
+    if (want[0] && want[1]) {
+      const step_io s[2] = {run_step_io(&L[0].r), run_step_io(&L[1].r)};
+      ros_step2(s, rc);
+    } else {
+      for (int l = 0; l < nl; l++)
+        if (want[l]) {
+          const step_io s = run_step_io(&L[l].r);
+          rc[l] = ros_step_io(&s);
+        }
+    }
+    for (int l = 0; l < nl; l++)
+      if (want[l] && !run_after(&L[l].r, rc[l])) lane_end(&k, L, l, active, nl, &t_last, seconds);
   }
   return npts;
 }

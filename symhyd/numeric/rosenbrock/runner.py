@@ -101,8 +101,8 @@ def load_library(
     ex = lib.ros_experiment
     ex.restype = ctypes.c_long
     # npts, np, z0, p, n_out, boff, brk, na, Abar, zh0, hstep, Cy, rtol, atol, max_steps,
-    # escape_rtol, status, face, res, counts, n_fit, fit, x_keep, xhat_keep, seconds
-    ex.argtypes = [lg, lg, *[vp] * 10, db, db, lg, db, *[vp] * 9]
+    # escape_rtol, status, face, res, counts, n_fit, fit, x_keep, xhat_keep, lanes, seconds
+    ex.argtypes = [lg, lg, *[vp] * 10, db, db, lg, db, *[vp] * 8, lg, vp]
     _LIBS[memo] = (lib, fn)
     return lib, fn
 
