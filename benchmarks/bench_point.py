@@ -10,10 +10,14 @@ frequencies, in this process, side by side (interleaved, minimum of ``--repeats`
 
   - *in chunk* (column ``tk_C``): all points in ONE
     :func:`~symhyd.experiment.chunk.run_chunk` call per repeat, as a sweep worker calls
-    it, each point clocked inside the C loop (``ChunkResult.c_seconds``: CLOCK_MONOTONIC
-    around the point's expm, integration, linearized response and FIT). This is the
-    per-point cost a chunked sweep pays, without the chunk's Python (validation,
-    θ_special, linearization, result objects), whose share per point the same run prints;
+    it, each point clocked inside the C loop (``ChunkResult.c_seconds``: on
+    CLOCK_MONOTONIC, the point's own expm and FIT plus its share of the integration and
+    linearized response while the C loop integrates two points at a time, their steps
+    computed together: the shares add up to the chunk's time). This is the per-point
+    cost a chunked sweep pays, without the chunk's Python (validation, θ_special,
+    linearization, result objects), whose share per point the same run prints. The same
+    run also times the chunk one point after the other (``lanes=1``) and prints that
+    ratio too;
   - *per call* (column ``toolkit``): :func:`symhyd.experiment.point.run_point`, Python
     included;
 - ``numbalsoda``: the strongest compiled baseline a user has: LSODA (compiled Fortran,
@@ -50,7 +54,8 @@ Columns ``x_nbsC``, ``x_fixC``, ``x_nbs``, ``x_ode``: numbalsoda's (matched; fix
 
 Printed at the end, ratios are medians over the points:
 ``speedup_vs_numbalsoda_fixed_rtol=<x>`` (numbalsoda at the fixed rtol/10, in chunk, for
-transparency), then the last three lines: ``speedup_vs_numbalsoda_per_call=<x>``
+transparency), ``speedup_vs_numbalsoda_one_lane=<x>`` (matched, in chunk, one point after
+the other: ``run_chunk(lanes=1)``), then the last three lines: ``speedup_vs_numbalsoda_per_call=<x>``
 (matched numbalsoda's call / ``run_point``), ``speedup_vs_odeint=<x>`` (odeint's whole
 experiment / ``run_point``, both per call; odeint at the toolkit's tolerances) and
 ``speedup_vs_numbalsoda=<x>`` (matched numbalsoda's integration alone, call overhead
@@ -90,7 +95,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from symhyd.experiment.chunk import run_chunk  # noqa: E402
+from symhyd.experiment.chunk import LANES, run_chunk  # noqa: E402
 from symhyd.experiment.grid import PAPER_FREQUENCIES  # noqa: E402
 from symhyd.experiment.point import run_point, test_setup  # noqa: E402
 from symhyd.numeric.defaults import DEFAULT_ATOL, DEFAULT_RTOL  # noqa: E402
@@ -348,10 +353,10 @@ def numbalsoda_call_overhead(repeats: int = 50) -> float:
     return best
 
 
-def toolkit_in_chunk(pts, rtol, atol):
+def toolkit_in_chunk(pts, rtol, atol, lanes=LANES):
     """One run_chunk call over all points: (per-point C clock [s], the call's wall [s])."""
     t0 = time.perf_counter()
-    r = run_chunk(pts, rtol=rtol, atol=atol, **_OPTS)
+    r = run_chunk(pts, rtol=rtol, atol=atol, lanes=lanes, **_OPTS)
     return r.c_seconds, time.perf_counter() - t0
 
 
@@ -447,6 +452,7 @@ def main(argv=None) -> int:
     # (matched and fixed tolerance).
     nb_over = numbalsoda_call_overhead()
     in_c = np.full(len(pts), np.inf)
+    in_c1 = np.full(len(pts), np.inf)
     nb_call = np.full(len(pts), np.inf)
     nb_call_f = np.full(len(pts), np.inf)
     chunk_py = math.inf
@@ -456,6 +462,7 @@ def main(argv=None) -> int:
         sec, wall = toolkit_in_chunk(pts, rtol, atol)
         # The chunk's Python: its wall less its own points' C time (same run).
         in_c, chunk_py = np.minimum(in_c, sec), min(chunk_py, wall - float(np.sum(sec)))
+        in_c1 = np.minimum(in_c1, toolkit_in_chunk(pts, rtol, atol, lanes=1)[0])
         with _quiet():  # outside the timed lsoda calls
             calls = [
                 baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_m, strict=True)
@@ -513,6 +520,7 @@ def main(argv=None) -> int:
     med = statistics.median
     r_nbc = [r["nb_c"] / r["in_c"] for r in rows]
     r_nbc_f = [r["nb_c_f"] / r["in_c"] for r in rows]
+    r_nbc1 = [r["nb_c"] / t for r, t in zip(rows, in_c1, strict=True)]
     r_nb = [r["best"]["numbalsoda"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
     r_od = [r["best"]["odeint"]["total"] / r["best"]["toolkit"]["total"] for r in rows]
     tot = {k: sum(r["best"][k]["total"] for r in rows) for k in ("toolkit", "numbalsoda", "odeint")}
@@ -558,6 +566,7 @@ def main(argv=None) -> int:
         "no tolerance improves it)"
     )
     print(f"speedup_vs_numbalsoda_fixed_rtol={med(r_nbc_f):.2f}")
+    print(f"speedup_vs_numbalsoda_one_lane={med(r_nbc1):.2f}")
     print(f"speedup_vs_numbalsoda_per_call={med(r_nb):.2f}")
     print(f"speedup_vs_odeint={med(r_od):.2f}")
     print(f"speedup_vs_numbalsoda={med(r_nbc):.2f}")
