@@ -238,6 +238,7 @@ class FreeResponseObjective:
 
     def __init__(self, settings: ObjectiveSettings | None = None):
         self.settings = st = settings or ObjectiveSettings()
+        self._last: tuple = (None, None)  # (θ*, exact outputs) of the last evaluation
         K = int(st.n_initial_states)
         self.xi = _unit_samples(K, st.seed)
         f = _free_rhs()
@@ -313,9 +314,17 @@ class FreeResponseObjective:
         self.smooth = ca.Function("J_smooth", [thm], [J_sm], ["theta_star"], ["J"])
         self._traj = ca.Function("trajectories", [thm], [traj], ["theta_star"], ["x"])
 
+    def _exact_at(self, th: list[float]):
+        # The last θ*'s exact outputs: J and the existence of the same free responses are
+        # asked one after the other at each grid point (one CVODES run, not two).
+        key = tuple(th)
+        if self._last[0] != key:
+            self._last = (key, self.exact(th))
+        return self._last[1]
+
     def __call__(self, theta_star) -> float:
         """J(θ*) with the exact max over the time grid."""
-        return float(self.exact(_as_theta_star(theta_star))[0])
+        return float(self._exact_at(_as_theta_star(theta_star))[0])
 
     def stays_in_omega(self, theta_star) -> tuple[bool, float, float]:
         """Numerical existence of every free response: (ok, min p±*/P*, max p±*/P*).
@@ -324,13 +333,13 @@ class FreeResponseObjective:
         end stops first: a closed chamber's pressure grows without bound there).
         """
         th = _as_theta_star(theta_star)
-        pr = np.asarray(self.exact(th)[2], dtype=float).ravel() / th[2]
+        pr = np.asarray(self._exact_at(th)[2], dtype=float).ravel() / th[2]
         return bool(pr[0] >= 0 and pr[1] <= 1), float(pr[0]), float(pr[1])
 
     def details(self, theta_star) -> dict:
         """J, the overshoot of every start and the pressure range (Ω check) at θ*."""
         th = _as_theta_star(theta_star)
-        J, ex, pr = self.exact(th)
+        J, ex, pr = self._exact_at(th)
         ex = np.asarray(ex, dtype=float).ravel()
         pr = np.asarray(pr, dtype=float).ravel()
         return {

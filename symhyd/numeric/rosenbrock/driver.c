@@ -412,8 +412,9 @@ typedef struct {
   long* counts;
   double z[NZ], zn[NZ], f0[NZ], J[NZ * NZ], ft[NZ], k[NS][NZ], q[NQ][NZ], m[NM];
   double tau, tend, h, h_req, tstop;
-  /* perracc = erracc^ERR_EXP, kept from the previous accepted step: one pow per step. */
-  double hacc, erracc, perracc;
+  /* perracc = erracc^ERR_EXP, kept from the previous accepted step: one pow per step;
+     perr_floor = (1e-2)^ERR_EXP, the value at erracc's floor, computed once. */
+  double hacc, erracc, perracc, perr_floor;
   long steps, since_out, njac, nrej, n_bad, kb, status, face;
   int reject, have_jac, after_break, last, at_break;
 } run_t;
@@ -429,6 +430,7 @@ static void run_begin(run_t* r, const ctx_t* cp, const double* z0, long n_break,
   r->tau = tau_at(c, 0); r->tend = tau_at(c, r->n_out - 1);
   r->h = h0 > 0 ? h0 : 1e-6 * (r->tend - r->tau);
   r->hacc = r->erracc = r->perracc = 0.0;
+  r->perr_floor = pow(1.0e-2, ERR_EXP);
   r->steps = r->since_out = r->njac = r->nrej = r->n_bad = r->kb = 0;
   r->status = ST_INSIDE; r->face = -1;
   r->reject = r->have_jac = r->after_break = 0;
@@ -541,7 +543,7 @@ static int run_after(run_t* r, int rc) {
     }
     r->hacc = r->h;
     r->erracc = fmax(1.0e-2, err);
-    r->perracc = r->erracc > err ? pow(r->erracc, ERR_EXP) : perr;
+    r->perracc = r->erracc > err ? r->perr_floor : perr; /* erracc > err: erracc = 1e-2 */
     for (int mq = 0; mq < NQ; mq++) {
       for (int i = 0; i < NZ; i++) q[mq][i] = 0.0;
       for (int j = 0; j < NS; j++)
