@@ -89,8 +89,10 @@ def solve_consistent(A, b):
     -------
     (consistent, z, free) : (bool, Matrix or None, Matrix)
         ``consistent`` is False when some left-null combination of the rows gives a
-        non-zero right-hand side. ``z`` is the minimum-norm particular solution and
-        ``free`` has the null-space directions of A as columns (empty when unique).
+        non-zero right-hand side. ``z`` is a particular solution: for a numeric
+        ``b`` the Gauss-Jordan one with every free variable 0 (not minimum-norm), for a
+        symbolic ``b`` the minimum-norm one (pseudo-inverse); ``free`` has the
+        null-space directions of A as columns (empty when unique).
     """
     if isinstance(A, sp.MatrixBase):
         A, b, ncols = A.tolist(), list(b), A.cols
