@@ -239,11 +239,34 @@ def _check_points(points) -> np.ndarray:
         pts = pts[None, :]
     if pts.ndim != 2 or pts.shape[1] != 4:
         raise ParameterError(f"points must have shape (n, 4) (D*, A*, P*, f*), got {pts.shape}")
-    for D, A, P, f in pts:
+    D, A, P, f = pts.T
+    ok = np.isfinite(pts).all(axis=1) & (D > 0) & (A > 0) & (A <= 1) & (P > 0) & (f > 0)
+    for D, A, P, f in pts[~ok]:  # the first bad point's own message
         validate_groups(D, A, P)
         if not math.isfinite(f) or f <= 0:
             raise ParameterError(f"freq (f*) = {f!r} is out of range: allowed freq (f*) > 0")
     return pts
+
+
+def _setups(pts: np.ndarray, representation: str, **options) -> list[dict]:
+    """test_setup(grid=False) of every point (``options``: its keywords).
+
+    In the nondimensional representation the time grid and the input depend on f* only:
+    they are set up once per distinct f* (a sweep's chunk has a few), and θ_special and
+    x(0) per point, the same numbers as test_setup's (the points are validated).
+    """
+    if representation != "nondimensional":
+        return [test_setup(*pt, representation=representation, grid=False, **options) for pt in pts]
+    x0_of = initial_state_function("nondimensional")
+    by_f: dict = {}
+    out = []
+    for D, A, P, f in pts.tolist():
+        st = by_f.get(f)
+        if st is None:
+            st = by_f[f] = test_setup(1.0, 1.0, 1.0, f, grid=False, **options)
+        theta = theta_special(D, A, P)
+        out.append({**st, "theta": theta, "theta_special": theta, "x0": x0_of(D, A, P)})
+    return out
 
 
 def run_chunk(
@@ -330,18 +353,9 @@ def run_chunk(
     # θ, x(0), the input and the grid length of each point in its representation (the
     # same set-up as the Python path; the C loop makes the grid itself).
     theta_kw = {} if base_theta is None else {"base_theta": base_theta}
-    setups = [
-        test_setup(
-            *pt,
-            amplitude=amplitude,
-            periods=periods,
-            representation=representation,
-            step=step,
-            grid=False,
-            **theta_kw,
-        )
-        for pt in pts
-    ]
+    setups = _setups(
+        pts, representation, amplitude=amplitude, periods=periods, step=step, **theta_kw
+    )
     thetas = np.array([st["theta"] for st in setups], dtype=float)
     x0_start = np.array([st["x0"] for st in setups], dtype=float)
     T_s = np.array([st["T_s"] for st in setups], dtype=float)
@@ -359,15 +373,17 @@ def run_chunk(
     res[out0, 1], res[out0, 2:] = 0.0, x0_start[out0]
     n_fit[out0] = 1
     z0s, ps, n_out, brks, zh0 = [], [], [], [], []
+    per_input: dict = {}  # (signal, T) -> its parameters, breakpoints and generator
     for i in np.flatnonzero(run):
         sig = signals[i]
+        key = (id(sig), float(T[i]))
+        if key not in per_input:
+            per_input[key] = (sig.parameters(), breakpoints(sig, 0.0, T[i]), sig.generator())
+        params, brk_i, (S, w0, c) = per_input[key]
         z0s.append(x0_start[i] / xs_all[i])
-        ps.append(
-            np.concatenate([thetas[i], xs_all[i], [0.0, T[i], boundary_eps, 1.0], sig.parameters()])
-        )
+        ps.append(np.concatenate([thetas[i], xs_all[i], [0.0, T[i], boundary_eps, 1.0], params]))
         n_out.append(m_all[i] + 1)
-        brks.append(breakpoints(sig, 0.0, T[i]))
-        S, w0, c = sig.generator()
+        brks.append(brk_i)
         zh0.append((x0_start[i] / xs_all[i], w0, c, S))
     idx = np.flatnonzero(run)
     k = len(idx)
