@@ -156,6 +156,40 @@ def test_rerun_computes_nothing_and_grid_extension_reuses(tmp_path, fake_log):
     _check_against_fake(ds)
 
 
+def test_checkpoint_of_one_dict_per_point_still_resumes(tmp_path, fake_log):
+    """A chunk file in the earlier format (a list of point records) is reused as it is."""
+    from symhyd.experiment.store import _Checkpoint
+    from symhyd.experiment.sweep import _settings_key
+
+    out = tmp_path / "s.nc"
+    key = _settings_key(SweepSettings().resolved(fake_point), fake_point)
+    ckpt = _Checkpoint(out, key, {})
+    ckpt.create()
+    old = []
+    for flat, D, A, P, f in list(TINY.tasks())[:5]:
+        exp = fake_expected(D, A, P, f)
+        rec = {
+            "flat": flat, "Dstar": D, "Astar": A, "Pstar": P, "freq": f,
+            "exists": exp["exists"], "escape_time": exp["escape_time"] or math.nan,
+            "escape_reason": exp["escape_reason"] or "", "steps": 123, "rhs_evals": 11,
+            "wall_time": 0.5,
+        }  # fmt: skip
+        rec.update({var: exp["fit"][k] for k, var in FIT_OUTPUTS.items()})
+        old.append(rec)  # no cpu_time: the earliest records lacked it
+    (ckpt.dir / "chunk-00000000-legacy.json").write_text(
+        json.dumps({"settings_key": key, "records": old})
+    )
+    ds = run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
+    assert ds.attrs["reused"] == 5 and ds.attrs["computed"] == TINY.size - 5
+    assert not {tuple(r[a] for a in ("Dstar", "Astar", "Pstar", "freq")) for r in old} & set(
+        _read_log(fake_log)
+    )
+    steps = ds["steps"].values.reshape(-1)
+    assert list(steps[:5]) == [123] * 5 and set(steps[5:]) == {7}
+    assert np.isnan(ds["cpu_time"].values.reshape(-1)[:5]).all()
+    _check_against_fake(ds)
+
+
 def test_interrupt_keeps_finished_chunks(tmp_path, fake_log):
     out = tmp_path / "s.nc"
     calls = []
@@ -183,6 +217,12 @@ def test_interrupt_keeps_finished_chunks(tmp_path, fake_log):
     assert len(second) == TINY.size - 15 and not set(first) & set(second)
     assert ds.attrs["reused"] == 15
     _check_against_fake(ds)
+
+
+def _checkpointed_points(path) -> set:
+    """The (D*, A*, P*, f*) one checkpoint file holds (its JSON columns)."""
+    cols = json.loads(Path(path).read_text())["columns"]
+    return set(zip(cols["Dstar"], cols["Astar"], cols["Pstar"], cols["freq"], strict=True))
 
 
 KILL_SCRIPT = textwrap.dedent(
@@ -216,10 +256,7 @@ def test_kill_and_resume(tmp_path, fake_log, monkeypatch):
     assert not out.exists()
     saved = set()
     for path in ck.glob("chunk-*.json"):
-        saved |= {
-            (r["Dstar"], r["Astar"], r["Pstar"], r["freq"])
-            for r in json.loads(path.read_text())["records"]
-        }
+        saved |= _checkpointed_points(path)
     assert 12 <= len(saved) < TINY.size
     n_before = len(_read_log(fake_log))
     monkeypatch.setenv("SYMHYD_FAKE_DELAY", "0")

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_sweep import TINY, _read_log, fake_point
+from test_sweep import TINY, _checkpointed_points, _read_log, fake_point
 
 from symhyd.errors import ParameterError
 from symhyd.experiment.grid import SweepGrid, make_grid
@@ -177,7 +177,7 @@ def test_sigterm_keeps_the_checkpoint_and_leaves_no_child(tmp_path):
     assert "Traceback" not in err
     saved = list(ck.glob("chunk-*.json"))
     assert len(saved) >= 2 and not out.exists()
-    assert all(json.loads(p.read_text())["records"] for p in saved)
+    assert all(json.loads(p.read_text())["columns"]["Dstar"] for p in saved)
     deadline = time.time() + 10
     while _session_processes(proc.pid) and time.time() < deadline:
         time.sleep(0.1)
@@ -213,10 +213,7 @@ def test_dask_worker_death_recomputes_no_checkpointed_chunk(tmp_path, fake_log, 
                 time.sleep(0.01)
             saved = set()
             for p in ck.glob("chunk-*.json"):
-                saved |= {
-                    (r["Dstar"], r["Astar"], r["Pstar"], r["freq"])
-                    for r in json.loads(p.read_text())["records"]
-                }
+                saved |= _checkpointed_points(p)
             killed["saved"] = saved
             killed["calls"] = len(_read_log(fake_log))
             os.kill(nanny.process.process.pid, signal.SIGKILL)

@@ -1,7 +1,9 @@
 """Where the chunks of a sweep run: in process, on a local process pool, or on Dask.
 
-Each executor takes the chunks and a ``finish(records)`` callback that the sweep uses to
-checkpoint every finished chunk; the executors hold no results of their own.
+Each executor takes the chunks and a ``finish(chunk)`` callback (``chunk``: a
+:class:`~symhyd.experiment.store.ChunkRecords`, one array per data variable) that the
+sweep uses to store and checkpoint every finished chunk; the executors hold no results
+of their own.
 """
 
 from __future__ import annotations
@@ -16,8 +18,10 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+import numpy as np
+
 from symhyd.errors import ParameterError
-from symhyd.experiment.store import FIT_OUTPUTS, _jsonable
+from symhyd.experiment.store import FIT_OUTPUTS, ChunkRecords, _jsonable
 
 # --------------------------------------------------------------------------------------
 # Worker side
@@ -80,13 +84,13 @@ def _warm_up(point_function: Callable, kwargs: dict) -> None:
 _CHUNK_LOCK = threading.Lock()
 
 
-def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:
-    """Run one chunk of (flat, D*, A*, P*, f*) tasks; return one record per task."""
+def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -> ChunkRecords:
+    """Run one chunk of (flat, D*, A*, P*, f*) tasks; return its results, one entry a task."""
     with _CHUNK_LOCK:
         return _run_chunk_unlocked(point_function, kwargs, tasks)
 
 
-def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
+def _run_chunk_unlocked(point_function, kwargs, tasks) -> ChunkRecords:
     _warm_up(point_function, kwargs)
     if _runs_in_one_c_call(point_function, kwargs):
         return _run_chunk_compiled(kwargs, tasks)
@@ -99,7 +103,7 @@ def _run_chunk_unlocked(point_function, kwargs, tasks) -> list[dict]:
         rec["cpu_time"] = c1 - c0
         rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
         out.append(rec)
-    return out
+    return ChunkRecords.from_rows(out)
 
 
 def _runs_in_one_c_call(point_function: Callable, kwargs: dict) -> bool:
@@ -132,24 +136,40 @@ _COMPILED_OPTIONS = (
 )
 
 
-def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> list[dict]:
-    from symhyd.experiment.point import run_points_compiled
+def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> ChunkRecords:
+    # Columns straight from the chunk's arrays: no result object or dict per point.
+    from symhyd.experiment.point import compiled_chunk
+    from symhyd.numeric.fit import FIT_KEYS
 
     c0 = time.process_time()
-    results = run_points_compiled(
+    r, wall = compiled_chunk(
         [task[1:] for task in tasks], **{k: kwargs[k] for k in _COMPILED_OPTIONS if k in kwargs}
     )
     cpu = time.process_time() - c0
-    # wall_time per point: its C clock + a share of the call's Python (run_points_compiled);
+    # wall_time per point: its C clock + a share of the call's Python (compiled_chunk);
     # the chunk's CPU time is split in the same proportions.
-    total = sum(r.wall_time for r in results) or 1.0
-    out = []
-    for (flat, D, A, P, f), result in zip(tasks, results, strict=True):
-        rec = _record(result, result.wall_time)
-        rec["cpu_time"] = cpu * result.wall_time / total
-        rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
-        out.append(rec)
-    return out
+    total = float(sum(wall.tolist())) or 1.0
+    escaped = (r.escape_face >= 0) & (r.status == 1)
+    reasons = np.array([""] * len(tasks), dtype=object)
+    names = np.array(r.face_names, dtype=object)
+    reasons[escaped] = names[r.escape_face[escaped]]
+    cols = {FIT_OUTPUTS[k]: r.fit[:, i].astype(float) for i, k in enumerate(FIT_KEYS)}
+    flat, D, A, P, f = (list(col) for col in zip(*tasks, strict=True))
+    return ChunkRecords(
+        flat=np.asarray(flat, dtype=np.int64),
+        Dstar=np.asarray(D, dtype=float),
+        Astar=np.asarray(A, dtype=float),
+        Pstar=np.asarray(P, dtype=float),
+        freq=np.asarray(f, dtype=float),
+        exists=np.asarray(r.exists, dtype=bool),
+        escape_time=np.asarray(r.escape_time, dtype=float),
+        escape_reason=reasons,
+        steps=np.asarray(r.steps, dtype=np.int64),
+        rhs_evals=np.asarray(r.rhs_evals, dtype=np.int64),
+        wall_time=wall,
+        cpu_time=cpu * wall / total,
+        **cols,
+    )
 
 
 def _ignore_sigint() -> None:

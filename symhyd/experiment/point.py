@@ -443,6 +443,71 @@ def run_points_compiled(
     call's Python (validation, set-up, result objects), so the chunk's wall time is
     the sum over its points. Options as :func:`run_point`.
     """
+    boundary = "closed" if boundary is None else boundary
+    r, walls = compiled_chunk(
+        points,
+        amplitude=amplitude,
+        periods=periods,
+        rtol=rtol,
+        atol=atol,
+        boundary=boundary,
+        boundary_tol=boundary_tol,
+        fit_step=fit_step,
+        representation=representation,
+        base_theta=base_theta,
+    )
+    out = []
+    for i, (D, A, P, f) in enumerate(r.points.tolist()):
+        te = r.escape_time[i]
+        wall = float(walls[i])
+        out.append(
+            PointResult(
+                Dstar=float(D),
+                Astar=float(A),
+                Pstar=float(P),
+                freq=float(f),
+                exists=bool(r.exists[i]),
+                escape_time=None if math.isnan(te) else float(te),
+                escape_reason=r.escape_reason(i),
+                fit=r.fit_dict(i),
+                steps=int(r.steps[i]),
+                rhs_evals=int(r.rhs_evals[i]),
+                wall_time=wall,
+                status=r.status_name(i),
+                message=r.messages[i],
+                representation=representation,
+                boundary=boundary,
+                n_fit=int(r.n_fit[i]),
+                fit_step=float(r.fit_step[i]),
+                timings={"experiment": wall},
+            )
+        )
+    return out
+
+
+def compiled_chunk(
+    points,
+    *,
+    amplitude=DEFAULT_AMPLITUDE,
+    periods=DEFAULT_PERIODS,
+    rtol=None,
+    atol=None,
+    boundary=None,
+    boundary_tol=None,
+    fit_step=None,
+    representation="nondimensional",
+    base_theta=FIGURE2_THETA,
+):
+    """The chunk of :func:`run_points_compiled` as arrays: no result object per point.
+
+    Returns
+    -------
+    ChunkResult
+        :func:`symhyd.experiment.chunk.run_chunk`'s arrays, one entry a point.
+    ndarray
+        ``wall_time`` [s] of each point: its experiment clocked in C plus an equal share
+        of this call's Python (validation, set-up).
+    """
     from symhyd.experiment.chunk import run_chunk
 
     t_start = time.perf_counter()
@@ -478,33 +543,7 @@ def run_points_compiled(
     )
     in_c = np.nan_to_num(r.c_seconds, nan=0.0)
     share = max(time.perf_counter() - t_start - float(in_c.sum()), 0.0) / max(len(pts), 1)
-    out = []
-    for i, (D, A, P, f) in enumerate(pts):
-        te = r.escape_time[i]
-        wall = float(in_c[i]) + share
-        out.append(
-            PointResult(
-                Dstar=float(D),
-                Astar=float(A),
-                Pstar=float(P),
-                freq=float(f),
-                exists=bool(r.exists[i]),
-                escape_time=None if math.isnan(te) else float(te),
-                escape_reason=r.escape_reason(i),
-                fit=r.fit_dict(i),
-                steps=int(r.steps[i]),
-                rhs_evals=int(r.rhs_evals[i]),
-                wall_time=wall,
-                status=r.status_name(i),
-                message=r.messages[i],
-                representation=representation,
-                boundary=boundary,
-                n_fit=int(r.n_fit[i]),
-                fit_step=float(r.fit_step[i]),
-                timings={"experiment": wall},
-            )
-        )
-    return out
+    return r, in_c + share
 
 
 def time_responses(Dstar, Astar, Pstar, freq, **options) -> dict:

@@ -13,7 +13,8 @@ import math
 import os
 import shutil
 import uuid
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -88,6 +89,122 @@ INITIAL_STATE_CONVENTION = (
 )
 
 _RECORD_FIELDS = tuple(DATA_VARS)
+_DTYPES = {"bool": bool, "float": float, "int": np.int64, "str": object}
+
+# --------------------------------------------------------------------------------------
+# Results of a chunk, and of the grid
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class ChunkRecords:
+    """Results of one chunk of simulations, one array per data variable (one entry a task).
+
+    Columnar, so that a worker sends a few arrays instead of a dict per point, and the
+    sweep stores a chunk with one indexed assignment per variable.
+
+    Attributes
+    ----------
+    flat : ndarray of int64
+        Flat task numbers in the sweep's grid (C order); -1 when not yet matched.
+    Dstar, Astar, Pstar, freq : ndarray of float
+        The points and test frequencies f* [-].
+    exists ... cpu_time : ndarray
+        One array per entry of :data:`DATA_VARS`, with its dtype (units there).
+    """
+
+    flat: np.ndarray
+    Dstar: np.ndarray
+    Astar: np.ndarray
+    Pstar: np.ndarray
+    freq: np.ndarray
+    exists: np.ndarray
+    escape_time: np.ndarray
+    escape_reason: np.ndarray
+    fit_p_plus: np.ndarray
+    fit_p_minus: np.ndarray
+    fit_force: np.ndarray
+    fit_s: np.ndarray
+    steps: np.ndarray
+    rhs_evals: np.ndarray
+    wall_time: np.ndarray
+    cpu_time: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.flat)
+
+    @classmethod
+    def from_columns(cls, columns: Mapping[str, Sequence]) -> ChunkRecords:
+        """From one sequence per field; a missing data variable takes its fill value."""
+        n = len(columns["Dstar"])
+        flat = columns.get("flat")
+        kw = {
+            "flat": np.full(n, -1, dtype=np.int64) if flat is None else np.asarray(flat, np.int64)
+        }
+        kw.update({a: np.asarray(columns[a], dtype=float) for a in AXES})
+        for name, (kind, fill, _, _) in DATA_VARS.items():
+            col = columns.get(name)
+            dtype = _DTYPES[kind]
+            if col is None:
+                kw[name] = np.full(n, fill, dtype=dtype)
+            elif kind == "str":
+                kw[name] = np.array([str(v) for v in col], dtype=object)
+            else:
+                kw[name] = np.asarray(col, dtype=dtype)
+        return cls(**kw)
+
+    @classmethod
+    def from_rows(cls, rows: Sequence[Mapping]) -> ChunkRecords:
+        """From one dict per point (the keys of :func:`from_columns`)."""
+        names = [f.name for f in fields(cls)]
+        return cls.from_columns(
+            {k: [r.get(k, DATA_VARS[k][1] if k in DATA_VARS else -1) for r in rows] for k in names}
+        )
+
+    def columns(self) -> dict[str, list]:
+        """Plain lists by field name (JSON)."""
+        return {f.name: getattr(self, f.name).tolist() for f in fields(self)}
+
+    def take(self, rows, flat) -> ChunkRecords:
+        """The entries ``rows``, renumbered with the flat task numbers ``flat``."""
+        kw = {f.name: getattr(self, f.name)[rows] for f in fields(self)}
+        kw["flat"] = np.asarray(flat, dtype=np.int64)
+        return ChunkRecords(**kw)
+
+
+# Every data variable is a field (the dataset is filled field by field).
+assert set(DATA_VARS) <= {f.name for f in fields(ChunkRecords)}
+
+
+class GridResults:
+    """The data variables on the sweep's whole grid, filled chunk by chunk."""
+
+    def __init__(self, grid: SweepGrid):
+        self.grid = grid
+        self.arrays = _empty_arrays(grid.shape)
+        self.done = np.zeros(grid.size, dtype=bool)
+
+    @property
+    def count(self) -> int:
+        """Simulations with a result."""
+        return int(self.done.sum())
+
+    def put(self, chunk: ChunkRecords) -> None:
+        """Store a chunk at its flat task numbers (later results replace earlier ones)."""
+        for name in DATA_VARS:
+            self.arrays[name].reshape(-1)[chunk.flat] = getattr(chunk, name)
+        self.done[chunk.flat] = True
+
+    def match(self, chunk: ChunkRecords, wanted: Mapping[tuple, int]) -> ChunkRecords:
+        """The entries of ``chunk`` at points of this grid (``wanted``: value key -> flat)."""
+        rows, flat = [], []
+        for i, key in enumerate(_value_keys(chunk)):
+            k = wanted.get(key)
+            if k is not None:
+                rows.append(i)
+                flat.append(k)
+        return chunk.take(np.asarray(rows, dtype=np.int64), flat)
+
 
 # --------------------------------------------------------------------------------------
 # Checkpoints
@@ -104,6 +221,19 @@ def _value_key(D, A, P, f) -> tuple:
     # Points are matched by value (12 significant digits), so a rerun with a changed grid
     # still reuses every point it shares with earlier work.
     return tuple(float(f"{float(v):.12g}") for v in (D, A, P, f))
+
+
+def _value_keys(chunk) -> list[tuple]:
+    return [
+        _value_key(*p)
+        for p in zip(
+            chunk.Dstar.tolist(),
+            chunk.Astar.tolist(),
+            chunk.Pstar.tolist(),
+            chunk.freq.tolist(),
+            strict=True,
+        )
+    ]
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
@@ -145,20 +275,24 @@ class _Checkpoint:
                 self.manifest_path(), json.dumps({"settings_key": self.key, **self.meta}, indent=1)
             )
 
-    def load(self) -> list[dict]:
-        records = []
+    def load(self) -> list[ChunkRecords]:
+        chunks = []
         for path in sorted(self.dir.glob("chunk-*.json")):
             try:
                 data = json.loads(path.read_text())
             except (OSError, ValueError):
                 continue  # a torn file cannot exist (os.replace), but be lenient
-            if data.get("settings_key") == self.key:
-                records.extend(data["records"])
-        return records
+            if data.get("settings_key") != self.key:
+                continue
+            if "columns" in data:
+                chunks.append(ChunkRecords.from_columns(data["columns"]))
+            elif data.get("records"):  # one dict per point (symhyd before columnar chunks)
+                chunks.append(ChunkRecords.from_rows(data["records"]))
+        return chunks
 
-    def save(self, records: list[dict]) -> None:
-        name = f"chunk-{records[0]['flat']:08d}-{uuid.uuid4().hex[:8]}.json"
-        payload = {"settings_key": self.key, "records": records}
+    def save(self, chunk: ChunkRecords) -> None:
+        name = f"chunk-{int(chunk.flat[0]):08d}-{uuid.uuid4().hex[:8]}.json"
+        payload = {"settings_key": self.key, "columns": chunk.columns()}
         _atomic_write_text(self.dir / name, json.dumps(payload))
 
 
@@ -168,21 +302,16 @@ class _Checkpoint:
 
 
 def _empty_arrays(shape) -> dict[str, np.ndarray]:
-    arrays = {}
-    for name, (kind, fill, _, _) in DATA_VARS.items():
-        dtype = {"bool": bool, "float": float, "int": np.int64, "str": object}[kind]
-        arrays[name] = np.full(shape, fill, dtype=dtype)
-    return arrays
+    return {
+        name: np.full(shape, fill, dtype=_DTYPES[kind])
+        for name, (kind, fill, _, _) in DATA_VARS.items()
+    }
 
 
-def _to_dataset(grid: SweepGrid, records: Mapping[int, dict], attrs: dict):
+def _to_dataset(grid: SweepGrid, results: GridResults, attrs: dict):
     import xarray as xr
 
-    arrays = _empty_arrays(grid.shape)
-    for flat, rec in records.items():
-        idx = grid.index(flat)
-        for name, (_, fill, _, _) in DATA_VARS.items():
-            arrays[name][idx] = rec.get(name, fill)
+    arrays = results.arrays
     data_vars = {}
     for name, (_, _, units, desc) in DATA_VARS.items():
         data_vars[name] = (AXES, arrays[name], {"units": units, "long_name": desc})
@@ -309,18 +438,14 @@ def open_results(path: str | os.PathLike, option: str = "results file"):
     return ds
 
 
-def _records_from_dataset(ds) -> list[dict]:
-    recs = []
-    stacked = {name: ds[name].values for name in DATA_VARS if name in ds}
-    grid_vals = [ds[a].values for a in AXES]
-    for idx in np.ndindex(*stacked["exists"].shape):
-        rec = {name: arr[idx] for name, arr in stacked.items()}
-        rec = {k: (v.item() if hasattr(v, "item") else v) for k, v in rec.items()}
-        rec.setdefault("steps", -1)
-        rec["escape_reason"] = str(rec["escape_reason"])
-        rec.update({a: float(g[i]) for a, g, i in zip(AXES, grid_vals, idx, strict=True)})
-        recs.append(rec)
-    return recs
+def _chunk_from_dataset(ds) -> ChunkRecords:
+    """Every point of a sweep dataset as one chunk (variables it lacks take their fill)."""
+    shape = ds["exists"].shape
+    mesh = np.meshgrid(*(ds[a].values.astype(float) for a in AXES), indexing="ij")
+    columns = {a: m.reshape(-1) for a, m in zip(AXES, mesh, strict=True)}
+    columns.update({name: ds[name].values.reshape(-1) for name in DATA_VARS if name in ds})
+    assert all(len(v) == int(np.prod(shape)) for v in columns.values())
+    return ChunkRecords.from_columns(columns)
 
 
 def lock_path(out: str | os.PathLike) -> Path:

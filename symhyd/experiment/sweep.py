@@ -70,11 +70,13 @@ from symhyd.experiment.store import (
     DATA_VARS,
     FIT_OUTPUTS,
     INITIAL_STATE_CONVENTION,
+    ChunkRecords,
+    GridResults,
     OutputLock,
     UnreadableResults,
     _Checkpoint,
+    _chunk_from_dataset,
     _jsonable,
-    _records_from_dataset,
     _to_dataset,
     _value_key,
     checkpoint_dir,
@@ -381,7 +383,7 @@ def _run_sweep(
     n_workers = int(workers or os.cpu_count() or 1)
 
     # ---- what is already done ---------------------------------------------------------
-    done_by_value: dict[tuple, dict] = {}
+    done: list[ChunkRecords] = []  # earlier results, later ones win
     ckpt = None
     previous = None
     if out is not None:
@@ -403,30 +405,27 @@ def _run_sweep(
                         f"(representation, tolerances, amplitude, ...); rerun with --no-resume "
                         f"to overwrite it, or choose another --out"
                     )
-                for rec in _records_from_dataset(previous):
-                    done_by_value[_value_key(*(rec[a] for a in AXES))] = rec
+                done.append(_chunk_from_dataset(previous))
             if ckpt.exists() and ckpt.stored_key() != key:
                 raise ParameterError(
                     f"checkpoint {str(ckpt.dir)!r} was made with other settings; rerun with "
                     f"--no-resume to discard it, or choose another --out"
                 )
-            for rec in ckpt.load():
-                done_by_value[_value_key(*(rec[a] for a in AXES))] = rec
+            done.extend(ckpt.load())
 
-    records: dict[int, dict] = {}
-    pending: list[tuple] = []
-    for task in grid.tasks():
-        flat = task[0]
-        rec = done_by_value.get(_value_key(*task[1:]))
-        if rec is not None:
-            records[flat] = rec
-        else:
-            pending.append(task)
+    results = GridResults(grid)
+    tasks = list(grid.tasks())
+    if done:
+        # Points are matched by value, so a changed grid reuses every point it shares.
+        wanted = {_value_key(*t[1:]): t[0] for t in tasks}
+        for chunk in done:
+            results.put(results.match(chunk, wanted))
+    pending = [t for t in tasks if not results.done[t[0]]]
 
     if previous is not None:
         _refuse_dropping(previous, grid, out)
 
-    stats = _SweepStats(total=grid.size, reused=len(records), workers=n_workers)
+    stats = _SweepStats(total=grid.size, reused=results.count, workers=n_workers)
     size = None if chunk_size is None else int(chunk_size)
     if size is None and scheduler:
         # A cluster of unknown size: many small chunks, as many workers as it has can share.
@@ -441,17 +440,16 @@ def _run_sweep(
         if ckpt is not None:
             ckpt.create()
         desc = f"sweep {grid.name} ({settings.representation})"
-        bar = _progress(grid.size, len(records), progress, desc)
+        bar = _progress(grid.size, results.count, progress, desc)
 
-        def finish(chunk_records: list[dict]) -> None:
-            for rec in chunk_records:
-                records[rec["flat"]] = rec
+        def finish(chunk: ChunkRecords) -> None:
+            results.put(chunk)
             if ckpt is not None:
-                ckpt.save(chunk_records)
-            stats.computed += len(chunk_records)
-            bar.update(len(chunk_records))
+                ckpt.save(chunk)
+            stats.computed += len(chunk)
+            bar.update(len(chunk))
             if on_chunk is not None:
-                on_chunk(len(records), grid.size)
+                on_chunk(results.count, grid.size)
 
         try:
             if scheduler:
@@ -508,7 +506,7 @@ def _run_sweep(
                 attrs[f"computed_by_{k}"] = previous.attrs.get(
                     f"computed_by_{k}", previous.attrs[k]
                 )
-    ds = _to_dataset(grid, records, attrs)
+    ds = _to_dataset(grid, results, attrs)
     if out is not None:
         # Nothing new on the same grid: leave the file (and its timestamps) as it is.
         unchanged = stats.computed == 0 and previous is not None and _same_grid(previous, grid)
