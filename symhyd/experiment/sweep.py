@@ -59,6 +59,7 @@ from symhyd.experiment.executors import (
     DASK_WORKER_TIMEOUT,
     WorkerTimeout,
     _function_name,
+    _pool,
     _run_chunk,
     _run_dask,
     _run_pool,
@@ -189,7 +190,15 @@ def _chunks(tasks: list[tuple], size: int | None, workers: int = 1) -> list[list
 
 
 def _progress(total: int, initial: int, enabled: bool, desc: str):
-    from tqdm.auto import tqdm
+    import warnings
+
+    # tqdm.auto's choice (a widget in Jupyter, text in a terminal) without its asyncio
+    # mix-in, whose import (~0.05-0.1 s) delayed the start of the workers.
+    from tqdm import TqdmExperimentalWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=TqdmExperimentalWarning)
+        from tqdm.autonotebook import tqdm
 
     return tqdm(
         total=total,
@@ -434,9 +443,14 @@ def _run_sweep(
     stats.chunks = len(chunks)
     t0 = time.perf_counter()
 
+    prefetch = None
     if chunks:
+        if not scheduler and n_workers > 1 and len(chunks) > 1:
+            # The pool's forkserver starts importing the numerics now, while this process
+            # sets up the progress bar and the checkpoint.
+            _pool(n_workers, fn.__module__)
         if len(chunks) > 1:
-            _prefetch_dataset_imports()
+            prefetch = _prefetch_dataset_imports(netcdf=out is not None)
         if ckpt is not None:
             ckpt.create()
         desc = f"sweep {grid.name} ({settings.representation})"
@@ -506,6 +520,8 @@ def _run_sweep(
                 attrs[f"computed_by_{k}"] = previous.attrs.get(
                     f"computed_by_{k}", previous.attrs[k]
                 )
+    if prefetch is not None:
+        prefetch.join()  # it may still be importing (or writing its NetCDF file)
     ds = _to_dataset(grid, results, attrs)
     if out is not None:
         # Nothing new on the same grid: leave the file (and its timestamps) as it is.
@@ -517,20 +533,34 @@ def _run_sweep(
     return ds
 
 
-def _prefetch_dataset_imports() -> None:
-    # The first Dataset of a process imports xarray and lets it probe for duck-array
-    # libraries (it imports dask): ~2 s that would follow the last chunk. A daemon thread
-    # pays them while this process only waits for the workers (the first run_sweep of
-    # the small grid on 2 workers, off/on/off/on: 4.1/3.4/2.9/2.2 s).
+def _prefetch_dataset_imports(netcdf: bool = False):
+    """Pay the one-time costs of the dataset (and of the NetCDF file) in a daemon thread.
+
+    The first Dataset of a process imports xarray and lets it probe for duck-array
+    libraries (it imports dask and pint): ~1.3 s of CPU that would otherwise follow the
+    last chunk (the first run_sweep of the small grid on 2 workers, off/on/off/on:
+    4.1/3.4/2.9/2.2 s). The first NetCDF write imports netCDF4 and lets xarray look up
+    a dask scheduler (it imports distributed): another ~0.4 s, paid here with
+    ``netcdf`` by writing a one-point sweep to a temporary folder. Returns the thread:
+    join it before writing (HDF5 is not thread-safe).
+    """
     import threading
 
     def load() -> None:
-        with contextlib.suppress(Exception):  # _to_dataset imports it again and reports
-            import xarray as xr
+        with contextlib.suppress(Exception):  # the real dataset and file report errors
+            ds = _to_dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
+            if netcdf:
+                import tempfile
 
-            xr.Dataset({"x": ("d", np.zeros(1))}, coords={"d": [0.0]})
+                with tempfile.TemporaryDirectory(prefix="symhyd-prefetch-") as tmp:
+                    write_results(ds, Path(tmp) / "one-point.nc")
 
-    threading.Thread(target=load, name="symhyd-prefetch-xarray", daemon=True).start()
+    thread = threading.Thread(target=load, name="symhyd-prefetch-xarray", daemon=True)
+    thread.start()
+    return thread
+
+
+_ONE_POINT = SweepGrid((1.0,), (1.0,), (1.0,), (1.0,))
 
 
 def _stderr(msg: str) -> None:
