@@ -422,40 +422,20 @@ def uses_compiled_experiment(
     return method == "rosenbrock" and representation in REPRESENTATIONS and backend == "casadi"
 
 
-def run_points_compiled(
-    points,
-    *,
-    amplitude=DEFAULT_AMPLITUDE,
-    periods=DEFAULT_PERIODS,
-    rtol=None,
-    atol=None,
-    boundary=None,
-    boundary_tol=None,
-    fit_step=None,
-    representation="nondimensional",
-    base_theta=FIGURE2_THETA,
-) -> list[PointResult]:
+def run_points_compiled(points, **options) -> list[PointResult]:
     """:func:`run_point` (compiled path) at every (D*, A*, P*, f*) of ``points``, in one C call.
 
     :func:`symhyd.experiment.chunk.run_chunk` runs the chunk; each point's result is
     the one :func:`run_point` gives alone (the C loop runs the points independently).
     ``wall_time`` of a point: its experiment clocked in C plus an equal share of the
     call's Python (validation, set-up, result objects), so the chunk's wall time is
-    the sum over its points. Options as :func:`run_point`.
+    the sum over its points. Options (``amplitude``, ``periods``, ``rtol``, ``atol``,
+    ``boundary``, ``boundary_tol``, ``fit_step``, ``representation``, ``base_theta``)
+    as :func:`run_point`; :func:`compiled_chunk` holds their defaults.
     """
-    boundary = "closed" if boundary is None else boundary
-    r, walls = compiled_chunk(
-        points,
-        amplitude=amplitude,
-        periods=periods,
-        rtol=rtol,
-        atol=atol,
-        boundary=boundary,
-        boundary_tol=boundary_tol,
-        fit_step=fit_step,
-        representation=representation,
-        base_theta=base_theta,
-    )
+    r, walls = compiled_chunk(points, **options)
+    boundary = "closed" if options.get("boundary") is None else options["boundary"]
+    representation = options.get("representation", "nondimensional")
     out = []
     for i, (D, A, P, f) in enumerate(r.points.tolist()):
         te = r.escape_time[i]
