@@ -14,6 +14,7 @@ pure numpy: no sympy, no casadi.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -164,8 +165,11 @@ class SweepGrid:
 
     def tasks(self) -> Iterator[tuple[int, float, float, float, float]]:
         """Iterate over (flat, D*, A*, P*, f*) for every simulation, in C order."""
-        for flat in range(self.size):
-            yield (flat, *self.task(flat))
+        # itertools.product runs in C order too (the last axis fastest), without an
+        # unravel_index per task (the paper grid: 28 -> 3 ms).
+        points = itertools.product(self.Dstar, self.Astar, self.Pstar, self.freq)
+        for flat, point in enumerate(points):
+            yield (flat, *point)
 
     def as_dict(self) -> dict:
         """JSON-friendly description (used to key checkpoints and in attributes)."""
