@@ -521,7 +521,7 @@ def _run_sweep(
                     f"computed_by_{k}", previous.attrs[k]
                 )
     if prefetch is not None:
-        prefetch.join()  # it may still be importing (or writing its NetCDF file)
+        prefetch.join()  # it may still be importing
     ds = _to_dataset(grid, results, attrs)
     if out is not None:
         # Nothing new on the same grid: leave the file (and its timestamps) as it is.
@@ -534,26 +534,24 @@ def _run_sweep(
 
 
 def _prefetch_dataset_imports(netcdf: bool = False):
-    """Pay the one-time costs of the dataset (and of the NetCDF file) in a daemon thread.
+    """Pay the one-time imports of the dataset (and of the NetCDF file) in a daemon thread.
 
     The first Dataset of a process imports xarray and lets it probe for duck-array
     libraries (it imports dask and pint): ~1.3 s of CPU that would otherwise follow the
     last chunk (the first run_sweep of the small grid on 2 workers, off/on/off/on:
-    4.1/3.4/2.9/2.2 s). The first NetCDF write imports netCDF4 and lets xarray look up
-    a dask scheduler (it imports distributed): another ~0.4 s, paid here with
-    ``netcdf`` by writing a one-point sweep to a temporary folder. Returns the thread:
-    join it before writing (HDF5 is not thread-safe).
+    4.1/3.4/2.9/2.2 s). With ``netcdf``, also what the first NetCDF write imports:
+    netCDF4, and distributed, which xarray's to_netcdf imports to look up a dask
+    scheduler (first write_results 0.40 s, later ones 0.03 s). Imports only: HDF5 is
+    not thread-safe, and the thread may outlive an interrupted sweep. Returns the thread.
     """
     import threading
 
     def load() -> None:
         with contextlib.suppress(Exception):  # the real dataset and file report errors
-            ds = _to_dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
+            _to_dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
             if netcdf:
-                import tempfile
-
-                with tempfile.TemporaryDirectory(prefix="symhyd-prefetch-") as tmp:
-                    write_results(ds, Path(tmp) / "one-point.nc")
+                import netCDF4  # noqa: F401
+                from dask import distributed  # noqa: F401
 
     thread = threading.Thread(target=load, name="symhyd-prefetch-xarray", daemon=True)
     thread.start()
