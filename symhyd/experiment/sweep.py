@@ -59,6 +59,7 @@ from symhyd.experiment.executors import (
     DASK_WORKER_TIMEOUT,
     WorkerTimeout,
     _function_name,
+    _pool,
     _run_chunk,
     _run_dask,
     _run_pool,
@@ -70,11 +71,13 @@ from symhyd.experiment.store import (
     DATA_VARS,
     FIT_OUTPUTS,
     INITIAL_STATE_CONVENTION,
+    ChunkRecords,
+    GridResults,
     OutputLock,
     UnreadableResults,
     _Checkpoint,
+    _chunk_from_dataset,
     _jsonable,
-    _records_from_dataset,
     _to_dataset,
     _value_key,
     checkpoint_dir,
@@ -187,7 +190,15 @@ def _chunks(tasks: list[tuple], size: int | None, workers: int = 1) -> list[list
 
 
 def _progress(total: int, initial: int, enabled: bool, desc: str):
-    from tqdm.auto import tqdm
+    import warnings
+
+    # tqdm.auto's choice (a widget in Jupyter, text in a terminal) without its asyncio
+    # mix-in, whose import (~0.05-0.1 s) delayed the start of the workers.
+    from tqdm import TqdmExperimentalWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=TqdmExperimentalWarning)
+        from tqdm.autonotebook import tqdm
 
     return tqdm(
         total=total,
@@ -381,7 +392,7 @@ def _run_sweep(
     n_workers = int(workers or os.cpu_count() or 1)
 
     # ---- what is already done ---------------------------------------------------------
-    done_by_value: dict[tuple, dict] = {}
+    done: list[ChunkRecords] = []  # earlier results, later ones win
     ckpt = None
     previous = None
     if out is not None:
@@ -403,30 +414,27 @@ def _run_sweep(
                         f"(representation, tolerances, amplitude, ...); rerun with --no-resume "
                         f"to overwrite it, or choose another --out"
                     )
-                for rec in _records_from_dataset(previous):
-                    done_by_value[_value_key(*(rec[a] for a in AXES))] = rec
+                done.append(_chunk_from_dataset(previous))
             if ckpt.exists() and ckpt.stored_key() != key:
                 raise ParameterError(
                     f"checkpoint {str(ckpt.dir)!r} was made with other settings; rerun with "
                     f"--no-resume to discard it, or choose another --out"
                 )
-            for rec in ckpt.load():
-                done_by_value[_value_key(*(rec[a] for a in AXES))] = rec
+            done.extend(ckpt.load())
 
-    records: dict[int, dict] = {}
-    pending: list[tuple] = []
-    for task in grid.tasks():
-        flat = task[0]
-        rec = done_by_value.get(_value_key(*task[1:]))
-        if rec is not None:
-            records[flat] = rec
-        else:
-            pending.append(task)
+    results = GridResults(grid)
+    tasks = list(grid.tasks())
+    if done:
+        # Points are matched by value, so a changed grid reuses every point it shares.
+        wanted = {_value_key(*t[1:]): t[0] for t in tasks}
+        for chunk in done:
+            results.put(results.match(chunk, wanted))
+    pending = [t for t in tasks if not results.done[t[0]]]
 
     if previous is not None:
         _refuse_dropping(previous, grid, out)
 
-    stats = _SweepStats(total=grid.size, reused=len(records), workers=n_workers)
+    stats = _SweepStats(total=grid.size, reused=results.count, workers=n_workers)
     size = None if chunk_size is None else int(chunk_size)
     if size is None and scheduler:
         # A cluster of unknown size: many small chunks, as many workers as it has can share.
@@ -435,23 +443,27 @@ def _run_sweep(
     stats.chunks = len(chunks)
     t0 = time.perf_counter()
 
+    prefetch = None
     if chunks:
+        if not scheduler and n_workers > 1 and len(chunks) > 1:
+            # The pool's forkserver starts importing the numerics now, while this process
+            # sets up the progress bar and the checkpoint.
+            _pool(n_workers, fn.__module__)
         if len(chunks) > 1:
-            _prefetch_dataset_imports()
+            prefetch = _prefetch_dataset_imports(netcdf=out is not None)
         if ckpt is not None:
             ckpt.create()
         desc = f"sweep {grid.name} ({settings.representation})"
-        bar = _progress(grid.size, len(records), progress, desc)
+        bar = _progress(grid.size, results.count, progress, desc)
 
-        def finish(chunk_records: list[dict]) -> None:
-            for rec in chunk_records:
-                records[rec["flat"]] = rec
+        def finish(chunk: ChunkRecords) -> None:
+            results.put(chunk)
             if ckpt is not None:
-                ckpt.save(chunk_records)
-            stats.computed += len(chunk_records)
-            bar.update(len(chunk_records))
+                ckpt.save(chunk)
+            stats.computed += len(chunk)
+            bar.update(len(chunk))
             if on_chunk is not None:
-                on_chunk(len(records), grid.size)
+                on_chunk(results.count, grid.size)
 
         try:
             if scheduler:
@@ -508,7 +520,9 @@ def _run_sweep(
                 attrs[f"computed_by_{k}"] = previous.attrs.get(
                     f"computed_by_{k}", previous.attrs[k]
                 )
-    ds = _to_dataset(grid, records, attrs)
+    if prefetch is not None:
+        prefetch.join()  # it may still be importing
+    ds = _to_dataset(grid, results, attrs)
     if out is not None:
         # Nothing new on the same grid: leave the file (and its timestamps) as it is.
         unchanged = stats.computed == 0 and previous is not None and _same_grid(previous, grid)
@@ -519,20 +533,32 @@ def _run_sweep(
     return ds
 
 
-def _prefetch_dataset_imports() -> None:
-    # The first Dataset of a process imports xarray and lets it probe for duck-array
-    # libraries (it imports dask): ~2 s that would follow the last chunk. A daemon thread
-    # pays them while this process only waits for the workers (the first run_sweep of
-    # the small grid on 2 workers, off/on/off/on: 4.1/3.4/2.9/2.2 s).
+def _prefetch_dataset_imports(netcdf: bool = False):
+    """Pay the one-time imports of the dataset (and of the NetCDF file) in a daemon thread.
+
+    The first Dataset of a process imports xarray and lets it probe for duck-array
+    libraries (it imports dask and pint): ~1.3 s of CPU that would otherwise follow the
+    last chunk (the first run_sweep of the small grid on 2 workers, off/on/off/on:
+    4.1/3.4/2.9/2.2 s). With ``netcdf``, also what the first NetCDF write imports:
+    netCDF4, and distributed, which xarray's to_netcdf imports to look up a dask
+    scheduler (first write_results 0.40 s, later ones 0.03 s). Imports only: HDF5 is
+    not thread-safe, and the thread may outlive an interrupted sweep. Returns the thread.
+    """
     import threading
 
     def load() -> None:
-        with contextlib.suppress(Exception):  # _to_dataset imports it again and reports
-            import xarray as xr
+        with contextlib.suppress(Exception):  # the real dataset and file report errors
+            _to_dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
+            if netcdf:
+                import netCDF4  # noqa: F401
+                from dask import distributed  # noqa: F401
 
-            xr.Dataset({"x": ("d", np.zeros(1))}, coords={"d": [0.0]})
+    thread = threading.Thread(target=load, name="symhyd-prefetch-xarray", daemon=True)
+    thread.start()
+    return thread
 
-    threading.Thread(target=load, name="symhyd-prefetch-xarray", daemon=True).start()
+
+_ONE_POINT = SweepGrid((1.0,), (1.0,), (1.0,), (1.0,))
 
 
 def _stderr(msg: str) -> None:
