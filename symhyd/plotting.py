@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["grid_in_inches", "pyplot", "save_figure", "tight_bbox"]
+__all__ = ["grid_in_inches", "pyplot", "save_figure", "save_formats", "save_png", "tight_bbox"]
 
 #: Margin around the drawn artists in a saved figure [inch].
 PAD_INCHES = 0.15
@@ -28,19 +28,122 @@ def save_figure(
     fig, out_dir: str | os.PathLike, stem: str, dpi: int = 110, formats=("png", "pdf")
 ) -> list[Path]:
     """Save ``fig`` as ``<stem>.png`` and ``<stem>.pdf`` (``formats``) in ``out_dir``; close it."""
-    plt = pyplot()
+    paths, _ = save_formats(fig, out_dir, stem, dpi, formats)
+    pyplot().close(fig)
+    return paths
+
+
+def save_formats(
+    fig, out_dir, stem: str, dpi: int, formats, *, keep=None, texts=(), pad: float = PAD_INCHES
+):
+    """Write ``fig`` as ``<stem>.<ext>`` for each of ``formats``, all cut to one box.
+
+    The box is the figure's tight box (as ``bbox_inches="tight"``), or ``keep`` (a box
+    measured before [inch]: a figure refilled per frequency keeps its layout) widened to
+    the boxes of ``texts`` (the artists that change, e.g. titles). With a PNG the box is
+    measured in the PNG's own draw (:func:`save_png`), so the figure is drawn once per
+    file and never just to be measured. Returns (paths, box [inch]).
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    # Lay out and measure once, for every file: constrained layout runs again at every
-    # savefig, and a tight bounding box costs one more layout pass per file.
-    bbox = tight_bbox(fig)
-    paths = []
-    for ext in formats:
-        path = out_dir / f"{stem}.{ext}"
-        fig.savefig(path, dpi=dpi, bbox_inches=bbox)
-        paths.append(path)
-    plt.close(fig)
-    return paths
+    paths = [out_dir / f"{stem}.{ext}" for ext in formats]
+    if "png" in formats:
+        box = save_png(fig, out_dir / f"{stem}.png", dpi, keep=keep, texts=texts, pad=pad)
+    else:
+        box = _measured_box(fig, keep, texts, pad)
+    for path in paths:
+        if path.suffix != ".png":
+            fig.savefig(path, dpi=dpi, bbox_inches=box)
+    return paths, box
+
+
+def save_png(fig, path, dpi: int, *, keep=None, texts=(), pad: float = PAD_INCHES):
+    """Draw ``fig`` once at ``dpi`` and write ``path`` (PNG) cut to its tight box.
+
+    As ``savefig(path, bbox_inches="tight")`` in one draw instead of two (a layout pass
+    to measure, then the render): the figure is drawn on a canvas :data:`_MARGIN` larger
+    than itself on every side, the box is measured in that same draw, and its pixels are
+    cut out. The box is widened to whole pixels, so the PNG is the one ``savefig`` draws
+    into that box. ``keep`` and ``texts`` as in :func:`save_formats`.
+
+    Returns
+    -------
+    matplotlib.transforms.Bbox
+        The box of the PNG [inch, figure coordinates], for the figure's other formats.
+    """
+    import io
+    import math
+
+    import numpy as np
+    from matplotlib.image import imsave
+    from matplotlib.transforms import Bbox
+
+    if fig.get_layout_engine() is not None:
+        # A layout engine moves the axes at each draw: measure first, as savefig does.
+        box = _measured_box(fig, keep, texts, pad)
+        fig.savefig(path, dpi=dpi, bbox_inches=box)
+        return box
+    m = math.ceil(_MARGIN * dpi)  # the margin in whole pixels: the cut is pixel-exact
+    w, h = fig.get_size_inches() * dpi
+    canvas = Bbox([[-m, -m], [math.ceil(w - _EPS) + m, math.ceil(h - _EPS) + m]])
+    seen = {}
+
+    def measure(event):
+        # In savefig's draw, inches count from the canvas' lower left corner.
+        r, inches = event.renderer, fig.dpi_scale_trans.inverted()
+        box = (
+            fig.get_tightbbox(r).padded(pad) if keep is None else keep.translated(m / dpi, m / dpi)
+        )
+        boxes = [t.get_window_extent(r).transformed(inches).padded(pad) for t in texts]
+        seen.update(
+            box=Bbox.union([box, *boxes]), rgba=np.asarray(r.buffer_rgba()).copy(), top=r.height
+        )
+
+    cid = fig.canvas.mpl_connect("draw_event", measure)
+    try:
+        fig.savefig(
+            io.BytesIO(), format="rgba", dpi=dpi, bbox_inches=Bbox(canvas.get_points() / dpi)
+        )
+    finally:
+        fig.canvas.mpl_disconnect(cid)
+    (x0, y0), (x1, y1) = _whole_pixels(seen["box"].get_points() * dpi)
+    rgba, top = seen["rgba"], seen["top"]
+    rows = int(round(top - y1)), int(round(top - y0))
+    box = Bbox([[(x0 - m) / dpi, (y0 - m) / dpi], [(x1 - m) / dpi, (y1 - m) / dpi]])
+    if x0 < 0 or rows[0] < 0 or x1 > rgba.shape[1] or rows[1] > rgba.shape[0]:
+        fig.savefig(path, dpi=dpi, bbox_inches=box)  # beyond the margin: draw once more
+    else:
+        imsave(path, rgba[rows[0] : rows[1], x0:x1], format="png", origin="upper", dpi=dpi)
+    return box
+
+
+#: Room drawn around a figure by :func:`save_png` [inch]: a tight box reaches past the
+#: figure's edge where labels stick out (Figure 4's by ~0.2 in).
+_MARGIN = 0.5
+#: Tolerance of a pixel count that should be whole (boxes go through inch <-> pixel).
+_EPS = 1e-6
+
+
+def _whole_pixels(points):
+    """A box [pixel] widened to whole pixels: ((x0, y0), (x1, y1)) as ints."""
+    import math
+
+    (x0, y0), (x1, y1) = points
+    return (
+        (math.floor(x0 + _EPS), math.floor(y0 + _EPS)),
+        (math.ceil(x1 - _EPS), math.ceil(y1 - _EPS)),
+    )
+
+
+def _measured_box(fig, keep, texts, pad):
+    """The box of :func:`save_formats` measured without a PNG draw [inch]."""
+    from matplotlib.transforms import Bbox
+
+    box = tight_bbox(fig, pad) if keep is None else keep
+    r, inches = fig.canvas.get_renderer(), fig.dpi_scale_trans.inverted()
+    return Bbox.union(
+        [box, *(t.get_window_extent(r).transformed(inches).padded(pad) for t in texts)]
+    )
 
 
 def tight_bbox(fig, pad: float = PAD_INCHES):

@@ -68,7 +68,7 @@ def _draw_slices(ax, ds, output, freq, norm, cmap, slices):
     D, A, P = (ds[a].values for a in ("Dstar", "Astar", "Pstar"))
     fit = fit_cells(ds, output, freq)
     eD, eA = _edges(D), _edges(A)
-    polys, colors, outlines = [], [], []
+    outlines = []
     for k in slices:
         z = P[k]
         outlines += [
@@ -77,21 +77,28 @@ def _draw_slices(ax, ds, output, freq, norm, cmap, slices):
             [(eD[-1], eA[-1], z), (eD[0], eA[-1], z)],
             [(eD[0], eA[-1], z), (eD[0], eA[0], z)],
         ]
-        for i in range(len(D)):
-            for j in range(len(A)):
-                if np.isnan(fit[i, j, k]):
-                    continue  # no existence: colorless
-                polys.append(
-                    [
-                        (eD[i], eA[j], z),
-                        (eD[i + 1], eA[j], z),
-                        (eD[i + 1], eA[j + 1], z),
-                        (eD[i], eA[j + 1], z),
-                    ]
-                )
-                colors.append(cmap(norm(fit[i, j, k])))
-    if polys:
-        pc = Poly3DCollection(polys, facecolors=colors, edgecolors=(1, 1, 1, 0.25), linewidths=0.2)
+    # Every cell with existence on the drawn planes, in the (plane, D*, A*) order of the
+    # loops this replaces; one colormap call for all (per cell it was ~3 s in Figure 3).
+    k, i, j = np.nonzero(~np.isnan(fit[:, :, slices].transpose(2, 0, 1)))
+    if k.size:
+        z = P[np.asarray(slices)[k]]
+        x0, x1, y0, y1 = eD[i], eD[i + 1], eA[j], eA[j + 1]
+        polys = np.stack(
+            [
+                np.stack([x0, y0, z], axis=-1),
+                np.stack([x1, y0, z], axis=-1),
+                np.stack([x1, y1, z], axis=-1),
+                np.stack([x0, y1, z], axis=-1),
+            ],
+            axis=1,
+        )
+        colors = cmap(norm(fit[i, j, np.asarray(slices)[k]]))
+        # Rasterized: in the PDF the thousands of cells are one image per panel (at the
+        # savefig dpi) instead of one vector path each; the axes, ticks and texts stay
+        # vector. PNG (Agg) is drawn the same either way.
+        pc = Poly3DCollection(
+            polys, facecolors=colors, edgecolors=(1, 1, 1, 0.25), linewidths=0.2, rasterized=True
+        )
         ax.add_collection3d(pc)
     ax.add_collection3d(Line3DCollection(outlines, colors="0.45", linewidths=0.6))
     ax.set_xlim(eD[0], eD[-1])
@@ -213,13 +220,11 @@ def save_frequency_views(
     the titles (axes, ticks and colour bar do not depend on f*). Returns name -> paths.
     """
     from matplotlib.colors import Normalize
-    from matplotlib.transforms import Bbox
 
-    from symhyd.plotting import PAD_INCHES, tight_bbox
+    from symhyd.plotting import save_formats
 
     plt = _agg()
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     freqs = [float(f) for f in freqs]
     fig = figure3(ds, freqs=freqs[:1], max_slices=max_slices, panel_size=4.2)
     panels = [ax for ax in fig.axes if ax.name == "3d"]
@@ -233,19 +238,18 @@ def save_frequency_views(
                     coll.remove()
                 _fill_panel(ax, ds, out, f, norm, cmap, slices)
             fig._suptitle.set_text(_figure3_title(ds, [f], slices))
-        if box is None:
-            box = tight_bbox(fig)
         # Only the titles' texts change with f*: their boxes, added to the first one.
-        r = fig.canvas.get_renderer()
-        inches = fig.dpi_scale_trans.inverted()
-        texts = [fig._suptitle, *(ax.title for ax in panels)]
-        boxes = [t.get_window_extent(r).transformed(inches).padded(PAD_INCHES) for t in texts]
         stem = f"figure3_f{f:g}"
-        written[stem] = []
-        for ext in formats:
-            path = out_dir / f"{stem}.{ext}"
-            fig.savefig(path, dpi=dpi, bbox_inches=Bbox.union([box, *boxes]))
-            written[stem].append(path)
+        written[stem], first = save_formats(
+            fig,
+            out_dir,
+            stem,
+            dpi,
+            formats,
+            keep=box,
+            texts=[fig._suptitle, *(ax.title for ax in panels)],
+        )
+        box = first if box is None else box
     plt.close(fig)
     return written
 

@@ -51,26 +51,24 @@ def save_planes(ds, out_dir, freqs, *, dpi: int = 110, outputs=("p_plus", "p_min
     title (the axes, ticks and colour bar do not depend on f*). PNG only: 44 panels
     make a slow PDF, and Figure 3 itself has both.
     """
-    from pathlib import Path
-
-    from symhyd.plotting import PAD_INCHES, pyplot, tight_bbox
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    from matplotlib.transforms import Bbox
+    from symhyd.plotting import pyplot, save_formats
 
     fig, meshes = _planes_figure(ds, outputs)
     written, box = {}, None
     for f in freqs:
         _show_frequency(fig, meshes, ds, f)
-        if box is None:
-            box = tight_bbox(fig)
         # Only the title's text changes with f*: its box, added to the first one.
-        title = fig._suptitle.get_window_extent(fig.canvas.get_renderer())
-        title = title.transformed(fig.dpi_scale_trans.inverted()).padded(PAD_INCHES)
-        path = out_dir / f"figure3_planes_f{float(f):g}.png"
-        fig.savefig(path, dpi=dpi, bbox_inches=Bbox.union([box, title]))
+        (path,), first = save_formats(
+            fig,
+            out_dir,
+            f"figure3_planes_f{float(f):g}",
+            dpi,
+            ("png",),
+            keep=box,
+            texts=[fig._suptitle],
+        )
         written[float(f)] = [path]
+        box = first if box is None else box
     pyplot().close(fig)
     return written
 
