@@ -8,7 +8,15 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["grid_in_inches", "pyplot", "save_figure", "save_formats", "save_png", "tight_bbox"]
+__all__ = [
+    "grid_in_inches",
+    "pyplot",
+    "save_figure",
+    "save_formats",
+    "save_png",
+    "tight_bbox",
+    "freeze_ticks",
+]
 
 #: Margin around the drawn artists in a saved figure [inch].
 PAD_INCHES = 0.15
@@ -159,6 +167,29 @@ def tight_bbox(fig, pad: float = PAD_INCHES):
     if fig.get_layout_engine() is not None:
         fig.set_layout_engine("none")
     return fig.get_tightbbox(fig.canvas.get_renderer()).padded(pad)
+
+
+def freeze_ticks(axes) -> None:
+    """Fix the ticks and tick labels of ``axes`` where they are now (after a draw).
+
+    For a figure refilled and drawn again (one per frequency) whose limits stay: the
+    locator and formatter ran at every draw, several times per axis (the label placement
+    asks for the ticks again). The same ticks and texts, so the same pixels; an axis
+    whose formatter shows an offset (``1e-5``, ...) keeps its own.
+    """
+    from matplotlib.ticker import FixedFormatter, FixedLocator
+
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)):
+            if axis is None:
+                continue
+            fmt = axis.get_major_formatter()
+            locs = axis.get_majorticklocs()
+            labels = fmt.format_ticks(locs)
+            if getattr(fmt, "get_offset", lambda: "")():
+                continue
+            axis.set_major_locator(FixedLocator(locs))
+            axis.set_major_formatter(FixedFormatter(labels))
 
 
 def grid_in_inches(

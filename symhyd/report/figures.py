@@ -221,7 +221,7 @@ def save_frequency_views(
     """
     from matplotlib.colors import Normalize
 
-    from symhyd.plotting import save_formats
+    from symhyd.plotting import freeze_ticks, save_formats
 
     plt = _agg()
     out_dir = Path(out_dir)
@@ -249,7 +249,9 @@ def save_frequency_views(
             keep=box,
             texts=[fig._suptitle, *(ax.title for ax in panels)],
         )
-        box = first if box is None else box
+        if box is None:
+            box = first
+            freeze_ticks(panels)
     plt.close(fig)
     return written
 

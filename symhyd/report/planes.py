@@ -51,7 +51,7 @@ def save_planes(ds, out_dir, freqs, *, dpi: int = 110, outputs=("p_plus", "p_min
     title (the axes, ticks and colour bar do not depend on f*). PNG only: 44 panels
     make a slow PDF, and Figure 3 itself has both.
     """
-    from symhyd.plotting import pyplot, save_formats
+    from symhyd.plotting import freeze_ticks, pyplot, save_formats
 
     fig, meshes = _planes_figure(ds, outputs)
     written, box = {}, None
@@ -68,7 +68,9 @@ def save_planes(ds, out_dir, freqs, *, dpi: int = 110, outputs=("p_plus", "p_min
             texts=[fig._suptitle],
         )
         written[float(f)] = [path]
-        box = first if box is None else box
+        if box is None:
+            box = first
+            freeze_ticks(mesh.axes for mesh in meshes.values())
     pyplot().close(fig)
     return written
 
