@@ -62,7 +62,7 @@ def _pstar_slices(pstar: np.ndarray, max_slices: int) -> list[int]:
     return sorted({int(round(i)) for i in np.linspace(0, n - 1, max_slices)})
 
 
-def _draw_slices(ax, ds, output, freq, norm, cmap, slices):
+def _draw_slices(ax, ds, output, freq, norm, cmap, slices, rasterized=False):
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
     D, A, P = (ds[a].values for a in ("Dstar", "Astar", "Pstar"))
@@ -93,11 +93,12 @@ def _draw_slices(ax, ds, output, freq, norm, cmap, slices):
             axis=1,
         )
         colors = cmap(norm(fit[i, j, np.asarray(slices)[k]]))
-        # Rasterized: in the PDF the thousands of cells are one image per panel (at the
-        # savefig dpi) instead of one vector path each; the axes, ticks and texts stay
-        # vector. PNG (Agg) is drawn the same either way.
         pc = Poly3DCollection(
-            polys, facecolors=colors, edgecolors=(1, 1, 1, 0.25), linewidths=0.2, rasterized=True
+            polys,
+            facecolors=colors,
+            edgecolors=(1, 1, 1, 0.25),
+            linewidths=0.2,
+            rasterized=rasterized,
         )
         ax.add_collection3d(pc)
     ax.add_collection3d(Line3DCollection(outlines, colors="0.45", linewidths=0.6))
@@ -114,6 +115,7 @@ def figure3(
     outputs: Sequence[str] = tuple(FIT_OUTPUTS),
     max_slices: int = 6,
     panel_size: float = 3.6,
+    rasterized_cells: bool = False,
 ):
     """Figure 3: numerical existence and FIT in D*A*P* space.
 
@@ -130,6 +132,10 @@ def figure3(
         (the paper grid has 11; drawing every one hides the inner planes).
     panel_size : float
         Panel edge [inch].
+    rasterized_cells : bool
+        In a PDF, draw each panel's cells as one image (at the savefig dpi) instead of
+        one vector path per cell; axes, plane outlines and texts stay vector. A PNG is
+        the same either way.
 
     Returns
     -------
@@ -158,7 +164,7 @@ def figure3(
         for out in outputs:
             panel += 1
             ax = fig.add_subplot(nr, nc, panel, projection="3d")
-            _fill_panel(ax, ds, out, f, norm, cmap, slices)
+            _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized_cells)
             ax.set_xlabel(r"$D^*$", labelpad=-2)
             ax.set_ylabel(r"$A^*$", labelpad=-2)
             ax.set_zlabel(r"$P^*$", labelpad=-1)
@@ -200,11 +206,11 @@ def _figure3_title(ds, freqs, slices) -> str:
     )
 
 
-def _fill_panel(ax, ds, out, f, norm, cmap, slices) -> None:
+def _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized=False) -> None:
     """The cells of one (output, f*) panel and its title (existence count at f*)."""
     n_points = ds.sizes["Dstar"] * ds.sizes["Astar"] * ds.sizes["Pstar"]
     n_exist = int(ds["exists"].sel(freq=f, method="nearest").sum())
-    _draw_slices(ax, ds, out, f, norm, cmap, slices)
+    _draw_slices(ax, ds, out, f, norm, cmap, slices, rasterized)
     ax.set_title(
         f"FIT({OUTPUT_LABELS[out]}) at $f^*$ = {f:g}\nexistence at {n_exist}/{n_points} points",
         fontsize=9,
@@ -226,7 +232,9 @@ def save_frequency_views(
     plt = _agg()
     out_dir = Path(out_dir)
     freqs = [float(f) for f in freqs]
-    fig = figure3(ds, freqs=freqs[:1], max_slices=max_slices, panel_size=4.2)
+    # Cells rasterized in the PDF: 5000+ vector paths cost 0.68 s per PDF, one image per
+    # panel 0.28 s. (Not in the overview: its 32 images cost as much as the paths.)
+    fig = figure3(ds, freqs=freqs[:1], max_slices=max_slices, panel_size=4.2, rasterized_cells=True)
     panels = [ax for ax in fig.axes if ax.name == "3d"]
     slices = _pstar_slices(ds["Pstar"].values, max_slices)
     norm, cmap = Normalize(FIT_LOWER_BOUND, FIT_UPPER_BOUND), plt.get_cmap(FIT_CMAP)
@@ -236,7 +244,7 @@ def save_frequency_views(
             for ax, out in zip(panels, FIT_OUTPUTS, strict=True):
                 for coll in list(ax.collections):
                     coll.remove()
-                _fill_panel(ax, ds, out, f, norm, cmap, slices)
+                _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized=True)
             fig._suptitle.set_text(_figure3_title(ds, [f], slices))
         # Only the titles' texts change with f*: their boxes, added to the first one.
         stem = f"figure3_f{f:g}"
