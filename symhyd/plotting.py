@@ -41,38 +41,36 @@ def save_figure(
     return paths
 
 
-def save_formats(
-    fig, out_dir, stem: str, dpi: int, formats, *, keep=None, texts=(), pad: float = PAD_INCHES
-):
+def save_formats(fig, out_dir, stem: str, dpi: int, formats, *, pad: float = PAD_INCHES):
     """Write ``fig`` as ``<stem>.<ext>`` for each of ``formats``, all cut to one box.
 
-    The box is the figure's tight box (as ``bbox_inches="tight"``), or ``keep`` (a box
-    measured before [inch]: a figure refilled per frequency keeps its layout) widened to
-    the boxes of ``texts`` (the artists that change, e.g. titles). With a PNG the box is
-    measured in the PNG's own draw (:func:`save_png`), so the figure is drawn once per
-    file and never just to be measured. Returns (paths, box [inch]).
+    With a PNG the box is found in the PNG's own draw (:func:`save_png`), so the figure
+    is drawn once per file and never just to be measured; without, it is the tight box
+    (:func:`tight_bbox`). Returns (paths, box [inch]).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [out_dir / f"{stem}.{ext}" for ext in formats]
     if "png" in formats:
-        box = save_png(fig, out_dir / f"{stem}.png", dpi, keep=keep, texts=texts, pad=pad)
+        box = save_png(fig, out_dir / f"{stem}.png", dpi, pad=pad)
     else:
-        box = _measured_box(fig, keep, texts, pad)
+        box = tight_bbox(fig, pad)
     for path in paths:
         if path.suffix != ".png":
             fig.savefig(path, dpi=dpi, bbox_inches=box)
     return paths, box
 
 
-def save_png(fig, path, dpi: int, *, keep=None, texts=(), pad: float = PAD_INCHES):
-    """Draw ``fig`` once at ``dpi`` and write ``path`` (PNG) cut to its tight box.
+def save_png(fig, path, dpi: int, *, pad: float = PAD_INCHES):
+    """Draw ``fig`` once at ``dpi`` and write ``path`` (PNG): what it drew, plus ``pad``.
 
     As ``savefig(path, bbox_inches="tight")`` in one draw instead of two (a layout pass
     to measure, then the render): the figure is drawn on a canvas :data:`_MARGIN` larger
-    than itself on every side, the box is measured in that same draw, and its pixels are
-    cut out. The box is widened to whole pixels, so the PNG is the one ``savefig`` draws
-    into that box. ``keep`` and ``texts`` as in :func:`save_formats`.
+    than itself on every side (labels may stick out of the figure), and the PNG is the
+    box of the drawn pixels (those not of the background's colour) plus ``pad``, cut
+    from it. Artists' boxes are not measured: that cost about a tenth of a draw, and a
+    figure refilled per frequency gets the same box as one drawn afresh from the same
+    pixels. A drawing that reaches the canvas' edge is measured as savefig does.
 
     Returns
     -------
@@ -86,42 +84,36 @@ def save_png(fig, path, dpi: int, *, keep=None, texts=(), pad: float = PAD_INCHE
     from matplotlib.image import imsave
     from matplotlib.transforms import Bbox
 
-    if fig.get_layout_engine() is not None:
-        # A layout engine moves the axes at each draw: measure first, as savefig does.
-        box = _measured_box(fig, keep, texts, pad)
-        fig.savefig(path, dpi=dpi, bbox_inches=box)
-        return box
-    m = math.ceil(_MARGIN * dpi)  # the margin in whole pixels: the cut is pixel-exact
-    w, h = fig.get_size_inches() * dpi
-    canvas = Bbox([[-m, -m], [math.ceil(w - _EPS) + m, math.ceil(h - _EPS) + m]])
-    seen = {}
+    if fig.get_layout_engine() is None:
+        m = math.ceil(_MARGIN * dpi)  # the margin in whole pixels
+        w, h = fig.get_size_inches() * dpi
+        canvas = Bbox(
+            np.array([[-m, -m], [math.ceil(w - _EPS) + m, math.ceil(h - _EPS) + m]]) / dpi
+        )
+        seen = {}
 
-    def measure(event):
-        # In savefig's draw, inches count from the canvas' lower left corner.
-        r, inches = event.renderer, fig.dpi_scale_trans.inverted()
-        box = (
-            fig.get_tightbbox(r).padded(pad) if keep is None else keep.translated(m / dpi, m / dpi)
-        )
-        boxes = [t.get_window_extent(r).transformed(inches).padded(pad) for t in texts]
-        seen.update(
-            box=Bbox.union([box, *boxes]), rgba=np.asarray(r.buffer_rgba()).copy(), top=r.height
-        )
+        def grab(event):  # the pixels, at the end of savefig's draw
+            r = event.renderer
+            seen.update(rgba=np.asarray(r.buffer_rgba()).copy(), top=r.height)
 
-    cid = fig.canvas.mpl_connect("draw_event", measure)
-    try:
-        fig.savefig(
-            io.BytesIO(), format="rgba", dpi=dpi, bbox_inches=Bbox(canvas.get_points() / dpi)
-        )
-    finally:
-        fig.canvas.mpl_disconnect(cid)
-    (x0, y0), (x1, y1) = _whole_pixels(seen["box"].get_points() * dpi)
-    rgba, top = seen["rgba"], seen["top"]
-    rows = int(round(top - y1)), int(round(top - y0))
-    box = Bbox([[(x0 - m) / dpi, (y0 - m) / dpi], [(x1 - m) / dpi, (y1 - m) / dpi]])
-    if x0 < 0 or rows[0] < 0 or x1 > rgba.shape[1] or rows[1] > rgba.shape[0]:
-        fig.savefig(path, dpi=dpi, bbox_inches=box)  # beyond the margin: draw once more
-    else:
-        imsave(path, rgba[rows[0] : rows[1], x0:x1], format="png", origin="upper", dpi=dpi)
+        cid = fig.canvas.mpl_connect("draw_event", grab)
+        try:
+            fig.savefig(io.BytesIO(), format="rgba", dpi=dpi, bbox_inches=canvas)
+        finally:
+            fig.canvas.mpl_disconnect(cid)
+        rgba, p = seen["rgba"], round(pad * dpi)
+        ink = (rgba != rgba[0, 0]).any(axis=-1)
+        rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+        if rows.size and min(rows[0], cols[0]) > p:
+            r0, r1, c0, c1 = rows[0] - p, rows[-1] + 1 + p, cols[0] - p, cols[-1] + 1 + p
+            if r1 < ink.shape[0] and c1 < ink.shape[1]:
+                imsave(path, rgba[r0:r1, c0:c1], format="png", origin="upper", dpi=dpi)
+                # Rows count down from the canvas' top; the canvas starts m pixels out.
+                top = seen["top"] - m
+                return Bbox(np.array([[c0 - m, top - r1], [c1 - m, top - r0]]) / dpi)
+    # A layout engine (it moves the axes at each draw), or a drawing past the margin.
+    box = tight_bbox(fig, pad)
+    fig.savefig(path, dpi=dpi, bbox_inches=box)
     return box
 
 
@@ -130,28 +122,6 @@ def save_png(fig, path, dpi: int, *, keep=None, texts=(), pad: float = PAD_INCHE
 _MARGIN = 0.5
 #: Tolerance of a pixel count that should be whole (boxes go through inch <-> pixel).
 _EPS = 1e-6
-
-
-def _whole_pixels(points):
-    """A box [pixel] widened to whole pixels: ((x0, y0), (x1, y1)) as ints."""
-    import math
-
-    (x0, y0), (x1, y1) = points
-    return (
-        (math.floor(x0 + _EPS), math.floor(y0 + _EPS)),
-        (math.ceil(x1 - _EPS), math.ceil(y1 - _EPS)),
-    )
-
-
-def _measured_box(fig, keep, texts, pad):
-    """The box of :func:`save_formats` measured without a PNG draw [inch]."""
-    from matplotlib.transforms import Bbox
-
-    box = tight_bbox(fig, pad) if keep is None else keep
-    r, inches = fig.canvas.get_renderer(), fig.dpi_scale_trans.inverted()
-    return Bbox.union(
-        [box, *(t.get_window_extent(r).transformed(inches).padded(pad) for t in texts)]
-    )
 
 
 def tight_bbox(fig, pad: float = PAD_INCHES):

@@ -238,7 +238,7 @@ def save_frequency_views(
     panels = [ax for ax in fig.axes if ax.name == "3d"]
     slices = _pstar_slices(ds["Pstar"].values, max_slices)
     norm, cmap = Normalize(FIT_LOWER_BOUND, FIT_UPPER_BOUND), plt.get_cmap(FIT_CMAP)
-    written, box = {}, None
+    written = {}
     for k, f in enumerate(freqs):
         if k:
             for ax, out in zip(panels, FIT_OUTPUTS, strict=True):
@@ -246,19 +246,9 @@ def save_frequency_views(
                     coll.remove()
                 _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized=True)
             fig._suptitle.set_text(_figure3_title(ds, [f], slices))
-        # Only the titles' texts change with f*: their boxes, added to the first one.
         stem = f"figure3_f{f:g}"
-        written[stem], first = save_formats(
-            fig,
-            out_dir,
-            stem,
-            dpi,
-            formats,
-            keep=box,
-            texts=[fig._suptitle, *(ax.title for ax in panels)],
-        )
-        if box is None:
-            box = first
+        written[stem], _ = save_formats(fig, out_dir, stem, dpi, formats)
+        if not k:
             freeze_ticks(panels)
     plt.close(fig)
     return written

@@ -54,22 +54,12 @@ def save_planes(ds, out_dir, freqs, *, dpi: int = 110, outputs=("p_plus", "p_min
     from symhyd.plotting import freeze_ticks, pyplot, save_formats
 
     fig, meshes = _planes_figure(ds, outputs)
-    written, box = {}, None
-    for f in freqs:
+    written = {}
+    for k, f in enumerate(freqs):
         _show_frequency(fig, meshes, ds, f)
-        # Only the title's text changes with f*: its box, added to the first one.
-        (path,), first = save_formats(
-            fig,
-            out_dir,
-            f"figure3_planes_f{float(f):g}",
-            dpi,
-            ("png",),
-            keep=box,
-            texts=[fig._suptitle],
-        )
+        (path,), _ = save_formats(fig, out_dir, f"figure3_planes_f{float(f):g}", dpi, ("png",))
         written[float(f)] = [path]
-        if box is None:
-            box = first
+        if not k:
             freeze_ticks(mesh.axes for mesh in meshes.values())
     pyplot().close(fig)
     return written
