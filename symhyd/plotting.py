@@ -102,7 +102,8 @@ def save_png(fig, path, dpi: int, *, pad: float = PAD_INCHES):
         finally:
             fig.canvas.mpl_disconnect(cid)
         rgba, p = seen["rgba"], round(pad * dpi)
-        ink = (rgba != rgba[0, 0]).any(axis=-1)
+        px = rgba.view(np.uint32)[..., 0]  # one RGBA pixel = one uint32: 4x fewer compares
+        ink = px != px[0, 0]
         rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
         if rows.size and min(rows[0], cols[0]) > p:
             r0, r1, c0, c1 = rows[0] - p, rows[-1] + 1 + p, cols[0] - p, cols[-1] + 1 + p
