@@ -77,3 +77,42 @@ def test_leaving_the_block_early_ends_the_workers(ds, tmp_path):
     for p in procs:
         p.join(10)
         assert not p.is_alive()
+
+
+def test_one_draw_png_is_savefig_into_its_box(tmp_path):
+    # Independent truths: matplotlib's own savefig into the returned box gives the same
+    # pixels; the box holds the drawing plus the pad on every side, also the labels that
+    # stick out of the figure (left of x = 0).
+    from symhyd.plotting import PAD_INCHES, pyplot, save_png
+
+    plt = pyplot()
+    fig = plt.figure(figsize=(3, 2))
+    ax = fig.add_axes((0.18, 0.15, 0.8, 0.8))  # its y label sticks out on the left
+    ax.plot([0, 1], [0, 1])
+    ax.set_ylabel("y [1]")
+    box = save_png(fig, tmp_path / "one.png", DPI)
+    fig.savefig(tmp_path / "ref.png", dpi=DPI, bbox_inches=box)
+    plt.close(fig)
+    one, ref = _pixels(tmp_path / "one.png"), _pixels(tmp_path / "ref.png")
+    np.testing.assert_array_equal(one, ref)
+    assert box.x0 < -PAD_INCHES  # the label left of the figure is inside
+    ink = (one != one[0, 0]).any(axis=-1)
+    rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    pad = round(PAD_INCHES * DPI)
+    assert rows[0] == cols[0] == pad
+    assert (ink.shape[0] - 1 - rows[-1], ink.shape[1] - 1 - cols[-1]) == (pad, pad)
+
+
+def test_png_drawn_past_the_margin_is_measured_as_savefig(tmp_path):
+    # A text 1 in left of the figure, beyond the drawn margin: the box still holds it,
+    # and the pixels are savefig's into that box.
+    from symhyd.plotting import pyplot, save_png
+
+    plt = pyplot()
+    fig = plt.figure(figsize=(3, 2))
+    fig.text(-1.0 / 3, 0.5, "far out", ha="right")
+    box = save_png(fig, tmp_path / "one.png", DPI)
+    fig.savefig(tmp_path / "ref.png", dpi=DPI, bbox_inches=box)
+    plt.close(fig)
+    assert box.x0 < -1.5
+    np.testing.assert_array_equal(_pixels(tmp_path / "one.png"), _pixels(tmp_path / "ref.png"))
