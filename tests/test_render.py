@@ -2,8 +2,9 @@
 
 Independent truths: a figure built from scratch for one f* (the definition of each
 per-frequency view) against the one figure refilled frequency by frequency, pixel by
-pixel; the file names write_figures' docstring promises; and the process table (no
-worker outlives an interrupted block).
+pixel; the one-draw PNG against matplotlib's own savefig into the same box; the file
+names write_figures' docstring promises; and the process table (no worker outlives an
+interrupted block).
 """
 
 from __future__ import annotations
