@@ -62,13 +62,13 @@ def _pstar_slices(pstar: np.ndarray, max_slices: int) -> list[int]:
     return sorted({int(round(i)) for i in np.linspace(0, n - 1, max_slices)})
 
 
-def _draw_slices(ax, ds, output, freq, norm, cmap, slices):
+def _draw_slices(ax, ds, output, freq, norm, cmap, slices, rasterized=False):
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
     D, A, P = (ds[a].values for a in ("Dstar", "Astar", "Pstar"))
     fit = fit_cells(ds, output, freq)
     eD, eA = _edges(D), _edges(A)
-    polys, colors, outlines = [], [], []
+    outlines = []
     for k in slices:
         z = P[k]
         outlines += [
@@ -77,21 +77,29 @@ def _draw_slices(ax, ds, output, freq, norm, cmap, slices):
             [(eD[-1], eA[-1], z), (eD[0], eA[-1], z)],
             [(eD[0], eA[-1], z), (eD[0], eA[0], z)],
         ]
-        for i in range(len(D)):
-            for j in range(len(A)):
-                if np.isnan(fit[i, j, k]):
-                    continue  # no existence: colorless
-                polys.append(
-                    [
-                        (eD[i], eA[j], z),
-                        (eD[i + 1], eA[j], z),
-                        (eD[i + 1], eA[j + 1], z),
-                        (eD[i], eA[j + 1], z),
-                    ]
-                )
-                colors.append(cmap(norm(fit[i, j, k])))
-    if polys:
-        pc = Poly3DCollection(polys, facecolors=colors, edgecolors=(1, 1, 1, 0.25), linewidths=0.2)
+    # Every cell with existence on the drawn planes, in the (plane, D*, A*) order of the
+    # loops this replaces; one colormap call for all (per cell it was ~3 s in Figure 3).
+    k, i, j = np.nonzero(~np.isnan(fit[:, :, slices].transpose(2, 0, 1)))
+    if k.size:
+        z = P[np.asarray(slices)[k]]
+        x0, x1, y0, y1 = eD[i], eD[i + 1], eA[j], eA[j + 1]
+        polys = np.stack(
+            [
+                np.stack([x0, y0, z], axis=-1),
+                np.stack([x1, y0, z], axis=-1),
+                np.stack([x1, y1, z], axis=-1),
+                np.stack([x0, y1, z], axis=-1),
+            ],
+            axis=1,
+        )
+        colors = cmap(norm(fit[i, j, np.asarray(slices)[k]]))
+        pc = Poly3DCollection(
+            polys,
+            facecolors=colors,
+            edgecolors=(1, 1, 1, 0.25),
+            linewidths=0.2,
+            rasterized=rasterized,
+        )
         ax.add_collection3d(pc)
     ax.add_collection3d(Line3DCollection(outlines, colors="0.45", linewidths=0.6))
     ax.set_xlim(eD[0], eD[-1])
@@ -107,6 +115,7 @@ def figure3(
     outputs: Sequence[str] = tuple(FIT_OUTPUTS),
     max_slices: int = 6,
     panel_size: float = 3.6,
+    rasterized_cells: bool = False,
 ):
     """Figure 3: numerical existence and FIT in D*A*P* space.
 
@@ -123,6 +132,10 @@ def figure3(
         (the paper grid has 11; drawing every one hides the inner planes).
     panel_size : float
         Panel edge [inch].
+    rasterized_cells : bool
+        In a PDF, draw each panel's cells as one image (at the savefig dpi) instead of
+        one vector path per cell; axes, plane outlines and texts stay vector. A PNG is
+        the same either way.
 
     Returns
     -------
@@ -151,7 +164,7 @@ def figure3(
         for out in outputs:
             panel += 1
             ax = fig.add_subplot(nr, nc, panel, projection="3d")
-            _fill_panel(ax, ds, out, f, norm, cmap, slices)
+            _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized_cells)
             ax.set_xlabel(r"$D^*$", labelpad=-2)
             ax.set_ylabel(r"$A^*$", labelpad=-2)
             ax.set_zlabel(r"$P^*$", labelpad=-1)
@@ -193,11 +206,11 @@ def _figure3_title(ds, freqs, slices) -> str:
     )
 
 
-def _fill_panel(ax, ds, out, f, norm, cmap, slices) -> None:
+def _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized=False) -> None:
     """The cells of one (output, f*) panel and its title (existence count at f*)."""
     n_points = ds.sizes["Dstar"] * ds.sizes["Astar"] * ds.sizes["Pstar"]
     n_exist = int(ds["exists"].sel(freq=f, method="nearest").sum())
-    _draw_slices(ax, ds, out, f, norm, cmap, slices)
+    _draw_slices(ax, ds, out, f, norm, cmap, slices, rasterized)
     ax.set_title(
         f"FIT({OUTPUT_LABELS[out]}) at $f^*$ = {f:g}\nexistence at {n_exist}/{n_points} points",
         fontsize=9,
@@ -213,39 +226,30 @@ def save_frequency_views(
     the titles (axes, ticks and colour bar do not depend on f*). Returns name -> paths.
     """
     from matplotlib.colors import Normalize
-    from matplotlib.transforms import Bbox
 
-    from symhyd.plotting import PAD_INCHES, tight_bbox
+    from symhyd.plotting import freeze_ticks, save_formats
 
     plt = _agg()
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     freqs = [float(f) for f in freqs]
-    fig = figure3(ds, freqs=freqs[:1], max_slices=max_slices, panel_size=4.2)
+    # Cells rasterized in the PDF: 5000+ vector paths cost 0.68 s per PDF, one image per
+    # panel 0.28 s. (Not in the overview: its 32 images cost as much as the paths.)
+    fig = figure3(ds, freqs=freqs[:1], max_slices=max_slices, panel_size=4.2, rasterized_cells=True)
     panels = [ax for ax in fig.axes if ax.name == "3d"]
     slices = _pstar_slices(ds["Pstar"].values, max_slices)
     norm, cmap = Normalize(FIT_LOWER_BOUND, FIT_UPPER_BOUND), plt.get_cmap(FIT_CMAP)
-    written, box = {}, None
+    written = {}
     for k, f in enumerate(freqs):
         if k:
             for ax, out in zip(panels, FIT_OUTPUTS, strict=True):
                 for coll in list(ax.collections):
                     coll.remove()
-                _fill_panel(ax, ds, out, f, norm, cmap, slices)
+                _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized=True)
             fig._suptitle.set_text(_figure3_title(ds, [f], slices))
-        if box is None:
-            box = tight_bbox(fig)
-        # Only the titles' texts change with f*: their boxes, added to the first one.
-        r = fig.canvas.get_renderer()
-        inches = fig.dpi_scale_trans.inverted()
-        texts = [fig._suptitle, *(ax.title for ax in panels)]
-        boxes = [t.get_window_extent(r).transformed(inches).padded(PAD_INCHES) for t in texts]
         stem = f"figure3_f{f:g}"
-        written[stem] = []
-        for ext in formats:
-            path = out_dir / f"{stem}.{ext}"
-            fig.savefig(path, dpi=dpi, bbox_inches=Bbox.union([box, *boxes]))
-            written[stem].append(path)
+        written[stem], _ = save_formats(fig, out_dir, stem, dpi, formats)
+        if not k:
+            freeze_ticks(panels)
     plt.close(fig)
     return written
 
