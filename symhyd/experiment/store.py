@@ -71,12 +71,19 @@ DATA_VARS: dict[str, tuple[str, object, str, str]] = {
     ),
     "steps": ("int", -1, "1", "integrator steps"),
     "rhs_evals": ("int", -1, "1", "right-hand-side evaluations of the nominal model"),
-    "wall_time": ("float", math.nan, "s", "wall-clock time of the experiment at this point"),
+    "wall_time": (
+        "float",
+        math.nan,
+        "s",
+        "wall-clock time of the experiment at this point (compiled path: its share of the "
+        "chunk's time, two points integrating at a time)",
+    ),
     "cpu_time": (
         "float",
         math.nan,
         "s",
-        "CPU time of the experiment at this point (process time: robust to other load)",
+        "CPU time of the experiment at this point (process time: robust to other load; "
+        "compiled path: the chunk's, split as wall_time)",
     ),
 }
 
