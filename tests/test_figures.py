@@ -60,7 +60,7 @@ def test_figure3_panels_titles_and_colorbar(ds):
     assert len(axes3d) == 2 * 4
     titles = [ax.get_title() for ax in axes3d]
     assert any("f^*$ = 0.001" in t and "p_+^*" in t for t in titles)
-    assert all(ax.get_xlabel() == "$D^*$" and ax.get_zlabel() == "$P^*$" for ax in axes3d)
+    assert all(ax.get_xlabel() == "$D^*$ [1]" and ax.get_zlabel() == "$P^*$ [1]" for ax in axes3d)
     cbar = [ax for ax in fig.axes if ax.name != "3d"]
     assert len(cbar) == 1 and "clipped at -100" in cbar[0].get_ylabel()
     # Colored cells: p+ at f* = 0.001 has existence at 3 D* x 2 A* x 2 P* = 12 points.

@@ -165,9 +165,9 @@ def figure3(
             panel += 1
             ax = fig.add_subplot(nr, nc, panel, projection="3d")
             _fill_panel(ax, ds, out, f, norm, cmap, slices, rasterized_cells)
-            ax.set_xlabel(r"$D^*$", labelpad=-2)
-            ax.set_ylabel(r"$A^*$", labelpad=-2)
-            ax.set_zlabel(r"$P^*$", labelpad=-1)
+            ax.set_xlabel(r"$D^*$ [1]", labelpad=-2)
+            ax.set_ylabel(r"$A^*$ [1]", labelpad=-2)
+            ax.set_zlabel(r"$P^*$ [1]", labelpad=-1)
             ax.tick_params(labelsize=7, pad=0)
             for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # fewer ticks: no crowded labels
                 axis.set_major_locator(MaxNLocator(4))
