@@ -104,10 +104,16 @@ class ChunkResult:
         """Numerical existence per point."""
         return self.status == 0
 
+    def escape_reasons(self) -> np.ndarray:
+        """The face crossed at each point (object array), "" where none."""
+        out = np.full(len(self.status), "", dtype=object)
+        escaped = (self.escape_face >= 0) & (self.status == 1)
+        out[escaped] = np.array(self.face_names, dtype=object)[self.escape_face[escaped]]
+        return out
+
     def escape_reason(self, i: int) -> str | None:
         """The face crossed at point ``i``, or None."""
-        k = int(self.escape_face[i])
-        return self.face_names[k] if k >= 0 and self.status[i] == 1 else None
+        return self.escape_reasons()[i] or None
 
     def status_name(self, i: int) -> str:
         """``"inside"``, ``"escaped"`` or ``"integrator_failure"``."""

@@ -142,17 +142,14 @@ def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> ChunkRecords:
     from symhyd.numeric.fit import FIT_KEYS
 
     c0 = time.process_time()
-    r, wall = compiled_chunk(
+    run = compiled_chunk(
         [task[1:] for task in tasks], **{k: kwargs[k] for k in _COMPILED_OPTIONS if k in kwargs}
     )
+    r, wall = run.result, run.wall_time
     cpu = time.process_time() - c0
     # wall_time per point: its C clock + a share of the call's Python (compiled_chunk);
     # the chunk's CPU time is split in the same proportions.
     total = float(sum(wall.tolist())) or 1.0
-    escaped = (r.escape_face >= 0) & (r.status == 1)
-    reasons = np.array([""] * len(tasks), dtype=object)
-    names = np.array(r.face_names, dtype=object)
-    reasons[escaped] = names[r.escape_face[escaped]]
     cols = {FIT_OUTPUTS[k]: r.fit[:, i].astype(float) for i, k in enumerate(FIT_KEYS)}
     flat, D, A, P, f = (list(col) for col in zip(*tasks, strict=True))
     return ChunkRecords(
@@ -163,7 +160,7 @@ def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> ChunkRecords:
         freq=np.asarray(f, dtype=float),
         exists=np.asarray(r.exists, dtype=bool),
         escape_time=np.asarray(r.escape_time, dtype=float),
-        escape_reason=reasons,
+        escape_reason=r.escape_reasons(),
         steps=np.asarray(r.steps, dtype=np.int64),
         rhs_evals=np.asarray(r.rhs_evals, dtype=np.int64),
         wall_time=wall,

@@ -433,9 +433,9 @@ def run_points_compiled(points, **options) -> list[PointResult]:
     ``boundary``, ``boundary_tol``, ``fit_step``, ``representation``, ``base_theta``)
     as :func:`run_point`; :func:`compiled_chunk` holds their defaults.
     """
-    r, walls = compiled_chunk(points, **options)
-    boundary = "closed" if options.get("boundary") is None else options["boundary"]
-    representation = options.get("representation", "nondimensional")
+    run = compiled_chunk(points, **options)
+    r, walls = run.result, run.wall_time
+    reasons = r.escape_reasons()
     out = []
     for i, (D, A, P, f) in enumerate(r.points.tolist()):
         te = r.escape_time[i]
@@ -448,21 +448,42 @@ def run_points_compiled(points, **options) -> list[PointResult]:
                 freq=float(f),
                 exists=bool(r.exists[i]),
                 escape_time=None if math.isnan(te) else float(te),
-                escape_reason=r.escape_reason(i),
+                escape_reason=reasons[i] or None,
                 fit=r.fit_dict(i),
                 steps=int(r.steps[i]),
                 rhs_evals=int(r.rhs_evals[i]),
                 wall_time=wall,
                 status=r.status_name(i),
                 message=r.messages[i],
-                representation=representation,
-                boundary=boundary,
+                representation=run.representation,
+                boundary=run.boundary,
                 n_fit=int(r.n_fit[i]),
                 fit_step=float(r.fit_step[i]),
                 timings={"experiment": wall},
             )
         )
     return out
+
+
+@dataclass(frozen=True)
+class CompiledChunk:
+    """The result of :func:`compiled_chunk`.
+
+    Attributes
+    ----------
+    result : ChunkResult
+        :func:`symhyd.experiment.chunk.run_chunk`'s arrays, one entry a point.
+    wall_time : ndarray
+        [s] per point: its experiment clocked in C plus an equal share of the call's
+        Python (validation, set-up).
+    boundary, representation : str
+        The conventions the chunk ran with (defaults resolved).
+    """
+
+    result: object
+    wall_time: np.ndarray
+    boundary: str
+    representation: str
 
 
 def compiled_chunk(
@@ -482,11 +503,7 @@ def compiled_chunk(
 
     Returns
     -------
-    ChunkResult
-        :func:`symhyd.experiment.chunk.run_chunk`'s arrays, one entry a point.
-    ndarray
-        ``wall_time`` [s] of each point: its experiment clocked in C plus an equal share
-        of this call's Python (validation, set-up).
+    CompiledChunk
     """
     from symhyd.experiment.chunk import run_chunk
 
@@ -523,7 +540,7 @@ def compiled_chunk(
     )
     in_c = np.nan_to_num(r.c_seconds, nan=0.0)
     share = max(time.perf_counter() - t_start - float(in_c.sum()), 0.0) / max(len(pts), 1)
-    return r, in_c + share
+    return CompiledChunk(r, in_c + share, boundary, representation)
 
 
 def time_responses(Dstar, Astar, Pstar, freq, **options) -> dict:
