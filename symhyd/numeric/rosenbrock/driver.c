@@ -151,33 +151,44 @@ static int wall_within(ctx_t* c, const double* zi, const double* fi, double wind
   return -1;
 }
 
-/* The transposed inverse of E = I fac - J (J column-major): (E^T)^-1 by Gauss-Jordan
-   elimination with partial pivoting on [E^T | I], whole rows at a time (vector
-   operations; E^T's rows are J's columns). 0 if singular. */
-static int gj_inverse_t(double fac, const double* J, double Et[NZ][NZ]) {
-  double A[NZ][2 * NZ];
-  for (int i = 0; i < NZ; i++)
-    for (int j = 0; j < NZ; j++) {
-      A[i][j] = (i == j ? fac : 0.0) - J[NZ * i + j];
-      A[i][NZ + j] = i == j ? 1.0 : 0.0;
+/* The transposed inverses of E_l = I fac_l - J_l (J column-major) of nl independent
+   lanes: (E^T)^-1 by Gauss-Jordan elimination with partial pivoting on [E^T | I], whole
+   rows at a time (vector operations; E^T's rows are J's columns). Bit l of the result
+   is set if lane l's matrix is singular. The elimination is a chain of pivots (a search,
+   a division, the row updates); with two lanes the chains interleave, each lane's
+   arithmetic that of a lane alone. Always inlined with a constant nl. */
+static inline __attribute__((always_inline)) int gj_inverse_t(const int nl, const double* fac,
+                                                             const double* const* J,
+                                                             double Et[][NZ][NZ]) {
+  double A[2][NZ][2 * NZ];
+  int bad = 0;
+  for (int l = 0; l < nl; l++)
+    for (int i = 0; i < NZ; i++)
+      for (int j = 0; j < NZ; j++) {
+        A[l][i][j] = (i == j ? fac[l] : 0.0) - J[l][NZ * i + j];
+        A[l][i][NZ + j] = i == j ? 1.0 : 0.0;
+      }
+  for (int k = 0; k < NZ; k++)
+    for (int l = 0; l < nl; l++) {
+      if (bad & (1 << l)) continue;
+      int r = k; double big = fabs(A[l][k][k]);
+      for (int i = k + 1; i < NZ; i++)
+        if (fabs(A[l][i][k]) > big) { big = fabs(A[l][i][k]); r = i; }
+      if (!(big > 0.0) || !isfinite(big)) { bad |= 1 << l; continue; }
+      if (r != k)
+        for (int j = 0; j < 2 * NZ; j++) { double t = A[l][k][j]; A[l][k][j] = A[l][r][j]; A[l][r][j] = t; }
+      const double dinv = 1.0 / A[l][k][k];
+      for (int j = 0; j < 2 * NZ; j++) A[l][k][j] *= dinv;
+      for (int i = 0; i < NZ; i++) {
+        if (i == k) continue;
+        const double m = A[l][i][k];
+        for (int j = 0; j < 2 * NZ; j++) A[l][i][j] -= m * A[l][k][j];
+      }
     }
-  for (int k = 0; k < NZ; k++) {
-    int r = k; double big = fabs(A[k][k]);
-    for (int i = k + 1; i < NZ; i++) if (fabs(A[i][k]) > big) { big = fabs(A[i][k]); r = i; }
-    if (!(big > 0.0) || !isfinite(big)) return 0;
-    if (r != k)
-      for (int j = 0; j < 2 * NZ; j++) { double t = A[k][j]; A[k][j] = A[r][j]; A[r][j] = t; }
-    const double dinv = 1.0 / A[k][k];
-    for (int j = 0; j < 2 * NZ; j++) A[k][j] *= dinv;
-    for (int i = 0; i < NZ; i++) {
-      if (i == k) continue;
-      const double l = A[i][k];
-      for (int j = 0; j < 2 * NZ; j++) A[i][j] -= l * A[k][j];
-    }
-  }
-  for (int i = 0; i < NZ; i++)
-    for (int j = 0; j < NZ; j++) Et[i][j] = A[i][NZ + j];
-  return 1;
+  for (int l = 0; l < nl; l++)
+    for (int i = 0; i < NZ; i++)
+      for (int j = 0; j < NZ; j++) Et[l][i][j] = A[l][i][NZ + j];
+  return bad;
 }
 
 /* The operands of one Rosenbrock step (a lane: steps of independent integrations are
@@ -259,7 +270,9 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
    within 4e-9, FITs within 1.1e-6 points. */
 static int ros_step_io(const step_io* s) {
   double EinvT[1][NZ][NZ]; /* transposed: column j of the inverse is EinvT[0][j] */
-  if (!gj_inverse_t(1.0 / (s->h * GAMMA), s->J, EinvT[0])) return 5;
+  const double fac[1] = {1.0 / (s->h * GAMMA)};
+  const double* J[1] = {s->J};
+  if (gj_inverse_t(1, fac, J, EinvT)) return 5;
   return ros_stages(1, s, EinvT) ? 4 : 0;
 }
 
@@ -275,8 +288,10 @@ static int ros_step(ctx_t* c, const double* z, double tau, double h, const doubl
    ~250 instead of ~350 ns per step in a micro-benchmark, the same numbers. */
 static void ros_step2(const step_io s[2], int rc[2]) {
   double EinvT[2][NZ][NZ];
-  const int ok0 = gj_inverse_t(1.0 / (s[0].h * GAMMA), s[0].J, EinvT[0]);
-  const int ok1 = gj_inverse_t(1.0 / (s[1].h * GAMMA), s[1].J, EinvT[1]);
+  const double fac[2] = {1.0 / (s[0].h * GAMMA), 1.0 / (s[1].h * GAMMA)};
+  const double* J[2] = {s[0].J, s[1].J};
+  const int sing = gj_inverse_t(2, fac, J, EinvT);
+  const int ok0 = !(sing & 1), ok1 = !(sing & 2);
   if (!(ok0 && ok1)) { /* rare: the other lane alone */
     rc[0] = ok0 ? ros_step_io(&s[0]) : 5;
     rc[1] = ok1 ? ros_step_io(&s[1]) : 5;
