@@ -308,6 +308,8 @@ ROS_EXPORT long ros_experiment(
         }
     }
     for (int l = 0; l < nl; l++)
+      if (want[l]) run_error(&L[l].r, rc[l]);
+    for (int l = 0; l < nl; l++)
       if (want[l] && !run_after(&L[l].r, rc[l])) lane_end(&k, L, l, active, nl, &t_last, seconds);
   }
   return npts;
