@@ -81,6 +81,28 @@ FLOOR_STEP_S = 8 * 20e-9 + 30e-9
 FLOOR_GRID_S = 5e-9
 
 
+def cpu_counters() -> tuple[int, int] | None:
+    """(steal, total) CPU jiffies of this machine since boot, or None off Linux.
+
+    Steal time is what the hypervisor gave other tenants while this VM wanted the CPU:
+    the difference between a quiet machine and a contended one, which the load average
+    (this VM's own queue) does not show.
+    """
+    try:
+        with open("/proc/stat") as fh:
+            fields = [int(v) for v in fh.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
+def steal_percent(before, after) -> str:
+    """Steal time between two :func:`cpu_counters` readings, as text."""
+    if before is None or after is None or after[1] <= before[1]:
+        return "n/a"
+    return f"{100.0 * (after[0] - before[0]) / (after[1] - before[1]):.1f} %"
+
+
 def floor_estimate(steps: int, grid_points: int, workers: int) -> float:
     """Wall-time floor [s] of a sweep with these counts on ``workers`` cores."""
     return (steps * FLOOR_STEP_S + grid_points * FLOOR_GRID_S) / workers
@@ -210,7 +232,9 @@ def main(argv=None) -> int:
     # ---- 0. the chunked sweep and the full check against the original representation ---
     if not args.no_sweep:
         run_point(0.0006, 0.9, 0.035, 10.0)  # build and cache once, outside the timing
+        c0 = cpu_counters()
         ch = chunked_sweep(grid, args.workers, args.chunk_size)
+        pool_steal = steal_percent(c0, cpu_counters())
         floor = floor_estimate(ch["steps"], ch["grid_points"], args.workers)
         print(
             f"chunked sweep: {grid.size} points, {ch['steps'] / 1e6:.2f} M steps, "
@@ -224,14 +248,17 @@ def main(argv=None) -> int:
             f"{ch['cpu'] / args.workers / floor:.2f}"
         )
         print(
-            f"chunked_pool_wall_s={ch['wall']:.2f} (run_chunk on a bare pool, {args.workers} workers)"
+            f"chunked_pool_wall_s={ch['wall']:.2f} (run_chunk on a bare pool, {args.workers} "
+            f"workers; CPU steal {pool_steal})"
         )
         # The real sweep (what `symhyd sweep` / `reproduce` run): run_sweep, whose workers
         # call run_chunk once per chunk in this representation, with its executors,
         # records and progress; no --out, so no checkpoint files.
+        c0 = cpu_counters()
         t0 = time.perf_counter()
         ds = run_sweep(grid, workers=args.workers, progress=False)
         sweep_wall = time.perf_counter() - t0
+        steal = steal_percent(c0, cpu_counters())
         same = check_against(ch, ds)
         print(
             f"run_sweep equals the bare-pool chunks: {'yes' if same['ok'] and same['max_fit_diff'] == 0 else 'NO'} "
@@ -253,7 +280,8 @@ def main(argv=None) -> int:
         )
         print(
             f"run_sweep over the bare pool: {sweep_wall / ch['wall']:.2f} (store, progress, "
-            f"executor, worker start-up); load average now {os.getloadavg()[0]:.2f}"
+            f"executor, worker start-up); load average now {os.getloadavg()[0]:.2f}; CPU steal "
+            f"during run_sweep {steal} (time the host gave other tenants: ~0 on a quiet machine)"
         )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
         print(f"wall_over_floor={sweep_wall / floor:.2f}")
