@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.variant_sweep import run_variant_sweep
 from symhyd.experiment.variants import (
     GROUP_DEFAULTS,
     linearization,
     resolve_groups,
     run_variant_point,
-    run_variant_sweep,
 )
 from symhyd.models import get
 
@@ -158,7 +158,7 @@ def test_sweep_netcdf_has_the_group_coordinates(tmp_path):
     assert list(ds["Kstar"].values) == [0.0, 0.5, 5.0]
     assert ds["Kstar"].attrs["units"] == "1" and "K L/(b A+)" in ds["Kstar"].attrs["long_name"]
     assert ds["fit_s"].dims == ("Dstar", "Astar", "Pstar", "freq", "Kstar")
-    assert ds["fit_s"].attrs["units"] == "%"
+    assert ds["fit_s"].attrs["units"] == "percent"  # CF (UDUNITS), as the paper sweep's file
     assert ds.attrs["model"] == "cylinder-spring-load"
     ds.close()
 

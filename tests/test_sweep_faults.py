@@ -144,13 +144,10 @@ def _session_processes(sid: int) -> list[str]:
     return [" ".join(r) for r in rows if len(r) >= 2 and r[1] == str(sid)]
 
 
-def test_sigterm_keeps_the_checkpoint_and_leaves_no_child(tmp_path):
-    pytest.importorskip("symhyd.experiment.point")
-    out = tmp_path / "t.nc"
-    # About 1000 real simulations at f* = 0.001 in chunks of 2: long enough to be killed.
-    cmd = [sys.executable, "-m", "symhyd.cli", "sweep", "--dstar", "0.5:11:10"]
-    cmd += ["--astar", "0.6:1:10", "--pstar", "0.01:0.07:10", "--freq", "0.001"]
-    cmd += ["--workers", "2", "--chunk-size", "2", "--no-progress", "--out", str(out)]
+def sigterm_after_checkpoints(cmd, out, n_chunks: int) -> tuple[int, str]:
+    """Run ``cmd`` (a sweep on 2 workers writing ``out``) in its own session, SIGTERM it
+    once ``n_chunks`` chunks are checkpointed; return (exit code, stderr) after checking
+    that no process of the session outlives it."""
     proc = subprocess.Popen(
         cmd,
         stdout=subprocess.PIPE,
@@ -162,7 +159,7 @@ def test_sigterm_keeps_the_checkpoint_and_leaves_no_child(tmp_path):
     ck = checkpoint_dir(out)
     try:
         deadline = time.time() + 120
-        while len(list(ck.glob("chunk-*.json"))) < 2:
+        while len(list(ck.glob("chunk-*.json"))) < n_chunks:
             assert proc.poll() is None, proc.communicate()
             assert time.time() < deadline, "no checkpoint within 120 s"
             time.sleep(0.05)
@@ -172,16 +169,27 @@ def test_sigterm_keeps_the_checkpoint_and_leaves_no_child(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 128 + signal.SIGTERM
-    assert "terminated" in err and "rerun the same command to resume" in err
-    assert "Traceback" not in err
-    saved = list(ck.glob("chunk-*.json"))
-    assert len(saved) >= 2 and not out.exists()
-    assert all(json.loads(p.read_text())["columns"]["Dstar"] for p in saved)
     deadline = time.time() + 10
     while _session_processes(proc.pid) and time.time() < deadline:
         time.sleep(0.1)
     assert _session_processes(proc.pid) == []  # forkserver, resource tracker, workers: gone
+    return proc.returncode, err
+
+
+def test_sigterm_keeps_the_checkpoint_and_leaves_no_child(tmp_path):
+    pytest.importorskip("symhyd.experiment.point")
+    out = tmp_path / "t.nc"
+    # About 1000 real simulations at f* = 0.001 in chunks of 2: long enough to be killed.
+    cmd = [sys.executable, "-m", "symhyd.cli", "sweep", "--dstar", "0.5:11:10"]
+    cmd += ["--astar", "0.6:1:10", "--pstar", "0.01:0.07:10", "--freq", "0.001"]
+    cmd += ["--workers", "2", "--chunk-size", "2", "--no-progress", "--out", str(out)]
+    rc, err = sigterm_after_checkpoints(cmd, out, 2)
+    assert rc == 128 + signal.SIGTERM
+    assert "terminated" in err and "rerun the same command to resume" in err
+    assert "Traceback" not in err
+    saved = list(checkpoint_dir(out).glob("chunk-*.json"))
+    assert len(saved) >= 2 and not out.exists()
+    assert all(json.loads(p.read_text())["columns"]["Dstar"] for p in saved)
 
 
 # ---- 6. Dask: dying workers, no workers, threaded workers ---------------------------------

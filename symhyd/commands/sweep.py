@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -152,38 +153,69 @@ def table_one_stem(out: Path) -> Path:
 
 
 def _run_variant(args, grid) -> int:
-    # A library variant (issue 10): serial CVODES runs of symhyd.experiment.variants
-    # (no workers, checkpoints or Table I on this path).
-    import numpy as np
+    # A library variant (issue 10): run_variant_point at every point through
+    # symhyd.experiment.variant_sweep (local workers, checkpoints, resume; no Dask and no
+    # Table I on this path: the variants run in the nondimensional groups only).
+    from symhyd.errors import ParameterError
+    from symhyd.experiment.store import checkpoint_dir
+    from symhyd.experiment.sweep import _progress
+    from symhyd.experiment.variant_sweep import run_variant_sweep
+    from symhyd.experiment.variants import parse_group_axis, parse_groups
 
-    from symhyd.experiment.variants import parse_group_axis, parse_groups, run_variant_sweep
-
+    if args.scheduler:
+        raise ParameterError(
+            "--scheduler is not available with --model/--axis/--group: library variants run "
+            "on local workers (--workers)"
+        )
+    if args.representation != "nondimensional":
+        raise ParameterError(
+            f"--representation {args.representation} is not available with --model/--axis/"
+            f"--group: library variants run in the nondimensional groups (allowed: "
+            f"nondimensional)"
+        )
     axes = dict(parse_group_axis(a) for a in args.axis or ())
     coords = grid.coords()
-    total = grid.size * int(np.prod([len(v) for v in axes.values()]))
-    print(f"{args.model or 'cylinder'}: {total} points, run one by one (CVODES unless --method)")
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    bar = None
 
     def progress(done, total):
-        if not args.no_progress and (done == total or done % 50 == 0):
-            print(f"  {done}/{total} points", file=sys.stderr)
+        nonlocal bar
+        if bar is None:
+            bar = _progress(total, 0, not args.no_progress, f"sweep {args.model or 'cylinder'}")
+        bar.update(done - bar.n)
 
-    sw = run_variant_sweep(
-        args.model or "cylinder",
-        *(coords[a] for a in ("Dstar", "Astar", "Pstar", "freq")),
-        group_axes=axes,
-        groups=parse_groups(args.group),
-        amplitude=args.amplitude,
-        periods=args.periods,
-        rtol=args.rtol,
-        atol=args.atol,
-        boundary="open" if args.boundary == "paper" else (args.boundary or "closed"),
-        method=args.method or "cvodes",
-        progress=progress,
-    )
-    sw.to_netcdf(args.out)
+    try:
+        sw = run_variant_sweep(
+            args.model or "cylinder",
+            *(coords[a] for a in ("Dstar", "Astar", "Pstar", "freq")),
+            group_axes=axes,
+            groups=parse_groups(args.group),
+            out=args.out,
+            workers=workers,
+            resume=args.resume,
+            chunk_size=args.chunk_size,
+            progress=progress,
+            amplitude=args.amplitude,
+            periods=args.periods,
+            rtol=args.rtol,
+            atol=args.atol,
+            boundary="open" if args.boundary == "paper" else (args.boundary or "closed"),
+            method=args.method or "cvodes",
+        )
+    except KeyboardInterrupt:
+        print(
+            f"finished points are kept in {checkpoint_dir(args.out)}; "
+            "rerun the same command to resume",
+            file=sys.stderr,
+        )
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
     print(
-        f"{sw.model}: existence at {int(sw.exists.sum())}/{sw.exists.size} points "
-        f"(held {sw.held}); wrote {args.out}"
+        f"{sw.model}: computed {sw.computed}, reused {sw.reused}, {sw.elapsed_s:.1f} s wall "
+        f"({sw.executor}); existence at {int(sw.exists.sum())}/{sw.exists.size} points "
+        f"(held {sw.held}); {'wrote' if sw.computed else 'already in'} {args.out}"
     )
     return 0
 

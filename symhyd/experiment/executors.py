@@ -253,15 +253,18 @@ def stop_helper_processes() -> None:
             helper._stop()  # private but stable since 3.8; the public API has no stop
 
 
-def _run_pool(n_workers, fn, kwargs, chunks, finish) -> None:
-    pool = _pool(n_workers, fn.__module__)
+def _run_pool(n_workers, fn, kwargs, chunks, finish, runner=None, module=None) -> None:
+    # runner(fn, kwargs, chunk) runs a chunk in a worker (default _run_chunk: fn a point
+    # function); module: what the forkserver imports ahead (default fn's module).
+    runner = runner or _run_chunk
+    pool = _pool(n_workers, module or fn.__module__)
     # Keep at most ~2 chunks queued per worker: an interrupt then loses little work in flight.
     todo = list(reversed(chunks))
     running = set()
     try:
         while todo or running:
             while todo and len(running) < 2 * n_workers:
-                running.add(pool.submit(_run_chunk, fn, kwargs, todo.pop()))
+                running.add(pool.submit(runner, fn, kwargs, todo.pop()))
             finished, running = wait(running, return_when=FIRST_COMPLETED)
             for fut in finished:
                 finish(fut.result())

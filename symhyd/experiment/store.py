@@ -253,12 +253,17 @@ def _atomic_write_text(path: Path, text: str) -> None:
 
 
 class _Checkpoint:
-    """Finished chunks of one sweep, one JSON file each, in ``<out>.partial/``."""
+    """Finished chunks of one sweep, one JSON file each, in ``<out>.partial/``.
 
-    def __init__(self, out: Path, key: str, meta: dict):
+    A chunk is any object with ``flat`` (its task numbers) and ``columns()`` (JSON-able
+    columns); ``decode`` rebuilds it from those columns (default :class:`ChunkRecords`).
+    """
+
+    def __init__(self, out: Path, key: str, meta: dict, decode=None):
         self.dir = checkpoint_dir(out)
         self.key = key
         self.meta = meta
+        self.decode = decode
 
     def manifest_path(self) -> Path:
         return self.dir / "manifest.json"
@@ -292,12 +297,13 @@ class _Checkpoint:
             if data.get("settings_key") != self.key:
                 continue
             if "columns" in data:
-                chunks.append(ChunkRecords.from_columns(data["columns"]))
-            elif data.get("records"):  # one dict per point (symhyd before columnar chunks)
+                chunks.append((self.decode or ChunkRecords.from_columns)(data["columns"]))
+            elif self.decode is None and data.get("records"):
+                # one dict per point (symhyd before columnar chunks)
                 chunks.append(ChunkRecords.from_rows(data["records"]))
         return chunks
 
-    def save(self, chunk: ChunkRecords) -> None:
+    def save(self, chunk) -> None:
         name = f"chunk-{int(chunk.flat[0]):08d}-{uuid.uuid4().hex[:8]}.json"
         payload = {"settings_key": self.key, "columns": chunk.columns()}
         _atomic_write_text(self.dir / name, json.dumps(payload))
@@ -375,6 +381,26 @@ def write_results(ds, out: str | os.PathLike) -> Path:
     Path
         ``out``.
     """
+    return write_netcdf(ds, out, compressed=[n for n in DATA_VARS if n != "escape_reason"])
+
+
+def write_netcdf(ds, out: str | os.PathLike, compressed=()) -> Path:
+    """Write ``ds`` to NetCDF (netCDF4 engine) atomically, with CF attributes.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    out : path
+        Destination ``.nc`` file; its directory is created if needed. A temporary file
+        is renamed onto it, so a reader (or an interrupted writer) never sees half a file.
+    compressed : sequence of str
+        Numeric data variables to store zlib-compressed.
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex}.tmp")
@@ -382,9 +408,7 @@ def write_results(ds, out: str | os.PathLike) -> Path:
 
     ds = with_cf_attributes(ds)  # CF units and long_name on every variable and coordinate
     ds.attrs = _netcdf_attrs(ds.attrs)
-    encoding = {
-        name: {"zlib": True, "complevel": 4} for name in DATA_VARS if name != "escape_reason"
-    }
+    encoding = {name: {"zlib": True, "complevel": 4} for name in compressed}
     try:
         ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
         os.replace(tmp, out)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from functools import cache
 
@@ -39,7 +39,6 @@ __all__ = [
     "GROUP_DEFAULTS",
     "GROUP_FORMULAS",
     "VariantPoint",
-    "VariantSweep",
     "extra_groups",
     "group_key",
     "groups_help",
@@ -47,9 +46,9 @@ __all__ = [
     "parse_group_axis",
     "parse_groups",
     "reduced_model",
+    "registry_name",
     "resolve_groups",
     "run_variant_point",
-    "run_variant_sweep",
     "test_state",
 ]
 
@@ -342,7 +341,7 @@ def run_variant_point(
     from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate
 
     full = resolve(model)
-    name = _registry_name(full)
+    name = registry_name(full)
     g = resolve_groups(full, groups)
     zero = tuple(k for k, v in g.items() if v == 0.0)
     m = reduced_model(full, zero)
@@ -426,148 +425,14 @@ def _rhs_value(model, x, u, theta):
     return rhs_function(model)(x, u, theta_vector(model, theta))
 
 
-def _registry_name(model) -> str:
+def registry_name(model) -> str:
+    """The registry name of a library model (its own name for a model not in the registry)."""
     from symhyd.models import get, names
 
     for n in names():
         if n.replace("-", "_") == model.name and get(n) == model:
             return n
     return model.name
-
-
-# ---- sweeps -----------------------------------------------------------------------------------
-
-AXES = ("Dstar", "Astar", "Pstar", "freq")
-
-
-@dataclass
-class VariantSweep:
-    """A grid over (D*, A*, P*, f*) and extra-group axes of one variant.
-
-    Attributes
-    ----------
-    model : str
-    axes : dict
-        Axis name -> values, in array order: ``Dstar, Astar, Pstar, freq`` then the extra
-        group axes (group name without the star).
-    held : dict
-        Extra groups not swept, at their values.
-    exists : ndarray of bool
-    escape_time : ndarray of float (NaN: no escape)
-    escape_reason : ndarray of object (str or None)
-    fit : ndarray (..., 4) of float
-        FIT [%] of p_plus, p_minus, force, s.
-    """
-
-    model: str
-    axes: dict
-    held: dict
-    exists: np.ndarray
-    escape_time: np.ndarray
-    escape_reason: np.ndarray
-    fit: np.ndarray
-
-    def to_dataset(self):
-        """An :class:`xarray.Dataset` with the axes as coordinates (units "1")."""
-        import xarray as xr
-
-        from symhyd.numeric.fit import FIT_KEYS
-
-        dims = tuple(_coord(a) for a in self.axes)
-        coords = {
-            _coord(a): (
-                _coord(a),
-                np.asarray(v, dtype=float),
-                {"long_name": GROUP_FORMULAS.get(a, a), "units": "1"},
-            )
-            for a, v in self.axes.items()
-        }
-        data = {
-            "exists": (
-                dims,
-                self.exists.astype(np.int8),
-                {"units": "1", "long_name": "numerical existence"},
-            ),
-            "escape_time": (
-                dims,
-                self.escape_time,
-                {"units": "1", "long_name": "t*_e (NaN: none)"},
-            ),
-            "escape_reason": (
-                dims,
-                np.where(self.escape_reason == None, "", self.escape_reason).astype(str),  # noqa: E711
-                {"long_name": "face of Omega crossed"},
-            ),
-        }
-        for i, k in enumerate(FIT_KEYS):
-            data[f"fit_{k}"] = (dims, self.fit[..., i], {"units": "%", "long_name": f"FIT of {k}"})
-        attrs = {"model": self.model, **{f"held_{_coord(k)}": v for k, v in self.held.items()}}
-        return xr.Dataset(data, coords=coords, attrs=attrs)
-
-    def to_netcdf(self, path) -> None:
-        """Write :meth:`to_dataset` to ``path`` (NetCDF4)."""
-        self.to_dataset().to_netcdf(path)
-
-
-def _coord(axis: str) -> str:
-    return axis if axis in AXES else f"{axis}star"
-
-
-def run_variant_sweep(
-    model,
-    Dstar: Sequence[float],
-    Astar: Sequence[float],
-    Pstar: Sequence[float],
-    freq: Sequence[float],
-    group_axes: Mapping[str, Sequence[float]] | None = None,
-    groups: Mapping[str, float] | None = None,
-    *,
-    progress=None,
-    **options,
-) -> VariantSweep:
-    """:func:`run_variant_point` on the full grid of the given axes.
-
-    Parameters
-    ----------
-    model : PortHamiltonianModel or str
-    Dstar, Astar, Pstar, freq : sequences of float
-    group_axes : mapping group name -> values, optional
-        Swept extra groups (``{"K*": [0, 0.5, 5]}``).
-    groups : mapping, optional
-        Extra groups held fixed (others at :data:`GROUP_DEFAULTS`).
-    progress : callable(done, total), optional
-    **options
-        Passed to :func:`run_variant_point`.
-    """
-    from symhyd.models import resolve
-
-    full = resolve(model)
-    swept = {group_key(k): [float(v) for v in vs] for k, vs in (group_axes or {}).items()}
-    held = resolve_groups(full, groups)
-    resolve_groups(full, {k: v[0] for k, v in swept.items()})  # names checked up front
-    for k in swept:
-        held.pop(k, None)
-    axes = {"Dstar": list(Dstar), "Astar": list(Astar), "Pstar": list(Pstar), "freq": list(freq)}
-    axes.update(swept)
-    shape = tuple(len(v) for v in axes.values())
-    exists = np.zeros(shape, dtype=bool)
-    te = np.full(shape, np.nan)
-    reason = np.full(shape, None, dtype=object)
-    fits = np.full((*shape, 4), np.nan)
-    total = int(np.prod(shape))
-    for done, idx in enumerate(np.ndindex(*shape)):
-        vals = {a: axes[a][i] for a, i in zip(axes, idx, strict=True)}
-        g = {**held, **{k: vals[k] for k in swept}}
-        r = run_variant_point(
-            full, vals["Dstar"], vals["Astar"], vals["Pstar"], vals["freq"], g, **options
-        )
-        exists[idx] = r.exists
-        te[idx] = np.nan if r.escape_time is None else r.escape_time
-        reason[idx] = r.escape_reason
-        fits[idx] = [r.fit[k] for k in ("p_plus", "p_minus", "force", "s")]
-        if progress is not None:
-            progress(done + 1, total)
-    return VariantSweep(_registry_name(full), axes, held, exists, te, reason, fits)
 
 
 test_state.__test__ = False  # not a pytest test

@@ -10,7 +10,7 @@ For each library variant (``symhyd models``):
   simplicity" or "adds k groups";
 * the structure report (R ⪰ 0 or not);
 * a small sweep over (D*, A*, P*, f*) with the variant's group at several values including 0
-  (the paper's model), through :func:`symhyd.experiment.variants.run_variant_sweep`: how the
+  (the paper's model), through :func:`symhyd.experiment.variant_sweep.run_variant_sweep`: how the
   share of points with numerical existence and the median FIT move against the paper's map.
 
 :func:`build_variants_report` computes it; :func:`write_variants_report` writes
@@ -217,7 +217,7 @@ def _label(name: str, value: float) -> str:
 
 
 def _levels(name, grid, values, progress) -> tuple[GroupLevel, ...]:
-    from symhyd.experiment.variants import run_variant_sweep
+    from symhyd.experiment.variant_sweep import run_variant_sweep
 
     out, base = [], None
     for value in values:
