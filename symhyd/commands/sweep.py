@@ -96,7 +96,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     e.add_argument(
         "--method",
         choices=("rosenbrock", "cvodes"),
-        help="integration method: the compiled Rosenbrock method (default) or casadi's CVODES",
+        help="integration method: the compiled Rosenbrock method (default for the paper's "
+        "cylinder) or casadi's CVODES (default for --model variants)",
     )
     v = p.add_argument_group("library variants (symhyd models)")
     v.add_argument("--model", metavar="NAME", help="library model (default: the paper's cylinder)")
