@@ -10,6 +10,7 @@ verifies Theorem 1 numerically, runs the sweep (paper grid, or the small grid wi
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -553,6 +554,7 @@ def add_variants_section(
         write_variants_report,
     )
 
+    kw.setdefault("workers", os.cpu_count() or 1)
     report = write_variants_report(build_variants_report(progress=log, **kw), out_dir)
     rel = Path(out_dir).name
     text = variants_section(report, f"{rel}/variants.png").split("\n", 1)[1]  # drop its heading

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -216,13 +217,13 @@ def _label(name: str, value: float) -> str:
     return f"{_SWEPT[name]}* = {value:g}"
 
 
-def _levels(name, grid, values, progress) -> tuple[GroupLevel, ...]:
+def _levels(name, grid, values, progress, workers: int = 1) -> tuple[GroupLevel, ...]:
     from symhyd.experiment.variant_sweep import run_variant_sweep
 
     out, base = [], None
     for value in values:
         groups = _level_groups(name, value)
-        sw = run_variant_sweep(name, *(grid[a] for a in grid), groups=groups)
+        sw = run_variant_sweep(name, *(grid[a] for a in grid), groups=groups, workers=workers)
         if base is None:
             base = sw.exists
         ex = sw.exists
@@ -255,6 +256,7 @@ def build_variants_report(
     levels: Mapping[str, Sequence[float]] = REPORT_LEVELS,
     models: Sequence[str] | None = None,
     progress: Callable[[str], None] | None = None,
+    workers: int = 1,
 ) -> VariantsReport:
     """Compute the variants section (symbolic verdicts + the small sweeps).
 
@@ -268,6 +270,9 @@ def build_variants_report(
         Subset of the variants (default: all six).
     progress : callable(str), optional
         Called with one line per finished sweep.
+    workers : int
+        Worker processes of each sweep (:func:`~symhyd.experiment.variant_sweep.run_variant_sweep`;
+        default 1, this process).
     """
     from symhyd.experiment.variants import extra_groups
     from symhyd.models import get
@@ -291,7 +296,7 @@ def build_variants_report(
                 min_groups_source=v.min_groups_source,
                 R_psd=m.check_structure().R_psd,
                 verdict=_verdict(v.min_groups, len(extra)),
-                levels=_levels(name, grid, levels[name], progress),
+                levels=_levels(name, grid, levels[name], progress, workers),
             )
         )
     return VariantsReport(grid={k: list(a) for k, a in grid.items()}, models=tuple(summaries))
@@ -467,8 +472,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="python -m symhyd.report.variants", description=__doc__)
     p.add_argument("out", type=Path, help="output folder (variants.md/.json/.png/.pdf)")
+    p.add_argument(
+        "--workers", type=int, default=None, help="worker processes (default: all cores)"
+    )
     args = p.parse_args(argv)
-    report = write_variants_report(build_variants_report(progress=print), args.out)
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        p.error(f"--workers = {workers} is out of range: allowed >= 1")
+    report = write_variants_report(build_variants_report(progress=print, workers=workers), args.out)
     print(format_table(report))
     print("wrote " + ", ".join(report.files))
     return 0
