@@ -44,7 +44,6 @@ __all__ = ["ChunkResult", "run_chunk", "initial_state_function", "MODEL", "STATU
 
 #: Status names by code of the C experiment (0, 1, then failures).
 STATUS = {0: "inside", 1: "escaped"}
-_NA_MAX_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (room for the input's generator)
 #: Points integrated at a time by ros_experiment (1 or 2; the results are the same).
 LANES = 2
 
@@ -333,8 +332,8 @@ def run_chunk(
     symhyd.toolchain.BuildError
         The compiled library cannot be built.
     """
+    from symhyd.experiment.compiled_experiment import run_prepared
     from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, load_library
-    from symhyd.numeric.rosenbrock import input_breakpoints as breakpoints
     from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
 
     pts = _check_points(points)
@@ -346,15 +345,7 @@ def run_chunk(
     original = representation == "original"
     pc = _pieces()
     nz, ny = pc.nz, pc.ny
-    na_max = nz + _NA_MAX_EXTRA
 
-    status = np.full(n, -1, dtype=np.int_)
-    face = np.full(n, -1, dtype=np.int_)
-    res = np.full((n, 2 + nz), np.nan)
-    counts = np.zeros((n, 8), dtype=np.int_)
-    n_fit = np.zeros(n, dtype=np.int_)
-    fit = np.full((n, ny), np.nan)
-    c_seconds = np.full(n, np.nan)
     f_all = pts[:, 3]
     # θ, x(0), the input and the grid length of each point in its representation (the
     # same set-up as the Python path; the C loop makes the grid itself).
@@ -367,112 +358,53 @@ def run_chunk(
     T_s = np.array([st["T_s"] for st in setups], dtype=float)
     m_all = np.array([st["n_steps"] for st in setups], dtype=np.int_)
     T = T_s * (periods / f_all)  # where test_setup's grid ends [s or t*]
-    signals = [st["u"] for st in setups]
     hs = T / m_all  # the grid step in the representation's time unit
     xs_all = _mapped("x_scale", n)(thetas)[0].reshape(n, nz).copy()
     m0 = _mapped("margins", n)(x0_start, thetas, xs_all, boundary_eps)[0].reshape(n, -1)
-    opened = np.array(pc.open_faces)
-    run = np.all(np.where(opened, m0 > 0, m0 >= 0), axis=1)
+    run = np.all(np.where(np.array(pc.open_faces), m0 > 0, m0 >= 0), axis=1)
+    # The nondimensional library is specialised to θ_special's unity parameters; the
+    # original representation runs the general functions.
+    unity = () if original else UNITY
+    if run.any() and not np.all(thetas[:, list(unity)] == 1.0):
+        raise ValueError("theta_special must fix the unity parameters at 1")
+
+    def linear(idx):
+        # The linearized model (12) and the output matrix at every θ of the chunk.
+        k = len(idx)
+        A_all, B_all, _, D_all = _mapped("linearized", k)(thetas[idx])
+        if np.any(D_all):
+            raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
+        return A_all, B_all.reshape(k, nz), _mapped("output_matrix", k)(thetas[idx])[0]
+
+    lib = None
+    if run.any():
+        lib, _ = load_library(f"library:{MODEL}", Sine, None, _problem, unity)
+    c = run_prepared(
+        lib,
+        theta=thetas,
+        x0=x0_start,
+        x_scale=xs_all,
+        T=T,
+        n_steps=m_all,
+        signals=[st["u"] for st in setups],
+        run=run,
+        linear=linear,
+        ny=ny,
+        boundary_eps=boundary_eps,
+        rtol=rtol,
+        atol=atol,
+        escape_rtol=escape_rtol,
+        max_steps=max_steps,
+        keep_states=keep_states,
+        lanes=lanes,
+    )
+    status, face, res, counts, n_fit, fit = c.status, c.face, c.res, c.counts, c.n_fit, c.fit
+    c_seconds, x_keep, xh_keep = c.c_seconds, c.x_keep, c.xh_keep
     # A start outside Ω (or on it, open convention) escapes at t = 0, as in simulate().
     out0 = np.flatnonzero(~run)
     status[out0], face[out0] = 1, np.argmin(m0[out0], axis=1)
     res[out0, 1], res[out0, 2:] = 0.0, x0_start[out0]
     n_fit[out0] = 1
-    z0s, ps, n_out, brks, zh0 = [], [], [], [], []
-    per_input: dict = {}  # (signal, T) -> its parameters, breakpoints and generator
-    for i in np.flatnonzero(run):
-        sig = signals[i]
-        key = (id(sig), float(T[i]))
-        if key not in per_input:
-            per_input[key] = (sig.parameters(), breakpoints(sig, 0.0, T[i]), sig.generator())
-        params, brk_i, (S, w0, c) = per_input[key]
-        z0s.append(x0_start[i] / xs_all[i])
-        ps.append(np.concatenate([thetas[i], xs_all[i], [0.0, T[i], boundary_eps, 1.0], params]))
-        n_out.append(m_all[i] + 1)
-        brks.append(brk_i)
-        zh0.append((x0_start[i] / xs_all[i], w0, c, S))
-    idx = np.flatnonzero(run)
-    k = len(idx)
-    x_keep = xh_keep = None
-    if k:
-        # The linearized model (12) and the output matrix at every θ_special of the chunk.
-        A_all, B_all, _, D_all = _mapped("linearized", k)(thetas[idx])
-        B_all = B_all.reshape(k, nz)
-        if np.any(D_all):
-            raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
-        # The C observer works in the scaled states z = x / x_scale: the linear model
-        # and the outputs in the same coordinates (A_z = S^-1 A S, B_z = S^-1 B, C_z = C S).
-        xs_run = xs_all[idx]
-        A_all = A_all * xs_run[:, None, :] / xs_run[:, :, None]
-        B_all = B_all / xs_run
-        Cy = np.ascontiguousarray(_mapped("output_matrix", k)(thetas[idx])[0] * xs_run[:, None, :])
-        Abar = np.zeros((k, na_max, na_max))
-        zh = np.zeros((k, na_max))
-        na = np.empty(k, dtype=np.int_)
-        for j, (x0, w0, c, S) in enumerate(zh0):
-            nw = len(w0)
-            na[j] = nz + nw
-            Ab = np.zeros((na[j], na[j]))
-            Ab[:nz, :nz] = A_all[j]
-            Ab[:nz, nz:] = np.outer(B_all[j], c)
-            Ab[nz:, nz:] = S
-            Abar[j].flat[: na[j] * na[j]] = Ab.ravel()  # experiment.c reads it as na x na
-            zh[j, :nz], zh[j, nz : nz + nw] = x0, w0
-        boff = np.zeros(k + 1, dtype=np.int_)
-        boff[1:] = np.cumsum([len(b) for b in brks])
-        brk = np.concatenate(brks) if boff[-1] else np.zeros(1)
-        P = np.ascontiguousarray(np.array(ps))
-        Z0 = np.ascontiguousarray(np.array(z0s))
-        NO = np.array(n_out, dtype=np.int_)
-        H = np.ascontiguousarray(hs[idx])
-        st, fc = np.empty(k, dtype=np.int_), np.empty(k, dtype=np.int_)
-        rs = np.empty((k, 2 + nz))
-        cn = np.zeros((k, 8), dtype=np.int_)
-        nf = np.zeros(k, dtype=np.int_)
-        ft = np.empty((k, ny))
-        sec = np.empty(k)
-        if keep_states:
-            x_keep, xh_keep = np.empty((NO[0], nz)), np.empty((NO[0], nz))
-        # The nondimensional library is specialised to θ_special's unity parameters;
-        # the original representation runs the general functions.
-        unity = () if original else UNITY
-        if not np.all(thetas[:, list(unity)] == 1.0):
-            raise ValueError("theta_special must fix the unity parameters at 1")
-        lib, _ = load_library(f"library:{MODEL}", Sine, None, _problem, unity)
-        ptr = lambda a: None if a is None else a.ctypes.data  # noqa: E731
-        lib.ros_experiment(
-            k,
-            P.shape[1],
-            ptr(Z0),
-            ptr(P),
-            ptr(NO),
-            ptr(boff),
-            ptr(brk),
-            ptr(na),
-            ptr(Abar),
-            ptr(zh),
-            ptr(H),
-            ptr(Cy),
-            rtol,
-            atol,
-            int(max_steps),
-            escape_rtol,
-            ptr(st),
-            ptr(fc),
-            ptr(rs),
-            ptr(cn),
-            ptr(nf),
-            ptr(ft),
-            ptr(x_keep),
-            ptr(xh_keep),
-            lanes,
-            ptr(sec),
-        )
-        c_seconds[idx] = sec
-        status[idx], face[idx], res[idx], counts[idx] = st, fc, rs, cn
-        n_fit[idx], fit[idx] = nf, ft
-        if keep_states:
-            x_keep, xh_keep = x_keep[: nf[0]], xh_keep[: nf[0]] * xs_run[0]
     te = np.where(status == 1, res[:, 1] * T / T_s, np.nan)  # t*_e
     messages = []
     name = TABLEAUS[DEFAULT_TABLEAU]["name"]
