@@ -160,3 +160,59 @@ def test_sigterm_keeps_the_checkpoint_leaves_no_child_and_resumes(tmp_path):
     assert r.returncode == 0, r.stderr
     assert f"computed {200 - n_saved}, reused {n_saved}" in r.stdout
     assert out.exists() and not ck.exists()
+
+
+#: (model, swept group) of the compiled-path check: an extra state (the spool), every
+#: addition at once (5 states), a load spring.
+COMPILED_CASES = [
+    ("cylinder-servo-valve", {"tau*": [0.0, 0.5]}, None),
+    (
+        "cylinder-extended",
+        None,
+        {"C_i*": 0.01, "C_e*": 0.01, "F_c*": 0.001, "K*": 0.5, "tau*": 0.5},
+    ),
+    ("cylinder-spring-load", {"K*": [0.0, 0.5]}, None),
+]
+
+
+@pytest.mark.parametrize(("name", "axes", "groups"), COMPILED_CASES)
+def test_the_compiled_variant_experiment_agrees_with_cvodes(name, axes, groups):
+    """method="rosenbrock": the chunk's experiment in one C call (Rodas5P on the variant's
+    specialised library, the linearized response and FIT in C) against CVODES (BDF, the
+    linear response and FIT in numpy) point by point; well-conditioned points (f* >= 0.02:
+    at f* = 0.001 some K* > 0 escapes turn on rounding, which the two CVODES/Rosenbrock
+    runs in Python show as well)."""
+    grid = {**GRID, "freq": [0.02, 0.3]}
+    c = run_variant_sweep(name, *grid.values(), axes, groups, method="rosenbrock", chunk_size=4)
+    ref = run_variant_sweep(name, *grid.values(), axes, groups, method="cvodes")
+    assert c.exists.any() and np.array_equal(c.exists, ref.exists)
+    assert (c.escape_reason == ref.escape_reason).all()
+    both = np.isfinite(ref.escape_time) & (ref.escape_time > 0)
+    np.testing.assert_allclose(c.escape_time[both], ref.escape_time[both], rtol=1e-4)
+    assert np.array_equal(np.isnan(c.fit), np.isnan(ref.fit))
+    d = np.abs(c.fit - ref.fit)
+    assert np.nanmax(d) < 0.05, np.nanmax(d)
+
+
+def test_the_compiled_variant_at_group_zero_is_the_paper_chunk():
+    """K* = 0 on the compiled path (the reduced variant's own library, its linearization by
+    AD) equals the paper cylinder's run_chunk (its library, the symbolic (12))."""
+    from symhyd.experiment.chunk import run_chunk
+
+    sw = run_variant_sweep(
+        "cylinder-spring-load", **GRID, group_axes={"K*": [0.0]}, method="rosenbrock"
+    )
+    pts = [
+        (D, A, P, f)
+        for D in GRID["Dstar"]
+        for A in GRID["Astar"]
+        for P in GRID["Pstar"]
+        for f in GRID["freq"]
+    ]
+    ref = run_chunk(pts, amplitude=0.01, periods=5.0)
+    assert np.array_equal(sw.exists.ravel(), ref.exists)
+    np.testing.assert_allclose(sw.fit.reshape(-1, 4), ref.fit, atol=1e-6)
+    te = sw.escape_time.ravel()
+    np.testing.assert_allclose(
+        te[np.isfinite(te)], ref.escape_time[np.isfinite(ref.escape_time)], rtol=1e-9
+    )
