@@ -130,9 +130,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         )
         return 2
     except RuntimeError as exc:
-        from symhyd.experiment.executors import WorkerTimeout
+        from symhyd.experiment.executors import WorkerLost, WorkerTimeout
 
-        if not isinstance(exc, WorkerTimeout):
+        if not isinstance(exc, WorkerTimeout | WorkerLost):
             raise
         print(f"symhyd {args.command}: error: {one_line(exc)}", file=sys.stderr)
         return 1

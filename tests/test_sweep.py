@@ -49,6 +49,24 @@ def fake_expected(D, A, P, f):
     }
 
 
+def _maybe_die(point):
+    # SYMHYD_FAKE_DIE=<dir>: a worker process (not the sweep's own) kills itself with
+    # SIGKILL on a real point, once per file <dir>/death-<k> it may create (at most
+    # SYMHYD_FAKE_DEATHS of them, default 1), as the kernel's OOM killer would.
+    import multiprocessing
+
+    where = os.environ.get("SYMHYD_FAKE_DIE")
+    if not where or multiprocessing.parent_process() is None or point == WARMUP_POINT:
+        return
+    for k in range(int(os.environ.get("SYMHYD_FAKE_DEATHS", "1"))):
+        try:
+            fd = os.open(os.path.join(where, f"death-{k}"), os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
 def fake_point(
     Dstar,
     Astar,
@@ -68,6 +86,7 @@ def fake_point(
         with open(log, "a") as fh:
             fh.write(json.dumps([Dstar, Astar, Pstar, freq]) + "\n")
     time.sleep(float(os.environ.get("SYMHYD_FAKE_DELAY", "0")))
+    _maybe_die((Dstar, Astar, Pstar, freq))
     out = fake_expected(Dstar, Astar, Pstar, freq)
     out.update(steps=7, rhs_evals=11, wall_time=0.002 if representation == "original" else 0.001)
     return out

@@ -192,6 +192,80 @@ def test_sigterm_keeps_the_checkpoint_and_leaves_no_child(tmp_path):
     assert all(json.loads(p.read_text())["columns"]["Dstar"] for p in saved)
 
 
+# ---- 4. A local worker dies (the OOM killer, a stray kill -9) ------------------------------
+@pytest.fixture
+def fresh_pool():
+    # The workers fork from the forkserver, whose environment is the one it started with:
+    # start it again after the test has set its variables, and end it after the test.
+    from symhyd.experiment.executors import stop_helper_processes
+
+    stop_helper_processes()
+    yield
+    stop_helper_processes()
+
+
+def _checkpointed(out) -> set:
+    return set().union(*(_checkpointed_points(p) for p in checkpoint_dir(out).glob("chunk-*")))
+
+
+def test_a_dead_worker_is_replaced_and_its_chunk_runs_again(
+    tmp_path, fake_log, monkeypatch, capfd, fresh_pool
+):
+    monkeypatch.setenv("SYMHYD_FAKE_DIE", str(tmp_path))
+    monkeypatch.setenv("SYMHYD_FAKE_DEATHS", "2")
+    out = tmp_path / "w.nc"
+    ds = run_sweep(
+        TINY, out=out, workers=2, chunk_size=1, progress=False, point_function=fake_point
+    )
+    assert sorted(p.name for p in tmp_path.glob("death-*")) == ["death-0", "death-1"]
+    assert "a worker process died; restarting the pool" in capfd.readouterr().err
+    # Every point, each with the fake's own numbers (typed there), none lost or doubled.
+    assert ds.attrs["computed"] == TINY.size and out.exists()
+    for f in ds["freq"].values:
+        for D in ds["Dstar"].values:
+            for A in ds["Astar"].values:
+                for P in ds["Pstar"].values:
+                    v = ds["fit_p_plus"].sel(Dstar=D, Astar=A, Pstar=P, freq=f)
+                    assert float(v) == 100 - D
+    # The points the dead workers held ran again: every point at least once.
+    assert set(_read_log(fake_log)) >= {tuple(map(float, t[1:])) for t in TINY.tasks()}
+
+
+def test_a_worker_that_keeps_dying_ends_the_sweep_with_the_checkpoint_kept(
+    tmp_path, fake_log, monkeypatch, fresh_pool
+):
+    from symhyd.experiment.executors import POOL_RESTARTS, WorkerLost
+
+    monkeypatch.setenv("SYMHYD_FAKE_DIE", str(tmp_path))
+    monkeypatch.setenv("SYMHYD_FAKE_DEATHS", "100")
+    monkeypatch.setenv("SYMHYD_FAKE_DELAY", "0.02")
+    out = tmp_path / "d.nc"
+    with pytest.raises(WorkerLost, match=f"died {POOL_RESTARTS + 1} times.*rerunning the same"):
+        run_sweep(TINY, out=out, workers=2, chunk_size=1, progress=False, point_function=fake_point)
+    assert len(list(tmp_path.glob("death-*"))) == POOL_RESTARTS + 1
+    assert not out.exists() and checkpoint_dir(out).exists()
+    # Without deaths, the rerun resumes: only the points not checkpointed run.
+    monkeypatch.delenv("SYMHYD_FAKE_DIE")
+    kept = _checkpointed(out)
+    fake_log.unlink(missing_ok=True)
+    ds = run_sweep(TINY, out=out, workers=1, progress=False, point_function=fake_point)
+    assert ds.attrs["reused"] == len(kept) and ds.attrs["computed"] == TINY.size - len(kept)
+    assert not set(_read_log(fake_log)) & kept
+
+
+def test_the_command_line_reports_a_lost_worker_in_one_line(monkeypatch, capsys, tmp_path):
+    from symhyd.cli import main
+    from symhyd.experiment import executors
+
+    def lost(*a, **k):
+        raise executors.WorkerLost("a worker process died 4 times (...)")
+
+    monkeypatch.setattr("symhyd.experiment.sweep.run_sweep", lost)
+    assert main(["sweep", "--grid", "small", "--out", str(tmp_path / "x.nc")]) == 1
+    err = capsys.readouterr().err
+    assert "error: a worker process died 4 times" in err and "Traceback" not in err
+
+
 # ---- 6. Dask: dying workers, no workers, threaded workers ---------------------------------
 def _cluster(distributed, n_workers, **kw):
     return distributed.LocalCluster(

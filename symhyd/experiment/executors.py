@@ -253,35 +253,78 @@ def stop_helper_processes() -> None:
             helper._stop()  # private but stable since 3.8; the public API has no stop
 
 
+#: Fresh pools a local sweep starts after a worker died (killed, out of memory, a crash)
+#: before it gives up; the chunks the dead pool had in flight run again on the new one.
+POOL_RESTARTS = 3
+
+
+class WorkerLost(RuntimeError):
+    """A local worker process died more often than :data:`POOL_RESTARTS` allows."""
+
+
 def _run_pool(n_workers, fn, kwargs, chunks, finish, runner=None, module=None) -> None:
     # runner(fn, kwargs, chunk) runs a chunk in a worker (default _run_chunk: fn a point
     # function); module: what the forkserver imports ahead (default fn's module).
+    from concurrent.futures.process import BrokenProcessPool
+
     runner = runner or _run_chunk
-    pool = _pool(n_workers, module or fn.__module__)
+    module = module or fn.__module__
     # Keep at most ~2 chunks queued per worker: an interrupt then loses little work in flight.
     todo = list(reversed(chunks))
-    running = set()
-    try:
-        while todo or running:
-            while todo and len(running) < 2 * n_workers:
-                running.add(pool.submit(runner, fn, kwargs, todo.pop()))
-            finished, running = wait(running, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                finish(fut.result())
-    except KeyboardInterrupt:
-        # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): the finished chunks
-        # are checkpointed; end every child now rather than after its chunk.
-        for fut in running:
-            fut.cancel()
-        stop_helper_processes()
-        raise
-    except BaseException:
-        # A worker died: drop this pool, the next sweep starts a fresh one.
-        for fut in running:
-            fut.cancel()
-        _POOLS.pop(n_workers, None)
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
+    deaths = 0
+    while True:
+        pool = _pool(n_workers, module)
+        running: dict = {}  # future -> its chunk
+        try:
+            while todo or running:
+                while todo and len(running) < 2 * n_workers:
+                    chunk = todo.pop()
+                    running[pool.submit(runner, fn, kwargs, chunk)] = chunk
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    result = fut.result()  # BrokenProcessPool: a worker died
+                    del running[fut]
+                    finish(result)
+            return
+        except KeyboardInterrupt:
+            # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): the finished
+            # chunks are checkpointed; end every child now rather than after its chunk.
+            for fut in running:
+                fut.cancel()
+            stop_helper_processes()
+            raise
+        except BrokenProcessPool:
+            # A worker died. Its pool is unusable: keep what finished, run the rest of its
+            # chunks on a fresh pool.
+            _POOLS.pop(n_workers, None)
+            pool.shutdown(wait=False, cancel_futures=True)
+            for fut, chunk in running.items():
+                if fut.done() and not fut.cancelled() and fut.exception() is None:
+                    finish(fut.result())
+                else:
+                    todo.append(chunk)
+            deaths += 1
+            if deaths > POOL_RESTARTS:
+                raise WorkerLost(
+                    f"a worker process died {deaths} times (killed, out of memory, or a "
+                    f"crash in the numerics); the finished chunks are kept, and rerunning the "
+                    f"same command resumes (--workers 1 runs in this process and shows the "
+                    f"error)"
+                ) from None
+            import sys
+
+            print(
+                f"symhyd: a worker process died; restarting the pool and running its "
+                f"{len(running)} unfinished chunk(s) again ({deaths} of {POOL_RESTARTS})",
+                file=sys.stderr,
+                flush=True,
+            )
+        except BaseException:
+            for fut in running:
+                fut.cancel()
+            _POOLS.pop(n_workers, None)
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
 
 
 #: How long a Dask sweep waits while the scheduler has no worker before it gives up [s]
