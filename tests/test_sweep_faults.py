@@ -242,7 +242,8 @@ def test_a_worker_that_keeps_dying_ends_the_sweep_with_the_checkpoint_kept(
     out = tmp_path / "d.nc"
     with pytest.raises(WorkerLost, match=f"died {POOL_RESTARTS + 1} times.*rerunning the same"):
         run_sweep(TINY, out=out, workers=2, chunk_size=1, progress=False, point_function=fake_point)
-    assert len(list(tmp_path.glob("death-*"))) == POOL_RESTARTS + 1
+    # Both workers of a pool may die before it is replaced: at least one death a pool.
+    assert len(list(tmp_path.glob("death-*"))) >= POOL_RESTARTS + 1
     assert not out.exists() and checkpoint_dir(out).exists()
     # Without deaths, the rerun resumes: only the points not checkpointed run.
     monkeypatch.delenv("SYMHYD_FAKE_DIE")
