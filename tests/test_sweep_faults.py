@@ -144,10 +144,10 @@ def _session_processes(sid: int) -> list[str]:
     return [" ".join(r) for r in rows if len(r) >= 2 and r[1] == str(sid)]
 
 
-def sigterm_after_checkpoints(cmd, out, n_chunks: int) -> tuple[int, str]:
-    """Run ``cmd`` (a sweep on 2 workers writing ``out``) in its own session, SIGTERM it
-    once ``n_chunks`` chunks are checkpointed; return (exit code, stderr) after checking
-    that no process of the session outlives it."""
+def sigterm_after_checkpoints(cmd, out, n_chunks: int, sig=signal.SIGTERM) -> tuple[int, str]:
+    """Run ``cmd`` (a sweep on 2 workers writing ``out``) in its own session, send it
+    ``sig`` once ``n_chunks`` chunks are checkpointed; return (exit code, stderr) after
+    checking that no process of the session outlives it."""
     proc = subprocess.Popen(
         cmd,
         stdout=subprocess.PIPE,
@@ -164,7 +164,7 @@ def sigterm_after_checkpoints(cmd, out, n_chunks: int) -> tuple[int, str]:
             assert time.time() < deadline, "no checkpoint within 120 s"
             time.sleep(0.05)
         assert len(_session_processes(proc.pid)) >= 4  # sweep, forkserver, 2 workers, ...
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(sig)
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
@@ -190,6 +190,27 @@ def test_sigterm_keeps_the_checkpoint_and_leaves_no_child(tmp_path):
     saved = list(checkpoint_dir(out).glob("chunk-*.json"))
     assert len(saved) >= 2 and not out.exists()
     assert all(json.loads(p.read_text())["columns"]["Dstar"] for p in saved)
+
+
+def test_sigkill_of_the_sweep_leaves_no_worker_and_the_rerun_resumes(tmp_path):
+    """SIGKILL gives the sweep no chance to stop its pool: the workers notice it is gone."""
+    out = tmp_path / "k.nc"
+    cmd = [sys.executable, "-m", "symhyd.cli", "sweep", "--dstar", "0.5:11:10"]
+    cmd += ["--astar", "0.6:1:10", "--pstar", "0.01:0.07:10", "--freq", "0.001"]
+    cmd += ["--workers", "2", "--chunk-size", "2", "--no-progress", "--out", str(out)]
+    rc, _ = sigterm_after_checkpoints(cmd, out, 2, sig=signal.SIGKILL)
+    assert rc == -signal.SIGKILL and not out.exists()
+    kept = _checkpointed(out)
+    assert len(kept) >= 4
+    r = subprocess.run(
+        cmd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert r.returncode == 0, r.stderr
+    assert f"reused {len(kept)}" in r.stdout
 
 
 # ---- 4. A local worker dies (the OOM killer, a stray kill -9) ------------------------------

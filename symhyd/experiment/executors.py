@@ -169,9 +169,42 @@ def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> ChunkRecords:
     )
 
 
-def _ignore_sigint() -> None:
+#: How often a worker checks that the sweep that started it is still alive [s].
+_WATCH_PERIOD = 1.0
+
+
+def _worker_init(sweep_pid: int) -> None:
     # Ctrl-C is handled once, by the parent, which checkpoints and stops the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A sweep killed outright (SIGKILL, a crash) cannot stop its pool, and its workers
+    # would wait on the task queue forever (they hold both ends of its pipe): each one
+    # ends itself once the sweep is gone. A daemon thread, which also runs while a chunk
+    # is in C (ctypes releases the GIL).
+
+    def watch() -> None:
+        while _alive(sweep_pid):
+            time.sleep(_WATCH_PERIOD)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="symhyd-watch-sweep", daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    # A dead process that its parent has not reaped yet is a zombie: os.kill(pid, 0) still
+    # succeeds on it, /proc/<pid>/stat says Z.
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except FileNotFoundError:
+        return False
+    except OSError:  # pragma: no cover - no /proc (macOS): existence only
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return False  # the pid now belongs to another user
+        return True
 
 
 def _function_name(fn: Callable) -> str:
@@ -211,7 +244,9 @@ def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
-    pool = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(
+        max_workers=n_workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+    )
     if not _POOLS:
         atexit.register(_close_pools)
     _POOLS[n_workers] = pool
