@@ -13,6 +13,7 @@ import json
 import math
 import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -313,8 +314,9 @@ def _run_pool(n_workers, fn, kwargs, chunks, finish, runner=None, module=None) -
         try:
             while todo or running:
                 while todo and len(running) < 2 * n_workers:
-                    chunk = todo.pop()
-                    running[pool.submit(runner, fn, kwargs, chunk)] = chunk
+                    # Off the list once submitted (submit raises on a broken pool).
+                    running[pool.submit(runner, fn, kwargs, todo[-1])] = todo[-1]
+                    todo.pop()
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for fut in finished:
                     result = fut.result()  # BrokenProcessPool: a worker died
@@ -333,11 +335,13 @@ def _run_pool(n_workers, fn, kwargs, chunks, finish, runner=None, module=None) -
             # chunks on a fresh pool.
             _POOLS.pop(n_workers, None)
             pool.shutdown(wait=False, cancel_futures=True)
+            again = 0
             for fut, chunk in running.items():
                 if fut.done() and not fut.cancelled() and fut.exception() is None:
                     finish(fut.result())
                 else:
                     todo.append(chunk)
+                    again += 1
             deaths += 1
             if deaths > POOL_RESTARTS:
                 raise WorkerLost(
@@ -346,11 +350,9 @@ def _run_pool(n_workers, fn, kwargs, chunks, finish, runner=None, module=None) -
                     f"same command resumes (--workers 1 runs in this process and shows the "
                     f"error)"
                 ) from None
-            import sys
-
             print(
                 f"symhyd: a worker process died; restarting the pool and running its "
-                f"{len(running)} unfinished chunk(s) again ({deaths} of {POOL_RESTARTS})",
+                f"{again} unfinished chunk(s) again ({deaths} of {POOL_RESTARTS})",
                 file=sys.stderr,
                 flush=True,
             )
