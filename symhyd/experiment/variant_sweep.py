@@ -386,7 +386,7 @@ def _chunks(pending: list[int], freq_of, size: int | None, workers: int) -> list
 
 
 def _previous(out: Path, key: str, shape: tuple[int, ...]):
-    """The arrays of a finished ``out`` of the same settings, None if there is none."""
+    """The arrays of a finished ``out``; refused (one line) if it holds other settings."""
     import xarray as xr
 
     try:
@@ -451,7 +451,9 @@ def run_variant_sweep(
         Called after each finished chunk (``done`` counts reused points too).
     **options
         Passed to :func:`~symhyd.experiment.variants.run_variant_point` (amplitude,
-        periods, rtol, atol, boundary, method).
+        periods, rtol, atol, boundary, method). With ``method="rosenbrock"`` a chunk's
+        experiment runs in one C call per reduced model (:func:`_compiled_points`), the
+        same experiment as run_variant_point's with that method.
 
     Returns
     -------
