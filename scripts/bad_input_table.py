@@ -32,6 +32,8 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
 SYMHYD = [sys.executable, "-m", "symhyd.cli"]
 POINT = ["point", "--dstar", "0.6", "--astar", "0.9", "--pstar", "0.07"]
 SMALL = ["sweep", "--grid", "small", "--freq", "10", "--no-progress"]
+VARIANT = ["sweep", "--model", "cylinder-spring-load", "--grid", "small", "--freq", "0.3"]
+VARIANT += ["--no-progress"]
 
 
 def first_line(rc: int, out: str, err: str) -> str:
@@ -120,6 +122,14 @@ def cases(work: Path, ro: Path) -> list[tuple[str, list[str]]]:
         ("2 ranges", ["design", "--quick", "--gains", "-1"]),
         ("2 ranges", ["design", "--A-minus-max", "0.0008"]),
         ("5 dropped points", [*SMALL[:3], "--astar", "0.9:1:3", "--freq", "0.02", "--out", "g.nc"]),
+        # Library variants: their sweep checks the same inputs, plus what it cannot do.
+        ("2 variants", [*VARIANT, "--axis", "K*=-1,0", "--out", "v.nc"]),
+        ("2 variants", [*VARIANT, "--group", "Q*=1", "--out", "v.nc"]),
+        ("2 variants", [*VARIANT, "--workers", "0", "--out", "v.nc"]),
+        ("2 variants", [*VARIANT, "--representation", "both", "--out", "v.nc"]),
+        ("2 variants", [*VARIANT, "--scheduler", f"tcp://127.0.0.1:{port}", "--out", "v.nc"]),
+        ("2 variants", [*VARIANT, "--out", str(ro / "v.nc")]),
+        ("0 a variant sweep", [*VARIANT, "--axis", "K*=0,0.5", "--out", "v.nc"]),
         # The old constraint (every sampled free response in Omega) is infeasible: refused.
         (
             "7 existence",
