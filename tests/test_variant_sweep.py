@@ -69,14 +69,14 @@ class _Stop(KeyboardInterrupt):
 
 
 def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path, monkeypatch):
-    calls = []
-    real = variant_sweep.run_variant_point
+    calls = []  # the points the sweep ran (flat indices), in this process (workers=1)
+    real = variant_sweep._variant_chunk
 
-    def counting(model, D, A, P, f, groups, **kw):
-        calls.append((D, A, P, f, groups["K"]))
-        return real(model, D, A, P, f, groups, **kw)
+    def counting(spec, options, flats):
+        calls.extend(int(i) for i in flats)
+        return real(spec, options, flats)
 
-    monkeypatch.setattr(variant_sweep, "run_variant_point", counting)
+    monkeypatch.setattr(variant_sweep, "_variant_chunk", counting)
     out = tmp_path / "r.nc"
 
     def stop_after_two_chunks(done, total):

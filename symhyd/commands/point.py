@@ -64,7 +64,8 @@ def add_parser(sub) -> None:
         "--method",
         choices=("cvodes", "rosenbrock"),
         default=None,
-        help="integrator: casadi's CVODES, or the compiled Rosenbrock Rodas5P (default: run_point's)",
+        help="integrator: casadi's CVODES, or the compiled Rosenbrock Rodas5P (default, for the "
+        "paper's cylinder and the --model variants)",
     )
     p.add_argument(
         "--model",
@@ -104,7 +105,7 @@ def _run_variant(args) -> int:
         rtol=args.rtol,
         atol=args.atol,
         boundary="open" if args.boundary == "paper" else args.boundary,
-        method=args.method or "cvodes",
+        **({} if args.method is None else {"method": args.method}),
     )
     if args.json:
         print(r.to_json())

@@ -96,8 +96,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     e.add_argument(
         "--method",
         choices=("rosenbrock", "cvodes"),
-        help="integration method: the compiled Rosenbrock method (default for the paper's "
-        "cylinder) or casadi's CVODES (default for --model variants)",
+        help="integration method: the compiled Rosenbrock method (default) or casadi's CVODES",
     )
     v = p.add_argument_group("library variants (symhyd models)")
     v.add_argument("--model", metavar="NAME", help="library model (default: the paper's cylinder)")
@@ -201,7 +200,7 @@ def _run_variant(args, grid) -> int:
             rtol=args.rtol,
             atol=args.atol,
             boundary="open" if args.boundary == "paper" else (args.boundary or "closed"),
-            method=args.method or "cvodes",
+            **({} if args.method is None else {"method": args.method}),
         )
     except KeyboardInterrupt:
         print(

@@ -31,6 +31,7 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 from symhyd.experiment.variants import (
+    DEFAULT_VARIANT_METHOD,
     GROUP_FORMULAS,
     group_key,
     registry_name,
@@ -222,7 +223,7 @@ def _variant_chunk(spec, options: dict, flats) -> VariantChunk:
         vals = {a: axes[a][i] for a, i in zip(axes, idx, strict=True)}
         g = {**held, **{k: vals[k] for k in swept}}
         points.append((vals["Dstar"], vals["Astar"], vals["Pstar"], vals["freq"], g))
-    if options.get("method") == "rosenbrock":
+    if options["method"] == "rosenbrock":
         out = _compiled_points(model, points, options)
     else:
         out = _python_points(model, points, options)
@@ -451,9 +452,9 @@ def run_variant_sweep(
         Called after each finished chunk (``done`` counts reused points too).
     **options
         Passed to :func:`~symhyd.experiment.variants.run_variant_point` (amplitude,
-        periods, rtol, atol, boundary, method). With ``method="rosenbrock"`` a chunk's
-        experiment runs in one C call per reduced model (:func:`_compiled_points`), the
-        same experiment as run_variant_point's with that method.
+        periods, rtol, atol, boundary, method). With ``method="rosenbrock"`` (the default)
+        a chunk's experiment runs in one C call per reduced model (:func:`_compiled_points`),
+        the same experiment as run_variant_point's with that method.
 
     Returns
     -------
@@ -495,6 +496,8 @@ def run_variant_sweep(
         options="--dstar / --astar / --pstar / --freq / --axis",
         unit="points",
     )
+    # The method resolved, so that the default and the same method named share a key.
+    options = {**options, "method": options.get("method") or DEFAULT_VARIANT_METHOD}
     key = _settings_key(full, axes, held, options)
     out = None if out is None else writable_file(out, "--out")
     lock = contextlib.nullcontext() if out is None else OutputLock(out)

@@ -38,6 +38,7 @@ from symhyd.errors import ParameterError
 __all__ = [
     "GROUP_DEFAULTS",
     "GROUP_FORMULAS",
+    "DEFAULT_VARIANT_METHOD",
     "VariantPoint",
     "extra_groups",
     "group_key",
@@ -73,6 +74,10 @@ GROUP_FORMULAS: dict[str, str] = {
     "K": "K* = K L/(b A+), load spring",
     "tau": "tau* = tau sqrt(b A+/(M L)), spool time constant",
 }
+
+#: Integration method of the variants' experiment, as of the paper cylinder's: the compiled
+#: Rosenbrock method (a sweep then runs each chunk's whole experiment in C).
+DEFAULT_VARIANT_METHOD = "rosenbrock"
 
 #: The cylinder's parameters: everything else in a library model is an extra group.
 _BASE = ("M", "D", "L", "A+", "A-", "b", "C", "P")
@@ -307,7 +312,7 @@ def run_variant_point(
     rtol: float | None = None,
     atol: float | None = None,
     boundary: str = "closed",
-    method: str = "cvodes",
+    method: str = DEFAULT_VARIANT_METHOD,
 ) -> VariantPoint:
     """The paper's experiment on a library variant at (D*, A*, P*, f*) and its extra groups.
 
@@ -326,8 +331,10 @@ def run_variant_point(
         Simulator tolerances (its defaults).
     boundary : {"closed", "open"}
         Boundary convention of Ω.
-    method : {"cvodes", "rosenbrock"}
-        Integration method of :func:`~symhyd.numeric.simulation.simulate`.
+    method : {"rosenbrock", "cvodes"}
+        Integration method of :func:`~symhyd.numeric.simulation.simulate` (default
+        :data:`DEFAULT_VARIANT_METHOD`, the compiled Rodas5P; its first use per reduced
+        model builds the model's C library, ~3 s, kept on disk).
 
     Returns
     -------
