@@ -30,22 +30,25 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.variant_points import compiled_points, python_points
 from symhyd.experiment.variants import (
     DEFAULT_VARIANT_METHOD,
     GROUP_FORMULAS,
     group_key,
     registry_name,
     resolve_groups,
-    run_variant_point,
 )
 
 __all__ = ["AXES", "VariantChunk", "VariantSweep", "run_variant_sweep"]
 
 AXES = ("Dstar", "Astar", "Pstar", "freq")
 
-#: Most points in one default chunk: a variant point costs ~10-300 ms of Python and
-#: CVODES, so small chunks balance the workers and an interrupt loses little.
-MAX_VARIANT_CHUNK = 16
+#: Most points in one default chunk, by method: a point through Python (CVODES) costs
+#: ~10-300 ms, so small chunks balance the workers and an interrupt loses little; in C
+#: (~0.5-3 ms a point) a chunk pays a task, a checkpoint file and its set-up, so chunks are
+#: as long as the paper sweep's (about 16 a worker, at most 512 points).
+MAX_VARIANT_CHUNK = {"cvodes": 16, "rosenbrock": 512}
+_CHUNKS_PER_WORKER = {"cvodes": 8, "rosenbrock": 16}
 
 
 @dataclass
@@ -212,7 +215,7 @@ def _variant_chunk(spec, options: dict, flats) -> VariantChunk:
     """Run the points ``flats`` of a sweep (in a worker or in this process).
 
     With ``method="rosenbrock"`` the whole experiment of the chunk runs in C (one call per
-    reduced model, :func:`_compiled_points`); otherwise point by point through
+    reduced model, :func:`~symhyd.experiment.variant_points.compiled_points`); otherwise point by point through
     :func:`~symhyd.experiment.variants.run_variant_point`.
     """
     model, axes, swept, held = spec
@@ -224,165 +227,23 @@ def _variant_chunk(spec, options: dict, flats) -> VariantChunk:
         g = {**held, **{k: vals[k] for k in swept}}
         points.append((vals["Dstar"], vals["Astar"], vals["Pstar"], vals["freq"], g))
     if options["method"] == "rosenbrock":
-        out = _compiled_points(model, points, options)
+        out = compiled_points(model, points, options)
     else:
-        out = _python_points(model, points, options)
+        out = python_points(model, points, options)
     return VariantChunk(np.asarray(flats, dtype=np.int64), *out)
 
 
-def _python_points(model, points, options):
-    n = len(points)
-    exists = np.zeros(n, dtype=bool)
-    te = np.full(n, np.nan)
-    reason = np.full(n, "", dtype=object)
-    fit = np.full((n, 4), np.nan)
-    for j, (D, A, P, f, g) in enumerate(points):
-        r = run_variant_point(model, D, A, P, f, g, **options)
-        exists[j] = r.exists
-        te[j] = math.nan if r.escape_time is None else r.escape_time
-        reason[j] = r.escape_reason or ""
-        fit[j] = [r.fit[k] for k in ("p_plus", "p_minus", "force", "s")]
-    return exists, te, reason, fit
-
-
-#: θ entries that θ_special fixes at 1 (Proposition 1's unity parameters): the compiled
-#: variant libraries are specialised to them, as the paper cylinder's is.
-_UNITY_NAMES = ("M", "L", "A+", "b", "C")
-
-
-def _reduced(model, groups):
-    from symhyd.experiment.variants import reduced_model
-    from symhyd.models import resolve
-
-    full = resolve(model)
-    return reduced_model(full, tuple(k for k, v in groups.items() if v == 0.0))
-
-
-def _library(m):
-    """The compiled Rosenbrock library of (reduced) model ``m``, specialised to θ_special."""
-    from symhyd.numeric.problem import scaled_problem
-    from symhyd.numeric.rosenbrock import load_library
-    from symhyd.numeric.rosenbrock.source import model_key
-    from symhyd.numeric.signals import Sine
-
-    problem = scaled_problem(m, Sine)
-    unity = tuple(i for i, n in enumerate(m.parameter_names) if n in _UNITY_NAMES)
-    lib, _ = load_library(model_key(m), Sine, None, lambda: problem, unity)
-    return problem, lib
-
-
-def _compiled_points(model, points, options):
-    """The experiment of variant points in C (:func:`~symhyd.experiment.compiled_experiment.run_prepared`).
-
-    The same experiment as :func:`~symhyd.experiment.variants.run_variant_point` with
-    ``method="rosenbrock"``: θ_special with the groups, the test state, the FIT grid of
-    step ~ fit_step(f*) on [0, periods/f*], the linearization at the paper's reference
-    point (AD at the one-sided opening), outputs (p+, p−, f, s) linear in x.
-    """
-    from symhyd.experiment.chunk import LANES
-    from symhyd.experiment.compiled_experiment import run_prepared
-    from symhyd.experiment.point import DEFAULT_AMPLITUDE, DEFAULT_PERIODS
-    from symhyd.experiment.variants import _theta, linearization, test_state
-    from symhyd.numeric import defaults
-    from symhyd.numeric.domain import scale_fallback
-    from symhyd.numeric.fit import fit_step
-    from symhyd.numeric.functions import output_matrix
-    from symhyd.numeric.signals import sine
-
-    amp = options.get("amplitude")
-    periods = options.get("periods")
-    amp = DEFAULT_AMPLITUDE if amp is None else float(amp)
-    periods = DEFAULT_PERIODS if periods is None else float(periods)
-    rtol = options.get("rtol")
-    atol = options.get("atol")
-    eps = defaults.boundary_eps(options.get("boundary", "closed"), defaults.DEFAULT_BOUNDARY_TOL)
-    n = len(points)
-    exists = np.zeros(n, dtype=bool)
-    te = np.full(n, np.nan)
-    reason = np.full(n, "", dtype=object)
-    fit = np.full((n, 4), np.nan)
-    by_model: dict = {}
-    for j, pt in enumerate(points):
-        m = _reduced(model, pt[4])
-        by_model.setdefault(id(m), (m, []))[1].append(j)
-    for m, js in by_model.values():
-        problem, lib = _library(m)
-        ths = [_theta(m, *points[j][:3], points[j][4]) for j in js]
-        theta = np.array([m.theta_values(t) for t in ths], dtype=float)
-        x0 = np.array([test_state(m, t) for t in ths], dtype=float)
-        # The error weights as simulate() takes them (a scale the rules leave 0: |x0|, else 1).
-        xs = np.array(
-            [
-                scale_fallback(problem.natural_state_scale(t), x)
-                for t, x in zip(theta, x0, strict=True)
-            ]
-        )
-        m0 = np.array(
-            [problem.margins_numpy(x0[i][None], theta[i], xs[i], eps)[0] for i in range(len(js))]
-        )
-        run = problem.inside_numpy(m0)
-        freq = np.array([points[j][3] for j in js], dtype=float)
-        T = periods / freq
-        n_steps = np.array([max(1, round(T[i] / fit_step(freq[i]))) for i in range(len(js))])
-        sig_of: dict = {}  # one signal per f*: the C call sets up its input once
-        signals = [sig_of.setdefault(f, sine(amp, f)) for f in freq.tolist()]
-
-        # The linearized model at every point. The C observer has no affine term: c is
-        # rounding (~1e-16 at the one-sided opening) for the library models; a model with
-        # a real one runs point by point.
-        lin = [linearization(m, t) for t in ths]
-        if any(np.abs(c).max() > 1e-9 * amp * np.abs(b).max() for _, b, c in lin):
-            sub = _python_points(model, [points[j] for j in js], options)
-            for dst, src in zip((exists, te, reason, fit), sub, strict=True):
-                dst[np.asarray(js)] = src
-            continue
-        Cy = np.array([output_matrix(m, t) for t in ths])
-        A_all = np.array([a for a, _, _ in lin])
-        B_all = np.array([b for _, b, _ in lin])
-
-        def linear(idx, A_all=A_all, B_all=B_all, Cy=Cy):
-            return A_all[idx], B_all[idx], Cy[idx]
-
-        r = run_prepared(
-            lib,
-            theta=theta,
-            x0=x0,
-            x_scale=xs,
-            T=T,
-            n_steps=n_steps,
-            signals=signals,
-            run=run,
-            linear=linear,
-            ny=4,
-            boundary_eps=eps,
-            rtol=defaults.DEFAULT_RTOL if rtol is None else float(rtol),
-            atol=defaults.DEFAULT_ATOL if atol is None else float(atol),
-            escape_rtol=defaults.DEFAULT_ESCAPE_RTOL,
-            max_steps=defaults.DEFAULT_MAX_STEPS,
-            keep_states=False,
-            lanes=LANES,
-        )
-        face = r.face.copy()
-        face[~run] = np.argmin(m0[~run], axis=1) if (~run).any() else face[~run]
-        escaped = (r.status == 1) | ~run
-        js = np.asarray(js)
-        exists[js] = r.status == 0
-        te[js] = np.where(~run, 0.0, np.where(escaped, r.res[:, 1] * T, np.nan))
-        reason[js] = [
-            problem.face_names[f] if e else "" for f, e in zip(face, escaped, strict=True)
-        ]
-        fit[js] = r.fit
-    return exists, te, reason, fit
-
-
-def _chunks(pending: list[int], freq_of, size: int | None, workers: int) -> list[list[int]]:
+def _chunks(
+    pending: list[int], freq_of, size: int | None, workers: int, method: str
+) -> list[list[int]]:
     # The most expensive points first (the pool then ends on short chunks), by the paper
     # sweep's cost model in f*.
     from symhyd.experiment.sweep import _expected_cost
 
     pending = sorted(pending, key=lambda i: _expected_cost((i, 0, 0, 0, freq_of(i))), reverse=True)
     if size is None:
-        size = max(1, min(MAX_VARIANT_CHUNK, math.ceil(len(pending) / (8 * max(1, workers)))))
+        per = _CHUNKS_PER_WORKER[method] * max(1, workers)
+        size = max(1, min(MAX_VARIANT_CHUNK[method], math.ceil(len(pending) / per)))
     return [pending[i : i + size] for i in range(0, len(pending), size)]
 
 
@@ -447,13 +308,13 @@ def run_variant_sweep(
         Reuse the checkpointed chunks, or an ``out`` of the same settings (then nothing
         is computed). ``False`` discards them.
     chunk_size : int, optional
-        Points per task (default: ~8 tasks a worker, at most :data:`MAX_VARIANT_CHUNK`).
+        Points per task (default by method: :data:`MAX_VARIANT_CHUNK`).
     progress : callable(done, total), optional
         Called after each finished chunk (``done`` counts reused points too).
     **options
         Passed to :func:`~symhyd.experiment.variants.run_variant_point` (amplitude,
         periods, rtol, atol, boundary, method). With ``method="rosenbrock"`` (the default)
-        a chunk's experiment runs in one C call per reduced model (:func:`_compiled_points`),
+        a chunk's experiment runs in one C call per reduced model (:func:`~symhyd.experiment.variant_points.compiled_points`),
         the same experiment as run_variant_point's with that method.
 
     Returns
@@ -571,7 +432,7 @@ def _run(spec, options, key, out, workers, resume, chunk_size, progress) -> Vari
         return float(freq_axis[(i // n_after_freq) % len(freq_axis)])
 
     pending = [int(i) for i in np.flatnonzero(~done)]
-    chunks = _chunks(pending, freq_of, chunk_size, workers)
+    chunks = _chunks(pending, freq_of, chunk_size, workers, options["method"])
     stats = {"computed": 0, "executor": "serial"}
     t0 = time.perf_counter()
 
