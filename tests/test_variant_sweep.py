@@ -216,3 +216,23 @@ def test_the_compiled_variant_at_group_zero_is_the_paper_chunk():
     np.testing.assert_allclose(
         te[np.isfinite(te)], ref.escape_time[np.isfinite(ref.escape_time)], rtol=1e-9
     )
+
+
+def test_the_chunk_linearization_is_the_point_linearization():
+    """The mapped (A, B, c, Cy) of a chunk equal linearization() and output_matrix() point by
+    point (the functions the Python path and run_variant_point use), on every library model."""
+    from symhyd.experiment.variant_points import _linear_all
+    from symhyd.experiment.variants import _theta, extra_groups, linearization
+    from symhyd.models import get, names
+    from symhyd.numeric.functions import output_matrix
+
+    for name in names():
+        m = get(name)
+        g = {k: (1e-4 if k == "v_s" else 0.3) for k in extra_groups(m)}
+        ths = [_theta(m, D, A, 0.05, g) for D, A in ((0.5, 0.7), (4.0, 0.95))]
+        A_all, B_all, c_all, Cy = _linear_all(m, np.array([m.theta_values(t) for t in ths]))
+        for i, t in enumerate(ths):
+            a, b, c = linearization(m, t)
+            assert np.array_equal(A_all[i], a) and np.array_equal(B_all[i], b), name
+            np.testing.assert_allclose(c_all[i], c, atol=1e-15)
+            assert np.array_equal(Cy[i], output_matrix(m, t)), name

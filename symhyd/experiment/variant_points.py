@@ -60,6 +60,29 @@ def _library(m):
     return problem, lib
 
 
+def _linear_all(m, theta: np.ndarray):
+    """(A, B, c, Cy) of :func:`~symhyd.experiment.variants.linearization` and
+    :func:`~symhyd.numeric.functions.output_matrix` at the k rows of ``theta``, their casadi
+    functions mapped over the rows (one call each instead of k)."""
+    from symhyd.experiment.variants import reference_point
+    from symhyd.numeric.functions import (
+        linearization_function,
+        output_matrix_function,
+        rhs_function,
+    )
+
+    k, n = len(theta), len(m.states)
+    x_op, u_op = reference_point(m, theta[:, m.parameter_names.index("P")])
+    A, B, _, _ = linearization_function(m).map(k)(x_op.T, u_op.T, theta.T)
+    A_all = np.array(A).reshape(n, k, n).transpose(1, 0, 2)
+    B_all = np.array(B).reshape(n, k).T  # one input
+    f_op = np.array(rhs_function(m).map(k)(x_op.T, u_op.T, theta.T)).T
+    c_all = f_op - np.einsum("kij,kj->ki", A_all, x_op) - B_all * u_op[:, :1]
+    C = np.array(output_matrix_function(m).map(k)(theta.T))
+    Cy = C.reshape(C.shape[0], k, n).transpose(1, 0, 2)
+    return A_all, B_all, c_all, Cy
+
+
 def compiled_points(model, points, options):
     """The experiment of variant points in C (:func:`~symhyd.experiment.compiled_experiment.run_prepared`).
 
@@ -71,11 +94,10 @@ def compiled_points(model, points, options):
     from symhyd.experiment.chunk import LANES
     from symhyd.experiment.compiled_experiment import run_prepared
     from symhyd.experiment.point import DEFAULT_AMPLITUDE, DEFAULT_PERIODS
-    from symhyd.experiment.variants import _theta, linearization, test_state
+    from symhyd.experiment.variants import _theta, test_state
     from symhyd.numeric import defaults
     from symhyd.numeric.domain import scale_fallback
     from symhyd.numeric.fit import fit_step
-    from symhyd.numeric.functions import output_matrix
     from symhyd.numeric.signals import sine
 
     amp = options.get("amplitude")
@@ -116,18 +138,16 @@ def compiled_points(model, points, options):
         sig_of: dict = {}  # one signal per f*: the C call sets up its input once
         signals = [sig_of.setdefault(f, sine(amp, f)) for f in freq.tolist()]
 
-        # The linearized model at every point. The C observer has no affine term: c is
-        # rounding (~1e-16 at the one-sided opening) for the library models; a model with
-        # a real one runs point by point.
-        lin = [linearization(m, t) for t in ths]
-        if any(np.abs(c).max() > 1e-9 * amp * np.abs(b).max() for _, b, c in lin):
+        # The linearized model and the output matrix at every point, by the functions of
+        # linearization() and output_matrix() mapped over the chunk. The C observer has no
+        # affine term: c is rounding (~1e-16 at the one-sided opening) for the library
+        # models; a model with a real one runs point by point.
+        A_all, B_all, c_all, Cy = _linear_all(m, theta)
+        if np.any(np.abs(c_all).max(axis=1) > 1e-9 * amp * np.abs(B_all).max(axis=1)):
             sub = python_points(model, [points[j] for j in js], options)
             for dst, src in zip((exists, te, reason, fit), sub, strict=True):
                 dst[np.asarray(js)] = src
             continue
-        Cy = np.array([output_matrix(m, t) for t in ths])
-        A_all = np.array([a for a, _, _ in lin])
-        B_all = np.array([b for _, b, _ in lin])
 
         def linear(idx, A_all=A_all, B_all=B_all, Cy=Cy):
             return A_all[idx], B_all[idx], Cy[idx]

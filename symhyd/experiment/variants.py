@@ -47,6 +47,7 @@ __all__ = [
     "parse_group_axis",
     "parse_groups",
     "reduced_model",
+    "reference_point",
     "registry_name",
     "resolve_groups",
     "run_variant_point",
@@ -395,6 +396,17 @@ def run_variant_point(
     )
 
 
+def reference_point(model, P) -> tuple[np.ndarray, np.ndarray]:
+    """(x_op, u_op) of :func:`linearization`: (0, 0, P/2, P/2), extra states and u at the
+    one-sided opening 1e-15. ``P`` may be an array (then one row per value)."""
+    P = np.asarray(P, dtype=float)
+    n_extra = len(model.states) - 4
+    x_op = np.zeros((*P.shape, 4 + n_extra))
+    x_op[..., 2] = x_op[..., 3] = P / 2
+    x_op[..., 4:] = _ONE_SIDED
+    return x_op, np.full((*P.shape, len(model.inputs)), _ONE_SIDED)
+
+
 def linearization(model, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, c) of x̂' = A x̂ + B u + c: the model linearized at the paper's reference point.
 
@@ -406,9 +418,7 @@ def linearization(model, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from symhyd.numeric.functions import linear_matrices
 
     th = dict(zip(model.parameter_names, model.theta_values(theta), strict=True))
-    n_extra = len(model.states) - 4
-    x_op = np.concatenate([[0.0, 0.0, th["P"] / 2, th["P"] / 2], np.full(n_extra, _ONE_SIDED)])
-    u_op = np.full(len(model.inputs), _ONE_SIDED)
+    x_op, u_op = reference_point(model, th["P"])
     A, B, _, _ = linear_matrices(model, th, x_op, u_op)
     B = np.ravel(B)
     f_op = np.asarray(_rhs_value(model, x_op, u_op, th), dtype=float).ravel()
