@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from symhyd.experiment.variants import run_variant_point
+from symhyd.numeric.fit import FIT_KEYS
 
 __all__ = ["compiled_points", "python_points"]
 
@@ -24,13 +25,13 @@ def python_points(model, points, options):
     exists = np.zeros(n, dtype=bool)
     te = np.full(n, np.nan)
     reason = np.full(n, "", dtype=object)
-    fit = np.full((n, 4), np.nan)
+    fit = np.full((n, len(FIT_KEYS)), np.nan)
     for j, (D, A, P, f, g) in enumerate(points):
         r = run_variant_point(model, D, A, P, f, g, **options)
         exists[j] = r.exists
         te[j] = math.nan if r.escape_time is None else r.escape_time
         reason[j] = r.escape_reason or ""
-        fit[j] = [r.fit[k] for k in ("p_plus", "p_minus", "force", "s")]
+        fit[j] = [r.fit[k] for k in FIT_KEYS]
     return exists, te, reason, fit
 
 
@@ -111,7 +112,7 @@ def compiled_points(model, points, options):
     exists = np.zeros(n, dtype=bool)
     te = np.full(n, np.nan)
     reason = np.full(n, "", dtype=object)
-    fit = np.full((n, 4), np.nan)
+    fit = np.full((n, len(FIT_KEYS)), np.nan)
     by_model: dict = {}
     for j, pt in enumerate(points):
         m = _reduced(model, pt[4])
@@ -162,7 +163,7 @@ def compiled_points(model, points, options):
             signals=signals,
             run=run,
             linear=linear,
-            ny=4,
+            ny=Cy.shape[1],
             boundary_eps=eps,
             rtol=defaults.DEFAULT_RTOL if rtol is None else float(rtol),
             atol=defaults.DEFAULT_ATOL if atol is None else float(atol),
