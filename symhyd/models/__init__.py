@@ -1,7 +1,9 @@
 """Library models, registered by name: ``symhyd.models.get("cylinder")``.
 
-Each entry is a factory returning a :class:`~symhyd.symbolic.phmodel.PortHamiltonianModel`
-(cached by the model module, so ``get`` returns the same hashable value every time).
+Each entry is a factory returning the model's :class:`~symhyd.models.card.ModelCard` (the
+model plus its nominal values, unity set, test state, driven input and FIT outputs; cached
+by the model module, so ``get`` returns the same hashable model every time). A model in a
+user's file comes in the same way: ``get_card("my_model.py:duffing")`` (:func:`load_model`).
 The factories import their module on first use, with a plain ``from ... import`` that
 every reader (and import-graph tool) sees: importing ``symhyd.models`` (which every
 ``symhyd.models.hydraulic_cylinder.parameters`` import does) costs no sympy work.
@@ -15,58 +17,68 @@ from typing import TYPE_CHECKING
 from symhyd.errors import ParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
+    from symhyd.models.card import ModelCard
     from symhyd.symbolic.phmodel import PortHamiltonianModel
 
-__all__ = ["DEFAULT", "get", "names", "register", "resolve"]
+__all__ = [
+    "DEFAULT",
+    "get",
+    "get_card",
+    "library_card_for",
+    "load_model",
+    "names",
+    "register",
+    "resolve",
+]
 
 #: The model every command uses when none is named: the paper's cylinder.
 DEFAULT = "cylinder"
 
 
 def _cylinder():
-    from symhyd.models.hydraulic_cylinder.model import cylinder
+    from symhyd.models.hydraulic_cylinder.card import card
 
-    return cylinder()
+    return card()
 
 
 # Remark 1's missing physics, each the cylinder + terms (issue 10).
 def _internal_leakage():
     from symhyd.models import internal_leakage
 
-    return internal_leakage.model()
+    return internal_leakage.card()
 
 
 def _external_leakage():
     from symhyd.models import external_leakage
 
-    return external_leakage.model()
+    return external_leakage.card()
 
 
 def _coulomb_friction():
     from symhyd.models import coulomb_friction
 
-    return coulomb_friction.model()
+    return coulomb_friction.card()
 
 
 def _servo_valve():
     from symhyd.models import servo_valve
 
-    return servo_valve.model()
+    return servo_valve.card()
 
 
 def _spring_load():
     from symhyd.models import spring_load
 
-    return spring_load.model()
+    return spring_load.card()
 
 
 def _extended():
     from symhyd.models import extended
 
-    return extended.model()
+    return extended.card()
 
 
-_FACTORIES: dict[str, Callable[[], PortHamiltonianModel]] = {
+_FACTORIES: dict[str, Callable[[], ModelCard]] = {
     DEFAULT: _cylinder,
     "cylinder-internal-leakage": _internal_leakage,
     "cylinder-external-leakage": _external_leakage,
@@ -77,8 +89,9 @@ _FACTORIES: dict[str, Callable[[], PortHamiltonianModel]] = {
 }
 
 
-def register(name: str, factory: Callable[[], PortHamiltonianModel]) -> None:
-    """Add a library model under ``name`` (a factory, called on first :func:`get`)."""
+def register(name: str, factory: Callable[[], ModelCard | PortHamiltonianModel]) -> None:
+    """Add a library model under ``name``: a factory returning its card (or a bare model,
+    which gets a default card), called on first use."""
     if name in _FACTORIES and _FACTORIES[name] is not factory:
         raise ValueError(f"model name {name!r} is already registered")
     _FACTORIES[name] = factory
@@ -89,29 +102,125 @@ def names() -> tuple[str, ...]:
     return tuple(_FACTORIES)
 
 
+def load_model(spec: str) -> ModelCard:
+    """The card of a model in a user's file, ``FILE.py:NAME``
+    (:func:`symhyd.models.card.load_model`)."""
+    from symhyd.models.card import load_model as load
+
+    return load(spec)
+
+
+def get_card(name: str | None = DEFAULT) -> ModelCard:
+    """The card of a library model, or of ``FILE.py:NAME`` (a model in a user's file).
+
+    Parameters
+    ----------
+    name : str, optional
+        A registered name (``symhyd models``) or ``FILE.py:NAME``; None is :data:`DEFAULT`.
+
+    Returns
+    -------
+    ModelCard
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (the message lists the known ones) or a bad file.
+
+    Examples
+    --------
+    >>> from symhyd import models
+    >>> models.get_card("cylinder").nominal_source.startswith("Figure 2")
+    True
+    """
+    from symhyd.models.card import as_card, is_file_spec
+
+    if name is None:
+        name = DEFAULT
+    if isinstance(name, str) and is_file_spec(name):
+        return load_model(name)
+    try:
+        factory = _FACTORIES[name]
+    except (KeyError, TypeError):
+        raise ParameterError(
+            f"unknown model {name!r}; known models: {list(_FACTORIES)} or FILE.py:NAME"
+        ) from None
+    return as_card(factory, f"model {name!r}")
+
+
 def get(name: str = DEFAULT) -> PortHamiltonianModel:
-    """The library model called ``name``.
+    """The library model called ``name`` (or ``FILE.py:NAME``): ``get_card(name).model``.
 
     Raises
     ------
     ParameterError
         For an unknown name (the message lists the known ones).
     """
-    try:
-        factory = _FACTORIES[name]
-    except (KeyError, TypeError):
-        raise ParameterError(f"unknown model {name!r}; known models: {list(_FACTORIES)}") from None
-    return factory()
+    return get_card(name).model
 
 
-def resolve(model: PortHamiltonianModel | str | None = None) -> PortHamiltonianModel:
-    """A model value from a model, a registered name, or None (the default cylinder)."""
+def library_card_for(model: PortHamiltonianModel) -> ModelCard | None:
+    """The registered card whose model is ``model`` (equal values), if any."""
+    for name in _FACTORIES:
+        c = get_card(name)
+        if c.model == model:
+            return c
+    return None
+
+
+def card_of(model=None) -> ModelCard:
+    """The card of a model: a card as is; a library name or ``FILE.py:NAME`` loaded; a
+    model's own card (the one it arrived with, or its library entry's), else a default card
+    (no nominal values, derived unity set, operating-point initial state, first input, all
+    declared outputs).
+
+    Parameters
+    ----------
+    model : ModelCard, PortHamiltonianModel, str or None
+        None is the library's default model.
+
+    Returns
+    -------
+    ModelCard
+
+    Raises
+    ------
+    ParameterError
+        An unknown name, or a file that does not give a model (one line).
+
+    Examples
+    --------
+    >>> from symhyd import models
+    >>> models.card_of(models.get("cylinder")).unity_set()
+    ('M', 'A+', 'L', 'b', 'C')
+    """
+    from symhyd.models.card import ModelCard, known_card
+    from symhyd.symbolic.phmodel import PortHamiltonianModel
+
+    if isinstance(model, ModelCard):
+        return model
+    if model is None or isinstance(model, str):
+        return get_card(model)
+    if isinstance(model, PortHamiltonianModel):
+        found = known_card(model) or library_card_for(model)
+        return found if found is not None else ModelCard(model)
+    raise ParameterError(
+        f"model must be a PortHamiltonianModel, a ModelCard or a name, got {type(model).__name__}"
+    )
+
+
+def resolve(model: PortHamiltonianModel | ModelCard | str | None = None) -> PortHamiltonianModel:
+    """A model value from a model, a card, a registered name or ``FILE.py:NAME``, or None
+    (the default cylinder)."""
+    from symhyd.models.card import ModelCard
     from symhyd.symbolic.phmodel import PortHamiltonianModel
 
     if model is None:
         return get(DEFAULT)
     if isinstance(model, str):
         return get(model)
+    if isinstance(model, ModelCard):
+        return model.model
     if not isinstance(model, PortHamiltonianModel):
         raise ParameterError(f"model must be a PortHamiltonianModel or a name, got {model!r}")
     return model

@@ -21,6 +21,8 @@ from functools import cache
 import sympy as sp
 
 from symhyd.models.additions import extend, velocity
+from symhyd.models.card import ModelCard
+from symhyd.models.hydraulic_cylinder.card import variant_card
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable
 
@@ -49,3 +51,10 @@ def add_coulomb_friction(
 def model() -> PortHamiltonianModel:
     """The registered ``cylinder-coulomb-friction`` model."""
     return add_coulomb_friction(cylinder())
+
+
+@cache
+def card() -> ModelCard:
+    """The card of ``cylinder-coulomb-friction``: the cylinder's (Figure 2, Proposition 1, the test state);
+    the added parameters have no nominal value."""
+    return variant_card(model())

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 from functools import cache
 
+from symhyd.models.card import ModelCard
 from symhyd.models.coulomb_friction import add_coulomb_friction
 from symhyd.models.external_leakage import add_external_leakage
+from symhyd.models.hydraulic_cylinder.card import variant_card
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.models.internal_leakage import add_internal_leakage
 from symhyd.models.servo_valve import add_servo_valve
@@ -42,3 +44,10 @@ def add_all(model: PortHamiltonianModel, name: str = NAME) -> PortHamiltonianMod
 def model() -> PortHamiltonianModel:
     """The registered ``cylinder-extended`` model."""
     return add_all(cylinder())
+
+
+@cache
+def card() -> ModelCard:
+    """The card of ``cylinder-extended``: the cylinder's (Figure 2, Proposition 1, the test state);
+    the added parameters have no nominal value."""
+    return variant_card(model())

@@ -23,6 +23,8 @@ from functools import cache
 import sympy as sp
 
 from symhyd.models.additions import chamber_volumes, extend, symbol
+from symhyd.models.card import ModelCard
+from symhyd.models.hydraulic_cylinder.card import variant_card
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable
 
@@ -61,3 +63,10 @@ def add_external_leakage(
 def model() -> PortHamiltonianModel:
     """The registered ``cylinder-external-leakage`` model."""
     return add_external_leakage(cylinder())
+
+
+@cache
+def card() -> ModelCard:
+    """The card of ``cylinder-external-leakage``: the cylinder's (Figure 2, Proposition 1, the test state);
+    the added parameters have no nominal value."""
+    return variant_card(model())

@@ -31,6 +31,8 @@ from functools import cache
 import sympy as sp
 
 from symhyd.models.additions import extend
+from symhyd.models.card import ModelCard
+from symhyd.models.hydraulic_cylinder.card import variant_card
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable
 
@@ -71,3 +73,10 @@ def add_servo_valve(
 def model() -> PortHamiltonianModel:
     """The registered ``cylinder-servo-valve`` model."""
     return add_servo_valve(cylinder())
+
+
+@cache
+def card() -> ModelCard:
+    """The card of ``cylinder-servo-valve``: the cylinder's (Figure 2, Proposition 1, the test state);
+    the added parameters have no nominal value."""
+    return variant_card(model())

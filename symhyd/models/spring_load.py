@@ -19,6 +19,8 @@ from functools import cache
 import sympy as sp
 
 from symhyd.models.additions import extend, symbol
+from symhyd.models.card import ModelCard
+from symhyd.models.hydraulic_cylinder.card import variant_card
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable
 
@@ -42,3 +44,10 @@ def add_spring_load(
 def model() -> PortHamiltonianModel:
     """The registered ``cylinder-spring-load`` model."""
     return add_spring_load(cylinder())
+
+
+@cache
+def card() -> ModelCard:
+    """The card of ``cylinder-spring-load``: the cylinder's (Figure 2, Proposition 1, the test state);
+    the added parameters have no nominal value."""
+    return variant_card(model())

@@ -52,8 +52,8 @@ class ModelAccess:
         Per face: inside needs margin > 0 (open, where the right-hand side is singular:
         the cylinder's walls) or margin >= 0 (closed).
     default_theta : tuple of float or None
-        Default parameter values [SI]: Figure 2 of the paper for the cylinder's
-        parameters, None for a parameter without a default.
+        Default parameter values [SI]: the nominal values of the model's card (Figure 2
+        for the library cylinder), None for a parameter without one.
     integrator_entry : str
         C name of the compiled Rosenbrock integrator's entry point.
     """
@@ -250,7 +250,7 @@ def _var(v) -> Variable:
 
 @cache
 def _access(model) -> ModelAccess:
-    from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, PARAMETER_NAMES
+    from symhyd.models import card_of
     from symhyd.numeric.problem import face_analysis
 
     if len(model.inputs) != 1:
@@ -258,7 +258,9 @@ def _access(model) -> ModelAccess:
             f"model {model.name!r} has {len(model.inputs)} inputs: the FMU and python-control "
             "targets handle models with one input"
         )
-    fig2 = dict(zip(PARAMETER_NAMES, FIGURE2_THETA, strict=True))
+    # Nominal values travel with the model's card; a parameter without one gets none (never
+    # another model's value by a matching name).
+    nominal = card_of(model).nominal_values
     faces = face_analysis(model)
     return ModelAccess(
         model=model,
@@ -269,7 +271,7 @@ def _access(model) -> ModelAccess:
         outputs=tuple(Variable(n, u, n) for n, _, u in model.outputs),
         faces=tuple(f.name for f in faces),
         open_faces=tuple(bool(f.open) for f in faces),
-        default_theta=tuple(fig2.get(n) for n in model.parameter_names),
+        default_theta=tuple(nominal.get(n) for n in model.parameter_names),
     )
 
 

@@ -14,6 +14,7 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
+from symhyd.models.hydraulic_cylinder.card import PROPOSITION1_UNITY
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.models.hydraulic_cylinder.parameters import (
     FIGURE2_THETA,
@@ -63,7 +64,6 @@ def monomial_dimension(exponents: dict) -> tuple:
     return tuple(vec)
 
 
-PROPOSITION1_UNITY = ("M", "A+", "L", "b", "C")
 EXAMPLE2_UNITY = ("M", "L", "C", "P")
 
 
