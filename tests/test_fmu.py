@@ -142,11 +142,13 @@ def test_case_a_escape_matches_simulate(fmus, fmi, kind, rep, freq, face):
     t_end = float(r["time"][-1])
     assert abs(t_end - ref.escape_time) <= 1e-6 * ref.escape_time
     assert _state_error(r, X, ref, acc.state_scale(th)) < 1e-6
-    if kind == "cs":
-        # The flag, the face and the time are outputs of the step that stopped there.
-        assert r["escaped"][-1]
-        assert acc.faces[r["escape_face"][-1] - 1] == face
-        assert r["escape_time"][-1] == t_end
+    # The flag, the face and the time are outputs of the last row, in both interfaces: CS
+    # stops its step there; ME marks the escape when FMPy reads the outputs at the located
+    # root, before its event update and termination (issue 22, item 4).
+    assert r["escaped"][-1]
+    assert acc.faces[r["escape_face"][-1] - 1] == face
+    assert r["escape_time"][-1] == t_end
+    assert not r["escaped"][:-1].any() and (r["escape_time"][:-1] == -1).all()
 
 
 def test_cli_fmu_cs_and_unit_error(tmp_path, capsys):
@@ -200,7 +202,7 @@ def test_library_model_fmu_matches_simulate(tmp_path, fmi):
         r = simulate_fmu(
             str(path),
             fmi_type=KINDS[kind],
-            start_values={"u_amplitude": amp, "u_frequency": f},
+            start_values={"u_ref_amplitude": amp, "u_ref_frequency": f},
             stop_time=0.3,
             output_interval=0.001,
             relative_tolerance=1e-10 if kind == "me" else 1e-9,

@@ -2,7 +2,8 @@
 
 Everything :mod:`symhyd.codegen.fmu` and :mod:`symhyd.numeric.control_systems` need from a
 model goes through :class:`ModelAccess`: names, units and descriptions of parameters,
-states, input, outputs and domain faces; the casadi Functions of the right-hand side,
+states, inputs (any number, none for an autonomous model), outputs and domain faces; the
+model's card (nominal values, initial state); the casadi Functions of the right-hand side,
 the outputs and the face margins; the C source of the compiled Rosenbrock integrator;
 the simulator. It is built from any :class:`~symhyd.symbolic.phmodel.PortHamiltonianModel`
 (a library name, or a model object; default: the paper's cylinder).
@@ -42,10 +43,9 @@ class ModelAccess:
     model : PortHamiltonianModel
     name : str
         Model name (``"cylinder"``).
-    parameters, states, outputs : tuple of Variable
-        In vector order.
-    input : Variable
-        The single input (the spool displacement u [m] for the cylinder).
+    parameters, states, inputs, outputs : tuple of Variable
+        In vector order (``inputs`` is empty for an autonomous model; the cylinder's one
+        input is the spool displacement u [m]).
     faces : tuple of str
         Names of the domain faces of Ω, in the order of :meth:`margins_function`.
     open_faces : tuple of bool
@@ -56,18 +56,21 @@ class ModelAccess:
         for the library cylinder), None for a parameter without one.
     integrator_entry : str
         C name of the compiled Rosenbrock integrator's entry point.
+    card : ModelCard
+        The model's card (:func:`symhyd.models.card_of`): nominal values, initial state.
     """
 
     model: object = field(repr=False)
     name: str
     parameters: tuple[Variable, ...]
     states: tuple[Variable, ...]
-    input: Variable
+    inputs: tuple[Variable, ...]
     outputs: tuple[Variable, ...]
     faces: tuple[str, ...]
     open_faces: tuple[bool, ...]
     default_theta: tuple
     integrator_entry: str = "ros_integrate"
+    card: object = field(default=None, repr=False, compare=False)
 
     # ---- names --------------------------------------------------------------------
     @property
@@ -77,6 +80,10 @@ class ModelAccess:
     @property
     def state_names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.states)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.inputs)
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -101,13 +108,15 @@ class ModelAccess:
         if isinstance(values, str):
             values = split_theta_text(values, len(self.parameters), self.parameter_names)
         if isinstance(values, dict):
-            # Parameters not given keep their defaults (Figure 2 for the cylinder's).
+            # Parameters not given keep their card's nominal values; one without a nominal
+            # value is asked for (never another model's value by a matching name).
             values = {**{k: v for k, v in defaults.items() if v is not None}, **values}
             missing = [n for n in self.parameter_names if n not in values]
             if missing:
+                example = ",".join(f"{n}=..." for n in missing)
                 raise ParameterError(
-                    f"model {self.name!r} has no default value for parameter(s) {missing}: "
-                    "give them in theta"
+                    f"model {self.name!r} has no nominal value for parameter(s) {missing}: "
+                    f"give them (theta, or --theta {example})"
                 )
         return theta_with_units(values, self.model)
 
@@ -137,21 +146,15 @@ class ModelAccess:
         return natural_state_scale(self.model, self.theta(theta))
 
     def test_initial_state(self, theta) -> np.ndarray:
-        """The paper's test initial state x(0) = (0, 0, P/2, (A+/A-) P/2), further states 0
-        (the cylinder family); zeros for a model without those parameters."""
-        th = dict(zip(self.parameter_names, self.theta(theta), strict=True))
-        n = len(self.states)
-        if {"P", "A+", "A-"} <= set(th) and n >= 4:
-            P = th["P"]
-            return np.array([0.0, 0.0, P / 2, th["A+"] / th["A-"] * P / 2] + [0.0] * (n - 4))
-        return np.zeros(n)
+        """The experiment's initial state x(0) [SI] at θ: the card's (the cylinder's
+        Section IV-A state (0, 0, P/2, (A+/A-) P/2)), else the operating point at u = 0."""
+        return np.asarray(self.card.x0(self.theta(theta)), dtype=float)
 
     def linearization_point(self, theta) -> np.ndarray:
-        """The point of the paper's linearization (12): s = 0, v = 0, p+ = p- = P/2."""
-        x = self.test_initial_state(theta)
-        if len(x) >= 4:
-            x[3] = x[2]
-        return x
+        """The default linearization point at θ: the center of Ω's box, 0 for states not
+        bounded on both sides (:func:`symhyd.numeric.domain.operating_point`; the cylinder:
+        the paper's (12), s = 0, v = 0, p+ = p- = P/2)."""
+        return np.asarray(_linearization_point(self.model)(*self.theta(theta)), dtype=float)
 
     def simulate(self, theta, x0, u, t_grid, **options):
         """:func:`symhyd.numeric.simulation.simulate` for this model."""
@@ -244,34 +247,39 @@ def _margins_function(model) -> ca.Function:
     return ca.Function("margins", [x, th, eps], [m], ["x", "theta", "eps"], ["m"])
 
 
+@cache
+def _linearization_point(model):
+    import sympy as sp
+
+    from symhyd.numeric.domain import operating_point
+
+    return sp.lambdify(list(model.theta), list(operating_point(model)), modules="math")
+
+
 def _var(v) -> Variable:
     return Variable(v.name, v.unit, getattr(v, "description", "") or v.name)
 
 
 @cache
-def _access(model) -> ModelAccess:
-    from symhyd.models import card_of
+def _access(card) -> ModelAccess:
     from symhyd.numeric.problem import face_analysis
 
-    if len(model.inputs) != 1:
-        raise ParameterError(
-            f"model {model.name!r} has {len(model.inputs)} inputs: the FMU and python-control "
-            "targets handle models with one input"
-        )
     # Nominal values travel with the model's card; a parameter without one gets none (never
     # another model's value by a matching name).
-    nominal = card_of(model).nominal_values
+    model = card.model
+    nominal = card.nominal_values
     faces = face_analysis(model)
     return ModelAccess(
         model=model,
         name=model.name,
         parameters=tuple(_var(v) for v in model.parameters),
         states=tuple(_var(v) for v in model.states),
-        input=_var(model.inputs[0]),
+        inputs=tuple(_var(v) for v in model.inputs),
         outputs=tuple(Variable(n, u, n) for n, _, u in model.outputs),
         faces=tuple(f.name for f in faces),
         open_faces=tuple(bool(f.open) for f in faces),
         default_theta=tuple(nominal.get(n) for n in model.parameter_names),
+        card=card,
     )
 
 
@@ -280,8 +288,9 @@ def model_access(model=None) -> ModelAccess:
 
     Parameters
     ----------
-    model : None, str, PortHamiltonianModel or ModelAccess
-        None: the paper's cylinder; a name from the model library (``symhyd models``).
+    model : None, str, PortHamiltonianModel, ModelCard or ModelAccess
+        None: the paper's cylinder; a name from the model library (``symhyd models``) or
+        ``FILE.py:NAME``; a model (its card: :func:`symhyd.models.card_of`) or a card.
 
     Raises
     ------
@@ -290,6 +299,6 @@ def model_access(model=None) -> ModelAccess:
     """
     if isinstance(model, ModelAccess):
         return model
-    from symhyd.models import resolve
+    from symhyd.models import card_of
 
-    return _access(resolve(model))
+    return _access(card_of(model))

@@ -352,7 +352,8 @@ class PortHamiltonianModel:
     @cached_property
     def u(self) -> sp.ImmutableMatrix:
         """Input symbols as a column."""
-        return sp.ImmutableMatrix([v.symbol for v in self.inputs])
+        # An explicit m×1 shape: with no inputs, Matrix([]) would be 0×0 and g u fail.
+        return sp.ImmutableMatrix(len(self.inputs), 1, [v.symbol for v in self.inputs])
 
     @cached_property
     def params(self) -> dict[str, sp.Symbol]:

@@ -7,8 +7,9 @@ with the system C compiler.
 
 ``model.c`` is casadi's C for the model's right-hand side, outputs, face margins and
 state scales (all from :class:`~symhyd.numeric.model_access.ModelAccess`). ``integrator.c``
-is the compiled Rosenbrock integrator's generated source, for a signal that is the FMU
-input plus the built-in test sine; Co-Simulation's ``fmi2DoStep`` calls it.
+is the compiled Rosenbrock integrator's generated source, for signals that are, per input,
+the FMU input plus its built-in test sine; Co-Simulation's ``fmi2DoStep`` calls it. Any
+number of inputs works, none included (an autonomous model), and any number of faces.
 """
 
 from __future__ import annotations
@@ -166,7 +167,7 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
     n_sig = FmuInput.n_params
     th_src = [s if isinstance(s, int) else -1 for s in layout.theta_source]
     th_const = [0.0 if isinstance(s, int) else float(s) for s in layout.theta_source]
-    strict = [int(o) for o in m.open_faces]
+    strict = [int(o) for o in m.open_faces] + [0]
     settable = [vr["x"] + i for i in range(len(m.states))] + list(range(vr["u"], vr["y"]))
     settable_expr = " || ".join(f"(vr) == {v}" for v in settable)
     lines = [
@@ -183,6 +184,10 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
         f"#define HAS_ME {int(kind in ('me', 'both'))}",
         f"#define HAS_CS {int(kind in ('cs', 'both'))}",
         f"#define NX {len(m.states)}",
+        f"#define NU {len(m.inputs)}",
+        # C has no arrays of length 0: buffers of the input and face blocks get one more.
+        f"#define NU1 {len(m.inputs) + 1}",
+        f"#define NF1 {len(m.faces) + 1}",
         f"#define NTH {len(m.parameters)}",
         f"#define NF {len(m.faces)}",
         f"#define NPAR {len(layout.parameter_names)}",
@@ -200,7 +205,7 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
         f"#define SZ_RES {sizes['SZ_RES']}",
         f"#define SZ_IW {sizes['SZ_IW']}",
         f"#define SZ_W {sizes['SZ_W']}",
-        f"#define NP_INT {lay['signal'] + n_sig}",
+        f"#define NP_INT {lay['signal'] + n_sig * len(m.inputs) + 1}",
         f"#define P_THETA {lay['theta']}",
         f"#define P_XSCALE {lay['x_scale']}",
         f"#define P_T0 {lay['t0']}",
@@ -216,9 +221,9 @@ def _config_header(layout: FmuLayout, sizes: dict, kind: str) -> str:
         "#define MAX_BREAKS 4096",
         f"static const int THETA_SRC[NTH] = {_c_array(th_src, str)};",
         f"static const double THETA_CONST[NTH] = {_c_array(th_const)};",
-        f"static const int FACE_STRICT[NF] = {_c_array(strict, str)};",
-        "static const char* const FACE_NAMES[NF] = "
-        + _c_array(m.faces, lambda s: '"' + s + '"')
+        f"static const int FACE_STRICT[NF1] = {_c_array(strict, str)};",
+        "static const char* const FACE_NAMES[NF1] = "
+        + _c_array([*m.faces, ""], lambda s: '"' + s + '"')
         + ";",
         "static const char* const PAR_NAMES[NPAR] = "
         + _c_array(layout.parameter_names, lambda s: '"' + s + '"')

@@ -168,7 +168,7 @@ FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference 
                                    fmi2Real value[]) {
   inst_t* c = (inst_t*)comp;
   if (!c) return fmi2Error;
-  core_update(c);
+  core_update_outputs(c);
   for (size_t i = 0; i < n; i++) {
     if (vr[i] >= NR) {
       core_log(c, CORE_ERROR, "logStatusError", "unknown Real value reference %u", vr[i]);
@@ -183,6 +183,7 @@ FMI2_EXPORT fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReferen
                                       fmi2Integer value[]) {
   inst_t* c = (inst_t*)comp;
   if (!c) return fmi2Error;
+  core_update_outputs(c);
   for (size_t i = 0; i < n; i++) {
     if (vr[i] != VRI_FACE) return fmi2Error;
     value[i] = c->face;
@@ -194,6 +195,7 @@ FMI2_EXPORT fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReferen
                                       fmi2Boolean value[]) {
   inst_t* c = (inst_t*)comp;
   if (!c) return fmi2Error;
+  core_update_outputs(c);
   for (size_t i = 0; i < n; i++) {
     if (vr[i] != VRB_ESCAPED) return fmi2Error;
     value[i] = c->escaped;

@@ -205,7 +205,7 @@ FMI3_EXPORT fmi3Status fmi3GetFloat64(fmi3Instance inst, const fmi3ValueReferenc
                                       fmi3Float64 values[], size_t nValues) {
   inst_t* c = (inst_t*)inst;
   if (!c || nValues < nvr) return fmi3Error;
-  core_update(c);
+  core_update_outputs(c);
   for (size_t i = 0; i < nvr; i++) {
     if (vr[i] == VR_TIME) {
       values[i] = c->time;
@@ -232,6 +232,7 @@ FMI3_EXPORT fmi3Status fmi3GetInt32(fmi3Instance inst, const fmi3ValueReference 
                                     fmi3Int32 values[], size_t nValues) {
   inst_t* c = (inst_t*)inst;
   if (!c || nValues < nvr) return fmi3Error;
+  core_update_outputs(c);
   for (size_t i = 0; i < nvr; i++) {
     if (vr[i] != VRI_FACE) return fmi3Error;
     values[i] = c->face;
@@ -243,6 +244,7 @@ FMI3_EXPORT fmi3Status fmi3GetBoolean(fmi3Instance inst, const fmi3ValueReferenc
                                       fmi3Boolean values[], size_t nValues) {
   inst_t* c = (inst_t*)inst;
   if (!c || nValues < nvr) return fmi3Error;
+  core_update_outputs(c);
   for (size_t i = 0; i < nvr; i++) {
     if (vr[i] != VRB_ESCAPED) return fmi3Error;
     values[i] = c->escaped != 0;

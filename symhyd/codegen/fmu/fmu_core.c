@@ -52,9 +52,12 @@ static void theta_of(const inst_t* c, double* th) {
     th[i] = THETA_SRC[i] >= 0 ? c->r[VR_PAR + THETA_SRC[i]] : THETA_CONST[i];
 }
 
-/* Spool displacement: the input plus the built-in test sine. */
-static double input_at(const inst_t* c, double t) {
-  return c->r[VR_U] + c->r[VR_AMP] * sin(2.0 * M_PI * c->r[VR_FREQ] * t + c->r[VR_PHASE]);
+/* The inputs at t: each input plus its built-in test sine (amplitude, frequency, phase). */
+static void input_at(const inst_t* c, double t, double* u) {
+  for (int j = 0; j < NU; j++) {
+    const double* s = c->r + VR_SIG + 3 * j;
+    u[j] = c->r[VR_U + j] + s[0] * sin(2.0 * M_PI * s[1] * t + s[2]);
+  }
 }
 
 static void call(int (*f)(const double**, double**, casadi_int*, double*, int), inst_t* c,
@@ -69,13 +72,13 @@ static void call(int (*f)(const double**, double**, casadi_int*, double*, int), 
 }
 
 void core_update(inst_t* c) {
-  double th[NTH], u, eps;
+  double th[NTH], u[NU1], eps;
   if (!c->dirty) return;
   theta_of(c, th);
-  u = input_at(c, c->time);
+  input_at(c, c->time, u);
   eps = c->r[VR_TOL];
-  call(symhyd_fmu_ode, c, c->r + VR_X, &u, th, c->r + VR_DX);
-  call(symhyd_fmu_out, c, c->r + VR_X, &u, th, c->r + VR_Y);
+  call(symhyd_fmu_ode, c, c->r + VR_X, u, th, c->r + VR_DX);
+  call(symhyd_fmu_out, c, c->r + VR_X, u, th, c->r + VR_Y);
   call(symhyd_fmu_margins, c, c->r + VR_X, th, &eps, c->r + VR_M);
   c->rhs_evals++;
   c->dirty = 0;
@@ -92,7 +95,7 @@ int core_set_real(inst_t* c, unsigned int vr, double value) {
     core_log(c, CORE_ERROR, "logStatusError", "Real value reference %u cannot be set", vr);
     return CORE_ERROR;
   }
-  if (c->initialized && vr != VR_U) {
+  if (c->initialized && !(vr >= VR_U && vr < VR_U + NU)) {
     core_log(c, CORE_ERROR, "logStatusError",
              "value reference %u can only be set before initialization ends", vr);
     return CORE_ERROR;
@@ -138,44 +141,70 @@ void core_exit_initialization(inst_t* c) {
   c->initialized = 1;
 }
 
-/* At a Model Exchange event: has the state reached a face? The importer's root finder
-   stops within its time tolerance on either side of the face, so a face whose margin
-   is within EVENT_ZTOL of 0 and falling counts as reached. */
-void core_event_update(inst_t* c) {
+/* Model Exchange: has the state reached a face? The importer's root finder stops within
+   its time tolerance on either side of the face, so a face whose margin is within
+   EVENT_ZTOL of 0 and falling counts as reached. The first such face, or -1. */
+static int face_reached(inst_t* c) {
   int k;
   core_update(c);
-  if (c->escaped) return;
   k = face_left(c->r + VR_M);
-  if (k < 0) {
+  if (k < 0 && NF > 0) {
     /* The margins are affine in x, so m(x + dx) - m(x) is their rate dm/dt. */
-    double th[NTH], m1[NF], x1[NX], eps = c->r[VR_TOL];
+    double th[NTH], m1[NF1], x1[NX], eps = c->r[VR_TOL];
     theta_of(c, th);
     for (int i = 0; i < NX; i++) x1[i] = c->r[VR_X + i] + c->r[VR_DX + i];
     call(symhyd_fmu_margins, c, x1, th, &eps, m1);
     for (int j = 0; j < NF && k < 0; j++)
       if (fabs(c->r[VR_M + j]) <= EVENT_ZTOL && m1[j] < c->r[VR_M + j]) k = j;
   }
+  return k;
+}
+
+/* At a Model Exchange event: mark the escape (the API layer then requests termination). */
+void core_event_update(inst_t* c) {
+  int k;
+  core_update(c);
+  if (c->escaped) return;
+  k = face_reached(c);
   if (k >= 0) mark_escape(c, k, c->time);
 }
 
-/* Zeros of u + a sin(w t + phi) in (t0, t0 + h), as normalized times: the valve flows
-   switch branch with the sign of the spool displacement, so steps end there. */
+/* Before the outputs are read (getters). Model Exchange: an importer records the outputs
+   at the located root before its event update (FMPy does, and then terminates), so the
+   escape is marked here already when the state has reached a face: the last output row
+   shows escaped, escape_face and escape_time, as Co-Simulation's does. */
+void core_update_outputs(inst_t* c) {
+  core_update(c);
+  if (c->type != CORE_ME || !c->initialized || c->escaped) return;
+  {
+    int k = face_reached(c);
+    if (k >= 0) mark_escape(c, k, c->time);
+  }
+}
+
+/* Zeros of u_j + a_j sin(w_j t + phi_j) in (t0, t0 + h) for every input j, as normalized
+   times, sorted: a model may switch branch with the sign of an input (the cylinder's valve
+   flows with the spool displacement's), so steps end there. */
 static long breakpoints(const inst_t* c, double t0, double h, double* out, long cap) {
-  double a = c->r[VR_AMP], u0 = c->r[VR_U], w = 2.0 * M_PI * c->r[VR_FREQ], ph = c->r[VR_PHASE];
-  double base[2], lo, hi;
-  long n = 0, k0, k1;
-  if (a == 0.0 || w <= 0.0 || fabs(u0) > fabs(a)) return 0;
-  base[0] = asin(-u0 / a);
-  base[1] = M_PI - base[0];
-  lo = w * t0 + ph;
-  hi = w * (t0 + h) + ph;
-  k0 = (long)floor((lo - M_PI) / (2.0 * M_PI)) - 1;
-  k1 = (long)ceil((hi + M_PI) / (2.0 * M_PI)) + 1;
-  for (long k = k0; k <= k1; k++)
-    for (int j = 0; j < 2; j++) {
-      double tau = (((base[j] + 2.0 * M_PI * k) - ph) / w - t0) / h;
-      if (tau > 0.0 && tau < 1.0 && n < cap) out[n++] = tau;
-    }
+  long n = 0;
+  for (int j = 0; j < NU; j++) {
+    const double* s = c->r + VR_SIG + 3 * j;
+    double a = s[0], u0 = c->r[VR_U + j], w = 2.0 * M_PI * s[1], ph = s[2];
+    double base[2], lo, hi;
+    long k0, k1;
+    if (a == 0.0 || w <= 0.0 || fabs(u0) > fabs(a)) continue;
+    base[0] = asin(-u0 / a);
+    base[1] = M_PI - base[0];
+    lo = w * t0 + ph;
+    hi = w * (t0 + h) + ph;
+    k0 = (long)floor((lo - M_PI) / (2.0 * M_PI)) - 1;
+    k1 = (long)ceil((hi + M_PI) / (2.0 * M_PI)) + 1;
+    for (long k = k0; k <= k1; k++)
+      for (int b = 0; b < 2; b++) {
+        double tau = (((base[b] + 2.0 * M_PI * k) - ph) / w - t0) / h;
+        if (tau > 0.0 && tau < 1.0 && n < cap) out[n++] = tau;
+      }
+  }
   for (long i = 1; i < n; i++) /* insertion sort: few entries */
     for (long j = i; j > 0 && out[j - 1] > out[j]; j--) {
       double t = out[j];
@@ -211,10 +240,13 @@ int core_do_step(inst_t* c, double t, double h, double* t_reached) {
   p[P_T] = h;
   p[P_EPS] = c->r[VR_TOL];
   p[P_FREEZE] = 1.0; /* stages beyond a face see zero, as in symhyd.simulate */
-  p[P_SIG + 0] = c->r[VR_U];
-  p[P_SIG + 1] = c->r[VR_AMP];
-  p[P_SIG + 2] = 2.0 * M_PI * c->r[VR_FREQ];
-  p[P_SIG + 3] = c->r[VR_PHASE];
+  for (int j = 0; j < NU; j++) { /* FmuInput's parameters (u_in, amplitude, omega, phase) */
+    const double* s = c->r + VR_SIG + 3 * j;
+    p[P_SIG + 4 * j + 0] = c->r[VR_U + j];
+    p[P_SIG + 4 * j + 1] = s[0];
+    p[P_SIG + 4 * j + 2] = 2.0 * M_PI * s[1];
+    p[P_SIG + 4 * j + 3] = s[2];
+  }
   nb = breakpoints(c, t, h, brk, MAX_BREAKS);
   /* The escape tolerance relative to the time since t = 0 (tau = -t/h), as in a
      simulation of the whole horizon: relative to this step only, the window in which a

@@ -39,6 +39,7 @@ void core_update(inst_t* c);
 int core_check_parameters(inst_t* c);
 void core_exit_initialization(inst_t* c);
 void core_event_update(inst_t* c);
+void core_update_outputs(inst_t* c);
 int core_do_step(inst_t* c, double t, double h, double* t_reached);
 void core_nominals(inst_t* c, double* out);
 int core_set_real(inst_t* c, unsigned int vr, double value);

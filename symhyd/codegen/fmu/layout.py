@@ -4,10 +4,15 @@ One :class:`FmuLayout` feeds both the ``modelDescription.xml`` writer
 (:mod:`symhyd.codegen.fmu.description`) and the generated C header of the wrapper
 (:mod:`symhyd.codegen.fmu.build`), so the two cannot disagree on a value reference.
 
-Real value references, in order: states, their derivatives, the input u, the built-in
-test signal (amplitude, frequency, phase), the boundary tolerance, the model parameters,
-the outputs, the face margins, the escape time. Integer 0 is ``escape_face``; Boolean 0
-is ``escaped``.
+Real value references, in order: states, their derivatives, the inputs (none for an
+autonomous model), per input its built-in test sine (amplitude, frequency, phase), the
+boundary tolerance, the model parameters, the outputs, the face margins, the escape time.
+Integer 0 is ``escape_face``; Boolean 0 is ``escaped`` (FMI 3: after the Reals).
+
+Every parameter appears under its own name with its unit. Its start value is the value
+given, else the card's nominal value; a parameter with neither stops the export with an
+error naming it (FMI requires a start value of a fixed parameter, and no other model's
+value is ever taken).
 """
 
 from __future__ import annotations
@@ -59,8 +64,8 @@ class FmuLayout:
     variables : tuple of FmuVariable
         In the model description's order (value references of each type ascending).
     vr : dict
-        Offsets of the Real blocks (``x``, ``dx``, ``u``, ``amp``, ``freq``, ``phase``,
-        ``tol``, ``par``, ``y``, ``m``, ``te``) and ``n_real``.
+        Offsets of the Real blocks (``x``, ``dx``, ``u``, ``sig`` (3 per input: amplitude,
+        frequency, phase), ``tol``, ``par``, ``y``, ``m``, ``te``) and ``n_real``.
     theta_source : tuple
         Per θ entry: the index of the FMU parameter it is, or a constant (float).
     parameter_names : tuple of str
@@ -110,7 +115,14 @@ def fmu_layout(
         ``"nondimensional"`` exposes the groups (D*, A*, P*) as parameters; the model
         is then (3)(4) with θ_special, states and time in scaled units (``"1"``).
     theta : optional
-        Parameter start values (default: the model's, Figure 2 for the cylinder).
+        Parameter start values (default: the card's nominal values, Figure 2 for the
+        cylinder).
+
+    Raises
+    ------
+    ParameterError
+        A parameter with no value given and no nominal value (the message names it), an
+        unknown representation, or two FMU variables with the same name.
     fmi : {2, 3}
         FMI 2 numbers value references per type (Integer 0, Boolean 0); FMI 3 needs them
         unique over all types and declares the independent variable ``time``.
@@ -142,8 +154,10 @@ def fmu_layout(
     x0 = model.test_initial_state(th_model)
     xs = model.state_scale(th_model)
     nx, ny, nf, npar = len(model.states), len(model.outputs), len(model.faces), len(par_names)
+    nu = len(model.inputs)
     vr = {"x": 0, "dx": nx, "u": 2 * nx}
-    vr.update(amp=vr["u"] + 1, freq=vr["u"] + 2, phase=vr["u"] + 3, tol=vr["u"] + 4)
+    vr["sig"] = vr["u"] + nu
+    vr["tol"] = vr["sig"] + 3 * nu
     vr["par"] = vr["tol"] + 1
     vr["y"] = vr["par"] + npar
     vr["m"] = vr["y"] + ny
@@ -193,30 +207,35 @@ def fmu_layout(
                 derivative=vr["x"] + i,
             )
         )
-    inp = model.input
-    V.append(
-        FmuVariable(
-            model.fmu_name(inp),
-            vr["u"],
-            "Real",
-            "input",
-            "continuous",
-            f"{inp.description} (added to the built-in test sine)",
-            unit=unit(inp.unit),
-            start=0.0,
+    for j, inp in enumerate(model.inputs):
+        V.append(
+            FmuVariable(
+                model.fmu_name(inp),
+                vr["u"] + j,
+                "Real",
+                "input",
+                "continuous",
+                f"{inp.description} (added to its built-in test sine)",
+                unit=unit(inp.unit),
+                start=0.0,
+            )
         )
-    )
-    sig = (
-        ("u_amplitude", vr["amp"], unit(inp.unit), 0.0, "amplitude of the built-in test sine"),
-        ("u_frequency", vr["freq"], "1" if nd else "Hz", 1.0, "frequency of the test sine"),
-        ("u_phase", vr["phase"], "rad", 0.0, "phase of the test sine"),
+    sig = []
+    for j, inp in enumerate(model.inputs):
+        base, at = model.fmu_name(inp), vr["sig"] + 3 * j
+        sig += [
+            (f"{base}_amplitude", at, unit(inp.unit), 0.0, f"amplitude of {base}'s test sine"),
+            (f"{base}_frequency", at + 1, "1" if nd else "Hz", 1.0, f"frequency of {base}'s sine"),
+            (f"{base}_phase", at + 2, "rad", 0.0, f"phase of {base}'s test sine"),
+        ]
+    sig.append(
         (
             "boundary_tol",
             vr["tol"],
             "1",
             DEFAULT_BOUNDARY_TOL,
-            "relative tolerance of the pressure faces of Omega (closed boundary)",
-        ),
+            "relative tolerance of the closed faces of Omega (closed boundary)",
+        )
     )
     for name, ref, un, start, desc in sig:
         V.append(
@@ -301,6 +320,13 @@ def fmu_layout(
             initial="calculated",
         )
     )
+    names = [v.name for v in V]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        raise ParameterError(
+            f"model {model.name!r}: FMU variable name(s) {clash} used twice (a parameter, "
+            "input or output named like a test-sine parameter?): rename one in the model"
+        )
     return FmuLayout(
         model=model,
         representation=representation,
