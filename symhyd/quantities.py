@@ -262,8 +262,10 @@ def fmi_unit(unit: str) -> FmiUnit:
 
 
 def _fmi_name(unit: str) -> str:
-    # "N*s/m" -> "N.s/m", "m^2" -> "m2", "(Pa)/s" -> "Pa/s"; sqrt(...) kept as written.
-    text = unit.replace("(", "").replace(")", "") if "sqrt" not in unit else unit
-    text = text.replace("*", ".")
+    # "N*s/m" -> "N.s/m", "m^2" and "m**2" -> "m2", "(Pa)/s" -> "Pa/s"; sqrt(...) kept as written.
+    if "sqrt" in unit or re.search(r"(\*\*|\^)\(-?\d+/\d+\)", unit):
+        return unit  # a fractional exponent: kept as written (declared by name only)
+    text = unit.replace("(", "").replace(")", "")
+    text = text.replace("**", "^").replace("*", ".")  # "m**3" is m3, not "m..3"
     text = re.sub(r"\^\(?(-?\d+)\)?", r"\1", text)
     return text[:-4] + "/s2" if text.endswith("/s/s") else text

@@ -165,3 +165,75 @@ def test_bode_figure_has_units(tmp_path):
     assert any("[deg]" in lab for lab in labels)
     assert fig.axes[-1].get_xlabel() == "frequency f [Hz]"
     fig.savefig(tmp_path / "bode.png")
+
+
+# ---- models from a user's file: two inputs, no input ----------------------------------------
+@pytest.fixture(scope="module")
+def user_cards(tmp_path_factory):
+    from handover_models import write
+
+    from symhyd.models import get_card
+
+    path = write(tmp_path_factory.mktemp("user"))
+    return {name: get_card(f"{path}:{name}") for name in ("msd2", "osc")}
+
+
+def test_two_input_linearization_equals_the_hand_derived_one(user_cards):
+    # q' = p/m + w, p' = -(k q + k3 q^3) - c p/m + F; y = (q, p/m). By hand:
+    # A = [[0, 1/m], [-(k + 3 k3 q^2), -c/m]], B = [[0, 1], [1, 0]] (columns F, w),
+    # C = [[1, 0], [0, 1/m]], D = 0.
+    card = user_cards["msd2"]
+    m, c, k, k3 = card.theta()
+    x_op, u_op = [0.05, 0.3], [1.0, -0.2]
+    sys = linearize(card, None, x_op, u_op)
+    q = x_op[0]
+    assert np.allclose(sys.A, [[0, 1 / m], [-(k + 3 * k3 * q**2), -c / m]], rtol=1e-14, atol=0)
+    assert np.array_equal(sys.B, [[0.0, 1.0], [1.0, 0.0]])
+    assert np.allclose(sys.C, [[1, 0], [0, 1 / m]], rtol=1e-15, atol=0)
+    assert np.array_equal(sys.D, np.zeros((2, 2)))
+    assert sys.input_labels == ["F", "w"] and sys.output_labels == ["q", "v"]
+    # The default point: the center of Omega's box, 0 here (no faces), u = 0.
+    sys0 = linearize(card)
+    assert np.allclose(sys0.A, [[0, 1 / m], [-k, -c / m]], rtol=1e-15, atol=0)
+    # Gains per input: |G_qF(0)| = 1/k (a static force on the spring), |G_qw(0)| = c/k.
+    g_F, g_w = (bode_gains(sys0, [1e-6], input=j)[0, 0] for j in (0, 1))
+    assert g_F == pytest.approx(1 / k, rel=1e-9) and g_w == pytest.approx(c / k, rel=1e-6)
+
+
+def test_two_input_operating_point_and_nlsys(user_cards):
+    card = user_cards["msd2"]
+    m, c, k, k3 = card.theta()
+    F0, w0 = 3.0, 0.1
+    op = operating_point(card, u=[F0, w0])
+    # By hand: p = -m w0 and k q + k3 q^3 = F0 + c w0 (one real root: the spring hardens).
+    roots = np.roots([k3, 0.0, k, -(F0 + c * w0)])
+    q = float(roots[np.abs(roots.imag) < 1e-12].real[0])
+    assert op.x == pytest.approx([q, -m * w0], rel=1e-10)
+    assert list(op.u) == [F0, w0] and op.inside
+    sys = to_nlsys(card)
+    assert sys.input_labels == ["F", "w"] and sys.state_labels == ["q", "p"]
+    x, u = np.array([0.02, -0.1]), np.array([0.5, 0.05])
+    want = [x[1] / m + u[1], -(k * x[0] + k3 * x[0] ** 3) - c * x[1] / m + u[0]]
+    assert np.allclose(sys.dynamics(0.0, x, u), want, rtol=1e-14, atol=0)
+    with pytest.raises(ParameterError, match="one per input"):
+        linearize(card, None, [0.0, 0.0], 1.0)
+
+
+def test_autonomous_model_systems(user_cards):
+    card = user_cards["osc"]
+    m, c, k = card.theta()
+    sys = linearize(card)
+    assert sys.B.shape == (2, 0) and sys.ninputs == 0
+    assert np.allclose(sys.A, [[0, 1 / m], [-k, -c / m]], rtol=1e-15, atol=0)
+    # Free response of the nonlinear system (here linear) against the closed form.
+    nl = to_nlsys(card)
+    t = np.linspace(0.0, 2.0, 201)
+    q0 = 0.1
+    resp = control.input_output_response(
+        nl, t, np.zeros((0, t.size)), [q0, 0.0], solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-13}
+    )
+    sig, wd = c / (2 * m), math.sqrt(k / m - (c / (2 * m)) ** 2)
+    q = q0 * np.exp(-sig * t) * (np.cos(wd * t) + sig / wd * np.sin(wd * t))
+    assert np.max(np.abs(resp.outputs - q)) < 1e-8
+    lin = control.initial_response(sys, t, [q0, 0.0])
+    assert np.max(np.abs(lin.outputs - q)) < 1e-8

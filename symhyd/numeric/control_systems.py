@@ -347,8 +347,6 @@ def linearize(model=None, theta=None, x_op=None, u_op=None, *, branch: str | Non
     >>> G.A.shape, G.B.shape, G.input_labels
     ((4, 4), (4, 1), ['u'])
     """
-    import control
-
     acc = model_access(model)
     if isinstance(x_op, OperatingPoint):
         theta = x_op.theta if theta is None else theta
@@ -374,7 +372,7 @@ def linearize(model=None, theta=None, x_op=None, u_op=None, *, branch: str | Non
     )
     A, C, D = (np.asarray(M, dtype=float) for M in jac(x, uo))
     B = input_gain(acc, th, x, uo, branch).reshape(n, m)
-    return control.ss(
+    return _state_space(
         A,
         B,
         C,
@@ -384,6 +382,20 @@ def linearize(model=None, theta=None, x_op=None, u_op=None, *, branch: str | Non
         outputs=list(acc.output_names),
         name=f"{acc.name}_linearized" + (f"_{branch}" if branch else ""),
     )
+
+
+def _state_space(A, B, C, D, *, inputs, **names):
+    import control
+
+    if B.shape[1] > 0 or D.shape[0] == 0:
+        return control.ss(A, B, C, D, inputs=inputs, **names)
+    # No inputs (an autonomous model): python-control 0.10 stores an empty D as 0 x 0 and
+    # then refuses k x 0 (python-control#1176). Build it with a zero placeholder input and
+    # drop that input again.
+    sys = control.ss(A, np.zeros((A.shape[0], 1)), C, np.zeros((C.shape[0], 1)), **names)
+    sys.B, sys.D = B, D
+    sys.set_inputs(0)
+    return sys
 
 
 def bode_gains(sys, frequencies, input: int = 0) -> np.ndarray:
