@@ -195,3 +195,32 @@ def test_user_model_escape_time_in_both_interfaces(model_file, tmp_path, fmi, ki
     assert r["escaped"][-1] and r["escape_face"][-1] == 1  # 1 = q_upper
     assert abs(float(r["escape_time"][-1]) - t_e) < 1e-6 * t_e
     assert r["q"][-1] == pytest.approx(0.1, rel=1e-6)
+
+
+def test_user_model_nondimensional_fmu(model_file, tmp_path):
+    # The two-input model's scaling with its derived unity set (m, c, k3) leaves one group,
+    # k* = k m / c^2 (the only dimensionless product of m [kg], c [kg/s], k [kg/s^2] with
+    # k to the first power). The FMU's parameter is that group, and its model is the same
+    # equations at theta_special = (1, 1, k*, 1) in scaled time.
+    card = get_card(f"{model_file}:msd2")
+    m, c, k, _ = card.theta()
+    path = build_fmu(tmp_path / "msd2_nd.fmu", card, representation="nondimensional").path
+    assert validate_fmu(str(path)) == []
+    par = {
+        v.name: v
+        for v in read_model_description(str(path)).modelVariables
+        if v.causality == "parameter" and not v.name.startswith(("F_", "w_", "boundary"))
+    }
+    assert list(par) == ["k_star"] and par["k_star"].unit == "1"
+    k_star = k * m / c**2
+    assert float(par["k_star"].start) == pytest.approx(k_star, rel=1e-14)
+    t = np.linspace(0.0, 5.0, 501)
+    sol = solve_ivp(
+        _msd2_rhs, (0, 5), [0.3, 0.0], "Radau", t, args=((1.0, 1.0, k_star, 1.0), lambda t: (0, 0)),
+        rtol=1e-12, atol=1e-14,
+    )  # fmt: skip
+    for kind in ("me", "cs"):
+        r = _simulate(path, kind, {"state.q": 0.3}, 5.0, 0.01, ["state.q", "state.p"])
+        X = np.column_stack([np.interp(t, r["time"], r[n]) for n in ("state.q", "state.p")])
+        scale = np.max(np.abs(sol.y), axis=1)
+        assert np.max(np.abs(X - sol.y.T) / scale) < 1e-6, kind

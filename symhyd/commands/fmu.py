@@ -1,4 +1,4 @@
-"""``symhyd fmu``: export a model as an FMU (FMI 2.0 Model Exchange and/or Co-Simulation)."""
+"""``symhyd fmu``: export a model as an FMU (FMI 2.0/3.0, Model Exchange and/or Co-Simulation)."""
 
 from __future__ import annotations
 
@@ -7,15 +7,17 @@ import json
 from pathlib import Path
 
 DESCRIPTION = """\
-Write an FMU of the model: modelDescription.xml (SI units with unit definitions,
-parameters with the start values of the paper's Figure 2, states and derivatives, the
-faces of Omega as event indicators, outputs p+, p-, force, s, escaped, escape_face,
-escape_time), the C sources and a binary compiled for this platform with the system
-C compiler ($CC or cc). Co-Simulation carries symhyd's compiled Rosenbrock integrator and
-stops at the escape from Omega (doStep returns fmi2Discard, fmi2Terminated = true).
-The spool input is the input u plus a built-in test sine (parameters u_amplitude,
-u_frequency, u_phase; amplitude 0 by default), so the paper's experiments run without
-an input signal from the importer.
+Write an FMU of the model (FMI 2.0 or 3.0, Model Exchange and/or Co-Simulation):
+modelDescription.xml (every parameter under its own name with its SI unit and the card's
+nominal value as start value, states and derivatives, one Real input per model input, the
+faces of Omega as event indicators, the declared outputs and escaped, escape_face,
+escape_time), the C sources and a binary compiled for this platform with the system C
+compiler ($CC or cc). A parameter without a nominal value must be given with --theta (the
+export stops and names it). Co-Simulation carries symhyd's compiled Rosenbrock integrator
+and stops at the escape from Omega (doStep returns fmi2Discard, fmi2Terminated = true).
+Each input is the FMU input plus a built-in test sine (<input>_amplitude,
+<input>_frequency, <input>_phase; amplitude 0 by default), so the paper's experiments run
+without an input signal from the importer. A model without inputs exports too.
 """
 
 
@@ -25,27 +27,27 @@ def add_parser(sub) -> None:
 
     p = sub.add_parser(
         "fmu",
-        help="export the model as an FMU (FMI 2.0 ME and/or CS) with units and escape events",
+        help="export the model as an FMU (FMI 2.0/3.0 ME and/or CS) with units and escape events",
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
-    p.add_argument(
-        "--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default 2; 3: not yet)"
-    )
+    p.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default 2)")
     p.add_argument("--kind", default="both", choices=KINDS, help="interfaces (default both)")
     p.add_argument(
         "--representation",
         default="original",
         choices=REPRESENTATIONS,
-        help="SI parameters, or the groups D*, A*, P* (default original)",
+        help="SI parameters, or the structure-preserving groups of the model's unity set "
+        "(the cylinder: D*, A*, P*) (default original)",
     )
     p.add_argument(
         "--theta",
         default=None,
         metavar="THETA",
         help="parameter start values with units, e.g. 'L=75 mm,b=5300 bar' (the others keep "
-        "their defaults: Figure 2), or one SI number per parameter in order",
+        "the card's nominal values: Figure 2 for the cylinder), or one SI number per parameter "
+        "in order; required for a parameter without a nominal value",
     )
     p.add_argument("--out", type=Path, required=True, metavar="FILE.fmu", help="FMU to write")
     p.add_argument("--json", action="store_true", help="print a JSON summary")

@@ -189,29 +189,48 @@ class ModelAccess:
             "n_faces": len(self.faces),
         }
 
-    # ---- nondimensional representation (the cylinder's Proposition 1) ---------------
+    # ---- nondimensional representation (the card's unity set; Proposition 1's) -------
     def groups(self, theta=None) -> dict[str, float]:
-        """The structure-preserving groups (D*, A*, P*) of θ (Proposition 1)."""
-        self._cylinder_only("the nondimensional representation")
-        from symhyd.models.hydraulic_cylinder.paper import numeric_scales
+        """The structure-preserving groups of θ, by group name: those of the scaling that
+        makes the card's unity set 1 (the cylinder: Proposition 1's D*, A*, P*).
 
-        sc = numeric_scales(self.theta(theta))
-        return {"D*": sc["Dstar"], "A*": sc["Astar"], "P*": sc["Pstar"]}
+        Raises
+        ------
+        ParameterError
+            When that unity set admits no structure-preserving scaling.
+        """
+        names, values, _ = _scaling_groups(self.card)
+        return dict(zip(names, map(float, values(*self.theta(theta))), strict=True))
 
     def group_theta_map(self) -> tuple[str | float, ...]:
         """θ_special in terms of the groups: per θ entry a group name or the constant 1."""
-        self._cylinder_only("the nondimensional representation")
-        from symhyd.models.hydraulic_cylinder.parameters import theta_special
+        return _scaling_groups(self.card)[2]
 
-        probe = theta_special(2.0, 0.5, 3.0)  # distinct values identify the slots
-        names = {2.0: "D*", 0.5: "A*", 3.0: "P*"}
-        return tuple(names.get(v, v) for v in probe)
 
-    def _cylinder_only(self, what: str) -> None:
-        if self.name != "cylinder":
-            raise ParameterError(
-                f"{what} is available for the model 'cylinder' only, not {self.name!r}"
-            )
+@cache
+def _scaling_groups(card):
+    # (group names, θ -> group values, per θ entry its group name or 1.0) of the scaling
+    # that makes the card's unity set 1; derived from the declaration, not typed in.
+    import sympy as sp
+
+    from symhyd.symbolic.scaling import ScalingNotFound, derive_scaling
+
+    try:
+        sc = derive_scaling(card.model, unity=list(card.unity_set()))
+    except ScalingNotFound as exc:
+        raise ParameterError(
+            f"model {card.name!r}: no nondimensional representation: {exc}"
+        ) from None
+    names = tuple(sc.groups)
+    values = sp.lambdify(list(card.model.theta), [sc.groups[g] for g in names], modules="math")
+    slots = []
+    for p in card.model.parameter_names:
+        e = sp.sympify(sc.theta_special[p])
+        if e == 1:
+            slots.append(1.0)
+        else:
+            slots.append(next(g for g in names if sp.simplify(sc.groups[g] - e) == 0))
+    return names, values, tuple(slots)
 
 
 @cache

@@ -320,15 +320,32 @@ def build_fmu(
     kind : {"me", "cs", "both"}
         Model Exchange, Co-Simulation, or both interfaces in one FMU.
     representation : {"original", "nondimensional"}
-        SI parameters, or the groups (D*, A*, P*) (the model (3)(4)).
+        SI parameters, or the structure-preserving groups of the card's unity set (the
+        cylinder: D*, A*, P*, the model (3)(4)).
     theta : optional
-        Parameter start values (default: Figure 2 of the paper), SI numbers or quantities.
+        Parameter start values, SI numbers or quantities (default: the card's nominal
+        values, Figure 2 for the cylinder). A parameter without a nominal value must be
+        given here.
     compiler : str, optional
         C compiler (default ``$CC`` or ``cc``).
 
     Returns
     -------
     FmuBuild
+
+    Raises
+    ------
+    ParameterError
+        A parameter with neither a value here nor a nominal value (the message names it),
+        a bad value, FMI version, kind or representation.
+    CodegenBuildError
+        No C compiler, or compiling failed.
+
+    Examples
+    --------
+    >>> from symhyd.codegen.fmu import build_fmu  # doctest: +SKIP
+    >>> build_fmu("cyl.fmu", "cylinder", fmi=3, kind="cs").fmi_version  # doctest: +SKIP
+    3
     """
     if fmi not in FMI_VERSIONS:
         raise ParameterError(f"fmi = {fmi!r} is not supported: allowed {list(FMI_VERSIONS)}")

@@ -60,7 +60,8 @@ class FmuLayout:
     ----------
     model : ModelAccess
     representation : str
-        ``"original"`` (SI) or ``"nondimensional"`` (parameters D*, A*, P*).
+        ``"original"`` (SI) or ``"nondimensional"`` (the groups: D*, A*, P* for the
+        cylinder).
     variables : tuple of FmuVariable
         In the model description's order (value references of each type ascending).
     vr : dict
@@ -112,8 +113,9 @@ def fmu_layout(
     ----------
     model : ModelAccess
     representation : {"original", "nondimensional"}
-        ``"nondimensional"`` exposes the groups (D*, A*, P*) as parameters; the model
-        is then (3)(4) with θ_special, states and time in scaled units (``"1"``).
+        ``"nondimensional"`` exposes the structure-preserving groups of the card's unity set
+        as parameters (the cylinder: Proposition 1's D*, A*, P*); the model is then the
+        same model at θ_special (the cylinder's (3)(4)), states and time in scaled units.
     theta : optional
         Parameter start values (default: the card's nominal values, Figure 2 for the
         cylinder).
@@ -138,7 +140,10 @@ def fmu_layout(
         par_names = tuple(groups)
         par_start = [groups[g] for g in par_names]
         par_units = ["1"] * len(par_names)
-        par_desc = [f"structure-preserving group {g} (Proposition 1)" for g in par_names]
+        unity = ", ".join(model.card.unity_set())
+        par_desc = [
+            f"structure-preserving group {g} (the scaling with {unity} = 1)" for g in par_names
+        ]
         theta_map = model.group_theta_map()
         theta_source = tuple(
             par_names.index(e) if isinstance(e, str) else float(e) for e in theta_map
