@@ -66,7 +66,8 @@ def main() -> None:
             ref = model.simulate(th, x0, u, t)
             states = [f"state.{model.fmu_name(v)}" for v in model.states]
             sv = dict(zip(states, x0, strict=True))
-            sv.update(u_amplitude=u.amplitude, u_frequency=u.frequency)
+            base = model.fmu_name(model.inputs[0])  # the test sine is named after its input
+            sv.update({f"{base}_amplitude": u.amplitude, f"{base}_frequency": u.frequency})
             if rep == "nondimensional":
                 sv.update(D_star=th[1], A_star=th[4], P_star=th[7])
             else:
