@@ -1,7 +1,7 @@
 # GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
 # Builds libhydcyl.so from hydcyl.c with the system C compiler.
-# Generated from symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,
-#   energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).
+# Generated from the PortHamiltonianModel 'cylinder' (right-hand side, Jacobian, outputs, energy,
+#   faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega), if present).
 # Source-expression sha256: c2676ed5442650be9a8f1fd9ada60002baf769500ba63b792e3d360cdd033335
 # Printed by: symhyd.codegen.files.
 # Regenerate with `symhyd codegen`; `symhyd codegen --check` fails when stale.

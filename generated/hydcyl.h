@@ -1,8 +1,8 @@
 /*
  * GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
  * Declarations for hydcyl.c.
- * Generated from symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,
- *   energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).
+ * Generated from the PortHamiltonianModel 'cylinder' (right-hand side, Jacobian, outputs, energy,
+ *   faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega), if present).
  * Source-expression sha256: c2676ed5442650be9a8f1fd9ada60002baf769500ba63b792e3d360cdd033335
  * Printed by: casadi 3.8.2 CodeGenerator (symhyd.codegen.c_backend).
  * Regenerate with `symhyd codegen`; `symhyd codegen --check` fails when stale.

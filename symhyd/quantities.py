@@ -195,8 +195,8 @@ def theta_with_units(value, model=None) -> tuple[float, ...]:
     value : str, mapping or sequence
         See :func:`parse_theta`: ``"M=14 kg,L=75 mm,..."`` or ``"14,3200,..."`` (SI).
     model : optional
-        None: the paper's cylinder. Otherwise an object with ``parameters`` (each with
-        ``name`` and ``unit``) and ``theta_values(theta)``.
+        None: the library's default model. Otherwise an object with ``parameters`` (each
+        with ``name`` and ``unit``) and ``theta_values(theta)``.
 
     Returns
     -------
@@ -204,13 +204,9 @@ def theta_with_units(value, model=None) -> tuple[float, ...]:
         SI values, range-checked by the model (ParameterError naming the parameter).
     """
     if model is None:
-        from symhyd.models.hydraulic_cylinder.parameters import (
-            PARAMETER_NAMES,
-            PARAMETER_UNITS,
-            validate_theta,
-        )
+        from symhyd.models import resolve
 
-        return validate_theta(parse_theta(value, PARAMETER_NAMES, PARAMETER_UNITS))
+        model = resolve(None)
     names = [p.name for p in model.parameters]
     units = {p.name: p.unit for p in model.parameters}
     return tuple(model.theta_values(parse_theta(value, names, units)))

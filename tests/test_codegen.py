@@ -319,7 +319,7 @@ def test_every_generated_file_has_the_header():
             assert "GENERATED FILE -- do not edit" in head, f.name
             assert "symhyd codegen" in head, f.name
             assert (
-                "symhyd.models.hydraulic_cylinder.model" in head
+                "the PortHamiltonianModel 'cylinder'" in head
                 and "symhyd.symbolic.linearization" in head
             ), f.name
             assert source_hash(CYL) in head, f.name

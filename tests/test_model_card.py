@@ -3,7 +3,7 @@
 Truths used: Section IV-A's test state x(0) = (0, 0, P/2, (A+/A-) P/2) worked out by hand
 at Figure 2's values; Theorem 1's X_s^-1 x(0) = (0, 0, P*/2, P*/(2 A*)) (READING-NOTES §1);
 the Duffing oscillator's equilibrium at F = 0 (q = p = 0); its derived unity set has 3 of
-the 4 parameters and preserves the structure (checked term by term by the symbolic layer).
+the 4 parameters, leaves the damping c as the group (the introduction's d* = d/sqrt(m k)) and preserves the structure (checked term by term by the symbolic layer).
 """
 
 from __future__ import annotations
@@ -82,6 +82,8 @@ def test_user_file_model_gets_a_default_card(user_file):
     assert [float(v) for v in card.initial_state_exprs()] == [0.0, 0.0]
     unity = card.unity_set()
     assert len(unity) == 3  # 4 parameters, 1 group (rank 3 of the dimension matrix)
+    # The damping stays the group, as d* = d/sqrt(m k) in the paper's introduction.
+    assert "c" not in unity
     from symhyd.symbolic.scaling import derive_scaling
 
     assert derive_scaling(card.model, unity).check().preserved

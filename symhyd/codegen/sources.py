@@ -48,9 +48,6 @@ __all__ = [
 #: Angular frequency ω [rad/s] of the transfer-function gain |G(jω)|.
 OMEGA = sp.Symbol("omega", nonnegative=True)
 
-#: File prefix of the library cylinder's generated code (kept from before models were values).
-CYLINDER_PREFIX = "hydcyl"
-
 
 @dataclass(frozen=True)
 class FunctionSpec:
@@ -97,10 +94,10 @@ class FunctionSpec:
 
 
 def default_model():
-    """The model generated when none is given: the paper's cylinder (``generated/``)."""
-    from symhyd.models.hydraulic_cylinder.model import cylinder
+    """The model generated when none is given: the library's default (``generated/``)."""
+    from symhyd.models import resolve
 
-    return cylinder()
+    return resolve(None)
 
 
 def as_model(model):
@@ -113,8 +110,11 @@ def as_model(model):
 
 
 def c_prefix(model) -> str:
-    """File and C-symbol prefix: the model's name (the library cylinder: ``hydcyl``)."""
-    return CYLINDER_PREFIX if model == default_model() else model.name
+    """File and C-symbol prefix: the card's code name, else the model's name (the library
+    cylinder's card says ``hydcyl``)."""
+    from symhyd.models import card_of
+
+    return card_of(model).code_prefix
 
 
 def _identifier(name: str) -> str:
@@ -310,11 +310,6 @@ def codegen_specs(model) -> tuple[FunctionSpec, ...]:
 
 def source_lines(model) -> tuple[str, ...]:
     """The 'Generated from' lines of the file headers."""
-    if model == default_model():
-        return (
-            "symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,",
-            "  energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).",
-        )
     return (
         f"the PortHamiltonianModel {model.name!r} (right-hand side, Jacobian, outputs, energy,",
         "  faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega), if present).",

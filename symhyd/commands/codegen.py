@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from symhyd.commands.model_option import add_model_option
+
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
@@ -18,12 +20,7 @@ def add_parser(subparsers) -> None:
             "compile the C library with the system compiler."
         ),
     )
-    p.add_argument(
-        "--model",
-        default=None,
-        metavar="NAME",
-        help="registered model name (default: the paper's cylinder; see `symhyd models`)",
-    )
+    add_model_option(p)
     p.add_argument(
         "--out",
         type=Path,
@@ -48,13 +45,13 @@ def add_parser(subparsers) -> None:
 def run(args) -> int:
     from symhyd.codegen import default_generated_dir
     from symhyd.codegen.build import CodegenBuildError, build_library
-    from symhyd.codegen.sources import CYLINDER_PREFIX, c_prefix
+    from symhyd.codegen.sources import c_prefix
     from symhyd.errors import ParameterError
-    from symhyd.models import resolve
+    from symhyd.models import DEFAULT, resolve
 
     model = resolve(args.model)
     prefix = c_prefix(model)
-    if args.out is None and prefix != CYLINDER_PREFIX:
+    if args.out is None and args.model not in (None, DEFAULT):
         raise ParameterError(f"--out: give the output folder for model {model.name!r}")
     out = args.out if args.out is not None else default_generated_dir()
     if out.exists() and not out.is_dir():

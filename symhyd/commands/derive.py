@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from symhyd.commands.model_option import add_model_option
+
 DESCRIPTION = """\
 Derive and check the scalings of the nominal model: Proposition 1 (unity M, A+, L, b, C),
 Example 1 (as printed) and Example 2 (unity M, L, C, P). For each: T, X, U, the
@@ -33,11 +35,10 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--no-enumeration", action="store_true", help="skip the 56-set enumeration (about 7 s)"
     )
-    p.add_argument(
-        "--model",
-        metavar="NAME",
-        help="derive for a library model (symhyd models); then --theta is NAME=VALUE,... in SI "
-        "units and the enumeration (cached on disk) can take minutes for a large model",
+    add_model_option(
+        p,
+        what="then --theta is NAME=VALUE,... in SI units and the enumeration (cached on disk) "
+        "can take minutes for a large model",
     )
     p.add_argument(
         "--unity",
@@ -45,10 +46,6 @@ def add_parser(sub) -> None:
         help="with --model: the parameters made unity (default Proposition 1's M,L,A+,b,C)",
     )
     p.set_defaults(func=run)
-
-
-#: Proposition 1's unity set: the default of ``derive --model``.
-PROPOSITION1_UNITY = ("M", "L", "A+", "b", "C")
 
 
 def parse_named_theta(text: str, model) -> dict[str, float]:
@@ -96,9 +93,10 @@ def model_derivation(model, unity=None, theta=None, enumeration: bool = True) ->
 
     Parameters
     ----------
-    model : PortHamiltonianModel
+    model : PortHamiltonianModel or ModelCard
     unity : sequence of str, optional
-        Parameters made unity (default :data:`PROPOSITION1_UNITY`).
+        Parameters made unity (default: the model card's, e.g. Proposition 1's for the
+        cylinder, or one derived for a model whose card gives none).
     theta : mapping name -> float, optional
         Physical values: adds a ``value`` to every scale and θ_special entry.
     enumeration : bool
@@ -114,8 +112,11 @@ def model_derivation(model, unity=None, theta=None, enumeration: bool = True) ->
     import sympy as sp
 
     from symhyd.cache import cached, model_fingerprint
+    from symhyd.models import card_of
 
-    unity = tuple(PROPOSITION1_UNITY if unity is None else unity)
+    card = card_of(model)
+    model = card.model
+    unity = tuple(card.unity_set() if unity is None else unity)
     sym = cached(
         "derive_model",
         (model_fingerprint(model), unity, enumeration),
@@ -144,9 +145,10 @@ def model_derivation(model, unity=None, theta=None, enumeration: bool = True) ->
 
 
 def _run_model(args) -> int:
-    from symhyd.models import get
+    from symhyd.models import get_card
 
-    model = get(args.model)
+    card = get_card(args.model)
+    model = card.model
     unity = None
     if args.unity:
         unity = [u.strip() for u in args.unity.split(",") if u.strip()]
@@ -154,7 +156,7 @@ def _run_model(args) -> int:
 
         unity = unity_names(model, unity)  # unknown names: one clear line
     theta = parse_named_theta(args.theta, model) if args.theta else None
-    out = model_derivation(model, unity, theta, enumeration=not args.no_enumeration)
+    out = model_derivation(card, unity, theta, enumeration=not args.no_enumeration)
     out["model"] = args.model  # the registry name the user typed
     if args.json:
         print(json.dumps(out, indent=2))
@@ -177,9 +179,17 @@ def _run_model(args) -> int:
 def parse_theta(text: str) -> tuple[float, ...]:
     """Parse ``M,D,L,A+,A-,b,C,P`` (SI) or ``M=14 kg,L=75 mm,...`` (units, via pint);
     errors name the offending parameter."""
+    from symhyd.models.hydraulic_cylinder.parameters import validate_theta
     from symhyd.quantities import theta_with_units
 
-    return theta_with_units(text)
+    # The paper's derivation: the cylinder's own range checks (0 < A- <= A+) on top.
+    return validate_theta(theta_with_units(text, _paper_model()))
+
+
+def _paper_model():
+    from symhyd.models.hydraulic_cylinder.model import cylinder
+
+    return cylinder()
 
 
 def _paper_scalings(enumeration: bool) -> dict:

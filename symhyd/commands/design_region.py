@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Inverse design chart. Reads a sweep file (`symhyd sweep --out r.nc`) and a target, and
 reports the region of (D*, A*, P*) that meets it: at the grid nodes from the file, in
@@ -78,9 +81,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default=DEFAULT_BISECTIONS,
         help=f"direct simulations locating the boundary on each confirmed edge (default {DEFAULT_BISECTIONS})",
     )
-    p.add_argument(
-        "--model", default="cylinder", help="model of the map (default: the paper's cylinder)"
-    )
+    add_model_option(p, default=DEFAULT, what="the model of the map")
     p.add_argument("--out", metavar="DIR", help="write design_region.json and .png/.pdf here")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)

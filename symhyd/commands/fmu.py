@@ -6,6 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Write an FMU of the model: modelDescription.xml (SI units with unit definitions,
 parameters with the start values of the paper's Figure 2, states and derivatives, the
@@ -29,7 +32,9 @@ def add_parser(sub) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
+    add_model_option(
+        p, default=DEFAULT, what="parameters without a nominal value must be given by --theta"
+    )
     p.add_argument(
         "--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default 2; 3: not yet)"
     )

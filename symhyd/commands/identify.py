@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Fit the cylinder to a measured record by multiple shooting (casadi + IPOPT, Gauss-Newton
 Hessian; parameters positive in log space; decision variables in the model's own
@@ -32,7 +35,7 @@ def add_parser(sub) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--data", required=True, help="CSV (header t,u,...) or NetCDF file")
-    p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
+    add_model_option(p, default=DEFAULT)
     p.add_argument("--fix", default=None, help="known parameters NAME=VALUE,... (SI)")
     p.add_argument("--guess", default=None, help="first guess NAME=VALUE,... (SI)")
     p.add_argument(

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Place a physical cylinder on the map: its groups (D*, A*, P*) and scales (T_s, X_s, U_s);
 for each test frequency f* the physical frequency f = f*/T_s, the numerical existence
@@ -27,7 +30,7 @@ def add_parser(sub) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--theta", required=True, help="all 8 parameters NAME=VALUE,... (SI)")
-    p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
+    add_model_option(p, default=DEFAULT)
     p.add_argument(
         "--freq", default=None, help="test frequencies f*, comma-separated (default: the paper's)"
     )

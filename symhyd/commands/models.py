@@ -9,8 +9,10 @@ from dataclasses import asdict, dataclass
 DESCRIPTION = """\
 List the registered library models: the paper's cylinder and the additions of its Remark 1
 (internal and external leakage, Coulomb friction, servo valve, load spring, all together).
-Each model is a port-Hamiltonian declaration; use its name with --model in derive, point
-and sweep. With NAME, show that model only.
+Each model is a port-Hamiltonian declaration with its card (nominal values and their
+source, unity set, test initial state, driven input, FIT outputs); use its name with
+--model in any command. With NAME (a library name or FILE.py:NAME, a model in your own
+file), show that model only.
 """
 
 
@@ -32,18 +34,33 @@ class ModelInfo:
     states: tuple[VariableInfo, ...]
     inputs: tuple[VariableInfo, ...]
     parameters: tuple[VariableInfo, ...]
+    outputs: tuple[VariableInfo, ...] = ()
+    faces: tuple[str, ...] = ()
+    card: dict | None = None
 
 
 def model_info(name: str) -> ModelInfo:
-    """The summary of the registered model ``name`` (ParameterError if unknown)."""
-    from symhyd.models import get
+    """The summary of the model ``name``: a library name or ``FILE.py:NAME``
+    (ParameterError if unknown)."""
+    from symhyd.models import get_card
 
-    m = get(name)
+    card = get_card(name)
+    m = card.model
 
     def infos(variables):
         return tuple(VariableInfo(v.name, v.unit, v.description) for v in variables)
 
-    return ModelInfo(name, m.description, infos(m.states), infos(m.inputs), infos(m.parameters))
+    outputs = tuple(VariableInfo(n, unit, "") for n, _, unit in m.outputs)
+    return ModelInfo(
+        name,
+        card.description or m.description,
+        infos(m.states),
+        infos(m.inputs),
+        infos(m.parameters),
+        outputs,
+        tuple(m.face_names),
+        card.as_dict(),
+    )
 
 
 def add_parser(sub) -> None:
@@ -59,10 +76,10 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from symhyd.models import get, names
+    from symhyd.models import get_card, names
 
     if args.name:
-        get(args.name)  # an unknown name is one clear line (ParameterError), exit 2
+        get_card(args.name)  # an unknown name or bad file is one clear line, exit 2
     selected = [args.name] if args.name else list(names())
     infos = [model_info(n) for n in selected]
     if args.json:
@@ -72,7 +89,22 @@ def run(args) -> int:
         print(f"{info.name}: {info.description}")
         print("  states: " + ", ".join(f"{v.name} [{v.unit}]" for v in info.states))
         print("  inputs: " + ", ".join(f"{v.name} [{v.unit}]" for v in info.inputs))
-        print("  parameters:")
+        if info.outputs:
+            print("  outputs: " + ", ".join(f"{v.name} [{v.unit}]" for v in info.outputs))
+        if info.faces:
+            print("  faces of Omega: " + ", ".join(info.faces))
+        nominal = info.card["nominal"]
+        print("  parameters:" + (f" (nominal: {info.card['nominal_source']})" if nominal else ""))
         for v in info.parameters:
-            print(f"    {v.name:<4} [{v.unit}]  {v.description}")
+            value = f"= {nominal[v.name]:g}" if v.name in nominal else "(no nominal value)"
+            unit = f"[{v.unit}]"
+            print(f"    {v.name:<4} {unit:<15} {value:<19} {v.description}".rstrip())
+        unity = info.card["unity"]
+        print("  unity set: " + (", ".join(unity) if isinstance(unity, list) else "derived"))
+        x0 = info.card["initial_state"]
+        print("  test state x(0): " + (", ".join(x0) if isinstance(x0, list) else x0))
+        print(
+            f"  driven input: {info.card['driven_input']} (amplitude {info.card['amplitude']:g}"
+            " scaled); FIT over: " + ", ".join(info.card["fit_outputs"])
+        )
     return 0

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Run the experiment of Section IV at one point (D*, A*, P*) and input frequency f*:
 test initial state X_s^-1 x(0), input A_u* sin(2 pi f* t*) with A_u* = 0.01, test
@@ -67,12 +70,7 @@ def add_parser(sub) -> None:
         help="integrator: casadi's CVODES, or the compiled Rosenbrock Rodas5P (default, for the "
         "paper's cylinder and the --model variants)",
     )
-    p.add_argument(
-        "--model",
-        default=None,
-        metavar="NAME",
-        help="library model (symhyd models; default: the paper's cylinder)",
-    )
+    add_model_option(p)
     p.add_argument(
         "--group",
         default=None,
@@ -125,7 +123,7 @@ def _run_variant(args) -> int:
 def run(args) -> int:
     import sys
 
-    if args.model not in (None, "cylinder") or args.group:
+    if args.model not in (None, DEFAULT) or args.group:
         return _run_variant(args)
     from symhyd.experiment.point import run_point
     from symhyd.toolchain import BuildError  # also codegen's CodegenBuildError

@@ -7,6 +7,9 @@ import os
 import sys
 from pathlib import Path
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Run the paper's experiment (test initial state X_s^-1 x(0), input A_u* sin(2 pi f* t*),
 test period 5/f*) at every point of a D*A*P* grid and every test frequency f*, and
@@ -99,7 +102,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="integration method: the compiled Rosenbrock method (default) or casadi's CVODES",
     )
     v = p.add_argument_group("library variants (symhyd models)")
-    v.add_argument("--model", metavar="NAME", help="library model (default: the paper's cylinder)")
+    add_model_option(v)
     v.add_argument(
         "--axis",
         action="append",
@@ -237,7 +240,7 @@ def run(args) -> int:
     grid = make_grid(
         args.grid, Dstar=args.dstar, Astar=args.astar, Pstar=args.pstar, freq=args.freq
     )
-    if args.model not in (None, "cylinder") or args.axis or args.group:
+    if args.model not in (None, DEFAULT) or args.axis or args.group:
         return _run_variant(args, grid)
     reps = (
         ("nondimensional", "original") if args.representation == "both" else (args.representation,)

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Does a cylinder still work within its manufacturing tolerances? Remark 2 maps every
 change of the physical parameters exactly into a move of (D*, A*, P*). The groups and
@@ -74,9 +77,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default=NORMAL_SIGMAS,
         help=f"normal: the interval is the mean +- this many standard deviations (default {NORMAL_SIGMAS:g})",
     )
-    p.add_argument(
-        "--model", default="cylinder", help="model of the map (default: the paper's cylinder)"
-    )
+    add_model_option(p, default=DEFAULT, what="the model of the map")
     p.add_argument(
         "--output",
         choices=("force", "p_plus", "p_minus", "s"),

@@ -67,6 +67,8 @@ class ModelCard:
         Names of the declared outputs that FIT compares. ``None``: all declared outputs.
     description : str
         One line for listings.
+    code_name : str, optional
+        File and C-symbol prefix of the model's generated code. ``None``: the model's name.
 
     Examples
     --------
@@ -96,6 +98,7 @@ class ModelCard:
     amplitude: float = DEFAULT_AMPLITUDE
     fit_outputs: Sequence[str] | None = None
     description: str = ""
+    code_name: str | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, PortHamiltonianModel):
@@ -172,6 +175,11 @@ class ModelCard:
     def name(self) -> str:
         """The model's name."""
         return self.model.name
+
+    @property
+    def code_prefix(self) -> str:
+        """File and C-symbol prefix of generated code (:attr:`code_name` or the name)."""
+        return self.code_name or self.model.name
 
     @property
     def nominal_values(self) -> dict[str, float]:
@@ -308,9 +316,18 @@ def _x0_function(model: PortHamiltonianModel, exprs: tuple):
 def _derived_unity(model: PortHamiltonianModel) -> tuple[str, ...]:
     from symhyd.symbolic.groups import enumerate_unity_sets
 
-    for result in enumerate_unity_sets(model):
-        if result.admits:
-            return tuple(str(u) for u in result.unity)
+    # Prefer unity sets of the storage and supply parameters, so that the dissipation ones
+    # (in R or the drift) stay as groups, as D* does for the cylinder and d* = d/sqrt(m k)
+    # for the mass-damper-spring; ties keep the enumeration's order.
+    dissipative = {
+        str(sym)
+        for sym in sp.Matrix(model.R).free_symbols
+        | (sp.Matrix(model.drift).free_symbols if model.drift is not None else set())
+        if sym in set(model.theta)
+    }
+    admitting = [tuple(str(u) for u in r.unity) for r in enumerate_unity_sets(model) if r.admits]
+    if admitting:
+        return min(admitting, key=lambda unity: len(dissipative.intersection(unity)))
     raise ParameterError(
         f"model {model.name!r}: no unity set admits a structure-preserving scaling; "
         "give one (unity=...)"

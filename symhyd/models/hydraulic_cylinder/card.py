@@ -8,6 +8,7 @@ the driven input with the paper's A_u* = 0.01, and FIT over y0 = (p+, p-, f, s).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import cache
 
 import sympy as sp
@@ -24,6 +25,9 @@ PROPOSITION1_UNITY: tuple[str, ...] = ("M", "A+", "L", "b", "C")
 
 #: The outputs y0 of Section IV-A that FIT compares.
 FIT_OUTPUTS: tuple[str, ...] = ("p_plus", "p_minus", "f", "s")
+
+#: File prefix of the library cylinder's generated code (generated/hydcyl.c, ...).
+CODE_NAME = "hydcyl"
 
 FIGURE2_SOURCE = "Figure 2 of the paper (identified parameters of the experimental setup)"
 
@@ -80,4 +84,4 @@ def card() -> ModelCard:
     >>> [float(v) for v in c.x0(c.theta())]
     [0.0, 0.0, 3500000.0, 4537037.037037037]
     """
-    return variant_card(cylinder())
+    return replace(variant_card(cylinder()), code_name=CODE_NAME)

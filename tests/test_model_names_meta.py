@@ -1,0 +1,105 @@
+"""Meta-test: the generic layers know no model by its name.
+
+What the workflow needs about a model travels on its card (:mod:`symhyd.models.card`).
+Outside ``symhyd/models/`` and the paper's own code, no module imports
+``symhyd.models.hydraulic_cylinder`` or compares a value with a library model's name.
+Read from the source (AST), imports inside functions included.
+
+``PAPER_SPECIFIC`` lists the modules that are the paper's own experiment, figures and
+Remark 3 design (the D*A*P* grid, Table I, Figure 6): they may name the cylinder. The list
+is exact: a module that stops naming the cylinder must leave it, so it can only shrink.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1] / "symhyd"
+
+#: Allowed everywhere below these folders (the model library and the paper's package).
+ALLOWED_TREES = ("models", "paper", "report")
+
+#: The paper's own modules outside those trees (the paper's experiment and Remark 3).
+PAPER_SPECIFIC = {
+    "__init__.py",  # the front door still re-exports Theta and FIGURE2_THETA
+    "commands/derive.py",  # `symhyd derive` without --model prints the paper's scalings
+    "design/closed_loop.py",
+    "design/free_response.py",
+    "design/map_model.py",
+    "design/problem.py",
+    "design/search.py",
+    "design/settings.py",
+    "design/workflow.py",
+    "experiment/chunk.py",
+    "experiment/point.py",
+    "experiment/settings.py",
+    "experiment/setup.py",
+    "experiment/variants.py",
+    "identification/adapter.py",
+    "identification/synthetic.py",
+    "numeric/model_access.py",
+}
+
+LIBRARY_NAMES = {"cylinder"}
+
+
+def _offences(path: Path) -> list[str]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            if any("hydraulic_cylinder" in n for n in names):
+                out.append(f"line {node.lineno}: from {node.module} import ...")
+        elif isinstance(node, ast.Import):
+            if any("hydraulic_cylinder" in a.name for a in node.names):
+                out.append(f"line {node.lineno}: import {node.names[0].name}")
+        elif isinstance(node, ast.Compare):
+            consts = [
+                c.value
+                for c in [node.left, *node.comparators]
+                if isinstance(c, ast.Constant) and isinstance(c.value, str)
+            ]
+            for c in [node.left, *node.comparators]:
+                if isinstance(c, (ast.Tuple, ast.List, ast.Set)):
+                    consts += [
+                        e.value
+                        for e in c.elts
+                        if isinstance(e, ast.Constant) and isinstance(e.value, str)
+                    ]
+            if LIBRARY_NAMES.intersection(consts):
+                out.append(f"line {node.lineno}: compares with a model name")
+        elif isinstance(node, ast.Name) and node.id == "is_cylinder":
+            out.append(f"line {node.lineno}: is_cylinder")
+    return out
+
+
+def _generic_modules():
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.split("/")[0] in ALLOWED_TREES:
+            continue
+        yield rel, path
+
+
+def test_generic_layers_do_not_name_a_model():
+    offenders = {rel: o for rel, path in _generic_modules() if (o := _offences(path))}
+    new = {rel: o for rel, o in offenders.items() if rel not in PAPER_SPECIFIC}
+    assert not new, f"modules outside models/ and the paper's code name a model: {new}"
+
+
+def test_paper_specific_list_is_exact():
+    offenders = {rel for rel, path in _generic_modules() if _offences(path)}
+    stale = sorted(PAPER_SPECIFIC - offenders)
+    assert not stale, f"these modules no longer name a model; remove them from the list: {stale}"
+
+
+def test_the_meta_test_can_fail(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text(
+        "def f(model):\n"
+        "    from symhyd.models.hydraulic_cylinder.model import cylinder\n"
+        "    return model.name == 'cylinder'\n"
+    )
+    assert len(_offences(bad)) == 2
