@@ -48,6 +48,7 @@ msd2 = ModelCard(
         outputs={"q": (q, "m"), "v": (p / m, "m/s")},
     ),
     nominal={"m": 2.0, "c": 0.8, "k": 50.0, "k3": 400.0},
+    unity=("m", "k", "k3"),
 )
 
 osc = ModelCard(

@@ -6,6 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
+from symhyd.commands.model_option import add_model_option
+from symhyd.models import DEFAULT
+
 DESCRIPTION = """\
 Write an FMU of the model (FMI 2.0 or 3.0, Model Exchange and/or Co-Simulation):
 modelDescription.xml (every parameter under its own name with its SI unit and the card's
@@ -31,7 +34,9 @@ def add_parser(sub) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
+    add_model_option(
+        p, default=DEFAULT, what="parameters without a nominal value must be given by --theta"
+    )
     p.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default 2)")
     p.add_argument("--kind", default="both", choices=KINDS, help="interfaces (default both)")
     p.add_argument(
