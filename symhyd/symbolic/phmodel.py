@@ -351,8 +351,7 @@ class PortHamiltonianModel:
 
     @cached_property
     def u(self) -> sp.ImmutableMatrix:
-        """Input symbols as a column."""
-        # An explicit m×1 shape: with no inputs, Matrix([]) would be 0×0 and g u fail.
+        """Input symbols as a column (m×1; 0×1 for a model without inputs)."""
         return sp.ImmutableMatrix(len(self.inputs), 1, [v.symbol for v in self.inputs])
 
     @cached_property
