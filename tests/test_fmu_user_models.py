@@ -224,3 +224,21 @@ def test_user_model_nondimensional_fmu(model_file, tmp_path):
         X = np.column_stack([np.interp(t, r["time"], r[n]) for n in ("state.q", "state.p")])
         scale = np.max(np.abs(sol.y), axis=1)
         assert np.max(np.abs(X - sol.y.T) / scale) < 1e-6, kind
+
+
+def test_fmu_variable_names_that_collide_are_refused():
+    # A parameter named like an input's test-sine parameter: one line naming it, no FMU.
+    import sympy as sp
+
+    from symhyd.codegen.fmu.layout import fmu_layout
+    from symhyd.numeric.model_access import model_access
+
+    m, a = sp.symbols("m F_amplitude", positive=True)
+    q, p, F = sp.symbols("q p F", real=True)
+    model = symhyd.PortHamiltonianModel(
+        name="clash", states={q: "m", p: "kg*m/s"}, inputs={F: "N"},
+        parameters={m: "kg", a: "N/m"}, H=p**2 / (2 * m) + a * q**2 / 2,
+        J=sp.Matrix([[0, 1], [-1, 0]]), R=sp.zeros(2, 2), g=sp.Matrix([0, 1]),
+    )  # fmt: skip
+    with pytest.raises(ParameterError, match=r"\['F_amplitude'\] used twice"):
+        fmu_layout(model_access(model), theta={"m": 1.0, "F_amplitude": 2.0})
