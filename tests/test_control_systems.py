@@ -198,6 +198,10 @@ def test_two_input_linearization_equals_the_hand_derived_one(user_cards):
     # Gains per input: |G_qF(0)| = 1/k (a static force on the spring), |G_qw(0)| = c/k.
     g_F, g_w = (bode_gains(sys0, [1e-6], input=j)[0, 0] for j in (0, 1))
     assert g_F == pytest.approx(1 / k, rel=1e-9) and g_w == pytest.approx(c / k, rel=1e-6)
+    fig = bode_figure(sys0, np.logspace(-1, 1, 20), units=["m/(m/s)", "(m/s)/(m/s)"], input=1)
+    assert "|G_q| [m/(m/s)]" in [ax.get_ylabel() for ax in fig.axes]
+    with pytest.raises(ParameterError, match="input = 2"):
+        bode_gains(sys0, [1.0], input=2)
 
 
 def test_two_input_operating_point_and_nlsys(user_cards):

@@ -419,7 +419,7 @@ def bode_gains(sys, frequencies, input: int = 0) -> np.ndarray:
     return mag[:, input, :].T
 
 
-def bode_figure(sys, frequencies, *, units=None, title: str | None = None):
+def bode_figure(sys, frequencies, *, units=None, title: str | None = None, input: int = 0):
     """A Bode magnitude/phase figure of every output of ``sys`` (matplotlib Figure).
 
     Parameters
@@ -429,12 +429,18 @@ def bode_figure(sys, frequencies, *, units=None, title: str | None = None):
         f [Hz] or [1/t*].
     units : sequence of str, optional
         Unit of each output per unit input (axis labels), e.g. ``("Pa/m", ...)``.
+    title : str, optional
+        Figure title (default: the system's name).
+    input : int
+        Index of the input (default the first).
     """
     import matplotlib.pyplot as plt
 
     f = np.atleast_1d(np.asarray(frequencies, dtype=float))
     resp = sys.frequency_response(2.0 * math.pi * f)
-    mag, phase = np.asarray(resp.magnitude)[:, 0, :], np.asarray(resp.phase)[:, 0, :]
+    if not 0 <= input < sys.ninputs:
+        raise ParameterError(f"input = {input!r} is out of range: 0 .. {sys.ninputs - 1}")
+    mag, phase = np.asarray(resp.magnitude)[:, input, :], np.asarray(resp.phase)[:, input, :]
     names = sys.output_labels
     units = list(units) if units is not None else ["1"] * len(names)
     fig, axes = plt.subplots(2, len(names), figsize=(3.2 * len(names), 5), squeeze=False)
