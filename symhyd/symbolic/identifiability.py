@@ -18,8 +18,12 @@ the same input-output map as the model at θ with x = X x*, then t and u are not
 Each direction of the solution space, projected on δ, is an *unidentifiable family*:
 moving θ along exp(λ·δ) changes nothing that is measured. Only the equations (not the
 energy) take part: the input-output map is the ODE's. Diagonal symmetries are what the
-monomial structure can express; that no other (non-diagonal) symmetry exists is checked
-numerically beside it, by the rank of the Fisher information (``symhyd identify``).
+monomial structure can express; a model can have others (the two-compartment model's
+symmetry is not a scaling). So the verdict comes from the generic rank test of
+:mod:`symhyd.symbolic.identifiability_rank` (the rank of the output sensitivities at random
+points, exact mod a prime): "identifiable" only at full rank, otherwise the number of
+non-identifiable directions, how many the scaling families explain, and identifiable
+combinations for the others.
 
 A monomial g = Π θ_j^{e_j} (a group such as D*, a scale such as T_s) is identifiable
 exactly when e·δ = 0 for every family.
@@ -27,13 +31,14 @@ exactly when e·δ = 0 for every family.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from functools import cache
 
 import sympy as sp
 
 from symhyd.errors import ParameterError
+from symhyd.symbolic.identifiability_rank import RankTest, rank_test
 from symhyd.symbolic.monomial import monomial
 
 __all__ = [
@@ -114,9 +119,14 @@ class Identifiability:
     identifiable : tuple of str
         The others.
     must_fix : tuple of tuple of str
-        Minimal sets of parameters whose fixing makes θ identifiable (each set has one
-        parameter per family); empty when nothing needs fixing.
+        Minimal sets of parameters whose fixing makes θ identifiable (one parameter per
+        non-identifiable direction); empty when nothing needs fixing.
     parameter_names : tuple of str
+    rank : RankTest or None
+        The generic rank test (None when not run): it decides the verdict and finds the
+        directions that are not scalings.
+    known_states : tuple of str
+        States whose initial value is known.
     """
 
     measured: tuple
@@ -126,21 +136,45 @@ class Identifiability:
     identifiable: tuple
     must_fix: tuple
     parameter_names: tuple = field(default=())
+    rank: RankTest | None = None
+    known_states: tuple = ()
 
     @property
     def identifiable_theta(self) -> bool:
-        return not self.families
+        """θ locally identifiable: no scaling family and full rank."""
+        return not self.families and (self.rank is None or self.rank.identifiable)
+
+    @property
+    def verdict(self) -> str:
+        """``"identifiable"`` or ``"not identifiable: k direction(s)"``."""
+        if self.rank is not None:
+            return self.rank.verdict
+        k = len(self.families)
+        return "identifiable" if not k else f"not identifiable: {k} direction(s)"
+
+    @property
+    def nonscaling_parameters(self) -> tuple:
+        """Parameters that move along a direction no scaling family explains (only the
+        rank test sees them)."""
+        if self.rank is None or not self.rank.nonscaling_directions:
+            return ()
+        return tuple(n for n in self.unidentifiable if n in self.rank.unidentifiable)
 
     def family_vectors(self) -> list[list[sp.Rational]]:
         """Families as exponent vectors in the order of ``parameter_names``."""
         return [[f.get(n, sp.Integer(0)) for n in self.parameter_names] for f in self.families]
 
     def is_identifiable(self, exponents: dict) -> bool:
-        """Whether Π θ_j^{e_j} (``exponents``: name -> exponent) is identifiable."""
-        return all(
+        """Whether Π θ_j^{e_j} (``exponents``: name -> exponent) is identifiable: invariant
+        along every scaling family and along every direction of the rank test."""
+        scal = all(
             sum(sp.Rational(e) * f.get(n, 0) for n, e in exponents.items()) == 0
             for f in self.families
         )
+        if not scal or self.rank is None:
+            return scal
+        known = {n: e for n, e in exponents.items() if n in self.rank.parameters}
+        return self.rank.is_identifiable({n: sp.nsimplify(e) for n, e in known.items()})
 
     def as_dict(self) -> dict:
         return {
@@ -149,18 +183,26 @@ class Identifiability:
             "unidentifiable": [{n: _num(e) for n, e in f.items()} for f in self.families],
             "unidentifiable_parameters": list(self.unidentifiable),
             "must_fix_one_of": [list(s) for s in self.must_fix],
+            "verdict": self.verdict,
+            "rank_test": None if self.rank is None else self.rank.as_dict(),
         }
 
     def describe(self) -> str:
-        """One plain sentence per family."""
+        """The verdict, one plain sentence per scaling family, and the rank test."""
+        meas = ", ".join(self.measured)
+        rank_text = "" if self.rank is None else " " + self.rank.describe()
+        if self.identifiable_theta:
+            return f"θ is locally structurally identifiable from {meas}.{rank_text}"
+        head = f"θ from {meas}: {self.verdict}."
+        fix = "; or ".join("fix " + " and ".join(s) for s in self.must_fix[:6])
+        fix_text = f" To determine the rest: {fix}." if fix else ""
         if not self.families:
-            return f"θ is structurally identifiable from {', '.join(self.measured)}."
+            return head + rank_text + fix_text
         out = []
         for f in self.families:
             terms = " ".join(f"{n}^{_fmt(e)}" for n, e in f.items())
-            out.append(f"θ → θ·λ^e with ({terms}) leaves {', '.join(self.measured)} unchanged")
-        fix = "; or ".join("fix " + " and ".join(s) for s in self.must_fix[:6])
-        return "; ".join(out) + f". To determine the rest: {fix}."
+            out.append(f"θ → θ·λ^e with ({terms}) leaves {meas} unchanged")
+        return head + " " + "; ".join(out) + "." + rank_text + fix_text
 
 
 def _num(e):
@@ -180,8 +222,12 @@ def structural_identifiability(
     measured: Iterable[str] = ("s", "p_plus", "p_minus"),
     fixed: Iterable[str] = (),
     model=None,
+    *,
+    known_states: Iterable[str] | Mapping | None = None,
+    rank: bool = True,
 ) -> Identifiability:
-    """Unidentifiable families of θ for the given measured outputs (exact, rational).
+    """Structural identifiability of θ from the measured outputs: the scaling families in
+    closed form and the verdict of the generic rank test.
 
     Parameters
     ----------
@@ -191,6 +237,12 @@ def structural_identifiability(
         Parameter names held at known values (e.g. ``("A+",)`` from the drawing).
     model : optional
         The model (default: the paper's cylinder).
+    known_states : iterable of str or mapping name -> value, optional
+        States whose initial value is known (generic values, or the given exact values);
+        default: every initial state unknown (estimated, as ``symhyd identify`` does).
+    rank : bool
+        Run the generic rank test (default). Without it only scalings are looked for
+        and the verdict says nothing about other symmetries.
 
     Returns
     -------
@@ -199,7 +251,14 @@ def structural_identifiability(
     Raises
     ------
     ParameterError
-        Unknown output or parameter names, or no output at all.
+        Unknown output, parameter or state names, no output at all, or a term the exact
+        rank test cannot evaluate.
+
+    Examples
+    --------
+    >>> r = structural_identifiability(("s", "p_plus", "p_minus"))
+    >>> r.verdict, r.must_fix[0]
+    ('not identifiable: 1 direction', ('M',))
     """
     model = _model(model)
     measured = tuple(dict.fromkeys(measured))
@@ -214,21 +273,75 @@ def structural_identifiability(
     bad = [n for n in fixed if n not in names]
     if bad:
         raise ParameterError(f"fix: unknown parameter name(s) {bad}; allowed {list(names)}")
-    families = _families(model, tuple(sorted(measured)), tuple(sorted(fixed)))
-    moving = tuple(n for n in names if any(f.get(n, 0) != 0 for f in families))
+    known = _known_key(model, known_states)
+    # A known non-zero x(0) pins that state's scale; a known zero does not.
+    pinned = tuple(sorted(n for n, v in known if v is None or v != 0))
+    families = _families(model, tuple(sorted(measured)), tuple(sorted(fixed)), pinned)
+    moving = [n for n in names if any(f.get(n, 0) != 0 for f in families)]
+    must_fix = fix_candidates(families, names) if families else ()
+    rt = None
+    if rank:
+        fam_key = tuple(tuple(sorted(f.items())) for f in families)
+        rt = _rank(model, tuple(sorted(measured)), tuple(sorted(fixed)), known, fam_key)
+        rt = replace(rt, measured=measured)
+        moving += [n for n in rt.unidentifiable if n not in moving]
+        moving = [n for n in names if n in moving]
+        if rt.nonscaling_directions:
+            must_fix = _rank_fix(model, measured, fixed, known, rt)
     return Identifiability(
         measured=measured,
         fixed=fixed,
         families=families,
-        unidentifiable=moving,
+        unidentifiable=tuple(moving),
         identifiable=tuple(n for n in names if n not in moving),
-        must_fix=fix_candidates(families, names) if families else (),
+        must_fix=must_fix,
         parameter_names=names,
+        rank=rt,
+        known_states=tuple(n for n, _ in known),
     )
 
 
+def _known_key(model, known) -> tuple:
+    if known is None:
+        return ()
+    items = known.items() if isinstance(known, Mapping) else ((n, None) for n in known)
+    out = []
+    for n, v in items:
+        if n not in model.state_names:
+            raise ParameterError(
+                f"known_states: unknown state {n!r}; allowed {list(model.state_names)}"
+            )
+        out.append((n, None if v is None else sp.nsimplify(v)))
+    return tuple(sorted(out, key=lambda t: t[0]))
+
+
 @cache
-def _families(model, measured: tuple, fixed: tuple) -> tuple:
+def _rank(model, measured: tuple, fixed: tuple, known: tuple, families: tuple) -> RankTest:
+    kn = {n: v for n, v in known}
+    return rank_test(model, measured, fixed, kn, [dict(f) for f in families])
+
+
+#: Largest number of fixing sets tried by the rank test when a direction is not a scaling.
+_MAX_FIX_TRIALS = 40
+
+
+def _rank_fix(model, measured, fixed, known, rt: RankTest) -> tuple:
+    """Minimal sets of moving parameters whose fixing gives full rank (rank test)."""
+    import itertools
+
+    k = rt.directions
+    out = []
+    combos = itertools.combinations(rt.unidentifiable, k)
+    for combo in itertools.islice(combos, _MAX_FIX_TRIALS):
+        kn = {n: v for n, v in known}
+        r = rank_test(model, measured, tuple(fixed) + combo, kn, combinations=False)
+        if r.identifiable:
+            out.append(combo)
+    return tuple(out)
+
+
+@cache
+def _families(model, measured: tuple, fixed: tuple, known: tuple = ()) -> tuple:
     from symhyd.symbolic.matching import scale_symbols
     from symhyd.symbolic.scaling import primed_symbols
 
@@ -264,6 +377,9 @@ def _families(model, measured: tuple, fixed: tuple) -> tuple:
     for name in fixed:
         j = names.index(name)
         rows.append([1 if i == index[th_p[j]] else 0 for i in range(n)])
+    for name in known:  # a known x(0) ≠ 0 cannot be rescaled: X = 1
+        Xs = S.X[model.state_names.index(name)]
+        rows.append([1 if i == index[Xs] else 0 for i in range(n)])
     K = sp.Matrix(rows)
     null = K.nullspace()
     if not null:

@@ -1,0 +1,636 @@
+"""Generic local structural identifiability: the rank of the output sensitivities.
+
+The scaling analysis of :mod:`symhyd.symbolic.identifiability` finds the diagonal
+symmetries θ → θ·λ^e in closed form, but a model can have others (the two-compartment
+model's is not a scaling). This module decides local identifiability for any rational or
+algebraic model by the test of Sedoglavic, SIAN and StructuralIdentifiability.jl:
+
+* the unknowns are the free parameters θ and the unknown initial states x(0);
+* the Taylor coefficients y_k = y^(k)(0)/k! of the measured outputs are functions of
+  the unknowns, of the known values and of the input's derivatives u^(j)(0);
+* θ is locally identifiable exactly when the Jacobian J = ∂(y_0, ..., y_K)/∂(x(0), θ)
+  has rank rank(∂y/∂x(0)) + dim θ over the field of rational functions; the number of
+  non-identifiable directions is dim θ − (rank J − rank ∂y/∂x(0)). Orders up to
+  K = dim x(0)-unknowns + dim θ suffice (the rank grows at every order until it stops).
+
+J is evaluated exactly, modulo p = 2^61 − 1, at random points (x(0), θ, u^(j)(0)).
+A rank at a point is never above the generic rank, so **full rank proves local
+identifiability**. A deficient rank is generic unless the point is a root of a non-zero
+minor: by Schwartz–Zippel that probability is at most D/p per point, D a bound on the
+minor's degree (:func:`degree_bound`); the test uses several independent points.
+
+On a switched model (Piecewise in the inputs, the cylinder's orifice) each branch with
+every input non-zero is tested on its own analytic right-hand side; θ is reported
+identifiable only when it is identifiable on every such branch.
+"""
+
+from __future__ import annotations
+
+import itertools
+import random
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import sympy as sp
+
+from symhyd.errors import ParameterError
+from symhyd.symbolic.modp import (
+    PRIME,
+    SingularPoint,
+    inv,
+    nullspace,
+    rank,
+    rational_mod,
+    reconstruct,
+)
+from symhyd.symbolic.taylor_modp import UnsupportedExpression, series_jacobian
+
+__all__ = ["BranchRank", "RankTest", "rank_test", "degree_bound"]
+
+#: Independent random points per branch.
+DEFAULT_POINTS = 2
+#: Search identifiable polynomial combinations up to this degree (non-scaling directions).
+COMBINATION_DEGREE = 2
+_MAX_COMBINATION_PARAMS = 8
+
+
+@dataclass(frozen=True)
+class BranchRank:
+    """The rank test on one branch.
+
+    Attributes
+    ----------
+    branch : str
+        Branch label (``"all"`` for a model without switches).
+    rank : int
+        Rank of J over the unknowns (maximum over the points).
+    rank_states : int
+        Rank of the columns of the unknown initial states alone.
+    directions : int
+        Non-identifiable directions in θ: ``len(parameters) − (rank − rank_states)``.
+    orders : int
+        Highest Taylor order used.
+    """
+
+    branch: str
+    rank: int
+    rank_states: int
+    directions: int
+    orders: int
+
+
+@dataclass(frozen=True)
+class RankTest:
+    """Result of the generic rank test (see the module docstring).
+
+    Attributes
+    ----------
+    measured, fixed : tuple of str
+        Outputs measured; parameters known.
+    known_states : tuple of str
+        States whose initial value is known (generic or given values).
+    parameters : tuple of str
+        The free parameters tested, in model order.
+    unknown_states : tuple of str
+    directions : int
+        Non-identifiable directions in θ (worst branch); 0 means identifiable.
+    scaling_directions : int
+        How many of them the scaling families explain.
+    unidentifiable : tuple of str
+        Parameters that move along some direction (no interval may be given for them).
+    branch : str
+        The branch the directions refer to (the worst).
+    branches : tuple of BranchRank
+    points : int
+        Random points per branch.
+    degree : int
+        Degree bound D of the minors in the random coordinates.
+    error_bound : float
+        Probability bound that a reported deficiency is not generic (all points unlucky):
+        (c·D/p)^points, c = 4^(number of square roots) for the root condition.
+    null_log : tuple
+        At the best point: basis of the θ-directions in log coordinates (residues,
+        ``d log θ_j``), and the θ residues; used by :meth:`is_identifiable`.
+    monomials : tuple of dict
+        Identifiable monomials Π θ_j^{e_j} (exponents by name) spanning the lattice,
+        when there are non-scaling directions.
+    combinations : tuple of str
+        Identifiable combinations found (polynomials up to degree 2 that the monomials
+        and their products do not give), when there are non-scaling directions.
+    notes : tuple of str
+        What was not checked or could not be found.
+    """
+
+    measured: tuple
+    fixed: tuple
+    known_states: tuple
+    parameters: tuple
+    unknown_states: tuple
+    directions: int
+    scaling_directions: int
+    unidentifiable: tuple
+    branch: str
+    branches: tuple
+    points: int
+    degree: int
+    error_bound: float
+    null_log: tuple = field(default=(), repr=False)
+    monomials: tuple = ()
+    combinations: tuple = ()
+    notes: tuple = ()
+
+    @property
+    def identifiable(self) -> bool:
+        """Full rank on every branch: θ is locally identifiable (proved, not sampled)."""
+        return self.directions == 0
+
+    @property
+    def nonscaling_directions(self) -> int:
+        return self.directions - self.scaling_directions
+
+    @property
+    def verdict(self) -> str:
+        """``"identifiable"`` or ``"not identifiable: k direction(s)"``."""
+        if self.identifiable:
+            return "identifiable"
+        k = self.directions
+        return f"not identifiable: {k} direction{'s' if k != 1 else ''}"
+
+    def is_identifiable(self, exponents: Mapping) -> bool:
+        """Whether Π θ_j^{e_j} is locally identifiable (``exponents``: name -> exponent);
+        a parameter not tested (fixed) counts as known."""
+        vecs = self.null_log
+        if not vecs:
+            return True
+        e = [rational_mod(exponents.get(n, 0)) for n in self.parameters]
+        return all(sum(a * b for a, b in zip(e, v, strict=True)) % PRIME == 0 for v in vecs)
+
+    def describe(self) -> str:
+        """A few plain sentences: the verdict, what explains it, the bound."""
+        meas = ", ".join(self.measured)
+        x0 = (
+            f"x(0) known for {', '.join(self.known_states)}"
+            if self.known_states
+            else "x(0) unknown"
+        )
+        head = f"rank test ({x0}; {len(self.branches)} branch(es)): θ from {meas} is "
+        if self.identifiable:
+            return head + "locally identifiable (full rank, proved at the sample points)."
+        k, ks = self.directions, self.scaling_directions
+        out = head + f"{self.verdict} (branch {self.branch})"
+        out += f"; {ks} explained by the scaling families"
+        if self.nonscaling_directions:
+            out += f", {self.nonscaling_directions} not a scaling"
+        out += f"; moving: {', '.join(self.unidentifiable)}."
+        combos = [_monomial_text(m) for m in self.monomials] + list(self.combinations)
+        if combos and self.nonscaling_directions:
+            out += f" Identifiable combinations: {', '.join(combos)}."
+        out += f" (P(deficiency not generic) <= {self.error_bound:.1e}.)"
+        del k
+        return out
+
+    def as_dict(self) -> dict:
+        return {
+            "verdict": self.verdict,
+            "directions": self.directions,
+            "scaling_directions": self.scaling_directions,
+            "nonscaling_directions": self.nonscaling_directions,
+            "unidentifiable_parameters": list(self.unidentifiable),
+            "known_initial_states": list(self.known_states),
+            "branch": self.branch,
+            "branches": [
+                {"branch": b.branch, "rank": b.rank, "directions": b.directions}
+                for b in self.branches
+            ],
+            "identifiable_monomials": [_monomial_text(m) for m in self.monomials],
+            "identifiable_combinations": list(self.combinations),
+            "points": self.points,
+            "prime": PRIME,
+            "degree_bound": self.degree,
+            "error_bound": self.error_bound,
+            "notes": list(self.notes),
+        }
+
+
+def _monomial_text(m: Mapping) -> str:
+    parts = []
+    for n, e in m.items():
+        parts.append(n if e == 1 else f"{n}^{e}" if e > 0 else f"{n}^({e})")
+    return "*".join(parts)
+
+
+# --------------------------------------------------------------------------------------
+# The test
+# --------------------------------------------------------------------------------------
+def rank_test(
+    model,
+    measured: Iterable[str],
+    fixed: Iterable[str] = (),
+    known_states: Iterable[str] | Mapping | None = None,
+    families: Sequence[Mapping] = (),
+    *,
+    points: int = DEFAULT_POINTS,
+    seed: int = 0,
+    combinations: bool = True,
+) -> RankTest:
+    """Generic local identifiability of θ by the rank of the output sensitivities.
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel
+    measured : iterable of str
+        Output names of the model.
+    fixed : iterable of str
+        Parameters known a priori (held at generic known values).
+    known_states : iterable of str or mapping name -> value, optional
+        States whose initial value is known: names (generic known values) or a mapping
+        to exact values (e.g. ``{"x": 0}``). Default: every x(0) unknown.
+    families : sequence of mapping
+        Scaling families (name -> exponent) from the closed-form analysis, to say which
+        directions they explain.
+    points : int
+        Independent random points per branch.
+    seed : int
+        Seed of the points (the verdict does not depend on it except with probability
+        ``error_bound``).
+    combinations : bool
+        Search identifiable combinations when there are non-scaling directions.
+
+    Returns
+    -------
+    RankTest
+
+    Raises
+    ------
+    ParameterError
+        Unknown names, or a term the exact test cannot evaluate (exp, sin, ...).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from symhyd.symbolic.phmodel import PortHamiltonianModel
+    >>> a, b = sp.symbols("a b", positive=True)
+    >>> x, u = sp.symbols("x u", real=True)
+    >>> m = PortHamiltonianModel(name="decay", states={x: "m"}, inputs={u: "m/s"},
+    ...     parameters={a: "1/s", b: "1"}, H=sp.Integer(0), J=sp.zeros(1, 1),
+    ...     R=sp.zeros(1, 1), g=sp.Matrix([b]), drift=sp.Matrix([-a * x]))
+    >>> rank_test(m, ["x"]).verdict
+    'identifiable'
+    """
+    if not isinstance(points, int) or not 1 <= points <= 20:
+        raise ParameterError(f"points = {points!r} is out of range: an integer in [1, 20]")
+    measured = tuple(dict.fromkeys(measured))
+    fixed = tuple(dict.fromkeys(fixed))
+    outs = {n: e for n, e, _ in model.outputs}
+    bad = [n for n in measured if n not in outs]
+    if bad or not measured:
+        raise ParameterError(f"outputs: unknown or no name(s) {bad}; allowed {list(outs)}")
+    names = tuple(model.parameter_names)
+    bad = [n for n in fixed if n not in names]
+    if bad:
+        raise ParameterError(f"fix: unknown parameter name(s) {bad}; allowed {list(names)}")
+    known = _known_states(model, known_states)
+    x = tuple(model.x)
+    sym = dict(zip(model.state_names, x, strict=True))
+    theta = tuple(model.theta)
+    free = tuple(s for n, s in zip(names, theta, strict=True) if n not in fixed)
+    free_names = tuple(n for n in names if n not in fixed)
+    unknown_x = tuple(s for n, s in sym.items() if n not in known)
+    columns = unknown_x + free
+    orders = len(columns)
+    rng = random.Random(seed)
+
+    results, best_null, best_theta, n_roots, deg = [], None, None, 0, 0
+    for br in model.moving_branches:
+        f = [br.apply(e) for e in model.rhs_on(br)]
+        h = [br.apply(outs[n]) for n in measured]
+        try:
+            d, roots = degree_bound(f, h, x, theta, tuple(model.u), len(columns), orders)
+        except UnsupportedExpression as exc:
+            raise ParameterError(f"identifiability rank test: {exc}") from None
+        deg, n_roots = max(deg, d), max(n_roots, roots)
+        best = None
+        for _ in range(points):
+            J, pt = _jacobian_at(f, h, x, theta, tuple(model.u), columns, known, sym, orders, rng)
+            r = rank(J)
+            rs = rank([row[: len(unknown_x)] for row in J]) if unknown_x else 0
+            if best is None or r > best[0]:
+                best = (r, rs, J, pt)
+        r, rs, J, pt = best
+        k = len(free) - (r - rs)
+        results.append((BranchRank(br.label, r, rs, k, orders), J, pt))
+    worst_i = max(range(len(results)), key=lambda i: results[i][0].directions)
+    worst, J, pt = results[worst_i]
+    best_null, best_theta = _theta_null(J, len(unknown_x), [pt[s] for s in free])
+    k = worst.directions
+    fam_vecs = [[rational_mod(fa.get(n, 0)) for n in free_names] for fa in families]
+    in_null = [v for v in fam_vecs if rank(best_null + [v]) == rank(best_null)]
+    k_scaling = rank(in_null) if in_null else 0
+    notes = []
+    if len(in_null) < len(fam_vecs):
+        notes.append("a scaling family is not a null direction of the rank test (inconsistent)")
+    moving = tuple(n for j, n in enumerate(free_names) if any(v[j] for v in best_null))
+    eps = min(1.0, (4**n_roots) * deg / PRIME) ** points if k else 0.0
+    monos, combos = (), ()
+    if k and k > k_scaling and combinations:
+        if len(free) > _MAX_COMBINATION_PARAMS:
+            notes.append(
+                f"identifiable combinations not searched ({len(free)} free parameters > "
+                f"{_MAX_COMBINATION_PARAMS})"
+            )
+        else:
+            br = model.moving_branches[worst_i]
+            f = [br.apply(e) for e in model.rhs_on(br)]
+            h = [br.apply(outs[n]) for n in measured]
+            monos, combos, note = _combinations(
+                f, h, x, theta, tuple(model.u), columns, known, sym, orders, rng, free_names, k
+            )
+            if note:
+                notes.append(note)
+    return RankTest(
+        measured=measured,
+        fixed=fixed,
+        known_states=tuple(known),
+        parameters=free_names,
+        unknown_states=tuple(str(s) for s in unknown_x),
+        directions=k,
+        scaling_directions=k_scaling,
+        unidentifiable=moving,
+        branch=worst.branch,
+        branches=tuple(b for b, _, _ in results),
+        points=points,
+        degree=deg,
+        error_bound=eps,
+        null_log=tuple(tuple(v) for v in best_null),
+        monomials=monos,
+        combinations=combos,
+        notes=tuple(notes),
+    )
+
+
+def _known_states(model, known) -> dict:
+    """name -> exact residue or None (generic)."""
+    if known is None:
+        return {}
+    names = model.state_names
+    items = known.items() if isinstance(known, Mapping) else ((n, None) for n in known)
+    out = {}
+    for n, v in items:
+        if n not in names:
+            raise ParameterError(f"known_states: unknown state {n!r}; allowed {list(names)}")
+        out[n] = None if v is None else rational_mod(sp.nsimplify(v))
+    return out
+
+
+def _draw(rng) -> int:
+    return rng.randrange(1, PRIME)
+
+
+def _jacobian_at(f, h, x, theta, inputs, columns, known, sym, orders, rng):
+    """J (rows: order × output, columns: unknowns) at a fresh random point."""
+    for _ in range(200):
+        pt = {s: _draw(rng) for s in theta}
+        for n, s in sym.items():
+            v = known.get(n)
+            pt[s] = _draw(rng) if v is None else v
+        useries = {u: [_draw(rng) for _ in range(orders + 1)] for u in inputs}
+        try:
+            rows = []
+            for block in series_jacobian(f, h, x, theta, inputs, columns, pt, useries, orders):
+                rows.extend(block)
+                if rank(rows) == len(columns):
+                    break  # full rank: no need for higher orders
+            return rows, pt
+        except SingularPoint:
+            continue  # the point divides by zero or a radicand is not a square: redraw
+        except UnsupportedExpression as exc:
+            raise ParameterError(f"identifiability rank test: {exc}") from None
+    raise ParameterError(
+        "identifiability rank test: no admissible random point in 200 draws "
+        "(a denominator or a radicand vanishes identically?)"
+    )
+
+
+def _theta_null(J, n_x, theta_vals):
+    """Basis of the θ-projection of ker J, in log coordinates (d log θ_j = dθ_j / θ_j)."""
+    m = len(J[0]) if J else n_x + len(theta_vals)
+    N = nullspace(J, m)
+    proj = [[v[n_x + j] * inv(theta_vals[j]) % PRIME for j in range(len(theta_vals))] for v in N]
+    proj = [v for v in proj if any(v)]
+    # An independent basis of the projection.
+    from symhyd.symbolic.modp import rref
+
+    basis = rref(proj)[0] if proj else []
+    return [list(v) for v in basis], theta_vals
+
+
+# --------------------------------------------------------------------------------------
+# The degree bound
+# --------------------------------------------------------------------------------------
+def degree_bound(f, h, x, theta, inputs, n_columns: int, orders: int) -> tuple[int, int]:
+    """A bound D on the degree of the minors of J, and the number of square roots.
+
+    Each square root √b becomes a state w (w' = ḃ/(2w)), so the system is rational,
+    f = F/G and h = H/G over one denominator G. Then y^(k) = N_k/G^(2k+1) with
+    deg N_k ≤ deg H + k·δ, δ = max(deg G + deg F − 1, 2 deg G), each Jacobian entry has a
+    numerator of degree ≤ deg N_k + deg G − 1, and an r×r minor one of degree
+    ≤ r·(deg H + deg G − 1 + K δ). Returns (that bound with r = n_columns, #roots).
+    """
+    roots: dict = {}
+    u1 = {u: sp.Symbol(f"_{u}_dot") for u in inputs}
+
+    def lift(e):
+        e = sp.sympify(e)
+        for p in sorted(e.atoms(sp.Pow), key=sp.count_ops):
+            if p.exp.is_Rational and p.exp.q == 2:
+                b = p.base
+                if b not in roots:
+                    roots[b] = sp.Dummy("w")
+        return e.replace(
+            lambda a: a.is_Pow and a.exp.is_Rational and a.exp.q == 2 and a.base in roots,
+            lambda a: roots[a.base] ** int(2 * a.exp),
+        )
+
+    F = [lift(e) for e in f]
+    H = [lift(e) for e in h]
+    for e in F + H:
+        for a in sp.preorder_traversal(e):
+            if isinstance(a, sp.Function) or (a.is_Pow and not a.exp.is_Rational):
+                raise UnsupportedExpression(
+                    f"{a}: the exact rank test handles rational and square-root terms only"
+                )
+    sub = dict(zip(x, F, strict=True))
+    for b, w in list(roots.items()):
+        bl = lift(b)
+        bdot = sum(sp.diff(bl, xi) * sub[xi] for xi in x)
+        bdot += sum(sp.diff(bl, u) * u1[u] for u in inputs)
+        F.append(bdot / (2 * w))
+    gens = list(x) + list(roots.values()) + list(theta) + list(inputs) + list(u1.values())
+    nums, dens = [], []
+    for e in F + H:
+        nmr, dnm = sp.fraction(sp.together(e))
+        nums.append(nmr)
+        dens.append(dnm)
+    G = sp.Integer(1)
+    for dnm in dens:
+        G = sp.lcm(G, dnm)
+
+    def deg(e):
+        e = sp.expand(e)
+        return 0 if e == 0 else sp.Poly(e, *gens).total_degree()
+
+    dG = deg(G)
+    scaled = [sp.cancel(nm * G / dn) for nm, dn in zip(nums, dens, strict=True)]
+    dF = max((deg(e) for e in scaled[: len(F)]), default=0)
+    dH = max((deg(e) for e in scaled[len(F) :]), default=0)
+    delta = max(dG + dF - 1, 2 * dG, 1)
+    dB = max((deg(b) for b in roots), default=0)
+    D = n_columns * (dH + dG - 1 + orders * delta)
+    # √b → w: the norm over the 2^r sign choices has degree ≤ 2^r D max(1, deg b / 2).
+    D = max(D, 1) * (2 ** len(roots)) * max(1, (dB + 1) // 2)
+    return int(D), len(roots)
+
+
+# --------------------------------------------------------------------------------------
+# Identifiable combinations
+# --------------------------------------------------------------------------------------
+def _combinations(f, h, x, theta, inputs, columns, known, sym, orders, rng, free_names, k):
+    """Identifiable monomials and low-degree polynomial combinations of the free θ.
+
+    A function q(θ) is locally identifiable when ∇q·v = 0 for every direction v at
+    every point: linear conditions on q's coefficients, collected at random points,
+    solved mod p and mapped back to rationals, then checked at fresh points.
+    """
+    n_x = len(columns) - len(free_names)
+    free = columns[n_x:]
+    npar = len(free)
+    monos = [
+        c
+        for d in range(1, COMBINATION_DEGREE + 1)
+        for c in itertools.combinations_with_replacement(range(npar), d)
+    ]
+    need_points = (len(monos) + npar) // max(k, 1) + 3
+    samples = []  # (theta residues, raw directions)
+    for _ in range(need_points + 2):
+        J, pt = _jacobian_at(f, h, x, theta, inputs, columns, known, sym, orders, rng)
+        th = [pt[s] for s in free]
+        logs, _ = _theta_null(J, n_x, th)
+        raw = [[v[j] * th[j] % PRIME for j in range(npar)] for v in logs]
+        samples.append((th, logs, raw))
+    check, samples = samples[-2:], samples[:-2]
+
+    # Monomials: integer e with e·v_log = 0 at every point.
+    rows = [v for _, logs, _ in samples for v in logs]
+    mono_basis = _rational_basis(nullspace(rows, npar))
+    monomials = []
+    for vec in mono_basis:
+        den = 1
+        for q in vec:
+            den = den * q.denominator // _gcd(den, q.denominator)
+        ints = [int(q * den) for q in vec]
+        g = 0
+        for v in ints:
+            g = _gcd(g, abs(v))
+        ints = [v // g for v in ints] if g else ints
+        if ints and next(v for v in ints if v) < 0:
+            ints = [-v for v in ints]
+        monomials.append({free_names[j]: ints[j] for j in range(npar) if ints[j]})
+
+    # Polynomials of degree <= COMBINATION_DEGREE: coefficients c with Σ c_m ∇m·v = 0.
+    def grad_dot(mono, th, v):
+        acc = 0
+        for pos, j in enumerate(mono):
+            rest = 1
+            for i2, j2 in enumerate(mono):
+                if i2 != pos:
+                    rest = rest * th[j2] % PRIME
+            acc += rest * v[j]
+        return acc % PRIME
+
+    syms = [sp.Symbol(n) for n in free_names]
+    span = [sp.Mul(*[syms[j] ** e for j, e in enumerate(_vec(m, free_names))]) for m in monomials]
+    span = [q for q in span if q.is_polynomial(*syms) and _degree(q, syms) <= COMBINATION_DEGREE]
+    chosen = []
+    for d in range(1, COMBINATION_DEGREE + 1):
+        cand = [mo for mo in monos if len(mo) <= d]
+        rows = [[grad_dot(mo, th, v) for mo in cand] for th, _, raw in samples for v in raw]
+        polys = [
+            sp.expand(
+                sum(
+                    sp.Rational(c.numerator, c.denominator) * sp.Mul(*[syms[j] for j in mo])
+                    for c, mo in zip(vec, cand, strict=True)
+                )
+            )
+            for vec in _rational_basis(nullspace(rows, len(cand)))
+        ]
+        for q in sorted(polys, key=lambda q: (len(q.as_ordered_terms()), str(q))):
+            if _independent([q], monos, syms, span):
+                chosen.append(q)
+                span.append(q)
+        # Products of what is known are known: not new combinations of the next degree.
+        span += [sp.expand(a * b) for a, b in itertools.product(span, repeat=2)]
+        span = [q for q in span if _degree(q, syms) <= COMBINATION_DEGREE]
+    # Check every answer at fresh points.
+    for th, _, raw in check:
+        for q in chosen:
+            coeffs = _coeff_vec(q, monos, syms)
+            for v in raw:
+                val = sum(
+                    rational_mod(c) * grad_dot(mo, th, v)
+                    for c, mo in zip(coeffs, monos, strict=True)
+                )
+                if val % PRIME:
+                    return (
+                        tuple(monomials),
+                        (),
+                        "identifiable combinations failed a fresh-point check",
+                    )
+    return tuple(monomials), tuple(str(q) for q in chosen), None
+
+
+def _degree(q, syms) -> int:
+    return sp.Poly(q, *syms).total_degree()
+
+
+def _gcd(a, b):
+    while b:
+        a, b = b, a % b
+    return a
+
+
+def _vec(m, names):
+    return [m.get(n, 0) for n in names]
+
+
+def _rational_basis(vectors):
+    out = []
+    for v in vectors:
+        q = [reconstruct(a) for a in v]
+        if any(c is None for c in q):
+            continue
+        out.append([Fraction(c) for c in q])
+    return out
+
+
+def _coeff_vec(p_, monos, syms):
+    poly = sp.Poly(p_, *syms)
+    out = []
+    for mo in monos:
+        e = [0] * len(syms)
+        for j in mo:
+            e[j] += 1
+        out.append(sp.Rational(poly.coeff_monomial(tuple(e))))
+    return out
+
+
+def _independent(cands, monos, syms, span):
+    """The candidates that raise the rank of ``span`` (in order)."""
+    rows = [[rational_mod(c) for c in _coeff_vec(p_, monos, syms)] for p_ in span]
+    out = []
+    for p_ in cands:
+        row = [rational_mod(c) for c in _coeff_vec(p_, monos, syms)]
+        if rank(rows + [row]) > (rank(rows) if rows else 0):
+            rows.append(row)
+            out.append(p_)
+    return out
