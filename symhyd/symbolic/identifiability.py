@@ -31,6 +31,7 @@ exactly when e·δ = 0 for every family.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cache
@@ -276,13 +277,21 @@ def structural_identifiability(
     known = _known_key(model, known_states)
     # A known non-zero x(0) pins that state's scale; a known zero does not.
     pinned = tuple(sorted(n for n, v in known if v is None or v != 0))
-    families = _families(model, tuple(sorted(measured)), tuple(sorted(fixed)), pinned)
+    try:
+        families = _families(model, tuple(sorted(measured)), tuple(sorted(fixed)), pinned)
+        scaling_ok = True
+    except sp.ShapeError:
+        # The scaled equations cannot be formed for this model (a model without inputs,
+        # issue 22 item 3): no closed-form families; the rank test still decides.
+        families, scaling_ok = (), False
     moving = [n for n in names if any(f.get(n, 0) != 0 for f in families)]
     must_fix = fix_candidates(families, names) if families else ()
     rt = None
     if rank:
         fam_key = tuple(tuple(sorted(f.items())) for f in families)
         rt = _rank(model, tuple(sorted(measured)), tuple(sorted(fixed)), known, fam_key)
+        if not scaling_ok:
+            rt = replace(rt, scaling_checked=False)
         rt = replace(rt, measured=measured)
         moving += [n for n in rt.unidentifiable if n not in moving]
         moving = [n for n in names if n in moving]
@@ -394,7 +403,7 @@ def _families(model, measured: tuple, fixed: tuple, known: tuple = ()) -> tuple:
             continue
         den = sp.ilcm(*[sp.Rational(e).q for e in v])
         v = [sp.Rational(e) * den for e in v]
-        g = sp.igcd(*[int(e) for e in v if e != 0])
+        g = math.gcd(*[int(e) for e in v if e != 0])
         v = [e / g for e in v]
         fams.append({names[j]: v[j] for j in range(len(v)) if v[j] != 0})
     return tuple(fams)

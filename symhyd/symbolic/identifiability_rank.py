@@ -120,6 +120,9 @@ class RankTest:
         and their products do not give), when there are non-scaling directions.
     notes : tuple of str
         What was not checked or could not be found.
+    scaling_checked : bool
+        False when the closed-form scaling analysis could not run: then
+        ``scaling_directions`` is 0 but says nothing.
     """
 
     measured: tuple
@@ -139,6 +142,7 @@ class RankTest:
     monomials: tuple = ()
     combinations: tuple = ()
     notes: tuple = ()
+    scaling_checked: bool = True
 
     @property
     def identifiable(self) -> bool:
@@ -177,17 +181,19 @@ class RankTest:
         head = f"rank test ({x0}; {len(self.branches)} branch(es)): θ from {meas} is "
         if self.identifiable:
             return head + "locally identifiable (full rank, proved at the sample points)."
-        k, ks = self.directions, self.scaling_directions
+        ks = self.scaling_directions
         out = head + f"{self.verdict} (branch {self.branch})"
-        out += f"; {ks} explained by the scaling families"
-        if self.nonscaling_directions:
-            out += f", {self.nonscaling_directions} not a scaling"
+        if not self.scaling_checked:
+            out += "; the scaling analysis did not run, so which are scalings is not known"
+        else:
+            out += f"; {ks} explained by the scaling families"
+            if self.nonscaling_directions:
+                out += f", {self.nonscaling_directions} not a scaling"
         out += f"; moving: {', '.join(self.unidentifiable)}."
         combos = [_monomial_text(m) for m in self.monomials] + list(self.combinations)
-        if combos and self.nonscaling_directions:
+        if combos:
             out += f" Identifiable combinations: {', '.join(combos)}."
         out += f" (P(deficiency not generic) <= {self.error_bound:.1e}.)"
-        del k
         return out
 
     def as_dict(self) -> dict:
@@ -195,7 +201,7 @@ class RankTest:
             "verdict": self.verdict,
             "directions": self.directions,
             "scaling_directions": self.scaling_directions,
-            "nonscaling_directions": self.nonscaling_directions,
+            "nonscaling_directions": self.nonscaling_directions if self.scaling_checked else None,
             "unidentifiable_parameters": list(self.unidentifiable),
             "known_initial_states": list(self.known_states),
             "branch": self.branch,
@@ -303,7 +309,7 @@ def rank_test(
 
     results, best_null, best_theta, n_roots, deg = [], None, None, 0, 0
     for br in model.moving_branches:
-        f = [br.apply(e) for e in model.rhs_on(br)]
+        f = _rhs(model, br)
         h = [br.apply(outs[n]) for n in measured]
         try:
             d, roots = degree_bound(f, h, x, theta, tuple(model.u), len(columns), orders)
@@ -341,7 +347,7 @@ def rank_test(
             )
         else:
             br = model.moving_branches[worst_i]
-            f = [br.apply(e) for e in model.rhs_on(br)]
+            f = _rhs(model, br)
             h = [br.apply(outs[n]) for n in measured]
             monos, combos, note = _combinations(
                 f, h, x, theta, tuple(model.u), columns, known, sym, orders, rng, free_names, k
@@ -367,6 +373,14 @@ def rank_test(
         combinations=combos,
         notes=tuple(notes),
     )
+
+
+def _rhs(model, br) -> list:
+    """dx/dt on one branch (a model without inputs has no g u term)."""
+    if model.inputs:
+        return [br.apply(e) for e in model.rhs_on(br)]
+    F = model.F.applyfunc(br.apply)
+    return list(sp.ImmutableMatrix(F * model.grad_H + model.drift_on(br)))
 
 
 def _known_states(model, known) -> dict:
