@@ -9,9 +9,11 @@ Fit the cylinder to a measured record by multiple shooting (casadi + IPOPT, Gaus
 Hessian; parameters positive in log space; decision variables in the model's own
 scaling; the initial state estimated) from several starts. Reports the estimates with
 standard errors and 95 % intervals, the groups (D*, A*, P*) and scales T_s, X_s, U_s
-with intervals, the unidentifiable parameter families (structural, from the same
-log-linear problem as the scaling, with T = U = 1 and X = 1 on the measured outputs),
-the rank and condition of the Fisher information, the residuals, and a plot.
+with intervals, the structural verdict (the scaling families from the same log-linear
+problem as the scaling, with T = U = 1 and X = 1 on the measured outputs, and the
+generic rank test, which also finds directions that are not scalings; a parameter on
+such a direction gets no interval and a note saying why), the rank and condition of the
+Fisher information, the residuals, and a plot.
 
 Data: CSV with a header t,u,<outputs> (SI units: s, m, m, Pa, Pa) or NetCDF with the
 same variable names; outputs any of the model's outputs (the cylinder: s, p_plus,
@@ -140,11 +142,14 @@ def _text(res) -> str:
     )
     for n, e in res.theta.items():
         if e.value is None:
-            lines.append(f"{n:>10} {'-':>12} {'-':>10} {'-':>27}  unidentifiable")
+            lines.append(f"{n:>10} {'-':>12} {'-':>10} {'-':>27}  unidentifiable: {e.note}")
             continue
         ci = f"[{e.ci95[0]:.5g}, {e.ci95[1]:.5g}]"
         lines.append(f"{n:>10} {e.value:12.5g} {e.stderr:10.3g} {ci:>27}  {e.status} [{e.unit}]")
-    for title, block in (("groups", res.groups), ("scales", res.scales)):
+    blocks = [("groups", res.groups), ("scales", res.scales)]
+    if res.combinations:
+        blocks.append(("identifiable combinations", res.combinations))
+    for title, block in blocks:
         lines.append(title + ":")
         for n, e in block.items():
             if e.value is None:
@@ -154,6 +159,7 @@ def _text(res) -> str:
                     f"{n:>12} {e.value:12.5g} ± {e.stderr:.3g}  "
                     f"[{e.ci95[0]:.5g}, {e.ci95[1]:.5g}] {e.unit}"
                 )
+    lines.append(f"structural identifiability: {res.identifiability.verdict}")
     lines.append(res.identifiability.describe())
     f = res.fisher
     lines.append(

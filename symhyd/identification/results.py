@@ -45,6 +45,8 @@ class Estimate:
     representative : float or None
         For an unidentifiable parameter: the value on its family that the fit used
         (one point of a curve of equally good values, not an estimate).
+    note : str
+        For an unidentifiable parameter: why no interval is given.
     """
 
     name: str
@@ -54,11 +56,12 @@ class Estimate:
     ci95: tuple | None
     status: str
     representative: float | None = None
+    note: str = ""
 
     @classmethod
-    def from_log(cls, name, unit, log_value, log_se, status, representative=None):
+    def from_log(cls, name, unit, log_value, log_se, status, representative=None, note=""):
         if status == UNIDENTIFIABLE:
-            return cls(name, unit, None, None, None, status, representative)
+            return cls(name, unit, None, None, None, status, representative, note)
         v = math.exp(log_value)
         if status == FIXED:
             return cls(name, unit, v, 0.0, (v, v), status)
@@ -84,6 +87,8 @@ class Estimate:
         }
         if self.representative is not None:
             d["representative"] = self.representative
+        if self.note:
+            d["note"] = self.note
         return d
 
 
@@ -165,6 +170,9 @@ class IdentificationResult:
     y_fitted: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
     settings: dict = field(default_factory=dict)
     locate: object = None
+    #: Identifiable combinations of the rank test (directions that are not scalings),
+    #: name -> Estimate (units not derived: "").
+    combinations: dict = field(default_factory=dict)
 
     def theta_point(self) -> dict:
         """A full θ on the best fit (representatives for unidentifiable parameters)."""
@@ -182,9 +190,13 @@ class IdentificationResult:
             "representative": self.theta_point(),
             "groups": {n: e.as_dict() for n, e in self.groups.items()},
             "scales": {n: e.as_dict() for n, e in self.scales.items()},
+            "combinations": {n: e.as_dict() for n, e in self.combinations.items()},
             "unidentifiable": [{n: _exp(e) for n, e in f.items()} for f in ident.families],
             "must_fix_one_of": [list(s) for s in ident.must_fix],
             "identifiability": ident.describe(),
+            "identifiability_verdict": ident.verdict,
+            "rank_test": None if ident.rank is None else ident.rank.as_dict(),
+            "notes": {n: e.note for n, e in self.theta.items() if e.note},
             "fisher": self.fisher.as_dict(),
             "residuals": {
                 k: {

@@ -46,7 +46,7 @@ from symhyd.symbolic.modp import (
 )
 from symhyd.symbolic.taylor_modp import UnsupportedExpression, series_jacobian
 
-__all__ = ["BranchRank", "RankTest", "rank_test", "degree_bound"]
+__all__ = ["BranchRank", "RankTest", "rank_test", "degree_bound", "monomial_text"]
 
 #: Independent random points per branch.
 DEFAULT_POINTS = 2
@@ -190,7 +190,7 @@ class RankTest:
             if self.nonscaling_directions:
                 out += f", {self.nonscaling_directions} not a scaling"
         out += f"; moving: {', '.join(self.unidentifiable)}."
-        combos = [_monomial_text(m) for m in self.monomials] + list(self.combinations)
+        combos = [monomial_text(m) for m in self.monomials] + list(self.combinations)
         if combos:
             out += f" Identifiable combinations: {', '.join(combos)}."
         out += f" (P(deficiency not generic) <= {self.error_bound:.1e}.)"
@@ -209,7 +209,7 @@ class RankTest:
                 {"branch": b.branch, "rank": b.rank, "directions": b.directions}
                 for b in self.branches
             ],
-            "identifiable_monomials": [_monomial_text(m) for m in self.monomials],
+            "identifiable_monomials": [monomial_text(m) for m in self.monomials],
             "identifiable_combinations": list(self.combinations),
             "points": self.points,
             "prime": PRIME,
@@ -219,7 +219,8 @@ class RankTest:
         }
 
 
-def _monomial_text(m: Mapping) -> str:
+def monomial_text(m: Mapping) -> str:
+    """``{"k12": 1, "k21": 1}`` -> ``"k12*k21"`` (exponents other than 1 as ``^e``)."""
     parts = []
     for n, e in m.items():
         parts.append(n if e == 1 else f"{n}^{e}" if e > 0 else f"{n}^({e})")
