@@ -340,14 +340,68 @@ def test_error_bound_is_small_and_stated():
     assert r.as_dict()["prime"] == 2**61 - 1
 
 
-def test_unsupported_function_is_one_line():
+def test_unsupported_function_is_one_line_and_the_verdict_says_not_checked():
     a = sp.Symbol("a", positive=True)
     x, u = sp.symbols("x u", real=True)
     m = _model(
-        "expo", {x: "1"}, {a: "1/s"}, [-a * sp.exp(x)], {"y": (x, "1")}, {u: "1/s"}, sp.Matrix([1])
+        "sine", {x: "1"}, {a: "1/s"}, [-a * sp.sin(x)], {"y": (x, "1")}, {u: "1/s"}, sp.Matrix([1])
     )
-    with pytest.raises(ParameterError, match="rank test"):
+    with pytest.raises(ParameterError, match="rank test: sin"):
         rank_test(m, ["y"])
+    r = structural_identifiability(("y",), model=m)
+    assert r.rank is None and not r.identifiable_theta
+    assert r.verdict.startswith("no scaling symmetry; other symmetries not checked")
+
+
+def test_exp_and_tanh_terms():
+    """x' = -a tanh(b x) + u, y = x: a and b enter y' = -a tanh(b y) + u separately
+    (identifiable). y = c exp(x) with x' = b u: log y = log c + x(0) + b ∫u, so only
+    c e^{x(0)} and b are determined, (c, x(0)) -> (c λ, x(0) − log λ) is 1 direction; with
+    x' = -a x + u instead, (log y)' = -a (log y − log c) + u determines c."""
+    a, b, c = sp.symbols("a b c", positive=True)
+    x, u = sp.symbols("x u", real=True)
+    m1 = _model(
+        "tanh_decay",
+        {x: "1"},
+        {a: "1/s", b: "1"},
+        [-a * sp.tanh(b * x)],
+        {"y": (x, "1")},
+        {u: "1/s"},
+        sp.Matrix([1]),
+    )
+    assert rank_test(m1, ["y"]).identifiable
+    m2 = _model(
+        "exp_out",
+        {x: "1"},
+        {b: "1/m", c: "1"},
+        [sp.Integer(0)],
+        {"y": (c * sp.exp(x), "1")},
+        {u: "m/s"},
+        sp.Matrix([b]),
+    )
+    r = rank_test(m2, ["y"])
+    assert r.directions == 1 and r.unidentifiable == ("c",)
+    assert rank_test(m2, ["y"], known_states=["x"]).identifiable
+    m3 = _model(
+        "exp_decay",
+        {x: "1"},
+        {a: "1/s", c: "1"},
+        [-a * x],
+        {"y": (c * sp.exp(x), "1")},
+        {u: "1/s"},
+        sp.Matrix([1]),
+    )
+    assert rank_test(m3, ["y"]).identifiable
+
+
+def test_coulomb_friction_cylinder_tanh_agrees_with_its_scaling_family():
+    from symhyd.models import get
+
+    r = structural_identifiability(
+        ("s", "p_plus", "p_minus"), model=get("cylinder-coulomb-friction")
+    )
+    assert [dict(f) for f in r.families] == [{"M": 1, "D": 1, "A+": 1, "A-": 1, "C": 1, "F_c": 1}]
+    assert r.rank.directions == r.rank.scaling_directions == 1
 
 
 def test_bad_names():

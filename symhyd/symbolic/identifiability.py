@@ -39,7 +39,7 @@ from functools import cache
 import sympy as sp
 
 from symhyd.errors import ParameterError
-from symhyd.symbolic.identifiability_rank import RankTest, rank_test
+from symhyd.symbolic.identifiability_rank import RankTest, RankTestUnavailable, rank_test
 from symhyd.symbolic.monomial import monomial
 
 __all__ = [
@@ -128,6 +128,9 @@ class Identifiability:
         directions that are not scalings.
     known_states : tuple of str
         States whose initial value is known.
+    not_checked : str
+        Why the rank test did not run ("" when it did): then only scalings were looked
+        for, and the verdict says so.
     """
 
     measured: tuple
@@ -139,19 +142,25 @@ class Identifiability:
     parameter_names: tuple = field(default=())
     rank: RankTest | None = None
     known_states: tuple = ()
+    not_checked: str = ""
 
     @property
     def identifiable_theta(self) -> bool:
-        """θ locally identifiable: no scaling family and full rank."""
-        return not self.families and (self.rank is None or self.rank.identifiable)
+        """θ locally identifiable: no scaling family and full rank (False when the rank
+        test did not run: then nothing beyond scalings is known)."""
+        return not self.families and self.rank is not None and self.rank.identifiable
 
     @property
     def verdict(self) -> str:
-        """``"identifiable"`` or ``"not identifiable: k direction(s)"``."""
+        """``"identifiable"``, ``"not identifiable: k direction(s)"``, or, without the
+        rank test, what the scalings alone say and that the rest was not checked."""
         if self.rank is not None:
             return self.rank.verdict
         k = len(self.families)
-        return "identifiable" if not k else f"not identifiable: {k} direction(s)"
+        why = f" ({self.not_checked})" if self.not_checked else ""
+        if not k:
+            return "no scaling symmetry; other symmetries not checked" + why
+        return f"not identifiable: at least {k} direction(s) (scalings; others not checked)" + why
 
     @property
     def nonscaling_parameters(self) -> tuple:
@@ -186,12 +195,15 @@ class Identifiability:
             "must_fix_one_of": [list(s) for s in self.must_fix],
             "verdict": self.verdict,
             "rank_test": None if self.rank is None else self.rank.as_dict(),
+            "not_checked": self.not_checked,
         }
 
     def describe(self) -> str:
         """The verdict, one plain sentence per scaling family, and the rank test."""
         meas = ", ".join(self.measured)
         rank_text = "" if self.rank is None else " " + self.rank.describe()
+        if self.rank is None:
+            rank_text = f" Only scalings were looked for: {self.not_checked or 'no rank test'}."
         if self.identifiable_theta:
             return f"θ is locally structurally identifiable from {meas}.{rank_text}"
         head = f"θ from {meas}: {self.verdict}."
@@ -286,10 +298,14 @@ def structural_identifiability(
         families, scaling_ok = (), False
     moving = [n for n in names if any(f.get(n, 0) != 0 for f in families)]
     must_fix = fix_candidates(families, names) if families else ()
-    rt = None
+    rt, not_checked = None, "" if rank else "rank test not requested"
     if rank:
         fam_key = tuple(tuple(sorted(f.items())) for f in families)
-        rt = _rank(model, tuple(sorted(measured)), tuple(sorted(fixed)), known, fam_key)
+        try:
+            rt = _rank(model, tuple(sorted(measured)), tuple(sorted(fixed)), known, fam_key)
+        except RankTestUnavailable as exc:
+            rt, not_checked = None, str(exc)
+    if rt is not None:
         if not scaling_ok:
             rt = replace(rt, scaling_checked=False)
         rt = replace(rt, measured=measured)
@@ -307,6 +323,7 @@ def structural_identifiability(
         parameter_names=names,
         rank=rt,
         known_states=tuple(n for n, _ in known),
+        not_checked=not_checked,
     )
 
 

@@ -46,7 +46,19 @@ from symhyd.symbolic.modp import (
 )
 from symhyd.symbolic.taylor_modp import UnsupportedExpression, series_jacobian
 
-__all__ = ["BranchRank", "RankTest", "rank_test", "degree_bound", "monomial_text"]
+__all__ = [
+    "BranchRank",
+    "RankTest",
+    "RankTestUnavailable",
+    "rank_test",
+    "degree_bound",
+    "monomial_text",
+]
+
+
+class RankTestUnavailable(ParameterError):
+    """The model has a term the exact test cannot evaluate (named in the message)."""
+
 
 #: Independent random points per branch.
 DEFAULT_POINTS = 2
@@ -315,7 +327,7 @@ def rank_test(
         try:
             d, roots = degree_bound(f, h, x, theta, tuple(model.u), len(columns), orders)
         except UnsupportedExpression as exc:
-            raise ParameterError(f"identifiability rank test: {exc}") from None
+            raise RankTestUnavailable(f"identifiability rank test: {exc}") from None
         deg, n_roots = max(deg, d), max(n_roots, roots)
         best = None
         for _ in range(points):
@@ -412,7 +424,10 @@ def _jacobian_at(f, h, x, theta, inputs, columns, known, sym, orders, rng):
         useries = {u: [_draw(rng) for _ in range(orders + 1)] for u in inputs}
         try:
             rows = []
-            for block in series_jacobian(f, h, x, theta, inputs, columns, pt, useries, orders):
+            jets = series_jacobian(
+                f, h, x, theta, inputs, columns, pt, useries, orders, draw=lambda: _draw(rng)
+            )
+            for block in jets:
                 rows.extend(block)
                 if rank(rows) == len(columns):
                     break  # full rank: no need for higher orders
@@ -420,8 +435,8 @@ def _jacobian_at(f, h, x, theta, inputs, columns, known, sym, orders, rng):
         except SingularPoint:
             continue  # the point divides by zero or a radicand is not a square: redraw
         except UnsupportedExpression as exc:
-            raise ParameterError(f"identifiability rank test: {exc}") from None
-    raise ParameterError(
+            raise RankTestUnavailable(f"identifiability rank test: {exc}") from None
+    raise RankTestUnavailable(
         "identifiability rank test: no admissible random point in 200 draws "
         "(a denominator or a radicand vanishes identically?)"
     )
@@ -446,7 +461,8 @@ def _theta_null(J, n_x, theta_vals):
 def degree_bound(f, h, x, theta, inputs, n_columns: int, orders: int) -> tuple[int, int]:
     """A bound D on the degree of the minors of J, and the number of square roots.
 
-    Each square root √b becomes a state w (w' = ḃ/(2w)), so the system is rational,
+    Each square root √b becomes a state w (w' = ḃ/(2w)), each exp(a) or tanh(a) a state
+    v (v' = v ȧ, v' = (1 − v²) ȧ), so the system is rational,
     f = F/G and h = H/G over one denominator G. Then y^(k) = N_k/G^(2k+1) with
     deg N_k ≤ deg H + k·δ, δ = max(deg G + deg F − 1, 2 deg G), each Jacobian entry has a
     numerator of degree ≤ deg N_k + deg G − 1, and an r×r minor one of degree
@@ -467,8 +483,17 @@ def degree_bound(f, h, x, theta, inputs, n_columns: int, orders: int) -> tuple[i
             lambda a: roots[a.base] ** int(2 * a.exp),
         )
 
-    F = [lift(e) for e in f]
-    H = [lift(e) for e in h]
+    trans: dict = {}
+
+    def lift_t(e):
+        # exp(a) -> w (w' = w ȧ), tanh(a) -> w (w' = (1 − w²) ȧ): a rational system again.
+        e = sp.sympify(e)
+        for a in sorted(e.atoms(sp.exp, sp.tanh), key=sp.count_ops):
+            trans.setdefault(a, sp.Dummy("v"))
+        return e.xreplace(trans) if trans else e
+
+    F = [lift(lift_t(e)) for e in f]
+    H = [lift(lift_t(e)) for e in h]
     for e in F + H:
         for a in sp.preorder_traversal(e):
             if isinstance(a, sp.Function) or (a.is_Pow and not a.exp.is_Rational):
@@ -476,12 +501,24 @@ def degree_bound(f, h, x, theta, inputs, n_columns: int, orders: int) -> tuple[i
                     f"{a}: the exact rank test handles rational and square-root terms only"
                 )
     sub = dict(zip(x, F, strict=True))
+    for a, w in list(trans.items()):
+        arg = lift(lift_t(a.args[0]))
+        adot = sum(sp.diff(arg, xi) * sub[xi] for xi in x)
+        adot += sum(sp.diff(arg, u) * u1[u] for u in inputs)
+        F.append(w * adot if isinstance(a, sp.exp) else (1 - w**2) * adot)
     for b, w in list(roots.items()):
         bl = lift(b)
         bdot = sum(sp.diff(bl, xi) * sub[xi] for xi in x)
         bdot += sum(sp.diff(bl, u) * u1[u] for u in inputs)
         F.append(bdot / (2 * w))
-    gens = list(x) + list(roots.values()) + list(theta) + list(inputs) + list(u1.values())
+    gens = (
+        list(x)
+        + list(roots.values())
+        + list(trans.values())
+        + list(theta)
+        + list(inputs)
+        + list(u1.values())
+    )
     nums, dens = [], []
     for e in F + H:
         nmr, dnm = sp.fraction(sp.together(e))

@@ -10,9 +10,12 @@ sensitivity S = ∂x/∂(unknowns) from S' = f_x S + f_θ, every expression eval
 arguments). All numbers are residues modulo the prime :data:`PRIME` = 2^61 − 1, so the
 arithmetic is exact and fast; rational numbers of the equations are reduced mod p.
 
-Supported expressions: +, ·, integer powers, and half-integer powers (square roots: the
-point must make each radicand a quadratic residue; the caller redraws it otherwise).
-Anything else (exp, sin, Abs, a Piecewise left in the expression, ...) raises
+Supported expressions: +, ·, integer powers, half-integer powers (square roots: the
+point must make each radicand a quadratic residue; the caller redraws it otherwise),
+exp and tanh. exp(a) and tanh(a) are transcendental over the rational functions of the
+unknowns, so their value at t = 0 is an independent random residue (drawn by the
+caller); their higher coefficients follow from c' = a'c and c' = (1 − c²)a'. Anything
+else (sin, Abs, a Piecewise left in the expression, ...) raises
 :class:`UnsupportedExpression` naming it: the test does not silently approximate.
 """
 
@@ -96,6 +99,10 @@ class Program:
             if not den:
                 return top
             return self._add(_Op("div", (top, self._chain("mul", den))))
+        if isinstance(e, sp.exp | sp.tanh):
+            return self._add(_Op(e.func.__name__, (self._node(e.args[0]),)))
+        if e.is_Pow and e.base == sp.E:
+            return self._add(_Op("exp", (self._node(e.exp),)))
         if e.is_Pow and e.exp.is_Rational:
             n = e.exp
             if n < 0:
@@ -110,6 +117,11 @@ class Program:
         raise UnsupportedExpression(
             f"{what} in {e}: the exact rank test handles rational and square-root terms only"
         )
+
+    @property
+    def transcendental(self) -> list[int]:
+        """Nodes whose value at t = 0 the caller draws (exp, tanh)."""
+        return [i for i, op in enumerate(self.ops) if op.kind in ("exp", "tanh")]
 
     def _chain(self, kind: str, idx: list[int]) -> int:
         idx = sorted(idx)
@@ -156,6 +168,22 @@ class Program:
                 ci = c[i]
                 acc = a[k] - sum(b[j] * ci[k - j] for j in range(1, k + 1))
                 v = acc % p * inv(b[0]) % p
+            elif kind == "exp":  # c' = a' c
+                a, ci = c[op.args[0]], c[i]
+                if k == 0:
+                    v = series[("value", i)]
+                else:
+                    v = sum(j * a[j] % p * ci[k - j] for j in range(1, k + 1)) % p * inv(k) % p
+            elif kind == "tanh":  # c' = (1 − c²) a'
+                a, ci = c[op.args[0]], c[i]
+                if k == 0:
+                    v = series[("value", i)]
+                else:
+                    d = [
+                        ((1 if m == 0 else 0) - sum(ci[r] * ci[m - r] for r in range(m + 1))) % p
+                        for m in range(k)
+                    ]
+                    v = sum(j * a[j] % p * d[k - j] for j in range(1, k + 1)) % p * inv(k) % p
             else:  # pow, half-integer exponent α: k a0 c_k = Σ_j (α j − (k − j)) a_j c_{k−j}
                 a, ci, al = c[op.args[0]], c[i], op.value
                 if k == 0:
@@ -179,6 +207,7 @@ def series_jacobian(
     point: dict,
     input_series: dict,
     orders: int,
+    draw=None,
 ) -> Iterator[list[list[int]]]:
     """∂y_k/∂(columns) for k = 0, 1, ..., orders at one point, modulo :data:`PRIME`.
 
@@ -197,6 +226,8 @@ def series_jacobian(
         Taylor coefficients of each input, at least ``orders + 1`` of them.
     orders : int
         Highest Taylor order K.
+    draw : callable, optional
+        Returns a random residue: the value of each exp/tanh node at t = 0.
 
     Yields
     ------
@@ -228,6 +259,10 @@ def series_jacobian(
     for s in params:
         series[s] += [0] * (orders + 1)
     series.update({u: list(input_series[u]) for u in inputs})
+    for i in prog.transcendental:
+        if draw is None:
+            raise UnsupportedExpression("exp/tanh terms need random values (draw=...)")
+        series[("value", i)] = draw()
     c = prog.start()
     # S[i][col] series of ∂x_i/∂column.
     S = [[[1 if columns[col] == x[i] else 0] for col in range(m)] for i in range(n)]
