@@ -36,7 +36,6 @@ PAPER_SPECIFIC = {
     "experiment/settings.py",
     "experiment/setup.py",
     "experiment/variants.py",
-    "identification/adapter.py",
     "identification/synthetic.py",
     "numeric/model_access.py",
 }

@@ -8,22 +8,26 @@ from symhyd.commands.model_option import add_model_option
 from symhyd.models import DEFAULT
 
 DESCRIPTION = """\
-Fit the cylinder to a measured record by multiple shooting (casadi + IPOPT, Gauss-Newton
-Hessian; parameters positive in log space; decision variables in the model's own
-scaling; the initial state estimated) from several starts. Reports the estimates with
-standard errors and 95 % intervals, the groups (D*, A*, P*) and scales T_s, X_s, U_s
-with intervals, the structural verdict (the scaling families from the same log-linear
+Fit a model (the cylinder by default, or --model NAME|FILE.py:NAME) to a measured
+record by multiple shooting (casadi + IPOPT, Gauss-Newton Hessian; parameters positive
+in log space; decision variables in the model's own scaling; the initial state
+estimated) from several starts. Reports the estimates with standard errors and 95 %
+intervals, the groups of the card's scaling (the cylinder: D*, A*, P*) and the scales
+T_s, X_s, U_s with intervals, the structural verdict (the scaling families from the same log-linear
 problem as the scaling, with T = U = 1 and X = 1 on the measured outputs, and the
 generic rank test, which also finds directions that are not scalings; a parameter on
 such a direction gets no interval and a note saying why), the rank and condition of the
 Fisher information, the residuals, and a plot.
 
-Data: CSV with a header t,u,<outputs> (SI units: s, m, m, Pa, Pa) or NetCDF with the
-same variable names; outputs any of the model's outputs (the cylinder: s, p_plus,
-p_minus, f).
+Data: CSV with a header t,<input>,<outputs> (SI units; the input may also be called u)
+or NetCDF with the same variable names; outputs any of the model's outputs (the
+cylinder: t,u,s,p_plus,p_minus,f in s, m, m, Pa, Pa, N). A column that is not the
+model's is refused with a list of what the model has. A model without nominal values on
+its card needs a complete --guess.
 
-Example:
+Examples:
   symhyd identify --data rig.csv --fix A+=8e-4 --out fit/ --json
+  symhyd identify --model my_model.py:msd --data msd.csv --guess m=1,c=0.5,k=3
 """
 
 

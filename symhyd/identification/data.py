@@ -1,9 +1,9 @@
 """Measured data for identification: loading (CSV, NetCDF) and validation.
 
-A record has a time column ``t`` [s], the input ``u`` [m] (spool displacement) and any
-subset of the model's outputs (the cylinder: ``s`` [m], ``p_plus`` [Pa], ``p_minus`` [Pa],
-``f`` [N]),
-all in SI units. Bad data raise :class:`symhyd.errors.ParameterError` with one line that
+A record has a time column ``t`` [s], the model's input (named as the model names it,
+or ``u``; the cylinder's is ``u`` [m], the spool displacement) and any subset of the
+model's outputs (the cylinder: ``s`` [m], ``p_plus`` [Pa], ``p_minus`` [Pa], ``f`` [N]),
+all in SI units. A column that is none of these is an error that lists what the model has. Bad data raise :class:`symhyd.errors.ParameterError` with one line that
 names the column, the row and what is allowed; the command line turns it into exit 2.
 """
 
@@ -77,9 +77,10 @@ def from_arrays(
     """Validate arrays into :class:`MeasuredData` (the checks of :func:`load_data`)."""
     from symhyd.identification.adapter import adapter_for
 
-    cols = {"t": np.asarray(t, float), "u": np.asarray(u, float)}
+    ad = adapter_for(model)
+    cols = {"t": np.asarray(t, float), _input_name(ad): np.asarray(u, float)}
     cols.update({k: np.asarray(v, float) for k, v in y.items()})
-    return _validate(cols, outputs, source, adapter_for(model).output_names)
+    return _validate(cols, outputs, source, ad)
 
 
 def load_data(path, outputs: Sequence[str] | None = None, model=None) -> MeasuredData:
@@ -100,7 +101,8 @@ def load_data(path, outputs: Sequence[str] | None = None, model=None) -> Measure
     """
     from symhyd.identification.adapter import adapter_for
 
-    allowed = adapter_for(model).output_names
+    ad = adapter_for(model)
+    allowed = ad.output_names
     p = Path(path)
     if not p.is_file():
         raise ParameterError(f"--data: file {str(p)!r} does not exist")
@@ -111,10 +113,10 @@ def load_data(path, outputs: Sequence[str] | None = None, model=None) -> Measure
             f"{MAX_FILE_BYTES / 2**20:.0f} MiB (MAX_FILE_BYTES)"
         )
     if p.suffix.lower() in (".nc", ".nc4", ".netcdf"):
-        cols = _read_netcdf(p, allowed)
+        cols = _read_netcdf(p, ("u", *ad.input_names, *allowed))
     else:
         cols = _read_csv(p)
-    return _validate(cols, outputs, str(p), allowed)
+    return _validate(cols, outputs, str(p), ad)
 
 
 def _read_csv(p: Path) -> dict[str, np.ndarray]:
@@ -171,14 +173,41 @@ def _read_netcdf(p: Path, allowed) -> dict[str, np.ndarray]:
                     f"--data: {ds[tname].size} samples; the limit is MAX_SAMPLES = {MAX_SAMPLES}"
                 )
             cols["t"] = np.asarray(ds[tname].values, dtype=float).ravel()
-        for name in ("u", *allowed):
+        for name in dict.fromkeys(allowed):
             if name in ds.variables:
                 cols[name] = np.asarray(ds[name].values, dtype=float).ravel()
     return cols
 
 
-def _validate(cols, outputs, source, allowed) -> MeasuredData:
-    missing = [c for c in ("t", "u") if c not in cols]
+def _input_name(ad) -> str:
+    """The input column: the model's one input (``identify`` fits single-input models)."""
+    if len(ad.input_names) != 1:
+        raise ParameterError(
+            f"--model: identify fits a model with one input; {ad.model.name!r} has "
+            f"{len(ad.input_names)} ({list(ad.input_names)})"
+        )
+    return ad.input_names[0]
+
+
+def _what_the_model_has(ad) -> str:
+    units = {v.name: v.unit for v in ad.model.inputs}
+    ins = ", ".join(f"{n} [{units[n]}]" for n in ad.input_names)
+    outs = ", ".join(f"{n} [{ad.output_unit(n)}]" for n in ad.output_names)
+    return f"model {ad.model.name!r} has t [s], input {ins} and outputs {outs}"
+
+
+def _validate(cols, outputs, source, ad) -> MeasuredData:
+    allowed = ad.output_names
+    uname = _input_name(ad)
+    if uname not in cols and "u" in cols:
+        uname = "u"  # the conventional name of the one input
+    extra = [c for c in cols if c not in ("t", uname, *allowed)]
+    if extra:
+        raise ParameterError(
+            f"--data: column(s) {extra} in {source!r} are not inputs or outputs of the model: "
+            + _what_the_model_has(ad)
+        )
+    missing = [c for c in ("t", uname) if c not in cols]
     present = [k for k in allowed if k in cols]
     if outputs is None:
         outputs = present
@@ -189,8 +218,8 @@ def _validate(cols, outputs, source, allowed) -> MeasuredData:
     missing += [k for k in outputs if k not in cols]
     if missing:
         raise ParameterError(
-            f"--data: missing column(s) {missing} in {source!r}; need t, u and at least one "
-            f"of {list(allowed)} (SI units)"
+            f"--data: missing column(s) {missing} in {source!r}; need t, {uname} and at least "
+            f"one of {list(allowed)} (SI units)"
         )
     if not outputs:
         raise ParameterError(
@@ -201,7 +230,7 @@ def _validate(cols, outputs, source, allowed) -> MeasuredData:
         raise ParameterError(
             f"--data: {n} samples; the limit is MAX_SAMPLES = {MAX_SAMPLES} (decimate the record)"
         )
-    for name in ("t", "u", *outputs):
+    for name in ("t", uname, *outputs):
         v = cols[name]
         if v.shape != (n,):
             raise ParameterError(f"--data: column {name!r} has {v.size} values, t has {n}")
@@ -225,7 +254,7 @@ def _validate(cols, outputs, source, allowed) -> MeasuredData:
     if not math.isfinite(float(t[-1] - t[0])):
         raise ParameterError("--data: time span is not finite")
     return MeasuredData(
-        t=t.copy(), u=cols["u"].copy(), y={k: cols[k].copy() for k in outputs}, source=source
+        t=t.copy(), u=cols[uname].copy(), y={k: cols[k].copy() for k in outputs}, source=source
     )
 
 

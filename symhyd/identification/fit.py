@@ -89,12 +89,13 @@ def identify(
     data : MeasuredData
         From :func:`symhyd.identification.data.load_data` or ``from_arrays``.
     model : optional
-        The model (default: the paper's cylinder).
+        A library name, ``FILE.py:NAME``, a model or a card (default: the paper's
+        cylinder).
     fix : mapping name -> value, optional
         Parameters known a priori [SI]; they are not estimated.
     guess : mapping or sequence, optional
-        First guess of θ [SI] (default: the model's nominal θ, Figure 2's for the
-        cylinder, with L and P raised to enclose the data).
+        First guess of θ [SI] (default: the card's nominal values, with the parameters
+        that bound Ω raised to enclose the data, e.g. the cylinder's L and P).
     starts : int
         Number of starts (the first from the guess, the others log-uniform around it).
     seed : int
@@ -153,7 +154,8 @@ def identify(
         first = ", ".join(f"{k} = {float(v[0]):.4g} {ad.output_unit(k)}" for k, v in data.y.items())
         raise ParameterError(
             f"--data: the first sample ({first}) is outside Ω ({', '.join(bad_faces)}); "
-            f"allowed {ad.region_text(th0)} (L, P from --guess/--fix or enclosing the data)"
+            f"allowed {ad.region_text(th0)} (the faces' parameters from --guess/--fix, or "
+            "raised by the default guess to enclose the data)"
         )
     logth0 = np.log(np.asarray(th0, dtype=float))
     xs = ad.state_scale(th0)
@@ -196,7 +198,7 @@ def identify(
     if not best["success"]:
         raise ParameterError(
             f"identify: no start converged (best: {best['status']}); try --guess closer to "
-            "the cylinder, more --starts, or a longer record"
+            "the system, more --starts, or a longer record"
         )
 
     # Re-weight by the residuals of the best start and re-solve from it.

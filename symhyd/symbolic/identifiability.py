@@ -57,9 +57,9 @@ __all__ = [
 def _model(model):
     """The model value (default: the library cylinder; a registered name is looked up)."""
     if model is None or isinstance(model, str):
-        from symhyd.models import get
+        from symhyd.models import DEFAULT, get
 
-        return get(model or "cylinder")
+        return get(model or DEFAULT)
     return model
 
 
