@@ -334,6 +334,25 @@ def test_cylinder_rank_equals_scaling_families(measured, fixed, k):
     assert r.rank.notes == ()
 
 
+def test_known_state_needs_orders_beyond_the_unknown_count():
+    """x1' = x2, x2' = -a x1 + u, y = x1 with x(0) known: y and y' do not involve a,
+    y'' = -a y + u does. One unknown, but order 2 is needed (the order bound is
+    dim x + dim θ, not the number of unknowns)."""
+    a = sp.Symbol("a", positive=True)
+    x1, x2, u = sp.symbols("x1 x2 u", real=True)
+    m = _model(
+        "oscillator",
+        {x1: "m", x2: "m/s"},
+        {a: "1/s**2"},
+        [x2, -a * x1],
+        {"y": (x1, "m")},
+        {u: "m/s**2"},
+        sp.Matrix([0, 1]),
+    )
+    assert rank_test(m, ["y"], known_states=["x1", "x2"]).identifiable
+    assert rank_test(m, ["y"]).identifiable
+
+
 def test_error_bound_is_small_and_stated():
     r = rank_test(two_compartment(), ["y"])
     assert 0 < r.error_bound < 1e-12

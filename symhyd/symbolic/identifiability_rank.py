@@ -11,7 +11,7 @@ algebraic model by the test of Sedoglavic, SIAN and StructuralIdentifiability.jl
 * θ is locally identifiable exactly when the Jacobian J = ∂(y_0, ..., y_K)/∂(x(0), θ)
   has rank rank(∂y/∂x(0)) + dim θ over the field of rational functions; the number of
   non-identifiable directions is dim θ − (rank J − rank ∂y/∂x(0)). Orders up to
-  K = dim x(0)-unknowns + dim θ suffice (the rank grows at every order until it stops).
+  K = dim x + dim θ suffice (the rank over (x(0), θ) grows at every order until it stops).
 
 J is evaluated exactly, modulo p = 2^61 − 1, at random points (x(0), θ, u^(j)(0)).
 A rank at a point is never above the generic rank, so **full rank proves local
@@ -43,6 +43,7 @@ from symhyd.symbolic.modp import (
     rank,
     rational_mod,
     reconstruct,
+    rref,
 )
 from symhyd.symbolic.taylor_modp import UnsupportedExpression, series_jacobian
 
@@ -317,7 +318,9 @@ def rank_test(
     free_names = tuple(n for n in names if n not in fixed)
     unknown_x = tuple(s for n, s in sym.items() if n not in known)
     columns = unknown_x + free
-    orders = len(columns)
+    # The rank over (x(0), θ) grows at every order until it stops, so n + dim θ orders
+    # suffice; with x(0) known the θ-columns are a restriction of that (same bound).
+    orders = len(x) + len(free)
     rng = random.Random(seed)
 
     results, best_null, best_theta, n_roots, deg = [], None, None, 0, 0
@@ -449,8 +452,6 @@ def _theta_null(J, n_x, theta_vals):
     proj = [[v[n_x + j] * inv(theta_vals[j]) % PRIME for j in range(len(theta_vals))] for v in N]
     proj = [v for v in proj if any(v)]
     # An independent basis of the projection.
-    from symhyd.symbolic.modp import rref
-
     basis = rref(proj)[0] if proj else []
     return [list(v) for v in basis], theta_vals
 
