@@ -36,7 +36,6 @@ from symhyd.identification.results import (
     ESTIMATED,
     FIXED,
     UNIDENTIFIABLE,
-    Z95,
     Estimate,
     FisherSummary,
     IdentificationResult,
@@ -50,9 +49,9 @@ from symhyd.identification.shooting import (
     sample_step,
     shooting_problem,
 )
+from symhyd.identification.verdict import combination_estimates, why_unidentifiable
 from symhyd.numeric.fit import fit as fit_ratio
 from symhyd.symbolic.identifiability import structural_identifiability
-from symhyd.symbolic.identifiability_rank import monomial_text
 
 __all__ = ["identify", "DEFAULT_STARTS", "DEFAULT_SAMPLES_PER_INTERVAL", "PIN_PREFERENCE"]
 
@@ -455,48 +454,6 @@ def _free_run(ad, z0, logth, xs, data, du, outputs, substeps) -> np.ndarray:
     return np.array(yf(X, np.tile(th[:, None], n))).T
 
 
-def _combination_estimates(ident, names, logth, cov_th) -> dict:
-    """The rank test's identifiable combinations (non-scaling case) at θ̂, with standard
-    errors by the delta method in log θ (a pinned parameter's gauge does not change them:
-    they are constant along the direction)."""
-    rt = ident.rank
-    if rt is None or not (rt.combinations or rt.monomials):
-        return {}
-    import sympy as sp
-
-    syms = {n: sp.Symbol(n) for n in names}
-    exprs = [sp.Mul(*[syms[n] ** e for n, e in mo.items()]) for mo in rt.monomials]
-    exprs += [sp.sympify(c, locals=syms) for c in rt.combinations]
-    th = np.exp(logth)
-    at = dict(zip(syms.values(), th, strict=True))
-    out = {}
-    for q in exprs:
-        val = float(q.subs(at))
-        grad = np.array([float((sp.diff(q, syms[n]) * syms[n]).subs(at)) for n in names])
-        se = math.sqrt(max(float(grad @ cov_th @ grad), 0.0))
-        if val > 0:
-            est = Estimate.from_log(str(q), "", math.log(val), se / val, ESTIMATED)
-        else:
-            est = Estimate(str(q), "", val, se, (val - Z95 * se, val + Z95 * se), ESTIMATED)
-        out[str(q)] = est
-    return out
-
-
-def _why_unidentifiable(ident, name: str) -> str:
-    """Why ``name`` gets no interval: the scaling family it moves in, or the rank test's
-    non-scaling direction (with the identifiable combinations when found)."""
-    fams = [f for f in ident.families if f.get(name, 0) != 0]
-    if fams:
-        terms = " ".join(f"{n}^{e}" for n, e in fams[0].items())
-        return f"no interval: moves in the scaling family θ·λ^e, e = ({terms})"
-    rt = ident.rank
-    text = "no interval: moves along a non-identifiable direction that is not a scaling"
-    if rt is not None and (rt.combinations or rt.monomials):
-        combos = [monomial_text(m) for m in rt.monomials] + list(rt.combinations)
-        text += f" (identifiable: {', '.join(combos)})"
-    return text
-
-
 def _schur(F, a, b):
     """Information on the index set ``a`` with ``b`` eliminated (F_aa − F_ab F_bb⁻¹ F_ba)."""
     Faa, Fab, Fbb = F[np.ix_(a, a)], F[np.ix_(a, b)], F[np.ix_(b, b)]
@@ -543,7 +500,7 @@ def _assemble(ad, ident, fix, free, logth, xs, J, r, n_obs, best, results, outpu
             math.sqrt(max(cov_th[j, j], 0.0)),
             status,
             representative=float(math.exp(logth[j])),
-            note=_why_unidentifiable(ident, n) if status == UNIDENTIFIABLE else "",
+            note=why_unidentifiable(ident, n) if status == UNIDENTIFIABLE else "",
         )
 
     def monomials(exps: dict, unit_of) -> dict:
@@ -561,7 +518,7 @@ def _assemble(ad, ident, fix, free, logth, xs, J, r, n_obs, best, results, outpu
     groups = monomials(ad.group_exponents(), lambda g: "1")
     su = ad.scale_units()
     scales = monomials(ad.scale_exponents(), lambda g: su[g])
-    combinations = _combination_estimates(ident, names, logth, cov_th)
+    combinations = combination_estimates(ident, names, logth, cov_th)
 
     # Fisher information (1/s² JᵀJ), initial states eliminated.
     Finfo = F / s2 if s2 > 0 else F

@@ -26,26 +26,22 @@ identifiable only when it is identifiable on every such branch.
 
 from __future__ import annotations
 
-import itertools
 import random
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from fractions import Fraction
 
 import sympy as sp
 
 from symhyd.errors import ParameterError
-from symhyd.symbolic.modp import (
-    PRIME,
-    SingularPoint,
-    inv,
-    nullspace,
-    rank,
-    rational_mod,
-    reconstruct,
-    rref,
+from symhyd.symbolic.identifiable_combinations import combinations as find_combinations
+from symhyd.symbolic.modp import PRIME, rank, rational_mod
+from symhyd.symbolic.rank_points import (
+    RankTestUnavailable,
+    degree_bound,
+    jacobian_at,
+    theta_null,
 )
-from symhyd.symbolic.taylor_modp import UnsupportedExpression, series_jacobian
+from symhyd.symbolic.taylor_modp import UnsupportedExpression
 
 __all__ = [
     "BranchRank",
@@ -57,14 +53,8 @@ __all__ = [
 ]
 
 
-class RankTestUnavailable(ParameterError):
-    """The model has a term the exact test cannot evaluate (named in the message)."""
-
-
 #: Independent random points per branch.
 DEFAULT_POINTS = 2
-#: Search identifiable polynomial combinations up to this degree (non-scaling directions).
-COMBINATION_DEGREE = 2
 _MAX_COMBINATION_PARAMS = 8
 
 
@@ -128,9 +118,10 @@ class RankTest:
     monomials : tuple of dict
         Identifiable monomials Π θ_j^{e_j} (exponents by name) spanning the lattice,
         when there are non-scaling directions.
-    combinations : tuple of str
-        Identifiable combinations found (polynomials up to degree 2 that the monomials
-        and their products do not give), when there are non-scaling directions.
+    combinations : tuple of sympy expressions
+        Identifiable combinations found (polynomials up to degree 2 in ``Symbol(name)``
+        that the monomials and their products do not give), when there are non-scaling
+        directions.
     notes : tuple of str
         What was not checked or could not be found.
     scaling_checked : bool
@@ -203,7 +194,7 @@ class RankTest:
             if self.nonscaling_directions:
                 out += f", {self.nonscaling_directions} not a scaling"
         out += f"; moving: {', '.join(self.unidentifiable)}."
-        combos = [monomial_text(m) for m in self.monomials] + list(self.combinations)
+        combos = [monomial_text(m) for m in self.monomials] + [str(c) for c in self.combinations]
         if combos:
             out += f" Identifiable combinations: {', '.join(combos)}."
         out += f" (P(deficiency not generic) <= {self.error_bound:.1e}.)"
@@ -223,7 +214,7 @@ class RankTest:
                 for b in self.branches
             ],
             "identifiable_monomials": [monomial_text(m) for m in self.monomials],
-            "identifiable_combinations": list(self.combinations),
+            "identifiable_combinations": [str(c) for c in self.combinations],
             "points": self.points,
             "prime": PRIME,
             "degree_bound": self.degree,
@@ -334,7 +325,7 @@ def rank_test(
         deg, n_roots = max(deg, d), max(n_roots, roots)
         best = None
         for _ in range(points):
-            J, pt = _jacobian_at(f, h, x, theta, tuple(model.u), columns, known, sym, orders, rng)
+            J, pt = jacobian_at(f, h, x, theta, tuple(model.u), columns, known, sym, orders, rng)
             r = rank(J)
             rs = rank([row[: len(unknown_x)] for row in J]) if unknown_x else 0
             if best is None or r > best[0]:
@@ -344,7 +335,7 @@ def rank_test(
         results.append((BranchRank(br.label, r, rs, k, orders), J, pt))
     worst_i = max(range(len(results)), key=lambda i: results[i][0].directions)
     worst, J, pt = results[worst_i]
-    best_null, best_theta = _theta_null(J, len(unknown_x), [pt[s] for s in free])
+    best_null, best_theta = theta_null(J, len(unknown_x), [pt[s] for s in free])
     k = worst.directions
     fam_vecs = [[rational_mod(fa.get(n, 0)) for n in free_names] for fa in families]
     in_null = [v for v in fam_vecs if rank(best_null + [v]) == rank(best_null)]
@@ -365,7 +356,7 @@ def rank_test(
             br = model.moving_branches[worst_i]
             f = _rhs(model, br)
             h = [br.apply(outs[n]) for n in measured]
-            monos, combos, note = _combinations(
+            monos, combos, note = find_combinations(
                 f, h, x, theta, tuple(model.u), columns, known, sym, orders, rng, free_names, k
             )
             if note:
@@ -410,280 +401,4 @@ def _known_states(model, known) -> dict:
         if n not in names:
             raise ParameterError(f"known_states: unknown state {n!r}; allowed {list(names)}")
         out[n] = None if v is None else rational_mod(sp.nsimplify(v))
-    return out
-
-
-def _draw(rng) -> int:
-    return rng.randrange(1, PRIME)
-
-
-def _jacobian_at(f, h, x, theta, inputs, columns, known, sym, orders, rng):
-    """J (rows: order × output, columns: unknowns) at a fresh random point."""
-    for _ in range(200):
-        pt = {s: _draw(rng) for s in theta}
-        for n, s in sym.items():
-            v = known.get(n)
-            pt[s] = _draw(rng) if v is None else v
-        useries = {u: [_draw(rng) for _ in range(orders + 1)] for u in inputs}
-        try:
-            rows = []
-            jets = series_jacobian(
-                f, h, x, theta, inputs, columns, pt, useries, orders, draw=lambda: _draw(rng)
-            )
-            for block in jets:
-                rows.extend(block)
-                if rank(rows) == len(columns):
-                    break  # full rank: no need for higher orders
-            return rows, pt
-        except SingularPoint:
-            continue  # the point divides by zero or a radicand is not a square: redraw
-        except UnsupportedExpression as exc:
-            raise RankTestUnavailable(f"identifiability rank test: {exc}") from None
-    raise RankTestUnavailable(
-        "identifiability rank test: no admissible random point in 200 draws "
-        "(a denominator or a radicand vanishes identically?)"
-    )
-
-
-def _theta_null(J, n_x, theta_vals):
-    """Basis of the θ-projection of ker J, in log coordinates (d log θ_j = dθ_j / θ_j)."""
-    m = len(J[0]) if J else n_x + len(theta_vals)
-    N = nullspace(J, m)
-    proj = [[v[n_x + j] * inv(theta_vals[j]) % PRIME for j in range(len(theta_vals))] for v in N]
-    proj = [v for v in proj if any(v)]
-    # An independent basis of the projection.
-    basis = rref(proj)[0] if proj else []
-    return [list(v) for v in basis], theta_vals
-
-
-# --------------------------------------------------------------------------------------
-# The degree bound
-# --------------------------------------------------------------------------------------
-def degree_bound(f, h, x, theta, inputs, n_columns: int, orders: int) -> tuple[int, int]:
-    """A bound D on the degree of the minors of J, and the number of square roots.
-
-    Each square root √b becomes a state w (w' = ḃ/(2w)), each exp(a) or tanh(a) a state
-    v (v' = v ȧ, v' = (1 − v²) ȧ), so the system is rational,
-    f = F/G and h = H/G over one denominator G. Then y^(k) = N_k/G^(2k+1) with
-    deg N_k ≤ deg H + k·δ, δ = max(deg G + deg F − 1, 2 deg G), each Jacobian entry has a
-    numerator of degree ≤ deg N_k + deg G − 1, and an r×r minor one of degree
-    ≤ r·(deg H + deg G − 1 + K δ). Returns (that bound with r = n_columns, #roots).
-    """
-    roots: dict = {}
-    u1 = {u: sp.Symbol(f"_{u}_dot") for u in inputs}
-
-    def lift(e):
-        e = sp.sympify(e)
-        for p in sorted(e.atoms(sp.Pow), key=sp.count_ops):
-            if p.exp.is_Rational and p.exp.q == 2:
-                b = p.base
-                if b not in roots:
-                    roots[b] = sp.Dummy("w")
-        return e.replace(
-            lambda a: a.is_Pow and a.exp.is_Rational and a.exp.q == 2 and a.base in roots,
-            lambda a: roots[a.base] ** int(2 * a.exp),
-        )
-
-    trans: dict = {}
-
-    def lift_t(e):
-        # exp(a) -> w (w' = w ȧ), tanh(a) -> w (w' = (1 − w²) ȧ): a rational system again.
-        e = sp.sympify(e)
-        for a in sorted(e.atoms(sp.exp, sp.tanh), key=sp.count_ops):
-            trans.setdefault(a, sp.Dummy("v"))
-        return e.xreplace(trans) if trans else e
-
-    F = [lift(lift_t(e)) for e in f]
-    H = [lift(lift_t(e)) for e in h]
-    for e in F + H:
-        for a in sp.preorder_traversal(e):
-            if isinstance(a, sp.Function) or (a.is_Pow and not a.exp.is_Rational):
-                raise UnsupportedExpression(
-                    f"{a}: the exact rank test handles rational and square-root terms only"
-                )
-    sub = dict(zip(x, F, strict=True))
-    for a, w in list(trans.items()):
-        arg = lift(lift_t(a.args[0]))
-        adot = sum(sp.diff(arg, xi) * sub[xi] for xi in x)
-        adot += sum(sp.diff(arg, u) * u1[u] for u in inputs)
-        F.append(w * adot if isinstance(a, sp.exp) else (1 - w**2) * adot)
-    for b, w in list(roots.items()):
-        bl = lift(b)
-        bdot = sum(sp.diff(bl, xi) * sub[xi] for xi in x)
-        bdot += sum(sp.diff(bl, u) * u1[u] for u in inputs)
-        F.append(bdot / (2 * w))
-    gens = (
-        list(x)
-        + list(roots.values())
-        + list(trans.values())
-        + list(theta)
-        + list(inputs)
-        + list(u1.values())
-    )
-    nums, dens = [], []
-    for e in F + H:
-        nmr, dnm = sp.fraction(sp.together(e))
-        nums.append(nmr)
-        dens.append(dnm)
-    G = sp.Integer(1)
-    for dnm in dens:
-        G = sp.lcm(G, dnm)
-
-    def deg(e):
-        e = sp.expand(e)
-        return 0 if e == 0 else sp.Poly(e, *gens).total_degree()
-
-    dG = deg(G)
-    scaled = [sp.cancel(nm * G / dn) for nm, dn in zip(nums, dens, strict=True)]
-    dF = max((deg(e) for e in scaled[: len(F)]), default=0)
-    dH = max((deg(e) for e in scaled[len(F) :]), default=0)
-    delta = max(dG + dF - 1, 2 * dG, 1)
-    dB = max((deg(b) for b in roots), default=0)
-    D = n_columns * (dH + dG - 1 + orders * delta)
-    # √b → w: the norm over the 2^r sign choices has degree ≤ 2^r D max(1, deg b / 2).
-    D = max(D, 1) * (2 ** len(roots)) * max(1, (dB + 1) // 2)
-    return int(D), len(roots)
-
-
-# --------------------------------------------------------------------------------------
-# Identifiable combinations
-# --------------------------------------------------------------------------------------
-def _combinations(f, h, x, theta, inputs, columns, known, sym, orders, rng, free_names, k):
-    """Identifiable monomials and low-degree polynomial combinations of the free θ.
-
-    A function q(θ) is locally identifiable when ∇q·v = 0 for every direction v at
-    every point: linear conditions on q's coefficients, collected at random points,
-    solved mod p and mapped back to rationals, then checked at fresh points.
-    """
-    n_x = len(columns) - len(free_names)
-    free = columns[n_x:]
-    npar = len(free)
-    monos = [
-        c
-        for d in range(1, COMBINATION_DEGREE + 1)
-        for c in itertools.combinations_with_replacement(range(npar), d)
-    ]
-    need_points = (len(monos) + npar) // max(k, 1) + 3
-    samples = []  # (theta residues, raw directions)
-    for _ in range(need_points + 2):
-        J, pt = _jacobian_at(f, h, x, theta, inputs, columns, known, sym, orders, rng)
-        th = [pt[s] for s in free]
-        logs, _ = _theta_null(J, n_x, th)
-        raw = [[v[j] * th[j] % PRIME for j in range(npar)] for v in logs]
-        samples.append((th, logs, raw))
-    check, samples = samples[-2:], samples[:-2]
-
-    # Monomials: integer e with e·v_log = 0 at every point.
-    rows = [v for _, logs, _ in samples for v in logs]
-    mono_basis = _rational_basis(nullspace(rows, npar))
-    monomials = []
-    for vec in mono_basis:
-        den = 1
-        for q in vec:
-            den = den * q.denominator // _gcd(den, q.denominator)
-        ints = [int(q * den) for q in vec]
-        g = 0
-        for v in ints:
-            g = _gcd(g, abs(v))
-        ints = [v // g for v in ints] if g else ints
-        if ints and next(v for v in ints if v) < 0:
-            ints = [-v for v in ints]
-        monomials.append({free_names[j]: ints[j] for j in range(npar) if ints[j]})
-
-    # Polynomials of degree <= COMBINATION_DEGREE: coefficients c with Σ c_m ∇m·v = 0.
-    def grad_dot(mono, th, v):
-        acc = 0
-        for pos, j in enumerate(mono):
-            rest = 1
-            for i2, j2 in enumerate(mono):
-                if i2 != pos:
-                    rest = rest * th[j2] % PRIME
-            acc += rest * v[j]
-        return acc % PRIME
-
-    syms = [sp.Symbol(n) for n in free_names]
-    span = [sp.Mul(*[syms[j] ** e for j, e in enumerate(_vec(m, free_names))]) for m in monomials]
-    span = [q for q in span if q.is_polynomial(*syms) and _degree(q, syms) <= COMBINATION_DEGREE]
-    chosen = []
-    for d in range(1, COMBINATION_DEGREE + 1):
-        cand = [mo for mo in monos if len(mo) <= d]
-        rows = [[grad_dot(mo, th, v) for mo in cand] for th, _, raw in samples for v in raw]
-        polys = [
-            sp.expand(
-                sum(
-                    sp.Rational(c.numerator, c.denominator) * sp.Mul(*[syms[j] for j in mo])
-                    for c, mo in zip(vec, cand, strict=True)
-                )
-            )
-            for vec in _rational_basis(nullspace(rows, len(cand)))
-        ]
-        for q in sorted(polys, key=lambda q: (len(q.as_ordered_terms()), str(q))):
-            if _independent([q], monos, syms, span):
-                chosen.append(q)
-                span.append(q)
-        # Products of what is known are known: not new combinations of the next degree.
-        span += [sp.expand(a * b) for a, b in itertools.product(span, repeat=2)]
-        span = [q for q in span if _degree(q, syms) <= COMBINATION_DEGREE]
-    # Check every answer at fresh points.
-    for th, _, raw in check:
-        for q in chosen:
-            coeffs = _coeff_vec(q, monos, syms)
-            for v in raw:
-                val = sum(
-                    rational_mod(c) * grad_dot(mo, th, v)
-                    for c, mo in zip(coeffs, monos, strict=True)
-                )
-                if val % PRIME:
-                    return (
-                        tuple(monomials),
-                        (),
-                        "identifiable combinations failed a fresh-point check",
-                    )
-    return tuple(monomials), tuple(str(q) for q in chosen), None
-
-
-def _degree(q, syms) -> int:
-    return sp.Poly(q, *syms).total_degree()
-
-
-def _gcd(a, b):
-    while b:
-        a, b = b, a % b
-    return a
-
-
-def _vec(m, names):
-    return [m.get(n, 0) for n in names]
-
-
-def _rational_basis(vectors):
-    out = []
-    for v in vectors:
-        q = [reconstruct(a) for a in v]
-        if any(c is None for c in q):
-            continue
-        out.append([Fraction(c) for c in q])
-    return out
-
-
-def _coeff_vec(p_, monos, syms):
-    poly = sp.Poly(p_, *syms)
-    out = []
-    for mo in monos:
-        e = [0] * len(syms)
-        for j in mo:
-            e[j] += 1
-        out.append(sp.Rational(poly.coeff_monomial(tuple(e))))
-    return out
-
-
-def _independent(cands, monos, syms, span):
-    """The candidates that raise the rank of ``span`` (in order)."""
-    rows = [[rational_mod(c) for c in _coeff_vec(p_, monos, syms)] for p_ in span]
-    out = []
-    for p_ in cands:
-        row = [rational_mod(c) for c in _coeff_vec(p_, monos, syms)]
-        if rank(rows + [row]) > (rank(rows) if rows else 0):
-            rows.append(row)
-            out.append(p_)
     return out
