@@ -111,7 +111,9 @@ class RankTest:
         Degree bound D of the minors in the random coordinates.
     error_bound : float
         Probability bound that a reported deficiency is not generic (all points unlucky):
-        (c·D/p)^points, c = 4^(number of square roots) for the root condition.
+        (c·D/p)^points, c = 4^(number of square roots) for drawing points until every
+        radicand is a quadratic residue (taken to pass with probability about 1/2 each:
+        an assumption, not proved). 0 when the rank is full (then nothing is sampled).
     null_log : tuple
         At the best point: basis of the θ-directions in log coordinates (residues,
         ``d log θ_j``), and the θ residues; used by :meth:`is_identifiable`.
