@@ -116,10 +116,11 @@ def synthetic_record(
         If the state leaves Ω during the record.
     """
     from symhyd.identification.adapter import adapter_for
+    from symhyd.models.hydraulic_cylinder.parameters import validate_theta
     from symhyd.numeric.simulation import simulate
 
     ad = adapter_for(None)
-    th = ad.validate_theta(theta)
+    th = validate_theta(theta)  # the cylinder's own check (A- <= A+ as well)
     M, D, L, Ap, Am, b, C, P = th
     sig = signal or multisine_for(th)
     n = int(round(duration * rate)) + 1
