@@ -226,7 +226,13 @@ class RankTest:
 
 
 def monomial_text(m: Mapping) -> str:
-    """``{"k12": 1, "k21": 1}`` -> ``"k12*k21"`` (exponents other than 1 as ``^e``)."""
+    """``{"k12": 1, "k21": 1}`` -> ``"k12*k21"`` (exponents other than 1 as ``^e``).
+
+    Examples
+    --------
+    >>> monomial_text({"k12": 1, "k21": 1, "V": -2})
+    'k12*k21*V^(-2)'
+    """
     parts = []
     for n, e in m.items():
         parts.append(n if e == 1 else f"{n}^{e}" if e > 0 else f"{n}^({e})")

@@ -87,7 +87,24 @@ def rank(rows: list[list[int]]) -> int:
 
 def nullspace(rows: list[list[int]], ncols: int) -> list[list[int]]:
     """A basis of {v : A v ≡ 0}: one vector per free column (1 there, 0 on the other free
-    columns), so the basis is canonical and its entries reconstruct to rationals."""
+    columns), so the basis is canonical and its entries reconstruct to rationals.
+
+    Parameters
+    ----------
+    rows : list of list of int
+        The matrix A, row by row (residues or integers).
+    ncols : int
+        Number of columns (needed when ``rows`` is empty).
+
+    Returns
+    -------
+    list of list of int
+
+    Examples
+    --------
+    >>> [[int(reconstruct(a)) for a in v] for v in nullspace([[1, 2, 3]], 3)]
+    [[-2, 1, 0], [-3, 0, 1]]
+    """
     R, piv = rref(rows) if rows else ([], [])
     free = [c for c in range(ncols) if c not in piv]
     out = []
@@ -101,7 +118,13 @@ def nullspace(rows: list[list[int]], ncols: int) -> list[list[int]]:
 
 
 def reconstruct(a: int) -> Fraction | None:
-    """The fraction n/d ≡ a (mod p) with |n|, |d| ≤ sqrt(p/2), or None (Wang's algorithm)."""
+    """The fraction n/d ≡ a (mod p) with |n|, |d| ≤ sqrt(p/2), or None (Wang's algorithm).
+
+    Examples
+    --------
+    >>> reconstruct(rational_mod("-3/7"))
+    Fraction(-3, 7)
+    """
     a %= PRIME
     bound = isqrt(PRIME // 2)
     r0, r1, s0, s1 = PRIME, a, 0, 1

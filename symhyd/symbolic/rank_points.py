@@ -76,6 +76,36 @@ def degree_bound(f, h, x, theta, inputs, n_columns: int, orders: int) -> tuple[i
     deg N_k ≤ deg H + k·δ, δ = max(deg G + deg F − 1, 2 deg G), each Jacobian entry has a
     numerator of degree ≤ deg N_k + deg G − 1, and an r×r minor one of degree
     ≤ r·(deg H + deg G − 1 + K δ). Returns (that bound with r = n_columns, #roots).
+
+    Parameters
+    ----------
+    f, h : sequences of sympy expressions
+        Right-hand side and outputs (one branch, no Piecewise).
+    x, theta, inputs : sequences of sympy symbols
+    n_columns : int
+        Number of unknowns (the largest minor's size).
+    orders : int
+        Highest Taylor order K.
+
+    Returns
+    -------
+    (int, int)
+        D and the number of square roots.
+
+    Raises
+    ------
+    UnsupportedExpression
+        A term outside rational, square-root, exp and tanh terms.
+
+    Examples
+    --------
+    x' = −a x, y = x: G = 1 (degree 0), deg F = 2, deg H = 1, δ = 1, so with two unknowns
+    and K = 2, D = 2 (1 + 0 − 1 + 2·1) = 4.
+
+    >>> import sympy as sp
+    >>> x, a = sp.symbols("x a")
+    >>> degree_bound([-a * x], [x], [x], [a], [], 2, 2)
+    (4, 0)
     """
     roots: dict = {}
     u1 = {u: sp.Symbol(f"_{u}_dot") for u in inputs}

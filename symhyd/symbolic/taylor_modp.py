@@ -240,6 +240,17 @@ def series_jacobian(
     SingularPoint
         The point divides by zero or needs the root of a non-residue.
     UnsupportedExpression
+
+    Examples
+    --------
+    x' = −a x, y = x: y_1 = −a x(0), so ∂y_1/∂(x(0), a) = (−a, −x(0)) = (−3, −2).
+
+    >>> import sympy as sp
+    >>> from symhyd.symbolic.modp import PRIME
+    >>> x, a = sp.symbols("x a")
+    >>> J = list(series_jacobian([-a * x], [x], [x], [a], [], [x, a], {x: 2, a: 3}, {}, 1))
+    >>> [(v - PRIME if v > PRIME // 2 else v) for v in J[1][0]]
+    [-3, -2]
     """
     x, params, columns = tuple(x), tuple(params), tuple(columns)
     n, m, ny = len(x), len(columns), len(h)
