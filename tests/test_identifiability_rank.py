@@ -208,7 +208,8 @@ def test_two_compartment_verdict_and_combinations():
 
 def test_two_compartment_initial_state():
     m = two_compartment()
-    assert rank_test(m, ["y"], known_states=["x1", "x2"]).identifiable
+    known = rank_test(m, ["y"], known_states=["x1", "x2"])
+    assert known.identifiable and known.proved and known.error_bound == 0
     r0 = rank_test(m, ["y"], known_states={"x1": 0, "x2": 0})
     assert r0.verdict == "not identifiable: 1 direction"
 
@@ -353,9 +354,28 @@ def test_known_state_needs_orders_beyond_the_unknown_count():
     assert rank_test(m, ["y"]).identifiable
 
 
+def test_identifiable_with_an_unobservable_state_is_sampled_not_proved():
+    """x1' = -a x1 + u, x2' = -a x2, y = x1: a is identifiable, x2(0) never is, so J has
+    no full column rank and the verdict carries the probability bound."""
+    a = sp.Symbol("a", positive=True)
+    x1, x2, u = sp.symbols("x1 x2 u", real=True)
+    m = _model(
+        "hidden",
+        {x1: "m", x2: "m"},
+        {a: "1/s"},
+        [-a * x1, -a * x2],
+        {"y": (x1, "m")},
+        {u: "m/s"},
+        sp.Matrix([1, 0]),
+    )
+    r = rank_test(m, ["y"])
+    assert r.identifiable and not r.proved and 0 < r.error_bound < 1e-12
+    assert rank_test(m, ["y"], known_states=["x1", "x2"]).proved
+
+
 def test_error_bound_is_small_and_stated():
     r = rank_test(two_compartment(), ["y"])
-    assert 0 < r.error_bound < 1e-12
+    assert not r.proved and 0 < r.error_bound < 1e-12
     assert r.as_dict()["prime"] == 2**61 - 1
 
 

@@ -14,10 +14,12 @@ algebraic model by the test of Sedoglavic, SIAN and StructuralIdentifiability.jl
   K = dim x + dim θ suffice (the rank over (x(0), θ) grows at every order until it stops).
 
 J is evaluated exactly, modulo p = 2^61 − 1, at random points (x(0), θ, u^(j)(0)).
-A rank at a point is never above the generic rank, so **full rank proves local
-identifiability**. A deficient rank is generic unless the point is a root of a non-zero
-minor: by Schwartz–Zippel that probability is at most D/p per point, D a bound on the
-minor's degree (:func:`degree_bound`); the test uses several independent points.
+A rank at a point is never above the generic rank, so **full column rank proves local
+identifiability** (of θ and x(0)). Any other answer (a deficit, or θ identifiable while
+x(0) is only partly determined, where the rank difference is not one-sided) is generic
+unless the point is a root of a non-zero minor: by Schwartz–Zippel that probability is at
+most D/p per point, D a bound on the minor's degree (:func:`degree_bound`); the test uses
+several independent points.
 
 On a switched model (Piecewise in the inputs, the cylinder's orifice) each branch with
 every input non-zero is tested on its own analytic right-hand side; θ is reported
@@ -110,10 +112,10 @@ class RankTest:
     degree : int
         Degree bound D of the minors in the random coordinates.
     error_bound : float
-        Probability bound that a reported deficiency is not generic (all points unlucky):
+        Probability bound that the verdict is wrong (all points unlucky):
         (c·D/p)^points, c = 4^(number of square roots) for drawing points until every
         radicand is a quadratic residue (taken to pass with probability about 1/2 each:
-        an assumption, not proved). 0 when the rank is full (then nothing is sampled).
+        an assumption, not proved). 0 when ``proved``.
     null_log : tuple
         At the best point: basis of the θ-directions in log coordinates (residues,
         ``d log θ_j``), and the θ residues; used by :meth:`is_identifiable`.
@@ -129,6 +131,10 @@ class RankTest:
     scaling_checked : bool
         False when the closed-form scaling analysis could not run: then
         ``scaling_directions`` is 0 but says nothing.
+    proved : bool
+        J has full column rank on every branch at the points: θ and x(0) are locally
+        identifiable for certain (a rank at a point never exceeds the generic rank).
+        Any other verdict holds except with probability ``error_bound``.
     """
 
     measured: tuple
@@ -149,6 +155,7 @@ class RankTest:
     combinations: tuple = ()
     notes: tuple = ()
     scaling_checked: bool = True
+    proved: bool = False
 
     @property
     def identifiable(self) -> bool:
@@ -185,8 +192,13 @@ class RankTest:
             else "x(0) unknown"
         )
         head = f"rank test ({x0}; {len(self.branches)} branch(es)): θ from {meas} is "
+        if self.identifiable and self.proved:
+            return head + "locally identifiable (full rank at the sample points: proved)."
         if self.identifiable:
-            return head + "locally identifiable (full rank, proved at the sample points)."
+            return head + (
+                "locally identifiable (x(0) is not fully determined, so the rank difference "
+                f"is sampled: P(wrong) <= {self.error_bound:.1e})."
+            )
         ks = self.scaling_directions
         out = head + f"{self.verdict} (branch {self.branch})"
         if not self.scaling_checked:
@@ -199,7 +211,7 @@ class RankTest:
         combos = [monomial_text(m) for m in self.monomials] + [str(c) for c in self.combinations]
         if combos:
             out += f" Identifiable combinations: {', '.join(combos)}."
-        out += f" (P(deficiency not generic) <= {self.error_bound:.1e}.)"
+        out += f" (P(wrong) <= {self.error_bound:.1e}.)"
         return out
 
     def as_dict(self) -> dict:
@@ -221,6 +233,7 @@ class RankTest:
             "prime": PRIME,
             "degree_bound": self.degree,
             "error_bound": self.error_bound,
+            "proved": self.proved,
             "notes": list(self.notes),
         }
 
@@ -336,7 +349,9 @@ def rank_test(
             J, pt = jacobian_at(f, h, x, theta, tuple(model.u), columns, known, sym, orders, rng)
             r = rank(J)
             rs = rank([row[: len(unknown_x)] for row in J]) if unknown_x else 0
-            if best is None or r > best[0]:
+            # Both ranks are lower bounds of the generic ones: keep the point where they
+            # are largest together.
+            if best is None or r + rs > best[0] + best[1]:
                 best = (r, rs, J, pt)
         r, rs, J, pt = best
         k = len(free) - (r - rs)
@@ -352,7 +367,10 @@ def rank_test(
     if len(in_null) < len(fam_vecs):
         notes.append("a scaling family is not a null direction of the rank test (inconsistent)")
     moving = tuple(n for j, n in enumerate(free_names) if any(v[j] for v in best_null))
-    eps = min(1.0, (4**n_roots) * deg / PRIME) ** points if k else 0.0
+    # Full column rank everywhere is a proof; any other answer (a deficit, or θ identifiable
+    # with x(0) only partly determined: rank J − rank J_x is not one-sided) has the bound.
+    proved = all(b.rank == len(columns) for b, _, _ in results)
+    eps = 0.0 if proved else min(1.0, (4**n_roots) * deg / PRIME) ** points
     monos, combos = (), ()
     if k and k > k_scaling and combinations:
         if len(free) > _MAX_COMBINATION_PARAMS:
@@ -383,6 +401,7 @@ def rank_test(
         points=points,
         degree=deg,
         error_bound=eps,
+        proved=proved,
         null_log=tuple(tuple(v) for v in best_null),
         monomials=monos,
         combinations=combos,
