@@ -103,6 +103,11 @@ def load_library(
     # npts, np, z0, p, n_out, boff, brk, na, Abar, zh0, hstep, Cy, rtol, atol, max_steps,
     # escape_rtol, status, face, res, counts, n_fit, fit, x_keep, xhat_keep, lanes, seconds
     ex.argtypes = [lg, lg, *[vp] * 10, db, db, lg, db, *[vp] * 8, lg, vp]
+    sm = lib.ros_simulate_many
+    sm.restype = ctypes.c_long
+    # npts, np, n_out, z0, p, tau_out, boff, brk, rtol, atol, max_steps, escape_rtol,
+    # status, x_out, res, counts, lanes
+    sm.argtypes = [lg, lg, lg, *[vp] * 5, db, db, lg, db, *[vp] * 4, lg]
     _LIBS[memo] = (lib, fn)
     return lib, fn
 

@@ -132,9 +132,9 @@ def model_functions(problem, unity: tuple[int, ...] = ()) -> ModelFunctions:
 
 
 def driver_source() -> str:
-    """The text of ``driver.c`` and ``experiment.c`` (package data)."""
+    """The text of ``driver.c``, ``experiment.c`` and ``simulate.c`` (package data)."""
     pkg = resources.files("symhyd.numeric.rosenbrock")
-    return pkg.joinpath("driver.c").read_text() + pkg.joinpath("experiment.c").read_text()
+    return "".join(pkg.joinpath(f).read_text() for f in ("driver.c", "experiment.c", "simulate.c"))
 
 
 def _generator_size(signal_cls: type) -> int:

@@ -1,0 +1,115 @@
+/* Many simulations in one call (symhyd/numeric/rosenbrock/simulate.c).
+
+   Appended after driver.c and experiment.c. ros_simulate_many integrates npts
+   independent points of one model on one shared output grid (symhyd.numeric.simulator:
+   Simulator.many, and Simulator.__call__ with npts = 1): per point its own parameter
+   vector p (theta, x_scale, span, eps, freeze, signal), scaled initial state and input
+   breakpoints. Each point is the integration ros_integrate runs (integrate_core's state
+   machine: the same numbers), with the start test of simulate() done here as well, so
+   that a prepared call costs one C call and nothing per point in Python. With lanes = 2
+   the steps of two points are computed together (ros_step2, as ros_experiment). */
+
+/* Status of a point whose initial state is not inside Omega (it escapes at tau_out[0]). */
+#define ST_START_OUTSIDE 9
+
+typedef struct {
+  long i;
+  run_t r;
+} sim_lane_t;
+
+/* The arguments of ros_simulate_many (below). */
+typedef struct {
+  long np, n_out;
+  const double *z0, *p, *tau_out, *brk;
+  const long* boff;
+  double rtol, atol, escape_rtol;
+  long max_steps;
+  long* status;
+  double *x_out, *res;
+  long* counts;
+} sim_chunk_t;
+
+/* Start point i in lane L: 0 if it does not integrate (its start is outside Omega; its
+   results are then written here). */
+static int sim_begin(const sim_chunk_t* k, long i, sim_lane_t* L) {
+  ctx_t c;
+  memset(&c, 0, sizeof c);
+  L->i = i;
+  const double* z0 = k->z0 + NZ * i;
+  double* x = k->x_out + k->n_out * NZ * i;
+  double* res = k->res + (2 + NZ) * i;
+  long* cnt = k->counts + 8 * i;
+  c.p = k->p + k->np * i;
+#if NM > 0
+  double m0[NM];
+  margins(&c, z0, m0);
+  if (!inside(m0)) {
+    int face;
+    min_margin(m0, &face);
+    store(c.p, z0, x);
+    res[0] = res[1] = k->tau_out[0];
+    store(c.p, z0, res + 2);
+    for (int j = 0; j < 8; j++) cnt[j] = 0;
+    cnt[0] = ST_START_OUTSIDE; cnt[3] = 1; cnt[6] = face;
+    k->status[i] = ST_START_OUTSIDE;
+    return 0;
+  }
+#endif
+  c.tau_out = k->tau_out;
+  c.n_out = k->n_out;
+  c.n_uni = k->n_out - 1;
+  c.x_out = x;
+  c.tau0 = k->tau_out[0];
+  run_begin(&L->r, &c, z0, k->boff[i + 1] - k->boff[i], k->brk + k->boff[i], k->rtol, k->atol,
+            k->max_steps, k->escape_rtol, 0.0, res, cnt);
+  return 1;
+}
+
+static void sim_end(const sim_chunk_t* k, sim_lane_t* L) {
+  ctx_t c;
+  k->status[L->i] = run_end(&L->r, &c);
+}
+
+/* npts simulations on the grid tau_out (n_out, shared). Per point i (point-major):
+     z0[NZ] scaled initial state, p[np] parameters, breakpoints brk[boff[i] .. boff[i+1]).
+   Out per point: status[i] (0 inside, 1 escaped, >= 2 a failure of FAILURES,
+     ST_START_OUTSIDE), x_out[n_out][NZ] (states x at the grid times reached: counts[3]
+     of them), res[2 + NZ] and counts[8] as ros_integrate's result and counts.
+   lanes: 1 or 2 points at a time (the same numbers either way). Returns npts. */
+ROS_EXPORT long ros_simulate_many(long npts, long np, long n_out, const double* z0,
+                                  const double* p, const double* tau_out, const long* boff,
+                                  const double* brk, double rtol, double atol, long max_steps,
+                                  double escape_rtol, long* status, double* x_out, double* res,
+                                  long* counts, long lanes) {
+  const sim_chunk_t k = {np,   n_out, z0,   p,           tau_out,   brk,    boff, rtol,
+                         atol, escape_rtol, max_steps, status, x_out, res,  counts};
+  const int nl = lanes >= 2 ? 2 : 1;
+  sim_lane_t L[2];
+  int active[2] = {0, 0}, want[2] = {0, 0};
+  long next = 0;
+  for (;;) {
+    for (int l = 0; l < nl; l++)
+      while (!active[l] && next < npts) active[l] = sim_begin(&k, next++, &L[l]);
+    if (!active[0] && !active[1]) break;
+    for (int l = 0; l < nl; l++) {
+      want[l] = active[l] && run_prepare(&L[l].r);
+      if (active[l] && !want[l]) { sim_end(&k, &L[l]); active[l] = 0; }
+    }
+    int rc[2] = {0, 0};
+    if (want[0] && want[1]) {
+      const step_io s[2] = {run_step_io(&L[0].r), run_step_io(&L[1].r)};
+      ros_step2(s, rc);
+    } else {
+      for (int l = 0; l < nl; l++)
+        if (want[l]) {
+          const step_io s = run_step_io(&L[l].r);
+          rc[l] = ros_step_io(&s);
+        }
+    }
+    for (int l = 0; l < nl; l++)
+      if (want[l]) run_error(&L[l].r, rc[l]);
+    for (int l = 0; l < nl; l++)
+      if (want[l] && !run_after(&L[l].r, rc[l])) { sim_end(&k, &L[l]); active[l] = 0; }
+  }
+  return npts;
+}
