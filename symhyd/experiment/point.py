@@ -354,6 +354,21 @@ def run_point(
     -------
     PointResult
     """
+    if representation == "nondimensional" and uses_compiled_experiment(
+        representation, backend, method
+    ):
+        # The prepared experiment of these options (made once, kept in a small cache).
+        from symhyd.experiment.prepared import experiment_for
+
+        return experiment_for(
+            amplitude=amplitude,
+            periods=periods,
+            rtol=rtol,
+            atol=atol,
+            boundary=boundary,
+            boundary_tol=boundary_tol,
+            fit_step=fit_step,
+        )(Dstar, Astar, Pstar, freq)
     if uses_compiled_experiment(representation, backend, method):
         return run_points_compiled(
             [(Dstar, Astar, Pstar, freq)],

@@ -179,6 +179,10 @@ class Simulator:
     symhyd.toolchain.BuildError
         The compiled library cannot be built (on the first call of a signal class).
 
+    Notes
+    -----
+    One instance per thread: a call fills the instance's own buffers.
+
     Examples
     --------
     >>> import numpy as np
