@@ -18,8 +18,13 @@ frequencies, in this process, side by side (interleaved, minimum of ``--repeats`
     linearization, result objects), whose share per point the same run prints. The same
     run also times the chunk one point after the other (``lanes=1``) and prints that
     ratio too;
-  - *per call* (column ``toolkit``): :func:`symhyd.experiment.point.run_point`, Python
+  - *per call* (column ``toolkit``): one call of the prepared
+    :class:`~symhyd.experiment.prepared.Experiment` (what
+    :func:`~symhyd.experiment.point.run_point` runs, through a small cache), Python
     included;
+  - *portable*: the in-chunk timing with the library built without ``-march=native``
+    (``-O3`` and the other integrator flags only), interleaved with the native one;
+    ``speedup_vs_numbalsoda_portable`` (and whether its results are bit-identical);
 - ``numbalsoda``: the strongest compiled baseline a user has: LSODA (compiled Fortran,
   PyPI ``numbalsoda``) with a numba ``cfunc`` right-hand side of equations (3)(4) typed
   from the paper, frozen outside Ω, the escape taken at the first grid point outside
@@ -97,7 +102,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from symhyd.experiment.chunk import LANES, run_chunk  # noqa: E402
 from symhyd.experiment.grid import PAPER_FREQUENCIES  # noqa: E402
-from symhyd.experiment.point import run_point, test_setup  # noqa: E402
+from symhyd.experiment.point import test_setup  # noqa: E402
+from symhyd.experiment.prepared import Experiment  # noqa: E402
 from symhyd.numeric.defaults import DEFAULT_ATOL, DEFAULT_RTOL  # noqa: E402
 from symhyd.numeric.fit import fit_outputs  # noqa: E402
 
@@ -360,9 +366,16 @@ def toolkit_in_chunk(pts, rtol, atol, lanes=LANES):
     return r.c_seconds, time.perf_counter() - t0
 
 
+_EXPERIMENTS: dict = {}
+
+
 def toolkit(point, rtol, atol):
+    """One prepared call (what run_point runs: :class:`Experiment`, prepared once)."""
+    exp = _EXPERIMENTS.get((rtol, atol))
+    if exp is None:
+        exp = _EXPERIMENTS[(rtol, atol)] = Experiment(rtol=rtol, atol=atol, **_OPTS)
     t0 = time.perf_counter()
-    r = run_point(*point, rtol=rtol, atol=atol)
+    r = exp(point)
     total = time.perf_counter() - t0
     return {
         "total": total,
@@ -372,6 +385,51 @@ def toolkit(point, rtol, atol):
         "steps": r.steps,
         "fit": r.fit,
     }
+
+
+def portable_library():
+    """The sweep's library built without -march=native (``-O3`` and the FAST_CFLAGS only)."""
+    import symhyd.toolchain as tc
+    from symhyd.experiment import chunk
+    from symhyd.numeric.rosenbrock import runner
+    from symhyd.numeric.signals import Sine
+
+    saved_flags, saved_libs = tc.integrator_flags, dict(runner._LIBS)
+    try:
+        tc.integrator_flags = lambda: tc.FAST_CFLAGS
+        runner._LIBS.clear()
+        return runner.load_library(
+            f"library:{chunk.MODEL}", Sine, None, chunk._problem, chunk.UNITY
+        )
+    finally:
+        tc.integrator_flags = saved_flags
+        runner._LIBS.clear()
+        runner._LIBS.update(saved_libs)
+
+
+@contextlib.contextmanager
+def _using(lib):
+    """run_chunk with the library ``lib`` (load_library patched for the block)."""
+    import symhyd.numeric.rosenbrock as ros
+
+    saved = ros.load_library
+    ros.load_library = lambda *a, **k: lib
+    try:
+        yield
+    finally:
+        ros.load_library = saved
+
+
+def _portable_run(lib, pts, rtol, atol):
+    with _using(lib):
+        return run_chunk(pts, rtol=rtol, atol=atol, **_OPTS)
+
+
+def _same_results(a, b) -> bool:
+    return all(
+        np.array_equal(x, y, equal_nan=True)
+        for x, y in ((a.status, b.status), (a.fit, b.fit), (a.escape_time, b.escape_time))
+    ) and np.array_equal(a.steps, b.steps)
 
 
 def _te_err(te, te_ref) -> float:
@@ -451,6 +509,11 @@ def main(argv=None) -> int:
     # each point clocked in C, interleaved with numbalsoda passes over the same points
     # (matched and fixed tolerance).
     nb_over = numbalsoda_call_overhead()
+    portable = portable_library()
+    same_portable = _same_results(
+        run_chunk(pts, rtol=rtol, atol=atol, **_OPTS), _portable_run(portable, pts, rtol, atol)
+    )
+    in_c_port = np.full(len(pts), np.inf)
     in_c = np.full(len(pts), np.inf)
     in_c1 = np.full(len(pts), np.inf)
     nb_call = np.full(len(pts), np.inf)
@@ -463,6 +526,8 @@ def main(argv=None) -> int:
         # The chunk's Python: its wall less its own points' C time (same run).
         in_c, chunk_py = np.minimum(in_c, sec), min(chunk_py, wall - float(np.sum(sec)))
         in_c1 = np.minimum(in_c1, toolkit_in_chunk(pts, rtol, atol, lanes=1)[0])
+        with _using(portable):
+            in_c_port = np.minimum(in_c_port, toolkit_in_chunk(pts, rtol, atol)[0])
         with _quiet():  # outside the timed lsoda calls
             calls = [
                 baseline_numbalsoda(pt, *tl)["call"] for pt, tl in zip(pts, tol_m, strict=True)
@@ -483,16 +548,21 @@ def main(argv=None) -> int:
     rows = []
     for n, pt in enumerate(pts):
         best = {}
-        for _ in range(repeats):
-            for name, fn, tl in (
-                ("toolkit", toolkit, (rtol, atol)),
-                ("numbalsoda", baseline_numbalsoda, tol_m[n]),
-                ("odeint", baseline_odeint, (rtol, atol)),
-            ):
-                with _quiet():
-                    r = fn(pt, *tl)
-                if name not in best or r["total"] < best[name]["total"]:
-                    best[name] = r
+        # Per call: the toolkit and numbalsoda interleaved, warm (at least 5 each: the
+        # minimum drops scheduler preemptions); odeint (~100x dearer) apart, so that its
+        # Python does not evict the others' caches right before their calls.
+        for names, reps in ((("toolkit", "numbalsoda"), max(5, repeats)), (("odeint",), repeats)):
+            for _ in range(reps):
+                for name in names:
+                    fn, tl = {
+                        "toolkit": (toolkit, (rtol, atol)),
+                        "numbalsoda": (baseline_numbalsoda, tol_m[n]),
+                        "odeint": (baseline_odeint, (rtol, atol)),
+                    }[name]
+                    with _quiet():
+                        r = fn(pt, *tl)
+                    if name not in best or r["total"] < best[name]["total"]:
+                        best[name] = r
         a = acc[n]
         row = {"best": best, "in_c": float(in_c[n]), "nb_c": float(nb_c[n]), **a}
         row["nb_c_f"] = float(nb_c_f[n])
@@ -565,6 +635,14 @@ def main(argv=None) -> int:
         f"{max(r['te_nb'] for r in rows):.1e} (first grid point outside: grid resolution, "
         "no tolerance improves it)"
     )
+    r_port = [r["nb_c"] / t for r, t in zip(rows, in_c_port, strict=True)]
+    print(
+        f"portable build (-O3, no -march=native): toolkit in chunk {in_c_port.sum() * 1e3:.1f} ms "
+        f"against {in_c.sum() * 1e3:.1f} ms native (median per point "
+        f"{med(list(in_c_port / in_c)):.2f}x the native time); results "
+        f"{'bit-identical' if same_portable else 'DIFFERENT'} to the native build's"
+    )
+    print(f"speedup_vs_numbalsoda_portable={med(r_port):.2f}")
     print(f"speedup_vs_numbalsoda_fixed_rtol={med(r_nbc_f):.2f}")
     print(f"speedup_vs_numbalsoda_one_lane={med(r_nbc1):.2f}")
     print(f"speedup_vs_numbalsoda_per_call={med(r_nb):.2f}")

@@ -8,8 +8,11 @@ Runs, in one process:
    run_sweep's own chunks (``chunked_pool_wall_s``, the step and grid counts), and
    through :func:`~symhyd.experiment.sweep.run_sweep`, whose workers call run_chunk once
    per chunk (``sweep_wall_s``, what ``symhyd sweep`` and ``reproduce`` pay; the ratio
-   of the two is the machinery's cost: worker start-up, records, the dataset); its
-   ratio to a *floor estimate* from the step and grid counts (:func:`floor_estimate`); and the full check against the reference, the
+   of the two is the machinery's cost: worker start-up, records, the dataset,
+   ``overhead_over_bare_pool``); its ratio to a floor *measured in the same run*
+   (:func:`measured_floor_costs`: the model's C step timed in a tight loop on this host
+   times the sweep's step count, plus the measured cost per grid point times its grid
+   points, over the workers: ``wall_over_floor``); and the full check against the reference, the
    original-representation sweep (physical θ in SI units on the *general* model
    functions, in the same C loop; Theorem 1 says both give the same experiment):
    existence and escape faces identical, escape times within 1e-6 relative, FITs within
@@ -74,11 +77,64 @@ from symhyd.experiment.sweep import (  # noqa: E402
 PAPER_TOTAL_PROPOSED = 15710.0
 PAPER_TOTAL_ORIGINAL = 31455.0
 
-#: Floor costs (issue 14): a Rodas5P step with a hand-written nondimensional right-hand
-#: side (8 evaluations x 20 ns) and a 4x4 LU (~30 ns); a grid point (dense output and two
-#: output dot products, ~5 ns). The sweep cannot run much faster than these on 1 core.
-FLOOR_STEP_S = 8 * 20e-9 + 30e-9
-FLOOR_GRID_S = 5e-9
+#: The point whose steps time the model's C step (mid-range groups, a low frequency).
+FLOOR_POINT = (1.0, 0.8, 0.035, 0.02)
+
+
+def measured_floor_costs(repeats: int = 5) -> tuple[float, float]:
+    """(seconds per step, seconds per grid point) of the sweep's C experiment on this host.
+
+    Step: ``ros_step_loop`` of the library the sweep runs (the nondimensional cylinder
+    specialised to θ_special) at :data:`FLOOR_POINT`, two lanes side by side as
+    ``ros_experiment`` computes them: the Jacobian, the stages and the error norm of a
+    step, in a tight loop (no step control, no output, no Python), at the mean step size
+    of a real run of that point. Grid point: the C time of the same points with a FIT grid
+    8x finer, less that of the default grid, per added grid point (the steps are the same:
+    the grid is dense output). Minimum over ``repeats``.
+    """
+    import ctypes
+
+    from symhyd.experiment import chunk
+    from symhyd.experiment.setup import initial_state_function
+    from symhyd.models.hydraulic_cylinder.parameters import theta_special
+    from symhyd.numeric.defaults import DEFAULT_BOUNDARY_TOL
+    from symhyd.numeric.rosenbrock import load_library
+    from symhyd.numeric.signals import Sine, sine
+
+    D, A, P, f = FLOOR_POINT
+    r = chunk.run_chunk([FLOOR_POINT], amplitude=0.01, periods=5.0)
+    lib, _ = load_library(f"library:{chunk.MODEL}", Sine, None, chunk._problem, chunk.UNITY)
+    th = np.array(theta_special(D, A, P))
+    x0 = np.array(initial_state_function("nondimensional")(D, A, P), dtype=float)
+    xs = chunk._mapped("x_scale", 1)(th)[0].reshape(-1).copy()
+    T = 5.0 / f
+    p = np.concatenate([th, xs, [0.0, T, DEFAULT_BOUNDARY_TOL, 1.0], sine(0.01, f).parameters()])
+    z0 = x0 / xs
+    h = 1.0 / int(r.steps[0])  # the run's mean step in tau
+    n = 4 * int(r.steps[0])
+    vp = ctypes.c_void_p
+    t_step = min(
+        lib.ros_step_loop(vp(z0.ctypes.data), vp(p.ctypes.data), 0.0, h, n, 2)
+        for _ in range(repeats)
+    )
+    pts = [(D, A, P, f), (0.5, 0.9, 0.07, f)]
+    base, fine = np.inf, np.inf
+    for _ in range(repeats):
+        a = chunk.run_chunk(pts, amplitude=0.01, periods=5.0)
+        b = chunk.run_chunk(pts, amplitude=0.01, periods=5.0, step=float(a.fit_step[0]) / 8)
+        base, fine = min(base, float(a.c_seconds.sum())), min(fine, float(b.c_seconds.sum()))
+    extra = int(b.n_fit.sum() - a.n_fit.sum())
+    if not np.array_equal(a.steps, b.steps):
+        raise SystemExit("the floor's grid-point timing needs equal steps on both grids")
+    return t_step, max(fine - base, 0.0) / extra
+
+
+def floor_estimate(
+    steps: int, grid_points: int, workers: int, t_step: float, t_grid: float
+) -> float:
+    """Wall-time floor [s] of a sweep with these counts on ``workers`` cores: the measured
+    C step times the steps, plus the measured cost per grid point times the grid points."""
+    return (steps * t_step + grid_points * t_grid) / workers
 
 
 def cpu_counters() -> tuple[int, int] | None:
@@ -101,11 +157,6 @@ def steal_percent(before, after) -> str:
     if before is None or after is None or after[1] <= before[1]:
         return "n/a"
     return f"{100.0 * (after[0] - before[0]) / (after[1] - before[1]):.1f} %"
-
-
-def floor_estimate(steps: int, grid_points: int, workers: int) -> float:
-    """Wall-time floor [s] of a sweep with these counts on ``workers`` cores."""
-    return (steps * FLOOR_STEP_S + grid_points * FLOOR_GRID_S) / workers
 
 
 def _chunk_worker(points):
@@ -235,12 +286,13 @@ def main(argv=None) -> int:
         c0 = cpu_counters()
         ch = chunked_sweep(grid, args.workers, args.chunk_size)
         pool_steal = steal_percent(c0, cpu_counters())
-        floor = floor_estimate(ch["steps"], ch["grid_points"], args.workers)
+        t_step, t_grid = measured_floor_costs()
+        floor = floor_estimate(ch["steps"], ch["grid_points"], args.workers, t_step, t_grid)
         print(
             f"chunked sweep: {grid.size} points, {ch['steps'] / 1e6:.2f} M steps, "
-            f"{ch['grid_points'] / 1e6:.1f} M grid points; floor estimate {floor:.2f} s "
-            f"({FLOOR_STEP_S * 1e9:.0f} ns/step, {FLOOR_GRID_S * 1e9:.0f} ns/grid point, "
-            f"{args.workers} workers)"
+            f"{ch['grid_points'] / 1e6:.1f} M grid points; floor measured on this host "
+            f"{floor:.2f} s ({t_step * 1e9:.0f} ns/step in a tight C loop, two lanes; "
+            f"{t_grid * 1e9:.1f} ns/grid point; {args.workers} workers)"
         )
         print(
             f"workers' CPU time {ch['cpu']:.2f} s = {ch['cpu'] / args.workers:.2f} s per worker "
@@ -284,6 +336,8 @@ def main(argv=None) -> int:
             f"during run_sweep {steal} (time the host gave other tenants: ~0 on a quiet machine)"
         )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
+        print(f"overhead_over_bare_pool={sweep_wall / ch['wall']:.2f}")
+        print(f"pool_wall_over_floor={ch['wall'] / floor:.2f}")
         print(f"wall_over_floor={sweep_wall / floor:.2f}")
         if args.only_chunked:
             return 0 if chk["ok"] else 1

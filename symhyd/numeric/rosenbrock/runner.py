@@ -108,6 +108,9 @@ def load_library(
     # npts, np, n_out, z0, p, tau_out, boff, brk, rtol, atol, max_steps, escape_rtol,
     # status, x_out, res, counts, lanes
     sm.argtypes = [lg, lg, lg, *[vp] * 5, db, db, lg, db, *[vp] * 4, lg]
+    sl = lib.ros_step_loop
+    sl.restype = ctypes.c_double
+    sl.argtypes = [vp, vp, db, db, lg, lg]  # z0, p, tau, h, n, lanes
     _LIBS[memo] = (lib, fn)
     return lib, fn
 

@@ -113,3 +113,47 @@ ROS_EXPORT long ros_simulate_many(long npts, long np, long n_out, const double* 
   }
   return npts;
 }
+
+/* The cost of one step of this model, for a measured floor (benchmarks/bench_sweep.py):
+   n steps of fixed size h from (tau, z0) with parameters p, each what an accepted step
+   of run_prepare/ros_step/run_error costs (the Jacobian with f and df/dtau, the stages,
+   the error norm and its power), the state carried on (z = z_new), on `lanes` (1 or 2)
+   copies side by side as ros_experiment computes them. Returns the wall time
+   (CLOCK_MONOTONIC) per step and lane [s]. */
+ROS_EXPORT double ros_step_loop(const double* z0, const double* p, double tau, double h, long n,
+                                long lanes) {
+  const int nl = lanes >= 2 ? 2 : 1;
+  static ctx_t c[2];
+  double z[2][NZ], f0[2][NZ], J[2][NZ * NZ], ft[2][NZ], k[2][NS][NZ], zn[2][NZ];
+  double sink = 0.0;
+  for (int l = 0; l < nl; l++) {
+    memset(&c[l], 0, sizeof c[l]);
+    c[l].p = p;
+    memcpy(z[l], z0, sizeof z[l]);
+  }
+  const double t0 = now();
+  for (long it = 0; it < n; it++) {
+    step_io s[2];
+    int rc[2] = {0, 0};
+    for (int l = 0; l < nl; l++) {
+      jac_eval(&c[l], z[l], tau, f0[l], J[l], ft[l]);
+      const step_io sl = {&c[l], z[l], f0[l], J[l], ft[l], tau, h, k[l], zn[l]};
+      s[l] = sl;
+    }
+    if (nl == 2) ros_step2(s, rc);
+    else rc[0] = ros_step_io(&s[0]);
+    for (int l = 0; l < nl; l++) {
+      double err = 0.0;
+      for (int i = 0; i < NZ; i++) {
+        double sk = 1e-11 + 1e-9 * fmax(fabs(z[l][i]), fabs(zn[l][i]));
+        double e = k[l][NS - 1][i] / sk;
+        err += e * e;
+      }
+      sink += pow(sqrt(err / NZ), ERR_EXP) + rc[l];
+      memcpy(z[l], zn[l], sizeof z[l]);
+    }
+    tau += h;
+  }
+  const double dt = now() - t0;
+  return dt / (double)(n * nl) + (sink != sink ? 0.0 : 0.0 * sink);
+}
