@@ -81,7 +81,7 @@ PAPER_TOTAL_ORIGINAL = 31455.0
 FLOOR_POINT = (1.0, 0.8, 0.035, 0.02)
 
 
-def measured_floor_costs(repeats: int = 5) -> tuple[float, float]:
+def measured_floor_costs(repeats: int = 40) -> tuple[float, float]:
     """(seconds per step, seconds per grid point) of the sweep's C experiment on this host.
 
     Step: ``ros_step_loop`` of the library the sweep runs (the nondimensional cylinder
@@ -90,7 +90,8 @@ def measured_floor_costs(repeats: int = 5) -> tuple[float, float]:
     step, in a tight loop (no step control, no output, no Python), at the mean step size
     of a real run of that point. Grid point: the C time of the same points with a FIT grid
     8x finer, less that of the default grid, per added grid point (the steps are the same:
-    the grid is dense output). Minimum over ``repeats``.
+    the grid is dense output). Minimum over ``repeats`` short loops (500 steps, a few
+    tenths of a millisecond: on a shared machine most of them run without preemption).
     """
     import ctypes
 
@@ -111,7 +112,7 @@ def measured_floor_costs(repeats: int = 5) -> tuple[float, float]:
     p = np.concatenate([th, xs, [0.0, T, DEFAULT_BOUNDARY_TOL, 1.0], sine(0.01, f).parameters()])
     z0 = x0 / xs
     h = 1.0 / int(r.steps[0])  # the run's mean step in tau
-    n = 4 * int(r.steps[0])
+    n = 500
     vp = ctypes.c_void_p
     t_step = min(
         lib.ros_step_loop(vp(z0.ctypes.data), vp(p.ctypes.data), 0.0, h, n, 2)
@@ -119,7 +120,7 @@ def measured_floor_costs(repeats: int = 5) -> tuple[float, float]:
     )
     pts = [(D, A, P, f), (0.5, 0.9, 0.07, f)]
     base, fine = np.inf, np.inf
-    for _ in range(repeats):
+    for _ in range(max(3, repeats // 4)):
         a = chunk.run_chunk(pts, amplitude=0.01, periods=5.0)
         b = chunk.run_chunk(pts, amplitude=0.01, periods=5.0, step=float(a.fit_step[0]) / 8)
         base, fine = min(base, float(a.c_seconds.sum())), min(fine, float(b.c_seconds.sum()))
