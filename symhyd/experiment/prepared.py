@@ -50,6 +50,7 @@ from symhyd.numeric.defaults import (
 from symhyd.numeric.defaults import check_positive as _check_positive
 from symhyd.numeric.fit import FIT_KEYS
 from symhyd.numeric.fit import fit_step as _fit_step
+from symhyd.numeric.rosenbrock.runner import library_generation
 
 __all__ = ["Experiment", "experiment_for"]
 
@@ -174,6 +175,7 @@ class Experiment:
         self.f_margins = chunk._mapped("margins", 1)
         self.f_linear = chunk._mapped("linearized", 1)
         self.f_output = chunk._mapped("output_matrix", 1)
+        self.generation = library_generation()
         lib, _ = load_library(f"library:{MODEL}", Sine, None, chunk._problem, chunk.UNITY)
         self.fn = lib.ros_experiment
         self.unity = list(chunk.UNITY)
@@ -404,6 +406,9 @@ def experiment_for(**options) -> Experiment:
         hit = _EXPERIMENTS.get(key)
     except TypeError:  # unhashable option values: prepared, not kept
         key = hit = None
+    if hit is not None and hit._ready:
+        if hit.generation != library_generation():  # the libraries were cleared: rebuild
+            hit = None
     if hit is None:
         hit = Experiment(**options)
         if key is not None:

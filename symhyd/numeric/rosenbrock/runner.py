@@ -25,6 +25,7 @@ __all__ = [
     "input_breakpoints",
     "integrate",
     "library_for",
+    "library_generation",
 ]
 
 #: Failure status codes of the C driver (0 inside, 1 escaped).
@@ -120,12 +121,22 @@ def library_for(problem, tableau: str | None = None):
     return load_library(model_key(problem.model), problem.signal_cls, tableau, lambda: problem)
 
 
+_GENERATION = [0]
+
+
+def library_generation() -> int:
+    """How many times :func:`clear_libraries` has run in this process: a caller that keeps
+    a library's entry points (a prepared experiment) compares it to know they are current."""
+    return _GENERATION[0]
+
+
 def clear_libraries() -> None:
     """Forget the loaded libraries and sources of this process (tests)."""
     from symhyd.numeric.rosenbrock import source
 
     _LIBS.clear()
     source._SOURCES.clear()
+    _GENERATION[0] += 1
 
 
 def input_breakpoints(signal, t0: float, T: float) -> np.ndarray:
