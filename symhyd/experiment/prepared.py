@@ -75,11 +75,9 @@ class _Frequency:
         self.brk = np.ascontiguousarray(brk if len(brk) else np.zeros(1))
         self.S, self.w0, self.c = sig.generator()
         self.nw = len(self.w0)
-        self.fixed = np.array([0.0, self.T, exp.eps, 1.0])
-        nz = exp.nz
-        na = nz + self.nw
-        self.Ab = np.zeros((na, na))  # the augmented linear model; S in its corner
-        self.Ab[nz:, nz:] = self.S
+        # p's entries after theta and x_scale: t0, T, eps, freeze = 1, the sine's numbers.
+        self.tail = np.concatenate([[0.0, self.T, exp.eps, 1.0], self.params])
+        self.brk_address = ctypes.c_void_p(self.brk.ctypes.data)
 
 
 class Experiment:
@@ -156,6 +154,7 @@ class Experiment:
         self._setup_kw["step"] = self.fit_step
         self._freqs: dict = {}
         self._ready = False
+        self._last = None  # the _Frequency whose numbers the C call's arrays hold
 
     # ---- preparation (on the first nondimensional call) -------------------------------
     def _prepare(self) -> None:
@@ -178,7 +177,6 @@ class Experiment:
         self.generation = library_generation()
         lib, _ = load_library(f"library:{MODEL}", Sine, None, chunk._problem, chunk.UNITY)
         self.fn = lib.ros_experiment
-        self.unity = list(chunk.UNITY)
         na_max = nz + _NA_EXTRA
         self.na_max = na_max
         # The C call's arrays (one point), filled in place; their addresses once.
@@ -301,14 +299,14 @@ class Experiment:
     def _run(self, theta, x0, xs, fq: _Frequency):
         # The arrays of run_prepared (compiled_experiment.py) for one point, in its
         # operations, so that the numbers are the same.
+        # (theta_special fixes the unity parameters at 1 by construction: chunk.UNITY is
+        # read off it, so run_chunk's check of that is not repeated per call.)
         nz = self.nz
-        if not np.all(theta[self.unity] == 1.0):
-            raise ValueError("theta_special must fix the unity parameters at 1")
         fl, fo = self.f_linear, self.f_output
         fl.ins[0][0] = theta
         fl._eval()
         A_lin, B, _, D_lin = fl.outs  # column-major blocks (chunk._Buffered)
-        if np.any(D_lin):
+        if D_lin.any():
             raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
         A = A_lin[0].reshape(nz, nz).T
         fo.ins[0][0] = theta
@@ -318,25 +316,29 @@ class Experiment:
         self.z0[0] = z0
         p = self.p[0]
         q = len(theta)
-        p[:q], p[q : q + nz], p[q + nz : q + nz + 4], p[q + nz + 4 :] = (
-            theta,
-            xs,
-            fq.fixed,
-            fq.params,
-        )
+        p[:q] = theta
+        p[q : q + nz] = xs
+        if fq is not self._last:
+            # What depends on f* only, written when f* changes.
+            self._last = fq
+            p[q + nz :] = fq.tail
+            na = nz + fq.nw
+            self.na[0] = na
+            self.n_out[0] = fq.m + 1
+            self.boff[1] = fq.nb
+            self.H[0] = fq.T / fq.m
+            # Abar (na x na, row-major in its NA_MAX^2 block): a view, S in its corner.
+            self._Ab = self.Abar[0].reshape(-1)[: na * na].reshape(na, na)
+            self._Ab[...] = 0.0
+            self._Ab[nz:, nz:] = fq.S
+            self.zh[0, nz : nz + fq.nw] = fq.w0
         # run_prepared's change of coordinates, A_z = S^-1 A S, B_z = S^-1 B, C_z = C S
         # (the same elementwise operations).
         self.Cy[0] = Cy * xs[None, :]
-        na = nz + fq.nw
-        Ab = fq.Ab
+        Ab = self._Ab
         Ab[:nz, :nz] = A * xs[None, :] / xs[:, None]
         np.multiply.outer(B[0] / xs, fq.c, out=Ab[:nz, nz:])
-        self.Abar[0].flat[: na * na] = Ab.ravel()
-        self.zh[0, :nz], self.zh[0, nz : nz + fq.nw] = z0, fq.w0
-        self.na[0] = na
-        self.n_out[0] = fq.m + 1
-        self.boff[1] = fq.nb
-        self.H[0] = fq.T / fq.m
+        self.zh[0, :nz] = z0
         (a_z0, a_p, a_no, a_boff), (a_na, a_Ab, a_zh, a_H, a_Cy), c, a_sec = self._addr
         self.fn(
             1,
@@ -345,7 +347,7 @@ class Experiment:
             a_p,
             a_no,
             a_boff,
-            fq.brk.ctypes.data,
+            fq.brk_address,
             a_na,
             a_Ab,
             a_zh,
