@@ -490,7 +490,7 @@ class Simulator:
         common = {
             "t": t[:n_in],
             "x": x[:n_in],
-            "theta": tuple(th.tolist()),
+            "theta": tuple(th),
             "boundary": self.boundary,
             "model": self.model,
             "inputs": sigs,
