@@ -22,9 +22,11 @@ from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, Theta, theta_special
 
 __all__ = [
+    "Experiment",
     "FIGURE2_THETA",
     "ParameterError",
     "PortHamiltonianModel",
+    "Simulator",
     "Theta",
     "Variable",
     "__version__",
@@ -104,6 +106,10 @@ def __getattr__(name):
         from symhyd.codegen import generate_code as value
     elif name == "run_point":
         from symhyd.experiment.point import run_point as value
+    elif name == "Simulator":
+        from symhyd.numeric.simulator import Simulator as value
+    elif name == "Experiment":
+        from symhyd.experiment.prepared import Experiment as value
     else:
         raise AttributeError(f"module 'symhyd' has no attribute {name!r}")
     globals()[name] = value
