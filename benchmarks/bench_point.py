@@ -374,11 +374,14 @@ def toolkit(point, rtol, atol):
     exp = _EXPERIMENTS.get((rtol, atol))
     if exp is None:
         exp = _EXPERIMENTS[(rtol, atol)] = Experiment(rtol=rtol, atol=atol, **_OPTS)
+    if exp._ready:
+        exp.sec[0] = 0.0  # the C clock of this call (stays 0 if the start is outside Omega)
     t0 = time.perf_counter()
     r = exp(point)
     total = time.perf_counter() - t0
     return {
         "total": total,
+        "c": float(exp.sec[0]) if exp._ready else 0.0,
         "exists": r.exists,
         "escape_time": r.escape_time,
         "rhs_evals": r.rhs_evals,
@@ -613,6 +616,14 @@ def main(argv=None) -> int:
         f"{tot['numbalsoda'] * 1e3:.1f} ms per call, {nb_c.sum() * 1e3:.1f} ms without its "
         f"call overhead ({nb_over * 1e6:.1f} us a call; at the fixed rtol "
         f"{nb_c_f.sum() * 1e3:.1f} ms); odeint (whole) {tot['odeint'] * 1e3:.1f} ms"
+    )
+    tk_c = sum(r["best"]["toolkit"]["c"] for r in rows)
+    outside = med([r["best"]["toolkit"]["total"] - r["best"]["toolkit"]["c"] for r in rows])
+    print(
+        f"prepared calls (Experiment): {tot['toolkit'] * 1e3:.1f} ms over {len(pts)} points, of "
+        f"which the C experiment of each lone point (its C clock) {tk_c * 1e3:.1f} ms; outside "
+        f"the C clock {outside * 1e3:.4f} ms a call (median; the Python, plus on a loaded "
+        "machine the preemptions that fall outside the C call)"
     )
     unreached = sum(not r["reached"] for r in rows)
     counts = {f: sum(r["frac"] == f for r in rows) for f in NB_LADDER}
