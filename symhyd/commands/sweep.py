@@ -23,8 +23,13 @@ or one value.
 Finished chunks are checkpointed next to --out (in <out>.partial/); the sweep is safe
 to kill, and rerunning the same command computes only what is missing.
 
+With --model FILE.py:NAME (a model of your own) the axes are the groups of the model's
+scaling (--axis G=LO:HI:N[:log], G the parameter, e.g. c, or its group, c*), the other
+groups held (--group G=V, default: the card's nominal values), and --freq is required.
+
 examples:
   symhyd sweep --grid small --out s.nc
+  symhyd sweep --model msd.py:msd --axis zeta=0.02:1:25:log --freq 0.1 0.16 --out m.nc
   symhyd sweep --astar 0.9:1:3 --freq 0.02 0.3 --out a.nc
   symhyd sweep --representation both --out results.nc      # + Table I
   symhyd sweep --scheduler tcp://host:8786 --dstar 0.0006:11.2006:41 --astar 0.5:1:41 \\
@@ -70,8 +75,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     e.add_argument(
         "--amplitude",
         type=float,
-        default=S.amplitude,
-        help=f"input amplitude A_u* (default {S.amplitude:g})",
+        help=f"input amplitude A_u* (default: the model card's; the paper's {S.amplitude:g})",
     )
     e.add_argument(
         "--periods",
@@ -101,19 +105,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         choices=("rosenbrock", "cvodes"),
         help="integration method: the compiled Rosenbrock method (default) or casadi's CVODES",
     )
-    v = p.add_argument_group("library variants (symhyd models)")
+    v = p.add_argument_group("other models (symhyd models, or FILE.py:NAME)")
     add_model_option(v)
     v.add_argument(
         "--axis",
         action="append",
         metavar="NAME=SPEC",
-        help="sweep an extra group of --model, e.g. K*=0:5:11 (START:STOP:NUM) or K*=0,0.5,5; "
-        "repeatable",
+        help="sweep a group of --model, e.g. K*=0:5:11 (START:STOP:NUM), c=0.01:1:9:log or "
+        "K*=0,0.5,5; repeatable",
     )
     v.add_argument(
         "--group",
         metavar="NAME=VALUE,...",
-        help="hold extra groups at these values (others at their defaults)",
+        help="hold groups at these values (others at their defaults)",
     )
     r = p.add_argument_group("execution")
     r.add_argument(
@@ -223,8 +227,95 @@ def _run_variant(args, grid) -> int:
     return 0
 
 
+def _run_generic(args) -> int:
+    # A model of the user's (FILE.py:NAME): the experiment over its card's groups
+    # (symhyd.experiment.generic_sweep; local workers, checkpoints, resume).
+    from symhyd.errors import ParameterError
+    from symhyd.experiment.generic_sweep import parse_axis, run_generic_sweep
+    from symhyd.experiment.grid import parse_axis as parse_range
+    from symhyd.experiment.grid import parse_frequencies
+    from symhyd.experiment.store import checkpoint_dir
+    from symhyd.experiment.sweep import _progress
+    from symhyd.models import get_card
+    from symhyd.validation import name_value_pairs
+
+    if args.scheduler:
+        raise ParameterError(
+            "--scheduler is not available with --model FILE.py:NAME: its sweep runs on local "
+            "workers (--workers)"
+        )
+    if args.representation != "nondimensional":
+        raise ParameterError(
+            f"--representation {args.representation} is not available with --model "
+            "FILE.py:NAME: it runs in the nondimensional groups (allowed: nondimensional)"
+        )
+    if not args.freq:
+        raise ParameterError("--freq: give the test frequencies f* > 0 of --model's experiment")
+    card = get_card(args.model)
+    axes = {}
+    for name, spec in (("D*", args.dstar), ("A*", args.astar), ("P*", args.pstar)):
+        if spec is not None:  # the paper's axis options, for a model with these groups
+            axes[name] = list(parse_range(name.replace("*", "star"), spec))
+    axes.update(parse_axis(a) for a in args.axis or ())
+    axes["freq"] = list(parse_frequencies(args.freq))
+    held = {}
+    for name, value in name_value_pairs(args.group, "--group", "c=0.5").items():
+        try:
+            held[name] = float(value)
+        except ValueError:
+            raise ParameterError(f"group {name} must be a number, got {value!r}") from None
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    bar = None
+
+    def progress(done, total):
+        nonlocal bar
+        if bar is None:
+            bar = _progress(total, 0, not args.no_progress, f"sweep {card.name}")
+        bar.update(done - bar.n)
+
+    try:
+        sw = run_generic_sweep(
+            args.model,
+            axes,
+            held,
+            out=args.out,
+            workers=workers,
+            resume=args.resume,
+            chunk_size=args.chunk_size,
+            progress=progress,
+            amplitude=args.amplitude,
+            periods=args.periods,
+            rtol=args.rtol,
+            atol=args.atol,
+            boundary="open" if args.boundary == "paper" else (args.boundary or "closed"),
+            **({} if args.method is None else {"method": args.method}),
+        )
+    except KeyboardInterrupt:
+        print(
+            f"finished points are kept in {checkpoint_dir(args.out)}; "
+            "rerun the same command to resume",
+            file=sys.stderr,
+        )
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    held_txt = ", ".join(f"{sw.label(k)}={v:g}" for k, v in sw.held.items()) or "none"
+    print(
+        f"{sw.model}: axes {', '.join(sw.label(a) for a in sw.axes)}; computed {sw.computed}, "
+        f"reused {sw.reused}, {sw.elapsed_s:.1f} s wall ({sw.executor}); existence at "
+        f"{int(sw.exists.sum())}/{sw.exists.size} points (held {held_txt}); "
+        f"{'wrote' if sw.computed else 'already in'} {args.out}"
+    )
+    return 0
+
+
 def run(args) -> int:
     from symhyd.experiment.grid import make_grid
+    from symhyd.models.card import is_file_spec
+
+    if args.model is not None and is_file_spec(args.model):
+        return _run_generic(args)
     from symhyd.experiment.sweep import (
         SweepSettings,
         check_sweep_inputs,
@@ -249,7 +340,7 @@ def run(args) -> int:
     for rep in reps:
         settings = SweepSettings(
             representation=rep,
-            amplitude=args.amplitude,
+            amplitude=SweepSettings.amplitude if args.amplitude is None else args.amplitude,
             periods=args.periods,
             rtol=args.rtol,
             atol=args.atol,

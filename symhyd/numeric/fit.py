@@ -19,6 +19,7 @@ paper's cases by less than 0.5 points.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -26,7 +27,8 @@ from symhyd.errors import ParameterError
 
 __all__ = ["fit", "fit_outputs", "fit_linear_outputs", "fit_step", "FIT_KEYS"]
 
-#: Keys of the four outputs y0 = (p+, p-, f, s), in order.
+#: Keys of the paper's four outputs y0 = (p+, p-, f, s), in order (any other model: its
+#: card's ``fit_output_names``, passed as ``keys``).
 FIT_KEYS: tuple[str, ...] = ("p_plus", "p_minus", "force", "s")
 
 
@@ -47,30 +49,47 @@ def fit(y, y_hat) -> float:
     return float((1.0 - np.linalg.norm(y_hat - y) / den) * 100.0)
 
 
-def fit_outputs(y: np.ndarray, y_hat: np.ndarray) -> dict[str, float]:
-    """FIT of each output column (p+, p-, f, s): ``{"p_plus": ..., ..., "s": ...}``."""
+def fit_outputs(
+    y: np.ndarray, y_hat: np.ndarray, keys: Sequence[str] = FIT_KEYS
+) -> dict[str, float]:
+    """FIT of each output column, keyed by ``keys`` (default the paper's (p+, p-, f, s):
+    ``{"p_plus": ..., ..., "s": ...}``; a model card's ``fit_output_names`` for any model).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symhyd.numeric.fit import fit_outputs
+    >>> y = np.array([[0.0], [1.0], [2.0]])
+    >>> fit_outputs(y, y, keys=("q",))
+    {'q': 100.0}
+    """
+    keys = tuple(keys)
     y = np.asarray(y, dtype=float)
     y_hat = np.asarray(y_hat, dtype=float)
-    if y.ndim != 2 or y.shape[1] != 4 or y.shape != y_hat.shape:
-        raise ValueError(f"y and y_hat must both have shape (N, 4), got {y.shape}, {y_hat.shape}")
+    if y.ndim != 2 or y.shape[1] != len(keys) or y.shape != y_hat.shape:
+        raise ValueError(
+            f"y and y_hat must both have shape (N, {len(keys)}), got {y.shape}, {y_hat.shape}"
+        )
     if len(y) == 0:
-        return {k: math.nan for k in FIT_KEYS}
+        return {k: math.nan for k in keys}
     # Column-wise :func:`fit`, vectorized (long grids).
     d = y_hat - y
     num = np.sqrt(np.einsum("ij,ij->j", d, d))
     dev = y - y.mean(axis=0)
     den = np.sqrt(np.einsum("ij,ij->j", dev, dev))
-    return _ratios(num, den)
+    return _ratios(num, den, keys)
 
 
-def _ratios(num, den) -> dict[str, float]:
+def _ratios(num, den, keys: Sequence[str] = FIT_KEYS) -> dict[str, float]:
     out = {}
-    for i, k in enumerate(FIT_KEYS):
+    for i, k in enumerate(keys):
         out[k] = math.nan if den[i] == 0.0 else float((1.0 - num[i] / den[i]) * 100.0)
     return out
 
 
-def fit_linear_outputs(x: np.ndarray, x_hat: np.ndarray, C: np.ndarray) -> dict[str, float]:
+def fit_linear_outputs(
+    x: np.ndarray, x_hat: np.ndarray, C: np.ndarray, keys: Sequence[str] = FIT_KEYS
+) -> dict[str, float]:
     """FIT of outputs that are linear in the state, y = x Cᵀ and ŷ = x̂ Cᵀ, without forming y.
 
     Identical to ``fit_outputs(x @ C.T, x_hat @ C.T)``: with e = x̂ − x and the centered
@@ -82,15 +101,18 @@ def fit_linear_outputs(x: np.ndarray, x_hat: np.ndarray, C: np.ndarray) -> dict[
     ----------
     x, x_hat : ndarray (N, n)
         Nominal and linearized states on the grid.
-    C : ndarray (4, n)
-        Output matrix of y0 = (p+, p-, f, s).
+    C : ndarray (k, n)
+        Output matrix (the paper's: y0 = (p+, p-, f, s)).
+    keys : sequence of str
+        Names of the k outputs (default :data:`FIT_KEYS`).
     """
+    keys = tuple(keys)
     x = np.asarray(x, dtype=float)
     x_hat = np.asarray(x_hat, dtype=float)
-    if x.shape != x_hat.shape or x.ndim != 2 or C.shape != (4, x.shape[1]):
+    if x.shape != x_hat.shape or x.ndim != 2 or C.shape != (len(keys), x.shape[1]):
         raise ValueError(f"shapes do not match: x {x.shape}, x_hat {x_hat.shape}, C {C.shape}")
     if len(x) == 0:
-        return {k: math.nan for k in FIT_KEYS}
+        return {k: math.nan for k in keys}
     n = len(x)
     e = x_hat - x
     Ge = e.T @ e
@@ -101,7 +123,7 @@ def fit_linear_outputs(x: np.ndarray, x_hat: np.ndarray, C: np.ndarray) -> dict[
     Gx = xs.T @ xs - n * np.outer(ms, ms)
     num = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", C, Ge, C), 0.0))
     den = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", C, Gx, C), 0.0))
-    return _ratios(num, den)
+    return _ratios(num, den, keys)
 
 
 def fit_step(freq: float) -> float:

@@ -1,0 +1,515 @@
+"""The paper's experiment for any model, read from its card.
+
+The groups are the parameters that the card's structure-preserving scaling leaves
+(``derive_scaling(card.model, card.unity_set())``; its θ_special maps every unity parameter
+to 1 and every other one to its group). A point of the experiment is one value per group
+and a test frequency f*; the model runs at θ = θ_special(groups), i.e. in its scaled
+representation (Theorem 1), so every number below is nondimensional:
+
+* initial state: the card's x(0) expression evaluated at θ_special, which *is* X_s⁻¹ x(0)
+  (Theorem 1; for the cylinder (0, 0, P*/2, P*/(2A*)));
+* input: A_u* sin(2π f* t*) on the card's driven input (amplitude ``card.amplitude``), the
+  other inputs 0, on [0, periods/f*];
+* the nonlinear model by :func:`symhyd.numeric.simulation.simulate` (numerical existence,
+  escape face and time);
+* the linearized model by AD at the center of Ω's box (:func:`symhyd.numeric.domain.operating_point`,
+  the point :func:`symhyd.numeric.functions.linear_matrices` linearizes at by default; the
+  cylinder's (0, 0, P/2, P/2) of the paper's (12)), with the driven input and the states in
+  a switching condition of the right-hand side at a 1e-15 opening: the one-sided gain at
+  u → 0⁺ (AD exactly on the switching surface gives 0). Solved exactly from x̂(0) = x(0),
+  affine term included;
+* FIT of the card's outputs over [0, T_e].
+
+A group at 0 removes its parameter: the model runs with it substituted by 0
+(:func:`zero_card`); a 0 that makes the right-hand side singular is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from functools import cache
+
+import numpy as np
+import sympy as sp
+
+from symhyd.errors import ParameterError
+
+__all__ = [
+    "ONE_SIDED",
+    "Group",
+    "GenericPoint",
+    "experiment_groups",
+    "default_group_values",
+    "group_of",
+    "linearization",
+    "reference_point",
+    "resolve_values",
+    "run_generic_point",
+    "theta_of",
+    "zero_card",
+]
+
+#: Opening of the driven input and of the switching states for the one-sided gain at
+#: u -> 0+ (READING-NOTES §4).
+ONE_SIDED = 1e-15
+
+
+@dataclass(frozen=True)
+class Group:
+    """One group of a card's experiment.
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter it replaces in θ_special (``"A-"``).
+    label : str
+        The scaling's group name (``"A*"``).
+    coord : str
+        Its coordinate name in a results file (``"Astar"``).
+    formula : str
+        The group as a monomial of the parameters (``"A_{-}/A_{+}"``).
+    """
+
+    parameter: str
+    label: str
+    coord: str
+    formula: str
+
+
+def _coord_name(label: str) -> str:
+    stem = label[:-1] if label.endswith("*") else label
+    return re.sub(r"\W", "_", stem) + "star"
+
+
+@cache
+def _scaling(card):
+    from symhyd.symbolic.scaling import ScalingNotFound, derive_scaling
+
+    try:
+        return derive_scaling(card.model, card.unity_set())
+    except ScalingNotFound as exc:
+        raise ParameterError(f"model {card.name!r}: {exc}") from None
+
+
+@cache
+def experiment_groups(card) -> tuple[Group, ...]:
+    """The groups of ``card``'s experiment, in parameter order.
+
+    Parameters
+    ----------
+    card : ModelCard
+
+    Returns
+    -------
+    tuple of Group
+
+    Examples
+    --------
+    >>> from symhyd.models import get_card
+    >>> from symhyd.experiment.generic import experiment_groups
+    >>> [g.label for g in experiment_groups(get_card("cylinder-spring-load"))]
+    ['D*', 'A*', 'P*', 'K*']
+    """
+    from symhyd.symbolic.scaling import group_names
+
+    sc = _scaling(card)
+    unity = set(sc.unity or ())
+    nonunity = [n for n in card.model.parameter_names if n not in unity]
+    labels = group_names(nonunity)
+    return tuple(
+        Group(n, labels[n], _coord_name(labels[n]), str(sc.theta_special[n])) for n in nonunity
+    )
+
+
+def group_of(card, text: str) -> Group:
+    """The group that ``text`` names: its parameter (``K``, ``A-``), its label (``K*``,
+    ``A*``), its coordinate (``Kstar``) or the parameter with a star (``A-*``).
+
+    Raises
+    ------
+    ParameterError
+        Naming the groups the card has.
+    """
+    key = str(text).strip()
+    for g in experiment_groups(card):
+        if key in (g.parameter, g.label, g.coord, g.parameter + "*", g.parameter + "star"):
+            return g
+    raise ParameterError(
+        f"group {key}: model {card.name!r} has the groups "
+        f"{[g.label for g in experiment_groups(card)]}"
+    )
+
+
+def default_group_values(card) -> dict[str, float]:
+    """Each group's value at the card's nominal parameters (groups whose formula uses a
+    parameter without a nominal value are left out), keyed by parameter name."""
+    sc = _scaling(card)
+    nominal = card.nominal_values
+    subs = {card.model.params[k]: v for k, v in nominal.items()}
+    out = {}
+    for g in experiment_groups(card):
+        expr = sc.theta_special[g.parameter]
+        if expr.free_symbols <= set(subs):
+            out[g.parameter] = float(expr.xreplace(subs))
+    return out
+
+
+def resolve_values(card, given: Mapping[str, float] | None, free=()) -> dict[str, float]:
+    """One value per group (keyed by parameter name): ``given`` over the card's nominal
+    groups; the groups in ``free`` (axes) need none.
+
+    Raises
+    ------
+    ParameterError
+        A group the card lacks, a negative or non-finite value, or a group with neither a
+        given nor a nominal value (the message names it).
+    """
+    out = default_group_values(card)
+    for raw, value in (given or {}).items():
+        g = group_of(card, raw)
+        out[g.parameter] = check_group_value(g, value)
+    free = {group_of(card, f).parameter for f in free}
+    missing = [
+        g.label
+        for g in experiment_groups(card)
+        if g.parameter not in out and g.parameter not in free
+    ]
+    if missing:
+        raise ParameterError(
+            f"model {card.name!r}: group(s) {missing} have no value (the card has no nominal "
+            "value for their parameters): give --group "
+            + ",".join(f"{m}=..." for m in missing)
+            + " or sweep them with --axis"
+        )
+    return out
+
+
+def check_group_value(g: Group, value) -> float:
+    """``value`` as a float >= 0 (one line naming the group otherwise)."""
+    if isinstance(value, bool):
+        raise ParameterError(f"group {g.label} = {value!r} is a bool: allowed a number")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"group {g.label} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v < 0:
+        raise ParameterError(f"group {g.label} = {value!r} is out of range: allowed >= 0")
+    return v
+
+
+@cache
+def zero_card(card, zero: tuple[str, ...]):
+    """``card`` with the parameters in ``zero`` set to 0 and removed from its model.
+
+    Raises
+    ------
+    ParameterError
+        If a 0 makes the right-hand side or an output singular (division by the group).
+    """
+    from symhyd.models.card import ModelCard
+    from symhyd.symbolic.phmodel import PortHamiltonianModel
+
+    if not zero:
+        return card
+    model = card.model
+    subs = {model.params[z]: sp.S.Zero for z in zero}
+
+    def mat(m):
+        return sp.ImmutableMatrix(m).xreplace(subs)
+
+    bad = sp.ImmutableMatrix(model.rhs).xreplace(subs).has(sp.zoo, sp.nan, sp.oo, -sp.oo)
+    if bad:
+        labels = {g.parameter: g.label for g in experiment_groups(card)}
+        raise ParameterError(
+            f"group {', '.join(labels.get(z, z) for z in zero)} = 0 is out of range for model "
+            f"{card.name!r}: the right-hand side is singular there (allowed > 0)"
+        )
+    reduced = PortHamiltonianModel(
+        name=model.name + "_without_" + "_".join(zero),
+        states=model.states,
+        inputs=model.inputs,
+        parameters=tuple(v for v in model.parameters if v.name not in zero),
+        H=model.H.xreplace(subs),
+        J=mat(model.J),
+        R=mat(model.R),
+        g=mat(model.g),
+        drift=mat(model.drift),
+        domain=tuple((f, e.xreplace(subs)) for f, e in model.domain),
+        outputs=tuple((o, e.xreplace(subs), u) for o, e, u in model.outputs),
+        description=f"{model.description} with {', '.join(zero)} = 0",
+    )
+    x0 = [sp.sympify(e).xreplace(subs) for e in card.initial_state_exprs()]
+    return ModelCard(
+        reduced,
+        nominal={k: v for k, v in card.nominal_values.items() if k not in zero},
+        nominal_source=card.nominal_source,
+        unity=card.unity_set(),
+        initial_state=x0,
+        driven_input=reduced.input_names[card.driven_input_index],
+        amplitude=card.amplitude,
+        fit_outputs=card.fit_output_names,
+        description=card.description,
+    )
+
+
+def point_card(card, values: Mapping[str, float], reduce=None):
+    """The card a point runs on: ``card`` with its zero groups removed (``reduce(card,
+    zero)`` if given, e.g. a library's singular limits, else :func:`zero_card`)."""
+    zero = tuple(k for k, v in values.items() if v == 0.0)
+    if not zero:
+        return card
+    return (reduce or zero_card)(card, zero)
+
+
+def theta_of(card, values: Mapping[str, float]) -> np.ndarray:
+    """θ_special in ``card``'s parameter order: 1 for unity, the group value otherwise
+    (values keyed by parameter name; names the model lacks are ignored)."""
+    unity = set(card.unity_set())
+    names = card.model.parameter_names
+    missing = [n for n in names if n not in unity and n not in values]
+    if missing:
+        raise ParameterError(f"model {card.name!r}: no value for group(s) of {missing}")
+    return np.array([1.0 if n in unity else float(values[n]) for n in names], dtype=float)
+
+
+@cache
+def _switching_states(model) -> tuple[int, ...]:
+    # States in a condition of the right-hand side (a valve's sign of opening): AD exactly
+    # on the switching surface gives the one-sided gain of neither side.
+    syms = set()
+    for e in sp.ImmutableMatrix(model.rhs):
+        for pw in e.atoms(sp.Piecewise):
+            for _, c in pw.args:
+                syms |= getattr(c, "free_symbols", set())
+        for fn in (sp.sign, sp.Heaviside, sp.Abs):
+            for a in e.atoms(fn):
+                syms |= a.free_symbols
+    return tuple(i for i, v in enumerate(model.states) if v.symbol in syms)
+
+
+@cache
+def _operating_function(model):
+    from symhyd.numeric.domain import operating_point
+
+    return sp.lambdify([list(model.theta)], list(operating_point(model)), modules="numpy")
+
+
+def reference_point(card, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x_op, u_op) of :func:`linearization` at the rows of ``theta`` (k, q) -> (k, n), (k, m).
+
+    x_op: the center of Ω's box, the switching states that are 0 there at 1e-15; u_op: the
+    driven input at 1e-15, the others 0.
+    """
+    model = card.model
+    theta = np.atleast_2d(np.asarray(theta, dtype=float))
+    k, n = len(theta), len(model.states)
+    f = _operating_function(model)
+    x_op = np.empty((k, n))
+    for i in range(k):
+        x_op[i] = np.broadcast_to(np.asarray(f(theta[i]), dtype=float), (n,))
+    sw = list(_switching_states(model))
+    if sw:
+        sub = x_op[:, sw]
+        x_op[:, sw] = np.where(sub == 0.0, ONE_SIDED, sub)
+    u_op = np.zeros((k, len(model.inputs)))
+    u_op[:, card.driven_input_index] = ONE_SIDED
+    return x_op, u_op
+
+
+def linearization(card, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, c) of x̂' = A x̂ + B u + c at :func:`reference_point` (B: the driven input's
+    column; c = f(x_op, u_op) − A x_op − B u_op). For the cylinder this is the paper's (12).
+
+    Parameters
+    ----------
+    card : ModelCard
+    theta : sequence of float
+        θ in parameter order.
+    """
+    from symhyd.numeric.functions import linearization_function, rhs_function
+
+    th = np.asarray(card.model.theta_values(tuple(theta)), dtype=float)
+    x_op, u_op = reference_point(card, th[None])
+    A, B, _, _ = linearization_function(card.model)(x_op[0], u_op[0], th)
+    A = np.array(A, dtype=float)
+    B_full = np.array(B, dtype=float).reshape(len(card.model.states), -1)
+    f_op = np.array(rhs_function(card.model)(x_op[0], u_op[0], th), dtype=float).ravel()
+    c = f_op - A @ x_op[0] - B_full @ u_op[0]
+    return A, B_full[:, card.driven_input_index], c
+
+
+def _affine_linear_response(A, B, c, x0, signal, t):
+    """Exact x̂' = A x̂ + B u + c on a uniform grid, u a signal with a linear generator."""
+    import scipy.linalg
+
+    S, w0, cu = signal.generator()
+    n, nw = A.shape[0], S.shape[0]
+    Z = np.zeros((n + nw + 1, n + nw + 1))
+    Z[:n, :n] = A
+    Z[:n, n : n + nw] = np.outer(B, cu)
+    Z[:n, -1] = c
+    Z[n : n + nw, n : n + nw] = S
+    h = t[1] - t[0]
+    Phi = scipy.linalg.expm(Z * h)
+    z = np.concatenate([x0, w0, [1.0]])
+    out = np.empty((t.size, n))
+    for k in range(t.size):
+        out[k] = z[:n]
+        z = Phi @ z
+    return out
+
+
+@dataclass
+class GenericPoint:
+    """The experiment at one point of a card's groups (times nondimensional, t*).
+
+    Attributes
+    ----------
+    model : str
+    groups : dict
+        Group label (``"K*"``) -> value.
+    freq : float
+    exists : bool
+        Numerical existence on [0, periods/f*].
+    escape_time : float or None
+    escape_reason : str or None
+        Face of Ω crossed.
+    fit : dict
+        FIT [%] of each of the card's FIT outputs (NaN: undefined).
+    status, message : str
+        The simulator's.
+    """
+
+    model: str
+    groups: dict
+    freq: float
+    exists: bool
+    escape_time: float | None
+    escape_reason: str | None
+    fit: dict = field(default_factory=dict)
+    status: str = ""
+    message: str = ""
+
+    def as_dict(self) -> dict:
+        """Plain-Python dict (JSON-ready: NaN FITs become None)."""
+        d = asdict(self)
+        d["fit"] = {k: (None if math.isnan(v) else v) for k, v in self.fit.items()}
+        return d
+
+    def to_json(self, **kwargs) -> str:
+        return json.dumps(self.as_dict(), allow_nan=False, **kwargs)
+
+
+def run_generic_point(
+    card,
+    values: Mapping[str, float],
+    freq: float,
+    *,
+    amplitude: float | None = None,
+    periods: float | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    boundary: str = "closed",
+    method: str = "rosenbrock",
+    reduce=None,
+) -> GenericPoint:
+    """The experiment of ``card`` at one point (module docstring), through Python.
+
+    Parameters
+    ----------
+    card : ModelCard
+    values : mapping
+        Group values by parameter name, label or coordinate (``{"K*": 0.5}``); groups not
+        given take the card's nominal ones.
+    freq : float
+        f* > 0.
+    amplitude : float, optional
+        A_u* (default the card's).
+    periods : float, optional
+        Test period in input periods (default 5).
+    rtol, atol, boundary, method
+        As :func:`symhyd.numeric.simulation.simulate`.
+    reduce : callable, optional
+        ``reduce(card, zero) -> card`` for groups at 0 (default :func:`zero_card`).
+
+    Returns
+    -------
+    GenericPoint
+
+    Examples
+    --------
+    >>> from symhyd.models import get_card
+    >>> from symhyd.experiment.generic import run_generic_point
+    >>> card = get_card("cylinder-spring-load")
+    >>> r = run_generic_point(card, {"D*": 2.0, "A*": 0.8, "P*": 0.05, "K*": 0.0}, 0.3)
+    >>> r.exists
+    True
+    """
+    from symhyd.experiment.settings import DEFAULT_PERIODS
+    from symhyd.numeric.fit import fit_outputs, fit_step
+    from symhyd.numeric.functions import outputs
+    from symhyd.numeric.signals import sine
+    from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate
+
+    vals = resolve_values(card, values)
+    c = point_card(card, vals, reduce)
+    th = theta_of(c, vals)
+    x0 = c.x0(th)
+    f = float(freq)
+    if not (math.isfinite(f) and f > 0):
+        raise ParameterError(f"freq = {freq!r} is out of range: allowed f* > 0")
+    T_u = (DEFAULT_PERIODS if periods is None else float(periods)) / f
+    t = np.linspace(0.0, T_u, max(1, round(T_u / fit_step(f))) + 1)
+    u = sine(c.amplitude if amplitude is None else float(amplitude), f)
+    m = c.model
+    inputs = [0.0] * len(m.inputs)
+    inputs[c.driven_input_index] = u
+    sim = simulate(
+        m,
+        th,
+        x0,
+        u if len(inputs) == 1 else inputs,
+        t,
+        rtol=DEFAULT_RTOL if rtol is None else rtol,
+        atol=DEFAULT_ATOL if atol is None else atol,
+        boundary=boundary,
+        method=method,
+    )
+    n = len(sim.t)
+    keys = c.fit_output_names
+    fits = {k: math.nan for k in keys}
+    if n >= 2:
+        A, B, cc = linearization(c, th)
+        xhat = _affine_linear_response(A, B, cc, x0, u, t[:n])
+        cols = [m.output_names.index(k) for k in keys]
+        uu = _input_samples(m, c.driven_input_index, u, t[:n])
+        y = outputs(m, sim.x, th, uu)[:, cols]
+        y_hat = outputs(m, xhat, th, uu)[:, cols]
+        fits = fit_outputs(y, y_hat, keys)
+    te = sim.escape_time
+    labels = {g.parameter: g.label for g in experiment_groups(card)}
+    return GenericPoint(
+        model=card.name,
+        groups={labels[k]: v for k, v in vals.items()},
+        freq=f,
+        exists=sim.exists,
+        escape_time=None if te is None else float(te),
+        escape_reason=sim.escape_reason,
+        fit={k: float(v) for k, v in fits.items()},
+        status=sim.status,
+        message=sim.message,
+    )
+
+
+def _input_samples(model, index, signal, t):
+    from symhyd.numeric.functions import outputs_depend_on_input
+
+    if not outputs_depend_on_input(model):
+        return None
+    uu = np.zeros((len(t), len(model.inputs)))
+    uu[:, index] = [signal(tk) for tk in t]
+    return uu

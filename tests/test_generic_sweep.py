@@ -1,0 +1,190 @@
+"""The experiment over any model's groups, read from its card (symhyd.experiment.generic).
+
+Independent truths: a linear mass-spring-damper declared in a user's file, whose scaled
+response to A sin(2 pi f t) from rest is worked out in closed form here (existence, the
+first crossing of the stroke, the face crossed; FIT 100 % since the linearization of a
+linear model is the model); the paper's run_point for the spring-load cylinder at K* = 0.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from symhyd.cli import main
+from symhyd.errors import ParameterError
+from symhyd.experiment.generic_sweep import parse_axis, run_generic_sweep
+
+#: m q'' + c q' + k q = F with a stroke |q| < L. Under the unity set {m, k, L}:
+#: T = sqrt(m/k), X = (L, sqrt(m k) L), U = k L, and the one group c* = c/sqrt(m k)
+#: (twice the damping ratio): q'' + c* q' + q = u, |q| < 1.
+MSD = """
+import sympy as sp
+import symhyd as sh
+from symhyd.models.card import ModelCard
+
+m, c, k, L = sp.symbols("m c k L", positive=True)
+q, p, F = sp.symbols("q p F", real=True)
+
+def msd():
+    model = sh.PortHamiltonianModel(
+        name="msd",
+        states={q: "m", p: "kg*m/s"},
+        inputs={F: "N"},
+        parameters={m: "kg", c: "N*s/m", k: "N/m", L: "m"},
+        H=p**2 / (2 * m) + k * q**2 / 2,
+        J=sp.Matrix([[0, 1], [-1, 0]]),
+        R=sp.diag(0, c),
+        g=sp.Matrix([0, 1]),
+        domain={"q_upper": L - q, "q_lower": L + q},
+        outputs={"q": (q, "m"), "v": (p / m, "m/s")},
+    )
+    return ModelCard(model, unity=("m", "k", "L"), amplitude=AMPLITUDE)
+"""
+AMPLITUDE = 0.1
+PERIODS = 5.0
+
+
+@pytest.fixture(scope="module")
+def msd_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("user") / "msd.py"
+    path.write_text(MSD.replace("AMPLITUDE", repr(AMPLITUDE)))
+    return path
+
+
+def closed_form(cstar: float, f: float, A: float = AMPLITUDE):
+    """(exists, escape time, face) of x'' + c x' + x = A sin(w t), x(0) = x'(0) = 0, on
+    [0, PERIODS/f] with |x| < 1 (c < 2: underdamped)."""
+    w = 2 * math.pi * f
+    den = (1 - w**2) ** 2 + (cstar * w) ** 2
+    a, b = A * (1 - w**2) / den, -A * cstar * w / den
+    wd = math.sqrt(1 - cstar**2 / 4)
+    c1 = -b
+    c2 = (cstar * c1 / 2 - a * w) / wd
+
+    def x(t):
+        return (
+            a * math.sin(w * t)
+            + b * math.cos(w * t)
+            + math.exp(-cstar * t / 2) * (c1 * math.cos(wd * t) + c2 * math.sin(wd * t))
+        )
+
+    T = PERIODS / f
+    t = np.linspace(0.0, T, 200_001)
+    xs = np.array([x(v) for v in t])
+    over = np.flatnonzero(np.abs(xs) >= 1.0)
+    if not len(over):
+        return True, None, None
+    i = over[0]
+    side = 1.0 if xs[i] > 0 else -1.0
+    te = brentq(lambda v: x(v) - side, t[i - 1], t[i], xtol=1e-14)
+    return False, te, "q_upper" if side > 0 else "q_lower"
+
+
+#: c* on both sides of the escape (A/c* ~ 1 at resonance), the resonance and a lower f*.
+C_AXIS = [0.02, 0.05, 0.3, 1.0]
+FREQS = [1 / (2 * math.pi), 0.1]
+
+
+def test_parse_axis_ranges_and_log():
+    assert parse_axis("c=0:1:3") == ("c", [0.0, 0.5, 1.0])
+    name, vals = parse_axis("c*=0.01:1:3:log")
+    assert name == "c*" and np.allclose(vals, [0.01, 0.1, 1.0])
+    assert parse_axis("K*=0,0.5") == ("K*", [0.0, 0.5])
+    for bad in ("c", "c=1:0:3", "c=0:1:3:lin", "c=0:1:3:log", "c=a,b"):
+        with pytest.raises(ParameterError, match="--axis"):
+            parse_axis(bad)
+
+
+@pytest.mark.parametrize("method", ["rosenbrock", "cvodes"])
+def test_msd_sweep_matches_the_closed_form(msd_file, method):
+    sw = run_generic_sweep(
+        f"{msd_file}:msd", {"c*": C_AXIS, "freq": FREQS}, method=method, periods=PERIODS
+    )
+    assert [g.label for g in sw.groups] == ["c*"] and sw.fit_outputs == ("q", "v")
+    assert sw.exists.shape == (len(C_AXIS), len(FREQS))
+    escapes = 0
+    for i, cs in enumerate(C_AXIS):
+        for j, f in enumerate(FREQS):
+            ok, te, face = closed_form(cs, f)
+            assert bool(sw.exists[i, j]) == ok, (cs, f)
+            if ok:
+                assert math.isnan(sw.escape_time[i, j])
+            else:
+                escapes += 1
+                assert sw.escape_reason[i, j] == face
+                assert math.isclose(sw.escape_time[i, j], te, rel_tol=1e-6), (cs, f)
+            # The linearization of a linear model is the model: FIT 100 % up to the
+            # integrator's error.
+            assert np.all(sw.fit[i, j] > 100 - 1e-4), (cs, f, sw.fit[i, j])
+    assert escapes >= 2 and sw.exists.any()
+
+
+def test_msd_cli_writes_the_card_and_group_formulas(msd_file, tmp_path, capsys):
+    xr = pytest.importorskip("xarray")
+    out = tmp_path / "m.nc"
+    argv = ["sweep", "--model", f"{msd_file}:msd", "--axis", "c=0.02,0.3"]
+    argv += ["--freq", str(FREQS[0]), "--out", str(out), "--workers", "1", "--no-progress"]
+    assert main(argv) == 0
+    assert "computed 2" in capsys.readouterr().out
+    with xr.open_dataset(out) as ds:
+        assert ds["exists"].dims == ("cstar", "freq")
+        assert list(ds["exists"].values[:, 0]) == [0, 1]
+        card = json.loads(ds.attrs["card"])
+        assert card["model"] == "msd" and card["unity"] == ["m", "k", "L"]
+        groups = json.loads(ds.attrs["groups"])
+        assert groups["cstar"]["parameter"] == "c" and groups["cstar"]["formula"] in (
+            "c/(sqrt(k)*sqrt(m))",
+            "c/sqrt(k*m)",
+        )
+        assert ds.attrs["model_spec"] == f"{msd_file.resolve()}:msd"
+        assert set(ds.data_vars) >= {"fit_q", "fit_v", "escape_time", "escape_reason"}
+    # The same command again: nothing computed.
+    assert main(argv) == 0
+    assert "computed 0, reused 2" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--axis", "zeta=0:1:3"], "group zeta: model 'msd' has the groups ['c*']"),
+        (["--axis", "c=-1,1"], "group c* = -1.0 is out of range: allowed >= 0"),
+        ([], "group(s) ['c*'] have no value"),
+    ],
+)
+def test_msd_bad_axes_give_one_line(msd_file, tmp_path, capsys, extra, message):
+    argv = ["sweep", "--model", f"{msd_file}:msd", "--freq", "0.1"]
+    argv += ["--out", str(tmp_path / "b.nc"), *extra]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_spring_load_card_at_k_zero_is_the_papers_run_point():
+    """The generic experiment on the spring-load cylinder's card at K* = 0 reproduces the
+    paper's run_point (its own C path, the symbolic (12), the derived test state)."""
+    from symhyd.experiment.point import run_point
+
+    grid = {"D*": [0.5, 4.0], "A*": [0.7, 0.95], "P*": [0.05], "freq": [0.02, 0.3]}
+    sw = run_generic_sweep("cylinder-spring-load", grid, {"K*": 0.0})
+    assert sw.model == "cylinder-spring-load" and sw.held == {"K": 0.0}
+    for idx in np.ndindex(*sw.exists.shape):
+        D, A, P, f = (list(grid.values())[a][i] for a, i in enumerate(idx))
+        ref = run_point(D, A, P, f)
+        assert sw.exists[idx] == ref.exists and sw.escape_reason[idx] == ref.escape_reason
+        if ref.escape_time is not None:
+            assert math.isclose(sw.escape_time[idx], ref.escape_time, rel_tol=1e-4)
+        for i, k in enumerate(("p_plus", "p_minus", "force", "s")):
+            assert abs(sw.fit[idx][i] - ref.fit[k]) < 0.05, (idx, k)
+
+
+def test_groups_without_nominal_values_are_named():
+    with pytest.raises(ParameterError, match=r"\['K\*'\] have no value"):
+        run_generic_sweep("cylinder-spring-load", {"D*": [1.0], "freq": [0.3]})
+    # The card's nominal groups hold the others (Figure 2's D*, A*, P*).
+    sw = run_generic_sweep("cylinder-spring-load", {"K*": [0.5], "freq": [0.3]})
+    assert math.isclose(sw.held["A-"], 0.00054 / 0.0007) and math.isclose(sw.held["P"], 7e6 / 5.3e8)
