@@ -22,7 +22,7 @@ from test_sweep_faults import sigterm_after_checkpoints
 
 from symhyd.cli import main
 from symhyd.errors import ParameterError
-from symhyd.experiment import variant_sweep
+from symhyd.experiment import generic_sweep
 from symhyd.experiment.store import checkpoint_dir
 from symhyd.experiment.variant_sweep import run_variant_sweep
 
@@ -70,13 +70,13 @@ class _Stop(KeyboardInterrupt):
 
 def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path, monkeypatch):
     calls = []  # the points the sweep ran (flat indices), in this process (workers=1)
-    real = variant_sweep._variant_chunk
+    real = generic_sweep._generic_chunk
 
     def counting(spec, options, flats):
         calls.extend(int(i) for i in flats)
         return real(spec, options, flats)
 
-    monkeypatch.setattr(variant_sweep, "_variant_chunk", counting)
+    monkeypatch.setattr(generic_sweep, "_generic_chunk", counting)
     out = tmp_path / "r.nc"
 
     def stop_after_two_chunks(done, total):
@@ -221,16 +221,17 @@ def test_the_compiled_variant_at_group_zero_is_the_paper_chunk():
 def test_the_chunk_linearization_is_the_point_linearization():
     """The mapped (A, B, c, Cy) of a chunk equal linearization() and output_matrix() point by
     point (the functions the Python path and run_variant_point use), on every library model."""
-    from symhyd.experiment.variant_points import _linear_all
+    from symhyd.experiment.generic_points import linear_all
     from symhyd.experiment.variants import _theta, extra_groups, linearization
-    from symhyd.models import get, names
+    from symhyd.models import get, get_card, names
     from symhyd.numeric.functions import output_matrix
 
     for name in names():
         m = get(name)
         g = {k: (1e-4 if k == "v_s" else 0.3) for k in extra_groups(m)}
         ths = [_theta(m, D, A, 0.05, g) for D, A in ((0.5, 0.7), (4.0, 0.95))]
-        A_all, B_all, c_all, Cy = _linear_all(m, np.array([m.theta_values(t) for t in ths]))
+        theta = np.array([m.theta_values(t) for t in ths])
+        A_all, B_all, c_all, Cy = linear_all(get_card(name), theta)
         for i, t in enumerate(ths):
             a, b, c = linearization(m, t)
             assert np.array_equal(A_all[i], a) and np.array_equal(B_all[i], b), name

@@ -2,25 +2,15 @@
 
 A variant (``symhyd models``) is the paper's cylinder plus parameters (C_i, C_e, F_c, v_s,
 tau, K). Under Proposition 1's scaling each added parameter becomes one group (C_i*, ...),
-so a point of the variant's experiment is (D*, A*, P*, f*) and the extra groups; every
-other parameter is unity (θ_special). The experiment is the paper's (Section IV-A/B):
+so a point of the variant's experiment is (D*, A*, P*, f*) and the extra groups. The
+experiment is the one of any model's card (:mod:`symhyd.experiment.generic`, the variant's
+card: the cylinder's test state, the spool as driven input, FIT of (p+, p−, f, s)); what
+this module adds is the library's knowledge of its variants:
 
-* initial state: the cylinder's X_s⁻¹ x(0) (from :func:`symhyd.experiment.point.test_setup`,
-  derived there, not typed), the spool (if any) at rest;
-* input A_u* sin(2π f* t*) on [0, 5/f*] (the spool *reference* for the servo valve);
-* the nonlinear model by :func:`symhyd.numeric.simulation.simulate` (numerical existence,
-  escape time and face);
-* the linearized model: the variant linearized by AD at the paper's reference point
-  (s, p_m, p±) = (0, 0, P*/2, P*/2), spool 0, u → 0⁺ (one-sided valve gain, READING-NOTES
-  §4): for the cylinder this is the paper's (12); for a variant it is (12) plus the
-  linearized additions (leaks, friction slope F_c*/v_s*, spring, spool lag). Solved exactly
-  from x̂(0) = x(0) (affine term included);
-* FIT of (p+, p−, f, s) over [0, T_e].
-
-Groups not given are held at :data:`GROUP_DEFAULTS`: 0 for C_i*, C_e*, F_c*, K* and tau*
-(the paper's model), v_s* = 1e-4. A group at 0 is the paper's cylinder: the run uses the
-variant's declaration with that parameter substituted by 0 (:func:`reduced_model`), and for
-tau* = 0 (a singular limit of the lag) the variant without the servo valve.
+* groups not given are held at :data:`GROUP_DEFAULTS` (0 for C_i*, C_e*, F_c*, K* and tau*:
+  the paper's model; v_s* = 1e-4), since a 0 cannot be a card's nominal value;
+* tau* = 0 (a singular limit of the lag) runs the variant without the servo valve
+  (:func:`variant_reduce`); any other group at 0 is the parameter substituted by 0.
 """
 
 from __future__ import annotations
@@ -48,6 +38,7 @@ __all__ = [
     "parse_groups",
     "reduced_model",
     "reference_point",
+    "variant_reduce",
     "registry_name",
     "resolve_groups",
     "run_variant_point",
@@ -84,8 +75,6 @@ DEFAULT_VARIANT_METHOD = "rosenbrock"
 _BASE = ("M", "D", "L", "A+", "A-", "b", "C", "P")
 #: Parameters whose value 0 removes a state (the singular limit is the model without it).
 _SINGULAR_AT_ZERO = {"tau": "x_v"}
-#: Small spool/valve opening for the one-sided gain at u -> 0+ (READING-NOTES §4).
-_ONE_SIDED = 1e-15
 
 
 def group_key(name: str) -> str:
@@ -168,56 +157,43 @@ def parse_group_axis(text: str) -> tuple[str, list[float]]:
     return group_key(name), values
 
 
-@cache
-def reduced_model(model, zero: tuple[str, ...]):
-    """``model`` with the parameters in ``zero`` set to 0 and removed from its parameters.
+def variant_reduce(card, zero: tuple[str, ...]):
+    """The card a variant's point runs on when the groups in ``zero`` are 0 (the
+    ``reduce`` of :func:`symhyd.experiment.generic.point_card`).
 
     A parameter in :data:`_SINGULAR_AT_ZERO` (tau) also removes its state: the library
-    model without that addition is built instead (the lag's tau -> 0 limit is u = x_v).
+    model without that addition is run instead (the lag's tau -> 0 limit is u = x_v); the
+    other zeros are substituted (:func:`symhyd.experiment.generic.zero_card`).
     """
-    import sympy as sp
+    from symhyd.experiment.generic import zero_card
 
-    from symhyd.symbolic.phmodel import PortHamiltonianModel
-
-    if not zero:
-        return model
     if any(z in _SINGULAR_AT_ZERO for z in zero):
-        model = _without_servo(model)
+        card = _without_servo(card.model)
         zero = tuple(z for z in zero if z not in _SINGULAR_AT_ZERO)
-        if not zero:
-            return model
-    subs = {model.params[z]: sp.S.Zero for z in zero}
-
-    def mat(m):
-        return sp.ImmutableMatrix(m).xreplace(subs)
-
-    return PortHamiltonianModel(
-        name=model.name + "_without_" + "_".join(zero),
-        states=model.states,
-        inputs=model.inputs,
-        parameters=tuple(v for v in model.parameters if v.name not in zero),
-        H=model.H.xreplace(subs),
-        J=mat(model.J),
-        R=mat(model.R),
-        g=mat(model.g),
-        drift=mat(model.drift),
-        domain=tuple((f, e.xreplace(subs)) for f, e in model.domain),
-        outputs=tuple((o, e.xreplace(subs), u) for o, e, u in model.outputs),
-        description=f"{model.description} with {', '.join(zero)} = 0",
-    )
+    return zero_card(card, zero) if zero else card
 
 
+@cache
+def reduced_model(model, zero: tuple[str, ...]):
+    """``model`` with the parameters in ``zero`` set to 0 and removed (:func:`variant_reduce`)."""
+    from symhyd.models import card_of
+
+    return variant_reduce(card_of(model), tuple(zero)).model
+
+
+@cache
 def _without_servo(model):
-    """The library model with the same additions as ``model`` except the servo valve."""
-    from symhyd.models import get
+    """The card of the library model with the same additions as ``model`` but the servo."""
+    from symhyd.models import get_card
 
     if model.name == "cylinder_servo_valve":
-        return get("cylinder")
+        return get_card("cylinder")
     if model.name == "cylinder_extended":
         from symhyd.models.extended import add_all_but_servo
+        from symhyd.models.hydraulic_cylinder.card import variant_card
         from symhyd.models.hydraulic_cylinder.model import cylinder
 
-        return add_all_but_servo(cylinder())
+        return variant_card(add_all_but_servo(cylinder()))
     raise ParameterError(f"tau* = 0: model {model.name} has no servo valve to remove")
 
 
@@ -279,27 +255,6 @@ def _theta(model, Dstar, Astar, Pstar, groups) -> dict[str, float]:
     return th
 
 
-def _affine_linear_response(A, B, c, x0, signal, t):
-    """Exact x̂' = A x̂ + B u + c on a uniform grid, u a signal with a linear generator."""
-    import scipy.linalg
-
-    S, w0, cu = signal.generator()
-    n, nw = A.shape[0], S.shape[0]
-    Z = np.zeros((n + nw + 1, n + nw + 1))
-    Z[:n, :n] = A
-    Z[:n, n : n + nw] = np.outer(B, cu)
-    Z[:n, -1] = c
-    Z[n : n + nw, n : n + nw] = S
-    h = t[1] - t[0]
-    Phi = scipy.linalg.expm(Z * h)
-    z = np.concatenate([x0, w0, [1.0]])
-    out = np.empty((t.size, n))
-    for k in range(t.size):
-        out[k] = z[:n]
-        z = Phi @ z
-    return out
-
-
 def run_variant_point(
     model,
     Dstar: float,
@@ -341,105 +296,80 @@ def run_variant_point(
     -------
     VariantPoint
     """
-    from symhyd.experiment.point import DEFAULT_AMPLITUDE, DEFAULT_PERIODS
-    from symhyd.models import resolve
-    from symhyd.numeric.fit import FIT_KEYS, fit_outputs, fit_step
-    from symhyd.numeric.functions import outputs
-    from symhyd.numeric.signals import sine
-    from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate
+    from symhyd.experiment.generic import run_generic_point
+    from symhyd.models import card_of, resolve
 
-    full = resolve(model)
-    name = registry_name(full)
+    card = card_of(model)
+    full = resolve(card)
     g = resolve_groups(full, groups)
-    zero = tuple(k for k, v in g.items() if v == 0.0)
-    m = reduced_model(full, zero)
-    th = _theta(m, Dstar, Astar, Pstar, g)
-    x0 = test_state(m, th)
-    f = float(freq)
-    # The paper's test period [0, 5/f*] on the FIT grid of step ~ fit_step(f*), as symhyd point.
-    T_u = (DEFAULT_PERIODS if periods is None else periods) / f
-    t = np.linspace(0.0, T_u, max(1, round(T_u / fit_step(f))) + 1)
-    u = sine(DEFAULT_AMPLITUDE if amplitude is None else amplitude, f)
-    sim = simulate(
-        m,
-        th,
-        x0,
-        u,
-        t,
-        rtol=DEFAULT_RTOL if rtol is None else rtol,
-        atol=DEFAULT_ATOL if atol is None else atol,
+    r = run_generic_point(
+        card,
+        {"D": Dstar, "A-": Astar, "P": Pstar, **g},
+        freq,
+        amplitude=amplitude,
+        periods=periods,
+        rtol=rtol,
+        atol=atol,
         boundary=boundary,
         method=method,
+        reduce=variant_reduce,
     )
-    n = len(sim.t)
-    fits = {k: math.nan for k in FIT_KEYS}
-    if n >= 2:
-        A, B, c = linearization(m, th)
-        xhat = _affine_linear_response(A, B, c, x0, u, t[:n])
-        y = outputs(m, sim.x, th)
-        y_hat = outputs(m, xhat, th)
-        fits = fit_outputs(y, y_hat)
-    te = sim.escape_time
     return VariantPoint(
-        model=name,
+        model=registry_name(full),
         Dstar=float(Dstar),
         Astar=float(Astar),
         Pstar=float(Pstar),
         freq=float(freq),
         groups=g,
-        exists=sim.exists,
-        escape_time=None if te is None else float(te),
-        escape_reason=sim.escape_reason,
-        fit={k: float(v) for k, v in fits.items()},
-        status=sim.status,
-        message=sim.message,
+        exists=r.exists,
+        escape_time=r.escape_time,
+        escape_reason=r.escape_reason,
+        fit=_paper_fit_keys(r.fit),
+        status=r.status,
+        message=r.message,
     )
 
 
-def reference_point(model, P) -> tuple[np.ndarray, np.ndarray]:
-    """(x_op, u_op) of :func:`linearization`: (0, 0, P/2, P/2), extra states and u at the
-    one-sided opening 1e-15. ``P`` may be an array (then one row per value)."""
-    P = np.asarray(P, dtype=float)
-    n_extra = len(model.states) - 4
-    x_op = np.zeros((*P.shape, 4 + n_extra))
-    x_op[..., 2] = x_op[..., 3] = P / 2
-    x_op[..., 4:] = _ONE_SIDED
-    return x_op, np.full((*P.shape, len(model.inputs)), _ONE_SIDED)
+def _paper_fit_keys(fit: dict) -> dict:
+    # The variant's card names the outputs (p_plus, p_minus, f, s); VariantPoint keeps the
+    # paper's FIT keys (p_plus, p_minus, force, s), in the same order.
+    from symhyd.numeric.fit import FIT_KEYS
+
+    return dict(zip(FIT_KEYS, fit.values(), strict=True))
+
+
+def reference_point(model, theta) -> tuple[np.ndarray, np.ndarray]:
+    """(x_op, u_op) of :func:`linearization` at θ (parameter order or by name): (0, 0, P/2,
+    P/2), the spool (if any) and u at the one-sided opening 1e-15
+    (:func:`symhyd.experiment.generic.reference_point`)."""
+    from symhyd.experiment.generic import reference_point as ref
+    from symhyd.models import card_of
+
+    m = card_of(model).model
+    x_op, u_op = ref(card_of(model), np.asarray(m.theta_values(theta), dtype=float)[None])
+    return x_op[0], u_op[0]
 
 
 def linearization(model, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, c) of x̂' = A x̂ + B u + c: the model linearized at the paper's reference point.
-
-    The point is (s, p_m, p+, p−) = (0, 0, P/2, P/2), extra states 0, u = 0; derivatives by
-    AD at a 1e-15 opening of the valve/spool (the one-sided gain C sqrt(P/2), READING-NOTES
-    §4; AD exactly at 0 gives B = 0). c = f(x_op, u_op) − A x_op − B u_op (0 for the library
-    models, whose additions vanish or are linear at the point). For the cylinder this is (12).
+    """(A, B, c) of x̂' = A x̂ + B u + c: the model linearized at the paper's reference point
+    (:func:`symhyd.experiment.generic.linearization` on the variant's card: AD at the
+    one-sided opening, READING-NOTES §4). For the cylinder this is the paper's (12).
     """
-    from symhyd.numeric.functions import linear_matrices
+    from symhyd.experiment.generic import linearization as lin
+    from symhyd.models import card_of
 
-    th = dict(zip(model.parameter_names, model.theta_values(theta), strict=True))
-    x_op, u_op = reference_point(model, th["P"])
-    A, B, _, _ = linear_matrices(model, th, x_op, u_op)
-    B = np.ravel(B)
-    f_op = np.asarray(_rhs_value(model, x_op, u_op, th), dtype=float).ravel()
-    return A, B, f_op - A @ x_op - B * u_op[0]
+    card = card_of(model)
+    return lin(card, card.model.theta_values(theta))
 
 
 def test_state(model, theta) -> np.ndarray:
-    """The paper's test state x(0) = (0, 0, P/2, (A+/A-) P/2) (Section IV-A), spool at rest.
+    """The paper's test state x(0) = (0, 0, P/2, (A+/A-) P/2) (Section IV-A), spool at rest:
+    the variant card's initial state. Evaluated at θ_special this *is* X_s⁻¹ x(0) =
+    (0, 0, P*/2, P*/(2A*)) by Theorem 1 (READING-NOTES §1)."""
+    from symhyd.models import card_of
 
-    Evaluated at θ_special (unity M, L, A+, b, C, so X_s = I) this *is* X_s⁻¹ x(0) =
-    (0, 0, P*/2, P*/(2A*)) by Theorem 1 (READING-NOTES §1), not the printed A* P*/2.
-    """
-    th = dict(zip(model.parameter_names, model.theta_values(theta), strict=True))
-    P, ratio = th["P"], th["A+"] / th["A-"]
-    return np.array([0.0, 0.0, P / 2, ratio * P / 2] + [0.0] * (len(model.states) - 4))
-
-
-def _rhs_value(model, x, u, theta):
-    from symhyd.numeric.functions import rhs_function, theta_vector
-
-    return rhs_function(model)(x, u, theta_vector(model, theta))
+    card = card_of(model)
+    return card.x0(card.model.theta_values(theta))
 
 
 def registry_name(model) -> str:
