@@ -188,3 +188,24 @@ def test_groups_without_nominal_values_are_named():
     # The card's nominal groups hold the others (Figure 2's D*, A*, P*).
     sw = run_generic_sweep("cylinder-spring-load", {"K*": [0.5], "freq": [0.3]})
     assert math.isclose(sw.held["A-"], 0.00054 / 0.0007) and math.isclose(sw.held["P"], 7e6 / 5.3e8)
+
+
+def test_the_cylinder_card_is_the_papers_chunk_bit_for_bit():
+    """The generic experiment on the cylinder's card (its groups D*, A*, P*, the card's test
+    state, the symbolic one-sided linearization) gives the paper chunk's numbers exactly:
+    the same existence, escape faces, escape times and FITs, bit for bit."""
+    from symhyd.experiment.chunk import run_chunk
+
+    grid = {"D*": [0.0006, 2.0, 8.0], "A*": [0.5, 1.0], "P*": [0.014, 0.07], "freq": [0.003, 0.3]}
+    sw = run_generic_sweep("cylinder", grid)
+    pts = [(D, A, P, f) for D in grid["D*"] for A in grid["A*"] for P in grid["P*"]
+           for f in grid["freq"]]  # fmt: skip
+    ref = run_chunk(pts, amplitude=0.01, periods=5.0)
+    assert (~ref.exists).sum() >= 2 and ref.exists.sum() >= 2
+    assert np.array_equal(sw.exists.ravel(), ref.exists)
+    assert np.array_equal(sw.escape_time.ravel(), ref.escape_time, equal_nan=True)
+    assert np.array_equal(sw.fit.reshape(-1, 4), ref.fit, equal_nan=True)
+    faces = [r or "" for r in sw.escape_reason.ravel()]
+    assert faces == [
+        ref.face_names[f] if not e else "" for f, e in zip(ref.escape_face, ref.exists, strict=True)
+    ]

@@ -12,12 +12,13 @@ representation (Theorem 1), so every number below is nondimensional:
   other inputs 0, on [0, periods/f*];
 * the nonlinear model by :func:`symhyd.numeric.simulation.simulate` (numerical existence,
   escape face and time);
-* the linearized model by AD at the center of Ω's box (:func:`symhyd.numeric.domain.operating_point`,
-  the point :func:`symhyd.numeric.functions.linear_matrices` linearizes at by default; the
-  cylinder's (0, 0, P/2, P/2) of the paper's (12)), with the driven input and the states in
-  a switching condition of the right-hand side at a 1e-15 opening: the one-sided gain at
-  u → 0⁺ (AD exactly on the switching surface gives 0). Solved exactly from x̂(0) = x(0),
-  affine term included;
+* the linearized model at the center of Ω's box (:func:`symhyd.numeric.domain.operating_point`)
+  and u = 0: the symbolic linearization that :func:`symhyd.numeric.functions.linear_matrices`
+  gives by default (one-sided limits on a switching surface; for the cylinder exactly the
+  paper's (12), so the cylinder card's experiment is the paper chunk's, bit for bit). Where
+  the one-sided gains differ (no symbolic linearization), AD with the driven input and the
+  states in a switching condition of the right-hand side at a 1e-15 opening: the gain at
+  u → 0⁺. Solved exactly from x̂(0) = x(0), affine term included;
 * FIT of the card's outputs over [0, T_e].
 
 A group at 0 removes its parameter: the model runs with it substituted by 0
@@ -45,8 +46,10 @@ __all__ = [
     "experiment_groups",
     "default_group_values",
     "group_of",
+    "linear_rows",
     "linearization",
     "reference_point",
+    "symbolic_linearization",
     "resolve_values",
     "run_generic_point",
     "theta_of",
@@ -298,11 +301,13 @@ def _operating_function(model):
     return sp.lambdify([list(model.theta)], list(operating_point(model)), modules="numpy")
 
 
-def reference_point(card, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(x_op, u_op) of :func:`linearization` at the rows of ``theta`` (k, q) -> (k, n), (k, m).
+def reference_point(
+    card, theta: np.ndarray, opening: float = ONE_SIDED
+) -> tuple[np.ndarray, np.ndarray]:
+    """(x_op, u_op) of the AD linearization at the rows of ``theta`` (k, q) -> (k, n), (k, m).
 
-    x_op: the center of Ω's box, the switching states that are 0 there at 1e-15; u_op: the
-    driven input at 1e-15, the others 0.
+    x_op: the center of Ω's box, the switching states that are 0 there at ``opening``
+    (1e-15); u_op: the driven input at ``opening``, the others 0.
     """
     model = card.model
     theta = np.atleast_2d(np.asarray(theta, dtype=float))
@@ -312,31 +317,69 @@ def reference_point(card, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for i in range(k):
         x_op[i] = np.broadcast_to(np.asarray(f(theta[i]), dtype=float), (n,))
     sw = list(_switching_states(model))
-    if sw:
+    if sw and opening:
         sub = x_op[:, sw]
-        x_op[:, sw] = np.where(sub == 0.0, ONE_SIDED, sub)
+        x_op[:, sw] = np.where(sub == 0.0, opening, sub)
     u_op = np.zeros((k, len(model.inputs)))
-    u_op[:, card.driven_input_index] = ONE_SIDED
+    u_op[:, card.driven_input_index] = opening
     return x_op, u_op
 
 
+@cache
+def symbolic_linearization(model):
+    """The casadi function ``theta -> (A, B, C, D)`` of the symbolic linearization at the
+    center of Ω's box and u = 0 (:func:`symhyd.numeric.functions.linearized_function`), or
+    None where the one-sided gains differ (then :func:`linearization` uses AD at the
+    opening)."""
+    from symhyd.numeric.functions import linearized_function
+
+    try:
+        return linearized_function(model)
+    except ParameterError:
+        return None
+
+
+def linear_rows(card, theta: np.ndarray):
+    """(A (k, n, n), B (k, n, m), x_op (k, n), u_op (k, m)) of the linearization at the rows
+    of ``theta`` (k, q): the symbolic one at (center of Ω, u = 0), else AD at
+    :func:`reference_point`; one mapped casadi call each."""
+    from symhyd.numeric.functions import linearization_function
+
+    m = card.model
+    theta = np.atleast_2d(np.asarray(theta, dtype=float))
+    k, n, nu = len(theta), len(m.states), len(m.inputs)
+    f = symbolic_linearization(m)
+    if f is not None:
+        x_op, _ = reference_point(card, theta, opening=0.0)
+        u_op = np.zeros((k, nu))
+        A, B, _, _ = f.map(k)(theta.T)
+    else:
+        x_op, u_op = reference_point(card, theta)
+        A, B, _, _ = linearization_function(m).map(k)(x_op.T, u_op.T, theta.T)
+    A_all = np.array(A, dtype=float).reshape(n, k, n).transpose(1, 0, 2)
+    B_all = np.array(B, dtype=float).reshape(n, k, nu).transpose(1, 0, 2)
+    return A_all, B_all, x_op, u_op
+
+
 def linearization(card, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, c) of x̂' = A x̂ + B u + c at :func:`reference_point` (B: the driven input's
-    column; c = f(x_op, u_op) − A x_op − B u_op). For the cylinder this is the paper's (12).
+    """(A, B, c) of x̂' = A x̂ + B u + c (module docstring; B: the driven input's column;
+    c = f(x_op, u_op) − A x_op − B u_op). For the cylinder this is the paper's (12).
 
     Parameters
     ----------
     card : ModelCard
     theta : sequence of float
         θ in parameter order.
+
+    Returns
+    -------
+    A : ndarray (n, n), B : ndarray (n,), c : ndarray (n,)
     """
-    from symhyd.numeric.functions import linearization_function, rhs_function
+    from symhyd.numeric.functions import rhs_function
 
     th = np.asarray(card.model.theta_values(tuple(theta)), dtype=float)
-    x_op, u_op = reference_point(card, th[None])
-    A, B, _, _ = linearization_function(card.model)(x_op[0], u_op[0], th)
-    A = np.array(A, dtype=float)
-    B_full = np.array(B, dtype=float).reshape(len(card.model.states), -1)
+    A_all, B_all, x_op, u_op = linear_rows(card, th[None])
+    A, B_full = A_all[0], B_all[0]
     f_op = np.array(rhs_function(card.model)(x_op[0], u_op[0], th), dtype=float).ravel()
     c = f_op - A @ x_op[0] - B_full @ u_op[0]
     return A, B_full[:, card.driven_input_index], c

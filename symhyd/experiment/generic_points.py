@@ -16,8 +16,8 @@ import math
 import numpy as np
 
 from symhyd.experiment.generic import (
+    linear_rows,
     point_card,
-    reference_point,
     run_generic_point,
     theta_of,
 )
@@ -67,18 +67,11 @@ def linear_all(card, theta: np.ndarray):
     rows of :func:`~symhyd.numeric.functions.output_matrix` at the k rows of ``theta``, the
     casadi functions mapped over the rows (one call each instead of k). ``Cy`` is None for
     outputs that are not linear in x."""
-    from symhyd.numeric.functions import (
-        linearization_function,
-        output_matrix_function,
-        rhs_function,
-    )
+    from symhyd.numeric.functions import output_matrix_function, rhs_function
 
     m = card.model
-    k, n, nu = len(theta), len(m.states), len(m.inputs)
-    x_op, u_op = reference_point(card, theta)
-    A, B, _, _ = linearization_function(m).map(k)(x_op.T, u_op.T, theta.T)
-    A_all = np.array(A).reshape(n, k, n).transpose(1, 0, 2)
-    B_full = np.array(B).reshape(n, k, nu).transpose(1, 0, 2)
+    k, n = len(theta), len(m.states)
+    A_all, B_full, x_op, u_op = linear_rows(card, theta)
     f_op = np.array(rhs_function(m).map(k)(x_op.T, u_op.T, theta.T)).T
     c_all = f_op - np.einsum("kij,kj->ki", A_all, x_op) - np.einsum("kij,kj->ki", B_full, u_op)
     B_all = B_full[:, :, card.driven_input_index]
