@@ -146,6 +146,23 @@ def test_msd_cli_writes_the_card_and_group_formulas(msd_file, tmp_path, capsys):
     # The same command again: nothing computed.
     assert main(argv) == 0
     assert "computed 0, reused 2" in capsys.readouterr().out
+    # symhyd figures reads the file without --model: existence and FIT against c*.
+    figs = tmp_path / "figs"
+    assert main(["figures", "--results", str(out), "--out", str(figs)]) == 0
+    assert {p.name for p in figs.iterdir()} == {"groups.png", "groups.pdf"}
+
+
+def test_figures_of_two_group_axes_slice_the_others(tmp_path):
+    """Three group axes (D*, A*, K*; P* a single value): one row per pair, the third
+    axis at its middle value."""
+    pytest.importorskip("matplotlib")
+    from symhyd.report.group_figures import write_group_figures
+
+    out = tmp_path / "k.nc"
+    grid = {"D*": [0.5, 4.0], "A*": [0.7, 0.95], "P*": [0.05], "K*": [0.0, 0.5, 1.0]}
+    run_generic_sweep("cylinder-spring-load", {**grid, "freq": [0.3]}, out=out)
+    paths = write_group_figures(out, tmp_path)
+    assert sorted(p.name for p in paths) == ["groups_f0.3.pdf", "groups_f0.3.png"]
 
 
 @pytest.mark.parametrize(

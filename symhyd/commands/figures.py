@@ -18,6 +18,11 @@ Draw, from a sweep file (symhyd sweep --out results.nc):
 
 Points without numerical existence are colorless; FIT is clipped at -100 % on one shared
 color scale. Figures 4 and 5 simulate the four cases at the file's frequencies.
+
+A sweep of another model's groups (symhyd sweep --model FILE.py:NAME, or a library
+variant) gets groups_f<f*>.{png,pdf}: one row per pair of group axes (the others sliced at
+their middle value), existence and the FIT of each of the card's outputs; with one group
+axis, groups.{png,pdf}: existence and FIT against it, one line per f*.
 """
 
 
@@ -78,6 +83,13 @@ def run(args) -> int:
     from symhyd.report.render import write_figures
 
     check_dpi(args.dpi)
+    from symhyd.report.group_figures import is_group_sweep, write_group_figures
+
+    if args.results.is_file() and is_group_sweep(args.results):
+        writable_dir(args.out, "--out")
+        paths = write_group_figures(args.results, args.out, dpi=args.dpi)
+        print("groups: " + ", ".join(str(p) for p in paths))
+        return 0
     ds = open_results(args.results, "--results")
     writable_dir(args.out, "--out")
     written = write_figures(
