@@ -226,3 +226,24 @@ def test_the_cylinder_card_is_the_papers_chunk_bit_for_bit():
     assert faces == [
         ref.face_names[f] if not e else "" for f, e in zip(ref.escape_face, ref.exists, strict=True)
     ]
+
+
+@pytest.mark.slow
+def test_the_cylinder_card_is_the_papers_sweep_on_the_whole_paper_grid():
+    """The paper's D*A*P* sweep (run_sweep, 10,648 points) and the generic experiment on the
+    cylinder's card: the same existence, escape times, faces and FITs, bit for bit."""
+    from symhyd.experiment.grid import paper_grid
+    from symhyd.experiment.sweep import SweepSettings, run_sweep
+
+    g = paper_grid()
+    ds = run_sweep(g, SweepSettings(), workers=2, progress=False)
+    axes = {"D*": g.Dstar, "A*": g.Astar, "P*": g.Pstar, "freq": g.freq}
+    sw = run_generic_sweep("cylinder", axes, workers=2)
+    assert ds["exists"].dims == ("Dstar", "Astar", "Pstar", "freq")
+    assert np.array_equal(ds["exists"].values.astype(bool), sw.exists)
+    assert np.array_equal(ds["escape_time"].values, sw.escape_time, equal_nan=True)
+    faces = np.where(sw.escape_reason == None, "", sw.escape_reason).astype(str)  # noqa: E711
+    assert np.array_equal(ds["escape_reason"].values.astype(str), faces)
+    for i, k in enumerate(("p_plus", "p_minus", "force", "s")):
+        assert np.array_equal(ds[f"fit_{k}"].values, sw.fit[..., i], equal_nan=True), k
+    assert (~sw.exists).sum() > 1000  # the map has its escapes
