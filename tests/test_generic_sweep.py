@@ -247,3 +247,11 @@ def test_the_cylinder_card_is_the_papers_sweep_on_the_whole_paper_grid():
     for i, k in enumerate(("p_plus", "p_minus", "force", "s")):
         assert np.array_equal(ds[f"fit_{k}"].values, sw.fit[..., i], equal_nan=True), k
     assert (~sw.exists).sum() > 1000  # the map has its escapes
+
+
+def test_the_variant_point_refuses_a_model_that_is_not_a_cylinder(msd_file, capsys):
+    argv = ["point", "--model", f"{msd_file}:msd", "--dstar", "1", "--astar", "1"]
+    assert main([*argv, "--pstar", "0.05", "--freq", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "is not the cylinder or one of its variants" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1

@@ -96,10 +96,17 @@ def resolve_groups(model, groups: Mapping[str, float] | None) -> dict[str, float
     Raises
     ------
     ParameterError
-        For a group the model does not have, or a negative / non-finite value.
+        For a model that is not the cylinder or an extension of it, a group the model
+        does not have, or a negative / non-finite value.
     """
+    missing = [n for n in _BASE if n not in model.parameter_names]
+    if missing:
+        raise ParameterError(
+            f"model {model.name!r} is not the cylinder or one of its variants (no parameter(s) "
+            f"{missing}): sweep its own groups with symhyd sweep --model ... --axis GROUP=..."
+        )
     extra = extra_groups(model)
-    out = {n: GROUP_DEFAULTS[n] for n in extra}
+    out = {n: GROUP_DEFAULTS[n] for n in extra if n in GROUP_DEFAULTS}
     for raw, value in (groups or {}).items():
         key = group_key(raw)
         if key not in extra:
@@ -116,6 +123,12 @@ def resolve_groups(model, groups: Mapping[str, float] | None) -> dict[str, float
         if key == "v_s" and v == 0:
             raise ParameterError("group v_s* = 0 is out of range: allowed > 0 (tanh(v/v_s))")
         out[key] = v
+    unset = [f"{n}*" for n in extra if n not in out]
+    if unset:
+        raise ParameterError(
+            f"model {model.name!r}: group(s) {unset} have no default value: give --group "
+            + ",".join(f"{n}=..." for n in unset)
+        )
     return out
 
 
