@@ -258,9 +258,10 @@ def _card_and_spec(model):
 def _library_name(card) -> str:
     from symhyd.models import get_card, names
 
+    # The whole card must match: a library model with another amplitude or unity set goes
+    # to the workers by value.
     for n in names():
-        c = get_card(n)
-        if c.model == card.model:
+        if get_card(n) == card:
             return n
     return ""
 
