@@ -33,6 +33,7 @@ PAPER_SPECIFIC = {
     "design/workflow.py",
     "experiment/chunk.py",
     "experiment/point.py",
+    "experiment/prepared.py",  # run_point prepared: the paper's D*A*P* point
     "experiment/settings.py",
     "experiment/setup.py",
     "experiment/variants.py",
