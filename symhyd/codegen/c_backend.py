@@ -178,6 +178,9 @@ def _layout_comment(model, specs, funcs, prefix: str) -> str:
         lines.append(f"{prefix}_{spec.name}: {spec.summary}.")
         for i, (arg, syms) in enumerate(spec.inputs):
             entries = ", ".join(f"{names[s]} [{units.get(s, 'rad/s')}]" for s in syms)
+            if not syms:
+                lines.append(f"  arg[{i}] {arg}[0]: no entries (the model has none; pass NULL)")
+                continue
             lines.append(f"  arg[{i}] {arg}[{len(syms)}] = ({entries})")
         for j in range(f.n_out()):
             lines.append(f"  res[{j}] {f.name_out(j)}: {_sparsity_text(f.sparsity_out(j))}")

@@ -42,9 +42,12 @@ def _arg_docs(model) -> dict:
         listing(v) for v in (model.states, model.inputs, model.parameters)
     )
     u_shape = "(...)" if len(model.inputs) == 1 else f"({len(model.inputs)}, ...)"
+    u_doc = (f"u : array_like, shape {u_shape}", f"Input ({us}) [{uu}].")
+    if not model.inputs:
+        u_doc = ("u : None or empty array_like", "No input: the model has none (unused).")
     return {
         "x": (f"x : array_like, shape ({len(model.states)}, ...)", f"State ({xs}) [{xu}]."),
-        "u": (f"u : array_like, shape {u_shape}", f"Input ({us}) [{uu}]."),
+        "u": u_doc,
         "theta": (
             f"theta : array_like, shape ({len(model.parameters)}, ...)",
             f"Parameters ({ts}) [{tu}].",
@@ -129,9 +132,18 @@ def _function_source(spec: FunctionSpec, printer: _ModelPrinter, arg_docs: dict)
         f"        {spec.summary}.",
         '    """',
     ]
+    top = f"\n\ndef {spec.name}({args}):\n" + "\n".join(doc) + "\n"
+    if not entries:
+        # An empty result (no inputs, no faces): zeros of the documented shape, with the
+        # trailing dimensions of the first array argument that has entries.
+        first = next((a for a, syms in spec.inputs if syms), None)
+        tail = f" + numpy.shape(numpy.asarray({first}))[1:]" if first else ""
+        return top + f"    return numpy.zeros({spec.shape!r}{tail})\n"
     body = []
     for a, syms in spec.inputs:
         names = [printer.doprint(s) for s in syms]
+        if not names:
+            continue  # an argument with no entries (no inputs): accepted, unused
         if len(names) > 1 or a in ("x", "theta"):
             lhs = ", ".join(names) + ("," if len(names) == 1 else "")
             body.append(f"    {lhs} = numpy.asarray({a}, dtype=float)")

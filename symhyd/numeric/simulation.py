@@ -86,7 +86,7 @@ from symhyd.numeric.defaults import (
     check_positive,
 )
 from symhyd.numeric.problem import natural_state_scale, scale_fallback, scaled_problem
-from symhyd.numeric.signals import FunctionSignal, Signal, as_signal
+from symhyd.numeric.signals import Constant, FunctionSignal, Signal, as_signal
 
 __all__ = [
     "BOUNDARY_CONVENTIONS",
@@ -202,12 +202,33 @@ def _check_grid(t_grid) -> np.ndarray:
 
 
 def _grid_key(t: np.ndarray) -> tuple[tuple, np.ndarray]:
+    """(cache key, normalized grid τ = (t − t0)/(t_N − t0)) of the compiled integrator."""
     n = len(t) - 1
     tau = (t - t[0]) / (t[-1] - t[0])
     uniform = np.arange(n + 1) / n
     if np.max(np.abs(tau - uniform)) <= 1e-12:
         return ("uniform", n), uniform
     return ("grid", n, hash(tau.tobytes())), tau
+
+
+def _cvodes_grid(t: np.ndarray) -> tuple[tuple, np.ndarray, float]:
+    """(cache key, CVODES grid s = (t − t0)/T_unit, T_unit) with every spacing >= 1.
+
+    casadi's CVODES interface does not call CVode for an output time within an absolute
+    1e-9 of the previous one (a hard-coded ``ttol`` in ``CvodesInterface::advance``): it
+    copies the previous output. On τ = (t − t0)/(t_N − t0) ∈ [0, 1], the first 264
+    outputs of a 1,000-point log grid on [1e-6, 1e5] are closer than that and were
+    returned as x(0). The time unit is therefore the smallest grid spacing (a uniform
+    grid: s = 0, 1, ..., n exactly), so no output can be skipped; CVODES itself is
+    invariant under the time unit (no minimum or maximum step is set).
+    """
+    n = len(t) - 1
+    tau = (t - t[0]) / (t[-1] - t[0])
+    if np.max(np.abs(tau - np.arange(n + 1) / n)) <= 1e-12:
+        return ("uniform", n), np.arange(n + 1, dtype=float), float(t[-1] - t[0]) / n
+    unit = float(np.min(np.diff(t)))
+    s = (t - t[0]) / unit
+    return ("grid", n, hash(s.tobytes())), s, unit
 
 
 def _check_x0(model, x0) -> np.ndarray:
@@ -234,6 +255,11 @@ def _check_x0(model, x0) -> np.ndarray:
 
 def _signals(model, u) -> tuple[Signal, ...]:
     m = len(model.inputs)
+    if m == 0:
+        # An autonomous model: nothing to drive it (None, [] or () are all "no input").
+        if u is None or (isinstance(u, Sequence) and not isinstance(u, str) and len(u) == 0):
+            return ()
+        raise ParameterError(f"u: model {model.name} has no inputs; pass u=None or u=[], got {u!r}")
     if m == 1 and not (isinstance(u, Sequence) and not isinstance(u, str)):
         sigs = (as_signal(u),)
     else:
@@ -358,7 +384,8 @@ def simulate(
     if method not in METHODS:
         raise ParameterError(f"method = {method!r} is not known: allowed {list(METHODS)}")
     sigs = _signals(model, u)
-    problem = scaled_problem(model, type(sigs[0]), backend)
+    # No input: the constant signal class with no numbers (any named class would do).
+    problem = scaled_problem(model, type(sigs[0]) if sigs else Constant, backend)
     if x_scale is None:
         xs = scale_fallback(problem.natural_state_scale(th), x0v)
     else:
@@ -393,12 +420,13 @@ def simulate(
             message=f"initial state is not inside Omega ({boundary} boundary): {reason}",
         )
 
-    grid_key, tau = _grid_key(t)
-    T = float(t[-1] - t[0])
     if method == "rosenbrock":
+        _, tau = _grid_key(t)
+        T = float(t[-1] - t[0])
         return _simulate_compiled(
             problem, th, xs, x0v, sigs, t, tau, T, eps, result, rtol, atol, max_steps, escape_rtol
         )
+    grid_key, tau, T = _cvodes_grid(t)
     runner = cvodes.runner(problem, grid_key, tau, rtol, atol, max_steps)
     runner.x0[:n] = x0v / xs
     runner.x0[n] = 0.0
@@ -477,7 +505,9 @@ def _simulate_compiled(
 
     # freeze = 1: stages beyond a face see zero, not the singular dynamics at the wall.
     p = problem.pack(th, xs, t[0], T, eps, 1.0, sigs)
-    brk = np.unique(np.concatenate([input_breakpoints(s, float(t[0]), T) for s in sigs]))
+    brk = np.unique(
+        np.concatenate([np.zeros(0)] + [input_breakpoints(s, float(t[0]), T) for s in sigs])
+    )
     r = integrate(problem, x0v / xs, p, tau, rtol, atol, max_steps, escape_rtol, breakpoints=brk)
     X, n_in = r.x, len(r.x)
     common = {"steps": r.steps, "rhs_evals": r.rhs_evals}

@@ -29,7 +29,14 @@ from symhyd.symbolic.dimensions import check_declaration_dimensions
 from symhyd.symbolic.units import UnitError, parse_unit
 from symhyd.validation import positive_values
 
-__all__ = ["Variable", "Branch", "StructureReport", "PortHamiltonianModel", "cancel_if_safe"]
+__all__ = [
+    "NOT_APPLICABLE",
+    "Variable",
+    "Branch",
+    "StructureReport",
+    "PortHamiltonianModel",
+    "cancel_if_safe",
+]
 
 
 @dataclass(frozen=True)
@@ -102,25 +109,37 @@ class StructureReport:
     R_psd : True, False or "unknown"
         R ⪰ 0 for every admissible point. "unknown" when sympy cannot sign it; then
         ``evidence`` says what sampling found (a negative sample makes it False).
-    power_balance : bool
+    power_balance : True, False or "not applicable"
         dH/dt == −∇HᵀR∇H + yᵀu + ∇Hᵀdrift identically, on every branch of g.
+        ``"not applicable"`` when H has no gradient (a model that is all drift): the
+        identity would read 0 = 0.
     evidence : str
         How R_psd was decided (symbolic minors, or the samples and the smallest eigenvalue).
     details : dict
         Residuals behind each verdict (sympy expressions), keyed by description.
+    not_applicable : dict
+        The checks or structure the model does not have, each with the reason (a model
+        without inputs has no port; a constant H makes J, R and the power balance void).
     """
 
     J_skew: bool
     R_symmetric: bool
     R_psd: bool | str
-    power_balance: bool
+    power_balance: bool | str
     evidence: str = ""
     details: dict = field(default_factory=dict, compare=False)
+    not_applicable: dict = field(default_factory=dict, compare=False)
 
     @property
     def ok(self) -> bool:
-        """J skew, R symmetric and positive semidefinite (proved), power balance."""
-        return self.J_skew and self.R_symmetric and self.R_psd is True and self.power_balance
+        """Every check that applies passes: J skew, R symmetric and ⪰ 0 (proved), and the
+        power balance (True, or "not applicable": see :attr:`not_applicable`)."""
+        return (
+            self.J_skew
+            and self.R_symmetric
+            and self.R_psd is True
+            and self.power_balance in (True, NOT_APPLICABLE)
+        )
 
     def as_dict(self) -> dict:
         return {
@@ -129,7 +148,12 @@ class StructureReport:
             "R_positive_semidefinite": self.R_psd,
             "power_balance": self.power_balance,
             "evidence": self.evidence,
+            "not_applicable": dict(self.not_applicable),
         }
+
+
+#: The verdict of a structural check that the model gives nothing to check.
+NOT_APPLICABLE = "not applicable"
 
 
 def cancel_if_safe(e):
@@ -351,8 +375,8 @@ class PortHamiltonianModel:
 
     @cached_property
     def u(self) -> sp.ImmutableMatrix:
-        """Input symbols as a column."""
-        return sp.ImmutableMatrix([v.symbol for v in self.inputs])
+        """Input symbols as a column (m×1; 0×1 for a model without inputs)."""
+        return sp.ImmutableMatrix(len(self.inputs), 1, [v.symbol for v in self.inputs])
 
     @cached_property
     def params(self) -> dict[str, sp.Symbol]:
@@ -485,6 +509,10 @@ class PortHamiltonianModel:
     def check_structure(self, samples: int = 200, seed: int = 0) -> StructureReport:
         """Check J skew, R symmetric and ⪰ 0, and the power balance on every branch.
 
+        What a model does not have is reported, not failed (``not_applicable``): a
+        model without inputs has no port; with a constant H (a model that is all drift)
+        the power balance is ``"not applicable"``.
+
         R ⪰ 0 is decided symbolically from the principal minors when sympy can sign
         them; otherwise ``samples`` random points inside Ω (log-uniform positive
         parameters, states drawn around the domain) decide False on a negative
@@ -499,6 +527,19 @@ class PortHamiltonianModel:
         J_skew = J_res == sp.zeros(n, n)
         R_sym = R_res == sp.zeros(n, n)
         R_psd, evidence = self._psd(samples, seed) if R_sym else (False, "R is not symmetric")
+        not_applicable = {}
+        if not self.inputs:
+            not_applicable["port"] = (
+                "the model has no inputs: no port output y = g^T grad H, and no y^T u "
+                "term in the power balance"
+            )
+        if all(sp.simplify(e) == 0 for e in self.grad_H):
+            why = "H has no gradient (grad H = 0): the model has no Hamiltonian part"
+            not_applicable["power balance"] = f"{why}; dH/dt = ... would read 0 = 0"
+            not_applicable["J, R"] = f"{why}; J and R act on grad H and do not enter f"
+            return StructureReport(
+                bool(J_skew), bool(R_sym), R_psd, NOT_APPLICABLE, evidence, details, not_applicable
+            )
 
         pb_ok = True
         for br in self.branches:
@@ -513,7 +554,9 @@ class PortHamiltonianModel:
             res = sp.simplify(dHdt - want)
             details[f"power balance residual ({br.label})"] = res
             pb_ok = pb_ok and res == 0
-        return StructureReport(bool(J_skew), bool(R_sym), R_psd, bool(pb_ok), evidence, details)
+        return StructureReport(
+            bool(J_skew), bool(R_sym), R_psd, bool(pb_ok), evidence, details, not_applicable
+        )
 
     def _psd(self, samples: int, seed: int):
         R = self.R
