@@ -226,8 +226,10 @@ def test_simulation_with_generated_backend_equals_default(case, library):
     from symhyd.numeric.simulation import simulate
 
     s = test_setup(*case[:4], representation=case[4])
-    ref = simulate(CYL, s["theta"], s["x0"], s["u"], s["t"])
+    # The same integrator on both right-hand sides (a Function backend runs CVODES).
+    ref = simulate(CYL, s["theta"], s["x0"], s["u"], s["t"], method="cvodes")
     gen = simulate(CYL, s["theta"], s["x0"], s["u"], s["t"], backend=load_generated_rhs())
+    assert gen.method == ref.method == "cvodes"
     assert gen.status == ref.status
     assert gen.escape_reason == ref.escape_reason
     assert gen.steps == ref.steps  # the same steps: the same right-hand side

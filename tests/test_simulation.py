@@ -173,13 +173,20 @@ def test_constant_and_number_inputs_agree():
     np.testing.assert_array_equal(a.x, b.x)
 
 
-def test_integrator_failure_is_reported():
+@pytest.mark.parametrize("method, name", [("cvodes", "CVODES"), ("rosenbrock", "Rodas5P")])
+def test_integrator_failure_is_reported(method, name):
     th = theta_special(2.0, 0.8, 0.05)
     r = simulate(
-        CYL, th, [0.0, 0.0, 0.025, 0.03], sine(0.01, 0.1), np.linspace(0, 50, 3), max_steps=2
+        CYL,
+        th,
+        [0.0, 0.0, 0.025, 0.03],
+        sine(0.01, 0.1),
+        np.linspace(0, 50, 3),
+        max_steps=2,
+        method=method,
     )
-    assert r.status == "integrator_failure"
-    assert "CVODES" in r.message
+    assert r.status == "integrator_failure" and r.method == method
+    assert name in r.message
     assert not np.isnan(r.x).any()
 
 
@@ -225,8 +232,10 @@ def test_generated_backend_gives_the_same_trajectory():
     th = theta_special(0.0006, 0.5, 0.07)
     x0 = [0.0, 0.0, 0.035, 0.07]
     t = np.linspace(0, 5 / 0.3, 1001)
-    a = simulate(CYL, th, x0, sine(0.01, 0.3), t)
+    # The same integrator on both right-hand sides (a Function backend runs CVODES).
+    a = simulate(CYL, th, x0, sine(0.01, 0.3), t, method="cvodes")
     b = simulate(CYL, th, x0, sine(0.01, 0.3), t, backend=load_generated_rhs())
+    assert b.method == "cvodes"
     assert a.escape_reason == b.escape_reason == "p_minus_high"
     assert b.escape_time == pytest.approx(a.escape_time, rel=1e-9)
     np.testing.assert_allclose(b.x, a.x, rtol=1e-9, atol=1e-12)

@@ -6,6 +6,8 @@ packed by it; :func:`symhyd.numeric.simulation.simulate` is the one caller.
 * :func:`runner` builds one CVODES integrator per (problem, output-grid shape,
   tolerances) and reuses it, with preallocated buffers (casadi FunctionBuffer): θ, the
   signal's numbers, the time span and the boundary convention are integrator parameters.
+* :func:`simulate_cvodes` is one ``simulate(method="cvodes")`` run on the grid
+  :func:`cvodes_grid` (time in units of the smallest output spacing: see there).
 * :func:`locate_escape` root-finds the first crossing of the smallest face margin: from
   the last grid point inside, the *unfrozen* (continuously continued) dynamics are
   re-integrated to trial times and the crossing is located by the Illinois method to a
@@ -22,7 +24,14 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-__all__ = ["Runner", "EscapeLocation", "runner", "locate_escape"]
+__all__ = [
+    "Runner",
+    "EscapeLocation",
+    "cvodes_grid",
+    "runner",
+    "locate_escape",
+    "simulate_cvodes",
+]
 
 
 class Runner:
@@ -226,3 +235,94 @@ def locate_escape(problem, run, p_main, tau, k, Z, clock, escape_rtol, input_slo
             last = -1
     x_e, mm = margins_of(z_b)
     return EscapeLocation(b, x_e, int(np.argmin(mm)), counts[0], counts[1], note)
+
+
+def cvodes_grid(t: np.ndarray) -> tuple[tuple, np.ndarray, float]:
+    """(cache key, CVODES grid s = (t − t0)/T_unit, T_unit) with every spacing >= 1.
+
+    casadi's CVODES interface does not call CVode for an output time within an absolute
+    1e-9 of the previous one (a hard-coded ``ttol`` in ``CvodesInterface::advance``): it
+    copies the previous output. On τ = (t − t0)/(t_N − t0) ∈ [0, 1], the first 328
+    outputs of the grid (0, logspace(-6, 5, 1000)) are closer than that and were
+    returned as x(0) (ROBER). The time unit is therefore the smallest grid spacing (a uniform
+    grid: s = 0, 1, ..., n exactly), so no output can be skipped; CVODES itself is
+    invariant under the time unit (no minimum or maximum step is set).
+    """
+    n = len(t) - 1
+    tau = (t - t[0]) / (t[-1] - t[0])
+    if np.max(np.abs(tau - np.arange(n + 1) / n)) <= 1e-12:
+        return ("uniform", n), np.arange(n + 1, dtype=float), float(t[-1] - t[0]) / n
+    unit = float(np.min(np.diff(t)))
+    s = (t - t[0]) / unit
+    return ("grid", n, hash(s.tobytes())), s, unit
+
+
+def simulate_cvodes(problem, th, xs, x0v, sigs, t, eps, result, rtol, atol, max_steps, escape_rtol):
+    """``simulate(method="cvodes")``: one run on the output grid, the escape root-found.
+
+    ``result(X, n_in, status, **fields)`` makes the caller's result (so that this module
+    does not import :mod:`symhyd.numeric.simulation`); the other arguments are the
+    checked inputs of :func:`~symhyd.numeric.simulation.simulate` (θ, x_scale, x0,
+    signals, grid, signed boundary tolerance, tolerances).
+    """
+    n = x0v.size
+    names = problem.face_names
+    grid_key, tau, T = cvodes_grid(t)
+    run_ = runner(problem, grid_key, tau, rtol, atol, max_steps)
+    run_.x0[:n] = x0v / xs
+    run_.x0[n] = 0.0
+    # freeze = 1: stages beyond a face see zero, not the singular dynamics at the wall.
+    p = problem.pack(th, xs, t[0], T, eps, 1.0, sigs, out=run_.p)
+    slopes = None
+    if run_.u is not None:
+        uu = np.stack([np.asarray(s(t), dtype=float) for s in sigs])
+        for j in range(len(sigs)):
+            run_.u[1:, 3 * j] = uu[j, :-1]
+            run_.u[1:, 3 * j + 1] = np.diff(uu[j]) / np.diff(tau)
+            run_.u[1:, 3 * j + 2] = tau[:-1]
+            run_.u[0, 3 * j : 3 * j + 3] = (uu[j, 0], 0.0, 0.0)
+    err, steps, evals = run_.run()
+    Z = run_.out
+    X = Z[:, :n] * xs
+    # Outputs a failed run did not reach are NaN (the buffer is NaN-filled first).
+    n_ok = len(t) if err is None else int(np.argmax(~np.isfinite(X[:, 0]))) or len(t)
+    inside = problem.inside_numpy(problem.margins_numpy(X[:n_ok], th, xs, eps))
+    if inside.all():
+        if err is not None:
+            return result(
+                X,
+                n_ok,
+                "integrator_failure",
+                message=f"{err} (last output time reached: t = {t[n_ok - 1]:.9g})",
+                steps=steps,
+                rhs_evals=evals,
+            )
+        return result(
+            X, len(t), "inside", message="stayed inside Omega", steps=steps, rhs_evals=evals
+        )
+
+    k = int(np.argmin(inside))  # first grid index outside (k >= 1: x0 is inside)
+    clock = float(Z[k, n]) if np.isfinite(Z[k, n]) else float(tau[k])
+    if run_.u is not None:
+        slopes = (uu[:, k - 1], (uu[:, k] - uu[:, k - 1]) / (tau[k] - tau[k - 1]))
+    esc = locate_escape(
+        problem, (rtol, atol, max_steps), p.copy(), tau, k, Z, clock, escape_rtol, slopes
+    )
+    reason = names[esc.face]
+    te = float(t[0] + esc.tau * T)
+    msg = f"left Omega through {reason} at t = {te:.12g}"
+    if esc.note:
+        msg += f" ({esc.note})"
+    if err is not None:
+        msg += f"; the integrator later reported: {err}"
+    return result(
+        X,
+        k,
+        "escaped",
+        escape_time=te,
+        escape_reason=reason,
+        x_escape=esc.x,
+        message=msg,
+        steps=steps + esc.steps,
+        rhs_evals=evals + esc.rhs_evals,
+    )

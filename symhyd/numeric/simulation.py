@@ -9,11 +9,14 @@ state X⁻¹x(0) and the scaled input (Theorem 1): there is no second code path.
 How a call works
 ----------------
 1. The problem (:func:`symhyd.numeric.problem.scaled_problem`) is built once per model,
-   signal kind and right-hand side, and its CVODES integrator once per output-grid
-   shape and tolerances (:mod:`symhyd.numeric.cvodes`); θ, the signal's numbers, the
-   time span and the boundary convention are integrator *parameters*. Time is
-   normalized, τ = (t − t0)/(t_N − t0), so every uniform grid with the same number of
-   points shares one integrator.
+   signal kind and right-hand side; the compiled Rodas5P library once per model and
+   signal kind (the default method where a C compiler exists), the CVODES integrator
+   once per output-grid shape and tolerances (:mod:`symhyd.numeric.cvodes`). θ, the
+   signal's numbers, the time span and the boundary convention are *parameters*. Time
+   is normalized: τ = (t − t0)/(t_N − t0) for Rodas5P; for CVODES in units of the
+   smallest output spacing (:func:`symhyd.numeric.cvodes.cvodes_grid`: casadi skips
+   an output within 1e-9 of the previous one), so every uniform grid with the same
+   number of points shares one integrator.
 2. The state is integrated in units of a per-state scale ``x_scale`` (the error weights).
    The default scales (:func:`natural_state_scale`; the cylinder: L, sqrt(M L A+ P), P, P)
    transform like the state under a structure-preserving scaling, so the error control
@@ -66,6 +69,7 @@ of these that meets the 1e-6 escape-time requirement everywhere on the sample.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -87,6 +91,7 @@ from symhyd.numeric.defaults import (
 )
 from symhyd.numeric.problem import natural_state_scale, scale_fallback, scaled_problem
 from symhyd.numeric.signals import Constant, FunctionSignal, Signal, as_signal
+from symhyd.numeric.stall import first_stalled_row
 
 __all__ = [
     "BOUNDARY_CONVENTIONS",
@@ -98,6 +103,7 @@ __all__ = [
     "DEFAULT_MAX_STEPS",
     "DEFAULT_ESCAPE_RTOL",
     "SimulationResult",
+    "default_method",
     "simulate",
     "natural_state_scale",
     "check_positive",
@@ -139,6 +145,8 @@ class SimulationResult:
         Integrator steps and right-hand-side evaluations, over all integrator calls.
     boundary : str
         The boundary convention used.
+    method : str
+        The integrator that ran: ``"rosenbrock"`` (compiled Rodas5P) or ``"cvodes"``.
     model : PortHamiltonianModel or None
         The model simulated (for :attr:`y`).
     y : ndarray (N, k)
@@ -157,6 +165,7 @@ class SimulationResult:
     steps: int = 0
     rhs_evals: int = 0
     boundary: str = "closed"
+    method: str = "cvodes"
     model: object = field(default=None, repr=False)
     inputs: tuple = field(default=(), repr=False)
     _y: np.ndarray | None = field(default=None, repr=False)
@@ -202,33 +211,13 @@ def _check_grid(t_grid) -> np.ndarray:
 
 
 def _grid_key(t: np.ndarray) -> tuple[tuple, np.ndarray]:
-    """(cache key, normalized grid τ = (t − t0)/(t_N − t0)) of the compiled integrator."""
+    """(shape key, normalized grid τ = (t − t0)/(t_N − t0)) of the compiled integrator."""
     n = len(t) - 1
     tau = (t - t[0]) / (t[-1] - t[0])
     uniform = np.arange(n + 1) / n
     if np.max(np.abs(tau - uniform)) <= 1e-12:
         return ("uniform", n), uniform
     return ("grid", n, hash(tau.tobytes())), tau
-
-
-def _cvodes_grid(t: np.ndarray) -> tuple[tuple, np.ndarray, float]:
-    """(cache key, CVODES grid s = (t − t0)/T_unit, T_unit) with every spacing >= 1.
-
-    casadi's CVODES interface does not call CVode for an output time within an absolute
-    1e-9 of the previous one (a hard-coded ``ttol`` in ``CvodesInterface::advance``): it
-    copies the previous output. On τ = (t − t0)/(t_N − t0) ∈ [0, 1], the first 264
-    outputs of a 1,000-point log grid on [1e-6, 1e5] are closer than that and were
-    returned as x(0). The time unit is therefore the smallest grid spacing (a uniform
-    grid: s = 0, 1, ..., n exactly), so no output can be skipped; CVODES itself is
-    invariant under the time unit (no minimum or maximum step is set).
-    """
-    n = len(t) - 1
-    tau = (t - t[0]) / (t[-1] - t[0])
-    if np.max(np.abs(tau - np.arange(n + 1) / n)) <= 1e-12:
-        return ("uniform", n), np.arange(n + 1, dtype=float), float(t[-1] - t[0]) / n
-    unit = float(np.min(np.diff(t)))
-    s = (t - t[0]) / unit
-    return ("grid", n, hash(s.tobytes())), s, unit
 
 
 def _check_x0(model, x0) -> np.ndarray:
@@ -290,6 +279,49 @@ def _check_model(model):
 # ---------------------------------------------------------------------------------------
 
 
+def default_method(problem) -> str:
+    """The method :func:`simulate` uses when none is given, for a scaled problem.
+
+    ``"rosenbrock"`` (the compiled Rodas5P) where it applies (a named signal or no
+    input, ``backend="casadi"``) and its library builds here; else ``"cvodes"``. A
+    missing C compiler or a failed build falls back to CVODES with a ``RuntimeWarning``
+    naming the reason (an explicit ``method="rosenbrock"`` raises instead).
+
+    Parameters
+    ----------
+    problem : ScaledProblem
+        :func:`symhyd.numeric.problem.scaled_problem` (model, signal class, backend).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> import symhyd as sh
+    >>> from symhyd.numeric.problem import scaled_problem
+    >>> from symhyd.numeric.signals import FunctionSignal
+    >>> default_method(scaled_problem(sh.models.get("cylinder"), FunctionSignal))
+    'cvodes'
+    """
+    if problem.function_input or not isinstance(problem.rhs, str):
+        return "cvodes"
+    from symhyd.numeric.rosenbrock import library_for
+    from symhyd.toolchain import BuildError
+
+    try:
+        library_for(problem)  # built once per model and signal kind, then cached
+    except BuildError as exc:
+        reason = str(exc).splitlines()[0]
+        warnings.warn(
+            f"the compiled integrator is not available ({reason}); simulate uses CVODES",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return "cvodes"
+    return "rosenbrock"
+
+
 def simulate(
     model,
     theta,
@@ -305,7 +337,7 @@ def simulate(
     backend="casadi",
     max_steps: int = DEFAULT_MAX_STEPS,
     escape_rtol: float = DEFAULT_ESCAPE_RTOL,
-    method: str = "cvodes",
+    method: str | None = None,
 ) -> SimulationResult:
     """Simulate a port-Hamiltonian model on a time grid and detect the escape from Ω.
 
@@ -341,12 +373,14 @@ def simulate(
         Maximum steps between two output times.
     escape_rtol : float
         Relative accuracy of the root-found escape time (in t_e − t_grid[0]).
-    method : {"cvodes", "rosenbrock"}
-        ``"cvodes"``: casadi's CVODES (default). ``"rosenbrock"``: the compiled Rodas5P
-        integrator of :mod:`symhyd.numeric.rosenbrock` (the same scaled problem,
-        compiled with its driver; one C call per simulation, dense output on the grid,
-        escape root-found on exact sub-steps). It needs named signals and
-        ``backend="casadi"``.
+    method : {"rosenbrock", "cvodes"} or None
+        ``"rosenbrock"``: the compiled Rodas5P integrator of
+        :mod:`symhyd.numeric.rosenbrock` (the same scaled problem, compiled with its
+        driver; one C call per simulation, dense output on the grid, escape root-found
+        on exact sub-steps); it needs named signals (or no input) and
+        ``backend="casadi"``. ``"cvodes"``: casadi's CVODES. None (default):
+        :func:`default_method` ("rosenbrock" where a C compiler builds it and the
+        signals and backend allow it, else "cvodes"). ``result.method`` says which ran.
 
     Returns
     -------
@@ -356,6 +390,12 @@ def simulate(
     ------
     ParameterError
         Bad θ, x0, u, grid, tolerance, boundary or backend (the message names it).
+
+    Notes
+    -----
+    An output row at t > t0 equal to x(0) bit for bit while the right-hand side at
+    x(0) moves the state is not returned as a result: the status is then
+    ``"integrator_failure"`` (:func:`symhyd.numeric.stall.first_stalled_row`).
     """
     model = _check_model(model)
     th = np.asarray(model.theta_values(theta), dtype=float)
@@ -381,11 +421,15 @@ def simulate(
             )
     elif not isinstance(backend, ca.Function):
         raise ParameterError(f"backend must be 'casadi' or a casadi Function, got {backend!r}")
-    if method not in METHODS:
-        raise ParameterError(f"method = {method!r} is not known: allowed {list(METHODS)}")
+    if method is not None and method not in METHODS:
+        raise ParameterError(
+            f"method = {method!r} is not known: allowed {list(METHODS)} or None (default)"
+        )
     sigs = _signals(model, u)
     # No input: the constant signal class with no numbers (any named class would do).
     problem = scaled_problem(model, type(sigs[0]) if sigs else Constant, backend)
+    if method is None:
+        method = default_method(problem)
     if x_scale is None:
         xs = scale_fallback(problem.natural_state_scale(th), x0v)
     else:
@@ -403,6 +447,7 @@ def simulate(
             boundary=boundary,
             model=model,
             inputs=sigs,
+            method=method,
             **kw,
         )
 
@@ -423,67 +468,33 @@ def simulate(
     if method == "rosenbrock":
         _, tau = _grid_key(t)
         T = float(t[-1] - t[0])
-        return _simulate_compiled(
+        res = _simulate_compiled(
             problem, th, xs, x0v, sigs, t, tau, T, eps, result, rtol, atol, max_steps, escape_rtol
         )
-    grid_key, tau, T = _cvodes_grid(t)
-    runner = cvodes.runner(problem, grid_key, tau, rtol, atol, max_steps)
-    runner.x0[:n] = x0v / xs
-    runner.x0[n] = 0.0
-    # freeze = 1: stages beyond a face see zero, not the singular dynamics at the wall.
-    p = problem.pack(th, xs, t[0], T, eps, 1.0, sigs, out=runner.p)
-    slopes = None
-    if runner.u is not None:
-        uu = np.stack([np.asarray(s(t), dtype=float) for s in sigs])
-        for j in range(len(sigs)):
-            runner.u[1:, 3 * j] = uu[j, :-1]
-            runner.u[1:, 3 * j + 1] = np.diff(uu[j]) / np.diff(tau)
-            runner.u[1:, 3 * j + 2] = tau[:-1]
-            runner.u[0, 3 * j : 3 * j + 3] = (uu[j, 0], 0.0, 0.0)
-    err, steps, evals = runner.run()
-    Z = runner.out
-    X = Z[:, :n] * xs
-    # Outputs a failed run did not reach are NaN (the buffer is NaN-filled first).
-    n_ok = len(t) if err is None else int(np.argmax(~np.isfinite(X[:, 0]))) or len(t)
-    inside = problem.inside_numpy(problem.margins_numpy(X[:n_ok], th, xs, eps))
-    if inside.all():
-        if err is not None:
-            return result(
-                X,
-                n_ok,
-                "integrator_failure",
-                message=f"{err} (last output time reached: t = {t[n_ok - 1]:.9g})",
-                steps=steps,
-                rhs_evals=evals,
-            )
-        return result(
-            X, len(t), "inside", message="stayed inside Omega", steps=steps, rhs_evals=evals
+    else:
+        res = cvodes.simulate_cvodes(
+            problem, th, xs, x0v, sigs, t, eps, result, rtol, atol, max_steps, escape_rtol
         )
+    return _guard_stalled(res, problem, x0v, th, sigs, result)
 
-    k = int(np.argmin(inside))  # first grid index outside (k >= 1: x0 is inside)
-    clock = float(Z[k, n]) if np.isfinite(Z[k, n]) else float(tau[k])
-    if runner.u is not None:
-        slopes = (uu[:, k - 1], (uu[:, k] - uu[:, k - 1]) / (tau[k] - tau[k - 1]))
-    esc = cvodes.locate_escape(
-        problem, (rtol, atol, max_steps), p.copy(), tau, k, Z, clock, escape_rtol, slopes
-    )
-    reason = names[esc.face]
-    te = float(t[0] + esc.tau * T)
-    msg = f"left Omega through {reason} at t = {te:.12g}"
-    if esc.note:
-        msg += f" ({esc.note})"
-    if err is not None:
-        msg += f"; the integrator later reported: {err}"
+
+def _guard_stalled(res, problem, x0v, th, sigs, result) -> SimulationResult:
+    """An output row equal to x(0) while f(x(0)) moves the state: a failure, not a result."""
+    u0 = np.array([float(s(res.t[0])) for s in sigs])
+    k = first_stalled_row(problem, res.x, res.t, x0v, th, u0)
+    if k is None:
+        return res
     return result(
-        X,
+        res.x,
         k,
-        "escaped",
-        escape_time=te,
-        escape_reason=reason,
-        x_escape=esc.x,
-        message=msg,
-        steps=steps + esc.steps,
-        rhs_evals=evals + esc.rhs_evals,
+        "integrator_failure",
+        message=(
+            f"{res.method}: the output at t = {res.t[k]:.9g} equals x(0) bit for bit although "
+            "the right-hand side at x(0) is not zero (the integrator did not advance); "
+            f"outputs from there on are not returned (last output time: t = {res.t[k - 1]:.9g})"
+        ),
+        steps=res.steps,
+        rhs_evals=res.rhs_evals,
     )
 
 
