@@ -309,17 +309,24 @@ def default_method(problem) -> str:
     from symhyd.numeric.rosenbrock import library_for
     from symhyd.toolchain import BuildError
 
-    try:
-        library_for(problem)  # built once per model and signal kind, then cached
-    except BuildError as exc:
-        reason = str(exc).splitlines()[0]
-        warnings.warn(
-            f"the compiled integrator is not available ({reason}); simulate uses CVODES",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        return "cvodes"
-    return "rosenbrock"
+    reason = _UNAVAILABLE.get(problem)
+    if reason is None:
+        try:
+            library_for(problem)  # built once per model and signal kind, then cached
+            return "rosenbrock"
+        except BuildError as exc:
+            # Not retried per call: a failing compiler would otherwise run every time.
+            reason = _UNAVAILABLE[problem] = str(exc).splitlines()[0]
+    warnings.warn(
+        f"the compiled integrator is not available ({reason}); simulate uses CVODES",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+    return "cvodes"
+
+
+#: Problems whose compiled library failed to build in this process, with the reason.
+_UNAVAILABLE: dict = {}
 
 
 def simulate(
