@@ -361,6 +361,7 @@ def simulate(
         Input(s): a named signal (:func:`symhyd.numeric.signals.sine`,
         :func:`~symhyd.numeric.signals.constant`, evaluated inside the integrator), a number
         (constant), or a callable u(t) (sampled on the grid, linear in between).
+        None or ``[]`` for a model without inputs.
     t_grid : 1-D array
         Strictly increasing output times [s] (t* for a nondimensional model).
     rtol, atol : float
