@@ -145,8 +145,9 @@ class SimulationResult:
         Integrator steps and right-hand-side evaluations, over all integrator calls.
     boundary : str
         The boundary convention used.
-    method : str
-        The integrator that ran: ``"rosenbrock"`` (compiled Rodas5P) or ``"cvodes"``.
+    method : str or None
+        The integrator that ran: ``"rosenbrock"`` (compiled Rodas5P) or ``"cvodes"``
+        (:func:`simulate` always sets it; None where a producer did not record it).
     model : PortHamiltonianModel or None
         The model simulated (for :attr:`y`).
     y : ndarray (N, k)
@@ -165,7 +166,7 @@ class SimulationResult:
     steps: int = 0
     rhs_evals: int = 0
     boundary: str = "closed"
-    method: str = "cvodes"
+    method: str | None = None
     model: object = field(default=None, repr=False)
     inputs: tuple = field(default=(), repr=False)
     _y: np.ndarray | None = field(default=None, repr=False)
