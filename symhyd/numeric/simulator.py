@@ -494,6 +494,7 @@ class Simulator:
             "boundary": self.boundary,
             "model": self.model,
             "inputs": sigs,
+            "method": "rosenbrock",
         }
         if status == 0:
             return SimulationResult(
