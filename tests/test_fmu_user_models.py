@@ -147,6 +147,8 @@ def test_autonomous_model_fmu_free_response(model_file, tmp_path, fmi, kind):
     assert float(r["time"][-1]) == pytest.approx(3.0)
     assert np.max(np.abs(r["q"] - q)) < 1e-7 * q0
     assert np.max(np.abs(r["state.p"] / m - v)) < 1e-7
+    ref = symhyd.simulate(card.model, card.theta(), [q0, p0], None, np.asarray(r["time"]))
+    assert np.max(np.abs(ref.x[:, 0] - r["q"])) < 1e-7 * q0
 
 
 def _cli(*args):
