@@ -1,5 +1,5 @@
 /*
- * GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
+ * GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.2.0).
  * C library of the model functions: hydcyl_rhs, hydcyl_rhs_guarded, hydcyl_rhs_jacobian, hydcyl_rhs_jacobian_guarded, hydcyl_outputs, hydcyl_port_output, hydcyl_energy, hydcyl_faces, hydcyl_linearized_A, hydcyl_linearized_B, hydcyl_linearized_C, hydcyl_linearized_D, hydcyl_tf_gain.
  * Generated from symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,
  *   energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).

@@ -1,4 +1,4 @@
-# GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.1.0).
+# GENERATED FILE -- do not edit. Written by `symhyd codegen` (symhyd 0.2.0).
 # Pure-numpy model functions; importable without sympy or casadi.
 # Generated from symhyd.models.hydraulic_cylinder.model.cylinder (right-hand side, Jacobian, outputs,
 #   energy, faces) and symhyd.symbolic.linearization (A, B, C, D and G(j omega)).

@@ -9,7 +9,8 @@ historical prefix ``hydcyl``:
   ``hydcyl_rhs_jacobian``, ``hydcyl_rhs_jacobian_guarded``, ``hydcyl_outputs``,
   ``hydcyl_port_output``, ``hydcyl_energy``, ``hydcyl_faces``, ``hydcyl_linearized_A``
   ... ``_D``, ``hydcyl_tf_gain``);
-- ``hydcyl_numpy.py``: the same functions in pure numpy (``import generated.hydcyl_numpy``).
+- ``hydcyl_numpy.py``: the same functions in pure numpy (``import generated.hydcyl_numpy`` in
+  the repository, ``import symhyd.generated.hydcyl_numpy`` where the wheel is installed).
 
 All of it is derived from the model's sympy declaration and
 :func:`symhyd.symbolic.linearization.linearize` (see :mod:`symhyd.codegen.sources`), and
@@ -51,15 +52,30 @@ class CodegenStaleError(RuntimeError):
 
 
 def default_generated_dir() -> Path:
-    """The ``generated/`` folder next to the ``symhyd`` package (the repository's one).
+    """Where the library cylinder's generated code lives.
+
+    In a source checkout that is the repository's ``generated/`` folder (``symhyd codegen``
+    writes there); an installed wheel ships the same files as the package
+    ``symhyd.generated``.
 
     Returns
     -------
     Path
-        ``<repo>/generated`` if it exists, else ``./generated``.
+        ``<repo>/generated`` in a checkout, else the installed ``symhyd/generated``, else
+        ``./generated``.
+
+    Examples
+    --------
+    >>> from symhyd.codegen import default_generated_dir
+    >>> (default_generated_dir() / "hydcyl.c").is_file()
+    True
     """
-    repo = Path(__file__).resolve().parents[2] / "generated"
-    return repo if repo.is_dir() else Path("generated").resolve()
+    package = Path(__file__).resolve().parents[1]
+    repo = package.parent / "generated"
+    if (package.parent / "pyproject.toml").is_file() and repo.is_dir():
+        return repo
+    installed = package / "generated"
+    return installed if installed.is_dir() else Path("generated").resolve()
 
 
 def __getattr__(name):

@@ -18,7 +18,7 @@ given frequencies from the casadi matrices, in real arithmetic
 ([[−A, −ωI], [ωI, −A]] [z_r; z_i] = [B; 0], G = C z + D) with casadi's sparse LU
 (``csparse``, pivoting): a symbolic solve without pivoting loses ~4 digits in SI units,
 where the entries of A span 13 orders of magnitude. :func:`to_statespace` returns
-a python-control ``StateSpace`` (optional extra ``symhyd[control]``).
+a python-control ``StateSpace`` (python-control is a dependency of symhyd).
 """
 
 from __future__ import annotations
@@ -206,8 +206,8 @@ def tf_gains(model, theta, frequencies) -> np.ndarray:
 def to_statespace(model, theta):
     """A single-input model's linearization (the cylinder: (12)) as a python-control ``StateSpace``.
 
-    States, input and outputs named as in the model. Needs the optional extra
-    ``symhyd[control]`` (``pip install control``).
+    States, input and outputs named as in the model. Needs python-control, a dependency of
+    symhyd (``pip install control`` where it is missing).
 
     Raises
     ------
@@ -218,8 +218,7 @@ def to_statespace(model, theta):
         import control
     except ImportError:
         raise ImportError(
-            "to_statespace needs python-control: pip install 'symhyd[control]' "
-            "(or pip install control)"
+            "to_statespace needs python-control, a dependency of symhyd: pip install control"
         ) from None
     A, B, C, D = linear_matrices(model, theta)
     return control.ss(
