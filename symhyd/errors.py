@@ -10,4 +10,16 @@ __all__ = ["ParameterError"]
 
 
 class ParameterError(ValueError):
-    """A parameter is outside its allowed range. The message names it and the range."""
+    """A parameter is outside its allowed range. The message names it and the range.
+
+    The command line prints the message as one line and exits with code 2.
+
+    Examples
+    --------
+    >>> import symhyd as sh
+    >>> try:
+    ...     sh.sine(0.01, -1.0)
+    ... except sh.ParameterError as exc:
+    ...     print("frequency" in str(exc))
+    True
+    """

@@ -353,6 +353,20 @@ def run_point(
     Returns
     -------
     PointResult
+        ``exists``, ``escape_time`` [t*] and ``escape_reason`` (the face of Ω), and
+        ``fit``, the FIT [%] of each output (p+, p-, f, s) of the linearized model (12).
+
+    Raises
+    ------
+    ParameterError
+        For a group, frequency, option or tolerance outside its range (one line naming it).
+
+    Examples
+    --------
+    >>> from symhyd.paper import run_point
+    >>> r = run_point(0.0006, 0.5, 0.07, 0.001)   # CASE-a: leaves Ω through s* = +1/2
+    >>> r.exists, round(r.escape_time, 1), r.escape_reason
+    (False, 288.3, 's_upper')
     """
     if uses_compiled_experiment(representation, backend, method):
         return run_points_compiled(

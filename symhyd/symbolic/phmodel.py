@@ -36,15 +36,30 @@ __all__ = ["Variable", "Branch", "StructureReport", "PortHamiltonianModel", "can
 class Variable:
     """A state, input or parameter with its SI unit.
 
-    Attributes
+    Parameters
     ----------
     symbol : sympy.Symbol
+        The symbol in the model's expressions (positive for a parameter).
     unit : str
         Parsed with sympy.physics.units, e.g. ``"m**(5/2)/kg**(1/2)"``.
     name : str
         Plain name used in θ mappings, the CLI, JSON and generated code
         (default ``str(symbol)``).
     description : str
+        Free text, shown by ``symhyd models``.
+
+    Raises
+    ------
+    ParameterError
+        Where a model declares it: an unparsable unit names the variable.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> import symhyd as sh
+    >>> v = sh.Variable(sp.Symbol("A_p", positive=True), "m**2", name="A+")
+    >>> v.name, v.unit
+    ('A+', 'm**2')
     """
 
     symbol: sp.Symbol
@@ -221,6 +236,7 @@ class PortHamiltonianModel:
     outputs : mapping name -> expression or (expression, unit), optional
         Measured outputs (default: the states with their units).
     description : str
+        Free text, shown by ``symhyd models``.
 
     Raises
     ------
@@ -228,6 +244,20 @@ class PortHamiltonianModel:
         One line naming the symbol: an unparsable or dimensionally inconsistent unit, a
         domain face that is not an expression, J or R not n×n, g not n×m, drift not
         n×1, a symbol used but not declared, a parameter not declared positive.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> import symhyd as sh
+    >>> m, c, k = sp.symbols("m c k", positive=True)
+    >>> q, p, F = sp.symbols("q p F", real=True)
+    >>> model = sh.PortHamiltonianModel(
+    ...     name="oscillator", states={q: "m", p: "kg*m/s"}, inputs={F: "N"},
+    ...     parameters={m: "kg", c: "N*s/m", k: "N/m"},
+    ...     H=p**2 / (2 * m) + k * q**2 / 2, J=sp.Matrix([[0, 1], [-1, 0]]),
+    ...     R=sp.diag(0, c), g=sp.Matrix([0, 1]))
+    >>> model.parameter_names, model.check_structure().ok
+    (('m', 'c', 'k'), True)
     """
 
     name: str

@@ -80,6 +80,18 @@ class Theta:
         Valve flow gain [sqrt(m^5/kg)].
     P : float
         Source pressure [Pa].
+
+    Raises
+    ------
+    ParameterError
+        For a value that is not a finite positive number, or A- > A+.
+
+    Examples
+    --------
+    >>> from symhyd.paper import Theta
+    >>> theta = Theta.figure2()
+    >>> theta.as_dict()["A-"], theta.M
+    (0.00054, 14.0)
     """
 
     M: float
@@ -180,7 +192,32 @@ def theta_special(Dstar: float, Astar: float, Pstar: float) -> tuple[float, ...]
     """θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*) of Theorem 1.
 
     The original-representation simulator evaluated at this θ *is* the nondimensional
-    model (3)(4); see :func:`symhyd.symbolic.scaling.structure_preserving_scaling`.
+    model (3)(4); see :func:`symhyd.symbolic.scaling.derive_scaling`.
+
+    Parameters
+    ----------
+    Dstar : float
+        D* = D sqrt(L/(M b A+)) > 0 [1].
+    Astar : float
+        A* = A-/A+, 0 < A* <= 1 [1].
+    Pstar : float
+        P* = P/b > 0 [1].
+
+    Returns
+    -------
+    tuple of 8 floats
+        (M, D, L, A+, A-, b, C, P) of the nondimensional model.
+
+    Raises
+    ------
+    ParameterError
+        For a group outside its range (the message names it).
+
+    Examples
+    --------
+    >>> from symhyd.paper import theta_special
+    >>> theta_special(0.38, 0.77, 0.013)
+    (1.0, 0.38, 1.0, 1.0, 0.77, 1.0, 1.0, 0.013)
     """
     Dstar, Astar, Pstar = validate_groups(Dstar, Astar, Pstar)
     return (1.0, Dstar, 1.0, 1.0, Astar, 1.0, 1.0, Pstar)
