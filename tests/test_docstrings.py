@@ -33,9 +33,7 @@ API_INDEX = ROOT / "docs" / "api" / "index.md"
 MODULES = {"symhyd": symhyd, "symhyd.paper": symhyd.paper}
 #: Public names that are plain values: they need an API page, not a docstring of their own.
 DATA = {"__version__"}
-PUBLIC = [
-    (modname, name) for modname, module in MODULES.items() for name in sorted(module.__all__)
-]
+PUBLIC = [(modname, name) for modname, module in MODULES.items() for name in sorted(module.__all__)]
 
 
 def _object(modname, name):
@@ -150,7 +148,9 @@ def test_numpydoc_sections(modname, name):
         documented = _documented_names(doc["Parameters"])
         expected = _signature_names(obj)
         assert expected <= documented, f"{where}: undocumented parameters {expected - documented}"
-        assert documented <= expected, f"{where}: documents {documented - expected}, not in the signature"
+        assert documented <= expected, (
+            f"{where}: documents {documented - expected}, not in the signature"
+        )
         assert doc["Raises"], f"{where}: no Raises section"
     if kind == "function":
         assert doc["Returns"], f"{where}: no Returns section"
