@@ -158,6 +158,33 @@ def test_numpydoc_sections(modname, name):
     assert ">>>" in examples, f"{where}: no runnable Examples section"
 
 
+#: The functions of symhyd.models, whose page (api/generated/symhyd.models) lists them.
+#: Not yet documented in full: add Parameters, Returns, Raises and Examples to each and drop
+#: it from this set (the models package is being reworked around ModelCard).
+MODELS_KNOWN_GAPS = {"get", "library_card_for", "load_model", "names", "register", "resolve"}
+
+
+def _models_functions():
+    import symhyd.models as models
+
+    return [n for n in models.__all__ if inspect.isfunction(getattr(models, n))]
+
+
+@pytest.mark.parametrize("name", _models_functions())
+def test_models_page_functions(name):
+    import symhyd.models as models
+
+    obj = getattr(models, name)
+    doc = FunctionDoc(obj)
+    assert doc["Summary"], f"symhyd.models.{name}: no summary line"
+    if name in MODELS_KNOWN_GAPS:
+        pytest.skip(f"symhyd.models.{name}: docstring not complete yet (MODELS_KNOWN_GAPS)")
+    documented = _documented_names(doc["Parameters"])
+    assert _signature_names(obj) <= documented, f"symhyd.models.{name}: undocumented parameters"
+    assert doc["Returns"] and doc["Raises"], f"symhyd.models.{name}: Returns/Raises missing"
+    assert ">>>" in "\n".join(doc["Examples"]), f"symhyd.models.{name}: no Examples"
+
+
 def _doctests():
     finder = doctest.DocTestFinder(recurse=False)
     out = []
