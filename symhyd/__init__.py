@@ -9,9 +9,10 @@ The front door exports generic names only::
     sc = sh.derive_scaling(model, unity=[...]);  sc.check()
     sh.minimum_group_count(model);  sh.simulate(model, theta, x0, sh.sine(a, f), t)
     sh.generate_code(model, directory);  sh.models.get("cylinder")
-    sh.load_model("my_model.py:duffing")
+    sh.load_model("my_model.py:duffing");  sh.Simulator(model, t)  # simulate, prepared
 
-The paper's cylinder experiment (Theta, FIGURE2_THETA, theta_special, run_point) is in
+The paper's cylinder experiment (Theta, FIGURE2_THETA, theta_special, run_point,
+Experiment) is in
 :mod:`symhyd.paper`. Every function takes the model first; ``None`` (or a registered name)
 means a library model, the paper's cylinder by default. Heavy layers (sympy, casadi) are
 imported on first use, so ``import symhyd`` stays fast and imports no casadi.
@@ -25,6 +26,7 @@ from symhyd.errors import ParameterError
 __all__ = [
     "ParameterError",
     "PortHamiltonianModel",
+    "Simulator",
     "Variable",
     "__version__",
     "check_structure_preservation",
@@ -431,6 +433,8 @@ def __getattr__(name):
         from symhyd.symbolic.phmodel import Variable as value
     elif name == "models":
         import symhyd.models as value
+    elif name == "Simulator":
+        from symhyd.numeric.simulator import Simulator as value
     elif name == "paper":
         import symhyd.paper as value
     else:

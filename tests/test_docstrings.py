@@ -101,7 +101,7 @@ def test_all_and_dir_agree(modname):
 
 
 def test_front_door_exports_generic_names_only():
-    paper_names = {"Theta", "FIGURE2_THETA", "theta_special", "run_point"}
+    paper_names = {"Theta", "FIGURE2_THETA", "theta_special", "run_point", "Experiment"}
     assert not paper_names & set(symhyd.__all__)
     assert set(symhyd.paper.__all__) == paper_names
     assert "PortHamiltonianModel" in dir(symhyd)

@@ -3,9 +3,12 @@
 :func:`identify` does, in order:
 
 1. the structural answer (:func:`symhyd.symbolic.identifiability.structural_identifiability`)
-   for the measured outputs and the fixed parameters. For every unidentifiable family
-   one parameter of it is *pinned* at its first-guess value (an area if possible), so the
-   NLP is well posed; groups and identifiable parameters do not depend on that choice.
+   for the measured outputs and the fixed parameters: the scaling families and the
+   generic rank test, which also sees directions that are not scalings. For every
+   non-identifiable direction one parameter is *pinned* at its first-guess value (an area
+   if possible), so the NLP is well posed; identifiable quantities do not depend on that
+   choice. A parameter that moves along a direction gets no interval: its status is
+   ``unidentifiable`` and its note says why.
 2. the data checks: enough samples for the unknowns, the first sample inside Ω.
 3. the fit from several starts (:mod:`symhyd.identification.shooting`: IPOPT, Gauss-Newton
    Hessian), weights 1/σ per output; σ from the data's second differences unless given.
@@ -46,6 +49,7 @@ from symhyd.identification.shooting import (
     sample_step,
     shooting_problem,
 )
+from symhyd.identification.verdict import combination_estimates, why_unidentifiable
 from symhyd.numeric.fit import fit as fit_ratio
 from symhyd.symbolic.identifiability import structural_identifiability
 
@@ -84,12 +88,13 @@ def identify(
     data : MeasuredData
         From :func:`symhyd.identification.data.load_data` or ``from_arrays``.
     model : optional
-        The model (default: the paper's cylinder).
+        A library name, ``FILE.py:NAME``, a model or a card (default: the paper's
+        cylinder).
     fix : mapping name -> value, optional
         Parameters known a priori [SI]; they are not estimated.
     guess : mapping or sequence, optional
-        First guess of θ [SI] (default: the model's nominal θ, Figure 2's for the
-        cylinder, with L and P raised to enclose the data).
+        First guess of θ [SI] (default: the card's nominal values, with the parameters
+        that bound Ω raised to enclose the data, e.g. the cylinder's L and P).
     starts : int
         Number of starts (the first from the guess, the others log-uniform around it).
     seed : int
@@ -148,7 +153,8 @@ def identify(
         first = ", ".join(f"{k} = {float(v[0]):.4g} {ad.output_unit(k)}" for k, v in data.y.items())
         raise ParameterError(
             f"--data: the first sample ({first}) is outside Ω ({', '.join(bad_faces)}); "
-            f"allowed {ad.region_text(th0)} (L, P from --guess/--fix or enclosing the data)"
+            f"allowed {ad.region_text(th0)} (the faces' parameters from --guess/--fix, or "
+            "raised by the default guess to enclose the data)"
         )
     logth0 = np.log(np.asarray(th0, dtype=float))
     xs = ad.state_scale(th0)
@@ -191,7 +197,7 @@ def identify(
     if not best["success"]:
         raise ParameterError(
             f"identify: no start converged (best: {best['status']}); try --guess closer to "
-            "the cylinder, more --starts, or a longer record"
+            "the system, more --starts, or a longer record"
         )
 
     # Re-weight by the residuals of the best start and re-solve from it.
@@ -267,7 +273,9 @@ def _pins(ident) -> dict:
         return {}
 
     def rank(combo):
-        return tuple(PIN_PREFERENCE.index(n) for n in combo)
+        # Preferred names first; any other parameter after them, in model order.
+        order = {n: i for i, n in enumerate(PIN_PREFERENCE)}
+        return tuple(order.get(n, len(order)) for n in combo)
 
     return dict.fromkeys(min(ident.must_fix, key=rank), None)
 
@@ -492,6 +500,7 @@ def _assemble(ad, ident, fix, free, logth, xs, J, r, n_obs, best, results, outpu
             math.sqrt(max(cov_th[j, j], 0.0)),
             status,
             representative=float(math.exp(logth[j])),
+            note=why_unidentifiable(ident, n) if status == UNIDENTIFIABLE else "",
         )
 
     def monomials(exps: dict, unit_of) -> dict:
@@ -509,6 +518,7 @@ def _assemble(ad, ident, fix, free, logth, xs, J, r, n_obs, best, results, outpu
     groups = monomials(ad.group_exponents(), lambda g: "1")
     su = ad.scale_units()
     scales = monomials(ad.scale_exponents(), lambda g: su[g])
+    combinations = combination_estimates(ident, names, logth, cov_th)
 
     # Fisher information (1/s² JᵀJ), initial states eliminated.
     Finfo = F / s2 if s2 > 0 else F
@@ -568,6 +578,7 @@ def _assemble(ad, ident, fix, free, logth, xs, J, r, n_obs, best, results, outpu
     return IdentificationResult(
         theta=theta,
         groups=groups,
+        combinations=combinations,
         scales=scales,
         identifiability=ident,
         fisher=fisher,

@@ -25,6 +25,7 @@ __all__ = [
     "input_breakpoints",
     "integrate",
     "library_for",
+    "library_generation",
 ]
 
 #: Failure status codes of the C driver (0 inside, 1 escaped).
@@ -103,6 +104,14 @@ def load_library(
     # npts, np, z0, p, n_out, boff, brk, na, Abar, zh0, hstep, Cy, rtol, atol, max_steps,
     # escape_rtol, status, face, res, counts, n_fit, fit, x_keep, xhat_keep, lanes, seconds
     ex.argtypes = [lg, lg, *[vp] * 10, db, db, lg, db, *[vp] * 8, lg, vp]
+    sm = lib.ros_simulate_many
+    sm.restype = ctypes.c_long
+    # npts, np, n_out, z0, p, tau_out, boff, brk, rtol, atol, max_steps, escape_rtol,
+    # status, x_out, res, counts, lanes
+    sm.argtypes = [lg, lg, lg, *[vp] * 5, db, db, lg, db, *[vp] * 4, lg]
+    sl = lib.ros_step_loop
+    sl.restype = ctypes.c_double
+    sl.argtypes = [vp, vp, db, db, lg, lg]  # z0, p, tau, h, n, lanes
     _LIBS[memo] = (lib, fn)
     return lib, fn
 
@@ -112,12 +121,22 @@ def library_for(problem, tableau: str | None = None):
     return load_library(model_key(problem.model), problem.signal_cls, tableau, lambda: problem)
 
 
+_GENERATION = [0]
+
+
+def library_generation() -> int:
+    """How many times :func:`clear_libraries` has run in this process: a caller that keeps
+    a library's entry points (a prepared experiment) compares it to know they are current."""
+    return _GENERATION[0]
+
+
 def clear_libraries() -> None:
     """Forget the loaded libraries and sources of this process (tests)."""
     from symhyd.numeric.rosenbrock import source
 
     _LIBS.clear()
     source._SOURCES.clear()
+    _GENERATION[0] += 1
 
 
 def input_breakpoints(signal, t0: float, T: float) -> np.ndarray:
