@@ -22,7 +22,6 @@ ALLOWED_TREES = ("models", "paper", "report")
 
 #: The paper's own modules outside those trees (the paper's experiment and Remark 3).
 PAPER_SPECIFIC = {
-    "__init__.py",  # the front door still re-exports Theta and FIGURE2_THETA
     "commands/derive.py",  # `symhyd derive` without --model prints the paper's scalings
     "design/closed_loop.py",
     "design/free_response.py",
