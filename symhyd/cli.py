@@ -30,6 +30,7 @@ COMMANDS = (
     "fmu",
     "tolerance",
     "design_region",
+    "explore",
 )
 
 

@@ -79,4 +79,5 @@ def run(args) -> int:
         models=args.models,
     )
     print(f"report: {path}")
+    print(f"explore the map in the browser: symhyd explore {args.out / 'results.nc'}")
     return 0

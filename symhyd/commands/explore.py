@@ -1,0 +1,60 @@
+"""``symhyd explore``: a local web app over the map, the experiment run at each click."""
+
+from __future__ import annotations
+
+import argparse
+
+DESCRIPTION = """\
+Open the (D*, A*, P*) map of a sweep file in the browser: existence and FIT as P* planes
+and in 3-D (non-existence in its own colour, the escape face on hover). Click a point, or
+type it, and the experiment runs there: the nominal and the linearized response of every
+output with the faces of Omega, the escape time and face, the FITs; sliders for f* and
+the input amplitude re-run it. "My cylinder" takes physical parameters with units
+(L = 75 mm, b = 5300 bar), marks the cylinder on the map with Remark 2's perturbation
+arrows and shows its responses in SI units. A target (force=80@0.02) outlines the nodes
+that meet it, as symhyd design-region computes them.
+
+Without RESULTS.nc the small 3x3x3 grid is computed on demand (progress on the page).
+Listens on 127.0.0.1 (this machine only) unless --host says otherwise; reads only
+RESULTS.nc.
+
+examples:
+  symhyd sweep --out results.nc && symhyd explore results.nc
+  symhyd explore            # the small grid, computed on demand
+"""
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "explore",
+        help="local web app: the map, the experiment live at each click, my cylinder, a target",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("results", nargs="?", default=None, metavar="RESULTS.nc", help="sweep file")
+    p.add_argument("--model", default=None, help="model (default: the paper's cylinder)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8050, help="port (default 8050)")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    import sys
+
+    from symhyd.explore.app import serve
+
+    def ready(url, seconds):
+        print(f"symhyd explore: {url} (ready in {seconds:.1f} s; Ctrl-C stops)", flush=True)
+
+    try:
+        serve(args.results, model=args.model, host=args.host, port=args.port, ready=ready)
+    except OSError as exc:
+        if getattr(exc, "errno", None) in (98, 48) or "in use" in str(exc):
+            print(f"symhyd explore: error: --port {args.port} is in use", file=sys.stderr)
+            return 2
+        raise
+    except SystemExit as exc:  # werkzeug exits when the port is taken
+        print(f"symhyd explore: error: cannot listen on {args.host}:{args.port}", file=sys.stderr)
+        return 2 if exc.code else 0
+    return 0
