@@ -19,7 +19,7 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 from symhyd.explore import forms
-from symhyd.explore.mapdata import FIT_VARIABLES, MapData
+from symhyd.explore.mapdata import EXPERIMENT_LOCK, FIT_VARIABLES, MapData
 
 __all__ = ["Explorer", "build_app", "serve"]
 
@@ -79,7 +79,8 @@ class Explorer:
 
         D, A, P, f, amp = forms.point_inputs(dstar, astar, pstar, freq_log, amp_log)
         f, amp = self.snap_freq(f), self.snap_amplitude(amp)
-        v = point_view(D, A, P, f, amp)
+        with EXPERIMENT_LOCK:
+            v = point_view(D, A, P, f, amp)
         r = v.result
         fig = responses_figure(
             v.t,
@@ -116,7 +117,8 @@ class Explorer:
                 raise ParameterError(f"my cylinder: {k} must be short text (a value and a unit)")
         f = self.snap_freq(forms.log_slider("f*", freq_log, forms.FREQ_RANGE))
         amp = self.snap_amplitude(forms.log_slider("A_u*", amp_log, forms.AMPLITUDE_RANGE))
-        c = cylinder_view({k: "" if v is None else str(v) for k, v in texts.items()}, f, amp)
+        with EXPERIMENT_LOCK:
+            c = cylinder_view({k: "" if v is None else str(v) for k, v in texts.items()}, f, amp)
         te = c.point.result.escape_time
         fig = responses_figure(
             c.t_s,

@@ -27,9 +27,9 @@ def _label(quantity: str) -> str:
     return "existence" if quantity == "exists" else f"FIT {quantity} [%]"
 
 
-def _hover(md, q, quantity, values, i, j, k) -> str:
+def _hover(md, q, quantity, values, esc, i, j, k) -> str:
     D, A, P = (md.axes[a][x] for a, x in zip(range(3), (i, j, k), strict=True))
-    ex, te, why = md.escapes(q)
+    ex, te, why = esc
     head = f"D* = {D:.4g}, A* = {A:.4g}, P* = {P:.4g}<br>f* = {md.freqs[q]:g}<br>"
     e = ex[i, j, k]
     if math.isnan(e):
@@ -64,7 +64,8 @@ def map_planes(md, quantity: str, q: int, *, selected=None, user=None, region=No
     plotly Figure (each heat map's ``customdata`` is its P*).
     """
     vals = md.values(quantity, q)
-    ex, _, _ = md.escapes(q)
+    esc = md.escapes(q)
+    ex = esc[0]
     Ds, As, Ps = md.axes
     nP = len(Ps)
     rows, cols = plane_grid(nP)
@@ -86,7 +87,8 @@ def map_planes(md, quantity: str, q: int, *, selected=None, user=None, region=No
         bad = np.where(e < 0.5, 1.0, np.nan)
         pending = np.where(np.isnan(e), 1.0, np.nan)
         text = [
-            [_hover(md, q, quantity, vals, i, j, k) for i in range(len(Ds))] for j in range(len(As))
+            [_hover(md, q, quantity, vals, esc, i, j, k) for i in range(len(Ds))]
+            for j in range(len(As))
         ]
         cd = np.full(good.shape, Ps[k])
         common = dict(x=Ds, y=As, text=text, hoverinfo="text", customdata=cd, xgap=1, ygap=1)

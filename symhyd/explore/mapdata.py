@@ -19,7 +19,11 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["MapData", "FIT_VARIABLES", "AXES"]
+__all__ = ["MapData", "FIT_VARIABLES", "AXES", "EXPERIMENT_LOCK"]
+
+#: One experiment at a time in this process: the server answers requests in threads, and
+#: the compiled experiment is not documented as thread-safe.
+EXPERIMENT_LOCK = threading.Lock()
 
 #: Sweep coordinates of the group axes, in order.
 AXES = ("Dstar", "Astar", "Pstar")
@@ -144,7 +148,8 @@ class MapData:
         try:
             for q, f in enumerate(self.freqs):
                 pts = [(self.axes[0][i], self.axes[1][j], self.axes[2][k], f) for i, j, k in idx]
-                res = run_points_compiled(pts, amplitude=self.amplitude)
+                with EXPERIMENT_LOCK:
+                    res = run_points_compiled(pts, amplitude=self.amplitude)
                 with self._lock:
                     for (i, j, k), r in zip(idx, res, strict=True):
                         self.exists[i, j, k, q] = float(r.exists)
