@@ -244,9 +244,10 @@ def test_paper_undershoots_and_region():
     # The paper's ~0.2 mm undershoot of the linearized loop at the higher gain, over the
     # whole response (computed here from the samples) ...
     lin = r[(0.0345, "linear")]
-    assert 0.15e-3 < max(0.0, float(np.max(-(lin.x[:, 0] - lin.x[0, 0])))) < 0.25e-3
+    whole = max(0.0, float(np.max(-(lin.x[:, 0] - lin.x[0, 0]))))
+    assert 0.15e-3 < whole < 0.25e-3 and lin.undershoot == pytest.approx(whole, abs=1e-15)
     # ... happens after that response has left Omega (p- > P): up to the escape, none.
-    assert lin.region.exit_face == "p_minus_high" and lin.undershoot < 1e-9
+    assert lin.region.exit_face == "p_minus_high" and lin.undershoot_until_escape < 1e-9
     assert "escape" in lin.undershoot_span
     # +20000 N compresses the rod side: p- exceeds P, the nominal model leaves Omega.
     rn = r[(0.0128, "nominal")].region
@@ -344,9 +345,12 @@ def test_run_design_quick_matches_paper_step2():
     assert all(lo[i] <= d["theta_star"][i] <= hi[i] for i in range(3))
     c1, c2 = d["cases"]
     assert not c1["undershoots_nominal"] and not c1["undershoots_linear"]
-    # Under +20 kN every response leaves Omega before it could undershoot (p- > P): the
-    # undershoot is measured up to the escape, and the span says so.
-    assert not c2["undershoots_linear"] and not c2["undershoots_nominal"]
+    # Under +20 kN every response leaves Omega before it could undershoot (p- > P): up to
+    # the escape none undershoots, and the span says so; over the whole horizon (the
+    # paper's measure) the linearized loop undershoots at the higher gain.
+    assert c2["undershoots_linear"] and not c2["undershoots_nominal"]
+    assert not c2["undershoots_linear_until_escape"]
+    assert not c2["undershoots_nominal_until_escape"]
     for c in (c1, c2):
         assert not c["region_nominal"]["stays_in_omega"]
         assert "escape" in c["undershoot_nominal_span"]

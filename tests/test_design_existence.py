@@ -176,9 +176,11 @@ def test_undershoot_only_up_to_the_escape_and_labelled():
     k = _first_outside(r.x, PAPER_THETA)
     assert 1 < k < len(r.t)  # +20 kN pushes p- above P: the response leaves Ω
     s = r.x[:k, 0]
-    assert r.undershoot == pytest.approx(max(0.0, float(np.max(-(s - s[0])))), abs=1e-15)
+    until = max(0.0, float(np.max(-(s - s[0]))))
+    assert r.undershoot_until_escape == pytest.approx(until, abs=1e-15)
     whole = max(0.0, float(np.max(-(r.x[:, 0] - r.x[0, 0]))))
-    assert whole > r.undershoot  # the old value counted the motion outside Ω
+    # The whole-horizon value (the paper's) also counts the motion outside Ω.
+    assert r.undershoot == pytest.approx(whole, abs=1e-15) and whole > until
     assert "escape" in r.undershoot_span and f"{r.t[k]:.3g}" in r.undershoot_span
 
 

@@ -335,9 +335,12 @@ def _summary(result) -> str:
     for c in d["cases"]:
         o = c["opposite_direction"]
         lines.append(
-            f"  F = {c['F']:.4g} (F* = {c['Fstar']:.4g}): undershoot nominal "
-            f"{c['undershoot_nominal_mm']:.3g} mm ({c['undershoot_nominal_span']}), linear "
-            f"{c['undershoot_linear_mm']:.3g} mm ({c['undershoot_linear_span']}); "
+            f"  F = {c['F']:.4g} (F* = {c['Fstar']:.4g}): undershoot over the whole horizon "
+            f"(the paper's) nominal {c['undershoot_nominal_mm']:.3g} mm, linear "
+            f"{c['undershoot_linear_mm']:.3g} mm; until the escape from Omega nominal "
+            f"{c['undershoot_nominal_until_escape_mm']:.3g} mm ({c['undershoot_nominal_span']}), "
+            f"linear {c['undershoot_linear_until_escape_mm']:.3g} mm "
+            f"({c['undershoot_linear_span']}); "
             f"+F_d: nominal in Omega {c['region_nominal']['stays_in_omega']} "
             f"(max p-/P = {c['region_nominal']['p_minus_max_over_P']:.4f}), linear in Omega "
             f"{c['region_linear']['stays_in_omega']}; -F_d: nominal in Omega "

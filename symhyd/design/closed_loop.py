@@ -374,12 +374,18 @@ class ClosedLoopResponse:
     x_star : array (N, 4)
         X_s⁻¹ x.
     undershoot : float
-        [m] (see :func:`undershoot`); ``undershoot_star`` = undershoot / L. Measured only
-        while the state is in Ω: up to the escape (``region.exit_time``) when it leaves,
-        since the model means nothing outside Ω.
+        [m] (see :func:`undershoot`) over the whole simulated horizon, as the paper
+        measures it (Remark 3: the linearized loop undershoots by about 0.2 mm at
+        F = 0.0345); ``undershoot_star`` = undershoot / L. Past an escape from Ω the
+        response is the model's continuation outside its domain (a linearized model is
+        defined there; the nominal one only by the guarded square roots).
     peak : float
         Largest excursion in the push direction [m], over the same span.
     region : RegionCheck
+    undershoot_until_escape, peak_until_escape : float
+        The same, measured only while the state is in Ω: up to the escape
+        (``region.exit_time``) when it leaves; equal to the whole-horizon values when it
+        stays.
     """
 
     model: str
@@ -395,6 +401,8 @@ class ClosedLoopResponse:
     undershoot: float
     peak: float
     region: RegionCheck
+    undershoot_until_escape: float = 0.0
+    peak_until_escape: float = 0.0
 
     @property
     def undershoot_star(self) -> float:
@@ -402,7 +410,7 @@ class ClosedLoopResponse:
 
     @property
     def undershoot_span(self) -> str:
-        """Over which span the undershoot was measured, for labels ("up to the escape ...")."""
+        """Over which span ``undershoot_until_escape`` was measured, for labels."""
         if self.region.stays_in_omega:
             return "whole response"
         return f"up to the escape at t = {self.region.exit_time:.3g} s"
@@ -416,6 +424,8 @@ class ClosedLoopResponse:
             "undershoot": self.undershoot,
             "undershoot_mm": 1e3 * self.undershoot,
             "undershoot_star": self.undershoot_star,
+            "undershoot_until_escape": self.undershoot_until_escape,
+            "undershoot_until_escape_mm": 1e3 * self.undershoot_until_escape,
             "undershoot_span": self.undershoot_span,
             "peak_mm": 1e3 * self.peak,
             "region": self.region.as_dict(),
@@ -479,9 +489,10 @@ def disturbance_response(
     t = np.linspace(0.0, t_end, int(n_time))
     sig = float(np.sign(F_d))
     region = region_check(t, x, th)
-    # Undershoot and peak only while in Ω: past the escape the model is meaningless.
+    # Both measures: the paper's over the whole horizon, and the one that stops at the
+    # escape (past it the state is outside the model's domain Ω).
     n_in = len(t) if region.stays_in_omega else max(2, int(np.searchsorted(t, region.exit_time)))
-    s_in = x[:n_in, 0]
+    s_all, s_in = x[:, 0], x[:n_in, 0]
     return ClosedLoopResponse(
         model=model,
         theta=th,
@@ -493,9 +504,11 @@ def disturbance_response(
         x=x,
         t_star=t / sc["T_s"],
         x_star=x / sc["X_s"][None, :],
-        undershoot=undershoot(s_in, sig),
-        peak=float(max(0.0, np.max(sig * (s_in - s_in[0])))),
+        undershoot=undershoot(s_all, sig),
+        peak=float(max(0.0, np.max(sig * (s_all - s_all[0])))),
         region=region,
+        undershoot_until_escape=undershoot(s_in, sig),
+        peak_until_escape=float(max(0.0, np.max(sig * (s_in - s_in[0])))),
     )
 
 

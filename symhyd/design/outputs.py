@@ -24,22 +24,56 @@ def _escape_index(r) -> int:
     return int(np.searchsorted(r.t, r.region.exit_time))
 
 
+#: How the part of a response after its escape from Ω is drawn (and said in the legend).
+_OUTSIDE = {"lw_factor": 0.7, "alpha": 0.35}
+OUTSIDE_LABEL = "light, thin: after the escape (x), the response lies outside Ω"
+
+
 def _plot_response(ax, t, y, r, style, color, lw, label=None) -> None:
-    """Plot a response; past its escape from Ω faded, the escape marked with a cross."""
+    """Plot a response; past its escape from Ω lighter and thinner, the escape marked (x)."""
     k = _escape_index(r)
     ax.plot(t[:k], y[:k], style, color=color, lw=lw, label=label)
     if k < len(t):
-        ax.plot(t[k - 1 :], y[k - 1 :], style, color=color, lw=lw * 0.7, alpha=0.3)
+        # Same line style (the gain stays readable), lighter and thinner: outside Ω.
+        ax.plot(
+            t[k - 1 :],
+            y[k - 1 :],
+            style,
+            color=color,
+            lw=lw * _OUTSIDE["lw_factor"],
+            alpha=_OUTSIDE["alpha"],
+        )
         ax.plot([t[k]], [y[k]], "x", color=color, ms=8, mew=2)
         ax.axvline(t[k], color=color, lw=0.6, ls=":", alpha=0.7)
+
+
+def _outside_legend_entry(ax) -> None:
+    """One legend entry for the post-escape parts (a proxy line, drawn nowhere)."""
+    ax.plot(
+        [],
+        [],
+        "-",
+        color="0.3",
+        lw=1.4 * _OUTSIDE["lw_factor"],
+        alpha=_OUTSIDE["alpha"],
+        label=OUTSIDE_LABEL,
+    )
+
+
+def _row_responses(s2, s3, col, gains) -> list:
+    """The top row's responses of column ``col`` (0: large scale, 1: small scale)."""
+    if col == 0:
+        return [s2["responses"][(g, m, 1)] for g in gains for m in MODELS]
+    return [s3["responses"][(g, m)] for g in gains for m in MODELS]
 
 
 def _response_label(prefix: str, r) -> str:
     if r.region.stays_in_omega:
         return f"{prefix}: undershoot {1e3 * r.undershoot:.3g} mm"
     return (
-        f"{prefix}: leaves Ω at t = {r.region.exit_time:.3g} s (x), "
-        f"undershoot {1e3 * r.undershoot:.3g} mm up to the escape"
+        f"{prefix}: undershoot {1e3 * r.undershoot:.3g} mm (whole horizon), "
+        f"{1e3 * r.undershoot_until_escape:.3g} mm until it leaves Ω at t = "
+        f"{r.region.exit_time:.3g} s (x)"
     )
 
 
@@ -49,8 +83,9 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
     Top row: s(t) [mm] for both models (black: nominal, red: linearized) and both gains
     (solid: lower gain, dashed: higher gain), in physical units. Bottom row: s*(t*) of
     both scales overlaid (lines: large, dots: small), which shows Theorem 1 in closed
-    loop. A response that leaves Ω is drawn faded past the escape, which a cross and a
-    dotted line mark; its undershoot is measured up to the escape, and labelled so.
+    loop. A response that leaves Ω is drawn lighter and thinner past the escape (the legend
+    says that this part lies outside Ω), which a cross and a vertical line mark; its label
+    gives the undershoot over the whole horizon (the paper's measure) and up to the escape.
     Saved as PNG and PDF.
     """
     from symhyd.plotting import pyplot, save_figure
@@ -93,6 +128,8 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
         ax.set_title(f"{title}: {sub}, step force {s2['cases'][0]['F_d']:g} N", fontsize=10)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("s [mm]")
+        if any(not r.region.stays_in_omega for r in _row_responses(s2, s3, col, gains)):
+            _outside_legend_entry(ax)
         # Below the axes: the labels are long (escape times), the curves need the room.
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
         ax.grid(alpha=0.3)
@@ -155,6 +192,8 @@ def figure6(result: DesignResult, out_dir, stem: str = "figure6") -> list[Path]:
         ax.set_title(f"nondimensional, {labels[model]}: both scales coincide", fontsize=10)
         ax.set_xlabel("t* = t / T_s")
         ax.set_ylabel("s* = s / L")
+        if any(not s2["responses"][(g, model, 1)].region.stays_in_omega for g in gains):
+            _outside_legend_entry(ax)
         ax.legend(fontsize=7.5)
         ax.grid(alpha=0.3)
     fig.suptitle(
@@ -336,21 +375,26 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
         f"(at the paper's (4.1, 0.75, 0.028): {_fmt(d['Fstar_max_by_point']['paper_theta_star'])}; "
         f"printed 'about 1.82'), i.e. F_max = {_fmt(s2d['F_max'])}. "
         "Undershoot U = the largest excursion of s past its start opposite to the push, "
-        "measured while the state is in Ω: a response that leaves Ω has U only up to its "
-        "escape (marked *)."
+        "over the whole horizon as the paper measures it, and beside it up to the escape "
+        "from Ω (marked *: the response leaves Ω; past that it lies outside the model's "
+        "domain)."
     )
     rows = [
-        "| F | F* | F* < F*_max | U nominal [mm] | U linear [mm] | nominal in Omega (+F_d) | "
+        "| F | F* | F* < F*_max | U nominal [mm] | U nominal until escape [mm] | U linear [mm] | "
+        "U linear until escape [mm] | nominal in Omega (+F_d) | "
         "linear in Omega (+F_d) | max p-/P nominal | nominal in Omega (-F_d) | linear in Omega (-F_d) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in d["cases"]:
         o = c["opposite_direction"]
         rn = c["region_nominal"]
         rows.append(
             f"| {_fmt(c['F'])} | {_fmt(c['Fstar'])} | {c['Fstar_below_bound']} | "
-            f"{c['undershoot_nominal_mm']:.4g}{'' if rn['stays_in_omega'] else ' *'} | "
-            f"{c['undershoot_linear_mm']:.4g}"
+            f"{c['undershoot_nominal_mm']:.4g} | "
+            f"{c['undershoot_nominal_until_escape_mm']:.4g}"
+            f"{'' if rn['stays_in_omega'] else ' *'} | "
+            f"{c['undershoot_linear_mm']:.4g} | "
+            f"{c['undershoot_linear_until_escape_mm']:.4g}"
             f"{'' if c['region_linear']['stays_in_omega'] else ' *'} | "
             f"{rn['stays_in_omega']} ({rn['exit_face'] or '-'}) | "
             f"{c['region_linear']['stays_in_omega']} ({c['region_linear']['exit_face'] or '-'}) | "

@@ -107,7 +107,9 @@ __all__ = [
 # --------------------------------------------------------------------------------------
 # Steps 2 and 3
 # --------------------------------------------------------------------------------------
-def _verdict(resp: ClosedLoopResponse, rtol: float) -> bool:
+def _verdict(resp: ClosedLoopResponse, rtol: float, until_escape: bool = False) -> bool:
+    if until_escape:
+        return bool(resp.undershoot_until_escape > rtol * max(resp.peak_until_escape, 1e-300))
     return bool(resp.undershoot > rtol * max(resp.peak, 1e-300))
 
 
@@ -165,15 +167,22 @@ def step2(settings: DesignSettings, theta, log: Callable | None = None) -> dict:
                 "Fstar": Fs,
                 "Fstar_below_bound": bool(Fs < Fmax),
                 "F_d": pr.disturbance,
+                # Over the whole horizon, as the paper measures it ...
                 "undershoot_nominal": rn.undershoot,
                 "undershoot_linear": rl.undershoot,
                 "undershoot_nominal_mm": 1e3 * rn.undershoot,
                 "undershoot_linear_mm": 1e3 * rl.undershoot,
-                # Undershoots are measured while in Ω only: up to the escape, if any.
-                "undershoot_nominal_span": rn.undershoot_span,
-                "undershoot_linear_span": rl.undershoot_span,
                 "undershoots_nominal": _verdict(rn, settings.undershoot_rtol),
                 "undershoots_linear": _verdict(rl, settings.undershoot_rtol),
+                # ... and only while in Ω: up to the escape, if any (the span says which).
+                "undershoot_nominal_until_escape": rn.undershoot_until_escape,
+                "undershoot_linear_until_escape": rl.undershoot_until_escape,
+                "undershoot_nominal_until_escape_mm": 1e3 * rn.undershoot_until_escape,
+                "undershoot_linear_until_escape_mm": 1e3 * rl.undershoot_until_escape,
+                "undershoots_nominal_until_escape": _verdict(rn, settings.undershoot_rtol, True),
+                "undershoots_linear_until_escape": _verdict(rl, settings.undershoot_rtol, True),
+                "undershoot_nominal_span": rn.undershoot_span,
+                "undershoot_linear_span": rl.undershoot_span,
                 "peak_nominal_mm": 1e3 * rn.peak,
                 "peak_linear_mm": 1e3 * rl.peak,
                 "region_nominal": rn.region.as_dict(),
@@ -182,6 +191,8 @@ def step2(settings: DesignSettings, theta, log: Callable | None = None) -> dict:
                     "F_d": -pr.disturbance,
                     "undershoot_nominal_mm": 1e3 * on.undershoot,
                     "undershoot_linear_mm": 1e3 * ol.undershoot,
+                    "undershoot_nominal_until_escape_mm": 1e3 * on.undershoot_until_escape,
+                    "undershoot_linear_until_escape_mm": 1e3 * ol.undershoot_until_escape,
                     "region_nominal": on.region.as_dict(),
                     "region_linear": ol.region.as_dict(),
                 },
@@ -248,6 +259,7 @@ def step3(settings: DesignSettings, s2: dict, log: Callable | None = None) -> di
                     "relative_error": err["max"],
                     "per_state": err["per_state"],
                     "undershoot_small_mm": 1e3 * r.undershoot,
+                    "undershoot_small_until_escape_mm": 1e3 * r.undershoot_until_escape,
                     "region_small": r.region.as_dict(),
                 }
             )
