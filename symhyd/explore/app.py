@@ -201,7 +201,7 @@ def _guard(fn, n_out: int, msg_index: int | None):
         except Exception as exc:  # never a traceback on the page, never a dead server
             text = f"error: could not compute this ({type(exc).__name__}: {_one_line(exc)[:200]})"
         if msg_index is None:
-            return no_update
+            return no_update if n_out == 1 else (no_update,) * n_out
         out = [no_update] * n_out
         out[msg_index] = text
         return tuple(out)
@@ -215,7 +215,7 @@ def _slider_marks(values) -> dict:
 
 def build_app(ex: Explorer):
     """The Dash app of an :class:`Explorer`."""
-    from dash import Dash, Input, Output, State, ctx, dash_table, dcc, html
+    from dash import Dash, Input, Output, State, ctx, dash_table, dcc, html, no_update
 
     md = ex.md
     here = os.path.dirname(os.path.abspath(__file__))
@@ -241,6 +241,7 @@ def build_app(ex: Explorer):
         [
             html.H3("symhyd explore: the (D*, A*, P*) map, the experiment run at each click"),
             html.Div(id="map-progress", children=ex.progress_text()[0]),
+            dcc.Store(id="map-last-trace"),
             dcc.Interval(id="map-interval", interval=700, disabled=ex.progress_text()[1]),
             html.Div(
                 [
@@ -329,6 +330,7 @@ def build_app(ex: Explorer):
                             html.B(id="point-escape-time"),
                         ]
                     ),
+                    html.Div(id="point-timing", style={"fontSize": "small", "color": "#666"}),
                     dash_table.DataTable(
                         id="point-fit",
                         columns=[{"name": n, "id": n} for n in ("output", "FIT [%]")],
@@ -378,10 +380,11 @@ def build_app(ex: Explorer):
     )
 
     # ---- map ------------------------------------------------------------------------
-    def on_map(q, quantity, target, point, user, _n):
+    def on_map(q, quantity, target, user, _n, point):
         progress, finished = ex.progress_text()
         planes, cube, msg = ex.map_figures(q, quantity, target, point, user)
-        return planes, cube, msg, progress, finished
+        last = {"planes": len(planes["data"]) - 1, "cube": len(cube["data"]) - 1}
+        return planes, cube, msg, progress, finished, last
 
     app.callback(
         Output("map-planes", "figure"),
@@ -389,13 +392,41 @@ def build_app(ex: Explorer):
         Output("map-target-msg", "children"),
         Output("map-progress", "children"),
         Output("map-interval", "disabled"),
+        Output("map-last-trace", "data"),
         Input("map-freq", "value"),
         Input("map-quantity", "value"),
         Input("map-target", "value"),
-        Input("point-store", "data"),
         Input("cyl-store", "data"),
         Input("map-interval", "n_intervals"),
-    )(_guard(on_map, 5, 2))
+        State("point-store", "data"),
+    )(_guard(on_map, 6, 2))
+
+    # A click moves the selected-point marker only (a patch of the last trace of each
+    # figure), not the whole map: the map is the heavy part of the page.
+    def on_selected(point, last):
+        from dash import Patch
+
+        from symhyd.explore.figures import selected_3d, selected_planes
+
+        if not (isinstance(point, list) and len(point) == 3 and isinstance(last, dict)):
+            return no_update, no_update
+        sel = tuple(forms.number("point", v) for v in point)
+        i = int(forms.number("trace", last.get("planes"), 0, 10_000))
+        j = int(forms.number("trace", last.get("cube"), 0, 10_000))
+        planes, cube = Patch(), Patch()
+        for key, v in selected_planes(sel, md.axes[2]).items():
+            planes["data"][i][key] = v
+        for key, v in selected_3d(sel).items():
+            cube["data"][j][key] = v
+        return planes, cube
+
+    app.callback(
+        Output("map-planes", "figure", allow_duplicate=True),
+        Output("map-3d", "figure", allow_duplicate=True),
+        Input("point-store", "data"),
+        State("map-last-trace", "data"),
+        prevent_initial_call=True,
+    )(_guard(on_selected, 2, None))
 
     def on_map_freq(q):
         return math.log10(md.freqs[int(forms.number("map f*", q, 0, len(md.freqs) - 1))])
@@ -429,6 +460,7 @@ def build_app(ex: Explorer):
             rows,
             r["figure"],
             list(r["point"]),
+            f"server {r['server_ms']:.1f} ms, of which the C experiment {r['experiment_ms']:.2f} ms",
         )
 
     app.callback(
@@ -442,6 +474,7 @@ def build_app(ex: Explorer):
         Output("point-fit", "data"),
         Output("point-figure", "figure"),
         Output("point-store", "data"),
+        Output("point-timing", "children"),
         Input("map-planes", "clickData"),
         Input("map-3d", "clickData"),
         Input("point-run", "n_clicks"),
@@ -450,7 +483,7 @@ def build_app(ex: Explorer):
         State("point-dstar", "value"),
         State("point-astar", "value"),
         State("point-pstar", "value"),
-    )(_guard(on_point, 10, 3))
+    )(_guard(on_point, 11, 3))
 
     # ---- my cylinder ------------------------------------------------------------------
     names = ad.parameter_names

@@ -39,7 +39,7 @@ __all__ = [
 ]
 
 #: Samples per plotted curve (the responses are thinned to this for the browser).
-MAX_PLOT_POINTS = 1500
+MAX_PLOT_POINTS = 400
 
 #: Relative change of one parameter drawn as a Remark 2 arrow.
 PERTURBATION = 0.2

@@ -5,14 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import plotly.graph_objects as go
-from plotly.subplots import make_subplots
 
 __all__ = ["map_planes", "map_3d", "responses_figure", "NO_EXISTENCE_COLOUR", "plane_grid"]
 
 #: Colour of the cells without numerical existence (its own colour, outside the FIT scale).
 NO_EXISTENCE_COLOUR = "#7f1d1d"
 _NOT_YET = "#d4d4d4"
+_EXISTS = "#2e7d32"
 _REGION = "#00bcd4"
 _AXIS_TITLES = ("D*", "A*", "P*")
 
@@ -42,8 +41,56 @@ def _hover(md, q, quantity, values, esc, i, j, k) -> str:
     return head + f"exists; {_label(quantity)} = " + ("undefined" if math.isnan(v) else f"{v:.2f}")
 
 
-def map_planes(md, quantity: str, q: int, *, selected=None, user=None, region=None):
+def _axis_names(n: int) -> tuple[str, str]:
+    """Trace axis ids of subplot n (1-based): ("x", "y"), ("x2", "y2"), ..."""
+    return ("x", "y") if n == 1 else (f"x{n}", f"y{n}")
+
+
+def _planes_layout(Ps, rows: int, cols: int) -> dict:
+    """Axes of the small multiples (shared D* and A* ranges) and their titles."""
+    hgap, vgap = 0.04, (0.12 if rows > 1 else 0.08)
+    w, h = (1 - hgap * (cols - 1)) / cols, (1 - vgap * (rows - 1)) / rows
+    layout, notes = {}, []
+    for k, P in enumerate(Ps):
+        r, c = divmod(k, cols)
+        n = k + 1
+        x0, y1 = c * (w + hgap), 1 - r * (h + vgap)
+        sx = "" if n == 1 else str(n)
+        layout[f"xaxis{sx}"] = {
+            "domain": [x0, x0 + w],
+            "anchor": f"y{sx}",
+            **({} if n == 1 else {"matches": "x"}),
+            "showticklabels": r == rows - 1 or k + cols >= len(Ps),
+            **({"title": {"text": "D*"}} if r == rows - 1 or k + cols >= len(Ps) else {}),
+        }
+        layout[f"yaxis{sx}"] = {
+            "domain": [y1 - h, y1],
+            "anchor": f"x{sx}",
+            **({} if n == 1 else {"matches": "y"}),
+            "showticklabels": c == 0,
+            **({"title": {"text": "A*"}} if c == 0 else {}),
+        }
+        notes.append(
+            {
+                "text": f"P* = {P:.4g}",
+                "xref": "paper",
+                "yref": "paper",
+                "x": x0 + w / 2,
+                "y": y1,
+                "xanchor": "center",
+                "yanchor": "bottom",
+                "showarrow": False,
+                "font": {"size": 12},
+            }
+        )
+    return layout, notes
+
+
+def map_planes(md, quantity: str, q: int, *, selected=None, user=None, region=None) -> dict:
     """The map at f* index ``q`` as one heat map per P* plane (x = D*, y = A*).
+
+    Built as a plain figure dict (plotly's object validation costs seconds on the paper's
+    grid).
 
     Parameters
     ----------
@@ -53,7 +100,7 @@ def map_planes(md, quantity: str, q: int, *, selected=None, user=None, region=No
     q : int
         Frequency index.
     selected : (D*, A*, P*), optional
-        Marked with a cross on the nearest P* plane.
+        Marked with a cross on the nearest P* plane (the last trace).
     user : dict, optional
         ``{"groups": {...}, "arrows": [...]}`` of "my cylinder": a star and Remark 2's arrows.
     region : bool array (nD, nA, nP), optional
@@ -61,7 +108,8 @@ def map_planes(md, quantity: str, q: int, *, selected=None, user=None, region=No
 
     Returns
     -------
-    plotly Figure (each heat map's ``customdata`` is its P*).
+    dict
+        ``{"data", "layout"}``; each heat map's ``customdata`` is its P*.
     """
     vals = md.values(quantity, q)
     esc = md.escapes(q)
@@ -69,237 +117,283 @@ def map_planes(md, quantity: str, q: int, *, selected=None, user=None, region=No
     Ds, As, Ps = md.axes
     nP = len(Ps)
     rows, cols = plane_grid(nP)
-    fig = make_subplots(
-        rows=rows,
-        cols=cols,
-        subplot_titles=[f"P* = {p:.4g}" for p in Ps],
-        horizontal_spacing=0.04,
-        vertical_spacing=0.12 if rows > 1 else 0.08,
-        shared_xaxes=True,
-        shared_yaxes=True,
-    )
+    layout, notes = _planes_layout(Ps, rows, cols)
+    data = []
     zmin, zmax = (0.0, 1.0) if quantity == "exists" else (0.0, 100.0)
+    first_region = None
+    if region is not None and region.any():
+        first_region = int(np.nonzero(region.any(axis=(0, 1)))[0][0])
     for k in range(nP):
-        r, c = divmod(k, cols)
+        xa, ya = _axis_names(k + 1)
         z = vals[:, :, k].T if quantity != "exists" else np.ones_like(vals[:, :, k].T)
         e = ex[:, :, k].T
-        good = np.where(e >= 0.5, np.clip(z, zmin, zmax), np.nan)
-        bad = np.where(e < 0.5, 1.0, np.nan)
-        pending = np.where(np.isnan(e), 1.0, np.nan)
         text = [
             [_hover(md, q, quantity, vals, esc, i, j, k) for i in range(len(Ds))]
             for j in range(len(As))
         ]
-        cd = np.full(good.shape, Ps[k])
-        common = dict(x=Ds, y=As, text=text, hoverinfo="text", customdata=cd, xgap=1, ygap=1)
-        fig.add_trace(
-            go.Heatmap(
-                z=good,
-                zmin=zmin,
-                zmax=zmax,
-                colorscale="Viridis" if quantity != "exists" else [[0, "#2e7d32"], [1, "#2e7d32"]],
-                showscale=(k == 0 and quantity != "exists"),
-                colorbar=dict(title=_label(quantity), len=0.8),
-                name="exists",
+        common = {
+            "type": "heatmap",
+            "x": Ds,
+            "y": As,
+            "text": text,
+            "hoverinfo": "text",
+            "customdata": np.full(e.shape, Ps[k]),
+            "xgap": 1,
+            "ygap": 1,
+            "xaxis": xa,
+            "yaxis": ya,
+            "showscale": False,
+        }
+        good = np.where(e >= 0.5, np.clip(z, zmin, zmax), np.nan)
+        data.append(
+            {
                 **common,
-            ),
-            row=r + 1,
-            col=c + 1,
+                "z": good,
+                "zmin": zmin,
+                "zmax": zmax,
+                "colorscale": "Viridis" if quantity != "exists" else [[0, _EXISTS], [1, _EXISTS]],
+                "showscale": k == 0 and quantity != "exists",
+                "colorbar": {"title": {"text": _label(quantity)}, "len": 0.8},
+                "name": "exists",
+            }
         )
-        fig.add_trace(
-            go.Heatmap(
-                z=bad,
-                colorscale=[[0, NO_EXISTENCE_COLOUR], [1, NO_EXISTENCE_COLOUR]],
-                showscale=False,
-                name="no existence",
+        data.append(
+            {
                 **common,
-            ),
-            row=r + 1,
-            col=c + 1,
+                "z": np.where(e < 0.5, 1.0, np.nan),
+                "colorscale": [[0, NO_EXISTENCE_COLOUR], [1, NO_EXISTENCE_COLOUR]],
+                "name": "no existence",
+            }
         )
-        if np.isfinite(pending).any():
-            fig.add_trace(
-                go.Heatmap(
-                    z=pending,
-                    colorscale=[[0, _NOT_YET], [1, _NOT_YET]],
-                    showscale=False,
-                    name="not computed yet",
+        pending = np.isnan(e)
+        if pending.any():
+            data.append(
+                {
                     **common,
-                ),
-                row=r + 1,
-                col=c + 1,
+                    "z": np.where(pending, 1.0, np.nan),
+                    "colorscale": [[0, _NOT_YET], [1, _NOT_YET]],
+                    "name": "not computed yet",
+                }
             )
         if region is not None and region[:, :, k].any():
             ii, jj = np.nonzero(region[:, :, k])
-            fig.add_trace(
-                go.Scatter(
-                    x=Ds[ii],
-                    y=As[jj],
-                    mode="markers",
-                    marker=dict(symbol="square-open", size=14, color=_REGION, line=dict(width=3)),
-                    name="meets the target",
-                    showlegend=(k == int(np.nonzero(region.any(axis=(0, 1)))[0][0])),
-                    hoverinfo="skip",
-                ),
-                row=r + 1,
-                col=c + 1,
+            data.append(
+                {
+                    "type": "scatter",
+                    "x": Ds[ii],
+                    "y": As[jj],
+                    "xaxis": xa,
+                    "yaxis": ya,
+                    "mode": "markers",
+                    "marker": {
+                        "symbol": "square-open",
+                        "size": 14,
+                        "color": _REGION,
+                        "line": {"width": 3},
+                    },
+                    "name": "meets the target",
+                    "showlegend": k == first_region,
+                    "hoverinfo": "skip",
+                }
             )
-    if selected is not None:
-        k = int(np.argmin(np.abs(Ps - selected[2])))
-        r, c = divmod(k, cols)
-        fig.add_trace(
-            go.Scatter(
-                x=[selected[0]],
-                y=[selected[1]],
-                mode="markers",
-                marker=dict(symbol="x", size=14, color="white", line=dict(width=2, color="black")),
-                name="selected point",
-                hoverinfo="skip",
-            ),
-            row=r + 1,
-            col=c + 1,
-        )
     if user is not None:
-        _user_marks(fig, user, Ps, cols)
-    fig.update_xaxes(title_text="D*", row=rows)
-    fig.update_yaxes(title_text="A*", col=1)
-    fig.update_layout(
-        height=260 * rows + 80,
-        margin=dict(l=50, r=20, t=60, b=40),
-        title=f"{_label(quantity)} at f* = {md.freqs[q]:g}  (dark red: no numerical existence)",
-        legend=dict(orientation="h", y=-0.12),
-        clickmode="event",
-        dragmode=False,
+        _user_marks(data, notes, user, Ps)
+    # The selected point is the last trace, so that a click can move it alone (a patch).
+    data.append(
+        {
+            "type": "scatter",
+            "mode": "markers",
+            "marker": {
+                "symbol": "x",
+                "size": 14,
+                "color": "white",
+                "line": {"width": 2, "color": "black"},
+            },
+            "name": "selected point",
+            "hoverinfo": "skip",
+            **selected_planes(selected, Ps),
+        }
     )
-    return fig
+    layout.update(
+        {
+            "height": 260 * rows + 80,
+            "margin": {"l": 50, "r": 20, "t": 60, "b": 40},
+            "title": {
+                "text": f"{_label(quantity)} at f* = {md.freqs[q]:g}  (dark red: no numerical "
+                "existence; hover for the escape face)"
+            },
+            "legend": {"orientation": "h", "y": -0.12},
+            "clickmode": "event",
+            "dragmode": False,
+            "annotations": notes,
+        }
+    )
+    return {"data": data, "layout": layout}
 
 
-def _user_marks(fig, user, Ps, cols) -> None:
+def selected_planes(selected, Ps) -> dict:
+    """x, y and the axes of the selected-point marker on the P* planes (on the nearest)."""
+    if selected is None:
+        return {"x": [], "y": [], "xaxis": "x", "yaxis": "y"}
+    n = int(np.argmin(np.abs(np.asarray(Ps) - selected[2]))) + 1
+    xa, ya = _axis_names(n)
+    return {"x": [float(selected[0])], "y": [float(selected[1])], "xaxis": xa, "yaxis": ya}
+
+
+def selected_3d(selected) -> dict:
+    """x, y, z of the selected-point marker of the 3-D view."""
+    if selected is None:
+        return {"x": [], "y": [], "z": []}
+    return {"x": [float(selected[0])], "y": [float(selected[1])], "z": [float(selected[2])]}
+
+
+def _user_marks(data, notes, user, Ps) -> None:
+    """My cylinder's star on the nearest P* plane and Remark 2's arrows from it."""
     g = user["groups"]
-    k = int(np.argmin(np.abs(np.log(Ps) - math.log(g["P*"]))))
-    r, c = divmod(k, cols)
-    fig.add_trace(
-        go.Scatter(
-            x=[g["D*"]],
-            y=[g["A*"]],
-            mode="markers+text",
-            text=["my cylinder"],
-            textposition="top center",
-            marker=dict(symbol="star", size=16, color="gold", line=dict(width=1, color="black")),
-            name=f"my cylinder (P* = {g['P*']:.4g}, drawn on the nearest plane)",
-            hoverinfo="skip",
-        ),
-        row=r + 1,
-        col=c + 1,
+    n = int(np.argmin(np.abs(np.log(Ps) - math.log(g["P*"])))) + 1
+    xa, ya = _axis_names(n)
+    data.append(
+        {
+            "type": "scatter",
+            "x": [g["D*"]],
+            "y": [g["A*"]],
+            "xaxis": xa,
+            "yaxis": ya,
+            "mode": "markers+text",
+            "text": ["my cylinder"],
+            "textposition": "top center",
+            "marker": {
+                "symbol": "star",
+                "size": 16,
+                "color": "gold",
+                "line": {"width": 1, "color": "black"},
+            },
+            "name": f"my cylinder (P* = {g['P*']:.4g}, drawn on the nearest plane)",
+            "hoverinfo": "skip",
+        }
     )
-    n = k + 1
-    xref, yref = ("x" if n == 1 else f"x{n}"), ("y" if n == 1 else f"y{n}")
     for a in user.get("arrows", []):
         to = a["to"]
         if abs(to["D*"] - g["D*"]) + abs(to["A*"] - g["A*"]) < 1e-12:
             continue  # moves P* only: listed in the table
-        fig.add_annotation(
-            x=to["D*"],
-            y=to["A*"],
-            ax=g["D*"],
-            ay=g["A*"],
-            xref=xref,
-            yref=yref,
-            axref=xref,
-            ayref=yref,
-            text=a["parameter"],
-            showarrow=True,
-            arrowhead=2,
-            arrowcolor="gold",
-            font=dict(color="black", size=11),
-            bgcolor="rgba(255,255,255,0.7)",
+        notes.append(
+            {
+                "x": to["D*"],
+                "y": to["A*"],
+                "ax": g["D*"],
+                "ay": g["A*"],
+                "xref": xa,
+                "yref": ya,
+                "axref": xa,
+                "ayref": ya,
+                "text": a["parameter"],
+                "showarrow": True,
+                "arrowhead": 2,
+                "arrowcolor": "gold",
+                "font": {"color": "black", "size": 11},
+                "bgcolor": "rgba(255,255,255,0.7)",
+            }
         )
 
 
-def map_3d(md, quantity: str, q: int, *, selected=None, user=None, region=None):
-    """The map at f* index ``q`` as points in (D*, A*, P*); non-existence in its own colour."""
+def map_3d(md, quantity: str, q: int, *, selected=None, user=None, region=None) -> dict:
+    """The map at f* index ``q`` as points in (D*, A*, P*); non-existence in its own colour.
+
+    Returns a plain figure dict; the selected point is the last trace.
+    """
     vals = md.values(quantity, q)
     ex, te, why = md.escapes(q)
     D, A, P = np.meshgrid(*md.axes, indexing="ij")
-    fig = go.Figure()
     ok = ex >= 0.5
-    fig.add_trace(
-        go.Scatter3d(
-            x=D[ok],
-            y=A[ok],
-            z=P[ok],
-            mode="markers",
-            marker=dict(
-                size=5,
-                color=np.ones(ok.sum()) if quantity == "exists" else np.clip(vals[ok], 0, 100),
-                colorscale="Viridis",
-                cmin=0,
-                cmax=100 if quantity != "exists" else 1,
-                colorbar=dict(title=_label(quantity)) if quantity != "exists" else None,
-            ),
-            text=[
+    marker = {"size": 5, "colorscale": "Viridis", "cmin": 0}
+    if quantity == "exists":
+        marker.update(color=_EXISTS)
+    else:
+        marker.update(
+            color=np.clip(vals[ok], 0, 100),
+            cmax=100,
+            colorbar={"title": {"text": _label(quantity)}},
+        )
+    data = [
+        {
+            "type": "scatter3d",
+            "x": D[ok],
+            "y": A[ok],
+            "z": P[ok],
+            "mode": "markers",
+            "marker": marker,
+            "text": [
                 f"D* = {a:.4g}, A* = {b:.4g}, P* = {c:.4g}: {_label(quantity)} = {v:.2f}"
                 for a, b, c, v in zip(D[ok], A[ok], P[ok], vals[ok], strict=True)
             ],
-            hoverinfo="text",
-            name="exists",
-        )
-    )
+            "hoverinfo": "text",
+            "name": "exists",
+        }
+    ]
     bad = ex < 0.5
-    fig.add_trace(
-        go.Scatter3d(
-            x=D[bad],
-            y=A[bad],
-            z=P[bad],
-            mode="markers",
-            marker=dict(size=4, color=NO_EXISTENCE_COLOUR, symbol="x"),
-            text=[
+    data.append(
+        {
+            "type": "scatter3d",
+            "x": D[bad],
+            "y": A[bad],
+            "z": P[bad],
+            "mode": "markers",
+            "marker": {"size": 4, "color": NO_EXISTENCE_COLOUR, "symbol": "x"},
+            "text": [
                 f"D* = {a:.4g}, A* = {b:.4g}, P* = {c:.4g}: no existence, {w} at t*_e = {t:.4g}"
                 for a, b, c, w, t in zip(D[bad], A[bad], P[bad], why[bad], te[bad], strict=True)
             ],
-            hoverinfo="text",
-            name="no existence (escape face on hover)",
-        )
+            "hoverinfo": "text",
+            "name": "no existence (escape face on hover)",
+        }
     )
     if region is not None and region.any():
-        fig.add_trace(
-            go.Scatter3d(
-                x=D[region],
-                y=A[region],
-                z=P[region],
-                mode="markers",
-                marker=dict(size=9, color=_REGION, opacity=0.35),
-                name="meets the target",
-                hoverinfo="skip",
-            )
+        data.append(
+            {
+                "type": "scatter3d",
+                "x": D[region],
+                "y": A[region],
+                "z": P[region],
+                "mode": "markers",
+                "marker": {"size": 9, "color": _REGION, "opacity": 0.35},
+                "name": "meets the target",
+                "hoverinfo": "skip",
+            }
         )
-    for pt, name, colour in (
-        (selected, "selected point", "black"),
-        (
-            None if user is None else tuple(user["groups"][g] for g in _AXIS_TITLES),
-            "my cylinder",
-            "gold",
-        ),
-    ):
-        if pt is not None:
-            fig.add_trace(
-                go.Scatter3d(
-                    x=[pt[0]],
-                    y=[pt[1]],
-                    z=[pt[2]],
-                    mode="markers",
-                    marker=dict(size=8, color=colour, symbol="diamond"),
-                    name=name,
-                )
-            )
-    fig.update_layout(
-        scene=dict(xaxis_title="D*", yaxis_title="A*", zaxis_title="P*"),
-        height=520,
-        margin=dict(l=0, r=0, t=40, b=0),
-        title=f"{_label(quantity)} at f* = {md.freqs[q]:g}",
-        legend=dict(orientation="h"),
+    if user is not None:
+        g = user["groups"]
+        data.append(
+            {
+                "type": "scatter3d",
+                "x": [g["D*"]],
+                "y": [g["A*"]],
+                "z": [g["P*"]],
+                "mode": "markers",
+                "marker": {"size": 8, "color": "gold", "symbol": "diamond"},
+                "name": "my cylinder",
+            }
+        )
+    data.append(
+        {
+            "type": "scatter3d",
+            "mode": "markers",
+            "marker": {"size": 8, "color": "black", "symbol": "diamond"},
+            "name": "selected point",
+            **selected_3d(selected),
+        }
     )
-    return fig
+    layout = {
+        "scene": {
+            "xaxis": {"title": {"text": "D*"}},
+            "yaxis": {"title": {"text": "A*"}},
+            "zaxis": {"title": {"text": "P*"}},
+        },
+        "height": 520,
+        "margin": {"l": 0, "r": 0, "t": 40, "b": 0},
+        "title": {"text": f"{_label(quantity)} at f* = {md.freqs[q]:g}"},
+        "legend": {"orientation": "h"},
+    }
+    return {"data": data, "layout": layout}
 
 
 def responses_figure(t, y, t_lin, y_lin, outputs, faces, *, escape_time=None, star=True, title=""):
