@@ -485,3 +485,40 @@ def test_explore_bad_options_exit_2(tmp_path):
         timeout=60,
     )
     assert port.returncode == 2 and "--port" in port.stderr
+
+
+def test_on_demand_grid_reports_progress_and_matches_the_sweep(sweep_file):
+    import xarray as xr
+
+    from symhyd.explore.app import Explorer
+    from symhyd.explore.mapdata import MapData
+
+    md = MapData.on_demand()
+    ex = Explorer(md)
+    seen = []
+    deadline = time.monotonic() + 120
+    while True:
+        text, finished = ex.progress_text()
+        seen.append(text)
+        if finished or time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
+    assert finished and "216 cells" in text
+    assert any("of 216 cells" in t for t in seen[:-1]) or len(seen) == 1
+    ds = xr.open_dataset(sweep_file)
+    for f in (0.001, 0.02):
+        q = md.freq_index(f)
+        ref = ds["exists"].sel(freq=f).transpose("Dstar", "Astar", "Pstar").values
+        assert np.array_equal(md.exists[..., q].astype(bool), ref)
+        why = ds["escape_reason"].sel(freq=f).transpose("Dstar", "Astar", "Pstar").values
+        assert (md.escape_reason[..., q] == why.astype(str)).all()
+
+
+def test_reproduce_says_how_to_open_the_explorer(tmp_path, capsys, monkeypatch):
+    import symhyd.report.reproduce as rep
+    from symhyd.cli import main
+
+    monkeypatch.setattr(rep, "reproduce", lambda out, **kw: out / "report.md")
+    assert main(["reproduce", "--out", str(tmp_path), "--no-progress"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last == f"explore the map in the browser: symhyd explore {tmp_path / 'results.nc'}"
