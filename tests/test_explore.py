@@ -522,3 +522,20 @@ def test_reproduce_says_how_to_open_the_explorer(tmp_path, capsys, monkeypatch):
     assert main(["reproduce", "--out", str(tmp_path), "--no-progress"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last == f"explore the map in the browser: symhyd explore {tmp_path / 'results.nc'}"
+
+
+def test_arrow_exponents_are_remark2_perturbation_map():
+    from symhyd.explore.compute import perturbation_arrows
+    from symhyd.models import get
+    from symhyd.models.hydraulic_cylinder.paper import proposition1
+    from symhyd.symbolic.groups import perturbation_map
+
+    model = get("cylinder")
+    pm = perturbation_map(model, proposition1())
+    arrows = {
+        a["parameter"]: a["exponents"] for a in perturbation_arrows({"D*": 1, "A*": 1, "P*": 1})
+    }
+    for gi, g in enumerate(pm.exact):
+        for j, name in enumerate(model.parameter_names):
+            e = float(pm.sensitivity[gi, j])
+            assert arrows.get(name, {}).get(g, 0.0) == e, (g, name)
