@@ -3,7 +3,8 @@
 Starts ``symhyd explore RESULTS.nc`` in a subprocess and opens it in headless Chromium
 (Debian's chromium and chromedriver, driven by selenium). Each measured click is a real
 mouse click on a heat-map cell of the P* planes (the map at f* = 0.02); the latency is
-taken in the browser, from the click's ``mousedown`` (``performance.now()``) to the
+taken in the browser, from the click's ``mouseup`` (``performance.now()``; a click
+registers on release) to the
 ``plotly_afterplot`` event of the response figure that the click's callback returns: the
 server's time (the experiment, the responses, the figure), the transfer and the
 rendering. The first clicks warm up (compiled library, caches, plotly.js); then
@@ -48,8 +49,9 @@ FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--dis
 HOOK = """
 var gd = document.querySelector('#point-figure .js-plotly-plot');
 var map = document.querySelector('#map-planes .js-plotly-plot');
-window.__bench = {down: null, plotted: []};
-map.addEventListener('mousedown', function () { window.__bench.down = performance.now(); },
+window.__bench = {down: null, plotted: [], clicked: null};
+map.on('plotly_click', function () { window.__bench.clicked = performance.now(); });
+map.addEventListener('mouseup', function () { window.__bench.down = performance.now(); },
                      true);
 gd.on('plotly_afterplot', function () { window.__bench.plotted.push(performance.now()); });
 return true;
@@ -200,9 +202,10 @@ def main(argv=None) -> int:
             if os.environ.get("BENCH_EXPLORE_TRACE"):
                 print(
                     drv.execute_script(
-                        "var d = window.__bench.down; return performance.getEntriesByType("
+                        "var d = window.__bench.down; return [Math.round(window.__bench.clicked"
+                        " - d), performance.getEntriesByType("
                         "'resource').filter(e => e.startTime > d).map(e => [Math.round("
-                        "e.startTime - d), Math.round(e.responseEnd - d), e.transferSize]);"
+                        "e.startTime - d), Math.round(e.responseEnd - d), e.transferSize])];"
                     )
                 )
             server = drv.find_element("id", "point-timing").text
