@@ -243,8 +243,8 @@ def cylinder_view(theta_text: dict, freq, amplitude) -> CylinderView:
 
     Examples
     --------
-    >>> from symhyd.explore.forms import FIGURE2_TEXT
-    >>> cylinder_view(FIGURE2_TEXT, 0.02, 0.01).groups_line
+    >>> from symhyd.explore.forms import figure2_text
+    >>> cylinder_view(figure2_text(), 0.02, 0.01).groups_line
     'D* = 0.3845, A* = 0.7714, P* = 0.01321'
     """
     from symhyd.experiment.point import test_setup
