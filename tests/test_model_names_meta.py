@@ -32,6 +32,8 @@ PAPER_SPECIFIC = {
     "design/workflow.py",
     "experiment/chunk.py",
     "experiment/point.py",
+    "explore/app.py",  # the explorer serves the paper's D*A*P* map first
+    "explore/forms.py",
     "experiment/prepared.py",  # run_point prepared: the paper's D*A*P* point
     "experiment/settings.py",
     "experiment/setup.py",
