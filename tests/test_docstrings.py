@@ -159,9 +159,7 @@ def test_numpydoc_sections(modname, name):
 
 
 #: The functions of symhyd.models, whose page (api/generated/symhyd.models) lists them.
-#: Not yet documented in full: add Parameters, Returns, Raises and Examples to each and drop
-#: it from this set (the models package is being reworked around ModelCard).
-MODELS_KNOWN_GAPS = {"get", "library_card_for", "load_model", "names", "register", "resolve"}
+MODELS_KNOWN_GAPS: set[str] = set()
 
 
 def _models_functions():

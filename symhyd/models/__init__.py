@@ -90,21 +90,86 @@ _FACTORIES: dict[str, Callable[[], ModelCard]] = {
 
 
 def register(name: str, factory: Callable[[], ModelCard | PortHamiltonianModel]) -> None:
-    """Add a library model under ``name``: a factory returning its card (or a bare model,
-    which gets a default card), called on first use."""
+    """Add a library model under ``name``, built by ``factory`` on first use.
+
+    Parameters
+    ----------
+    name : str
+        The registry name (``--model NAME`` on the command line).
+    factory : callable
+        Returns the model's :class:`~symhyd.models.card.ModelCard`, or a bare
+        PortHamiltonianModel (which then gets a default card).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is already registered with another factory.
+
+    Examples
+    --------
+    >>> from symhyd import models
+    >>> models.register("cylinder-again", lambda: models.get_card("cylinder"))
+    >>> models.get("cylinder-again") == models.get("cylinder")
+    True
+    >>> _ = models._FACTORIES.pop("cylinder-again")  # keep the registry as it was
+    """
     if name in _FACTORIES and _FACTORIES[name] is not factory:
         raise ValueError(f"model name {name!r} is already registered")
     _FACTORIES[name] = factory
 
 
 def names() -> tuple[str, ...]:
-    """Registered model names, in registration order."""
+    """Registered model names, in registration order.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    None
+
+    Examples
+    --------
+    >>> from symhyd import models
+    >>> models.names()[:2]
+    ('cylinder', 'cylinder-internal-leakage')
+    """
     return tuple(_FACTORIES)
 
 
 def load_model(spec: str) -> ModelCard:
-    """The card of a model in a user's file, ``FILE.py:NAME``
-    (:func:`symhyd.models.card.load_model`)."""
+    """The card of a model in a user's file (:func:`symhyd.models.card.load_model`).
+
+    Parameters
+    ----------
+    spec : str
+        ``FILE.py:NAME`` (a model, a card, or a function returning either), or ``FILE.py``
+        with one model.
+
+    Returns
+    -------
+    ModelCard
+
+    Raises
+    ------
+    ParameterError
+        A missing file, an error while running it, a missing name, or a value that is not
+        a model (one line).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symhyd import models
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "lib.py"
+    >>> _ = path.write_text("from symhyd.models import get; cyl = get('cylinder')")
+    >>> models.load_model(f"{path}:cyl").unity_set()
+    ('M', 'A+', 'L', 'b', 'C')
+    """
     from symhyd.models.card import load_model as load
 
     return load(spec)
@@ -149,18 +214,55 @@ def get_card(name: str | None = DEFAULT) -> ModelCard:
 
 
 def get(name: str = DEFAULT) -> PortHamiltonianModel:
-    """The library model called ``name`` (or ``FILE.py:NAME``): ``get_card(name).model``.
+    """The model called ``name``: ``get_card(name).model``.
+
+    Parameters
+    ----------
+    name : str
+        A registered name (``symhyd models``) or ``FILE.py:NAME``.
+
+    Returns
+    -------
+    PortHamiltonianModel
+        The same (hashable) value on every call.
 
     Raises
     ------
     ParameterError
-        For an unknown name (the message lists the known ones).
+        For an unknown name (the message lists the known ones) or a bad file.
+
+    Examples
+    --------
+    >>> from symhyd import models
+    >>> models.get("cylinder").parameter_names
+    ('M', 'D', 'L', 'A+', 'A-', 'b', 'C', 'P')
     """
     return get_card(name).model
 
 
 def library_card_for(model: PortHamiltonianModel) -> ModelCard | None:
-    """The registered card whose model is ``model`` (equal values), if any."""
+    """The registered card whose model is ``model`` (equal values), if any.
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel
+
+    Returns
+    -------
+    ModelCard or None
+        None for a model that is not in the library.
+
+    Raises
+    ------
+    ParameterError
+        When a library factory fails (a broken registration).
+
+    Examples
+    --------
+    >>> from symhyd import models
+    >>> models.library_card_for(models.get("cylinder-spring-load")).name
+    'cylinder_spring_load'
+    """
     for name in _FACTORIES:
         c = get_card(name)
         if c.model == model:
@@ -210,8 +312,28 @@ def card_of(model=None) -> ModelCard:
 
 
 def resolve(model: PortHamiltonianModel | ModelCard | str | None = None) -> PortHamiltonianModel:
-    """A model value from a model, a card, a registered name or ``FILE.py:NAME``, or None
-    (the default cylinder)."""
+    """A model value from a model, a card, a registered name or ``FILE.py:NAME``.
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel, ModelCard, str or None
+        None is :data:`DEFAULT`, the paper's cylinder.
+
+    Returns
+    -------
+    PortHamiltonianModel
+
+    Raises
+    ------
+    ParameterError
+        An unknown name, a bad file, or a value that is not a model.
+
+    Examples
+    --------
+    >>> from symhyd import models
+    >>> models.resolve(None) is models.get("cylinder")
+    True
+    """
     from symhyd.models.card import ModelCard
     from symhyd.symbolic.phmodel import PortHamiltonianModel
 
