@@ -78,8 +78,37 @@ class Terminated(KeyboardInterrupt):
     child processes ended)."""
 
 
-def _raise_terminated(signum, frame):
-    raise Terminated()
+#: Seconds a command has after SIGTERM to unwind (checkpoints, child processes) before the
+#: process exits regardless: C code (IPOPT, CVODES) can swallow the KeyboardInterrupt and
+#: carry on, as ``design --starts 300`` did for minutes.
+TERMINATE_GRACE_S = 3.0
+
+
+def _hard_exit_later(command: str) -> None:
+    import threading
+
+    def stop():
+        print(
+            f"symhyd {command}: terminated (SIGTERM; did not unwind within "
+            f"{TERMINATE_GRACE_S:g} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+        os._exit(128 + signal.SIGTERM)
+
+    t = threading.Timer(TERMINATE_GRACE_S, stop)
+    t.daemon = True
+    t.start()
+
+
+def _terminator(command: str):
+    def _raise_terminated(signum, frame):
+        if not getattr(_raise_terminated, "armed", False):
+            _raise_terminated.armed = True
+            _hard_exit_later(command)
+        raise Terminated()
+
+    return _raise_terminated
 
 
 def one_line(exc: BaseException) -> str:
@@ -101,9 +130,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
         if argv[0] in sub.choices:
             sub.choices[argv[0]].prog = prog
-    args = parser.parse_args(argv)
+    args = parser.parse_args(argv)  # bad input: one line, SystemExit(2)
     # SIGTERM (kill, a batch system, a container stop) behaves like Ctrl-C.
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    previous = signal.signal(signal.SIGTERM, _terminator(args.command))
     try:
         rc = args.func(args)
     except ParameterError as exc:

@@ -22,6 +22,18 @@ __all__ = [
     "MAX_SWEEP_POINTS",
     "BYTES_PER_SWEEP_POINT",
     "check_samples",
+    "MAX_WORKERS",
+    "BYTES_PER_WORKER",
+    "MAX_DESIGN_GRID_N",
+    "MAX_DESIGN_STARTS",
+    "MAX_INITIAL_STATES",
+    "BYTES_PER_INITIAL_STATE",
+    "MAX_TOLERANCE_SAMPLES",
+    "BYTES_PER_TOLERANCE_SAMPLE",
+    "MAX_IDENTIFY_STARTS",
+    "MAX_SAMPLES_PER_INTERVAL",
+    "MAX_CONFIRM",
+    "MAX_BISECTIONS",
 ]
 
 #: Largest time grid of one experiment (samples of t). About 1.6 GB at
@@ -34,6 +46,30 @@ BYTES_PER_TIME_SAMPLE = 320
 MAX_SWEEP_POINTS = 2_000_000
 #: Memory per sweep point [bytes]: its record (a dict of 16 values) and the dataset cell.
 BYTES_PER_SWEEP_POINT = 1000
+
+#: Local worker processes (sweep, figures, reproduce). Each imports numpy, casadi and
+#: xarray: about :data:`BYTES_PER_WORKER` of memory.
+MAX_WORKERS = 256
+BYTES_PER_WORKER = 200_000_000
+#: ``design --grid-n``: intervals per axis of Step 1's grid, (n+1)^3 simulations (the
+#: paper's 10: 1,331). 100 gives about 10^6 simulations: hours, not minutes.
+MAX_DESIGN_GRID_N = 100
+#: ``design --starts``: IPOPT runs of Step 1 besides the grid optimum (each a few seconds).
+MAX_DESIGN_STARTS = 100
+#: ``design --initial-states``: K free responses integrated as one ODE of 4 K states;
+#: each keeps 4 states x 801 samples x 8 bytes plus its sensitivities.
+MAX_INITIAL_STATES = 1000
+BYTES_PER_INITIAL_STATE = 100_000
+#: ``tolerance --samples``: parameter samples (8 parameters, 3 groups and the map's
+#: values per frequency, float64).
+MAX_TOLERANCE_SAMPLES = 10_000_000
+BYTES_PER_TOLERANCE_SAMPLE = 200
+#: ``identify --starts`` and ``--samples-per-interval``.
+MAX_IDENTIFY_STARTS = 100
+MAX_SAMPLES_PER_INTERVAL = 10_000
+#: ``design-region --confirm`` (direct simulations per crossing) and ``--bisections``.
+MAX_CONFIRM = 1000
+MAX_BISECTIONS = 60
 
 
 def _gb(n_bytes: float) -> str:

@@ -13,7 +13,15 @@ from pathlib import Path
 
 from symhyd.errors import ParameterError
 
-__all__ = ["writable_dir", "writable_file"]
+__all__ = [
+    "atomic_write",
+    "is_kind",
+    "output_dir",
+    "output_file",
+    "writable_dir",
+    "writable_file",
+    "write_text_atomic",
+]
 
 
 def _reason(exc: OSError) -> str:
@@ -69,3 +77,144 @@ def writable_file(path: str | os.PathLike, option: str) -> Path:
         raise ParameterError(f"{option} {str(path)!r} is a folder: give a file name")
     writable_dir(path.parent if str(path.parent) else Path("."), option)
     return path
+
+
+#: The first bytes of each kind of output file: a file of another kind is not overwritten
+#: without ``--force`` (a NetCDF results file where an FMU goes, notes where a sweep goes).
+_MAGIC = {
+    "netcdf": (b"CDF\x01", b"CDF\x02", b"\x89HDF\r\n\x1a\n"),
+    "fmu": (b"PK\x03\x04",),
+}
+_KIND_NAMES = {"netcdf": "NetCDF file", "fmu": "FMU (a zip with modelDescription.xml)"}
+
+
+def is_kind(path: str | os.PathLike, kind: str) -> bool:
+    """Whether the existing file ``path`` is of ``kind`` (``"netcdf"``, ``"fmu"``), by content.
+
+    An empty file counts as any kind: it holds nothing to lose.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "notes.nc"
+    >>> _ = p.write_text("my notes")
+    >>> is_kind(p, "netcdf")
+    False
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            head = f.read(8)
+    except OSError:
+        return False
+    if not head:
+        return True
+    if not head.startswith(_MAGIC[kind]):
+        return False
+    if kind == "fmu":
+        import zipfile
+
+        try:
+            with zipfile.ZipFile(path) as z:
+                return "modelDescription.xml" in z.namelist()
+        except (zipfile.BadZipFile, OSError):
+            return False
+    return True
+
+
+def output_file(
+    text: str | os.PathLike, option: str, kind: str, *, force: bool = False, example: str = ""
+) -> Path:
+    """Check the output file ``text`` before any work: a file name, writable, not another kind.
+
+    Parameters
+    ----------
+    text : str or path
+        As the user gave it: a trailing ``/`` means a folder, which is refused here.
+    option : str
+        The option, for the messages (``"--out"``).
+    kind : {"netcdf", "fmu"}
+        What will be written; an existing file of another kind is kept unless ``force``.
+    force : bool
+        Overwrite an existing file of another kind (``--force``).
+    example : str
+        A file name to suggest, e.g. ``"results.nc"``.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Empty, a folder (existing or by a trailing ``/``), another kind of file without
+        ``force``, or a folder that cannot be written.
+    """
+    raw = os.fspath(text)
+    if not raw.strip():
+        raise ParameterError(f"{option}: an empty path is not allowed: give a file name")
+    if raw.endswith(("/", os.sep)):
+        raise ParameterError(
+            f"{option} {raw!r} ends in '/', which names a folder: give a file name"
+            + (f" (e.g. {raw}{example})" if example else "")
+        )
+    path = Path(raw)
+    if path.is_dir():
+        raise ParameterError(f"{option} {raw!r} is a folder: give a file name")
+    if path.exists() and not force and not is_kind(path, kind):
+        raise ParameterError(
+            f"{option} {raw!r} exists and is not a {_KIND_NAMES[kind]}: it is kept; "
+            f"choose another {option}, or add --force to replace it"
+        )
+    return writable_file(path, option)
+
+
+def output_dir(text: str | os.PathLike, option: str) -> Path:
+    """:func:`writable_dir` for a folder given on the command line (an empty one refused)."""
+    raw = os.fspath(text)
+    if not raw.strip():
+        raise ParameterError(f"{option}: an empty path is not allowed: give a folder name")
+    return writable_dir(raw, option)
+
+
+class atomic_write:
+    """Write a file by a temporary file in its folder and a rename: complete or absent.
+
+    ``with atomic_write(path) as tmp:`` yields the temporary path to write; on success it
+    replaces ``path`` (``os.replace``), on an exception it is removed and ``path`` is
+    untouched.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.txt"
+    >>> with atomic_write(p) as tmp:
+    ...     _ = tmp.write_text("done")
+    >>> p.read_text()
+    'done'
+    """
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+
+    def __enter__(self) -> Path:
+        fd, name = tempfile.mkstemp(
+            dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp"
+        )
+        os.close(fd)
+        self.tmp = Path(name)
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None:
+            os.replace(self.tmp, self.path)
+        else:
+            self.tmp.unlink(missing_ok=True)
+        return False
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """``Path(path).write_text(text)``, atomically (:class:`atomic_write`)."""
+    with atomic_write(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)

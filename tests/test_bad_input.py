@@ -21,7 +21,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run(argv, capsys):
-    rc = main([str(a) for a in argv])
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse refused an option's value (its type=)
+        rc = exc.code
     out, err = capsys.readouterr()
     return rc, out, err
 
@@ -123,9 +126,18 @@ def test_out_that_cannot_be_written(tmp_path, capsys, read_only_dir, results_fil
 def test_sweep_out_is_not_netcdf_or_a_folder(tmp_path, capsys):
     junk = tmp_path / "notes.nc"
     junk.write_text("my notes, not NetCDF")
-    rc, _, err = _run(["sweep", "--grid", "small", "--freq", "10", "--out", junk], capsys)
+    # A file of another kind is kept, with or without --resume (issue 26: --no-resume
+    # used to replace it without a word); --force is the way to replace it.
+    for extra in ([], ["--no-resume"]):
+        argv = ["sweep", "--grid", "small", "--freq", "10", "--out", junk, *extra]
+        rc, _, err = _run(argv, capsys)
+        _one_line_error(rc, err, "sweep", "--out", "not a NetCDF file", "--force")
+        assert junk.read_text() == "my notes, not NetCDF"  # untouched
+    # A NetCDF file that cannot be read (truncated) keeps the old, more precise message.
+    bad = tmp_path / "bad.nc"
+    bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
+    rc, _, err = _run(["sweep", "--grid", "small", "--freq", "10", "--out", bad], capsys)
     _one_line_error(rc, err, "sweep", "--out", "not a readable NetCDF", "--no-resume")
-    assert junk.read_text() == "my notes, not NetCDF"  # untouched
     rc, _, err = _run(["sweep", "--grid", "small", "--freq", "10", "--out", tmp_path], capsys)
     _one_line_error(rc, err, "sweep", "--out", "folder")
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 
 def add_parser(subparsers) -> None:
+    from symhyd.cli_options import OPTIONS
+
     p = subparsers.add_parser(
         "codegen",
         help="generate C (casadi) and pure-numpy code from a sympy model",
@@ -26,7 +28,7 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--out",
-        type=Path,
+        type=OPTIONS["codegen"]["--out"],
         default=None,
         metavar="DIR",
         help="output folder (default: the repository's generated/ for the cylinder; "
@@ -56,7 +58,7 @@ def run(args) -> int:
     prefix = c_prefix(model)
     if args.out is None and prefix != CYLINDER_PREFIX:
         raise ParameterError(f"--out: give the output folder for model {model.name!r}")
-    out = args.out if args.out is not None else default_generated_dir()
+    out = Path(args.out) if args.out is not None else default_generated_dir()
     if out.exists() and not out.is_dir():
         raise ParameterError(f"--out {out} is not a folder")
     if args.check:

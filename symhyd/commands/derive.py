@@ -15,6 +15,9 @@ and the rank argument for the minimum number of groups.
 
 
 def add_parser(sub) -> None:
+    from symhyd.cli_options import OPTIONS
+
+    o = OPTIONS["derive"]
     p = sub.add_parser(
         "derive",
         help="derive T, X, U and the groups (D*, A*, P*); prove/refute structure preservation",
@@ -24,6 +27,7 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument(
         "--theta",
+        type=o["--theta"],
         metavar="THETA",
         help="physical parameters, 8 SI numbers M,D,L,A+,A-,b,C,P or name=value with units "
         "(e.g. Figure 2: 14,3200,0.075,7e-4,5.4e-4,5.3e8,1.6e-4,7e6 or "
@@ -41,6 +45,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--unity",
+        type=o["--unity"],
         metavar="NAME,...",
         help="with --model: the parameters made unity (default Proposition 1's M,L,A+,b,C)",
     )
@@ -153,6 +158,15 @@ def _run_model(args) -> int:
         from symhyd.symbolic.scaling import unity_names
 
         unity = unity_names(model, unity)  # unknown names: one clear line
+        from symhyd.errors import ParameterError
+        from symhyd.symbolic.groups import minimum_group_count
+
+        need = minimum_group_count(model).rank  # as many unity parameters as the rank
+        if len(unity) != need:
+            raise ParameterError(
+                f"--unity: model {args.model} needs exactly {need} parameters made unity "
+                f"(the rank of its dimensions), got {len(unity)} ({', '.join(unity)})"
+            )
     theta = parse_named_theta(args.theta, model) if args.theta else None
     out = model_derivation(model, unity, theta, enumeration=not args.no_enumeration)
     out["model"] = args.model  # the registry name the user typed

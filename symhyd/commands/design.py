@@ -25,17 +25,15 @@ examples:
 """
 
 
-def _opt_float(s: str):
-    return None if s.lower() in ("none", "inf", "") else float(s)
-
-
 def add_parser(subparsers) -> argparse.ArgumentParser:
     # The defaults live in the settings dataclasses (a light module: no sympy, no casadi).
+    from symhyd.cli_options import OPTIONS
     from symhyd.design.settings import AGGREGATES, EXISTENCE_MODES, READINGS, REFERENCES
     from symhyd.design.settings import DesignProblem as DP
     from symhyd.design.settings import DesignSettings as DS
     from symhyd.design.settings import ObjectiveSettings as OS
 
+    od = OPTIONS["design"]
     p = subparsers.add_parser(
         "design",
         help="Remark 3 scaling design: D*A*P* search, zero-undershoot gain, similarity, Figure 6",
@@ -43,11 +41,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     g = p.add_argument_group("problem (defaults: the paper's)")
-    g.add_argument("--D", type=float, default=DP.D, help=f"given damping D [N s/m] ({DP.D:g})")
+    g.add_argument("--D", type=od["--D"], default=DP.D, help=f"given damping D [N s/m] ({DP.D:g})")
     g.add_argument(
-        "--A-plus", type=float, default=DP.A_plus, help=f"given cap area A+ [m^2] ({DP.A_plus:g})"
+        "--A-plus",
+        type=od["--A-plus"],
+        default=DP.A_plus,
+        help=f"given cap area A+ [m^2] ({DP.A_plus:g})",
     )
-    g.add_argument("--b", type=float, default=DP.b, help=f"given bulk modulus b [Pa] ({DP.b:g})")
+    g.add_argument(
+        "--b", type=od["--b"], default=DP.b, help=f"given bulk modulus b [Pa] ({DP.b:g})"
+    )
     for name, unit, field in (
         ("M", "kg", "M"),
         ("L", "m", "L"),
@@ -58,19 +61,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         lo, hi = getattr(DP, f"{field}_min"), getattr(DP, f"{field}_max")
         g.add_argument(
             f"--{name}-min",
-            type=_opt_float,
+            type=od[f"--{name}-min"],
             default=lo,
             help=f"lower bound [{unit}] (default {lo})",
         )
         g.add_argument(
             f"--{name}-max",
-            type=_opt_float,
+            type=od[f"--{name}-max"],
             default=hi,
             help=f"upper bound [{unit}] (default {hi})",
         )
     g.add_argument(
         "--disturbance",
-        type=float,
+        type=od["--disturbance"],
         default=DP.disturbance,
         help=f"step force on the piston [N] (default {DP.disturbance:g})",
     )
@@ -82,7 +85,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     g.add_argument(
         "--dstar-range",
         nargs=2,
-        type=float,
+        type=od["--dstar-range"],
         metavar=("LO", "HI"),
         default=DP.search_Dstar,
         help="search range of D* (the constraints leave D* unbounded; default "
@@ -91,26 +94,29 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     o = p.add_argument_group("Step 1 objective")
     o.add_argument(
         "--grid-n",
-        type=int,
+        type=od["--grid-n"],
         default=None,
         help=f"grid intervals per axis (default {DS.grid_n}, the paper's; --quick: "
         f"{DS.quick().grid_n})",
     )
     o.add_argument(
         "--starts",
-        type=int,
+        type=od["--starts"],
         default=DS.n_starts,
         help=f"random NLP starts besides the grid optimum (default {DS.n_starts})",
     )
     o.add_argument(
         "--initial-states",
-        type=int,
+        type=od["--initial-states"],
         default=None,
         help=f"random free-response starts K (default {OS.n_initial_states}; --quick: "
         f"{DS.quick().objective.n_initial_states})",
     )
     o.add_argument(
-        "--seed", type=int, default=OS.seed, help=f"seed of the random initial states ({OS.seed})"
+        "--seed",
+        type=od["--seed"],
+        default=OS.seed,
+        help=f"seed of the random initial states ({OS.seed})",
     )
     o.add_argument(
         "--reference",
@@ -132,7 +138,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     o.add_argument(
         "--existence-freqs",
-        type=float,
+        type=od["--existence-freqs"],
         nargs="+",
         default=list(DS.existence_freqs),
         metavar="F",
@@ -157,24 +163,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "C=1.8e-4, P=14e6) or our optimum with --mass and --flow-gain",
     )
     s.add_argument(
-        "--mass", type=float, default=DS.M, help=f"free mass M for 'optimum' [kg] ({DS.M:g})"
+        "--mass", type=od["--mass"], default=DS.M, help=f"free mass M for 'optimum' [kg] ({DS.M:g})"
     )
     s.add_argument(
-        "--flow-gain", type=float, default=DS.C, help=f"free flow gain C [sqrt(m^5/kg)] ({DS.C:g})"
+        "--flow-gain",
+        type=od["--flow-gain"],
+        default=DS.C,
+        help=f"free flow gain C [sqrt(m^5/kg)] ({DS.C:g})",
     )
     s.add_argument(
-        "--gains", type=float, nargs="+", default=list(DS.gains), help=f"gains F [m/m] {DS.gains}"
+        "--gains",
+        type=od["--gains"],
+        nargs="+",
+        default=list(DS.gains),
+        help=f"gains F [m/m] {DS.gains}",
     )
     s.add_argument(
         "--small-mass",
-        type=float,
+        type=od["--small-mass"],
         default=DS.small_M,
         help=f"small-scale mass [kg] ({DS.small_M:g})",
     )
     r = p.add_argument_group("output")
     r.add_argument("--quick", action="store_true", help="small grid and few starts (seconds)")
     r.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    r.add_argument("--out", metavar="DIR", help="write design.json, design.md, figure6.png/pdf")
+    r.add_argument(
+        "--out",
+        type=od["--out"],
+        metavar="DIR",
+        help="write design.json, design.md, figure6.png/pdf",
+    )
     p.set_defaults(func=run)
     return p
 

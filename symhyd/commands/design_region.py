@@ -33,7 +33,10 @@ examples:
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from symhyd.cli_options import OPTIONS
     from symhyd.design.region import DEFAULT_BISECTIONS, DEFAULT_CONFIRM
+
+    o = OPTIONS["design-region"]
 
     p = sub.add_parser(
         "design-region",
@@ -41,7 +44,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--results", required=True, metavar="FILE.nc", help="sweep file")
+    p.add_argument(
+        "--results", type=o["--results"], required=True, metavar="FILE.nc", help="sweep file"
+    )
     t = p.add_argument_group("target")
     t.add_argument(
         "--exists",
@@ -57,31 +62,39 @@ def add_parser(sub) -> argparse.ArgumentParser:
         metavar="OUT=MIN@FLO:FHI",
         help="FIT of OUT (p_plus, p_minus, force, s) >= MIN %% at every f* in [FLO, FHI]",
     )
-    t.add_argument("--target", metavar="FILE.toml", help="requirements as a TOML file")
+    t.add_argument(
+        "--target", type=o["--target"], metavar="FILE.toml", help="requirements as a TOML file"
+    )
     p.add_argument(
         "--fix",
+        type=o["--fix"],
         metavar="NAME=VALUE,...",
         help="parameters you fix [SI]; a bare NAME takes its value from --theta",
     )
     p.add_argument(
-        "--theta", metavar="NAME=VALUE,...", help="your current cylinder [SI] (marked, checked)"
+        "--theta",
+        type=o["--theta"],
+        metavar="NAME=VALUE,...",
+        help="your current cylinder [SI] (marked, checked)",
     )
     p.add_argument(
         "--confirm",
-        type=int,
+        type=o["--confirm"],
         default=DEFAULT_CONFIRM,
         help=f"boundary crossings to confirm by direct simulation (default {DEFAULT_CONFIRM})",
     )
     p.add_argument(
         "--bisections",
-        type=int,
+        type=o["--bisections"],
         default=DEFAULT_BISECTIONS,
         help=f"direct simulations locating the boundary on each confirmed edge (default {DEFAULT_BISECTIONS})",
     )
     p.add_argument(
         "--model", default="cylinder", help="model of the map (default: the paper's cylinder)"
     )
-    p.add_argument("--out", metavar="DIR", help="write design_region.json and .png/.pdf here")
+    p.add_argument(
+        "--out", type=o["--out"], metavar="DIR", help="write design_region.json and .png/.pdf here"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
     return p
@@ -131,6 +144,10 @@ def run(args) -> int:
     target = _target(args)
     theta = parse_assignments(args.theta, "--theta") if args.theta else None
     fixed = _fixed(args, theta)
+    if args.out:
+        from symhyd.paths import writable_dir
+
+        writable_dir(args.out, "--out")  # before the simulations, not after
     res = design_region(
         args.results,
         target,
@@ -147,7 +164,9 @@ def run(args) -> int:
         out = Path(args.out)
         figs = region_figure(res, out)
         d["files"] = [str(out / "design_region.json"), *map(str, figs)]
-        (out / "design_region.json").write_text(json.dumps(d, indent=2))
+        from symhyd.paths import write_text_atomic
+
+        write_text_atomic(out / "design_region.json", json.dumps(d, indent=2))
     if args.json:
         print(json.dumps(d, indent=2))
     else:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-from pathlib import Path
 
 DESCRIPTION = """\
 Draw, from a sweep file (symhyd sweep --out results.nc):
@@ -38,6 +37,9 @@ def check_dpi(dpi: int) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    from symhyd.cli_options import OPTIONS
+
+    o = OPTIONS["figures"]
     p = subparsers.add_parser(
         "figures",
         help="draw Figures 3-5 (PNG, PDF) and an interactive 3-D view from a sweep",
@@ -46,12 +48,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--results",
-        type=Path,
-        default=Path("results.nc"),
+        type=o["--results"],
+        default="results.nc",
         help="sweep NetCDF file (default results.nc)",
     )
     p.add_argument(
-        "--out", type=Path, default=Path("figures"), help="output directory (default ./figures)"
+        "--out", type=o["--out"], default="figures", help="output directory (default ./figures)"
     )
     p.add_argument(
         "--no-time-responses", action="store_true", help="skip Figures 4 and 5 (no simulations)"
@@ -59,13 +61,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-interactive", action="store_true", help="skip the HTML view")
     p.add_argument(
         "--dpi",
-        type=int,
+        type=o["--dpi"],
         default=DEFAULT_DPI,
         help=f"PNG resolution, {DPI_RANGE[0]}..{DPI_RANGE[1]} (default {DEFAULT_DPI})",
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=o["--workers"],
         help="processes that draw the figures (default: all cores; 1: this process)",
     )
     p.set_defaults(func=run)
@@ -79,7 +81,7 @@ def run(args) -> int:
 
     check_dpi(args.dpi)
     ds = open_results(args.results, "--results")
-    writable_dir(args.out, "--out")
+    args.out = writable_dir(args.out, "--out")
     written = write_figures(
         ds,
         args.out,

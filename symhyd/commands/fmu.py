@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 DESCRIPTION = """\
 Write an FMU of the model: modelDescription.xml (SI units with unit definitions,
@@ -20,8 +19,11 @@ an input signal from the importer.
 
 
 def add_parser(sub) -> None:
+    from symhyd.cli_options import OPTIONS
     from symhyd.codegen.fmu.description import KINDS
     from symhyd.codegen.fmu.layout import REPRESENTATIONS
+
+    o = OPTIONS["fmu"]
 
     p = sub.add_parser(
         "fmu",
@@ -42,29 +44,43 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--theta",
+        type=o["--theta"],
         default=None,
         metavar="THETA",
         help="parameter start values with units, e.g. 'L=75 mm,b=5300 bar' (the others keep "
         "their defaults: Figure 2), or one SI number per parameter in order",
     )
-    p.add_argument("--out", type=Path, required=True, metavar="FILE.fmu", help="FMU to write")
+    p.add_argument("--out", type=o["--out"], required=True, metavar="FILE.fmu", help="FMU to write")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing --out that is not an FMU (a NetCDF file, notes, ...)",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from symhyd.codegen.fmu import build_fmu
+    from symhyd.paths import output_file
 
+    out = output_file(args.out, "--out", "fmu", force=args.force, example="model.fmu")
     # The model parses and checks the text (its parameter names and units).
     theta = args.theta or None
-    b = build_fmu(
-        args.out,
-        args.model,
-        fmi=args.fmi,
-        kind=args.kind,
-        representation=args.representation,
-        theta=theta,
-    )
+    part = out.with_name(out.name + ".part")  # build_fmu's temporary file
+    try:
+        b = build_fmu(
+            out,
+            args.model,
+            fmi=args.fmi,
+            kind=args.kind,
+            representation=args.representation,
+            theta=theta,
+        )
+    finally:
+        # Nothing half-written stays behind (a failed build, SIGTERM).
+        if part.exists():
+            part.unlink()
     summary = {
         "path": str(b.path),
         "fmi_version": f"{b.fmi_version}.0",

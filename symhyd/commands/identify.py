@@ -23,7 +23,10 @@ Example:
 
 
 def add_parser(sub) -> None:
+    from symhyd.cli_options import OPTIONS
     from symhyd.identification.fit import DEFAULT_SAMPLES_PER_INTERVAL, DEFAULT_STARTS
+
+    o = OPTIONS["identify"]
 
     p = sub.add_parser(
         "identify",
@@ -31,26 +34,43 @@ def add_parser(sub) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--data", required=True, help="CSV (header t,u,...) or NetCDF file")
+    p.add_argument(
+        "--data", type=o["--data"], required=True, help="CSV (header t,u,...) or NetCDF file"
+    )
     p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
-    p.add_argument("--fix", default=None, help="known parameters NAME=VALUE,... (SI)")
-    p.add_argument("--guess", default=None, help="first guess NAME=VALUE,... (SI)")
     p.add_argument(
-        "--outputs", default=None, help="outputs to fit, e.g. s,p_plus,p_minus (default: all)"
+        "--fix", type=o["--fix"], default=None, help="known parameters NAME=VALUE,... (SI)"
     )
     p.add_argument(
-        "--sigma", default=None, help="noise std per output NAME=VALUE,... (default: estimated)"
+        "--guess", type=o["--guess"], default=None, help="first guess NAME=VALUE,... (SI)"
     )
-    p.add_argument("--starts", type=int, default=DEFAULT_STARTS, help="number of starts")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random starts")
+    p.add_argument(
+        "--outputs",
+        type=o["--outputs"],
+        default=None,
+        help="outputs to fit, e.g. s,p_plus,p_minus (default: all)",
+    )
+    p.add_argument(
+        "--sigma",
+        type=o["--sigma"],
+        default=None,
+        help="noise std per output NAME=VALUE,... (default: estimated)",
+    )
+    p.add_argument("--starts", type=o["--starts"], default=DEFAULT_STARTS, help="number of starts")
+    p.add_argument("--seed", type=o["--seed"], default=0, help="seed of the random starts")
     p.add_argument(
         "--samples-per-interval",
-        type=int,
+        type=o["--samples-per-interval"],
         default=DEFAULT_SAMPLES_PER_INTERVAL,
         help="samples per shooting interval",
     )
     p.add_argument("--locate", action="store_true", help="also place the result on the map")
-    p.add_argument("--out", default=None, help="directory for identify.json, fit.png, fitted.csv")
+    p.add_argument(
+        "--out",
+        type=o["--out"],
+        default=None,
+        help="directory for identify.json, fit.png, fitted.csv",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=run)
@@ -85,7 +105,13 @@ def run(args) -> int:
     say = progress_printer(args.quiet)
     adapter = adapter_for(args.model)
     outputs = split_names(args.outputs)
-    data = load_data(args.data, outputs, model=adapter)
+    try:
+        data = load_data(args.data, outputs, model=adapter)
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"--data {args.data!r} is not UTF-8 text (byte {exc.start}: "
+            f"{exc.object[exc.start : exc.start + 1]!r}); give a UTF-8 CSV or a NetCDF file"
+        ) from None
     out = None
     if args.out is not None:
         out = Path(args.out)
@@ -110,8 +136,9 @@ def run(args) -> int:
         res.locate = locate(res.theta_point(), model=adapter, progress=say)
     if out is not None:
         from symhyd.identification.plot import plot_fit
+        from symhyd.paths import write_text_atomic
 
-        (out / "identify.json").write_text(res.to_json(indent=2) + "\n")
+        write_text_atomic(out / "identify.json", res.to_json(indent=2) + "\n")
         plot_fit(res, out / "fit.png")
         cols = (
             ["t", "u"]

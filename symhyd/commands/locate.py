@@ -17,29 +17,42 @@ Example (Figure 2's cylinder):
 
 
 def add_parser(sub) -> None:
+    from symhyd.cli_options import OPTIONS
     from symhyd.experiment.point import DEFAULT_AMPLITUDE
     from symhyd.identification.locate import DEFAULT_FIT_THRESHOLD
 
+    o = OPTIONS["locate"]
     p = sub.add_parser(
         "locate",
         help="place a physical theta on the D*A*P* map: groups, scales, f in Hz, FIT, verdict",
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--theta", required=True, help="all 8 parameters NAME=VALUE,... (SI)")
+    p.add_argument(
+        "--theta", type=o["--theta"], required=True, help="all 8 parameters NAME=VALUE,... (SI)"
+    )
     p.add_argument("--model", default="cylinder", help="model name (default: cylinder)")
     p.add_argument(
         "--freq", default=None, help="test frequencies f*, comma-separated (default: the paper's)"
     )
     p.add_argument(
-        "--amplitude", type=float, default=DEFAULT_AMPLITUDE, help="input amplitude A_u*"
+        "--amplitude", type=o["--amplitude"], default=DEFAULT_AMPLITUDE, help="input amplitude A_u*"
     )
     p.add_argument(
-        "--fit-threshold", type=float, default=DEFAULT_FIT_THRESHOLD, help="FIT [%%] of the verdict"
+        "--fit-threshold",
+        type=o["--fit-threshold"],
+        default=DEFAULT_FIT_THRESHOLD,
+        help="FIT [%%] of the verdict",
     )
-    p.add_argument("--results", default=None, help="sweep NetCDF file: show neighbouring points")
+    p.add_argument(
+        "--results",
+        type=o["--results"],
+        default=None,
+        help="sweep NetCDF file: show neighbouring points",
+    )
     p.add_argument(
         "--verdict-outputs",
+        type=o["--verdict-outputs"],
         default=None,
         help="outputs the verdict is judged on, e.g. force,s (default: all four)",
     )

@@ -16,7 +16,10 @@ Example (CASE-a, Figure 4(a)):
 
 
 def add_parser(sub) -> None:
+    from symhyd.cli_options import OPTIONS
     from symhyd.experiment import settings as S  # light: the defaults live there
+
+    o = OPTIONS["point"]
 
     p = sub.add_parser(
         "point",
@@ -24,19 +27,19 @@ def add_parser(sub) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--dstar", type=float, required=True, help="damping D* > 0")
-    p.add_argument("--astar", type=float, required=True, help="area ratio 0 < A* <= 1")
-    p.add_argument("--pstar", type=float, required=True, help="source pressure P* > 0")
-    p.add_argument("--freq", type=float, required=True, help="input frequency f* > 0")
+    p.add_argument("--dstar", type=o["--dstar"], required=True, help="damping D* > 0")
+    p.add_argument("--astar", type=o["--astar"], required=True, help="area ratio 0 < A* <= 1")
+    p.add_argument("--pstar", type=o["--pstar"], required=True, help="source pressure P* > 0")
+    p.add_argument("--freq", type=o["--freq"], required=True, help="input frequency f* > 0")
     p.add_argument(
         "--amplitude",
-        type=float,
+        type=o["--amplitude"],
         default=S.DEFAULT_AMPLITUDE,
         help=f"input amplitude A_u* (default {S.DEFAULT_AMPLITUDE:g})",
     )
     p.add_argument(
         "--periods",
-        type=float,
+        type=o["--periods"],
         default=S.DEFAULT_PERIODS,
         help=f"test period in input periods (default {S.DEFAULT_PERIODS:g})",
     )
@@ -52,8 +55,8 @@ def add_parser(sub) -> None:
         default=S.DEFAULT_BOUNDARY,
         help=f"boundary convention of Omega (READING-NOTES section 3; default {S.DEFAULT_BOUNDARY})",
     )
-    p.add_argument("--rtol", type=float, default=None, help="CVODES relative tolerance")
-    p.add_argument("--atol", type=float, default=None, help="CVODES absolute tolerance")
+    p.add_argument("--rtol", type=o["--rtol"], default=None, help="CVODES relative tolerance")
+    p.add_argument("--atol", type=o["--atol"], default=None, help="CVODES absolute tolerance")
     p.add_argument(
         "--backend",
         choices=("casadi", "generated"),
@@ -75,6 +78,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--group",
+        type=o["--group"],
         default=None,
         metavar="NAME=VALUE,...",
         help="extra groups of a --model variant; not given: " + _groups_help(),

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from symhyd.report.steps import steps_help
 
@@ -20,6 +19,9 @@ unreadable (truncated) results file is moved aside to <name>.unreadable and reco
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    from symhyd.cli_options import OPTIONS
+
+    o = OPTIONS["reproduce"]
     p = subparsers.add_parser(
         "reproduce",
         help="reproduce Sections III-IV (scalings, Theorem 1, sweep, Figures 3-5, Table I) with a report",
@@ -28,8 +30,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--out",
-        type=Path,
-        default=Path("symhyd-output"),
+        type=o["--out"],
+        default="symhyd-output",
         help="output directory (default ./symhyd-output)",
     )
     p.add_argument(
@@ -39,7 +41,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=o["--workers"],
         help="local worker processes for the sweep and the figures (default: all cores)",
     )
     p.add_argument(
@@ -68,7 +70,7 @@ def run(args) -> int:
     from symhyd.paths import writable_dir
     from symhyd.report.reproduce import reproduce
 
-    writable_dir(args.out, "--out")
+    args.out = writable_dir(args.out, "--out")
     path = reproduce(
         args.out,
         quick=args.quick,

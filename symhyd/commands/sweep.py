@@ -31,6 +31,7 @@ examples:
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     # Light modules: the defaults live there.
+    from symhyd.cli_options import OPTIONS
     from symhyd.experiment.executors import DASK_WORKER_TIMEOUT
     from symhyd.experiment.settings import SweepSettings as S
 
@@ -40,6 +41,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    o = OPTIONS["sweep"]
     g = p.add_argument_group("grid")
     g.add_argument(
         "--grid",
@@ -47,11 +49,24 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default="paper",
         help="base grid: the paper's 11x11x11, or 3x3x3 over the same ranges (default: paper)",
     )
-    g.add_argument("--dstar", metavar="SPEC", help="D* axis (D* > 0), e.g. 0.0006:11.2006:11")
-    g.add_argument("--astar", metavar="SPEC", help="A* axis (0 < A* <= 1), e.g. 0.5:1:11")
-    g.add_argument("--pstar", metavar="SPEC", help="P* axis (P* > 0), e.g. 1.4e-5:0.070014:11")
+    g.add_argument(
+        "--dstar",
+        type=o["--dstar"],
+        metavar="SPEC",
+        help="D* axis (D* > 0), e.g. 0.0006:11.2006:11",
+    )
+    g.add_argument(
+        "--astar", type=o["--astar"], metavar="SPEC", help="A* axis (0 < A* <= 1), e.g. 0.5:1:11"
+    )
+    g.add_argument(
+        "--pstar",
+        type=o["--pstar"],
+        metavar="SPEC",
+        help="P* axis (P* > 0), e.g. 1.4e-5:0.070014:11",
+    )
     g.add_argument(
         "--freq",
+        type=o["--freq"],
         nargs="+",
         metavar="F",
         help="test frequencies f* > 0 (numbers, comma lists or ranges); default the paper's 8",
@@ -66,21 +81,21 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     e.add_argument(
         "--amplitude",
-        type=float,
+        type=o["--amplitude"],
         default=S.amplitude,
         help=f"input amplitude A_u* (default {S.amplitude:g})",
     )
     e.add_argument(
         "--periods",
-        type=float,
+        type=o["--periods"],
         default=S.periods,
         help=f"test period in input periods, T_u* = N/f* (default {S.periods:g})",
     )
     e.add_argument(
-        "--rtol", type=float, help="integrator relative tolerance (default: the experiment's)"
+        "--rtol", type=o["--rtol"], help="integrator relative tolerance (default: the experiment's)"
     )
     e.add_argument(
-        "--atol", type=float, help="integrator absolute tolerance (default: the experiment's)"
+        "--atol", type=o["--atol"], help="integrator absolute tolerance (default: the experiment's)"
     )
     e.add_argument(
         "--boundary",
@@ -90,6 +105,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     e.add_argument(
         "--backend",
+        choices=("casadi", "generated"),
         help="simulator backend passed to the experiment, e.g. casadi or generated "
         "(default: the experiment's)",
     )
@@ -109,14 +125,25 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     v.add_argument(
         "--group",
+        type=o["--group"],
         metavar="NAME=VALUE,...",
         help="hold extra groups at these values (others at their defaults)",
     )
     r = p.add_argument_group("execution")
     r.add_argument(
-        "--out", type=Path, default=Path("results.nc"), help="NetCDF output (default results.nc)"
+        "--out",
+        type=o["--out"],
+        default="results.nc",
+        help="NetCDF output (default results.nc); a trailing / (a folder) is refused",
     )
-    r.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    r.add_argument(
+        "--force",
+        action="store_true",
+        help="with --no-resume: replace an existing --out that is not a NetCDF file",
+    )
+    r.add_argument(
+        "--workers", type=o["--workers"], help="local worker processes (default: all cores)"
+    )
     r.add_argument(
         "--scheduler",
         metavar="ADDR",
@@ -124,13 +151,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--worker-timeout",
-        type=float,
+        type=o["--worker-timeout"],
         default=DASK_WORKER_TIMEOUT,
         metavar="SECONDS",
         help="with --scheduler: give up when no Dask worker is connected for this long; "
         f"finished chunks stay checkpointed (default {DASK_WORKER_TIMEOUT:g})",
     )
-    r.add_argument("--chunk-size", type=int, help="simulations per task (default: automatic)")
+    r.add_argument(
+        "--chunk-size", type=o["--chunk-size"], help="simulations per task (default: automatic)"
+    )
     r.add_argument(
         "--resume",
         action=argparse.BooleanOptionalAction,
@@ -220,6 +249,26 @@ def _run_variant(args, grid) -> int:
     return 0
 
 
+def check_grid_size(args) -> None:
+    """Refuse a grid above :data:`symhyd.limits.MAX_SWEEP_POINTS` from the specs alone."""
+    from symhyd.cli_options import spec_count
+    from symhyd.limits import BYTES_PER_SWEEP_POINT, MAX_SWEEP_POINTS, check_samples
+
+    base = 3 if args.grid == "small" else 11
+    n = 1
+    for spec in (args.dstar, args.astar, args.pstar):
+        n *= base if spec is None else spec_count(spec)
+    n *= 8 if not args.freq else sum(spec_count(s) for s in args.freq)
+    check_samples(
+        n,
+        limit=MAX_SWEEP_POINTS,
+        bytes_each=BYTES_PER_SWEEP_POINT,
+        what="the sweep grid (D* x A* x P* x f*)",
+        options="--dstar / --astar / --pstar / --freq",
+        unit="points",
+    )
+
+
 def run(args) -> int:
     from symhyd.experiment.grid import make_grid
     from symhyd.experiment.sweep import (
@@ -233,7 +282,11 @@ def run(args) -> int:
         table_one,
         write_table_one,
     )
+    from symhyd.paths import output_file
 
+    # The output and the grid's size are checked before any axis is built.
+    args.out = output_file(args.out, "--out", "netcdf", force=args.force, example="results.nc")
+    check_grid_size(args)
     grid = make_grid(
         args.grid, Dstar=args.dstar, Astar=args.astar, Pstar=args.pstar, freq=args.freq
     )

@@ -27,9 +27,11 @@ examples:
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from symhyd.cli_options import OPTIONS
     from symhyd.design.parameter_box import NORMAL_SIGMAS
     from symhyd.design.tolerance import DEFAULT_FIT_TOL, DEFAULT_SAMPLES
 
+    o = OPTIONS["tolerance"]
     p = sub.add_parser(
         "tolerance",
         help="parameter tolerances -> exact box of D*, A*, P* and scales; existence/FIT from the map",
@@ -38,6 +40,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--theta",
+        type=o["--theta"],
         required=True,
         metavar="NAME=VALUE,...",
         help="nominal parameters [SI]: M, D, L, A+, A-, b, C, P (all of them)",
@@ -45,23 +48,30 @@ def add_parser(sub) -> argparse.ArgumentParser:
     tol = p.add_mutually_exclusive_group(required=True)
     tol.add_argument(
         "--rel",
-        type=float,
+        type=o["--rel"],
         metavar="REL",
-        help="relative half-width for every parameter, e.g. 0.05",
+        help="relative half-width for every parameter, 0 <= REL < 1, e.g. 0.05 (0: a point, "
+        "the nominal theta alone)",
     )
     tol.add_argument(
         "--interval",
+        type=o["--interval"],
         metavar="NAME=LO:HI,...",
         help="explicit intervals [SI]; parameters not named stay fixed",
     )
-    p.add_argument("--results", metavar="FILE.nc", help="sweep file to read existence and FIT from")
+    p.add_argument(
+        "--results",
+        type=o["--results"],
+        metavar="FILE.nc",
+        help="sweep file to read existence and FIT from",
+    )
     p.add_argument(
         "--samples",
-        type=int,
+        type=o["--samples"],
         default=DEFAULT_SAMPLES,
         help=f"parameter samples for the probabilities (default {DEFAULT_SAMPLES})",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the samples")
+    p.add_argument("--seed", type=o["--seed"], default=0, help="seed of the samples")
     p.add_argument(
         "--distribution",
         choices=("uniform", "normal"),
@@ -70,7 +80,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--sigmas",
-        type=float,
+        type=o["--sigmas"],
         default=NORMAL_SIGMAS,
         help=f"normal: the interval is the mean +- this many standard deviations (default {NORMAL_SIGMAS:g})",
     )
@@ -83,16 +93,22 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default="force",
         help="output whose FIT is reported",
     )
-    p.add_argument("--fit-min", type=float, default=None, help="report P(FIT >= this) [%%]")
     p.add_argument(
-        "--freq", type=float, nargs="+", default=None, help="test frequencies f* (default: all)"
+        "--fit-min", type=o["--fit-min"], default=None, help="report P(FIT >= this) [%%], <= 100"
+    )
+    p.add_argument(
+        "--freq",
+        type=o["--freq"],
+        nargs="+",
+        default=None,
+        help="test frequencies f* (default: all)",
     )
     p.add_argument(
         "--no-confirm", action="store_true", help="skip the direct simulation of the worst corners"
     )
     p.add_argument(
         "--fit-tol",
-        type=float,
+        type=o["--fit-tol"],
         default=DEFAULT_FIT_TOL,
         help=f"a direct FIT within this many points of the map's confirms it (default {DEFAULT_FIT_TOL:g})",
     )
@@ -120,6 +136,12 @@ def run(args) -> int:
         model=args.model,
     )
     log = (lambda m: print(m, file=sys.stderr)) if args.json else None
+    if args.rel == 0:
+        # A documented edge value, said so rather than silently giving zero widths.
+        print(
+            "--rel 0: no tolerance; the box is the nominal theta alone (a point)",
+            file=sys.stderr if args.json else sys.stdout,
+        )
     res = tolerance(
         box,
         args.results,

@@ -104,7 +104,8 @@ def validate_axis(name: str, values: Iterable[float]) -> tuple[float, ...]:
             f"the {sym} axis is empty: give at least one value ({AXIS_RANGES[name]})"
         )
     vals.sort()
-    dup = sorted({v for v in vals if vals.count(v) > 1})
+    # Neighbours of the sorted values: linear time (list.count per value was quadratic).
+    dup = sorted({a for a, b in zip(vals, vals[1:], strict=False) if a == b})
     if dup:
         raise ParameterError(f"the {sym} axis repeats value(s) {dup}; each value must be unique")
     return tuple(vals)
