@@ -130,7 +130,18 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
         if argv[0] in sub.choices:
             sub.choices[argv[0]].prog = prog
-    args = parser.parse_args(argv)  # bad input: one line, SystemExit(2)
+    try:
+        args, extra = parser.parse_known_args(argv)
+        if extra:
+            # Said by the command's parser (``symhyd sweep: error: ...``), not the top one.
+            sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+            sub.choices[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    except SystemExit as exc:
+        # A refused option value (its line is printed): the exit code, as for every other
+        # bad input; --help and --version still exit.
+        if exc.code == 2:
+            return 2
+        raise
     # SIGTERM (kill, a batch system, a container stop) behaves like Ctrl-C.
     previous = signal.signal(signal.SIGTERM, _terminator(args.command))
     try:

@@ -17,6 +17,7 @@ __all__ = [
     "atomic_write",
     "is_kind",
     "output_dir",
+    "output_folder",
     "output_file",
     "writable_dir",
     "writable_file",
@@ -198,8 +199,9 @@ class atomic_write:
         self.path = Path(path)
 
     def __enter__(self) -> Path:
+        # The suffix stays last: writers that pick the format by it (savefig) still work.
         fd, name = tempfile.mkstemp(
-            dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp"
+            dir=self.path.parent, prefix=f".{self.path.name}.", suffix=f".tmp{self.path.suffix}"
         )
         os.close(fd)
         self.tmp = Path(name)
@@ -218,3 +220,49 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     with atomic_write(path) as tmp:
         tmp.write_text(text)
     return Path(path)
+
+
+class output_folder:
+    """``with output_folder(path, "--out") as out:`` -- a checked output folder that a failed
+    command does not leave behind.
+
+    The folder (and any missing parents) is created and checked by :func:`output_dir`. If
+    the block raises and the folders this created are still empty, they are removed again:
+    a refused or interrupted run leaves the file system as it found it.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> base = pathlib.Path(tempfile.mkdtemp())
+    >>> try:
+    ...     with output_folder(base / "a" / "b", "--out"):
+    ...         raise ValueError("failed")
+    ... except ValueError:
+    ...     pass
+    >>> (base / "a").exists()
+    False
+    """
+
+    def __init__(self, path: str | os.PathLike | None, option: str):
+        self.raw, self.option = path, option
+
+    def __enter__(self) -> Path | None:
+        self.created = []
+        if self.raw is None:  # the option was not given: nothing to create
+            return None
+        path = Path(os.fspath(self.raw)).absolute()
+        p = path
+        while not p.exists() and p != p.parent:
+            self.created.append(p)
+            p = p.parent
+        self.path = output_dir(self.raw, self.option)
+        return self.path
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None:
+            for p in self.created:  # deepest first
+                try:
+                    p.rmdir()  # only if empty
+                except OSError:
+                    break
+        return False

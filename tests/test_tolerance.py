@@ -86,7 +86,8 @@ def test_cli_json_groups(capsys):
         (["--interval", "Q=1:2"], "unknown parameter 'Q'"),
         (["--interval", "b=1:2:3"], "expected b=LO:HI"),
         (["--interval", "b=-1:2"], "need 0 < lo"),
-        (["--rel", "1.5"], "--rel = 1.5 is out of range"),
+        # Refused by the option's description (symhyd.cli_options) as argparse reads it.
+        (["--rel", "1.5"], "argument --rel: REL = 1.5 is out of range: allowed 0 <= REL < 1"),
         (["--interval", "A-=5e-4:8e-4"], "A- > A+"),
         (["--rel", "0.1", "--results", "/nonexistent/r.nc"], "does not exist"),
     ],

@@ -126,8 +126,9 @@ def test_the_netcdf_file_has_cf_units_and_the_run(tmp_path):
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--workers", "0"], "workers = 0 is out of range: allowed workers >= 1"),
-        (["--chunk-size", "0"], "chunk_size = 0 is out of range"),
+        # Refused while the command line is read (symhyd.cli_options), naming the option.
+        (["--workers", "0"], "--workers: WORKERS = 0 is out of range: allowed 1 <= WORKERS"),
+        (["--chunk-size", "0"], "--chunk-size: CHUNK_SIZE = 0 is out of range"),
         (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler is not available with --model"),
         (["--representation", "both"], "--representation both is not available"),
     ],

@@ -247,6 +247,14 @@ def _settings(args):
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new, empty --out folder behind."""
+    from symhyd.paths import output_folder
+
+    with output_folder(args.out or None, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     import json
     import sys
 

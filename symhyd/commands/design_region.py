@@ -135,12 +135,24 @@ def _fixed(args, theta):
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new, empty --out folder behind."""
+    from symhyd.paths import output_folder
+
+    with output_folder(args.out or None, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     import json
     from pathlib import Path
 
     from symhyd.design.map_model import parse_assignments
     from symhyd.design.region import design_region
 
+    if args.results:  # read before any work, and named by its option
+        from symhyd.experiment.store import open_results
+
+        open_results(args.results, "--results").close()
     target = _target(args)
     theta = parse_assignments(args.theta, "--theta") if args.theta else None
     fixed = _fixed(args, theta)

@@ -75,6 +75,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new, empty --out folder behind."""
+    from symhyd.paths import output_folder
+
+    with output_folder(args.out or None, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     from symhyd.experiment.sweep import open_results
     from symhyd.paths import writable_dir
     from symhyd.report.render import write_figures

@@ -93,6 +93,14 @@ def split_names(text: str | None) -> list[str] | None:
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new, empty --out folder behind."""
+    from symhyd.paths import output_folder
+
+    with output_folder(args.out or None, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     from pathlib import Path
 
     import numpy as np
@@ -136,22 +144,25 @@ def run(args) -> int:
         res.locate = locate(res.theta_point(), model=adapter, progress=say)
     if out is not None:
         from symhyd.identification.plot import plot_fit
-        from symhyd.paths import write_text_atomic
+        from symhyd.paths import atomic_write, write_text_atomic
 
+        # Each file complete or absent (temp file, then rename).
         write_text_atomic(out / "identify.json", res.to_json(indent=2) + "\n")
-        plot_fit(res, out / "fit.png")
+        with atomic_write(out / "fit.png") as tmp:
+            plot_fit(res, tmp)
         cols = (
             ["t", "u"]
             + [f"{k}_measured" for k in res.outputs]
             + [f"{k}_fitted" for k in res.outputs]
         )
-        np.savetxt(
-            out / "fitted.csv",
-            np.column_stack([res.t, res.u, res.y_measured, res.y_fitted]),
-            delimiter=",",
-            header=",".join(cols),
-            comments="",
-        )
+        with atomic_write(out / "fitted.csv") as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack([res.t, res.u, res.y_measured, res.y_fitted]),
+                delimiter=",",
+                header=",".join(cols),
+                comments="",
+            )
         say(f"identify: wrote {out / 'identify.json'}, {out / 'fit.png'}, {out / 'fitted.csv'}")
     if args.json:
         print(res.to_json())

@@ -69,6 +69,10 @@ def run(args) -> int:
     from symhyd.identification.data import parse_assignments
     from symhyd.identification.locate import locate
 
+    if args.results:  # read before any work, and named by its option
+        from symhyd.experiment.store import open_results
+
+        open_results(args.results, "--results").close()
     say = progress_printer(args.quiet)
     adapter = adapter_for(args.model)
     freqs = PAPER_FREQUENCIES

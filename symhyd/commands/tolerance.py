@@ -125,6 +125,10 @@ def run(args) -> int:
     from symhyd.design.parameter_box import make_box, parse_intervals
     from symhyd.design.tolerance import tolerance
 
+    if args.results:  # read before any work, and named by its option
+        from symhyd.experiment.store import open_results
+
+        open_results(args.results, "--results").close()
     theta = parse_assignments(args.theta, "--theta")
     intervals = parse_intervals(args.interval) if args.interval else None
     box = make_box(

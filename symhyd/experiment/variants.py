@@ -34,6 +34,7 @@ from functools import cache
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.limits import MAX_SWEEP_POINTS
 
 __all__ = [
     "GROUP_DEFAULTS",
@@ -115,17 +116,19 @@ def resolve_groups(model, groups: Mapping[str, float] | None) -> dict[str, float
         key = group_key(raw)
         if key not in extra:
             raise ParameterError(
-                f"group {raw}: model {model.name} has the extra groups "
+                f"--group/--axis {raw}: model {model.name} has the extra groups "
                 f"{[g + '*' for g in extra] or 'none'}"
             )
         try:
             v = float(value)
         except (TypeError, ValueError):
-            raise ParameterError(f"group {raw} must be a number, got {value!r}") from None
+            raise ParameterError(f"--group/--axis {raw} must be a number, got {value!r}") from None
         if not math.isfinite(v) or v < 0:
-            raise ParameterError(f"group {raw} = {value!r} is out of range: allowed >= 0")
+            raise ParameterError(f"--group/--axis {raw} = {value!r} is out of range: allowed >= 0")
         if key == "v_s" and v == 0:
-            raise ParameterError("group v_s* = 0 is out of range: allowed > 0 (tanh(v/v_s))")
+            raise ParameterError(
+                "--group/--axis v_s* = 0 is out of range: allowed > 0 (tanh(v/v_s))"
+            )
         out[key] = v
     return out
 
@@ -139,7 +142,7 @@ def parse_groups(text: str | None) -> dict[str, float]:
         try:
             out[group_key(name)] = float(value)
         except ValueError:
-            raise ParameterError(f"group {name} must be a number, got {value!r}") from None
+            raise ParameterError(f"--group {name} must be a number, got {value!r}") from None
     return out
 
 
@@ -153,14 +156,16 @@ def parse_group_axis(text: str) -> tuple[str, list[float]]:
         if ":" in spec:
             start, stop, num = spec.split(":")
             n = int(num)
-            if n < 1 or float(start) > float(stop):
+            # NUM within the sweep's limit before linspace allocates (symhyd/limits.py).
+            if n < 1 or n > MAX_SWEEP_POINTS or float(start) > float(stop):
                 raise ValueError
             values = list(np.linspace(float(start), float(stop), n))
         else:
             values = [float(v) for v in spec.split(",") if v.strip()]
     except ValueError:
         raise ParameterError(
-            f"--axis {text!r}: {name} must be START:STOP:NUM (NUM >= 1, START <= STOP) "
+            f"--axis {text!r}: {name} must be START:STOP:NUM (1 <= NUM <= "
+            f"{MAX_SWEEP_POINTS:.3g}, START <= STOP) "
             "or a comma list of numbers"
         ) from None
     if not values:
