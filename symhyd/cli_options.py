@@ -392,10 +392,12 @@ OPTIONS: dict[str, dict[str, Opt]] = {
         ),
         "--seed": _SEED,
         "--existence-freqs": _pos("--existence-freqs", name="f*", hi=F_STAR_MAX),
-        "--mass": _pos("--mass", unit="kg", name="M"),
-        "--flow-gain": _pos("--flow-gain", unit="sqrt(m^5/kg)", name="C"),
-        "--gains": _pos("--gains", unit="m/m", name="F"),
-        "--small-mass": _pos("--small-mass", unit="kg", name="M"),
+        # Free design values: the range where Steps 2-3's simulations are meaningful
+        # (5e-303 m/m underflows CVODES; the paper's are M = 100, C = 1.8e-4, F ~ 0.01).
+        "--mass": Opt("--mass", "float", lo=1e-3, hi=1e6, unit="kg", name="M"),
+        "--flow-gain": Opt("--flow-gain", "float", lo=1e-9, hi=1.0, unit="sqrt(m^5/kg)", name="C"),
+        "--gains": Opt("--gains", "float", lo=1e-6, hi=1e3, unit="m/m", name="F"),
+        "--small-mass": Opt("--small-mass", "float", lo=1e-3, hi=1e6, unit="kg", name="M"),
         "--out": _OUT_DIR,
     },
     "identify": {

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 from symhyd.errors import ParameterError
 
-__all__ = ["name_value_pairs", "positive_values"]
+__all__ = ["about", "name_value_pairs", "positive_values"]
 
 
 def positive_values(
@@ -76,3 +76,29 @@ def name_value_pairs(text: str | None, option: str, example: str = "NAME=VALUE")
             raise ParameterError(f"{option}: {item!r} is not NAME=VALUE (e.g. {example})")
         out[name] = value.strip()
     return out
+
+
+class about:
+    """``with about("--theta"):`` -- a :class:`ParameterError` raised inside that names no
+    option gets ``--theta: `` in front, so the command line's one line names it.
+
+    Examples
+    --------
+    >>> try:
+    ...     with about("--theta"):
+    ...         raise ParameterError("unknown parameter 'Q'")
+    ... except ParameterError as exc:
+    ...     print(exc)
+    --theta: unknown parameter 'Q'
+    """
+
+    def __init__(self, option: str):
+        self.option = option
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None and issubclass(exc_type, ParameterError) and "--" not in str(exc):
+            raise ParameterError(f"{self.option}: {exc}") from None
+        return False

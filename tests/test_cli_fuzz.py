@@ -328,21 +328,33 @@ def check_run(res: dict, argv: list[str], before: dict, after: dict, err: str) -
         note(f"argv={argv!r} result={res} stderr={err[:2000]!r}")
     except Exception:  # outside a Hypothesis test (a replay by hand)
         pass
+    if res["terminated"]:
+        # A worker process being spawned as its parent stops cannot unpickle the pool's
+        # semaphore and prints that (multiprocessing's bootstrap, not symhyd's code).
+        err = re.sub(
+            r"Traceback[^\n]*\n(?:[ \t][^\n]*\n)*?[^\n]*(?:SemLock|FileNotFoundError)"
+            r"[^\n]*\n?",
+            "",
+            err,
+        )
     assert "Traceback" not in err, err
     assert not res["killed"], f"ignored SIGTERM for 5 s: {argv}"
+    ok = {0, 2} | ({1} if EXIT_ONE.get(cmd) in argv else set())
     if res["terminated"]:
         assert res["stop_s"] < 5.0, res
-        assert rc in (143, -15, 130), res
+        # 143: the handler's exit; -15: SIGTERM before it was installed; or the run ended
+        # on its own just as the signal came.
+        assert rc in ok | {143, -15, 130}, res
     else:
-        ok = {0, 2} | ({1} if EXIT_ONE.get(cmd) in argv else set())
         assert rc in ok, (rc, err)
     if rc == 2 and not res["terminated"]:
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert len(lines) == 1, err
         assert lines[0].startswith(f"symhyd {cmd}: error: "), err
-        # "unknown model" names no option yet: --model is being reworked elsewhere
+        # "infeasible design problem" names the binding constraints (the problem's options
+        # together). "unknown model" names no option yet: --model is being reworked elsewhere
         # (--model FILE.py:NAME), so its message is left to that change.
-        named = r"--[a-zA-Z]|arguments are required|argument COMMAND|unknown model"
+        named = r"--[a-zA-Z]|arguments are required|argument COMMAND|unknown model|model '|infeasible design problem"
         assert re.search(named, lines[0]), err
     # Files that were there stay byte-identical, unless the run succeeded writing them as
     # its --out (another kind of file only with --force).

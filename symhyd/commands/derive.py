@@ -288,9 +288,13 @@ def _print_text(summary: dict) -> None:
 
 
 def run(args) -> int:
-    if args.model or args.unity:
-        return _run_model(args)
-    theta = parse_theta(args.theta) if args.theta else None
+    from symhyd.validation import about
+
+    # --theta is the one input without its own option name in the parsers' messages.
+    with about("--theta"):
+        if args.model or args.unity:
+            return _run_model(args)
+        theta = parse_theta(args.theta) if args.theta else None
     summary = derivation_summary(theta, enumeration=not args.no_enumeration)
     if args.json:
         print(json.dumps(summary, indent=2))

@@ -106,7 +106,12 @@ def _target(args):
     reqs = [parse_requirement("exists", s) for s in args.exists]
     reqs += [parse_requirement("fit", s) for s in args.fit]
     if args.target:
-        reqs += list(Target.from_toml(args.target).requirements)
+        from symhyd.errors import ParameterError
+
+        try:
+            reqs += list(Target.from_toml(args.target).requirements)
+        except ParameterError as exc:
+            raise ParameterError(f"--target: {exc}") from None
     return Target(tuple(reqs))
 
 

@@ -287,9 +287,12 @@ def run(args) -> int:
     # The output and the grid's size are checked before any axis is built.
     args.out = output_file(args.out, "--out", "netcdf", force=args.force, example="results.nc")
     check_grid_size(args)
-    grid = make_grid(
-        args.grid, Dstar=args.dstar, Astar=args.astar, Pstar=args.pstar, freq=args.freq
-    )
+    from symhyd.validation import about
+
+    with about("--dstar/--astar/--pstar/--freq"):
+        grid = make_grid(
+            args.grid, Dstar=args.dstar, Astar=args.astar, Pstar=args.pstar, freq=args.freq
+        )
     if args.model not in (None, "cylinder") or args.axis or args.group:
         return _run_variant(args, grid)
     reps = (

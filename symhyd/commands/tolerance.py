@@ -131,14 +131,17 @@ def run(args) -> int:
         open_results(args.results, "--results").close()
     theta = parse_assignments(args.theta, "--theta")
     intervals = parse_intervals(args.interval) if args.interval else None
-    box = make_box(
-        theta,
-        rel=args.rel,
-        intervals=intervals,
-        distribution=args.distribution,
-        sigmas=args.sigmas,
-        model=args.model,
-    )
+    from symhyd.validation import about
+
+    with about("--theta/--interval"):
+        box = make_box(
+            theta,
+            rel=args.rel,
+            intervals=intervals,
+            distribution=args.distribution,
+            sigmas=args.sigmas,
+            model=args.model,
+        )
     log = (lambda m: print(m, file=sys.stderr)) if args.json else None
     if args.rel == 0:
         # A documented edge value, said so rather than silently giving zero widths.
