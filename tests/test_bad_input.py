@@ -299,3 +299,99 @@ def test_cli_defaults_are_the_dataclass_defaults():
         ["point", "--dstar", "1", "--astar", "0.9", "--pstar", "0.03", "--freq", "1"]
     )
     assert (p.amplitude, p.periods, p.boundary) == (a.amplitude, a.periods, a.boundary)
+
+
+# ---- issue 26: the option descriptions ---------------------------------------------------
+def test_bad_input_table_is_generated_from_the_descriptions():
+    # docs/bad-input-table.md is the script's output; edit symhyd/cli_options.py, rerun.
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bit", ROOT / "scripts" / "bad_input_table.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    committed = (ROOT / "docs" / "bad-input-table.md").read_text()
+    assert committed == mod.table(), "stale: run python scripts/bad_input_table.py"
+
+
+THETA26 = "M=14,D=3200,L=0.075,A+=7e-4,A-=5.4e-4,b=5.3e8,C=1.6e-4,P=7e6"
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["sweep", "--dstar", "1:2:1000000000"], ["--dstar", "NUM", "2_000_000"]),
+        (["sweep", "--dstar", "1:2:3000000"], ["--dstar", "NUM"]),
+        (["sweep", "--dstar", "1e400:2:3"], ["--dstar", "overflows"]),
+        (["design", "--quick", "--grid-n", "100000"], ["--grid-n", "<= 100"]),
+        (["design", "--quick", "--initial-states", "100000000"], ["--initial-states"]),
+        (["design", "--quick", "--starts", "1000000"], ["--starts", "<= 100"]),
+        (["design", "--seed", "-1"], ["--seed", "0 <= SEED"]),
+        (["design", "--mass", "-1"], ["--mass"]),
+        (
+            ["tolerance", "--theta", THETA26, "--rel", "0.1", "--samples", "1000000000000"],
+            ["--samples"],
+        ),
+        (["tolerance", "--theta", THETA26, "--rel", "0.1", "--samples", "-5"], ["--samples"]),
+        (["tolerance", "--theta", THETA26, "--rel", "0.1", "--fit-tol", "-1"], ["--fit-tol"]),
+        (["tolerance", "--theta", THETA26, "--rel", "0.1", "--fit-min", "500"], ["--fit-min"]),
+        (["tolerance", "--theta", THETA26, "--rel", "0.1", "--fit-min", "nan"], ["--fit-min"]),
+        (["tolerance", "--theta", THETA26 + ",M=15", "--rel", "0.1"], ["--theta", "'M'", "twice"]),
+        (["identify", "--data", "x.csv", "--fix", "M=14,M=15"], ["--fix", "twice"]),
+        (["identify", "--data", "x.csv", "--seed", "-1"], ["--seed"]),
+        (["sweep", "--group", "K*=1,K*=2"], ["--group", "twice"]),
+        (["derive", "--model", "cylinder", "--unity", "M,M,L,A+,b"], ["--unity", "twice"]),
+        (["design-region", "--results", "r.nc", "--confirm", "1000000"], ["--confirm"]),
+        (["sweep", "--workers", "100000"], ["--workers", "<= 256"]),
+        (["point", "--dstar", "1", "--astar", "0.9", "--pstar", "0.07", "--freq", "1e300"], ["f*"]),
+        (["fmu", "--out", ""], ["--out", "empty"]),
+        (["codegen", "--out", ""], ["--out", "empty"]),
+        (["figures", "--out", ""], ["--out", "empty"]),
+        (["sweep", "--out", ""], ["--out", "empty"]),
+        (["sweep", "--backend", "xx"], ["--backend"]),
+        (["figures", "--workers", "0"], ["--workers"]),
+    ],
+)
+def test_issue26_inputs_refused_while_parsing(tmp_path, capsys, monkeypatch, argv, words):
+    monkeypatch.chdir(tmp_path)
+    rc, out, err = _run(argv, capsys)
+    _one_line_error(rc, err, argv[0], *words)
+    assert not list(tmp_path.iterdir())  # nothing written, not even a folder
+
+
+def test_unity_count(capsys):
+    rc, _, err = _run(["derive", "--model", "cylinder", "--unity", "M", "--no-enumeration"], capsys)
+    _one_line_error(rc, err, "derive", "--unity", "exactly 5")
+
+
+def test_rel_zero_means_a_point(capsys):
+    rc, out, _ = _run(["tolerance", "--theta", THETA26, "--rel", "0"], capsys)
+    assert rc == 0 and "--rel 0: no tolerance" in out and "(a point)" in out
+
+
+@pytest.mark.parametrize("command", ["fmu", "sweep"])
+@pytest.mark.parametrize("kind", ["netcdf-for-fmu", "notes", "folder", "trailing slash"])
+def test_outputs_of_another_kind_are_kept(tmp_path, capsys, results_file, command, kind):
+    if kind == "netcdf-for-fmu" and command == "sweep":
+        pytest.skip("a NetCDF file is what a sweep writes")
+    target = {
+        "netcdf-for-fmu": results_file,
+        "notes": tmp_path / "afile",
+        "folder": tmp_path / "adir",
+        "trailing slash": tmp_path / "newdir",
+    }[kind]
+    if kind == "notes":
+        target.write_text("my notes")
+    if kind == "folder":
+        target.mkdir()
+        (target / "keep.txt").write_text("keep")
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    out = str(target) + ("/" if kind == "trailing slash" else "")
+    argv = {
+        "fmu": ["fmu", "--out", out],
+        "sweep": ["sweep", "--grid", "small", "--freq", "10", "--no-resume", "--out", out],
+    }[command]
+    rc, _, err = _run(argv, capsys)
+    _one_line_error(rc, err, command, "--out")
+    after = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    assert after == before  # byte-identical, and nothing new (no .part, no .partial)
+    assert not (tmp_path / "newdir").exists()
