@@ -158,22 +158,26 @@ def _run(args) -> int:
         from symhyd.experiment.store import open_results
 
         open_results(args.results, "--results").close()
-    target = _target(args)
+    from symhyd.validation import about
+
+    with about("--exists/--fit"):
+        target = _target(args)
     theta = parse_assignments(args.theta, "--theta") if args.theta else None
     fixed = _fixed(args, theta)
     if args.out:
         from symhyd.paths import writable_dir
 
         writable_dir(args.out, "--out")  # before the simulations, not after
-    res = design_region(
-        args.results,
-        target,
-        fixed=fixed,
-        theta=theta,
-        confirm=args.confirm,
-        bisections=args.bisections,
-        model=args.model,
-    )
+    with about("--exists/--fit/--fix/--theta"):
+        res = design_region(
+            args.results,
+            target,
+            fixed=fixed,
+            theta=theta,
+            confirm=args.confirm,
+            bisections=args.bisections,
+            model=args.model,
+        )
     d = res.as_dict()
     if args.out:
         from symhyd.report.region_figure import region_figure

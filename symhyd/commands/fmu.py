@@ -61,6 +61,16 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new folder of --out behind."""
+    from pathlib import Path
+
+    from symhyd.paths import output_folder
+
+    with output_folder(Path(str(args.out).rstrip("/") or ".").parent, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     from symhyd.codegen.fmu import build_fmu
     from symhyd.paths import output_file
 
@@ -68,15 +78,18 @@ def run(args) -> int:
     # The model parses and checks the text (its parameter names and units).
     theta = args.theta or None
     part = out.with_name(out.name + ".part")  # build_fmu's temporary file
+    from symhyd.validation import about
+
     try:
-        b = build_fmu(
-            out,
-            args.model,
-            fmi=args.fmi,
-            kind=args.kind,
-            representation=args.representation,
-            theta=theta,
-        )
+        with about("--theta"):
+            b = build_fmu(
+                out,
+                args.model,
+                fmi=args.fmi,
+                kind=args.kind,
+                representation=args.representation,
+                theta=theta,
+            )
     finally:
         # Nothing half-written stays behind (a failed build, SIGTERM).
         if part.exists():

@@ -270,6 +270,16 @@ def check_grid_size(args) -> None:
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new folder of --out behind."""
+    from pathlib import Path
+
+    from symhyd.paths import output_folder
+
+    with output_folder(Path(str(args.out).rstrip("/") or ".").parent, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     from symhyd.experiment.grid import make_grid
     from symhyd.experiment.sweep import (
         SweepSettings,
