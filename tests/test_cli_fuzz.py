@@ -38,7 +38,6 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, note, settings
-from hypothesis import seed as hseed
 from hypothesis import strategies as st
 from hypothesis.database import DirectoryBasedExampleDatabase
 
@@ -381,7 +380,6 @@ def _fuzz(runner, assets, examples: int, timeout: float):
     stats: Counter = Counter()
     t0 = time.monotonic()
 
-    @hseed(seed)
     @settings(
         max_examples=examples,
         deadline=None,
@@ -408,9 +406,16 @@ def _fuzz(runner, assets, examples: int, timeout: float):
             if not os.access(work, os.W_OK):
                 work.chmod(0o755)
 
+    # The run's randomness from ``seed`` without @seed, which would switch the example
+    # database off (and with it the replay of saved failures).
+    import hypothesis.core as hcore
+
+    previous = hcore.threadlocal._hypothesis_global_random
+    hcore.threadlocal._hypothesis_global_random = random.Random(seed)
     try:
         fuzz()
     finally:
+        hcore.threadlocal._hypothesis_global_random = previous
         summary = ", ".join(f"{k} {v}" for k, v in sorted(stats.items()))
         print(
             f"\ncli fuzz: {stats['runs']} runs of {examples} examples, seed {seed} "
