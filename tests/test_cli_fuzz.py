@@ -373,7 +373,7 @@ def check_run(res: dict, argv: list[str], before: dict, after: dict, err: str) -
         assert not new, f"a refused run left {new}"
 
 
-def _fuzz(runner, assets, examples: int, timeout: float):
+def _fuzz(runner, assets, examples: int, timeout: float, capsys):
     seed = int(os.environ.get("SYMHYD_FUZZ_SEED", random.randrange(2**32)))
     examples = int(os.environ.get("SYMHYD_FUZZ_EXAMPLES", examples))
     commands = _commands()
@@ -417,21 +417,21 @@ def _fuzz(runner, assets, examples: int, timeout: float):
     finally:
         hcore.threadlocal._hypothesis_global_random = previous
         summary = ", ".join(f"{k} {v}" for k, v in sorted(stats.items()))
-        print(
-            f"\ncli fuzz: {stats['runs']} runs of {examples} examples, seed {seed} "
-            f"(SYMHYD_FUZZ_SEED={seed} replays it), {time.monotonic() - t0:.0f} s; {summary}",
-            file=sys.__stderr__,
-            flush=True,
-        )
+        with capsys.disabled():  # shown in every run, not only on failure
+            print(
+                f"\ncli fuzz: {stats['runs']} runs of {examples} examples, seed {seed} "
+                f"(SYMHYD_FUZZ_SEED={seed} replays it), {time.monotonic() - t0:.0f} s; {summary}",
+                flush=True,
+            )
 
 
-def test_cli_fuzz(runner, assets):
-    _fuzz(runner, assets, DEFAULT_EXAMPLES, TIMEOUT_S)
+def test_cli_fuzz(runner, assets, capsys):
+    _fuzz(runner, assets, DEFAULT_EXAMPLES, TIMEOUT_S, capsys)
 
 
 @pytest.mark.slow
-def test_cli_fuzz_long(runner, assets):
-    _fuzz(runner, assets, SLOW_EXAMPLES, 2 * TIMEOUT_S)
+def test_cli_fuzz_long(runner, assets, capsys):
+    _fuzz(runner, assets, SLOW_EXAMPLES, 2 * TIMEOUT_S, capsys)
 
 
 def test_runner_enforces_the_contract(runner, assets, tmp_path):
