@@ -9,6 +9,8 @@ from symhyd.commands.model_option import add_model_option
 
 
 def add_parser(subparsers) -> None:
+    from symhyd.cli_options import OPTIONS
+
     p = subparsers.add_parser(
         "codegen",
         help="generate C (casadi) and pure-numpy code from a sympy model",
@@ -23,7 +25,7 @@ def add_parser(subparsers) -> None:
     add_model_option(p)
     p.add_argument(
         "--out",
-        type=Path,
+        type=OPTIONS["codegen"]["--out"],
         default=None,
         metavar="DIR",
         help="output folder (default: the repository's generated/ for the cylinder; "
@@ -53,7 +55,7 @@ def run(args) -> int:
     prefix = c_prefix(model)
     if args.out is None and args.model not in (None, DEFAULT):
         raise ParameterError(f"--out: give the output folder for model {model.name!r}")
-    out = args.out if args.out is not None else default_generated_dir()
+    out = Path(args.out) if args.out is not None else default_generated_dir()
     if out.exists() and not out.is_dir():
         raise ParameterError(f"--out {out} is not a folder")
     if args.check:

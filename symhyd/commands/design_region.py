@@ -36,7 +36,10 @@ examples:
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
+    from symhyd.cli_options import OPTIONS
     from symhyd.design.region import DEFAULT_BISECTIONS, DEFAULT_CONFIRM
+
+    o = OPTIONS["design-region"]
 
     p = sub.add_parser(
         "design-region",
@@ -44,7 +47,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--results", required=True, metavar="FILE.nc", help="sweep file")
+    p.add_argument(
+        "--results", type=o["--results"], required=True, metavar="FILE.nc", help="sweep file"
+    )
     t = p.add_argument_group("target")
     t.add_argument(
         "--exists",
@@ -60,29 +65,37 @@ def add_parser(sub) -> argparse.ArgumentParser:
         metavar="OUT=MIN@FLO:FHI",
         help="FIT of OUT (p_plus, p_minus, force, s) >= MIN %% at every f* in [FLO, FHI]",
     )
-    t.add_argument("--target", metavar="FILE.toml", help="requirements as a TOML file")
+    t.add_argument(
+        "--target", type=o["--target"], metavar="FILE.toml", help="requirements as a TOML file"
+    )
     p.add_argument(
         "--fix",
+        type=o["--fix"],
         metavar="NAME=VALUE,...",
         help="parameters you fix [SI]; a bare NAME takes its value from --theta",
     )
     p.add_argument(
-        "--theta", metavar="NAME=VALUE,...", help="your current cylinder [SI] (marked, checked)"
+        "--theta",
+        type=o["--theta"],
+        metavar="NAME=VALUE,...",
+        help="your current cylinder [SI] (marked, checked)",
     )
     p.add_argument(
         "--confirm",
-        type=int,
+        type=o["--confirm"],
         default=DEFAULT_CONFIRM,
         help=f"boundary crossings to confirm by direct simulation (default {DEFAULT_CONFIRM})",
     )
     p.add_argument(
         "--bisections",
-        type=int,
+        type=o["--bisections"],
         default=DEFAULT_BISECTIONS,
         help=f"direct simulations locating the boundary on each confirmed edge (default {DEFAULT_BISECTIONS})",
     )
     add_model_option(p, default=DEFAULT, what="the model of the map")
-    p.add_argument("--out", metavar="DIR", help="write design_region.json and .png/.pdf here")
+    p.add_argument(
+        "--out", type=o["--out"], metavar="DIR", help="write design_region.json and .png/.pdf here"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
     return p
@@ -94,7 +107,12 @@ def _target(args):
     reqs = [parse_requirement("exists", s) for s in args.exists]
     reqs += [parse_requirement("fit", s) for s in args.fit]
     if args.target:
-        reqs += list(Target.from_toml(args.target).requirements)
+        from symhyd.errors import ParameterError
+
+        try:
+            reqs += list(Target.from_toml(args.target).requirements)
+        except ParameterError as exc:
+            raise ParameterError(f"--target: {exc}") from None
     return Target(tuple(reqs))
 
 
@@ -123,24 +141,44 @@ def _fixed(args, theta):
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new, empty --out folder behind."""
+    from symhyd.paths import output_folder
+
+    with output_folder(args.out or None, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     import json
     from pathlib import Path
 
     from symhyd.design.map_model import parse_assignments
     from symhyd.design.region import design_region
 
-    target = _target(args)
+    if args.results:  # read before any work, and named by its option
+        from symhyd.experiment.store import open_results
+
+        open_results(args.results, "--results").close()
+    from symhyd.validation import about
+
+    with about("--exists/--fit"):
+        target = _target(args)
     theta = parse_assignments(args.theta, "--theta") if args.theta else None
     fixed = _fixed(args, theta)
-    res = design_region(
-        args.results,
-        target,
-        fixed=fixed,
-        theta=theta,
-        confirm=args.confirm,
-        bisections=args.bisections,
-        model=args.model,
-    )
+    if args.out:
+        from symhyd.paths import writable_dir
+
+        writable_dir(args.out, "--out")  # before the simulations, not after
+    with about("--exists/--fit/--fix/--theta"):
+        res = design_region(
+            args.results,
+            target,
+            fixed=fixed,
+            theta=theta,
+            confirm=args.confirm,
+            bisections=args.bisections,
+            model=args.model,
+        )
     d = res.as_dict()
     if args.out:
         from symhyd.report.region_figure import region_figure
@@ -148,7 +186,9 @@ def run(args) -> int:
         out = Path(args.out)
         figs = region_figure(res, out)
         d["files"] = [str(out / "design_region.json"), *map(str, figs)]
-        (out / "design_region.json").write_text(json.dumps(d, indent=2))
+        from symhyd.paths import write_text_atomic
+
+        write_text_atomic(out / "design_region.json", json.dumps(d, indent=2))
     if args.json:
         print(json.dumps(d, indent=2))
     else:

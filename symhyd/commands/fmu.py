@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from symhyd.commands.model_option import add_model_option
 from symhyd.models import DEFAULT
@@ -25,8 +24,11 @@ without an input signal from the importer. A model without inputs exports too.
 
 
 def add_parser(sub) -> None:
+    from symhyd.cli_options import OPTIONS
     from symhyd.codegen.fmu.description import KINDS
     from symhyd.codegen.fmu.layout import REPRESENTATIONS
+
+    o = OPTIONS["fmu"]
 
     p = sub.add_parser(
         "fmu",
@@ -48,30 +50,57 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--theta",
+        type=o["--theta"],
         default=None,
         metavar="THETA",
         help="parameter start values with units, e.g. 'L=75 mm,b=5300 bar' (the others keep "
         "the card's nominal values: Figure 2 for the cylinder), or one SI number per parameter "
         "in order; required for a parameter without a nominal value",
     )
-    p.add_argument("--out", type=Path, required=True, metavar="FILE.fmu", help="FMU to write")
+    p.add_argument("--out", type=o["--out"], required=True, metavar="FILE.fmu", help="FMU to write")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing --out that is not an FMU (a NetCDF file, notes, ...)",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from symhyd.codegen.fmu import build_fmu
+    """Run the command; a failed run leaves no new folder of --out behind."""
+    from pathlib import Path
 
+    from symhyd.paths import output_folder
+
+    with output_folder(Path(str(args.out).rstrip("/") or ".").parent, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
+    from symhyd.codegen.fmu import build_fmu
+    from symhyd.paths import output_file
+
+    out = output_file(args.out, "--out", "fmu", force=args.force, example="model.fmu")
     # The model parses and checks the text (its parameter names and units).
     theta = args.theta or None
-    b = build_fmu(
-        args.out,
-        args.model,
-        fmi=args.fmi,
-        kind=args.kind,
-        representation=args.representation,
-        theta=theta,
-    )
+    part = out.with_name(out.name + ".part")  # build_fmu's temporary file
+    from symhyd.validation import about
+
+    try:
+        with about("--theta"):
+            b = build_fmu(
+                out,
+                args.model,
+                fmi=args.fmi,
+                kind=args.kind,
+                representation=args.representation,
+                theta=theta,
+            )
+    finally:
+        # Nothing half-written stays behind (a failed build, SIGTERM).
+        if part.exists():
+            part.unlink()
     summary = {
         "path": str(b.path),
         "fmi_version": f"{b.fmi_version}.0",

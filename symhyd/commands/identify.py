@@ -32,7 +32,10 @@ Examples:
 
 
 def add_parser(sub) -> None:
+    from symhyd.cli_options import OPTIONS
     from symhyd.identification.fit import DEFAULT_SAMPLES_PER_INTERVAL, DEFAULT_STARTS
+
+    o = OPTIONS["identify"]
 
     p = sub.add_parser(
         "identify",
@@ -40,26 +43,43 @@ def add_parser(sub) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--data", required=True, help="CSV (header t,u,...) or NetCDF file")
+    p.add_argument(
+        "--data", type=o["--data"], required=True, help="CSV (header t,u,...) or NetCDF file"
+    )
     add_model_option(p, default=DEFAULT)
-    p.add_argument("--fix", default=None, help="known parameters NAME=VALUE,... (SI)")
-    p.add_argument("--guess", default=None, help="first guess NAME=VALUE,... (SI)")
     p.add_argument(
-        "--outputs", default=None, help="outputs to fit, e.g. s,p_plus,p_minus (default: all)"
+        "--fix", type=o["--fix"], default=None, help="known parameters NAME=VALUE,... (SI)"
     )
     p.add_argument(
-        "--sigma", default=None, help="noise std per output NAME=VALUE,... (default: estimated)"
+        "--guess", type=o["--guess"], default=None, help="first guess NAME=VALUE,... (SI)"
     )
-    p.add_argument("--starts", type=int, default=DEFAULT_STARTS, help="number of starts")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random starts")
+    p.add_argument(
+        "--outputs",
+        type=o["--outputs"],
+        default=None,
+        help="outputs to fit, e.g. s,p_plus,p_minus (default: all)",
+    )
+    p.add_argument(
+        "--sigma",
+        type=o["--sigma"],
+        default=None,
+        help="noise std per output NAME=VALUE,... (default: estimated)",
+    )
+    p.add_argument("--starts", type=o["--starts"], default=DEFAULT_STARTS, help="number of starts")
+    p.add_argument("--seed", type=o["--seed"], default=0, help="seed of the random starts")
     p.add_argument(
         "--samples-per-interval",
-        type=int,
+        type=o["--samples-per-interval"],
         default=DEFAULT_SAMPLES_PER_INTERVAL,
         help="samples per shooting interval",
     )
     p.add_argument("--locate", action="store_true", help="also place the result on the map")
-    p.add_argument("--out", default=None, help="directory for identify.json, fit.png, fitted.csv")
+    p.add_argument(
+        "--out",
+        type=o["--out"],
+        default=None,
+        help="directory for identify.json, fit.png, fitted.csv",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=run)
@@ -82,6 +102,14 @@ def split_names(text: str | None) -> list[str] | None:
 
 
 def run(args) -> int:
+    """Run the command; a failed run leaves no new, empty --out folder behind."""
+    from symhyd.paths import output_folder
+
+    with output_folder(args.out or None, "--out"):
+        return _run(args)
+
+
+def _run(args) -> int:
     from pathlib import Path
 
     import numpy as np
@@ -94,7 +122,13 @@ def run(args) -> int:
     say = progress_printer(args.quiet)
     adapter = adapter_for(args.model)
     outputs = split_names(args.outputs)
-    data = load_data(args.data, outputs, model=adapter)
+    try:
+        data = load_data(args.data, outputs, model=adapter)
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"--data {args.data!r} is not UTF-8 text (byte {exc.start}: "
+            f"{exc.object[exc.start : exc.start + 1]!r}); give a UTF-8 CSV or a NetCDF file"
+        ) from None
     out = None
     if args.out is not None:
         out = Path(args.out)
@@ -119,21 +153,25 @@ def run(args) -> int:
         res.locate = locate(res.theta_point(), model=adapter, progress=say)
     if out is not None:
         from symhyd.identification.plot import plot_fit
+        from symhyd.paths import atomic_write, write_text_atomic
 
-        (out / "identify.json").write_text(res.to_json(indent=2) + "\n")
-        plot_fit(res, out / "fit.png")
+        # Each file complete or absent (temp file, then rename).
+        write_text_atomic(out / "identify.json", res.to_json(indent=2) + "\n")
+        with atomic_write(out / "fit.png") as tmp:
+            plot_fit(res, tmp)
         cols = (
             ["t", "u"]
             + [f"{k}_measured" for k in res.outputs]
             + [f"{k}_fitted" for k in res.outputs]
         )
-        np.savetxt(
-            out / "fitted.csv",
-            np.column_stack([res.t, res.u, res.y_measured, res.y_fitted]),
-            delimiter=",",
-            header=",".join(cols),
-            comments="",
-        )
+        with atomic_write(out / "fitted.csv") as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack([res.t, res.u, res.y_measured, res.y_fitted]),
+                delimiter=",",
+                header=",".join(cols),
+                comments="",
+            )
         say(f"identify: wrote {out / 'identify.json'}, {out / 'fit.png'}, {out / 'fitted.csv'}")
     if args.json:
         print(res.to_json())
