@@ -51,7 +51,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         prog="symhyd",
         description=(
             "Symbolic modeling, structure-preserving nondimensionalization (D*, A*, P*) "
-            "and code generation for the nominal hydraulic cylinder."
+            "and code generation of port-Hamiltonian models: the paper's hydraulic cylinder "
+            "and any model you declare (--model FILE.py:NAME)."
         ),
     )
     parser.add_argument("--version", action="version", version=_version())

@@ -289,16 +289,20 @@ def test_cli_defaults_are_the_dataclass_defaults():
         ref.C,
         ref.small_M,
     )
+    from symhyd.models import get_card
+
     a = build_parser().parse_args(["sweep"])
-    assert (a.amplitude, a.periods, a.boundary) == (
-        SweepSettings().amplitude,
-        SweepSettings().periods,
-        DEFAULT_BOUNDARY,
-    )
+    # sweep's A_u* defaults to the model card's: the paper's 0.01 for the cylinder.
+    assert a.amplitude is None and get_card("cylinder").amplitude == SweepSettings().amplitude
+    assert (a.periods, a.boundary) == (SweepSettings().periods, DEFAULT_BOUNDARY)
     p = build_parser().parse_args(
         ["point", "--dstar", "1", "--astar", "0.9", "--pstar", "0.03", "--freq", "1"]
     )
-    assert (p.amplitude, p.periods, p.boundary) == (a.amplitude, a.periods, a.boundary)
+    assert (p.amplitude, p.periods, p.boundary) == (
+        SweepSettings().amplitude,
+        a.periods,
+        a.boundary,
+    )
 
 
 # ---- issue 26: the option descriptions ---------------------------------------------------

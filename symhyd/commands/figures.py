@@ -95,9 +95,12 @@ def _run(args) -> int:
     check_dpi(args.dpi)
     from symhyd.report.group_figures import is_group_sweep, write_group_figures
 
-    if args.results.is_file() and is_group_sweep(args.results):
-        writable_dir(args.out, "--out")
-        paths = write_group_figures(args.results, args.out, dpi=args.dpi)
+    from pathlib import Path
+
+    results = Path(args.results)
+    if results.is_file() and is_group_sweep(results):
+        out = writable_dir(args.out, "--out")
+        paths = write_group_figures(results, out, dpi=args.dpi)
         print("groups: " + ", ".join(str(p) for p in paths))
         return 0
     ds = open_results(args.results, "--results")
