@@ -93,9 +93,9 @@ def _run(args) -> int:
     from symhyd.report.render import write_figures
 
     check_dpi(args.dpi)
-    from symhyd.report.group_figures import is_group_sweep, write_group_figures
-
     from pathlib import Path
+
+    from symhyd.report.group_figures import is_group_sweep, write_group_figures
 
     results = Path(args.results)
     if results.is_file() and is_group_sweep(results):
