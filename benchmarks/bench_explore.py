@@ -83,7 +83,7 @@ def _wait(pred, timeout, what):
 
 def c_experiment_ms(D, A, P, f, repeats) -> float:
     """The bare C experiment at one point [ms]: minimum of ``repeats`` C clocks."""
-    from symhyd.experiment.point import compiled_chunk
+    from symhyd.experiment.compiled_points import compiled_chunk
 
     best = float("inf")
     for _ in range(repeats):

@@ -31,6 +31,7 @@ PAPER_SPECIFIC = {
     "design/settings.py",
     "design/workflow.py",
     "experiment/chunk.py",
+    "experiment/compiled_points.py",
     "experiment/point.py",
     "explore/app.py",  # the explorer serves the paper's D*A*P* map first
     "explore/forms.py",

@@ -139,7 +139,7 @@ _COMPILED_OPTIONS = (
 
 def _run_chunk_compiled(kwargs: dict, tasks: Sequence[tuple]) -> ChunkRecords:
     # Columns straight from the chunk's arrays: no result object or dict per point.
-    from symhyd.experiment.point import compiled_chunk
+    from symhyd.experiment.compiled_points import compiled_chunk
     from symhyd.numeric.fit import FIT_KEYS
 
     c0 = time.process_time()

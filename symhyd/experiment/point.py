@@ -25,15 +25,15 @@ once and cached), so a sweep can call it thousands of times per process.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 import warnings
-from dataclasses import asdict, dataclass, field
 from functools import cache
 
 import numpy as np
 
+from symhyd.experiment.compiled_points import run_points_compiled
+from symhyd.experiment.point_result import PointResult
 from symhyd.experiment.settings import (
     DEFAULT_AMPLITUDE,
     DEFAULT_BACKEND,
@@ -44,27 +44,19 @@ from symhyd.experiment.settings import (
 
 # The experiment's inputs (re-exported: run_point's public API).
 from symhyd.experiment.setup import (
-    _reject_bools,
     check_time_grid,
     test_setup,
 )
 from symhyd.models.hydraulic_cylinder.parameters import (
     FIGURE2_THETA,
     ParameterError,
-    validate_groups,
 )
 
 # The defaults without the simulator: a warm compiled run imports no sympy.
 from symhyd.numeric.defaults import (
     DEFAULT_ATOL,
     DEFAULT_BOUNDARY_TOL,
-    DEFAULT_ESCAPE_RTOL,
-    DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
-    boundary_eps,
-)
-from symhyd.numeric.defaults import (
-    check_positive as _check_positive,
 )
 from symhyd.numeric.fit import FIT_KEYS, fit_linear_outputs
 
@@ -81,73 +73,6 @@ __all__ = [
     "DEFAULT_BOUNDARY",
     "check_time_grid",
 ]
-
-
-@dataclass
-class PointResult:
-    """Result of the experiment at one point (all times nondimensional, t*).
-
-    Attributes
-    ----------
-    Dstar, Astar, Pstar, freq : float
-        The point and the input frequency f*.
-    exists : bool
-        Numerical existence on [0, 5/f*].
-    escape_time : float or None
-        t*_e, root-found; None if the state stays in Ω.
-    escape_reason : str or None
-        Face crossed (``s_upper``, ``s_lower``, ``p_plus_low``, ...), None if none.
-    fit : dict
-        FIT [%] of ``p_plus``, ``p_minus``, ``force``, ``s`` over [0, T_e] (None if
-        undefined: a constant nominal output).
-    steps, rhs_evals : int
-        Integrator steps and right-hand-side evaluations of the nominal model.
-    wall_time : float
-        Wall-clock time of the experiment [s].
-    status, message : str
-        The simulator's status and message.
-    representation, boundary : str
-        How it was computed.
-    n_fit : int
-        Grid points in the FIT sums; ``fit_step`` is the grid step [t*].
-    """
-
-    Dstar: float
-    Astar: float
-    Pstar: float
-    freq: float
-    exists: bool
-    escape_time: float | None
-    escape_reason: str | None
-    fit: dict
-    steps: int
-    rhs_evals: int
-    wall_time: float
-    status: str = ""
-    message: str = ""
-    representation: str = "nondimensional"
-    boundary: str = "closed"
-    n_fit: int = 0
-    fit_step: float = 0.0
-    timings: dict = field(default_factory=dict)
-
-    def as_dict(self) -> dict:
-        """Plain-Python dict (JSON-ready: NaN FITs become None)."""
-        d = asdict(self)
-        d["fit"] = {k: _none_if_nan(v) for k, v in self.fit.items()}
-        return d
-
-    def to_json(self, **kwargs) -> str:
-        """One JSON object with at least exists, escape_time, escape_reason, fit, steps,
-        rhs_evals."""
-        return json.dumps(self.as_dict(), allow_nan=False, **kwargs)
-
-
-def _none_if_nan(v):
-    if v is None:
-        return None
-    v = float(v)
-    return None if math.isnan(v) else v
 
 
 def _run(
@@ -449,127 +374,6 @@ def uses_compiled_experiment(
     if method is None and backend == "casadi":
         method = default_point_method()
     return method == "rosenbrock" and representation in REPRESENTATIONS and backend == "casadi"
-
-
-def run_points_compiled(points, **options) -> list[PointResult]:
-    """:func:`run_point` (compiled path) at every (D*, A*, P*, f*) of ``points``, in one C call.
-
-    :func:`symhyd.experiment.chunk.run_chunk` runs the chunk; each point's result is
-    the one :func:`run_point` gives alone (the C loop runs the points independently).
-    ``wall_time`` of a point: its experiment clocked in C plus an equal share of the
-    call's Python (validation, set-up, result objects), so the chunk's wall time is
-    the sum over its points. Options (``amplitude``, ``periods``, ``rtol``, ``atol``,
-    ``boundary``, ``boundary_tol``, ``fit_step``, ``representation``, ``base_theta``)
-    as :func:`run_point`; :func:`compiled_chunk` holds their defaults.
-    """
-    run = compiled_chunk(points, **options)
-    r, walls = run.result, run.wall_time
-    reasons = r.escape_reasons()
-    out = []
-    for i, (D, A, P, f) in enumerate(r.points.tolist()):
-        te = r.escape_time[i]
-        wall = float(walls[i])
-        out.append(
-            PointResult(
-                Dstar=float(D),
-                Astar=float(A),
-                Pstar=float(P),
-                freq=float(f),
-                exists=bool(r.exists[i]),
-                escape_time=None if math.isnan(te) else float(te),
-                escape_reason=reasons[i] or None,
-                fit=r.fit_dict(i),
-                steps=int(r.steps[i]),
-                rhs_evals=int(r.rhs_evals[i]),
-                wall_time=wall,
-                status=r.status_name(i),
-                message=r.messages[i],
-                representation=run.representation,
-                boundary=run.boundary,
-                n_fit=int(r.n_fit[i]),
-                fit_step=float(r.fit_step[i]),
-                timings={"experiment": wall},
-            )
-        )
-    return out
-
-
-@dataclass(frozen=True)
-class CompiledChunk:
-    """The result of :func:`compiled_chunk`.
-
-    Attributes
-    ----------
-    result : ChunkResult
-        :func:`symhyd.experiment.chunk.run_chunk`'s arrays, one entry a point.
-    wall_time : ndarray
-        [s] per point: its experiment clocked in C plus an equal share of the call's
-        Python (validation, set-up).
-    boundary, representation : str
-        The conventions the chunk ran with (defaults resolved).
-    """
-
-    result: object
-    wall_time: np.ndarray
-    boundary: str
-    representation: str
-
-
-def compiled_chunk(
-    points,
-    *,
-    amplitude=DEFAULT_AMPLITUDE,
-    periods=DEFAULT_PERIODS,
-    rtol=None,
-    atol=None,
-    boundary=None,
-    boundary_tol=None,
-    fit_step=None,
-    representation="nondimensional",
-    base_theta=FIGURE2_THETA,
-):
-    """The chunk of :func:`run_points_compiled` as arrays: no result object per point.
-
-    Returns
-    -------
-    CompiledChunk
-    """
-    from symhyd.experiment.chunk import run_chunk
-
-    t_start = time.perf_counter()
-    from symhyd.numeric import fit as _fit  # (the parameter fit_step shadows the function)
-
-    amp = _check_positive("amplitude", amplitude)
-    per = _check_positive("periods", periods)
-    h = None if fit_step is None else _check_positive("fit_step", fit_step)
-    pts = []
-    for Dstar, Astar, Pstar, freq in points:
-        _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
-        D, A, P = validate_groups(Dstar, Astar, Pstar)
-        f = _check_positive("freq (f*)", freq)
-        # The C loop streams the grid, but its length still bounds the run time: same limit.
-        check_time_grid(per / f / (_fit.fit_step(f) if h is None else h))
-        pts.append((D, A, P, f))
-    boundary = "closed" if boundary is None else boundary
-    tol = _check_positive(
-        "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
-    )
-    r = run_chunk(
-        pts,
-        amplitude=amp,
-        periods=per,
-        rtol=_check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0),
-        atol=_check_positive("atol", DEFAULT_ATOL if atol is None else atol),
-        boundary_eps=boundary_eps(boundary, tol),
-        escape_rtol=DEFAULT_ESCAPE_RTOL,
-        max_steps=DEFAULT_MAX_STEPS,
-        step=h,
-        representation=representation,
-        base_theta=base_theta,
-    )
-    in_c = np.nan_to_num(r.c_seconds, nan=0.0)
-    share = max(time.perf_counter() - t_start - float(in_c.sum()), 0.0) / max(len(pts), 1)
-    return CompiledChunk(r, in_c + share, boundary, representation)
 
 
 def time_responses(Dstar, Astar, Pstar, freq, **options) -> dict:

@@ -225,7 +225,7 @@ class Experiment:
         if Astar is None and Pstar is None and freq is None:
             Dstar, Astar, Pstar, freq = Dstar
         if self.representation != "nondimensional":
-            from symhyd.experiment.point import run_points_compiled
+            from symhyd.experiment.compiled_points import run_points_compiled
 
             return run_points_compiled([(Dstar, Astar, Pstar, freq)], **self._options)[0]
         _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
@@ -272,7 +272,7 @@ class Experiment:
                 f"{self.method_name} failed: {self.failures.get(status, status)} at normalized "
                 f"time tau = {res0:.9g} (last output time reached: t = {t_last:.9g})"
             )
-        from symhyd.experiment.point import PointResult
+        from symhyd.experiment.point_result import PointResult
 
         wall = time.perf_counter() - t_start
         return PointResult(

@@ -1,0 +1,150 @@
+"""The paper's experiment at many points in one C call: :func:`run_points_compiled`.
+
+:func:`symhyd.experiment.chunk.run_chunk` runs the chunk; each point's result is the one
+:func:`symhyd.experiment.point.run_point` gives alone.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from symhyd.experiment.point_result import PointResult
+from symhyd.experiment.settings import DEFAULT_AMPLITUDE, DEFAULT_PERIODS
+from symhyd.experiment.setup import _reject_bools, check_time_grid
+from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA, validate_groups
+from symhyd.numeric.defaults import (
+    DEFAULT_ATOL,
+    DEFAULT_BOUNDARY_TOL,
+    DEFAULT_ESCAPE_RTOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    boundary_eps,
+)
+from symhyd.numeric.defaults import check_positive as _check_positive
+
+__all__ = ["CompiledChunk", "compiled_chunk", "run_points_compiled"]
+
+
+def run_points_compiled(points, **options) -> list[PointResult]:
+    """:func:`run_point` (compiled path) at every (D*, A*, P*, f*) of ``points``, in one C call.
+
+    :func:`symhyd.experiment.chunk.run_chunk` runs the chunk; each point's result is
+    the one :func:`run_point` gives alone (the C loop runs the points independently).
+    ``wall_time`` of a point: its experiment clocked in C plus an equal share of the
+    call's Python (validation, set-up, result objects), so the chunk's wall time is
+    the sum over its points. Options (``amplitude``, ``periods``, ``rtol``, ``atol``,
+    ``boundary``, ``boundary_tol``, ``fit_step``, ``representation``, ``base_theta``)
+    as :func:`run_point`; :func:`compiled_chunk` holds their defaults.
+    """
+    run = compiled_chunk(points, **options)
+    r, walls = run.result, run.wall_time
+    reasons = r.escape_reasons()
+    out = []
+    for i, (D, A, P, f) in enumerate(r.points.tolist()):
+        te = r.escape_time[i]
+        wall = float(walls[i])
+        out.append(
+            PointResult(
+                Dstar=float(D),
+                Astar=float(A),
+                Pstar=float(P),
+                freq=float(f),
+                exists=bool(r.exists[i]),
+                escape_time=None if math.isnan(te) else float(te),
+                escape_reason=reasons[i] or None,
+                fit=r.fit_dict(i),
+                steps=int(r.steps[i]),
+                rhs_evals=int(r.rhs_evals[i]),
+                wall_time=wall,
+                status=r.status_name(i),
+                message=r.messages[i],
+                representation=run.representation,
+                boundary=run.boundary,
+                n_fit=int(r.n_fit[i]),
+                fit_step=float(r.fit_step[i]),
+                timings={"experiment": wall},
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class CompiledChunk:
+    """The result of :func:`compiled_chunk`.
+
+    Attributes
+    ----------
+    result : ChunkResult
+        :func:`symhyd.experiment.chunk.run_chunk`'s arrays, one entry a point.
+    wall_time : ndarray
+        [s] per point: its experiment clocked in C plus an equal share of the call's
+        Python (validation, set-up).
+    boundary, representation : str
+        The conventions the chunk ran with (defaults resolved).
+    """
+
+    result: object
+    wall_time: np.ndarray
+    boundary: str
+    representation: str
+
+
+def compiled_chunk(
+    points,
+    *,
+    amplitude=DEFAULT_AMPLITUDE,
+    periods=DEFAULT_PERIODS,
+    rtol=None,
+    atol=None,
+    boundary=None,
+    boundary_tol=None,
+    fit_step=None,
+    representation="nondimensional",
+    base_theta=FIGURE2_THETA,
+):
+    """The chunk of :func:`run_points_compiled` as arrays: no result object per point.
+
+    Returns
+    -------
+    CompiledChunk
+    """
+    from symhyd.experiment.chunk import run_chunk
+
+    t_start = time.perf_counter()
+    from symhyd.numeric import fit as _fit  # (the parameter fit_step shadows the function)
+
+    amp = _check_positive("amplitude", amplitude)
+    per = _check_positive("periods", periods)
+    h = None if fit_step is None else _check_positive("fit_step", fit_step)
+    pts = []
+    for Dstar, Astar, Pstar, freq in points:
+        _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
+        D, A, P = validate_groups(Dstar, Astar, Pstar)
+        f = _check_positive("freq (f*)", freq)
+        # The C loop streams the grid, but its length still bounds the run time: same limit.
+        check_time_grid(per / f / (_fit.fit_step(f) if h is None else h))
+        pts.append((D, A, P, f))
+    boundary = "closed" if boundary is None else boundary
+    tol = _check_positive(
+        "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
+    )
+    r = run_chunk(
+        pts,
+        amplitude=amp,
+        periods=per,
+        rtol=_check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0),
+        atol=_check_positive("atol", DEFAULT_ATOL if atol is None else atol),
+        boundary_eps=boundary_eps(boundary, tol),
+        escape_rtol=DEFAULT_ESCAPE_RTOL,
+        max_steps=DEFAULT_MAX_STEPS,
+        step=h,
+        representation=representation,
+        base_theta=base_theta,
+    )
+    in_c = np.nan_to_num(r.c_seconds, nan=0.0)
+    share = max(time.perf_counter() - t_start - float(in_c.sum()), 0.0) / max(len(pts), 1)
+    return CompiledChunk(r, in_c + share, boundary, representation)
