@@ -189,30 +189,27 @@ def table_one_stem(out: Path) -> Path:
     return out.with_name(f"{out.stem}-table1")
 
 
-def _run_variant(args, grid) -> int:
-    # A library variant (issue 10): run_variant_point at every point through
-    # symhyd.experiment.variant_sweep (local workers, checkpoints, resume; no Dask and no
-    # Table I on this path: the variants run in the nondimensional groups only).
+def _check_local_nondimensional(args, what: str) -> None:
+    """The card sweeps run on local workers in the nondimensional groups only."""
     from symhyd.errors import ParameterError
-    from symhyd.experiment.store import checkpoint_dir
-    from symhyd.experiment.sweep import _progress
-    from symhyd.experiment.variant_sweep import run_variant_sweep
-    from symhyd.experiment.variants import parse_group_axis, parse_groups
 
     if args.scheduler:
         raise ParameterError(
-            "--scheduler is not available with --model/--axis/--group: library variants run "
-            "on local workers (--workers)"
+            f"--scheduler is not available with {what}: its sweep runs on local workers (--workers)"
         )
     if args.representation != "nondimensional":
         raise ParameterError(
-            f"--representation {args.representation} is not available with --model/--axis/"
-            f"--group: library variants run in the nondimensional groups (allowed: "
-            f"nondimensional)"
+            f"--representation {args.representation} is not available with {what}: it runs "
+            "in the nondimensional groups (allowed: nondimensional)"
         )
-    axes = dict(parse_group_axis(a) for a in args.axis or ())
-    coords = grid.coords()
-    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+
+
+def _run_card_sweep(args, runner, *positional, **keywords):
+    """``runner(*positional, **keywords)`` with the command line's common options, a progress
+    bar, and the resume hint on an interruption (the variants' and a user model's sweeps)."""
+    from symhyd.experiment.store import checkpoint_dir
+    from symhyd.experiment.sweep import _progress
+
     bar = None
 
     def progress(done, total):
@@ -222,13 +219,11 @@ def _run_variant(args, grid) -> int:
         bar.update(done - bar.n)
 
     try:
-        sw = run_variant_sweep(
-            args.model or "cylinder",
-            *(coords[a] for a in ("Dstar", "Astar", "Pstar", "freq")),
-            group_axes=axes,
-            groups=parse_groups(args.group),
+        return runner(
+            *positional,
+            **keywords,
             out=args.out,
-            workers=workers,
+            workers=args.workers if args.workers is not None else (os.cpu_count() or 1),
             resume=args.resume,
             chunk_size=args.chunk_size,
             progress=progress,
@@ -249,6 +244,26 @@ def _run_variant(args, grid) -> int:
     finally:
         if bar is not None:
             bar.close()
+
+
+def _run_variant(args, grid) -> int:
+    # A library variant (issue 10): run_variant_point at every point through
+    # symhyd.experiment.variant_sweep (local workers, checkpoints, resume; no Dask and no
+    # Table I on this path: the variants run in the nondimensional groups only).
+    from symhyd.experiment.variant_sweep import run_variant_sweep
+    from symhyd.experiment.variants import parse_group_axis, parse_groups
+
+    _check_local_nondimensional(args, "--model/--axis/--group")
+    axes = dict(parse_group_axis(a) for a in args.axis or ())
+    coords = grid.coords()
+    sw = _run_card_sweep(
+        args,
+        run_variant_sweep,
+        args.model or "cylinder",
+        *(coords[a] for a in ("Dstar", "Astar", "Pstar", "freq")),
+        group_axes=axes,
+        groups=parse_groups(args.group),
+    )
     print(
         f"{sw.model}: computed {sw.computed}, reused {sw.reused}, {sw.elapsed_s:.1f} s wall "
         f"({sw.executor}); existence at {int(sw.exists.sum())}/{sw.exists.size} points "
@@ -264,24 +279,11 @@ def _run_generic(args) -> int:
     from symhyd.experiment.generic_sweep import parse_axis, run_generic_sweep
     from symhyd.experiment.grid import parse_axis as parse_range
     from symhyd.experiment.grid import parse_frequencies
-    from symhyd.experiment.store import checkpoint_dir
-    from symhyd.experiment.sweep import _progress
-    from symhyd.models import get_card
     from symhyd.validation import name_value_pairs
 
-    if args.scheduler:
-        raise ParameterError(
-            "--scheduler is not available with --model FILE.py:NAME: its sweep runs on local "
-            "workers (--workers)"
-        )
-    if args.representation != "nondimensional":
-        raise ParameterError(
-            f"--representation {args.representation} is not available with --model "
-            "FILE.py:NAME: it runs in the nondimensional groups (allowed: nondimensional)"
-        )
+    _check_local_nondimensional(args, "--model FILE.py:NAME")
     if not args.freq:
         raise ParameterError("--freq: give the test frequencies f* > 0 of --model's experiment")
-    card = get_card(args.model)
     axes = {}
     for name, spec in (("D*", args.dstar), ("A*", args.astar), ("P*", args.pstar)):
         if spec is not None:  # the paper's axis options, for a model with these groups
@@ -294,42 +296,7 @@ def _run_generic(args) -> int:
             held[name] = float(value)
         except ValueError:
             raise ParameterError(f"group {name} must be a number, got {value!r}") from None
-    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
-    bar = None
-
-    def progress(done, total):
-        nonlocal bar
-        if bar is None:
-            bar = _progress(total, 0, not args.no_progress, f"sweep {card.name}")
-        bar.update(done - bar.n)
-
-    try:
-        sw = run_generic_sweep(
-            args.model,
-            axes,
-            held,
-            out=args.out,
-            workers=workers,
-            resume=args.resume,
-            chunk_size=args.chunk_size,
-            progress=progress,
-            amplitude=args.amplitude,
-            periods=args.periods,
-            rtol=args.rtol,
-            atol=args.atol,
-            boundary="open" if args.boundary == "paper" else (args.boundary or "closed"),
-            **({} if args.method is None else {"method": args.method}),
-        )
-    except KeyboardInterrupt:
-        print(
-            f"finished points are kept in {checkpoint_dir(args.out)}; "
-            "rerun the same command to resume",
-            file=sys.stderr,
-        )
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
+    sw = _run_card_sweep(args, run_generic_sweep, args.model, axes, held)
     held_txt = ", ".join(f"{sw.label(k)}={v:g}" for k, v in sw.held.items()) or "none"
     print(
         f"{sw.model}: axes {', '.join(sw.label(a) for a in sw.axes)}; computed {sw.computed}, "
