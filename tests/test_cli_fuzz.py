@@ -362,9 +362,9 @@ def check_run(
         assert len(lines) == 1, err
         assert lines[0].startswith(f"symhyd {cmd}: error: "), err
         # "infeasible design problem" names the binding constraints (the problem's options
-        # together). "unknown model" names no option yet: --model is being reworked elsewhere
-        # (--model FILE.py:NAME), so its message is left to that change.
-        named = r"--[a-zA-Z]|arguments are required|argument COMMAND|unknown model|model '|infeasible design problem"
+        # together); a model's own errors name the model; a positional argument is named by
+        # its metavar (explore's RESULTS.nc).
+        named = r"--[a-zA-Z]|arguments are required|argument COMMAND|unknown model|model '|infeasible design problem|RESULTS\.nc"
         assert re.search(named, lines[0]), err
     # Files that were there stay byte-identical, unless the run succeeded writing them as
     # its --out (another kind of file only with --force).

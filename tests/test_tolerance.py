@@ -176,9 +176,8 @@ def test_normal_distribution_is_truncated_at_k_sigma(k):
 
 
 def test_cli_unknown_model_and_bad_sigmas(capsys):
-    with pytest.raises(SystemExit) as info:  # --model is checked while the line is read
-        main(["tolerance", "--theta", THETA_ARG, "--rel", "0.1", "--model", "pump"])
-    assert info.value.code == 2
+    # --model is checked while the line is read; main() returns 2 for a refused value.
+    assert main(["tolerance", "--theta", THETA_ARG, "--rel", "0.1", "--model", "pump"]) == 2
     assert "unknown model 'pump'" in capsys.readouterr().err
     assert main(["tolerance", "--theta", THETA_ARG, "--rel", "0.1", "--sigmas", "0.5"]) == 2
     assert "--sigmas = 0.5" in capsys.readouterr().err
