@@ -187,7 +187,7 @@ class Simulator:
     --------
     >>> import numpy as np
     >>> from symhyd.models import get
-    >>> from symhyd.models.hydraulic_cylinder.parameters import theta_special
+    >>> from symhyd.paper import theta_special
     >>> from symhyd.numeric.signals import sine
     >>> from symhyd.numeric.simulator import Simulator
     >>> sim = Simulator(get("cylinder"), np.linspace(0.0, 50.0, 501))

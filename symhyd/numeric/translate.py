@@ -1,6 +1,6 @@
 """Translate sympy expressions into casadi SX expressions.
 
-This is the only bridge from the symbolic layer (:mod:`symhyd.models.hydraulic_cylinder.model`,
+This is the only bridge from the symbolic layer (a model's declaration,
 :mod:`symhyd.symbolic.linearization`) to the numeric layer: every casadi Function in symhyd is
 built from a sympy expression by :func:`to_casadi`; no equation is retyped.
 
