@@ -15,7 +15,6 @@ import json
 import math
 import os
 import random
-import shutil
 import socket
 import subprocess
 import sys
@@ -26,19 +25,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from headless_browser import start_chromium
 
 from symhyd.errors import ParameterError
 
 ROOT = Path(__file__).resolve().parents[1]
-FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-)
 #: Figure 2's cylinder as a user types it, with units (the paper's Figure 2 values).
 FIGURE2_WITH_UNITS = {
     "M": "14 kg",
@@ -135,26 +126,7 @@ def server(sweep_file):
 
 @pytest.fixture(scope="module")
 def browser():
-    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
-    driver_path = shutil.which("chromedriver")
-    if not (chromium and driver_path):
-        pytest.skip(
-            "no headless browser: install Debian's chromium and chromium-driver "
-            "(apt-get install chromium chromium-driver)"
-        )
-    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is missing")
-    from selenium.webdriver.chrome.options import Options
-    from selenium.webdriver.chrome.service import Service
-
-    opts = Options()
-    opts.binary_location = chromium
-    for flag in FLAGS:
-        opts.add_argument(flag)
-    opts.add_argument("--window-size=1400,1000")
-    try:
-        drv = webdriver.Chrome(service=Service(driver_path), options=opts)
-    except Exception as exc:  # a browser that will not start is "no browser" here
-        pytest.skip(f"chromium did not start: {str(exc).splitlines()[0]}")
+    drv = start_chromium()
     yield drv
     drv.quit()
 

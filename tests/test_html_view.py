@@ -10,51 +10,19 @@ It skips, with the reason, only where no browser can be had.
 
 from __future__ import annotations
 
-import shutil
 import time
 
 import pytest
+from headless_browser import start_chromium
 from test_sweep import fake_point
 
 from symhyd.experiment.grid import make_grid
 from symhyd.experiment.sweep import run_sweep
 
-FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-)
-
 
 @pytest.fixture(scope="module")
 def browser():
-    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
-    driver_path = shutil.which("chromedriver")
-    if not (chromium and driver_path):
-        pytest.skip(
-            "no headless browser: install Debian's chromium and chromium-driver "
-            "(apt-get install chromium chromium-driver; .ci/run does)"
-        )
-    webdriver = pytest.importorskip(
-        "selenium.webdriver", reason="selenium is missing (pip install -e '.[test]')"
-    )
-    from selenium.webdriver.chrome.options import Options
-    from selenium.webdriver.chrome.service import Service
-
-    opts = Options()
-    opts.binary_location = chromium
-    for flag in FLAGS:
-        opts.add_argument(flag)
-    opts.add_argument("--window-size=1400,1000")
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    try:
-        drv = webdriver.Chrome(service=Service(driver_path), options=opts)
-    except Exception as exc:  # a browser that will not start is "no browser" here
-        pytest.skip(f"chromium did not start: {str(exc).splitlines()[0]}")
+    drv = start_chromium(logging=True)
     yield drv
     drv.quit()
 
