@@ -145,7 +145,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
             return 2
         raise
     # SIGTERM (kill, a batch system, a container stop) behaves like Ctrl-C.
-    previous = signal.signal(signal.SIGTERM, _terminator(args.command))
+    terminator = _terminator(args.command)
+    previous = signal.signal(signal.SIGTERM, terminator)
     try:
         rc = args.func(args)
     except ParameterError as exc:
@@ -171,7 +172,12 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    except RuntimeError as exc:
+    except Exception as exc:
+        if getattr(terminator, "armed", False):
+            # SIGTERM came, and C code (casadi's callbacks) or a library turned the
+            # interrupt into another exception on its way out: still a termination.
+            print(f"symhyd {args.command}: terminated (SIGTERM)", file=sys.stderr)
+            return 128 + signal.SIGTERM
         from symhyd.experiment.executors import WorkerLost, WorkerTimeout
 
         if not isinstance(exc, WorkerTimeout | WorkerLost):
