@@ -135,3 +135,22 @@ def test_card_refuses_values_that_do_not_fit_the_model(user_file):
         ModelCard(model, fit_outputs=["s"])
     with pytest.raises(ParameterError, match="amplitude must be > 0"):
         ModelCard(model, amplitude=math.nan)
+
+
+def test_a_bare_model_keeps_the_card_it_came_with(tmp_path):
+    # Two files declare equal equations with different nominal values: each model object
+    # gets its own file's card, never the other's (cards are remembered by object, not value).
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text(DUFFING)
+    b.write_text(DUFFING.replace('"m": 2.0', '"m": 3.0'))
+    card_a = load_model(f"{a}:duffing_card")
+    card_b = load_model(f"{b}:duffing_card")
+    assert card_a.model == card_b.model and card_a.model is not card_b.model
+    assert card_of(card_a.model).theta()[0] == 2.0
+    assert card_of(card_b.model).theta()[0] == 3.0
+    # A third, equal model built anew matches two different cards: it gets neither.
+    c = tmp_path / "c.py"
+    c.write_text(DUFFING)
+    bare = load_model(f"{c}:duffing").model
+    assert bare == card_a.model
+    assert not card_of(bare).nominal_values

@@ -22,6 +22,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import sys
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -377,17 +378,36 @@ def _operating_point(model: PortHamiltonianModel) -> tuple[sp.Expr, ...]:
 
 
 # ---- registry of cards and loading a user's file -------------------------------------
-_CARDS: dict[PortHamiltonianModel, ModelCard] = {}
+# Keyed by the model object, not its value: two files may declare equal equations with
+# different cards (nominal values, unity set), and a bare model must get the card it came
+# with, never another file's. id() plus a weak reference, so a freed model's id reused by a
+# new object is not mistaken for it.
+_CARDS: dict[int, tuple[weakref.ref, ModelCard]] = {}
 
 
 def _remember(card: ModelCard) -> ModelCard:
-    _CARDS.setdefault(card.model, card)
-    return _CARDS[card.model] if _CARDS[card.model] == card else card
+    key = id(card.model)
+    entry = _CARDS.get(key)
+    if entry is None or entry[0]() is not card.model:
+        _CARDS[key] = (weakref.ref(card.model, lambda _, k=key, cards=_CARDS: cards.pop(k, None)), card)
+        return card
+    return entry[1] if entry[1] == card else card
 
 
 def known_card(model: PortHamiltonianModel) -> ModelCard | None:
-    """The card a model arrived with (through a library factory or :func:`load_model`)."""
-    return _CARDS.get(model)
+    """The card a model arrived with (through a library factory or :func:`load_model`).
+
+    By identity first. A model built again with equal equations gets the card of its equal
+    only when every remembered card of an equal model is the same card; otherwise None
+    (the caller then uses the library's card or a default one).
+    """
+    entry = _CARDS.get(id(model))
+    if entry is not None and entry[0]() is model:
+        return entry[1]
+    equal = [c for ref, c in list(_CARDS.values()) if ref() is not None and c.model == model]
+    if equal and all(c == equal[0] for c in equal[1:]):
+        return equal[0]
+    return None
 
 
 def as_card(value: Any, origin: str = "value") -> ModelCard:
@@ -405,7 +425,7 @@ def as_card(value: Any, origin: str = "value") -> ModelCard:
     if isinstance(value, ModelCard):
         return _remember(value)
     if isinstance(value, PortHamiltonianModel):
-        return _CARDS.get(value) or ModelCard(value)
+        return known_card(value) or ModelCard(value)
     raise ParameterError(
         f"{origin} is a {type(value).__name__}, not a PortHamiltonianModel, a ModelCard or a "
         "function returning one"
