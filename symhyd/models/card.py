@@ -389,7 +389,10 @@ def _remember(card: ModelCard) -> ModelCard:
     key = id(card.model)
     entry = _CARDS.get(key)
     if entry is None or entry[0]() is not card.model:
-        _CARDS[key] = (weakref.ref(card.model, lambda _, k=key, cards=_CARDS: cards.pop(k, None)), card)
+        _CARDS[key] = (
+            weakref.ref(card.model, lambda _, k=key, cards=_CARDS: cards.pop(k, None)),
+            card,
+        )
         return card
     return entry[1] if entry[1] == card else card
 

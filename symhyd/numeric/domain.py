@@ -193,7 +193,34 @@ def scale_function(model) -> ca.Function:
             scale.append(sp.sqrt(E / sp.Abs(hess[i, i])))
         else:
             scale.append(sp.Integer(0))
+    if any(e == 0 for e in scale):
+        X = _scaling_state_scales(model)
+        scale = [X[i] if e == 0 and X is not None else e for i, e in enumerate(scale)]
     return _build_scale([v.symbol for v in model.parameters], scale)
+
+
+def _scaling_state_scales(model) -> tuple | None:
+    # A state no rule covers takes its scale X_i(θ) from a structure-preserving scaling of
+    # the model: X_i is the factor that takes the state to the scaled representation, so it
+    # transforms like the state (X_i(θ*) = 1 at θ_special) and the error control stays the
+    # same in both representations, as with the spans. A constant 1 would not: 1 m is not
+    # 1 L*. Any admitting unity set will do; the first found, in declaration order.
+    from itertools import combinations
+
+    from symhyd.symbolic.groups import minimum_group_count
+    from symhyd.symbolic.scaling import ScalingNotFound, derive_scaling
+
+    try:
+        rank = minimum_group_count(model).rank
+    except (ValueError, TypeError, NotImplementedError):  # no rank argument: keep the fallback
+        return None
+    for unity in combinations(model.parameter_names, rank):
+        try:
+            sc = derive_scaling(model, unity)
+        except ScalingNotFound:
+            continue
+        return tuple(sp.sympify(x) for x in sc.X)
+    return None
 
 
 def _sym_map(syms, vec):
@@ -218,7 +245,9 @@ def natural_state_scale(model, theta, x0=None) -> np.ndarray:
 
     A state bounded on both sides by faces of Ω: the span (the cylinder: L for s, P for
     the pressures). Any other state: the energy rule of the module source (the cylinder's
-    momentum: sqrt(M L A+ P)). Where neither applies: |x0_i|, else 1.
+    momentum: sqrt(M L A+ P)). Where neither applies: the state's scale X_i(θ) in a
+    structure-preserving scaling of the model (it transforms like the state, so both
+    representations take the same steps); where the model has none, |x0_i|, else 1.
 
     Parameters
     ----------
