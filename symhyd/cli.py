@@ -66,6 +66,8 @@ def _first_word_error(argv: list[str]) -> str | None:
     if not argv:
         return f"no command given; allowed commands: {allowed}"
     first = argv[0]
+    if first == "--version" and len(argv) > 1:
+        return f"--version takes nothing after it, got {argv[1]!r}"
     if first in ("-h", "--help", "--version"):
         return None
     if first.startswith("-") and first != "-":

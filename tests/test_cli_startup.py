@@ -21,3 +21,17 @@ def test_warm_point_imports_no_sympy_scipy_matplotlib():
     subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
     out = subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_version_takes_nothing_after_it():
+    ok = subprocess.run(
+        [sys.executable, "-m", "symhyd", "--version"], capture_output=True, text=True, cwd=ROOT
+    )
+    assert ok.returncode == 0 and ok.stdout.startswith("symhyd ")
+    bad = subprocess.run(
+        [sys.executable, "-m", "symhyd", "--version", "x"], capture_output=True, text=True, cwd=ROOT
+    )
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "symhyd: error: --version takes nothing after it, got 'x' (see symhyd --help)"
+    ]
