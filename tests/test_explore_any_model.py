@@ -8,6 +8,13 @@ its values as the file holds them) and run the experiment of the sweep at a clic
 same existence, escape face and time as a direct ``run_generic_point`` with the file's
 options, and as the sweep's own node; responses that start at x(0) = 0 and stop at the
 escape.
+
+A second user file declares a linear oscillator with three groups (c*, d*, k2*: two dampers
+and a second spring, the stroke |q| < L a pair of affine faces), whose response has a
+closed form worked out here: the page's sliders for f* and for the group off the map's
+axes must slice the file's grid (the map shows the file's values there), and a click must
+show, per state and output, the nominal and linearized curves (equal here: the model is
+linear, and both equal the closed form) with Ω's faces q* = +-1 on the state q.
 """
 
 from __future__ import annotations
@@ -216,6 +223,19 @@ def test_page_shows_the_groups_and_a_click_runs_the_point(server, sweep_file):
             time.sleep(0.2)
         assert "exists: no" in drv.find_element("id", "point-summary").text
         assert "stroke" in drv.find_element("id", "point-summary").text
+        traces = drv.execute_script(
+            "var g = document.querySelector('#responses .js-plotly-plot');"
+            "return g.data.map(function (d) { return [d.name, d.yaxis, d.y.length]; });"
+        )
+        # per output (q, p): the nominal run, stopped at the escape, and the linearized
+        # one over the whole test (the linear model does not leave Ω)
+        assert [(n, a) for n, a, _ in traces] == [
+            ("nominal", "y"),
+            ("linearized", "y"),
+            ("nominal", "y2"),
+            ("linearized", "y2"),
+        ]
+        assert traces[0][2] < traces[1][2]
     finally:
         drv.quit()
 
@@ -239,3 +259,217 @@ def test_another_model_on_a_generic_file_is_one_line_exit_2(sweep_file):
     )
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert "two_dampers" in out.stderr and "--model" in out.stderr
+
+
+# ---- a linear model of three groups: closed form, sliders, faces ----------------------
+MODEL3 = """
+import sympy as sp
+import symhyd as sh
+from symhyd.models.card import ModelCard
+
+m, c, d, k, L, k2 = sp.symbols("m c d k L k2", positive=True)
+q, p, F = sp.symbols("q p F", real=True)
+
+def three():
+    model = sh.PortHamiltonianModel(
+        name="three_groups", states={q: "m", p: "kg*m/s"}, inputs={F: "N"},
+        parameters={m: "kg", c: "N*s/m", d: "N*s/m", k: "N/m", L: "m", k2: "N/m"},
+        H=p**2 / (2 * m) + (k + k2) * q**2 / 2,
+        J=sp.Matrix([[0, 1], [-1, 0]]), R=sp.diag(0, c + d), g=sp.Matrix([0, 1]),
+        domain={"q_upper": L - q, "q_lower": L + q},
+        outputs={"q": (q, "m"), "v": (p / m, "m/s")},
+    )
+    return ModelCard(model, unity=("m", "k", "L"), amplitude=AMPLITUDE3)
+"""
+AMPLITUDE3 = 0.2
+FREQS3 = (0.1, 0.16)
+
+
+def closed_form(cs, ds, k2s, f, t):
+    """q*(t) of q'' + (c* + d*) q' + (1 + k2*) q = A sin(2 pi f* t) from rest (scaled by
+    the unity set {m, k, L}: T = sqrt(m/k), X_q = L, U = k L), underdamped."""
+    C, K, w = cs + ds, 1.0 + k2s, 2 * math.pi * f
+    den = (K - w**2) ** 2 + (C * w) ** 2
+    P, Q = AMPLITUDE3 * (K - w**2) / den, -AMPLITUDE3 * C * w / den
+    sigma = C / 2
+    wd = math.sqrt(K - sigma**2)
+    c1 = -Q
+    c2 = (sigma * c1 - P * w) / wd
+    t = np.asarray(t)
+    hom = np.exp(-sigma * t) * (c1 * np.cos(wd * t) + c2 * np.sin(wd * t))
+    return P * np.sin(w * t) + Q * np.cos(w * t) + hom
+
+
+@pytest.fixture(scope="module")
+def three_file(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("explore_three")
+    (d / "three.py").write_text(MODEL3.replace("AMPLITUDE3", repr(AMPLITUDE3)))
+    out = d / "three.nc"
+    subprocess.run(
+        [
+            sys.executable, "-m", "symhyd", "sweep", "--model", f"{d / 'three.py'}:three",
+            "--axis", "c=0.02,0.16", "--axis", "d=0,0.2", "--axis", "k2=0,0.3",
+            "--freq", *map(str, FREQS3), "--workers", "1", "--no-progress", "--out", str(out),
+        ],
+        capture_output=True, text=True, env=env(), check=True, timeout=300,
+    )  # fmt: skip
+    return out
+
+
+def test_linear_model_linear_and_nominal_curves_coincide_with_the_closed_form(three_file):
+    from symhyd.explore.generic_figures import output_figure, state_figure
+    from symhyd.explore.generic_view import GenericView
+
+    v = GenericView.open(three_file)
+    values = {"c*": 0.16, "d*": 0.2, "k2*": 0.3}
+    p = v.point(values, 0.1)
+    assert p["result"]["exists"]
+    resp = p["responses"]
+    t = np.array(resp["t"])
+    assert resp["t_lin"] == resp["t"]  # no escape: both over the whole test
+    want = closed_form(0.16, 0.2, 0.3, 0.1, t)
+    q = resp["states"]["q"]
+    np.testing.assert_allclose(q["values"], want, atol=1e-6)
+    np.testing.assert_allclose(q["linear"], want, atol=1e-9)
+    # one value by hand: q*(t = 25) (2.5 periods of f* = 0.1)
+    j = int(np.argmin(abs(t - 25.0)))
+    assert t[j] == pytest.approx(25.0) and q["values"][j] == pytest.approx(want[j], abs=1e-6)
+    # v = p/m = q' (m = 1 in the unity set): the outputs' curves coincide too
+    out = resp["outputs"]["v"]
+    np.testing.assert_allclose(out["values"], out["linear"], atol=1e-6)
+    # Ω's faces: |q| < L, L = 1 scaled; none on p
+    assert q["faces"] == [{"value": 1.0, "face": "q_upper"}, {"value": -1.0, "face": "q_lower"}]
+    assert resp["states"]["p"]["faces"] == []
+    fig = state_figure(p)
+    assert [s["y0"] for s in fig["layout"]["shapes"]] == [1.0, -1.0]
+    assert {s["yref"] for s in fig["layout"]["shapes"]} == {"y"}  # on q's panel
+    assert fig["layout"]["yaxis"]["title"]["text"].startswith("q* [1]")
+    assert "q [m]" in fig["layout"]["yaxis"]["title"]["text"]
+    assert "p [kg*m/s]" in fig["layout"]["yaxis2"]["title"]["text"]
+    assert "t* [1]" in fig["layout"]["xaxis"]["title"]["text"]
+    assert [d["name"] for d in fig["data"]] == ["nominal", "linearized"] * 2
+    ofig = output_figure(p)
+    assert "v [m/s]" in ofig["layout"]["yaxis2"]["title"]["text"]
+
+
+def test_escaping_point_the_linear_curve_runs_on_past_the_face(three_file):
+    from symhyd.explore.generic_view import GenericView
+
+    v = GenericView.open(three_file)
+    p = v.point({"c*": 0.02, "d*": 0.0, "k2*": 0.0}, 0.16)
+    r, resp = p["result"], p["responses"]
+    assert not r["exists"] and r["escape_reason"] in ("q_upper", "q_lower")
+    q = resp["states"]["q"]
+    n = len(resp["t"])
+    assert n < len(resp["t_lin"]) and resp["t_lin"][-1] == pytest.approx(5 / 0.16)
+    # the closed form crosses |q| = 1 between the last grid node and the escape time
+    t_lin = np.array(resp["t_lin"])
+    want = closed_form(0.02, 0.0, 0.0, 0.16, t_lin)
+    np.testing.assert_allclose(q["linear"], want, atol=1e-9)
+    assert np.all(np.abs(want[:n]) < 1) and abs(closed_form(0.02, 0, 0, 0.16, r["escape_time"])) > (
+        1 - 1e-6
+    )
+
+
+def test_map_figure_names_units_and_the_slice(three_file):
+    from symhyd.explore.generic_figures import map_figure
+    from symhyd.explore.generic_view import GenericView
+
+    v = GenericView.open(three_file)
+    fig = map_figure(v.map_data("q", 0.16, "c*", "d*", {"k2*": 0.3}))
+    assert fig["layout"]["xaxis"]["title"]["text"] == "c* [1]"
+    assert fig["layout"]["yaxis"]["title"]["text"] == "d* [1]"
+    assert (
+        "k2* = 0.3" in fig["layout"]["title"]["text"]
+        and "FIT of q [%]" in (fig["layout"]["title"]["text"])
+    )
+    one = map_figure(v.map_data("exists", 0.16, "c*", "none", {"k2*": 0, "d*": 0.2}))
+    assert one["layout"]["yaxis"]["title"]["text"] == "numerical existence [1]"
+
+
+@pytest.fixture(scope="module")
+def three_server(three_file):
+    with explore_server(three_file) as url:
+        yield url
+
+
+def _map_state(drv):
+    return drv.execute_script(
+        "var g = document.querySelector('#map .js-plotly-plot');"
+        "return g && g.data && g.data.length ? [g.layout.title.text, g.data[0].z] : null;"
+    )
+
+
+def _wait(drv, what, ok, timeout=60):
+    deadline = time.monotonic() + timeout
+    while True:
+        v = ok()
+        if v:
+            return v
+        assert time.monotonic() < deadline, what
+        time.sleep(0.2)
+
+
+def test_sliders_slice_the_files_grid_and_a_click_shows_both_curves(three_server, three_file):
+    from headless_browser import start_chromium
+    from selenium.webdriver.common.keys import Keys
+
+    ds = _file(three_file)
+
+    def file_slice(k2, f):
+        return ds["exists"].sel(k2star=k2, freq=f).transpose("dstar", "cstar").values
+
+    drv = start_chromium()
+    try:
+        drv.get(three_server)
+        title, z = _wait(drv, "the map did not draw", lambda: _map_state(drv))
+        # the default: x = c*, y = d*, k2* sliced at its middle node (index 1 of 2: 0.3)
+        assert "f* = 0.1," in title and "k2* = 0.3" in title
+        np.testing.assert_array_equal(np.array(z, float), file_slice(0.3, 0.1))
+        # the sliders of the groups on the map's axes are disabled; k2*'s is not
+        assert "on the map" in drv.find_element("id", "slice-label-cstar").text
+        assert "sliced" in drv.find_element("id", "slice-label-k2star").text
+
+        # f* slider one node right: f* = 0.16
+        drv.find_element("css selector", "#freq [role=slider]").send_keys(Keys.ARROW_RIGHT)
+        title, z = _wait(
+            drv, "the f* slider did not move the map",
+            lambda: (s := _map_state(drv)) and "f* = 0.16" in s[0] and s,
+        )  # fmt: skip
+        np.testing.assert_array_equal(np.array(z, float), file_slice(0.3, 0.16))
+        # k2* slider one node left: k2* = 0, where more nodes escape
+        drv.find_element("css selector", "#slice-k2star [role=slider]").send_keys(Keys.ARROW_LEFT)
+        title, z2 = _wait(
+            drv, "the k2* slider did not move the map",
+            lambda: (s := _map_state(drv)) and "k2* = 0," not in s[0] and "k2* = 0" in s[0] and s,
+        )  # fmt: skip
+        np.testing.assert_array_equal(np.array(z2, float), file_slice(0.0, 0.16))
+        assert not np.array_equal(np.array(z, float), np.array(z2, float))
+
+        # a click at (c*, d*) = (0.16, 0.2): the point at f* = 0.16, k2* = 0 (the sliders)
+        drv.execute_script(
+            "var g = document.querySelector('#map .js-plotly-plot');"
+            "g.emit('plotly_click', {points: [{x: 0.16, y: 0.2, curveNumber: 0,"
+            " pointNumber: [1, 1], data: g.data[0], fullData: g._fullData[0]}]});"
+        )
+        _wait(drv, "the click did not run", lambda: "exists:" in drv.find_element(
+            "id", "point-summary").text)  # fmt: skip
+        fig = _wait(
+            drv, "the states did not draw",
+            lambda: drv.execute_script(
+                "var g = document.querySelector('#states .js-plotly-plot');"
+                "return g && g.data && g.data.length ? {title: g.layout.title.text,"
+                " names: g.data.map(function (d) { return d.name; }),"
+                " q: g.data[0].y, q_lin: g.data[1].y, t: g.data[0].x,"
+                " faces: (g.layout.shapes || []).map(function (s) { return s.y0; }),"
+                " ylabel: g.layout.yaxis.title.text} : null;"
+            ),
+        )  # fmt: skip
+        assert "k2* = 0," in fig["title"] and "f* = 0.16" in fig["title"]
+        assert fig["names"] == ["nominal", "linearized"] * 2
+        assert fig["faces"] == [1, -1] and "q [m]" in fig["ylabel"]
+        want = closed_form(0.16, 0.2, 0.0, 0.16, np.array(fig["t"]))
+        np.testing.assert_allclose(fig["q"], want, atol=1e-6)
+        np.testing.assert_allclose(fig["q_lin"], want, atol=1e-6)
+    finally:
+        drv.quit()

@@ -1,9 +1,12 @@
 """The explorer's Dash app over any model's sweep file (:class:`GenericView`).
 
 The page: the map of one quantity (existence or a FIT output of the file) over one or two
-of the file's swept groups at one f*, the other groups sliced at a chosen node; a click on
-the map runs the experiment there (the sweep's options) and shows the time responses of the
-card's outputs, the escape time and face and the FITs. The same data is served as JSON:
+of the file's swept groups at one of its f* (a slider over the file's f*), every other
+group sliced at the node its slider names (a group of one value is held); a click on the
+map runs the experiment there (the sweep's options) and shows, per state and per output,
+the nominal response and its linearization's (the pair the FIT compares), the faces of Ω
+that bound each state, the escape time and face and the FITs. The same data is served as
+JSON:
 
 * ``GET /api/map?quantity=exists&freq=0.05&x=c*&y=&at=K*=0.5`` -> :meth:`GenericView.map_data`
 * ``POST /api/point`` ``{"values": {"c*": 0.2}, "freq": 0.05}`` -> :meth:`GenericView.point`
@@ -27,42 +30,6 @@ def _one_line(exc: BaseException) -> str:
     from symhyd.cli import one_line
 
     return one_line(exc)
-
-
-def _map_figure(d: dict):
-    import plotly.graph_objects as go
-
-    title = (
-        f"{d['model']}: {'existence' if d['quantity'] == 'exists' else 'FIT ' + d['quantity']}"
-        f" at f* = {d['freq']:g}" + "".join(f", {k} = {v:g}" for k, v in d["slice"].items())
-    )
-    if d["y"] is None:
-        tr = go.Scatter(x=d["x_values"], y=d["z"], mode="lines+markers", name=d["quantity"])
-        fig = go.Figure(tr)
-        fig.update_yaxes(title=d["quantity"])
-    else:
-        fig = go.Figure(go.Heatmap(x=d["x_values"], y=d["y_values"], z=d["z"]))
-        fig.update_yaxes(title=d["y"])
-    fig.update_xaxes(title=d["x"])
-    fig.update_layout(title=title, height=420, margin={"t": 50})
-    return fig
-
-
-def _responses_figure(p: dict):
-    import plotly.graph_objects as go
-
-    r, resp = p["result"], p["responses"]
-    fig = go.Figure()
-    for name, o in resp["outputs"].items():
-        fig.add_scatter(
-            x=resp["t"], y=o["values"], mode="lines", name=f"{name} [scaled; {o['unit']}]"
-        )
-    if r["escape_time"] is not None:
-        fig.add_vline(x=r["escape_time"], line_dash="dash", annotation_text=r["escape_reason"])
-    groups = ", ".join(f"{k} = {v:g}" for k, v in r["groups"].items())
-    fig.update_layout(title=f"{groups}, f* = {r['freq']:g}", height=420, margin={"t": 50})
-    fig.update_xaxes(title=resp["time_unit"] if "time_unit" in resp else "t*")
-    return fig
 
 
 def _summary(p: dict) -> str:
@@ -102,10 +69,43 @@ def dash_app():
     )
 
 
+def _index_slider(sid: str, values, value: int = 0, disabled: bool = False):
+    """A slider over the nodes of one axis of the file: its value is the node's index."""
+    from dash import dcc
+
+    values = list(values)
+    return dcc.Slider(
+        id=sid,
+        min=0,
+        max=max(0, len(values) - 1),
+        step=1,
+        value=value,
+        marks={i: f"{v:.4g}" for i, v in enumerate(values)},
+        disabled=disabled or len(values) < 2,
+        allow_direct_input=False,
+        updatemode="mouseup",
+    )
+
+
 def build_generic_app(view: GenericView):
-    """The Dash app of a :class:`GenericView` (JSON routes ``/api/map``, ``/api/point``)."""
+    """The Dash app of a :class:`GenericView` (JSON routes ``/api/map``, ``/api/point``).
+
+    Parameters
+    ----------
+    view : GenericView
+
+    Returns
+    -------
+    dash.Dash
+        Its page: the map (``#map``), a slider over the file's f* (``#freq``, the node's
+        index) and one per group (``#slice-<coord>``: the node its map is sliced at;
+        disabled while the group is on the map's axes or has one value), the states
+        (``#states``) and outputs (``#responses``) at a clicked point.
+    """
     from dash import Input, Output, State, dcc, html, no_update
     from flask import jsonify, request
+
+    from symhyd.explore.generic_figures import map_figure, output_figure, state_figure
 
     app = dash_app()
     g = view.gmap
@@ -114,9 +114,21 @@ def build_generic_app(view: GenericView):
     quantities = [{"label": "existence", "value": "exists"}] + [
         {"label": f"FIT {k}", "value": k} for k in g.fit_outputs()
     ]
-    freqs = [{"label": f"f* = {f:g}", "value": float(f)} for f in g.freqs]
+    freqs = [float(f) for f in g.freqs]
     d0 = view.map_data()
+    coords = list(g.names)
+    axes = {n: [float(v) for v in a] for n, a in zip(g.names, g.axes, strict=True)}
     groups_text = "; ".join(f"{x['label']} = {x['formula']}" for x in d0["groups"])
+    slice_rows = [
+        html.Div(
+            [
+                html.Label(f"{g.label(n)} [1]", id=f"slice-label-{n}"),
+                _index_slider(f"slice-{n}", axes[n], len(axes[n]) // 2),
+            ],
+            style={"width": "420px"},
+        )
+        for n in coords
+    ]
     app.layout = html.Div(
         [
             html.H3(f"symhyd explore: the map of {view.card.name} over {', '.join(labels)}"),
@@ -126,41 +138,74 @@ def build_generic_app(view: GenericView):
                     dcc.Dropdown(
                         id="quantity", options=quantities, value="exists", clearable=False
                     ),
-                    dcc.Dropdown(
-                        id="freq", options=freqs, value=freqs[0]["value"], clearable=False
-                    ),
                     dcc.Dropdown(id="x-axis", options=swept, value=d0["x"], clearable=False),
                     dcc.Dropdown(id="y-axis", options=swept, value=d0["y"]),
-                    dcc.Input(id="at", type="text", placeholder="sliced: G=VALUE,...", value=""),
                 ],
-                style={"display": "grid", "gridTemplateColumns": "repeat(5, 180px)", "gap": "6px"},
+                style={"display": "grid", "gridTemplateColumns": "repeat(3, 200px)", "gap": "6px"},
             ),
+            html.Div(
+                [
+                    html.Div(
+                        [
+                            html.Label("f* [1] (the file's test frequencies)"),
+                            _index_slider("freq", freqs),
+                        ],
+                        style={"width": "420px"},
+                    ),
+                    *slice_rows,
+                ],
+                style={"display": "flex", "flexWrap": "wrap", "gap": "12px", "margin": "8px 0"},
+            ),  # fmt: skip
             html.Div(id="map-error", style={"color": "#b00"}),
-            dcc.Graph(id="map", figure=_map_figure(d0)),
+            dcc.Graph(id="map", figure=map_figure(d0)),
             html.Div(id="point-summary"),
+            dcc.Graph(id="states"),
             dcc.Graph(id="responses"),
             html.Pre(id="point-json", style={"fontSize": "11px"}),
         ],
         style={"fontFamily": "sans-serif", "margin": "10px"},
     )
 
+    def sliced(x, y, idx) -> dict:
+        """Label -> node value of the groups off the map's axes, from their sliders."""
+        out = {}
+        for n, i in zip(coords, idx, strict=True):
+            lab = g.label(n)
+            if lab in (x, y):
+                continue
+            j = i if isinstance(i, int) and 0 <= i < len(axes[n]) else len(axes[n]) // 2
+            out[lab] = axes[n][j]
+        return out
+
+    def freq_of(i) -> float:
+        return freqs[i] if isinstance(i, int) and 0 <= i < len(freqs) else freqs[0]
+
     @app.callback(
         Output("map", "figure"),
         Output("map-error", "children"),
+        *(Output(f"slice-{n}", "disabled") for n in coords),
+        *(Output(f"slice-label-{n}", "children") for n in coords),
         Input("quantity", "value"),
         Input("freq", "value"),
         Input("x-axis", "value"),
         Input("y-axis", "value"),
-        Input("at", "value"),
+        *(Input(f"slice-{n}", "value") for n in coords),
     )
-    def _update_map(q, f, x, y, at):
+    def _update_map(q, fi, x, y, *idx):
+        on_axes = [g.label(n) in (x, y) or len(axes[n]) < 2 for n in coords]
+        texts = [
+            f"{g.label(n)} [1]: "
+            + ("on the map" if g.label(n) in (x, y) else "held" if len(axes[n]) < 2 else "sliced")
+            for n in coords
+        ]
         try:
-            d = view.map_data(q, f, x, y or "none", _parse_at(at if isinstance(at, str) else ""))
+            d = view.map_data(q, freq_of(fi), x, y or "none", sliced(x, y, idx))
         except (ParameterError, ValueError, TypeError) as exc:
-            return no_update, _one_line(exc)
-        return _map_figure(d), ""
+            return no_update, _one_line(exc), *on_axes, *texts
+        return map_figure(d), "", *on_axes, *texts
 
     @app.callback(
+        Output("states", "figure"),
         Output("responses", "figure"),
         Output("point-summary", "children"),
         Output("point-json", "children"),
@@ -168,23 +213,24 @@ def build_generic_app(view: GenericView):
         State("freq", "value"),
         State("x-axis", "value"),
         State("y-axis", "value"),
-        State("at", "value"),
+        *(State(f"slice-{n}", "value") for n in coords),
         prevent_initial_call=True,
     )
-    def _click(click, f, x, y, at):
+    def _click(click, fi, x, y, *idx):
         import json
 
         try:
             pt = (click or {}).get("points", [{}])[0]
-            values = {k: v for k, v in _parse_at(at if isinstance(at, str) else "").items()}
+            values = sliced(x, y, idx)
             values[x] = pt["x"]
             if y:
                 values[y] = pt["y"]
             with EXPERIMENT_LOCK:
-                p = view.point(values, f)
+                p = view.point(values, freq_of(fi))
         except (ParameterError, KeyError, IndexError, ValueError, TypeError) as exc:
-            return no_update, _one_line(exc), ""
-        return _responses_figure(p), _summary(p), json.dumps(p["result"], indent=1)
+            return no_update, no_update, _one_line(exc), ""
+        summary = _summary(p)
+        return state_figure(p), output_figure(p), summary, json.dumps(p["result"], indent=1)
 
     server = app.server
 

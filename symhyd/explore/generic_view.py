@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["GenericView", "is_generic_file"]
+__all__ = ["GenericView", "is_generic_file", "state_faces"]
 
 #: Most points a response curve is sent with (a long run is thinned for the page).
 MAX_RESPONSE_POINTS = 2000
@@ -249,10 +250,16 @@ class GenericView:
         return out
 
     def _responses(self, vals: dict, f: float, opts: dict) -> dict:
-        # The same run as run_generic_point's nominal one (same card, θ, x(0), input and
-        # tolerances), kept here as a trajectory: the point's summary comes from there.
+        # The same runs as run_generic_point's (same card, θ, x(0), input, tolerances and
+        # linearization), kept here as trajectories: the point's summary comes from there.
         from symhyd.experiment.defaults import DEFAULT_PERIODS
-        from symhyd.experiment.generic import point_card, resolve_values, theta_of
+        from symhyd.experiment.generic import (
+            _affine_linear_response,
+            linearization,
+            point_card,
+            resolve_values,
+            theta_of,
+        )
         from symhyd.numeric import fit as _fit
         from symhyd.numeric.functions import outputs, outputs_depend_on_input
         from symhyd.numeric.signals import sine
@@ -281,24 +288,94 @@ class GenericView:
             method=opts.get("method", "rosenbrock"),
         )
         n = len(sim.t)
-        uu = None
-        if outputs_depend_on_input(m):
-            uu = np.zeros((n, len(m.inputs)))
-            uu[:, c.driven_input_index] = [u(tk) for tk in sim.t]
-        y = outputs(m, sim.x, th, uu) if n else np.zeros((0, len(m.output_names)))
-        step = max(1, math.ceil(n / MAX_RESPONSE_POINTS))
+        # The linearized model never leaves Ω by itself: it runs over the whole test, so
+        # the page shows where it goes after the nominal model escaped.
+        A, B, cc = linearization(c, th)
+        x_lin = _affine_linear_response(A, B, cc, x0, u, t) if len(t) >= 2 else x0[None]
+
+        def inputs_at(tt):
+            if not outputs_depend_on_input(m):
+                return None
+            uu = np.zeros((len(tt), len(m.inputs)))
+            uu[:, c.driven_input_index] = [u(tk) for tk in tt]
+            return uu
+
+        x = np.asarray(sim.x, dtype=float).reshape(n, len(m.states))
+        y = outputs(m, x, th, inputs_at(sim.t)) if n else np.zeros((0, len(m.output_names)))
+        y_lin = outputs(m, x_lin, th, inputs_at(t))
+        step = max(1, math.ceil(len(t) / MAX_RESPONSE_POINTS))
         units = {name: str(unit) for name, _, unit in m.outputs}
+        faces = state_faces(m, th)
         return {
             "t": _json_list(np.asarray(sim.t)[::step]),
+            "t_lin": _json_list(t[::step]),
             "outputs": {
                 name: {
                     "values": _json_list(y[::step, j]),
+                    "linear": _json_list(y_lin[::step, j]),
                     "unit": units.get(name, ""),
                     "scaled": True,
                 }
                 for j, name in enumerate(m.output_names)
             },
+            "states": {
+                v.name: {
+                    "values": _json_list(x[::step, j]),
+                    "linear": _json_list(x_lin[::step, j]),
+                    "unit": str(v.unit),
+                    "faces": [{"value": b, "face": name} for b, name in faces[j]],
+                }
+                for j, v in enumerate(m.states)
+            },
         }
+
+
+def state_faces(model, theta) -> list[list[tuple[float, str]]]:
+    """The faces of Ω on each state: per state, (bound, face name) of every face affine in it.
+
+    A face ``e(x, θ) ≥ 0`` affine in one state x_j (``a + c x_j``,
+    :func:`symhyd.numeric.domain.face_analysis`) bounds x_j at −a/c; the other faces (of
+    several states, or not affine) are not drawn as a line.
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel
+    theta : sequence of float
+        θ in parameter order (θ of the scaled run: the unity set's parameters at 1).
+
+    Returns
+    -------
+    list of list of (float, str)
+        One list per state, in state order (units: the state's, as ``theta``'s).
+
+    Examples
+    --------
+    >>> from symhyd.models import get_card
+    >>> from symhyd.explore.generic_view import state_faces
+    >>> m = get_card("cylinder").model
+    >>> [name for _, name in state_faces(m, [1.0] * len(m.theta))[0]]
+    ['s_upper', 's_lower']
+    """
+    out: list[list[tuple[float, str]]] = [[] for _ in model.states]
+    th = tuple(float(v) for v in theta)
+    for name, state, fn in _face_bounds(model):
+        value = float(fn(th))
+        if math.isfinite(value):
+            out[state].append((value, name))
+    return out
+
+
+@cache
+def _face_bounds(model):
+    import sympy as sp
+
+    from symhyd.numeric.domain import face_analysis
+
+    return tuple(
+        (f.name, f.state, sp.lambdify([model.theta], f.bound, "math"))
+        for f in face_analysis(model)
+        if f.state is not None
+    )
 
 
 def _number(name: str, v) -> float:
