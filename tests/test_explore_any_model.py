@@ -350,6 +350,9 @@ def test_linear_model_linear_and_nominal_curves_coincide_with_the_closed_form(th
     assert [d["name"] for d in fig["data"]] == ["nominal", "linearized"] * 2
     ofig = output_figure(p)
     assert "v [m/s]" in ofig["layout"]["yaxis2"]["title"]["text"]
+    # output q is the state q: the same faces; v = p/m bounds nothing
+    assert resp["outputs"]["q"]["faces"] == q["faces"] and resp["outputs"]["v"]["faces"] == []
+    assert [(s["yref"], s["y0"]) for s in ofig["layout"]["shapes"]] == [("y", 1.0), ("y", -1.0)]
 
 
 def test_escaping_point_the_linear_curve_runs_on_past_the_face(three_file):

@@ -126,3 +126,17 @@ def test_figures_command_writes_one_file_per_frequency(tmp_path):
         "groups_f0.16.pdf",
         "groups_f0.16.png",
     ]
+
+
+def test_the_map_reader_takes_the_fit_variables_the_file_names(tmp_path):
+    """A card names a FIT variable (fit_force for the output f); the explorer's and the map
+    tools' reader must read that variable, not fit_<output>."""
+    from symhyd.design.group_map import GroupMap
+
+    ds = xr.open_dataset(_file(tmp_path), engine="netcdf4").load()
+    ds = ds.rename({"fit_q": "fit_force"})
+    ds.attrs.update(fit_outputs=json.dumps(["f", "v"]), fit_variables='["fit_force", "fit_v"]')
+    g = GroupMap.from_dataset(ds, "m.nc")
+    assert g.fit_outputs() == ("f", "v")
+    assert g.variable("f") == g.variable("fit_force") == "fit_force"
+    np.testing.assert_array_equal(g.data["fit_force"], ds["fit_force"].values)

@@ -145,6 +145,8 @@ class GroupMap:
         """Sweep variable of a quantity of this map (``q`` or ``fit_q`` -> ``fit_q``)."""
         if not self.is_generic:
             return quantity_variable(name)
+        if name in self.quantities.values():
+            return name
         key = name[4:] if name.startswith("fit_") else name
         if key not in self.quantities:
             raise ParameterError(
@@ -352,7 +354,10 @@ def _generic_map(cls, ds, source: str) -> GroupMap:
             idx = np.argsort(a)
             axes[j] = a[idx]
             ds = ds.isel({list(groups)[j]: idx})
-    quantities = {"exists": "exists", **{k: f"fit_{k}" for k in outputs}}
+    # The file names each FIT's variable (the card's: fit_force for the output f); older
+    # files: fit_<output>.
+    names = json.loads(ds.attrs.get("fit_variables", "[]")) or [f"fit_{k}" for k in outputs]
+    quantities = {"exists": "exists", **dict(zip(outputs, names, strict=True))}
     held_pos = [j for j, n in enumerate(groups) if n not in swept]
     data = {}
     for var in quantities.values():

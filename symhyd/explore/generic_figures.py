@@ -5,7 +5,8 @@
 * :func:`state_figure` and :func:`output_figure`: the responses at a clicked point
   (:meth:`GenericView.point`), the nominal model solid, its linearization dashed, one
   panel per state (with the faces of Ω that bound it as dotted horizontal lines) or per
-  output, the escape time as a vertical line.
+  output (the same lines on an output that is one state times a constant), the escape
+  time as a vertical line.
 
 Plain dicts (no plotly object validation): this is the click path. Every axis names its
 unit; the run is nondimensional, so the groups, t* and the scaled states and outputs are
@@ -39,6 +40,16 @@ def map_figure(d: dict) -> dict:
     dict
         ``{"data": [...], "layout": {...}}``; existence in two colours (escapes, exists),
         FIT on the -100..100 % scale.
+
+    Examples
+    --------
+    >>> d = {"model": "m", "quantity": "q", "freq": 0.1, "slice": {"k2*": 0.3}, "x": "c*",
+    ...      "y": None, "x_values": [0.1, 0.2], "z": [99.0, 98.0]}
+    >>> fig = map_figure(d)
+    >>> fig["layout"]["xaxis"]["title"]["text"], fig["layout"]["yaxis"]["title"]["text"]
+    ('c* [1]', 'FIT of q [%]')
+    >>> fig["layout"]["title"]["text"]
+    'm: FIT of q [%] at f* = 0.1, k2* = 0.3'
     """
     where = "".join(f", {k} = {v:.4g}" for k, v in d["slice"].items())
     title = f"{d['model']}: {_quantity_label(d)} at f* = {d['freq']:g}{where}"
@@ -184,6 +195,17 @@ def state_figure(p: dict) -> dict:
     -------
     dict
         A plotly figure dict: one panel per state; y axis ``q* [1] (q [m], scaled)``.
+
+    Examples
+    --------
+    >>> q = {"values": [0.0, 0.5], "linear": [0.0, 0.5, 0.9], "unit": "m",
+    ...      "faces": [{"value": 1.0, "face": "q_upper"}]}
+    >>> p = {"result": {"groups": {"c*": 0.1}, "freq": 0.1, "escape_time": None,
+    ...                 "escape_reason": None},
+    ...      "responses": {"t": [0, 1], "t_lin": [0, 1, 2], "states": {"q": q}}}
+    >>> fig = state_figure(p)
+    >>> [d["name"] for d in fig["data"]], [s["y0"] for s in fig["layout"]["shapes"]]
+    (['nominal', 'linearized'], [1.0])
     """
     r, resp = p["result"], p["responses"]
     rows = [
@@ -202,9 +224,13 @@ def state_figure(p: dict) -> dict:
 
 def output_figure(p: dict) -> dict:
     """The card's outputs at a point, nominal and linearized (the two curves the FIT
-    compares), one panel per output; y axis ``q* [1] (q [m], scaled)``."""
+    compares), one panel per output; y axis ``q* [1] (q [m], scaled)``; the faces of Ω on
+    an output that is one state times a constant as dotted lines."""
     r, resp = p["result"], p["responses"]
-    rows = [(name, o, []) for name, o in resp["outputs"].items()]
+    rows = [
+        (name, o, [(f["value"], f["face"]) for f in o.get("faces", [])])
+        for name, o in resp["outputs"].items()
+    ]
     return _panels(
         resp["t"],
         resp["t_lin"],

@@ -23,7 +23,7 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["GenericView", "is_generic_file", "state_faces"]
+__all__ = ["GenericView", "is_generic_file", "output_faces", "state_faces"]
 
 #: Most points a response curve is sent with (a long run is thinned for the page).
 MAX_RESPONSE_POINTS = 2000
@@ -189,7 +189,7 @@ class GenericView:
             ],
             "quantities": list(g.quantities),
             "freqs": [float(f) for f in g.freqs],
-            "quantity": "exists" if var == "exists" else var[4:],
+            "quantity": next(k for k, v in g.quantities.items() if v == var),
             "freq": float(g.freqs[fi]),
             "x": g.label(xc),
             "y": None if yc is None else g.label(yc),
@@ -306,6 +306,7 @@ class GenericView:
         step = max(1, math.ceil(len(t) / MAX_RESPONSE_POINTS))
         units = {name: str(unit) for name, _, unit in m.outputs}
         faces = state_faces(m, th)
+        faces_y = output_faces(m, th, faces)
         return {
             "t": _json_list(np.asarray(sim.t)[::step]),
             "t_lin": _json_list(t[::step]),
@@ -315,6 +316,7 @@ class GenericView:
                     "linear": _json_list(y_lin[::step, j]),
                     "unit": units.get(name, ""),
                     "scaled": True,
+                    "faces": [{"value": b, "face": face} for b, face in faces_y[j]],
                 }
                 for j, name in enumerate(m.output_names)
             },
@@ -362,6 +364,46 @@ def state_faces(model, theta) -> list[list[tuple[float, str]]]:
         value = float(fn(th))
         if math.isfinite(value):
             out[state].append((value, name))
+    return out
+
+
+def output_faces(model, theta, faces=None) -> list[list[tuple[float, str]]]:
+    """The faces of Ω on each output that is one state times a constant (y_i = C_ij x_j).
+
+    Parameters
+    ----------
+    model : PortHamiltonianModel
+    theta : sequence of float
+        θ in parameter order.
+    faces : list, optional
+        :func:`state_faces` at ``theta`` (computed if not given).
+
+    Returns
+    -------
+    list of list of (float, str)
+        One list per output (C_ij times each face bound of x_j); empty for an output of
+        several states, or when the outputs are not linear in x.
+
+    Examples
+    --------
+    >>> from symhyd.models import get_card
+    >>> from symhyd.explore.generic_view import output_faces
+    >>> m = get_card("cylinder").model
+    >>> [len(f) for f in output_faces(m, [1.0] * len(m.theta))]
+    [2, 2, 0, 2]
+    """
+    from symhyd.numeric.functions import output_matrix
+
+    faces = state_faces(model, theta) if faces is None else faces
+    try:
+        C = output_matrix(model, [float(v) for v in theta])
+    except ValueError:  # outputs not linear in x: no line is the face of one state
+        return [[] for _ in model.output_names]
+    out = []
+    for row in np.atleast_2d(C):
+        nz = np.flatnonzero(row)
+        j = int(nz[0]) if len(nz) == 1 else None
+        out.append([] if j is None else [(float(row[j] * b), face) for b, face in faces[j]])
     return out
 
 
