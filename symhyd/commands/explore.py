@@ -16,8 +16,10 @@ that meet it, as symhyd design-region computes them.
 
 A generic sweep file (symhyd sweep --model M --axis G=LO:HI:N ...), of a library model
 or of your own FILE.py:NAME, opens on its own model: the map of existence or FIT over
-its groups (one or two shown, the others sliced), and a click runs the sweep's
-experiment there and shows every output's response (JSON at /api/map and /api/point).
+its groups (one or two shown, sliders for f* and for the others, slicing the file's
+grid), and a click runs the sweep's experiment there and shows every state's and
+output's nominal and linearized response with the faces of Omega (JSON at /api/map and
+/api/point).
 
 Without RESULTS.nc the small 3x3x3 grid is computed on demand (progress on the page).
 Listens on 127.0.0.1 (this machine only) unless --host says otherwise; reads only

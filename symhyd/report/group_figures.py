@@ -5,9 +5,10 @@ card's groups and ``freq``), the card's FIT outputs and the group formulas. Per 
 frequency, :func:`group_figure` draws one row per pair of swept group axes and one column
 per quantity: numerical existence (two colours, "exists" / "escapes"), then the FIT [%] of
 each output (points without existence white, FIT clipped at -100 % on one shared scale, as
-Figure 3). The groups not on a row's axes are sliced at their middle node (a group of one
-value is held at it); each panel's title names the values. A file with one swept group gets
-:func:`group_line_figure` instead: existence and FIT against it, one line per f*.
+Figure 3). The groups not on a row's axes are sliced at their middle node (index n // 2 of
+n nodes; a group of one value is held at it); each panel's title names the values
+("sliced", "held"). A file with one swept group gets :func:`group_line_figure` instead:
+existence and FIT against it, one line per f*.
 
 Every axis names its quantity and unit: the groups and f* are nondimensional ([1]), FIT
 is in %; the figure's title gives each group's formula in the model's parameters and the
@@ -156,7 +157,7 @@ def group_figure(ds, freq: float):
     for row, (a, b) in zip(panels, pairs, strict=True):
         rest = {c: sel[c].values[len(sel[c]) // 2] for c in swept if c not in (a, b)}
         plane = sel.sel(rest) if rest else sel
-        where = [f"{label[c]} = {_fmt(v)} (middle node)" for c, v in rest.items()]
+        where = [f"{label[c]} = {_fmt(v)} (sliced)" for c, v in rest.items()]
         where = ", ".join(where + held_text)
         for ax, (var, title, rng) in zip(row, quantities, strict=True):
             z = plane[var].transpose(b, a).values.astype(float)
