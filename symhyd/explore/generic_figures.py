@@ -64,8 +64,9 @@ def map_figure(d: dict) -> dict:
         data = [{"type": "scatter", "mode": "lines+markers", "x": d["x_values"], "y": d["z"]}]
         data[0]["name"] = d["quantity"]
         layout["yaxis"] = {"title": {"text": _quantity_label(d)}}
-        if exists:
+        if exists:  # a step between nodes: existence is not interpolated
             layout["yaxis"].update(tickvals=[0, 1], ticktext=["escapes", "exists"])
+            data[0]["line"] = {"shape": "hvh"}
     else:
         trace = {"type": "heatmap", "x": d["x_values"], "y": d["y_values"], "z": d["z"]}
         if exists:
