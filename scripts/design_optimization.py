@@ -191,9 +191,9 @@ class Search:
 
 def settings_for(problem: Problem, search: Search):
     """The problem as symhyd's DesignSettings."""
-    from symhyd.design.free_response import ObjectiveSettings
-    from symhyd.design.problem import DesignProblem
-    from symhyd.design.workflow import DesignSettings
+    from symhyd.paper.design.free_response import ObjectiveSettings
+    from symhyd.paper.design.problem import DesignProblem
+    from symhyd.paper.design.workflow import DesignSettings
 
     b = problem.bounds
     kw = {}
@@ -247,10 +247,10 @@ def solve(problem: Problem, search: Search, model=None, log=print):
     ``model`` is the map-tool model (default: the paper's cylinder); the design workflow
     itself is the cylinder's.
     """
-    from symhyd.design.closed_loop import gain_bound, gain_F
     from symhyd.design.map_model import map_model
-    from symhyd.design.problem import mass_range, physical_design
-    from symhyd.design.workflow import DesignResult, step1, step2, step3
+    from symhyd.paper.design.closed_loop import gain_bound, gain_F
+    from symhyd.paper.design.problem import mass_range, physical_design
+    from symhyd.paper.design.workflow import DesignResult, step1, step2, step3
 
     map_model(model)  # one clear error for a model this workflow does not cover
     st = settings_for(problem, search)
@@ -421,9 +421,9 @@ def table(problem: Problem, result) -> str:
 def write_outputs(problem: Problem, result, out_dir) -> list[Path]:
     """design.json, design.md and Figure 6 (PNG, PDF) in out_dir/<problem>/."""
     try:  # symhyd's design outputs module (after the design split)
-        from symhyd.design.outputs import write_design_outputs
+        from symhyd.paper.design.outputs import write_design_outputs
     except ImportError:
-        from symhyd.design.workflow import write_design_outputs
+        from symhyd.paper.design.workflow import write_design_outputs
 
     files = write_design_outputs(result, Path(out_dir) / problem.name)
     return [files["json"], files["markdown"], *files["figures"]]

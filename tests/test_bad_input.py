@@ -261,7 +261,7 @@ def test_plotly_is_a_regular_dependency():
 def test_design_quick_does_not_override_explicit_options(extra, grid_n, k):
     from symhyd.cli import build_parser
     from symhyd.commands.design import _settings
-    from symhyd.design.settings import DesignSettings
+    from symhyd.paper.design.settings import DesignSettings
 
     quick = DesignSettings.quick()
     st = _settings(build_parser().parse_args(["design", "--quick", *extra]))
@@ -275,7 +275,7 @@ def test_design_quick_does_not_override_explicit_options(extra, grid_n, k):
 def test_cli_defaults_are_the_dataclass_defaults():
     from symhyd.cli import build_parser
     from symhyd.commands.design import _settings
-    from symhyd.design.settings import DesignSettings
+    from symhyd.paper.design.settings import DesignSettings
     from symhyd.paper.experiment.settings import DEFAULT_BOUNDARY, SweepSettings
 
     st = _settings(build_parser().parse_args(["design"]))

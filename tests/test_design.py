@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from symhyd.design.closed_loop import (
+from symhyd.models.hydraulic_cylinder.model import BRANCHES, nominal_model
+from symhyd.paper.design.closed_loop import (
     closed_loop_rhs,
     disturbance_fstar,
     disturbance_input_vector,
@@ -27,14 +28,14 @@ from symhyd.design.closed_loop import (
     similarity_error,
     undershoot,
 )
-from symhyd.design.free_response import FreeResponseObjective, ObjectiveSettings
-from symhyd.design.problem import (
+from symhyd.paper.design.free_response import FreeResponseObjective, ObjectiveSettings
+from symhyd.paper.design.problem import (
     DesignProblem,
     InfeasibleDesign,
     map_constraints,
     physical_design,
 )
-from symhyd.design.workflow import (
+from symhyd.paper.design.workflow import (
     DesignSettings,
     critical_damping,
     refine_nlp,
@@ -42,7 +43,6 @@ from symhyd.design.workflow import (
     step2,
     step3,
 )
-from symhyd.models.hydraulic_cylinder.model import BRANCHES, nominal_model
 
 D, AP, B = 11000.0, 0.0021, 5.3e8
 PAPER_THETA = (100.0, D, 14.4, AP, 0.0016, B, 1.8e-4, 14e6)
@@ -325,7 +325,7 @@ def test_cli_json_keys(tmp_path, capsys):
 
 
 def test_report_hook_adds_design_section(tmp_path):
-    import symhyd.design.outputs as design
+    import symhyd.paper.design.outputs as design
     from symhyd.report.builder import ReportBuilder, ReproduceContext, report_hooks
 
     assert design.add_report_section in report_hooks()

@@ -12,14 +12,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from symhyd.design.closed_loop import disturbance_response
-from symhyd.design.problem import DesignProblem, InfeasibleDesign, map_constraints
+from symhyd.paper.design.closed_loop import disturbance_response
+from symhyd.paper.design.problem import DesignProblem, InfeasibleDesign, map_constraints
 
 PAPER_THETA = (100.0, 11000.0, 14.4, 0.0021, 0.0016, 5.3e8, 1.8e-4, 14e6)
 
 
 def _small(seed: int, **kw):
-    from symhyd.design.settings import DesignSettings, ObjectiveSettings
+    from symhyd.paper.design.settings import DesignSettings, ObjectiveSettings
 
     obj = ObjectiveSettings(n_initial_states=3, seed=seed, n_time=201, horizon=30.0)
     return DesignSettings(grid_n=2, n_starts=1, objective=obj, **kw)
@@ -31,7 +31,7 @@ def _pressures_over_P(objective, th) -> np.ndarray:
 
 
 def test_existence_is_a_constraint_of_step1():
-    from symhyd.design.search import step1
+    from symhyd.paper.design.search import step1
 
     # Seed 0, three starts, no holding constraint: at A* = 0.5 a pressure leaves [0, P*],
     # at larger A* it does not, while the objective alone prefers the lowest A*.
@@ -49,8 +49,8 @@ def test_existence_is_a_constraint_of_step1():
 
 
 def test_no_feasible_point_is_reported_and_refused_for_step2():
-    from symhyd.design.search import step1
-    from symhyd.design.workflow import run_design
+    from symhyd.paper.design.search import step1
+    from symhyd.paper.design.workflow import run_design
 
     # The old constraint, every sampled free response in Ω, is infeasible (READING-NOTES
     # §6); seed 4: some start leaves Ω everywhere in the box.
@@ -79,8 +79,8 @@ def _test_response_faces(th, f: float) -> tuple[float, float, float, bool]:
 
 
 def test_default_optimum_is_a_design_whose_own_response_stays_in_omega():
-    from symhyd.design.search import step1
-    from symhyd.design.settings import DesignSettings
+    from symhyd.paper.design.search import step1
+    from symhyd.paper.design.settings import DesignSettings
 
     assert DesignSettings().existence == "design"
     s1 = step1(_small(0))
@@ -105,8 +105,8 @@ def test_default_optimum_is_a_design_whose_own_response_stays_in_omega():
 def test_unconstrained_optimum_fails_the_design_existence_at_f_0002():
     """The objective alone (quick settings: K = 12) picks A* = 1/2 on the holding limit,
     whose test response reaches the end stop at f* = 0.002: the constraint moves θ*."""
-    from symhyd.design.search import step1
-    from symhyd.design.settings import DesignSettings
+    from symhyd.paper.design.search import step1
+    from symhyd.paper.design.settings import DesignSettings
 
     free = step1(DesignSettings.quick(grid_n=2, n_starts=0, existence="off"))
     th = free["theta_star"]
@@ -132,8 +132,8 @@ def test_cli_all_samples_is_not_a_design_and_refused_for_step2(capsys):
 
 
 def test_paper_reading_gives_the_paper_point():
-    from symhyd.design.search import step1
-    from symhyd.design.settings import DesignSettings
+    from symhyd.paper.design.search import step1
+    from symhyd.paper.design.settings import DesignSettings
 
     # K = 12 starts (quick): with only 3 the plateau's onset is not yet resolved.
     s1 = step1(DesignSettings.quick(grid_n=2, n_starts=0, reading="paper"))
@@ -152,7 +152,7 @@ def test_paper_reading_gives_the_paper_point():
 
 
 def test_search_box_edge_is_named():
-    from symhyd.design.search import search_box_edges
+    from symhyd.paper.design.search import search_box_edges
 
     bounds = map_constraints(DesignProblem())
     assert abs(bounds.Astar.mapped_upper - 0.0016 / 0.0021) < 1e-12  # A- <= 0.0016 m^2
@@ -190,7 +190,7 @@ def test_figure6_marks_every_escape():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from symhyd.design.outputs import _plot_response
+    from symhyd.paper.design.outputs import _plot_response
 
     r = disturbance_response("nominal", PAPER_THETA, 0.0128, 20000.0, horizon_star=60.0)
     k = _first_outside(r.x, PAPER_THETA)

@@ -20,17 +20,11 @@ ROOT = Path(__file__).resolve().parents[1] / "symhyd"
 #: Allowed everywhere below these folders (the model library and the paper's package).
 ALLOWED_TREES = ("models", "paper", "report")
 
-#: The paper's own modules outside those trees (Remark 3's design, the explorer; its experiment
-#: lives in symhyd/paper/experiment/).
+#: The paper's own modules outside those trees (the explorer; its experiment and Remark 3's
+#: design live in symhyd/paper/experiment/ and symhyd/paper/design/).
 PAPER_SPECIFIC = {
     "commands/derive.py",  # `symhyd derive` without --model prints the paper's scalings
-    "design/closed_loop.py",
-    "design/free_response.py",
     "design/map_model.py",
-    "design/problem.py",
-    "design/search.py",
-    "design/settings.py",
-    "design/workflow.py",
     "explore/app.py",  # the explorer serves the paper's D*A*P* map first
     "explore/forms.py",
 }

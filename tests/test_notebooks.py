@@ -27,7 +27,7 @@ REQUIRES: dict[str, tuple[str, ...]] = {
         "symhyd.paper.experiment.point",
         "symhyd.numeric.linear_response",
     ),
-    "05_scaling_design.ipynb": ("symhyd.design.workflow",),
+    "05_scaling_design.ipynb": ("symhyd.paper.design.workflow",),
     "07_identification.ipynb": ("symhyd.identification.fit",),
 }
 

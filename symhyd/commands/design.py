@@ -28,10 +28,10 @@ examples:
 def add_parser(subparsers) -> argparse.ArgumentParser:
     # The defaults live in the settings dataclasses (a light module: no sympy, no casadi).
     from symhyd.cli_options import OPTIONS
-    from symhyd.design.settings import AGGREGATES, EXISTENCE_MODES, READINGS, REFERENCES
-    from symhyd.design.settings import DesignProblem as DP
-    from symhyd.design.settings import DesignSettings as DS
-    from symhyd.design.settings import ObjectiveSettings as OS
+    from symhyd.paper.design.settings import AGGREGATES, EXISTENCE_MODES, READINGS, REFERENCES
+    from symhyd.paper.design.settings import DesignProblem as DP
+    from symhyd.paper.design.settings import DesignSettings as DS
+    from symhyd.paper.design.settings import ObjectiveSettings as OS
 
     od = OPTIONS["design"]
     p = subparsers.add_parser(
@@ -198,7 +198,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _settings(args):
-    from symhyd.design.settings import DesignProblem, DesignSettings, ObjectiveSettings
+    from symhyd.paper.design.settings import DesignProblem, DesignSettings, ObjectiveSettings
 
     problem = DesignProblem(
         D=args.D,
@@ -258,8 +258,8 @@ def _run(args) -> int:
     import json
     import sys
 
-    from symhyd.design.outputs import write_design_outputs
-    from symhyd.design.workflow import run_design
+    from symhyd.paper.design.outputs import write_design_outputs
+    from symhyd.paper.design.workflow import run_design
 
     settings = _settings(args)
     if args.out:
@@ -295,7 +295,7 @@ def _g(v) -> str:
 
 
 def _summary(result) -> str:
-    from symhyd.design.settings import PAPER_THETA_STAR
+    from symhyd.paper.design.settings import PAPER_THETA_STAR
 
     d = result.as_dict()
     ph = d["physical"]
@@ -328,7 +328,7 @@ def _summary(result) -> str:
             f"(P* limit {rd['Pstar_limit']:.4g} rounded up on the paper's grid); the "
             f"objective's optimum above is {_g(rd['objective_theta_star'])}"
         )
-    from symhyd.design.outputs import existence_text
+    from symhyd.paper.design.outputs import existence_text
 
     lines.append(
         "  " + existence_text(d).replace("**", "").replace("θ*", "theta*").replace("Ω", "Omega")

@@ -3,7 +3,7 @@
 :func:`symhyd.report.reproduce.reproduce` (``symhyd reproduce``) fills it. Other parts
 of symhyd add sections through hooks: a function ``hook(builder, context)`` registered
 with :func:`register_report_hook`; the design section
-(:func:`symhyd.design.outputs.add_report_section`) is always added.
+(:func:`symhyd.paper.design.outputs.add_report_section`) is always added.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from symhyd.design.outputs import add_report_section as add_design_section
+from symhyd.paper.design.outputs import add_report_section as add_design_section
 from symhyd.report.findings import (  # noqa: F401 - re-exported
     HIGH_FIT,
     NOT_REPRODUCED,
@@ -138,7 +138,7 @@ def register_report_hook(hook: Callable) -> Callable:
     """Register ``hook(builder, context)`` to append sections to the reproduction report.
 
     Returns ``hook``, so it works as a decorator. Hooks run in registration order, after
-    the built-in sections, followed by ``symhyd.design.outputs.add_report_section``.
+    the built-in sections, followed by ``symhyd.paper.design.outputs.add_report_section``.
     """
     if hook not in _HOOKS:
         _HOOKS.append(hook)
@@ -146,7 +146,7 @@ def register_report_hook(hook: Callable) -> Callable:
 
 
 def report_hooks() -> list[Callable]:
-    """Registered hooks, then the design section (:func:`symhyd.design.outputs.add_report_section`)."""
+    """Registered hooks, then the design section (:func:`symhyd.paper.design.outputs.add_report_section`)."""
     hooks = list(_HOOKS)
     if add_design_section not in hooks:
         hooks.append(add_design_section)

@@ -46,7 +46,11 @@ from functools import cache
 
 import sympy as sp
 
-from symhyd.design.settings import (  # noqa: E402 F401 - re-exported
+from symhyd.models.hydraulic_cylinder.linear import group_symbols, test_initial_state
+from symhyd.models.hydraulic_cylinder.model import nominal_model
+from symhyd.models.hydraulic_cylinder.paper import proposition1
+from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS
+from symhyd.paper.design.settings import (  # noqa: E402 F401 - re-exported
     GIVEN,
     GROUPS,
     UNKNOWNS,
@@ -55,10 +59,6 @@ from symhyd.design.settings import (  # noqa: E402 F401 - re-exported
     _label,
     _positive,
 )
-from symhyd.models.hydraulic_cylinder.linear import group_symbols, test_initial_state
-from symhyd.models.hydraulic_cylinder.model import nominal_model
-from symhyd.models.hydraulic_cylinder.paper import proposition1
-from symhyd.models.hydraulic_cylinder.parameters import PARAMETER_UNITS
 
 __all__ = [
     "GIVEN",
@@ -163,9 +163,9 @@ def holding_constraints() -> tuple[sp.Expr, sp.Expr]:
         g_low = A* P* - f*_d >= 0   (the rod side holds a push toward +s),
         g_high = P* + f*_d >= 0     (the cap side holds a push toward -s).
 
-    Both are derived from :func:`symhyd.design.closed_loop.disturbed_rhs`.
+    Both are derived from :func:`symhyd.paper.design.closed_loop.disturbed_rhs`.
     """
-    from symhyd.design.closed_loop import disturbance_symbol, disturbed_rhs
+    from symhyd.paper.design.closed_loop import disturbance_symbol, disturbed_rhs
 
     m = nominal_model()
     p = m.params
@@ -189,7 +189,7 @@ def holding_constraints() -> tuple[sp.Expr, sp.Expr]:
 
 def disturbance_star(problem: DesignProblem) -> float:
     """f*_d = F_d/(b A+) of the problem's disturbance (Proposition 1's force scale)."""
-    from symhyd.design.closed_loop import disturbance_symbol, disturbance_to_nondimensional
+    from symhyd.paper.design.closed_loop import disturbance_symbol, disturbance_to_nondimensional
 
     p = nominal_model().params
     e = disturbance_to_nondimensional().subs(

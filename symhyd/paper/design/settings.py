@@ -2,7 +2,7 @@
 
 :class:`DesignProblem` (given parameters, constraints, disturbance, search box),
 :class:`ObjectiveSettings` (the Step 1 objective) and :class:`DesignSettings` (all
-options of :func:`symhyd.design.workflow.run_design`). Light to import (no sympy, no
+options of :func:`symhyd.paper.design.workflow.run_design`). Light to import (no sympy, no
 casadi): ``symhyd design --help`` reads its defaults from here.
 """
 

@@ -1,6 +1,6 @@
 """Numerical existence in Step 1 of Remark 3: the design's own response, and the samples.
 
-Two checks, both reported at the Step 1 optimum; :class:`~symhyd.design.settings.DesignSettings`
+Two checks, both reported at the Step 1 optimum; :class:`~symhyd.paper.design.settings.DesignSettings`
 ``existence`` says which one is the constraint.
 
 * :func:`design_existence`: the design's own response, the numerical existence of Section

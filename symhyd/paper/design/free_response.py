@@ -47,8 +47,8 @@ always happens first. The growth shrinks as D* increases and as A* decreases
 only through Ω* (the starts scale with P*) and the nonlinearity, so J is flat in P*
 to about 1e-4. With reference "equilibrium" the optimum therefore lies on the D* search
 limit (the constraints leave D* unbounded) and on the lowest admissible A*, and a
-tie-break must fix P* (see :mod:`symhyd.design.workflow`). The default existence
-constraint (:class:`~symhyd.design.settings.DesignSettings` ``existence="design"``) then
+tie-break must fix P* (see :mod:`symhyd.paper.design.workflow`). The default existence
+constraint (:class:`~symhyd.paper.design.settings.DesignSettings` ``existence="design"``) then
 moves A* up: at A* = 1/2 the design's own test response reaches s* = +1/2 at f* = 0.002.
 """
 
@@ -60,12 +60,12 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from symhyd.design.settings import AGGREGATES, REFERENCES, ObjectiveSettings  # noqa: F401
 from symhyd.errors import ParameterError
 from symhyd.models.hydraulic_cylinder.linear import group_symbols
 from symhyd.models.hydraulic_cylinder.model import nominal_model
 from symhyd.models.hydraulic_cylinder.paper import proposition1
 from symhyd.numeric.translate import sympy_function, to_casadi
+from symhyd.paper.design.settings import AGGREGATES, REFERENCES, ObjectiveSettings  # noqa: F401
 
 __all__ = [
     "ObjectiveSettings",

@@ -1,6 +1,6 @@
 """Step 1 of Remark 3: map the constraints, grid search and IPOPT refinement in D*A*P*.
 
-See :mod:`symhyd.design.workflow` for the whole workflow and the objective choices.
+See :mod:`symhyd.paper.design.workflow` for the whole workflow and the objective choices.
 """
 
 from __future__ import annotations
@@ -14,27 +14,6 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from symhyd.design.existence import (
-    CRITERIA,
-    bisect_feasible,
-    design_existence,
-    sample_escape,
-)
-from symhyd.design.free_response import FreeResponseObjective
-from symhyd.design.problem import (
-    InfeasibleDesign,
-    MappedBounds,
-    holding_constraints,
-    map_constraints,
-    mass_range,
-    physical_design,
-)
-from symhyd.design.settings import (
-    EXISTENCE_FREQUENCIES,
-    PAPER_THETA_STAR,
-    DesignSettings,
-    paper_theta,
-)
 from symhyd.errors import ParameterError
 from symhyd.experiment.grid import paper_grid
 from symhyd.models.hydraulic_cylinder.linear import (
@@ -44,6 +23,27 @@ from symhyd.models.hydraulic_cylinder.linear import (
 )
 from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 from symhyd.numeric.translate import sympy_function
+from symhyd.paper.design.existence import (
+    CRITERIA,
+    bisect_feasible,
+    design_existence,
+    sample_escape,
+)
+from symhyd.paper.design.free_response import FreeResponseObjective
+from symhyd.paper.design.problem import (
+    InfeasibleDesign,
+    MappedBounds,
+    holding_constraints,
+    map_constraints,
+    mass_range,
+    physical_design,
+)
+from symhyd.paper.design.settings import (
+    EXISTENCE_FREQUENCIES,
+    PAPER_THETA_STAR,
+    DesignSettings,
+    paper_theta,
+)
 
 
 # --------------------------------------------------------------------------------------
@@ -90,9 +90,9 @@ def grid_search(
     """Direct search of J on the (n+1)³ grid spanning the searched box.
 
     Points that violate the disturbance-holding constraint are skipped (NaN). Numerical
-    existence (``existence``, see :class:`~symhyd.design.settings.DesignSettings`) masks
+    existence (``existence``, see :class:`~symhyd.paper.design.settings.DesignSettings`) masks
     the points that fail it: ``"design"``, the design's own test response
-    (:func:`~symhyd.design.existence.design_existence` at ``existence_freqs``);
+    (:func:`~symhyd.paper.design.existence.design_existence` at ``existence_freqs``);
     ``"all-samples"``, every sampled free response; ``"off"``, none. If no point
     satisfies it, the best point without it is returned with
     ``existence_feasible = False``.

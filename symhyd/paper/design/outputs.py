@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from symhyd.design.closed_loop import (
+from symhyd.paper.design.closed_loop import (
     MODELS,
 )
-from symhyd.design.settings import DesignSettings
-from symhyd.design.workflow import DesignResult, run_design
+from symhyd.paper.design.settings import DesignSettings
+from symhyd.paper.design.workflow import DesignResult, run_design
 
 
 # --------------------------------------------------------------------------------------
@@ -275,7 +275,7 @@ def design_report_markdown(result: DesignResult, figure_paths=()) -> str:
     ph = d["physical"]
     lines = []
     lines.append(
-        "Remark 3 as a design workflow (symhyd.design.workflow). Given (D, A+, b) = "
+        "Remark 3 as a design workflow (symhyd.paper.design.workflow). Given (D, A+, b) = "
         f"({_fmt(result.settings.problem.D)} N s/m, {_fmt(result.settings.problem.A_plus)} m^2, "
         f"{_fmt(result.settings.problem.b)} Pa); constraints: "
         + ", ".join(result.settings.problem.constraint_labels())

@@ -4,9 +4,9 @@
 (the paper's case by default; every number is an option):
 
 Step 1. Map the working constraints into bounds on (D*, A*, P*)
-  (:func:`symhyd.design.problem.map_constraints`). Run a direct search on an
+  (:func:`symhyd.paper.design.problem.map_constraints`). Run a direct search on an
   (n+1)³ grid (n = 10 as in the paper) of the Step 1 objective
-  (:class:`symhyd.design.free_response.FreeResponseObjective`). Refine with IPOPT
+  (:class:`symhyd.paper.design.free_response.FreeResponseObjective`). Refine with IPOPT
   (``casadi.nlpsol``) through CVODES sensitivities, from the grid optimum and from
   seeded random starts. Then report θ* and the physical parameters it implies:
   L/M, A-, P, with M and C free.
@@ -26,7 +26,7 @@ bound all come from the symbolic layer.
 Objective choices and the paper's optimum
 -----------------------------------------
 Remark 3 does not say how x̄(0) is drawn, how the overshoot is normalized, or where x̄
-is measured from. :mod:`symhyd.design.free_response` documents our choices. Under them the
+is measured from. :mod:`symhyd.paper.design.free_response` documents our choices. Under them the
 overshoot falls monotonically with D*, and none of the constraints bounds D*.
 It rises with A*. It is flat in P*: with u ≡ 0 the nondimensional free response
 contains no P*, which enters only through the starts and is scaled out. The optimum
@@ -51,7 +51,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symhyd.design.closed_loop import (
+from symhyd.errors import ParameterError
+from symhyd.models.hydraulic_cylinder.paper import numeric_scales
+from symhyd.paper.design.closed_loop import (
     MODELS,
     ClosedLoopResponse,
     default_horizon_star,
@@ -62,18 +64,18 @@ from symhyd.design.closed_loop import (
     gain_Fstar,
     similarity_error,
 )
-from symhyd.design.problem import (
+from symhyd.paper.design.problem import (
     InfeasibleDesign,
     physical_design,
 )
-from symhyd.design.search import (  # noqa: F401 - Step 1, re-exported
+from symhyd.paper.design.search import (  # noqa: F401 - Step 1, re-exported
     critical_damping,
     explain_paper_optimum,
     grid_search,
     refine_nlp,
     step1,
 )
-from symhyd.design.settings import (  # noqa: F401 - re-exported
+from symhyd.paper.design.settings import (  # noqa: F401 - re-exported
     PAPER_FSTAR_MAX,
     PAPER_GAINS,
     PAPER_PHYSICAL,
@@ -82,8 +84,6 @@ from symhyd.design.settings import (  # noqa: F401 - re-exported
     DesignSettings,
     paper_theta,
 )
-from symhyd.errors import ParameterError
-from symhyd.models.hydraulic_cylinder.paper import numeric_scales
 
 __all__ = [
     "PAPER_THETA_STAR",
