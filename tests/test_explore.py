@@ -329,7 +329,7 @@ def test_server_survives_a_thousand_random_submissions(server, count):
 
 # ---- the pieces, against closed forms -----------------------------------------------------
 def test_physical_responses_start_at_the_test_state_and_faces_are_omega():
-    from symhyd.explore.compute import cylinder_view
+    from symhyd.paper.explore.compute import cylinder_view
 
     c = cylinder_view(FIGURE2_WITH_UNITS, 0.02, 0.01)
     M, D, L, Ap, Am, b, C, P = (c.theta[n] for n in ("M", "D", "L", "A+", "A-", "b", "C", "P"))
@@ -353,7 +353,7 @@ def test_physical_responses_start_at_the_test_state_and_faces_are_omega():
 
 
 def test_perturbation_arrows_follow_the_groups_closed_form():
-    from symhyd.explore.compute import perturbation_arrows
+    from symhyd.paper.explore.compute import perturbation_arrows
 
     g = {"D*": 4.1, "A*": 0.75, "P*": 0.028}
     to = {a["parameter"]: a["to"] for a in perturbation_arrows(g, 0.2)}
@@ -368,8 +368,8 @@ def test_perturbation_arrows_follow_the_groups_closed_form():
 
 
 def test_target_region_is_design_region_nodes(sweep_file):
-    from symhyd.explore.app import Explorer
-    from symhyd.explore.mapdata import MapData
+    from symhyd.paper.explore.app import Explorer
+    from symhyd.paper.explore.mapdata import MapData
 
     ex = Explorer(MapData.from_file(sweep_file))
     mask, msg = ex.region("force=80@0.02")
@@ -392,7 +392,7 @@ def test_target_region_is_design_region_nodes(sweep_file):
     ],
 )
 def test_point_form_errors_name_the_field(args, needle):
-    from symhyd.explore.forms import point_inputs
+    from symhyd.paper.explore.forms import point_inputs
 
     with pytest.raises(ParameterError, match=needle.replace("*", r"\*")):
         point_inputs(*args)
@@ -420,8 +420,8 @@ def test_explore_bad_options_exit_2(tmp_path):
 def test_on_demand_grid_reports_progress_and_matches_the_sweep(sweep_file):
     import xarray as xr
 
-    from symhyd.explore.app import Explorer
-    from symhyd.explore.mapdata import MapData
+    from symhyd.paper.explore.app import Explorer
+    from symhyd.paper.explore.mapdata import MapData
 
     md = MapData.on_demand()
     ex = Explorer(md)
@@ -455,9 +455,9 @@ def test_reproduce_says_how_to_open_the_explorer(tmp_path, capsys, monkeypatch):
 
 
 def test_arrow_exponents_are_remark2_perturbation_map():
-    from symhyd.explore.compute import perturbation_arrows
     from symhyd.models import get
     from symhyd.models.hydraulic_cylinder.paper import proposition1
+    from symhyd.paper.explore.compute import perturbation_arrows
     from symhyd.symbolic.groups import perturbation_map
 
     model = get("cylinder")

@@ -20,13 +20,11 @@ ROOT = Path(__file__).resolve().parents[1] / "symhyd"
 #: Allowed everywhere below these folders (the model library and the paper's package).
 ALLOWED_TREES = ("models", "paper", "report")
 
-#: The paper's own modules outside those trees (the explorer; its experiment and Remark 3's
-#: design live in symhyd/paper/experiment/ and symhyd/paper/design/).
+#: The paper's own modules outside those trees (its experiment, Remark 3's design and the
+#: explorer live in symhyd/paper/experiment/, paper/design/ and paper/explore/).
 PAPER_SPECIFIC = {
     "commands/derive.py",  # `symhyd derive` without --model prints the paper's scalings
     "design/map_model.py",
-    "explore/app.py",  # the explorer serves the paper's D*A*P* map first
-    "explore/forms.py",
 }
 
 LIBRARY_NAMES = {"cylinder"}

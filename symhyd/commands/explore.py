@@ -53,8 +53,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     import sys
 
-    from symhyd.explore.app import serve
-
     def ready(url, seconds):
         print(f"symhyd explore: {url} (ready in {seconds:.1f} s; Ctrl-C stops)", flush=True)
 
@@ -62,6 +60,7 @@ def run(args) -> int:
     if problem:
         print(f"symhyd explore: error: {problem}", file=sys.stderr)
         return 2
+    serve = _server(args.results)
     try:
         serve(args.results, model=args.model, host=args.host, port=args.port, ready=ready)
     except OSError as exc:
@@ -73,6 +72,20 @@ def run(args) -> int:
         print(f"symhyd explore: error: cannot listen on {args.host}:{args.port}", file=sys.stderr)
         return 2 if exc.code else 0
     return 0
+
+
+def _server(results):
+    """The explorer for ``results``: any model's sweep file opens in the generic explorer,
+    anything else (no file, the paper's D*A*P* sweep) in the paper's."""
+    from symhyd.explore.generic_view import is_generic_file
+
+    if results is not None and is_generic_file(results):
+        from symhyd.explore.generic_app import serve_generic
+
+        return serve_generic
+    from symhyd.paper.explore.app import serve
+
+    return serve
 
 
 def _cannot_listen(host: str, port: int) -> str:

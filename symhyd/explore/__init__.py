@@ -1,8 +1,11 @@
-"""``symhyd explore``: a local web app over the (D*, A*, P*) map, the experiment run at each click.
+"""``symhyd explore``: a local web app over a sweep's map, the experiment run at each click.
 
-* :mod:`symhyd.explore.mapdata` -- the map: a sweep file, or the small grid computed on demand;
-* :mod:`symhyd.explore.compute` -- one point's responses, "my cylinder", the target region;
-* :mod:`symhyd.explore.forms` -- the page's form input, validated like the CLI's;
-* :mod:`symhyd.explore.figures` -- the plotly figures;
-* :mod:`symhyd.explore.app` -- the Dash layout and callbacks, and :func:`serve`.
+The generic explorer, for any model's sweep file (``symhyd sweep --model M --axis ...``):
+
+* :mod:`symhyd.explore.generic_view` -- the file's map and the experiment at a point;
+* :mod:`symhyd.explore.generic_app` -- its Dash app and :func:`~symhyd.explore.generic_app.serve_generic`;
+* :mod:`symhyd.explore.lock` -- the one experiment lock both explorers share.
+
+The paper's D*A*P* explorer (the map of Section IV, "my cylinder", a target region) is the
+paper's own code and lives in :mod:`symhyd.paper.explore`.
 """

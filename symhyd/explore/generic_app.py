@@ -18,7 +18,7 @@ import time
 
 from symhyd.errors import ParameterError
 from symhyd.explore.generic_view import GenericView
-from symhyd.explore.mapdata import EXPERIMENT_LOCK
+from symhyd.explore.lock import EXPERIMENT_LOCK
 
 __all__ = ["build_generic_app", "serve_generic"]
 

@@ -5,7 +5,7 @@ the figures are plotly figures and Dash ships them to the browser as they are.
 
 Safety: the app serves only its own layout and callbacks (no assets folder, no file
 upload, nothing evaluated); it reads only the sweep file it was started with, once, at
-start-up; every callback validates its input (:mod:`symhyd.explore.forms`) and turns any
+start-up; every callback validates its input (:mod:`symhyd.paper.explore.forms`) and turns any
 error into a message on the page (:func:`_guard`), so a bad request never kills it.
 """
 
@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from symhyd.errors import ParameterError
-from symhyd.explore import forms
-from symhyd.explore.mapdata import EXPERIMENT_LOCK, FIT_VARIABLES, MapData
+from symhyd.paper.explore import forms
+from symhyd.paper.explore.mapdata import EXPERIMENT_LOCK, FIT_VARIABLES, MapData
 
 __all__ = ["Explorer", "build_app", "serve"]
 
@@ -73,8 +73,8 @@ class Explorer:
         ParameterError
             Bad input (the page shows the line).
         """
-        from symhyd.explore.compute import point_view
-        from symhyd.explore.figures import responses_figure
+        from symhyd.paper.explore.compute import point_view
+        from symhyd.paper.explore.figures import responses_figure
 
         D, A, P, f, amp = forms.point_inputs(dstar, astar, pstar, freq_log, amp_log)
         f, amp = self.snap_freq(f), self.snap_amplitude(amp)
@@ -106,8 +106,8 @@ class Explorer:
 
     def run_cylinder(self, texts: dict, freq_log, amp_log) -> dict:
         """ "My cylinder": its place on the map, its responses in SI, Remark 2's arrows."""
-        from symhyd.explore.compute import cylinder_view
-        from symhyd.explore.figures import responses_figure
+        from symhyd.paper.explore.compute import cylinder_view
+        from symhyd.paper.explore.figures import responses_figure
 
         if not isinstance(texts, dict):
             raise ParameterError("my cylinder: the parameters must be a form")
@@ -143,7 +143,7 @@ class Explorer:
 
     def region(self, target: str | None):
         """(node mask or None, message) of a target typed on the page."""
-        from symhyd.explore.compute import target_region
+        from symhyd.paper.explore.compute import target_region
 
         if target is None or not str(target).strip():
             return None, ""
@@ -162,7 +162,7 @@ class Explorer:
 
     def map_figures(self, freq_index, quantity, target, point, user):
         """(planes figure, 3-D figure, target message) for the map controls."""
-        from symhyd.explore.figures import map_3d, map_planes
+        from symhyd.paper.explore.figures import map_3d, map_planes
 
         q = int(forms.number("map f*", freq_index, 0, len(self.md.freqs) - 1))
         if quantity not in ("exists", *FIT_VARIABLES):
@@ -399,7 +399,7 @@ def build_app(ex: Explorer):
     def on_selected(point, last):
         from dash import Patch
 
-        from symhyd.explore.figures import selected_3d, selected_planes
+        from symhyd.paper.explore.figures import selected_3d, selected_planes
 
         if not (isinstance(point, list) and len(point) == 3 and isinstance(last, dict)):
             return no_update, no_update

@@ -176,7 +176,7 @@ def point_view(Dstar, Astar, Pstar, freq, amplitude) -> PointView:
     Parameters
     ----------
     Dstar, Astar, Pstar, freq, amplitude : float
-        Validated by :func:`symhyd.explore.forms.point_inputs`.
+        Validated by :func:`symhyd.paper.explore.forms.point_inputs`.
 
     Returns
     -------
@@ -243,7 +243,7 @@ def cylinder_view(theta_text: dict, freq, amplitude) -> CylinderView:
 
     Examples
     --------
-    >>> from symhyd.explore.forms import figure2_text
+    >>> from symhyd.paper.explore.forms import figure2_text
     >>> cylinder_view(figure2_text(), 0.02, 0.01).groups_line
     'D* = 0.3845, A* = 0.7714, P* = 0.01321'
     """

@@ -18,12 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.explore.lock import EXPERIMENT_LOCK  # the one lock both explorers share
 
 __all__ = ["MapData", "FIT_VARIABLES", "AXES", "EXPERIMENT_LOCK"]
-
-#: One experiment at a time in this process: the server answers requests in threads, and
-#: the compiled experiment is not documented as thread-safe.
-EXPERIMENT_LOCK = threading.Lock()
 
 #: Sweep coordinates of the group axes, in order.
 AXES = ("Dstar", "Astar", "Pstar")
