@@ -23,7 +23,6 @@ ALLOWED_TREES = ("models", "paper", "report")
 #: The paper's own modules outside those trees (its experiment, Remark 3's design and the
 #: explorer live in symhyd/paper/experiment/, paper/design/ and paper/explore/).
 PAPER_SPECIFIC = {
-    "commands/derive.py",  # `symhyd derive` without --model prints the paper's scalings
     "design/map_model.py",
 }
 

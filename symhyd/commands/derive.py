@@ -62,17 +62,6 @@ def parse_named_theta(text: str, model) -> dict[str, float]:
     return dict(zip(model.parameter_names, model.theta_values(out), strict=True))
 
 
-def enumeration_summary(results) -> dict:
-    """JSON-ready ``subsets``, ``admitting`` (unity, groups) and ``refused`` (unity, reason)."""
-    return {
-        "subsets": len(results),
-        "admitting": [
-            {"unity": list(r.unity), "groups": list(r.groups)} for r in results if r.admits
-        ],
-        "refused": [{"unity": list(r.unity), "reason": r.reason} for r in results if not r.admits],
-    }
-
-
 def _model_symbolic(model, unity, enumeration: bool) -> dict:
     # Plain data + sympy expressions (picklable): the disk cache keeps it between runs.
     from symhyd.symbolic import groups, scaling
@@ -89,7 +78,7 @@ def _model_symbolic(model, unity, enumeration: bool) -> dict:
     rank = groups.minimum_group_count(model)
     out["rank"], out["minimum_groups"] = int(rank.rank), int(rank.min_groups)
     if enumeration:
-        out["enumeration"] = enumeration_summary(groups.enumerate_unity_sets(model))
+        out["enumeration"] = groups.enumeration_summary(groups.enumerate_unity_sets(model))
     return out
 
 
@@ -191,113 +180,6 @@ def _run_model(args) -> int:
     return 0
 
 
-def parse_theta(text: str) -> tuple[float, ...]:
-    """Parse ``M,D,L,A+,A-,b,C,P`` (SI) or ``M=14 kg,L=75 mm,...`` (units, via pint);
-    errors name the offending parameter."""
-    from symhyd.models.hydraulic_cylinder.parameters import validate_theta
-    from symhyd.quantities import theta_with_units
-
-    # The paper's derivation: the cylinder's own range checks (0 < A- <= A+) on top.
-    return validate_theta(theta_with_units(text, _paper_model()))
-
-
-def _paper_model():
-    from symhyd.models.hydraulic_cylinder.model import cylinder
-
-    return cylinder()
-
-
-def _paper_scalings(enumeration: bool) -> dict:
-    # Plain strings, ints and bools: what derive prints, kept on disk by symhyd.cache.
-    from symhyd.models.hydraulic_cylinder import paper
-    from symhyd.symbolic import groups
-
-    model = paper.cylinder()
-    out: dict = {"scalings": []}
-    for sc in (paper.proposition1(), paper.example1(), paper.example2()):
-        chk = sc.check()
-        d = sc.as_dict()
-        d["structure_preserving"] = chk.as_dict()
-        out["scalings"].append(d)
-    if enumeration:
-        res = groups.enumerate_unity_sets(model)
-        rank = groups.minimum_group_count(model)
-        out["enumeration"] = {
-            **enumeration_summary(res),
-            "rank": rank.rank,
-            "minimum_groups": rank.min_groups,
-            "invariants": [str(g) for g in groups.invariant_groups(model)],
-        }
-    return out
-
-
-def derivation_summary(theta=None, enumeration: bool = True) -> dict:
-    """Everything ``symhyd derive`` prints, as a JSON-ready dict.
-
-    The symbolic part is derived once per code version and read back from the disk cache
-    (:mod:`symhyd.cache`; ``SYMHYD_CACHE=off`` derives it every time).
-    """
-    from symhyd.cache import cached
-
-    out = cached("derive_paper", (bool(enumeration),), lambda: _paper_scalings(enumeration))
-    if theta is not None:
-        from symhyd.models.hydraulic_cylinder import paper
-
-        num = paper.numeric_scales(theta)
-        out.update(
-            {
-                "theta": list(theta),
-                "T_s": num["T_s"],
-                "U_s": num["U_s"],
-                "X_s": [float(v) for v in num["X_s"]],
-                "Dstar": num["Dstar"],
-                "Astar": num["Astar"],
-                "Pstar": num["Pstar"],
-            }
-        )
-    return out
-
-
-def _print_text(summary: dict) -> None:
-    for sc in summary["scalings"]:
-        chk = sc["structure_preserving"]
-        print(f"== {sc['name']}" + (f"  (unity {', '.join(sc['unity'])})" if sc["unity"] else ""))
-        print(f"  T = {sc['T']}")
-        for lab, x in zip(("s", "p_m", "p+", "p-"), sc["X"], strict=True):
-            print(f"  X[{lab}] = {x}")
-        for lab, u in zip(("u",), sc["U"], strict=True):
-            print(f"  U[{lab}] = {u}")
-        print("  groups: " + ", ".join(f"{k} = {v}" for k, v in sc["groups"].items()))
-        if chk["preserved"]:
-            ts = ", ".join(f"{k}={v}" for k, v in chk["theta_special"].items())
-            print(f"  structure preserving: YES, theta_special = ({ts})")
-            print(f"  energy scale E = {chk['energy_scale']}  (H* = H(X x*)/E)")
-        else:
-            print(f"  structure preserving: NO, fails in the {chk['failing_equation']}")
-            print(f"    term: {chk['failing_term']}")
-            print(f"    reason: {chk['reason']}")
-    if "enumeration" in summary:
-        e = summary["enumeration"]
-        print(f"== Enumeration of the {e['subsets']} unity sets of 5 parameters")
-        print(f"  {len(e['admitting'])} admit a structure-preserving scaling (3 groups each):")
-        for a in e["admitting"]:
-            print(f"    {{{', '.join(a['unity'])}}} -> {', '.join(a['groups'])}")
-        print(f"  {len(e['refused'])} are refused, each because it would fix an invariant.")
-        print(
-            f"  rank of achievable parameter changes = {e['rank']}: no diagonal scaling "
-            f"reaches fewer than {e['minimum_groups']} groups"
-        )
-        print(f"  invariants: {', '.join(e['invariants'])}")
-    if "T_s" in summary:
-        print("== Numeric values (Proposition 1)")
-        print(f"  T_s = {summary['T_s']:.6g} s, U_s = {summary['U_s']:.6g} m")
-        print("  X_s = (" + ", ".join(f"{v:.6g}" for v in summary["X_s"]) + ")")
-        print(
-            f"  D* = {summary['Dstar']:.6g}, A* = {summary['Astar']:.6g}, "
-            f"P* = {summary['Pstar']:.6g}"
-        )
-
-
 def run(args) -> int:
     from symhyd.validation import about
 
@@ -305,10 +187,13 @@ def run(args) -> int:
     with about("--theta"):
         if args.model or args.unity:
             return _run_model(args)
-        theta = parse_theta(args.theta) if args.theta else None
-    summary = derivation_summary(theta, enumeration=not args.no_enumeration)
+        # Without --model: the paper's own derivation (its three scalings, Section III).
+        from symhyd.paper import derivation
+
+        theta = derivation.parse_theta(args.theta) if args.theta else None
+    summary = derivation.derivation_summary(theta, enumeration=not args.no_enumeration)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        _print_text(summary)
+        print(derivation.summary_text(summary))
     return 0

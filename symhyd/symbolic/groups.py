@@ -33,6 +33,7 @@ __all__ = [
     "minimum_group_count",
     "invariant_groups",
     "enumerate_unity_sets",
+    "enumeration_summary",
     "perturbation_map",
 ]
 
@@ -162,6 +163,35 @@ def enumerate_unity_sets(model, size: int | None = None) -> list[UnitySetResult]
             )
             out.append(UnitySetResult(unity, False, (), reason))
     return out
+
+
+def enumeration_summary(results) -> dict:
+    """The unity-set enumeration as JSON-ready data (what ``symhyd derive`` prints).
+
+    Parameters
+    ----------
+    results : sequence of UnitySetResult
+        From :func:`enumerate_unity_sets`.
+
+    Returns
+    -------
+    dict
+        ``subsets`` (how many), ``admitting`` (``unity`` and ``groups`` of each set that
+        admits a scaling) and ``refused`` (``unity`` and ``reason`` of each that does not).
+
+    Examples
+    --------
+    >>> r = [UnitySetResult(("M",), True, ("D*",)), UnitySetResult(("L",), False, (), "no")]
+    >>> enumeration_summary(r)["refused"]
+    [{'unity': ['L'], 'reason': 'no'}]
+    """
+    return {
+        "subsets": len(results),
+        "admitting": [
+            {"unity": list(r.unity), "groups": list(r.groups)} for r in results if r.admits
+        ],
+        "refused": [{"unity": list(r.unity), "reason": r.reason} for r in results if not r.admits],
+    }
 
 
 @dataclass(frozen=True)
