@@ -3,11 +3,17 @@
 What the workflow needs about a model travels on its card (:mod:`symhyd.models.card`).
 Outside ``symhyd/models/`` and the paper's own code, no module imports
 ``symhyd.models.hydraulic_cylinder`` or compares a value with a library model's name.
-Read from the source (AST), imports inside functions included.
+Read from the source (AST), imports inside functions included. There is no allow-list:
+every module outside those trees must pass.
 
-``PAPER_SPECIFIC`` lists the modules that are the paper's own experiment, figures and
-Remark 3 design (the D*A*P* grid, Table I, Figure 6): they may name the cylinder. The list
-is exact: a module that stops naming the cylinder must leave it, so it can only shrink.
+Where the paper's code lives: everything that may name the cylinder sits under
+``symhyd/paper/`` -- its experiment of Section IV (``paper/experiment/``: the D*A*P*
+point, sweep, Table I, the variants), Remark 3's design behind ``symhyd design``
+(``paper/design/``), the D*A*P* explorer behind ``symhyd explore`` (``paper/explore/``) and
+the derivation ``symhyd derive`` prints without ``--model`` (``paper/derivation.py``) --
+or under ``symhyd/report/`` (the paper's figures and report). The generic map tools
+(``symhyd/design/``) and the explorer of any model's sweep file (``symhyd/explore/``)
+import none of ``paper/design/`` or ``paper/explore/``.
 """
 
 from __future__ import annotations
@@ -19,12 +25,6 @@ ROOT = Path(__file__).resolve().parents[1] / "symhyd"
 
 #: Allowed everywhere below these folders (the model library and the paper's package).
 ALLOWED_TREES = ("models", "paper", "report")
-
-#: The paper's own modules outside those trees (its experiment, Remark 3's design and the
-#: explorer live in symhyd/paper/experiment/, paper/design/ and paper/explore/).
-PAPER_SPECIFIC = {
-    "design/map_model.py",
-}
 
 LIBRARY_NAMES = {"cylinder"}
 
@@ -70,14 +70,7 @@ def _generic_modules():
 
 def test_generic_layers_do_not_name_a_model():
     offenders = {rel: o for rel, path in _generic_modules() if (o := _offences(path))}
-    new = {rel: o for rel, o in offenders.items() if rel not in PAPER_SPECIFIC}
-    assert not new, f"modules outside models/ and the paper's code name a model: {new}"
-
-
-def test_paper_specific_list_is_exact():
-    offenders = {rel for rel, path in _generic_modules() if _offences(path)}
-    stale = sorted(PAPER_SPECIFIC - offenders)
-    assert not stale, f"these modules no longer name a model; remove them from the list: {stale}"
+    assert not offenders, f"modules outside models/ and the paper's code name a model: {offenders}"
 
 
 def test_the_meta_test_can_fail(tmp_path):
@@ -118,3 +111,29 @@ def test_the_paper_import_check_can_fail(tmp_path):
     bad = tmp_path / "bad.py"
     bad.write_text("def f():\n    from symhyd.paper.experiment import point\n    return point\n")
     assert _paper_imports(bad) == ["line 2: symhyd.paper.experiment"]
+
+
+#: The paper's packages that the generic design and explore packages must not import.
+PAPER_UI = ("symhyd.paper.design", "symhyd.paper.explore")
+
+
+def _paper_ui_imports(path: Path) -> list[str]:
+    return [h for h in _paper_imports(path) if h.split(": ", 1)[1].startswith(PAPER_UI)]
+
+
+def test_the_generic_map_tools_and_explorer_import_no_paper_design_or_explorer():
+    # symhyd/design/ (the map tools of any model) and symhyd/explore/ (any model's explorer)
+    # may be used by the paper's design and explorer, never the other way round.
+    offenders = {
+        f"{folder}/{p.name}": o
+        for folder in ("design", "explore")
+        for p in sorted((ROOT / folder).glob("*.py"))
+        if (o := _paper_ui_imports(p))
+    }
+    assert not offenders, f"generic design/explore modules import the paper's: {offenders}"
+
+
+def test_the_paper_ui_import_check_can_fail(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("def f():\n    from symhyd.paper.explore.app import serve\n    return serve\n")
+    assert _paper_ui_imports(bad) == ["line 2: symhyd.paper.explore.app"]

@@ -430,6 +430,14 @@ def from_card(card) -> MapModel:
     )
 
 
+def _is_default(name: str) -> bool:
+    # A registered name whose card is the default model's (the paper's cylinder): the
+    # registry says which, not the name's spelling.
+    from symhyd.models import get_card, names
+
+    return name in names() and get_card(name) is get_card(None)
+
+
 def map_model(model=None) -> MapModel:
     """The :class:`MapModel` of ``model`` (default: the paper's cylinder).
 
@@ -440,7 +448,7 @@ def map_model(model=None) -> MapModel:
         another library name for the paper's experiment on that variant; a card or
         ``FILE.py:NAME`` for :func:`from_card`.
     """
-    if model is None or (isinstance(model, str) and model in ("cylinder", "hydraulic_cylinder")):
+    if model is None or (isinstance(model, str) and _is_default(model)):
         return _cylinder()
     if isinstance(model, MapModel):
         return model
