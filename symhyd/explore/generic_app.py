@@ -266,7 +266,7 @@ def build_generic_app(view: GenericView):
 
 
 def serve_generic(results, *, model=None, host="127.0.0.1", port=8050, ready=None):
-    """:func:`symhyd.explore.app.serve` for a generic sweep file (any model's map).
+    """:func:`symhyd.paper.explore.app.serve` for a generic sweep file (any model's map).
 
     Raises
     ------
