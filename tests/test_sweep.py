@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.executors import WARMUP_POINT
 from symhyd.experiment.grid import SweepGrid, make_grid, small_grid
 from symhyd.paper.experiment.sweep import (
     DATA_VARS,
     FIT_OUTPUTS,
+    WARMUP_POINT,
     SweepSettings,
     checkpoint_dir,
     compare_representations,

@@ -70,13 +70,13 @@ class _Stop(KeyboardInterrupt):
 
 def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path, monkeypatch):
     calls = []  # the points the sweep ran (flat indices), in this process (workers=1)
-    real = generic_sweep._generic_chunk
+    real = generic_sweep.run_chunk
 
-    def counting(spec, options, flats):
-        calls.extend(int(i) for i in flats)
-        return real(spec, options, flats)
+    def counting(source, options, tasks):
+        calls.extend(int(t[0]) for t in tasks)
+        return real(source, options, tasks)
 
-    monkeypatch.setattr(generic_sweep, "_generic_chunk", counting)
+    monkeypatch.setattr(generic_sweep, "run_chunk", counting)
     out = tmp_path / "r.nc"
 
     def stop_after_two_chunks(done, total):

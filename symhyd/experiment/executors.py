@@ -9,173 +9,16 @@ of their own.
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-import numpy as np
-
 from symhyd.errors import ParameterError
-from symhyd.experiment.store import FIT_OUTPUTS, ChunkRecords, _jsonable
-
-# --------------------------------------------------------------------------------------
-# Worker side
-# --------------------------------------------------------------------------------------
-
-
-def _get(result, name, default=None):
-    if isinstance(result, Mapping):
-        return result.get(name, default)
-    return getattr(result, name, default)
-
-
-def _num(v, default=math.nan) -> float:
-    if v is None:
-        return default
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return default
-    return f
-
-
-def _record(result, wall_time: float) -> dict:
-    """Flatten a PointResult (or its ``as_dict()``) into one record of DATA_VARS."""
-    fit = _get(result, "fit", None) or {}
-    exists = bool(_get(result, "exists", False))
-    reason = _get(result, "escape_reason", None)
-    rec = {
-        "exists": exists,
-        "escape_time": _num(_get(result, "escape_time", None)),
-        "escape_reason": "" if reason is None else str(reason),
-        "steps": int(_num(_get(result, "steps", None), -1)),
-        "rhs_evals": int(_num(_get(result, "rhs_evals", None), -1)),
-        "wall_time": _num(_get(result, "wall_time", None), wall_time),
-    }
-    for key, var in FIT_OUTPUTS.items():
-        rec[var] = _num(fit.get(key) if isinstance(fit, Mapping) else getattr(fit, key, None))
-    return rec
-
-
-#: A cheap point (f* = 10: t* in [0, 0.5]) run once per process and settings before any
-#: timed point, so that one-time set-up (building casadi functions, about 1 s) does not
-#: land in the first points' wall_time and skew Table I.
-WARMUP_POINT = (1.0, 0.9, 0.035, 10.0)
-_WARMED: set = set()
-
-
-def _warm_up(point_function: Callable, kwargs: dict) -> None:
-    key = (_function_name(point_function), json.dumps(_jsonable(kwargs), sort_keys=True))
-    if key in _WARMED:
-        return
-    _WARMED.add(key)
-    with contextlib.suppress(Exception):  # a failing warm-up shows again on a real point
-        if _runs_in_one_c_call(point_function, kwargs):
-            _run_chunk_compiled(
-                point_function, kwargs, [(0, *WARMUP_POINT)]
-            )  # the path the chunks take
-        else:
-            point_function(*WARMUP_POINT, **kwargs)
-
-
-# The numerics are not thread-safe (cached casadi integrators hold work memory), and a
-# Dask worker may run several tasks in threads: one chunk at a time per process. For
-# parallelism on a cluster, start workers with one thread each (dask worker --nthreads 1).
-_CHUNK_LOCK = threading.Lock()
-
-
-def _run_chunk(point_function: Callable, kwargs: dict, tasks: Sequence[tuple]) -> ChunkRecords:
-    """Run one chunk of (flat, D*, A*, P*, f*) tasks; return its results, one entry a task."""
-    with _CHUNK_LOCK:
-        return _run_chunk_unlocked(point_function, kwargs, tasks)
-
-
-def _run_chunk_unlocked(point_function, kwargs, tasks) -> ChunkRecords:
-    _warm_up(point_function, kwargs)
-    if _runs_in_one_c_call(point_function, kwargs):
-        return _run_chunk_compiled(point_function, kwargs, tasks)
-    out = []
-    for flat, D, A, P, f in tasks:
-        t0, c0 = time.perf_counter(), time.process_time()
-        result = point_function(D, A, P, f, **kwargs)
-        c1 = time.process_time()
-        rec = _record(result, time.perf_counter() - t0)
-        rec["cpu_time"] = c1 - c0
-        rec.update(flat=int(flat), Dstar=D, Astar=A, Pstar=P, freq=f)
-        out.append(rec)
-    return ChunkRecords.from_rows(out)
-
-
-def _runs_in_one_c_call(point_function: Callable, kwargs: dict) -> bool:
-    # A point function may offer a whole-chunk C path through two attributes (the paper's
-    # run_point does): ``uses_compiled(representation, backend, method) -> bool`` and
-    # ``compiled_chunk(points, **options)``. Then the whole chunk runs in one C call, the
-    # same result per point; CVODES, the generated backend and custom point functions keep
-    # the per-point loop. Read as attributes, so this generic layer imports no paper module.
-    uses = getattr(point_function, "uses_compiled", None)
-    if uses is None or getattr(point_function, "compiled_chunk", None) is None:
-        return False
-    return uses(
-        kwargs.get("representation", "nondimensional"),
-        kwargs.get("backend", "casadi"),
-        kwargs.get("method"),
-    )
-
-
-#: run_point's options that run_points_compiled takes (base_theta only matters for the
-#: original representation; backend and method chose the path).
-_COMPILED_OPTIONS = (
-    "amplitude",
-    "periods",
-    "rtol",
-    "atol",
-    "boundary",
-    "boundary_tol",
-    "fit_step",
-    "representation",
-    "base_theta",
-)
-
-
-def _run_chunk_compiled(
-    point_function: Callable, kwargs: dict, tasks: Sequence[tuple]
-) -> ChunkRecords:
-    # Columns straight from the chunk's arrays: no result object or dict per point.
-    from symhyd.numeric.fit import FIT_KEYS
-
-    c0 = time.process_time()
-    run = point_function.compiled_chunk(
-        [task[1:] for task in tasks], **{k: kwargs[k] for k in _COMPILED_OPTIONS if k in kwargs}
-    )
-    r, wall = run.result, run.wall_time
-    cpu = time.process_time() - c0
-    # wall_time per point: its C clock + a share of the call's Python (compiled_chunk);
-    # the chunk's CPU time is split in the same proportions.
-    total = float(sum(wall.tolist())) or 1.0
-    cols = {FIT_OUTPUTS[k]: r.fit[:, i].astype(float) for i, k in enumerate(FIT_KEYS)}
-    flat, D, A, P, f = (list(col) for col in zip(*tasks, strict=True))
-    return ChunkRecords(
-        flat=np.asarray(flat, dtype=np.int64),
-        Dstar=np.asarray(D, dtype=float),
-        Astar=np.asarray(A, dtype=float),
-        Pstar=np.asarray(P, dtype=float),
-        freq=np.asarray(f, dtype=float),
-        exists=np.asarray(r.exists, dtype=bool),
-        escape_time=np.asarray(r.escape_time, dtype=float),
-        escape_reason=r.escape_reasons(),
-        steps=np.asarray(r.steps, dtype=np.int64),
-        rhs_evals=np.asarray(r.rhs_evals, dtype=np.int64),
-        wall_time=wall,
-        cpu_time=cpu * wall / total,
-        **cols,
-    )
-
+from symhyd.experiment.chunks import run_chunk
 
 #: How often a worker checks that the sweep that started it is still alive [s].
 _WATCH_PERIOD = 1.0
@@ -213,10 +56,6 @@ def _alive(pid: int) -> bool:
         except PermissionError:
             return False  # the pid now belongs to another user
         return True
-
-
-def _function_name(fn: Callable) -> str:
-    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
 
 
 _POOLS: dict[int, ProcessPoolExecutor] = {}
@@ -315,11 +154,11 @@ class WorkerLost(RuntimeError):
 
 
 def _run_pool(n_workers, fn, kwargs, chunks, finish, runner=None, module=None) -> None:
-    # runner(fn, kwargs, chunk) runs a chunk in a worker (default _run_chunk: fn a point
-    # function); module: what the forkserver imports ahead (default fn's module).
+    # runner(fn, kwargs, chunk) runs a chunk in a worker (default run_chunk: fn a point
+    # source); module: what the forkserver imports ahead (default fn's module).
     from concurrent.futures.process import BrokenProcessPool
 
-    runner = runner or _run_chunk
+    runner = runner or run_chunk
     module = module or fn.__module__
     # Keep at most ~2 chunks queued per worker: an interrupt then loses little work in flight.
     todo = list(reversed(chunks))
@@ -455,8 +294,8 @@ def _run_dask(
 ) -> None:
     """Run the chunks on a Dask cluster; ``finish`` checkpoints each result as it arrives.
 
-    ``runner(fn, kwargs, chunk)`` runs a chunk on a worker (default :func:`_run_chunk`:
-    ``fn`` a point function).
+    ``runner(fn, kwargs, chunk)`` runs a chunk on a worker (default
+    :func:`symhyd.experiment.chunks.run_chunk`: ``fn`` a point source).
 
     A finished future is released at once: if the worker that holds it dies, the
     scheduler then has nothing to recompute (the client already saved it). With no worker
@@ -525,7 +364,7 @@ def _run_dask(
                     log(f"a Dask worker joined {address}; continuing")
             # Two chunks a thread keep every worker busy while a result travels back.
             while todo and len(running) < _DASK_IN_FLIGHT * max(1, threads) + 2:
-                running[client.submit(runner or _run_chunk, fn, kwargs, todo[-1], pure=False)] = (
+                running[client.submit(runner or run_chunk, fn, kwargs, todo[-1], pure=False)] = (
                     todo[-1]
                 )
                 todo.pop()

@@ -26,13 +26,13 @@ import hashlib
 import json
 import math
 import os
-import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.chunks import CardPoints, _card, run_chunk
 from symhyd.experiment.driver import (
     SweepWork,
     _expected_cost,
@@ -46,18 +46,15 @@ from symhyd.experiment.generic import (
     group_of,
     resolve_values,
 )
-from symhyd.experiment.generic_points import compiled_points, python_points
 from symhyd.experiment.generic_results import (
     DIAGNOSTICS,
     FREQ,
     GenericSweep,
     fit_variables,
-    layout_of,
     parse_axis,
     read_previous,
 )
 from symhyd.experiment.grid import AxesGrid
-from symhyd.experiment.store import ChunkRecords
 
 __all__ = ["FREQ", "GenericSweep", "run_generic_sweep", "parse_axis"]
 
@@ -116,56 +113,6 @@ def _settings_key(card, axes: dict, held: dict, options: dict) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def _target_card(target):
-    from symhyd.models import get_card
-
-    return get_card(target) if isinstance(target, str) else target
-
-
-def _generic_chunk(spec, options: dict, flats) -> ChunkRecords:
-    """Run the points ``flats`` of a sweep (in a worker or in this process)."""
-    from symhyd.experiment.executors import _CHUNK_LOCK
-
-    # One chunk at a time per process (a Dask worker may run tasks in threads).
-    with _CHUNK_LOCK:
-        return _generic_chunk_unlocked(spec, options, flats)
-
-
-def _generic_chunk_unlocked(spec, options: dict, flats) -> ChunkRecords:
-    target, axes, held, reduce = spec
-    card = _target_card(target)
-    shape = tuple(len(v) for v in axes.values())
-    points, coords = [], {a: [] for a in axes}
-    for flat in flats:
-        idx = np.unravel_index(int(flat), shape)
-        vals = {a: axes[a][i] for a, i in zip(axes, idx, strict=True)}
-        for a, v in vals.items():
-            coords[a].append(v)
-        f = vals.pop(FREQ)
-        points.append(({**held, **vals}, f))
-    run = compiled_points if options["method"] == "rosenbrock" else python_points
-    c0 = time.process_time()
-    r = run(card, points, options, reduce)
-    cpu = time.process_time() - c0
-    layout = layout_of(card, tuple(axes))
-    fits = {v: r.fit[:, i].astype(float) for i, v in enumerate(fit_variables(card))}
-    # The chunk's CPU time split as its wall time.
-    wall = np.asarray(r.wall_time, dtype=float)
-    return ChunkRecords(
-        np.asarray(flats, dtype=np.int64),
-        layout=layout,
-        **{a: np.asarray(v, dtype=float) for a, v in coords.items()},
-        exists=np.asarray(r.exists, dtype=bool),
-        escape_time=np.asarray(r.escape_time, dtype=float),
-        escape_reason=np.asarray([str(x or "") for x in r.escape_reason], dtype=object),
-        **fits,
-        steps=np.asarray(r.steps, dtype=np.int64),
-        rhs_evals=np.asarray(r.rhs_evals, dtype=np.int64),
-        wall_time=wall,
-        cpu_time=cpu * wall / (float(wall.sum()) or 1.0),
-    )
-
-
 def _plan(freq_index: int, method: str):
     """The generic sweep's chunks: the lowest f* first, of a size set by ``method``."""
 
@@ -173,11 +120,11 @@ def _plan(freq_index: int, method: str):
         def cost(task) -> float:
             return _expected_cost((0, 0, 0, 0, task[1 + freq_index]))
 
-        flats = [int(t[0]) for t in sorted(pending, key=cost, reverse=True)]
+        tasks = sorted(pending, key=cost, reverse=True)
         if size is None:
             per = _CHUNKS_PER_WORKER[method] * max(1, workers)
-            size = max(1, min(MAX_CHUNK[method], math.ceil(len(flats) / per)))
-        return [flats[i : i + size] for i in range(0, len(flats), size)]
+            size = max(1, min(MAX_CHUNK[method], math.ceil(len(tasks) / per)))
+        return [tasks[i : i + size] for i in range(0, len(tasks), size)]
 
     return plan
 
@@ -334,7 +281,8 @@ def run_generic_sweep(
     }
     with lock:
         return _sweep(
-            (target, norm, held, reduce),
+            CardPoints(target, tuple(norm), held, reduce),
+            norm,
             meta,
             options,
             key,
@@ -347,15 +295,15 @@ def run_generic_sweep(
         )
 
 
-def _sweep(spec, meta, options, key, out, workers, resume, chunk_size, progress, dask):
+def _sweep(source, axes, meta, options, key, out, workers, resume, chunk_size, progress, dask):
     """The generic sweep on the one driver (:mod:`symhyd.experiment.driver`)."""
     from symhyd.models.card import is_file_spec
 
-    target, axes, held, _ = spec
-    card = _target_card(target)
+    target, held = source.target, source.held
+    card = _card(target)
     keys = tuple(card.fit_output_names)
     variables = fit_variables(card)
-    layout = layout_of(card, tuple(axes))
+    layout = source.layout
     grid = AxesGrid(tuple((a, tuple(v)) for a, v in axes.items()))
     ckpt, previous, earlier = earlier_work(
         out,
@@ -367,7 +315,7 @@ def _sweep(spec, meta, options, key, out, workers, resume, chunk_size, progress,
     )
     address, timeout, log = dask or (None, None, None)
     work = SweepWork(
-        _generic_chunk, spec, options, __name__, _plan(list(axes).index(FREQ), options["method"])
+        run_chunk, source, options, __name__, _plan(list(axes).index(FREQ), options["method"])
     )
     results, stats, _ = drive(
         grid,

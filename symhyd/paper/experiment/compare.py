@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.executors import _record
+from symhyd.experiment.chunks import point_record
 from symhyd.experiment.grid import AXES
 from symhyd.experiment.store import FIT_OUTPUTS, _atomic_write_text, _jsonable
 from symhyd.paper.experiment.settings import REPRESENTATIONS, SweepSettings
@@ -170,7 +170,8 @@ def recheck_mismatches(
         res = []
         for rep in REPRESENTATIONS:
             kw = {**settings.point_kwargs(), "representation": rep, "rtol": rtol, "atol": atol}
-            res.append(_record(fn(D, A, P, f, **kw), math.nan))
+            rec = point_record(fn(D, A, P, f, **kw), math.nan, tuple(FIT_OUTPUTS))
+            res.append({**rec, **dict(zip(FIT_OUTPUTS.values(), rec["fit"], strict=True))})
         mism += res[0]["exists"] != res[1]["exists"]
         for key, var in FIT_OUTPUTS.items():
             d = abs(res[0][var] - res[1][var])

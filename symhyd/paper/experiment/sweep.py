@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.chunks import PointFunction, _function_name, run_chunk
 from symhyd.experiment.driver import (
     SweepWork,
     _expected_cost,
@@ -50,12 +51,7 @@ from symhyd.experiment.driver import (
     drive,
     earlier_work,
 )
-from symhyd.experiment.executors import (
-    DASK_WORKER_TIMEOUT,
-    WorkerTimeout,
-    _function_name,
-    _run_chunk,
-)
+from symhyd.experiment.executors import DASK_WORKER_TIMEOUT, WorkerTimeout
 from symhyd.experiment.grid import AXES, SweepGrid
 from symhyd.experiment.store import (
     DATA_VARS,
@@ -138,6 +134,11 @@ def _settings_key(resolved: dict, fn: Callable) -> str:
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
+
+#: A cheap point (f* = 10: t* in [0, 0.5]) run once per process and settings before any
+#: timed point, so that one-time set-up (building casadi functions, about 1 s) does not
+#: land in the first points' wall_time and skew Table I.
+WARMUP_POINT = (1.0, 0.9, 0.035, 10.0)
 
 #: Most points in one default chunk: past ~100 the chunk's fixed Python (~0.3 ms) is
 #: paid off (measured: 62 us of Python a point in chunks of 32, 27 us in chunks of 512).
@@ -372,7 +373,8 @@ def _run_sweep(
     if previous is not None:
         _refuse_dropping(previous, grid, out)
 
-    work = SweepWork(_run_chunk, fn, settings.point_kwargs(), fn.__module__, _plan)
+    source = PointFunction(fn, PAPER_LAYOUT, tuple(FIT_OUTPUTS), warmup=WARMUP_POINT)
+    work = SweepWork(run_chunk, source, settings.point_kwargs(), fn.__module__, _plan)
     results, stats, prefetch = drive(
         grid,
         PAPER_LAYOUT,
