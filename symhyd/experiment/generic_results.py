@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.store import RecordLayout, _chunk_from_dataset
+from symhyd.experiment.store import DATA_VARS, RecordLayout, _chunk_from_dataset, grid_dataset
 
 __all__ = [
     "DIAGNOSTICS",
@@ -33,13 +33,8 @@ FREQ = "freq"
 
 #: Per-point diagnostics of a sweep: name -> (fill value, units, long_name), as the paper file.
 DIAGNOSTICS: dict[str, tuple] = {
-    "steps": (-1, "1", "integrator steps"),
-    "rhs_evals": (-1, "1", "right-hand-side evaluations of the nominal model"),
-    "wall_time": (math.nan, "s", "wall-clock time of the experiment at this point (compiled "
-                  "path: its share of the chunk's time)"),
-    "cpu_time": (math.nan, "s", "CPU time of the experiment at this point (the chunk's, split "
-                 "as wall_time)"),
-}  # fmt: skip
+    k: (DATA_VARS[k][1], *DATA_VARS[k][2:]) for k in ("steps", "rhs_evals", "wall_time", "cpu_time")
+}
 
 
 def fit_variables(card) -> tuple[str, ...]:
@@ -144,40 +139,29 @@ class GenericSweep:
 
     def to_dataset(self):
         """An :class:`xarray.Dataset` with the axes as coordinates (units "1")."""
-        import xarray as xr
-
         formulas = {g.parameter: f"{g.label} = {g.formula}" for g in self.groups}
         formulas[FREQ] = "f*, test frequency of the input A_u* sin(2 pi f* t*)"
         formulas.update(self.long_names)
         dims = tuple(self.coord(a) for a in self.axes)
         coords = {
-            self.coord(a): (
-                self.coord(a),
-                np.asarray(v, dtype=float),
-                {"long_name": formulas[a], "units": "1"},
-            )
-            for a, v in self.axes.items()
+            self.coord(a): (np.asarray(v, dtype=float), formulas[a]) for a, v in self.axes.items()
         }
         reason = np.where(self.escape_reason == None, "", self.escape_reason)  # noqa: E711
-        data = {
-            "exists": (
-                dims,
-                self.exists.astype(np.int8),
-                {"units": "1", "long_name": "numerical existence"},
-            ),
-            "escape_time": (
-                dims,
-                self.escape_time,
-                {"units": "1", "long_name": "t*_e (NaN: none)"},
-            ),
-            "escape_reason": (dims, reason.astype(str), {"long_name": "face of Omega crossed"}),
-        }
         names = self.fit_variables or tuple(f"fit_{k}" for k in self.fit_outputs)
-        for i, (k, var) in enumerate(zip(self.fit_outputs, names, strict=True)):
-            data[var] = (dims, self.fit[..., i], {"units": "%", "long_name": f"FIT of {k}"})
-        for k, (_, units, long_name) in DIAGNOSTICS.items():
-            if k in self.diagnostics:
-                data[k] = (dims, self.diagnostics[k], {"units": units, "long_name": long_name})
+        arrays = {
+            "exists": np.asarray(self.exists, dtype=bool),
+            "escape_time": self.escape_time,
+            "escape_reason": reason.astype(str),
+            **{var: self.fit[..., i] for i, var in enumerate(names)},
+            **{k: self.diagnostics[k] for k in DIAGNOSTICS if k in self.diagnostics},
+        }
+        described = {
+            "escape_reason": "face of Omega crossed at t*_e; '' if none",
+            **{
+                var: f"FIT of the linearized {k} against the nominal {k} on [0, T_e]"
+                for k, var in zip(self.fit_outputs, names, strict=True)
+            },
+        }
         groups = {
             g.coord: {"parameter": g.parameter, "label": g.label, "formula": g.formula}
             for g in self.groups
@@ -199,14 +183,13 @@ class GenericSweep:
             # What a later command needs to simulate a point as this sweep did.
             "experiment_options": json.dumps(self.options),
         }
-        return xr.Dataset(data, coords=coords, attrs=attrs)
+        return grid_dataset(dims, coords, arrays, attrs, described)
 
     def to_netcdf(self, path) -> Path:
         """Write :meth:`to_dataset` to ``path`` (NetCDF4, atomically, CF attributes)."""
-        from symhyd.experiment.store import write_netcdf
+        from symhyd.experiment.store import write_results
 
-        ds = self.to_dataset()
-        return write_netcdf(ds, path, compressed=[v for v in ds.data_vars if v != "escape_reason"])
+        return write_results(self.to_dataset(), path)
 
 
 def parse_axis(text: str) -> tuple[str, list[float]]:

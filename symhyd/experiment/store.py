@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.grid import AXES, SweepGrid
+from symhyd.experiment.grid import AXES
 from symhyd.paths import atomic_write
 
 #: FIT outputs y0 = (p+, p-, f, s) and their data-variable names.
@@ -371,26 +371,49 @@ def _empty_arrays(shape, layout: RecordLayout | None = None) -> dict[str, np.nda
     }
 
 
-def _to_dataset(grid: SweepGrid, results: GridResults, attrs: dict):
+def grid_dataset(dims, coords, arrays, attrs: dict, long_names=None):
+    """The dataset of a sweep's records on its grid: the one layout of every sweep file.
+
+    Parameters
+    ----------
+    dims : tuple of str
+        The dataset's dimension of each axis, in array order.
+    coords : mapping
+        Dimension -> (values, long_name); units "1" (the axes are nondimensional).
+    arrays : mapping
+        Data variable -> array on the grid, in file order.
+    attrs : dict
+        The file's attributes.
+    long_names : mapping, optional
+        Long names that replace :data:`DATA_VARS`'s (whose text is the paper's): a card's
+        FIT variables (``fit_*``: units %), its faces of Ω.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ds = grid_dataset(("c",), {"c": ([0.1, 0.2], "c* = c/sqrt(m k)")},
+    ...     {"exists": np.array([True, False]), "fit_q": np.array([99.0, 98.0])}, {},
+    ...     {"fit_q": "FIT of q"})
+    >>> ds["exists"].attrs["units"], ds["fit_q"].attrs["units"], ds["c"].attrs["long_name"]
+    ('1', '%', 'c* = c/sqrt(m k)')
+    """
     import xarray as xr
 
-    arrays = results.arrays
-    data_vars = {}
-    for name, (_, _, units, desc) in DATA_VARS.items():
-        data_vars[name] = (AXES, arrays[name], {"units": units, "long_name": desc})
-    coords = grid.coords()
-    coord_attrs = {
-        "Dstar": "D* = D sqrt(L/(M b A+)), nondimensional damping",
-        "Astar": "A* = A-/A+, area ratio",
-        "Pstar": "P* = P/b, nondimensional source pressure",
-        "freq": "f* = T_s f_u, nondimensional test frequency",
-    }
-    ds = xr.Dataset(
+    data_vars, named = {}, dict(long_names or {})
+    for name, values in arrays.items():
+        units, desc = DATA_VARS[name][2:] if name in DATA_VARS else ("%", name.replace("_", " "))
+        if name in named:
+            units, desc = ("%" if name.startswith("fit_") else units), named[name]
+        data_vars[name] = (tuple(dims), values, {"units": units, "long_name": desc})
+    return xr.Dataset(
         data_vars,
-        coords={a: (a, coords[a], {"long_name": coord_attrs[a], "units": "1"}) for a in AXES},
+        coords={d: (d, coords[d][0], {"long_name": coords[d][1], "units": "1"}) for d in dims},
         attrs=attrs,
     )
-    return ds
 
 
 def _jsonable(v):
@@ -419,10 +442,14 @@ def _netcdf_attrs(attrs: dict) -> dict:
 def write_results(ds, out: str | os.PathLike) -> Path:
     """Write a sweep dataset to NetCDF (netCDF4 engine) atomically: temp file, then rename.
 
+    Every sweep file is written here (the paper's and any card's): the numeric data
+    variables zlib-compressed, CF attributes.
+
     Parameters
     ----------
     ds : xarray.Dataset
-        A dataset from :func:`run_sweep`.
+        A dataset of :func:`grid_dataset` (the paper's :func:`run_sweep`, any card's
+        :class:`~symhyd.experiment.generic_results.GenericSweep`).
     out : path
         Destination ``.nc`` file; its directory is created if needed.
 
@@ -431,7 +458,8 @@ def write_results(ds, out: str | os.PathLike) -> Path:
     Path
         ``out``.
     """
-    return write_netcdf(ds, out, compressed=[n for n in DATA_VARS if n != "escape_reason"])
+    numeric = [n for n in ds.data_vars if ds[n].dtype.kind not in "OSU"]
+    return write_netcdf(ds, out, compressed=numeric)
 
 
 def write_netcdf(ds, out: str | os.PathLike, compressed=()) -> Path:

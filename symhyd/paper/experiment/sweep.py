@@ -63,9 +63,9 @@ from symhyd.experiment.store import (
     UnreadableResults,
     _chunk_from_dataset,
     _jsonable,
-    _to_dataset,
     _value_key,
     checkpoint_dir,
+    grid_dataset,
     open_results,
     write_results,
 )
@@ -426,7 +426,7 @@ def _run_sweep(
                 )
     if prefetch is not None:
         prefetch.join()  # it may still be importing
-    ds = _to_dataset(grid, results, attrs)
+    ds = _dataset(grid, results, attrs)
     if out is not None:
         # Nothing new on the same grid: leave the file (and its timestamps) as it is.
         unchanged = stats.computed == 0 and previous is not None and _same_grid(previous, grid)
@@ -435,6 +435,22 @@ def _run_sweep(
         if ckpt is not None:
             ckpt.discard()
     return ds
+
+
+#: Long names of the paper's axes in its file.
+_AXIS_NAMES = {
+    "Dstar": "D* = D sqrt(L/(M b A+)), nondimensional damping",
+    "Astar": "A* = A-/A+, area ratio",
+    "Pstar": "P* = P/b, nondimensional source pressure",
+    "freq": "f* = T_s f_u, nondimensional test frequency",
+}
+
+
+def _dataset(grid: SweepGrid, results: GridResults, attrs: dict):
+    """The paper's file: the one sweep file (:func:`~symhyd.experiment.store.grid_dataset`)
+    on (D*, A*, P*, f*)."""
+    coords = grid.coords()
+    return grid_dataset(AXES, {a: (coords[a], _AXIS_NAMES[a]) for a in AXES}, results.arrays, attrs)
 
 
 def _prefetch_dataset_imports(netcdf: bool = False):
@@ -452,7 +468,7 @@ def _prefetch_dataset_imports(netcdf: bool = False):
 
     def load() -> None:
         with contextlib.suppress(Exception):  # the real dataset and file report errors
-            _to_dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
+            _dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
             if netcdf:
                 import netCDF4  # noqa: F401
                 from dask import distributed  # noqa: F401
