@@ -90,7 +90,7 @@ def test_a_larger_grid_extends_the_file(tmp_path, fake_log):
 
 
 def test_a_second_sweep_on_the_same_out_is_refused(tmp_path, fake_log):
-    from symhyd.experiment.store import OutputLock
+    from symhyd.experiment.output_lock import OutputLock
 
     out = tmp_path / "l.nc"
     with OutputLock(out):  # another sweep holds it (flock is per open file, even in-process)

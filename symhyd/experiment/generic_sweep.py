@@ -217,7 +217,7 @@ def run_generic_sweep(
     >>> sw.exists.shape
     (2, 1)
     """
-    from symhyd.experiment.store import OutputLock
+    from symhyd.experiment.output_lock import OutputLock
     from symhyd.limits import BYTES_PER_SWEEP_POINT, MAX_SWEEP_POINTS, check_samples
     from symhyd.paths import writable_file
 

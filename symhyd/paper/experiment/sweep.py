@@ -53,13 +53,13 @@ from symhyd.experiment.driver import (
 )
 from symhyd.experiment.executors import DASK_WORKER_TIMEOUT, WorkerTimeout
 from symhyd.experiment.grid import AXES, SweepGrid
+from symhyd.experiment.output_lock import OutputLock
 from symhyd.experiment.store import (
     DATA_VARS,
     FIT_OUTPUTS,
     INITIAL_STATE_CONVENTION,
     PAPER_LAYOUT,
     GridResults,
-    OutputLock,
     UnreadableResults,
     _chunk_from_dataset,
     _jsonable,
