@@ -356,3 +356,46 @@ def test_the_command_line_runs_a_user_model_in_the_original_representation(
     assert len(err.strip().splitlines()) == 1
     assert main([*argv, "--representation", "both"]) == 2
     assert "--representation both is not available" in capsys.readouterr().err
+
+
+class _Stop(KeyboardInterrupt):
+    pass
+
+
+def test_a_refined_grid_reuses_the_finished_points_by_value(msd_file, tmp_path, capsys):
+    """As the paper's sweep: the settings key holds no axis values, so a grid refined on
+    the same range (5 -> 9 nodes) runs only its 4 new points, from the file and from a
+    checkpoint alike; the results are the closed form's."""
+    out = tmp_path / "r.nc"
+    base = ["sweep", "--model", f"{msd_file}:msd", "--freq", "0.3", "--periods", str(PERIODS)]
+    base += ["--out", str(out), "--workers", "1", "--no-progress"]
+    assert main([*base, "--axis", "c=0.1:0.9:5"]) == 0
+    assert "computed 5, reused 0" in capsys.readouterr().out
+    assert main([*base, "--axis", "c=0.1:0.9:9"]) == 0
+    assert "computed 4, reused 5" in capsys.readouterr().out
+    import xarray as xr
+
+    with xr.open_dataset(out) as ds:
+        cs = ds["cstar"].values.tolist()
+        exists = ds["exists"].values[:, 0].tolist()
+    assert len(cs) == 9
+    assert exists == [closed_form(c, 0.3)[0] for c in cs]
+    # A coarser grid would drop points the file holds: refused, the file kept.
+    assert main([*base, "--axis", "c=0.1:0.9:3"]) == 2
+    assert "points outside this grid" in capsys.readouterr().err
+
+    # From a checkpoint: 5 nodes interrupted after 4 points, resumed on 9 nodes.
+    out2 = tmp_path / "c.nc"
+
+    def stop(done, total):
+        if done >= 4:
+            raise _Stop
+
+    kw = {"out": out2, "chunk_size": 2, "periods": PERIODS}
+    with pytest.raises(_Stop):
+        run_generic_sweep(
+            f"{msd_file}:msd", {"c": np.linspace(0.1, 0.9, 5), "freq": [0.3]}, progress=stop, **kw
+        )
+    sw = run_generic_sweep(f"{msd_file}:msd", {"c": np.linspace(0.1, 0.9, 9), "freq": [0.3]}, **kw)
+    assert (sw.reused, sw.computed) == (4, 5)
+    assert sw.exists[:, 0].tolist() == exists

@@ -27,7 +27,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.store import ChunkRecords, GridResults, RecordLayout, _Checkpoint, _value_key
+from symhyd.experiment.store import (
+    ChunkRecords,
+    GridResults,
+    RecordLayout,
+    _Checkpoint,
+    _value_key,
+    _value_keys,
+)
 
 __all__ = [
     "DASK_CHUNK_POINTS",
@@ -97,12 +104,20 @@ def earlier_work(
     resume: bool,
     read_previous: Callable,
     layout: RecordLayout | None = None,
+    grid=None,
+    labels: str = "",
+    aliases=(),
 ):
     """The checkpoint of ``out`` and the earlier results to reuse (later ones win).
 
     ``read_previous(out) -> (dataset, ChunkRecords)`` reads a finished ``out`` and refuses
-    one of other settings (one line). Returns ``(checkpoint or None, previous dataset or
-    None, list of ChunkRecords)``.
+    one of other settings (one line). The settings key holds no grid: every earlier point
+    of the same settings is reused by value, so a grid that grows or is refined runs only
+    its new points. With ``grid``, an ``out`` holding points that ``grid`` lacks (the new
+    file would drop them) is refused; ``labels`` names the axes in that message.
+    ``aliases``: earlier spellings of ``key`` (same settings, an older symhyd's key) whose
+    checkpoint is resumed too (``read_previous`` accepts them for a finished ``out``). Returns
+    ``(checkpoint or None, previous dataset or None, list of ChunkRecords)``.
 
     Examples
     --------
@@ -116,7 +131,7 @@ def earlier_work(
     ------
     ParameterError
         A checkpoint made with other settings (rerun with ``--no-resume``), or whatever
-        ``read_previous`` raises.
+        ``read_previous`` raises; an ``out`` with points outside ``grid``.
     """
     if out is None:
         return None, None, []
@@ -126,21 +141,37 @@ def earlier_work(
         def decode(columns):
             return ChunkRecords.from_columns(columns, layout)
 
-    ckpt = _Checkpoint(Path(out), key, meta, decode=decode)
+    ckpt = _Checkpoint(Path(out), key, meta, decode=decode, aliases=aliases)
     if not resume:
         ckpt.discard()
         return ckpt, None, []
     done, previous = [], None
     if Path(out).exists():
         previous, chunk = read_previous(Path(out))
+        if grid is not None:
+            _refuse_dropping(chunk, grid, Path(out), labels)
         done.append(chunk)
-    if ckpt.exists() and ckpt.stored_key() != key:
+    if ckpt.exists() and ckpt.stored_key() not in ckpt.keys:
         raise ParameterError(
             f"checkpoint {str(ckpt.dir)!r} was made with other settings; rerun with "
             f"--no-resume to discard it, or choose another --out"
         )
     done.extend(ckpt.load())
     return ckpt, previous, done
+
+
+def _refuse_dropping(chunk: ChunkRecords, grid, out: Path, labels: str) -> None:
+    """Refuse to rewrite ``out`` on a grid that lacks some of the points it holds."""
+    wanted = {_value_key(*t[1:]) for t in grid.tasks()}
+    dropped = [k for k in _value_keys(chunk) if k not in wanted]
+    if dropped:
+        ex = ", ".join(f"{v:g}" for v in dropped[0])
+        raise ParameterError(
+            f"--out {str(out)!r} holds {len(dropped)} points outside this grid (e.g. "
+            f"({labels or ', '.join(chunk.layout.axes)}) = ({ex})) that the new file would "
+            f"drop; include them in the grid, rerun with --no-resume to replace the file, or "
+            f"choose another --out"
+        )
 
 
 def drive(

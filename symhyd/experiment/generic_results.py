@@ -227,10 +227,11 @@ def parse_axis(text: str) -> tuple[str, list[float]]:
     return name, values
 
 
-def read_previous(out: Path, key: str, shape: tuple[int, ...], layout: RecordLayout, dims):
+def read_previous(out: Path, keys, layout: RecordLayout, dims):
     """A finished ``out`` of the same settings and its points as one chunk of records
-    (``dims``: the file's dimension of each axis); refused (one line) if it holds other
-    settings."""
+    (``keys``: the settings key and its aliases; ``dims``: the file's dimension of each
+    axis); refused (one line) if it holds other settings. Its grid may differ: the sweep
+    reuses its points by value."""
     import xarray as xr
 
     try:
@@ -241,7 +242,7 @@ def read_previous(out: Path, key: str, shape: tuple[int, ...], layout: RecordLay
             f"--out {str(out)!r} exists but is not a readable sweep; rerun with "
             f"--no-resume to overwrite it, or choose another --out"
         ) from None
-    if ds.attrs.get("settings_key") != key or ds["exists"].shape != shape:
+    if ds.attrs.get("settings_key") not in keys or tuple(ds["exists"].dims) != tuple(dims):
         raise ParameterError(
             f"--out {str(out)!r} holds results of other settings (model, axes, groups, "
             f"tolerances, ...); rerun with --no-resume to overwrite it, or choose another --out"

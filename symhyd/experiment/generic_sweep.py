@@ -15,8 +15,11 @@ The axes are groups of the card's scaling (by parameter, label or coordinate nam
   card (``card`` attribute, JSON), how to load it again (``model_spec``) and the group
   formulas (``groups``), so later commands need no ``--model``.
 
-The settings key (model declaration, axes, held groups, options, symhyd version) decides
-what may be reused: a checkpoint or an ``out`` of other settings is refused, not mixed in.
+The settings key (model declaration, the axes' names, held groups, options, symhyd
+version) decides what may be reused: a checkpoint or an ``out`` of other settings is
+refused, not mixed in. The axes' values are not in it: as the paper's sweep, a rerun
+reuses every point it shares with earlier work by value, so a grid that grows or is
+refined runs only its new points (an ``out`` holding points the new grid lacks is refused).
 """
 
 from __future__ import annotations
@@ -94,7 +97,9 @@ def _library_name(card) -> str:
     return ""
 
 
-def _settings_key(card, axes: dict, held: dict, options: dict) -> str:
+def _settings_key(card, axes: dict, held: dict, options: dict, values: bool = False) -> str:
+    # values: the key symhyd gave before earlier points were reused by value (axis
+    # values in it), accepted as an alias so that its checkpoints still resume.
     from symhyd._version import __version__
     from symhyd.cache import model_fingerprint
     from symhyd.experiment.store import _jsonable
@@ -103,7 +108,8 @@ def _settings_key(card, axes: dict, held: dict, options: dict) -> str:
         {
             "model": model_fingerprint(card.model),
             "card": _jsonable(card.as_dict()),
-            "axes": _jsonable(axes),
+            # The axes by name only: the points of an earlier grid are reused by value.
+            "axes": _jsonable(axes) if values else list(axes),
             "held": _jsonable(held),
             "options": _jsonable(options),
             "version": __version__,
@@ -278,6 +284,10 @@ def run_generic_sweep(
             FREQ if a == FREQ else next(g.coord for g in group_list if g.parameter == a)
             for a in norm
         ),
+        "labels": tuple(
+            "f*" if a == FREQ else next(g.label for g in group_list if g.parameter == a)
+            for a in norm
+        ),
     }
     with lock:
         return _sweep(
@@ -301,6 +311,7 @@ def _sweep(source, axes, meta, options, key, out, workers, resume, chunk_size, p
 
     target, held = source.target, source.held
     card = _card(target)
+    aliases = (_settings_key(card, axes, held, options, values=True),)
     keys = tuple(card.fit_output_names)
     variables = fit_variables(card)
     layout = source.layout
@@ -310,8 +321,11 @@ def _sweep(source, axes, meta, options, key, out, workers, resume, chunk_size, p
         key,
         {"model": meta["model"], "axes": axes, "held": held, "options": options},
         resume,
-        lambda path: read_previous(path, key, grid.shape, layout, meta["coords"]),
+        lambda path: read_previous(path, (key, *aliases), layout, meta["coords"]),
         layout,
+        grid=grid,
+        labels=", ".join(meta["labels"]),
+        aliases=aliases,
     )
     address, timeout, log = dask or (None, None, None)
     work = SweepWork(

@@ -293,11 +293,14 @@ class _Checkpoint:
 
     A chunk is any object with ``flat`` (its task numbers) and ``columns()`` (JSON-able
     columns); ``decode`` rebuilds it from those columns (default :class:`ChunkRecords`).
+    ``aliases``: earlier spellings of ``key`` (the same settings keyed by an older symhyd,
+    e.g. before the paper's modules moved) whose chunks are reused too.
     """
 
-    def __init__(self, out: Path, key: str, meta: dict, decode=None):
+    def __init__(self, out: Path, key: str, meta: dict, decode=None, aliases=()):
         self.dir = checkpoint_dir(out)
         self.key = key
+        self.keys = frozenset((key, *aliases))
         self.meta = meta
         self.decode = decode
 
@@ -340,7 +343,7 @@ class _Checkpoint:
                 data = json.loads(path.read_text())
             except (OSError, ValueError):
                 continue  # a torn file cannot exist (os.replace), but be lenient
-            if data.get("settings_key") != self.key:
+            if data.get("settings_key") not in self.keys:
                 continue
             if "columns" in data:
                 try:

@@ -63,7 +63,6 @@ from symhyd.experiment.store import (
     UnreadableResults,
     _chunk_from_dataset,
     _jsonable,
-    _value_key,
     checkpoint_dir,
     grid_dataset,
     open_results,
@@ -121,18 +120,33 @@ def _integration_method(settings: SweepSettings, fn: Callable) -> str:
     return "default of " + _function_name(fn)
 
 
-def _settings_key(resolved: dict, fn: Callable) -> str:
+def _settings_key(resolved: dict, fn: Callable, name: str | None = None) -> str:
     from symhyd._version import __version__
 
     blob = json.dumps(
         {
             "settings": _jsonable(resolved),
-            "point_function": _function_name(fn),
+            "point_function": name or _function_name(fn),
             "version": __version__,
         },
         sort_keys=True,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+#: Where the paper's experiment modules lived before they moved to symhyd.paper.experiment
+#: (ac2199b): a checkpoint or file keyed with a point function's old qualified name.
+_MOVED_FROM = ("symhyd.paper.experiment.", "symhyd.experiment.")
+
+
+def _key_aliases(resolved: dict, fn: Callable) -> tuple[str, ...]:
+    """The keys an older symhyd gave the same settings: the point function under its
+    qualified name before the move, so that its checkpoints and files still resume."""
+    name = _function_name(fn)
+    new, old = _MOVED_FROM
+    if not name.startswith(new):
+        return ()
+    return (_settings_key(resolved, fn, old + name[len(new) :]),)
 
 
 #: A cheap point (f* = 10: t* in [0, 0.5]) run once per process and settings before any
@@ -321,7 +335,7 @@ def check_sweep_inputs(
         check_time_grid(settings.periods / f_min / fit_step(f_min))
 
 
-def _read_previous(out: Path, key: str):
+def _read_previous(out: Path, key: str, aliases=()):
     # An earlier out of the same settings, as one chunk of records (other settings: refused).
     try:
         previous = open_results(out, "--out")
@@ -329,7 +343,7 @@ def _read_previous(out: Path, key: str):
         raise UnreadableResults(
             f"{exc}; rerun with --no-resume to overwrite it, or choose another --out"
         ) from None
-    if previous.attrs.get("settings_key") != key:
+    if previous.attrs.get("settings_key") not in (key, *aliases):
         raise ParameterError(
             f"{str(out)!r} holds results made with other settings "
             f"(representation, tolerances, amplitude, ...); rerun with --no-resume "
@@ -360,6 +374,7 @@ def _run_sweep(
 
     resolved = settings.resolved(fn)
     key = _settings_key(resolved, fn)
+    aliases = _key_aliases(resolved, fn)
     n_workers = default_workers(workers)
 
     # ---- what is already done (an earlier out, the checkpoints) ------------------------
@@ -368,10 +383,11 @@ def _run_sweep(
         key,
         {"grid": grid.as_dict(), "settings": _jsonable(resolved)},
         resume,
-        lambda path: _read_previous(path, key),
+        lambda path: _read_previous(path, key, aliases),
+        grid=grid,
+        labels="D*, A*, P*, f*",
+        aliases=aliases,
     )
-    if previous is not None:
-        _refuse_dropping(previous, grid, out)
 
     source = PointFunction(fn, PAPER_LAYOUT, tuple(FIT_OUTPUTS), warmup=WARMUP_POINT)
     work = SweepWork(run_chunk, source, settings.point_kwargs(), fn.__module__, _plan)
@@ -479,27 +495,6 @@ def _prefetch_dataset_imports(netcdf: bool = False):
 
 
 _ONE_POINT = SweepGrid((1.0,), (1.0,), (1.0,), (1.0,))
-
-
-def _refuse_dropping(previous, grid: SweepGrid, out: Path) -> None:
-    """Refuse to rewrite ``out`` on a grid that lacks some of the points it holds."""
-    wanted = {_value_key(*t[1:]) for t in grid.tasks()}
-    coords = [previous[a].values for a in AXES]
-    dropped = [
-        p
-        for p in (
-            tuple(float(c[i]) for c, i in zip(coords, idx, strict=True))
-            for idx in np.ndindex(*previous["exists"].shape)
-        )
-        if _value_key(*p) not in wanted
-    ]
-    if dropped:
-        ex = ", ".join(f"{v:g}" for v in dropped[0])
-        raise ParameterError(
-            f"--out {str(out)!r} holds {len(dropped)} points outside this grid (e.g. "
-            f"(D*, A*, P*, f*) = ({ex})) that the new file would drop; include them in the "
-            f"grid, rerun with --no-resume to replace the file, or choose another --out"
-        )
 
 
 def _same_grid(ds, grid: SweepGrid) -> bool:
