@@ -13,7 +13,6 @@ import pytest
 
 from symhyd.errors import ParameterError
 from symhyd.paper.experiment.chunk import run_chunk
-from symhyd.paper.experiment.point import _run
 
 # A sample of the paper's grid: escapes through both walls and pressure faces, and stays.
 POINTS = [
@@ -30,26 +29,21 @@ OPTS = {"amplitude": 0.01, "periods": 5.0}  # the other options: the simulator's
 
 
 def _python_path(D, A, P, f, method="rosenbrock", representation="nondimensional"):
+    # The paper's point through Python: the generic experiment on the cylinder's card
+    # (symhyd.paper.experiment.point.run_point's CVODES route), its simulator result kept.
+    from symhyd.experiment.card_point import _simulate_point, run_generic_point
+    from symhyd.models import get_card
     from symhyd.models.hydraulic_cylinder.parameters import FIGURE2_THETA
+    from symhyd.numeric.fit import FIT_KEYS
 
-    setup, sim, *_, fits, te, _, _ = _run(
-        D,
-        A,
-        P,
-        f,
-        amplitude=0.01,
-        periods=5.0,
-        representation=representation,
-        base_theta=FIGURE2_THETA,
-        rtol=None,
-        atol=None,
-        boundary=None,
-        boundary_tol=None,
-        fit_step=None,
-        backend="casadi",
-        method=method,
-    )
-    return sim, fits, te
+    card = get_card("cylinder")
+    values = {"D": D, "A-": A, "P": P}
+    opts = {"amplitude": 0.01, "periods": 5.0, "method": method}
+    opts.update(representation=representation, base_theta=FIGURE2_THETA)
+    sim = _simulate_point(card, values, f, **opts).sim
+    r = run_generic_point(card, values, f, **opts)
+    fits = dict(zip(FIT_KEYS, (r.fit[k] for k in card.fit_output_names), strict=True))
+    return sim, fits, r.escape_time
 
 
 # "cvodes": an independent integrator (SUNDIALS' BDF, its own step control and event

@@ -131,7 +131,7 @@ def test_map_json_has_the_models_groups_and_the_files_values(server, sweep_file)
 
 
 def test_point_request_matches_run_generic_point_and_the_sweep(server, sweep_file):
-    from symhyd.experiment.generic import run_generic_point
+    from symhyd.experiment.card_point import run_generic_point
     from symhyd.models import get_card
 
     ds = _file(sweep_file)

@@ -9,7 +9,7 @@ they need from the model goes through :class:`MapModel`:
 * θ -> groups and scales, groups (+ some fixed parameters) -> physical θ;
 * the one-point experiment at a group point, used to confirm what the map says by direct
   simulation: the paper's :func:`symhyd.paper.experiment.point.run_point` for the cylinder, the
-  generic :func:`symhyd.experiment.generic.run_generic_point` for any card
+  generic :func:`symhyd.experiment.card_point.run_generic_point` for any card
   (:func:`from_card`).
 
 :func:`map_model` wraps the paper's cylinder (Proposition 1) and the library models;
@@ -349,7 +349,7 @@ class _CardPoint:
     coords: tuple
 
     def __call__(self, *args, **options):
-        from symhyd.experiment.generic import run_generic_point
+        from symhyd.experiment.card_point import run_generic_point
 
         *groups, freq = args
         keep = ("amplitude", "periods", "rtol", "atol", "boundary", "method")
@@ -367,7 +367,7 @@ def from_card(card) -> MapModel:
     The groups are those of the generic experiment
     (:func:`symhyd.experiment.generic.experiment_groups`), keyed by their coordinate name in
     a sweep file (``"cstar"``), in the card's parameter order; the direct simulations run
-    :func:`symhyd.experiment.generic.run_generic_point`.
+    :func:`symhyd.experiment.card_point.run_generic_point`.
 
     Parameters
     ----------

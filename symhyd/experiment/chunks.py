@@ -29,7 +29,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symhyd.experiment.store import PAPER_LAYOUT, ChunkRecords, RecordLayout, _jsonable
+from symhyd.experiment.store import (
+    FIT_OUTPUTS,
+    PAPER_LAYOUT,
+    ChunkRecords,
+    RecordLayout,
+    _jsonable,
+)
 
 __all__ = ["CardPoints", "ChunkArrays", "PointFunction", "point_record", "run_chunk"]
 
@@ -263,7 +269,8 @@ class PointFunction:
         Default :data:`~symhyd.experiment.store.PAPER_LAYOUT` (the cylinder card's layout
         on D*, A*, P*, f*).
     fit_keys : tuple of str
-        The FIT outputs of the layout's FIT variables, in their order.
+        The FIT outputs of the layout's FIT variables, in their order (default those of
+        :data:`~symhyd.experiment.store.PAPER_LAYOUT`).
     warmup : tuple, optional
         A cheap point run once per process and options before any timed point, so that
         one-time set-up (building casadi functions, ~1 s) does not land in the first
@@ -272,7 +279,7 @@ class PointFunction:
 
     fn: Callable
     layout: RecordLayout = PAPER_LAYOUT
-    fit_keys: tuple = ("p_plus", "p_minus", "force", "s")
+    fit_keys: tuple = tuple(FIT_OUTPUTS)
     warmup: tuple | None = None
 
     def _in_one_c_call(self, options: dict) -> bool:

@@ -27,11 +27,10 @@ A group at 0 removes its parameter: the model runs with it substituted by 0
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
@@ -42,7 +41,6 @@ from symhyd.errors import ParameterError
 __all__ = [
     "ONE_SIDED",
     "Group",
-    "GenericPoint",
     "experiment_groups",
     "default_group_values",
     "group_of",
@@ -51,7 +49,6 @@ __all__ = [
     "reference_point",
     "symbolic_linearization",
     "resolve_values",
-    "run_generic_point",
     "theta_of",
     "zero_card",
 ]
@@ -384,200 +381,3 @@ def linearization(card, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     f_op = np.array(rhs_function(card.model)(x_op[0], u_op[0], th), dtype=float).ravel()
     c = f_op - A @ x_op[0] - B_full @ u_op[0]
     return A, B_full[:, card.driven_input_index], c
-
-
-def _affine_linear_response(A, B, c, x0, signal, t):
-    """Exact x̂' = A x̂ + B u + c on a uniform grid, u a signal with a linear generator."""
-    import scipy.linalg
-
-    S, w0, cu = signal.generator()
-    n, nw = A.shape[0], S.shape[0]
-    Z = np.zeros((n + nw + 1, n + nw + 1))
-    Z[:n, :n] = A
-    Z[:n, n : n + nw] = np.outer(B, cu)
-    Z[:n, -1] = c
-    Z[n : n + nw, n : n + nw] = S
-    h = t[1] - t[0]
-    Phi = scipy.linalg.expm(Z * h)
-    z = np.concatenate([x0, w0, [1.0]])
-    out = np.empty((t.size, n))
-    for k in range(t.size):
-        out[k] = z[:n]
-        z = Phi @ z
-    return out
-
-
-@dataclass
-class GenericPoint:
-    """The experiment at one point of a card's groups (times nondimensional, t*).
-
-    Attributes
-    ----------
-    model : str
-    groups : dict
-        Group label (``"K*"``) -> value.
-    freq : float
-    exists : bool
-        Numerical existence on [0, periods/f*].
-    escape_time : float or None
-    escape_reason : str or None
-        Face of Ω crossed.
-    fit : dict
-        FIT [%] of each of the card's FIT outputs (NaN: undefined).
-    status, message : str
-        The simulator's.
-    steps, rhs_evals : int
-        Integrator steps and right-hand-side evaluations of the nominal model (-1: unknown).
-    n_fit : int
-        Grid points in the FIT (the grid up to the escape).
-    fit_step : float
-        The FIT grid step [t*].
-    """
-
-    model: str
-    groups: dict
-    freq: float
-    exists: bool
-    escape_time: float | None
-    escape_reason: str | None
-    fit: dict = field(default_factory=dict)
-    status: str = ""
-    message: str = ""
-    steps: int = -1
-    rhs_evals: int = -1
-    n_fit: int = 0
-    fit_step: float = math.nan
-
-    def as_dict(self) -> dict:
-        """Plain-Python dict (JSON-ready: NaN FITs become None)."""
-        d = asdict(self)
-        d["fit"] = {k: (None if math.isnan(v) else v) for k, v in self.fit.items()}
-        return d
-
-    def to_json(self, **kwargs) -> str:
-        return json.dumps(self.as_dict(), allow_nan=False, **kwargs)
-
-
-def run_generic_point(
-    card,
-    values: Mapping[str, float],
-    freq: float,
-    *,
-    amplitude: float | None = None,
-    periods: float | None = None,
-    rtol: float | None = None,
-    atol: float | None = None,
-    boundary: str = "closed",
-    method: str = "rosenbrock",
-    reduce=None,
-    boundary_tol: float | None = None,
-    fit_step: float | None = None,
-) -> GenericPoint:
-    """The experiment of ``card`` at one point (module docstring), through Python.
-
-    Parameters
-    ----------
-    card : ModelCard
-    values : mapping
-        Group values by parameter name, label or coordinate (``{"K*": 0.5}``); groups not
-        given take the card's nominal ones.
-    freq : float
-        f* > 0.
-    amplitude : float, optional
-        A_u* (default the card's).
-    periods : float, optional
-        Test period in input periods (default 5).
-    rtol, atol, boundary, method
-        As :func:`symhyd.numeric.simulation.simulate`.
-    reduce : callable, optional
-        ``reduce(card, zero) -> card`` for groups at 0 (default :func:`zero_card`).
-    boundary_tol : float, optional
-        As :func:`~symhyd.numeric.simulation.simulate` (default its own).
-    fit_step : float, optional
-        The FIT grid step [t*] (default :func:`symhyd.numeric.fit.fit_step` (f*), rounded
-        so that the grid ends at periods/f*).
-
-    Returns
-    -------
-    GenericPoint
-
-    Examples
-    --------
-    >>> from symhyd.models import get_card
-    >>> from symhyd.experiment.generic import run_generic_point
-    >>> card = get_card("cylinder-spring-load")
-    >>> r = run_generic_point(card, {"D*": 2.0, "A*": 0.8, "P*": 0.05, "K*": 0.0}, 0.3)
-    >>> r.exists
-    True
-    """
-    from symhyd.experiment.defaults import DEFAULT_PERIODS
-    from symhyd.numeric import fit as _fit  # (the parameter fit_step shadows the function)
-    from symhyd.numeric.fit import fit_outputs
-    from symhyd.numeric.functions import outputs
-    from symhyd.numeric.signals import sine
-    from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate
-
-    vals = resolve_values(card, values)
-    c = point_card(card, vals, reduce)
-    th = theta_of(c, vals)
-    x0 = c.x0(th)
-    f = float(freq)
-    if not (math.isfinite(f) and f > 0):
-        raise ParameterError(f"freq = {freq!r} is out of range: allowed f* > 0")
-    T_u = (DEFAULT_PERIODS if periods is None else float(periods)) / f
-    h = _fit.fit_step(f) if fit_step is None else float(fit_step)
-    t = np.linspace(0.0, T_u, max(1, round(T_u / h)) + 1)
-    u = sine(c.amplitude if amplitude is None else float(amplitude), f)
-    m = c.model
-    inputs = [0.0] * len(m.inputs)
-    inputs[c.driven_input_index] = u
-    sim = simulate(
-        m,
-        th,
-        x0,
-        u if len(inputs) == 1 else inputs,
-        t,
-        rtol=DEFAULT_RTOL if rtol is None else rtol,
-        atol=DEFAULT_ATOL if atol is None else atol,
-        boundary=boundary,
-        method=method,
-        **({} if boundary_tol is None else {"boundary_tol": float(boundary_tol)}),
-    )
-    n = len(sim.t)
-    keys = c.fit_output_names
-    fits = {k: math.nan for k in keys}
-    if n >= 2:
-        A, B, cc = linearization(c, th)
-        xhat = _affine_linear_response(A, B, cc, x0, u, t[:n])
-        cols = [m.output_names.index(k) for k in keys]
-        uu = _input_samples(m, c.driven_input_index, u, t[:n])
-        y = outputs(m, sim.x, th, uu)[:, cols]
-        y_hat = outputs(m, xhat, th, uu)[:, cols]
-        fits = fit_outputs(y, y_hat, keys)
-    te = sim.escape_time
-    labels = {g.parameter: g.label for g in experiment_groups(card)}
-    return GenericPoint(
-        model=card.name,
-        groups={labels[k]: v for k, v in vals.items()},
-        freq=f,
-        exists=sim.exists,
-        escape_time=None if te is None else float(te),
-        escape_reason=sim.escape_reason,
-        fit={k: float(v) for k, v in fits.items()},
-        status=sim.status,
-        message=sim.message,
-        steps=int(sim.steps),
-        rhs_evals=int(sim.rhs_evals),
-        n_fit=n,
-        fit_step=float(t[1] - t[0]),
-    )
-
-
-def _input_samples(model, index, signal, t):
-    from symhyd.numeric.functions import outputs_depend_on_input
-
-    if not outputs_depend_on_input(model):
-        return None
-    uu = np.zeros((len(t), len(model.inputs)))
-    uu[:, index] = [signal(tk) for tk in t]
-    return uu

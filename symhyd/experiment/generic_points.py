@@ -3,7 +3,7 @@
 :func:`compiled_points` runs the experiment of :mod:`symhyd.experiment.generic` as the
 paper cylinder's chunk does (:func:`symhyd.experiment.compiled_experiment.run_prepared`:
 Rodas5P on the model's library specialised to θ_special, the exact linearized response and
-the FIT sums in C); :func:`python_points` runs :func:`~symhyd.experiment.generic.run_generic_point`
+the FIT sums in C); :func:`python_points` runs :func:`~symhyd.experiment.card_point.run_generic_point`
 per point (CVODES, or the compiled integrator through Python). A point is
 ``(values, f*)`` with ``values`` one value per group keyed by parameter name; both return
 :class:`PointArrays` (``fit`` (n, len(card.fit_output_names)), and the per-point diagnostics:
@@ -15,18 +15,17 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, fields
-from functools import cache
 
 import numpy as np
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.generic import (
-    experiment_groups,
-    linear_rows,
-    point_card,
+from symhyd.experiment.card_point import (
+    _original_functions,
+    original_base,
+    physical_theta,
     run_generic_point,
-    theta_of,
 )
+from symhyd.experiment.generic import linear_rows, point_card, theta_of
 
 __all__ = ["STATUS", "PointArrays", "compiled_points", "linear_all", "python_points"]
 
@@ -104,14 +103,9 @@ class PointArrays:
 
 
 def python_points(card, points, options, reduce=None) -> PointArrays:
-    """The points through :func:`~symhyd.experiment.generic.run_generic_point`."""
+    """The points through :func:`~symhyd.experiment.card_point.run_generic_point` (either
+    representation)."""
     keys = card.fit_output_names
-    if options.get("representation", "nondimensional") != "nondimensional":
-        raise ParameterError(
-            f"representation = {options['representation']!r}: model {card.name!r} runs "
-            "point by point here, in the nondimensional representation only"
-        )
-    options = {k: v for k, v in options.items() if k not in ("representation", "base_theta")}
     out = PointArrays.empty(len(points), len(keys))
     for j, (values, f) in enumerate(points):
         t0 = time.perf_counter()
@@ -172,65 +166,6 @@ def _signal(u_star, T_s: float, U_s: float, original: bool):
     return u_star.scaled(1.0 / T_s, 1.0 / U_s) if original else u_star
 
 
-@cache
-def _original_functions(card):
-    """(inverse, scales) of the original representation: ``inverse(groups, base)`` solves
-    each group for its own parameter (the others at ``base``), ``scales(*theta)`` gives
-    (T_s, X_s..., U_s...) of the card's scaling, both lambdified once."""
-    import sympy as sp
-
-    from symhyd.experiment.generic import _scaling
-
-    sc = _scaling(card)
-    m = card.model
-    gs = experiment_groups(card)
-    syms = sp.symbols(f"g0:{len(gs)}", positive=True)
-    inverse = []
-    for g, s in zip(gs, syms, strict=True):
-        own = m.params[g.parameter]
-        inverse.append(sp.solve(sp.Eq(sc.theta_special[g.parameter], s), own, dict=True)[0][own])
-    th = list(m.theta)
-    return (
-        sp.lambdify((syms, th), inverse, modules="math"),
-        sp.lambdify(th, [sc.T, *sc.X, *sc.U], modules="math"),
-    )
-
-
-def physical_theta(card, values, base) -> np.ndarray:
-    """A physical θ [SI] with the groups ``values``: the original representation's θ.
-
-    Parameters
-    ----------
-    card : ModelCard
-    values : mapping
-        One value per group, keyed by parameter name (``{"D": 2.0, "A-": 0.8, "P": 0.05}``).
-    base : sequence of float
-        θ [SI] in parameter order whose unity parameters are kept.
-
-    Returns
-    -------
-    ndarray
-        θ [SI]: the unity parameters at ``base``, each group solved for its own parameter
-        (the card's scaling; the other parameters at ``base``).
-
-    Examples
-    --------
-    >>> from symhyd.models import get_card
-    >>> from symhyd.experiment.generic_points import physical_theta
-    >>> card = get_card("cylinder")
-    >>> th = physical_theta(card, {"D": 2.0, "A-": 0.8, "P": 0.05}, card.theta())
-    >>> round(float(th[4] / th[3]), 12), round(float(th[7] / th[5]), 12)  # A-/A+, P/b
-    (0.8, 0.05)
-    """
-    inverse, _ = _original_functions(card)
-    gs = experiment_groups(card)
-    names = card.model.parameter_names
-    th = [float(v) for v in base]
-    for g, v in zip(gs, inverse([float(values[g.parameter]) for g in gs], th), strict=True):
-        th[names.index(g.parameter)] = float(v)
-    return np.array(th, dtype=float)
-
-
 def messages(status, run, face, te, tau, n_fit, h, names, eps) -> list[str]:
     """The simulator's message of each point, from the C experiment's results (``names``:
     the faces of Ω, ``h``: the grid step in t*, ``eps``: the signed boundary tolerance)."""
@@ -260,7 +195,7 @@ def messages(status, run, face, te, tau, n_fit, h, names, eps) -> list[str]:
 def compiled_points(card, points, options, reduce=None) -> PointArrays:
     """The experiment of the points in C (:func:`~symhyd.experiment.compiled_experiment.run_prepared`).
 
-    The same experiment as :func:`~symhyd.experiment.generic.run_generic_point` with
+    The same experiment as :func:`~symhyd.experiment.card_point.run_generic_point` with
     ``method="rosenbrock"``. Points whose model the C observer cannot take (several
     inputs, outputs not linear in x, a linearization with an affine term) run through
     :func:`python_points` instead.
@@ -287,23 +222,7 @@ def compiled_points(card, points, options, reduce=None) -> PointArrays:
     original = options.get("representation", "nondimensional") == "original"
     if original:
         # The unity parameters at base_theta (default the card's nominal values).
-        base = options.get("base_theta")
-        names = card.model.parameter_names
-        if base is None:
-            missing = [n for n in names if n not in card.nominal_values]
-            if missing:
-                raise ParameterError(
-                    f"representation = 'original' needs a physical θ: model {card.name!r} has "
-                    f"no nominal value for {missing}; give them on its card (nominal=...) or "
-                    f"pass base_theta (θ [SI] in the order {list(names)})"
-                )
-            base = card.theta()
-        base = tuple(float(v) for v in base)
-        if len(base) != len(names) or not all(math.isfinite(v) and v > 0 for v in base):
-            raise ParameterError(
-                f"base_theta = {base!r} is out of range: allowed {len(names)} values > 0 "
-                f"({list(names)})"
-            )
+        base = original_base(card, options.get("base_theta"))
         scales_of = _original_functions(card)[1]
     out = PointArrays.empty(len(points), len(card.fit_output_names))
     by_card: dict = {}

@@ -194,7 +194,7 @@ def run_generic_sweep(
         With ``scheduler``: messages about waiting for workers (default: stderr).
     **options
         amplitude, periods, rtol, atol, boundary, method (as
-        :func:`~symhyd.experiment.generic.run_generic_point`); ``representation="original"``
+        :func:`~symhyd.experiment.card_point.run_generic_point`); ``representation="original"``
         (compiled method only) runs every point at a physical θ: the unity parameters at
         ``base_theta`` (θ [SI] in parameter order; default the card's nominal values), each
         group solved for its own parameter, results in scaled units (Theorem 1: the same

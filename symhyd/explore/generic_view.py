@@ -4,7 +4,7 @@ A generic sweep file (``symhyd sweep --model M --axis G=LO:HI:N ...``) names its
 card, groups, FIT outputs and experiment options. :class:`GenericView` reads it with the
 map tools' own reader (:class:`~symhyd.design.group_map.GroupMap`,
 :func:`~symhyd.design.map_file.card_of_map`), so the explorer and ``design-region`` see the
-same map; a point runs :func:`~symhyd.experiment.generic.run_generic_point` with the file's
+same map; a point runs :func:`~symhyd.experiment.card_point.run_generic_point` with the file's
 options, so a click reproduces the sweep's node. No Dash here: the app and the tests call
 these methods.
 
@@ -216,7 +216,7 @@ class GenericView:
         -------
         dict
             ``result``: :meth:`GenericPoint.as_dict` of
-            :func:`~symhyd.experiment.generic.run_generic_point`; ``responses``: ``t`` [t*] and
+            :func:`~symhyd.experiment.card_point.run_generic_point`; ``responses``: ``t`` [t*] and
             per output its scaled values and physical unit; ``time_unit``.
 
         Raises
@@ -224,7 +224,7 @@ class GenericView:
         ParameterError
             A value that is not a number, an unknown group, f* <= 0.
         """
-        from symhyd.experiment.generic import run_generic_point
+        from symhyd.experiment.card_point import run_generic_point
 
         vals = self._values(values)
         f = self.default_freq() if freq is None else _number("f*", freq)

@@ -3,7 +3,7 @@
 The generic counterpart of :mod:`symhyd.identification.locate` (the paper's cylinder on
 the D*A*P* map): θ -> the groups and scales of the card's own scaling
 (:func:`symhyd.design.map_model.from_card`); for each test frequency f* the generic
-experiment at those groups (:func:`symhyd.experiment.generic.run_generic_point`:
+experiment at those groups (:func:`symhyd.experiment.card_point.run_generic_point`:
 existence, escape face and time, FIT of the card's outputs), f* in Hz (f = f*/T_s) and the
 escape time in seconds (T_s t*_e); a plain verdict. The model comes from a generic sweep
 file (``results``, whose neighbouring grid nodes are listed too) or from ``model``.

@@ -92,6 +92,38 @@ class CompiledChunk:
     representation: str
 
 
+def check_points(points, amplitude, periods, fit_step):
+    """The paper's points (D*, A*, P*, f*) and options checked (one line naming a value out
+    of range): ``(points, amplitude, periods, fit_step)``."""
+    from symhyd.numeric import fit as _fit  # (the parameter fit_step shadows the function)
+
+    amp = _check_positive("amplitude", amplitude)
+    per = _check_positive("periods", periods)
+    h = None if fit_step is None else _check_positive("fit_step", fit_step)
+    pts = []
+    for Dstar, Astar, Pstar, freq in points:
+        _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
+        D, A, P = validate_groups(Dstar, Astar, Pstar)
+        f = _check_positive("freq (f*)", freq)
+        # The C loop streams the grid, but its length still bounds the run time: same limit.
+        check_time_grid(per / f / (_fit.fit_step(f) if h is None else h))
+        pts.append((D, A, P, f))
+    return pts, amp, per, h
+
+
+def check_options(boundary, boundary_tol, rtol, atol):
+    """The simulator's options checked, defaults resolved: ``(boundary, boundary_tol,
+    rtol, atol)``."""
+    boundary = "closed" if boundary is None else boundary
+    tol = _check_positive(
+        "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
+    )
+    rtol = _check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0)
+    atol = _check_positive("atol", DEFAULT_ATOL if atol is None else atol)
+    boundary_eps(boundary, tol)  # an unknown convention: its one-line error
+    return boundary, tol, rtol, atol
+
+
 def compiled_chunk(
     points,
     *,
@@ -112,26 +144,8 @@ def compiled_chunk(
     CompiledChunk
     """
     t_start = time.perf_counter()
-    from symhyd.numeric import fit as _fit  # (the parameter fit_step shadows the function)
-
-    amp = _check_positive("amplitude", amplitude)
-    per = _check_positive("periods", periods)
-    h = None if fit_step is None else _check_positive("fit_step", fit_step)
-    pts = []
-    for Dstar, Astar, Pstar, freq in points:
-        _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
-        D, A, P = validate_groups(Dstar, Astar, Pstar)
-        f = _check_positive("freq (f*)", freq)
-        # The C loop streams the grid, but its length still bounds the run time: same limit.
-        check_time_grid(per / f / (_fit.fit_step(f) if h is None else h))
-        pts.append((D, A, P, f))
-    boundary = "closed" if boundary is None else boundary
-    tol = _check_positive(
-        "boundary_tol", DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol, 0.5
-    )
-    rtol = _check_positive("rtol", DEFAULT_RTOL if rtol is None else rtol, 1.0)
-    atol = _check_positive("atol", DEFAULT_ATOL if atol is None else atol)
-    boundary_eps(boundary, tol)  # an unknown convention: its one-line error
+    pts, amp, per, h = check_points(points, amplitude, periods, fit_step)
+    boundary, tol, rtol, atol = check_options(boundary, boundary_tol, rtol, atol)
     t_checked = time.perf_counter()
     # The experiment of any card, on the cylinder's: one chunk path for the paper's sweep
     # and every other model's (the same numbers: tests/test_paper_sweep_reference.py).

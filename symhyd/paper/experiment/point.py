@@ -3,21 +3,29 @@
 At (D*, A*, P*) and an input frequency f*:
 
 * test initial state x*(0) = X_s⁻¹ x(0) (READING-NOTES §1), derived symbolically from
-  Proposition 1's scaling by :func:`symhyd.symbolic.linearization.test_initial_state_nondimensional`
-  (= (0, 0, P*/2, P*/(2A*))), not typed in;
+  Proposition 1's scaling (= (0, 0, P*/2, P*/(2A*))), not typed in;
 * test signal u*(t*) = A_u* sin(2π f* t*), A_u* = 0.01, test period [0, 5/f*];
-* the nominal model by :func:`symhyd.numeric.simulation.simulate` (numerical existence: the
-  root-found escape time t*_e and the face crossed), the linearized model (12) solved
-  exactly (:mod:`symhyd.numeric.linear_response`) from x̂(0) = x(0);
+* the nominal model (numerical existence: the root-found escape time t*_e and the face
+  crossed), the linearized model (12) solved exactly from x̂(0) = x(0);
 * FIT of each output (p+, p-, f, s) on the uniform grid of step ≈ h* (:func:`symhyd.numeric.fit.fit_step`)
   over [0, T_e], T_e = t_e or 5/f*.
 
+The paper's point is the generic experiment's on the cylinder's card (the groups D, A-,
+P are D*, A*, P*); this module keeps the paper's signature and its options:
+
+* the compiled method, nondimensional: the prepared experiment
+  (:func:`symhyd.paper.experiment.prepared.experiment_for`);
+* the compiled method, original representation: the generic chunk on the card
+  (:func:`symhyd.paper.experiment.compiled_points.run_points_compiled`);
+* CVODES or the generated backend: the generic point through Python
+  (:func:`symhyd.experiment.card_point.run_generic_point`); :func:`time_responses` takes
+  its outputs over time (:func:`~symhyd.experiment.card_point.point_time_responses`).
+
 ``representation="nondimensional"`` simulates at θ_special(θ*) = (1, D*, 1, 1, A*, 1, 1, P*).
-``representation="original"`` maps θ* to a physical θ with
-:func:`symhyd.symbolic.scaling.physical_from_groups` (``base_theta``'s M, L, A+, b, C; D, A-, P
-solved), simulates in SI units with *the same* :func:`~symhyd.numeric.simulation.simulate`
-(time grid T_s t*, input U_s u*(t/T_s), state x(0)), and reports in nondimensional units
-(t*_e = t_e/T_s, outputs of X_s⁻¹x): both representations must agree (Theorem 1).
+``representation="original"`` maps θ* to a physical θ (``base_theta``'s M, L, A+, b, C; D,
+A-, P solved), simulates in SI units (time grid T_s t*, input U_s u*(t/T_s), state x(0)),
+and reports in nondimensional units (t*_e = t_e/T_s, outputs of X_s⁻¹x): both
+representations must agree (Theorem 1).
 
 :func:`run_point` does no sympy work after the first call (everything it needs is built
 once and cached), so a sweep can call it thousands of times per process.
@@ -25,12 +33,9 @@ once and cached), so a sweep can call it thousands of times per process.
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from functools import cache
-
-import numpy as np
 
 from symhyd.experiment.point_result import PointResult
 from symhyd.models.hydraulic_cylinder.parameters import (
@@ -38,14 +43,14 @@ from symhyd.models.hydraulic_cylinder.parameters import (
     ParameterError,
 )
 
-# The defaults without the simulator: a warm compiled run imports no sympy.
-from symhyd.numeric.defaults import (
-    DEFAULT_ATOL,
-    DEFAULT_BOUNDARY_TOL,
-    DEFAULT_RTOL,
+# A warm compiled run imports no sympy: nothing here imports the simulator.
+from symhyd.numeric.fit import FIT_KEYS
+from symhyd.paper.experiment.compiled_points import (
+    check_options,
+    check_points,
+    compiled_chunk,
+    run_points_compiled,
 )
-from symhyd.numeric.fit import FIT_KEYS, fit_linear_outputs
-from symhyd.paper.experiment.compiled_points import compiled_chunk, run_points_compiled
 from symhyd.paper.experiment.settings import (
     DEFAULT_AMPLITUDE,
     DEFAULT_BACKEND,
@@ -75,7 +80,7 @@ __all__ = [
 ]
 
 
-def _run(
+def _on_the_card(
     Dstar,
     Astar,
     Pstar,
@@ -93,13 +98,17 @@ def _run(
     backend,
     method,
 ):
-    from symhyd.models import get
-    from symhyd.numeric.functions import linear_matrices, output_matrix
-    from symhyd.numeric.linear_response import linear_response
-    from symhyd.numeric.simulation import SimulationResult, simulate
+    """The paper's point as the generic experiment's on the cylinder's card, through
+    Python: ``(card, group values, f*, options of run_generic_point)``, checked."""
+    from symhyd.experiment.generic import experiment_groups
+    from symhyd.models import get_card
+    from symhyd.paper.experiment.setup import MODEL, _check_representation
 
-    t_start = time.perf_counter()
-    model = get("cylinder")
+    _check_representation(representation)
+    ((D, A, P, f),), amp, per, h = check_points(
+        [(Dstar, Astar, Pstar, freq)], amplitude, periods, fit_step
+    )
+    boundary, tol, rtol, atol = check_options(boundary, boundary_tol, rtol, atol)
     rhs = backend
     if backend == "generated":
         from symhyd.codegen import load_generated_rhs
@@ -108,64 +117,23 @@ def _run(
     if method is None:
         # The compiled method brings its own (casadi-translated) right-hand side.
         method = default_point_method() if backend == "casadi" else "cvodes"
-    setup = test_setup(
-        Dstar,
-        Astar,
-        Pstar,
-        freq,
-        amplitude=amplitude,
-        periods=periods,
-        representation=representation,
-        base_theta=base_theta,
-        step=fit_step,
-    )
-    t_setup = time.perf_counter()
-    sim: SimulationResult = simulate(
-        model,
-        setup["theta"],
-        setup["x0"],
-        setup["u"],
-        setup["t"],
-        rtol=DEFAULT_RTOL if rtol is None else rtol,
-        atol=DEFAULT_ATOL if atol is None else atol,
-        boundary=DEFAULT_BOUNDARY if boundary is None else boundary,
-        boundary_tol=DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol,
-        backend=rhs,
-        method=method,
-    )
-    t_sim = time.perf_counter()
-    n = len(sim.t)  # grid points on [0, T_e] (all inside Ω)
-    Xs, th_sp = setup["X_s"], setup["theta_special"]
-    nondim = representation == "nondimensional"
-    x_star = sim.x if nondim else sim.x / Xs
-    C_star = output_matrix(model, th_sp)
-    lin = None
-    if n >= 2:
-        lin = linear_response(
-            model,
-            setup["theta"],
-            setup["x0"],
-            setup["u"],
-            setup["t"][:n],
-            matrices=linear_matrices(model, setup["theta"]),
-        )
-        t_lin = time.perf_counter()
-        xhat_star = lin.x if nondim else lin.x / Xs
-        # The outputs are linear in the state (D = 0): FIT from Gram matrices of states.
-        fits = fit_linear_outputs(x_star, xhat_star, C_star)
-    else:
-        t_lin = time.perf_counter()
-        xhat_star = x_star
-        fits = {k: math.nan for k in FIT_KEYS}
-    t_end = time.perf_counter()
-    te = None if sim.escape_time is None else sim.escape_time / setup["T_s"]
-    timings = {
-        "setup": t_setup - t_start,
-        "integration": t_sim - t_setup,
-        "linear": t_lin - t_sim,
-        "fit": t_end - t_lin,
+    card = get_card(MODEL)
+    # The paper's point is (D*, A*, P*): the card's groups in their order.
+    values = dict(zip((g.parameter for g in experiment_groups(card)), (D, A, P), strict=True))
+    options = {
+        "amplitude": amp,
+        "periods": per,
+        "rtol": rtol,
+        "atol": atol,
+        "boundary": boundary,
+        "boundary_tol": tol,
+        "fit_step": h,
+        "method": method,
+        "representation": representation,
+        "base_theta": base_theta,
+        "backend": rhs,
     }
-    return setup, sim, x_star, xhat_star, C_star, fits, te, timings, t_end - t_start
+    return card, values, f, options
 
 
 #: Integration method of :func:`run_point` (and so of the sweep and ``symhyd point``):
@@ -321,7 +289,11 @@ def run_point(
             representation=representation,
             base_theta=base_theta,
         )[0]
-    setup, sim, _, _, _, fits, te, timings, wall = _run(
+    # CVODES, the generated backend: the generic experiment's point on the cylinder's card.
+    from symhyd.experiment.card_point import run_generic_point
+
+    t0 = time.perf_counter()
+    card, values, f, options = _on_the_card(
         Dstar,
         Astar,
         Pstar,
@@ -338,25 +310,28 @@ def run_point(
         backend=backend,
         method=method,
     )
+    r = run_generic_point(card, values, f, **options)
+    wall = time.perf_counter() - t0
     return PointResult(
         Dstar=float(Dstar),
         Astar=float(Astar),
         Pstar=float(Pstar),
         freq=float(freq),
-        exists=sim.exists,
-        escape_time=te,
-        escape_reason=sim.escape_reason,
-        fit=fits,
-        steps=sim.steps,
-        rhs_evals=sim.rhs_evals,
+        exists=r.exists,
+        escape_time=r.escape_time,
+        escape_reason=r.escape_reason,
+        # The card's FIT outputs (p+, p-, f, s) under the paper's names.
+        fit=dict(zip(FIT_KEYS, (r.fit[k] for k in card.fit_output_names), strict=True)),
+        steps=r.steps,
+        rhs_evals=r.rhs_evals,
         wall_time=wall,
-        status=sim.status,
-        message=sim.message,
+        status=r.status,
+        message=r.message,
         representation=representation,
-        boundary=sim.boundary,
-        n_fit=len(sim.t),
-        fit_step=setup["fit_step"],
-        timings=timings,
+        boundary=r.boundary,
+        n_fit=r.n_fit,
+        fit_step=r.fit_step,
+        timings={"experiment": wall},
     )
 
 
@@ -400,24 +375,11 @@ def time_responses(Dstar, Astar, Pstar, freq, **options) -> dict:
         (p+*, p-*, f*, s*); ``t_lin``, ``y_lin`` the linearized model on the same span
         [0, T_e]; ``escape_time`` (t*_e or None) and ``escape_reason``.
     """
+    from symhyd.experiment.card_point import point_time_responses
+
     unknown = sorted(set(options) - set(_RUN_DEFAULTS))
     if unknown:
         raise ParameterError(f"unknown option(s) {unknown}: allowed {sorted(_RUN_DEFAULTS)}")
-    setup, sim, x_star, xhat_star, C_star, _, te, _, _ = _run(
-        Dstar, Astar, Pstar, freq, **{**_RUN_DEFAULTS, **options}
-    )
-    y = x_star @ C_star.T
-    y_hat = xhat_star @ C_star.T
-    t = setup["t_star"][: len(sim.t)]
-    if te is not None and sim.x_escape is not None:
-        t = np.append(t, te)
-        y = np.vstack([y, (sim.x_escape / setup["X_s"]) @ C_star.T])
-    t_lin = setup["t_star"][: len(y_hat)]
-    return {
-        "t": t,
-        "y": y,
-        "t_lin": t_lin,
-        "y_lin": y_hat,
-        "escape_time": te,
-        "escape_reason": sim.escape_reason,
-    }
+    card, values, f, opts = _on_the_card(Dstar, Astar, Pstar, freq, **{**_RUN_DEFAULTS, **options})
+    # The card's outputs (p+, p-, f, s) are the paper's y0, in its order.
+    return point_time_responses(card, values, f, **opts)

@@ -314,7 +314,7 @@ def run_variant_point(
     -------
     VariantPoint
     """
-    from symhyd.experiment.generic import run_generic_point
+    from symhyd.experiment.card_point import run_generic_point
     from symhyd.models import card_of, resolve
 
     card = card_of(model)
