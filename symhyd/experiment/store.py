@@ -1,8 +1,9 @@
-"""Sweep storage: the data variables, NetCDF files, checkpoints and the output lock.
+"""Sweep storage: the data variables, NetCDF files and checkpoints.
 
 A sweep's finished chunks are checkpointed one JSON file each in ``<out>.partial/``
 (temp file + ``os.replace``: a file is complete or absent); the final dataset is written
-to NetCDF atomically. :class:`OutputLock` keeps two sweeps from writing one output.
+to NetCDF atomically (:func:`grid_dataset`, :func:`write_results`: every sweep's file).
+:class:`~symhyd.experiment.output_lock.OutputLock` keeps two sweeps from writing one output.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.grid import AXES, SweepGrid
+from symhyd.experiment.grid import AXES
 from symhyd.paths import atomic_write
 
 #: FIT outputs y0 = (p+, p-, f, s) and their data-variable names.
@@ -292,11 +293,14 @@ class _Checkpoint:
 
     A chunk is any object with ``flat`` (its task numbers) and ``columns()`` (JSON-able
     columns); ``decode`` rebuilds it from those columns (default :class:`ChunkRecords`).
+    ``aliases``: earlier spellings of ``key`` (the same settings keyed by an older symhyd,
+    e.g. before the paper's modules moved) whose chunks are reused too.
     """
 
-    def __init__(self, out: Path, key: str, meta: dict, decode=None):
+    def __init__(self, out: Path, key: str, meta: dict, decode=None, aliases=()):
         self.dir = checkpoint_dir(out)
         self.key = key
+        self.keys = frozenset((key, *aliases))
         self.meta = meta
         self.decode = decode
 
@@ -339,7 +343,7 @@ class _Checkpoint:
                 data = json.loads(path.read_text())
             except (OSError, ValueError):
                 continue  # a torn file cannot exist (os.replace), but be lenient
-            if data.get("settings_key") != self.key:
+            if data.get("settings_key") not in self.keys:
                 continue
             if "columns" in data:
                 try:
@@ -371,26 +375,49 @@ def _empty_arrays(shape, layout: RecordLayout | None = None) -> dict[str, np.nda
     }
 
 
-def _to_dataset(grid: SweepGrid, results: GridResults, attrs: dict):
+def grid_dataset(dims, coords, arrays, attrs: dict, long_names=None):
+    """The dataset of a sweep's records on its grid: the one layout of every sweep file.
+
+    Parameters
+    ----------
+    dims : tuple of str
+        The dataset's dimension of each axis, in array order.
+    coords : mapping
+        Dimension -> (values, long_name); units "1" (the axes are nondimensional).
+    arrays : mapping
+        Data variable -> array on the grid, in file order.
+    attrs : dict
+        The file's attributes.
+    long_names : mapping, optional
+        Long names that replace :data:`DATA_VARS`'s (whose text is the paper's): a card's
+        FIT variables (``fit_*``: units %), its faces of Ω.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ds = grid_dataset(("c",), {"c": ([0.1, 0.2], "c* = c/sqrt(m k)")},
+    ...     {"exists": np.array([True, False]), "fit_q": np.array([99.0, 98.0])}, {},
+    ...     {"fit_q": "FIT of q"})
+    >>> ds["exists"].attrs["units"], ds["fit_q"].attrs["units"], ds["c"].attrs["long_name"]
+    ('1', '%', 'c* = c/sqrt(m k)')
+    """
     import xarray as xr
 
-    arrays = results.arrays
-    data_vars = {}
-    for name, (_, _, units, desc) in DATA_VARS.items():
-        data_vars[name] = (AXES, arrays[name], {"units": units, "long_name": desc})
-    coords = grid.coords()
-    coord_attrs = {
-        "Dstar": "D* = D sqrt(L/(M b A+)), nondimensional damping",
-        "Astar": "A* = A-/A+, area ratio",
-        "Pstar": "P* = P/b, nondimensional source pressure",
-        "freq": "f* = T_s f_u, nondimensional test frequency",
-    }
-    ds = xr.Dataset(
+    data_vars, named = {}, dict(long_names or {})
+    for name, values in arrays.items():
+        units, desc = DATA_VARS[name][2:] if name in DATA_VARS else ("%", name.replace("_", " "))
+        if name in named:
+            units, desc = ("%" if name.startswith("fit_") else units), named[name]
+        data_vars[name] = (tuple(dims), values, {"units": units, "long_name": desc})
+    return xr.Dataset(
         data_vars,
-        coords={a: (a, coords[a], {"long_name": coord_attrs[a], "units": "1"}) for a in AXES},
+        coords={d: (d, coords[d][0], {"long_name": coords[d][1], "units": "1"}) for d in dims},
         attrs=attrs,
     )
-    return ds
 
 
 def _jsonable(v):
@@ -419,10 +446,14 @@ def _netcdf_attrs(attrs: dict) -> dict:
 def write_results(ds, out: str | os.PathLike) -> Path:
     """Write a sweep dataset to NetCDF (netCDF4 engine) atomically: temp file, then rename.
 
+    Every sweep file is written here (the paper's and any card's): the numeric data
+    variables zlib-compressed, CF attributes.
+
     Parameters
     ----------
     ds : xarray.Dataset
-        A dataset from :func:`run_sweep`.
+        A dataset of :func:`grid_dataset` (the paper's :func:`run_sweep`, any card's
+        :class:`~symhyd.experiment.generic_results.GenericSweep`).
     out : path
         Destination ``.nc`` file; its directory is created if needed.
 
@@ -431,7 +462,8 @@ def write_results(ds, out: str | os.PathLike) -> Path:
     Path
         ``out``.
     """
-    return write_netcdf(ds, out, compressed=[n for n in DATA_VARS if n != "escape_reason"])
+    numeric = [n for n in ds.data_vars if ds[n].dtype.kind not in "OSU"]
+    return write_netcdf(ds, out, compressed=numeric)
 
 
 def write_netcdf(ds, out: str | os.PathLike, compressed=()) -> Path:
@@ -527,62 +559,3 @@ def _chunk_from_dataset(ds, layout: RecordLayout | None = None, dims=None) -> Ch
     columns.update({n: ds[n].values.reshape(-1) for n in layout.names if n in ds})
     assert all(len(v) == int(np.prod(shape)) for v in columns.values())
     return ChunkRecords.from_columns(columns, layout)
-
-
-def lock_path(out: str | os.PathLike) -> Path:
-    """The lock file ``<out>.lock`` that a running sweep holds on ``out``."""
-    out = Path(out)
-    return out.with_name(out.name + ".lock")
-
-
-class OutputLock:
-    """An exclusive lock on a sweep's output (``<out>.lock``), held while the sweep runs.
-
-    ``fcntl.flock``: the kernel drops the lock when the holder dies, even by SIGKILL, so
-    a stale lock file never blocks a rerun. A second sweep on the same ``out`` is refused
-    with a :class:`~symhyd.errors.ParameterError` naming the holder's process id.
-    """
-
-    def __init__(self, out: str | os.PathLike):
-        self.path = lock_path(out)
-        self._fh = None
-
-    def acquire(self) -> OutputLock:
-        import fcntl
-
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fh = open(self.path, "a+")  # noqa: SIM115 - held open for the life of the lock
-        try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            fh.seek(0)
-            holder = fh.read().strip() or "?"
-            fh.close()
-            raise ParameterError(
-                f"--out {str(self.path.with_suffix(''))!r} is being written by another sweep "
-                f"(process {holder}, lock {str(self.path)!r}); wait for it to finish, or "
-                f"choose another --out"
-            ) from None
-        fh.seek(0)
-        fh.truncate()
-        fh.write(str(os.getpid()))
-        fh.flush()
-        self._fh = fh
-        return self
-
-    def release(self) -> None:
-        if self._fh is None:
-            return
-        import fcntl
-
-        with contextlib.suppress(OSError):
-            self.path.unlink()
-        fcntl.flock(self._fh.fileno(), fcntl.LOCK_UN)
-        self._fh.close()
-        self._fh = None
-
-    def __enter__(self) -> OutputLock:
-        return self.acquire()
-
-    def __exit__(self, *exc) -> None:
-        self.release()

@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.chunks import PointFunction, _function_name, run_chunk
 from symhyd.experiment.driver import (
     SweepWork,
     _expected_cost,
@@ -50,26 +51,20 @@ from symhyd.experiment.driver import (
     drive,
     earlier_work,
 )
-from symhyd.experiment.executors import (
-    DASK_WORKER_TIMEOUT,
-    WorkerTimeout,
-    _function_name,
-    _run_chunk,
-)
+from symhyd.experiment.executors import DASK_WORKER_TIMEOUT, WorkerTimeout
 from symhyd.experiment.grid import AXES, SweepGrid
+from symhyd.experiment.output_lock import OutputLock
 from symhyd.experiment.store import (
     DATA_VARS,
     FIT_OUTPUTS,
     INITIAL_STATE_CONVENTION,
     PAPER_LAYOUT,
     GridResults,
-    OutputLock,
     UnreadableResults,
     _chunk_from_dataset,
     _jsonable,
-    _to_dataset,
-    _value_key,
     checkpoint_dir,
+    grid_dataset,
     open_results,
     write_results,
 )
@@ -125,19 +120,39 @@ def _integration_method(settings: SweepSettings, fn: Callable) -> str:
     return "default of " + _function_name(fn)
 
 
-def _settings_key(resolved: dict, fn: Callable) -> str:
+def _settings_key(resolved: dict, fn: Callable, name: str | None = None) -> str:
     from symhyd._version import __version__
 
     blob = json.dumps(
         {
             "settings": _jsonable(resolved),
-            "point_function": _function_name(fn),
+            "point_function": name or _function_name(fn),
             "version": __version__,
         },
         sort_keys=True,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
+
+#: Where the paper's experiment modules lived before they moved to symhyd.paper.experiment
+#: (ac2199b): a checkpoint or file keyed with a point function's old qualified name.
+_MOVED_FROM = ("symhyd.paper.experiment.", "symhyd.experiment.")
+
+
+def _key_aliases(resolved: dict, fn: Callable) -> tuple[str, ...]:
+    """The keys an older symhyd gave the same settings: the point function under its
+    qualified name before the move, so that its checkpoints and files still resume."""
+    name = _function_name(fn)
+    new, old = _MOVED_FROM
+    if not name.startswith(new):
+        return ()
+    return (_settings_key(resolved, fn, old + name[len(new) :]),)
+
+
+#: A cheap point (f* = 10: t* in [0, 0.5]) run once per process and settings before any
+#: timed point, so that one-time set-up (building casadi functions, about 1 s) does not
+#: land in the first points' wall_time and skew Table I.
+WARMUP_POINT = (1.0, 0.9, 0.035, 10.0)
 
 #: Most points in one default chunk: past ~100 the chunk's fixed Python (~0.3 ms) is
 #: paid off (measured: 62 us of Python a point in chunks of 32, 27 us in chunks of 512).
@@ -320,7 +335,7 @@ def check_sweep_inputs(
         check_time_grid(settings.periods / f_min / fit_step(f_min))
 
 
-def _read_previous(out: Path, key: str):
+def _read_previous(out: Path, key: str, aliases=()):
     # An earlier out of the same settings, as one chunk of records (other settings: refused).
     try:
         previous = open_results(out, "--out")
@@ -328,7 +343,7 @@ def _read_previous(out: Path, key: str):
         raise UnreadableResults(
             f"{exc}; rerun with --no-resume to overwrite it, or choose another --out"
         ) from None
-    if previous.attrs.get("settings_key") != key:
+    if previous.attrs.get("settings_key") not in (key, *aliases):
         raise ParameterError(
             f"{str(out)!r} holds results made with other settings "
             f"(representation, tolerances, amplitude, ...); rerun with --no-resume "
@@ -359,6 +374,7 @@ def _run_sweep(
 
     resolved = settings.resolved(fn)
     key = _settings_key(resolved, fn)
+    aliases = _key_aliases(resolved, fn)
     n_workers = default_workers(workers)
 
     # ---- what is already done (an earlier out, the checkpoints) ------------------------
@@ -367,12 +383,14 @@ def _run_sweep(
         key,
         {"grid": grid.as_dict(), "settings": _jsonable(resolved)},
         resume,
-        lambda path: _read_previous(path, key),
+        lambda path: _read_previous(path, key, aliases),
+        grid=grid,
+        labels="D*, A*, P*, f*",
+        aliases=aliases,
     )
-    if previous is not None:
-        _refuse_dropping(previous, grid, out)
 
-    work = SweepWork(_run_chunk, fn, settings.point_kwargs(), fn.__module__, _plan)
+    source = PointFunction(fn, PAPER_LAYOUT, tuple(FIT_OUTPUTS), warmup=WARMUP_POINT)
+    work = SweepWork(run_chunk, source, settings.point_kwargs(), fn.__module__, _plan)
     results, stats, prefetch = drive(
         grid,
         PAPER_LAYOUT,
@@ -424,7 +442,7 @@ def _run_sweep(
                 )
     if prefetch is not None:
         prefetch.join()  # it may still be importing
-    ds = _to_dataset(grid, results, attrs)
+    ds = _dataset(grid, results, attrs)
     if out is not None:
         # Nothing new on the same grid: leave the file (and its timestamps) as it is.
         unchanged = stats.computed == 0 and previous is not None and _same_grid(previous, grid)
@@ -433,6 +451,22 @@ def _run_sweep(
         if ckpt is not None:
             ckpt.discard()
     return ds
+
+
+#: Long names of the paper's axes in its file.
+_AXIS_NAMES = {
+    "Dstar": "D* = D sqrt(L/(M b A+)), nondimensional damping",
+    "Astar": "A* = A-/A+, area ratio",
+    "Pstar": "P* = P/b, nondimensional source pressure",
+    "freq": "f* = T_s f_u, nondimensional test frequency",
+}
+
+
+def _dataset(grid: SweepGrid, results: GridResults, attrs: dict):
+    """The paper's file: the one sweep file (:func:`~symhyd.experiment.store.grid_dataset`)
+    on (D*, A*, P*, f*)."""
+    coords = grid.coords()
+    return grid_dataset(AXES, {a: (coords[a], _AXIS_NAMES[a]) for a in AXES}, results.arrays, attrs)
 
 
 def _prefetch_dataset_imports(netcdf: bool = False):
@@ -450,7 +484,7 @@ def _prefetch_dataset_imports(netcdf: bool = False):
 
     def load() -> None:
         with contextlib.suppress(Exception):  # the real dataset and file report errors
-            _to_dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
+            _dataset(_ONE_POINT, GridResults(_ONE_POINT), {})
             if netcdf:
                 import netCDF4  # noqa: F401
                 from dask import distributed  # noqa: F401
@@ -461,27 +495,6 @@ def _prefetch_dataset_imports(netcdf: bool = False):
 
 
 _ONE_POINT = SweepGrid((1.0,), (1.0,), (1.0,), (1.0,))
-
-
-def _refuse_dropping(previous, grid: SweepGrid, out: Path) -> None:
-    """Refuse to rewrite ``out`` on a grid that lacks some of the points it holds."""
-    wanted = {_value_key(*t[1:]) for t in grid.tasks()}
-    coords = [previous[a].values for a in AXES]
-    dropped = [
-        p
-        for p in (
-            tuple(float(c[i]) for c, i in zip(coords, idx, strict=True))
-            for idx in np.ndindex(*previous["exists"].shape)
-        )
-        if _value_key(*p) not in wanted
-    ]
-    if dropped:
-        ex = ", ".join(f"{v:g}" for v in dropped[0])
-        raise ParameterError(
-            f"--out {str(out)!r} holds {len(dropped)} points outside this grid (e.g. "
-            f"(D*, A*, P*, f*) = ({ex})) that the new file would drop; include them in the "
-            f"grid, rerun with --no-resume to replace the file, or choose another --out"
-        )
 
 
 def _same_grid(ds, grid: SweepGrid) -> bool:
