@@ -252,9 +252,9 @@ class GenericView:
     def _responses(self, vals: dict, f: float, opts: dict) -> dict:
         # The same runs as run_generic_point's (same card, θ, x(0), input, tolerances and
         # linearization), kept here as trajectories: the point's summary comes from there.
+        from symhyd.experiment.card_point import _affine_linear_response
         from symhyd.experiment.defaults import DEFAULT_PERIODS
         from symhyd.experiment.generic import (
-            _affine_linear_response,
             linearization,
             point_card,
             resolve_values,
