@@ -28,8 +28,8 @@ Example (a user's model on its own map):
 
 def add_parser(sub) -> None:
     from symhyd.cli_options import OPTIONS
+    from symhyd.experiment.defaults import DEFAULT_AMPLITUDE
     from symhyd.identification.locate import DEFAULT_FIT_THRESHOLD
-    from symhyd.paper.experiment.point import DEFAULT_AMPLITUDE
 
     o = OPTIONS["locate"]
     p = sub.add_parser(
@@ -111,14 +111,12 @@ def run(args) -> int:
         )
         print(res.to_json() if args.json else res.text())
         return 0
-    from symhyd.paper.experiment.point import DEFAULT_AMPLITUDE
-
     adapter = model_access(args.model or DEFAULT)
     res = locate(
         parse_assignments(args.theta, "--theta"),
         model=adapter,
         frequencies=PAPER_FREQUENCIES if freqs is None else freqs,
-        amplitude=DEFAULT_AMPLITUDE if args.amplitude is None else args.amplitude,
+        amplitude=adapter.card.amplitude if args.amplitude is None else args.amplitude,
         fit_threshold=args.fit_threshold,
         results=args.results,
         verdict_outputs=split_names(args.verdict_outputs),

@@ -20,7 +20,7 @@ Example (CASE-a, Figure 4(a)):
 
 def add_parser(sub) -> None:
     from symhyd.cli_options import OPTIONS
-    from symhyd.paper.experiment import settings as S  # light: the defaults live there
+    from symhyd.experiment import defaults as S  # model-free and light (no sympy)
 
     o = OPTIONS["point"]
 

@@ -4,7 +4,9 @@ Two checks, both reported at the Step 1 optimum; :class:`~symhyd.design.settings
 ``existence`` says which one is the constraint.
 
 * :func:`design_existence`: the design's own response, the numerical existence of Section
-  IV-A at θ*. The paper's experiment (:func:`symhyd.paper.experiment.point.run_point`): the test
+  IV-A at θ*. The experiment on the model's card
+  (:meth:`symhyd.design.map_model.MapModel.run_points`; for the cylinder the paper's
+  :func:`~symhyd.paper.experiment.point.run_point`, bit for bit): the test
   initial state X_s⁻¹x(0) = (0, 0, P*/2, P*/(2A*)) driven by u* = A_u* sin(2π f* t*) over
   [0, 5/f*] must stay in Ω at every test frequency. Feasible in Remark 3's box.
 * :func:`sample_escape`: the sampled free responses of the objective (random x(0) in Ω,
@@ -60,22 +62,31 @@ class DesignExistence:
         return asdict(self)
 
 
-def design_existence(theta_star, freqs) -> DesignExistence:
-    """Run the paper's experiment at θ* at each f* in ``freqs`` (see the module docstring)."""
-    from symhyd.paper.experiment.point import (
-        run_point,
-        run_points_compiled,
-        uses_compiled_experiment,
-    )
+def design_existence(theta_star, freqs, model=None) -> DesignExistence:
+    """Run the experiment at θ* at each f* in ``freqs`` (see the module docstring).
 
+    Parameters
+    ----------
+    theta_star : sequence of float
+        The groups in the map's axis order ((D*, A*, P*) for the paper's cylinder).
+    freqs : sequence of float
+        Test frequencies f*.
+    model : optional
+        Anything :func:`symhyd.design.map_model.map_model` takes (default the paper's
+        cylinder); its card's experiment runs the points, all frequencies in one C call.
+
+    Returns
+    -------
+    DesignExistence
+    """
+    from symhyd.design.map_model import map_model
+
+    mm = map_model(model)
     th = tuple(float(v) for v in theta_star)
     fs = [float(f) for f in freqs]
-    if uses_compiled_experiment():
-        # All frequencies in one C call (the same result per point as run_point alone;
-        # the design search asks this at every grid point).
-        results = run_points_compiled([(*th, f) for f in fs])
-    else:
-        results = [run_point(*th, f) for f in fs]
+    point = dict(zip(mm.group_axes, th, strict=True))
+    # The design search asks this at every grid point: one C call for all frequencies.
+    results = mm.run_points([point] * len(fs), fs)
     rows = []
     for f, r in zip(fs, results, strict=True):
         rows.append(

@@ -8,9 +8,9 @@ they need from the model goes through :class:`MapModel`:
 * the groups and scales as monomials (exponent tables), read off the model's scaling;
 * θ -> groups and scales, groups (+ some fixed parameters) -> physical θ;
 * the one-point experiment at a group point, used to confirm what the map says by direct
-  simulation: the paper's :func:`symhyd.paper.experiment.point.run_point` for the cylinder, the
-  generic :func:`symhyd.experiment.generic.run_generic_point` for any card
-  (:func:`from_card`).
+  simulation: the one experiment of the model's card (:mod:`symhyd.experiment.generic`; in C
+  by :func:`symhyd.experiment.generic_points.compiled_points`) for every model. For the
+  cylinder it is the paper's :func:`symhyd.paper.experiment.point.run_point`, bit for bit.
 
 :func:`map_model` wraps the paper's cylinder (Proposition 1) and the library models;
 :func:`from_card` any model card, with the groups of its own scaling (the groups a generic
@@ -202,6 +202,22 @@ class MapModel:
         args = [float(group_point[g]) for g in self.group_axes]
         return self.point_function(*args, float(freq), **options)
 
+    def run_points(self, group_points, freqs, **options) -> list:
+        """:meth:`run_point` at each ``(group_points[i], freqs[i])``: one C call where the
+        point function can take many points (the card's), else one call per point."""
+        group_points, freqs = list(group_points), [float(f) for f in freqs]
+        many = getattr(self.point_function, "many", None)
+        params = getattr(self.point_function, "params", None)
+        if many is None or params is None:
+            return [
+                self.run_point(g, f, **options) for g, f in zip(group_points, freqs, strict=True)
+            ]
+        values = [
+            {p: float(g[a]) for p, a in zip(params, self.group_axes, strict=True)}
+            for g in group_points
+        ]
+        return many(values, freqs, **options)
+
 
 def monomial_label(exponents: Mapping[str, Fraction]) -> str:
     """A readable monomial: ``{"L": 1, "M": -1}`` -> ``"L/M"``."""
@@ -300,65 +316,146 @@ def from_scaling(model, scaling=None, *, name: str | None = None, point_function
     )
 
 
-@cache
-def _cylinder() -> MapModel:
-    from symhyd.models import DEFAULT
-    from symhyd.paper.experiment.point import run_point
-
-    # The cylinder's card holds Proposition 1's unity set: its scaling is Proposition 1.
-    return from_scaling(DEFAULT, name="hydraulic cylinder (paper)", point_function=run_point)
-
-
-@dataclass(frozen=True)
-class _VariantPoint:
-    """The paper's experiment on a library variant, called with the groups in axis order."""
-
-    name: str
-    extra: tuple  # extra group names (without the star), after D*, A*, P*
-
-    def __call__(self, Dstar, Astar, Pstar, *rest, **options):
-        from symhyd.paper.experiment.variants import run_variant_point
-
-        *groups, freq = rest
-        keep = {
-            k: v
-            for k, v in options.items()
-            if k in ("amplitude", "periods", "rtol", "atol", "boundary")
-        }
-        return run_variant_point(
-            self.name, Dstar, Astar, Pstar, freq, dict(zip(self.extra, groups, strict=True)), **keep
-        )
-
-
-@cache
-def _library(name: str) -> MapModel:
-    from symhyd.numeric.model_access import model_access
-
-    # The variants' cards hold Proposition 1's unity set: D*, A*, P* as for the cylinder,
-    # one group per added parameter.
-    acc = model_access(name)
-    extra = tuple(g.rstrip("*") for g in acc.group_names if g not in ("D*", "A*", "P*"))
-    return from_scaling(acc, name=name, point_function=_VariantPoint(name, extra))
+#: Options of the one-point experiment that the card's point function passes on
+#: (:func:`symhyd.experiment.generic_points.compiled_points` takes them all; the Python path
+#: all but the representation).
+_POINT_OPTIONS = (
+    "amplitude",
+    "periods",
+    "rtol",
+    "atol",
+    "boundary",
+    "boundary_tol",
+    "fit_step",
+    "representation",
+    "base_theta",
+    "method",
+)
 
 
 @dataclass(frozen=True)
 class _CardPoint:
-    """The generic one-point experiment of a card, called with the groups in axis order."""
+    """The one experiment of a card (:mod:`symhyd.experiment.generic`), called with the
+    groups in axis order: ``f(*groups, freq, **options) -> GenericPoint``.
+
+    The compiled Rodas5P (the default, ``method="rosenbrock"``) runs the point through
+    :func:`symhyd.experiment.generic_points.compiled_points`, in either representation (the
+    cylinder's card gives the paper's :func:`~symhyd.paper.experiment.point.run_point` bit for
+    bit); another method through :func:`symhyd.experiment.generic.run_generic_point`.
+
+    Attributes
+    ----------
+    card : ModelCard
+    params : tuple of str
+        The parameter whose group each axis is (the card's
+        :func:`~symhyd.experiment.generic.experiment_groups`), in axis order.
+    fit_keys : tuple of str or None
+        The names under which the result reports the card's FIT outputs, in their order (a
+        map file that names them otherwise); None: the card's own names.
+    reduce : callable or None
+        ``reduce(card, zero) -> card`` for groups at 0 (None: the generic
+        :func:`~symhyd.experiment.generic.zero_card`).
+    """
 
     card: object
-    coords: tuple
+    params: tuple
+    fit_keys: tuple | None = None
+    reduce: object = None
 
     def __call__(self, *args, **options):
-        from symhyd.experiment.generic import run_generic_point
-
         *groups, freq = args
-        keep = ("amplitude", "periods", "rtol", "atol", "boundary", "method")
-        return run_generic_point(
-            self.card,
-            dict(zip(self.coords, groups, strict=True)),
-            freq,
-            **{k: v for k, v in options.items() if k in keep},
+        values = dict(zip(self.params, (float(g) for g in groups), strict=True))
+        return self.many([values], [freq], **options)[0]
+
+    def many(self, values, freqs, **options) -> list:
+        """The points ``(values[i], freqs[i])`` (values keyed by parameter), in one C call."""
+        from symhyd.experiment.generic import GenericPoint, experiment_groups, run_generic_point
+        from symhyd.experiment.generic_points import compiled_points
+
+        opts = {k: options[k] for k in _POINT_OPTIONS if options.get(k) is not None}
+        method = opts.pop("method", "rosenbrock")
+        card = self.card
+        labels = {g.parameter: g.label for g in experiment_groups(card)}
+        keys = self.fit_keys or card.fit_output_names
+        if method != "rosenbrock":
+            if opts.get("representation", "nondimensional") != "nondimensional":
+                raise ParameterError(
+                    f"representation = {opts['representation']!r} needs method = 'rosenbrock' "
+                    f"(the compiled experiment); got method = {method!r}"
+                )
+            opts.pop("representation", None)
+            opts.pop("base_theta", None)
+            out = []
+            for v, f in zip(values, freqs, strict=True):
+                r = run_generic_point(card, v, f, method=method, reduce=self.reduce, **opts)
+                r.fit = dict(zip(keys, r.fit.values(), strict=True))
+                out.append(r)
+            return out
+        a = compiled_points(
+            card, [(v, float(f)) for v, f in zip(values, freqs, strict=True)], opts, self.reduce
         )
+        out = []
+        for i, (v, f) in enumerate(zip(values, freqs, strict=True)):
+            te = float(a.escape_time[i])
+            out.append(
+                GenericPoint(
+                    model=card.name,
+                    groups={labels[k]: x for k, x in v.items()},
+                    freq=float(f),
+                    exists=bool(a.exists[i]),
+                    escape_time=None if math.isnan(te) else te,
+                    escape_reason=a.escape_reason[i] or None,
+                    fit=dict(zip(keys, (float(x) for x in a.fit[i]), strict=True)),
+                    status=a.status_name(i),
+                    message=str(a.message[i]),
+                    steps=int(a.steps[i]),
+                    rhs_evals=int(a.rhs_evals[i]),
+                    n_fit=int(a.n_fit[i]),
+                    fit_step=float(a.fit_step[i]),
+                )
+            )
+        return out
+
+
+def _paper_format(card, name: str, *, simulates_physical: bool, reduce=None) -> MapModel:
+    """The MapModel of a card whose map files are the paper's format (FIT named p_plus,
+    p_minus, force, s: :data:`symhyd.numeric.fit.FIT_KEYS`, in the order of the card's FIT
+    outputs; no card recorded), its points run by the card's experiment (:class:`_CardPoint`)."""
+    import dataclasses
+
+    from symhyd.numeric.fit import FIT_KEYS
+
+    mm = from_card(card)
+    return dataclasses.replace(
+        mm,
+        name=name,
+        point_function=dataclasses.replace(mm.point_function, fit_keys=FIT_KEYS, reduce=reduce),
+        simulates_physical=simulates_physical,
+        card=None,
+    )
+
+
+@cache
+def _cylinder() -> MapModel:
+    from symhyd.models import DEFAULT, get_card
+
+    # The cylinder's card holds Proposition 1's unity set: its scaling is Proposition 1, and
+    # its experiment is the paper's (bit for bit; tests/test_map_model_card_point.py).
+    return _paper_format(get_card(DEFAULT), "hydraulic cylinder (paper)", simulates_physical=True)
+
+
+@cache
+def _library(name: str) -> MapModel:
+    from symhyd.models import get_card
+
+    # Exception (tests/test_paper_imports_meta.py): the library variants' singular limit
+    # (tau* = 0 runs the variant without its servo valve) is not on their cards yet.
+    from symhyd.paper.experiment.variants import variant_reduce
+
+    # The variants' cards hold Proposition 1's unity set: D*, A*, P* as for the cylinder,
+    # one group per added parameter. Their maps' checks run in the groups (the physical
+    # corners of a variant have no card nominal values to fall back on).
+    return _paper_format(get_card(name), name, simulates_physical=False, reduce=variant_reduce)
 
 
 def from_card(card) -> MapModel:
@@ -401,7 +498,7 @@ def from_card(card) -> MapModel:
     tab = acc.scaling_tables()
     group_of = dict(zip(acc.parameter_names, tab.theta_map, strict=True))
     model = card.model
-    groups, labels = {}, {}
+    groups, labels, params = {}, {}, []
     for g in experiment_groups(card):
         name = group_of[g.parameter]
         table, factor = dict(tab.groups[name]), tab.group_factors[name]
@@ -411,6 +508,7 @@ def from_card(card) -> MapModel:
                 f"{factor:g}; the map tools need pure monomials"
             )
         groups[g.coord], labels[g.coord] = table, g.label
+        params.append(g.parameter)
     base = from_scaling(acc, name=card.name)
     coords = tuple(groups)
     return MapModel(
@@ -423,7 +521,7 @@ def from_card(card) -> MapModel:
         scales=base.scales,
         scale_units=base.scale_units,
         scale_factors=base.scale_factors,
-        point_function=_CardPoint(card, coords),
+        point_function=_CardPoint(card, tuple(params)),
         model=model,
         simulates_physical=False,
         card=card,

@@ -202,11 +202,11 @@ def meets_target_directly(
     mm: MapModel, point: Mapping, terms, settings: Mapping
 ) -> tuple[bool, list]:
     """Simulate the point at every f* of the terms; (met, failed requirement labels)."""
-    runs = {}
     failed = []
+    # Every f* of the terms in one call (one C call for a card's experiment).
+    fs = list(dict.fromkeys(f for _, f in terms))
+    runs = dict(zip(fs, mm.run_points([point] * len(fs), fs, **settings), strict=True))
     for r, f in terms:
-        if f not in runs:
-            runs[f] = mm.run_point(point, f, **settings)
         res = runs[f]
         if r.quantity == "exists":
             ok = bool(res.exists)

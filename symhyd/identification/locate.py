@@ -2,9 +2,10 @@
 
 :func:`locate` maps θ to its groups and scales (Proposition 1), runs the paper's
 experiment at that point for each test frequency f* (numerical existence and the FIT of
-the linearized model (12) per output, :func:`symhyd.paper.experiment.point.run_point`), converts
-f* to the physical frequency f = f*/T_s [Hz] and the amplitude A_u* to A_u = A_u* U_s [m],
-and closes with a plain verdict. With a sweep file it also lists the neighbouring grid
+the linearized model (12) per output: the experiment on the model's card,
+:meth:`symhyd.design.map_model.MapModel.run_points`; the paper's ``run_point`` bit for bit),
+converts f* to the physical frequency f = f*/T_s [Hz] and the amplitude A_u* to
+A_u = A_u* U_s [m], and closes with a plain verdict. With a sweep file it also lists the neighbouring grid
 points (the corners of the grid cell that contains the point, per frequency).
 """
 
@@ -19,10 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.defaults import DEFAULT_AMPLITUDE
 from symhyd.experiment.grid import PAPER_FREQUENCIES
 from symhyd.identification.results import jsonable
 from symhyd.numeric.model_access import model_access
-from symhyd.paper.experiment.point import DEFAULT_AMPLITUDE, run_point
 
 __all__ = [
     "locate",
@@ -228,12 +229,22 @@ def locate(
             raise ParameterError(
                 f"--verdict-outputs: unknown or empty {bad}; allowed {list(allowed)}"
             )
+    from symhyd.design.map_model import from_card
+    from symhyd.numeric.fit import FIT_KEYS
+
     groups, scales = groups_and_scales(th, model)
     Ts, Us = scales["T_s"], scales["U_s"]
-    rows = []
-    for f in sorted(freqs):
+    # The experiment on the model's card at all of its groups (for the cylinder the paper's
+    # run_point, bit for bit); the FIT keyed as the paper's map names the card's outputs.
+    mm = from_card(ad.card)
+    point = mm.group_values(th)
+    freqs = sorted(freqs)
+    for f in freqs:
         say(f"locate: f* = {f:g} (f = {f / Ts:.4g} Hz)")
-        pr = run_point(groups["D*"], groups["A*"], groups["P*"], f, amplitude=amplitude)
+    rows = []
+    # All frequencies in one C call (each point's result is the one it gives alone).
+    runs = mm.run_points([point] * len(freqs), freqs, amplitude=amplitude)
+    for f, pr in zip(freqs, runs, strict=True):
         rows.append(
             FrequencyRow(
                 fstar=f,
@@ -241,7 +252,7 @@ def locate(
                 exists=bool(pr.exists),
                 escape_time_s=None if pr.escape_time is None else pr.escape_time * Ts,
                 escape_reason=pr.escape_reason,
-                fit={k: _none(v) for k, v in pr.fit.items()},
+                fit={k: _none(v) for k, v in zip(FIT_KEYS, pr.fit.values(), strict=True)},
             )
         )
     res = LocateResult(
