@@ -349,6 +349,8 @@ class _CardPoint:
     params : tuple of str
         The parameter whose group each axis is (the card's
         :func:`~symhyd.experiment.generic.experiment_groups`), in axis order.
+    labels : tuple of str
+        Those groups' labels (``"D*"``), in axis order.
     fit_keys : tuple of str or None
         The names under which the result reports the card's FIT outputs, in their order (a
         map file that names them otherwise); None: the card's own names.
@@ -359,6 +361,7 @@ class _CardPoint:
 
     card: object
     params: tuple
+    labels: tuple
     fit_keys: tuple | None = None
     reduce: object = None
 
@@ -369,13 +372,13 @@ class _CardPoint:
 
     def many(self, values, freqs, **options) -> list:
         """The points ``(values[i], freqs[i])`` (values keyed by parameter), in one C call."""
-        from symhyd.experiment.generic import GenericPoint, experiment_groups, run_generic_point
+        from symhyd.experiment.generic import GenericPoint, run_generic_point
         from symhyd.experiment.generic_points import compiled_points
 
         opts = {k: options[k] for k in _POINT_OPTIONS if options.get(k) is not None}
         method = opts.pop("method", "rosenbrock")
         card = self.card
-        labels = {g.parameter: g.label for g in experiment_groups(card)}
+        labels = dict(zip(self.params, self.labels, strict=True))
         keys = self.fit_keys or card.fit_output_names
         if method != "rosenbrock":
             if opts.get("representation", "nondimensional") != "nondimensional":
@@ -521,7 +524,7 @@ def from_card(card) -> MapModel:
         scales=base.scales,
         scale_units=base.scale_units,
         scale_factors=base.scale_factors,
-        point_function=_CardPoint(card, tuple(params)),
+        point_function=_CardPoint(card, tuple(params), tuple(labels.values())),
         model=model,
         simulates_physical=False,
         card=card,

@@ -53,6 +53,7 @@ __all__ = [
     "boundary_crossings",
     "confirm_crossings",
     "meets_target_directly",
+    "meets_target_many",
 ]
 
 #: Boundary crossings confirmed by direct simulation, and bisection steps on each.
@@ -202,20 +203,31 @@ def meets_target_directly(
     mm: MapModel, point: Mapping, terms, settings: Mapping
 ) -> tuple[bool, list]:
     """Simulate the point at every f* of the terms; (met, failed requirement labels)."""
-    failed = []
-    # Every f* of the terms in one call (one C call for a card's experiment).
+    return meets_target_many(mm, [point], terms, settings)[0]
+
+
+def meets_target_many(mm: MapModel, points, terms, settings: Mapping) -> list[tuple[bool, list]]:
+    """:func:`meets_target_directly` at each of ``points``: every point at every f* of the
+    terms in one :meth:`MapModel.run_points` call (one C call for a card's experiment; each
+    point's result is the one it gives alone)."""
+    points = list(points)
     fs = list(dict.fromkeys(f for _, f in terms))
-    runs = dict(zip(fs, mm.run_points([point] * len(fs), fs, **settings), strict=True))
-    for r, f in terms:
-        res = runs[f]
-        if r.quantity == "exists":
-            ok = bool(res.exists)
-        else:
-            v = res.fit.get(r.quantity)
-            ok = v is not None and math.isfinite(float(v)) and float(v) >= r.threshold
-        if not ok:
-            failed.append(f"{r.quantity} at f* = {f:g}")
-    return not failed, failed
+    runs = mm.run_points([p for p in points for _ in fs], fs * len(points), **settings)
+    out = []
+    for i in range(len(points)):
+        res_of = dict(zip(fs, runs[i * len(fs) : (i + 1) * len(fs)], strict=True))
+        failed = []
+        for r, f in terms:
+            res = res_of[f]
+            if r.quantity == "exists":
+                ok = bool(res.exists)
+            else:
+                v = res.fit.get(r.quantity)
+                ok = v is not None and math.isfinite(float(v)) and float(v) >= r.threshold
+            if not ok:
+                failed.append(f"{r.quantity} at f* = {f:g}")
+        out.append((not failed, failed))
+    return out
 
 
 def confirm_crossings(
@@ -257,39 +269,47 @@ def confirm_crossings(
             for j in np.unique(np.linspace(0, len(rest) - 1, min(k, len(rest))).round())
         ]
     settings = gmap.settings()
-    out = []
+    # Both sides of every crossing in one call, then each bisection step of all crossings in
+    # one call: the same points as crossing by crossing, in 1 + ``bisections`` calls.
+    sides = []
     for i in pick:
         c = crossings[i]
         a, b, x = (_arr(mm, c.inside_node), _arr(mm, c.outside_node), _arr(mm, c.point))
         step = fraction * (b - a)
         for side, p in (("inside", x - step), ("outside", x + step)):
             p = np.clip(p, np.minimum(a, b), np.maximum(a, b))
-            pt = _gd(mm, p)
-            met, failed = meets_target_directly(mm, pt, terms, settings)
-            rec = {
-                "crossing": i,
-                "side": side,
-                "point": pt,
-                "predicted_in_region": side == "inside",
-                "direct_in_region": met,
-                "failed": failed,
-                "agrees": met == (side == "inside"),
-            }
-            c.confirmations.append(rec)
-            out.append(rec)
-        _bisect(mm, terms, settings, c, a, b, bisections)
+            sides.append((i, side, _gd(mm, p)))
+    verdicts = meets_target_many(mm, [pt for _, _, pt in sides], terms, settings)
+    out = []
+    for (i, side, pt), (met, failed) in zip(sides, verdicts, strict=True):
+        rec = {
+            "crossing": i,
+            "side": side,
+            "point": pt,
+            "predicted_in_region": side == "inside",
+            "direct_in_region": met,
+            "failed": failed,
+            "agrees": met == (side == "inside"),
+        }
+        crossings[i].confirmations.append(rec)
+        out.append(rec)
+    _bisect(mm, terms, settings, [crossings[i] for i in pick], bisections)
     return out
 
 
-def _bisect(mm, terms, settings, c: Crossing, a, b, steps: int) -> None:
-    # The nodes' verdicts come from the file; between them, halve the bracket directly.
-    lo, hi = 0.0, 1.0
+def _bisect(mm, terms, settings, cs, steps: int) -> None:
+    # The nodes' verdicts come from the file; between them, halve each crossing's bracket
+    # directly (all crossings' midpoints of a step in one call).
+    ends = [(_arr(mm, c.inside_node), _arr(mm, c.outside_node)) for c in cs]
+    lo, hi = np.zeros(len(cs)), np.ones(len(cs))
     for _ in range(int(steps)):
         mid = 0.5 * (lo + hi)
-        met, _ = meets_target_directly(mm, _gd(mm, a + mid * (b - a)), terms, settings)
-        lo, hi = (mid, hi) if met else (lo, mid)
-    c.point_direct = _gd(mm, a + 0.5 * (lo + hi) * (b - a))
-    c.direct_bracket = hi - lo
+        pts = [_gd(mm, a + m * (b - a)) for (a, b), m in zip(ends, mid, strict=True)]
+        met = np.array([v[0] for v in meets_target_many(mm, pts, terms, settings)], dtype=bool)
+        lo, hi = np.where(met, mid, lo), np.where(met, hi, mid)
+    for c, (a, b), l, h in zip(cs, ends, lo, hi, strict=True):
+        c.point_direct = _gd(mm, a + 0.5 * (l + h) * (b - a))
+        c.direct_bracket = float(h - l)
 
 
 def _arr(mm: MapModel, d: Mapping) -> np.ndarray:

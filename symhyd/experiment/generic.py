@@ -299,7 +299,9 @@ def _switching_states(model) -> tuple[int, ...]:
 def _operating_function(model):
     from symhyd.numeric.domain import operating_point
 
-    return sp.lambdify([list(model.theta)], list(operating_point(model)), modules="numpy")
+    # math, not numpy: a scalar call per point, without lambdify's numpy namespace (~0.15 s
+    # once per process).
+    return sp.lambdify([list(model.theta)], list(operating_point(model)), modules="math")
 
 
 def reference_point(

@@ -194,6 +194,18 @@ def linearized_function(model, x_op=None, u_op=None) -> ca.Function:
     ParameterError
         If the model has no linearization there (one-sided input gains differ).
     """
+    if x_op is None and u_op is None:
+        # The default point, kept on disk (symhyd.cache): a new process derives nothing.
+        from symhyd.cache import cached, model_fingerprint
+
+        def build() -> str:
+            return _linearized(model, None, None).serialize()
+
+        return ca.Function.deserialize(cached("linearized", (model_fingerprint(model),), build))
+    return _linearized(model, x_op, u_op)
+
+
+def _linearized(model, x_op, u_op) -> ca.Function:
     from symhyd.symbolic.linearization import linearize
 
     xo = operating_point(model) if x_op is None else x_op
