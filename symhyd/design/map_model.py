@@ -68,7 +68,9 @@ class MapModel:
     scale_factors : dict
         Scale name -> constant factor of the monomial (1 for Proposition 1).
     point_function : callable
-        ``f(*groups, freq, **options) -> PointResult``: the one-point experiment.
+        ``f(*groups, freq, **options)``: the one-point experiment (the card's, giving a
+        :class:`~symhyd.experiment.generic.GenericPoint`: ``exists``, ``escape_time``,
+        ``escape_reason``, ``fit``, ...).
     model : object
         The wrapped model value.
     simulates_physical : bool

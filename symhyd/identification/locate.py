@@ -49,6 +49,10 @@ REASON_TEXT = {
 }
 
 
+#: A row that did not exist without leaving Ω (no escape face): the integrator failed.
+_FAILED = "the integrator failed (no escape face)"
+
+
 @dataclass(frozen=True)
 class FrequencyRow:
     """The experiment at one test frequency.
@@ -147,7 +151,13 @@ class LocateResult:
         for r in self.frequencies:
             fits = [r.fit.get(k) for k in ("p_plus", "p_minus", "force", "s")]
             fs = " ".join(f"{v:8.1f}" if v is not None else f"{'-':>8}" for v in fits)
-            esc = "" if r.exists else f"{r.escape_reason} at {r.escape_time_s:.3g} s"
+            esc = (
+                ""
+                if r.exists
+                else f"{r.escape_reason} at {r.escape_time_s:.3g} s"
+                if r.escape_time_s is not None
+                else _FAILED
+            )
             lines.append(f"{r.fstar:8g} {r.f_hz:10.4g} {str(r.exists):>7} {fs}  {esc}")
         if self.neighbours:
             lines.append(f"neighbouring grid points ({len(self.neighbours)}):")
@@ -289,7 +299,12 @@ def _why(rows, outputs=None) -> str:
     esc = [r for r in rows if not r.exists]
     if esc:
         reasons = list(
-            dict.fromkeys(REASON_TEXT.get(r.escape_reason, str(r.escape_reason)) for r in esc)
+            dict.fromkeys(
+                REASON_TEXT.get(r.escape_reason, str(r.escape_reason))
+                if r.escape_reason
+                else _FAILED
+                for r in esc
+            )
         )
         return " / ".join(reasons)
     worst = min(rows, key=lambda r: r.min_fit(outputs))
