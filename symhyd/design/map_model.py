@@ -206,7 +206,30 @@ class MapModel:
 
     def run_points(self, group_points, freqs, **options) -> list:
         """:meth:`run_point` at each ``(group_points[i], freqs[i])``: one C call where the
-        point function can take many points (the card's), else one call per point."""
+        point function can take many points (the card's), else one call per point.
+
+        Parameters
+        ----------
+        group_points : sequence of mapping
+            Group values keyed by axis name (``{"Dstar": 2.0, ...}``).
+        freqs : sequence of float
+            f* of each point.
+        **options
+            As :meth:`run_point` (amplitude, periods, rtol, atol, boundary, method, ...).
+
+        Returns
+        -------
+        list
+            One result per point, each the one the point gives alone.
+
+        Examples
+        --------
+        >>> from symhyd.design.map_model import map_model
+        >>> mm = map_model()
+        >>> a, b = mm.run_points([{"Dstar": 0.0006, "Astar": 0.5, "Pstar": 0.07}] * 2, [0.001, 0.3])
+        >>> a.escape_reason, round(a.escape_time, 1), b.escape_reason
+        ('s_upper', 288.3, 'p_minus_high')
+        """
         group_points, freqs = list(group_points), [float(f) for f in freqs]
         many = getattr(self.point_function, "many", None)
         params = getattr(self.point_function, "params", None)

@@ -209,7 +209,33 @@ def meets_target_directly(
 def meets_target_many(mm: MapModel, points, terms, settings: Mapping) -> list[tuple[bool, list]]:
     """:func:`meets_target_directly` at each of ``points``: every point at every f* of the
     terms in one :meth:`MapModel.run_points` call (one C call for a card's experiment; each
-    point's result is the one it gives alone)."""
+    point's result is the one it gives alone).
+
+    Parameters
+    ----------
+    mm : MapModel
+    points : sequence of mapping
+        Group points keyed by axis name.
+    terms : sequence of (Requirement, float)
+        The target's requirements, each at one f*.
+    settings : mapping
+        Options of the experiment (:meth:`GroupMap.settings`).
+
+    Returns
+    -------
+    list of (bool, list of str)
+        Per point: met, and the labels of the requirements it fails.
+
+    Examples
+    --------
+    >>> from symhyd.design.map_model import map_model
+    >>> from symhyd.design.region import meets_target_many
+    >>> from symhyd.design.target import parse_requirement
+    >>> req = parse_requirement("exists", "0.001")
+    >>> meets_target_many(map_model(), [{"Dstar": 0.0006, "Astar": 0.5, "Pstar": 0.07}],
+    ...                   [(req, 0.001)], {})
+    [(False, ['exists at f* = 0.001'])]
+    """
     points = list(points)
     fs = list(dict.fromkeys(f for _, f in terms))
     runs = mm.run_points([p for p in points for _ in fs], fs * len(points), **settings)
