@@ -123,3 +123,17 @@ def test_bad_theta_is_one_line_and_exit_2(capsys):
     assert main(["locate", "--theta", "M=1,D=2", "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "missing" in err
+
+
+def test_a_frequency_whose_integrator_failed_prints_so_in_both_locate_tables():
+    # Not existing without leaving Ω (no escape face, no time) is an integrator failure; the
+    # paper's and any model's tables both print it instead of formatting a missing time.
+    from types import SimpleNamespace
+
+    from symhyd.identification.locate import escape_text
+
+    row = SimpleNamespace(exists=False, escape_reason=None, escape_time_s=None)
+    assert escape_text(row) == "the integrator failed (no escape face)"
+    row = SimpleNamespace(exists=False, escape_reason="s_upper", escape_time_s=0.0123)
+    assert escape_text(row) == "s_upper at 0.0123 s"
+    assert escape_text(SimpleNamespace(exists=True, escape_reason=None, escape_time_s=None)) == ""

@@ -53,6 +53,16 @@ REASON_TEXT = {
 _FAILED = "the integrator failed (no escape face)"
 
 
+def escape_text(row) -> str:
+    """A frequency row's escape column: empty when it exists, the face and time [s] when it
+    escaped, :data:`_FAILED` when it neither exists nor left Ω."""
+    if row.exists:
+        return ""
+    if row.escape_time_s is None:
+        return _FAILED
+    return f"{row.escape_reason} at {row.escape_time_s:.3g} s"
+
+
 @dataclass(frozen=True)
 class FrequencyRow:
     """The experiment at one test frequency.
@@ -151,13 +161,7 @@ class LocateResult:
         for r in self.frequencies:
             fits = [r.fit.get(k) for k in ("p_plus", "p_minus", "force", "s")]
             fs = " ".join(f"{v:8.1f}" if v is not None else f"{'-':>8}" for v in fits)
-            esc = (
-                ""
-                if r.exists
-                else f"{r.escape_reason} at {r.escape_time_s:.3g} s"
-                if r.escape_time_s is not None
-                else _FAILED
-            )
+            esc = escape_text(r)
             lines.append(f"{r.fstar:8g} {r.f_hz:10.4g} {str(r.exists):>7} {fs}  {esc}")
         if self.neighbours:
             lines.append(f"neighbouring grid points ({len(self.neighbours)}):")

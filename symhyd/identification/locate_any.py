@@ -24,6 +24,7 @@ from symhyd.identification.locate import (
     DEFAULT_FIT_THRESHOLD,
     FrequencyRow,
     _none,
+    escape_text,
     per_output_bands,
     verdict,
 )
@@ -104,7 +105,7 @@ class GenericLocateResult:
             fs = " ".join(
                 f"{r.fit[k]:10.1f}" if r.fit.get(k) is not None else f"{'-':>10}" for k in outs
             )
-            esc = "" if r.exists else f"{r.escape_reason} at {r.escape_time_s:.3g} s"
+            esc = escape_text(r)
             lines.append(f"{r.fstar:8g} {r.f_hz:10.4g} {str(r.exists):>7} {fs}  {esc}")
         if self.neighbours:
             lines.append(f"neighbouring grid points ({len(self.neighbours)}):")
