@@ -298,11 +298,9 @@ def test_cli_defaults_are_the_dataclass_defaults():
     p = build_parser().parse_args(
         ["point", "--dstar", "1", "--astar", "0.9", "--pstar", "0.03", "--freq", "1"]
     )
-    assert (p.amplitude, p.periods, p.boundary) == (
-        SweepSettings().amplitude,
-        a.periods,
-        a.boundary,
-    )
+    # point's too (None: the card's; the paper's run_point takes 0.01).
+    assert p.amplitude is None
+    assert (p.periods, p.boundary) == (a.periods, a.boundary)
 
 
 # ---- issue 26: the option descriptions ---------------------------------------------------

@@ -110,3 +110,63 @@ def test_fmu_asks_for_parameters_without_nominal_values(model_file, tmp_path):
     assert r.returncode == 2
     assert all(n in r.stderr for n in ("'m'", "'c'", "'k'", "'k3'")), r.stderr
     assert not (tmp_path / "d.fmu").exists()
+
+
+MSD_SOURCE = textwrap.dedent(
+    """
+    import sympy as sp
+    import symhyd as sh
+    from symhyd.models.card import ModelCard
+
+    m, c, k, L = sp.symbols("m c k L", positive=True)
+    q, p, F = sp.symbols("q p F", real=True)
+    msd = sh.PortHamiltonianModel(
+        name="msd", states={q: "m", p: "kg*m/s"}, inputs={F: "N"},
+        parameters={m: "kg", c: "N*s/m", k: "N/m", L: "m"},
+        H=p**2 / (2 * m) + k * q**2 / 2,
+        J=sp.Matrix([[0, 1], [-1, 0]]), R=sp.diag(0, c), g=sp.Matrix([0, 1]),
+        outputs={"q": (q, "m")}, domain={"q_upper": L - q, "q_lower": L + q},
+    )
+    card = ModelCard(msd, unity=("m", "k", "L"))
+    """
+)
+
+
+def _msd_closed_form(c, amplitude, f, t):
+    # q'' + c q' + q = a sin(2 pi f t) from rest, scaled (unity m, k, L): the input's sine
+    # and cosine appended as states make the system autonomous, so expm gives it exactly.
+    from scipy.linalg import expm
+
+    w = 2 * np.pi * f
+    A = np.array([[0, 1, 0, 0], [-1, -c, amplitude, 0], [0, 0, 0, w], [0, 0, -w, 0]], dtype=float)
+    x0 = np.array([0.0, 0.0, 0.0, 1.0])  # (q, q', sin, cos) at t = 0
+    return np.array([(expm(A * tk) @ x0)[0] for tk in t])
+
+
+@pytest.mark.parametrize("amplitude, exists", [(0.1, True), (1.5, False)])
+def test_point_on_a_users_linear_model_against_its_closed_form(tmp_path, amplitude, exists):
+    path = tmp_path / "msd.py"
+    path.write_text(MSD_SOURCE)
+    c, f = 0.2, 0.16
+    out = _symhyd(
+        "point", "--model", f"{path}:card", "--group", f"c={c}", "--freq", str(f),
+        "--amplitude", str(amplitude), "--json",
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    r = json.loads(out.stdout)
+    assert r["groups"] == {"c*": c}
+    t = np.linspace(0.0, 5 / f, 4001)
+    q = _msd_closed_form(c, amplitude, f, t)
+    assert r["exists"] is exists == bool(np.all(np.abs(q) < 1))
+    # The linearization of a linear model is the model: FIT = 100 %.
+    assert r["fit"]["q"] == pytest.approx(100.0, abs=1e-5)
+    if not exists:
+        first = t[np.argmax(np.abs(q) >= 1)]  # the closed form's first crossing, on its grid
+        assert r["escape_time"] == pytest.approx(first, abs=t[1] - t[0])
+        assert r["escape_reason"] == ("q_upper" if q[np.argmax(np.abs(q) >= 1)] > 0 else "q_lower")
+
+
+def test_point_on_a_users_file_refuses_the_papers_group_options(model_file):
+    out = _symhyd("point", "--model", f"{model_file}:card", "--dstar", "1", "--freq", "0.1")
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0 and "--dstar" in out.stderr

@@ -30,15 +30,15 @@ def add_parser(sub) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--dstar", type=o["--dstar"], required=True, help="damping D* > 0")
-    p.add_argument("--astar", type=o["--astar"], required=True, help="area ratio 0 < A* <= 1")
-    p.add_argument("--pstar", type=o["--pstar"], required=True, help="source pressure P* > 0")
+    p.add_argument("--dstar", type=o["--dstar"], default=None, help="damping D* > 0")
+    p.add_argument("--astar", type=o["--astar"], default=None, help="area ratio 0 < A* <= 1")
+    p.add_argument("--pstar", type=o["--pstar"], default=None, help="source pressure P* > 0")
     p.add_argument("--freq", type=o["--freq"], required=True, help="input frequency f* > 0")
     p.add_argument(
         "--amplitude",
         type=o["--amplitude"],
-        default=S.DEFAULT_AMPLITUDE,
-        help=f"input amplitude A_u* (default {S.DEFAULT_AMPLITUDE:g})",
+        default=None,
+        help=f"input amplitude A_u* (default {S.DEFAULT_AMPLITUDE:g}; a user model: its card's)",
     )
     p.add_argument(
         "--periods",
@@ -79,7 +79,8 @@ def add_parser(sub) -> None:
         type=o["--group"],
         default=None,
         metavar="NAME=VALUE,...",
-        help="extra groups of a --model variant; not given: " + _groups_help(),
+        help="extra groups of a --model variant, or every group of a --model FILE.py:NAME "
+        "(e.g. c=0.1; not given: the card's nominal values); variants: " + _groups_help(),
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -124,9 +125,78 @@ def _run_variant(args) -> int:
     return 0
 
 
+def _run_card(args) -> int:
+    # A model of the user's (FILE.py:NAME): the one experiment on its card's groups.
+    from symhyd.errors import ParameterError
+    from symhyd.experiment.card_point import run_generic_point
+    from symhyd.models import get_card
+    from symhyd.validation import name_value_pairs
+
+    given = [f"--{a}" for a in ("dstar", "astar", "pstar") if getattr(args, a) is not None]
+    if given:
+        raise ParameterError(
+            f"{given[0]}: a --model FILE.py:NAME takes its groups by --group NAME=VALUE "
+            "(symhyd models FILE.py:NAME lists them)"
+        )
+    values = {}
+    for name, value in name_value_pairs(args.group, "--group", "c=0.1").items():
+        try:
+            values[name] = float(value)
+        except ValueError:
+            raise ParameterError(f"--group {name} must be a number, got {value!r}") from None
+    card = get_card(args.model)
+    r = run_generic_point(
+        card,
+        values,
+        args.freq,
+        periods=args.periods,
+        rtol=args.rtol,
+        atol=args.atol,
+        boundary="open" if args.boundary == "paper" else args.boundary,
+        representation=args.representation,
+        **({} if args.amplitude is None else {"amplitude": args.amplitude}),
+        **({} if args.method is None else {"method": args.method}),
+    )
+    if args.json:
+        print(r.to_json())
+        return 0
+    groups = ", ".join(f"{k} = {v:g}" for k, v in r.groups.items())
+    print(f"{r.model} at {groups or 'no groups'}, f* = {r.freq:g}")
+    if r.exists:
+        print(f"numerical existence: yes (stays in Omega on [0, {args.periods:g}/f*])")
+    elif r.escape_reason is None:
+        print(f"numerical existence: no; the integrator failed: {r.message}")
+    else:
+        print(f"numerical existence: no; t*_e = {r.escape_time:.9g} through {r.escape_reason}")
+    print("FIT [%] on [0, T_e]:")
+    for k, v in r.as_dict()["fit"].items():
+        print(f"  {k:8s} {'undefined' if v is None else f'{v:9.3f}'}")
+    print(f"steps {r.steps}, rhs evaluations {r.rhs_evals}")
+    return 0
+
+
+def _require_paper_groups(args) -> None:
+    from symhyd.errors import ParameterError
+
+    for a in ("dstar", "astar", "pstar"):
+        if getattr(args, a) is None:
+            raise ParameterError(
+                f"--{a} is required for the paper's cylinder and its variants "
+                "(D* > 0, 0 < A* <= 1, P* > 0)"
+            )
+
+
 def run(args) -> int:
     import sys
 
+    from symhyd.experiment import defaults as S
+    from symhyd.models.spec import is_file_spec
+
+    if args.model is not None and is_file_spec(args.model):
+        return _run_card(args)
+    _require_paper_groups(args)
+    if args.amplitude is None:
+        args.amplitude = S.DEFAULT_AMPLITUDE
     if args.model not in (None, DEFAULT) or args.group:
         return _run_variant(args)
     from symhyd.paper.experiment.point import run_point

@@ -32,6 +32,7 @@ from typing import Any
 import sympy as sp
 
 from symhyd.errors import ParameterError
+from symhyd.models.spec import is_file_spec  # noqa: F401 (re-exported)
 from symhyd.symbolic.phmodel import PortHamiltonianModel
 
 __all__ = ["DEFAULT_AMPLITUDE", "ModelCard", "as_card", "is_file_spec", "known_card", "load_model"]
@@ -433,12 +434,6 @@ def as_card(value: Any, origin: str = "value") -> ModelCard:
         f"{origin} is a {type(value).__name__}, not a PortHamiltonianModel, a ModelCard or a "
         "function returning one"
     )
-
-
-def is_file_spec(text: str) -> bool:
-    """Whether ``--model`` text names a user's file (``FILE.py`` or ``FILE.py:NAME``)."""
-    head = text.rsplit(":", 1)[0] if ":" in text else text
-    return head.endswith(".py")
 
 
 def load_model(spec: str) -> ModelCard:
