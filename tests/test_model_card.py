@@ -154,3 +154,15 @@ def test_a_bare_model_keeps_the_card_it_came_with(tmp_path):
     bare = load_model(f"{c}:duffing").model
     assert bare == card_a.model
     assert not card_of(bare).nominal_values
+
+
+def test_singular_limits_name_parameters_and_give_cards(user_file):
+    card = load_model(f"{user_file}:duffing_card")
+    with pytest.raises(ParameterError, match=r"singular_limits \['tau'\] must be parameters"):
+        ModelCard(card.model, singular_limits={"tau": lambda: card})
+    limited = ModelCard(card.model, singular_limits={"k3": lambda: card})
+    assert limited.singular_limit("k3") is card and limited.singular_limit("c") is None
+    assert limited.as_dict()["singular_limits"] == ["k3"]
+    # The servo valve's tau -> 0 is the cylinder (the lag's limit u = x_v), on its card.
+    servo = models.get_card("cylinder-servo-valve")
+    assert servo.singular_limit("tau") == models.get_card("cylinder")

@@ -22,13 +22,7 @@ ROOT = Path(__file__).resolve().parents[1] / "symhyd"
 GENERIC_TREES = ("design", "identification", "numeric", "experiment", "symbolic", "codegen")
 
 #: Modules that still import symhyd.paper, and why. Only shrinks.
-EXCEPTIONS = {
-    "design/map_model.py": (
-        "the library variants' singular limit tau* = 0 (the variant without its servo "
-        "valve, symhyd.paper.experiment.variants.variant_reduce) is not on their cards yet; "
-        "the points themselves run the card's experiment"
-    ),
-}
+EXCEPTIONS: dict[str, str] = {}
 
 PAPER = "symhyd.paper"
 

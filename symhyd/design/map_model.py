@@ -476,14 +476,11 @@ def _cylinder() -> MapModel:
 def _library(name: str) -> MapModel:
     from symhyd.models import get_card
 
-    # Exception (tests/test_paper_imports_meta.py): the library variants' singular limit
-    # (tau* = 0 runs the variant without its servo valve) is not on their cards yet.
-    from symhyd.paper.experiment.variants import variant_reduce
-
     # The variants' cards hold Proposition 1's unity set: D*, A*, P* as for the cylinder,
-    # one group per added parameter. Their maps' checks run in the groups (the physical
-    # corners of a variant have no card nominal values to fall back on).
-    return _paper_format(get_card(name), name, simulates_physical=False, reduce=variant_reduce)
+    # one group per added parameter, and their singular limit (tau* = 0). Their maps' checks
+    # run in the groups (the physical corners of a variant have no card nominal values to
+    # fall back on).
+    return _paper_format(get_card(name), name, simulates_physical=False)
 
 
 def from_card(card) -> MapModel:

@@ -51,6 +51,7 @@ __all__ = [
     "resolve_values",
     "theta_of",
     "zero_card",
+    "card_limit",
 ]
 
 #: Opening of the driven input and of the switching states for the one-sided gain at
@@ -259,11 +260,23 @@ def zero_card(card, zero: tuple[str, ...]):
 
 def point_card(card, values: Mapping[str, float], reduce=None):
     """The card a point runs on: ``card`` with its zero groups removed (``reduce(card,
-    zero)`` if given, e.g. a library's singular limits, else :func:`zero_card`)."""
+    zero)`` if given, else :func:`card_limit`)."""
     zero = tuple(k for k, v in values.items() if v == 0.0)
     if not zero:
         return card
-    return (reduce or zero_card)(card, zero)
+    return (reduce or card_limit)(card, zero)
+
+
+def card_limit(card, zero: tuple[str, ...]):
+    """The card at the limit of the parameters in ``zero`` -> 0: a parameter the card names
+    singular (:attr:`~symhyd.models.card.ModelCard.singular_limits`, a lag's τ) gives the
+    card of its limit; the other zeros are substituted (:func:`zero_card`)."""
+    for z in zero:
+        limit = card.singular_limit(z)
+        if limit is not None:
+            rest = tuple(x for x in zero if x != z and x in limit.model.parameter_names)
+            return card_limit(limit, rest) if rest else limit
+    return zero_card(card, zero)
 
 
 def theta_of(card, values: Mapping[str, float]) -> np.ndarray:

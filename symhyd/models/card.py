@@ -74,6 +74,11 @@ class ModelCard:
     fit_variables : mapping of str to str, optional
         Name of a FIT output's data variable in a results file (output name -> variable
         name); outputs left out get ``fit_<output>`` (:meth:`fit_variable`).
+    singular_limits : mapping of str to callable, optional
+        Parameters whose value 0 is a singular limit of the model, each with a function
+        returning the card of that limit (a first-order lag's τ -> 0 removes its state: the
+        model without the lag). A point with such a group at 0 runs on that card; any other
+        group at 0 is its parameter substituted by 0.
 
     Examples
     --------
@@ -105,6 +110,7 @@ class ModelCard:
     description: str = ""
     code_name: str | None = None
     fit_variables: Mapping[str, str] | None = None
+    singular_limits: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, PortHamiltonianModel):
@@ -186,6 +192,23 @@ class ModelCard:
             # Frozen and hashable: pairs in FIT-output order.
             pairs = tuple((o, str(names[o])) for o in self.fit_output_names if o in names)
             object.__setattr__(self, "fit_variables", pairs)
+        if self.singular_limits is not None:
+            limits, params = dict(self.singular_limits), self.model.parameter_names
+            bad = [k for k in limits if k not in params or not callable(limits[k])]
+            if bad:
+                raise ParameterError(
+                    f"model {self.model.name!r}: singular_limits {bad} must be parameters "
+                    f"{list(params)} mapped to a function returning a card"
+                )
+            # Frozen and hashable: pairs in parameter order.
+            pairs = tuple((n, limits[n]) for n in params if n in limits)
+            object.__setattr__(self, "singular_limits", pairs)
+
+    def singular_limit(self, parameter: str):
+        """The card of the limit ``parameter`` -> 0 if it is singular (:attr:`singular_limits`),
+        else None."""
+        factory = dict(self.singular_limits or ()).get(parameter)
+        return None if factory is None else factory()
 
     # ---- what the card says ---------------------------------------------------------
     @property
@@ -327,6 +350,11 @@ class ModelCard:
             "amplitude": self.amplitude,
             "fit_outputs": list(self.fit_output_names),
             **({"fit_variables": dict(self.fit_variables)} if self.fit_variables else {}),
+            **(
+                {"singular_limits": [n for n, _ in self.singular_limits]}
+                if self.singular_limits
+                else {}
+            ),
         }
 
 

@@ -49,5 +49,11 @@ def model() -> PortHamiltonianModel:
 @cache
 def card() -> ModelCard:
     """The card of ``cylinder-extended``: the cylinder's (Figure 2, Proposition 1, the test state);
-    the added parameters have no nominal value."""
-    return variant_card(model())
+    the added parameters have no nominal value. τ -> 0 is a singular limit: the model with
+    every addition but the servo valve (u = x_v)."""
+    return variant_card(model(), singular_limits={"tau": _without_servo_card})
+
+
+@cache
+def _without_servo_card() -> ModelCard:
+    return variant_card(add_all_but_servo(cylinder()))

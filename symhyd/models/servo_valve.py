@@ -32,6 +32,7 @@ import sympy as sp
 
 from symhyd.models.additions import extend
 from symhyd.models.card import ModelCard
+from symhyd.models.hydraulic_cylinder.card import card as cylinder_card
 from symhyd.models.hydraulic_cylinder.card import variant_card
 from symhyd.models.hydraulic_cylinder.model import cylinder
 from symhyd.symbolic.phmodel import PortHamiltonianModel, Variable
@@ -78,5 +79,6 @@ def model() -> PortHamiltonianModel:
 @cache
 def card() -> ModelCard:
     """The card of ``cylinder-servo-valve``: the cylinder's (Figure 2, Proposition 1, the test state);
-    the added parameters have no nominal value."""
-    return variant_card(model())
+    the added parameters have no nominal value. τ -> 0 is a singular limit: the spool follows
+    its reference (u = x_v), which is the cylinder itself."""
+    return variant_card(model(), singular_limits={"tau": cylinder_card})

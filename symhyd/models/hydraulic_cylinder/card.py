@@ -41,7 +41,9 @@ def _test_state(model: PortHamiltonianModel) -> tuple[sp.Expr, ...]:
     return base + (sp.Integer(0),) * (len(model.states) - len(base))
 
 
-def variant_card(model: PortHamiltonianModel, description: str = "") -> ModelCard:
+def variant_card(
+    model: PortHamiltonianModel, description: str = "", singular_limits=None
+) -> ModelCard:
     """The card of the cylinder or a model that extends it (added parameters get no nominal
     value; added states start at 0; the driven input is the model's first: the spool, or its
     reference for the servo valve).
@@ -52,6 +54,8 @@ def variant_card(model: PortHamiltonianModel, description: str = "") -> ModelCar
         The cylinder, or the cylinder plus terms (:func:`symhyd.models.additions.extend`).
     description : str
         One line for listings.
+    singular_limits : mapping, optional
+        :attr:`ModelCard.singular_limits` (the servo valve's τ -> 0).
 
     Returns
     -------
@@ -67,6 +71,7 @@ def variant_card(model: PortHamiltonianModel, description: str = "") -> ModelCar
         fit_outputs=FIT_OUTPUTS,
         fit_variables=FIT_VARIABLES,
         description=description or model.description,
+        singular_limits=singular_limits,
     )
 
 

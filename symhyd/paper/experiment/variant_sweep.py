@@ -5,7 +5,7 @@ chunks in C, local workers, checkpoints in ``<out>.partial/``, resume, worker-lo
 recovery) on the variant's card, with the axes D*, A*, P*, f* and the swept extra groups in
 that order, the other extra groups at :data:`~symhyd.paper.experiment.variants.GROUP_DEFAULTS`
 and tau* = 0 as the variant without the servo valve
-(:func:`~symhyd.paper.experiment.variants.variant_reduce`).
+(the card's singular limit, :func:`symhyd.experiment.generic.card_limit`).
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from symhyd.paper.experiment.variants import (
     group_key,
     registry_name,
     resolve_groups,
-    variant_reduce,
 )
 
 __all__ = ["AXES", "VariantSweep", "run_variant_sweep"]
@@ -155,7 +154,6 @@ def run_variant_sweep(
         resume=resume,
         chunk_size=chunk_size,
         progress=progress,
-        reduce=variant_reduce,
         long_names={k: v for k, v in GROUP_FORMULAS.items() if k in swept},
         **options,
     )

@@ -9,8 +9,10 @@ this module adds is the library's knowledge of its variants:
 
 * groups not given are held at :data:`GROUP_DEFAULTS` (0 for C_i*, C_e*, F_c*, K* and tau*:
   the paper's model; v_s* = 1e-4), since a 0 cannot be a card's nominal value;
-* tau* = 0 (a singular limit of the lag) runs the variant without the servo valve
-  (:func:`variant_reduce`); any other group at 0 is the parameter substituted by 0.
+* tau* = 0 (a singular limit of the lag, on the variant's card:
+  :attr:`~symhyd.models.card.ModelCard.singular_limits`) runs the variant without the servo
+  valve; any other group at 0 is the parameter substituted by 0
+  (:func:`symhyd.experiment.generic.card_limit`).
 """
 
 from __future__ import annotations
@@ -39,7 +41,6 @@ __all__ = [
     "parse_groups",
     "reduced_model",
     "reference_point",
-    "variant_reduce",
     "registry_name",
     "resolve_groups",
     "run_variant_point",
@@ -74,10 +75,9 @@ DEFAULT_VARIANT_METHOD = "rosenbrock"
 
 #: The cylinder's parameters: everything else in a library model is an extra group.
 _BASE = ("M", "D", "L", "A+", "A-", "b", "C", "P")
+
+
 #: Parameters whose value 0 removes a state (the singular limit is the model without it).
-_SINGULAR_AT_ZERO = {"tau": "x_v"}
-
-
 def group_key(name: str) -> str:
     """``"K*"``, ``"Kstar"`` or ``"K"`` -> ``"K"``."""
     for suffix in ("*", "star"):
@@ -175,44 +175,13 @@ def parse_group_axis(text: str) -> tuple[str, list[float]]:
     return group_key(name), values
 
 
-def variant_reduce(card, zero: tuple[str, ...]):
-    """The card a variant's point runs on when the groups in ``zero`` are 0 (the
-    ``reduce`` of :func:`symhyd.experiment.generic.point_card`).
-
-    A parameter in :data:`_SINGULAR_AT_ZERO` (tau) also removes its state: the library
-    model without that addition is run instead (the lag's tau -> 0 limit is u = x_v); the
-    other zeros are substituted (:func:`symhyd.experiment.generic.zero_card`).
-    """
-    from symhyd.experiment.generic import zero_card
-
-    if any(z in _SINGULAR_AT_ZERO for z in zero):
-        card = _without_servo(card.model)
-        zero = tuple(z for z in zero if z not in _SINGULAR_AT_ZERO)
-    return zero_card(card, zero) if zero else card
-
-
 @cache
 def reduced_model(model, zero: tuple[str, ...]):
-    """``model`` with the parameters in ``zero`` set to 0 and removed (:func:`variant_reduce`)."""
+    """``model`` with the parameters in ``zero`` set to 0 and removed (:func:`symhyd.experiment.generic.card_limit`)."""
+    from symhyd.experiment.generic import card_limit
     from symhyd.models import card_of
 
-    return variant_reduce(card_of(model), tuple(zero)).model
-
-
-@cache
-def _without_servo(model):
-    """The card of the library model with the same additions as ``model`` but the servo."""
-    from symhyd.models import get_card
-
-    if model.name == "cylinder_servo_valve":
-        return get_card("cylinder")
-    if model.name == "cylinder_extended":
-        from symhyd.models.extended import add_all_but_servo
-        from symhyd.models.hydraulic_cylinder.card import variant_card
-        from symhyd.models.hydraulic_cylinder.model import cylinder
-
-        return variant_card(add_all_but_servo(cylinder()))
-    raise ParameterError(f"tau* = 0: model {model.name} has no servo valve to remove")
+    return card_limit(card_of(model), tuple(zero)).model
 
 
 @dataclass
@@ -330,7 +299,6 @@ def run_variant_point(
         atol=atol,
         boundary=boundary,
         method=method,
-        reduce=variant_reduce,
     )
     return VariantPoint(
         model=registry_name(full),
