@@ -18,7 +18,6 @@ accepted and runs :func:`~symhyd.paper.experiment.point.run_points_compiled` per
 
 from __future__ import annotations
 
-import ctypes
 import math
 import threading
 import time
@@ -40,6 +39,7 @@ from symhyd.numeric.defaults import (
     boundary_eps,
 )
 from symhyd.numeric.defaults import check_positive as _check_positive
+from symhyd.experiment.point_result import PointResult
 from symhyd.numeric.fit import FIT_KEYS
 from symhyd.numeric.fit import fit_step as _fit_step
 from symhyd.numeric.rosenbrock.runner import library_generation
@@ -53,32 +53,6 @@ from symhyd.paper.experiment.setup import (
 )
 
 __all__ = ["Experiment", "experiment_for"]
-
-_NA_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (compiled_experiment.NA_MAX_EXTRA)
-
-
-class _Frequency:
-    """What the experiment at one f* needs, whatever the point (set up once per f*)."""
-
-    def __init__(self, exp: Experiment, f: float):
-        from symhyd.numeric.rosenbrock import input_breakpoints
-
-        st = test_setup(1.0, 1.0, 1.0, f, grid=False, **exp._setup_kw)
-        self.T_s = st["T_s"]
-        self.m = int(st["n_steps"])
-        self.T = self.T_s * (exp.periods / f)  # as run_chunk: where the grid ends
-        self.h = self.T / self.m
-        sig = st["u"]
-        self.params = np.asarray(sig.parameters(), dtype=float)
-        brk = input_breakpoints(sig, 0.0, self.T)
-        self.nb = len(brk)
-        self.brk = np.ascontiguousarray(brk if len(brk) else np.zeros(1))
-        self.S, self.w0, self.c = sig.generator()
-        self.nw = len(self.w0)
-        # p's entries after theta and x_scale: t0, T, eps, freeze = 1, the sine's numbers.
-        self.tail = np.concatenate([[0.0, self.T, exp.eps, 1.0], self.params])
-        self.brk_address = ctypes.c_void_p(self.brk.ctypes.data)
-
 
 class Experiment:
     """:func:`~symhyd.paper.experiment.point.run_point` prepared for one set of options.
@@ -158,76 +132,52 @@ class Experiment:
 
     # ---- preparation (on the first nondimensional call) -------------------------------
     def _prepare(self) -> None:
+        from symhyd.experiment.prepared import PointCall
         from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, load_library
         from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
         from symhyd.numeric.signals import Sine
         from symhyd.paper.experiment import chunk
 
         pc = chunk._pieces()
-        self.nz, self.ny = nz, ny = pc.nz, pc.ny
+        self.nz, self.ny = pc.nz, pc.ny
         self.face_names = pc.face_names
-        self.open_faces = np.array(pc.open_faces)
-        self._strict = tuple(bool(o) for o in pc.open_faces)
         # Outputs without feedthrough: checked per point only where D is not structurally
         # zero (for the cylinder it is, so no call pays the check).
         self._check_D = pc.linearized.sparsity_out(3).nnz() > 0
         self.failures = FAILURES
         self.method_name = TABLEAUS[DEFAULT_TABLEAU]["name"]
         self.x0_of = initial_state_function("nondimensional")
-        self.f_scale = chunk._mapped("x_scale", 1)
-        self.f_margins = chunk._mapped("margins", 1)
-        self.f_linear = chunk._mapped("linearized", 1)
-        self.f_output = chunk._mapped("output_matrix", 1)
         self.generation = library_generation()
         lib, _ = load_library(f"library:{MODEL}", Sine, None, chunk._problem, chunk.UNITY)
-        self.fn = lib.ros_experiment
-        na_max = nz + _NA_EXTRA
-        self.na_max = na_max
-        # The C call's arrays (one point), filled in place; their addresses once.
-        self.n_p = len(theta_special(1.0, 1.0, 1.0)) + nz + 4 + Sine.n_params
-        self.z0 = np.zeros((1, nz))
-        self.p = np.zeros((1, self.n_p))
-        self.n_out = np.zeros(1, dtype=np.int_)
-        self.boff = np.zeros(2, dtype=np.int_)
-        self.na = np.zeros(1, dtype=np.int_)
-        self.Abar = np.zeros((1, na_max, na_max))
-        self.zh = np.zeros((1, na_max))
-        self.H = np.zeros(1)
-        self.Cy = np.zeros((1, ny, nz))
-        self.st = np.zeros(1, dtype=np.int_)
-        self.fc = np.zeros(1, dtype=np.int_)
-        self.rs = np.zeros((1, 2 + nz))
-        self.cn = np.zeros((1, 8), dtype=np.int_)
-        self.nf = np.zeros(1, dtype=np.int_)
-        self.ft = np.zeros((1, ny))
-        self.sec = np.zeros(1)
-        vp = ctypes.c_void_p
-        a = [vp(x.ctypes.data) for x in (self.z0, self.p, self.n_out, self.boff)]
-        b = [vp(x.ctypes.data) for x in (self.na, self.Abar, self.zh, self.H, self.Cy)]
-        c = [vp(x.ctypes.data) for x in (self.st, self.fc, self.rs, self.cn, self.nf, self.ft)]
-        # The C call's arguments but the breakpoints' address (per f*, slot 6), converted
-        # to their C types once, for a handle on the function without argtypes (ctypes
-        # then passes them as they are: 3 instead of 6 us a call).
-        types = self.fn.argtypes
-        args = [
-            1, self.n_p, *a, None, *b, self.rtol, self.atol, DEFAULT_MAX_STEPS,
-            DEFAULT_ESCAPE_RTOL, *c, None, None, 2, vp(self.sec.ctypes.data),
-        ]  # fmt: skip
-        self._args = [
-            x if isinstance(x, ctypes._SimpleCData) else t(x)
-            for x, t in zip(args, types, strict=True)
-        ]
-        raw = ctypes.CDLL(lib._name, handle=lib._handle).ros_experiment
-        raw.restype = self.fn.restype
-        self._raw = raw
+        functions = {
+            "x_scale": pc.x_scale,
+            "margins": pc.margins,
+            "linearized": pc.linearized,
+            "output_matrix": pc.output_matrix,
+            "rows": range(pc.ny),
+            "input_index": 0,
+            "open_faces": pc.open_faces,
+        }
+        self._core = core = PointCall(
+            lib, functions, n_params=4 + Sine.n_params, eps=self.eps, rtol=self.rtol,
+            atol=self.atol, escape_rtol=DEFAULT_ESCAPE_RTOL, max_steps=DEFAULT_MAX_STEPS,
+            lanes=1, raw=self._check_D,
+        )  # fmt: skip
+        self.sec = core.sec  # the C clock of the last call (benchmarks)
+        # θ_special = (1, D*, 1, 1, A*, 1, 1, P*): the unity entries written once.
+        th = theta_special(0.5, 0.5, 0.5)
+        self._groups = tuple(i for i, v in enumerate(th) if v != 1.0)
+        core.theta[:] = [1.0 if v == 1.0 else 0.0 for v in th]
         self._ready = True
 
-    def _frequency(self, f: float) -> _Frequency:
+    def _frequency(self, f: float):
         fq = self._freqs.get(f)
         if fq is None:
+            st = test_setup(1.0, 1.0, 1.0, f, grid=False, **self._setup_kw)
+            T = st["T_s"] * (self.periods / f)  # as run_chunk: where the grid ends
             if len(self._freqs) > 64:
                 self._freqs.clear()
-            fq = self._freqs[f] = _Frequency(self, f)
+            fq = self._freqs[f] = self._core.frequency(T, st["n_steps"], st["u"], st["T_s"])
         return fq
 
     # ---- a point ----------------------------------------------------------------------
@@ -246,34 +196,42 @@ class Experiment:
             from symhyd.paper.experiment.compiled_points import run_points_compiled
 
             return run_points_compiled([(Dstar, Astar, Pstar, freq)], **self._options)[0]
-        _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
-        D, A, P = validate_groups(Dstar, Astar, Pstar)
-        f = _check_positive("freq (f*)", freq)
-        h = _fit_step(f) if self.fit_step is None else self.fit_step
-        check_time_grid(self.periods / f / h)
-        if not self._ready:
-            self._prepare()
-        fq = self._frequency(f)
-        theta = np.array(theta_special(D, A, P), dtype=float)
-        x0 = np.array(self.x0_of(D, A, P), dtype=float)
-        # The casadi functions through their buffers (chunk._Buffered: inputs in place,
-        # one evaluation, outputs read off; the same numbers as its __call__).
-        fs, fm = self.f_scale, self.f_margins
-        fs.ins[0][0] = theta
-        fs._eval()
-        xs = fs.outs[0][0].copy()
-        fm.ins[0][0], fm.ins[1][0], fm.ins[2][0], fm.ins[3][0] = x0, theta, xs, self.eps
-        fm._eval()
-        m0 = fm.outs[0][0]
-        inside = all(
-            (m > 0) if strict else (m >= 0)
-            for m, strict in zip(m0.tolist(), self._strict, strict=True)
-        )
+        fq = self._freqs.get(freq) if self._ready and type(freq) is float else None
+        if (
+            fq is not None
+            and type(Dstar) is float
+            and type(Astar) is float
+            and type(Pstar) is float
+            and 0.0 < Dstar < math.inf
+            and 0.0 < Astar <= 1.0
+            and 0.0 < Pstar < math.inf
+        ):
+            # Python floats in range at a prepared f* (its grid checked when prepared):
+            # the checks below would pass them unchanged.
+            D, A, P, f = Dstar, Astar, Pstar, freq
+        else:
+            _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
+            D, A, P = validate_groups(Dstar, Astar, Pstar)
+            f = _check_positive("freq (f*)", freq)
+            h = _fit_step(f) if self.fit_step is None else self.fit_step
+            check_time_grid(self.periods / f / h)
+            if not self._ready:
+                self._prepare()
+            fq = self._frequency(f)
+        core = self._core
+        th = core.theta
+        iD, iA, iP = self._groups
+        th[iD], th[iA], th[iP] = D, A, P
+        core.x0[:] = self.x0_of(D, A, P)
+        inside = core.evaluate(fq)
+        if self._check_D and core.D.any():
+            raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
         if inside:
-            status, face, steps, evals, n_fit, fit, te, res0 = self._run(theta, x0, xs, fq)
+            status, face, steps, evals, n_fit, fit, tau_e, res0 = core.run(fq)
+            te = tau_e * fq.T / fq.T_s if status == 1 else math.nan
         else:
             # A start outside Ω (or on it, open convention) escapes at t = 0 (simulate()).
-            status, face, steps, evals, n_fit = 1, int(np.argmin(m0)), 0, 0, 1
+            status, face, steps, evals, n_fit = 1, int(np.argmin(core.m0)), 0, 0, 1
             fit, te, res0 = [math.nan] * self.ny, 0.0, 0.0
         names = self.face_names
         if status == 0:
@@ -291,8 +249,6 @@ class Experiment:
                 f"{self.method_name} failed: {self.failures.get(status, status)} at normalized "
                 f"time tau = {res0:.9g} (last output time reached: t = {t_last:.9g})"
             )
-        from symhyd.experiment.point_result import PointResult
-
         wall = time.perf_counter() - t_start
         return PointResult(
             Dstar=D,
@@ -302,78 +258,17 @@ class Experiment:
             exists=status == 0,
             escape_time=te_out,
             escape_reason=reason,
-            fit={k: float(v) for k, v in zip(FIT_KEYS, fit, strict=True)},
-            steps=int(steps),
-            rhs_evals=int(evals),
+            fit=dict(zip(FIT_KEYS, fit, strict=True)),
+            steps=steps,
+            rhs_evals=evals,
             wall_time=wall,
             status="inside" if status == 0 else "escaped" if status == 1 else "integrator_failure",
             message=message,
             representation=self.representation,
             boundary=self.boundary,
-            n_fit=int(n_fit),
+            n_fit=n_fit,
             fit_step=fq.h / fq.T_s,
             timings={"experiment": wall},
-        )
-
-    def _run(self, theta, x0, xs, fq: _Frequency):
-        # The arrays of run_prepared (compiled_experiment.py) for one point, in its
-        # operations, so that the numbers are the same.
-        # (theta_special fixes the unity parameters at 1 by construction: chunk.UNITY is
-        # read off it, so run_chunk's check of that is not repeated per call.)
-        nz = self.nz
-        fl, fo = self.f_linear, self.f_output
-        fl.ins[0][0] = theta
-        fl._eval()
-        A_lin, B, _, D_lin = fl.outs  # column-major blocks (chunk._Buffered)
-        if self._check_D and D_lin.any():
-            raise ValueError("the FIT in C needs outputs without feedthrough (D = 0)")
-        A = A_lin[0].reshape(nz, nz).T
-        fo.ins[0][0] = theta
-        fo._eval()
-        Cy = fo.outs[0][0].reshape(nz, self.ny).T
-        z0 = x0 / xs
-        self.z0[0] = z0
-        p = self.p[0]
-        q = len(theta)
-        p[:q] = theta
-        p[q : q + nz] = xs
-        if fq is not self._last:
-            # What depends on f* only, written when f* changes.
-            self._last = fq
-            p[q + nz :] = fq.tail
-            na = nz + fq.nw
-            self.na[0] = na
-            self.n_out[0] = fq.m + 1
-            self.boff[1] = fq.nb
-            self.H[0] = fq.T / fq.m
-            # Abar (na x na, row-major in its NA_MAX^2 block): a view, S in its corner.
-            self._Ab = self.Abar[0].reshape(-1)[: na * na].reshape(na, na)
-            self._Ab[...] = 0.0
-            self._Ab[nz:, nz:] = fq.S
-            self.zh[0, nz : nz + fq.nw] = fq.w0
-        # run_prepared's change of coordinates, A_z = S^-1 A S, B_z = S^-1 B, C_z = C S
-        # (the same elementwise operations).
-        self.Cy[0] = Cy * xs[None, :]
-        Ab = self._Ab
-        Ab[:nz, :nz] = A * xs[None, :] / xs[:, None]
-        np.multiply.outer(B[0] / xs, fq.c, out=Ab[:nz, nz:])
-        self.zh[0, :nz] = z0
-        args = self._args
-        args[6] = fq.brk_address
-        self._raw(*args)
-        status = int(self.st[0])
-        rs = self.rs[0].tolist()
-        te = rs[1] * fq.T / fq.T_s if status == 1 else math.nan
-        cn = self.cn[0].tolist()
-        return (
-            status,
-            int(self.fc[0]),
-            cn[1],
-            cn[2],
-            int(self.nf[0]),
-            self.ft[0].tolist(),
-            te,
-            rs[0],
         )
 
 
