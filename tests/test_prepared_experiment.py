@@ -90,3 +90,115 @@ def test_original_representation_runs_the_chunk_path():
     assert record(r) == record(run_points_compiled([pt], representation="original")[0])
     assert r.representation == "original"
     assert np.isfinite(r.fit["s"])
+
+
+# ---- the prepared experiment of any card (symhyd.experiment.prepared) -----------------
+
+
+def _msd_card():
+    """m q'' + c q' + k q = F, |q| < L, declared here as a user would: one group c*."""
+    import sympy as sp
+
+    import symhyd as sh
+    from symhyd.models.card import ModelCard
+
+    m, c, k, L = sp.symbols("m c k L", positive=True)
+    q, p, F = sp.symbols("q p F", real=True)
+    model = sh.PortHamiltonianModel(
+        name="msd_prepared",
+        states={q: "m", p: "kg*m/s"},
+        inputs={F: "N"},
+        parameters={m: "kg", c: "N*s/m", k: "N/m", L: "m"},
+        H=p**2 / (2 * m) + k * q**2 / 2,
+        J=sp.Matrix([[0, 1], [-1, 0]]),
+        R=sp.diag(0, c),
+        g=sp.Matrix([0, 1]),
+        domain={"q_upper": L - q, "q_lower": L + q},
+        outputs={"q": (q, "m"), "v": (p / m, "m/s")},
+    )
+    return ModelCard(model, unity=("m", "k", "L"), amplitude=0.5)
+
+
+def _row(a, j, keys) -> dict:
+    return {
+        "exists": bool(a.exists[j]),
+        "escape_time": float(a.escape_time[j]),
+        "escape_reason": str(a.escape_reason[j]),
+        "fit": dict(zip(keys, a.fit[j].tolist(), strict=True)),
+        "steps": int(a.steps[j]),
+        "rhs_evals": int(a.rhs_evals[j]),
+        "status": int(a.status[j]),
+        "n_fit": int(a.n_fit[j]),
+        "fit_step": float(a.fit_step[j]),
+        "message": str(a.message[j]),
+    }
+
+
+def _same(r, ref: dict) -> bool:
+    """Every entry exactly (NaN equal to NaN)."""
+    for k, v in ref.items():
+        mine = getattr(r, k)
+        if k == "fit":
+            if list(mine) != list(v) or not np.array_equal(
+                list(mine.values()), list(v.values()), equal_nan=True
+            ):
+                return False
+        elif k == "escape_time":
+            if not np.array_equal([mine], [v], equal_nan=True):
+                return False
+        elif mine != v or type(mine) is not type(v):
+            return False
+    return True
+
+
+def _check_card(card, points, **options):
+    from symhyd.experiment.generic_points import compiled_points
+    from symhyd.experiment.prepared import PreparedExperiment
+
+    exp = PreparedExperiment(card, **options)
+    keys = card.fit_output_names
+    mine = [exp(v, f) for v, f in points]
+    again = [exp(v, f) for v, f in points]
+    out = []
+    for (v, f), a, b in zip(points, mine, again, strict=True):
+        ref = _row(compiled_points(card, [(v, f)], options), 0, keys)
+        assert _same(a, ref), (v, f, a, ref)
+        assert _same(b, ref), (v, f, b, ref)
+        out.append(a)
+    return out
+
+
+def test_prepared_user_model_equals_compiled_points_and_fits_exactly():
+    card = _msd_card()
+    # Inside, escapes through either face at resonance, a group at 0 (compiled_points'
+    # own path), another tolerance and grid step.
+    pts = [({"c": 0.5}, 0.05), ({"c": 0.05}, 1 / (2 * np.pi)), ({"c": 0.3}, 0.5), ({"c": 0.0}, 0.2)]
+    rs = _check_card(card, pts)
+    assert rs[0].exists and not rs[1].exists
+    assert rs[1].escape_reason in ("q_upper", "q_lower")
+    # Independent truth: the linearization of a linear model is the model (FIT 100 %).
+    for r in rs:
+        assert all(abs(v - 100.0) < 1e-4 for v in r.fit.values()), r.fit
+    _check_card(card, pts[:3], rtol=1e-7, atol=1e-9, fit_step=0.01, boundary="open")
+
+
+def test_prepared_library_cards_equal_compiled_points():
+    from symhyd.models import get_card
+
+    cyl = get_card("cylinder")
+    pts = [({"D": d, "A-": a, "P": p}, f) for d, a, p, f in POINTS]
+    rs = _check_card(cyl, pts)
+    # The paper's Experiment gives the same numbers (its own cached functions).
+    exp = Experiment()
+    for r, pt in zip(rs, POINTS, strict=True):
+        e = exp(pt)
+        assert e.steps == r.steps and e.rhs_evals == r.rhs_evals
+        assert np.array_equal(list(e.fit.values()), list(r.fit.values()), equal_nan=True)
+    spring = get_card("cylinder-spring-load")
+    _check_card(
+        spring,
+        [
+            ({"D": 2.0, "A-": 0.8, "P": 0.05, "K": k}, f)
+            for k, f in ((0.5, 0.3), (0.0, 0.3), (2.0, 10.0))
+        ],
+    )

@@ -36,8 +36,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symhyd.errors import ParameterError
-
 __all__ = ["PointCall", "PreparedExperiment", "fused_function"]
 
 _NA_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (compiled_experiment.NA_MAX_EXTRA)
@@ -54,6 +52,7 @@ def fused_function(
     open_faces,
     nw: int,
     raw: bool = False,
+    rhs=None,
 ):
     """The per-point numbers of the C experiment in one casadi Function.
 
@@ -71,13 +70,16 @@ def fused_function(
         Size of the input's linear generator.
     raw : bool
         Also return the unscaled A and B (the caller's affine-term check) and D.
+    rhs : casadi.Function, optional
+        (x, u, θ) -> f: then two more inputs (x_op, u_op) and one more output, f at them
+        (the affine term's test).
 
     Returns
     -------
     casadi.Function
-        ``(theta, x0, eps, c, S) -> (x_s, m0, inside, scale_ok, z0, z0, Ābar^T, C_z^T
-        [, A, B, D])``: Ā^T and C_z^T so that casadi's column-major layout is the C
-        experiment's row-major one.
+        ``(theta, x0, eps, c, S [, x_op, u_op]) -> (x_s, m0, inside, scale_ok, z0, z0,
+        Ābar^T, C_z^T [, A, B, D] [, f_op])``: Ā^T and C_z^T so that casadi's
+        column-major layout is the C experiment's row-major one.
     """
     import casadi as ca
 
@@ -108,9 +110,14 @@ def fused_function(
     Cz = C * ca.repmat(xs.T, ny, 1)
     z0 = x0 / xs
     outs = [xs, m, inside, ok, z0, z0, ca.densify(Abar.T), ca.densify(Cz.T)]
+    ins = [th, x0, eps, c, S]
     if raw:
         outs += [A, B, ca.densify(lin[3])]
-    return ca.Function("prepared_point", [th, x0, eps, c, S], outs)
+    if rhs is not None:
+        x_op, u_op = ca.MX.sym("x_op", nz), ca.MX.sym("u_op", rhs.numel_in(1))
+        ins += [x_op, u_op]
+        outs.append(ca.densify(rhs(x_op, u_op, th)))
+    return ca.Function("prepared_point", ins, outs)
 
 
 class _Frequency:
@@ -197,6 +204,10 @@ class PointCall:
         self._S_in = np.zeros(0)
         if raw:
             self.A, self.B, self.D = np.zeros(nz * nz), np.zeros(nz), np.zeros(0)
+        rhs = functions.get("rhs")
+        if rhs is not None:  # the affine term's test: f(x_op, u_op, θ)
+            self.x_op, self.u_op = np.zeros(nz), np.zeros(rhs.numel_in(1))
+            self.f_op = np.zeros(nz)
         self._fused: dict = {}
         self._last = None  # the _Frequency whose numbers the arrays hold
         self._eval = None
@@ -238,7 +249,7 @@ class PointCall:
                 x_scale=fs["x_scale"], margins=fs["margins"], linearized=fs["linearized"],
                 output_matrix=fs["output_matrix"], rows=fs["rows"],
                 input_index=fs["input_index"], open_faces=fs["open_faces"], nw=nw,
-                raw=self._raw_outputs,
+                raw=self._raw_outputs, rhs=fs.get("rhs"),
             )  # fmt: skip
             c_in, S_in = np.zeros(nw), np.zeros(nw * nw)
             buf, ev = F.buffer()
@@ -251,6 +262,9 @@ class PointCall:
             if self._raw_outputs:
                 self.D = np.zeros(F.numel_out(10))
                 outs += [self.A, self.B, self.D]
+            if fs.get("rhs") is not None:
+                ins += [self.x_op, self.u_op]
+                outs.append(self.f_op)
             for i, x in enumerate(ins):
                 buf.set_arg(i, memoryview(x))
             for i, x in enumerate(outs):
@@ -329,3 +343,232 @@ class PreparedPoint:
     n_fit: int
     fit_step: float
     message: str
+
+
+class PreparedExperiment:
+    """:func:`~symhyd.experiment.generic_points.compiled_points` of one point, prepared for
+    a card and one set of options.
+
+    Parameters
+    ----------
+    card : ModelCard
+        The model and its experiment (groups, x(0), driven input, FIT outputs).
+    amplitude, periods, rtol, atol, boundary, boundary_tol, fit_step
+        As the ``options`` of :func:`~symhyd.experiment.generic_points.compiled_points`
+        (nondimensional representation; defaults the same).
+    reduce : callable, optional
+        As :func:`~symhyd.experiment.generic_points.compiled_points`.
+
+    Raises
+    ------
+    ParameterError
+        A bad option (named), or a card without an experiment (no groups).
+    symhyd.toolchain.BuildError
+        The compiled library cannot be built.
+
+    Notes
+    -----
+    A point whose model the prepared C path cannot take (a group at 0, several inputs,
+    outputs not linear in x, no symbolic linearization, an affine linearization term, a
+    state scale that needs its fallback) runs through ``compiled_points`` itself: the
+    result is the same either way. One instance per thread.
+
+    Examples
+    --------
+    >>> from symhyd.models import get_card
+    >>> from symhyd.experiment.prepared import PreparedExperiment
+    >>> exp = PreparedExperiment(get_card("cylinder"))
+    >>> r = exp({"D": 1.0, "A-": 0.8, "P": 0.07}, 10.0)
+    >>> r.exists, sorted(r.fit)
+    (True, ['f', 'p_minus', 'p_plus', 's'])
+    """
+
+    def __init__(
+        self, card, *, amplitude=None, periods=None, rtol=None, atol=None, boundary="closed",
+        boundary_tol=None, fit_step=None, reduce=None,
+    ):  # fmt: skip
+        from symhyd.experiment.defaults import DEFAULT_PERIODS
+        from symhyd.experiment.generic import experiment_groups
+        from symhyd.numeric import defaults
+
+        self.card = card
+        self.reduce = reduce
+        self.options = {
+            "amplitude": amplitude, "periods": periods, "rtol": rtol, "atol": atol,
+            "boundary": boundary, "boundary_tol": boundary_tol, "fit_step": fit_step,
+        }  # fmt: skip
+        # compiled_points' own readings of the options, once.
+        self.amplitude = card.amplitude if amplitude is None else float(amplitude)
+        self.periods = DEFAULT_PERIODS if periods is None else float(periods)
+        tol = defaults.DEFAULT_BOUNDARY_TOL if boundary_tol is None else boundary_tol
+        self.eps = defaults.boundary_eps(boundary, tol)
+        self.rtol = defaults.DEFAULT_RTOL if rtol is None else float(rtol)
+        self.atol = defaults.DEFAULT_ATOL if atol is None else float(atol)
+        self.step = fit_step
+        self.groups = tuple(g.parameter for g in experiment_groups(card))
+        self.keys = tuple(card.fit_output_names)
+        self._core = None  # None: not prepared yet; False: every point by compiled_points
+        self._freqs: dict = {}
+
+    def _prepare(self) -> None:
+        from symhyd.experiment.compiled_experiment import LANES
+        from symhyd.experiment.generic import _operating_function, symbolic_linearization
+        from symhyd.experiment.generic_points import _library
+        from symhyd.models.card import _x0_function
+        from symhyd.numeric import defaults
+        from symhyd.numeric.domain import margin_function, scale_function
+        from symhyd.numeric.functions import output_matrix_function, rhs_function
+        from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS
+        from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
+        from symhyd.numeric.signals import Sine
+
+        card = self.card
+        m = card.model
+        lin = symbolic_linearization(m) if len(m.inputs) == 1 else None
+        cf = output_matrix_function(m) if lin is not None else None
+        if cf is None:
+            self._core = False
+            return
+        problem, lib = _library(card)
+        self.problem = problem
+        self.face_names = tuple(problem.face_names)
+        self.failures = FAILURES
+        self.method_name = TABLEAUS[DEFAULT_TABLEAU]["name"]
+        names = m.parameter_names
+        unity = set(card.unity_set())
+        functions = {
+            "x_scale": scale_function(m),
+            "margins": margin_function(m),
+            "linearized": lin,
+            "output_matrix": cf,
+            "rows": [m.output_names.index(o) for o in self.keys],
+            "input_index": card.driven_input_index,
+            "open_faces": tuple(problem.open_faces),
+            "rhs": rhs_function(m),
+        }
+        self._core = core = PointCall(
+            lib, functions, n_params=4 + Sine.n_params, eps=self.eps, rtol=self.rtol,
+            atol=self.atol, escape_rtol=defaults.DEFAULT_ESCAPE_RTOL,
+            max_steps=defaults.DEFAULT_MAX_STEPS, lanes=LANES, raw=True,
+        )  # fmt: skip
+        self.sec = core.sec
+        core.theta[:] = [1.0 if n in unity else 0.0 for n in names]
+        self._slots = tuple((names.index(g), g) for g in self.groups)
+        # card.x0's function and reference_point's (opening 0: the center of Ω's box),
+        # looked up once (their caches hash the model on every call).
+        self._x0_of = _x0_function(m, card.initial_state_exprs())
+        self._op = _operating_function(m)
+
+    def _frequency(self, f: float) -> _Frequency:
+        from symhyd.numeric import fit as _fit
+        from symhyd.numeric.signals import sine
+
+        fq = self._freqs.get(f)
+        if fq is None:
+            T_u = self.periods / f
+            n = max(1, round(T_u / (_fit.fit_step(f) if self.step is None else self.step)))
+            if len(self._freqs) > 64:
+                self._freqs.clear()
+            fq = self._freqs[f] = self._core.frequency(T_u, n, sine(self.amplitude, f))
+        return fq
+
+    def _by_chunk(self, values, f) -> PreparedPoint:
+        from symhyd.experiment.generic_points import compiled_points
+
+        t0 = time.perf_counter()
+        a = compiled_points(self.card, [(values, f)], self.options, self.reduce)
+        return PreparedPoint(
+            exists=bool(a.exists[0]),
+            escape_time=float(a.escape_time[0]),
+            escape_reason=str(a.escape_reason[0]),
+            fit=dict(zip(self.keys, a.fit[0].tolist(), strict=True)),
+            steps=int(a.steps[0]),
+            rhs_evals=int(a.rhs_evals[0]),
+            wall_time=time.perf_counter() - t0,
+            status=int(a.status[0]),
+            n_fit=int(a.n_fit[0]),
+            fit_step=float(a.fit_step[0]),
+            message=str(a.message[0]),
+        )
+
+    def __call__(self, values, freq) -> PreparedPoint:
+        """The experiment at the groups ``values`` (keyed by parameter name, as
+        ``compiled_points`` takes them) and f* = ``freq``.
+
+        Returns
+        -------
+        PreparedPoint
+            ``compiled_points``'s entries for that point; ``wall_time`` is this call's.
+        """
+        t_start = time.perf_counter()
+        if self._core is None:
+            self._prepare()
+        core = self._core
+        if core is False or any(v == 0.0 for v in values.values()):  # point_card's test
+            return self._by_chunk(values, freq)
+        th = core.theta
+        try:
+            for i, g in self._slots:
+                th[i] = float(values[g])
+        except KeyError:
+            from symhyd.experiment.generic import theta_of
+
+            theta_of(self.card, values)  # its error, naming the missing groups
+            raise
+        f = float(freq)
+        fq = self._frequency(f)
+        core.x0[:] = np.asarray(self._x0_of(*th.tolist()), dtype=float).reshape(-1)
+        core.x_op[:] = np.asarray(self._op(th), dtype=float)
+        inside = core.evaluate(fq)
+        if not self._exact(core):
+            return self._by_chunk(values, freq)
+        if inside:
+            status, face, steps, evals, n_fit, fit, tau_e, res0 = core.run(fq)
+            te = tau_e * fq.T if status == 1 else math.nan
+        else:
+            status, face, steps, evals, n_fit = 1, int(np.argmin(core.m0)), -1, -1, 1
+            fit, te, res0 = [math.nan] * len(self.keys), 0.0, math.nan
+            # compiled_points' counts of a point that did not run.
+            steps = evals = 0
+        names = self.face_names
+        if status == 0:
+            message, reason = "stayed inside Omega", ""
+        elif status == 1:
+            reason = names[face]
+            message = (
+                f"left Omega through {reason} at t = {te:.12g}"
+                if inside
+                else "initial state is not inside Omega "
+                f"({'closed' if self.eps > 0 else 'open'} boundary): {reason}"
+            )
+        else:
+            reason = ""
+            message = (
+                f"{self.method_name} failed: {self.failures.get(status, status)} at normalized "
+                f"time tau = {res0:.9g} (last output time reached: t = {(n_fit - 1) * fq.h:.9g})"
+            )
+        return PreparedPoint(
+            exists=status == 0,
+            escape_time=te,
+            escape_reason=reason,
+            fit=dict(zip(self.keys, fit, strict=True)),
+            steps=steps,
+            rhs_evals=evals,
+            wall_time=time.perf_counter() - t_start,
+            status=status,
+            n_fit=n_fit,
+            fit_step=fq.h,
+            message=message,
+        )
+
+    def _exact(self, core: PointCall) -> bool:
+        """Whether the prepared numbers are compiled_points' (else it runs the point): the
+        state scale needed no fallback and the linearization has no affine term
+        (linear_all's c = f(x_op, 0) - A x_op, in its operations, and its test)."""
+        if core.flags[1] != 1.0:
+            return False
+        nz = core.nz
+        A = core.A.reshape(nz, nz).T[None]
+        c_all = core.f_op[None] - np.einsum("kij,kj->ki", A, core.x_op[None])
+        bound = 1e-9 * self.amplitude * np.abs(core.B).max()
+        return not np.abs(c_all).max() > bound
