@@ -69,6 +69,18 @@ def test_run_point_uses_the_prepared_experiment_and_equals_it():
     assert experiment_for() is experiment_for()
 
 
+def test_numpy_floats_and_ints_give_the_same_point():
+    # The fast path (floats at a prepared f*) and the checked path agree.
+    exp = Experiment()
+    pt = POINTS[1]
+    ref = record(exp(pt))
+    assert record(exp(*map(np.float64, pt))) == ref
+    assert record(exp(np.array(pt))) == ref
+    r = record(exp(1, 0.8, 0.07, 10))
+    assert r == record(exp(1.0, 0.8, 0.07, 10.0))
+    assert type(r["Dstar"]) is float and type(r["freq"]) is float
+
+
 def test_bad_input_is_named():
     exp = Experiment()
     with pytest.raises(ParameterError, match="A\\*"):
@@ -77,6 +89,11 @@ def test_bad_input_is_named():
         exp(1.0, 0.8, 0.07, -1.0)
     with pytest.raises(ParameterError, match="bool"):
         exp(True, 0.8, 0.07, 1.0)
+    exp(1.0, 0.8, 0.07, 10.0)  # f* = 10 prepared: the fast path still refuses
+    with pytest.raises(ParameterError, match="bool"):
+        exp(1.0, 0.8, np.bool_(True), 10.0)
+    with pytest.raises(ParameterError, match="A\\*"):
+        exp(1.0, float("nan"), 0.07, 10.0)
     with pytest.raises(ParameterError, match="rtol"):
         Experiment(rtol=0.0)
     with pytest.raises(ParameterError, match="boundary"):

@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+from symhyd.experiment.point_result import PointResult
 from symhyd.models.hydraulic_cylinder.parameters import (
     FIGURE2_THETA,
     ParameterError,
@@ -39,7 +40,6 @@ from symhyd.numeric.defaults import (
     boundary_eps,
 )
 from symhyd.numeric.defaults import check_positive as _check_positive
-from symhyd.experiment.point_result import PointResult
 from symhyd.numeric.fit import FIT_KEYS
 from symhyd.numeric.fit import fit_step as _fit_step
 from symhyd.numeric.rosenbrock.runner import library_generation
@@ -53,6 +53,9 @@ from symhyd.paper.experiment.setup import (
 )
 
 __all__ = ["Experiment", "experiment_for"]
+
+_FLOATS = (float, np.float64)  # the types whose values the fast path takes as they are
+
 
 class Experiment:
     """:func:`~symhyd.paper.experiment.point.run_point` prepared for one set of options.
@@ -196,19 +199,20 @@ class Experiment:
             from symhyd.paper.experiment.compiled_points import run_points_compiled
 
             return run_points_compiled([(Dstar, Astar, Pstar, freq)], **self._options)[0]
-        fq = self._freqs.get(freq) if self._ready and type(freq) is float else None
+        floats = _FLOATS
+        fq = self._freqs.get(freq) if self._ready and type(freq) in floats else None
         if (
             fq is not None
-            and type(Dstar) is float
-            and type(Astar) is float
-            and type(Pstar) is float
+            and type(Dstar) in floats
+            and type(Astar) in floats
+            and type(Pstar) in floats
             and 0.0 < Dstar < math.inf
             and 0.0 < Astar <= 1.0
             and 0.0 < Pstar < math.inf
         ):
-            # Python floats in range at a prepared f* (its grid checked when prepared):
-            # the checks below would pass them unchanged.
-            D, A, P, f = Dstar, Astar, Pstar, freq
+            # Floats in range at a prepared f* (its grid checked when prepared): the
+            # checks below would pass them as these floats.
+            D, A, P, f = float(Dstar), float(Astar), float(Pstar), float(freq)
         else:
             _reject_bools(Dstar=Dstar, Astar=Astar, Pstar=Pstar, freq=freq)
             D, A, P = validate_groups(Dstar, Astar, Pstar)
