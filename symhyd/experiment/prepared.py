@@ -516,6 +516,8 @@ class PreparedExperiment:
             theta_of(self.card, values)  # its error, naming the missing groups
             raise
         f = float(freq)
+        if not (0.0 < f < math.inf):  # compiled_points' own answer to such an f*
+            return self._by_chunk(values, freq)
         fq = self._frequency(f)
         core.x0[:] = np.asarray(self._x0_of(*th.tolist()), dtype=float).reshape(-1)
         core.x_op[:] = np.asarray(self._op(th), dtype=float)
