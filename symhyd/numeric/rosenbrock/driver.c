@@ -211,6 +211,16 @@ typedef struct {
    transposed inverse (gj_inverse_t). Returns the lanes with a non-finite value or a
    failed evaluation (bit l set). Always inlined with a constant nl, so that each lane
    count is compiled on its own. */
+/* The input at stage st's time (a node repeated in the tableau reuses its value). */
+static inline __attribute__((always_inline)) void stage_input(const step_io* s, int st,
+                                                             double us[NS][NU_ROOM]) {
+  int same = 0;
+  for (int j = 1; j < st; j++)
+    if (RALPHA[j] == RALPHA[st]) same = j;
+  if (same) memcpy(us[st], us[same], sizeof us[st]);
+  else u_eval(s->c, s->tau + RALPHA[st] * s->h, us[st]);
+}
+
 static inline __attribute__((always_inline)) int ros_stages(const int nl, const step_io* s,
                                                            double EinvT[][NZ][NZ]) {
   double y[NL_MAX][NZ], dy[NL_MAX][NZ], hi[NL_MAX];
@@ -221,13 +231,9 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
   int bad = 0;
   for (int l = 0; l < nl; l++) {
     hi[l] = 1.0 / s[l].h;
+    if (nl > 1) {
 #pragma GCC unroll 16
-    for (int st = 1; st < NS; st++) {
-      int same = 0;
-      for (int j = 1; j < st; j++)
-        if (RALPHA[j] == RALPHA[st]) same = j;
-      if (same) memcpy(us[l][st], us[l][same], sizeof us[l][st]);
-      else u_eval(s[l].c, s[l].tau + RALPHA[st] * s[l].h, us[l][st]);
+      for (int st = 1; st < NS; st++) stage_input(&s[l], st, us[l]);
     }
   }
   /* The stages unrolled (the tableau's coefficients become constants) and every sum
@@ -243,6 +249,9 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
         for (int i = 0; i < NZ; i++) y[l][i] += RA[st][j] * k[j][i];
       if (st == 0) memcpy(dy[l], s[l].f0, sizeof dy[l]);
       else if (fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
+      /* A step alone: the next stage's input after this stage's evaluation, so that
+         its sin runs beside this stage's chain instead of ahead of all stages. */
+      if (nl == 1 && st + 1 < NS) stage_input(&s[l], st + 1, us[l]);
     }
     for (int l = 0; l < nl; l++) {
       double(*k)[NZ] = s[l].k;
