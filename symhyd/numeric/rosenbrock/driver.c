@@ -97,13 +97,17 @@ static int f_eval(ctx_t* c, const double* z, double tau, double* f) {
 }
 
 /* f, df/dz (column-major) and df/dtau at (z, tau) in one call. */
-static int jac_eval(ctx_t* c, const double* z, double tau, double* f, double* J, double* ft) {
+static int jac_raw(ctx_t* c, const double* z, double tau, double* f, double* J, double* ft) {
   const casadi_real* arg[SZ_ARG + 1];
   casadi_real* res[SZ_RES + 1];
   arg[0] = z; arg[1] = &tau; arg[2] = c->p;
   res[0] = f; res[1] = J; res[2] = ft;
-  c->nfev++;
   return ROS_JAC(arg, res, c->iw, c->w, 0);
+}
+
+static int jac_eval(ctx_t* c, const double* z, double tau, double* f, double* J, double* ft) {
+  c->nfev++;
+  return jac_raw(c, z, tau, f, J, ft);
 }
 
 static void margins(ctx_t* c, const double* z, double* m) {
@@ -462,6 +466,13 @@ typedef struct {
   double err, perr; /* of the step just taken (run_error) */
   long steps, since_out, njac, nrej, n_bad, kb, status, face;
   int reject, have_jac, after_break, last, at_break;
+  /* ahead (an integration stepping alone): run_after evaluates the next step's f0, J,
+     ft before the grid points' output, which then runs beside that evaluation (A/B on
+     the 40 bench points, a lone point's C clock: 0.973-0.977x, the same numbers; with
+     several lanes it was 1.2x slower, their evaluations already interleave in
+     run_prepare). jac_ready: evaluated (jac_rc its return code), counted when
+     run_prepare takes them, so the counts are those of an evaluation there. */
+  int ahead, jac_ready, jac_rc;
   /* Error weights (run_error): 0 the mixed test atol + rtol max(|z|, |z_new|) (the
      experiment); 1 (run_running_max) min(atol, rtol zmax_i) + rtol max(|z|, |z_new|),
      zmax_i the running maximum of |z_i| and atol (Gear's DIFSUB/EPISODE YMAX): a
@@ -484,7 +495,7 @@ static void run_begin(run_t* r, const ctx_t* cp, const double* z0, long n_break,
   r->perr_floor = pow(1.0e-2, ERR_EXP);
   r->steps = r->since_out = r->njac = r->nrej = r->n_bad = r->kb = 0;
   r->status = ST_INSIDE; r->face = -1;
-  r->reject = r->have_jac = r->after_break = 0;
+  r->reject = r->have_jac = r->after_break = r->jac_ready = r->ahead = 0;
   r->errw = 0;
   memcpy(r->z, z0, sizeof r->z);
   c->kout = 0;
@@ -524,7 +535,10 @@ static int run_prepare(run_t* r) {
   if (!r->have_jac) {
     /* Right after a breakpoint the input is ~0 with either sign: take J and df/dtau
        from the side the step goes to (1e-12 in tau is far above sin's rounding). */
-    if (jac_eval(c, z, r->after_break ? r->tau + 1e-12 : r->tau, f0, J, ft)) { r->status = 4; return 0; }
+    int jrc;
+    if (r->jac_ready) { jrc = r->jac_rc; c->nfev++; r->jac_ready = 0; }
+    else jrc = jac_eval(c, z, r->after_break ? r->tau + 1e-12 : r->tau, f0, J, ft);
+    if (jrc) { r->status = 4; return 0; }
     int finite = 1;
     for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
     for (int i = 0; i < NZ * NZ; i++) finite &= isfinite(J[i]);
@@ -682,6 +696,12 @@ static int run_after(run_t* r, int rc) {
       r->status = ST_ESCAPED;
       return 0;
     }
+    /* Stepping alone: the next step's f0, J, ft at (zn, tau_new), as run_prepare asks
+       for them (run_t.ahead). */
+    if (r->ahead) {
+      r->jac_rc = jac_raw(c, zn, r->at_break ? tau_new + 1e-12 : tau_new, f0, J, ft);
+      r->jac_ready = 1;
+    }
     const long kend = grid_end(c, tau_new, 0);
     if (kend > c->kout) r->since_out = 0;
     emit_dense(c, kend, z, zn, q, r->tau, r->h);
@@ -745,6 +765,7 @@ static int integrate_core(ctx_t* cp, const double* z0, long n_break, const doubl
   run_begin(&r, cp, z0, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0, result,
             counts);
   if (errw) run_running_max(&r);
+  r.ahead = 1;
   while (run_prepare(&r)) {
     const step_io s = run_step_io(&r);
     const int rc = ros_step_io(&s);

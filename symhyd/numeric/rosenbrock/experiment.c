@@ -287,6 +287,7 @@ ROS_EXPORT long ros_experiment(
         share_time(L, active, nl, &t_last);
         L[l].sec = 0.0;
         active[l] = point_begin(&k, next++, &L[l]);
+        L[l].r.ahead = nl == 1; /* one point at a time: run_t.ahead */
         if (!active[l] && seconds) seconds[L[l].i] = NAN;
         if (active[l]) own_time(&L[l], &t_last);
       }
