@@ -7,10 +7,14 @@ builds messages on every call, which costs more than the C experiment itself at 
 :class:`Experiment` does the option checks, the library, the casadi buffers and the C
 call's arrays (their ctypes addresses converted) once, and the per-frequency set-up (the
 grid length, the sine's parameters, zeros and linear generator) once per f*. A call then
-computes, per point, only what depends on it (θ_special, x*(0), the state scale, the
-start test, the linearized model), in the same operations as ``run_chunk``, and makes
-one ``ros_experiment`` call: the results are bit-identical to ``run_chunk`` and to the
-sweep (tests/test_prepared_experiment.py).
+writes θ_special's groups and x*(0) into place and evaluates ONE fused casadi function
+(:class:`symhyd.experiment.prepared.PointCall`, the core shared with any card's
+:class:`~symhyd.experiment.prepared.PreparedExperiment`) that computes the state scale,
+the start test, the scaled x*(0), Ā and C_z straight into the C call's arrays, in the
+operations of the chunk, then makes one ``ros_experiment`` call (one lane): the results
+are bit-identical to the chunk path and to the sweep (tests/test_prepared_experiment.py).
+Python floats (or numpy float64) in range at a prepared f* skip the checks that would
+pass them unchanged: ~10 µs of Python around the C call.
 
 The nondimensional representation is prepared; ``representation="original"`` is
 accepted and runs :func:`~symhyd.paper.experiment.point.run_points_compiled` per call.
