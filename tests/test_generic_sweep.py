@@ -253,12 +253,14 @@ def test_the_cylinder_card_is_the_papers_sweep_on_the_whole_paper_grid():
     assert (~sw.exists).sum() > 1000  # the map has its escapes
 
 
-def test_the_variant_point_refuses_a_model_that_is_not_a_cylinder(msd_file, capsys):
+def test_point_on_a_users_file_takes_its_groups_not_the_papers(msd_file, capsys):
+    # A user's model runs on its own groups (--group); the paper's D*, A*, P* options are
+    # refused in one line, not silently matched to parameters by name.
     argv = ["point", "--model", f"{msd_file}:msd", "--dstar", "1", "--astar", "1"]
     assert main([*argv, "--pstar", "0.05", "--freq", "0.1"]) == 2
     err = capsys.readouterr().err
-    assert "is not the cylinder or one of its variants" in err and "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1
+    assert "--dstar: a --model FILE.py:NAME takes its groups by --group" in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 def test_the_cylinder_file_has_the_paper_files_names_and_diagnostics(tmp_path):
