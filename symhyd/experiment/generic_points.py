@@ -278,10 +278,12 @@ def compiled_points(card, points, options, reduce=None) -> PointArrays:
         A_all, B_all, c_all, Cy = linear_all(c, theta)
         # The C observer has no affine term: c is rounding (~1e-16 at the one-sided
         # opening) for a linearization at an equilibrium; a real one runs point by point.
-        u_amp = amp * U_s[:, None]
-        if Cy is None or np.any(
-            np.abs(c_all).max(axis=1) > 1e-9 * u_amp * np.abs(B_all).max(axis=1)
-        ):
+        # Point by point: each point's affine term against its own B and input scale.
+        k = len(js)
+        u_amp = amp * np.asarray(U_s, dtype=float).reshape(k)
+        b_max = np.abs(np.asarray(B_all)).reshape(k, -1).max(axis=1)
+        c_max = np.abs(np.asarray(c_all)).reshape(k, -1).max(axis=1)
+        if Cy is None or np.any(c_max > 1e-9 * u_amp * b_max):
             by_python(js)
             continue
 
