@@ -7,15 +7,21 @@ grid at the paper's 8 frequencies (41^3 x 8 = 551,368 experiments) runs through
 loopback) and ``out=`` a NetCDF file in ``--dir``, so every finished chunk is
 checkpointed in ``<out>.partial/``. It prints, per size:
 
+* the start-up, timed on its own: this process's dataset and NetCDF imports, the
+  cluster's start and each worker's one-time set-up of the chunk path (symbolic
+  derivations, the compiled library);
 * the wall time of ``run_sweep`` (dataset assembly, NetCDF write and checkpoint clean-up
-  included) and the **cost per experiment**, wall x workers / experiments computed
-  [core-ms], and the workers' CPU time per experiment (robust to other load);
+  included) and the **cost per experiment** [core-ms], (start-up + wall) x workers /
+  experiments computed (``cost_per_experiment_<n>``), and without the start-up, wall x
+  workers / experiments (``cost_per_experiment_excluding_startup_<n>``); the workers'
+  CPU time per experiment after their set-up (robust to other load);
 * the peak resident memory of the parent (which also hosts the LocalCluster's scheduler)
   and of each worker, sampled with psutil during the run, and each worker's ``ru_maxrss``;
   the workers' RSS at ~10 % of the run beside their peak (flat memory: no growth);
 * the size of the output file and of the checkpoint directory at mid-run.
 
-The last line is ``cost_ratio_<big>_over_<small>=<x>`` (target: within 10 % of 1).
+The last lines are ``cost_ratio_excluding_startup_<big>_over_<small>=<x>`` and
+``cost_ratio_<big>_over_<small>=<x>`` (start-up included; target: within 10 % of 1).
 
 Resumable: ``--dir`` (default ``/tmp/symhyd-bench-scale``) keeps the checkpoints, so a run
 that was killed continues where it stopped when the same command is rerun (its cost is
@@ -131,7 +137,9 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     import psutil
     from distributed import Client, LocalCluster
 
+    from symhyd.experiment.executors import _warm_up
     from symhyd.paper.experiment.point import run_point
+    from symhyd.paper.experiment.settings import SweepSettings
     from symhyd.paper.experiment.sweep import checkpoint_dir, run_sweep
 
     grid = size_grid(n)
@@ -154,6 +162,13 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
         + ("; resuming from checkpoints" if resumed else "")
         + f"; load average {load_before[0]:.2f}"
     )
+    # The start-up, timed on its own (the same for every size): this process's imports of
+    # the dataset and the NetCDF file (paid by the first size only, so done here for both),
+    # the cluster's start, and each worker's one-time set-up of the chunk path (the
+    # model's symbolic derivations and the compiled library, ~3 s of CPU a worker).
+    t_start = time.perf_counter()
+    _dataset_imports()
+    t_imports = time.perf_counter()
     with (
         LocalCluster(
             n_workers=workers,
@@ -167,8 +182,12 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     ):
         address = cluster.scheduler_address
         client.wait_for_workers(workers, timeout=120)
-        # Load the compiled library and the symbolic caches in every worker, untimed.
+        t_cluster = time.perf_counter()
+        # Load the compiled library and the symbolic caches in every worker, as the
+        # chunks use them (run_point alone does not set up the chunk path).
         client.run(run_point, *WARM_POINT)
+        client.run(_warm_up, run_point, SweepSettings().point_kwargs())
+        t_warm = time.perf_counter()
         pids = client.run(os.getpid)
         names = {f"worker{i}": pid for i, pid in enumerate(sorted(pids.values()))}
         names["parent"] = os.getpid()
@@ -226,7 +245,14 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
         "workers": workers,
         "chunks": state["chunks"],
         "wall_s": wall,
-        "cost_core_ms": 1e3 * wall * workers / max(computed, 1),
+        "startup_s": {
+            "imports": t_imports - t_start,
+            "cluster": t_cluster - t_imports,
+            "workers_setup": t_warm - t_cluster,
+        },
+        "chunk_phase_s": float(ds.attrs["elapsed_s"]),
+        "cost_core_ms": 1e3 * (wall + t_warm - t_start) * workers / max(computed, 1),
+        "cost_excl_startup_core_ms": 1e3 * wall * workers / max(computed, 1),
         "worker_cpu_ms": 1e3 * cpu / max(computed, 1),
         "parent_cpu_ms": 1e3 * pcpu / max(computed, 1),
         "parent_peak_mb": sampler.peak["parent"] / MB,
@@ -244,6 +270,17 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     del psutil
     record_path.write_text(json.dumps(rec, indent=1))
     return rec
+
+
+def _dataset_imports() -> None:
+    # What run_sweep's first dataset and NetCDF file import (xarray, its duck-array probes,
+    # netCDF4, distributed): once a process, so the first size would pay them alone.
+    from symhyd.experiment.grid import SweepGrid
+    from symhyd.experiment.store import GridResults, _to_dataset
+
+    one = SweepGrid((1.0,), (1.0,), (1.0,), (1.0,))
+    _to_dataset(one, GridResults(one), {})
+    import netCDF4  # noqa: F401
 
 
 def _noop(x):
@@ -339,9 +376,26 @@ def report(rec: dict, say) -> None:
         f"wall_s_{n}={rec['wall_s']:.1f} ({rec['workers']} workers; load average "
         f"{rec['load_before']:.2f} before, {rec['load_after']:.2f} after; CPU steal {rec['steal']})"
     )
+    st = rec.get("startup_s")
+    if st is not None:
+        say(
+            f"startup_s_{n}={sum(st.values()):.1f} (this process's dataset/NetCDF imports "
+            f"{st['imports']:.1f} s, the LocalCluster {st['cluster']:.1f} s, the workers' "
+            f"one-time set-up of the chunk path {st['workers_setup']:.1f} s); run_sweep "
+            f"{rec['wall_s']:.1f} s, of it the chunk phase {rec['chunk_phase_s']:.1f} s"
+        )
+        say(
+            f"cost_per_experiment_{n}={rec['cost_core_ms']:.3f} core-ms ((start-up + "
+            f"run_sweep wall) x workers / experiments)"
+        )
+        say(
+            f"cost_per_experiment_excluding_startup_{n}={rec['cost_excl_startup_core_ms']:.3f} "
+            f"core-ms (run_sweep wall x workers / experiments, workers set up before)"
+        )
+    else:  # a record of the earlier script: run_sweep's wall only
+        say(f"cost_per_experiment_{n}={rec['cost_core_ms']:.3f} core-ms (run_sweep only)")
     say(
-        f"cost_per_experiment_{n}={rec['cost_core_ms']:.3f} core-ms (wall x workers / "
-        f"experiments); workers' CPU {rec['worker_cpu_ms']:.3f} ms, parent's CPU "
+        f"workers' CPU {rec['worker_cpu_ms']:.3f} ms, parent's CPU "
         f"{rec['parent_cpu_ms']:.3f} ms per experiment; {rec['chunks']} chunks"
     )
     w = ", ".join(f"{v:.0f}" for v in rec["worker_peak_mb"])
@@ -407,6 +461,11 @@ def main(argv=None) -> int:
             f"workers' CPU per experiment {b['n']}^3 / {a['n']}^3: "
             f"{b['worker_cpu_ms'] / a['worker_cpu_ms']:.3f}"
         )
+        if "cost_excl_startup_core_ms" in a and "cost_excl_startup_core_ms" in b:
+            say(
+                f"cost_ratio_excluding_startup_{b['n']}_over_{a['n']}="
+                f"{b['cost_excl_startup_core_ms'] / a['cost_excl_startup_core_ms']:.3f}"
+            )
         say(f"cost_ratio_{b['n']}_over_{a['n']}={b['cost_core_ms'] / a['cost_core_ms']:.3f}")
     return 0
 

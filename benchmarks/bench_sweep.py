@@ -64,7 +64,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 # one of the per-point benchmark, so both benchmarks compare against the same thing.
 from bench_point import baseline_odeint, grid_points  # noqa: E402
 
-from symhyd.experiment.grid import paper_grid, small_grid  # noqa: E402
+from symhyd.experiment.grid import SweepGrid, paper_grid, small_grid  # noqa: E402
 from symhyd.paper.experiment.sweep import (  # noqa: E402
     PAPER_TABLE_I,
     SweepSettings,
@@ -136,6 +136,43 @@ def floor_estimate(
     """Wall-time floor [s] of a sweep with these counts on ``workers`` cores: the measured
     C step times the steps, plus the measured cost per grid point times the grid points."""
     return (steps * t_step + grid_points * t_grid) / workers
+
+
+def pool_startup(workers: int) -> float:
+    """Wall time [s] of run_sweep on a fresh pool for two cheap one-point chunks.
+
+    What a sweep pays before its workers compute: the forkserver's start and imports,
+    the one-time set-up (run once in the forkserver), the workers' fork, two f* = 10
+    points and a two-point dataset (its imports are already paid in this process). The
+    pool of the run measured before is stopped first, so this one starts from nothing.
+    """
+    from symhyd.experiment.executors import stop_helper_processes
+
+    stop_helper_processes()
+    tiny = SweepGrid((1.0,), (0.9,), (0.035, 0.07), (10.0,))
+    t0 = time.perf_counter()
+    run_sweep(tiny, workers=workers, progress=False, chunk_size=1)
+    wall = time.perf_counter() - t0
+    stop_helper_processes()
+    return wall
+
+
+def parent_import_seconds() -> float:
+    """Wall time [s] of ``import symhyd.paper.experiment.sweep`` in a new interpreter,
+    less that of an empty one (the best of three)."""
+    import subprocess
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+
+    def best(code: str) -> float:
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], env=env, check=True)
+            times.append(time.perf_counter() - t0)
+        return min(times)
+
+    return best("import symhyd.paper.experiment.sweep") - best("pass")
 
 
 def cpu_counters() -> tuple[int, int] | None:
@@ -368,10 +405,30 @@ def main(argv=None) -> int:
             f"{ch['cpu']:.2f} s: cpu_overhead_over_bare_pool={sweep_cpu / ch['cpu']:.2f}; "
             f"sweep floor ratio on CPU {sweep_cpu / args.workers / floor:.2f}"
         )
+        # Where run_sweep's wall time goes beyond its chunks: the part outside the driver's
+        # chunk phase (input checks, earlier work, plan, the dataset), and the start of a
+        # fresh pool (forkserver, imports, the one-time set-up) measured on its own.
+        outside = sweep_wall - float(ds.attrs["elapsed_s"])
+        startup = pool_startup(args.workers)
+        print(
+            f"run_sweep outside its chunk phase (checks, plan, dataset) {outside:.2f} s; "
+            f"start of a fresh pool (forkserver, imports, the workers' one-time set-up: "
+            f"run_sweep of 2 one-point chunks on a new pool) worker_startup_s={startup:.2f}; "
+            f"parent's import of the sweep module {parent_import_seconds():.2f} s (not in "
+            f"sweep_wall_s)"
+        )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
         print(f"overhead_over_bare_pool={sweep_wall / ch['wall']:.2f}")
+        print(
+            "overhead_over_bare_pool_excluding_startup="
+            f"{(sweep_wall - startup) / ch['wall']:.2f} (the bare pool forks warm workers)"
+        )
         print(f"pool_wall_over_floor={ch['wall'] / floor:.2f}")
         print(f"wall_over_floor={sweep_wall / floor:.2f}")
+        print(
+            f"wall_over_floor_excluding_startup={(sweep_wall - startup) / floor:.2f} "
+            f"(sweep_wall_s less worker_startup_s, which the floor does not hold)"
+        )
         if args.only_chunked:
             return 0 if chk["ok"] else 1
 

@@ -81,6 +81,9 @@ class SweepWork:
     plan : callable
         ``plan(pending_tasks, size, workers) -> list of chunks`` (``size``: tasks a
         chunk, or None for the sweep's default).
+    warm : callable, optional
+        ``warm(fn, kwargs)``: the one-time set-up of a worker (module-level). The local
+        pool runs it once in its forkserver, so the workers fork with it done.
     """
 
     runner: Callable
@@ -88,6 +91,7 @@ class SweepWork:
     kwargs: dict
     module: str
     plan: Callable
+    warm: Callable | None = None
 
 
 def earlier_work(
@@ -234,9 +238,11 @@ def drive(
     thread = None
     if chunks:
         if not scheduler and n_workers > 1 and len(chunks) > 1:
-            # The pool's forkserver starts importing the numerics now, while this process
-            # sets up the progress bar and the checkpoint.
-            _pool(n_workers, work.module)
+            # The pool's forkserver starts importing the numerics and running the warm-up
+            # now, while this process sets up the progress bar, the checkpoint and the
+            # dataset's imports.
+            warm = None if work.warm is None else (work.warm, work.fn, work.kwargs)
+            _pool(n_workers, work.module, warm)
         if len(chunks) > 1 and prefetch is not None:
             thread = prefetch()
         if ckpt is not None:

@@ -223,7 +223,7 @@ _POOLS: dict[int, ProcessPoolExecutor] = {}
 _SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
+def _pool(n_workers: int, module: str, warm: tuple | None = None) -> ProcessPoolExecutor:
     # One pool per worker count, kept for the life of the process: the workers' caches
     # (compiled casadi functions) then serve every later sweep (e.g. both representations).
     pool = _POOLS.get(n_workers)
@@ -238,11 +238,23 @@ def _pool(n_workers: int, module: str) -> ProcessPoolExecutor:
     # threads only add overhead, and n workers x n threads oversubscribe the cores
     # (measured: a 3x3x3 sweep on 2 cores took 25 s with threaded BLAS, 6.5 s without).
     # The variables must be set when the forkserver imports numpy; user settings win.
-    saved = {k: os.environ.get(k) for k in _SINGLE_THREAD_ENV}
-    os.environ.update({k: v for k, v in _SINGLE_THREAD_ENV.items() if saved[k] is None})
+    # warm = (function, *args): the sweep's one-time set-up (imports, the model's symbolic
+    # derivations, the compiled library), run once in the forkserver (symhyd.experiment.
+    # prewarm) so that every worker forks with it done instead of paying it itself
+    # (~3 s of CPU a worker for the paper's cylinder). '__main__' first: the forkserver
+    # runs the main script once, where each worker would run it again (multiprocessing's
+    # own preload option).
+    from symhyd.experiment import prewarm
+
+    env = dict(_SINGLE_THREAD_ENV)
+    if warm is not None:
+        env[prewarm.PREWARM_ENV] = prewarm.encode(*warm)
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update({k: v for k, v in env.items() if saved[k] is None})
     try:
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload([module, "symhyd.experiment.executors"])
+        preload = ["__main__", module, "symhyd.experiment.executors"]
+        ctx.set_forkserver_preload(preload + (["symhyd.experiment.prewarm"] if warm else []))
         from multiprocessing import forkserver
 
         forkserver.ensure_running()

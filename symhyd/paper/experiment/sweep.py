@@ -55,6 +55,7 @@ from symhyd.experiment.executors import (
     WorkerTimeout,
     _function_name,
     _run_chunk,
+    _warm_up,
 )
 from symhyd.experiment.grid import AXES, SweepGrid
 from symhyd.experiment.store import (
@@ -372,7 +373,7 @@ def _run_sweep(
     if previous is not None:
         _refuse_dropping(previous, grid, out)
 
-    work = SweepWork(_run_chunk, fn, settings.point_kwargs(), fn.__module__, _plan)
+    work = SweepWork(_run_chunk, fn, settings.point_kwargs(), fn.__module__, _plan, _warm_up)
     results, stats, prefetch = drive(
         grid,
         PAPER_LAYOUT,
