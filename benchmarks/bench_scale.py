@@ -137,10 +137,9 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     import psutil
     from distributed import Client, LocalCluster
 
-    from symhyd.experiment.executors import _warm_up
     from symhyd.paper.experiment.point import run_point
     from symhyd.paper.experiment.settings import SweepSettings
-    from symhyd.paper.experiment.sweep import checkpoint_dir, run_sweep
+    from symhyd.paper.experiment.sweep import _chunk_source, checkpoint_dir, run_sweep
 
     grid = size_grid(n)
     out = folder / f"scale_{n}.nc"
@@ -186,7 +185,7 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
         # Load the compiled library and the symbolic caches in every worker, as the
         # chunks use them (run_point alone does not set up the chunk path).
         client.run(run_point, *WARM_POINT)
-        client.run(_warm_up, run_point, SweepSettings().point_kwargs())
+        client.run(_chunk_source(run_point).warm_up, SweepSettings().point_kwargs())
         t_warm = time.perf_counter()
         pids = client.run(os.getpid)
         names = {f"worker{i}": pid for i, pid in enumerate(sorted(pids.values()))}

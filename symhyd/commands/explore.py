@@ -16,8 +16,10 @@ that meet it, as symhyd design-region computes them.
 
 A generic sweep file (symhyd sweep --model M --axis G=LO:HI:N ...), of a library model
 or of your own FILE.py:NAME, opens on its own model: the map of existence or FIT over
-its groups (one or two shown, the others sliced), and a click runs the sweep's
-experiment there and shows every output's response (JSON at /api/map and /api/point).
+its groups (one or two shown, sliders for f* and for the others, slicing the file's
+grid), and a click runs the sweep's experiment there and shows every state's and
+output's nominal and linearized response with the faces of Omega (JSON at /api/map and
+/api/point).
 
 Without RESULTS.nc the small 3x3x3 grid is computed on demand (progress on the page).
 Listens on 127.0.0.1 (this machine only) unless --host says otherwise; reads only
@@ -53,8 +55,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     import sys
 
-    from symhyd.explore.app import serve
-
     def ready(url, seconds):
         print(f"symhyd explore: {url} (ready in {seconds:.1f} s; Ctrl-C stops)", flush=True)
 
@@ -62,6 +62,7 @@ def run(args) -> int:
     if problem:
         print(f"symhyd explore: error: {problem}", file=sys.stderr)
         return 2
+    serve = _server(args.results)
     try:
         serve(args.results, model=args.model, host=args.host, port=args.port, ready=ready)
     except OSError as exc:
@@ -73,6 +74,20 @@ def run(args) -> int:
         print(f"symhyd explore: error: cannot listen on {args.host}:{args.port}", file=sys.stderr)
         return 2 if exc.code else 0
     return 0
+
+
+def _server(results):
+    """The explorer for ``results``: any model's sweep file opens in the generic explorer,
+    anything else (no file, the paper's D*A*P* sweep) in the paper's."""
+    from symhyd.explore.generic_view import is_generic_file
+
+    if results is not None and is_generic_file(results):
+        from symhyd.explore.generic_app import serve_generic
+
+        return serve_generic
+    from symhyd.paper.explore.app import serve
+
+    return serve
 
 
 def _cannot_listen(host: str, port: int) -> str:

@@ -3,7 +3,7 @@
 The generic counterpart of :mod:`symhyd.identification.locate` (the paper's cylinder on
 the D*A*P* map): θ -> the groups and scales of the card's own scaling
 (:func:`symhyd.design.map_model.from_card`); for each test frequency f* the generic
-experiment at those groups (:func:`symhyd.experiment.generic.run_generic_point`:
+experiment at those groups (:func:`symhyd.experiment.card_point.run_generic_point`:
 existence, escape face and time, FIT of the card's outputs), f* in Hz (f = f*/T_s) and the
 escape time in seconds (T_s t*_e); a plain verdict. The model comes from a generic sweep
 file (``results``, whose neighbouring grid nodes are listed too) or from ``model``.
@@ -24,6 +24,7 @@ from symhyd.identification.locate import (
     DEFAULT_FIT_THRESHOLD,
     FrequencyRow,
     _none,
+    escape_text,
     per_output_bands,
     verdict,
 )
@@ -104,7 +105,7 @@ class GenericLocateResult:
             fs = " ".join(
                 f"{r.fit[k]:10.1f}" if r.fit.get(k) is not None else f"{'-':>10}" for k in outs
             )
-            esc = "" if r.exists else f"{r.escape_reason} at {r.escape_time_s:.3g} s"
+            esc = escape_text(r)
             lines.append(f"{r.fstar:8g} {r.f_hz:10.4g} {str(r.exists):>7} {fs}  {esc}")
         if self.neighbours:
             lines.append(f"neighbouring grid points ({len(self.neighbours)}):")
