@@ -275,10 +275,11 @@ def _dataset_imports() -> None:
     # What run_sweep's first dataset and NetCDF file import (xarray, its duck-array probes,
     # netCDF4, distributed): once a process, so the first size would pay them alone.
     from symhyd.experiment.grid import SweepGrid
-    from symhyd.experiment.store import GridResults, _to_dataset
+    from symhyd.experiment.store import GridResults
+    from symhyd.paper.experiment.sweep import _dataset
 
     one = SweepGrid((1.0,), (1.0,), (1.0,), (1.0,))
-    _to_dataset(one, GridResults(one), {})
+    _dataset(one, GridResults(one), {})
     import netCDF4  # noqa: F401
 
 
@@ -299,9 +300,9 @@ def client_costs(say) -> None:
         ChunkRecords,
         GridResults,
         _Checkpoint,
-        _to_dataset,
         write_results,
     )
+    from symhyd.paper.experiment.sweep import _dataset
 
     me = psutil.Process()
 
@@ -326,7 +327,7 @@ def client_costs(say) -> None:
         store_us = 1e6 * (cpu() - c0) / (n * k)
         results.done[:] = True
         c0 = cpu()
-        write_results(_to_dataset(grid, results, {}), Path(tmp) / "x.nc")
+        write_results(_dataset(grid, results, {}), Path(tmp) / "x.nc")
         write_us = 1e6 * (cpu() - c0) / grid.size
         c0 = cpu()
         list(grid.tasks())
