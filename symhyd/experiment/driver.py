@@ -88,6 +88,10 @@ class SweepWork:
     plan : callable
         ``plan(pending_tasks, size, workers) -> list of chunks`` (``size``: tasks a
         chunk, or None for the sweep's default).
+
+    A ``fn`` with a ``warm_up(kwargs)`` method (a chunk source's one-time set-up of a
+    process) has it run once in the local pool's forkserver, so the workers fork with it
+    done.
     """
 
     runner: Callable
@@ -265,9 +269,11 @@ def drive(
     thread = None
     if chunks:
         if not scheduler and n_workers > 1 and len(chunks) > 1:
-            # The pool's forkserver starts importing the numerics now, while this process
-            # sets up the progress bar and the checkpoint.
-            _pool(n_workers, work.module)
+            # The pool's forkserver starts importing the numerics and running the warm-up
+            # now, while this process sets up the progress bar, the checkpoint and the
+            # dataset's imports.
+            warm = getattr(work.fn, "warm_up", None)
+            _pool(n_workers, work.module, None if warm is None else (warm, work.kwargs))
         if len(chunks) > 1 and prefetch is not None:
             thread = prefetch()
         if ckpt is not None:

@@ -389,8 +389,7 @@ def _run_sweep(
         aliases=aliases,
     )
 
-    source = PointFunction(fn, PAPER_LAYOUT, tuple(FIT_OUTPUTS), warmup=WARMUP_POINT)
-    work = SweepWork(run_chunk, source, settings.point_kwargs(), fn.__module__, _plan)
+    work = SweepWork(run_chunk, _chunk_source(fn), settings.point_kwargs(), fn.__module__, _plan)
     results, stats, prefetch = drive(
         grid,
         PAPER_LAYOUT,
@@ -467,6 +466,12 @@ def _dataset(grid: SweepGrid, results: GridResults, attrs: dict):
     on (D*, A*, P*, f*)."""
     coords = grid.coords()
     return grid_dataset(AXES, {a: (coords[a], _AXIS_NAMES[a]) for a in AXES}, results.arrays, attrs)
+
+
+def _chunk_source(fn: Callable) -> PointFunction:
+    # The chunks' source: fn on the paper's layout, its one-time set-up at WARMUP_POINT
+    # (the local pool runs it once in its forkserver; bench_scale on each Dask worker).
+    return PointFunction(fn, PAPER_LAYOUT, tuple(FIT_OUTPUTS), warmup=WARMUP_POINT)
 
 
 def _prefetch_dataset_imports(netcdf: bool = False):
