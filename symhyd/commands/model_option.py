@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["MODEL_HELP", "add_model_option", "model_spec"]
+__all__ = ["MODEL_HELP", "add_model_option", "group_values", "model_spec"]
 
 #: What ``--model`` accepts, for every command's help.
 MODEL_HELP = "a library model (symhyd models) or FILE.py:NAME (a model or card in your file)"
@@ -71,3 +71,30 @@ def add_model_option(
         default=default,
         help=f"{MODEL_HELP}; default: the paper's cylinder" + (f"; {what}" if what else ""),
     )
+
+
+def group_values(text: str | None, option: str = "--group") -> dict[str, float]:
+    """``--group c=0.1,K=2`` as ``{"c": 0.1, "K": 2.0}`` (group names as the user wrote
+    them; the card resolves them).
+
+    Raises
+    ------
+    ParameterError
+        A pair that is not NAME=VALUE, a name given twice, or a value that is not a number
+        (one line naming ``option``).
+
+    Examples
+    --------
+    >>> group_values("c=0.1,K=2")
+    {'c': 0.1, 'K': 2.0}
+    """
+    from symhyd.errors import ParameterError
+    from symhyd.validation import name_value_pairs
+
+    out = {}
+    for name, value in name_value_pairs(text, option, "c=0.1").items():
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ParameterError(f"{option} {name} must be a number, got {value!r}") from None
+    return out

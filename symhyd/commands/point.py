@@ -127,10 +127,10 @@ def _run_variant(args) -> int:
 
 def _run_card(args) -> int:
     # A model of the user's (FILE.py:NAME): the one experiment on its card's groups.
+    from symhyd.commands.model_option import group_values
     from symhyd.errors import ParameterError
     from symhyd.experiment.card_point import run_generic_point
     from symhyd.models import get_card
-    from symhyd.validation import name_value_pairs
 
     given = [f"--{a}" for a in ("dstar", "astar", "pstar") if getattr(args, a) is not None]
     if given:
@@ -138,12 +138,7 @@ def _run_card(args) -> int:
             f"{given[0]}: a --model FILE.py:NAME takes its groups by --group NAME=VALUE "
             "(symhyd models FILE.py:NAME lists them)"
         )
-    values = {}
-    for name, value in name_value_pairs(args.group, "--group", "c=0.1").items():
-        try:
-            values[name] = float(value)
-        except ValueError:
-            raise ParameterError(f"--group {name} must be a number, got {value!r}") from None
+    values = group_values(args.group)
     card = get_card(args.model)
     r = run_generic_point(
         card,

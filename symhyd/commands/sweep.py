@@ -277,11 +277,11 @@ def _run_variant(args, grid) -> int:
 def _run_generic(args) -> int:
     # A model of the user's (FILE.py:NAME): the experiment over its card's groups
     # (symhyd.experiment.generic_sweep; local workers or Dask, checkpoints, resume).
+    from symhyd.commands.model_option import group_values
     from symhyd.errors import ParameterError
     from symhyd.experiment.generic_sweep import parse_axis, run_generic_sweep
     from symhyd.experiment.grid import parse_axis as parse_range
     from symhyd.experiment.grid import parse_frequencies
-    from symhyd.validation import name_value_pairs
 
     _check_local_nondimensional(args, "--model FILE.py:NAME", generic=True)
     if not args.freq:
@@ -292,12 +292,7 @@ def _run_generic(args) -> int:
             axes[name] = list(parse_range(name.replace("*", "star"), spec))
     axes.update(parse_axis(a) for a in args.axis or ())
     axes["freq"] = list(parse_frequencies(args.freq))
-    held = {}
-    for name, value in name_value_pairs(args.group, "--group", "c=0.5").items():
-        try:
-            held[name] = float(value)
-        except ValueError:
-            raise ParameterError(f"group {name} must be a number, got {value!r}") from None
+    held = group_values(args.group)
     extra = {}
     if args.scheduler:
         extra = {"scheduler": args.scheduler, "worker_timeout": args.worker_timeout}

@@ -294,9 +294,15 @@ def run_generic_point(card, values: Mapping[str, float], freq: float, **options)
     >>> r.exists
     True
     """
+    return point_of_run(card, _simulate_point(card, values, freq, **options), freq, options)
+
+
+def point_of_run(card, r: _Run, freq: float, options: Mapping) -> GenericPoint:
+    """The :class:`GenericPoint` of a simulated point (``_simulate_point``'s run): the FITs
+    of the nominal against the linearized outputs, escape and counts. The explorer keeps
+    the run's trajectories and takes its summary from here, so a click simulates once."""
     from symhyd.numeric.fit import fit_outputs
 
-    r = _simulate_point(card, values, freq, **options)
     sim, c = r.sim, r.card
     n = len(sim.t)
     keys = c.fit_output_names

@@ -15,7 +15,7 @@ unit; the run is nondimensional, so the groups, t* and the scaled states and out
 
 from __future__ import annotations
 
-__all__ = ["map_figure", "output_figure", "state_figure"]
+__all__ = ["face_line", "map_figure", "output_figure", "state_figure"]
 
 #: Colours of the nominal and the linearized responses.
 NOMINAL, LINEAR = "#1f77b4", "#d62728"
@@ -85,6 +85,41 @@ def map_figure(d: dict) -> dict:
     return {"data": data, "layout": layout}
 
 
+def face_line(yaxis: str, value: float, face: str) -> tuple[dict, dict]:
+    """A face of Ω on a plotly panel: a dotted horizontal line at ``value`` on ``yaxis``
+    (``"y2"``) and its label ``Ω: face`` at the left edge, as (shape, annotation).
+
+    Examples
+    --------
+    >>> shape, note = face_line("y", 1.0, "stroke")
+    >>> shape["y0"], note["text"]
+    (1.0, 'Ω: stroke')
+    """
+    shape = {
+        "type": "line",
+        "xref": "paper",
+        "x0": 0,
+        "x1": 1,
+        "yref": yaxis,
+        "y0": value,
+        "y1": value,
+        "line": {"color": "grey", "dash": "dot", "width": 1},
+        "name": f"Ω: {face}",
+    }
+    note = {
+        "xref": "paper",
+        "x": 0,
+        "xanchor": "left",
+        "yref": yaxis,
+        "y": value,
+        "yanchor": "bottom",
+        "text": f"Ω: {face}",
+        "showarrow": False,
+        "font": {"size": 9, "color": "grey"},
+    }
+    return shape, note
+
+
 def _panels(t, t_lin, rows, title, escape, ylabel):
     """Stacked panels sharing t*: rows = [(name, curves, faces)], faces [(value, face)]."""
     n = max(1, len(rows))
@@ -125,32 +160,9 @@ def _panels(t, t_lin, rows, title, escape, ylabel):
                 }
             )
         for v, face in faces:
-            shapes.append(
-                {
-                    "type": "line",
-                    "xref": "paper",
-                    "x0": 0,
-                    "x1": 1,
-                    "yref": ya,
-                    "y0": v,
-                    "y1": v,
-                    "line": {"color": "grey", "dash": "dot", "width": 1},
-                    "name": f"Ω: {face}",
-                }
-            )
-            notes.append(
-                {
-                    "xref": "paper",
-                    "x": 0,
-                    "xanchor": "left",
-                    "yref": ya,
-                    "y": v,
-                    "yanchor": "bottom",
-                    "text": f"Ω: {face}",
-                    "showarrow": False,
-                    "font": {"size": 9, "color": "grey"},
-                }
-            )
+            shape, note = face_line(ya, v, face)
+            shapes.append(shape)
+            notes.append(note)
     if escape[0] is not None:
         shapes.append(
             {

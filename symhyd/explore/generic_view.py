@@ -225,17 +225,18 @@ class GenericView:
         ParameterError
             A value that is not a number, an unknown group, f* <= 0.
         """
-        from symhyd.experiment.card_point import run_generic_point
 
         vals = self._values(values)
         f = self.default_freq() if freq is None else _number("f*", freq)
         opts = dict(self.options)
         if amplitude is not None:
             opts["amplitude"] = _number("A_u*", amplitude)
-        r = run_generic_point(self.card, vals, f, **opts)
+        from symhyd.experiment.card_point import _simulate_point, point_of_run
+
+        run = _simulate_point(self.card, vals, f, **opts)
         return {
-            "result": r.as_dict(),
-            "responses": self._responses(vals, f, opts),
+            "result": point_of_run(self.card, run, f, opts).as_dict(),
+            "responses": self._responses(run),
             "time_unit": "t* (time over the scaling's T_s)",
         }
 
@@ -249,44 +250,16 @@ class GenericView:
             out[self.gmap.label(self._coord(str(k), "group"))] = _number(str(k), v)
         return out
 
-    def _responses(self, vals: dict, f: float, opts: dict) -> dict:
-        # The same runs as run_generic_point's (same card, θ, x(0), input, tolerances and
-        # linearization), kept here as trajectories: the point's summary comes from there.
+    def _responses(self, run) -> dict:
+        # The trajectories of the point's one run (experiment.card_point._simulate_point),
+        # in scaled units; the linearized model over the whole test.
         from symhyd.experiment.card_point import _affine_linear_response
-        from symhyd.experiment.defaults import DEFAULT_PERIODS
-        from symhyd.experiment.generic import (
-            linearization,
-            point_card,
-            resolve_values,
-            theta_of,
-        )
-        from symhyd.numeric import fit as _fit
+        from symhyd.experiment.generic import linearization
         from symhyd.numeric.functions import outputs, outputs_depend_on_input
-        from symhyd.numeric.signals import sine
-        from symhyd.numeric.simulation import DEFAULT_ATOL, DEFAULT_RTOL, simulate
 
-        rv = resolve_values(self.card, vals)
-        c = point_card(self.card, rv)
-        th = theta_of(c, rv)
+        c, th, sim, t, u = run.card, run.theta_star, run.sim, run.t_star, run.u_star
         x0 = c.x0(th)
-        T = float(opts.get("periods") or DEFAULT_PERIODS) / f
-        h = _fit.fit_step(f)
-        t = np.linspace(0.0, T, max(1, round(T / h)) + 1)
-        u = sine(float(opts.get("amplitude") or c.amplitude), f)
         m = c.model
-        inputs = [0.0] * len(m.inputs)
-        inputs[c.driven_input_index] = u
-        sim = simulate(
-            m,
-            th,
-            x0,
-            u if len(inputs) == 1 else inputs,
-            t,
-            rtol=opts.get("rtol") or DEFAULT_RTOL,
-            atol=opts.get("atol") or DEFAULT_ATOL,
-            boundary=opts.get("boundary", "closed"),
-            method=opts.get("method", "rosenbrock"),
-        )
         n = len(sim.t)
         # The linearized model never leaves Ω by itself: it runs over the whole test, so
         # the page shows where it goes after the nominal model escaped.

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from symhyd.explore.generic_figures import face_line
+
 __all__ = ["map_planes", "map_3d", "responses_figure", "NO_EXISTENCE_COLOUR", "plane_grid"]
 
 #: Colour of the cells without numerical existence (its own colour, outside the FIT scale).
@@ -465,31 +467,9 @@ def responses_figure(t, y, t_lin, y_lin, outputs, faces, *, escape_time=None, st
             }
         )
         for v, face in faces[i]:
-            shapes.append(
-                {
-                    "type": "line",
-                    "xref": "paper",
-                    "x0": 0,
-                    "x1": 1,
-                    "yref": ya,
-                    "y0": v,
-                    "y1": v,
-                    "line": {"color": "grey", "dash": "dot", "width": 1},
-                }
-            )
-            notes.append(
-                {
-                    "xref": "paper",
-                    "x": 0,
-                    "xanchor": "left",
-                    "yref": ya,
-                    "y": v,
-                    "yanchor": "bottom",
-                    "text": f"Ω: {face}",
-                    "showarrow": False,
-                    "font": {"size": 9, "color": "grey"},
-                }
-            )
+            shape, note = face_line(ya, v, face)
+            shapes.append(shape)
+            notes.append(note)
     if escape_time is not None:
         shapes.append(
             {
