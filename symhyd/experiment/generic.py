@@ -97,6 +97,34 @@ def _scaling(card):
 
 
 @cache
+def _group_facts(card) -> tuple[tuple[tuple[str, str, str, str], ...], str]:
+    # The groups as plain strings and why there are none (""), kept on disk
+    # (symhyd.cache): a warm worker derives no scaling (about 1 s of sympy for the
+    # cylinder). They depend on the model and the card's unity set only, so a user model
+    # from a file is keyed the same way.
+    from symhyd.cache import cached, model_fingerprint
+
+    def compute():
+        from symhyd.numeric.model_groups import card_scaling
+        from symhyd.symbolic.scaling import group_names
+
+        sc, why = card_scaling(card)
+        if sc is None:
+            return (), why
+        unity = set(sc.unity or ())
+        nonunity = [n for n in card.model.parameter_names if n not in unity]
+        labels = group_names(nonunity)
+        rows = tuple(
+            (n, labels[n], _coord_name(labels[n]), str(sc.theta_special[n])) for n in nonunity
+        )
+        return rows, ""
+
+    # The declared unity set (None: derived, then by the model alone).
+    unity = None if card.unity is None else tuple(card.unity)
+    return cached("experiment_groups", (model_fingerprint(card.model), unity), compute)
+
+
+@cache
 def experiment_groups(card) -> tuple[Group, ...]:
     """The groups of ``card``'s experiment, in parameter order.
 
@@ -115,15 +143,10 @@ def experiment_groups(card) -> tuple[Group, ...]:
     >>> [g.label for g in experiment_groups(get_card("cylinder-spring-load"))]
     ['D*', 'A*', 'P*', 'K*']
     """
-    from symhyd.symbolic.scaling import group_names
-
-    sc = _scaling(card)
-    unity = set(sc.unity or ())
-    nonunity = [n for n in card.model.parameter_names if n not in unity]
-    labels = group_names(nonunity)
-    return tuple(
-        Group(n, labels[n], _coord_name(labels[n]), str(sc.theta_special[n])) for n in nonunity
-    )
+    rows, why = _group_facts(card)
+    if why:
+        raise ParameterError(why)
+    return tuple(Group(*r) for r in rows)
 
 
 def group_of(card, text: str) -> Group:
