@@ -92,8 +92,22 @@ def model_fingerprint(model) -> str:
 
     Stable across processes (unlike ``hash``, which is salted for strings). Works for any
     object whose dataclass fields or ``__dict__`` hold sympy objects, strings, numbers and
-    tuples of them.
+    tuples of them. Kept per model object for the life of the process (a warm worker asks
+    for it once per cached piece).
     """
+    hit = _FINGERPRINTS.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    fp = _fingerprint(model)
+    _FINGERPRINTS[id(model)] = (model, fp)
+    return fp
+
+
+#: id(model) -> (model, fingerprint); the model is kept so that its id is not reused.
+_FINGERPRINTS: dict[int, tuple[object, str]] = {}
+
+
+def _fingerprint(model) -> str:
     import sympy as sp
 
     def rep(v) -> str:

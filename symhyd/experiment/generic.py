@@ -316,7 +316,14 @@ def theta_of(card, values: Mapping[str, float]) -> np.ndarray:
 @cache
 def _switching_states(model) -> tuple[int, ...]:
     # States in a condition of the right-hand side (a valve's sign of opening): AD exactly
-    # on the switching surface gives the one-sided gain of neither side.
+    # on the switching surface gives the one-sided gain of neither side. Kept on disk: a
+    # warm process does not build the right-hand side's sympy expressions for it.
+    from symhyd.cache import cached, model_fingerprint
+
+    return cached("switching_states", (model_fingerprint(model),), lambda: _switching(model))
+
+
+def _switching(model) -> tuple[int, ...]:
     syms = set()
     for e in sp.ImmutableMatrix(model.rhs):
         for pw in e.atoms(sp.Piecewise):
@@ -330,11 +337,16 @@ def _switching_states(model) -> tuple[int, ...]:
 
 @cache
 def _operating_function(model):
-    from symhyd.numeric.domain import operating_point
+    from symhyd.cache import cached_function, model_fingerprint
+
+    def build():
+        from symhyd.numeric.domain import operating_point
+
+        return [list(model.theta)], list(operating_point(model))
 
     # math, not numpy: a scalar call per point, without lambdify's numpy namespace (~0.15 s
-    # once per process).
-    return sp.lambdify([list(model.theta)], list(operating_point(model)), modules="math")
+    # once per process); its source kept on disk, so a warm process derives no Ω box.
+    return cached_function("operating_point", (model_fingerprint(model),), build)
 
 
 def reference_point(

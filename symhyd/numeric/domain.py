@@ -102,7 +102,34 @@ def _singular_on(dens, sym, value) -> bool:
 
 @cache
 def face_analysis(model) -> tuple[Face, ...]:
-    """The faces of Ω with their affine form and whether they are open (see module doc)."""
+    """The faces of Ω with their affine form and whether they are open (see module doc).
+
+    Kept on disk (:mod:`symhyd.cache`) as the ``srepr`` text of its expressions, so a warm
+    process simplifies nothing (read back, each is the same sympy expression).
+    """
+    from symhyd.cache import cached, model_fingerprint
+
+    def text(e) -> str | None:
+        return None if e is None else sp.srepr(e)
+
+    def build() -> tuple:
+        return tuple(
+            (f.name, text(f.expr), f.open, f.state, text(f.offset), text(f.slope))
+            for f in _face_analysis(model)
+        )
+
+    rows = cached("face_analysis", (model_fingerprint(model),), build)
+    return tuple(_face_of(*row) for row in rows)
+
+
+def _face_of(name, expr, is_open, state, offset, slope) -> Face:
+    def parse(t):
+        return None if t is None else sp.sympify(t)
+
+    return Face(name, parse(expr), is_open, state, parse(offset), parse(slope))
+
+
+def _face_analysis(model) -> tuple[Face, ...]:
     xs = [v.symbol for v in model.states]
     dens = [
         d
@@ -164,6 +191,18 @@ def operating_point(model) -> tuple:
 
 @cache
 def scale_function(model) -> ca.Function:
+    """``x_scale(theta) -> x_scale``: the simulators' error weights (see
+    :func:`natural_state_scale`), kept on disk (:mod:`symhyd.cache`): a warm process
+    derives nothing."""
+    from symhyd.cache import cached, model_fingerprint
+
+    def build() -> str:
+        return _scale_function(model).serialize()
+
+    return ca.Function.deserialize(cached("x_scale", (model_fingerprint(model),), build))
+
+
+def _scale_function(model) -> ca.Function:
     # A state bounded on both sides: its span. Any other state x_i: the scale at which
     # its energy H_ii x_i²/2 matches the largest energy |H_jk| s_j s_k of the bounded
     # states (for the cylinder's momentum: sqrt(M L A+ P), the momentum reached when the
@@ -282,8 +321,20 @@ def face_coefficients(model) -> tuple[ca.Function, tuple]:
     """(coef(theta, x_scale) -> (const[f], den[f]), per-face (state, sign, open) or None).
 
     An affine face's normalized margin is (const + eps_k) + sign · (x_i / den); a
-    non-affine face has None (its margin is its guarded expression + eps_k).
+    non-affine face has None (its margin is its guarded expression + eps_k). Kept on disk
+    (:mod:`symhyd.cache`).
     """
+    from symhyd.cache import cached, model_fingerprint
+
+    def build() -> tuple[str, tuple]:
+        coef, info = _face_coefficients(model)
+        return coef.serialize(), info
+
+    ser, info = cached("face_coefficients", (model_fingerprint(model),), build)
+    return ca.Function.deserialize(ser), info
+
+
+def _face_coefficients(model) -> tuple[ca.Function, tuple]:
     _, th, xs, tmap = _sx_inputs(model)
     spans = [b[2] for b in _state_bounds(model)]
     consts, dens, info = [], [], []
@@ -318,7 +369,17 @@ def face_coefficients(model) -> tuple[ca.Function, tuple]:
 
 @cache
 def margin_function(model) -> ca.Function:
-    """``margins(x, theta, x_scale, eps) -> m[f]``: normalized face margins (module doc)."""
+    """``margins(x, theta, x_scale, eps) -> m[f]``: normalized face margins (module doc),
+    kept on disk (:mod:`symhyd.cache`)."""
+    from symhyd.cache import cached, model_fingerprint
+
+    def build() -> str:
+        return _margin_function(model).serialize()
+
+    return ca.Function.deserialize(cached("margins", (model_fingerprint(model),), build))
+
+
+def _margin_function(model) -> ca.Function:
     x, th, xs, full = _sx_inputs(model)
     eps = ca.SX.sym("eps")
     full.update(_sym_map([v.symbol for v in model.states], x))
