@@ -137,6 +137,28 @@ def _library(card, general: bool = False):
     return problem, lib
 
 
+def _x0_function(card):
+    """The card's x(0)(θ) (:meth:`~symhyd.models.card.ModelCard.x0`: the same ``math``
+    lambdify of :meth:`~symhyd.models.card.ModelCard.initial_state_exprs`), its source
+    kept on disk (:mod:`symhyd.cache`): keyed by the model and the card's declared x(0)
+    (None: derived from the model alone)."""
+    from symhyd.cache import cached_function, model_fingerprint
+
+    m = card.model
+    declared = None if card.initial_state is None else _srepr(tuple(card.initial_state))
+
+    def build():
+        return list(m.theta), list(card.initial_state_exprs())
+
+    return cached_function("initial_state", (model_fingerprint(m), declared), build)
+
+
+def _srepr(exprs) -> str:
+    import sympy as sp
+
+    return sp.srepr(tuple(sp.sympify(e) for e in exprs))
+
+
 def linear_all(card, theta: np.ndarray):
     """(A, B, c, Cy) of :func:`~symhyd.experiment.generic.linearization` and the FIT outputs'
     rows of :func:`~symhyd.numeric.functions.output_matrix` at the k rows of ``theta``, the
@@ -251,7 +273,8 @@ def compiled_points(card, points, options, reduce=None) -> PointArrays:
         else:
             theta = np.array([theta_of(c, points[j][0]) for j in js], dtype=float)
             T_s = U_s = np.ones(len(js))
-        x0 = np.array([c.x0(t) for t in theta], dtype=float)
+        x0_of = _x0_function(c)
+        x0 = np.array([np.asarray(x0_of(*t), dtype=float).reshape(-1) for t in theta.tolist()])
         # The error weights as simulate() takes them (a scale the rules leave 0: |x0|, else
         # 1) and the start's margins: the casadi functions mapped over the points, one call.
         k = len(js)
