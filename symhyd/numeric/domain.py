@@ -112,13 +112,20 @@ def face_analysis(model) -> tuple[Face, ...]:
     def text(e) -> str | None:
         return None if e is None else sp.srepr(e)
 
-    def build() -> tuple:
-        return tuple(
-            (f.name, text(f.expr), f.open, f.state, text(f.offset), text(f.slope))
-            for f in _face_analysis(model)
+    def build() -> tuple | None:
+        faces = _face_analysis(model)
+        rows = tuple(
+            (f.name, text(f.expr), f.open, f.state, text(f.offset), text(f.slope)) for f in faces
         )
+        try:  # only what reads back as the same expressions (a user's own sympy classes may not)
+            same = tuple(_face_of(*row) for row in rows) == faces
+        except Exception:
+            same = False
+        return rows if same else None
 
     rows = cached("face_analysis", (model_fingerprint(model),), build)
+    if rows is None:
+        return _face_analysis(model)
     return tuple(_face_of(*row) for row in rows)
 
 
