@@ -19,6 +19,12 @@ moves it (default ``~/.cache/symhyd/symbolic``, see :func:`cache_dir`).
 The values are plain data (strings, numbers, tuples, numpy arrays, serialized casadi
 Functions as strings, Python source of lambdified functions): never sympy objects, so
 reading them back imports no sympy.
+
+A sweep worker's chunk path reads all its derived pieces from here (a warm worker derives
+nothing, ``tests/test_warm_setup_cache.py``): a card's groups (keyed by the model and its
+declared unity set), the Ω faces (their ``srepr`` text), face coefficients, margins and
+state scales, the Ω-box operating point, the switching states, the default symbolic
+linearization and the card's x(0).
 """
 
 from __future__ import annotations
