@@ -19,6 +19,12 @@ moves it (default ``~/.cache/symhyd/symbolic``, see :func:`cache_dir`).
 The values are plain data (strings, numbers, tuples, numpy arrays, serialized casadi
 Functions as strings, Python source of lambdified functions): never sympy objects, so
 reading them back imports no sympy.
+
+A sweep worker's chunk path reads all its derived pieces from here (a warm worker derives
+nothing, ``tests/test_warm_setup_cache.py``): a card's groups (keyed by the model and its
+declared unity set), the Ω faces (their ``srepr`` text), face coefficients, margins and
+state scales, the Ω-box operating point, the switching states, the default symbolic
+linearization and the card's x(0).
 """
 
 from __future__ import annotations
@@ -92,8 +98,22 @@ def model_fingerprint(model) -> str:
 
     Stable across processes (unlike ``hash``, which is salted for strings). Works for any
     object whose dataclass fields or ``__dict__`` hold sympy objects, strings, numbers and
-    tuples of them.
+    tuples of them. Kept per model object for the life of the process (a warm worker asks
+    for it once per cached piece).
     """
+    hit = _FINGERPRINTS.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    fp = _fingerprint(model)
+    _FINGERPRINTS[id(model)] = (model, fp)
+    return fp
+
+
+#: id(model) -> (model, fingerprint); the model is kept so that its id is not reused.
+_FINGERPRINTS: dict[int, tuple[object, str]] = {}
+
+
+def _fingerprint(model) -> str:
     import sympy as sp
 
     def rep(v) -> str:
