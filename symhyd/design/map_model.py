@@ -28,6 +28,7 @@ from fractions import Fraction
 from functools import cache
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.chunks import COMPILED_OPTIONS
 from symhyd.numeric.model_groups import monomial_value  # the adapter's (re-exported)
 
 __all__ = [
@@ -341,21 +342,9 @@ def from_scaling(model, scaling=None, *, name: str | None = None, point_function
     )
 
 
-#: Options of the one-point experiment that the card's point function passes on
-#: (:func:`symhyd.experiment.generic_points.compiled_points` takes them all; the Python path
-#: all but the representation).
-_POINT_OPTIONS = (
-    "amplitude",
-    "periods",
-    "rtol",
-    "atol",
-    "boundary",
-    "boundary_tol",
-    "fit_step",
-    "representation",
-    "base_theta",
-    "method",
-)
+#: Options of the one-point experiment that the card's point function passes on: those of
+#: the compiled point (:data:`symhyd.experiment.chunks.COMPILED_OPTIONS`) and the method.
+_POINT_OPTIONS = (*COMPILED_OPTIONS, "method")
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,14 @@ from symhyd.experiment.store import (
     _jsonable,
 )
 
-__all__ = ["CardPoints", "ChunkArrays", "PointFunction", "point_record", "run_chunk"]
+__all__ = [
+    "COMPILED_OPTIONS",
+    "CardPoints",
+    "ChunkArrays",
+    "PointFunction",
+    "point_record",
+    "run_chunk",
+]
 
 #: Name of the frequency axis (every sweep has one).
 FREQ = "freq"
@@ -242,8 +249,8 @@ def _function_name(fn: Callable) -> str:
 
 
 #: Keyword options that a point function's whole-chunk C path (``fn.compiled_chunk``)
-#: takes (backend and method chose the path).
-_COMPILED_OPTIONS = (
+#: takes (backend and method chose the path); the options of one compiled point.
+COMPILED_OPTIONS = (
     "amplitude",
     "periods",
     "rtol",
@@ -311,7 +318,7 @@ class PointFunction:
         points = list(zip(*(coords[a].tolist() for a in self.layout.axes), strict=True))
         if self._in_one_c_call(options):
             run = self.fn.compiled_chunk(
-                points, **{k: options[k] for k in _COMPILED_OPTIONS if k in options}
+                points, **{k: options[k] for k in COMPILED_OPTIONS if k in options}
             )
             r = run.result
             return ChunkArrays(
