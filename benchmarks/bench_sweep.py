@@ -12,7 +12,10 @@ Runs, in one process:
    ``overhead_over_bare_pool``); its ratio to a floor *measured in the same run*
    (:func:`measured_floor_costs`: the model's C step timed in a tight loop on this host
    times the sweep's step count, plus the measured cost per grid point times its grid
-   points, over the workers: ``wall_over_floor``); and the full check against the reference, the
+   points, over the workers: ``wall_over_floor``; timed with all the workers computing at
+   once, the sweep's occupancy, just before and just after each timed run, which is
+   priced at their mean, since a shared host's speed drifts); and the full check against
+   the reference, the
    original-representation sweep (physical θ in SI units on the *general* model
    functions, in the same C loop; Theorem 1 says both give the same experiment):
    existence and escape faces identical, escape times within 1e-6 relative, FITs within
@@ -43,6 +46,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import functools
 import io
 import os
 import pstats
@@ -64,6 +68,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 # one of the per-point benchmark, so both benchmarks compare against the same thing.
 from bench_point import baseline_odeint, grid_points  # noqa: E402
 
+from symhyd.experiment.compiled_experiment import LANES  # noqa: E402
 from symhyd.experiment.grid import SweepGrid, paper_grid, small_grid  # noqa: E402
 from symhyd.paper.experiment.sweep import (  # noqa: E402
     PAPER_TABLE_I,
@@ -81,20 +86,85 @@ PAPER_TOTAL_ORIGINAL = 31455.0
 FLOOR_POINT = (1.0, 0.8, 0.035, 0.02)
 
 
-def measured_floor_costs(repeats: int = 40) -> tuple[float, float]:
-    """(seconds per step, seconds per grid point) of the sweep's C experiment on this host.
+def measured_floor_costs(workers: int = 1, repeats: int = 40) -> tuple[float, float]:
+    """(seconds per step, seconds per grid point) of the sweep's C experiment on this host,
+    with ``workers`` processes computing at once.
+
+    Each of ``workers`` processes (forked, started together at a barrier) times
+    :func:`_one_process_costs`; the costs are the mean over the processes. With
+    ``workers`` = 1 this process alone does it.
+
+    Why at once: a sweep keeps all its workers busy, and on hosts whose cores share
+    execution units (SMT siblings; the virtual CPUs of a cloud host) a core computes
+    slower while its sibling computes too. On the 2-vCPU host this benchmark was written
+    on the tight loop took 360 ns a step alone and 530 ns while the other vCPU ran a
+    Python busy loop, so a floor timed in one process on an idle sibling prices the
+    sweep's steps at a speed its workers never have.
+    """
+    if workers <= 1:
+        return _one_process_costs(repeats)
+    import multiprocessing as mp
+
+    _step_loop_inputs()  # build once, before the fork
+    ctx = mp.get_context("fork")
+    barrier, queue = ctx.Barrier(workers), ctx.Queue()
+    procs = [
+        ctx.Process(target=_costs_at_barrier, args=(barrier, queue, repeats))
+        for _ in range(workers)
+    ]
+    for pr in procs:
+        pr.start()
+    costs = [queue.get(timeout=120) for _ in procs]
+    for pr in procs:
+        pr.join()
+    return tuple(float(np.mean(c)) for c in zip(*costs, strict=True))
+
+
+def _costs_at_barrier(barrier, queue, repeats):
+    barrier.wait()
+    queue.put(_one_process_costs(repeats))
+
+
+def _one_process_costs(repeats: int = 40) -> tuple[float, float]:
+    """(seconds per step, seconds per grid point) timed in this process.
 
     Step: ``ros_step_loop`` of the library the sweep runs (the nondimensional cylinder
-    specialised to θ_special) at :data:`FLOOR_POINT`, ``chunk.LANES`` lanes side by side as
+    specialised to θ_special) at :data:`FLOOR_POINT`, ``LANES`` lanes side by side as
     ``ros_experiment`` computes them: the Jacobian, the stages and the error norm of a
     step, in a tight loop (no step control, no output, no Python), at the mean step size
-    of a real run of that point. Grid point: the C time of the same points with a FIT grid
-    8x finer, less that of the default grid, per added grid point (the steps are the same:
-    the grid is dense output). Minimum over ``repeats`` short loops (500 steps, a few
-    tenths of a millisecond: on a shared machine most of them run without preemption).
+    of a real run of that point; the minimum over 4 x ``repeats`` short loops (500 steps,
+    a few tenths of a millisecond: most of them run without preemption). Grid point: the
+    C time of the same points with a FIT grid 8x finer, less that of the default grid,
+    per added grid point (the steps are the same: the grid is dense output), the minimum
+    over ``max(3, repeats // 4)`` runs. Steps and grid runs alternate, so that in
+    :func:`measured_floor_costs` the processes overlap for all of it.
     """
     import ctypes
 
+    from symhyd.paper.experiment import chunk
+
+    lib, z0, p, h = _step_loop_inputs()
+    vp = ctypes.c_void_p
+    D, A, P, f = FLOOR_POINT
+    pts = [(D, A, P, f), (0.5, 0.9, 0.07, f)]
+    t_step, base, fine = np.inf, np.inf, np.inf
+    for _ in range(max(3, repeats // 4)):
+        a = chunk.run_chunk(pts, amplitude=0.01, periods=5.0)
+        b = chunk.run_chunk(pts, amplitude=0.01, periods=5.0, step=float(a.fit_step[0]) / 8)
+        base, fine = min(base, float(a.c_seconds.sum())), min(fine, float(b.c_seconds.sum()))
+        for _ in range(16):
+            t = lib.ros_step_loop(vp(z0.ctypes.data), vp(p.ctypes.data), 0.0, h, 500, LANES)
+            t_step = min(t_step, t)
+    extra = int(b.n_fit.sum() - a.n_fit.sum())
+    if not np.array_equal(a.steps, b.steps):
+        raise SystemExit("the floor's grid-point timing needs equal steps on both grids")
+    return t_step, max(fine - base, 0.0) / extra
+
+
+@functools.cache
+def _step_loop_inputs():
+    # (library, z0, p, h) of FLOOR_POINT: the sweep's library, the scaled start, the
+    # integrator parameters and the mean step of a real run of the point.
     from symhyd.models.hydraulic_cylinder.parameters import theta_special
     from symhyd.numeric.defaults import DEFAULT_BOUNDARY_TOL
     from symhyd.numeric.rosenbrock import load_library
@@ -108,26 +178,10 @@ def measured_floor_costs(repeats: int = 40) -> tuple[float, float]:
     th = np.array(theta_special(D, A, P))
     x0 = np.array(initial_state_function("nondimensional")(D, A, P), dtype=float)
     xs = chunk._mapped("x_scale", 1)(th)[0].reshape(-1).copy()
-    T = 5.0 / f
-    p = np.concatenate([th, xs, [0.0, T, DEFAULT_BOUNDARY_TOL, 1.0], sine(0.01, f).parameters()])
-    z0 = x0 / xs
-    h = 1.0 / int(r.steps[0])  # the run's mean step in tau
-    n = 500
-    vp = ctypes.c_void_p
-    t_step = min(
-        lib.ros_step_loop(vp(z0.ctypes.data), vp(p.ctypes.data), 0.0, h, n, chunk.LANES)
-        for _ in range(repeats)
+    p = np.concatenate(
+        [th, xs, [0.0, 5.0 / f, DEFAULT_BOUNDARY_TOL, 1.0], sine(0.01, f).parameters()]
     )
-    pts = [(D, A, P, f), (0.5, 0.9, 0.07, f)]
-    base, fine = np.inf, np.inf
-    for _ in range(max(3, repeats // 4)):
-        a = chunk.run_chunk(pts, amplitude=0.01, periods=5.0)
-        b = chunk.run_chunk(pts, amplitude=0.01, periods=5.0, step=float(a.fit_step[0]) / 8)
-        base, fine = min(base, float(a.c_seconds.sum())), min(fine, float(b.c_seconds.sum()))
-    extra = int(b.n_fit.sum() - a.n_fit.sum())
-    if not np.array_equal(a.steps, b.steps):
-        raise SystemExit("the floor's grid-point timing needs equal steps on both grids")
-    return t_step, max(fine - base, 0.0) / extra
+    return lib, x0 / xs, p, 1.0 / int(r.steps[0])
 
 
 def floor_estimate(
@@ -341,16 +395,36 @@ def main(argv=None) -> int:
     # ---- 0. the chunked sweep and the full check against the original representation ---
     if not args.no_sweep:
         run_point(0.0006, 0.9, 0.035, 10.0)  # build and cache once, outside the timing
+        # The floor's costs are timed with all workers computing at once (the sweep's
+        # occupancy), just before and just after each timed run (a shared host's speed
+        # drifts), and each run is priced at the mean of the two; also in one process
+        # alone, reported under its own name.
+        one = measured_floor_costs(1)
+        before = measured_floor_costs(args.workers)
         c0 = cpu_counters()
         ch = chunked_sweep(grid, args.workers, args.chunk_size)
         pool_steal = steal_percent(c0, cpu_counters())
-        t_step, t_grid = measured_floor_costs()
-        floor = floor_estimate(ch["steps"], ch["grid_points"], args.workers, t_step, t_grid)
+        between = measured_floor_costs(args.workers)
+
+        def floor_of(c0, c1):
+            t_step, t_grid = 0.5 * (c0[0] + c1[0]), 0.5 * (c0[1] + c1[1])
+            return floor_estimate(ch["steps"], ch["grid_points"], args.workers, t_step, t_grid)
+
+        def costs_text(c0, c1):
+            return (
+                f"{0.5e9 * (c0[0] + c1[0]):.0f} ns/step ({c0[0] * 1e9:.0f} before, "
+                f"{c1[0] * 1e9:.0f} after), {0.5e9 * (c0[1] + c1[1]):.1f} ns/grid point"
+            )
+
+        floor = floor_of(before, between)
+        floor_one = floor_estimate(ch["steps"], ch["grid_points"], args.workers, *one)
         print(
             f"chunked sweep: {grid.size} points, {ch['steps'] / 1e6:.2f} M steps, "
             f"{ch['grid_points'] / 1e6:.1f} M grid points; floor measured on this host "
-            f"{floor:.2f} s ({t_step * 1e9:.0f} ns/step in a tight C loop, two lanes; "
-            f"{t_grid * 1e9:.1f} ns/grid point; {args.workers} workers)"
+            f"{floor:.2f} s with {args.workers} processes at once: {costs_text(before, between)} "
+            f"in a tight C loop, {LANES} lanes. With one process alone "
+            f"{one[0] * 1e9:.0f} ns/step, {one[1] * 1e9:.1f} ns/grid point: floor "
+            f"{floor_one:.2f} s, {floor_one / floor:.2f} of the floor at the sweep's occupancy"
         )
         print(
             f"workers' CPU time {ch['cpu']:.2f} s = {ch['cpu'] / args.workers:.2f} s per worker "
@@ -372,6 +446,9 @@ def main(argv=None) -> int:
         f1 = family_cpu()
         sweep_cpu_parent, sweep_cpu_workers = f1[0] - f0[0], f1[1] - f0[1]
         steal = steal_percent(c0, cpu_counters())
+        after = measured_floor_costs(args.workers)
+        sweep_floor = floor_of(between, after)
+        print(f"run_sweep's floor {sweep_floor:.2f} s ({costs_text(between, after)})")
         same = check_against(ch, ds)
         print(
             f"run_sweep equals the bare-pool chunks: {'yes' if same['ok'] and same['max_fit_diff'] == 0 else 'NO'} "
@@ -403,7 +480,7 @@ def main(argv=None) -> int:
             f"run_sweep CPU {sweep_cpu:.2f} s (this process {sweep_cpu_parent:.2f} s, workers and "
             f"forkserver {sweep_cpu_workers:.2f} s) against the bare pool's workers "
             f"{ch['cpu']:.2f} s: cpu_overhead_over_bare_pool={sweep_cpu / ch['cpu']:.2f}; "
-            f"sweep floor ratio on CPU {sweep_cpu / args.workers / floor:.2f}"
+            f"sweep floor ratio on CPU {sweep_cpu / args.workers / sweep_floor:.2f}"
         )
         # Where run_sweep's wall time goes beyond its chunks: the part outside the driver's
         # chunk phase (input checks, earlier work, plan, the dataset), and the start of a
@@ -424,9 +501,13 @@ def main(argv=None) -> int:
             f"{(sweep_wall - startup) / ch['wall']:.2f} (the bare pool forks warm workers)"
         )
         print(f"pool_wall_over_floor={ch['wall'] / floor:.2f}")
-        print(f"wall_over_floor={sweep_wall / floor:.2f}")
         print(
-            f"wall_over_floor_excluding_startup={(sweep_wall - startup) / floor:.2f} "
+            f"wall_over_one_process_floor={sweep_wall / floor_one:.2f} (the floor timed in "
+            "one process while the other cores idle)"
+        )
+        print(f"wall_over_floor={sweep_wall / sweep_floor:.2f}")
+        print(
+            f"wall_over_floor_excluding_startup={(sweep_wall - startup) / sweep_floor:.2f} "
             f"(sweep_wall_s less worker_startup_s, which the floor does not hold)"
         )
         if args.only_chunked:

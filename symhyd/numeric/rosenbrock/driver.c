@@ -4,6 +4,7 @@
    symhyd.numeric.rosenbrock.source writes from the model's sizes:
      NZ, NM          states and faces of Omega
      P_XSCALE        offset of x_scale in the parameter vector p
+     NP              length of p
      FACE_STRICT[NM] 1: the face is open (the margin must be > 0 inside), 0: closed (>= 0)
      SZ_ARG, SZ_RES, SZ_IW, SZ_W   casadi work sizes
      NU              inputs
@@ -45,11 +46,23 @@ static inline v4d bcast(double x) { return (v4d){x, x, x, x}; }
 typedef struct obs_s obs_t;
 static void observe_block(obs_t* o, double x[NZ][NBLK + 4], long nb);
 
+/* The casadi work arrays, shared by the integrations of one call (the model functions
+   run one at a time; w is scratch within a call), and each lane's copy of its parameter
+   vector p, in one block. The functions write w and read p on every call: when p's
+   address equals w's modulo 4096 the loads wait on the stores (4K aliasing), and p from
+   the caller's arrays lands there at some addresses: 4 lanes' steps took 1.45x as long
+   at 10 of 128 offsets of p. Within a block shorter than 4 KB no two addresses alias. */
 typedef struct {
-  const double* p;
-  long nfev;
-  casadi_int iw[SZ_IW + 1];
   double w[SZ_W + 1];
+  double p[NL_MAX][NP];
+  casadi_int iw[SZ_IW + 1];
+} scratch_t;
+
+typedef struct {
+  const double* p; /* the lane's copy in scratch_t (ctx_bind) */
+  long nfev;
+  casadi_int* iw;
+  double* w;
   /* Output grid: tau_out[k], or k / n_uni when tau_out is NULL (uniform). */
   const double* tau_out;
   long n_out, n_uni, kout;
@@ -62,6 +75,15 @@ typedef struct {
   long fill;     /* grid points kout - fill .. kout - 1 wait in zb (scaled states) */
   double zb[NZ][NBLK + 4] __attribute__((aligned(32))); /* + 4: room for a last vector */
 } ctx_t;
+
+/* c (zeroed) bound to lane `lane` of scratch s, with its own copy of p. */
+static void ctx_bind(ctx_t* c, scratch_t* s, int lane, const double* p) {
+  memset(c, 0, sizeof *c);
+  memcpy(s->p[lane], p, sizeof s->p[lane]);
+  c->p = s->p[lane];
+  c->w = s->w;
+  c->iw = s->iw;
+}
 
 static double tau_at(const ctx_t* c, long k) {
   return c->tau_out ? c->tau_out[k] : (double)k / (double)c->n_uni;
@@ -785,8 +807,9 @@ ROS_EXPORT int ros_integrate_since(const double* z0, const double* p, long n_out
                                    double tau_origin, double* x_out, double* result,
                                    long* counts) {
   ctx_t c;
-  memset(&c, 0, sizeof c);
-  c.p = p; c.tau_out = tau_out; c.n_out = n_out; c.n_uni = n_out - 1; c.x_out = x_out;
+  scratch_t sc;
+  ctx_bind(&c, &sc, 0, p);
+  c.tau_out = tau_out; c.n_out = n_out; c.n_uni = n_out - 1; c.x_out = x_out;
   c.tau0 = tau_origin;
   return integrate_core(&c, z0, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0,
                         result, counts, 0);
@@ -800,8 +823,9 @@ ROS_EXPORT int ros_integrate_w(const double* z0, const double* p, long n_out,
                                double h0, double* x_out, double* result, long* counts,
                                long errw) {
   ctx_t c;
-  memset(&c, 0, sizeof c);
-  c.p = p; c.tau_out = tau_out; c.n_out = n_out; c.n_uni = n_out - 1; c.x_out = x_out;
+  scratch_t sc;
+  ctx_bind(&c, &sc, 0, p);
+  c.tau_out = tau_out; c.n_out = n_out; c.n_uni = n_out - 1; c.x_out = x_out;
   c.tau0 = tau_out ? tau_out[0] : 0.0;
   return integrate_core(&c, z0, n_break, tau_break, rtol, atol, max_steps, escape_rtol, h0,
                         result, counts, errw != 0);

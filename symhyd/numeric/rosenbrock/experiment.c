@@ -180,11 +180,12 @@ static double now(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* Start point i in lane L: 0 if it cannot run (a generator of another size). */
-static int point_begin(const chunk_t* k, long i, lane_t* L) {
+/* Start point i in lane L (number `lane` of scratch s): 0 if it cannot run (a generator
+   of another size). */
+static int point_begin(const chunk_t* k, long i, lane_t* L, scratch_t* s, int lane) {
   ctx_t c;
   obs_t* o = &L->o;
-  memset(&c, 0, sizeof c);
+  ctx_bind(&c, s, lane, k->p + k->np * i);
   memset(o, 0, sizeof *o);
   L->i = i;
   if (k->na[i] != NA) { k->status[i] = -1; return 0; }
@@ -192,7 +193,6 @@ static int point_begin(const chunk_t* k, long i, lane_t* L) {
   memcpy(o->zh, k->zh0 + NA_MAX * i, NA * sizeof(double));
   o->Cy = k->Cy + NY * NZ * i;
   o->xhat_out = i == 0 ? k->xhat_keep : 0;
-  c.p = k->p + k->np * i;
   c.n_out = k->n_out[i];
   c.n_uni = k->n_out[i] - 1;
   c.x_out = i == 0 ? k->x_keep : 0;
@@ -277,6 +277,7 @@ ROS_EXPORT long ros_experiment(
                      status, face, counts, n_fit,    res,       fit,    x_keep, xhat_keep};
   const int nl = lanes >= NL_MAX ? NL_MAX : lanes >= 2 ? (int)lanes : 1;
   lane_t L[NL_MAX];
+  scratch_t sc;
   int active[NL_MAX] = {0}, want[NL_MAX] = {0};
   long next = 0;
   double t_last = now();
@@ -286,7 +287,7 @@ ROS_EXPORT long ros_experiment(
       while (!active[l] && next < npts) {
         share_time(L, active, nl, &t_last);
         L[l].sec = 0.0;
-        active[l] = point_begin(&k, next++, &L[l]);
+        active[l] = point_begin(&k, next++, &L[l], &sc, l);
         L[l].r.ahead = nl == 1; /* one point at a time: run_t.ahead */
         if (!active[l] && seconds) seconds[L[l].i] = NAN;
         if (active[l]) own_time(&L[l], &t_last);

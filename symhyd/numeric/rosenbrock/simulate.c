@@ -30,17 +30,16 @@ typedef struct {
   long* counts;
 } sim_chunk_t;
 
-/* Start point i in lane L: 0 if it does not integrate (its start is outside Omega; its
-   results are then written here). */
-static int sim_begin(const sim_chunk_t* k, long i, sim_lane_t* L) {
+/* Start point i in lane L (number `lane` of scratch s): 0 if it does not integrate (its
+   start is outside Omega; its results are then written here). */
+static int sim_begin(const sim_chunk_t* k, long i, sim_lane_t* L, scratch_t* s, int lane) {
   ctx_t c;
-  memset(&c, 0, sizeof c);
+  ctx_bind(&c, s, lane, k->p + k->np * i);
   L->i = i;
   const double* z0 = k->z0 + NZ * i;
   double* x = k->x_out + k->n_out * NZ * i;
   double* res = k->res + (2 + NZ) * i;
   long* cnt = k->counts + 8 * i;
-  c.p = k->p + k->np * i;
 #if NM > 0
   double m0[NM];
   margins(&c, z0, m0);
@@ -89,11 +88,12 @@ ROS_EXPORT long ros_simulate_many_w(long npts, long np, long n_out, const double
                          atol, escape_rtol, max_steps, errw, status,  x_out, res,  counts};
   const int nl = lanes >= NL_MAX ? NL_MAX : lanes >= 2 ? (int)lanes : 1;
   sim_lane_t L[NL_MAX];
+  scratch_t sc;
   int active[NL_MAX] = {0}, want[NL_MAX] = {0};
   long next = 0;
   for (;;) {
     for (int l = 0; l < nl; l++)
-      while (!active[l] && next < npts) active[l] = sim_begin(&k, next++, &L[l]);
+      while (!active[l] && next < npts) active[l] = sim_begin(&k, next++, &L[l], &sc, l);
     int any = 0;
     for (int l = 0; l < nl; l++) any |= active[l];
     if (!any) break;
@@ -135,13 +135,17 @@ ROS_EXPORT long ros_simulate_many(long npts, long np, long n_out, const double* 
 ROS_EXPORT double ros_step_loop(const double* z0, const double* p, double tau, double h, long n,
                                 long lanes) {
   const int nl = lanes >= NL_MAX ? NL_MAX : lanes >= 2 ? (int)lanes : 1;
-  static ctx_t c[NL_MAX];
+  /* On the stack, as ros_experiment's: static storage would sit at a distance from the
+     stack arrays that changes with each process's address-space layout, and with it
+     the 4K aliasing between them (scratch_t): the loop's time changed by 1.4x between
+     processes. */
+  ctx_t c[NL_MAX];
+  scratch_t sc;
   double z[NL_MAX][NZ], f0[NL_MAX][NZ], J[NL_MAX][NZ * NZ], ft[NL_MAX][NZ], k[NL_MAX][NS][NZ],
       zn[NL_MAX][NZ];
   double sink = 0.0;
   for (int l = 0; l < nl; l++) {
-    memset(&c[l], 0, sizeof c[l]);
-    c[l].p = p;
+    ctx_bind(&c[l], &sc, l, p);
     memcpy(z[l], z0, sizeof z[l]);
   }
   const double t0 = now();

@@ -156,6 +156,7 @@ def _header(mf: ModelFunctions, tableau: str, nw: int) -> str:
         f"#define NU {mf.input.numel_out(0)}",
         f"#define NW {nw}",
         f"#define P_XSCALE {mf.x_scale_offset}",
+        f"#define NP {mf.rhs_u.numel_in(2)}",
         f"#define SZ_ARG {max(f.sz_arg() for f in fns)}",
         f"#define SZ_RES {max(f.sz_res() for f in fns)}",
         f"#define SZ_IW {max(f.sz_iw() for f in fns)}",
