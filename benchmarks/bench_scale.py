@@ -18,7 +18,15 @@ checkpointed in ``<out>.partial/``. It prints, per size:
 * the peak resident memory of the parent (which also hosts the LocalCluster's scheduler)
   and of each worker, sampled with psutil during the run, and each worker's ``ru_maxrss``;
   the workers' RSS at ~10 % of the run beside their peak (flat memory: no growth);
-* the size of the output file and of the checkpoint directory at mid-run.
+* the size of the output file and of the checkpoint directory at mid-run;
+* the steps per experiment and the cost per integrator step: the grids' mix of points
+  differs (the box's expensive faces, such as P* = 1.4e-5, are 1/n of an n^3 grid), so
+  the cost per experiment of a larger grid is lower for a reason that is not the
+  machinery (``cost_per_step_ratio_excluding_startup_<big>_over_<small>``).
+
+Every size but the largest runs ``--small-repeats`` times (default 3), each in a
+subfolder ``rep<k>``, and the median run counts: a small grid runs for seconds, where a
+shared host's drift decides its cost.
 
 The last lines are ``cost_ratio_excluding_startup_<big>_over_<small>=<x>`` and
 ``cost_ratio_<big>_over_<small>=<x>`` (start-up included; target: within 10 % of 1).
@@ -147,6 +155,14 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     if out.exists() and record_path.exists():
         rec = json.loads(record_path.read_text())
         rec["from_earlier_run"] = True
+        if "steps" not in rec and "wall_s" in rec:  # a record from before the step count
+            import xarray as xr
+
+            with xr.open_dataset(out) as ds:
+                rec["steps"] = int(ds["steps"].sum())
+            rec["cost_excl_startup_core_us_per_step"] = (
+                1e6 * rec["wall_s"] * rec["workers"] / rec["steps"]
+            )
         return rec
     if out.exists():
         # Finished, but killed before its record was written: nothing left to time.
@@ -253,6 +269,11 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
         "cost_core_ms": 1e3 * (wall + t_warm - t_start) * workers / max(computed, 1),
         "cost_excl_startup_core_ms": 1e3 * wall * workers / max(computed, 1),
         "worker_cpu_ms": 1e3 * cpu / max(computed, 1),
+        # The grid's mix of points sets the steps an experiment takes (the paper box's
+        # expensive faces, such as P* = 1.4e-5, are 1/n of an n^3 grid): the cost per
+        # integrator step does not depend on it.
+        "steps": int(ds["steps"].sum()),
+        "cost_excl_startup_core_us_per_step": 1e6 * wall * workers / max(int(ds["steps"].sum()), 1),
         "parent_cpu_ms": 1e3 * pcpu / max(computed, 1),
         "parent_peak_mb": sampler.peak["parent"] / MB,
         "parent_ru_maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
@@ -392,6 +413,12 @@ def report(rec: dict, say) -> None:
             f"cost_per_experiment_excluding_startup_{n}={rec['cost_excl_startup_core_ms']:.3f} "
             f"core-ms (run_sweep wall x workers / experiments, workers set up before)"
         )
+        if "steps" in rec:
+            say(
+                f"{rec['steps'] / rec['experiments']:.0f} steps per experiment; "
+                f"{rec['cost_excl_startup_core_us_per_step']:.3f} core-us per step without the "
+                "start-up"
+            )
     else:  # a record of the earlier script: run_sweep's wall only
         say(f"cost_per_experiment_{n}={rec['cost_core_ms']:.3f} core-ms (run_sweep only)")
     say(
@@ -428,6 +455,12 @@ def main(argv=None) -> int:
         help="only time the client's work per experiment and a trivial Dask task",
     )
     ap.add_argument("--fresh", action="store_true", help="discard earlier runs and checkpoints")
+    ap.add_argument(
+        "--small-repeats",
+        type=int,
+        default=3,
+        help="runs of each size but the largest; the median counts (default 3)",
+    )
     args = ap.parse_args(argv)
     # SIGTERM as Ctrl-C: the cluster shuts down, the checkpoints stay for a rerun.
     signal.signal(signal.SIGTERM, signal.default_int_handler)
@@ -451,8 +484,24 @@ def main(argv=None) -> int:
         client_costs(say)
         return 0
     records = []
-    for n in args.sizes:
-        rec = run_size(n, args.workers, args.dir, say, args.chunk_size)
+    for k, n in enumerate(args.sizes):
+        # A small grid runs in seconds, where a shared host's drift (a busy neighbour on
+        # the same core: 1.45x the step time) decides its cost; it runs several times and
+        # the median counts. The largest runs once (minutes: the drift averages out).
+        reps = 1 if k == len(args.sizes) - 1 else max(1, args.small_repeats)
+        runs = [
+            run_size(n, args.workers, args.dir / f"rep{r}" if reps > 1 else args.dir, say,
+                     args.chunk_size)
+            for r in range(reps)
+        ]  # fmt: skip
+        runs.sort(key=lambda r: r["cost_excl_startup_core_ms"])
+        rec = runs[len(runs) // 2]
+        if reps > 1:
+            say(
+                f"# {n}^3: {reps} runs, cost per experiment without the start-up "
+                + ", ".join(f"{r['cost_excl_startup_core_ms']:.3f}" for r in runs)
+                + " core-ms; the median run:"
+            )
         report(rec, say)
         records.append(rec)
     if len(records) >= 2:
@@ -461,6 +510,16 @@ def main(argv=None) -> int:
             f"workers' CPU per experiment {b['n']}^3 / {a['n']}^3: "
             f"{b['worker_cpu_ms'] / a['worker_cpu_ms']:.3f}"
         )
+        if "steps" in a and "steps" in b:
+            say(
+                f"steps per experiment {b['n']}^3 / {a['n']}^3: "
+                f"{b['steps'] / b['experiments'] / (a['steps'] / a['experiments']):.3f} "
+                "(the grids' mix of points)"
+            )
+            say(
+                f"cost_per_step_ratio_excluding_startup_{b['n']}_over_{a['n']}="
+                f"{b['cost_excl_startup_core_us_per_step'] / a['cost_excl_startup_core_us_per_step']:.3f}"
+            )
         if "cost_excl_startup_core_ms" in a and "cost_excl_startup_core_ms" in b:
             say(
                 f"cost_ratio_excluding_startup_{b['n']}_over_{a['n']}="
