@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 import time
@@ -444,7 +445,8 @@ def test_sliders_slice_the_files_grid_and_a_click_shows_both_curves(three_server
         drv.find_element("css selector", "#slice-k2star [role=slider]").send_keys(Keys.ARROW_LEFT)
         title, z2 = _wait(
             drv, "the k2* slider did not move the map",
-            lambda: (s := _map_state(drv)) and "k2* = 0," not in s[0] and "k2* = 0" in s[0] and s,
+            # (the old title "k2* = 0.3" holds "k2* = 0" too: match the whole number)
+            lambda: (s := _map_state(drv)) and re.search(r"k2\* = 0(?![\d.])", s[0]) and s,
         )  # fmt: skip
         np.testing.assert_array_equal(np.array(z2, float), file_slice(0.0, 0.16))
         assert not np.array_equal(np.array(z, float), np.array(z2, float))
