@@ -1,4 +1,5 @@
-"""A warm ``symhyd point`` imports none of the heavy layers it does not use."""
+"""A warm ``symhyd point`` and a warm sweep chunk import none of the heavy layers they do
+not use."""
 
 import subprocess
 import sys
@@ -18,6 +19,22 @@ print(sorted(m for m in heavy if m in sys.modules))
 def test_warm_point_imports_no_sympy_scipy_matplotlib():
     # The first run fills the symbolic cache if it is empty (sympy then is expected).
     run = [sys.executable, "-c", CODE]
+    subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
+    out = subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
+
+# What a sweep's forkserver runs once before its workers fork (and each worker then runs):
+# sympy's import alone is ~0.4 s of the pool's start, on the critical path of every sweep.
+CHUNK_CODE = """
+import sys
+from symhyd.paper.experiment.chunk import run_chunk
+run_chunk([(1.0, 0.9, 0.035, 10.0)], amplitude=0.01, periods=5.0)
+print(sorted(m for m in ("sympy", "scipy", "matplotlib", "xarray") if m in sys.modules))
+"""
+
+
+def test_warm_sweep_chunk_imports_no_sympy():
+    run = [sys.executable, "-c", CHUNK_CODE]
     subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
     out = subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip().splitlines()[-1] == "[]"

@@ -194,3 +194,29 @@ def run_prepared(
     if keep_states:
         out.x_keep, out.xh_keep = x_keep[: nf[0]], xh_keep[: nf[0]] * xs_run[0]
     return out
+
+
+def messages(status, run, face, te, tau, n_fit, h, names, eps) -> list[str]:
+    """The simulator's message of each point, from the C experiment's results (``names``:
+    the faces of Ω, ``h``: the grid step in t*, ``eps``: the signed boundary tolerance)."""
+    from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS
+    from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
+
+    name = TABLEAUS[DEFAULT_TABLEAU]["name"]
+    out = []
+    for i, s in enumerate(status.tolist()):
+        if s == 0:
+            out.append("stayed inside Omega")
+        elif s == 1 and not run[i]:
+            out.append(
+                "initial state is not inside Omega "
+                f"({'closed' if eps > 0 else 'open'} boundary): {names[face[i]]}"
+            )
+        elif s == 1:
+            out.append(f"left Omega through {names[face[i]]} at t = {te[i]:.12g}")
+        else:
+            out.append(
+                f"{name} failed: {FAILURES.get(s, s)} at normalized time tau = "
+                f"{tau[i]:.9g} (last output time reached: t = {(n_fit[i] - 1) * h[i]:.9g})"
+            )
+    return out

@@ -188,32 +188,6 @@ def _signal(u_star, T_s: float, U_s: float, original: bool):
     return u_star.scaled(1.0 / T_s, 1.0 / U_s) if original else u_star
 
 
-def messages(status, run, face, te, tau, n_fit, h, names, eps) -> list[str]:
-    """The simulator's message of each point, from the C experiment's results (``names``:
-    the faces of Ω, ``h``: the grid step in t*, ``eps``: the signed boundary tolerance)."""
-    from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS
-    from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
-
-    name = TABLEAUS[DEFAULT_TABLEAU]["name"]
-    out = []
-    for i, s in enumerate(status.tolist()):
-        if s == 0:
-            out.append("stayed inside Omega")
-        elif s == 1 and not run[i]:
-            out.append(
-                "initial state is not inside Omega "
-                f"({'closed' if eps > 0 else 'open'} boundary): {names[face[i]]}"
-            )
-        elif s == 1:
-            out.append(f"left Omega through {names[face[i]]} at t = {te[i]:.12g}")
-        else:
-            out.append(
-                f"{name} failed: {FAILURES.get(s, s)} at normalized time tau = "
-                f"{tau[i]:.9g} (last output time reached: t = {(n_fit[i] - 1) * h[i]:.9g})"
-            )
-    return out
-
-
 def compiled_points(card, points, options, reduce=None) -> PointArrays:
     """The experiment of the points in C (:func:`~symhyd.experiment.compiled_experiment.run_prepared`).
 
@@ -222,7 +196,7 @@ def compiled_points(card, points, options, reduce=None) -> PointArrays:
     inputs, outputs not linear in x, a linearization with an affine term) run through
     :func:`python_points` instead.
     """
-    from symhyd.experiment.compiled_experiment import LANES, run_prepared
+    from symhyd.experiment.compiled_experiment import LANES, messages, run_prepared
     from symhyd.experiment.defaults import DEFAULT_PERIODS
     from symhyd.numeric import defaults
     from symhyd.numeric.domain import margin_function, scale_fallback, scale_function

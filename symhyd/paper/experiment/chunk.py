@@ -338,8 +338,7 @@ def run_chunk(
     symhyd.toolchain.BuildError
         The compiled library cannot be built.
     """
-    from symhyd.experiment.compiled_experiment import run_prepared
-    from symhyd.experiment.generic_points import messages
+    from symhyd.experiment.compiled_experiment import messages, run_prepared
     from symhyd.numeric.rosenbrock import load_library
 
     pts = _check_points(points)
