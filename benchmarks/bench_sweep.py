@@ -211,9 +211,9 @@ def pool_startup(workers: int) -> float:
     return wall
 
 
-def parent_import_seconds() -> float:
-    """Wall time [s] of ``import symhyd.paper.experiment.sweep`` in a new interpreter,
-    less that of an empty one (the best of three)."""
+def import_seconds(module: str) -> float:
+    """Wall time [s] of ``import <module>`` in a new interpreter, less that of an empty one
+    (the best of three)."""
     import subprocess
 
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
@@ -226,7 +226,7 @@ def parent_import_seconds() -> float:
             times.append(time.perf_counter() - t0)
         return min(times)
 
-    return best("import symhyd.paper.experiment.sweep") - best("pass")
+    return best(f"import {module}") - best("pass")
 
 
 def cpu_counters() -> tuple[int, int] | None:
@@ -491,8 +491,16 @@ def main(argv=None) -> int:
             f"run_sweep outside its chunk phase (checks, plan, dataset) {outside:.2f} s; "
             f"start of a fresh pool (forkserver, imports, the workers' one-time set-up: "
             f"run_sweep of 2 one-point chunks on a new pool) worker_startup_s={startup:.2f}; "
-            f"parent's import of the sweep module {parent_import_seconds():.2f} s (not in "
+            f"parent's import of the sweep module {import_seconds('symhyd.paper.experiment.sweep'):.2f} s (not in "
             f"sweep_wall_s)"
+        )
+        # The start's largest part: the model card is a sympy object (its declaration), so
+        # the warm-up imports sympy once in the forkserver; a sympy-free plan of the
+        # card's compiled experiment would take it off every sweep's start.
+        sympy_s = import_seconds("sympy.physics.units")
+        print(
+            f"of the start, sympy's import (the model card's symbolic layer) {sympy_s:.2f} s = "
+            f"{sympy_s / startup:.0%} of worker_startup_s"
         )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
         print(f"overhead_over_bare_pool={sweep_wall / ch['wall']:.2f}")

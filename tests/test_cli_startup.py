@@ -23,6 +23,7 @@ def test_warm_point_imports_no_sympy_scipy_matplotlib():
     out = subprocess.run(run, capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip().splitlines()[-1] == "[]"
 
+
 # What a sweep's forkserver runs once before its workers fork (and each worker then runs):
 # sympy's import alone is ~0.4 s of the pool's start, on the critical path of every sweep.
 CHUNK_CODE = """
