@@ -139,7 +139,7 @@ def library_generation() -> int:
 
 def clear_libraries() -> None:
     """Forget the loaded libraries and sources of this process (tests)."""
-    from symhyd.numeric.rosenbrock import source
+    import symhyd.numeric.rosenbrock.source as source
 
     _LIBS.clear()
     source._SOURCES.clear()
