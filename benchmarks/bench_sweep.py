@@ -494,14 +494,6 @@ def main(argv=None) -> int:
             f"parent's import of the sweep module {import_seconds('symhyd.paper.experiment.sweep'):.2f} s (not in "
             f"sweep_wall_s)"
         )
-        # The start's largest part: the model card is a sympy object (its declaration), so
-        # the warm-up imports sympy once in the forkserver; a sympy-free plan of the
-        # card's compiled experiment would take it off every sweep's start.
-        sympy_s = import_seconds("sympy.physics.units")
-        print(
-            f"of the start, sympy's import (the model card's symbolic layer) {sympy_s:.2f} s = "
-            f"{sympy_s / startup:.0%} of worker_startup_s"
-        )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
         print(f"overhead_over_bare_pool={sweep_wall / ch['wall']:.2f}")
         print(

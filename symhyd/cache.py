@@ -44,6 +44,8 @@ __all__ = [
     "cached_function",
     "code_fingerprint",
     "enabled",
+    "function_of_source",
+    "function_source",
     "model_fingerprint",
     "versions",
 ]
@@ -186,8 +188,12 @@ def cached_function(kind: str, parts, build: Callable[[], tuple]) -> Callable:
     ``build()`` returns ``(arguments, expressions)`` (sympy) and runs only on a cache
     miss; a warm call imports no sympy and derives nothing.
     """
+    return function_of_source(function_source(kind, parts, build), kind)
+
+
+def function_source(kind: str, parts, build: Callable[[], tuple]) -> str:
+    """The source of :func:`cached_function` (plain text: it travels in pickles)."""
     import inspect
-    import math
 
     def compute() -> str:
         import sympy as sp
@@ -195,7 +201,13 @@ def cached_function(kind: str, parts, build: Callable[[], tuple]) -> Callable:
         args, exprs = build()
         return inspect.getsource(sp.lambdify(args, list(exprs), "math"))
 
-    src = cached(kind, parts, compute)
+    return cached(kind, parts, compute)
+
+
+def function_of_source(src: str, kind: str) -> Callable:
+    """The function whose source :func:`function_source` gave."""
+    import math
+
     ns = {"math": math, **{k: v for k, v in vars(math).items() if not k.startswith("_")}}
     exec(compile(src, f"<symhyd cached {kind}>", "exec"), ns)  # noqa: S102 - our own cache
     return next(v for k, v in ns.items() if k.startswith("_lambdifygenerated"))

@@ -24,12 +24,15 @@ def test_warm_point_imports_no_sympy_scipy_matplotlib():
     assert out.stdout.strip().splitlines()[-1] == "[]"
 
 
-# What a sweep's forkserver runs once before its workers fork (and each worker then runs):
+# What a sweep's forkserver runs once before its workers fork (and each worker then runs),
+# and the paper's own chunk runner:
 # sympy's import alone is ~0.4 s of the pool's start, on the critical path of every sweep.
 CHUNK_CODE = """
 import sys
 from symhyd.paper.experiment.chunk import run_chunk
+from symhyd.paper.experiment.compiled_points import compiled_chunk
 run_chunk([(1.0, 0.9, 0.035, 10.0)], amplitude=0.01, periods=5.0)
+compiled_chunk([(1.0, 0.9, 0.035, 10.0), (0.5, 0.7, 0.07, 0.1)])  # a sweep's chunk, on the card's plan
 print(sorted(m for m in ("sympy", "scipy", "matplotlib", "xarray") if m in sys.modules))
 """
 

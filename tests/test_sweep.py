@@ -407,23 +407,24 @@ def test_original_equals_nondimensional_on_tiny_grid():
 
 def test_compiled_sweep_calls_c_once_per_chunk_and_equals_run_point(monkeypatch):
     """The nondimensional compiled sweep runs each chunk in ONE call of the generic chunk
-    (the experiment of any card, here the cylinder's), and each point's record equals what
-    run_point gives for that point alone (the per-point path the sweep used before; the C
-    loop runs the points independently, so equal exactly)."""
+    (the experiment of any card on its plan, here the cylinder's), and each point's record
+    equals what run_point gives for that point alone (the per-point path the sweep used
+    before; the C loop runs the points independently, so equal exactly)."""
     pytest.importorskip("symhyd.paper.experiment.point")
-    from symhyd.experiment import generic_points
+    from symhyd.experiment import plan_points
     from symhyd.paper.experiment.point import run_point, uses_compiled_experiment
 
     if not uses_compiled_experiment():
         pytest.skip("no C compiler: the sweep runs CVODES per point")
     calls = []
-    real = generic_points.compiled_points
+    real = plan_points.plan_points
 
-    def counting(card, points, *args, **kw):
-        calls.append(len(points))
-        return real(card, points, *args, **kw)
+    def counting(plan, points, *args, **kw):
+        out = real(plan, points, *args, **kw)
+        calls.append(len(points) if out is not None else -len(points))
+        return out
 
-    monkeypatch.setattr(generic_points, "compiled_points", counting)
+    monkeypatch.setattr(plan_points, "plan_points", counting)
     # escapes (low damping, f* = 0.02) and stays; 8 points in chunks of 3, 3, 2
     grid = SweepGrid((0.0006, 6.0), (0.5, 0.9), (0.035,), (0.02, 0.3))
     ds = run_sweep(grid, workers=1, chunk_size=3, progress=False)

@@ -37,10 +37,12 @@ import numpy as np
 import sympy as sp
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.card_plan import ONE_SIDED, CardPlan, linear_rows_of, reference_rows
 
 __all__ = [
     "ONE_SIDED",
     "Group",
+    "card_plan",
     "experiment_groups",
     "default_group_values",
     "group_of",
@@ -53,10 +55,6 @@ __all__ = [
     "zero_card",
     "card_limit",
 ]
-
-#: Opening of the driven input and of the switching states for the one-sided gain at
-#: u -> 0+ (READING-NOTES §4).
-ONE_SIDED = 1e-15
 
 
 @dataclass(frozen=True)
@@ -335,18 +333,25 @@ def _switching(model) -> tuple[int, ...]:
     return tuple(i for i, v in enumerate(model.states) if v.symbol in syms)
 
 
-@cache
-def _operating_function(model):
-    from symhyd.cache import cached_function, model_fingerprint
+def operating_build(model):
+    """``build`` of the center of Ω's box as a function of θ (one vector argument), for
+    :func:`symhyd.cache.cached_function`."""
 
     def build():
         from symhyd.numeric.domain import operating_point
 
         return [list(model.theta)], list(operating_point(model))
 
+    return build
+
+
+@cache
+def _operating_function(model):
+    from symhyd.cache import cached_function, model_fingerprint
+
     # math, not numpy: a scalar call per point, without lambdify's numpy namespace (~0.15 s
     # once per process); its source kept on disk, so a warm process derives no Ω box.
-    return cached_function("operating_point", (model_fingerprint(model),), build)
+    return cached_function("operating_point", (model_fingerprint(model),), operating_build(model))
 
 
 def reference_point(
@@ -358,19 +363,10 @@ def reference_point(
     (1e-15); u_op: the driven input at ``opening``, the others 0.
     """
     model = card.model
-    theta = np.atleast_2d(np.asarray(theta, dtype=float))
-    k, n = len(theta), len(model.states)
-    f = _operating_function(model)
-    x_op = np.empty((k, n))
-    for i in range(k):
-        x_op[i] = np.broadcast_to(np.asarray(f(theta[i]), dtype=float), (n,))
-    sw = list(_switching_states(model))
-    if sw and opening:
-        sub = x_op[:, sw]
-        x_op[:, sw] = np.where(sub == 0.0, opening, sub)
-    u_op = np.zeros((k, len(model.inputs)))
-    u_op[:, card.driven_input_index] = opening
-    return x_op, u_op
+    return reference_rows(
+        theta, _operating_function(model), _switching_states(model), len(model.states),
+        len(model.inputs), card.driven_input_index, opening,
+    )  # fmt: skip
 
 
 @cache
@@ -394,19 +390,80 @@ def linear_rows(card, theta: np.ndarray):
     from symhyd.numeric.functions import linearization_function
 
     m = card.model
-    theta = np.atleast_2d(np.asarray(theta, dtype=float))
-    k, n, nu = len(theta), len(m.states), len(m.inputs)
-    f = symbolic_linearization(m)
-    if f is not None:
-        x_op, _ = reference_point(card, theta, opening=0.0)
-        u_op = np.zeros((k, nu))
-        A, B, _, _ = f.map(k)(theta.T)
-    else:
-        x_op, u_op = reference_point(card, theta)
-        A, B, _, _ = linearization_function(m).map(k)(x_op.T, u_op.T, theta.T)
-    A_all = np.array(A, dtype=float).reshape(n, k, n).transpose(1, 0, 2)
-    B_all = np.array(B, dtype=float).reshape(n, k, nu).transpose(1, 0, 2)
-    return A_all, B_all, x_op, u_op
+    symbolic = symbolic_linearization(m)
+    return linear_rows_of(
+        theta, symbolic=symbolic,
+        automatic=linearization_function(m) if symbolic is None else None,
+        operating=_operating_function(m), switching=_switching_states(m),
+        n_states=len(m.states), n_inputs=len(m.inputs), driven=card.driven_input_index,
+    )  # fmt: skip
+
+
+@cache
+def card_plan(card) -> CardPlan:
+    """The :class:`~symhyd.experiment.card_plan.CardPlan` of ``card``: what its compiled
+    experiment needs, as plain data (derived pieces from :mod:`symhyd.cache`)."""
+    from symhyd.cache import function_source, model_fingerprint
+    from symhyd.numeric.domain import margin_function, scale_function
+    from symhyd.numeric.functions import (
+        linearization_function,
+        output_matrix_function,
+        rhs_function,
+    )
+    from symhyd.numeric.problem import scaled_problem
+    from symhyd.numeric.rosenbrock.source import model_key
+    from symhyd.numeric.signals import Sine
+
+    m = card.model
+    problem = scaled_problem(m, Sine)
+    symbolic = symbolic_linearization(m)
+    names = list(m.output_names)
+    return CardPlan(
+        name=card.name,
+        parameter_names=tuple(m.parameter_names),
+        unity=tuple(card.unity_set()),
+        groups=tuple(g.parameter for g in experiment_groups(card)),
+        fit_output_names=tuple(card.fit_output_names),
+        amplitude=float(card.amplitude),
+        n_states=len(m.states),
+        n_inputs=len(m.inputs),
+        driven_input_index=int(card.driven_input_index),
+        library_key=model_key(m),
+        face_names=tuple(problem.face_names),
+        open_faces=tuple(bool(b) for b in problem.open_faces),
+        x0_source=x0_source(card),
+        operating_source=function_source(
+            "operating_point", (model_fingerprint(m),), operating_build(m)
+        ),
+        x_scale=scale_function(m),
+        margins=margin_function(m),
+        symbolic=symbolic,
+        automatic=linearization_function(m) if symbolic is None else None,
+        rhs=rhs_function(m),
+        output_matrix=output_matrix_function(m),
+        switching=tuple(_switching_states(m)),
+        output_rows=tuple(names.index(o) for o in card.fit_output_names),
+    )
+
+
+def x0_source(card) -> str:
+    """The source of the card's x(0)(θ) (:meth:`~symhyd.models.card.ModelCard.x0`: the same
+    ``math`` lambdify of :meth:`~symhyd.models.card.ModelCard.initial_state_exprs`), kept
+    on disk (:mod:`symhyd.cache`): keyed by the model and the card's declared x(0) (None:
+    derived from the model alone)."""
+    from symhyd.cache import function_source, model_fingerprint
+
+    m = card.model
+    declared = (
+        None
+        if card.initial_state is None
+        else sp.srepr(tuple(sp.sympify(e) for e in card.initial_state))
+    )
+
+    def build():
+        return list(m.theta), list(card.initial_state_exprs())
+
+    return function_source("initial_state", (model_fingerprint(m), declared), build)
 
 
 def linearization(card, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -162,21 +162,27 @@ def compiled_chunk(
 def _generic_chunk(pts, **options):
     """The points (D*, A*, P*, f*) through the generic experiment on the cylinder's card, as a
     :class:`~symhyd.paper.experiment.chunk.ChunkResult` (``x_escape`` not kept: NaN) and the
-    wall time [s] of each point."""
-    from symhyd.experiment.generic import experiment_groups
-    from symhyd.experiment.generic_points import compiled_points
-    from symhyd.models import get_card
-    from symhyd.numeric.problem import scaled_problem
-    from symhyd.numeric.signals import Sine
+    wall time [s] of each point.
+
+    The card's stored plan (:func:`~symhyd.experiment.card_plan.library_plan`) runs them
+    where it can, so that a warm worker builds no card and imports no sympy; the card's
+    own path (the same numbers) runs the rest.
+    """
+    from symhyd.experiment.card_plan import library_plan
+    from symhyd.experiment.plan_points import plan_points
     from symhyd.paper.experiment.chunk import ChunkResult
     from symhyd.paper.experiment.setup import MODEL
 
-    card = get_card(MODEL)
+    plan = library_plan(MODEL, _card_plan)
     # The paper's point is (D*, A*, P*): the card's groups in their order.
-    params = [g.parameter for g in experiment_groups(card)]
-    points = [(dict(zip(params, p[:3], strict=True)), p[3]) for p in pts]
-    a = compiled_points(card, points, options)
-    names = tuple(scaled_problem(card.model, Sine).face_names)
+    points = [(dict(zip(plan.groups, p[:3], strict=True)), p[3]) for p in pts]
+    a = plan_points(plan, points, options, _problem)
+    if a is None:
+        from symhyd.experiment.generic_points import compiled_points
+        from symhyd.models import get_card
+
+        a = compiled_points(get_card(MODEL), points, options)
+    names = plan.face_names
     face = np.array([names.index(r) if r else -1 for r in a.escape_reason], dtype=np.int_)
     return (
         ChunkResult(
@@ -184,7 +190,7 @@ def _generic_chunk(pts, **options):
             status=a.status,
             escape_time=a.escape_time,
             escape_face=face,
-            x_escape=np.full((len(pts), len(card.model.states)), np.nan),
+            x_escape=np.full((len(pts), plan.n_states), np.nan),
             fit=a.fit,
             n_fit=a.n_fit,
             steps=a.steps,
@@ -195,3 +201,22 @@ def _generic_chunk(pts, **options):
         ),
         a.wall_time,
     )
+
+
+def _card_plan():
+    from symhyd.experiment.generic import card_plan
+    from symhyd.models import get_card
+    from symhyd.paper.experiment.setup import MODEL
+
+    return card_plan(get_card(MODEL))
+
+
+def _problem():
+    # The scaled problem of the cylinder's card, for a library whose C source is not on
+    # disk yet.
+    from symhyd.models import get_card
+    from symhyd.numeric.problem import scaled_problem
+    from symhyd.numeric.signals import Sine
+    from symhyd.paper.experiment.setup import MODEL
+
+    return scaled_problem(get_card(MODEL).model, Sine)
