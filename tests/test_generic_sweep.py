@@ -401,3 +401,38 @@ def test_a_refined_grid_reuses_the_finished_points_by_value(msd_file, tmp_path, 
     sw = run_generic_sweep(f"{msd_file}:msd", {"c": np.linspace(0.1, 0.9, 9), "freq": [0.3]}, **kw)
     assert (sw.reused, sw.computed) == (4, 5)
     assert sw.exists[:, 0].tolist() == exists
+
+
+def test_a_warm_worker_runs_a_users_chunk_on_the_stored_plan(msd_file, tmp_path):
+    """The sweep's parent stores the card's plan (store_plan); a worker given its key runs
+    a compiled chunk of the user's file without building the card or importing sympy, and
+    gets the card's numbers exactly."""
+    import subprocess
+    import sys
+
+    from symhyd.experiment.chunks import CardPoints, run_chunk
+    from symhyd.experiment.generic import store_plan
+    from symhyd.models import get_card
+
+    spec = f"{msd_file}:msd"
+    key = store_plan(get_card(spec))
+    axes = ("c", "freq")
+    tasks = [(0, 0.05, 1 / (2 * math.pi)), (1, 1.0, 0.1)]
+    options = {"method": "rosenbrock", "periods": PERIODS}
+    ref = run_chunk(CardPoints(spec, axes), options, tasks)  # the card's own path
+    assert not ref.exists[0] and ref.exists[1]  # an escape at resonance, a stay
+    code = (
+        "import sys\n"
+        "from symhyd.experiment.chunks import CardPoints, run_chunk\n"
+        f"r = run_chunk(CardPoints({spec!r}, {axes!r}, plan_key={key!r}), {options!r}, {tasks!r})\n"
+        "print([m for m in ('sympy',) if m in sys.modules])\n"
+        "print(repr([r.exists.tolist(), r.escape_time.tolist(), r.escape_reason.tolist(),"
+        " r.fit_q.tolist(), r.fit_v.tolist(), r.steps.tolist()]))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path
+    ).stdout.splitlines()
+    assert out[-2] == "[]"
+    want = [ref.exists.tolist(), ref.escape_time.tolist(), ref.escape_reason.tolist(),
+            ref.fit_q.tolist(), ref.fit_v.tolist(), ref.steps.tolist()]  # fmt: skip
+    assert out[-1] == repr(want)

@@ -26,7 +26,14 @@ import numpy as np
 
 from symhyd.errors import ParameterError
 
-__all__ = ["ONE_SIDED", "CardPlan", "library_plan", "linear_rows_of", "reference_rows"]
+__all__ = [
+    "ONE_SIDED",
+    "CardPlan",
+    "library_plan",
+    "linear_rows_of",
+    "reference_rows",
+    "stored_plan",
+]
 
 #: The one-sided opening of a switching state where the AD linearization is taken.
 ONE_SIDED = 1e-15
@@ -86,6 +93,8 @@ class CardPlan:
         The experiment's group parameters, in parameter order.
     fit_output_names : tuple of str
         The outputs FIT compares.
+    fit_variables : tuple of str
+        The data variable of each (``fit_s``, ...).
     amplitude : float
         The driven input's scaled amplitude A_u*.
     n_states, n_inputs, driven_input_index : int
@@ -112,6 +121,7 @@ class CardPlan:
     unity: tuple
     groups: tuple
     fit_output_names: tuple
+    fit_variables: tuple
     amplitude: float
     n_states: int
     n_inputs: int
@@ -199,17 +209,26 @@ def _function(src: str, kind: str):
     return function_of_source(src, kind)
 
 
-_LIBRARY_PLANS: dict[str, CardPlan] = {}
+_STORED: dict[tuple, CardPlan] = {}
 
 
-def library_plan(name: str, build) -> CardPlan:
-    """The plan of the library card ``name``, from the disk cache when a process stored it
-    before (:mod:`symhyd.cache`'s keys hold the code's hash, so a library card's plan is
-    fresh by name): then no card is built and no sympy imported. ``build()`` makes it on a
-    miss (:func:`symhyd.experiment.generic.card_plan` of the card)."""
-    plan = _LIBRARY_PLANS.get(name)
+def stored_plan(parts: tuple, build) -> CardPlan:
+    """The plan stored on disk under ``parts`` (:mod:`symhyd.cache`), or ``build()``'s.
+
+    ``("library", name)`` keys a library card by name (the cache key holds the code's
+    hash, so it is fresh); ``("card", digest)`` a card by its content
+    (:func:`symhyd.experiment.generic.store_plan`, which the parent of a sweep calls so
+    that its workers find it). Either way a hit builds no card and imports no sympy.
+    """
+    plan = _STORED.get(parts)
     if plan is None:
         from symhyd.cache import cached
 
-        plan = _LIBRARY_PLANS[name] = cached("card_plan", ("library", name), build)
+        plan = _STORED[parts] = cached("card_plan", parts, build)
     return plan
+
+
+def library_plan(name: str, build) -> CardPlan:
+    """The plan of the library card ``name`` (:func:`stored_plan`); ``build()`` makes it on
+    a miss (:func:`symhyd.experiment.generic.card_plan` of the card)."""
+    return stored_plan(("library", name), build)

@@ -174,6 +174,10 @@ class CardPoints:
         ``reduce(card, zero) -> card`` for groups at 0.
     dims : tuple of str, optional
         The records' name of each axis (default ``axes``; the paper's ``Dstar`` for ``D``).
+    plan_key : str, optional
+        The key of the card's stored plan (:func:`symhyd.experiment.generic.store_plan`,
+        called by the sweep's parent): a warm worker then runs the compiled chunks on it
+        without building the card (no sympy import).
     """
 
     target: object
@@ -181,25 +185,50 @@ class CardPoints:
     held: Mapping = field(default_factory=dict)
     reduce: Callable | None = None
     dims: tuple | None = None
+    plan_key: str = ""
+
+    def _plan(self):
+        from symhyd.experiment.card_plan import stored_plan
+
+        def build():
+            from symhyd.experiment.generic import card_plan
+
+            return card_plan(_card(self.target))
+
+        return stored_plan(("card", self.plan_key), build)
+
+    def _problem(self):
+        from symhyd.numeric.problem import scaled_problem
+        from symhyd.numeric.signals import Sine
+
+        return scaled_problem(_card(self.target).model, Sine)
 
     @property
     def layout(self) -> RecordLayout:
-        from symhyd.experiment.generic_results import layout_of
+        from symhyd.experiment.generic_results import layout_of, layout_of_variables
 
-        return layout_of(_card(self.target), tuple(self.dims or self.axes))
+        axes = tuple(self.dims or self.axes)
+        if self.plan_key:
+            return layout_of_variables(self._plan().fit_variables, axes)
+        return layout_of(_card(self.target), axes)
 
     def run(self, coords: Mapping[str, np.ndarray], options: dict) -> ChunkArrays:
-        from symhyd.experiment.generic_points import compiled_points, python_points
-
-        card = _card(self.target)
         cols = [coords[d].tolist() for d in (self.dims or self.axes)]
         points = []
         for values in zip(*cols, strict=True):
             vals = dict(zip(self.axes, values, strict=True))
             f = vals.pop(FREQ)
             points.append(({**self.held, **vals}, f))
-        run = compiled_points if options.get("method") == "rosenbrock" else python_points
-        r = run(card, points, options, self.reduce)
+        r = None
+        if self.plan_key and options.get("method") == "rosenbrock":
+            from symhyd.experiment.plan_points import plan_points
+
+            r = plan_points(self._plan(), points, options, self._problem)
+        if r is None:
+            from symhyd.experiment.generic_points import compiled_points, python_points
+
+            run = compiled_points if options.get("method") == "rosenbrock" else python_points
+            r = run(_card(self.target), points, options, self.reduce)
         return ChunkArrays(
             r.exists, r.escape_time, r.escape_reason, r.fit, r.steps, r.rhs_evals, r.wall_time
         )

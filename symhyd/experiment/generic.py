@@ -43,6 +43,7 @@ __all__ = [
     "ONE_SIDED",
     "Group",
     "card_plan",
+    "store_plan",
     "experiment_groups",
     "default_group_values",
     "group_of",
@@ -424,6 +425,7 @@ def card_plan(card) -> CardPlan:
         unity=tuple(card.unity_set()),
         groups=tuple(g.parameter for g in experiment_groups(card)),
         fit_output_names=tuple(card.fit_output_names),
+        fit_variables=tuple(card.fit_variable(k) for k in card.fit_output_names),
         amplitude=float(card.amplitude),
         n_states=len(m.states),
         n_inputs=len(m.inputs),
@@ -446,6 +448,31 @@ def card_plan(card) -> CardPlan:
     )
 
 
+def store_plan(card) -> str:
+    """Store ``card``'s :func:`card_plan` on disk and return its key, a digest of what the
+    plan depends on (the model's declaration, the card's x(0), unity set, driven input,
+    amplitude and FIT outputs): a process given the key gets the plan without the card
+    (:func:`symhyd.experiment.card_plan.stored_plan`)."""
+    import hashlib
+
+    from symhyd.cache import model_fingerprint
+    from symhyd.experiment.card_plan import stored_plan
+
+    declared = None if card.initial_state is None else _srepr(card.initial_state)
+    parts = (
+        model_fingerprint(card.model), declared, tuple(card.unity_set()), card.name,
+        card.driven_input_index, repr(float(card.amplitude)), tuple(card.fit_output_names),
+        tuple(card.fit_variable(k) for k in card.fit_output_names),
+    )  # fmt: skip
+    digest = hashlib.sha256(repr(parts).encode()).hexdigest()
+    stored_plan(("card", digest), lambda: card_plan(card))
+    return digest
+
+
+def _srepr(exprs) -> str:
+    return sp.srepr(tuple(sp.sympify(e) for e in exprs))
+
+
 def x0_source(card) -> str:
     """The source of the card's x(0)(θ) (:meth:`~symhyd.models.card.ModelCard.x0`: the same
     ``math`` lambdify of :meth:`~symhyd.models.card.ModelCard.initial_state_exprs`), kept
@@ -454,11 +481,7 @@ def x0_source(card) -> str:
     from symhyd.cache import function_source, model_fingerprint
 
     m = card.model
-    declared = (
-        None
-        if card.initial_state is None
-        else sp.srepr(tuple(sp.sympify(e) for e in card.initial_state))
-    )
+    declared = None if card.initial_state is None else _srepr(card.initial_state)
 
     def build():
         return list(m.theta), list(card.initial_state_exprs())

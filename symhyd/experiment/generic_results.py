@@ -51,7 +51,12 @@ def layout_of(card, axes: tuple[str, ...]) -> RecordLayout:
     >>> layout_of(get_card("cylinder"), ("D", "freq")).names[:3]
     ('exists', 'escape_time', 'escape_reason')
     """
-    fits = tuple((v, "float", math.nan) for v in fit_variables(card))
+    return layout_of_variables(fit_variables(card), axes)
+
+
+def layout_of_variables(fit_variables: tuple[str, ...], axes: tuple[str, ...]) -> RecordLayout:
+    """:func:`layout_of` from the FIT outputs' data variables (no card needed)."""
+    fits = tuple((v, "float", math.nan) for v in fit_variables)
     diag = tuple(
         (k, "int" if isinstance(f, int) else "float", f) for k, (f, _, _) in DIAGNOSTICS.items()
     )

@@ -86,6 +86,16 @@ def _card_and_spec(model):
     return card, _library_name(card)
 
 
+def _plan_key(card, options: dict) -> str:
+    # The card's plan stored for the workers (a compiled sweep of a one-input model);
+    # "" leaves them to build the card.
+    if options.get("method") != "rosenbrock" or len(card.model.inputs) != 1:
+        return ""
+    from symhyd.experiment.generic import store_plan
+
+    return store_plan(card)
+
+
 def _library_name(card) -> str:
     from symhyd.models import get_card, names
 
@@ -291,7 +301,7 @@ def run_generic_sweep(
     }
     with lock:
         return _sweep(
-            CardPoints(target, tuple(norm), held, reduce),
+            CardPoints(target, tuple(norm), held, reduce, plan_key=_plan_key(card, options)),
             norm,
             meta,
             options,
