@@ -33,6 +33,7 @@ __all__ = [
     "linear_rows_of",
     "reference_rows",
     "stored_plan",
+    "theta_special",
 ]
 
 #: The one-sided opening of a switching state where the AD linearization is taken.
@@ -75,6 +76,17 @@ def reference_rows(theta, operating, switching, n_states, n_inputs, driven, open
     if opening:
         u_op[:, driven] = opening
     return x_op, u_op
+
+
+def theta_special(name: str, names, unity, values) -> np.ndarray:
+    """θ_special in the order ``names``: 1 for the ``unity`` parameters, ``values[n]`` (a
+    group's value, keyed by parameter name) for the others; names not in ``names`` are
+    ignored. ``name``: the model's, for the error."""
+    unity = set(unity)
+    missing = [n for n in names if n not in unity and n not in values]
+    if missing:
+        raise ParameterError(f"model {name!r}: no value for group(s) of {missing}")
+    return np.array([1.0 if n in unity else float(values[n]) for n in names], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -152,20 +164,13 @@ class CardPlan:
 
     def theta_of(self, values) -> np.ndarray:
         """θ_special in parameter order: 1 for unity, the group value otherwise."""
-        unity = set(self.unity)
-        names = self.parameter_names
-        missing = [n for n in names if n not in unity and n not in values]
-        if missing:
-            raise ParameterError(f"model {self.name!r}: no value for group(s) of {missing}")
-        return np.array([1.0 if n in unity else float(values[n]) for n in names], dtype=float)
+        return theta_special(self.name, self.parameter_names, self.unity, values)
 
     def inside(self, m: np.ndarray) -> np.ndarray:
         """Row-wise inside test of margins (N, f)."""
-        m = np.atleast_2d(m)
-        ok = np.ones(len(m), dtype=bool)
-        for k, is_open in enumerate(self.open_faces):
-            ok &= (m[:, k] > 0) if is_open else (m[:, k] >= 0)
-        return ok
+        from symhyd.numeric.defaults import inside_margins
+
+        return inside_margins(m, self.open_faces)
 
     def library(self, general: bool = False, problem_factory=None):
         """The compiled Rosenbrock library, specialised to θ_special (``general``: nothing

@@ -37,7 +37,13 @@ import numpy as np
 import sympy as sp
 
 from symhyd.errors import ParameterError
-from symhyd.experiment.card_plan import ONE_SIDED, CardPlan, linear_rows_of, reference_rows
+from symhyd.experiment.card_plan import (
+    ONE_SIDED,
+    CardPlan,
+    linear_rows_of,
+    reference_rows,
+    theta_special,
+)
 
 __all__ = [
     "ONE_SIDED",
@@ -304,12 +310,7 @@ def card_limit(card, zero: tuple[str, ...]):
 def theta_of(card, values: Mapping[str, float]) -> np.ndarray:
     """θ_special in ``card``'s parameter order: 1 for unity, the group value otherwise
     (values keyed by parameter name; names the model lacks are ignored)."""
-    unity = set(card.unity_set())
-    names = card.model.parameter_names
-    missing = [n for n in names if n not in unity and n not in values]
-    if missing:
-        raise ParameterError(f"model {card.name!r}: no value for group(s) of {missing}")
-    return np.array([1.0 if n in unity else float(values[n]) for n in names], dtype=float)
+    return theta_special(card.name, card.model.parameter_names, card.unity_set(), values)
 
 
 @cache
@@ -405,6 +406,7 @@ def card_plan(card) -> CardPlan:
     """The :class:`~symhyd.experiment.card_plan.CardPlan` of ``card``: what its compiled
     experiment needs, as plain data (derived pieces from :mod:`symhyd.cache`)."""
     from symhyd.cache import function_source, model_fingerprint
+    from symhyd.experiment.generic_results import fit_variables
     from symhyd.numeric.domain import margin_function, scale_function
     from symhyd.numeric.functions import (
         linearization_function,
@@ -425,7 +427,7 @@ def card_plan(card) -> CardPlan:
         unity=tuple(card.unity_set()),
         groups=tuple(g.parameter for g in experiment_groups(card)),
         fit_output_names=tuple(card.fit_output_names),
-        fit_variables=tuple(card.fit_variable(k) for k in card.fit_output_names),
+        fit_variables=fit_variables(card),
         amplitude=float(card.amplitude),
         n_states=len(m.states),
         n_inputs=len(m.inputs),
@@ -457,12 +459,13 @@ def store_plan(card) -> str:
 
     from symhyd.cache import model_fingerprint
     from symhyd.experiment.card_plan import stored_plan
+    from symhyd.experiment.generic_results import fit_variables
 
     declared = None if card.initial_state is None else _srepr(card.initial_state)
     parts = (
         model_fingerprint(card.model), declared, tuple(card.unity_set()), card.name,
         card.driven_input_index, repr(float(card.amplitude)), tuple(card.fit_output_names),
-        tuple(card.fit_variable(k) for k in card.fit_output_names),
+        fit_variables(card),
     )  # fmt: skip
     digest = hashlib.sha256(repr(parts).encode()).hexdigest()
     stored_plan(("card", digest), lambda: card_plan(card))

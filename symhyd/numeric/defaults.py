@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from symhyd.errors import ParameterError
 
 __all__ = [
@@ -65,6 +67,22 @@ def boundary_eps(boundary: str, tol: float) -> float:
             f"boundary = {boundary!r} is not known: allowed {list(BOUNDARY_CONVENTIONS)}"
         )
     return tol if boundary == "closed" else -tol
+
+
+def inside_margins(m, open_faces) -> np.ndarray:
+    """Row-wise inside test of margins ``m`` (N, f): > 0 on the open faces, >= 0 on the
+    others.
+
+    Examples
+    --------
+    >>> inside_margins([[1.0, 0.0], [0.0, 1.0]], (False, True)).tolist()  # 0 on an open face
+    [False, True]
+    """
+    m = np.atleast_2d(m)
+    ok = np.ones(len(m), dtype=bool)
+    for k, is_open in enumerate(open_faces):
+        ok &= (m[:, k] > 0) if is_open else (m[:, k] >= 0)
+    return ok
 
 
 def error_control_for(method: str, atol, error_control) -> tuple[str, float]:

@@ -236,11 +236,9 @@ class ScaledProblem:
 
     def inside_numpy(self, m: np.ndarray) -> np.ndarray:
         """Row-wise inside test of margins (N, f)."""
-        m = np.atleast_2d(m)
-        ok = np.ones(len(m), dtype=bool)
-        for k, is_open in enumerate(self.open_faces):
-            ok &= (m[:, k] > 0) if is_open else (m[:, k] >= 0)
-        return ok
+        from symhyd.numeric.defaults import inside_margins
+
+        return inside_margins(m, self.open_faces)
 
 
 _BY_IDENTITY: dict = {}
