@@ -247,9 +247,40 @@ static inline __attribute__((always_inline)) void stage_input(const step_io* s, 
   else u_eval(s->c, s->tau + RALPHA[st] * s->h, us[st]);
 }
 
+#ifdef ROS_RHS_V4
+/* Lane l of a vector of the nl lanes' values (lanes past nl repeat lane 0). */
+#define LANE(nl, l) ((l) < (nl) ? (l) : 0)
+
+/* The stage's right-hand sides of the nl lanes in one call of the model's function on
+   four lanes (symhyd.numeric.rosenbrock.lanes: each lane's numbers those of rhs_u);
+   pv: the lanes' parameter vectors, entry by entry. */
+static inline __attribute__((always_inline)) void rhs_lanes(const int nl, const step_io* s,
+                                                           const v4d* pv, double y[][NZ],
+                                                           double us[][NS][NU_ROOM], int st,
+                                                           double dy[][NZ]) {
+  v4d zv[NZ], uv[NU_ROOM], fv[NZ];
+  for (int i = 0; i < NZ; i++)
+    zv[i] = (v4d){y[0][i], y[LANE(nl, 1)][i], y[LANE(nl, 2)][i], y[LANE(nl, 3)][i]};
+  for (int j = 0; j < NU_ROOM; j++)
+    uv[j] = (v4d){us[0][st][j], us[LANE(nl, 1)][st][j], us[LANE(nl, 2)][st][j],
+                  us[LANE(nl, 3)][st][j]};
+  ROS_RHS_V4(zv, uv, pv, fv);
+  for (int l = 0; l < nl; l++) {
+    s[l].c->nfev++;
+    for (int i = 0; i < NZ; i++) dy[l][i] = fv[i][l];
+  }
+}
+#endif
+
 static inline __attribute__((always_inline)) int ros_stages(const int nl, const step_io* s,
                                                            double EinvT[][NZ][NZ]) {
   double y[NL_MAX][NZ], dy[NL_MAX][NZ], hi[NL_MAX];
+#ifdef ROS_RHS_V4
+  v4d pv[NP];
+  for (int j = 0; j < NP; j++)
+    pv[j] = (v4d){s[0].c->p[j], s[LANE(nl, 1)].c->p[j], s[LANE(nl, 2)].c->p[j],
+                  s[LANE(nl, 3)].c->p[j]};
+#endif
   /* The inputs at every stage's time first: they do not depend on the stages, so the
      signal (a sin) is evaluated off their chain; a node repeated in the tableau (the
      stiffly accurate stages at alpha = 1) reuses its value. */
@@ -270,15 +301,22 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
   for (int st = 0; st < NS; st++) {
     for (int l = 0; l < nl; l++) {
       double(*k)[NZ] = s[l].k;
-      memcpy(y[l], s[l].z, sizeof y[l]);
-      for (int j = 0; j < st; j++)
-        for (int i = 0; i < NZ; i++) y[l][i] += RA[st][j] * k[j][i];
+      for (int i = 0; i < NZ; i++) {
+        double a = s[l].z[i];
+        for (int j = 0; j < st; j++) a += RA[st][j] * k[j][i];
+        y[l][i] = a;
+      }
       if (st == 0) memcpy(dy[l], s[l].f0, sizeof dy[l]);
+#ifndef ROS_RHS_V4
       else if (fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
+#endif
       /* A step alone: the next stage's input after this stage's evaluation, so that
          its sin runs beside this stage's chain instead of ahead of all stages. */
       if (nl == 1 && st + 1 < NS) stage_input(&s[l], st + 1, us[l]);
     }
+#ifdef ROS_RHS_V4
+    if (st > 0) rhs_lanes(nl, s, pv, y, us, st, dy);
+#endif
     for (int l = 0; l < nl; l++) {
       double(*k)[NZ] = s[l].k;
       const double h = s[l].h, *ft = s[l].ft;
@@ -655,11 +693,12 @@ static int run_after(run_t* r, int rc) {
     r->hacc = r->h;
     r->erracc = fmax(1.0e-2, err);
     r->perracc = r->erracc > err ? r->perr_floor : perr; /* erracc > err: erracc = 1e-2 */
-    for (int mq = 0; mq < NQ; mq++) {
-      for (int i = 0; i < NZ; i++) q[mq][i] = 0.0;
-      for (int j = 0; j < NS; j++)
-        for (int i = 0; i < NZ; i++) q[mq][i] += RH[mq][j] * k[j][i];
-    }
+    for (int mq = 0; mq < NQ; mq++)
+      for (int i = 0; i < NZ; i++) {
+        double a = 0.0;
+        for (int j = 0; j < NS; j++) a += RH[mq][j] * k[j][i];
+        q[mq][i] = a;
+      }
     double tau_new = r->last ? r->tend : (r->at_break ? r->tstop : r->tau + r->h);
     margins(c, zn, m);
     if (!inside(m)) {

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 
+from symhyd.numeric.rosenbrock.lanes import LANE_PRELUDE, lane_function
 from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS, tableau_source
 
 __all__ = [
@@ -27,6 +28,7 @@ __all__ = [
     "library_source",
     "library_source_for",
     "model_functions",
+    "model_block",
     "model_key",
 ]
 
@@ -195,14 +197,47 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
     )
     for f in (mf.rhs_u, mf.input, mf.jac, mf.margins):
         cg.add(f)
+    code = cg.dump()
+    lanes = _rhs_on_lanes(mf, code)
+    return (
+        model_block(code, lanes)
+        + _header(mf, tableau, _generator_size(problem.signal_cls))
+        + (_LANES_ON.format(f"{PREFIX}_rhs_u_v4") if lanes else "")
+        + driver_source()
+    )
+
+
+# The lane function where the CPU has 4-double vectors (AVX: any -march=native build on a
+# CPU of the last decade). Without them (the portable build's SSE2) GCC splits each
+# vector operation and the masks lane by lane: 1.3x slower on the 40 bench points than the
+# scalar function, so that build keeps it (the same numbers either way).
+_LANES_ON = "#if defined(__AVX__)\n#define ROS_RHS_V4 {}\n#endif\n"
+
+
+def model_block(code: str, lanes: str | None = None) -> str:
+    """casadi's generated ``code`` (and a lane function of it, ``lanes``) as the library
+    compiles it: the prelude, the stage functions inlined, -freciprocal-math."""
     return (
         _PRELUDE
         + '#pragma GCC push_options\n#pragma GCC optimize ("reciprocal-math")\n'
-        + _inline_stage_functions(cg.dump())
+        + _inline_stage_functions(code)
+        + (LANE_PRELUDE + lanes if lanes else "")
         + "#pragma GCC pop_options\n"
-        + _header(mf, tableau, _generator_size(problem.signal_cls))
-        + driver_source()
     )
+
+
+def _rhs_on_lanes(mf: ModelFunctions, code: str) -> str | None:
+    """rhs_u on four lanes (:func:`~symhyd.numeric.rosenbrock.lanes.lane_function`),
+    or None (the driver then calls the scalar rhs_u lane by lane).
+
+    Inside the model code's pragma, so that its divisions are compiled as the scalar
+    function's are: each lane then gives the scalar function's numbers, bit for bit
+    (``tests/test_chunk.py`` compares one lane with four)."""
+    f = mf.rhs_u
+    dense = all(f.sparsity_in(k).is_dense() for k in range(f.n_in()))
+    if not (dense and all(f.sparsity_out(k).is_dense() for k in range(f.n_out()))):
+        return None
+    return lane_function(code, f"{PREFIX}_rhs_u", f"{PREFIX}_rhs_u_v4", f.n_in(), f.n_out())
 
 
 # The model code (only) is compiled with -freciprocal-math: the model divides by the
