@@ -51,6 +51,8 @@ def _function():
         ca.if_else(a >= c, a != b, a == c),
         # conditions that are not 0/1: any nonzero (NaN too) is true
         ca.if_else(c, a, b) + ca.logic_and(a, p[1]) + ca.logic_or(b, c) + ca.logic_not(p[0]),
+        # what casadi's AD writes for a Jacobian (numbers as operands: (2.*a))
+        *ca.vertsplit(ca.vec(ca.densify(ca.jacobian(ca.vertcat(a * a, ca.sin(b) * c), x)))),
     ]
     return ca.Function("f", [x, p], [ca.vertcat(*outs)])
 

@@ -247,6 +247,15 @@ static inline __attribute__((always_inline)) void stage_input(const step_io* s, 
   else u_eval(s->c, s->tau + RALPHA[st] * s->h, us[st]);
 }
 
+/* The stages of nl lanes call the model's function on four lanes (rhs_lanes) where the
+   library has one; a step alone calls the scalar one (1-2% faster there, the same
+   numbers). */
+#ifdef ROS_RHS_V4
+#define LANES_V4(nl) ((nl) > 1)
+#else
+#define LANES_V4(nl) 0
+#endif
+
 #ifdef ROS_RHS_V4
 /* Lane l of a vector of the nl lanes' values (lanes past nl repeat lane 0). */
 #define LANE(nl, l) ((l) < (nl) ? (l) : 0)
@@ -277,9 +286,10 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
   double y[NL_MAX][NZ], dy[NL_MAX][NZ], hi[NL_MAX];
 #ifdef ROS_RHS_V4
   v4d pv[NP];
-  for (int j = 0; j < NP; j++)
-    pv[j] = (v4d){s[0].c->p[j], s[LANE(nl, 1)].c->p[j], s[LANE(nl, 2)].c->p[j],
-                  s[LANE(nl, 3)].c->p[j]};
+  if (LANES_V4(nl))
+    for (int j = 0; j < NP; j++)
+      pv[j] = (v4d){s[0].c->p[j], s[LANE(nl, 1)].c->p[j], s[LANE(nl, 2)].c->p[j],
+                    s[LANE(nl, 3)].c->p[j]};
 #endif
   /* The inputs at every stage's time first: they do not depend on the stages, so the
      signal (a sin) is evaluated off their chain; a node repeated in the tableau (the
@@ -307,15 +317,13 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
         y[l][i] = a;
       }
       if (st == 0) memcpy(dy[l], s[l].f0, sizeof dy[l]);
-#ifndef ROS_RHS_V4
-      else if (fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
-#endif
+      else if (!LANES_V4(nl) && fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
       /* A step alone: the next stage's input after this stage's evaluation, so that
          its sin runs beside this stage's chain instead of ahead of all stages. */
       if (nl == 1 && st + 1 < NS) stage_input(&s[l], st + 1, us[l]);
     }
 #ifdef ROS_RHS_V4
-    if (st > 0) rhs_lanes(nl, s, pv, y, us, st, dy);
+    if (LANES_V4(nl) && st > 0) rhs_lanes(nl, s, pv, y, us, st, dy);
 #endif
     for (int l = 0; l < nl; l++) {
       double(*k)[NZ] = s[l].k;

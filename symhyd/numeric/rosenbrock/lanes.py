@@ -53,18 +53,19 @@ typedef long long ros_v4b __attribute__((vector_size(32), may_alias));
 
 _V = r"a\d+"
 _NUM = r"[-+]?(?:\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?)"
-_BIN = re.compile(rf"^({_V})=\(({_V})([-+*/])({_V})\);$")
-_CMP = re.compile(rf"^({_V})=\(({_V})(<=|>=|==|!=|<|>)({_V})\);$")
-_LOGIC = re.compile(rf"^({_V})=\(({_V})(&&|\|\|)({_V})\);$")
-_NOT = re.compile(rf"^({_V})=\(!({_V})\);$")
+_O = rf"(?:{_V}|{_NUM})"  # an operand: a variable or a number
+_BIN = re.compile(rf"^({_V})=\(({_O})([-+*/])({_O})\);$")
+_CMP = re.compile(rf"^({_V})=\(({_O})(<=|>=|==|!=|<|>)({_O})\);$")
+_LOGIC = re.compile(rf"^({_V})=\(({_O})(&&|\|\|)({_O})\);$")
+_NOT = re.compile(rf"^({_V})=\(!({_O})\);$")
 _NEG = re.compile(rf"^({_V})=\(-({_V})\);$")
-_SEL = re.compile(rf"^({_V})=\(({_V})\?({_V}):({_V}|0)\);$")
+_SEL = re.compile(rf"^({_V})=\(({_O})\?({_O}):({_O})\);$")
 _CONST = re.compile(rf"^({_V})=({_NUM});$")
 _COPY = re.compile(rf"^({_V})=({_V});$")
 _ARG = re.compile(rf"^({_V})=arg\[(\d+)\]\? arg\[\2\]\[(\d+)\] : 0;$")
 _RES = re.compile(rf"^if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]=({_V});$")
-_CALL1 = re.compile(rf"^({_V})=([A-Za-z_]\w*)\(({_V})\);$")
-_CALL2 = re.compile(rf"^({_V})=([A-Za-z_]\w*)\(({_V}),({_V})\);$")
+_CALL1 = re.compile(rf"^({_V})=([A-Za-z_]\w*)\(({_O})\);$")
+_CALL2 = re.compile(rf"^({_V})=([A-Za-z_]\w*)\(({_O}),({_O})\);$")
 _DECL = re.compile(rf"^casadi_real {_V}(?:, {_V})*;$")
 
 _SPECIAL2 = {
@@ -73,6 +74,11 @@ _SPECIAL2 = {
     "fmax": "ROS_FMAX",
     "fmin": "ROS_FMIN",
 }
+
+
+def _o(x: str) -> str:
+    """An operand on four lanes: a number broadcast, a variable as it is."""
+    return x if re.fullmatch(_V, x) else f"ROS_BC({x})"
 
 
 def _function_body(code: str, name: str) -> list[str] | None:
@@ -99,30 +105,28 @@ def _statement(s: str) -> str | None:
         return f"r{m[1]}[{m[2]}]={m[3]};"
     if m := _CONST.match(s):
         return f"{m[1]}=ROS_BC({m[2]});"
-    if m := _COPY.match(s):
+    if _COPY.match(s) or _NEG.match(s):
         return s
     if m := _BIN.match(s):
-        return s
-    if m := _NEG.match(s):
-        return s
+        return f"{m[1]}=({_o(m[2])}{m[3]}{_o(m[4])});"
     if m := _CMP.match(s):
-        return f"{m[1]}=ROS_B2D({m[2]}{m[3]}{m[4]});"
+        return f"{m[1]}=ROS_B2D({_o(m[2])}{m[3]}{_o(m[4])});"
     if m := _LOGIC.match(s):
         op = "&" if m[3] == "&&" else "|"
-        return f"{m[1]}=ROS_B2D(ROS_NZ({m[2]}){op}ROS_NZ({m[4]}));"
+        return f"{m[1]}=ROS_B2D(ROS_NZ({_o(m[2])}){op}ROS_NZ({_o(m[4])}));"
     if m := _NOT.match(s):
-        return f"{m[1]}=ROS_B2D({m[2]}==ROS_BC(0.0));"
+        return f"{m[1]}=ROS_B2D({_o(m[2])}==ROS_BC(0.0));"
     if m := _SEL.match(s):
-        other = "ROS_BC(0.0)" if m[4] == "0" else m[4]
-        return f"{m[1]}=ROS_SEL(ROS_NZ({m[2]}),{m[3]},{other});"
+        return f"{m[1]}=ROS_SEL(ROS_NZ({_o(m[2])}),{_o(m[3])},{_o(m[4])});"
     if m := _CALL1.match(s):
         if m[2] == "sqrt":
-            return f"{m[1]}=ROS_SQRT({m[3]});"
-        return f"{m[1]}=ROS_MAP1({m[2]},{m[3]});"
+            return f"{m[1]}=ROS_SQRT({_o(m[3])});"
+        return f"{m[1]}=ROS_MAP1({m[2]},{_o(m[3])});"
     if m := _CALL2.match(s):
-        if m[2] in _SPECIAL2:
-            return f"{m[1]}={_SPECIAL2[m[2]]}({m[3]},{m[4]});"
-        return f"{m[1]}=ROS_MAP2({m[2]},{m[3]},{m[4]});"
+        fn = _SPECIAL2.get(m[2])
+        if fn:
+            return f"{m[1]}={fn}({_o(m[3])},{_o(m[4])});"
+        return f"{m[1]}=ROS_MAP2({m[2]},{_o(m[3])},{_o(m[4])});"
     return None
 
 

@@ -198,11 +198,11 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
     for f in (mf.rhs_u, mf.input, mf.jac, mf.margins):
         cg.add(f)
     code = cg.dump()
-    lanes = _rhs_on_lanes(mf, code)
+    lanes = _on_lanes(mf, code)
     return (
         model_block(code, lanes)
         + _header(mf, tableau, _generator_size(problem.signal_cls))
-        + (_LANES_ON.format(f"{PREFIX}_rhs_u_v4") if lanes else "")
+        + (_LANES_ON if lanes else "")
         + driver_source()
     )
 
@@ -211,7 +211,7 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
 # CPU of the last decade). Without them (the portable build's SSE2) GCC splits each
 # vector operation and the masks lane by lane: 1.3x slower on the 40 bench points than the
 # scalar function, so that build keeps it (the same numbers either way).
-_LANES_ON = "#if defined(__AVX__)\n#define ROS_RHS_V4 {}\n#endif\n"
+_LANES_ON = f"#if defined(__AVX__)\n#define ROS_RHS_V4 {PREFIX}_rhs_u_v4\n#endif\n"
 
 
 def model_block(code: str, lanes: str | None = None) -> str:
@@ -226,18 +226,29 @@ def model_block(code: str, lanes: str | None = None) -> str:
     )
 
 
-def _rhs_on_lanes(mf: ModelFunctions, code: str) -> str | None:
-    """rhs_u on four lanes (:func:`~symhyd.numeric.rosenbrock.lanes.lane_function`),
-    or None (the driver then calls the scalar rhs_u lane by lane).
+def _on_lanes(mf: ModelFunctions, code: str) -> str | None:
+    """rhs_u on four lanes (:func:`~symhyd.numeric.rosenbrock.lanes.lane_function`), or
+    None (the driver then calls the scalar function lane by lane).
 
     Inside the model code's pragma, so that its divisions are compiled as the scalar
     function's are: each lane then gives the scalar function's numbers, bit for bit
-    (``tests/test_chunk.py`` compares one lane with four)."""
-    f = mf.rhs_u
-    dense = all(f.sparsity_in(k).is_dense() for k in range(f.n_in()))
-    if not (dense and all(f.sparsity_out(k).is_dense() for k in range(f.n_out()))):
-        return None
-    return lane_function(code, f"{PREFIX}_rhs_u", f"{PREFIX}_rhs_u_v4", f.n_in(), f.n_out())
+    (``tests/test_chunk.py`` compares one lane with four). The Jacobian stays scalar:
+    on lanes GCC shares its reciprocals differently (-freciprocal-math is GCC's choice),
+    so its lanes differed from the scalar function in the last bits; without the pragma
+    they agree, and the chunk was 4% faster, but a step alone 2.5% slower and every
+    result different in the last bits."""
+    out = []
+    for f in (mf.rhs_u,):
+        sparsities = [f.sparsity_in(k) for k in range(f.n_in())]
+        sparsities += [f.sparsity_out(k) for k in range(f.n_out())]
+        if not all(sp.is_dense() for sp in sparsities):
+            return None
+        name = f.name()
+        text = lane_function(code, name, f"{name}_v4", f.n_in(), f.n_out())
+        if text is None:
+            return None
+        out.append(text)
+    return "".join(out)
 
 
 # The model code (only) is compiled with -freciprocal-math: the model divides by the
