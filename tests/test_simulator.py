@@ -133,6 +133,28 @@ def test_many_equals_single_calls_with_mixed_outcomes():
     assert b.status[-1] == "escaped" and b.escape_time[-1] == 0.0
 
 
+def test_one_instance_in_any_order_of_calls_equals_the_direct_path():
+    # A call writes the input (signal numbers, breakpoints) into its buffer only when
+    # it changes, and many() writes over that buffer: single calls with a repeated u,
+    # a changed u, a NaN or infinite θ in between, and single calls after many() must
+    # each give what the direct path gives for that call alone.
+    model = get("cylinder")
+    t = np.linspace(0.0, 100.0, 201)
+    sim = Simulator(model, t)
+    th, x0 = np.array(theta_special(1.0, 0.8, 0.07)), np.array((0.0, 0.0, 0.035, 0.04375))
+    u1, u2 = sine(0.01, 0.1), sine(0.03, 0.3)
+    bad = th.copy()
+    for v in (np.nan, np.inf, -1.0):
+        bad[1] = v
+        with pytest.raises(ParameterError):
+            sim(bad, x0, u1)
+    for u in (u1, u1, u2, u1, "many", u2, u2, "many", u1):
+        if u == "many":
+            sim.many(np.array([th, th]), x0, us=[u2, u1])
+            continue
+        same(sim(th, x0, u), simulate_direct(model, th, x0, u, t, method="rosenbrock"))
+
+
 def test_rober_user_model_equals_simulate_and_the_literature():
     model = rober_model()
     t = np.linspace(0.0, 1e5, 1000)

@@ -27,6 +27,7 @@ the same library, the same parameter vector and scaled grid, the same integratio
 from __future__ import annotations
 
 import ctypes
+import math
 
 import numpy as np
 
@@ -59,6 +60,8 @@ from symhyd.numeric.simulation_result import SimulationResult
 
 __all__ = ["SimulationBatch", "Simulator", "ST_START_OUTSIDE"]
 
+_INF = math.inf
+
 #: simulate.c's status of a point whose start is not inside Ω (reported as "escaped").
 ST_START_OUTSIDE = 9
 
@@ -79,13 +82,12 @@ class _Kernel:
         self.np_ = lay.size
         self.sl_theta, self.sl_xs, self.sl_sig = lay.theta, lay.x_scale, lay.signal
         self.i_t0 = lay.t0
+        # The constant part of every point's p: t0, T, eps, freeze = 1 (stages beyond a
+        # face see zero, not the singular dynamics at a wall), written once per buffer.
+        self.fixed = np.array([sim.t[0], sim.T, sim.eps, 1.0])
         self.cap = 0
         self.reserve(cap, sim)
-        n = sim.n_x
-        # The constant part of every point's p: t0, T, eps, freeze = 1 (stages beyond a
-        # face see zero, not the singular dynamics at a wall).
-        self.fixed = np.array([sim.t[0], sim.T, sim.eps, 1.0])
-        self.n = n
+        self.n = sim.n_x
 
     def reserve(self, cap: int, sim: Simulator) -> None:
         if cap <= self.cap:
@@ -94,6 +96,10 @@ class _Kernel:
         self.cap = cap
         self.z0 = np.zeros((cap, n))
         self.p = np.zeros((cap, self.np_))
+        self.p[:, self.i_t0 : self.i_t0 + 4] = self.fixed
+        # The input (signal numbers, breakpoints) that row 0 holds: a loop of single
+        # calls with one u writes it once (many() overwrites row 0).
+        self.row0_input = None
         self.status = np.zeros(cap, dtype=np.int_)
         self.x = np.empty((cap, nt, n))
         self.res = np.empty((cap, 2 + n))
@@ -211,14 +217,16 @@ class Simulator:
     # ---- per call ------------------------------------------------------------------
     def _theta(self, theta) -> np.ndarray:
         if isinstance(theta, np.ndarray) and theta.shape == (self.n_theta,):
-            th = theta.astype(float)
-            if th.min() > 0 and th.max() < np.inf:
+            # Copied into p and the result's tuple, so not copied here. A few numbers
+            # are checked faster as Python floats than by numpy's reductions.
+            th = theta if theta.dtype == float else theta.astype(float)
+            if all(0.0 < v < _INF for v in th.tolist()):
                 return th
         return np.asarray(self.model.theta_values(theta), dtype=float)
 
     def _x0(self, x0) -> np.ndarray:
         if isinstance(x0, np.ndarray) and x0.shape == (self.n_x,) and x0.dtype == float:
-            if np.isfinite(x0).all():
+            if all(map(math.isfinite, x0.tolist())):
                 return x0
         return _check_x0(self.model, x0)
 
@@ -261,10 +269,8 @@ class Simulator:
     def _scale(self, k: _Kernel, th: np.ndarray, x0v: np.ndarray) -> np.ndarray:
         if self.x_scale is not None:
             return self.x_scale
-        xs = self._scales.get(th.tobytes())
-        if xs is None:
-            xs = self._natural(k, th)
-        if xs.min() > 0 and xs.max() < np.inf:
+        xs, ok = self._scales.get(th.tobytes()) or self._natural(k, th)
+        if ok:
             return xs
         # The rules give no scale for some state: |x0_i| (else 1), remembered per x0.
         key = (xs.tobytes(), x0v.tobytes())
@@ -275,12 +281,14 @@ class Simulator:
             hit = self._fallbacks[key] = scale_fallback(xs.copy(), x0v)
         return hit
 
-    def _natural(self, k: _Kernel, th: np.ndarray) -> np.ndarray:
-        # The natural state scale at θ, remembered for the last few hundred θ.
+    def _natural(self, k: _Kernel, th: np.ndarray) -> tuple[np.ndarray, bool]:
+        # The natural state scale at θ and whether it is a scale for every state (finite,
+        # > 0), remembered for the last few hundred θ.
         if len(self._scales) > 256:
             self._scales.clear()
-        xs = self._scales[th.tobytes()] = k.problem.natural_state_scale(th)
-        return xs
+        xs = k.problem.natural_state_scale(th)
+        hit = self._scales[th.tobytes()] = (xs, bool(xs.min() > 0 and xs.max() < np.inf))
+        return hit
 
     def __call__(self, theta, x0, u):
         """Simulate one point: the :class:`~symhyd.numeric.simulation.SimulationResult` of
@@ -307,15 +315,16 @@ class Simulator:
         p = k.p[0]
         p[k.sl_theta] = th
         p[k.sl_xs] = xs
-        p[k.i_t0 : k.i_t0 + 4] = k.fixed
-        p[k.sl_sig] = params
         np.divide(x0v, xs, out=k.z0[0])
-        nb = len(brk)
-        if nb > len(k.brk):
-            k.brk = np.zeros(2 * nb)
-            k.args = None
-        k.brk[:nb] = brk
-        k.boff[1] = nb
+        if k.row0_input is not params:
+            p[k.sl_sig] = params
+            nb = len(brk)
+            if nb > len(k.brk):
+                k.brk = np.zeros(2 * nb)
+                k.args = None
+            k.brk[:nb] = brk
+            k.boff[1] = nb
+            k.row0_input = params
         self._call(k, 1)
         return self._result(k, 0, th, sigs)
 
@@ -353,6 +362,7 @@ class Simulator:
         if len({pp[1] for pp in per_point}) > 1:
             raise ParameterError("us must all be of one signal class (sine, constant, ...)")
         k = self._kernel(per_point[0][1], N)
+        k.row0_input = None
         if us is None:
             params, brk = per_point[0][2], per_point[0][3]
             brks = np.tile(brk, N)
@@ -370,7 +380,6 @@ class Simulator:
         XS = self._scales_of(k, ths, X0)
         k.p[:N, k.sl_theta] = ths
         k.p[:N, k.sl_xs] = XS
-        k.p[:N, k.i_t0 : k.i_t0 + 4] = k.fixed
         np.divide(X0, XS, out=k.z0[:N])
         self._call(k, N, lanes)
         sigs = [pp[0] for pp in per_point] if us is not None else None
@@ -411,10 +420,7 @@ class Simulator:
         XS = np.empty(X0.shape)
         get = self._scales.get
         for i, th in enumerate(ths):
-            xs = get(th.tobytes())
-            if xs is None:
-                xs = self._natural(k, th)
-            XS[i] = xs
+            XS[i] = (get(th.tobytes()) or self._natural(k, th))[0]
         bad = ~(np.isfinite(XS) & (XS > 0))
         if bad.any():
             a = np.abs(X0)
