@@ -3,8 +3,16 @@
 ``tests/data/paper_sweep_reference.json`` was written once by
 ``scripts/paper_sweep_reference.py`` with the paper's own stack on main (849b12a, before
 the paper and generic experiment stacks became one); see that script's docstring. The
-sweep of today must give the same existence, escape faces and integrator counts, and the
-same escape times and FITs bit for bit, at every node, in both representations.
+sweep of today must give the same existence and escape faces at every node, in both
+representations, and the same counts, escape times and FITs within rounding.
+
+Until the model code's shared reciprocals were written out
+(``symhyd.numeric.rosenbrock.lanes.share_reciprocals``, in place of gcc's
+-freciprocal-math choices) the nondimensional numbers were the stored ones bit for bit;
+since, they differ in the last bits (escape times 5e-10 relative at most, FITs 2.3e-7
+points, one node one step), which these tolerances bound with room. The bit-level
+guards of today's arithmetic are the lanes' (``tests/test_chunk.py``,
+``tests/test_lanes.py``).
 """
 
 from __future__ import annotations
@@ -44,16 +52,7 @@ def _sweep(reference, representation):
     return ds, ref
 
 
-def test_the_paper_sweep_is_bit_identical_to_the_stored_reference(reference):
-    ds, ref = _sweep(reference, "nondimensional")
-    for v in ("steps", "rhs_evals"):
-        assert ds[v].values.ravel().astype(int).tolist() == ref[v], v
-    for v in ("escape_time", "fit_p_plus", "fit_p_minus", "fit_force", "fit_s"):
-        assert np.array_equal(ds[v].values.ravel(), _floats(ref[v]), equal_nan=True), v
-
-
-def test_the_original_representation_agrees_with_the_stored_reference(reference):
-    ds, ref = _sweep(reference, "original")
+def _agree(ds, ref):
     for v in ("steps", "rhs_evals"):
         np.testing.assert_allclose(ds[v].values.ravel(), ref[v], rtol=1e-3, err_msg=v)
     np.testing.assert_allclose(
@@ -63,3 +62,8 @@ def test_the_original_representation_agrees_with_the_stored_reference(reference)
         np.testing.assert_allclose(
             ds[v].values.ravel(), _floats(ref[v]), rtol=0, atol=1e-6, err_msg=v
         )
+
+
+@pytest.mark.parametrize("representation", ["nondimensional", "original"])
+def test_the_paper_sweep_agrees_with_the_stored_reference(reference, representation):
+    _agree(*_sweep(reference, representation))

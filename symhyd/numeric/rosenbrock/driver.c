@@ -132,6 +132,26 @@ static int jac_eval(ctx_t* c, const double* z, double tau, double* f, double* J,
   return jac_raw(c, z, tau, f, J, ft);
 }
 
+#ifdef ROS_JAC_V4
+/* f, df/dz and df/dtau of n (2 to 4) points (z[l], tau[l], p[l]) in one call of the
+   model's jac on four lanes (symhyd.numeric.rosenbrock.lanes: each lane's numbers those
+   of jac_raw; lanes past n repeat point 0). */
+static void jac_lanes(int n, const double* const* z, const double* tau,
+                      const double* const* p, double* const* f, double* const* J,
+                      double* const* ft) {
+  v4d zv[NZ], tv[1], pv[NP], fv[NZ], Jv[NZ * NZ], ftv[NZ];
+  const int l1 = n > 1 ? 1 : 0, l2 = n > 2 ? 2 : 0, l3 = n > 3 ? 3 : 0;
+  for (int i = 0; i < NZ; i++) zv[i] = (v4d){z[0][i], z[l1][i], z[l2][i], z[l3][i]};
+  tv[0] = (v4d){tau[0], tau[l1], tau[l2], tau[l3]};
+  for (int j = 0; j < NP; j++) pv[j] = (v4d){p[0][j], p[l1][j], p[l2][j], p[l3][j]};
+  ROS_JAC_V4(zv, tv, pv, fv, Jv, ftv);
+  for (int l = 0; l < n; l++) {
+    for (int i = 0; i < NZ; i++) { f[l][i] = fv[i][l]; ft[l][i] = ftv[i][l]; }
+    for (int i = 0; i < NZ * NZ; i++) J[l][i] = Jv[i][l];
+  }
+}
+#endif
+
 static void margins(ctx_t* c, const double* z, double* m) {
   const casadi_real* arg[SZ_ARG + 1];
   casadi_real* res[SZ_RES + 1];
@@ -585,10 +605,7 @@ static void run_running_max(run_t* r) {
 
 /* Up to the next step: 1 if a step of size r->h from (r->tau, r->z) is to be taken (f0,
    J, ft ready), 0 when the integration has ended (r->status). */
-static int run_prepare(run_t* r) {
-  ctx_t* c = &r->c;
-  const double* p = c->p;
-  double *z = r->z, *f0 = r->f0, *J = r->J, *ft = r->ft;
+static int run_prepare_head(run_t* r) {
   if (r->tau >= r->tend) { r->status = ST_INSIDE; return 0; }
   if (r->since_out >= r->max_steps) { r->status = 2; return 0; }
   if (!(0.1 * fabs(r->h) > fabs(r->tau) * 1e-14) || !(r->h > 1e-300)) { r->status = 3; return 0; }
@@ -600,12 +617,23 @@ static int run_prepare(run_t* r) {
     r->h = r->tstop - r->tau;
     if (r->tstop == r->tend) r->last = 1; else r->at_break = 1;
   }
+  return 1;
+}
+
+/* Right after a breakpoint the input is ~0 with either sign: J and df/dtau are taken
+   from the side the step goes to (1e-12 in tau is far above sin's rounding). */
+static double jac_tau(const run_t* r) { return r->after_break ? r->tau + 1e-12 : r->tau; }
+
+/* The rest of run_prepare, after run_prepare_head: the Jacobian (unless evaluated
+   already: jac_ready) and the escape within the tolerance. */
+static int run_prepare_tail(run_t* r) {
+  ctx_t* c = &r->c;
+  const double* p = c->p;
+  double *z = r->z, *f0 = r->f0, *J = r->J, *ft = r->ft;
   if (!r->have_jac) {
-    /* Right after a breakpoint the input is ~0 with either sign: take J and df/dtau
-       from the side the step goes to (1e-12 in tau is far above sin's rounding). */
     int jrc;
     if (r->jac_ready) { jrc = r->jac_rc; c->nfev++; r->jac_ready = 0; }
-    else jrc = jac_eval(c, z, r->after_break ? r->tau + 1e-12 : r->tau, f0, J, ft);
+    else jrc = jac_eval(c, z, jac_tau(r), f0, J, ft);
     if (jrc) { r->status = 4; return 0; }
     int finite = 1;
     for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
@@ -645,6 +673,35 @@ static int run_prepare(run_t* r) {
     }
   }
   return 1;
+}
+
+static int run_prepare(run_t* r) { return run_prepare_head(r) && run_prepare_tail(r); }
+
+/* run_prepare of the nl integrations rs[l] that are active (want[l]: 1 if a step is to
+   be taken), the Jacobians of those that need one evaluated together (jac_lanes). */
+static void prepare_lanes(run_t* const* rs, const int* active, int nl, int* want) {
+  for (int l = 0; l < nl; l++) want[l] = active[l] && run_prepare_head(rs[l]);
+#ifdef ROS_JAC_V4
+  const double *z[NL_MAX], *p[NL_MAX];
+  double tau[NL_MAX], *f0[NL_MAX], *J[NL_MAX], *ft[NL_MAX];
+  int nn = 0;
+  for (int l = 0; l < nl; l++) {
+    run_t* r = rs[l];
+    if (!want[l] || r->have_jac || r->jac_ready) continue;
+    z[nn] = r->z; p[nn] = r->c.p; tau[nn] = jac_tau(r);
+    f0[nn] = r->f0; J[nn] = r->J; ft[nn] = r->ft;
+    r->jac_rc = 0; r->jac_ready = 1; /* counted when run_prepare_tail takes them */
+    nn++;
+  }
+  if (nn == 1) { /* alone: the scalar function (the same numbers) */
+    run_t* r = 0;
+    for (int l = 0; l < nl && !r; l++) if (want[l] && rs[l]->jac_ready) r = rs[l];
+    r->jac_rc = jac_raw(&r->c, z[0], tau[0], f0[0], J[0], ft[0]);
+  } else if (nn > 1)
+    jac_lanes(nn, z, tau, p, f0, J, ft);
+#endif
+  for (int l = 0; l < nl; l++)
+    if (want[l]) want[l] = run_prepare_tail(rs[l]);
 }
 
 /* The step's error norm (rc: ros_step's return code; k, zn filled) and the controller's

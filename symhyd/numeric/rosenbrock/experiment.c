@@ -296,10 +296,11 @@ ROS_EXPORT long ros_experiment(
     int any = 0;
     for (int l = 0; l < nl; l++) any |= active[l];
     if (!any) break;
-    for (int l = 0; l < nl; l++) {
-      want[l] = active[l] && run_prepare(&L[l].r);
+    run_t* runs[NL_MAX];
+    for (int l = 0; l < nl; l++) runs[l] = &L[l].r;
+    prepare_lanes(runs, active, nl, want);
+    for (int l = 0; l < nl; l++)
       if (active[l] && !want[l]) lane_end(&k, L, l, active, nl, &t_last, seconds);
-    }
     /* The steps of the lanes that take one, together (ros_steps). */
     step_io s[NL_MAX];
     int rs[NL_MAX] = {0}, rc[NL_MAX] = {0}, of[NL_MAX], ns = 0;

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["LANE_PRELUDE", "lane_function"]
+__all__ = ["LANE_PRELUDE", "lane_function", "share_reciprocals"]
 
 #: Types and helpers of the lane functions (before them in the library's source).
 #: ``ros_v4m`` is four doubles; ``ros_v4b`` their comparison masks (all ones or zero).
@@ -128,6 +128,112 @@ def _statement(s: str) -> str | None:
             return f"{m[1]}={fn}({_o(m[3])},{_o(m[4])});"
         return f"{m[1]}=ROS_MAP2({m[2]},{_o(m[3])},{_o(m[4])});"
     return None
+
+
+_LHS = re.compile(rf"^({_V})=")
+_BODY = re.compile(
+    r"(\bint casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
+    r"casadi_real\* w, int mem\)\s*\{\n)(.*?)(\n\})",
+    re.S,
+)
+
+
+def _values(body: list[str]):
+    """Per statement, the value each variable holds before it (a key: the same key, the
+    same number): an input entry read again is the same value (``arg[k][i]``, constant
+    during a call), a copy is its source's value; anything else is a value of its own."""
+    val: dict[str, object] = {}
+    for n, s in enumerate(body):
+        yield val
+        lhs = _LHS.match(s)
+        if lhs is None:
+            continue
+        if m := _ARG.match(s):
+            key = ("arg", m[2], m[3])
+        elif m := _COPY.match(s):
+            key = val.get(m[2], m[2])
+        else:
+            key = ("stmt", n)
+        val = {**val, lhs[1]: key}
+
+
+def _shared_reciprocals(body: list[str]) -> list[str] | None:
+    """The statements with each value that divides two or more times inverted once.
+
+    ``x / d`` and ``y / d`` of one value d (:func:`_values`: casadi reuses its variables
+    and reads an input entry again where it needs it) become ``r = 1. / d``, ``x * r``,
+    ``y * r``: what -freciprocal-math lets the compiler do where it judges it worth it,
+    written out, so that the scalar and the lane functions compute the same numbers on
+    any compiler. None if a statement is of no known form (the body then stays as casadi
+    wrote it).
+    """
+    if any(s and _statement(s) is None for s in body):
+        return None
+    divisors = []
+    for s, val in zip(body, _values(body), strict=True):
+        m = _BIN.match(s)
+        divisors.append(
+            val.get(m[4], m[4]) if m and m[3] == "/" and re.fullmatch(_V, m[4]) else None
+        )
+    counts: dict = {}
+    for d in divisors:
+        if d is not None:
+            counts[d] = counts.get(d, 0) + 1
+    shared = [d for d, n in counts.items() if n > 1]
+    if not shared:
+        return body
+    top = max(int(v[1:]) for s in body for v in re.findall(_V, s))
+    names = {d: f"a{top + 1 + i}" for i, d in enumerate(shared)}
+    made, out = set(), ["casadi_real " + ", ".join(names.values()) + ";"]
+    for s, d in zip(body, divisors, strict=True):
+        if d in names:
+            m = _BIN.match(s)
+            r = names[d]
+            if d not in made:
+                out.append(f"{r}=(1./{m[4]});")
+                made.add(d)
+            s = f"{m[1]}=({m[2]}*{r});"
+        out.append(s)
+    return out
+
+
+def share_reciprocals(code: str) -> str:
+    r"""casadi's generated ``code`` with each straight-line function's repeated divisors
+    inverted once (:func:`_shared_reciprocals`); other functions as they are.
+
+    Examples
+    --------
+    >>> code = (
+    ...     "static int casadi_f0(const casadi_real** arg, casadi_real** res, "
+    ...     "casadi_int* iw, casadi_real* w, int mem) {\n"
+    ...     "  casadi_real a0, a1, a2;\n"
+    ...     "  a0=arg[0]? arg[0][0] : 0;\n"
+    ...     "  a1=arg[0]? arg[0][1] : 0;\n"
+    ...     "  a2=(a0/a1);\n"
+    ...     "  a1=(a1/a1);\n"
+    ...     "  if (res[0]!=0) res[0][0]=a2;\n"
+    ...     "  return 0;\n"
+    ...     "}\n"
+    ... )
+    >>> print(share_reciprocals(code).split("{", 1)[1])  # doctest: +NORMALIZE_WHITESPACE
+      casadi_real a3;
+      casadi_real a0, a1, a2;
+      a0=arg[0]? arg[0][0] : 0;
+      a1=arg[0]? arg[0][1] : 0;
+      a3=(1./a1);
+      a2=(a0*a3);
+      a1=(a1*a3);
+      if (res[0]!=0) res[0][0]=a2;
+      return 0;
+    }
+    """
+
+    def rewrite(m: re.Match) -> str:
+        body = [s.strip() for s in m[2].splitlines()]
+        new = _shared_reciprocals(body)
+        return m[0] if new is None else m[1] + "\n".join("  " + s for s in new if s) + m[3]
+
+    return _BODY.sub(rewrite, code)
 
 
 def lane_function(code: str, name: str, lane_name: str, n_in: int, n_out: int) -> str | None:

@@ -97,10 +97,11 @@ ROS_EXPORT long ros_simulate_many_w(long npts, long np, long n_out, const double
     int any = 0;
     for (int l = 0; l < nl; l++) any |= active[l];
     if (!any) break;
-    for (int l = 0; l < nl; l++) {
-      want[l] = active[l] && run_prepare(&L[l].r);
+    run_t* runs[NL_MAX];
+    for (int l = 0; l < nl; l++) runs[l] = &L[l].r;
+    prepare_lanes(runs, active, nl, want);
+    for (int l = 0; l < nl; l++)
       if (active[l] && !want[l]) { sim_end(&k, &L[l]); active[l] = 0; }
-    }
     /* The steps of the lanes that take one, together (ros_steps). */
     step_io s[NL_MAX];
     int rs[NL_MAX] = {0}, rc[NL_MAX] = {0}, of[NL_MAX], ns = 0;
@@ -152,8 +153,20 @@ ROS_EXPORT double ros_step_loop(const double* z0, const double* p, double tau, d
   for (long it = 0; it < n; it++) {
     step_io s[NL_MAX];
     int rc[NL_MAX] = {0};
+#ifdef ROS_JAC_V4
+    if (nl > 1) { /* as prepare_lanes evaluates them */
+      const double *zl[NL_MAX], *pl[NL_MAX];
+      double taus[NL_MAX], *fl[NL_MAX], *Jl[NL_MAX], *tl[NL_MAX];
+      for (int l = 0; l < nl; l++) {
+        zl[l] = z[l]; pl[l] = c[l].p; taus[l] = tau;
+        fl[l] = f0[l]; Jl[l] = J[l]; tl[l] = ft[l];
+        c[l].nfev++;
+      }
+      jac_lanes(nl, zl, taus, pl, fl, Jl, tl);
+    } else
+#endif
+      jac_eval(&c[0], z[0], tau, f0[0], J[0], ft[0]);
     for (int l = 0; l < nl; l++) {
-      jac_eval(&c[l], z[l], tau, f0[l], J[l], ft[l]);
       const step_io sl = {&c[l], z[l], f0[l], J[l], ft[l], tau, h, k[l], zn[l]};
       s[l] = sl;
     }

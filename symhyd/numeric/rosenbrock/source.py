@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 
-from symhyd.numeric.rosenbrock.lanes import LANE_PRELUDE, lane_function
+from symhyd.numeric.rosenbrock.lanes import LANE_PRELUDE, lane_function, share_reciprocals
 from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU, TABLEAUS, tableau_source
 
 __all__ = [
@@ -197,7 +197,7 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
     )
     for f in (mf.rhs_u, mf.input, mf.jac, mf.margins):
         cg.add(f)
-    code = cg.dump()
+    code = share_reciprocals(cg.dump())
     lanes = _on_lanes(mf, code)
     return (
         model_block(code, lanes)
@@ -207,38 +207,33 @@ def generated_source(problem, tableau: str | None = None, unity: tuple[int, ...]
     )
 
 
-# The lane function where the CPU has 4-double vectors (AVX: any -march=native build on a
-# CPU of the last decade). Without them (the portable build's SSE2) GCC splits each
+# The lane functions where the CPU has 4-double vectors (AVX: any -march=native build on
+# a CPU of the last decade). Without them (the portable build's SSE2) GCC splits each
 # vector operation and the masks lane by lane: 1.3x slower on the 40 bench points than the
-# scalar function, so that build keeps it (the same numbers either way).
-_LANES_ON = f"#if defined(__AVX__)\n#define ROS_RHS_V4 {PREFIX}_rhs_u_v4\n#endif\n"
+# scalar functions, so that build keeps those (the same numbers either way).
+_LANES_ON = (
+    "#if defined(__AVX__)\n"
+    f"#define ROS_RHS_V4 {PREFIX}_rhs_u_v4\n#define ROS_JAC_V4 {PREFIX}_jac_v4\n"
+    "#endif\n"
+)
 
 
 def model_block(code: str, lanes: str | None = None) -> str:
-    """casadi's generated ``code`` (and a lane function of it, ``lanes``) as the library
-    compiles it: the prelude, the stage functions inlined, -freciprocal-math."""
-    return (
-        _PRELUDE
-        + '#pragma GCC push_options\n#pragma GCC optimize ("reciprocal-math")\n'
-        + _inline_stage_functions(code)
-        + (LANE_PRELUDE + lanes if lanes else "")
-        + "#pragma GCC pop_options\n"
-    )
+    """casadi's generated ``code`` (and lane functions of it, ``lanes``) as the library
+    compiles it: the prelude, the stage functions inlined."""
+    return _PRELUDE + _inline_stage_functions(code) + (LANE_PRELUDE + lanes if lanes else "")
 
 
 def _on_lanes(mf: ModelFunctions, code: str) -> str | None:
-    """rhs_u on four lanes (:func:`~symhyd.numeric.rosenbrock.lanes.lane_function`), or
-    None (the driver then calls the scalar function lane by lane).
+    """rhs_u and jac on four lanes (:func:`~symhyd.numeric.rosenbrock.lanes.lane_function`),
+    or None (the driver then calls the scalar functions lane by lane).
 
-    Inside the model code's pragma, so that its divisions are compiled as the scalar
-    function's are: each lane then gives the scalar function's numbers, bit for bit
-    (``tests/test_chunk.py`` compares one lane with four). The Jacobian stays scalar:
-    on lanes GCC shares its reciprocals differently (-freciprocal-math is GCC's choice),
-    so its lanes differed from the scalar function in the last bits; without the pragma
-    they agree, and the chunk was 4% faster, but a step alone 2.5% slower and every
-    result different in the last bits."""
+    Each lane gives the scalar function's numbers, bit for bit (``tests/test_chunk.py``
+    compares one lane with four): IEEE arithmetic is the same on a vector lane, and the
+    code has no compiler's choice left in it (its shared reciprocals are written out,
+    :func:`~symhyd.numeric.rosenbrock.lanes.share_reciprocals`)."""
     out = []
-    for f in (mf.rhs_u,):
+    for f in (mf.rhs_u, mf.jac):
         sparsities = [f.sparsity_in(k) for k in range(f.n_in())]
         sparsities += [f.sparsity_out(k) for k in range(f.n_out())]
         if not all(sp.is_dense() for sp in sparsities):
@@ -251,17 +246,16 @@ def _on_lanes(mf: ModelFunctions, code: str) -> str | None:
     return "".join(out)
 
 
-# The model code (only) is compiled with -freciprocal-math: the model divides by the
-# same parameters (pressure bound, state scales, chamber volumes) several times, and
-# x / y -> x * (1 / y) shares one division (2-3% on the experiment in an A/B, both
-# orders; FITs within 4e-11 points). The driver keeps exact divisions: its grid times
-# k / n must be the same number wherever they are compared.
+# The model divides by the same parameters (pressure bound, state scales, chamber
+# volumes) several times: share_reciprocals writes x / y -> x * (1 / y) out (what
+# -freciprocal-math, which was applied to the model code before, let gcc choose: 2-3% on
+# the experiment), so that no compiler's choice decides the numbers and the scalar and
+# lane functions agree bit for bit.
 # casadi's fmax/fmin (the clamps and sqrt guards of the model code) call libm's through
 # the PLT: gcc inlines fmax only under -ffinite-math-only, which would also drop the
 # driver's isfinite tests. These inline versions keep C99's semantics (a NaN argument
 # yields the other one). 2-4% on the experiment in an A/B, identical results.
-# Macros (GNU statement expressions, each argument evaluated once), not functions: an
-# inline function would not inline across the model code's optimize pragma.
+# Macros (GNU statement expressions, each argument evaluated once).
 _PRELUDE = """#include <math.h>
 #define fmax(x, y) ({ double fx_ = (x), fy_ = (y); (fx_ < fy_ || fx_ != fx_) ? fy_ : fx_; })
 #define fmin(x, y) ({ double fx_ = (x), fy_ = (y); (fy_ < fx_ || fx_ != fx_) ? fy_ : fx_; })
@@ -272,7 +266,8 @@ def _inline_stage_functions(text: str) -> str:
     """casadi's generated code with the stage functions (rhs_u, input) and casadi's
     helpers always inlined into the driver.
 
-    The text is casadi's own (nothing retyped); only the linkage changes. Inlined, the
+    The text is casadi's (nothing retyped; its shared reciprocals written out); only the
+    linkage changes. Inlined, the
     two lanes' right-hand sides of ros_step2 sit side by side in one instruction stream
     (no call, no argument arrays), which the core overlaps better: 1.19 -> 1.23-1.26x
     over the library before lanes in an in-process A/B on the 40 bench points, the same
