@@ -65,9 +65,7 @@ def reference_rows(theta, operating, switching, n_states, n_inputs, driven, open
     """(x_op (k, n), u_op (k, m)) of :func:`linear_rows_of` at the rows of ``theta``."""
     theta = np.atleast_2d(np.asarray(theta, dtype=float))
     k = len(theta)
-    x_op = np.empty((k, n_states))
-    for i in range(k):
-        x_op[i] = np.broadcast_to(np.asarray(operating(theta[i]), dtype=float), (n_states,))
+    x_op = _rows(operating, theta, n_states)
     sw = list(switching)
     if sw and opening:
         sub = x_op[:, sw]
@@ -76,6 +74,31 @@ def reference_rows(theta, operating, switching, n_states, n_inputs, driven, open
     if opening:
         u_op[:, driven] = opening
     return x_op, u_op
+
+
+def _rows(fn, theta: np.ndarray, n: int) -> np.ndarray:
+    """``fn(θ)`` (n values; a lambdified function of one vector) at each row of ``theta``
+    (k, q), as (k, n): one call on the columns where its arithmetic broadcasts over them
+    (a sweep's chunk: 4 ms -> 0.1 ms for 373 rows), else row by row. The first row is
+    also evaluated alone and must come out the same, bit for bit, or the rows are."""
+
+    def one(row):
+        return np.broadcast_to(np.asarray(fn(row), dtype=float), (n,))
+
+    k = len(theta)
+    out = np.empty((k, n))
+    try:
+        vals = fn(theta.T)
+        if len(vals) == n:
+            for j, v in enumerate(vals):
+                out[:, j] = np.broadcast_to(np.asarray(v, dtype=float), (k,))
+            if np.array_equal(out[0], one(theta[0]), equal_nan=True):
+                return out
+    except (TypeError, ValueError, IndexError):
+        pass
+    for i in range(k):
+        out[i] = one(theta[i])
+    return out
 
 
 def theta_special(name: str, names, unity, values) -> np.ndarray:
