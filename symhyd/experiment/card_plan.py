@@ -31,6 +31,7 @@ __all__ = [
     "CardPlan",
     "library_plan",
     "linear_rows_of",
+    "mapped",
     "reference_rows",
     "stored_plan",
     "theta_special",
@@ -38,6 +39,21 @@ __all__ = [
 
 #: The one-sided opening of a switching state where the AD linearization is taken.
 ONE_SIDED = 1e-15
+
+
+_MAPS: dict = {}
+
+
+def mapped(fn, k: int):
+    """``fn.map(k)`` of a casadi Function, kept for the sizes a process meets again (a
+    sweep's chunks have a few; building a map costs about as much as calling it)."""
+    key = (id(fn), k)
+    hit = _MAPS.get(key)
+    if hit is None or hit[0] is not fn:
+        if len(_MAPS) > 256:
+            _MAPS.clear()
+        hit = _MAPS[key] = (fn, fn.map(k))
+    return hit[1]
 
 
 def linear_rows_of(theta, *, symbolic, automatic, operating, switching, n_states, n_inputs,
@@ -53,9 +69,9 @@ def linear_rows_of(theta, *, symbolic, automatic, operating, switching, n_states
         theta, operating, switching, n, nu, driven, 0.0 if symbolic is not None else opening
     )
     if symbolic is not None:
-        A, B, _, _ = symbolic.map(k)(theta.T)
+        A, B, _, _ = mapped(symbolic, k)(theta.T)
     else:
-        A, B, _, _ = automatic.map(k)(x_op.T, u_op.T, theta.T)
+        A, B, _, _ = mapped(automatic, k)(x_op.T, u_op.T, theta.T)
     A_all = np.array(A, dtype=float).reshape(n, k, n).transpose(1, 0, 2)
     B_all = np.array(B, dtype=float).reshape(n, k, nu).transpose(1, 0, 2)
     return A_all, B_all, x_op, u_op
@@ -219,12 +235,12 @@ class CardPlan:
             switching=self.switching, n_states=self.n_states, n_inputs=self.n_inputs,
             driven=self.driven_input_index,
         )  # fmt: skip
-        f_op = np.array(self.rhs.map(k)(x_op.T, u_op.T, theta.T)).T
+        f_op = np.array(mapped(self.rhs, k)(x_op.T, u_op.T, theta.T)).T
         c_all = f_op - np.einsum("kij,kj->ki", A_all, x_op) - np.einsum("kij,kj->ki", B_full, u_op)
         B_all = B_full[:, :, self.driven_input_index]
         Cy = None
         if self.output_matrix is not None:
-            C = np.array(self.output_matrix.map(k)(theta.T))
+            C = np.array(mapped(self.output_matrix, k)(theta.T))
             Cy = C.reshape(C.shape[0], k, self.n_states).transpose(1, 0, 2)
             Cy = np.ascontiguousarray(Cy[:, list(self.output_rows), :])
         return A_all, B_all, c_all, Cy

@@ -15,6 +15,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from symhyd.experiment.card_plan import mapped
+
 __all__ = ["STATUS", "PointArrays", "plan_points", "run_on_plan"]
 
 #: Status names by code (0, 1, then the integrator's failure codes).
@@ -136,27 +138,32 @@ def run_on_plan(out: PointArrays, js, plan, lib, theta, T_s, U_s, freq, s: dict)
     x0 = np.array([np.asarray(x0_of(*t), dtype=float).reshape(-1) for t in theta.tolist()])
     # The error weights as simulate() takes them (a scale the rules leave 0: |x0|, else
     # 1) and the start's margins: the casadi functions mapped over the points, one call.
-    xs = np.array(plan.x_scale.map(k)(theta.T), dtype=float).reshape(-1, k).T
+    xs = np.array(mapped(plan.x_scale, k)(theta.T), dtype=float).reshape(-1, k).T
     bad = np.flatnonzero(~(np.isfinite(xs) & (xs > 0)).all(axis=1))
     if len(bad):
         from symhyd.numeric.domain import scale_fallback
 
         for i in bad:
             xs[i] = scale_fallback(xs[i], x0[i])
-    m0 = np.array(plan.margins.map(k)(x0.T, theta.T, xs.T, eps), dtype=float)
+    m0 = np.array(mapped(plan.margins, k)(x0.T, theta.T, xs.T, eps), dtype=float)
     m0 = m0.reshape(-1, k).T
     run = plan.inside(m0)
     T_u = s["periods"] / freq  # the test period [t*]
+    # A chunk holds a few frequencies: the FIT step and the signal once per f* (and scales).
+    h_of = {f: fit_step(f) if step is None else step for f in set(freq.tolist())}
     n_steps = np.array(
-        [max(1, round(T_u[i] / (fit_step(freq[i]) if step is None else step))) for i in range(k)]
+        [max(1, round(t / h_of[f])) for t, f in zip(T_u.tolist(), freq.tolist(), strict=True)]
     )
     T = T_s * T_u  # where the grid ends, in the representation's time unit
     sig_of: dict = {}  # one signal per (f*, scales): the C call sets up its input once
     amp = s["amp"]
-    signals = [
-        sig_of.setdefault((f, ts, us), _signal(sine(amp, f), ts, us, original))
-        for f, ts, us in zip(freq.tolist(), T_s.tolist(), U_s.tolist(), strict=True)
-    ]
+    signals = []
+    for key in zip(freq.tolist(), T_s.tolist(), U_s.tolist(), strict=True):
+        sig = sig_of.get(key)
+        if sig is None:
+            f, ts, us = key
+            sig = sig_of[key] = _signal(sine(amp, f), ts, us, original)
+        signals.append(sig)
     A_all, B_all, c_all, Cy = plan.linear_all(theta)
     # The C observer has no affine term: c is rounding (~1e-16 at the one-sided
     # opening) for a linearization at an equilibrium; a real one runs point by point.
