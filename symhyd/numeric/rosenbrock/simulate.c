@@ -165,7 +165,7 @@ ROS_EXPORT double ros_step_loop(const double* z0, const double* p, double tau, d
       jac_lanes(nl, zl, taus, pl, fl, Jl, tl);
     } else
 #endif
-      jac_eval(&c[0], z[0], tau, f0[0], J[0], ft[0]);
+      for (int l = 0; l < nl; l++) jac_eval(&c[l], z[l], tau, f0[l], J[l], ft[l]);
     for (int l = 0; l < nl; l++) {
       const step_io sl = {&c[l], z[l], f0[l], J[l], ft[l], tau, h, k[l], zn[l]};
       s[l] = sl;
