@@ -60,8 +60,6 @@ from symhyd.numeric.simulation_result import SimulationResult
 
 __all__ = ["SimulationBatch", "Simulator", "ST_START_OUTSIDE"]
 
-_INF = math.inf
-
 #: simulate.c's status of a point whose start is not inside Ω (reported as "escaped").
 ST_START_OUTSIDE = 9
 
@@ -220,7 +218,7 @@ class Simulator:
             # Copied into p and the result's tuple, so not copied here. A few numbers
             # are checked faster as Python floats than by numpy's reductions.
             th = theta if theta.dtype == float else theta.astype(float)
-            if all(0.0 < v < _INF for v in th.tolist()):
+            if all(0.0 < v < math.inf for v in th.tolist()):
                 return th
         return np.asarray(self.model.theta_values(theta), dtype=float)
 

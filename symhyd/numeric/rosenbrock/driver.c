@@ -132,6 +132,9 @@ static int jac_eval(ctx_t* c, const double* z, double tau, double* f, double* J,
   return jac_raw(c, z, tau, f, J, ft);
 }
 
+/* Lane l of a vector of n lanes' values (lanes past n repeat lane 0). */
+#define LANE(n, l) ((l) < (n) ? (l) : 0)
+
 #ifdef ROS_JAC_V4
 /* f, df/dz and df/dtau of n (2 to 4) points (z[l], tau[l], p[l]) in one call of the
    model's jac on four lanes (symhyd.numeric.rosenbrock.lanes: each lane's numbers those
@@ -140,7 +143,7 @@ static void jac_lanes(int n, const double* const* z, const double* tau,
                       const double* const* p, double* const* f, double* const* J,
                       double* const* ft) {
   v4d zv[NZ], tv[1], pv[NP], fv[NZ], Jv[NZ * NZ], ftv[NZ];
-  const int l1 = n > 1 ? 1 : 0, l2 = n > 2 ? 2 : 0, l3 = n > 3 ? 3 : 0;
+  const int l1 = LANE(n, 1), l2 = LANE(n, 2), l3 = LANE(n, 3);
   for (int i = 0; i < NZ; i++) zv[i] = (v4d){z[0][i], z[l1][i], z[l2][i], z[l3][i]};
   tv[0] = (v4d){tau[0], tau[l1], tau[l2], tau[l3]};
   for (int j = 0; j < NP; j++) pv[j] = (v4d){p[0][j], p[l1][j], p[l2][j], p[l3][j]};
@@ -277,9 +280,6 @@ static inline __attribute__((always_inline)) void stage_input(const step_io* s, 
 #endif
 
 #ifdef ROS_RHS_V4
-/* Lane l of a vector of the nl lanes' values (lanes past nl repeat lane 0). */
-#define LANE(nl, l) ((l) < (nl) ? (l) : 0)
-
 /* The stage's right-hand sides of the nl lanes in one call of the model's function on
    four lanes (symhyd.numeric.rosenbrock.lanes: each lane's numbers those of rhs_u);
    pv: the lanes' parameter vectors, entry by entry. */
@@ -682,22 +682,22 @@ static int run_prepare(run_t* r) { return run_prepare_head(r) && run_prepare_tai
 static void prepare_lanes(run_t* const* rs, const int* active, int nl, int* want) {
   for (int l = 0; l < nl; l++) want[l] = active[l] && run_prepare_head(rs[l]);
 #ifdef ROS_JAC_V4
+  run_t* need[NL_MAX];
   const double *z[NL_MAX], *p[NL_MAX];
   double tau[NL_MAX], *f0[NL_MAX], *J[NL_MAX], *ft[NL_MAX];
   int nn = 0;
   for (int l = 0; l < nl; l++) {
     run_t* r = rs[l];
     if (!want[l] || r->have_jac || r->jac_ready) continue;
+    need[nn] = r;
     z[nn] = r->z; p[nn] = r->c.p; tau[nn] = jac_tau(r);
     f0[nn] = r->f0; J[nn] = r->J; ft[nn] = r->ft;
     r->jac_rc = 0; r->jac_ready = 1; /* counted when run_prepare_tail takes them */
     nn++;
   }
-  if (nn == 1) { /* alone: the scalar function (the same numbers) */
-    run_t* r = 0;
-    for (int l = 0; l < nl && !r; l++) if (want[l] && rs[l]->jac_ready) r = rs[l];
-    r->jac_rc = jac_raw(&r->c, z[0], tau[0], f0[0], J[0], ft[0]);
-  } else if (nn > 1)
+  if (nn == 1) /* alone: the scalar function (the same numbers) */
+    need[0]->jac_rc = jac_raw(&need[0]->c, z[0], tau[0], f0[0], J[0], ft[0]);
+  else if (nn > 1)
     jac_lanes(nn, z, tau, p, f0, J, ft);
 #endif
   for (int l = 0; l < nl; l++)

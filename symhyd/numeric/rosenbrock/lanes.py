@@ -81,16 +81,23 @@ def _o(x: str) -> str:
     return x if re.fullmatch(_V, x) else f"ROS_BC({x})"
 
 
+def _body(fn: str) -> re.Pattern:
+    """casadi's C function ``fn`` (a regular expression): its head, body and closing."""
+    return re.compile(rf"(\bint {fn}\([^)]*\)\s*\{{\n)(.*?)(\n\}})", re.S)
+
+
+def _statements(body: str) -> list[str]:
+    return [s.strip() for s in body.splitlines()]
+
+
 def _function_body(code: str, name: str) -> list[str] | None:
     """The statements of casadi's ``name`` (through its one-line wrapper), or None."""
     wrapper = re.search(
         rf"\bint {re.escape(name)}\([^)]*\)\s*\{{\s*return (casadi_f\d+)\(arg, res, iw, w, mem\);",
         code,
     )
-    if wrapper is None:
-        return None
-    body = re.search(rf"\bint {wrapper.group(1)}\([^)]*\)\s*\{{\n(.*?)\n\}}", code, re.S)
-    return None if body is None else [s.strip() for s in body.group(1).splitlines()]
+    body = wrapper and _body(wrapper[1]).search(code)
+    return _statements(body[2]) if body else None
 
 
 def _statement(s: str) -> str | None:
@@ -131,11 +138,6 @@ def _statement(s: str) -> str | None:
 
 
 _LHS = re.compile(rf"^({_V})=")
-_BODY = re.compile(
-    r"(\bint casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
-    r"casadi_real\* w, int mem\)\s*\{\n)(.*?)(\n\})",
-    re.S,
-)
 
 
 def _values(body: list[str]):
@@ -229,11 +231,10 @@ def share_reciprocals(code: str) -> str:
     """
 
     def rewrite(m: re.Match) -> str:
-        body = [s.strip() for s in m[2].splitlines()]
-        new = _shared_reciprocals(body)
+        new = _shared_reciprocals(_statements(m[2]))
         return m[0] if new is None else m[1] + "\n".join("  " + s for s in new if s) + m[3]
 
-    return _BODY.sub(rewrite, code)
+    return _body(r"casadi_f\d+").sub(rewrite, code)
 
 
 def lane_function(code: str, name: str, lane_name: str, n_in: int, n_out: int) -> str | None:

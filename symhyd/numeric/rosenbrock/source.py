@@ -267,11 +267,10 @@ def _inline_stage_functions(text: str) -> str:
     helpers always inlined into the driver.
 
     The text is casadi's (nothing retyped; its shared reciprocals written out); only the
-    linkage changes. Inlined, the
-    two lanes' right-hand sides of ros_step2 sit side by side in one instruction stream
-    (no call, no argument arrays), which the core overlaps better: 1.19 -> 1.23-1.26x
-    over the library before lanes in an in-process A/B on the 40 bench points, the same
-    numbers.
+    linkage changes. Inlined, the two lanes' right-hand sides of ros_step2 sit side by
+    side in one instruction stream (no call, no argument arrays), which the core overlaps
+    better: 1.19 -> 1.23-1.26x over the library before lanes in an in-process A/B on the
+    40 bench points, the same numbers.
     """
     inline = "static inline __attribute__((always_inline)) "
     for name in (f"{PREFIX}_rhs_u", f"{PREFIX}_input"):
