@@ -15,6 +15,7 @@ import signal
 import sys
 
 from symhyd.errors import ParameterError
+from symhyd.experiment.prewarm import SINGLE_THREAD_ENV
 from symhyd.termination import (
     EXIT_TERMINATED,
     Terminated,
@@ -135,6 +136,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     command (``scripts/design_optimization.py``).
     """
     argv = sys.argv[1:] if argv is None else list(argv)
+    for var, value in SINGLE_THREAD_ENV.items():
+        os.environ.setdefault(var, value)
     bad = _first_word_error(argv)
     if bad is not None:
         print(f"symhyd: error: {bad} (see symhyd --help)", file=sys.stderr)

@@ -163,7 +163,8 @@ def sigterm_after_checkpoints(cmd, out, n_chunks: int, sig=signal.SIGTERM) -> tu
             assert proc.poll() is None, proc.communicate()
             assert time.time() < deadline, "no checkpoint within 120 s"
             time.sleep(0.05)
-        assert len(_session_processes(proc.pid)) >= 4  # sweep, forkserver, 2 workers, ...
+        # The sweep and its 2 workers (forked from it; from a forkserver if it had threads).
+        assert len(_session_processes(proc.pid)) >= 3
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -172,7 +173,7 @@ def sigterm_after_checkpoints(cmd, out, n_chunks: int, sig=signal.SIGTERM) -> tu
     deadline = time.time() + 10
     while _session_processes(proc.pid) and time.time() < deadline:
         time.sleep(0.1)
-    assert _session_processes(proc.pid) == []  # forkserver, resource tracker, workers: gone
+    assert _session_processes(proc.pid) == []  # workers, a forkserver, resource tracker: gone
     return proc.returncode, err
 
 

@@ -2,7 +2,7 @@
 
 A :class:`~symhyd.models.card.ModelCard` is a sympy object (its declaration), so a process
 that builds one imports sympy (about half a second, on the critical path of every sweep's
-start: once in the pool's forkserver, once on each Dask worker). The C experiment of
+start: once before the pool's workers fork, once on each Dask worker). The C experiment of
 :func:`symhyd.experiment.generic_points.compiled_points` uses only numbers, names and
 casadi functions derived from it: θ's order and unity set, x(0)(θ) and the operating point
 (as the source ``sympy.lambdify`` printed, kept by :mod:`symhyd.cache`), the state scale,

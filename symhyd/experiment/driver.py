@@ -11,7 +11,7 @@ and the sweep of any model's groups
 * how to read an earlier ``out`` (refusing one of other settings).
 
 The driver then reuses earlier points by value (an existing ``out`` and the checkpoints in
-``<out>.partial/``), runs the rest in process, on the local forkserver pool (a dead
+``<out>.partial/``), runs the rest in process, on the local process pool (a dead
 worker's chunks rerun on a fresh pool) or on a Dask cluster, checkpoints every finished
 chunk and reports progress. The sweep writes its own file from the filled
 :class:`~symhyd.experiment.store.GridResults`.
@@ -84,14 +84,14 @@ class SweepWork:
     fn, kwargs
         Its first two arguments (a point function and its options, or a model spec).
     module : str
-        What the forkserver imports ahead of the first chunk.
+        What a forkserver imports ahead of the first chunk (when the pool needs one).
     plan : callable
         ``plan(pending_tasks, size, workers) -> list of chunks`` (``size``: tasks a
         chunk, or None for the sweep's default).
 
     A ``fn`` with a ``warm_up(kwargs)`` method (a chunk source's one-time set-up of a
-    process) has it run once in the local pool's forkserver, so the workers fork with it
-    done.
+    process) has it run once before the local pool's workers fork (in this process, or in
+    the pool's forkserver), so that they start with it done.
     """
 
     runner: Callable
@@ -269,9 +269,10 @@ def drive(
     thread = None
     if chunks:
         if not scheduler and n_workers > 1 and len(chunks) > 1:
-            # The pool's forkserver starts importing the numerics and running the warm-up
-            # now, while this process sets up the progress bar, the checkpoint and the
-            # dataset's imports.
+            # The pool's workers fork now, before this process starts threads (the
+            # prefetch, the progress bar); or its forkserver starts importing the numerics
+            # and running the warm-up while this process sets up the progress bar, the
+            # checkpoint and the dataset's imports.
             warm = getattr(work.fn, "warm_up", None)
             _pool(n_workers, work.module, None if warm is None else (warm, work.kwargs))
         if len(chunks) > 1 and prefetch is not None:
@@ -384,7 +385,13 @@ def _progress(total: int, initial: int, enabled: bool, desc: str):
         warnings.simplefilter("ignore", category=TqdmExperimentalWarning)
         from tqdm.autonotebook import tqdm
 
-    return tqdm(
+    class Bar(tqdm):
+        # No monitor thread (it only refreshes bars whose updates stall): it outlives the
+        # bar, and a process with a second thread has to start its next pool's workers
+        # from a forkserver instead of forking them (symhyd.experiment.executors._pool).
+        monitor_interval = 0
+
+    return Bar(
         total=total,
         initial=initial,
         unit="sim",

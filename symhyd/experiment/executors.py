@@ -27,6 +27,9 @@ _WATCH_PERIOD = 1.0
 def _worker_init(sweep_pid: int) -> None:
     # Ctrl-C is handled once, by the parent, which checkpoints and stops the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A worker forked from the sweep's process would run its SIGTERM handler (an orderly
+    # stop of the command, symhyd.termination): a worker stops at once.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     # A sweep killed outright (SIGKILL, a crash) cannot stop its pool, and its workers
     # would wait on the task queue forever (they hold both ends of its pipe): each one
     # ends itself once the sweep is gone. A daemon thread, which also runs while a chunk
@@ -59,7 +62,16 @@ def _alive(pid: int) -> bool:
 
 
 _POOLS: dict[int, ProcessPoolExecutor] = {}
-_SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _single_threaded() -> bool:
+    # fork copies only the thread that calls it: with no other thread in the process no
+    # lock can be copied held (the hazard of forking a threaded process). /proc lists the
+    # OS threads, native ones (BLAS, casadi) included; without /proc: unknown, not safe.
+    try:
+        return len(os.listdir("/proc/self/task")) == 1
+    except OSError:
+        return False
 
 
 def _pool(n_workers: int, module: str, warm: tuple | None = None) -> ProcessPoolExecutor:
@@ -69,43 +81,58 @@ def _pool(n_workers: int, module: str, warm: tuple | None = None) -> ProcessPool
     if pool is not None:
         return pool
     import atexit
-    import multiprocessing as mp
 
-    # forkserver: workers fork from a clean server that already imported the numerics,
-    # not from this process (which may hold threads: tqdm, dask, a GUI).
+    from symhyd.experiment import prewarm
+
+    # Where the workers come from. This process, when it is single-threaded: they fork
+    # with its imports and caches, and with the sweep's one-time set-up (warm =
+    # (function, *args): imports, the model's symbolic derivations, the compiled
+    # library) run here first, so that N workers pay it once and a fresh pool costs
+    # only the fork (measured: 0.5 s less per sweep than a forkserver's start). Else a
+    # forkserver (this process holds threads: tqdm, dask, a GUI): a clean server that
+    # imports the numerics and runs the set-up once (symhyd.experiment.prewarm), the
+    # workers fork from it. '__main__' first: the server runs the main script once,
+    # where each worker would run it again (multiprocessing's own preload option).
     # One BLAS/OpenMP thread per worker: the numerics multiply 4x4..6x6 matrices, where
     # threads only add overhead, and n workers x n threads oversubscribe the cores
     # (measured: a 3x3x3 sweep on 2 cores took 25 s with threaded BLAS, 6.5 s without).
-    # The variables must be set when the forkserver imports numpy; user settings win.
-    # warm = (function, *args): the sweep's one-time set-up (imports, the model's symbolic
-    # derivations, the compiled library), run once in the forkserver (symhyd.experiment.
-    # prewarm) so that every worker forks with it done instead of paying it itself
-    # (~3 s of CPU a worker for the paper's cylinder). '__main__' first: the forkserver
-    # runs the main script once, where each worker would run it again (multiprocessing's
-    # own preload option).
-    from symhyd.experiment import prewarm
-
-    env = dict(_SINGLE_THREAD_ENV)
-    if warm is not None:
+    # The variables must be set when a process imports numpy; user settings win.
+    if warm is not None and _single_threaded():
+        prewarm.call(*warm)
+    forked = _single_threaded()
+    env = dict(prewarm.SINGLE_THREAD_ENV)
+    if warm is not None and not forked:
         env[prewarm.PREWARM_ENV] = prewarm.encode(*warm)
     saved = {k: os.environ.get(k) for k in env}
     os.environ.update({k: v for k, v in env.items() if saved[k] is None})
+    ctx = None
     try:
-        ctx = mp.get_context("forkserver")
-        preload = ["__main__", module, "symhyd.experiment.executors"]
-        ctx.set_forkserver_preload(preload + (["symhyd.experiment.prewarm"] if warm else []))
-        from multiprocessing import forkserver
+        import multiprocessing as mp
 
-        forkserver.ensure_running()
-    except ValueError:  # pragma: no cover - platforms without forkserver
+        if forked:
+            ctx = mp.get_context("fork")
+        else:
+            ctx = mp.get_context("forkserver")
+            preload = ["__main__", module, "symhyd.experiment.executors"]
+            ctx.set_forkserver_preload(preload + (["symhyd.experiment.prewarm"] if warm else []))
+            from multiprocessing import forkserver
+
+            forkserver.ensure_running()
+    except ValueError:  # pragma: no cover - platforms without fork or forkserver
         ctx = mp.get_context("spawn")
+    try:
+        pool = ProcessPoolExecutor(
+            max_workers=n_workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+        )
+        if forked:
+            # A fork pool starts all its workers at the first submit: now, while this
+            # process is still single-threaded (the pool's own manager thread, the
+            # progress bar and the dataset's imports start after).
+            pool.submit(int)
     finally:
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
-    pool = ProcessPoolExecutor(
-        max_workers=n_workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
-    )
     if not _POOLS:
         atexit.register(_close_pools)
     _POOLS[n_workers] = pool

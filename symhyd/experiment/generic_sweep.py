@@ -5,7 +5,7 @@ The axes are groups of the card's scaling (by parameter, label or coordinate nam
 (given, or the card's nominal groups). It runs on the paper sweep's driver
 (:mod:`symhyd.experiment.driver`):
 
-* chunks of points, the most expensive (lowest f*) first, on the forkserver pool of
+* chunks of points, the most expensive (lowest f*) first, on the process pool of
   :mod:`symhyd.experiment.executors` (``workers``; a dead worker's chunks rerun on a fresh
   pool), or in this process; a chunk's experiment in one C call per point model
   (:func:`~symhyd.experiment.generic_points.compiled_points`) with ``method="rosenbrock"``;

@@ -470,7 +470,8 @@ def _dataset(grid: SweepGrid, results: GridResults, attrs: dict):
 
 def _chunk_source(fn: Callable) -> PointFunction:
     # The chunks' source: fn on the paper's layout, its one-time set-up at WARMUP_POINT
-    # (the local pool runs it once in its forkserver; bench_scale on each Dask worker).
+    # (the local pool runs it once before its workers fork; bench_scale on each Dask
+    # worker).
     return PointFunction(fn, PAPER_LAYOUT, tuple(FIT_OUTPUTS), warmup=WARMUP_POINT)
 
 
