@@ -195,8 +195,9 @@ def floor_estimate(
 def pool_startup(workers: int) -> float:
     """Wall time [s] of run_sweep on a fresh pool for two cheap one-point chunks.
 
-    What a sweep pays before its workers compute: the forkserver's start and imports,
-    the one-time set-up (run once in the forkserver), the workers' fork, two f* = 10
+    What a sweep pays before its workers compute: the one-time set-up and the workers'
+    fork (from this process, when it is single-threaded; else a forkserver's start and
+    imports, and the set-up run there), two f* = 10
     points and a two-point dataset (its imports are already paid in this process). The
     pool of the run measured before is stopped first, so this one starts from nothing.
     """
@@ -254,8 +255,8 @@ def steal_percent(before, after) -> str:
 def family_cpu() -> tuple[float, float]:
     """(this process's, its descendants') CPU seconds so far: reaped children and live ones.
 
-    The workers of run_sweep's pool are alive when it returns (the pool is kept) and are
-    grandchildren (forked by the forkserver): they are read one by one.
+    The workers of run_sweep's pool are alive when it returns (the pool is kept), children
+    or (forked by a forkserver) grandchildren: they are read one by one.
     """
     import psutil
 
@@ -334,6 +335,60 @@ def chunked_sweep(grid, workers: int, chunk_size: int | None = None):
     }
 
 
+def timed_pair(grid, args, before) -> dict:
+    """The bare pool and then run_sweep on a fresh pool, each priced at the floor measured
+    just before and just after it (``before``: the floor costs measured last), with their
+    wall and CPU times and the host's steal."""
+    from symhyd.experiment import executors
+    from symhyd.experiment.executors import stop_helper_processes
+
+    c0 = cpu_counters()
+    ch = chunked_sweep(grid, args.workers, args.chunk_size)
+    pool_steal = steal_percent(c0, cpu_counters())
+    between = measured_floor_costs(args.workers)
+    # The real sweep (what `symhyd sweep` / `reproduce` run): run_sweep, whose workers
+    # call run_chunk once per chunk in this representation, with its executors, records
+    # and progress; no --out, so no checkpoint files. A fresh pool: its start counts.
+    stop_helper_processes()
+    c0, f0 = cpu_counters(), family_cpu()
+    t0 = time.perf_counter()
+    ds = run_sweep(grid, workers=args.workers, progress=False)
+    wall = time.perf_counter() - t0
+    f1 = family_cpu()
+    pool = executors._POOLS.get(args.workers)
+    start = pool._mp_context.get_start_method() if pool is not None else "none"
+    steal = steal_percent(c0, cpu_counters())
+    after = measured_floor_costs(args.workers)
+
+    def floor_of(c0, c1):
+        t_step, t_grid = 0.5 * (c0[0] + c1[0]), 0.5 * (c0[1] + c1[1])
+        return floor_estimate(ch["steps"], ch["grid_points"], args.workers, t_step, t_grid)
+
+    return {
+        "ch": ch,
+        "ds": ds,
+        "wall": wall,
+        "before": before,
+        "between": between,
+        "after": after,
+        "pool_floor": floor_of(before, between),
+        "sweep_floor": floor_of(between, after),
+        "pool_steal": pool_steal,
+        "steal": steal,
+        "cpu_parent": f1[0] - f0[0],
+        "cpu_workers": f1[1] - f0[1],
+        "start": start,
+    }
+
+
+def costs_text(c0, c1) -> str:
+    """The floor's costs measured before (c0) and after (c1) a run, as text."""
+    return (
+        f"{0.5e9 * (c0[0] + c1[0]):.0f} ns/step ({c0[0] * 1e9:.0f} before, "
+        f"{c1[0] * 1e9:.0f} after), {0.5e9 * (c0[1] + c1[1]):.1f} ns/grid point"
+    )
+
+
 def check_against(ch, ref) -> dict:
     """The issue-14 acceptance of chunked results ``ch`` against a reference sweep ``ref``."""
     ex_ref = ref["exists"].values.astype(bool)
@@ -364,6 +419,12 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--grid", choices=("paper", "small"), default="paper")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--repeats",
+        type=int,
+        default=3,
+        help="timed pairs of the bare pool and run_sweep (the ratios are their medians)",
+    )
     ap.add_argument(
         "--chunk-size",
         type=int,
@@ -400,23 +461,15 @@ def main(argv=None) -> int:
         # drifts), and each run is priced at the mean of the two; also in one process
         # alone, reported under its own name.
         one = measured_floor_costs(1)
-        before = measured_floor_costs(args.workers)
-        c0 = cpu_counters()
-        ch = chunked_sweep(grid, args.workers, args.chunk_size)
-        pool_steal = steal_percent(c0, cpu_counters())
-        between = measured_floor_costs(args.workers)
-
-        def floor_of(c0, c1):
-            t_step, t_grid = 0.5 * (c0[0] + c1[0]), 0.5 * (c0[1] + c1[1])
-            return floor_estimate(ch["steps"], ch["grid_points"], args.workers, t_step, t_grid)
-
-        def costs_text(c0, c1):
-            return (
-                f"{0.5e9 * (c0[0] + c1[0]):.0f} ns/step ({c0[0] * 1e9:.0f} before, "
-                f"{c1[0] * 1e9:.0f} after), {0.5e9 * (c0[1] + c1[1]):.1f} ns/grid point"
-            )
-
-        floor = floor_of(before, between)
+        runs, after = [], measured_floor_costs(args.workers)
+        for _ in range(args.repeats):
+            runs.append(timed_pair(grid, args, after))
+            after = runs[-1]["after"]
+        # The run printed in detail is the median one (by wall_over_floor); the ratios
+        # below are the medians over the runs, each run listed.
+        run = sorted(runs, key=lambda r: r["wall"] / r["sweep_floor"])[len(runs) // 2]
+        ch, ds, before, between = run["ch"], run["ds"], run["before"], run["between"]
+        floor, sweep_floor = run["pool_floor"], run["sweep_floor"]
         floor_one = floor_estimate(ch["steps"], ch["grid_points"], args.workers, *one)
         print(
             f"chunked sweep: {grid.size} points, {ch['steps'] / 1e6:.2f} M steps, "
@@ -426,6 +479,14 @@ def main(argv=None) -> int:
             f"{one[0] * 1e9:.0f} ns/step, {one[1] * 1e9:.1f} ns/grid point: floor "
             f"{floor_one:.2f} s, {floor_one / floor:.2f} of the floor at the sweep's occupancy"
         )
+        for k, r in enumerate(runs):
+            print(
+                f"run {k + 1} of {len(runs)}: bare pool {r['ch']['wall']:.2f} s (floor "
+                f"{r['pool_floor']:.2f} s), run_sweep {r['wall']:.2f} s (floor "
+                f"{r['sweep_floor']:.2f} s): pool/floor {r['ch']['wall'] / r['pool_floor']:.2f}, "
+                f"sweep/floor {r['wall'] / r['sweep_floor']:.2f}, sweep/pool "
+                f"{r['wall'] / r['ch']['wall']:.2f}; run_sweep's workers started by {r['start']}"
+            )
         print(
             f"workers' CPU time {ch['cpu']:.2f} s = {ch['cpu'] / args.workers:.2f} s per worker "
             f"(the wall time on an otherwise idle machine); floor ratio on CPU "
@@ -433,22 +494,11 @@ def main(argv=None) -> int:
         )
         print(
             f"chunked_pool_wall_s={ch['wall']:.2f} (run_chunk on a bare pool, {args.workers} "
-            f"workers; CPU steal {pool_steal})"
+            f"workers; CPU steal {run['pool_steal']})"
         )
-        # The real sweep (what `symhyd sweep` / `reproduce` run): run_sweep, whose workers
-        # call run_chunk once per chunk in this representation, with its executors,
-        # records and progress; no --out, so no checkpoint files.
-        c0 = cpu_counters()
-        f0 = family_cpu()
-        t0 = time.perf_counter()
-        ds = run_sweep(grid, workers=args.workers, progress=False)
-        sweep_wall = time.perf_counter() - t0
-        f1 = family_cpu()
-        sweep_cpu_parent, sweep_cpu_workers = f1[0] - f0[0], f1[1] - f0[1]
-        steal = steal_percent(c0, cpu_counters())
-        after = measured_floor_costs(args.workers)
-        sweep_floor = floor_of(between, after)
-        print(f"run_sweep's floor {sweep_floor:.2f} s ({costs_text(between, after)})")
+        sweep_wall, steal = run["wall"], run["steal"]
+        sweep_cpu_parent, sweep_cpu_workers = run["cpu_parent"], run["cpu_workers"]
+        print(f"run_sweep's floor {sweep_floor:.2f} s ({costs_text(between, run['after'])})")
         same = check_against(ch, ds)
         print(
             f"run_sweep equals the bare-pool chunks: {'yes' if same['ok'] and same['max_fit_diff'] == 0 else 'NO'} "
@@ -495,21 +545,29 @@ def main(argv=None) -> int:
             f"sweep_wall_s)"
         )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
-        print(f"overhead_over_bare_pool={sweep_wall / ch['wall']:.2f}")
-        print(
-            "overhead_over_bare_pool_excluding_startup="
-            f"{(sweep_wall - startup) / ch['wall']:.2f} (the bare pool forks warm workers)"
+
+        def median(ratio, name, note=""):
+            values = [ratio(r) for r in runs]
+            listed = ", ".join(f"{v:.2f}" for v in values)
+            print(f"{name}={float(np.median(values)):.2f} (median of {listed}){note}")
+
+        median(lambda r: r["wall"] / r["ch"]["wall"], "overhead_over_bare_pool")
+        median(
+            lambda r: (r["wall"] - startup) / r["ch"]["wall"],
+            "overhead_over_bare_pool_excluding_startup",
+            " (the bare pool forks warm workers)",
         )
-        print(f"pool_wall_over_floor={ch['wall'] / floor:.2f}")
+        median(lambda r: r["ch"]["wall"] / r["pool_floor"], "pool_wall_over_floor")
         print(
-            f"wall_over_one_process_floor={sweep_wall / floor_one:.2f} (the floor timed in "
-            "one process while the other cores idle)"
+            f"wall_over_one_process_floor={sweep_wall / floor_one:.2f} (the median run; the "
+            "floor timed in one process while the other cores idle)"
         )
-        print(f"wall_over_floor={sweep_wall / sweep_floor:.2f}")
-        print(
-            f"wall_over_floor_excluding_startup={(sweep_wall - startup) / sweep_floor:.2f} "
-            f"(sweep_wall_s less worker_startup_s, which the floor does not hold)"
+        median(
+            lambda r: (r["wall"] - startup) / r["sweep_floor"],
+            "wall_over_floor_excluding_startup",
+            " (sweep_wall_s less worker_startup_s, which the floor does not hold)",
         )
+        median(lambda r: r["wall"] / r["sweep_floor"], "wall_over_floor")
         if args.only_chunked:
             return 0 if chk["ok"] else 1
 
