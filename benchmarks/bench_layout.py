@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_rober import cpu_model  # noqa: E402
-from bench_sweep import _step_loop_inputs  # noqa: E402
+from sweep_floor import _step_loop_inputs  # noqa: E402
 
 
 def main(argv=None) -> int:
