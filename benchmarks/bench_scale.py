@@ -22,7 +22,12 @@ checkpointed in ``<out>.partial/``. It prints, per size:
 * the steps per experiment and the cost per integrator step: the grids' mix of points
   differs (the box's expensive faces, such as P* = 1.4e-5, are 1/n of an n^3 grid), so
   the cost per experiment of a larger grid is lower for a reason that is not the
-  machinery (``cost_per_step_ratio_excluding_startup_<big>_over_<small>``).
+  machinery (``cost_per_step_ratio_excluding_startup_<big>_over_<small>``);
+* where the small grid is every k-th point of the big one (11 in 41), the cost of the
+  same experiments: the small grid's points inside the big run, by the per-point CPU
+  time both files hold, over the small run (``cost_ratio_same_experiments_<big>_over_
+  <small>``, with a check that they took the same steps): the cost per experiment with
+  the mix of points held fixed.
 
 Every size but the largest runs ``--small-repeats`` times (default 3), each in a
 subfolder ``rep<k>``, and the median run counts: a small grid runs for seconds, where a
@@ -134,6 +139,26 @@ def steal_percent(a, b) -> str:
     return f"{100.0 * (b[0] - a[0]) / (b[1] - a[1]):.1f} %"
 
 
+def same_experiments_ratio(small: dict, big: dict) -> tuple[float, bool] | None:
+    """The small grid's experiments inside the big run: their CPU time there (the files'
+    per-point ``cpu_time``) over their CPU time in the small run, and whether they took
+    the same steps. None when the small grid is not every k-th point of the big one
+    (11 in 41: every 4th)."""
+    import numpy as np
+    import xarray as xr
+
+    na, nb = small["n"], big["n"]
+    if na < 2 or (nb - 1) % (na - 1) or "out" not in small or "out" not in big:
+        return None
+    every = slice(None, None, (nb - 1) // (na - 1))
+    with xr.open_dataset(small["out"]) as a, xr.open_dataset(big["out"]) as b:
+        sub = b.isel({axis: every for axis in RANGES})
+        if any(not np.allclose(sub[c].values, a[c].values, rtol=1e-12) for c in a.coords):
+            return None
+        ratio = float(sub["cpu_time"].sum()) / float(a["cpu_time"].sum())
+        return ratio, bool(np.array_equal(sub["steps"].values, a["steps"].values))
+
+
 def size_grid(n: int):
     from symhyd.experiment.grid import make_grid
 
@@ -155,6 +180,7 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     if out.exists() and record_path.exists():
         rec = json.loads(record_path.read_text())
         rec["from_earlier_run"] = True
+        rec["out"] = str(out)
         if "steps" not in rec and "wall_s" in rec:  # a record from before the step count
             import xarray as xr
 
@@ -254,6 +280,7 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     computed = int(ds.attrs["computed"])
     rec = {
         "n": n,
+        "out": str(out),
         "experiments": grid.size,
         "computed": computed,
         "resumed": resumed or computed < grid.size,
@@ -519,6 +546,14 @@ def main(argv=None) -> int:
             say(
                 f"cost_per_step_ratio_excluding_startup_{b['n']}_over_{a['n']}="
                 f"{b['cost_excl_startup_core_us_per_step'] / a['cost_excl_startup_core_us_per_step']:.3f}"
+            )
+        same = same_experiments_ratio(a, b)
+        if same is not None:
+            say(
+                f"cost_ratio_same_experiments_{b['n']}_over_{a['n']}={same[0]:.3f} (the "
+                f"{a['experiments']:,} experiments of the {a['n']}^3 grid inside the "
+                f"{b['n']}^3 run, by their CPU time in the files, over the {a['n']}^3 run's "
+                f"median repeat; the same steps: {'yes' if same[1] else 'NO'})"
             )
         if "cost_excl_startup_core_ms" in a and "cost_excl_startup_core_ms" in b:
             say(
