@@ -10,11 +10,14 @@ Runs, in one process:
    per chunk (``sweep_wall_s``, what ``symhyd sweep`` and ``reproduce`` pay; the ratio
    of the two is the machinery's cost: worker start-up, records, the dataset,
    ``overhead_over_bare_pool``); its ratio to a floor *measured in the same run*
-   (:func:`measured_floor_costs`: the model's C step timed in a tight loop on this host
+   (:func:`sweep_floor.measured_floor_costs`: the model's C step timed in a tight loop on this host
    times the sweep's step count, plus the measured cost per grid point times its grid
    points, over the workers: ``wall_over_floor``; timed with all the workers computing at
    once, the sweep's occupancy, just before and just after each timed run, which is
-   priced at their mean, since a shared host's speed drifts); and the full check against
+   priced at their mean, since a shared host's speed drifts). Both run ``--repeats`` times
+   (default 3; run_sweep each time on a fresh pool, so its start counts) and the ratios
+   are the medians, each run listed: on a shared host the same pool's wall time moved by
+   1.5x between consecutive runs. Then the full check against
    the reference, the
    original-representation sweep (physical θ in SI units on the *general* model
    functions, in the same C loop; Theorem 1 says both give the same experiment):
@@ -83,7 +86,7 @@ PAPER_TOTAL_PROPOSED = 15710.0
 PAPER_TOTAL_ORIGINAL = 31455.0
 
 
-def pool_startup(workers: int) -> float:
+def pool_startup(workers: int) -> tuple[float, str]:
     """Wall time [s] of run_sweep on a fresh pool for two cheap one-point chunks.
 
     What a sweep pays before its workers compute: the one-time set-up and the workers'
@@ -99,8 +102,18 @@ def pool_startup(workers: int) -> float:
     t0 = time.perf_counter()
     run_sweep(tiny, workers=workers, progress=False, chunk_size=1)
     wall = time.perf_counter() - t0
+    start = started_by(workers)
     stop_helper_processes()
-    return wall
+    return wall, start
+
+
+def started_by(workers: int) -> str:
+    """How the workers of the kept pool of ``workers`` were started: fork (from this
+    process) or forkserver."""
+    from symhyd.experiment import executors
+
+    pool = executors._POOLS.get(workers)
+    return pool._mp_context.get_start_method() if pool is not None else "none"
 
 
 def import_seconds(module: str) -> float:
@@ -230,7 +243,6 @@ def timed_pair(grid, args, before) -> dict:
     """The bare pool and then run_sweep on a fresh pool, each priced at the floor measured
     just before and just after it (``before``: the floor costs measured last), with their
     wall and CPU times and the host's steal."""
-    from symhyd.experiment import executors
     from symhyd.experiment.executors import stop_helper_processes
 
     c0 = cpu_counters()
@@ -246,8 +258,7 @@ def timed_pair(grid, args, before) -> dict:
     ds = run_sweep(grid, workers=args.workers, progress=False)
     wall = time.perf_counter() - t0
     f1 = family_cpu()
-    pool = executors._POOLS.get(args.workers)
-    start = pool._mp_context.get_start_method() if pool is not None else "none"
+    start = started_by(args.workers)
     steal = steal_percent(c0, cpu_counters())
     after = measured_floor_costs(args.workers)
 
@@ -427,11 +438,12 @@ def main(argv=None) -> int:
         # chunk phase (input checks, earlier work, plan, the dataset), and the start of a
         # fresh pool (forkserver, imports, the one-time set-up) measured on its own.
         outside = sweep_wall - float(ds.attrs["elapsed_s"])
-        startup = pool_startup(args.workers)
+        startup, startup_by = pool_startup(args.workers)
         print(
             f"run_sweep outside its chunk phase (checks, plan, dataset) {outside:.2f} s; "
-            f"start of a fresh pool (forkserver, imports, the workers' one-time set-up: "
-            f"run_sweep of 2 one-point chunks on a new pool) worker_startup_s={startup:.2f}; "
+            f"start of a fresh pool (the one-time set-up and the workers' fork, or a "
+            f"forkserver's start and imports: run_sweep of 2 one-point chunks on a new pool, "
+            f"its workers started by {startup_by}) worker_startup_s={startup:.2f}; "
             f"parent's import of the sweep module {import_seconds('symhyd.paper.experiment.sweep'):.2f} s (not in "
             f"sweep_wall_s)"
         )
