@@ -15,6 +15,8 @@ checkpointed in ``<out>.partial/``. It prints, per size:
   experiments computed (``cost_per_experiment_<n>``), and without the start-up, wall x
   workers / experiments (``cost_per_experiment_excluding_startup_<n>``); the workers'
   CPU time per experiment after their set-up (robust to other load);
+* the cluster runs with :data:`BATCH_DASK_CONFIG` (distributed's profiler off, its
+  in-memory logs short: ``--dask-defaults`` keeps distributed's own settings);
 * the peak resident memory of the parent (which also hosts the LocalCluster's scheduler)
   and of each worker, sampled with psutil during the run, and each worker's ``ru_maxrss``;
   the workers' RSS at ~10 % of the run beside their peak (flat memory: no growth);
@@ -66,6 +68,18 @@ RANGES = {"Dstar": "0.0006:11.2006", "Astar": "0.5:1", "Pstar": "1.4e-05:0.07001
 #: A cheap point (f* = 10) that each worker runs before the timing: library load, caches.
 WARM_POINT = (1.0, 0.9, 0.035, 10.0)
 MB = 1024.0 * 1024.0
+#: Dask settings for a long batch of small tasks (``--dask-defaults``: distributed's own).
+#: A worker's statistical profiler keeps a tree a second, and its logs keep up to 10,000
+#: (admin) and 1,000 (low-level: transitions, stimuli) entries: bounded histories that
+#: fill while the tasks run, and that a batch sweep never reads. Measured on one worker
+#: over 600 chunks of 64 points (bench_worker_memory): +2.9 MB after the first tenth with
+#: the defaults, +0.8 MB with these, +0.4 MB for the same chunks in one process.
+BATCH_DASK_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.log-length": 10,
+    "distributed.admin.low-level-log-length": 10,
+    "distributed.admin.system-monitor.log-length": 10,
+}
 
 
 class RssSampler:
@@ -165,7 +179,14 @@ def size_grid(n: int):
     return make_grid("paper", **{a: f"{r}:{n}" for a, r in RANGES.items()})
 
 
-def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = None) -> dict:
+def run_size(
+    n: int,
+    workers: int,
+    folder: Path,
+    say,
+    chunk_size: int | None = None,
+    dask_config: dict | None = None,
+) -> dict:
     """Run the n^3 x 8 sweep on a fresh LocalCluster; return its record."""
     import psutil
     from distributed import Client, LocalCluster
@@ -210,7 +231,10 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
     t_start = time.perf_counter()
     _dataset_imports()
     t_imports = time.perf_counter()
+    import dask
+
     with (
+        dask.config.set(dask_config or {}),
         LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
@@ -283,6 +307,7 @@ def run_size(n: int, workers: int, folder: Path, say, chunk_size: int | None = N
         "out": str(out),
         "experiments": grid.size,
         "computed": computed,
+        "dask_config": "defaults" if not dask_config else "batch",
         "resumed": resumed or computed < grid.size,
         "workers": workers,
         "chunks": state["chunks"],
@@ -419,7 +444,8 @@ def report(rec: dict, say) -> None:
         if rec["resumed"]
         else ""
     )
-    say(f"## {n}^3 x 8 = {rec['experiments']:,} experiments{tag}{part}")
+    config = rec.get("dask_config", "defaults")
+    say(f"## {n}^3 x 8 = {rec['experiments']:,} experiments{tag}{part}; Dask settings: {config}")
     say(
         f"wall_s_{n}={rec['wall_s']:.1f} ({rec['workers']} workers; load average "
         f"{rec['load_before']:.2f} before, {rec['load_after']:.2f} after; CPU steal {rec['steal']})"
@@ -483,6 +509,11 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--fresh", action="store_true", help="discard earlier runs and checkpoints")
     ap.add_argument(
+        "--dask-defaults",
+        action="store_true",
+        help="run the cluster with distributed's own settings (default: BATCH_DASK_CONFIG)",
+    )
+    ap.add_argument(
         "--small-repeats",
         type=int,
         default=3,
@@ -518,7 +549,7 @@ def main(argv=None) -> int:
         reps = 1 if k == len(args.sizes) - 1 else max(1, args.small_repeats)
         runs = [
             run_size(n, args.workers, args.dir / f"rep{r}" if reps > 1 else args.dir, say,
-                     args.chunk_size)
+                     args.chunk_size, None if args.dask_defaults else BATCH_DASK_CONFIG)
             for r in range(reps)
         ]  # fmt: skip
         runs.sort(key=lambda r: r["cost_excl_startup_core_ms"])

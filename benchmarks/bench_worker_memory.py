@@ -1,20 +1,23 @@
 """Benchmark: where a sweep worker's memory goes as it runs chunk after chunk.
 
-``bench_scale`` sees each Dask worker grow from about 128 to 164 MB over the 41^3 x 8 run
-(4,308 chunks). This benchmark separates the experiment from the executor:
+``bench_scale`` saw each Dask worker grow from 90 to 98 MB over the 41^3 x 8 run (4,308
+chunks) with distributed's default settings. This benchmark separates the experiment from
+the executor:
 
 1. **In one process**: the paper's chunk runner (:func:`symhyd.experiment.chunks.run_chunk`
    on the cylinder's card, the compiled path the workers run) on ``--chunks`` chunks of
    ``--points`` seeded paper-box points; the resident memory after warm-up and every
    tenth of the run.
 2. **On a Dask LocalCluster** of one worker process: the same chunks submitted as tasks,
-   once with distributed's default log lengths and once with its administrative logs
-   capped at 1,000 entries (``distributed.admin.log-length``,
-   ``distributed.admin.low-level-log-length``); the worker's RSS the same way.
+   once with distributed's default settings and once with ``bench_scale``'s
+   ``BATCH_DASK_CONFIG`` (the statistical profiler off, the in-memory logs at 10
+   entries); the worker's RSS the same way.
 
-The last line is ``rss_growth_in_process_over_dask_default=<x>``: the in-process growth
-over the Dask worker's, both in MB from the first tenth to the end (0 would mean the
-experiment itself holds nothing; the Dask worker's growth is then the executor's).
+The last lines are ``rss_growth_batch_over_dask_default=<x>`` (the Dask worker's growth
+with the batch settings over that with the defaults) and
+``rss_growth_in_process_over_dask_default=<x>``: the in-process growth over the Dask
+worker's, both in MB from the first tenth to the end (0 would mean the experiment itself
+holds nothing; the Dask worker's growth is then the executor's).
 
 Run: ``python benchmarks/bench_worker_memory.py [--chunks 600] [--points 64]``.
 """
@@ -26,6 +29,7 @@ import os
 import platform
 
 import numpy as np
+from bench_scale import BATCH_DASK_CONFIG
 
 
 def _rss_mb(pid: int | None = None) -> float:
@@ -65,15 +69,10 @@ def in_process(chunks: int, points: int, seed: int) -> list[float]:
     return out
 
 
-def on_dask(chunks: int, points: int, seed: int, capped: bool) -> list[float]:
+def on_dask(chunks: int, points: int, seed: int, config: dict) -> list[float]:
     import dask
     from distributed import Client, LocalCluster
 
-    config = (
-        {"distributed.admin.log-length": 1000, "distributed.admin.low-level-log-length": 1000}
-        if capped
-        else {}
-    )
     rng = np.random.default_rng(seed)
     with (
         dask.config.set(config),
@@ -110,8 +109,8 @@ def main(argv=None) -> None:
     print(f"# {a.chunks} chunks of {a.points} points (seed {a.seed}); RSS [MB] every tenth")
     rows = {
         "in process": in_process(a.chunks, a.points, a.seed),
-        "Dask worker, default logs": on_dask(a.chunks, a.points, a.seed, capped=False),
-        "Dask worker, logs capped at 1000": on_dask(a.chunks, a.points, a.seed, capped=True),
+        "Dask worker, default logs": on_dask(a.chunks, a.points, a.seed, {}),
+        "Dask worker, BATCH_DASK_CONFIG": on_dask(a.chunks, a.points, a.seed, BATCH_DASK_CONFIG),
     }
     growth = {}
     for name, rss in rows.items():
@@ -126,6 +125,9 @@ def main(argv=None) -> None:
         if growth["Dask worker, default logs"]
         else float("nan")
     )
+    default = growth["Dask worker, default logs"]
+    batch = growth["Dask worker, BATCH_DASK_CONFIG"] / default if default else float("nan")
+    print(f"rss_growth_batch_over_dask_default={batch:.3f}")
     print(f"rss_growth_in_process_over_dask_default={ratio:.3f}")
 
 
