@@ -17,7 +17,9 @@ Runs, in one process:
    priced at their mean, since a shared host's speed drifts). Both run ``--repeats`` times
    (default 3; run_sweep each time on a fresh pool, so its start counts) and the ratios
    are the medians, each run listed: on a shared host the same pool's wall time moved by
-   1.5x between consecutive runs. Then the full check against
+   1.5x between consecutive runs. The process's one-time imports (the sweep module, the
+   dataset's xarray with the dask and pint it probes for) are paid before the timing and
+   printed on their own. Then the full check against
    the reference, the
    original-representation sweep (physical θ in SI units on the *general* model
    functions, in the same C loop; Theorem 1 says both give the same experiment):
@@ -76,6 +78,7 @@ from symhyd.experiment.grid import SweepGrid, paper_grid, small_grid  # noqa: E4
 from symhyd.paper.experiment.sweep import (  # noqa: E402
     PAPER_TABLE_I,
     SweepSettings,
+    _prefetch_dataset_imports,
     compare_representations,
     format_table_one,
     run_sweep,
@@ -358,6 +361,12 @@ def main(argv=None) -> int:
     # ---- 0. the chunked sweep and the full check against the original representation ---
     if not args.no_sweep:
         run_point(0.0006, 0.9, 0.035, 10.0)  # build and cache once, outside the timing
+        # The dataset's first-time imports (xarray, and the dask and pint it probes for:
+        # ~1.3 s of CPU), once per process like the sweep module's import, outside the
+        # timing: else only the first pair pays them, on a core a worker needs.
+        t0 = time.perf_counter()
+        _prefetch_dataset_imports().join()
+        dataset_imports = time.perf_counter() - t0
         # The floor's costs are timed with all workers computing at once (the sweep's
         # occupancy), just before and just after each timed run (a shared host's speed
         # drifts), and each run is priced at the mean of the two; also in one process
@@ -444,8 +453,9 @@ def main(argv=None) -> int:
             f"start of a fresh pool (the one-time set-up and the workers' fork, or a "
             f"forkserver's start and imports: run_sweep of 2 one-point chunks on a new pool, "
             f"its workers started by {startup_by}) worker_startup_s={startup:.2f}; "
-            f"parent's import of the sweep module {import_seconds('symhyd.paper.experiment.sweep'):.2f} s (not in "
-            f"sweep_wall_s)"
+            f"parent's import of the sweep module {import_seconds('symhyd.paper.experiment.sweep'):.2f} s and "
+            f"the dataset's first-time imports {dataset_imports:.2f} s (once per process; not "
+            f"in sweep_wall_s)"
         )
         print(f"sweep_wall_s={sweep_wall:.2f} (run_sweep, chunked C, {args.workers} workers)")
 
