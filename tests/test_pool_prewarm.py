@@ -90,8 +90,16 @@ dispositions = {pool.submit(signal.getsignal, signal.SIGTERM).result(timeout=120
 bad = executors._POOLS.pop(2)
 bad.shutdown()
 failing = executors._pool(2, "symhyd.experiment.executors", (os.umask, "not a mask"))
+works = failing.submit(pow, 2, 10).result(timeout=120)
+import time
+busy = [failing.submit(time.sleep, 30) for _ in range(2)]
+time.sleep(0.3)  # the workers are in their tasks
+executors.stop_helper_processes()  # an interrupt's stop: single-threaded again after it
+alone = len(os.listdir("/proc/self/task")) == 1
+again = executors._pool(2, "symhyd.experiment.executors")
+forked_again = again.submit(_parent).result(timeout=120) == os.getpid()
 print(oct(_mask()), sorted(oct(m) for m in seen), parents == {os.getpid()},
-      dispositions == {signal.SIG_DFL}, failing.submit(pow, 2, 10).result(timeout=120))
+      dispositions == {signal.SIG_DFL}, works, alone, forked_again)
 """
 
 
@@ -108,4 +116,12 @@ def test_a_single_threaded_process_runs_the_set_up_itself_and_forks_the_workers(
         env=env,
     )
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == [oct(mine), f"['{oct(mine)}']", "True", "True", "1024"]
+    assert out.stdout.split() == [
+        oct(mine),
+        f"['{oct(mine)}']",
+        "True",
+        "True",
+        "1024",
+        "True",
+        "True",
+    ]

@@ -168,8 +168,13 @@ def stop_helper_processes() -> None:
     """
     while _POOLS:
         _, pool = _POOLS.popitem()
+        # Its manager thread ends once it sees the workers gone (milliseconds): waited
+        # for, so that a next pool finds this process single-threaded and forks.
+        manager = getattr(pool, "_executor_manager_thread", None)  # private, since 3.9
         _terminate_workers(pool)
         pool.shutdown(wait=False, cancel_futures=True)
+        if manager is not None:
+            manager.join(timeout=1.0)
     from multiprocessing import forkserver
 
     from symhyd.termination import descendants
