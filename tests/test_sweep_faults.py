@@ -102,6 +102,44 @@ def test_a_second_sweep_on_the_same_out_is_refused(tmp_path, fake_log):
     assert out.exists() and not out.with_name("l.nc.lock").exists()
 
 
+FORKING_HOLDER = """
+import os, signal, sys, time
+from symhyd.experiment.output_lock import OutputLock
+lock = OutputLock({out!r}).acquire()
+child = os.fork()
+if child == 0:  # a pool worker forked while the sweep holds its lock
+    null = os.open(os.devnull, os.O_RDWR)
+    os.dup2(null, 1), os.dup2(null, 2)  # the test reads the holder's output to its end
+    time.sleep(60)
+    os._exit(0)
+print(child, flush=True)
+os.kill(os.getpid(), signal.SIGKILL)  # the sweep killed outright
+"""
+
+
+def test_a_worker_forked_under_the_lock_does_not_keep_it(tmp_path):
+    """The holder SIGKILLed while a child it forked lives on: the output is free at once
+    (flock releases a lock when every copy of its descriptor is closed)."""
+    from symhyd.experiment.output_lock import OutputLock
+
+    out = tmp_path / "f.nc"
+    r = subprocess.run(
+        [sys.executable, "-c", FORKING_HOLDER.format(out=str(out))],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    child = int(r.stdout.split()[0])
+    try:
+        os.kill(child, 0)  # the forked child is still running
+        with OutputLock(out):
+            pass
+    finally:
+        os.kill(child, signal.SIGKILL)
+
+
 LOCK_HOLDER = """
 import sys, time
 sys.path.insert(0, {tests!r})

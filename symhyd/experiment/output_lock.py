@@ -8,6 +8,24 @@ from pathlib import Path
 
 from symhyd.errors import ParameterError
 
+#: The locks this process holds (a forked child closes its copies: _close_in_child).
+_HELD: set[OutputLock] = set()
+
+
+def _close_in_child() -> None:
+    # A child forked while a lock is held (the sweep's pool: its workers fork from the
+    # sweep's process) would hold a copy of the lock's descriptor, and flock releases a
+    # lock only when every copy is closed: a sweep killed outright would leave its output
+    # locked until its last worker ended. Closing the copy (no LOCK_UN, which would
+    # release the parent's lock too) leaves the lock to the parent alone.
+    for lock in list(_HELD):
+        lock._fh.close()
+        lock._fh = None
+    _HELD.clear()
+
+
+os.register_at_fork(after_in_child=_close_in_child)
+
 
 def lock_path(out: str | os.PathLike) -> Path:
     """The lock file ``<out>.lock`` that a running sweep holds on ``out``."""
@@ -19,7 +37,8 @@ class OutputLock:
     """An exclusive lock on a sweep's output (``<out>.lock``), held while the sweep runs.
 
     ``fcntl.flock``: the kernel drops the lock when the holder dies, even by SIGKILL, so
-    a stale lock file never blocks a rerun. A second sweep on the same ``out`` is refused
+    a stale lock file never blocks a rerun; a process forked while it is held (a pool's
+    worker) does not keep it. A second sweep on the same ``out`` is refused
     with a :class:`~symhyd.errors.ParameterError` naming the holder's process id.
     """
 
@@ -48,6 +67,7 @@ class OutputLock:
         fh.write(str(os.getpid()))
         fh.flush()
         self._fh = fh
+        _HELD.add(self)
         return self
 
     def release(self) -> None:
@@ -55,6 +75,7 @@ class OutputLock:
             return
         import fcntl
 
+        _HELD.discard(self)
         with contextlib.suppress(OSError):
             self.path.unlink()
         fcntl.flock(self._fh.fileno(), fcntl.LOCK_UN)
