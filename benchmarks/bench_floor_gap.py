@@ -51,7 +51,12 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 from bench_point import grid_points  # noqa: E402
 from bench_rober import cpu_model  # noqa: E402
-from sweep_floor import FLOOR_POINT, _one_process_costs, _step_loop_inputs  # noqa: E402
+from sweep_floor import (  # noqa: E402
+    FLOOR_POINT,
+    _one_process_costs,
+    _step_loop_inputs,
+    floor_estimate,
+)
 
 import symhyd.experiment.compiled_experiment as compiled_experiment  # noqa: E402
 from symhyd.numeric.rosenbrock import library_source_for, load_library, runner  # noqa: E402
@@ -154,6 +159,11 @@ def ticks_per_second(lib) -> float:
     return 1.0 / best
 
 
+def _sweep_chunk(points):
+    # The sweep's experiment settings, as sweep_floor times them.
+    return chunk.run_chunk(points, amplitude=0.01, periods=5.0)
+
+
 class _OnLibrary:
     """``run_chunk`` on a given library (the experiment's ``run_prepared`` redirected)."""
 
@@ -186,7 +196,7 @@ def chunk_parts(lib, points, repeats: int, ns_per_tick: float) -> tuple[dict, np
         for _ in range(repeats):
             ctypes.memset(ticks, 0, ctypes.sizeof(ticks))
             ctypes.memset(lanes, 0, ctypes.sizeof(lanes))
-            r = chunk.run_chunk(points, amplitude=0.01, periods=5.0)
+            r = _sweep_chunk(points)
             total = sum(ticks[:4])
             if best is None or total < best[0]:
                 best = (total, list(ticks), list(lanes), on.counts)
@@ -247,7 +257,7 @@ def main(argv=None) -> int:
 
     # The instrumented copy computes what the plain library computes.
     with _OnLibrary(plain) as on:
-        ref = chunk.run_chunk(paper, amplitude=0.01, periods=5.0)
+        ref = _sweep_chunk(paper)
     attempts = int(on.counts[:, 1].sum() + on.counts[:, 5].sum())
     r = rows["paper points"][2]
     same = np.array_equal(ref.fit, r.fit, equal_nan=True) and np.array_equal(ref.steps, r.steps)
@@ -257,14 +267,14 @@ def main(argv=None) -> int:
     best = np.inf
     with _OnLibrary(plain):
         for _ in range(args.repeats):
-            res = chunk.run_chunk(paper, amplitude=0.01, periods=5.0)
+            res = _sweep_chunk(paper)
             best = min(best, float(np.nansum(res.c_seconds)))
     print(
         f"the counter reads' own cost: the loop {t_step * 1e9:.0f} ns a lane-step without "
         f"them; the paper points {best * 1e9 / attempts:.0f} ns a lane-step "
         f"({attempts - int(ref.steps.sum())} of {attempts} steps rejected)"
     )
-    floor = float(ref.steps.sum()) * t_step + float(ref.n_fit.sum()) * t_grid
+    floor = floor_estimate(int(ref.steps.sum()), int(ref.n_fit.sum()), 1, t_step, t_grid)
     print(
         f"paper points, plain library: C {best * 1e3:.1f} ms, floor {floor * 1e3:.1f} ms "
         f"({int(ref.steps.sum())} accepted steps x {t_step * 1e9:.0f} ns + "

@@ -99,7 +99,7 @@ def _pool(n_workers: int, module: str, warm: tuple | None = None) -> ProcessPool
     # The variables must be set when a process imports numpy; user settings win.
     if warm is not None and _single_threaded():
         prewarm.call(*warm)
-    forked = _single_threaded()
+    forked = _single_threaded()  # again: the set-up may have started threads
     env = dict(prewarm.SINGLE_THREAD_ENV)
     if warm is not None and not forked:
         env[prewarm.PREWARM_ENV] = prewarm.encode(*warm)
