@@ -24,8 +24,10 @@ end). The library's results are those of the plain library (checked). Counter ti
 converted to ns with the counter's rate measured here against ``time.perf_counter``.
 
 The last line is ``c_over_floor=<x>``: the paper points' C time (``c_seconds``, the
-uninstrumented library, best of ``--repeats``) over their floor (steps x the loop's step
-+ grid points x the cost of a grid point, both measured in this run).
+uninstrumented library, the mean of ``--repeats`` runs) over their floor (steps x the
+loop's step + grid points x the cost of a grid point, sustained costs measured just
+before and just after those runs; see :mod:`sweep_floor`). ``c_over_burst_floor`` is the
+fastest run over the floor at the fastest loop.
 
 Run: ``python benchmarks/bench_floor_gap.py [--points 256] [--repeats 5]``. x86-64 only
 (the time-stamp counter).
@@ -53,6 +55,7 @@ from bench_point import grid_points  # noqa: E402
 from bench_rober import cpu_model  # noqa: E402
 from sweep_floor import (  # noqa: E402
     FLOOR_POINT,
+    FloorCosts,
     _one_process_costs,
     _step_loop_inputs,
     floor_estimate,
@@ -263,24 +266,31 @@ def main(argv=None) -> int:
     same = np.array_equal(ref.fit, r.fit, equal_nan=True) and np.array_equal(ref.steps, r.steps)
     print(f"\ninstrumented results equal the plain library's: {'PASS' if same else 'FAIL'}")
 
-    t_step, t_grid = _one_process_costs(40)
-    best = np.inf
+    # The floor measured just before and just after the plain library's chunk runs, at
+    # their mean (the host's speed drifts); sustained: the mean chunk over the loops'
+    # totals; burst: the fastest chunk over the fastest loop (sweep_floor).
+    before = _one_process_costs(40)
+    c_runs = []
     with _OnLibrary(plain):
         for _ in range(args.repeats):
-            res = _sweep_chunk(paper)
-            best = min(best, float(np.nansum(res.c_seconds)))
+            c_runs.append(float(np.nansum(_sweep_chunk(paper).c_seconds)))
+    costs = FloorCosts.mean([before, _one_process_costs(40)])
     print(
-        f"the counter reads' own cost: the loop {t_step * 1e9:.0f} ns a lane-step without "
-        f"them; the paper points {best * 1e9 / attempts:.0f} ns a lane-step "
+        f"the counter reads' own cost: the loop {costs.step_burst * 1e9:.0f} ns a lane-step "
+        f"without them; the paper points {min(c_runs) * 1e9 / attempts:.0f} ns a lane-step "
         f"({attempts - int(ref.steps.sum())} of {attempts} steps rejected)"
     )
-    floor = floor_estimate(int(ref.steps.sum()), int(ref.n_fit.sum()), 1, t_step, t_grid)
+    counts = (int(ref.steps.sum()), int(ref.n_fit.sum()), 1, costs)
+    floor, burst = floor_estimate(*counts), floor_estimate(*counts, burst=True)
     print(
-        f"paper points, plain library: C {best * 1e3:.1f} ms, floor {floor * 1e3:.1f} ms "
-        f"({int(ref.steps.sum())} accepted steps x {t_step * 1e9:.0f} ns + "
-        f"{int(ref.n_fit.sum())} grid points x {t_grid * 1e9:.1f} ns)"
+        f"paper points, plain library: C {np.mean(c_runs) * 1e3:.1f} ms (mean of "
+        f"{len(c_runs)}; fastest {min(c_runs) * 1e3:.1f}), floor {floor * 1e3:.1f} ms "
+        f"({counts[0]} accepted steps x {costs.step * 1e9:.0f} ns + {counts[1]} grid points "
+        f"x {costs.grid * 1e9:.1f} ns; burst: {burst * 1e3:.1f} ms at the fastest loop's "
+        f"{costs.step_burst * 1e9:.0f} ns)"
     )
-    print(f"c_over_floor={best / floor:.3f}")
+    print(f"c_over_burst_floor={min(c_runs) / burst:.3f} (the fastest chunk over the burst floor)")
+    print(f"c_over_floor={np.mean(c_runs) / floor:.3f}")
     return 0 if same else 1
 
 

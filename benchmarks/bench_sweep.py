@@ -14,7 +14,9 @@ Runs, in one process:
    times the sweep's step count, plus the measured cost per grid point times its grid
    points, over the workers: ``wall_over_floor``; timed with all the workers computing at
    once, the sweep's occupancy, just before and just after each timed run, which is
-   priced at their mean, since a shared host's speed drifts). Both run ``--repeats`` times
+   priced at their mean, since a shared host's speed drifts; the costs are sustained, the
+   loops' total time over their steps, and ``wall_over_burst_floor`` prices the run at
+   the fastest loop instead, see :mod:`sweep_floor`). Both run ``--repeats`` times
    (default 3; run_sweep each time on a fresh pool, so its start counts) and the ratios
    are the medians, each run listed: on a shared host the same pool's wall time moved by
    1.5x between consecutive runs. The process's one-time imports (the sweep module, the
@@ -71,7 +73,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 # The odeint baseline (plain Python RHS of (3)(4) and (12), FIT on the same grid) is the
 # one of the per-point benchmark, so both benchmarks compare against the same thing.
 from bench_point import baseline_odeint, grid_points  # noqa: E402
-from sweep_floor import floor_estimate, measured_floor_costs  # noqa: E402
+from sweep_floor import FloorCosts, floor_estimate, measured_floor_costs  # noqa: E402
 
 from symhyd.experiment.compiled_experiment import LANES  # noqa: E402
 from symhyd.experiment.grid import SweepGrid, paper_grid, small_grid  # noqa: E402
@@ -265,9 +267,9 @@ def timed_pair(grid, args, before) -> dict:
     steal = steal_percent(c0, cpu_counters())
     after = measured_floor_costs(args.workers)
 
-    def floor_of(c0, c1):
-        t_step, t_grid = 0.5 * (c0[0] + c1[0]), 0.5 * (c0[1] + c1[1])
-        return floor_estimate(ch["steps"], ch["grid_points"], args.workers, t_step, t_grid)
+    def floor_of(c0, c1, burst=False):
+        costs = FloorCosts.mean([c0, c1])
+        return floor_estimate(ch["steps"], ch["grid_points"], args.workers, costs, burst)
 
     return {
         "ch": ch,
@@ -278,6 +280,7 @@ def timed_pair(grid, args, before) -> dict:
         "after": after,
         "pool_floor": floor_of(before, between),
         "sweep_floor": floor_of(between, after),
+        "sweep_floor_burst": floor_of(between, after, burst=True),
         "pool_steal": pool_steal,
         "steal": steal,
         "cpu_parent": f1[0] - f0[0],
@@ -288,9 +291,10 @@ def timed_pair(grid, args, before) -> dict:
 
 def costs_text(c0, c1) -> str:
     """The floor's costs measured before (c0) and after (c1) a run, as text."""
+    c = FloorCosts.mean([c0, c1])
     return (
-        f"{0.5e9 * (c0[0] + c1[0]):.0f} ns/step ({c0[0] * 1e9:.0f} before, "
-        f"{c1[0] * 1e9:.0f} after), {0.5e9 * (c0[1] + c1[1]):.1f} ns/grid point"
+        f"{c.step * 1e9:.0f} ns/step ({c0.step * 1e9:.0f} before, {c1.step * 1e9:.0f} after; "
+        f"the fastest loop {c.step_burst * 1e9:.0f}), {c.grid * 1e9:.1f} ns/grid point"
     )
 
 
@@ -381,13 +385,13 @@ def main(argv=None) -> int:
         run = sorted(runs, key=lambda r: r["wall"] / r["sweep_floor"])[len(runs) // 2]
         ch, ds, before, between = run["ch"], run["ds"], run["before"], run["between"]
         floor, sweep_floor = run["pool_floor"], run["sweep_floor"]
-        floor_one = floor_estimate(ch["steps"], ch["grid_points"], args.workers, *one)
+        floor_one = floor_estimate(ch["steps"], ch["grid_points"], args.workers, one)
         print(
             f"chunked sweep: {grid.size} points, {ch['steps'] / 1e6:.2f} M steps, "
             f"{ch['grid_points'] / 1e6:.1f} M grid points; floor measured on this host "
             f"{floor:.2f} s with {args.workers} processes at once: {costs_text(before, between)} "
             f"in a tight C loop, {LANES} lanes. With one process alone "
-            f"{one[0] * 1e9:.0f} ns/step, {one[1] * 1e9:.1f} ns/grid point: floor "
+            f"{one.step * 1e9:.0f} ns/step, {one.grid * 1e9:.1f} ns/grid point: floor "
             f"{floor_one:.2f} s, {floor_one / floor:.2f} of the floor at the sweep's occupancy"
         )
         for k, r in enumerate(runs):
@@ -479,6 +483,12 @@ def main(argv=None) -> int:
             lambda r: (r["wall"] - startup) / r["sweep_floor"],
             "wall_over_floor_excluding_startup",
             " (sweep_wall_s less worker_startup_s, which the floor does not hold)",
+        )
+        median(
+            lambda r: r["wall"] / r["sweep_floor_burst"],
+            "wall_over_burst_floor",
+            " (the floor at the fastest 500-step loop and grid runs of its measurement:"
+            " a speed no run of seconds keeps on a shared host)",
         )
         median(lambda r: r["wall"] / r["sweep_floor"], "wall_over_floor")
         if args.only_chunked:
