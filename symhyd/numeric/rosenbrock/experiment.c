@@ -50,13 +50,17 @@ static void powers_upto(obs_t* o, long nb) {
       }
     o->npow = 1;
   }
+  /* Row i of Phi^b as a vector over j, each entry summed over l in order from 0.0 (the
+     numbers of the scalar triple loop, several at a time). */
   for (long b = o->npow + 1; b <= nb; b++)
-    for (int i = 0; i < NA; i++)
-      for (int j = 0; j < NA; j++) {
-        double a = 0.0;
-        for (int l = 0; l < NA; l++) a += o->Pw[i][l][b - 1] * o->Phi[NA * l + j];
-        o->Pw[i][j][b] = a;
+    for (int i = 0; i < NA; i++) {
+      double a[NA] = {0.0};
+      for (int l = 0; l < NA; l++) {
+        const double pil = o->Pw[i][l][b - 1];
+        for (int j = 0; j < NA; j++) a[j] += pil * o->Phi[NA * l + j];
       }
+      for (int j = 0; j < NA; j++) o->Pw[i][j][b] = a[j];
+    }
   if (nb > o->npow) o->npow = nb;
 }
 
@@ -120,18 +124,23 @@ static double quad(const double* g, const double* c) {
   return s;
 }
 
-static void matmul(long n, const double* A, const double* B, double* C) {
-  for (long i = 0; i < n; i++)
-    for (long j = 0; j < n; j++) {
-      double a = 0.0;
-      for (long k = 0; k < n; k++) a += A[n * i + k] * B[n * k + j];
-      C[n * i + j] = a;
+/* C = A B (NA x NA, row-major): row i as a vector over j, each entry summed over k in
+   order from 0.0 (the numbers of the scalar triple loop, several at a time). */
+static void matmul(const double* A, const double* B, double* C) {
+  for (int i = 0; i < NA; i++) {
+    double a[NA] = {0.0};
+    for (int k = 0; k < NA; k++) {
+      const double aik = A[NA * i + k];
+      for (int j = 0; j < NA; j++) a[j] += aik * B[NA * k + j];
     }
+    memcpy(C + NA * i, a, sizeof a);
+  }
 }
 
-/* E = expm(M h) (n x n, row-major): scaling and squaring with a Taylor series on the
+/* E = expm(M h) (NA x NA, row-major): scaling and squaring with a Taylor series on the
    scaled matrix (norm <= 1/2; 20 terms leave a truncation below 1e-25). */
-static void expm_scaled(long n, const double* M, double h, double* E) {
+static void expm_scaled(const double* M, double h, double* E) {
+  const long n = NA;
   double A[NA_MAX * NA_MAX], T[NA_MAX * NA_MAX], U[NA_MAX * NA_MAX];
   double nrm = 0.0;
   for (long j = 0; j < n; j++) {
@@ -145,11 +154,11 @@ static void expm_scaled(long n, const double* M, double h, double* E) {
   for (long i = 0; i < n * n; i++) { A[i] = M[i] * f; T[i] = A[i]; E[i] = A[i]; }
   for (long i = 0; i < n; i++) E[n * i + i] += 1.0;
   for (int k = 2; k <= 20; k++) {
-    matmul(n, T, A, U);
+    matmul(T, A, U);
     for (long i = 0; i < n * n; i++) { T[i] = U[i] / k; E[i] += T[i]; }
   }
   for (int s = 0; s < sq; s++) {
-    matmul(n, E, E, U);
+    matmul(E, E, U);
     memcpy(E, U, n * n * sizeof(double));
   }
 }
@@ -189,7 +198,7 @@ static int point_begin(const chunk_t* k, long i, lane_t* L, scratch_t* s, int la
   memset(o, 0, sizeof *o);
   L->i = i;
   if (k->na[i] != NA) { k->status[i] = -1; return 0; }
-  expm_scaled(NA, k->Abar + NA_MAX * NA_MAX * i, k->hstep[i], o->Phi);
+  expm_scaled(k->Abar + NA_MAX * NA_MAX * i, k->hstep[i], o->Phi);
   memcpy(o->zh, k->zh0 + NA_MAX * i, NA * sizeof(double));
   o->Cy = k->Cy + NY * NZ * i;
   o->xhat_out = i == 0 ? k->xhat_keep : 0;
