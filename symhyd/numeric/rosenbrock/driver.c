@@ -251,6 +251,7 @@ typedef struct {
   double tau, h;
   double (*k)[NZ];
   double* zn;
+  double (*einv)[NZ][NZ]; /* the step's transposed inverse computed ahead, or NULL */
 } step_io;
 
 /* The stages of nl independent steps, each lane's arithmetic exactly as a step alone
@@ -373,6 +374,7 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
    (vector row operations) instead of LU + NZ solves: 3% (43.0 -> 41.8 ms), escape times
    within 4e-9, FITs within 1.1e-6 points. */
 static int ros_step_io(const step_io* s) {
+  if (s->einv) return ros_stages(1, s, s->einv) ? 4 : 0;
   double EinvT[1][NZ][NZ]; /* transposed: column j of the inverse is EinvT[0][j] */
   const double fac[1] = {1.0 / (s->h * GAMMA)};
   const double* J[1] = {s->J};
@@ -382,7 +384,7 @@ static int ros_step_io(const step_io* s) {
 
 static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
                     const double* J, const double* ft, double k[NS][NZ], double* zn) {
-  const step_io s = {c, z, f0, J, ft, tau, h, k, zn};
+  const step_io s = {c, z, f0, J, ft, tau, h, k, zn, 0};
   return ros_step_io(&s);
 }
 
@@ -561,6 +563,11 @@ typedef struct {
      run_prepare). jac_ready: evaluated (jac_rc its return code), counted when
      run_prepare takes them, so the counts are those of an evaluation there. */
   int ahead, jac_ready, jac_rc;
+  /* ahead: the next step's transposed inverse of I/(h gamma) - J too, for J and h = h_inv
+     (inv_ok), so that its chain of pivots also runs beside the grid points' output; a
+     step of another size (cut at a breakpoint or the end) computes its own. */
+  int inv_ok;
+  double h_inv, inv[1][NZ][NZ];
   /* Error weights (run_error): 0 the mixed test atol + rtol max(|z|, |z_new|) (the
      experiment); 1 (run_running_max) min(atol, rtol zmax_i) + rtol max(|z|, |z_new|),
      zmax_i the running maximum of |z_i| and atol (Gear's DIFSUB/EPISODE YMAX): a
@@ -583,7 +590,7 @@ static void run_begin(run_t* r, const ctx_t* cp, const double* z0, long n_break,
   r->perr_floor = pow(1.0e-2, ERR_EXP);
   r->steps = r->since_out = r->njac = r->nrej = r->n_bad = r->kb = 0;
   r->status = ST_INSIDE; r->face = -1;
-  r->reject = r->have_jac = r->after_break = r->jac_ready = r->ahead = 0;
+  r->reject = r->have_jac = r->after_break = r->jac_ready = r->ahead = r->inv_ok = 0;
   r->errw = 0;
   memcpy(r->z, z0, sizeof r->z);
   c->kout = 0;
@@ -633,7 +640,7 @@ static int run_prepare_tail(run_t* r) {
   if (!r->have_jac) {
     int jrc;
     if (r->jac_ready) { jrc = r->jac_rc; c->nfev++; r->jac_ready = 0; }
-    else jrc = jac_eval(c, z, jac_tau(r), f0, J, ft);
+    else { jrc = jac_eval(c, z, jac_tau(r), f0, J, ft); r->inv_ok = 0; }
     if (jrc) { r->status = 4; return 0; }
     int finite = 1;
     for (int i = 0; i < NZ; i++) finite &= isfinite(f0[i]) && isfinite(ft[i]);
@@ -824,9 +831,16 @@ static int run_after(run_t* r, int rc) {
     }
     /* Stepping alone: the next step's f0, J, ft at (zn, tau_new), as run_prepare asks
        for them (run_t.ahead). */
+    if (r->reject) hnew = fmin(hnew, r->h);
+    /* A step cut short at a breakpoint says nothing against the step size before. */
+    if (r->at_break) hnew = fmax(hnew, fmin(r->h_req, 6.0 * r->h));
     if (r->ahead) {
       r->jac_rc = jac_raw(c, zn, r->at_break ? tau_new + 1e-12 : tau_new, f0, J, ft);
       r->jac_ready = 1;
+      const double fac[1] = {1.0 / (hnew * GAMMA)};
+      const double* Jn[1] = {J};
+      r->inv_ok = !r->jac_rc && !gj_inverse_t(1, fac, Jn, r->inv);
+      r->h_inv = hnew;
     }
     const long kend = grid_end(c, tau_new, 0);
     if (kend > c->kout) r->since_out = 0;
@@ -837,9 +851,6 @@ static int run_after(run_t* r, int rc) {
     r->tau = tau_new;
     r->have_jac = 0;
     r->after_break = r->at_break;
-    if (r->reject) hnew = fmin(hnew, r->h);
-    /* A step cut short at a breakpoint says nothing against the step size before. */
-    if (r->at_break) hnew = fmax(hnew, fmin(r->h_req, 6.0 * r->h));
     r->reject = 0;
     r->h = hnew;
   } else {
@@ -867,7 +878,8 @@ static int run_after(run_t* r, int rc) {
 }
 
 static step_io run_step_io(run_t* r) {
-  const step_io s = {&r->c, r->z, r->f0, r->J, r->ft, r->tau, r->h, r->k, r->zn};
+  const step_io s = {&r->c, r->z, r->f0, r->J, r->ft, r->tau, r->h, r->k, r->zn,
+                     r->inv_ok && r->h_inv == r->h ? r->inv : 0};
   return s;
 }
 
