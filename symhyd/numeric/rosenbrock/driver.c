@@ -251,8 +251,22 @@ typedef struct {
   double tau, h;
   double (*k)[NZ];
   double* zn;
-  double (*einv)[NZ][NZ]; /* the step's transposed inverse computed ahead, or NULL */
+  /* Computed ahead for this step (run_t.inv), or NULL: the transposed inverse, and with
+     it k[0] (in k) and the input at stage 1's time (u1). */
+  double (*einv)[NZ][NZ];
+  const double* u1;
 } step_io;
+
+/* Stage 0's k: EinvT (f0 + h d_0 ft), as ros_stages forms it. */
+static inline __attribute__((always_inline)) void stage0_k(const double* f0, const double* ft,
+                                                          double h, double EinvT[NZ][NZ],
+                                                          double* k0) {
+  double acc[NZ];
+  for (int i = 0; i < NZ; i++) acc[i] = f0[i] + h * RD[0] * ft[i];
+  for (int i = 0; i < NZ; i++) k0[i] = 0.0;
+  for (int j = 0; j < NZ; j++)
+    for (int i = 0; i < NZ; i++) k0[i] += EinvT[j][i] * acc[j];
+}
 
 /* The stages of nl independent steps, each lane's arithmetic exactly as a step alone
    (rodas.f): (I/(h gamma) - J) k_s = f(tau + alpha_s h, z + sum_j A_sj k_j)
@@ -341,7 +355,12 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
       else if (!LANES_V4(nl) && fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
       /* A step alone: the next stage's input after this stage's evaluation, so that
          its sin runs beside this stage's chain instead of ahead of all stages. */
-      if (nl == 1 && st + 1 < NS) stage_input(&s[l], st + 1, us[l]);
+      if (nl == 1 && st == 0 && s[l].u1) memcpy(us[l][1], s[l].u1, sizeof us[l][1]);
+      else if (nl == 1 && st + 1 < NS) stage_input(&s[l], st + 1, us[l]);
+    }
+    if (nl == 1 && st == 0) {
+      if (!s[0].einv) stage0_k(s[0].f0, s[0].ft, s[0].h, EinvT[0], s[0].k[0]);
+      continue;
     }
 #ifdef ROS_RHS_V4
     if (LANES_V4(nl) && st > 0) rhs_lanes(nl, s, pv, y, us, st, dy);
@@ -374,7 +393,7 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
    (vector row operations) instead of LU + NZ solves: 3% (43.0 -> 41.8 ms), escape times
    within 4e-9, FITs within 1.1e-6 points. */
 static int ros_step_io(const step_io* s) {
-  if (s->einv) return ros_stages(1, s, s->einv) ? 4 : 0;
+  if (s->einv) return ros_stages(1, s, s->einv) ? 4 : 0; /* k[0] and u1 are there too */
   double EinvT[1][NZ][NZ]; /* transposed: column j of the inverse is EinvT[0][j] */
   const double fac[1] = {1.0 / (s->h * GAMMA)};
   const double* J[1] = {s->J};
@@ -384,7 +403,7 @@ static int ros_step_io(const step_io* s) {
 
 static int ros_step(ctx_t* c, const double* z, double tau, double h, const double* f0,
                     const double* J, const double* ft, double k[NS][NZ], double* zn) {
-  const step_io s = {c, z, f0, J, ft, tau, h, k, zn, 0};
+  const step_io s = {c, z, f0, J, ft, tau, h, k, zn, 0, 0};
   return ros_step_io(&s);
 }
 
@@ -563,11 +582,14 @@ typedef struct {
      run_prepare). jac_ready: evaluated (jac_rc its return code), counted when
      run_prepare takes them, so the counts are those of an evaluation there. */
   int ahead, jac_ready, jac_rc;
-  /* ahead: the next step's transposed inverse of I/(h gamma) - J too, for J and h = h_inv
-     (inv_ok), so that its chain of pivots also runs beside the grid points' output; a
-     step of another size (cut at a breakpoint or the end) computes its own. */
+  /* ahead: also the next step's transposed inverse of I/(h gamma) - J, its stage 0
+     (into k[0]) and its stage 1's input u1, for J and h = h_inv (inv_ok), so that these
+     chains too run beside the grid points' output (A/B, f* = 10 points one lane each:
+     0.965x the C time with the inverse, 0.952x of that with stage 0 and u1; the same
+     numbers). A step of another size (cut at a breakpoint or the end, or after a
+     rejection) computes its own. */
   int inv_ok;
-  double h_inv, inv[1][NZ][NZ];
+  double h_inv, inv[1][NZ][NZ], u1[NU_ROOM];
   /* Error weights (run_error): 0 the mixed test atol + rtol max(|z|, |z_new|) (the
      experiment); 1 (run_running_max) min(atol, rtol zmax_i) + rtol max(|z|, |z_new|),
      zmax_i the running maximum of |z_i| and atol (Gear's DIFSUB/EPISODE YMAX): a
@@ -734,6 +756,14 @@ static inline __attribute__((always_inline)) void run_error(run_t* r, int rc) {
   r->perr = rc == 5 || !isfinite(err) ? NAN : pow(err, ERR_EXP);
 }
 
+/* Stepping alone, after the next step's inverse (run_t.inv): its stage 0 and its
+   stage 1's input, as ros_stages forms them. Not inlined: run_after stays as small for
+   the lanes that never step alone. */
+static __attribute__((noinline)) void run_ahead_stage0(run_t* r, double h, double tau) {
+  stage0_k(r->f0, r->ft, h, r->inv[0], r->k[0]);
+  u_eval(&r->c, tau + RALPHA[1] * h, r->u1);
+}
+
 /* After the step and run_error: control, output, escape. 1 to go on, 0 when the
    integration has ended. */
 static int run_after(run_t* r, int rc) {
@@ -841,6 +871,7 @@ static int run_after(run_t* r, int rc) {
       const double* Jn[1] = {J};
       r->inv_ok = !r->jac_rc && !gj_inverse_t(1, fac, Jn, r->inv);
       r->h_inv = hnew;
+      if (r->inv_ok) run_ahead_stage0(r, hnew, tau_new);
     }
     const long kend = grid_end(c, tau_new, 0);
     if (kend > c->kout) r->since_out = 0;
@@ -878,8 +909,11 @@ static int run_after(run_t* r, int rc) {
 }
 
 static step_io run_step_io(run_t* r) {
+  const int ahead = r->inv_ok && r->h_inv == r->h;
+  /* A step of another size computes its own k[0]: what was computed ahead is stale. */
+  if (!ahead) r->inv_ok = 0;
   const step_io s = {&r->c, r->z, r->f0, r->J, r->ft, r->tau, r->h, r->k, r->zn,
-                     r->inv_ok && r->h_inv == r->h ? r->inv : 0};
+                     ahead ? r->inv : 0, ahead ? r->u1 : 0};
   return s;
 }
 
