@@ -859,11 +859,12 @@ static int run_after(run_t* r, int rc) {
       r->status = ST_ESCAPED;
       return 0;
     }
-    /* Stepping alone: the next step's f0, J, ft at (zn, tau_new), as run_prepare asks
-       for them (run_t.ahead). */
     if (r->reject) hnew = fmin(hnew, r->h);
     /* A step cut short at a breakpoint says nothing against the step size before. */
     if (r->at_break) hnew = fmax(hnew, fmin(r->h_req, 6.0 * r->h));
+    /* Stepping alone: the next step's f0, J, ft at (zn, tau_new), as run_prepare asks
+       for them, and for a step of size hnew its inverse, stage 0 and first input
+       (run_t.ahead, run_t.inv). */
     if (r->ahead) {
       r->jac_rc = jac_raw(c, zn, r->at_break ? tau_new + 1e-12 : tau_new, f0, J, ft);
       r->jac_ready = 1;
