@@ -26,6 +26,7 @@ __all__ = [
     "DesignExistence",
     "SampleEscape",
     "design_existence",
+    "design_existences",
     "sample_escape",
     "bisect_feasible",
 ]
@@ -79,25 +80,56 @@ def design_existence(theta_star, freqs, model=None) -> DesignExistence:
     -------
     DesignExistence
     """
+    return design_existences([theta_star], freqs, model)[0]
+
+
+def design_existences(thetas, freqs, model=None) -> list[DesignExistence]:
+    """:func:`design_existence` at each θ* of ``thetas``, all points and frequencies in
+    one C call (the grid search asks it at every grid point).
+
+    Parameters
+    ----------
+    thetas : sequence of sequences of float
+        Group points in the map's axis order.
+    freqs : sequence of float
+        Test frequencies f*.
+    model : optional
+        As :func:`design_existence`.
+
+    Returns
+    -------
+    list of DesignExistence
+        One per θ*, each the one :func:`design_existence` gives alone.
+
+    Examples
+    --------
+    >>> from symhyd.paper.design.existence import design_existences
+    >>> a, b = design_existences([(1.0, 0.9, 0.035), (11.2, 1.0, 0.07)], [0.02])
+    >>> isinstance(a.exists, bool)
+    True
+    """
     from symhyd.design.map_model import map_model
 
     mm = map_model(model)
-    th = tuple(float(v) for v in theta_star)
     fs = [float(f) for f in freqs]
-    point = dict(zip(mm.group_axes, th, strict=True))
-    # The design search asks this at every grid point: one C call for all frequencies.
-    results = mm.run_points([point] * len(fs), fs)
-    rows = []
-    for f, r in zip(fs, results, strict=True):
-        rows.append(
-            {
-                "freq": f,
-                "exists": bool(r.exists),
-                "escape_time": r.escape_time,
-                "escape_reason": r.escape_reason,
-            }
-        )
-    return DesignExistence(th, all(r["exists"] for r in rows), rows)
+    ths = [tuple(float(v) for v in th) for th in thetas]
+    points = [dict(zip(mm.group_axes, th, strict=True)) for th in ths for _ in fs]
+    results = iter(mm.run_points(points, fs * len(ths)))
+    out = []
+    for th in ths:
+        rows = []
+        for f in fs:
+            r = next(results)
+            rows.append(
+                {
+                    "freq": f,
+                    "exists": bool(r.exists),
+                    "escape_time": r.escape_time,
+                    "escape_reason": r.escape_reason,
+                }
+            )
+        out.append(DesignExistence(th, all(r["exists"] for r in rows), rows))
+    return out
 
 
 @dataclass(frozen=True)

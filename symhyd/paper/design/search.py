@@ -27,6 +27,7 @@ from symhyd.paper.design.existence import (
     CRITERIA,
     bisect_feasible,
     design_existence,
+    design_existences,
     sample_escape,
 )
 from symhyd.paper.design.free_response import FreeResponseObjective
@@ -115,6 +116,7 @@ def grid_search(
     samples_in = np.zeros(J.shape, dtype=bool)
     design_in = np.zeros(J.shape, dtype=bool)
     count = 0
+    feasible_points = []
     for i, Ds in enumerate(axes[0]):
         for j, As in enumerate(axes[1]):
             for k, Ps in enumerate(axes[2]):
@@ -122,13 +124,19 @@ def grid_search(
                 if bounds.feasible(th):
                     J[i, j, k] = objective(th)
                     samples_in[i, j, k], _, p_hi[i, j, k] = objective.stays_in_omega(th)
-                    if existence == "design":
-                        design_in[i, j, k] = design_existence(th, existence_freqs).exists
+                    feasible_points.append(((i, j, k), th))
                     count += 1
         if log:
             log(f"  grid: D* = {Ds:.4g} done ({i + 1}/{len(axes[0])})")
     if count == 0:
         raise InfeasibleDesign("no grid point satisfies the constraints (disturbance holding)")
+    if existence == "design":
+        # The design's own test response at every feasible point, in one C call.
+        if log:
+            log(f"  grid: existence at {count} points x {len(existence_freqs)} frequencies")
+        found = design_existences([th for _, th in feasible_points], existence_freqs)
+        for (idx, _), dex in zip(feasible_points, found, strict=True):
+            design_in[idx] = dex.exists
     score = J + pressure_tiebreak * axes[2][None, None, :] / bounds.Pstar.search_upper
     inside = {"design": design_in, "all-samples": samples_in}.get(existence)
     feasible = bool(inside.any()) if inside is not None else True
