@@ -15,7 +15,7 @@ Two statistics of the same timings (:class:`FloorCosts`):
 - *burst* (``step_burst``, ``grid_burst``): the fastest of the short loops and grid
   runs. On a shared host a vCPU's speed drifts over seconds and dips for milliseconds.
   On one 2-vCPU host the 500-step loop took 277 ns a step at its fastest and 406 ns
-  in the median over 6 s of loops on one vCPU (379 and 381 on the other). The fastest
+  in the median over 6 s of loops on one vCPU (367 and 379 on the other). The fastest
   sub-millisecond window is a speed that no job lasting seconds keeps, so the burst
   floor is reported under its own name.
 """
