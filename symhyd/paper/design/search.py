@@ -115,7 +115,6 @@ def grid_search(
     p_hi = np.full_like(J, np.nan)
     samples_in = np.zeros(J.shape, dtype=bool)
     design_in = np.zeros(J.shape, dtype=bool)
-    count = 0
     feasible_points = []
     for i, Ds in enumerate(axes[0]):
         for j, As in enumerate(axes[1]):
@@ -125,9 +124,9 @@ def grid_search(
                     J[i, j, k] = objective(th)
                     samples_in[i, j, k], _, p_hi[i, j, k] = objective.stays_in_omega(th)
                     feasible_points.append(((i, j, k), th))
-                    count += 1
         if log:
             log(f"  grid: D* = {Ds:.4g} done ({i + 1}/{len(axes[0])})")
+    count = len(feasible_points)
     if count == 0:
         raise InfeasibleDesign("no grid point satisfies the constraints (disturbance holding)")
     if existence == "design":
