@@ -351,15 +351,15 @@ static inline __attribute__((always_inline)) int ros_stages(const int nl, const 
         for (int j = 0; j < st; j++) a += RA[st][j] * k[j][i];
         y[l][i] = a;
       }
-      if (st == 0) memcpy(dy[l], s[l].f0, sizeof dy[l]);
-      else if (!LANES_V4(nl) && fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
+      if (st > 0 && !LANES_V4(nl) && fu_eval(s[l].c, y[l], us[l][st], dy[l])) bad |= 1 << l;
       /* A step alone: the next stage's input after this stage's evaluation, so that
          its sin runs beside this stage's chain instead of ahead of all stages. */
       if (nl == 1 && st == 0 && s[l].u1) memcpy(us[l][1], s[l].u1, sizeof us[l][1]);
       else if (nl == 1 && st + 1 < NS) stage_input(&s[l], st + 1, us[l]);
     }
-    if (nl == 1 && st == 0) {
-      if (!s[0].einv) stage0_k(s[0].f0, s[0].ft, s[0].h, EinvT[0], s[0].k[0]);
+    if (st == 0) { /* stage 0 in one place (stage0_k), formed ahead for a step alone */
+      for (int l = 0; l < nl; l++)
+        if (!(nl == 1 && s[l].einv)) stage0_k(s[l].f0, s[l].ft, s[l].h, EinvT[l], s[l].k[0]);
       continue;
     }
 #ifdef ROS_RHS_V4
