@@ -348,7 +348,16 @@ def command_lines(draw, commands):
 
 # ---- the checks -------------------------------------------------------------------------
 def _out_targets(argv) -> list[str]:
-    return [argv[i + 1] for i, a in enumerate(argv[:-1]) if a in ("--out",)]
+    """The run's --out targets: given, or the command's default (a sweep short enough to
+    finish writes its default results.nc)."""
+    outs = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--out"]
+    outs += [a.split("=", 1)[1] for a in argv if a.startswith("--out=")]
+    parser = _commands().get(argv[0]) if argv else None
+    if parser is not None and not any(a == "--out" or a.startswith("--out=") for a in argv):
+        default = next((a.default for a in parser._actions if "--out" in a.option_strings), None)
+        if isinstance(default, str):
+            outs.append(default)
+    return outs
 
 
 def check_run(res: dict, argv: list[str], before: dict, after: dict, err: str) -> None:
