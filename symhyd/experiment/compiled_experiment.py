@@ -128,7 +128,8 @@ def run_prepared(
     # The C observer works in the scaled states z = x / x_scale: the linear model and the
     # outputs in the same coordinates (A_z = S^-1 A S, B_z = S^-1 B, C_z = C S).
     xs_run = x_scale[idx]
-    A_all = A_all * xs_run[:, None, :] / xs_run[:, :, None]
+    # The ratio first (the prepared path's fused function computes it so, symbolically).
+    A_all = A_all * (xs_run[:, None, :] / xs_run[:, :, None])
     B_all = B_all / xs_run
     Cy = np.ascontiguousarray(Cy * xs_run[:, None, :])
     Abar = np.zeros((k, na_max, na_max))

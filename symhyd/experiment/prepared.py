@@ -13,14 +13,14 @@ f*. Here all of that is done once, and a call does, per point:
   linearized model with the input's generator (Ā, as ``run_prepared`` forms it) and the
   scaled output matrix, each written straight into the preallocated arrays of the C call
   (casadi's FunctionBuffer: no argument conversion, no array created);
-* one ``ros_experiment`` call on those arrays (ctypes arguments converted once).
+* one ``ros_experiment`` call on those arrays (``ros_experiment_args``: its arguments in
+  one block, prepared once, so that ctypes converts one pointer).
 
-The fused function is an MX graph that CALLS the same casadi functions as the chunk
-(x_scale, margins, the linearization, the output matrix), each evaluated as itself, and
-forms the change of coordinates with the elementwise operations of ``run_prepared``
-(A_z = A x_s,j / x_s,i, B_z = B / x_s, C_z = C x_s, z(0) = x(0) / x_s): the numbers are
-those of the chunk, bit for bit (tests/test_prepared_experiment.py), so a lone point and
-the sweep agree exactly.
+The fused function is the same casadi functions as the chunk's (x_scale, margins, the
+linearization, the output matrix) followed by the elementwise operations of
+``run_prepared`` (A_z = A (x_s,j / x_s,i), B_z = B / x_s, C_z = C x_s, z(0) = x(0) / x_s),
+expanded into one SX function: the numbers are those of the chunk, bit for bit
+(tests/test_prepared_experiment.py), so a lone point and the sweep agree exactly.
 
 :class:`PointCall` is that core (any model: the paper's
 :class:`symhyd.paper.experiment.prepared.Experiment` uses it with the cylinder's cached
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PointCall", "PreparedExperiment", "fused_function"]
+__all__ = ["PointCall", "PreparedExperiment", "fused_function", "may_feed_through"]
 
 _NA_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (compiled_experiment.NA_MAX_EXTRA)
 
@@ -102,8 +102,11 @@ def fused_function(
     ok = ca.MX(1.0)
     for i in range(nz):
         ok = ok * (xs[i] > 0) * (xs[i] < math.inf)
-    # run_prepared's elementwise operations, in its order.
-    Az = (A * ca.repmat(xs.T, nz, 1)) / ca.repmat(xs, 1, nz)
+    # run_prepared's elementwise operations, in its order. The function is expanded to
+    # one SX function (0.5 instead of 2.7 us a call: MX dispatches each node). A_z takes
+    # the ratio x_s,j / x_s,i first, as run_prepared does: SX rewrites (a x) / x as a,
+    # which the rounded operations are not, but x / x as 1, which they are.
+    Az = A * (ca.repmat(xs.T, nz, 1) / ca.repmat(xs, 1, nz))
     Bz = B / xs
     Bc = ca.repmat(Bz, 1, nw) * ca.repmat(c.T, nz, 1)
     Abar = ca.vertcat(ca.horzcat(Az, Bc), ca.horzcat(ca.DM.zeros(nw, nz), S))
@@ -117,7 +120,29 @@ def fused_function(
         x_op, u_op = ca.MX.sym("x_op", nz), ca.MX.sym("u_op", rhs.numel_in(1))
         ins += [x_op, u_op]
         outs.append(ca.densify(rhs(x_op, u_op, th)))
-    return ca.Function("prepared_point", ins, outs)
+    return ca.Function("prepared_point", ins, outs).expand()
+
+
+def may_feed_through(linearized) -> bool:
+    """Whether D of ``linearized`` (θ -> (A, B, C, D)) can be nonzero at some θ.
+
+    False where every entry of D is identically zero: casadi keeps such entries as
+    numeric zeros, which its sparsity counts as nonzeros.
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> th = ca.SX.sym("th", 2)
+    >>> lin = ca.Function("lin", [th], [th, th, th, ca.SX.zeros(2, 1) * th[0]])
+    >>> lin.sparsity_out(3).nnz(), may_feed_through(lin)
+    (2, False)
+    """
+    import casadi as ca
+
+    if linearized.is_a("SXFunction"):
+        th = ca.SX.sym("theta", linearized.sparsity_in(0))
+        return not ca.SX(linearized.call([th])[3]).is_zero()
+    return linearized.sparsity_out(3).nnz() > 0
 
 
 class _Frequency:
@@ -219,20 +244,20 @@ class PointCall:
         c = [addr(ints, 0), addr(ints, 1), addr(fl, 0), addr(ints, 2), addr(ints, 10)]
         c.append(addr(fl, 2 + nz))
         fn = lib.ros_experiment
-        # The C call's arguments but the breakpoints' address (per f*, slot 6), converted
-        # to their C types once, for a handle on the function without argtypes (ctypes
-        # then passes them as they are: 3 instead of 6 us a call).
+        # ros_experiment's arguments in one block (experiment.c's experiment_args, typed
+        # from fn.argtypes), the breakpoints' address (per f*, entry 6) set by _bind: one
+        # pointer to convert a call instead of 26 arguments.
         args = [
             1, self.n_p, *a, None, *b, float(rtol), float(atol), int(max_steps),
             float(escape_rtol), *c, None, None, int(lanes), addr(fl, 2 + nz + ny),
         ]  # fmt: skip
-        self._args = [
-            x if isinstance(x, ctypes._SimpleCData) else t(x)
-            for x, t in zip(args, fn.argtypes, strict=True)
-        ]
-        raw_fn = ctypes.CDLL(lib._name, handle=lib._handle).ros_experiment
+        fields = [(f"a{i}", t) for i, t in enumerate(fn.argtypes)]
+        block = type("experiment_args", (ctypes.Structure,), {"_fields_": fields})
+        self._block = block(*(x.value if isinstance(x, ctypes._SimpleCData) else x for x in args))
+        raw_fn = ctypes.CDLL(lib._name, handle=lib._handle).ros_experiment_args
         raw_fn.restype = fn.restype
         self._raw = raw_fn
+        self._block_ref = vp(ctypes.addressof(self._block))
         self._lib = lib
 
     def frequency(self, T: float, n_steps: int, signal, T_s: float = 1.0) -> _Frequency:
@@ -273,6 +298,7 @@ class PointCall:
         _, ev, c_in, S_in, _, _ = self._fused[nw]
         self._eval = ev
         self._last = fq
+        self._block.a6 = fq.brk_address.value
         c_in[:] = fq.c
         S_in[:] = fq.S.T.ravel()  # casadi's column-major
         p = self.p[0]
@@ -293,9 +319,7 @@ class PointCall:
     def run(self, fq: _Frequency) -> tuple:
         """The C experiment on the arrays :meth:`evaluate` filled: (status, face, steps,
         rhs evals, n_fit, fit list, tau of the escape, tau where it stopped)."""
-        args = self._args
-        args[6] = fq.brk_address
-        self._raw(*args)
+        self._raw(self._block_ref)
         st, fc, _, steps, evals, *_, nf = self.ints.tolist()
         f = self.floats.tolist()
         nz = self.nz

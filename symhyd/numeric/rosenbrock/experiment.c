@@ -324,3 +324,32 @@ ROS_EXPORT long ros_experiment(
   }
   return npts;
 }
+
+/* ros_experiment's arguments in one block, in its order (every entry 8 bytes: no
+   padding), for a caller that prepares them once: ctypes converts each argument on
+   every call (26 of them: 2.1 against 0.3 us for one pointer). */
+typedef struct {
+  long npts, np;
+  const double *z0, *p;
+  const long *n_out, *boff;
+  const double* brk;
+  const long* na;
+  const double *Abar, *zh0, *hstep, *Cy;
+  double rtol, atol;
+  long max_steps;
+  double escape_rtol;
+  long *status, *face;
+  double* res;
+  long* counts;
+  long* n_fit;
+  double *fit, *x_keep, *xhat_keep;
+  long lanes;
+  double* seconds;
+} experiment_args;
+
+ROS_EXPORT long ros_experiment_args(const experiment_args* a) {
+  return ros_experiment(a->npts, a->np, a->z0, a->p, a->n_out, a->boff, a->brk, a->na,
+                        a->Abar, a->zh0, a->hstep, a->Cy, a->rtol, a->atol, a->max_steps,
+                        a->escape_rtol, a->status, a->face, a->res, a->counts, a->n_fit,
+                        a->fit, a->x_keep, a->xhat_keep, a->lanes, a->seconds);
+}

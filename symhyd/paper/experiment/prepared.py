@@ -14,7 +14,7 @@ the start test, the scaled x*(0), Ā and C_z straight into the C call's arrays, 
 operations of the chunk, then makes one ``ros_experiment`` call (one lane): the results
 are bit-identical to the chunk path and to the sweep (tests/test_prepared_experiment.py).
 Python floats (or numpy float64) in range at a prepared f* skip the checks that would
-pass them unchanged: ~10 µs of Python around the C call.
+pass them unchanged: about 5 µs of Python around the C call.
 
 The nondimensional representation is prepared; ``representation="original"`` is
 accepted and runs :func:`~symhyd.paper.experiment.point.run_points_compiled` per call.
@@ -139,7 +139,7 @@ class Experiment:
 
     # ---- preparation (on the first nondimensional call) -------------------------------
     def _prepare(self) -> None:
-        from symhyd.experiment.prepared import PointCall
+        from symhyd.experiment.prepared import PointCall, may_feed_through
         from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, load_library
         from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
         from symhyd.numeric.signals import Sine
@@ -148,9 +148,9 @@ class Experiment:
         pc = chunk._pieces()
         self.nz, self.ny = pc.nz, pc.ny
         self.face_names = pc.face_names
-        # Outputs without feedthrough: checked per point only where D is not structurally
+        # Outputs without feedthrough: checked per point only where D is not identically
         # zero (for the cylinder it is, so no call pays the check).
-        self._check_D = pc.linearized.sparsity_out(3).nnz() > 0
+        self._check_D = may_feed_through(pc.linearized)
         self.failures = FAILURES
         self.method_name = TABLEAUS[DEFAULT_TABLEAU]["name"]
         self.x0_of = initial_state_function("nondimensional")
