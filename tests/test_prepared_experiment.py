@@ -112,24 +112,27 @@ def test_original_representation_runs_the_chunk_path():
 # ---- the prepared experiment of any card (symhyd.experiment.prepared) -----------------
 
 
-def _msd_card():
-    """m q'' + c q' + k q = F, |q| < L, declared here as a user would: one group c*."""
+def _msd_card(load: bool = False):
+    """m q'' + c q' + k q = F (- F0 with ``load``), |q| < L, declared here as a user
+    would: one group c* (and F0*)."""
     import sympy as sp
 
     import symhyd as sh
     from symhyd.models.card import ModelCard
 
-    m, c, k, L = sp.symbols("m c k L", positive=True)
+    m, c, k, L, F0 = sp.symbols("m c k L F0", positive=True)
     q, p, F = sp.symbols("q p F", real=True)
+    parameters = {m: "kg", c: "N*s/m", k: "N/m", L: "m"} | ({F0: "N"} if load else {})
     model = sh.PortHamiltonianModel(
-        name="msd_prepared",
+        name="msd_loaded" if load else "msd_prepared",
         states={q: "m", p: "kg*m/s"},
         inputs={F: "N"},
-        parameters={m: "kg", c: "N*s/m", k: "N/m", L: "m"},
+        parameters=parameters,
         H=p**2 / (2 * m) + k * q**2 / 2,
         J=sp.Matrix([[0, 1], [-1, 0]]),
         R=sp.diag(0, c),
         g=sp.Matrix([0, 1]),
+        drift=sp.Matrix([0, -F0]) if load else None,
         domain={"q_upper": L - q, "q_lower": L + q},
         outputs={"q": (q, "m"), "v": (p / m, "m/s")},
     )
@@ -197,6 +200,30 @@ def test_prepared_user_model_equals_compiled_points_and_fits_exactly():
     for r in rs:
         assert all(abs(v - 100.0) < 1e-4 for v in r.fit.values()), r.fit
     _check_card(card, pts[:3], rtol=1e-7, atol=1e-9, fit_step=0.01, boundary="open")
+
+
+def test_an_affine_linearization_is_left_to_compiled_points():
+    """A constant load F0 makes the linearization affine (c = f(x_op) - A x_op = -F0 in
+    p'): the fused function's bounds on max |c| put it above the test's bound, so the
+    point runs compiled_points itself; without the load they put it below."""
+    from symhyd.experiment.prepared import PreparedExperiment
+
+    card, base = _msd_card(load=True), _msd_card()
+    pts = [({"c": 0.5, "F0": 0.01}, 0.05), ({"c": 0.2, "F0": 0.3}, 0.5)]
+    _check_card(card, pts)
+    exp = PreparedExperiment(card)
+    for values, f, exact in ((pts[0][0], 0.05, False), ({"c": 0.5}, 0.05, True)):
+        if exact:
+            exp = PreparedExperiment(base)
+        exp(values, f)
+        core = exp._core
+        hi, lo, b_max = core.affine.tolist()
+        nz = core.nz
+        c = core.f_op - core.A.reshape(nz, nz).T @ core.x_op
+        assert lo <= np.abs(c).max() <= hi
+        bound = 1e-9 * exp.amplitude * b_max
+        assert (hi <= bound) if exact else (lo > bound)
+        assert exp._exact(core) is exact
 
 
 def test_prepared_library_cards_equal_compiled_points():

@@ -39,6 +39,7 @@ import numpy as np
 __all__ = ["PointCall", "PreparedExperiment", "fused_function", "may_feed_through"]
 
 _NA_EXTRA = 4  # experiment.c: NA_MAX = NZ + 4 (compiled_experiment.NA_MAX_EXTRA)
+_EPS = float(np.finfo(float).eps)
 
 
 def fused_function(
@@ -78,7 +79,7 @@ def fused_function(
     -------
     casadi.Function
         ``(theta, x0, eps, c, S [, x_op, u_op]) -> (x_s, m0, inside, scale_ok, z0, z0,
-        Ābar^T, C_z^T [, A, B, D] [, f_op])``: Ā^T and C_z^T so that casadi's
+        Ābar^T, C_z^T [, A, B, D] [, f_op, affine])``: Ā^T and C_z^T so that casadi's
         column-major layout is the C experiment's row-major one.
     """
     import casadi as ca
@@ -119,7 +120,16 @@ def fused_function(
     if rhs is not None:
         x_op, u_op = ca.MX.sym("x_op", nz), ca.MX.sym("u_op", rhs.numel_in(1))
         ins += [x_op, u_op]
-        outs.append(ca.densify(rhs(x_op, u_op, th)))
+        f_op = ca.densify(rhs(x_op, u_op, th))
+        # The affine term c = f_op - A x_op, summed in casadi's order: max |c| + its spread
+        # and max |c| - its spread, where the spread (8 (n + 1) eps (|f_op| + |A| |x_op|))
+        # bounds the difference from the same sums in any other order; and max |B|.
+        c_op = f_op - ca.mtimes(A, x_op)
+        spread = 8 * (nz + 1) * _EPS * (ca.fabs(f_op) + ca.mtimes(ca.fabs(A), ca.fabs(x_op)))
+        affine = ca.vertcat(
+            ca.mmax(ca.fabs(c_op) + spread), ca.mmax(ca.fabs(c_op) - spread), ca.mmax(ca.fabs(B))
+        )
+        outs += [f_op, affine]
     return ca.Function("prepared_point", ins, outs).expand()
 
 
@@ -233,6 +243,7 @@ class PointCall:
         if rhs is not None:  # the affine term's test: f(x_op, u_op, θ)
             self.x_op, self.u_op = np.zeros(nz), np.zeros(rhs.numel_in(1))
             self.f_op = np.zeros(nz)
+            self.affine = np.zeros(3)  # fused_function's affine-term bounds
         self._fused: dict = {}
         self._last = None  # the _Frequency whose numbers the arrays hold
         self._eval = None
@@ -289,7 +300,7 @@ class PointCall:
                 outs += [self.A, self.B, self.D]
             if fs.get("rhs") is not None:
                 ins += [self.x_op, self.u_op]
-                outs.append(self.f_op)
+                outs += [self.f_op, self.affine]
             for i, x in enumerate(ins):
                 buf.set_arg(i, memoryview(x))
             for i, x in enumerate(outs):
@@ -484,11 +495,11 @@ class PreparedExperiment:
         self._op = _operating_function(m)
 
     def _frequency(self, f: float) -> _Frequency:
-        from symhyd.numeric import fit as _fit
-        from symhyd.numeric.signals import sine
-
         fq = self._freqs.get(f)
         if fq is None:
+            from symhyd.numeric import fit as _fit
+            from symhyd.numeric.signals import sine
+
             T_u = self.periods / f
             n = max(1, round(T_u / (_fit.fit_step(f) if self.step is None else self.step)))
             if len(self._freqs) > 64:
@@ -543,8 +554,12 @@ class PreparedExperiment:
         if not (0.0 < f < math.inf):  # compiled_points' own answer to such an f*
             return self._by_chunk(values, freq)
         fq = self._frequency(f)
-        core.x0[:] = np.asarray(self._x0_of(*th.tolist()), dtype=float).reshape(-1)
-        core.x_op[:] = np.asarray(self._op(th), dtype=float)
+        x0 = self._x0_of(*th.tolist())
+        try:
+            core.x0[:] = x0
+        except ValueError:  # a column (nested lists)
+            core.x0[:] = np.asarray(x0, dtype=float).reshape(-1)
+        core.x_op[:] = self._op(th)
         inside = core.evaluate(fq)
         if not self._exact(core):
             return self._by_chunk(values, freq)
@@ -590,8 +605,16 @@ class PreparedExperiment:
     def _exact(self, core: PointCall) -> bool:
         """Whether the prepared numbers are compiled_points' (else it runs the point): the
         state scale needed no fallback and the linearization has no affine term
-        (linear_all's c = f(x_op, 0) - A x_op, in its operations, and its test)."""
+        (linear_all's c = f(x_op, 0) - A x_op, in its operations, and its test).
+
+        The fused function's bounds on max |c| decide it, unless the bound of the test
+        lies between them: then c is formed in linear_all's operations."""
         if core.flags[1] != 1.0:
+            return False
+        hi, lo, b_max = core.affine.tolist()
+        if hi <= 1e-9 * self.amplitude * b_max:
+            return True
+        if lo > 1e-9 * self.amplitude * b_max:
             return False
         nz = core.nz
         A = core.A.reshape(nz, nz).T[None]
