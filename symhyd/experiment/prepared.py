@@ -206,6 +206,8 @@ class PointCall:
         self, lib, functions, *, n_params, eps, rtol, atol, escape_rtol, max_steps, lanes,
         raw=False,
     ):  # fmt: skip
+        from symhyd.numeric.rosenbrock.runner import argument_block
+
         self._functions = functions
         self._raw_outputs = raw
         xs_f = functions["x_scale"]
@@ -254,21 +256,12 @@ class PointCall:
         b = [vp(x.ctypes.data) for x in (self.na, self.Abar, self.zh, self.H, self.Cy)]
         c = [addr(ints, 0), addr(ints, 1), addr(fl, 0), addr(ints, 2), addr(ints, 10)]
         c.append(addr(fl, 2 + nz))
-        fn = lib.ros_experiment
-        # ros_experiment's arguments in one block (experiment.c's experiment_args, typed
-        # from fn.argtypes), the breakpoints' address (per f*, entry 6) set by _bind: one
-        # pointer to convert a call instead of 26 arguments.
-        args = [
+        # ros_experiment's arguments in one block, the breakpoints' address (per f*, entry
+        # 6) set by _bind.
+        self._block = argument_block(lib, "ros_experiment", [
             1, self.n_p, *a, None, *b, float(rtol), float(atol), int(max_steps),
             float(escape_rtol), *c, None, None, int(lanes), addr(fl, 2 + nz + ny),
-        ]  # fmt: skip
-        fields = [(f"a{i}", t) for i, t in enumerate(fn.argtypes)]
-        block = type("experiment_args", (ctypes.Structure,), {"_fields_": fields})
-        self._block = block(*(x.value if isinstance(x, ctypes._SimpleCData) else x for x in args))
-        raw_fn = ctypes.CDLL(lib._name, handle=lib._handle).ros_experiment_args
-        raw_fn.restype = fn.restype
-        self._raw = raw_fn
-        self._block_ref = vp(ctypes.addressof(self._block))
+        ])  # fmt: skip
         self._lib = lib
 
     def frequency(self, T: float, n_steps: int, signal, T_s: float = 1.0) -> _Frequency:
@@ -309,7 +302,7 @@ class PointCall:
         _, ev, c_in, S_in, _, _ = self._fused[nw]
         self._eval = ev
         self._last = fq
-        self._block.a6 = fq.brk_address.value
+        self._block.values.a6 = fq.brk_address.value
         c_in[:] = fq.c
         S_in[:] = fq.S.T.ravel()  # casadi's column-major
         p = self.p[0]
@@ -330,7 +323,8 @@ class PointCall:
     def run(self, fq: _Frequency) -> tuple:
         """The C experiment on the arrays :meth:`evaluate` filled: (status, face, steps,
         rhs evals, n_fit, fit list, tau of the escape, tau where it stopped)."""
-        self._raw(self._block_ref)
+        block = self._block
+        block.call(block.ref)
         st, fc, _, steps, evals, *_, nf = self.ints.tolist()
         f = self.floats.tolist()
         nz = self.nz

@@ -45,6 +45,7 @@ from symhyd.numeric.defaults import (
 )
 from symhyd.numeric.problem import scale_fallback, scaled_problem
 from symhyd.numeric.rosenbrock import FAILURES, TABLEAUS, input_breakpoints, library_for
+from symhyd.numeric.rosenbrock.runner import ArgumentBlock, argument_block
 from symhyd.numeric.rosenbrock.tableaus import DEFAULT_TABLEAU
 from symhyd.numeric.signals import Constant
 from symhyd.numeric.simulate_direct import simulate_direct
@@ -74,8 +75,7 @@ class _Kernel:
                 "method = 'rosenbrock' needs a named signal (sine, constant) or a number for u; "
                 "use method = 'cvodes' for a callable u(t)"
             )
-        lib, _ = library_for(problem, sim.tableau)
-        self.fn = lib.ros_simulate_many_w
+        self.lib, _ = library_for(problem, sim.tableau)
         lay = problem.layout
         self.np_ = lay.size
         self.sl_theta, self.sl_xs, self.sl_sig = lay.theta, lay.x_scale, lay.signal
@@ -104,14 +104,20 @@ class _Kernel:
         self.counts = np.zeros((cap, 8), dtype=np.int_)
         self.boff = np.zeros(cap + 1, dtype=np.int_)
         self.brk = np.zeros(max(16, cap))
-        self.args = None  # the converted addresses, made on the next call
+        self.args = None  # the argument block (its addresses), made on the next call
 
-    def addresses(self, sim: Simulator) -> tuple:
-        c = ctypes.c_void_p
-        return tuple(
-            c(a.ctypes.data)
-            for a in (self.z0, self.p, sim.tau, self.boff, self.brk, self.status, self.x)
-        ) + (c(self.res.ctypes.data), c(self.counts.ctypes.data))
+    def block(self, sim: Simulator) -> ArgumentBlock:
+        """ros_simulate_many_w's arguments on these buffers (npts and lanes: per call)."""
+        z0, p, tau, boff, brk, st, x, res, cn = (
+            ctypes.c_void_p(a.ctypes.data)
+            for a in (self.z0, self.p, sim.tau, self.boff, self.brk, self.status, self.x,
+                      self.res, self.counts)
+        )  # fmt: skip
+        return argument_block(self.lib, "ros_simulate_many_w", [
+            0, self.np_, len(sim.tau), z0, p, tau, boff, brk, sim.rtol, sim.atol_run,
+            sim.max_steps, sim.escape_rtol, st, x, res, cn, 1,
+            ERROR_CONTROLS.index(sim.error_control),
+        ])  # fmt: skip
 
 
 class Simulator:
@@ -428,28 +434,10 @@ class Simulator:
     # ---- internals -----------------------------------------------------------------
     def _call(self, k: _Kernel, npts: int, lanes: int = 2) -> None:
         if k.args is None:
-            k.args = k.addresses(self)
-        z0, p, tau, boff, brk, st, x, res, cn = k.args
-        k.fn(
-            npts,
-            k.np_,
-            len(self.tau),
-            z0,
-            p,
-            tau,
-            boff,
-            brk,
-            self.rtol,
-            self.atol_run,
-            self.max_steps,
-            self.escape_rtol,
-            st,
-            x,
-            res,
-            cn,
-            lanes,
-            ERROR_CONTROLS.index(self.error_control),
-        )
+            k.args = k.block(self)
+        b = k.args
+        b.values.a0, b.values.a16 = npts, lanes
+        b.call(b.ref)
 
     def _result(self, k: _Kernel, i: int, th: np.ndarray, sigs: tuple):
         n_in = int(k.counts[i, 3])

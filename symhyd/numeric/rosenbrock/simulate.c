@@ -117,6 +117,28 @@ ROS_EXPORT long ros_simulate_many_w(long npts, long np, long n_out, const double
   return npts;
 }
 
+/* ros_simulate_many_w's arguments in one block, in its order (every entry 8 bytes: no
+   padding), for a caller that prepares them once (ros_experiment_args). */
+typedef struct {
+  long npts, np, n_out;
+  const double *z0, *p, *tau_out;
+  const long* boff;
+  const double* brk;
+  double rtol, atol;
+  long max_steps;
+  double escape_rtol;
+  long* status;
+  double *x_out, *res;
+  long* counts;
+  long lanes, errw;
+} simulate_args;
+
+ROS_EXPORT long ros_simulate_many_w_args(const simulate_args* a) {
+  return ros_simulate_many_w(a->npts, a->np, a->n_out, a->z0, a->p, a->tau_out, a->boff,
+                             a->brk, a->rtol, a->atol, a->max_steps, a->escape_rtol,
+                             a->status, a->x_out, a->res, a->counts, a->lanes, a->errw);
+}
+
 /* ros_simulate_many_w with the mixed test (errw 0). */
 ROS_EXPORT long ros_simulate_many(long npts, long np, long n_out, const double* z0,
                                   const double* p, const double* tau_out, const long* boff,
