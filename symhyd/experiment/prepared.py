@@ -606,12 +606,14 @@ class PreparedExperiment:
         if core.flags[1] != 1.0:
             return False
         hi, lo, b_max = core.affine.tolist()
-        if hi <= 1e-9 * self.amplitude * b_max:
+        # b_max = max |B| but where B holds a NaN, which casadi's max skips (numpy's bound
+        # below is NaN there, and the test passes; the bounds may not: a degenerate B).
+        bound = 1e-9 * self.amplitude * b_max
+        if hi <= bound:
             return True
-        if lo > 1e-9 * self.amplitude * b_max:
+        if lo > bound:
             return False
         nz = core.nz
         A = core.A.reshape(nz, nz).T[None]
         c_all = core.f_op[None] - np.einsum("kij,kj->ki", A, core.x_op[None])
-        bound = 1e-9 * self.amplitude * np.abs(core.B).max()
-        return not np.abs(c_all).max() > bound
+        return not np.abs(c_all).max() > 1e-9 * self.amplitude * np.abs(core.B).max()

@@ -104,9 +104,9 @@ class _Kernel:
         self.counts = np.zeros((cap, 8), dtype=np.int_)
         self.boff = np.zeros(cap + 1, dtype=np.int_)
         self.brk = np.zeros(max(16, cap))
-        self.args = None  # the argument block (its addresses), made on the next call
+        self.block = None  # the C call's argument block on these buffers, made on the next call
 
-    def block(self, sim: Simulator) -> ArgumentBlock:
+    def new_block(self, sim: Simulator) -> ArgumentBlock:
         """ros_simulate_many_w's arguments on these buffers (npts and lanes: per call)."""
         z0, p, tau, boff, brk, st, x, res, cn = (
             ctypes.c_void_p(a.ctypes.data)
@@ -325,7 +325,7 @@ class Simulator:
             nb = len(brk)
             if nb > len(k.brk):
                 k.brk = np.zeros(2 * nb)
-                k.args = None
+                k.block = None
             k.brk[:nb] = brk
             k.boff[1] = nb
             k.row0_input = params
@@ -379,7 +379,7 @@ class Simulator:
             k.boff[1 : N + 1] = np.cumsum([len(pp[3]) for pp in per_point])
         if len(brks) > len(k.brk):
             k.brk = np.zeros(2 * len(brks))
-            k.args = None
+            k.block = None
         k.brk[: len(brks)] = brks
         XS = self._scales_of(k, ths, X0)
         k.p[:N, k.sl_theta] = ths
@@ -433,9 +433,9 @@ class Simulator:
 
     # ---- internals -----------------------------------------------------------------
     def _call(self, k: _Kernel, npts: int, lanes: int = 2) -> None:
-        if k.args is None:
-            k.args = k.block(self)
-        b = k.args
+        if k.block is None:
+            k.block = k.new_block(self)
+        b = k.block
         b.values.a0, b.values.a16 = npts, lanes
         b.call(b.ref)
 

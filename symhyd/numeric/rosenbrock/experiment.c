@@ -326,8 +326,8 @@ ROS_EXPORT long ros_experiment(
 }
 
 /* ros_experiment's arguments in one block, in its order (every entry 8 bytes: no
-   padding), for a caller that prepares them once: ctypes converts each argument on
-   every call (26 of them: 2.1 against 0.3 us for one pointer). */
+   padding), for a caller that prepares them once (runner.argument_block: ctypes then
+   converts one pointer a call instead of each argument). */
 typedef struct {
   long npts, np;
   const double *z0, *p;
