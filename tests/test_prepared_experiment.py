@@ -211,11 +211,9 @@ def test_an_affine_linearization_is_left_to_compiled_points():
     card, base = _msd_card(load=True), _msd_card()
     pts = [({"c": 0.5, "F0": 0.01}, 0.05), ({"c": 0.2, "F0": 0.3}, 0.5)]
     _check_card(card, pts)
-    exp = PreparedExperiment(card)
-    for values, f, exact in ((pts[0][0], 0.05, False), ({"c": 0.5}, 0.05, True)):
-        if exact:
-            exp = PreparedExperiment(base)
-        exp(values, f)
+    for model_card, values, exact in ((card, pts[0][0], False), (base, {"c": 0.5}, True)):
+        exp = PreparedExperiment(model_card)
+        exp(values, 0.05)
         core = exp._core
         hi, lo, b_max = core.affine.tolist()
         nz = core.nz
